@@ -1,0 +1,99 @@
+"""Exceptions and warnings raised by vibroimpact.
+
+Every error about user input names the parameter, the value it was given and the valid range,
+so a CLI can print it as one line (see :mod:`vibroimpact.cli`).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from typing import Any
+
+__all__ = [
+    "VibroimpactError",
+    "ParameterError",
+    "NoOrbitError",
+    "SimulationError",
+    "check_real",
+    "check_int",
+]
+
+
+class VibroimpactError(Exception):
+    """Base class of all errors raised by vibroimpact."""
+
+
+class ParameterError(VibroimpactError, ValueError):
+    """A parameter is missing, of the wrong type, or outside its valid range."""
+
+    def __init__(self, name: str, value: Any, valid: str):
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(f"parameter {name!r} = {value!r} is invalid: {valid}")
+
+
+class NoOrbitError(VibroimpactError):
+    """A requested periodic orbit does not exist (no real branch, singular closed form, ...)."""
+
+
+class SimulationError(VibroimpactError):
+    """The integrator could not continue (step size underflow, too many steps, ...)."""
+
+
+def check_real(
+    name: str,
+    value: Any,
+    *,
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+) -> float:
+    """Return ``value`` as a finite float, or raise :class:`ParameterError` naming the range.
+
+    >>> check_real("m", 2, gt=0)
+    2.0
+    """
+    parts = []
+    if gt is not None:
+        parts.append(f"> {gt:g}")
+    if ge is not None:
+        parts.append(f">= {ge:g}")
+    if lt is not None:
+        parts.append(f"< {lt:g}")
+    if le is not None:
+        parts.append(f"<= {le:g}")
+    valid = "must be a finite real number" + (" " + " and ".join(parts) if parts else "")
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(name, value, valid + f" (got type {type(value).__name__})")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(name, value, valid)
+    if (
+        (gt is not None and not v > gt)
+        or (ge is not None and not v >= ge)
+        or (lt is not None and not v < lt)
+        or (le is not None and not v <= le)
+    ):
+        raise ParameterError(name, value, valid)
+    return v
+
+
+def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
+    """Return ``value`` as an int, or raise :class:`ParameterError`.
+
+    >>> check_int("k", 2, ge=1)
+    2
+    """
+    valid = "must be an integer" + (f" >= {ge}" if ge is not None else "")
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if isinstance(value, float) and value.is_integer():
+            value = int(value)
+        else:
+            raise ParameterError(name, value, valid + f" (got type {type(value).__name__})")
+    v = int(value)
+    if ge is not None and v < ge:
+        raise ParameterError(name, value, valid)
+    return v

@@ -1,0 +1,7 @@
+"""Models: physical parameters in, the paper's coefficients and a :class:`LinearSystem` out."""
+
+from .onedof import OneDOF
+from .system import Friction, LinearSystem, Stop
+from .twodof import TwoDOF
+
+__all__ = ["OneDOF", "TwoDOF", "LinearSystem", "Stop", "Friction"]

@@ -1,0 +1,41 @@
+"""Shared behaviour of the physical-parameter models."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+from ..errors import ParameterError
+
+__all__ = ["ModelBase"]
+
+
+class ModelBase:
+    """Mixin for frozen parameter dataclasses: overrides by name, listing of parameters."""
+
+    @classmethod
+    def parameter_names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
+
+    def parameters(self) -> dict[str, Any]:
+        """The physical parameters as a plain dict (for output files and JSON)."""
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+
+    def replace(self, **overrides: Any):
+        """Return a copy with some parameters changed (unknown names raise ParameterError).
+
+        Setting ``omega`` clears ``omega_ratio`` and the other way round, so a preset given as a
+        frequency ratio can be overridden by an absolute frequency.
+        """
+        names = self.parameter_names()
+        for key in overrides:
+            if key not in names:
+                raise ParameterError(
+                    key, overrides[key], "unknown parameter; valid names are: " + ", ".join(names)
+                )
+        if "omega" in names and "omega_ratio" in names:
+            if overrides.get("omega") is not None and "omega_ratio" not in overrides:
+                overrides["omega_ratio"] = None
+            if overrides.get("omega_ratio") is not None and "omega" not in overrides:
+                overrides["omega"] = None
+        return dataclasses.replace(self, **overrides)  # type: ignore[type-var]

@@ -1,0 +1,137 @@
+"""The 1-DOF kinematically excited oscillator with a rigid stop, eq. (1) of the paper."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError, check_int, check_real
+from ._base import ModelBase
+from .system import LinearSystem, Stop
+
+__all__ = ["OneDOF"]
+
+
+@dataclass(frozen=True)
+class OneDOF(ModelBase):
+    """Eq. (1): x'' + c x' + alpha^2 x = P0 cos(omega t) + S[x - x(t-T)] + Q[x' - x'(t-T)], x < s.
+
+    Physical parameters (SI units). The mass m is tied to the ground by k1 and to the exciter
+    y(t) = y0 cos(omega t) by k2; the loop acts through the exciter with gains p [N/m], q [Ns/m].
+
+    Give exactly one of ``omega`` [rad/s] and ``omega_ratio`` = omega / alpha.
+
+    Examples
+    --------
+    >>> m = OneDOF(omega_ratio=0.99)
+    >>> round(m.alpha, 6), round(m.P0, 6)
+    (2.828427, 0.01)
+    """
+
+    m: float = 1.0
+    c1: float = 0.02
+    k1: float = 7.0
+    k2: float = 1.0
+    y0: float = 0.01
+    omega: float | None = None
+    omega_ratio: float | None = None
+    R: float = 0.65
+    s: float = 0.0005
+    p: float = 0.0
+    q: float = 0.0
+    k: int = 1
+
+    def __post_init__(self) -> None:
+        for name, kw in (
+            ("m", {"gt": 0.0}),
+            ("c1", {"ge": 0.0}),
+            ("k1", {"ge": 0.0}),
+            ("k2", {"gt": 0.0}),
+            ("y0", {}),
+            ("R", {"ge": 0.0, "le": 1.0}),
+            ("s", {}),
+            ("p", {}),
+            ("q", {}),
+        ):
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
+        object.__setattr__(self, "k", check_int("k", self.k, ge=1))
+        if (self.omega is None) == (self.omega_ratio is None):
+            raise ParameterError(
+                "omega",
+                (self.omega, self.omega_ratio),
+                "give exactly one of omega (> 0) and omega_ratio = omega/alpha (> 0)",
+            )
+        if self.omega is not None:
+            object.__setattr__(self, "omega", check_real("omega", self.omega, gt=0.0))
+        else:
+            object.__setattr__(
+                self, "omega_ratio", check_real("omega_ratio", self.omega_ratio, gt=0.0)
+            )
+
+    # --- the paper's coefficients (eq. 1) -------------------------------------------------
+    @property
+    def c(self) -> float:
+        """c = c1 / m."""
+        return self.c1 / self.m
+
+    @property
+    def alpha(self) -> float:
+        """alpha = sqrt((k1 + k2) / m)."""
+        return math.sqrt((self.k1 + self.k2) / self.m)
+
+    @property
+    def w(self) -> float:
+        """The excitation frequency omega [rad/s], whichever way it was given."""
+        return self.omega if self.omega is not None else self.omega_ratio * self.alpha
+
+    @property
+    def P0(self) -> float:
+        """P0 = k2 y0 / m."""
+        return self.k2 * self.y0 / self.m
+
+    @property
+    def S(self) -> float:
+        """S = k2 p / m."""
+        return self.k2 * self.p / self.m
+
+    @property
+    def Q(self) -> float:
+        """Q = k2 q / m."""
+        return self.k2 * self.q / self.m
+
+    @property
+    def T(self) -> float:
+        """The delay T = 2 pi k / omega."""
+        return 2.0 * math.pi * self.k / self.w
+
+    def coefficients(self) -> dict[str, float]:
+        """The paper's coefficients of eq. (1)."""
+        return {
+            "c": self.c,
+            "alpha": self.alpha,
+            "omega": self.w,
+            "P0": self.P0,
+            "S": self.S,
+            "Q": self.Q,
+            "T": self.T,
+            "R": self.R,
+            "s": self.s,
+        }
+
+    def system(self) -> LinearSystem:
+        """The model as a general :class:`LinearSystem` in force units (the engine's input)."""
+        return LinearSystem(
+            M=np.array([[self.m]]),
+            C=np.array([[self.c1]]),
+            K=np.array([[self.k1 + self.k2]]),
+            f_cos=np.array([self.k2 * self.y0]),
+            f_sin=np.zeros(1),
+            omega=self.w,
+            stops=(Stop(dof=0, position=self.s, side=1, R=self.R),),
+            G_x=np.array([[self.k2 * self.p]]),
+            G_v=np.array([[self.k2 * self.q]]),
+            delay=self.T,
+            names=("x",),
+        )

@@ -1,0 +1,115 @@
+"""The 2-DOF system of section 4 of the paper, eqs. (18)-(19)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import check_int, check_real
+from ._base import ModelBase
+from .system import Friction, LinearSystem, Stop
+
+__all__ = ["TwoDOF"]
+
+
+@dataclass(frozen=True)
+class TwoDOF(ModelBase):
+    """Eqs. (18)-(19): mass 1 on the ground spring k1, mass 2 on k2 between the masses.
+
+    Mass 1 carries the harmonic force P0 cos(omega t) [N] and dampers c1, c2 act on the absolute
+    velocities (as eq. 18 is printed). Coulomb friction f [N] acts between the masses; mass 2 hits
+    the stop at x2 = s. The delay loop acts on mass 2 with gains p [N/m], q [Ns/m]
+    (S = p/m2, Q = q/m2); ``p1``, ``q1`` add a loop on mass 1, the paper's "second fundamental
+    way" (S1 = p1/m1, Q1 = q1/m1).
+
+    The paper prints the unit of P0 as [m] and defines P = P0/m1; with m1 = 1 kg both readings
+    give the same equations. Here P0 is a force.
+    """
+
+    m1: float = 1.0
+    m2: float = 0.36
+    c1: float = 0.05
+    c2: float = 0.05
+    f: float = 0.0
+    k1: float = 0.64
+    k2: float = 0.36
+    P0: float = 0.1
+    omega: float = 0.8
+    R: float = 0.65
+    s: float = 0.28
+    p: float = 0.0
+    q: float = 0.0
+    p1: float = 0.0
+    q1: float = 0.0
+    k: int = 1
+
+    def __post_init__(self) -> None:
+        for name, kw in (
+            ("m1", {"gt": 0.0}),
+            ("m2", {"gt": 0.0}),
+            ("c1", {"ge": 0.0}),
+            ("c2", {"ge": 0.0}),
+            ("f", {"ge": 0.0}),
+            ("k1", {"ge": 0.0}),
+            ("k2", {"gt": 0.0}),
+            ("P0", {}),
+            ("omega", {"gt": 0.0}),
+            ("R", {"ge": 0.0, "le": 1.0}),
+            ("s", {}),
+            ("p", {}),
+            ("q", {}),
+            ("p1", {}),
+            ("q1", {}),
+        ):
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
+        object.__setattr__(self, "k", check_int("k", self.k, ge=1))
+
+    @property
+    def w(self) -> float:
+        return self.omega
+
+    @property
+    def T(self) -> float:
+        """The delay T = 2 pi k / omega."""
+        return 2.0 * math.pi * self.k / self.omega
+
+    def coefficients(self) -> dict[str, float]:
+        """The paper's coefficients of eq. (18)."""
+        return {
+            "b1": self.c1 / (2 * self.m1),
+            "b2": self.c2 / (2 * self.m2),
+            "F1": self.f / self.m1,
+            "F2": self.f / self.m2,
+            "alpha11_sq": (self.k1 + self.k2) / self.m1,
+            "alpha12_sq": self.k2 / self.m1,
+            "alpha22_sq": self.k2 / self.m2,
+            "P": self.P0 / self.m1,
+            "S": self.p / self.m2,
+            "Q": self.q / self.m2,
+            "S1": self.p1 / self.m1,
+            "Q1": self.q1 / self.m1,
+            "omega": self.omega,
+            "T": self.T,
+            "R": self.R,
+            "s": self.s,
+        }
+
+    def system(self) -> LinearSystem:
+        """The model as a general :class:`LinearSystem` in force units."""
+        friction = (Friction(a=0, b=1, f=self.f),) if self.f > 0 else ()
+        return LinearSystem(
+            M=np.diag([self.m1, self.m2]),
+            C=np.diag([self.c1, self.c2]),
+            K=np.array([[self.k1 + self.k2, -self.k2], [-self.k2, self.k2]]),
+            f_cos=np.array([self.P0, 0.0]),
+            f_sin=np.zeros(2),
+            omega=self.omega,
+            stops=(Stop(dof=1, position=self.s, side=1, R=self.R),),
+            friction=friction,
+            G_x=np.diag([self.p1, self.p]),
+            G_v=np.diag([self.q1, self.q]),
+            delay=self.T,
+            names=("x1", "x2"),
+        )
