@@ -1,7 +1,18 @@
-"""vibroimpact: vibro-impact dynamics under delayed-feedback control."""
+"""vibroimpact: vibro-impact dynamics under delayed-feedback control.
 
+>>> import vibroimpact as vi
+>>> model = vi.preset("paper-1dof", q=-0.01)
+>>> round(model.T, 6)
+2.24388
+"""
+
+from .analysis.settling import SettlingTime, settling_time
+from .engine.options import Kick, SolverOptions, Supervisor
 from .errors import NoOrbitError, ParameterError, SimulationError, VibroimpactError
 from .models import Friction, LinearSystem, OneDOF, Stop, TwoDOF
+from .paper import PRESETS, PUBLISHED, preset
+from .simulation import simulate
+from .trajectory import Event, ImpactTable, Status, Trajectory
 
 __version__ = "0.1.0"
 
@@ -12,6 +23,19 @@ __all__ = [
     "LinearSystem",
     "Stop",
     "Friction",
+    "preset",
+    "PRESETS",
+    "PUBLISHED",
+    "simulate",
+    "SolverOptions",
+    "Supervisor",
+    "Kick",
+    "Trajectory",
+    "ImpactTable",
+    "Event",
+    "Status",
+    "settling_time",
+    "SettlingTime",
     "VibroimpactError",
     "ParameterError",
     "NoOrbitError",

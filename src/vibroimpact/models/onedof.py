@@ -21,7 +21,9 @@ class OneDOF(ModelBase):
     Physical parameters (SI units). The mass m is tied to the ground by k1 and to the exciter
     y(t) = y0 cos(omega t) by k2; the loop acts through the exciter with gains p [N/m], q [Ns/m].
 
-    Give exactly one of ``omega`` [rad/s] and ``omega_ratio`` = omega / alpha.
+    Give exactly one of ``omega`` [rad/s] and ``omega_ratio`` = omega / alpha. ``mu`` is the
+    settling threshold on |x(t) - x(t-T)| used by :func:`~vibroimpact.settling_time` (the
+    paper uses 1e-6 for this system).
 
     Examples
     --------
@@ -42,8 +44,10 @@ class OneDOF(ModelBase):
     p: float = 0.0
     q: float = 0.0
     k: int = 1
+    mu: float = 1e-6
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0))
         for name, kw in (
             ("m", {"gt": 0.0}),
             ("c1", {"ge": 0.0}),

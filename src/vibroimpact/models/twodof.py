@@ -44,8 +44,10 @@ class TwoDOF(ModelBase):
     p1: float = 0.0
     q1: float = 0.0
     k: int = 1
+    mu: float = 1e-3
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0))
         for name, kw in (
             ("m1", {"gt": 0.0}),
             ("m2", {"gt": 0.0}),

@@ -1,0 +1,141 @@
+"""The dense history of a run: one 7th-order interpolant per accepted step.
+
+Steps end exactly at every impact and kick, so a jump of the velocity is a boundary between two
+steps: the step that ends there holds the left limit, the next one the right limit. A lookup
+names the side it wants, and ``x'(t - T)`` just before and just after a past impact is exact.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_left, bisect_right
+
+import numpy as np
+
+from .tableau import DENSE_POWER
+
+__all__ = ["History", "dense_eval"]
+
+
+def dense_eval(theta, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Evaluate the DOP853 interpolant at ``theta`` in [0, 1] (scalar or (m,)).
+
+    ``F`` has shape (7, dim); returns (dim,) or (m, dim).
+    """
+    th = np.asarray(theta, dtype=float)
+    if th.ndim == 0:
+        y = np.zeros_like(y0)
+    else:
+        th = th[:, None]
+        y = np.zeros((th.shape[0], y0.shape[0]))
+    for i in range(DENSE_POWER - 1, -1, -1):
+        y = y + F[i]
+        if (DENSE_POWER - 1 - i) % 2 == 0:
+            y = y * th
+        else:
+            y = y * (1.0 - th)
+    return y + y0
+
+
+class History:
+    """Growable store of step interpolants, with a constant initial history before ``t_start``.
+
+    Parameters
+    ----------
+    dim : int
+        Size of the state (2 n_dof).
+    t_start : float
+        Time at which the integration starts.
+    y_hist : ndarray, shape (dim,)
+        The state for t < t_start (and at t_start from the left).
+    """
+
+    def __init__(self, dim: int, t_start: float, y_hist: np.ndarray, capacity: int = 1024):
+        self.dim = dim
+        self.t_start = float(t_start)
+        self.y_hist = np.array(y_hist, dtype=float)
+        self._t0: list[float] = []
+        self._cap = capacity
+        self.n = 0
+        self.h = np.empty(capacity)
+        self.y0 = np.empty((capacity, dim))
+        self.F = np.empty((capacity, DENSE_POWER, dim))
+
+    def append(self, t0: float, h: float, y0: np.ndarray, F: np.ndarray) -> None:
+        if self.n == self._cap:
+            self._cap *= 2
+            self.h = np.resize(self.h, self._cap)
+            self.y0 = np.resize(self.y0, (self._cap, self.dim))
+            self.F = np.resize(self.F, (self._cap, DENSE_POWER, self.dim))
+        self._t0.append(t0)
+        self.h[self.n] = h
+        self.y0[self.n] = y0
+        self.F[self.n] = F
+        self.n += 1
+
+    @property
+    def t0(self) -> np.ndarray:
+        return np.asarray(self._t0)
+
+    @property
+    def t_last(self) -> float:
+        if self.n == 0:
+            return self.t_start
+        return self._t0[-1] + self.h[self.n - 1]
+
+    def segment(self, t: float, side: int) -> int:
+        """Index of the step holding time ``t`` (-1: the initial history).
+
+        ``side`` = +1 asks for the right limit at a step boundary, -1 for the left one. Times that
+        lie within a few ulps of a boundary count as on it, so ``t_jump + T - T`` still finds the
+        intended side of the jump.
+        """
+        t0 = self._t0
+        eps = 4e-15 * max(1.0, abs(t))
+        if side > 0:
+            k = bisect_right(t0, t + eps) - 1
+        else:
+            k = bisect_left(t0, t - eps) - 1
+        return k
+
+    def evaluate(self, t: float, side: int = 1) -> np.ndarray:
+        """The state at time ``t`` (scalar), shape (dim,)."""
+        k = self.segment(t, side)
+        if k < 0:
+            return self.y_hist.copy()
+        th = (t - self._t0[k]) / self.h[k]
+        if th > 1.0:
+            th = 1.0  # within eps of the end of the last step
+        return dense_eval(th, self.y0[k], self.F[k])
+
+    def evaluate_many(self, t: np.ndarray, side: int = 1) -> np.ndarray:
+        """The state at the times ``t`` (m,), shape (m, dim)."""
+        t = np.asarray(t, dtype=float)
+        out = np.empty((t.size, self.dim))
+        if t.size == 0:
+            return out
+        t0 = self.t0
+        eps = 4e-15 * np.maximum(1.0, np.abs(t))
+        if side > 0:
+            k = np.searchsorted(t0, t + eps, side="right") - 1
+        else:
+            k = np.searchsorted(t0, t - eps, side="left") - 1
+        before = k < 0
+        out[before] = self.y_hist
+        for seg in np.unique(k[~before]):
+            sel = k == seg
+            th = np.clip((t[sel] - t0[seg]) / self.h[seg], 0.0, 1.0)
+            out[sel] = dense_eval(th, self.y0[seg], self.F[seg])
+        return out
+
+    def freeze(self) -> dict[str, np.ndarray]:
+        """Trimmed copies of the arrays, for the Trajectory."""
+        n = self.n
+        arrays = {
+            "t0": np.asarray(self._t0, dtype=float),
+            "h": self.h[:n].copy(),
+            "y0": self.y0[:n].copy(),
+            "F": self.F[:n].copy(),
+        }
+        for a in arrays.values():
+            a.setflags(write=False)
+        return arrays

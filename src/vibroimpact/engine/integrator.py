@@ -1,0 +1,685 @@
+"""The event-driven hybrid delay integrator.
+
+Between events the system is a retarded delay differential equation in the state y = (x, x'),
+integrated by the explicit Dormand-Prince 8(5,3) pair with its 7th-order dense output (the
+delayed state y(t - T) is read from the dense history). Steps never straddle
+
+* an impact, a kick or a mode change (they are located and the step is cut there),
+* a breakpoint t_jump + j T, j = 1 .. ``breakpoint_depth``, where a past jump makes the delayed
+  terms non-smooth,
+
+so the method keeps its order. At an impact the step is cut so that the gap is zero to rounding
+(Newton iterations on the length of a *real* RK step, not on the interpolant), the velocity
+jumps by Newton's law, and the history keeps both sides of the jump.
+
+Modes: a friction element may stick (relative velocity held at zero while the force it must carry
+stays within f) and a mass may rest on a stop (after plastic impact or at the end of a chatter
+sequence, while the net force presses it there). Constrained accelerations come from the
+constraint forces lambda solving (G M^-1 G^T) lambda = -G a_free; release events watch lambda.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..errors import ParameterError, SimulationError
+from ..trajectory import Event, ImpactTable, Status, Trajectory
+from . import tableau as tb
+from .history import History, dense_eval
+from .options import Kick, SolverOptions, Supervisor
+
+__all__ = ["integrate"]
+
+_SAFETY = 0.9
+_MIN_FACTOR = 0.2
+_MAX_FACTOR = 10.0
+_ERR_EXP = -1.0 / (tb.ERROR_ORDER + 1)
+_A = tb.A
+_B = tb.B
+_C = tb.C
+_E3 = tb.E3
+_E5 = tb.E5
+_D = tb.D
+_NS = tb.N_STAGES
+_NX = tb.N_STAGES_EXTENDED
+# side of the history lookup for each stage: the first stage (c = 0) takes the right limit at a
+# step boundary, the stages at c = 1 the left one; interior stages never sit on a boundary.
+_SIDE = np.where(_C >= 1.0, -1, 1)
+
+
+@dataclass(frozen=True)
+class _Mode:
+    contact: frozenset[int]  # stops the mass rests on
+    stuck: frozenset[int]  # friction elements sticking
+    slip: tuple[int, ...]  # slip direction of each friction element (+1 / -1; ignored if stuck)
+
+
+class _Dynamics:
+    """The right-hand side in mass-normalised form, with its constraint solves cached by mode."""
+
+    def __init__(self, system) -> None:
+        n = system.n_dof
+        self.n = n
+        Minv = np.linalg.inv(system.M)
+        self.Minv = Minv
+        self.MC = Minv @ system.C
+        self.MK = Minv @ system.K
+        self.fc = Minv @ system.f_cos
+        self.fs = Minv @ system.f_sin
+        self.MGx = Minv @ system.G_x
+        self.MGv = Minv @ system.G_v
+        self.omega = system.omega
+        self.T = system.delay
+        self.stops = system.stops
+        self.fric = system.friction
+        self.W = np.array([el.direction(n) for el in self.fric]).reshape(len(self.fric), n)
+        self.f = np.array([el.f for el in self.fric])
+        self.MW = (Minv @ self.W.T).T if len(self.fric) else np.zeros((0, n))
+        self._cache: dict = {}
+
+    def constraints(self, mode: _Mode):
+        key = (mode.contact, mode.stuck)
+        hit = self._cache.get(key)
+        if hit is not None:
+            return hit
+        rows = []
+        for j in sorted(mode.contact):
+            g = np.zeros(self.n)
+            g[self.stops[j].dof] = 1.0
+            rows.append(g)
+        for e in sorted(mode.stuck):
+            rows.append(self.W[e])
+        if not rows:
+            out = None
+        else:
+            G = np.array(rows)
+            MGt = self.Minv @ G.T
+            S = G @ MGt
+            fixed = [self.stops[j].dof for j in sorted(mode.contact)]
+            out = (G, MGt, np.linalg.inv(S), fixed)
+        self._cache[key] = out
+        return out
+
+    def accel(self, t, x, v, xd, vd, loop: bool, mode: _Mode):
+        """Acceleration and constraint forces (lambda: contacts first, then stuck elements)."""
+        wt = self.omega * t
+        a = self.fc * math.cos(wt) + self.fs * math.sin(wt) - self.MC @ v - self.MK @ x
+        if loop:
+            a = a + self.MGx @ (x - xd) + self.MGv @ (v - vd)
+        for e in range(len(self.fric)):
+            if e not in mode.stuck:
+                a = a - (self.f[e] * mode.slip[e]) * self.MW[e]
+        con = self.constraints(mode)
+        if con is None:
+            return a, None
+        G, MGt, Sinv, fixed = con
+        lam = -Sinv @ (G @ a)
+        a = a + MGt @ lam
+        for d in fixed:
+            a[d] = 0.0
+        return a, lam
+
+
+class _Integrator:
+    def __init__(self, system, options: SolverOptions, loop_mode, supervisor, kicks, t_start):
+        self.sys = system
+        self.opt = options
+        self.dyn = _Dynamics(system)
+        self.n = system.n_dof
+        self.T = system.delay
+        self.loop_mode = loop_mode
+        self.supervisor = supervisor
+        self.delayed = system.has_loop and loop_mode != "off"
+        self.kicks = sorted(kicks, key=lambda k: k.t)
+        self.t_start = t_start
+        self.breakpoints: list[float] = []
+        self.impacts: list[tuple[float, int, int, float, float]] = []
+        self.events: list[Event] = []
+        self.loop_intervals: list[list[float]] = []
+        self.n_rejected = 0
+        self.n_fev = 0
+
+    # --- right-hand side --------------------------------------------------------------------
+    def delayed_state(self, t: float, side: int) -> np.ndarray | None:
+        if not (self.delayed and self.loop):
+            return None
+        return self.hist.evaluate(t - self.T, side)
+
+    def f(self, t: float, y: np.ndarray, side: int = 1) -> np.ndarray:
+        n = self.n
+        yd = self.delayed_state(t, side)
+        if yd is None:
+            a, _ = self.dyn.accel(t, y[:n], y[n:], None, None, False, self.mode)
+        else:
+            a, _ = self.dyn.accel(t, y[:n], y[n:], yd[:n], yd[n:], True, self.mode)
+        self.n_fev += 1
+        out = np.empty(2 * n)
+        out[:n] = y[n:]
+        out[n:] = a
+        for j in self.mode.contact:
+            out[self.sys.stops[j].dof] = 0.0
+        return out
+
+    def lam(self, t: float, y: np.ndarray, mode: _Mode | None = None, side: int = 1):
+        mode = self.mode if mode is None else mode
+        n = self.n
+        yd = self.delayed_state(t, side)
+        if yd is None:
+            return self.dyn.accel(t, y[:n], y[n:], None, None, False, mode)
+        return self.dyn.accel(t, y[:n], y[n:], yd[:n], yd[n:], True, mode)
+
+    # --- one RK step ------------------------------------------------------------------------
+    def rk_step(self, t: float, y: np.ndarray, f0: np.ndarray, h: float):
+        K = np.empty((_NX, y.size))
+        K[0] = f0
+        for s in range(1, _NS):
+            ys = y + h * (_A[s, :s] @ K[:s])
+            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
+        y_new = y + h * (_B @ K[:_NS])
+        K[_NS] = self.f(t + h, y_new, -1)
+        scale = self.opt.atol + self.opt.rtol * np.maximum(np.abs(y), np.abs(y_new))
+        err5 = (_E5 @ K[: _NS + 1]) / scale
+        err3 = (_E3 @ K[: _NS + 1]) / scale
+        e5 = float(err5 @ err5)
+        e3 = float(err3 @ err3)
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
+        else:
+            err = abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * y.size)
+        return y_new, K, err
+
+    def dense(self, t: float, y: np.ndarray, y_new: np.ndarray, K: np.ndarray, h: float):
+        for s in range(_NS + 1, _NX):
+            ys = y + h * (_A[s, :s] @ K[:s])
+            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
+        F = np.empty((tb.DENSE_POWER, y.size))
+        dy = y_new - y
+        F[0] = dy
+        F[1] = h * K[0] - dy
+        F[2] = 2.0 * dy - h * (K[_NS] + K[0])
+        F[3:] = h * (_D @ K)
+        return F
+
+    # --- scheduling -------------------------------------------------------------------------
+    def add_jump(self, t: float, depth: int | None = None) -> None:
+        """Schedule the breakpoints that a jump of the state (or of its derivative) at t makes."""
+        if not self.delayed:
+            return
+        depth = self.opt.breakpoint_depth if depth is None else depth
+        for j in range(1, depth + 1):
+            heapq.heappush(self.breakpoints, t + j * self.T)
+
+    def next_stop(self, t: float, t_end: float) -> float:
+        eps = 1e-13 * max(1.0, abs(t))
+        while self.breakpoints and self.breakpoints[0] <= t + eps:
+            heapq.heappop(self.breakpoints)
+        nxt = t_end
+        if self.breakpoints:
+            nxt = min(nxt, self.breakpoints[0])
+        if self.kick_i < len(self.kicks):
+            nxt = min(nxt, self.kicks[self.kick_i].t)
+        if self.off_at is not None:
+            nxt = min(nxt, self.off_at)
+        return nxt
+
+    # --- event functions on a step's interpolant -------------------------------------------
+    def _sup_error(self, t, yy):
+        """max_i |x_i(t) - x_i(t - T)| at sample times t (m,) with states yy (m, 2n)."""
+        yd = self.hist.evaluate_many(t - self.T, 1)
+        return np.max(np.abs(yy[:, : self.n] - yd[:, : self.n]), axis=1)
+
+    def event_functions(self, t, h, y0, F):
+        """Yield (name, index, g(theta) callable, samples) for the events active in this mode.
+
+        Each g is positive before its event and the event is its first crossing to <= 0.
+        """
+        n = self.n
+        m = self.opt.event_samples
+        th = np.linspace(0.0, 1.0, m + 1)
+        yy = dense_eval(th, y0, F)
+        out = []
+        for j, st in enumerate(self.sys.stops):
+            if j in self.mode.contact:
+                continue
+            d, sd = st.dof, st.side
+
+            def g(theta, d=d, sd=sd, pos=st.position):
+                return sd * (pos - dense_eval(theta, y0, F)[d])
+
+            def u(theta, d=d, sd=sd):
+                return sd * dense_eval(theta, y0, F)[n + d]
+
+            out.append(("impact", j, g, sd * (st.position - yy[:, d]), u, sd * yy[:, n + d]))
+        for e in range(len(self.sys.friction)):
+            w = self.dyn.W[e]
+            if e in self.mode.stuck:
+
+                def g(theta, e=e):
+                    y = dense_eval(theta, y0, F)
+                    _, lam = self.lam(t + theta * h, y)
+                    return self.dyn.f[e] - abs(lam[len(self.mode.contact) + self._stuck_pos(e)])
+
+                out.append(("slip", e, g, np.array([g(x) for x in th]), None, None))
+            else:
+                sg = self.mode.slip[e]
+
+                def g(theta, w=w, sg=sg):
+                    return sg * (w @ dense_eval(theta, y0, F)[n:])
+
+                out.append(("stick", e, g, sg * (yy[:, n:] @ w), None, None))
+        for j in self.mode.contact:
+            sd = self.sys.stops[j].side
+            pos_j = sorted(self.mode.contact).index(j)
+
+            def g(theta, sd=sd, pos_j=pos_j):
+                y = dense_eval(theta, y0, F)
+                _, lam = self.lam(t + theta * h, y)
+                return -sd * lam[pos_j]
+
+            out.append(("release", j, g, np.array([g(x) for x in th]), None, None))
+        if self.supervisor is not None and not self.loop:
+            thr = self.supervisor.on_threshold
+
+            def g(theta):
+                y = dense_eval(np.atleast_1d(theta), y0, F)
+                return float(thr - self._sup_error(np.atleast_1d(t + theta * h), y)[0])
+
+            out.append(("loop_on", 0, g, thr - self._sup_error(t + th * h, yy), None, None))
+        return th, out
+
+    def _stuck_pos(self, e: int) -> int:
+        return sorted(self.mode.stuck).index(e)
+
+    def find_event(self, t, h, y0, F):
+        """Earliest event inside the step: (theta, name, index) or None."""
+        th, funcs = self.event_functions(t, h, y0, F)
+        best = None
+        for name, idx, g, gs, u, us in funcs:
+            root = None
+            for k in range(1, th.size):
+                if gs[k] <= 0.0 and gs[k - 1] > 0.0:
+                    root = brentq(g, th[k - 1], th[k], xtol=1e-15, rtol=1e-15)
+                    break
+                if gs[k] <= 0.0 and gs[k - 1] <= 0.0 and k == 1 and name != "impact":
+                    root = 0.0
+                    break
+                if u is not None and us[k - 1] > 0.0 and us[k] < 0.0:
+                    # the mass turns inside this interval: did it touch the stop in between?
+                    tm = brentq(u, th[k - 1], th[k], xtol=1e-15, rtol=1e-15)
+                    if g(tm) <= 0.0:
+                        root = brentq(g, th[k - 1], tm, xtol=1e-15, rtol=1e-15)
+                        break
+            if root is not None and (best is None or root < best[0]):
+                best = (root, name, idx)
+        return best
+
+    # --- supervisor bookkeeping -------------------------------------------------------------
+    def update_supervisor(self, t, h, y0, F) -> None:
+        """Track the last time max|x - x(t-T)| fell below the off threshold."""
+        sup = self.supervisor
+        if sup is None or not self.loop:
+            return
+        th = np.linspace(0.0, 1.0, self.opt.event_samples + 1)
+        yy = dense_eval(th, y0, F)
+        err = self._sup_error(t + th * h, yy) - sup.off_threshold
+        above = np.nonzero(err >= 0.0)[0]
+        if above.size == 0:
+            if self.below_since is None:
+                self.below_since = t
+        else:
+            k = above[-1]
+            if k == th.size - 1:
+                self.below_since = None
+            else:
+
+                def g(theta):
+                    y = dense_eval(np.atleast_1d(theta), y0, F)
+                    e = self._sup_error(np.atleast_1d(t + theta * h), y)[0]
+                    return float(e - sup.off_threshold)
+
+                self.below_since = t + h * brentq(g, th[k], th[k + 1], xtol=1e-15)
+        self.off_at = None if self.below_since is None else self.below_since + sup.hold * self.T
+
+    # --- event actions ----------------------------------------------------------------------
+    def set_loop(self, t: float, on: bool) -> None:
+        if on == self.loop:
+            return
+        self.loop = on
+        if on:
+            self.loop_intervals.append([t, math.nan])
+            self.events.append(Event(t, "loop_on"))
+        else:
+            self.loop_intervals[-1][1] = t
+            self.events.append(Event(t, "loop_off"))
+        self.below_since = None
+        self.off_at = None
+        self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
+
+    def impact(self, t: float, y: np.ndarray, j: int) -> np.ndarray:
+        st = self.sys.stops[j]
+        n, d = self.n, st.dof
+        y = y.copy()
+        vm = st.side * y[n + d]
+        y[d] = st.position
+        vp = -st.R * vm
+        y[n + d] = st.side * vp
+        self.impacts.append((t, d, j, vm, vp))
+        if vm <= self.opt.chatter_velocity or st.R == 0.0:
+            # end of a chatter sequence or a plastic impact: rest on the stop if pressed there
+            y[n + d] = 0.0
+            trial = _Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
+            _, lam = self.lam(t, y, trial)
+            pos_j = sorted(trial.contact).index(j)
+            if -st.side * lam[pos_j] >= 0.0:
+                self.mode = trial
+                kind = "chatter" if vm <= self.opt.chatter_velocity and st.R > 0 else "contact"
+                self.events.append(Event(t, kind, f"stop {j}"))
+        self.add_jump(t)
+        return y
+
+    def stick(self, t: float, y: np.ndarray, e: int) -> np.ndarray:
+        """Relative velocity of element e reached zero: stick if the friction can hold."""
+        n = self.n
+        w, mw = self.dyn.W[e], self.dyn.MW[e]
+        y = y.copy()
+        v = y[n:]
+        y[n:] = v - mw * (w @ v) / (w @ mw)
+        trial = _Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
+        _, lam = self.lam(t, y, trial)
+        le = lam[len(trial.contact) + sorted(trial.stuck).index(e)]
+        if abs(le) <= self.dyn.f[e]:
+            self.mode = trial
+            self.events.append(Event(t, "stick", f"friction {e}"))
+        else:
+            slip = list(self.mode.slip)
+            slip[e] = -int(np.sign(le))
+            self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+            self.events.append(Event(t, "slip", f"friction {e} reverses"))
+        return y
+
+    def unstick(self, t: float, y: np.ndarray, e: int) -> None:
+        _, lam = self.lam(t, y)
+        le = lam[len(self.mode.contact) + self._stuck_pos(e)]
+        slip = list(self.mode.slip)
+        slip[e] = -int(np.sign(le)) or 1
+        self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+        self.events.append(Event(t, "slip", f"friction {e}"))
+
+    def settle(self, t: float, y: np.ndarray) -> np.ndarray:
+        """Resolve conditions that hold already at the current instant (no step needed)."""
+        for _ in range(4 + 2 * len(self.sys.friction) + 2 * len(self.sys.stops)):
+            changed = False
+            if self.supervisor is not None and not self.loop:
+                yd = self.hist.evaluate(t - self.T, 1)
+                err = np.max(np.abs(y[: self.n] - yd[: self.n]))
+                if err > self.supervisor.on_threshold:
+                    self.set_loop(t, True)
+                    changed = True
+            if self.mode.stuck or self.mode.contact:
+                _, lam = self.lam(t, y)
+                nc = len(self.mode.contact)
+                for i, j in enumerate(sorted(self.mode.contact)):
+                    if -self.sys.stops[j].side * lam[i] < 0.0:
+                        self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
+                        self.events.append(Event(t, "release", f"stop {j}"))
+                        changed = True
+                        break
+                else:
+                    for i, e in enumerate(sorted(self.mode.stuck)):
+                        if abs(lam[nc + i]) > self.dyn.f[e]:
+                            self.unstick(t, y, e)
+                            changed = True
+                            break
+            for e in range(len(self.sys.friction)):
+                if e in self.mode.stuck:
+                    continue
+                rel = self.dyn.W[e] @ y[self.n :]
+                if rel != 0.0 and int(np.sign(rel)) != self.mode.slip[e]:
+                    slip = list(self.mode.slip)
+                    slip[e] = int(np.sign(rel))
+                    self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+                    changed = True
+                elif rel == 0.0:
+                    y = self.stick(t, y, e) if e not in self.mode.stuck else y
+                    changed = changed or e in self.mode.stuck
+            if not changed:
+                return y
+        return y
+
+    # --- the main loop ----------------------------------------------------------------------
+    def initial_step(self, t: float, y: np.ndarray, f0: np.ndarray) -> float:
+        if self.opt.first_step is not None:
+            return self.opt.first_step
+        scale = self.opt.atol + self.opt.rtol * np.abs(y)
+        d0 = np.linalg.norm(y / scale) / math.sqrt(y.size)
+        d1 = np.linalg.norm(f0 / scale) / math.sqrt(y.size)
+        h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+        h0 = min(h0, self.h_max)
+        y1 = y + h0 * f0
+        f1 = self.f(t + h0, y1)
+        d2 = np.linalg.norm((f1 - f0) / scale) / math.sqrt(y.size) / h0
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** (1.0 / (tb.ORDER + 1))
+        return min(100 * h0, h1, self.h_max)
+
+    def refine_impact(self, t, y, f0, h_guess, j, h_full):
+        """Length h of a real RK step from (t, y) that ends with zero gap at stop j."""
+        st = self.sys.stops[j]
+        n, d, sd = self.n, st.dof, st.side
+
+        def gap(hh):
+            y_new, K, err = self.rk_step(t, y, f0, hh)
+            return sd * (st.position - y_new[d]), sd * y_new[n + d], (y_new, K, err)
+
+        hh = h_guess
+        tol = 4e-16 * max(1.0, abs(st.position))
+        for _ in range(8):
+            g, u, res = gap(hh)
+            if abs(g) <= tol:
+                return hh, res
+            if u <= 0.0:
+                break
+            step = g / u
+            hh = min(max(hh + step, 0.0), h_full)
+            if abs(step) <= 1e-16 * max(1.0, t):
+                return hh, gap(hh)[2]
+        # slow but sure: bracket on real steps and bisect (grazing: the velocity is ~0)
+        lo, hi = 0.0, h_full
+        g_hi = gap(hi)[0]
+        if g_hi > 0.0:  # the real step does not reach the stop: take the interpolant's root
+            return h_guess, gap(h_guess)[2]
+        hh = brentq(lambda q: gap(q)[0], lo, hi, xtol=1e-16 * max(1.0, t), rtol=1e-15)
+        return hh, gap(hh)[2]
+
+    def run(self, t_end: float, x0: np.ndarray, v0: np.ndarray, y_hist: np.ndarray) -> Trajectory:
+        opt = self.opt
+        n = self.n
+        t = self.t_start
+        y = np.concatenate([x0, v0]).astype(float)
+        self.hist = History(2 * n, t, y_hist)
+        self.mode = _Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
+        self.kick_i = 0
+        self.below_since = None
+        self.off_at = None
+        sup = self.supervisor
+        self.loop = self.loop_mode == "on" or (sup is not None and sup.start_on)
+        if self.loop:
+            self.loop_intervals.append([t, math.nan])
+        self.h_max = min(opt.max_step or math.inf, self.T if self.delayed else math.inf)
+        self.h_max = min(self.h_max, t_end - t)
+        self.add_jump(t)
+        # friction elements start slipping in the direction of the relative velocity, or stuck
+        for e in range(len(self.sys.friction)):
+            rel = self.dyn.W[e] @ y[n:]
+            if rel != 0.0:
+                slip = list(self.mode.slip)
+                slip[e] = int(np.sign(rel))
+                self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+        y = self.settle(t, y)
+        f0 = self.f(t, y)
+        h = self.initial_step(t, y, f0)
+        status, message = Status.SUCCESS, "reached t_end"
+        t_min = 1e-14 * max(1.0, abs(t_end))
+        n_steps = 0
+        while t < t_end:
+            if n_steps >= opt.max_steps:
+                status = Status.MAX_STEPS
+                message = f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps"
+                break
+            t_stop = self.next_stop(t, t_end)
+            h = min(h, self.h_max)
+            hit_stop = False
+            if t + h >= t_stop - 1e-13 * max(1.0, abs(t_stop)):
+                h = t_stop - t
+                hit_stop = True
+            if h < t_min:
+                if hit_stop:  # a stop closer than rounding: take it as reached
+                    t = t_stop
+                    y, f0 = self.at_stop(t, y)
+                    continue
+                status = Status.STEP_UNDERFLOW
+                message = f"step size underflow at t = {t:.17g}"
+                break
+            y_new, K, err = self.rk_step(t, y, f0, h)
+            if not err <= 1.0:
+                factor = max(_MIN_FACTOR, _SAFETY * err**_ERR_EXP) if math.isfinite(err) else 0.1
+                h *= factor
+                self.n_rejected += 1
+                continue
+            F = self.dense(t, y, y_new, K, h)
+            ev = self.find_event(t, h, y, F)
+            if ev is not None:
+                theta, name, idx = ev
+                if name == "impact":
+                    hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
+                else:
+                    hh = theta * h
+                    if hh > 0:
+                        y_new, K, _ = self.rk_step(t, y, f0, hh)
+                if hh > 0:
+                    F = self.dense(t, y, y_new, K, hh)
+                    self.hist.append(t, hh, y, F)
+                    self.update_supervisor(t, hh, y, F)
+                    n_steps += 1
+                else:
+                    y_new = y
+                t = t + hh
+                y = y_new
+                y = self.apply_event(t, y, name, idx)
+                y = self.settle(t, y)
+                f0 = self.f(t, y)
+                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
+                h = h * factor
+                continue
+            self.hist.append(t, h, y, F)
+            self.update_supervisor(t, h, y, F)
+            n_steps += 1
+            t_new = t_stop if hit_stop else t + h
+            t, y = t_new, y_new
+            f0 = K[_NS]
+            factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
+            h_next = h * factor
+            if hit_stop:
+                y, f0 = self.at_stop(t, y, f0)
+                h_next = max(h_next, h)
+            h = h_next
+        return self.finish(t, status, message)
+
+    def at_stop(self, t: float, y: np.ndarray, f0: np.ndarray | None = None):
+        """Actions due at a scheduled time: kicks, the loop switching off, breakpoints."""
+        changed = False
+        while self.kick_i < len(self.kicks) and self.kicks[self.kick_i].t <= t * (1 + 1e-15):
+            kick = self.kicks[self.kick_i]
+            y = y.copy()
+            y[kick.dof] += kick.dx
+            y[self.n + kick.dof] += kick.dv
+            self.events.append(Event(t, "kick", f"dof {kick.dof}"))
+            self.add_jump(t)
+            self.kick_i += 1
+            changed = True
+        if self.off_at is not None and t >= self.off_at * (1 - 1e-15):
+            self.set_loop(t, False)
+            changed = True
+        if changed:
+            self.sys.check_state(y[: self.n], tol=1e-12)
+            y = self.settle(t, y)
+            f0 = None
+        if f0 is None:
+            f0 = self.f(t, y)
+        return y, f0
+
+    def apply_event(self, t: float, y: np.ndarray, name: str, idx: int) -> np.ndarray:
+        if name == "impact":
+            return self.impact(t, y, idx)
+        if name == "stick":
+            return self.stick(t, y, idx)
+        if name == "slip":
+            self.unstick(t, y, idx)
+            return y
+        if name == "release":
+            self.mode = _Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
+            self.events.append(Event(t, "release", f"stop {idx}"))
+            return y
+        if name == "loop_on":
+            self.set_loop(t, True)
+            return y
+        raise AssertionError(name)
+
+    def finish(self, t: float, status: Status, message: str) -> Trajectory:
+        if self.loop_intervals and math.isnan(self.loop_intervals[-1][1]):
+            self.loop_intervals[-1][1] = t
+        arrays = self.hist.freeze()
+        li = np.array(self.loop_intervals, dtype=float).reshape(-1, 2)
+        li.setflags(write=False)
+        return Trajectory(
+            system=self.sys,
+            model=None,
+            t_start=self.t_start,
+            t_end=t,
+            t0=arrays["t0"],
+            h=arrays["h"],
+            y0=arrays["y0"],
+            F=arrays["F"],
+            y_hist=self.hist.y_hist,
+            impacts=ImpactTable.from_rows(self.impacts),
+            loop_intervals=li,
+            events=tuple(self.events),
+            status=status,
+            message=message,
+            options=self.opt,
+            loop_mode=self.loop_mode,
+            info={"n_rejected": self.n_rejected, "n_fev": self.n_fev},
+        )
+
+
+def integrate(
+    system,
+    t_end: float,
+    *,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    y_hist: np.ndarray,
+    t_start: float = 0.0,
+    options: SolverOptions,
+    loop_mode: str = "on",
+    supervisor: Supervisor | None = None,
+    kicks: tuple[Kick, ...] = (),
+) -> Trajectory:
+    """Integrate ``system`` from ``t_start`` to ``t_end`` (see :func:`vibroimpact.simulate`)."""
+    if loop_mode not in ("on", "off", "supervised"):
+        raise ParameterError("loop", loop_mode, "must be 'on', 'off' or 'supervised'")
+    for kick in kicks:
+        if kick.dof >= system.n_dof:
+            raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {system.n_dof}")
+    sim = _Integrator(system, options, loop_mode, supervisor, kicks, t_start)
+    try:
+        return sim.run(t_end, x0, v0, y_hist)
+    except (FloatingPointError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
+        raise SimulationError(f"integration failed: {exc}") from exc

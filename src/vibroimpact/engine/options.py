@@ -1,0 +1,119 @@
+"""Small frozen option objects passed to :func:`vibroimpact.simulate`.
+
+Tolerances, the loop's supervision and injected disturbances are values, not attributes set on
+functions, so one run is fully described by its arguments.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from ..errors import ParameterError, check_int, check_real
+
+__all__ = ["SolverOptions", "Supervisor", "Kick", "LoopMode"]
+
+LoopMode = Literal["on", "off", "supervised"]
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Error control and event handling of the integrator.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        Relative and absolute local error tolerances of the DOP853 stepper
+        (1e-14 <= rtol < 1, atol > 0).
+    max_step : float or None
+        Largest step; the engine also never steps over the delay T.
+    first_step : float or None
+        Initial step (default: estimated).
+    max_steps : int
+        The run stops with status ``MAX_STEPS`` after this many accepted steps.
+    breakpoint_depth : int
+        A jump of the state at time t0 (an impact, a kick, the start) makes the delayed terms
+        non-smooth at t0 + j T; steps end exactly there for j = 1 .. breakpoint_depth. The default
+        8 keeps the full order of the 8th-order method.
+    event_samples : int
+        Points per step at which event functions are sampled before a root is located
+        (a mass entering and leaving the stop inside a step is caught from the velocity sign).
+    chatter_velocity : float
+        Impacts with an incoming velocity below this [m/s] are treated as the end of a chatter
+        sequence: the mass is put at rest on the stop (if the force presses it there).
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_step: float | None = None
+    first_step: float | None = None
+    max_steps: int = 2_000_000
+    breakpoint_depth: int = 8
+    event_samples: int = 8
+    chatter_velocity: float = 1e-9
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "rtol", check_real("rtol", self.rtol, ge=1e-14, lt=1.0))
+        object.__setattr__(self, "atol", check_real("atol", self.atol, gt=0.0))
+        if self.max_step is not None:
+            object.__setattr__(self, "max_step", check_real("max_step", self.max_step, gt=0.0))
+        if self.first_step is not None:
+            object.__setattr__(
+                self, "first_step", check_real("first_step", self.first_step, gt=0.0)
+            )
+        object.__setattr__(self, "max_steps", check_int("max_steps", self.max_steps, ge=1))
+        object.__setattr__(
+            self, "breakpoint_depth", check_int("breakpoint_depth", self.breakpoint_depth, ge=0)
+        )
+        object.__setattr__(
+            self, "event_samples", check_int("event_samples", self.event_samples, ge=2)
+        )
+        object.__setattr__(
+            self, "chatter_velocity", check_real("chatter_velocity", self.chatter_velocity, ge=0.0)
+        )
+
+
+@dataclass(frozen=True)
+class Supervisor:
+    """Switching of the delay loop as the paper describes it.
+
+    The loop switches on when max_i |x_i(t) - x_i(t - T)| rises above ``on_threshold`` (a
+    disturbance) and off once it has stayed below ``off_threshold`` (the settling threshold mu)
+    for ``hold`` periods of the delay T (the motion is periodic again).
+    """
+
+    on_threshold: float
+    off_threshold: float
+    hold: float = 1.0
+    start_on: bool = False
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "on_threshold", check_real("on_threshold", self.on_threshold, gt=0.0)
+        )
+        object.__setattr__(
+            self, "off_threshold", check_real("off_threshold", self.off_threshold, gt=0.0)
+        )
+        if self.off_threshold > self.on_threshold:
+            raise ParameterError(
+                "off_threshold",
+                self.off_threshold,
+                f"must be <= on_threshold = {self.on_threshold:g}",
+            )
+        object.__setattr__(self, "hold", check_real("hold", self.hold, gt=0.0))
+
+
+@dataclass(frozen=True)
+class Kick:
+    """A disturbance injected at time ``t``: x[dof] += dx, v[dof] += dv."""
+
+    t: float
+    dof: int = 0
+    dv: float = 0.0
+    dx: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "t", check_real("kick.t", self.t, gt=0.0))
+        object.__setattr__(self, "dof", check_int("kick.dof", self.dof, ge=0))
+        object.__setattr__(self, "dv", check_real("kick.dv", self.dv))
+        object.__setattr__(self, "dx", check_real("kick.dx", self.dx))

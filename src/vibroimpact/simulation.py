@@ -1,0 +1,127 @@
+"""`simulate`: the one entry point of the engine."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .engine.integrator import integrate
+from .engine.options import Kick, SolverOptions, Supervisor
+from .errors import ParameterError, check_real
+from .trajectory import Trajectory
+
+__all__ = ["simulate"]
+
+
+def _vector(name: str, value: Any, n: int) -> np.ndarray:
+    if value is None:
+        return np.zeros(n)
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(name, value, f"must be {n} real numbers") from exc
+    if a.size == 1 and n > 1:
+        raise ParameterError(name, value, f"must have {n} entries (one per DOF)")
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise ParameterError(name, value, f"must be {n} finite real numbers")
+    return a
+
+
+def simulate(
+    model: Any,
+    t_end: float,
+    *,
+    x0: Sequence[float] | float | None = None,
+    v0: Sequence[float] | float | None = None,
+    history: Sequence[float] | None = None,
+    t_start: float = 0.0,
+    rtol: float | None = None,
+    atol: float | None = None,
+    options: SolverOptions | None = None,
+    loop: str | Supervisor = "on",
+    kicks: Sequence[Kick] = (),
+) -> Trajectory:
+    """Integrate a vibro-impact model with delayed feedback from ``t_start`` to ``t_end``.
+
+    Parameters
+    ----------
+    model : OneDOF, TwoDOF or LinearSystem
+        Anything with a ``system()`` method returning a :class:`LinearSystem`.
+    t_end : float
+        End of the run, > t_start.
+    x0, v0 : array_like, shape (n_dof,), optional
+        Start state at ``t_start`` (default: at rest at x = 0).
+    history : array_like, shape (2 n_dof,), optional
+        The constant state (x, x') for t < t_start (default: the start state).
+    rtol, atol : float, optional
+        Shortcuts for ``options.rtol``/``options.atol`` (defaults 1e-10, 1e-12).
+    options : SolverOptions, optional
+    loop : {'on', 'off', 'supervised'} or Supervisor
+        'on': the delay loop acts throughout; 'off': never; 'supervised' or a
+        :class:`Supervisor`: it switches on at a disturbance and off once the motion is periodic
+        again (default thresholds: on at 10 mu, off below mu held for one delay, with the
+        model's ``mu``).
+    kicks : sequence of Kick
+        Disturbances injected during the run.
+
+    Returns
+    -------
+    Trajectory
+
+    Examples
+    --------
+    >>> import vibroimpact as vi
+    >>> traj = vi.simulate(vi.preset("paper-1dof"), t_end=10.0)
+    >>> traj.status.ok, len(traj.impacts) > 0
+    (True, True)
+    """
+    system = model.system()
+    n = system.n_dof
+    t_start = check_real("t_start", t_start)
+    t_end = check_real("t_end", t_end, gt=t_start)
+    opts = options if options is not None else SolverOptions()
+    if not isinstance(opts, SolverOptions):
+        raise ParameterError("options", opts, "must be a SolverOptions")
+    changes = {}
+    if rtol is not None:
+        changes["rtol"] = rtol
+    if atol is not None:
+        changes["atol"] = atol
+    if changes:
+        opts = dataclasses.replace(opts, **changes)
+    x = _vector("x0", x0, n)
+    v = _vector("v0", v0, n)
+    system.check_state(x)
+    y_hist = np.concatenate([x, v]) if history is None else _vector("history", history, 2 * n)
+    supervisor = None
+    if isinstance(loop, Supervisor):
+        supervisor, loop_mode = loop, "supervised"
+    elif loop == "supervised":
+        mu = float(getattr(model, "mu", 1e-6))
+        supervisor, loop_mode = Supervisor(on_threshold=10 * mu, off_threshold=mu), "supervised"
+    elif loop in ("on", "off"):
+        loop_mode = loop
+    else:
+        raise ParameterError("loop", loop, "must be 'on', 'off', 'supervised' or a Supervisor")
+    kicks = tuple(kicks)
+    for kick in kicks:
+        if not isinstance(kick, Kick):
+            raise ParameterError("kicks", kick, "must be Kick instances")
+        if not t_start < kick.t < t_end:
+            raise ParameterError("kick.t", kick.t, f"must lie in ({t_start:g}, {t_end:g})")
+    traj = integrate(
+        system,
+        t_end,
+        x0=x,
+        v0=v,
+        y_hist=y_hist,
+        t_start=t_start,
+        options=opts,
+        loop_mode=loop_mode,
+        supervisor=supervisor,
+        kicks=kicks,
+    )
+    return dataclasses.replace(traj, model=model if model is not system else None)

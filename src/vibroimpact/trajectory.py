@@ -1,0 +1,228 @@
+"""The result of a simulation: a frozen, dense record of one run.
+
+A :class:`Trajectory` holds the step interpolants (so x and x' can be evaluated at any time, on
+either side of an impact), the table of impacts, the loop's on/off intervals, the regime events,
+a status with a message, and the model it came from. It computes nothing new; analyses and plots
+take it as input.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .engine.history import dense_eval
+
+__all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
+
+
+class Status(enum.Enum):
+    """How a run ended."""
+
+    SUCCESS = "success"
+    MAX_STEPS = "max_steps"
+    STEP_UNDERFLOW = "step_underflow"
+
+    @property
+    def ok(self) -> bool:
+        return self is Status.SUCCESS
+
+
+@dataclass(frozen=True)
+class ImpactTable:
+    """All impacts of a run, one row each (arrays of equal length).
+
+    ``v_minus`` is the velocity towards the stop just before the impact (> 0 for a mass moving into
+    it), ``v_plus = -R v_minus`` the velocity towards the stop just after (so <= 0); both in the
+    stop's direction, i.e. ``side * x'``.
+    """
+
+    t: np.ndarray
+    dof: np.ndarray
+    stop: np.ndarray
+    v_minus: np.ndarray
+    v_plus: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t.size)
+
+    @staticmethod
+    def from_rows(rows: list[tuple[float, int, int, float, float]]) -> ImpactTable:
+        if rows:
+            t, dof, stop, vm, vp = (np.array(c) for c in zip(*rows, strict=True))
+        else:
+            t, vm, vp = np.empty(0), np.empty(0), np.empty(0)
+            dof, stop = np.empty(0, dtype=int), np.empty(0, dtype=int)
+        arrays = [
+            np.asarray(t, float),
+            np.asarray(dof, int),
+            np.asarray(stop, int),
+            np.asarray(vm, float),
+            np.asarray(vp, float),
+        ]
+        for a in arrays:
+            a.setflags(write=False)
+        return ImpactTable(*arrays)
+
+    def rows(self, last: int | None = None) -> list[dict[str, float | int]]:
+        idx = range(len(self)) if last is None else range(max(0, len(self) - last), len(self))
+        return [
+            {
+                "t": float(self.t[i]),
+                "dof": int(self.dof[i]),
+                "stop": int(self.stop[i]),
+                "v_minus": float(self.v_minus[i]),
+                "v_plus": float(self.v_plus[i]),
+            }
+            for i in idx
+        ]
+
+
+@dataclass(frozen=True)
+class Event:
+    """A discrete event of a run: ``kind`` is one of 'impact', 'kick', 'loop_on', 'loop_off',
+    'stick', 'slip', 'contact', 'release', 'chatter'; ``detail`` says which element."""
+
+    t: float
+    kind: str
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A finished run (see :func:`vibroimpact.simulate`).
+
+    Attributes
+    ----------
+    system : LinearSystem
+        What was integrated.
+    model : object or None
+        The physical-parameter model it came from (OneDOF, TwoDOF, ...).
+    t0, h : ndarray, shape (N,)
+        Start and length of each accepted step.
+    y0 : ndarray, shape (N, 2 n_dof)
+        State (x, x') at the start of each step (the right limit at an impact).
+    F : ndarray, shape (N, 7, 2 n_dof)
+        Interpolant coefficients of each step.
+    y_hist : ndarray, shape (2 n_dof,)
+        The constant initial history for t < t_start.
+    impacts : ImpactTable
+    loop_intervals : ndarray, shape (K, 2)
+        Intervals during which the delay loop was on.
+    events : tuple of Event
+    status : Status
+    message : str
+    """
+
+    system: Any
+    model: Any
+    t_start: float
+    t_end: float
+    t0: np.ndarray
+    h: np.ndarray
+    y0: np.ndarray
+    F: np.ndarray
+    y_hist: np.ndarray
+    impacts: ImpactTable
+    loop_intervals: np.ndarray
+    events: tuple[Event, ...]
+    status: Status
+    message: str
+    options: Any = None
+    loop_mode: str = "on"
+    info: dict[str, Any] = field(default_factory=dict)
+
+    # --- shape ------------------------------------------------------------------------------
+    @property
+    def n_dof(self) -> int:
+        return self.y0.shape[1] // 2
+
+    @property
+    def T(self) -> float:
+        """The delay T of the system (the period used for x(t) - x(t - T))."""
+        return float(self.system.delay)
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.t0.size)
+
+    @property
+    def t(self) -> np.ndarray:
+        """Step boundaries, shape (N + 1,)."""
+        if self.t0.size == 0:
+            return np.array([self.t_start])
+        return np.append(self.t0, self.t0[-1] + self.h[-1])
+
+    # --- dense evaluation -------------------------------------------------------------------
+    def state(self, t, side: str = "right") -> np.ndarray:
+        """The state (x, x') at times ``t``: shape (2 n,) for a scalar, (m, 2 n) for an array.
+
+        ``side='left'`` gives the limit from before at an impact (the velocity v_minus),
+        ``'right'`` the one from after. Times before ``t_start`` give the initial history.
+        """
+        if side not in ("left", "right"):
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        scalar = np.ndim(t) == 0
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        if np.any(tt > self.t_end + 1e-12 * max(1.0, abs(self.t_end))):
+            raise ValueError(f"t = {tt.max()!r} is after the end of the run ({self.t_end!r})")
+        eps = 4e-15 * np.maximum(1.0, np.abs(tt))
+        if side == "right":
+            k = np.searchsorted(self.t0, tt + eps, side="right") - 1
+        else:
+            k = np.searchsorted(self.t0, tt - eps, side="left") - 1
+        out = np.empty((tt.size, self.y0.shape[1]))
+        before = k < 0
+        out[before] = self.y_hist
+        for seg in np.unique(k[~before]):
+            sel = k == seg
+            th = np.clip((tt[sel] - self.t0[seg]) / self.h[seg], 0.0, 1.0)
+            out[sel] = dense_eval(th, self.y0[seg], self.F[seg])
+        return out[0] if scalar else out
+
+    def x(self, t, side: str = "right") -> np.ndarray:
+        """Displacements at ``t``: (n,) or (m, n)."""
+        return self.state(t, side)[..., : self.n_dof]
+
+    def v(self, t, side: str = "right") -> np.ndarray:
+        """Velocities at ``t``: (n,) or (m, n)."""
+        return self.state(t, side)[..., self.n_dof :]
+
+    def delay_difference(self, t) -> np.ndarray:
+        """x(t) - x(t - T) at ``t``, the signal the loop feeds back: (n,) or (m, n)."""
+        t = np.asarray(t, dtype=float)
+        return self.x(t) - self.x(t - self.T)
+
+    def sample(self, n_per_period: int = 200, t_from: float | None = None) -> np.ndarray:
+        """A uniform time grid over the run, ``n_per_period`` points per excitation period."""
+        t_from = self.t_start if t_from is None else t_from
+        dt = self.system.period / n_per_period
+        n = int(np.floor((self.t_end - t_from) / dt)) + 1
+        return t_from + dt * np.arange(n)
+
+    def loop_on(self, t) -> np.ndarray:
+        """Whether the loop was on at times ``t`` (bool array)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        on = np.zeros(t.shape, dtype=bool)
+        for a, b in self.loop_intervals:
+            on |= (t >= a) & (t < b)
+        return on
+
+    # --- conveniences that delegate ---------------------------------------------------------
+    def settling_time(self, mu: float | None = None):
+        """See :func:`vibroimpact.analysis.settling_time`."""
+        from .analysis.settling import settling_time
+
+        return settling_time(self, mu)
+
+    def plot(self, kind: str = "transient", ax=None, **kwargs):
+        """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (see :mod:`vibroimpact.plot`)."""
+        from . import plot
+
+        funcs = {"time": plot.time_history, "phase": plot.phase_plane, "transient": plot.transient}
+        if kind not in funcs:
+            raise ValueError(f"kind must be one of {sorted(funcs)}, got {kind!r}")
+        return funcs[kind](self, ax=ax, **kwargs)
