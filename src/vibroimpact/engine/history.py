@@ -139,3 +139,33 @@ class History:
         for a in arrays.values():
             a.setflags(write=False)
         return arrays
+
+
+def _power_matrix() -> np.ndarray:
+    """P (8, 8) with power-basis coefficients c = P @ [y0, F0, .., F6] of the interpolant.
+
+    The interpolant is linear in (y0, F), so applying :func:`dense_eval`'s nested form to unit
+    vectors, sampled at 8 points and solved against the Vandermonde matrix, gives the map.
+    """
+    m = DENSE_POWER + 1
+    theta = np.linspace(0.0, 1.0, m)
+    V = np.vander(theta, m, increasing=True)
+    P = np.empty((m, m))
+    for j in range(m):
+        y0 = np.zeros(1)
+        F = np.zeros((DENSE_POWER, 1))
+        if j == 0:
+            y0[0] = 1.0
+        else:
+            F[j - 1, 0] = 1.0
+        P[:, j] = np.linalg.solve(V, dense_eval(theta, y0, F)[:, 0])
+    return P
+
+
+POWER_MATRIX = _power_matrix()
+POWER_MATRIX.setflags(write=False)
+
+
+def power_coefficients(y0: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Ascending power-basis coefficients in theta of each state component, shape (8, dim)."""
+    return POWER_MATRIX @ np.vstack([y0[None, :], F])

@@ -30,7 +30,7 @@ from scipy.optimize import brentq
 from ..errors import ParameterError, SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
-from .history import History, dense_eval
+from .history import History, dense_eval, power_coefficients
 from .options import Kick, SolverOptions, Supervisor
 
 __all__ = ["integrate"]
@@ -243,18 +243,6 @@ class _Integrator:
         th = np.linspace(0.0, 1.0, m + 1)
         yy = dense_eval(th, y0, F)
         out = []
-        for j, st in enumerate(self.sys.stops):
-            if j in self.mode.contact:
-                continue
-            d, sd = st.dof, st.side
-
-            def g(theta, d=d, sd=sd, pos=st.position):
-                return sd * (pos - dense_eval(theta, y0, F)[d])
-
-            def u(theta, d=d, sd=sd):
-                return sd * dense_eval(theta, y0, F)[n + d]
-
-            out.append(("impact", j, g, sd * (st.position - yy[:, d]), u, sd * yy[:, n + d]))
         for e in range(len(self.sys.friction)):
             w = self.dyn.W[e]
             if e in self.mode.stuck:
@@ -295,25 +283,61 @@ class _Integrator:
     def _stuck_pos(self, e: int) -> int:
         return sorted(self.mode.stuck).index(e)
 
+    def first_impact(self, y0, F) -> tuple[float, int] | None:
+        """Earliest crossing into a stop inside the step: (theta, stop index) or None.
+
+        The displacement interpolant is a polynomial of degree 7 in theta; between consecutive
+        roots of its derivative it is monotone, so checking the gap at those points and the ends
+        finds every crossing, however short the excursion into the stop.
+        """
+        if not self.sys.stops:
+            return None
+        coef = power_coefficients(y0, F)
+        best = None
+        for j, st in enumerate(self.sys.stops):
+            if j in self.mode.contact:
+                continue
+            c = -st.side * coef[:, st.dof]
+            c[0] = st.side * (st.position - y0[st.dof])
+            crit = np.roots(np.polynomial.polynomial.polyder(c)[::-1])
+            crit = np.sort(crit.real[(np.abs(crit.imag) < 1e-10) & (crit.real > 0) & (crit.real < 1)])
+            pts = np.concatenate([[0.0], crit, [1.0]])
+            gv = np.polynomial.polynomial.polyval(pts, c)
+            neg = np.nonzero(gv[1:] < 0.0)[0]
+            if neg.size == 0:
+                continue
+            i = neg[0] + 1
+            if gv[i - 1] <= 0.0:
+                root = pts[i - 1]
+            else:
+                root = brentq(
+                    lambda q, c=c: np.polynomial.polynomial.polyval(q, c),
+                    pts[i - 1], pts[i], xtol=1e-15, rtol=1e-15,
+                )
+            if best is None or root < best[0]:
+                best = (float(root), j)
+        return best
+
     def find_event(self, t, h, y0, F):
         """Earliest event inside the step: (theta, name, index) or None."""
-        th, funcs = self.event_functions(t, h, y0, F)
         best = None
-        for name, idx, g, gs, u, us in funcs:
+        imp = self.first_impact(y0, F)
+        if imp is not None:
+            best = (imp[0], "impact", imp[1])
+        if not (self.sys.friction or self.mode.contact or self.supervisor is not None):
+            return best
+        th, funcs = self.event_functions(t, h, y0, F)
+        for name, idx, g, gs, _u, _us in funcs:
             root = None
             for k in range(1, th.size):
+                if best is not None and th[k - 1] > best[0]:
+                    break
                 if gs[k] <= 0.0 and gs[k - 1] > 0.0:
                     root = brentq(g, th[k - 1], th[k], xtol=1e-15, rtol=1e-15)
                     break
-                if gs[k] <= 0.0 and gs[k - 1] <= 0.0 and k == 1 and name != "impact":
+                if gs[k] <= 0.0 and gs[k - 1] <= 0.0 and k == 1:
                     root = 0.0
                     break
-                if u is not None and us[k - 1] > 0.0 and us[k] < 0.0:
-                    # the mass turns inside this interval: did it touch the stop in between?
-                    tm = brentq(u, th[k - 1], th[k], xtol=1e-15, rtol=1e-15)
-                    if g(tm) <= 0.0:
-                        root = brentq(g, th[k - 1], tm, xtol=1e-15, rtol=1e-15)
-                        break
             if root is not None and (best is None or root < best[0]):
                 best = (root, name, idx)
         return best
@@ -587,12 +611,14 @@ class _Integrator:
             factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             h_next = h * factor
             if hit_stop:
-                y, f0 = self.at_stop(t, y, f0)
+                # the last stage saw the delayed state from the left of the breakpoint; the next
+                # step needs it from the right, so the first-same-as-last stage is recomputed
+                y, f0 = self.at_stop(t, y)
                 h_next = max(h_next, h)
             h = h_next
         return self.finish(t, status, message)
 
-    def at_stop(self, t: float, y: np.ndarray, f0: np.ndarray | None = None):
+    def at_stop(self, t: float, y: np.ndarray):
         """Actions due at a scheduled time: kicks, the loop switching off, breakpoints."""
         changed = False
         while self.kick_i < len(self.kicks) and self.kicks[self.kick_i].t <= t * (1 + 1e-15):
@@ -610,10 +636,7 @@ class _Integrator:
         if changed:
             self.sys.check_state(y[: self.n], tol=1e-12)
             y = self.settle(t, y)
-            f0 = None
-        if f0 is None:
-            f0 = self.f(t, y)
-        return y, f0
+        return y, self.f(t, y)
 
     def apply_event(self, t: float, y: np.ndarray, name: str, idx: int) -> np.ndarray:
         if name == "impact":
