@@ -468,9 +468,6 @@ class _Integrator:
                     slip[e] = int(np.sign(rel))
                     self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
                     changed = True
-                elif rel == 0.0:
-                    y = self.stick(t, y, e) if e not in self.mode.stuck else y
-                    changed = changed or e in self.mode.stuck
             if not changed:
                 return y
         return y
@@ -539,13 +536,11 @@ class _Integrator:
         self.h_max = min(opt.max_step or math.inf, self.T if self.delayed else math.inf)
         self.h_max = min(self.h_max, t_end - t)
         self.add_jump(t)
-        # friction elements start slipping in the direction of the relative velocity, or stuck
+        # friction elements start slipping in the direction of the relative velocity, or, at
+        # zero relative velocity, stuck if the friction can hold
         for e in range(len(self.sys.friction)):
-            rel = self.dyn.W[e] @ y[n:]
-            if rel != 0.0:
-                slip = list(self.mode.slip)
-                slip[e] = int(np.sign(rel))
-                self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+            if self.dyn.W[e] @ y[n:] == 0.0:
+                y = self.stick(t, y, e)
         y = self.settle(t, y)
         f0 = self.f(t, y)
         h = self.initial_step(t, y, f0)
