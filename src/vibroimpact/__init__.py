@@ -9,6 +9,7 @@
 from .analysis.settling import SettlingTime, settling_time
 from .engine.options import Kick, SolverOptions, Supervisor
 from .errors import NoOrbitError, ParameterError, SimulationError, VibroimpactError
+from .io import load, save, save_csv
 from .models import Friction, LinearSystem, OneDOF, Stop, TwoDOF
 from .paper import PRESETS, PUBLISHED, preset
 from .simulation import simulate
@@ -40,4 +41,7 @@ __all__ = [
     "ParameterError",
     "NoOrbitError",
     "SimulationError",
+    "save",
+    "load",
+    "save_csv",
 ]

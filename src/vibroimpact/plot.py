@@ -1,0 +1,270 @@
+"""Figures of a finished run. Compute, then plot: nothing here integrates or analyses.
+
+Each figure function takes ``ax=None`` and returns what it drew (a list of artists). With
+``ax=None`` a new :class:`matplotlib.figure.Figure` is made that is not registered with pyplot,
+so nothing is shown and no global state changes (get it from ``artists[0].figure``). Works
+with any backend, including Agg; no style is changed.
+
+The curves are sampled on a uniform grid (``n_per_period`` points per excitation period) plus
+every step boundary, and at each impact on both sides (the left and the right limit), so the
+velocity's jumps are drawn as sharp vertical corners, not smeared over a sample spacing.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["time_history", "phase_plane", "transient", "overview", "save_figure"]
+
+
+def _new_axes(ax):
+    if ax is not None:
+        return ax
+    from matplotlib.figure import Figure
+
+    return Figure().add_subplot()
+
+
+def _window(traj, t_range: Sequence[float] | None) -> tuple[float, float]:
+    if t_range is None:
+        return float(traj.t_start), float(traj.t_end)
+    from .errors import ParameterError
+
+    try:
+        a, b = (float(v) for v in t_range)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError("t_range", t_range, "must be a pair (t_from, t_to)") from exc
+    a, b = max(a, float(traj.t_start)), min(b, float(traj.t_end))
+    if not a < b:
+        raise ParameterError(
+            "t_range", t_range, f"must overlap the run [{traj.t_start:g}, {traj.t_end:g}]"
+        )
+    return a, b
+
+
+def dense_samples(
+    traj, t_range: Sequence[float] | None = None, n_per_period: int = 200
+) -> tuple[np.ndarray, np.ndarray]:
+    """Times and states for drawing: shapes (m,) and (m, 2 n_dof).
+
+    The uniform grid of ``traj.sample(n_per_period)`` and the step boundaries within
+    ``t_range``, with each impact time twice: first its left limit, then its right limit.
+    """
+    a, b = _window(traj, t_range)
+    grid = traj.sample(n_per_period)
+    bounds = traj.t
+    imp = np.asarray(traj.impacts.t, dtype=float)
+    imp = imp[(imp >= a) & (imp <= b)]
+    t = np.concatenate([grid, bounds, [a, b]])
+    t = t[(t >= a) & (t <= b)]
+    t = np.unique(t)
+    # drop the points that coincide with an impact; they come back as left/right pairs
+    if imp.size:
+        t = t[~np.isin(t, imp)]
+    n2 = 2 * traj.n_dof
+    y = np.atleast_2d(traj.state(t)).reshape(-1, n2) if t.size else np.empty((0, n2))
+    if not imp.size:
+        return t, y
+    imp = np.unique(imp)
+    yl = np.atleast_2d(traj.state(imp, side="left")).reshape(-1, n2)
+    yr = np.atleast_2d(traj.state(imp, side="right")).reshape(-1, n2)
+    t_all = np.concatenate([t, imp, imp])
+    y_all = np.concatenate([y, yl, yr])
+    # at equal times the left limit comes first (key 0), then the right one (key 1)
+    key = np.concatenate([np.zeros(t.size), np.zeros(imp.size), np.ones(imp.size)])
+    order = np.lexsort((key, t_all))
+    return t_all[order], y_all[order]
+
+
+def _dofs(traj, dof) -> list[int]:
+    from .errors import ParameterError
+
+    n = traj.n_dof
+    dofs = list(range(n)) if dof is None else ([dof] if np.ndim(dof) == 0 else list(dof))
+    for d in dofs:
+        if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or not 0 <= d < n:
+            raise ParameterError("dof", dof, f"must be an index 0 .. {n - 1} (or None for all)")
+    return [int(d) for d in dofs]
+
+
+def _stop_positions(traj, d: int) -> list[float]:
+    return [float(s.position) for s in traj.system.stops if s.dof == d]
+
+
+def time_history(
+    traj,
+    ax=None,
+    dof: int | Sequence[int] | None = None,
+    t_range: Sequence[float] | None = None,
+    n_per_period: int = 200,
+) -> list[Any]:
+    """Displacements x_i(t) against t, with the stop positions as dashed lines.
+
+    Parameters
+    ----------
+    traj : Trajectory
+    ax : matplotlib Axes, optional
+    dof : int or sequence of int, optional
+        Which DOFs (default all).
+    t_range : (float, float), optional
+        The time window (default the whole run).
+
+    Returns
+    -------
+    list of Line2D
+        The curves, then the stop lines.
+    """
+    ax = _new_axes(ax)
+    dofs = _dofs(traj, dof)
+    t, y = dense_samples(traj, t_range, n_per_period)
+    names = traj.system.names
+    drawn = []
+    for d in dofs:
+        (line,) = ax.plot(t, y[:, d], label=names[d])
+        drawn.append(line)
+    for d, line in zip(dofs, list(drawn), strict=True):
+        for s in _stop_positions(traj, d):
+            drawn.append(
+                ax.axhline(s, linestyle="--", linewidth=0.8, color=line.get_color(), label=None)
+            )
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("x [m]")
+    if len(dofs) > 1:
+        ax.legend(handles=drawn[: len(dofs)])
+    return drawn
+
+
+def phase_plane(
+    traj,
+    ax=None,
+    dof: int = 0,
+    t_range: Sequence[float] | None = None,
+    n_per_period: int = 200,
+) -> list[Any]:
+    """The velocity x_i'(t) against x_i(t) for one DOF, with the stop as a dashed line.
+
+    At each impact the velocity jumps from v- to v+ at the stop: the jump is drawn as a straight
+    vertical segment.
+
+    Returns
+    -------
+    list of Line2D
+        The curve, then the stop lines.
+    """
+    ax = _new_axes(ax)
+    (d,) = _dofs(traj, dof)
+    n = traj.n_dof
+    _, y = dense_samples(traj, t_range, n_per_period)
+    name = traj.system.names[d]
+    (line,) = ax.plot(y[:, d], y[:, n + d], label=name)
+    drawn = [line]
+    for s in _stop_positions(traj, d):
+        drawn.append(ax.axvline(s, linestyle="--", linewidth=0.8, color="0.4"))
+    ax.set_xlabel(f"{name} [m]")
+    ax.set_ylabel(f"{name}' [m/s]")
+    return drawn
+
+
+def transient(
+    traj,
+    ax=None,
+    dof: int | Sequence[int] | None = None,
+    mu: float | None = None,
+    t_range: Sequence[float] | None = None,
+    n_per_period: int = 200,
+) -> list[Any]:
+    """|x_i(t) - x_i(t - T)| on a log scale, the settling threshold mu, the loop's on-intervals.
+
+    This is the paper's measure of how far the motion is from T-periodic (figs. 3 and 8): the
+    settling time is when it falls below mu for good.
+
+    Parameters
+    ----------
+    mu : float, optional
+        Threshold drawn as a horizontal line (default the model's ``mu``; none if the run has no
+        model and no ``mu`` is given).
+
+    Returns
+    -------
+    list of Artist
+        The curves (Line2D), the mu line (Line2D) and the shaded loop intervals (patches).
+    """
+    ax = _new_axes(ax)
+    dofs = _dofs(traj, dof)
+    a, b = _window(traj, t_range)
+    t, _ = dense_samples(traj, (a, b), n_per_period)
+    t = np.unique(t)
+    e = np.abs(np.atleast_2d(traj.delay_difference(t)).reshape(t.size, traj.n_dof))
+    e = np.where(e > 0, e, np.nan)  # log scale: exact zeros (e.g. before the first motion)
+    names = traj.system.names
+    drawn: list[Any] = []
+    for d in dofs:
+        (line,) = ax.plot(t, e[:, d], label=f"|{names[d]}(t) - {names[d]}(t-T)|")
+        drawn.append(line)
+    ax.set_yscale("log")
+    if mu is None:
+        mu = getattr(traj.model, "mu", None)
+    if mu is not None:
+        drawn.append(
+            ax.axhline(float(mu), color="k", linestyle=":", linewidth=1.0, label=f"mu = {mu:g}")
+        )
+    label = "loop on"
+    for lo, hi in np.asarray(traj.loop_intervals, dtype=float).reshape(-1, 2):
+        lo, hi = max(lo, a), min(hi, b)
+        if hi > lo:
+            span = ax.axvspan(lo, hi, color="tab:green", alpha=0.12, linewidth=0, label=label)
+            drawn.append(span)
+            label = "_nolegend_"
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|x(t) - x(t-T)| [m]")
+    ax.legend(handles=[h for h in drawn if h.get_label() and not h.get_label().startswith("_")])
+    return drawn
+
+
+def overview(traj, fig=None, n_per_period: int = 200):
+    """A 3-panel figure: time history, phase plane (of the DOF with a stop), transient.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if fig is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(12, 3.8), layout="constrained")
+    ax1, ax2, ax3 = fig.subplots(1, 3)
+    time_history(traj, ax=ax1, n_per_period=n_per_period)
+    stop_dofs = [s.dof for s in traj.system.stops]
+    phase_plane(traj, ax=ax2, dof=stop_dofs[0] if stop_dofs else 0, n_per_period=n_per_period)
+    transient(traj, ax=ax3, n_per_period=n_per_period)
+    ax1.set_title("time history")
+    ax2.set_title("phase plane")
+    ax3.set_title("distance from T-periodic")
+    return fig
+
+
+def save_figure(fig, path: str | os.PathLike, **kwargs: Any):
+    """Write ``fig`` to ``path`` atomically (format from the suffix); returns the path."""
+    from pathlib import Path
+
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from .errors import ParameterError
+    from .io import atomic_path
+
+    path = Path(path)
+    fmt = kwargs.pop("format", None) or path.suffix[1:].lower()
+    supported = FigureCanvasBase.get_supported_filetypes()
+    if fmt not in supported:
+        raise ParameterError(
+            "plot",
+            str(path),
+            "unsupported figure type; use one of: " + ", ".join(sorted(supported)),
+        )
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format=fmt, **kwargs)
+    return path

@@ -1,0 +1,5 @@
+"""Shared test setup: a non-interactive matplotlib backend, so no test opens a window."""
+
+import os
+
+os.environ.setdefault("MPLBACKEND", "Agg")
