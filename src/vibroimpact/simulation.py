@@ -43,6 +43,7 @@ def simulate(
     options: SolverOptions | None = None,
     loop: str | Supervisor = "on",
     kicks: Sequence[Kick] = (),
+    engine: str = "auto",
 ) -> Trajectory:
     """Integrate a vibro-impact model with delayed feedback from ``t_start`` to ``t_end``.
 
@@ -54,8 +55,10 @@ def simulate(
         End of the run, > t_start.
     x0, v0 : array_like, shape (n_dof,), optional
         Start state at ``t_start`` (default: at rest at x = 0).
-    history : array_like, shape (2 n_dof,), optional
-        The constant state (x, x') for t < t_start (default: the start state).
+    history : array_like, shape (2 n_dof,), or PeriodicOrbit, optional
+        The constant state (x, x') for t < t_start (default: the start state), or a periodic
+        orbit: the run then starts on the orbit's past, and x0, v0 default to the orbit's state
+        at t_start (give them to start near it).
     rtol, atol : float, optional
         Shortcuts for ``options.rtol``/``options.atol`` (defaults 1e-10, 1e-12).
     options : SolverOptions, optional
@@ -66,6 +69,11 @@ def simulate(
         model's ``mu``).
     kicks : sequence of Kick
         Disturbances injected during the run.
+    engine : {'auto', 'compiled', 'python'}
+        'python': the pure-Python engine (the reference twin); 'compiled': its numba twin, same
+        algorithm and bitwise the same result where it applies (no friction, no supervisor, no
+        resting on a stop), an error elsewhere; 'auto' (default): compiled where it applies,
+        else Python. ``traj.info['engine']`` says which ran.
 
     Returns
     -------
@@ -92,9 +100,18 @@ def simulate(
         changes["atol"] = atol
     if changes:
         opts = dataclasses.replace(opts, **changes)
+    initial = None
+    if history is not None and hasattr(history, "period") and hasattr(history, "y_plus"):
+        from .engine.history import OrbitHistory
+
+        y_orbit = history.state(t_start)[0]
+        x0 = y_orbit[:n] if x0 is None else x0
+        v0 = y_orbit[n:] if v0 is None else v0
+        initial = OrbitHistory(history, t_start, opts.breakpoint_depth)
+        history = y_orbit
     x = _vector("x0", x0, n)
     v = _vector("v0", v0, n)
-    system.check_state(x)
+    system.check_state(x, tol=1e-12 if initial is not None else 0.0)
     y_hist = np.concatenate([x, v]) if history is None else _vector("history", history, 2 * n)
     supervisor = None
     if isinstance(loop, Supervisor):
@@ -112,16 +129,30 @@ def simulate(
             raise ParameterError("kicks", kick, "must be Kick instances")
         if not t_start < kick.t < t_end:
             raise ParameterError("kick.t", kick.t, f"must lie in ({t_start:g}, {t_end:g})")
-    traj = integrate(
-        system,
-        t_end,
-        x0=x,
-        v0=v,
-        y_hist=y_hist,
-        t_start=t_start,
-        options=opts,
-        loop_mode=loop_mode,
-        supervisor=supervisor,
-        kicks=kicks,
+    if engine not in ("auto", "compiled", "python"):
+        raise ParameterError("engine", engine, "must be 'auto', 'compiled' or 'python'")
+    kw = dict(
+        x0=x, v0=v, y_hist=y_hist, t_start=t_start, options=opts, loop_mode=loop_mode,
+        supervisor=supervisor, kicks=kicks,
     )
+    if engine == "python" or initial is not None:
+        if engine == "compiled":
+            raise ParameterError(
+                "engine", engine, "the compiled engine takes constant histories only"
+            )
+        traj = integrate(system, t_end, initial=initial, **kw)
+        traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
+    elif engine == "compiled":
+        from .engine.compiled import _NeedsPythonEngine, integrate_compiled
+
+        try:
+            traj = integrate_compiled(system, t_end, **kw)
+        except _NeedsPythonEngine as exc:
+            raise ParameterError(
+                "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
+            ) from exc
+    else:
+        from .engine.compiled import integrate_auto
+
+        traj = integrate_auto(system, t_end, **kw)
     return dataclasses.replace(traj, model=model if model is not system else None)

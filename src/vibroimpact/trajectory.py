@@ -109,6 +109,8 @@ class Trajectory:
         Interpolant coefficients of each step.
     y_hist : ndarray, shape (2 n_dof,)
         The constant initial history for t < t_start.
+    history : object or None
+        A non-constant initial history (e.g. a periodic orbit) that replaces ``y_hist``.
     impacts : ImpactTable
     loop_intervals : ndarray, shape (K, 2)
         Intervals during which the delay loop was on.
@@ -133,6 +135,7 @@ class Trajectory:
     message: str
     options: Any = None
     loop_mode: str = "on"
+    history: Any = None
     info: dict[str, Any] = field(default_factory=dict)
 
     # --- shape ------------------------------------------------------------------------------
@@ -176,7 +179,11 @@ class Trajectory:
             k = np.searchsorted(self.t0, tt - eps, side="left") - 1
         out = np.empty((tt.size, self.y0.shape[1]))
         before = k < 0
-        out[before] = self.y_hist
+        if self.history is not None:
+            for i in np.nonzero(before)[0]:
+                out[i] = self.history.evaluate(float(tt[i]), 1 if side == "right" else -1)
+        else:
+            out[before] = self.y_hist
         for seg in np.unique(k[~before]):
             sel = k == seg
             th = np.clip((tt[sel] - self.t0[seg]) / self.h[seg], 0.0, 1.0)
@@ -219,7 +226,7 @@ class Trajectory:
         return settling_time(self, mu)
 
     def plot(self, kind: str = "transient", ax=None, **kwargs):
-        """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (see :mod:`vibroimpact.plot`)."""
+        """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (:mod:`vibroimpact.plot`)."""
         from . import plot
 
         funcs = {"time": plot.time_history, "phase": plot.phase_plane, "transient": plot.transient}

@@ -49,5 +49,6 @@ def test_supervised_run_equals_always_on_run_until_the_loop_goes_off(kicked):
 def test_kick_changes_velocity_by_dv():
     model = vi.preset("paper-1dof")
     tr = vi.simulate(model, 20.0, loop="off", kicks=[vi.Kick(t=10.3, dv=0.01)])
-    assert tr.v(10.3, side="right")[0] - tr.v(10.3, side="left")[0] == pytest.approx(0.01, abs=1e-14)
+    jump = tr.v(10.3, side="right")[0] - tr.v(10.3, side="left")[0]
+    assert jump == pytest.approx(0.01, abs=1e-14)
     assert [e.kind for e in tr.events] == ["kick"]

@@ -1,5 +1,66 @@
-"""Analyses of trajectories and periodic orbits."""
+"""Analyses of the paper's models: closed-form orbits (eqs. 3-6), equivalent linearisation
+(eq. 8) and stability (eqs. 15-16, and the exact impact map)."""
 
+from .characteristic import (
+    ImpactMapStability,
+    PaperStability,
+    exact_impact_map,
+    impact_map_jacobian,
+    impact_map_multipliers_closed_form,
+    paper_characteristic,
+    paper_characteristic_from_orbit,
+)
+from .closed_form import (
+    ClosedFormOrbit,
+    OscillatorCoefficients,
+    periodic_orbit_closed_form,
+    periodic_orbit_from_coefficients,
+)
+from .delayed import DelayedSpectrum, delayed_spectrum
+from .flow import LinearFlow
+from .linearisation import (
+    EquivalentLinear,
+    dde_root_near_resonance,
+    equivalent_linearisation,
+    periodic_orbit_linearised,
+)
+from .orbits import (
+    PeriodicOrbit,
+    find_periodic_orbit,
+    floquet_multipliers,
+    gap_margin,
+    monodromy,
+    saltation_matrix,
+    section_map_jacobian,
+)
 from .settling import SettlingTime, settling_time
 
-__all__ = ["SettlingTime", "settling_time"]
+__all__ = [
+    "SettlingTime",
+    "settling_time",
+    "LinearFlow",
+    "PeriodicOrbit",
+    "find_periodic_orbit",
+    "floquet_multipliers",
+    "monodromy",
+    "saltation_matrix",
+    "section_map_jacobian",
+    "gap_margin",
+    "DelayedSpectrum",
+    "delayed_spectrum",
+    "ClosedFormOrbit",
+    "OscillatorCoefficients",
+    "periodic_orbit_closed_form",
+    "periodic_orbit_from_coefficients",
+    "EquivalentLinear",
+    "equivalent_linearisation",
+    "dde_root_near_resonance",
+    "periodic_orbit_linearised",
+    "PaperStability",
+    "ImpactMapStability",
+    "paper_characteristic",
+    "paper_characteristic_from_orbit",
+    "impact_map_multipliers_closed_form",
+    "exact_impact_map",
+    "impact_map_jacobian",
+]

@@ -13,7 +13,28 @@ import numpy as np
 
 from .tableau import DENSE_POWER
 
-__all__ = ["History", "dense_eval"]
+__all__ = ["History", "dense_eval", "OrbitHistory"]
+
+
+class OrbitHistory:
+    """A periodic orbit used as the initial history (to start a run on or near the orbit).
+
+    ``evaluate(t, side)`` gives the orbit's state (left or right limit at its impacts);
+    ``jumps`` are its impact times, for the breakpoints they cause.
+    """
+
+    def __init__(self, orbit, t_start: float, depth: int):
+        self.orbit = orbit
+        P = orbit.period
+        jumps = []
+        for tj in orbit.t:
+            n_back = int(np.floor((t_start - tj) / P))
+            for r in range(n_back, n_back - depth - 1, -1):
+                jumps.append(tj + r * P)
+        self.jumps = tuple(sorted(j for j in jumps if j <= t_start))
+
+    def evaluate(self, t: float, side: int) -> np.ndarray:
+        return self.orbit.state(t, side="right" if side > 0 else "left")[0]
 
 
 def dense_eval(theta, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -49,10 +70,13 @@ class History:
         The state for t < t_start (and at t_start from the left).
     """
 
-    def __init__(self, dim: int, t_start: float, y_hist: np.ndarray, capacity: int = 1024):
+    def __init__(
+        self, dim: int, t_start: float, y_hist: np.ndarray, capacity: int = 1024, initial=None
+    ):
         self.dim = dim
         self.t_start = float(t_start)
         self.y_hist = np.array(y_hist, dtype=float)
+        self.initial = initial  # an object with evaluate(t, side), or None: constant y_hist
         self._t0: list[float] = []
         self._cap = capacity
         self.n = 0
@@ -101,6 +125,8 @@ class History:
         """The state at time ``t`` (scalar), shape (dim,)."""
         k = self.segment(t, side)
         if k < 0:
+            if self.initial is not None:
+                return self.initial.evaluate(t, side)
             return self.y_hist.copy()
         th = (t - self._t0[k]) / self.h[k]
         if th > 1.0:
@@ -120,7 +146,11 @@ class History:
         else:
             k = np.searchsorted(t0, t - eps, side="left") - 1
         before = k < 0
-        out[before] = self.y_hist
+        if self.initial is not None:
+            for i in np.nonzero(before)[0]:
+                out[i] = self.initial.evaluate(float(t[i]), side)
+        else:
+            out[before] = self.y_hist
         for seg in np.unique(k[~before]):
             sel = k == seg
             th = np.clip((t[sel] - t0[seg]) / self.h[seg], 0.0, 1.0)

@@ -215,7 +215,7 @@ class _Integrator:
             heapq.heappush(self.breakpoints, t + j * self.T)
 
     def next_stop(self, t: float, t_end: float) -> float:
-        eps = 1e-13 * max(1.0, abs(t))
+        eps = 4e-15 * max(1.0, abs(t))
         while self.breakpoints and self.breakpoints[0] <= t + eps:
             heapq.heappop(self.breakpoints)
         nxt = t_end
@@ -300,7 +300,8 @@ class _Integrator:
             c = -st.side * coef[:, st.dof]
             c[0] = st.side * (st.position - y0[st.dof])
             crit = np.roots(np.polynomial.polynomial.polyder(c)[::-1])
-            crit = np.sort(crit.real[(np.abs(crit.imag) < 1e-10) & (crit.real > 0) & (crit.real < 1)])
+            real = (np.abs(crit.imag) < 1e-10) & (crit.real > 0) & (crit.real < 1)
+            crit = np.sort(crit.real[real])
             pts = np.concatenate([[0.0], crit, [1.0]])
             gv = np.polynomial.polynomial.polyval(pts, c)
             neg = np.nonzero(gv[1:] < 0.0)[0]
@@ -519,12 +520,18 @@ class _Integrator:
         hh = brentq(lambda q: gap(q)[0], lo, hi, xtol=1e-16 * max(1.0, t), rtol=1e-15)
         return hh, gap(hh)[2]
 
-    def run(self, t_end: float, x0: np.ndarray, v0: np.ndarray, y_hist: np.ndarray) -> Trajectory:
+    def run(
+        self, t_end: float, x0: np.ndarray, v0: np.ndarray, y_hist: np.ndarray, initial=None
+    ) -> Trajectory:
         opt = self.opt
         n = self.n
         t = self.t_start
         y = np.concatenate([x0, v0]).astype(float)
-        self.hist = History(2 * n, t, y_hist)
+        self.hist = History(2 * n, t, y_hist, initial=initial)
+        for tj in getattr(initial, "jumps", ()):
+            for j in range(1, opt.breakpoint_depth + 1):
+                if tj + j * self.T > t + 4e-15 * max(1.0, abs(t)) and self.delayed:
+                    heapq.heappush(self.breakpoints, tj + j * self.T)
         self.mode = _Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
         self.kick_i = 0
         self.below_since = None
@@ -555,7 +562,7 @@ class _Integrator:
             t_stop = self.next_stop(t, t_end)
             h = min(h, self.h_max)
             hit_stop = False
-            if t + h >= t_stop - 1e-13 * max(1.0, abs(t_stop)):
+            if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
                 h = t_stop - t
                 hit_stop = True
             if h < t_min:
@@ -666,6 +673,7 @@ class _Integrator:
             y0=arrays["y0"],
             F=arrays["F"],
             y_hist=self.hist.y_hist,
+            history=self.hist.initial,
             impacts=ImpactTable.from_rows(self.impacts),
             loop_intervals=li,
             events=tuple(self.events),
@@ -689,8 +697,13 @@ def integrate(
     loop_mode: str = "on",
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
+    initial=None,
 ) -> Trajectory:
-    """Integrate ``system`` from ``t_start`` to ``t_end`` (see :func:`vibroimpact.simulate`)."""
+    """Integrate ``system`` from ``t_start`` to ``t_end`` (see :func:`vibroimpact.simulate`).
+
+    ``initial``, if given, replaces the constant history ``y_hist`` for t < t_start: an object
+    with ``evaluate(t, side)`` and ``jumps`` (e.g. :class:`~.history.OrbitHistory`).
+    """
     if loop_mode not in ("on", "off", "supervised"):
         raise ParameterError("loop", loop_mode, "must be 'on', 'off' or 'supervised'")
     for kick in kicks:
@@ -698,6 +711,6 @@ def integrate(
             raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {system.n_dof}")
     sim = _Integrator(system, options, loop_mode, supervisor, kicks, t_start)
     try:
-        return sim.run(t_end, x0, v0, y_hist)
+        return sim.run(t_end, x0, v0, y_hist, initial)
     except (FloatingPointError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
         raise SimulationError(f"integration failed: {exc}") from exc

@@ -1,0 +1,944 @@
+"""Numba kernels of the compiled engine (the wrapper is :mod:`vibroimpact.engine.compiled`).
+
+Each function here is a line-by-line transcription of a method of
+:class:`vibroimpact.engine.integrator._Integrator` (named in its docstring), with the state held in
+preallocated arrays instead of Python objects. The tableau, the power-basis matrix and the
+step-size constants are arguments, never module globals, so a change in the Python engine reaches
+the kernels without invalidating numba's on-disk cache by hand.
+
+Where numpy calls BLAS (``@`` on vectors and matrices, ``norm``) the kernels call it too, through
+``np.dot`` (numba binds scipy's BLAS), and the critical points come from LAPACK's dgeev on the
+same companion matrix as ``np.roots``: with the same BLAS kernels the arithmetic is the Python
+engine's to the last bit. That matters beyond tidiness: the error estimate is a difference of
+nearly equal stage sums, so one ulp in a stage moves the next step size by ~1e-9 relative, and
+two runs differing only in summation order drift apart in their step grids (not in accuracy).
+
+Argument groups (tuples, unpacked inside the kernels):
+
+* ``mdl = (MC, MK, fc, fs, MGx, MGv, omega, T, delayed)``: the mass-normalised system,
+* ``tab = (A, B, C, E3, E5, D, SIDE, P)``: DOP853 tableau, stage sides, power-basis matrix,
+* ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored.
+
+Counters and sides passed to other kernels are never integer literals (numba would compile one
+specialisation per literal value).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+try:  # numba's own LAPACK binding (private API): dgeev, which numpy's eigvals also calls
+    from numba.core import types as _nbtypes
+    from numba.np.linalg import _LAPACK, ensure_lapack
+
+    ensure_lapack()
+    _rgeev = _LAPACK().numba_ez_rgeev(_nbtypes.float64)
+    HAVE_RGEEV = True
+except Exception:  # pragma: no cover - other numba versions: complex np.roots below
+    _rgeev = None
+    HAVE_RGEEV = False
+
+# run status (mapped to vibroimpact.Status by the wrapper)
+ST_SUCCESS = 0
+ST_MAX_STEPS = 1
+ST_UNDERFLOW = 2
+ST_KICK_VIOLATION = 3  # a kick pushed the mass through a stop: the wrapper raises like Python
+ST_NEEDS_PYTHON = 4  # the run needs what only the Python engine does (see REASONS)
+
+# why the Python engine is needed
+R_NONE = 0
+R_CHATTER = 1  # impact velocity <= chatter_velocity: the mass may come to rest on the stop
+R_PLASTIC = 2  # R == 0: the mass may come to rest on the stop
+R_BRACKET = 3  # impact bracket on real steps without a sign change (Python raises ValueError)
+R_NOCONV = 4  # Brent's method did not converge in 100 iterations (Python raises RuntimeError)
+R_NONFINITE = 5  # non-finite interpolant at event location (Python raises SimulationError)
+R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
+
+_NS = 12  # stages of the step
+_NX = 16  # with the dense-output stages
+_NP = 7  # dense-output coefficient vectors
+
+
+# --- history ----------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _bisect_right(a, n, x):
+    lo = 0
+    hi = n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _bisect_left(a, n, x):
+    lo = 0
+    hi = n
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] < x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def dense_eval(out, th, y0, F):
+    """history.dense_eval for a scalar theta, written into ``out``."""
+    dim = out.shape[0]
+    for c in range(dim):
+        acc = 0.0
+        for i in range(_NP - 1, -1, -1):
+            acc = acc + F[i, c]
+            if (_NP - 1 - i) % 2 == 0:
+                acc = acc * th
+            else:
+                acc = acc * (1.0 - th)
+        out[c] = acc + y0[c]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def hist_eval(out, t, side, hist):
+    """History.segment + History.evaluate (same 4e-15 max(1, |t|) boundary tolerance)."""
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    nh = nhist[0]
+    eps = 4e-15 * max(1.0, abs(t))
+    if side > 0:
+        k = _bisect_right(t0, nh, t + eps) - 1
+    else:
+        k = _bisect_left(t0, nh, t - eps) - 1
+    if k < 0:
+        for c in range(out.shape[0]):
+            out[c] = y_hist[c]
+        return
+    th = (t - t0[k]) / hs[k]
+    if th > 1.0:
+        th = 1.0
+    dense_eval(out, th, Y0[k], FF[k])
+
+
+@njit(cache=True, error_model="numpy")
+def _grow_hist(t0, hs, Y0, FF):
+    cap = 2 * t0.shape[0]
+    dim = Y0.shape[1]
+    t0n = np.empty(cap)
+    hsn = np.empty(cap)
+    Y0n = np.empty((cap, dim))
+    FFn = np.empty((cap, _NP, dim))
+    m = t0.shape[0]
+    for i in range(m):  # loops, not slice assignment: much less to compile
+        t0n[i] = t0[i]
+        hsn[i] = hs[i]
+        for c in range(dim):
+            Y0n[i, c] = Y0[i, c]
+            for r in range(_NP):
+                FFn[i, r, c] = FF[i, r, c]
+    return t0n, hsn, Y0n, FFn
+
+
+@njit(cache=True, error_model="numpy")
+def _append(hist, t, h, y, F):
+    """History.append: the tuple again, with new arrays if they had to grow."""
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    i = nhist[0]
+    if i == t0.shape[0]:
+        t0, hs, Y0, FF = _grow_hist(t0, hs, Y0, FF)
+    t0[i] = t
+    hs[i] = h
+    for c in range(y.shape[0]):
+        Y0[i, c] = y[c]
+        for r in range(_NP):
+            FF[i, r, c] = F[r, c]
+    nhist[0] = i + 1
+    return (t0, hs, Y0, FF, nhist, y_hist)
+
+
+@njit(cache=True, error_model="numpy")
+def _grow1(a):
+    b = np.empty(2 * a.shape[0], a.dtype)
+    for i in range(a.shape[0]):
+        b[i] = a[i]
+    return b
+
+
+# --- breakpoints: a binary min-heap (only its minimum is ever read, as with heapq) ---------------
+@njit(cache=True, error_model="numpy")
+def _heap_push(heap, n, x):
+    if n == heap.shape[0]:
+        heap = _grow1(heap)
+    i = n
+    heap[i] = x
+    while i > 0:
+        p = (i - 1) // 2
+        if heap[p] <= heap[i]:
+            break
+        tmp = heap[p]
+        heap[p] = heap[i]
+        heap[i] = tmp
+        i = p
+    return heap
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _heap_pop(heap, n):
+    """Remove the minimum of heap[:n] (the caller decrements n)."""
+    last = n - 1
+    heap[0] = heap[last]
+    i = 0
+    while True:
+        lft = 2 * i + 1
+        if lft >= last:
+            break
+        m = lft
+        r = lft + 1
+        if r < last and heap[r] < heap[lft]:
+            m = r
+        if heap[i] <= heap[m]:
+            break
+        tmp = heap[m]
+        heap[m] = heap[i]
+        heap[i] = tmp
+        i = m
+
+
+# --- right-hand side and one RK step -----------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def rhs(out, t, y, side, mdl, hist, yd, cnt):
+    """_Integrator.f without friction or contact: out = (x', x'')."""
+    MC, MK, fc, fs, MGx, MGv, omega, T, delayed = mdl
+    n = fc.shape[0]
+    cnt[0] += 1
+    if delayed:
+        hist_eval(yd, t - T, side, hist)
+    wt = omega * t
+    cw = math.cos(wt)
+    sw = math.sin(wt)
+    if n == 1:
+        # a one-term BLAS sum is the rounded product: the same bits without the call
+        a = fc[0] * cw + fs[0] * sw - MC[0, 0] * y[1] - MK[0, 0] * y[0]
+        if delayed:
+            a = a + MGx[0, 0] * (y[0] - yd[0]) + MGv[0, 0] * (y[1] - yd[1])
+        out[1] = a
+    else:
+        x = y[:n]
+        v = y[n:]
+        mcv = np.dot(MC, v)
+        mkx = np.dot(MK, x)
+        if delayed:
+            dx = np.empty(n)
+            dv = np.empty(n)
+            for i in range(n):
+                dx[i] = y[i] - yd[i]
+                dv[i] = y[n + i] - yd[n + i]
+            gx = np.dot(MGx, dx)
+            gv = np.dot(MGv, dv)
+        for i in range(n):
+            a = fc[i] * cw + fs[i] * sw - mcv[i] - mkx[i]
+            if delayed:
+                a = a + gx[i] + gv[i]
+            out[n + i] = a
+    for i in range(n):
+        out[i] = y[n + i]
+
+
+@njit(cache=True, error_model="numpy")
+def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
+    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
+    A, B, C, E3, E5, D, SIDE, P = tab
+    dim = y.shape[0]
+    for c in range(dim):
+        K[0, c] = f0[c]
+    for s in range(1, _NS):
+        acc = np.dot(A[s, :s], K[:s])
+        for c in range(dim):
+            ys[c] = y[c] + h * acc[c]
+        rhs(K[s], t + C[s] * h, ys, SIDE[s], mdl, hist, yd, cnt)
+    acc = np.dot(B, K[:_NS])
+    for c in range(dim):
+        y_new[c] = y[c] + h * acc[c]
+    rhs(K[_NS], t + h, y_new, np.int64(-1), mdl, hist, yd, cnt)
+    a5 = np.dot(E5, K[: _NS + 1])
+    a3 = np.dot(E3, K[: _NS + 1])
+    for c in range(dim):
+        sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
+        a5[c] = a5[c] / sc
+        a3[c] = a3[c] / sc
+    e5 = np.dot(a5, a5)
+    e3 = np.dot(a3, a3)
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
+
+
+@njit(cache=True, error_model="numpy")
+def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
+    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
+    A, B, C, E3, E5, D, SIDE, P = tab
+    dim = y.shape[0]
+    for s in range(_NS + 1, _NX):
+        acc = np.dot(A[s, :s], K[:s])
+        for c in range(dim):
+            ys[c] = y[c] + h * acc[c]
+        rhs(K[s], t + C[s] * h, ys, SIDE[s], mdl, hist, yd, cnt)
+    DK = np.dot(D, K)
+    for c in range(dim):
+        dy = y_new[c] - y[c]
+        F[0, c] = dy
+        F[1, c] = h * K[0, c] - dy
+        F[2, c] = 2.0 * dy - h * (K[_NS, c] + K[0, c])
+        for r in range(4):
+            F[3 + r, c] = h * DK[r, c]
+
+
+# --- root finding -------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _signbit(x):
+    return math.copysign(1.0, x) < 0.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def polyval(x, c):
+    """numpy.polynomial.polynomial.polyval (Horner, ascending coefficients)."""
+    m = c.shape[0]
+    v = c[m - 1]
+    for i in range(m - 2, -1, -1):
+        v = c[i] + v * x
+    return v
+
+
+@njit(cache=True, error_model="numpy")
+def brentq_poly(c, xa, xb, xtol, rtol):
+    """scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c).
+
+    Returns (root, converged).
+    """
+    xpre = xa
+    xcur = xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    fpre = polyval(xpre, c)
+    fcur = polyval(xcur, c)
+    if fpre == 0.0:
+        return xpre, True
+    if fcur == 0.0:
+        return xcur, True
+    if _signbit(fpre) == _signbit(fcur):
+        return 0.0, False
+    for _ in range(100):
+        if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur, True
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = polyval(xcur, c)
+    return xcur, False
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _gap(q, t, y, f0, d, sd, pos, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
+    """refine_impact.gap: the signed gap at the end of a real RK step of length q."""
+    rk_step(t, y, f0, q, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+    return sd * (pos - y_new[d])
+
+
+@njit(cache=True, error_model="numpy")
+def brentq_gap(
+    xa, xb, xtol, rtol, t, y, f0, d, sd, pos, K, ys, y_new, tab, atol_rtol, mdl, hist, yd, cnt
+):
+    """brentq_poly's algorithm on the gap of a real step; returns (root, flag 0 ok / R_*)."""
+    s_rtol, s_atol = atol_rtol
+    xpre = xa
+    xcur = xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    fpre = _gap(xpre, t, y, f0, d, sd, pos, K, ys, y_new, tab, s_rtol, s_atol, mdl, hist, yd, cnt)
+    fcur = _gap(xcur, t, y, f0, d, sd, pos, K, ys, y_new, tab, s_rtol, s_atol, mdl, hist, yd, cnt)
+    if fpre == 0.0:
+        return xpre, R_NONE
+    if fcur == 0.0:
+        return xcur, R_NONE
+    if _signbit(fpre) == _signbit(fcur):
+        return 0.0, R_BRACKET
+    for _ in range(100):
+        if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur, R_NONE
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = _gap(
+            xcur, t, y, f0, d, sd, pos, K, ys, y_new, tab, s_rtol, s_atol, mdl, hist, yd, cnt
+        )
+    return xcur, R_NOCONV
+
+
+# --- impacts ------------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _eig_companion(p):
+    """np.roots(p) for real p: eigenvalues (real parts, imaginary parts) of numpy's companion
+    matrix, and a flag (R_NONE, R_NONFINITE or R_EIG)."""
+    nz0 = -1
+    nz1 = -1
+    for k in range(p.shape[0]):
+        if p[k] != 0.0:
+            if nz0 < 0:
+                nz0 = k
+            nz1 = k
+    if nz0 < 0:
+        return np.zeros(0), np.zeros(0), R_NONE
+    tz = p.shape[0] - nz1 - 1
+    q = p[nz0 : nz1 + 1]
+    N = q.shape[0]
+    m = N - 1 if N > 1 else 0
+    wr = np.zeros(m + tz)
+    wi = np.zeros(m + tz)
+    if m == 0:
+        return wr, wi, R_NONE
+    Af = np.zeros((m, m)).T  # Fortran order, as numpy hands it to LAPACK
+    for k in range(m - 1):
+        Af[k + 1, k] = 1.0
+    for k in range(m):
+        Af[0, k] = -q[k + 1] / q[0]
+        if not math.isfinite(Af[0, k]):
+            return wr, wi, R_NONFINITE
+    if HAVE_RGEEV:
+        er = np.empty(m)
+        ei = np.empty(m)
+        vl = np.empty(1)
+        vr = np.empty(1)
+        info = _rgeev(
+            100, 78, 78, m, Af.ctypes, m, er.ctypes, ei.ctypes, vl.ctypes, 1, vr.ctypes, 1
+        )  # kind 'd', jobvl = jobvr = 'N'
+        if Af[0, 0] != Af[0, 0] or vl.size + vr.size < 2:  # keep the arrays alive past the call
+            info = -1
+        if info != 0:
+            return wr, wi, R_EIG
+        for k in range(m):
+            wr[k] = er[k]
+            wi[k] = ei[k]
+    else:  # pragma: no cover - complex eigenvalues of the same matrix
+        w = np.linalg.eigvals(Af.astype(np.complex128))
+        for k in range(m):
+            wr[k] = w[k].real
+            wi[k] = w[k].imag
+    return wr, wi, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut):
+    """_Integrator.first_impact: (theta, stop index, flag) of the earliest crossing, j = -1: none.
+
+    The gap g(theta) = side (s - x(theta)) is a degree-7 polynomial; between consecutive real
+    roots of g' (np.roots: eigenvalues of the companion matrix) it is monotone, so g at those
+    points and the ends finds every crossing.
+
+    ``shortcut`` skips the eigenvalues where their outcome is known without them (same result,
+    less work): g > 0 on all of [0, 1] with a margin far above rounding (no crossing), or
+    |g'| > 0 on all of [0, 1] by the triangle inequality (g monotone: no critical point inside).
+    """
+    best_th = -1.0
+    best_j = -1
+    dim = y0.shape[0]
+    Z = np.empty((_NP + 1, dim))
+    for c in range(dim):
+        Z[0, c] = y0[c]
+        for r in range(_NP):
+            Z[r + 1, c] = F[r, c]
+    coef = np.dot(P, Z)  # history.power_coefficients
+    c = np.empty(8)
+    dc = np.empty(7)
+    pts = np.empty(8)
+    gv = np.empty(8)
+    for j in range(stop_dof.shape[0]):
+        d = stop_dof[j]
+        sd = stop_side[j]
+        for r in range(8):
+            c[r] = -sd * coef[r, d]
+        c[0] = sd * (stop_pos[j] - y0[d])
+        for r in range(8):
+            if not math.isfinite(c[r]):
+                return -1.0, -1, R_NONFINITE
+        npts = 0
+        pts[npts] = 0.0
+        npts += 1
+        monotone = False
+        if shortcut:
+            # a bound on the rounding of c[1:] (P has entries up to 3, Z is summed 8-fold)
+            mag = 0.0
+            for q in range(_NP + 1):
+                mag += abs(Z[q, d])
+            s1 = 0.0
+            for r in range(1, 8):
+                s1 += abs(c[r])
+            if c[0] - s1 > 1e-12 * (abs(c[0]) + s1 + mag):
+                continue  # g(theta) >= c0 - sum |c_k| > 0 on [0, 1]
+            d0 = abs(c[1])
+            sd1 = 0.0
+            for r in range(2, 8):
+                sd1 += r * abs(c[r])
+            monotone = d0 - sd1 > 1e-6 * (d0 + sd1) + 1e-300
+        if not monotone:
+            for k in range(7):  # polyder(c)[::-1]: descending coefficients of g'
+                dc[6 - k] = (k + 1) * c[k + 1]
+            wr, wi, flag = _eig_companion(dc)
+            if flag != R_NONE:
+                return -1.0, -1, flag
+            ncrit = 0
+            tmp = np.empty(wr.shape[0])
+            for k in range(wr.shape[0]):
+                if abs(wi[k]) < 1e-10 and wr[k] > 0.0 and wr[k] < 1.0:
+                    tmp[ncrit] = wr[k]
+                    ncrit += 1
+            for k in range(ncrit):  # np.sort by insertion (at most 6 values)
+                x = tmp[k]
+                m = npts
+                while m > 1 and pts[m - 1] > x:
+                    pts[m] = pts[m - 1]
+                    m -= 1
+                pts[m] = x
+                npts += 1
+        pts[npts] = 1.0
+        npts += 1
+        for k in range(npts):
+            gv[k] = polyval(pts[k], c)
+        i = -1
+        for k in range(1, npts):
+            if gv[k] < 0.0:
+                i = k
+                break
+        if i < 0:
+            continue
+        if gv[i - 1] <= 0.0:
+            root = pts[i - 1]
+        else:
+            root, ok = brentq_poly(c, pts[i - 1], pts[i], 1e-15, 1e-15)
+            if not ok:
+                return -1.0, -1, R_NOCONV
+        if best_j < 0 or root < best_th:
+            best_th = root
+            best_j = j
+    return best_th, best_j, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def refine_impact(
+    t, y, f0, h_guess, d, sd, pos, h_full, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt
+):
+    """_Integrator.refine_impact: (h, flag); K and y_new hold the step of length h on return."""
+    n = y.shape[0] // 2
+    hh = h_guess
+    tol = 4e-16 * max(1.0, abs(pos))
+    for _ in range(8):
+        rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+        g = sd * (pos - y_new[d])
+        u = sd * y_new[n + d]
+        if abs(g) <= tol:
+            return hh, R_NONE
+        if u <= 0.0:
+            break
+        step = g / u
+        hh = min(max(hh + step, 0.0), h_full)
+        if abs(step) <= 1e-16 * max(1.0, t):
+            rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+            return hh, R_NONE
+    g_hi = _gap(h_full, t, y, f0, d, sd, pos, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+    if g_hi > 0.0:
+        rk_step(t, y, f0, h_guess, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+        return h_guess, R_NONE
+    hh, flag = brentq_gap(
+        0.0,
+        h_full,
+        1e-16 * max(1.0, t),
+        1e-15,
+        t,
+        y,
+        f0,
+        d,
+        sd,
+        pos,
+        K,
+        ys,
+        y_new,
+        tab,
+        (rtol, atol),
+        mdl,
+        hist,
+        yd,
+        cnt,
+    )
+    if flag != R_NONE:
+        return hh, flag
+    rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+    return hh, R_NONE
+
+
+# --- the main loop ------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt):
+    """_Integrator.initial_step (first_step <= 0: estimate it)."""
+    if first_step > 0.0:
+        return first_step
+    dim = y.shape[0]
+    sc = np.empty(dim)
+    for c in range(dim):
+        sc[c] = atol + rtol * abs(y[c])
+    u0 = np.empty(dim)
+    u1 = np.empty(dim)
+    for c in range(dim):
+        u0[c] = y[c] / sc[c]
+        u1[c] = f0[c] / sc[c]
+    d0 = math.sqrt(np.dot(u0, u0)) / math.sqrt(dim)
+    d1 = math.sqrt(np.dot(u1, u1)) / math.sqrt(dim)
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0 = min(h0, h_max)
+    y1 = np.empty(dim)
+    for c in range(dim):
+        y1[c] = y[c] + h0 * f0[c]
+    f1 = np.empty(dim)
+    rhs(f1, t + h0, y1, np.int64(1), mdl, hist, yd, cnt)
+    u2 = np.empty(dim)
+    for c in range(dim):
+        u2[c] = (f1[c] - f0[c]) / sc[c]
+    d2 = math.sqrt(np.dot(u2, u2)) / math.sqrt(dim) / h0
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** (1.0 / (order + 1))
+    return min(100 * h0, h1, h_max)
+
+
+@njit(cache=True, error_model="numpy")
+def run(
+    t_start,
+    t_end,
+    y_start,
+    y_hist,
+    mdl,
+    stop_dof,
+    stop_pos,
+    stop_side,
+    stop_R,
+    kick_t,
+    kick_dof,
+    kick_dx,
+    kick_dv,
+    tab,
+    ctrl,
+    shortcut,
+):
+    """_Integrator.run for the free-flight modes (no friction, no contact, no supervisor).
+
+    ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
+    safety, min_factor, max_factor, err_exp, order)`` (max_step = inf, first_step = -1: unset).
+    """
+    (
+        rtol,
+        atol,
+        max_step,
+        first_step,
+        max_steps,
+        depth,
+        chatter_v,
+        safety,
+        min_factor,
+        max_factor,
+        err_exp,
+        order,
+    ) = ctrl
+    delayed = mdl[8]
+    T = mdl[7]
+    dim = y_start.shape[0]
+    n = dim // 2
+    n_kicks = kick_t.shape[0]
+
+    cap = 256
+    t0 = np.empty(cap)
+    hs = np.empty(cap)
+    Y0 = np.empty((cap, dim))
+    FF = np.empty((cap, _NP, dim))
+    nhist = np.zeros(1, np.int64)
+    hist = (t0, hs, Y0, FF, nhist, y_hist)
+    right = np.int64(1)
+
+    icap = 64
+    imp_t = np.empty(icap)
+    imp_j = np.empty(icap, np.int64)
+    imp_vm = np.empty(icap)
+    imp_vp = np.empty(icap)
+    n_imp = np.int64(0)
+    kick_ev_t = np.empty(n_kicks)
+
+    heap = np.empty(max(16, 4 * depth))
+    nb = np.int64(0)
+
+    cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
+    K = np.empty((_NX, dim))
+    ys = np.empty(dim)
+    yd = np.empty(dim)
+    y = y_start.copy()
+    y_new = np.empty(dim)
+    f0 = np.empty(dim)
+    F = np.empty((_NP, dim))
+
+    t = t_start
+    h_max = min(max_step, T if delayed else np.inf)
+    h_max = min(h_max, t_end - t)
+    if delayed:
+        for jj in range(1, depth + 1):
+            heap = _heap_push(heap, nb, t + jj * T)
+            nb += 1
+    rhs(f0, t, y, right, mdl, hist, yd, cnt)
+    h = initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt)
+    status = ST_SUCCESS
+    reason = R_NONE
+    t_min = 1e-14 * max(1.0, abs(t_end))
+    n_steps = np.int64(0)
+    kick_i = np.int64(0)
+    while t < t_end:
+        if n_steps >= max_steps:
+            status = ST_MAX_STEPS
+            break
+        # next_stop
+        eps = 4e-15 * max(1.0, abs(t))
+        while nb > 0 and heap[0] <= t + eps:
+            _heap_pop(heap, nb)
+            nb -= 1
+        t_stop = t_end
+        if nb > 0:
+            t_stop = min(t_stop, heap[0])
+        if kick_i < n_kicks:
+            t_stop = min(t_stop, kick_t[kick_i])
+        h = min(h, h_max)
+        hit_stop = False
+        if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
+            h = t_stop - t
+            hit_stop = True
+        at_stop = False
+        if h < t_min:
+            if not hit_stop:
+                status = ST_UNDERFLOW
+                break
+            t = t_stop
+            at_stop = True
+        else:
+            err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+            if not err <= 1.0:
+                if math.isfinite(err):
+                    factor = max(min_factor, safety * err**err_exp)
+                else:
+                    factor = 0.1
+                h *= factor
+                cnt[1] += 1
+                continue
+            dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
+            theta, j, flag = first_impact(y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut)
+            if flag != R_NONE:
+                status = ST_NEEDS_PYTHON
+                reason = flag
+                break
+            if j >= 0:
+                d = stop_dof[j]
+                sd = stop_side[j]
+                hh, flag = refine_impact(
+                    t,
+                    y,
+                    f0,
+                    theta * h,
+                    d,
+                    sd,
+                    stop_pos[j],
+                    h,
+                    K,
+                    ys,
+                    y_new,
+                    tab,
+                    rtol,
+                    atol,
+                    mdl,
+                    hist,
+                    yd,
+                    cnt,
+                )
+                if flag != R_NONE:
+                    status = ST_NEEDS_PYTHON
+                    reason = flag
+                    break
+                if hh > 0:
+                    dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
+                    hist = _append(hist, t, hh, y, F)
+                    n_steps += 1
+                    for c in range(dim):
+                        y[c] = y_new[c]
+                t = t + hh
+                # _Integrator.impact
+                vm = sd * y[n + d]
+                y[d] = stop_pos[j]
+                vp = -stop_R[j] * vm
+                y[n + d] = sd * vp
+                if n_imp == imp_t.shape[0]:
+                    imp_t = _grow1(imp_t)
+                    imp_j = _grow1(imp_j)
+                    imp_vm = _grow1(imp_vm)
+                    imp_vp = _grow1(imp_vp)
+                imp_t[n_imp] = t
+                imp_j[n_imp] = j
+                imp_vm[n_imp] = vm
+                imp_vp[n_imp] = vp
+                n_imp += 1
+                if vm <= chatter_v or stop_R[j] == 0.0:
+                    status = ST_NEEDS_PYTHON
+                    reason = R_CHATTER if vm <= chatter_v else R_PLASTIC
+                    break
+                if delayed:
+                    for jj in range(1, depth + 1):
+                        heap = _heap_push(heap, nb, t + jj * T)
+                        nb += 1
+                rhs(f0, t, y, right, mdl, hist, yd, cnt)
+                if err == 0:
+                    factor = max_factor
+                else:
+                    factor = min(max_factor, safety * err**err_exp)
+                h = h * factor
+                continue
+            hist = _append(hist, t, h, y, F)
+            n_steps += 1
+            t = t_stop if hit_stop else t + h
+            for c in range(dim):
+                y[c] = y_new[c]
+                f0[c] = K[_NS, c]
+            if err == 0:
+                factor = max_factor
+            else:
+                factor = min(max_factor, safety * err**err_exp)
+            h_next = h * factor
+            if hit_stop:
+                at_stop = True
+                h_next = max(h_next, h)
+            h = h_next
+        if at_stop:
+            # _Integrator.at_stop: kicks due now, then the first stage from the right
+            changed = False
+            while kick_i < n_kicks and kick_t[kick_i] <= t * (1 + 1e-15):
+                kd = kick_dof[kick_i]
+                y[kd] += kick_dx[kick_i]
+                y[n + kd] += kick_dv[kick_i]
+                kick_ev_t[kick_i] = t
+                if delayed:
+                    for jj in range(1, depth + 1):
+                        heap = _heap_push(heap, nb, t + jj * T)
+                        nb += 1
+                kick_i += 1
+                changed = True
+            if changed:
+                bad = False
+                for jj in range(stop_dof.shape[0]):
+                    if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
+                        bad = True
+                if bad:
+                    status = ST_KICK_VIOLATION
+                    break
+            rhs(f0, t, y, right, mdl, hist, yd, cnt)
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    nh = nhist[0]
+    return (
+        status,
+        reason,
+        t,
+        y,
+        nh,
+        t0[:nh].copy(),
+        hs[:nh].copy(),
+        Y0[:nh].copy(),
+        FF[:nh].copy(),
+        n_imp,
+        imp_t[:n_imp].copy(),
+        imp_j[:n_imp].copy(),
+        imp_vm[:n_imp].copy(),
+        imp_vp[:n_imp].copy(),
+        kick_i,
+        kick_ev_t[:kick_i].copy(),
+        cnt[1],
+        cnt[0],
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def dot_probe(a, K, D, M, v):
+    """The kinds of BLAS product the kernels use (for checking they round as numpy's do)."""
+    return np.dot(a, K), np.dot(D, K), np.dot(M, v), np.dot(v, v)

@@ -1,0 +1,320 @@
+"""The compiled engine against its reference twin, the Python engine (same algorithm).
+
+Both engines run the same arithmetic (numba calls the same BLAS and LAPACK routines where numpy
+does), so on the paper's cases they take the same steps and agree to the bit. The tolerances
+below (1e-12) leave room for libm/BLAS rounding only; an algorithmic difference (a missed
+breakpoint, another stage side, another step-size rule) moves the step grid by 1e-9 relative or
+more, because the error estimate turns any change in a stage into a change of the next step.
+
+If numba's BLAS rounds differently from numpy's on a machine (see ``_blas_matches_numpy``), the
+grids drift apart at the 1e-9 level while the solutions still agree to the tolerance; the
+step-by-step comparisons are then skipped and only the physical results are compared.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba")
+
+import vibroimpact as vi  # noqa: E402
+from vibroimpact.engine.compiled import (  # noqa: E402
+    _blas_matches_numpy,
+    _NeedsPythonEngine,
+    integrate_auto,
+    integrate_compiled,
+)
+from vibroimpact.engine.integrator import integrate  # noqa: E402
+
+BITWISE = _blas_matches_numpy()
+needs_same_blas = pytest.mark.skipif(
+    not BITWISE, reason="numba's BLAS rounds differently from numpy's here: grids drift"
+)
+
+
+def _arguments(
+    system,
+    *,
+    rtol=1e-10,
+    atol=None,
+    loop="on",
+    kicks=(),
+    x0=None,
+    v0=None,
+    history=None,
+    t_start=0.0,
+    options=None,
+):
+    """What simulate() passes to integrate() for these simulate() arguments."""
+    n = system.n_dof
+    x = np.zeros(n) if x0 is None else np.asarray(x0, float)
+    v = np.zeros(n) if v0 is None else np.asarray(v0, float)
+    opts = options if options is not None else vi.SolverOptions()
+    changes = {"rtol": rtol} if atol is None else {"rtol": rtol, "atol": atol}
+    opts = dataclasses.replace(opts, **changes)
+    y_hist = np.concatenate([x, v]) if history is None else np.asarray(history, float)
+    return dict(
+        x0=x, v0=v, y_hist=y_hist, t_start=t_start, options=opts, loop_mode=loop, kicks=tuple(kicks)
+    )
+
+
+def _both(system, t_end, **kw):
+    args = _arguments(system, **kw)
+    ref = integrate(system, t_end, **args)
+    fast = integrate_compiled(system, t_end, **args)
+    return ref, fast
+
+
+def _assert_same_run(ref, fast):
+    """Same steps, impacts, events and counters, to rounding."""
+    assert fast.status is ref.status
+    assert fast.message == ref.message
+    assert len(fast.impacts) == len(ref.impacts)
+    np.testing.assert_array_equal(fast.impacts.stop, ref.impacts.stop)
+    np.testing.assert_array_equal(fast.impacts.dof, ref.impacts.dof)
+    # impact times to 1e-12 (absolute, times are O(100)): rounding only, see the module doc
+    np.testing.assert_allclose(fast.impacts.t, ref.impacts.t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.impacts.v_minus, ref.impacts.v_minus, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(fast.impacts.v_plus, ref.impacts.v_plus, rtol=1e-12, atol=1e-15)
+    assert [(e.kind, e.detail) for e in fast.events] == [(e.kind, e.detail) for e in ref.events]
+    np.testing.assert_allclose([e.t for e in fast.events], [e.t for e in ref.events], atol=1e-12)
+    np.testing.assert_allclose(fast.loop_intervals, ref.loop_intervals, rtol=0, atol=1e-12)
+    assert fast.t_end == pytest.approx(ref.t_end, abs=1e-12)
+    if not BITWISE:
+        return
+    assert fast.n_steps == ref.n_steps
+    assert fast.info["n_rejected"] == ref.info["n_rejected"]
+    assert fast.info["n_fev"] == ref.info["n_fev"]
+    np.testing.assert_allclose(fast.t0, ref.t0, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.h, ref.h, rtol=1e-12, atol=0)
+    scale = np.max(np.abs(ref.y0), axis=0)  # per component: x and x' differ in size
+    np.testing.assert_allclose(fast.y0, ref.y0, rtol=0, atol=1e-12 * float(scale.max()))
+    np.testing.assert_allclose(fast.F, ref.F, rtol=0, atol=1e-12 * float(scale.max()))
+
+
+PAPER_CASES = [
+    ("paper-1dof", {"q": -0.01}, 60.0),
+    ("paper-1dof", {}, 60.0),  # no loop: no history lookups, no breakpoints
+    ("paper-1dof", {"q": -0.05, "p": 0.3, "R": 0.8}, 60.0),
+    ("paper-2dof", {"q": -0.05}, 100.0),
+    ("paper-2dof", {}, 100.0),
+]
+
+
+@pytest.mark.parametrize(("name", "overrides", "t_end"), PAPER_CASES)
+def test_paper_cases_run_the_same_steps(name, overrides, t_end):
+    system = vi.preset(name, **overrides).system()
+    ref, fast = _both(system, t_end)
+    assert len(ref.impacts) > 5  # the comparison covers impacts and breakpoints
+    _assert_same_run(ref, fast)
+    assert fast.info["engine"] == "compiled"
+
+
+@needs_same_blas
+def test_paper_1dof_agrees_to_the_bit():
+    # the strongest form of the claim: not one rounding apart
+    ref, fast = _both(vi.preset("paper-1dof", q=-0.01).system(), 60.0)
+    assert np.array_equal(fast.t0, ref.t0) and np.array_equal(fast.F, ref.F)
+    assert np.array_equal(fast.impacts.t, ref.impacts.t)
+
+
+def test_kicks_are_applied_and_recorded_like_the_python_engine():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    kicks = (vi.Kick(t=20.0, dv=0.01), vi.Kick(t=45.3, dx=-0.001, dv=-0.005))
+    ref, fast = _both(system, 70.0, kicks=kicks)
+    assert [e.kind for e in fast.events] == ["kick", "kick"]
+    assert [e.t for e in fast.events] == [20.0, 45.3]
+    _assert_same_run(ref, fast)
+    # the kick is a jump of the state at the step boundary
+    assert fast.v(20.0, side="right")[0] - fast.v(20.0, side="left")[0] == pytest.approx(0.01)
+
+
+def test_kicks_on_both_masses_of_the_2dof_model():
+    system = vi.preset("paper-2dof", q=-0.05).system()
+    kicks = (vi.Kick(t=30.0, dof=1, dv=0.05), vi.Kick(t=31.0, dof=0, dv=-0.05))
+    ref, fast = _both(system, 80.0, kicks=kicks)
+    _assert_same_run(ref, fast)
+
+
+def test_loop_off_has_no_loop_interval_and_agrees():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    ref, fast = _both(system, 60.0, loop="off")
+    assert fast.loop_intervals.shape == (0, 2)
+    _assert_same_run(ref, fast)
+    on = integrate_compiled(system, 60.0, **_arguments(system))
+    assert on.loop_intervals.tolist() == [[0.0, 60.0]]
+    # the loop acts in the transient (on a T-periodic orbit its force vanishes)
+    k = min(len(on.impacts), len(fast.impacts), 10)
+    assert np.max(np.abs(on.impacts.t[:k] - fast.impacts.t[:k])) > 1e-6
+
+
+def test_two_sided_gap():
+    base = vi.preset("paper-1dof", q=-0.01).system()
+    stops = (
+        vi.Stop(dof=0, position=0.0005, side=1, R=0.65),
+        vi.Stop(dof=0, position=-0.0004, side=-1, R=0.8),
+    )
+    system = dataclasses.replace(base, stops=stops)
+    ref, fast = _both(system, 60.0)
+    assert set(fast.impacts.stop.tolist()) == {0, 1}
+    _assert_same_run(ref, fast)
+    t = np.linspace(0.0, 60.0, 20001)
+    x = fast.x(t)[:, 0]
+    assert x.max() <= 0.0005 + 1e-12 and x.min() >= -0.0004 - 1e-12
+
+
+def test_2dof_with_a_second_stop_on_the_other_mass():
+    base = vi.preset("paper-2dof", q=-0.05).system()
+    system = dataclasses.replace(
+        base, stops=base.stops + (vi.Stop(dof=0, position=-0.2, side=-1, R=0.7),)
+    )
+    ref, fast = _both(system, 80.0)
+    assert set(fast.impacts.stop.tolist()) == {0, 1}
+    _assert_same_run(ref, fast)
+
+
+def test_three_dof_chain_with_stops_on_either_side():
+    # any n_dof: a 3-DOF chain, stops on two DOFs (one from above, one from below), a kick
+    M = np.diag([1.0, 0.5, 0.8])
+    K = np.array([[2.0, -1.0, 0.0], [-1.0, 2.0, -1.0], [0.0, -1.0, 1.5]])
+    system = vi.LinearSystem(
+        M=M,
+        C=0.02 * K + 0.01 * M,
+        K=K,
+        f_cos=[0.1, 0.0, 0.0],
+        f_sin=[0.0, 0.05, 0.0],
+        omega=1.1,
+        stops=(
+            vi.Stop(dof=2, position=0.15, side=1, R=0.7),
+            vi.Stop(dof=1, position=-0.1, side=-1, R=0.6),
+        ),
+        G_x=np.diag([0.01, 0.0, 0.02]),
+        G_v=-0.03 * np.eye(3),
+        delay=2 * np.pi / 1.1,
+    )
+    ref, fast = _both(system, 60.0, kicks=(vi.Kick(t=20.0, dof=2, dv=0.1),))
+    assert set(fast.impacts.stop.tolist()) == {0, 1}
+    _assert_same_run(ref, fast)
+
+
+def test_solver_options_start_time_and_history_are_honoured():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    opts = vi.SolverOptions(first_step=1e-3, max_step=0.05, breakpoint_depth=3)
+    ref, fast = _both(
+        system,
+        40.0,
+        rtol=1e-8,
+        atol=1e-10,
+        options=opts,
+        t_start=5.0,
+        x0=[0.0002],
+        v0=[0.01],
+        history=[0.0001, -0.002],
+    )
+    assert fast.h.max() <= 0.05 and fast.h[0] == 1e-3 and fast.t0[0] == 5.0
+    _assert_same_run(ref, fast)
+
+
+def test_max_steps_status():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    ref, fast = _both(system, 80.0, options=vi.SolverOptions(max_steps=100))
+    assert fast.status is vi.Status.MAX_STEPS and fast.n_steps == 100
+    _assert_same_run(ref, fast)
+
+
+def test_the_impact_search_shortcut_changes_nothing():
+    base = vi.preset("paper-1dof", q=-0.01).system()
+    stops = (
+        vi.Stop(dof=0, position=0.0005, side=1, R=0.65),
+        vi.Stop(dof=0, position=-0.0004, side=-1, R=0.8),
+    )
+    system = dataclasses.replace(base, stops=stops)
+    args = _arguments(system)
+    a = integrate_compiled(system, 40.0, **args)
+    b = integrate_compiled(system, 40.0, _shortcut=False, **args)
+    assert np.array_equal(a.t0, b.t0) and np.array_equal(a.F, b.F)
+    assert np.array_equal(a.impacts.t, b.impacts.t)
+
+
+def test_trajectory_is_frozen_and_usable():
+    model = vi.preset("paper-1dof", q=-0.01)
+    fast = integrate_compiled(model.system(), 20.0, **_arguments(model.system()))
+    for a in (fast.t0, fast.h, fast.y0, fast.F, fast.impacts.t, fast.loop_intervals):
+        assert not a.flags.writeable
+    assert fast.impacts.dof.dtype.kind == "i" and fast.impacts.stop.dtype.kind == "i"
+    t_imp = fast.impacts.t[0]
+    assert fast.x(t_imp)[0] == 0.0005  # put exactly on the stop
+    assert fast.v(t_imp, side="left")[0] == pytest.approx(fast.impacts.v_minus[0], abs=1e-15)
+    assert fast.v(t_imp, side="right")[0] == pytest.approx(fast.impacts.v_plus[0], abs=1e-15)
+
+
+# --- fallbacks ----------------------------------------------------------------------------------
+def test_plastic_impact_needs_the_python_engine():
+    base = vi.preset("paper-1dof", q=-0.01).system()
+    system = dataclasses.replace(base, stops=(vi.Stop(dof=0, position=0.0005, side=1, R=0.0),))
+    args = _arguments(system)
+    with pytest.raises(_NeedsPythonEngine, match="R = 0") as info:
+        integrate_compiled(system, 20.0, **args)
+    assert info.value.t == pytest.approx(0.343285, abs=1e-6)  # at the first impact
+    ref = integrate(system, 20.0, **args)
+    auto = integrate_auto(system, 20.0, **args)
+    assert auto.info["engine"] == "python" and "R = 0" in auto.info["fallback"]
+    assert "contact" in [e.kind for e in auto.events]
+    np.testing.assert_array_equal(auto.impacts.t, ref.impacts.t)
+    np.testing.assert_array_equal(auto.t0, ref.t0)
+
+
+def test_slow_impact_needs_the_python_engine():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    # every impact counts as the end of a chatter sequence at this threshold
+    opts = vi.SolverOptions(chatter_velocity=1.0)
+    args = _arguments(system, options=opts)
+    with pytest.raises(_NeedsPythonEngine, match="chatter_velocity"):
+        integrate_compiled(system, 20.0, **args)
+    auto = integrate_auto(system, 20.0, **args)
+    assert auto.info["engine"] == "python"
+    np.testing.assert_array_equal(auto.impacts.t, integrate(system, 20.0, **args).impacts.t)
+
+
+def test_friction_and_supervisor_are_left_to_the_python_engine():
+    model = vi.preset("paper-2dof", q=-0.05, f=0.01)
+    system = model.system()
+    assert system.friction
+    args = _arguments(system)
+    with pytest.raises(_NeedsPythonEngine, match="friction"):
+        integrate_compiled(system, 10.0, **args)
+    assert integrate_auto(system, 10.0, **args).info["fallback"] == "friction elements"
+    s1 = vi.preset("paper-1dof", q=-0.01).system()
+    sup = vi.Supervisor(on_threshold=1e-5, off_threshold=1e-6)
+    args = _arguments(s1, loop="supervised")
+    with pytest.raises(_NeedsPythonEngine, match="supervised"):
+        integrate_compiled(s1, 10.0, supervisor=sup, **args)
+    auto = integrate_auto(s1, 10.0, supervisor=sup, **args)
+    assert auto.info["engine"] == "python"
+
+
+def test_the_compiled_path_is_used_where_it_applies():
+    system = vi.preset("paper-2dof", q=-0.05).system()
+    auto = integrate_auto(system, 10.0, **_arguments(system))
+    assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
+
+
+def test_a_kick_through_the_stop_raises_like_the_python_engine():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    args = _arguments(system, kicks=(vi.Kick(t=10.0, dx=0.01),))
+    with pytest.raises(vi.ParameterError) as ref:
+        integrate(system, 20.0, **args)
+    with pytest.raises(vi.ParameterError) as fast:
+        integrate_compiled(system, 20.0, **args)
+    assert str(fast.value) == str(ref.value)
+
+
+def test_invalid_arguments_raise_like_integrate():
+    system = vi.preset("paper-1dof").system()
+    with pytest.raises(vi.ParameterError, match="loop"):
+        integrate_compiled(system, 1.0, **_arguments(system, loop="sometimes"))
+    with pytest.raises(vi.ParameterError, match="kick.dof"):
+        integrate_compiled(system, 1.0, **_arguments(system, kicks=(vi.Kick(t=0.5, dof=1),)))
