@@ -16,7 +16,8 @@ from .closed_form import (
     periodic_orbit_closed_form,
     periodic_orbit_from_coefficients,
 )
-from .delayed import DelayedSpectrum, delayed_spectrum
+from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
+from .measure import measured_contraction, measured_multipliers
 from .flow import LinearFlow
 from .linearisation import (
     EquivalentLinear,
@@ -48,6 +49,9 @@ __all__ = [
     "gap_margin",
     "DelayedSpectrum",
     "delayed_spectrum",
+    "linearised_response",
+    "measured_contraction",
+    "measured_multipliers",
     "ClosedFormOrbit",
     "OscillatorCoefficients",
     "periodic_orbit_closed_form",

@@ -191,9 +191,10 @@ def delayed_spectrum(
     """
     N = check_int("N", N, ge=2)
     lin = _Linearised(orbit, N)
-    mults, radius = {}, {}
+    mults, radius, mats = {}, {}, {}
     for c in ("A", "B"):
-        ev = np.linalg.eigvals(lin.matrix(c))
+        mats[c] = lin.matrix(c)
+        ev = np.linalg.eigvals(mats[c])
         ev = ev[np.argsort(-np.abs(ev))]
         mults[c] = ev[:n_show]
         radius[c] = float(np.abs(ev[0]))
@@ -201,8 +202,17 @@ def delayed_spectrum(
     u = rng.standard_normal(lin.size)
     u /= np.linalg.norm(u)
     logs, pats = [], []
+    if lin.m == 1:
+        # one impact per period: the case is decided by the linear functional
+        # dt_now - dt_old = -(n . pre) - dt_start of the state, then one matrix applies
+        sel = np.zeros(lin.size)
+        sel[(lin.N + 1) * lin.dim - lin.dim : (lin.N + 1) * lin.dim] = -lin.seg[0]["n"]
+        sel[-1] = -1.0
+        step = lambda u: (mats["A"] @ u, "A") if sel @ u < 0 else (mats["B"] @ u, "B")  # noqa: E731
+    else:
+        step = lin.step
     for _ in range(n_iter):
-        u, pat = lin.step(u)
+        u, pat = step(u)
         nu = np.linalg.norm(u)
         if nu == 0.0:
             return DelayedSpectrum(mults, radius, 0.0, pat, N)
@@ -225,7 +235,8 @@ def linearised_response(orbit: PeriodicOrbit, kick, n_periods: int, N: int = 24)
     The run starts on the orbit (history = the orbit) and ``kick`` (2n,) is added to the state
     right after impact 0; the piecewise-linear map then gives, for each following period, the
     shift of impact 0's time (dt_k) and of its incoming velocity (dv_k = side * (d v_d(t^-) +
-    a^- dt_k), the change a simulation measures).
+    a^- dt_k), plus the loop's impulse when the delayed jump precedes the impact: the change a
+    simulation measures).
 
     Returns
     -------
@@ -241,10 +252,13 @@ def linearised_response(orbit: PeriodicOrbit, kick, n_periods: int, N: int = 24)
     dts, dvs = [], []
     u, _ = lin.step(u, kick=np.asarray(kick, dtype=float))
     for _ in range(n_periods):
-        nodes, _ = lin.split(u)
+        nodes, dt_old = lin.split(u)
         pre = nodes[lin.m - 1, -1]
         dt = -(lin.seg[0]["n"] @ pre)
         dts.append(dt)
-        dvs.append(st.side * (pre[n + st.dof] + a_minus * dt))
+        dv = pre[n + st.dof] + a_minus * dt
+        if dt > dt_old:  # case B: the delayed jump came first and its impulse precedes the impact
+            dv += lin.seg[0]["PA"][n + st.dof] * (dt - dt_old)
+        dvs.append(st.side * dv)
         u, _ = lin.step(u)
     return np.array(dts), np.array(dvs)

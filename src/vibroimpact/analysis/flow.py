@@ -73,6 +73,8 @@ class LinearFlow:
         t = np.asarray(t, dtype=float)
         d0 = y0 - self.particular(t0)
         if t.ndim == 0:
+            if self._eig is not None:
+                return self.propagate(t0, y0, t[None])[0]
             return self.particular(t) + self.E(float(t - t0)) @ d0
         if self._eig is None:
             return np.array([self.particular(tt) + self.E(tt - t0) @ d0 for tt in t])

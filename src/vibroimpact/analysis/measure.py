@@ -12,7 +12,45 @@ import numpy as np
 
 from ..errors import NoOrbitError, check_int
 
-__all__ = ["measured_multipliers"]
+__all__ = ["measured_multipliers", "measured_contraction"]
+
+
+def _deviations(trajectory, orbit, lo, hi):
+    if orbit.n_impacts != 1:
+        raise NotImplementedError("measured rates handle orbits with one impact per period")
+    imp = trajectory.impacts
+    d = imp.v_minus[imp.stop == orbit.stops[0]] - orbit.v_minus[0]
+    idx = np.nonzero((np.abs(d) < hi) & (np.abs(d) > lo))[0]
+    return d[idx[0] : idx[-1] + 1] if idx.size else d[:0]
+
+
+def _prony(d: np.ndarray, order: int) -> np.ndarray:
+    A = np.column_stack([d[order - 1 - i : d.size - 1 - i] for i in range(order)])
+    coef, *_ = np.linalg.lstsq(A, d[order:], rcond=None)
+    roots = np.roots(np.concatenate([[1.0], -coef]))
+    return roots[np.argsort(-np.abs(roots))]
+
+
+def measured_contraction(
+    trajectory, orbit, *, stride: int = 2, lo: float = 1e-12, hi: float = 1e-5
+) -> float:
+    """Asymptotic contraction per period shown by a run converging to ``orbit``.
+
+    With the delay loop the linearised map is piecewise linear (two pieces, chosen at each
+    impact by which comes first: the impact or the delayed velocity jump; see
+    :mod:`~vibroimpact.analysis.delayed`). The pieces alternate with a complex dominant pair,
+    so the impacts taken every ``stride`` periods follow one linear map: a second-order Prony
+    fit on each of the ``stride`` interleaved subsequences gives its dominant root lambda, and
+    the rate is |lambda|^(1/stride), averaged over the subsequences.
+    """
+    stride = check_int("stride", stride, ge=1)
+    d = _deviations(trajectory, orbit, lo, hi)
+    if d.size < stride * 8:
+        raise NoOrbitError(
+            f"only {d.size} impacts deviate from the orbit by {lo:g}..{hi:g}; run longer"
+        )
+    rates = [np.abs(_prony(d[k::stride], 2)[0]) ** (1.0 / stride) for k in range(stride)]
+    return float(np.mean(rates))
 
 
 def measured_multipliers(
@@ -35,19 +73,9 @@ def measured_multipliers(
     ndarray of complex, sorted by decreasing modulus.
     """
     order = check_int("order", order, ge=1)
-    if orbit.n_impacts != 1:
-        raise NotImplementedError("measured_multipliers handles orbits with one impact per period")
-    imp = trajectory.impacts
-    sel_stop = imp.stop == orbit.stops[0]
-    d = imp.v_minus[sel_stop] - orbit.v_minus[0]
-    idx = np.nonzero((np.abs(d) < hi) & (np.abs(d) > lo))[0]
-    if idx.size < 3 * order + 2:
+    d = _deviations(trajectory, orbit, lo, hi)
+    if d.size < 3 * order + 2:
         raise NoOrbitError(
-            f"only {idx.size} impacts deviate from the orbit by {lo:g}..{hi:g}; run longer"
+            f"only {d.size} impacts deviate from the orbit by {lo:g}..{hi:g}; run longer"
         )
-    dd = d[idx[0] : idx[-1] + 1]
-    A = np.column_stack([dd[order - 1 - i : dd.size - 1 - i] for i in range(order)])
-    b = dd[order:]
-    coef, *_ = np.linalg.lstsq(A, b, rcond=None)
-    roots = np.roots(np.concatenate([[1.0], -coef]))
-    return roots[np.argsort(-np.abs(roots))]
+    return _prony(d, order)

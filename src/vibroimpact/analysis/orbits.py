@@ -379,7 +379,7 @@ def section_map_jacobian(orbit: PeriodicOrbit, eps: float = 1e-7) -> np.ndarray:
 
             lo, hi = 0.5 * dur, 1.5 * dur
             qs = np.linspace(lo, hi, 201)
-            gs = np.array([g(q) for q in qs])
+            gs = st.side * (st.position - flow.propagate(t, y, t + qs)[:, st.dof])
             k_ = int(np.argmax(gs <= 0))
             if gs[k_] > 0:
                 raise NoOrbitError("the perturbed flight does not reach the stop")

@@ -1,0 +1,214 @@
+"""Design of the delay loop: the paper's analytic choice (eq. 8) and the exact stability chart.
+
+On a T-periodic orbit the loop vanishes, so the orbit is the same for every (p, q); only its
+stability changes. :func:`stability_chart` evaluates the exact asymptotic contraction per period
+(:func:`~vibroimpact.analysis.delayed.delayed_spectrum`) over a grid of gains, and
+:func:`optimal_loop` refines the best grid point by Nelder-Mead.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ..errors import ParameterError, check_real
+from .delayed import delayed_spectrum
+from .orbits import PeriodicOrbit, find_periodic_orbit
+
+__all__ = [
+    "StabilityChart",
+    "LoopDesign",
+    "stability_chart",
+    "optimal_loop",
+    "paper_loop_coefficients",
+    "contraction_rate",
+]
+
+
+def _orbit_with_gains(model, orbit: PeriodicOrbit, p: float, q: float) -> PeriodicOrbit:
+    sysm = model.replace(p=float(p), q=float(q)).system()
+    return dataclasses.replace(orbit, system=sysm)
+
+
+def contraction_rate(model, p: float, q: float, orbit: PeriodicOrbit | None = None,
+                     N: int = 12, n_iter: int = 800) -> float:
+    """Exact asymptotic contraction per period of the orbit under the loop (p, q)."""
+    orbit = orbit or find_periodic_orbit(model)
+    return delayed_spectrum(_orbit_with_gains(model, orbit, p, q), N=N, n_iter=n_iter).rate
+
+
+@dataclass(frozen=True)
+class StabilityChart:
+    """Contraction per period over a grid of loop gains.
+
+    Attributes
+    ----------
+    p, q : ndarray, shape (n_p,), (n_q,)
+    rate : ndarray, shape (n_p, n_q)
+        Asymptotic contraction per period of the piecewise-linear map (< 1: stable).
+    radius_A, radius_B : ndarray, shape (n_p, n_q)
+        Spectral radii of its two linear pieces.
+    orbit : PeriodicOrbit
+    """
+
+    p: np.ndarray
+    q: np.ndarray
+    rate: np.ndarray
+    radius_A: np.ndarray
+    radius_B: np.ndarray
+    orbit: PeriodicOrbit
+    model: Any
+
+    def best(self) -> tuple[float, float, float]:
+        """(p, q, rate) of the grid point with the smallest rate."""
+        i, j = np.unravel_index(np.argmin(self.rate), self.rate.shape)
+        return float(self.p[i]), float(self.q[j]), float(self.rate[i, j])
+
+    def to_dataset(self):
+        """As an xarray Dataset (dims p, q), with the model's parameters in the attributes."""
+        import json
+
+        import xarray as xr
+
+        from .. import __version__
+
+        return xr.Dataset(
+            {
+                "rate": (("p", "q"), self.rate),
+                "radius_A": (("p", "q"), self.radius_A),
+                "radius_B": (("p", "q"), self.radius_B),
+            },
+            coords={"p": self.p, "q": self.q},
+            attrs={
+                "model": type(self.model).__name__,
+                "parameters": json.dumps(self.model.parameters(), default=str),
+                "vibroimpact_version": __version__,
+                "quantity": "asymptotic contraction per period of the delayed hybrid system",
+            },
+        )
+
+
+def stability_chart(
+    model: Any,
+    p_values: Sequence[float],
+    q_values: Sequence[float],
+    *,
+    N: int = 12,
+    n_iter: int = 800,
+    progress: Callable[[int, int], None] | None = None,
+) -> StabilityChart:
+    """The exact contraction per period over the grid ``p_values`` x ``q_values``.
+
+    Parameters
+    ----------
+    model : OneDOF or TwoDOF
+        Its loop gains are replaced by each grid point.
+    N : int
+        Chebyshev degree per flight of the delayed spectrum (12 converges the dominant
+        multipliers of the paper's cases to ~1e-8).
+    n_iter : int
+        Periods of the piecewise-linear iteration for the rate (error ~1e-4 at 800).
+    progress : callable(done, total), optional
+    """
+    p = np.asarray(p_values, dtype=float).ravel()
+    q = np.asarray(q_values, dtype=float).ravel()
+    if p.size == 0 or q.size == 0:
+        raise ParameterError("p_values/q_values", (p.size, q.size), "must not be empty")
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+        raise ParameterError("p_values/q_values", "non-finite", "must be finite numbers")
+    orbit = find_periodic_orbit(model)
+    rate = np.empty((p.size, q.size))
+    ra = np.empty_like(rate)
+    rb = np.empty_like(rate)
+    total = p.size * q.size
+    for i, pi in enumerate(p):
+        for j, qj in enumerate(q):
+            ds = delayed_spectrum(_orbit_with_gains(model, orbit, pi, qj), N=N, n_iter=n_iter)
+            rate[i, j], ra[i, j], rb[i, j] = ds.rate, ds.radius["A"], ds.radius["B"]
+            if progress is not None:
+                progress(i * q.size + j + 1, total)
+    return StabilityChart(p, q, rate, ra, rb, orbit, model)
+
+
+@dataclass(frozen=True)
+class LoopDesign:
+    """The loop gains that minimise the contraction per period (locally, from a grid point)."""
+
+    p: float
+    q: float
+    rate: float
+    rate_without_loop: float
+
+
+def optimal_loop(
+    model: Any,
+    chart: StabilityChart | None = None,
+    *,
+    p_range: tuple[float, float] = (-1.0, 1.0),
+    q_range: tuple[float, float] = (-0.1, 0.1),
+    N: int = 12,
+) -> LoopDesign:
+    """Minimise the exact contraction per period over (p, q), from the chart's best point.
+
+    The search is kept inside the chart's (or the given) ranges.
+    """
+    if chart is None:
+        chart = stability_chart(
+            model, np.linspace(*p_range, 9), np.linspace(*q_range, 9), N=N
+        )
+    p_lo, p_hi = float(chart.p.min()), float(chart.p.max())
+    q_lo, q_hi = float(chart.q.min()), float(chart.q.max())
+    orbit = chart.orbit
+    p0, q0, _ = chart.best()
+
+    def f(z):
+        pz, qz = float(np.clip(z[0], p_lo, p_hi)), float(np.clip(z[1], q_lo, q_hi))
+        return contraction_rate(model, pz, qz, orbit, N=N, n_iter=1500)
+
+    scale = np.array([max(p_hi - p_lo, 1e-12), max(q_hi - q_lo, 1e-12)]) / 20
+    simplex = np.array([[p0, q0], [p0 + scale[0], q0], [p0, q0 + scale[1]]])
+    res = minimize(f, [p0, q0], method="Nelder-Mead",
+                   options={"initial_simplex": simplex, "xatol": 1e-5, "fatol": 1e-6,
+                            "maxiter": 200})
+    p_opt = float(np.clip(res.x[0], p_lo, p_hi))
+    q_opt = float(np.clip(res.x[1], q_lo, q_hi))
+    return LoopDesign(
+        p=p_opt, q=q_opt, rate=float(f([p_opt, q_opt])),
+        rate_without_loop=contraction_rate(model, 0.0, 0.0, orbit, N=N, n_iter=1500),
+    )
+
+
+def paper_loop_coefficients(model: Any, h_e: float, alpha_e: float | None = None):
+    """The (p, q) that the equivalent linearisation (eq. 8) recommends for a target h_e.
+
+    Eq. (8) is linear in (S, Q):
+        h_e     = -(1/2) [S/alpha sin(alpha T) - c + Q (1 - cos(alpha T))]
+        alpha_e = alpha + (1/2) [S/alpha (cos(alpha T) - 1) + Q sin(alpha T)]
+    With ``alpha_e`` (default: alpha, the frequency kept) it is solved for S, Q, and
+    p = S m / k2, q = Q m / k2 (eq. 1). A larger h_e means a faster decay in the paper's
+    approximation (stabilisation), a smaller one destabilisation. The paper's prediction of
+    the resulting stability is an approximation: check it with :func:`contraction_rate`.
+
+    Returns
+    -------
+    dict with p, q, S, Q and the condition number of the 2x2 system.
+    """
+    h_e = check_real("h_e", h_e)
+    a, c, T = model.alpha, model.c, model.T
+    alpha_e = a if alpha_e is None else check_real("alpha_e", alpha_e, gt=0.0)
+    aT = a * T
+    Amat = np.array([[-math.sin(aT) / (2 * a), -(1 - math.cos(aT)) / 2],
+                     [(math.cos(aT) - 1) / (2 * a), math.sin(aT) / 2]])
+    rhs = np.array([h_e - c / 2, alpha_e - a])
+    cond = float(np.linalg.cond(Amat))
+    if not math.isfinite(cond) or cond > 1e12:
+        raise ParameterError("T", T, "alpha T is a multiple of 2 pi: eq. (8) cannot set S, Q")
+    S, Q = np.linalg.solve(Amat, rhs)
+    return {"p": S * model.m / model.k2, "q": Q * model.m / model.k2, "S": float(S),
+            "Q": float(Q), "condition": cond}
