@@ -17,7 +17,6 @@ from .closed_form import (
     periodic_orbit_from_coefficients,
 )
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
-from .measure import measured_contraction, measured_multipliers
 from .flow import LinearFlow
 from .linearisation import (
     EquivalentLinear,
@@ -25,6 +24,7 @@ from .linearisation import (
     equivalent_linearisation,
     periodic_orbit_linearised,
 )
+from .measure import measured_contraction, measured_multipliers
 from .orbits import (
     PeriodicOrbit,
     find_periodic_orbit,
