@@ -369,5 +369,127 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 130
 
 
+# --- sweep ----------------------------------------------------------------------------------
+def _parse_range(text: str, option: str):
+    """``NAME=START:STOP:NUM`` -> (NAME, numpy.linspace(START, STOP, NUM))."""
+    import numpy as np
+
+    valid = "must be NAME=START:STOP:NUM, e.g. omega_ratio=0.9:1.1:21"
+    name, sep, spec = text.partition("=")
+    parts = spec.split(":")
+    if not sep or not name.strip() or len(parts) != 3:
+        raise ParameterError(option, text, valid)
+    try:
+        start, stop, num = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError as exc:
+        raise ParameterError(option, text, valid + " (NUM an integer)") from exc
+    if num < 1:
+        raise ParameterError(option, text, "NUM must be >= 1")
+    return name.strip(), np.linspace(start, stop, num)
+
+
+def _configure_sweep(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
+    p.add_argument(
+        "--param", required=True, metavar="NAME=START:STOP:NUM",
+        help="the swept parameter and its NUM values, e.g. omega_ratio=0.9:1.1:21",
+    )
+    p.add_argument(
+        "--param2", metavar="NAME=START:STOP:NUM", default=None,
+        help="a second swept parameter (a 2-D grid)",
+    )
+    p.add_argument("--transient-periods", type=int, default=200, metavar="N",
+                   help="excitation periods before the kept window (default 200)")
+    p.add_argument("--keep", type=int, default=32, metavar="N",
+                   help="impacts recorded per point (default 32)")
+    p.add_argument("--periods-kept", type=int, default=None, metavar="N",
+                   help="length of the kept window in periods (default max(keep, 2))")
+    p.add_argument("--loop", choices=("on", "off", "supervised"), default="on",
+                   help="the delay loop (default on)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="local worker processes (default: all cores; 1: in-process)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="run on this Dask scheduler (needs the dask extra)")
+    p.add_argument("--out", metavar="FILE.nc", default=None,
+                   help="write the sweep (resumable: re-run the same command after a stop)")
+    p.add_argument("--plot", metavar="FILE.png", default=None,
+                   help="bifurcation diagram (1-D) or period map (2-D)")
+    p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+
+
+def _run_sweep(args: argparse.Namespace) -> int:
+    """``vibroimpact sweep``. JSON summary: {"parameters": {name: {"start", "stop", "num"}},
+    "points": int, "counts": {classification: int}, "out": str | null, "plot": str | null,
+    "version": str}. Exit code 1 if any point failed."""
+    from collections import Counter
+
+    from . import __version__
+    from .sweep import sweep, sweep2d
+
+    model = model_from_args(args)
+    axes = [_parse_range(args.param, "param")]
+    if args.param2 is not None:
+        axes.append(_parse_range(args.param2, "param2"))
+    if args.out is not None and Path(args.out).suffix.lower() != ".nc":
+        raise ParameterError("out", args.out, "unsupported file type: must end in .nc")
+    _check_outputs(args.out, args.plot)
+    kw = dict(
+        transient_periods=args.transient_periods, keep=args.keep, periods_kept=args.periods_kept,
+        workers=args.workers, scheduler=args.scheduler, out=args.out, loop=args.loop,
+        progress=sys.stderr.isatty(),
+    )
+    if len(axes) == 1:
+        ds = sweep(model, axes[0][0], axes[0][1], **kw)
+    else:
+        ds = sweep2d(model, axes[0][0], axes[0][1], axes[1][0], axes[1][1], **kw)
+    counts = Counter(str(c) for c in ds["classification"].values.ravel())
+    if args.plot is not None:
+        from .plot import bifurcation_diagram, save_figure, sweep_map
+
+        if len(axes) == 1:
+            base = getattr(model, axes[0][0], None)
+            mark = float(base) if isinstance(base, (int, float)) else None
+            drawn = bifurcation_diagram(ds, mark=mark)
+        else:
+            drawn = sweep_map(ds)
+        save_figure(drawn[0].figure, args.plot, dpi=120)
+    summary = {
+        "parameters": {
+            name: {"start": float(v[0]), "stop": float(v[-1]), "num": int(v.size)}
+            for name, v in axes
+        },
+        "points": int(ds["classification"].size),
+        "counts": dict(sorted(counts.items())),
+        "out": args.out,
+        "plot": args.plot,
+        "version": __version__,
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        source = args.preset if args.preset is not None else args.config
+        grid = " x ".join(f"{n} ({v.size} values)" for n, v in axes)
+        print(f"{source}: swept {grid}, {summary['points']} points")
+        for c, n in summary["counts"].items():
+            print(f"  {c}: {n}")
+        for w in (args.out, args.plot):
+            if w is not None:
+                print(f"wrote {w}")
+    return 1 if counts.get("failed") else 0
+
+
+register(
+    "sweep",
+    "simulate a model over a range of one or two parameters and classify the motion",
+    _configure_sweep,
+    _run_sweep,
+)
+
+
 if __name__ == "__main__":  # pragma: no cover
     raise SystemExit(main())
+
+
+# subcommands that live in their own modules register themselves on import
+from . import cli_analysis as _cli_analysis  # noqa: E402,F401

@@ -268,3 +268,126 @@ def save_figure(fig, path: str | os.PathLike, **kwargs: Any):
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format=fmt, **kwargs)
     return path
+
+
+# --- sweeps (:func:`vibroimpact.sweep`, :func:`vibroimpact.sweep2d`) -------------------------
+_SWEEP_LABELS = {"v_minus": "v- [m/s]", "phase": "impact phase [rad]"}
+
+
+def _sweep_dims(ds, var: str, n_dims: int, per_impact: bool) -> list[str]:
+    from .errors import ParameterError
+
+    if var not in ds.data_vars:
+        raise ParameterError("var", var, "must be a variable of the sweep: " + ", ".join(ds))
+    dims = [d for d in ds[var].dims if d != "impact"]
+    if per_impact and "impact" not in ds[var].dims:
+        raise ParameterError("var", var, "must be a per-impact variable (v_minus, phase, ...)")
+    if len(dims) != n_dims:
+        what = "a 1-D sweep (sweep)" if n_dims == 1 else "a 2-D sweep (sweep2d)"
+        raise ParameterError("ds", tuple(dims), f"must be {what} for this figure")
+    return dims
+
+
+def bifurcation_diagram(ds, ax=None, var: str = "v_minus", mark: float | None = None) -> list[Any]:
+    """The kept impacts' ``var`` against the swept parameter: a bifurcation diagram.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A 1-D sweep from :func:`vibroimpact.sweep`.
+    ax : matplotlib Axes, optional
+    var : str
+        A per-impact variable: 'v_minus' (default) or 'phase'.
+    mark : float, optional
+        A parameter value drawn as a vertical dashed line (e.g. the paper's operating point).
+
+    Returns
+    -------
+    list of Artist
+        The scatter (PathCollection), then the mark line (Line2D) if any.
+    """
+    ax = _new_axes(ax)
+    (name,) = _sweep_dims(ds, var, 1, per_impact=True)
+    y = np.asarray(ds[var].transpose(name, "impact").values, dtype=float)
+    x = np.broadcast_to(np.asarray(ds[name].values, dtype=float)[:, None], y.shape)
+    ok = np.isfinite(y)
+    drawn: list[Any] = [ax.scatter(x[ok], y[ok], s=4, c="C0", linewidths=0, label=var)]
+    if mark is not None:
+        drawn.append(
+            ax.axvline(float(mark), color="k", linestyle="--", linewidth=0.8,
+                       label=f"{name} = {float(mark):g}")
+        )
+    ax.set_xlabel(name)
+    ax.set_ylabel(_SWEEP_LABELS.get(var, var))
+    return drawn
+
+
+def sweep_map(ds, ax=None, var: str = "period_n") -> list[Any]:
+    """A 2-D map of a sweep's ``period_n`` (default) or ``classification``, one cell per point.
+
+    The first swept parameter is on the x axis, the second on the y axis; each distinct value
+    gets its own colour, named on the colour bar (period_n: 'no impact' for 0, 'none' for -1).
+
+    Returns
+    -------
+    list
+        The cells (QuadMesh) and the colour bar.
+    """
+    from matplotlib.colors import BoundaryNorm, ListedColormap
+
+    ax = _new_axes(ax)
+    name1, name2 = _sweep_dims(ds, var, 2, per_impact=False)
+    data = ds[var].transpose(name1, name2).values
+    if var == "period_n":
+        values = sorted({int(v) for v in data.ravel()})
+        names = {-1: "none", 0: "no impact"}
+        labels = [names.get(v, f"period-{v}") for v in values]
+        codes = np.vectorize(values.index, otypes=[int])(data.astype(int))
+    else:
+        items = [str(v) for v in data.ravel()]
+        labels = sorted(set(items))
+        codes = np.array([labels.index(v) for v in items], dtype=int).reshape(data.shape)
+    palette = [
+        "0.85", "tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+        "tab:pink", "tab:olive", "tab:cyan", "0.4",
+    ]
+    colors = [palette[i % len(palette)] for i in range(len(labels))]
+    cmap = ListedColormap(colors)
+    norm = BoundaryNorm(np.arange(len(labels) + 1) - 0.5, len(labels))
+    x = np.asarray(ds[name1].values, dtype=float)
+    y = np.asarray(ds[name2].values, dtype=float)
+    mesh = ax.pcolormesh(x, y, codes.T, cmap=cmap, norm=norm, shading="nearest")
+    cbar = ax.figure.colorbar(mesh, ax=ax, ticks=np.arange(len(labels)))
+    cbar.ax.set_yticklabels(labels)
+    ax.set_xlabel(name1)
+    ax.set_ylabel(name2)
+    return [mesh, cbar]
+
+
+__all__ += ["bifurcation_diagram", "sweep_map"]
+
+
+def stability_chart(chart, ax=None, mark=None, optimum=None) -> list[Any]:
+    """Filled contours of the exact contraction per period over (p, q).
+
+    The stable region (rate < 1) is outlined; ``mark`` (p, q) marks a chosen point (e.g. the
+    paper's), ``optimum`` (p, q) the optimum. Returns what it drew.
+    """
+    ax = _new_axes(ax)
+    Q, P = np.meshgrid(chart.q, chart.p)
+    drawn: list[Any] = []
+    levels = np.linspace(float(np.nanmin(chart.rate)), float(np.nanmax(chart.rate)), 21)
+    cs = ax.contourf(Q, P, chart.rate, levels=levels, cmap="viridis")
+    drawn.append(cs)
+    drawn.append(ax.figure.colorbar(cs, ax=ax, label="contraction per period"))
+    if np.nanmin(chart.rate) < 1.0 < np.nanmax(chart.rate):
+        drawn.append(ax.contour(Q, P, chart.rate, levels=[1.0], colors="w", linewidths=2))
+    if mark is not None:
+        drawn += ax.plot(mark[1], mark[0], "o", color="tab:red", label="paper (p, q)")
+    if optimum is not None:
+        drawn += ax.plot(optimum[1], optimum[0], "*", color="tab:orange", ms=14, label="optimum")
+    ax.set_xlabel("q [Ns/m]")
+    ax.set_ylabel("p [N/m]")
+    if mark is not None or optimum is not None:
+        ax.legend(loc="best")
+    return drawn
