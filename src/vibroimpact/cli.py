@@ -391,30 +391,66 @@ def _parse_range(text: str, option: str):
 def _configure_sweep(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
     p.add_argument(
-        "--param", required=True, metavar="NAME=START:STOP:NUM",
+        "--param",
+        required=True,
+        metavar="NAME=START:STOP:NUM",
         help="the swept parameter and its NUM values, e.g. omega_ratio=0.9:1.1:21",
     )
     p.add_argument(
-        "--param2", metavar="NAME=START:STOP:NUM", default=None,
+        "--param2",
+        metavar="NAME=START:STOP:NUM",
+        default=None,
         help="a second swept parameter (a 2-D grid)",
     )
-    p.add_argument("--transient-periods", type=int, default=200, metavar="N",
-                   help="excitation periods before the kept window (default 200)")
-    p.add_argument("--keep", type=int, default=32, metavar="N",
-                   help="impacts recorded per point (default 32)")
-    p.add_argument("--periods-kept", type=int, default=None, metavar="N",
-                   help="length of the kept window in periods (default max(keep, 2))")
-    p.add_argument("--loop", choices=("on", "off", "supervised"), default="on",
-                   help="the delay loop (default on)")
+    p.add_argument(
+        "--transient-periods",
+        type=int,
+        default=200,
+        metavar="N",
+        help="excitation periods before the kept window (default 200)",
+    )
+    p.add_argument(
+        "--keep", type=int, default=32, metavar="N", help="impacts recorded per point (default 32)"
+    )
+    p.add_argument(
+        "--periods-kept",
+        type=int,
+        default=None,
+        metavar="N",
+        help="length of the kept window in periods (default max(keep, 2))",
+    )
+    p.add_argument(
+        "--loop",
+        choices=("on", "off", "supervised"),
+        default="on",
+        help="the delay loop (default on)",
+    )
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="local worker processes (default: all cores; 1: in-process)")
-    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                       help="run on this Dask scheduler (needs the dask extra)")
-    p.add_argument("--out", metavar="FILE.nc", default=None,
-                   help="write the sweep (resumable: re-run the same command after a stop)")
-    p.add_argument("--plot", metavar="FILE.png", default=None,
-                   help="bifurcation diagram (1-D) or period map (2-D)")
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="local worker processes (default: all cores; 1: in-process)",
+    )
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="run on this Dask scheduler (needs the dask extra)",
+    )
+    p.add_argument(
+        "--out",
+        metavar="FILE.nc",
+        default=None,
+        help="write the sweep (resumable: re-run the same command after a stop)",
+    )
+    p.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        default=None,
+        help="bifurcation diagram (1-D) or period map (2-D)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
 
 
@@ -435,8 +471,13 @@ def _run_sweep(args: argparse.Namespace) -> int:
         raise ParameterError("out", args.out, "unsupported file type: must end in .nc")
     _check_outputs(args.out, args.plot)
     kw = dict(
-        transient_periods=args.transient_periods, keep=args.keep, periods_kept=args.periods_kept,
-        workers=args.workers, scheduler=args.scheduler, out=args.out, loop=args.loop,
+        transient_periods=args.transient_periods,
+        keep=args.keep,
+        periods_kept=args.periods_kept,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        out=args.out,
+        loop=args.loop,
         progress=sys.stderr.isatty(),
     )
     if len(axes) == 1:
@@ -493,3 +534,164 @@ if __name__ == "__main__":  # pragma: no cover
 
 # subcommands that live in their own modules register themselves on import
 from . import cli_analysis as _cli_analysis  # noqa: E402,F401
+
+
+# --- reproduce ------------------------------------------------------------------------------
+def _configure_reproduce(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--out", metavar="DIR", default="vibroimpact-report",
+        help="output directory (default ./vibroimpact-report); an existing one is replaced "
+        "only if it is empty or holds an earlier report",
+    )
+    p.add_argument(
+        "--quick", action="store_true",
+        help="a coarser stability chart and bifurcation sweep (for tests; ~20 s)",
+    )
+    p.add_argument(
+        "--workers", type=int, default=None, metavar="N",
+        help="worker processes for the bifurcation sweep (default: all cores)",
+    )
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    """``vibroimpact reproduce``: the paper's results recomputed, written as a report
+    (report.html, report.md, the figures as PNG, results.json); progress on stderr."""
+    import time
+
+    from .errors import check_int
+    from .report import ReportSettings, reproduce
+    from .report_render import check_output_dir, write_report
+
+    out = check_output_dir(args.out)
+    workers = None if args.workers is None else check_int("workers", args.workers, ge=1)
+    settings = (ReportSettings.quick_settings(workers) if args.quick
+                else ReportSettings.full(workers))
+    tty = sys.stderr.isatty()
+    t0 = time.perf_counter()
+    state = {"section": 0, "partial": False, "detail": ""}
+
+    def end_partial() -> None:
+        if state["partial"]:
+            sys.stderr.write("\n")
+            state["partial"] = False
+
+    def on_event(ev) -> None:
+        if ev.section != state["section"]:
+            end_partial()
+            state["section"] = ev.section
+            note = " (the first run compiles the engine once)" if ev.section == 1 else ""
+            sys.stderr.write(
+                f"[{ev.section}/{ev.n_sections}] {ev.title} ...{note}  "
+                f"[{time.perf_counter() - t0:.1f} s]\n"
+            )
+        if not ev.detail:
+            return
+        count = f" {ev.done}/{ev.total}" if ev.done is not None and ev.total else ""
+        if tty:
+            sys.stderr.write(f"\r      {ev.detail}{count}\033[K")
+            state["partial"] = True
+        elif ev.detail != state["detail"]:
+            sys.stderr.write(f"      {ev.detail}\n")
+        state["detail"] = ev.detail
+        sys.stderr.flush()
+
+    rep = reproduce(settings, progress=on_event)
+    end_partial()
+    sys.stderr.write(f"[write] report into {out}/ ...  [{time.perf_counter() - t0:.1f} s]\n")
+    paths = write_report(rep, out, progress=lambda msg: sys.stderr.write(f"      {msg}\n"))
+    sys.stderr.write(f"done in {time.perf_counter() - t0:.1f} s\n")
+    print(f"wrote {out}/: " + ", ".join(sorted(p.name for p in paths.values())))
+    return 0
+
+
+register(
+    "reproduce",
+    "recompute the paper's results and write a report (html, md, png, json)",
+    _configure_reproduce,
+    _run_reproduce,
+)
+
+
+# --- continue -------------------------------------------------------------------------------
+def _configure_continue(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
+    p.add_argument("--param", required=True, metavar="NAME",
+                   help="the continued parameter, e.g. omega_ratio, omega, R, s, q")
+    p.add_argument("--to", required=True, type=float, metavar="VALUE",
+                   help="where to continue to (the branch may stop earlier at a grazing)")
+    p.add_argument("--ds", type=float, default=None, metavar="DS",
+                   help="first arclength step in units of the parameter (default span/50)")
+    p.add_argument("--max-steps", type=int, default=400, metavar="N",
+                   help="most continuation steps (default 400)")
+    p.add_argument("--no-delayed", action="store_true",
+                   help="skip the delayed spectrum (rate, radii) along a branch with a loop")
+    p.add_argument("--out", metavar="FILE.nc", default=None, help="save the branch (NetCDF)")
+    p.add_argument("--plot", metavar="FILE.png", default=None, help="draw the branch (v-)")
+    p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+
+
+def _run_continue(args: argparse.Namespace) -> int:
+    """``vibroimpact continue``. JSON summary: {"parameter": str, "start": float, "to": float,
+    "status": str, "message": str, "points": int, "stable_points": int,
+    "special": [{"kind", "parameter", "index", "v_minus": [...], "multipliers": [[re, im], ...],
+    "info"}], "out": str | null, "plot": str | null, "version": str}. Exit code 1 if the
+    continuation stopped early (max steps, no convergence)."""
+    from . import __version__
+    from .analysis import continue_orbit
+
+    model = model_from_args(args)
+    if args.out is not None and Path(args.out).suffix.lower() != ".nc":
+        raise ParameterError("out", args.out, "unsupported file type: must end in .nc")
+    _check_outputs(args.out, args.plot)
+    br = continue_orbit(model, args.param, args.to, ds=args.ds, max_steps=args.max_steps,
+                        delayed=not args.no_delayed)
+    if args.out is not None:
+        br.save(args.out)
+    if args.plot is not None:
+        from .plot import branch, save_figure
+
+        save_figure(branch(br)[0].figure, args.plot, dpi=120)
+    special = [
+        {
+            "kind": sp.kind,
+            "parameter": float(sp.parameter),
+            "index": int(sp.index),
+            "v_minus": [float(v) for v in sp.orbit.v_minus],
+            "multipliers": [[float(mu.real), float(mu.imag)] for mu in sp.multipliers],
+            "info": sp.info,
+        }
+        for sp in br.special
+    ]
+    summary = {
+        "parameter": args.param,
+        "start": float(br.values[0]),
+        "to": float(args.to),
+        "status": br.status.value,
+        "message": br.message,
+        "points": len(br),
+        "stable_points": int(br.stable.sum()),
+        "special": special,
+        "out": args.out,
+        "plot": args.plot,
+        "version": __version__,
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        source = args.preset if args.preset is not None else args.config
+        print(f"{source}: continued {args.param} from {br.values[0]:.12g}: {len(br)} points, "
+              f"{br.status.value} ({br.message})")
+        for sp in special:
+            print(f"  {sp['kind']} at {args.param} = {sp['parameter']:.12g}")
+        for w in (args.out, args.plot):
+            if w is not None:
+                print(f"wrote {w}")
+    return 0 if br.status.ok else 1
+
+
+register(
+    "continue",
+    "continue a periodic impact orbit in one parameter: stability, bifurcations, grazing",
+    _configure_continue,
+    _run_continue,
+)

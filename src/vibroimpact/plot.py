@@ -314,8 +314,13 @@ def bifurcation_diagram(ds, ax=None, var: str = "v_minus", mark: float | None = 
     drawn: list[Any] = [ax.scatter(x[ok], y[ok], s=4, c="C0", linewidths=0, label=var)]
     if mark is not None:
         drawn.append(
-            ax.axvline(float(mark), color="k", linestyle="--", linewidth=0.8,
-                       label=f"{name} = {float(mark):g}")
+            ax.axvline(
+                float(mark),
+                color="k",
+                linestyle="--",
+                linewidth=0.8,
+                label=f"{name} = {float(mark):g}",
+            )
         )
     ax.set_xlabel(name)
     ax.set_ylabel(_SWEEP_LABELS.get(var, var))
@@ -348,8 +353,17 @@ def sweep_map(ds, ax=None, var: str = "period_n") -> list[Any]:
         labels = sorted(set(items))
         codes = np.array([labels.index(v) for v in items], dtype=int).reshape(data.shape)
     palette = [
-        "0.85", "tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
-        "tab:pink", "tab:olive", "tab:cyan", "0.4",
+        "0.85",
+        "tab:blue",
+        "tab:orange",
+        "tab:green",
+        "tab:red",
+        "tab:purple",
+        "tab:brown",
+        "tab:pink",
+        "tab:olive",
+        "tab:cyan",
+        "0.4",
     ]
     colors = [palette[i % len(palette)] for i in range(len(labels))]
     cmap = ListedColormap(colors)
@@ -391,3 +405,81 @@ def stability_chart(chart, ax=None, mark=None, optimum=None) -> list[Any]:
     if mark is not None or optimum is not None:
         ax.legend(loc="best")
     return drawn
+
+
+# --- continuation (:func:`vibroimpact.analysis.continue_orbit`) ------------------------------
+_BRANCH_MARKERS = {
+    "fold": "s", "branch_point": "^", "period_doubling": "D", "neimark_sacker": "o",
+    "grazing": "X", "delayed_stability": "v",
+}
+
+
+def branch(
+    br, ax=None, var: str = "v_minus", color: Any = "C3", label: str | None = None
+) -> list[Any]:
+    """A continued branch: stable parts solid, unstable dashed, special points marked.
+
+    Draws on the same axes as :func:`bifurcation_diagram` (x: the branch's parameter), so a
+    branch can be laid over a sweep of the same parameter.
+
+    Parameters
+    ----------
+    br : Branch
+        From :func:`vibroimpact.analysis.continue_orbit` (or ``continue_period_doubled``).
+    ax : matplotlib Axes, optional
+    var : str
+        'v_minus' (default), 'impact_phase' or 't' (one curve per impact of the orbit), or
+        'margin', 'max_abs_multiplier', 'rate' (one curve).
+    color : matplotlib colour
+    label : str, optional
+        Legend label of the stable part (default 'branch').
+
+    Returns
+    -------
+    list of Line2D
+        The curve segments (solid then dashed, in branch order), then one marker set per
+        special point.
+    """
+    from .errors import ParameterError
+
+    allowed = ("v_minus", "impact_phase", "t", "margin", "max_abs_multiplier", "rate")
+    if var not in allowed:
+        raise ParameterError("var", var, "must be one of " + ", ".join(allowed))
+    ax = _new_axes(ax)
+    x = np.asarray(br.values, dtype=float)
+    y = np.asarray(getattr(br, var), dtype=float)
+    y = y.reshape(x.size, -1)
+    stable = np.asarray(br.stable, dtype=bool)
+    label = "branch" if label is None else label
+    drawn: list[Any] = []
+    # runs of equal stability, each extended to the next point so the curve has no gaps
+    cuts = [0] + [i for i in range(1, x.size) if stable[i] != stable[i - 1]] + [x.size]
+    seen: set[bool] = set()
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        st = bool(stable[a])
+        hi = min(b + 1, x.size)
+        for col in range(y.shape[1]):
+            lab = None
+            if st not in seen and col == 0:
+                lab = f"{label} ({'stable' if st else 'unstable'})"
+                seen.add(st)
+            (line,) = ax.plot(x[a:hi], y[a:hi, col], color=color, linestyle="-" if st else "--",
+                              linewidth=1.2, label=lab)
+            drawn.append(line)
+    kinds_seen: set[str] = set()
+    for sp in br.special:
+        yy = y[sp.index]
+        lab = None if sp.kind in kinds_seen else sp.kind.replace("_", " ")
+        kinds_seen.add(sp.kind)
+        (mk,) = ax.plot(np.full(yy.size, float(sp.parameter)), yy,
+                        marker=_BRANCH_MARKERS.get(sp.kind, "*"), linestyle="none", color="k",
+                        markersize=6, label=lab)
+        drawn.append(mk)
+    if not ax.get_xlabel():
+        ax.set_xlabel(br.parameter)
+    if not ax.get_ylabel():
+        ax.set_ylabel(_SWEEP_LABELS.get(var, var))
+    return drawn
+
+
+__all__ += ["branch"]

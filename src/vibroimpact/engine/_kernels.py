@@ -785,6 +785,7 @@ def run(
         if kick_i < n_kicks:
             t_stop = min(t_stop, kick_t[kick_i])
         h = min(h, h_max)
+        h_proposed = h
         hit_stop = False
         if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
             h = t_stop - t
@@ -796,6 +797,7 @@ def run(
                 break
             t = t_stop
             at_stop = True
+            h = h_proposed  # as the Python engine: the clipped length is not the next proposal
         else:
             err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
             if not err <= 1.0:

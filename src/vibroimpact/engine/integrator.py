@@ -561,6 +561,7 @@ class _Integrator:
                 break
             t_stop = self.next_stop(t, t_end)
             h = min(h, self.h_max)
+            h_proposed = h
             hit_stop = False
             if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
                 h = t_stop - t
@@ -569,6 +570,7 @@ class _Integrator:
                 if hit_stop:  # a stop closer than rounding: take it as reached
                     t = t_stop
                     y, f0 = self.at_stop(t, y)
+                    h = h_proposed  # the clipped length must not become the next proposal
                     continue
                 status = Status.STEP_UNDERFLOW
                 message = f"step size underflow at t = {t:.17g}"
