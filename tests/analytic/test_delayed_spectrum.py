@@ -93,3 +93,20 @@ def test_delay_must_equal_the_period(orbit0):
     bad = dataclasses.replace(orbit0, system=vi.preset("paper-1dof", k=2, q=-0.01).system())
     with pytest.raises(vi.ParameterError, match="period"):
         delayed_spectrum(bad)
+
+
+def test_two_dof_linearised_map_predicts_the_simulated_impacts():
+    model = vi.preset("paper-2dof", q=-0.05)
+    orb = find_periodic_orbit(model)
+    t0 = orb.t[0] + 3 * orb.period
+    y = orb.y_plus[0].copy()
+    dv = 1e-6
+    y[3] += dv
+    tr = vi.simulate(model, t0 + 16 * orb.period, t_start=t0, history=orb, x0=y[:2], v0=y[2:],
+                     rtol=1e-13, atol=1e-16)
+    d_sim = tr.impacts.v_minus[:15] - orb.v_minus[0]
+    _, d_lin = linearised_response(orb, np.array([0.0, 0.0, 0.0, dv]), 15, N=16)
+    # observed 1.5e-6 relative; a wrong piece gives >= 1e-3
+    assert np.abs(d_sim - d_lin).max() / np.abs(d_lin).max() < 1e-4
+    ds = delayed_spectrum(orb, N=16)
+    assert ds.rate < min(ds.radius["A"], ds.radius["B"])  # switching helps beyond each piece

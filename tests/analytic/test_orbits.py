@@ -95,3 +95,19 @@ def test_orbit_state_is_periodic_and_touches_the_stop_at_impacts():
 def test_no_orbit_without_a_stop_in_reach():
     with pytest.raises(vi.NoOrbitError):
         find_periodic_orbit(vi.preset("paper-1dof", s=1.0), transient_periods=20)
+
+
+def test_orbit_with_four_impacts_in_two_periods():
+    # R = 0.95 at omega/alpha = 0.7: the run from rest settles on a motion with four impacts
+    # per two excitation periods; the multiple shooting finds it and its multipliers
+    model = vi.preset("paper-1dof", R=0.95, omega_ratio=0.7)
+    orb = find_periodic_orbit(model, k=2, n_impacts=4)
+    assert orb.n_impacts == 4 and orb.admissible
+    assert orb.period == pytest.approx(2 * 2 * np.pi / model.w)
+    tr = vi.simulate(model, 150 * orb.period, loop="off", rtol=1e-12)
+    np.testing.assert_allclose(
+        np.sort(tr.impacts.v_minus[-4:]), np.sort(orb.v_minus), rtol=1e-8
+    )
+    mu = np.sort_complex(floquet_multipliers(orb))
+    fd = np.sort_complex(np.linalg.eigvals(section_map_jacobian(orb)))
+    np.testing.assert_allclose(mu, fd, atol=1e-6)
