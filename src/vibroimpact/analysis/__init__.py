@@ -16,6 +16,16 @@ from .closed_form import (
     periodic_orbit_closed_form,
     periodic_orbit_from_coefficients,
 )
+from .continuation import (
+    Branch,
+    BranchStatus,
+    SpecialCurve,
+    SpecialPoint,
+    continue_orbit,
+    continue_period_doubled,
+    continue_special_point,
+    load_branch,
+)
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
 from .flow import LinearFlow
 from .linearisation import (
@@ -37,6 +47,14 @@ from .orbits import (
 from .settling import SettlingTime, settling_time
 
 __all__ = [
+    "Branch",
+    "BranchStatus",
+    "SpecialCurve",
+    "SpecialPoint",
+    "continue_orbit",
+    "continue_period_doubled",
+    "continue_special_point",
+    "load_branch",
     "SettlingTime",
     "settling_time",
     "LinearFlow",
