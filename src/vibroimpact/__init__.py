@@ -12,6 +12,7 @@ from .errors import NoOrbitError, ParameterError, SimulationError, VibroimpactEr
 from .io import load, save, save_csv
 from .models import Friction, LinearSystem, OneDOF, Stop, TwoDOF
 from .paper import PRESETS, PUBLISHED, preset
+from .report import reproduce
 from .simulation import simulate
 from .sweep import sweep, sweep2d
 from .trajectory import Event, ImpactTable, Status, Trajectory
@@ -47,4 +48,5 @@ __all__ = [
     "save_csv",
     "sweep",
     "sweep2d",
+    "reproduce",
 ]
