@@ -141,64 +141,10 @@ def classify_impacts(
 
 
 def _settling_times(traj, mu: float) -> list[float]:
-    """:func:`vibroimpact.settling_time` of ``traj`` (None -> NaN), to the same bit.
-
-    The same samples, comparisons and root finding; only the evaluation of
-    |x(t) - x(t - T)| on the samples is vectorised over the steps (the same floating-point
-    operations as :meth:`Trajectory.state`, element by element), which makes it ~100x faster
-    on long runs.
-    """
-    from scipy.optimize import brentq
-
+    """:func:`vibroimpact.settling_time` of ``traj`` with None (not settled) as NaN."""
     from .analysis.settling import settling_time
-    from .engine.tableau import DENSE_POWER
 
-    if traj.history is not None or traj.n_steps == 0:
-        return [np.nan if v is None else float(v) for v in settling_time(traj, mu).per_dof]
-    samples_per_step = 8  # settling_time's default
-    n = traj.n_dof
-    T = traj.T
-    theta = np.linspace(0.0, 1.0, samples_per_step + 1)[:-1]
-    t = (traj.t0[:, None] + traj.h[:, None] * theta[None, :]).ravel()
-    t = np.append(t, traj.t_end)
-    t = t[t >= traj.t_start]
-
-    def x_at(tt: np.ndarray) -> np.ndarray:
-        eps = 4e-15 * np.maximum(1.0, np.abs(tt))
-        k = np.searchsorted(traj.t0, tt + eps, side="right") - 1
-        out = np.empty((tt.size, n))
-        before = k < 0
-        out[before] = traj.y_hist[:n]
-        kk = k[~before]
-        th = np.clip((tt[~before] - traj.t0[kk]) / traj.h[kk], 0.0, 1.0)[:, None]
-        F = traj.F[kk, :, :n]
-        y = np.zeros((kk.size, n))
-        for i in range(DENSE_POWER - 1, -1, -1):
-            y = y + F[:, i]
-            y = y * th if (DENSE_POWER - 1 - i) % 2 == 0 else y * (1.0 - th)
-        out[~before] = y + traj.y0[kk, :n]
-        return out
-
-    e = np.abs(x_at(t) - x_at(t - T))
-    result: list[float] = []
-    for i in range(n):
-        above = np.nonzero(e[:, i] >= mu)[0]
-        if above.size == 0:
-            result.append(float(traj.t_start))
-            continue
-        k = above[-1]
-        if k == t.size - 1 or t[k] > traj.t_end - T:
-            result.append(np.nan)
-            continue
-
-        def g(tt, i=i):
-            return float(abs(traj.delay_difference(tt)[i]) - mu)
-
-        try:
-            result.append(float(brentq(g, t[k], t[k + 1], xtol=1e-12)))
-        except ValueError:  # a jump (e.g. at an impact): the sample time, as settling_time does
-            result.append(float(t[k + 1]))
-    return result
+    return [np.nan if v is None else float(v) for v in settling_time(traj, mu).per_dof]
 
 
 def _compute_point(index: int, model: Any, s: _Settings) -> dict[str, Any]:

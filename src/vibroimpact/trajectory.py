@@ -14,8 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from .engine.history import dense_eval
-
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
 
@@ -184,10 +182,18 @@ class Trajectory:
                 out[i] = self.history.evaluate(float(tt[i]), 1 if side == "right" else -1)
         else:
             out[before] = self.y_hist
-        for seg in np.unique(k[~before]):
-            sel = k == seg
-            th = np.clip((tt[sel] - self.t0[seg]) / self.h[seg], 0.0, 1.0)
-            out[sel] = dense_eval(th, self.y0[seg], self.F[seg])
+        after = ~before
+        if np.any(after):
+            kk = k[after]
+            th = np.clip((tt[after] - self.t0[kk]) / self.h[kk], 0.0, 1.0)[:, None]
+            # dense_eval's nested form, vectorised over the steps (the same operations, so the
+            # same bits as evaluating step by step)
+            F = self.F[kk]
+            y = np.zeros((kk.size, self.y0.shape[1]))
+            for i in range(F.shape[1] - 1, -1, -1):
+                y = y + F[:, i]
+                y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
+            out[after] = y + self.y0[kk]
         return out[0] if scalar else out
 
     def x(self, t, side: str = "right") -> np.ndarray:
