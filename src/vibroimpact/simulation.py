@@ -86,6 +86,10 @@ def simulate(
     >>> traj.status.ok, len(traj.impacts) > 0
     (True, True)
     """
+    if not callable(getattr(model, "system", None)):
+        raise ParameterError(
+            "model", model, "must be a model (OneDOF, TwoDOF, ...) or a LinearSystem"
+        )
     system = model.system()
     n = system.n_dof
     t_start = check_real("t_start", t_start)

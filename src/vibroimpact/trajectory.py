@@ -18,11 +18,17 @@ __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
 
 class Status(enum.Enum):
-    """How a run ended."""
+    """How a run ended.
+
+    ``SUCCESS``: reached t_end. ``MAX_STEPS``: stopped after ``options.max_steps`` accepted
+    steps. ``STEP_UNDERFLOW``: the step size fell below rounding. ``STALLED``: events kept
+    following each other without time advancing (a Zeno point the engine could not pass).
+    """
 
     SUCCESS = "success"
     MAX_STEPS = "max_steps"
     STEP_UNDERFLOW = "step_underflow"
+    STALLED = "stalled"
 
     @property
     def ok(self) -> bool:
@@ -82,7 +88,16 @@ class ImpactTable:
 @dataclass(frozen=True)
 class Event:
     """A discrete event of a run: ``kind`` is one of 'impact', 'kick', 'loop_on', 'loop_off',
-    'stick', 'slip', 'contact', 'release', 'chatter'; ``detail`` says which element."""
+    'stick', 'slip', 'contact', 'release', 'chatter' (recorded by the engine) or 'grazing',
+    'near-grazing' (found after the run by :func:`vibroimpact.analysis.find_grazing`);
+    ``detail`` says which element ('stop 0', 'friction 1', 'dof 0', ...).
+
+    The engine's mode events: 'contact' (a plastic impact, or a mass lying on a stop that
+    touches down, comes to rest on stop j), 'chatter' (a chatter sequence ends: the mass rests
+    on stop j), 'release' (it leaves stop j: the contact force changes sign, or a kick moves it),
+    'stick' (friction element e sticks), 'slip' (it slips again; 'friction e reverses': it did
+    not stick, its slip direction reversed).
+    """
 
     t: float
     kind: str
@@ -224,7 +239,59 @@ class Trajectory:
             on |= (t >= a) & (t < b)
         return on
 
+    def regimes(self) -> tuple[tuple[float, float, str], ...]:
+        """The run split into intervals ``(t_start, t_end, label)`` by its mode events.
+
+        ``label`` is 'contact' while a mass rests on a stop (from a 'contact' or 'chatter' event
+        to the 'release' of that stop), else 'stick' while a friction element sticks (from
+        'stick' to its 'slip'), else 'free'. The intervals are contiguous, cover
+        [t_start, t_end], have positive length (unless the run has none) and alternate in label.
+        The loop's on/off intervals are separate (``loop_intervals``).
+
+        Returns
+        -------
+        tuple of (float, float, str)
+        """
+        contact: set[str] = set()
+        stuck: set[str] = set()
+        changes: list[tuple[float, str]] = [(float(self.t_start), "free")]
+        for ev in self.events:
+            if ev.kind in ("contact", "chatter"):
+                contact.add(ev.detail)
+            elif ev.kind == "release":
+                contact.discard(ev.detail)
+            elif ev.kind == "stick":
+                stuck.add(ev.detail)
+            elif ev.kind == "slip" and not ev.detail.endswith("reverses"):
+                stuck.discard(ev.detail)
+            else:
+                continue
+            label = "contact" if contact else ("stick" if stuck else "free")
+            t = float(ev.t)
+            if changes[-1][0] >= t:  # several events at one instant: the last state holds
+                changes[-1] = (changes[-1][0], label)
+            else:
+                changes.append((t, label))
+        t_end = float(self.t_end)
+        out: list[tuple[float, float, str]] = []
+        for i, (a, label) in enumerate(changes):
+            b = changes[i + 1][0] if i + 1 < len(changes) else t_end
+            b = min(b, t_end)
+            if b <= a and out:
+                continue
+            if out and out[-1][2] == label:
+                out[-1] = (out[-1][0], b, label)
+            else:
+                out.append((a, max(a, b), label))
+        return tuple(out)
+
     # --- conveniences that delegate ---------------------------------------------------------
+    def grazing(self, tol: float | None = None, velocity: float | None = None):
+        """See :func:`vibroimpact.analysis.find_grazing`."""
+        from .analysis.grazing import find_grazing
+
+        return find_grazing(self, tol=tol, velocity=velocity)
+
     def settling_time(self, mu: float | None = None):
         """See :func:`vibroimpact.analysis.settling_time`."""
         from .analysis.settling import settling_time

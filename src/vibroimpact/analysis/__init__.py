@@ -28,6 +28,7 @@ from .continuation import (
 )
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
 from .flow import LinearFlow
+from .grazing import find_grazing
 from .linearisation import (
     EquivalentLinear,
     dde_root_near_resonance,
@@ -58,6 +59,7 @@ __all__ = [
     "SettlingTime",
     "settling_time",
     "LinearFlow",
+    "find_grazing",
     "PeriodicOrbit",
     "find_periodic_orbit",
     "floquet_multipliers",

@@ -392,6 +392,10 @@ def periodic_orbit_closed_form(model: OneDOF, k: int | None = None) -> tuple[Clo
     >>> round(o1.period, 6)
     2.24388
     """
+    if not isinstance(model, OneDOF):
+        raise ParameterError(
+            "model", type(model).__name__, "must be a OneDOF: eqs. (3)-(6) are for the 1-DOF system"
+        )
     kk = model.k if k is None else check_int("k", k, ge=1)
     if kk != model.k and (model.S != 0.0 or model.Q != 0.0):
         raise ParameterError(

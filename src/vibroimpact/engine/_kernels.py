@@ -768,6 +768,8 @@ def run(
     status = ST_SUCCESS
     reason = R_NONE
     t_min = 1e-14 * max(1.0, abs(t_end))
+    if first_step <= 0.0 and h < t_min:  # as the Python engine: never start below t_min
+        h = min(100.0 * t_min, h_max)
     n_steps = np.int64(0)
     kick_i = np.int64(0)
     while t < t_end:

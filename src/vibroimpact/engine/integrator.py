@@ -16,6 +16,17 @@ Modes: a friction element may stick (relative velocity held at zero while the fo
 stays within f) and a mass may rest on a stop (after plastic impact or at the end of a chatter
 sequence, while the net force presses it there). Constrained accelerations come from the
 constraint forces lambda solving (G M^-1 G^T) lambda = -G a_free; release events watch lambda.
+
+Near a vanishing contact force the decisions "rest" and "leave" are taken on rounding noise. A
+mass released from a stop (or refused rest there) lies free on it with v = 0; for such a stop a
+crossing counts only once the interpolant is deeper than ``ground_tol`` (1e-14 max(1, |s|)),
+and then as a touchdown (a plastic re-contact), not as an impact. Without that, noise-level dips
+of the gap right after a release were taken as impacts with v_minus ~ 0 (or < 0), each
+followed by a rest and a release at the same instant: runs with the stop below the static
+equilibrium looped without advancing time. An impact with v_minus <= 0 is no impact (the mass
+moves away) and is not recorded. As a last guard, a run of events that leaves t unchanged ends
+the run with status ``STALLED``. None of this concerns the compiled twin: it hands a run back
+at the first impact slower than ``chatter_velocity``, before any of these states.
 """
 
 from __future__ import annotations
@@ -143,6 +154,13 @@ class _Integrator:
         self.loop_intervals: list[list[float]] = []
         self.n_rejected = 0
         self.n_fev = 0
+        # stops on which a mass lies free (v = 0 at x = s) after a release or a refused rest:
+        # only the Python engine gets there (the compiled one hands such runs back)
+        self.grounded: set[int] = set()
+        # friction elements slipping from zero relative velocity (after unsticking or a refused
+        # stick), and the relative velocity [m/s] that counts as zero for them
+        self.unstuck: set[int] = set()
+        self.slip_tol = 1e-14
 
     # --- right-hand side --------------------------------------------------------------------
     def delayed_state(self, t: float, side: int) -> np.ndarray | None:
@@ -253,6 +271,15 @@ class _Integrator:
                     return self.dyn.f[e] - abs(lam[len(self.mode.contact) + self._stuck_pos(e)])
 
                 out.append(("slip", e, g, np.array([g(x) for x in th]), None, None))
+            elif e in self.unstuck:
+                # slipping from zero relative velocity: it sticks again only once the relative
+                # velocity has really reversed (noise at zero would stick it at once, forever)
+                sg, tol = self.mode.slip[e], self.slip_tol
+
+                def g(theta, w=w, sg=sg, tol=tol):
+                    return sg * (w @ dense_eval(theta, y0, F)[n:]) + tol
+
+                out.append(("stick", e, g, sg * (yy[:, n:] @ w) + tol, None, None))
             else:
                 sg = self.mode.slip[e]
 
@@ -283,12 +310,20 @@ class _Integrator:
     def _stuck_pos(self, e: int) -> int:
         return sorted(self.mode.stuck).index(e)
 
+    def ground_tol(self, j: int) -> float:
+        """Depth a mass lying free on stop j must reach before it counts as touching down."""
+        return 1e-14 * max(1.0, abs(self.sys.stops[j].position))
+
     def first_impact(self, y0, F) -> tuple[float, int] | None:
         """Earliest crossing into a stop inside the step: (theta, stop index) or None.
 
         The displacement interpolant is a polynomial of degree 7 in theta; between consecutive
         roots of its derivative it is monotone, so checking the gap at those points and the ends
         finds every crossing, however short the excursion into the stop.
+
+        For a stop in ``self.grounded`` (a mass left lying on it with v = 0, free) the crossing
+        is that of the depth ``ground_tol``: dips shallower than that are the rounding of a mass
+        at rest under a vanishing force, and taking them as impacts stalls the run.
         """
         if not self.sys.stops:
             return None
@@ -304,6 +339,22 @@ class _Integrator:
             crit = np.sort(crit.real[real])
             pts = np.concatenate([[0.0], crit, [1.0]])
             gv = np.polynomial.polynomial.polyval(pts, c)
+            if j in self.grounded:
+                thr = -self.ground_tol(j)
+                neg = np.nonzero(gv[1:] < thr)[0]
+                if neg.size == 0:
+                    continue
+                i = neg[0] + 1
+                if gv[i - 1] <= thr:
+                    root = pts[i - 1]
+                else:
+                    root = brentq(
+                        lambda q, c=c, thr=thr: np.polynomial.polynomial.polyval(q, c) - thr,
+                        pts[i - 1], pts[i], xtol=1e-15, rtol=1e-15,
+                    )
+                if best is None or root < best[0]:
+                    best = (float(root), j)
+                continue
             neg = np.nonzero(gv[1:] < 0.0)[0]
             if neg.size == 0:
                 continue
@@ -324,7 +375,7 @@ class _Integrator:
         best = None
         imp = self.first_impact(y0, F)
         if imp is not None:
-            best = (imp[0], "impact", imp[1])
+            best = (imp[0], "touchdown" if imp[1] in self.grounded else "impact", imp[1])
         if not (self.sys.friction or self.mode.contact or self.supervisor is not None):
             return best
         th, funcs = self.event_functions(t, h, y0, F)
@@ -385,16 +436,29 @@ class _Integrator:
         self.off_at = None
         self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
 
-    def impact(self, t: float, y: np.ndarray, j: int) -> np.ndarray:
+    def impact(self, t: float, y: np.ndarray, j: int, touchdown: bool = False) -> np.ndarray:
+        """Newton's law at stop j; the end of a chatter sequence, a plastic impact, or a mass
+        lying on the stop that touches down (``touchdown``) rests on the stop if pressed there.
+        """
         st = self.sys.stops[j]
         n, d = self.n, st.dof
         y = y.copy()
         vm = st.side * y[n + d]
         y[d] = st.position
-        vp = -st.R * vm
+        slow = vm <= self.opt.chatter_velocity
+        if touchdown or (slow and vm <= 0.0):
+            # not an impact: a mass lying on the stop (or one rounding has put into it while
+            # it moves away) is held at the stop; only a real approach is recorded
+            vp = 0.0
+            if vm > 0.0:
+                self.impacts.append((t, d, j, vm, -0.0))
+        else:
+            vp = -st.R * vm
+            self.impacts.append((t, d, j, vm, vp))
         y[n + d] = st.side * vp
-        self.impacts.append((t, d, j, vm, vp))
-        if vm <= self.opt.chatter_velocity or st.R == 0.0:
+        if self.mode.stuck:
+            self.slip_jumped(t, y)
+        if slow or touchdown or st.R == 0.0:
             # end of a chatter sequence or a plastic impact: rest on the stop if pressed there
             y[n + d] = 0.0
             trial = _Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
@@ -402,8 +466,16 @@ class _Integrator:
             pos_j = sorted(trial.contact).index(j)
             if -st.side * lam[pos_j] >= 0.0:
                 self.mode = trial
-                kind = "chatter" if vm <= self.opt.chatter_velocity and st.R > 0 else "contact"
+                self.grounded.discard(j)
+                # 'chatter': a sequence of impacts ends; 'contact': a plastic impact, a mass that
+                # touches down or one that starts on the stop
+                chatter = slow and vm > 0.0 and st.R > 0 and not touchdown
+                kind = "chatter" if chatter else "contact"
                 self.events.append(Event(t, kind, f"stop {j}"))
+            else:
+                self.grounded.add(j)
+        else:
+            self.grounded.discard(j)
         self.add_jump(t)
         return y
 
@@ -413,17 +485,27 @@ class _Integrator:
         w, mw = self.dyn.W[e], self.dyn.MW[e]
         y = y.copy()
         v = y[n:]
-        y[n:] = v - mw * (w @ v) / (w @ mw)
         trial = _Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
+        if self.mode.contact or self.mode.stuck:
+            # the projection must keep the other constraints: a DOF resting on a stop stays
+            # at zero velocity, other sticking elements stay stuck
+            G, MGt, Sinv, fixed = self.dyn.constraints(trial)
+            y[n:] = v - MGt @ (Sinv @ (G @ v))
+            for d in fixed:
+                y[n + d] = 0.0
+        else:
+            y[n:] = v - mw * (w @ v) / (w @ mw)
         _, lam = self.lam(t, y, trial)
         le = lam[len(trial.contact) + sorted(trial.stuck).index(e)]
         if abs(le) <= self.dyn.f[e]:
             self.mode = trial
+            self.unstuck.discard(e)
             self.events.append(Event(t, "stick", f"friction {e}"))
         else:
             slip = list(self.mode.slip)
             slip[e] = -int(np.sign(le))
             self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+            self.unstuck.add(e)
             self.events.append(Event(t, "slip", f"friction {e} reverses"))
         return y
 
@@ -433,6 +515,7 @@ class _Integrator:
         slip = list(self.mode.slip)
         slip[e] = -int(np.sign(le)) or 1
         self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+        self.unstuck.add(e)
         self.events.append(Event(t, "slip", f"friction {e}"))
 
     def settle(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -452,6 +535,7 @@ class _Integrator:
                     if -self.sys.stops[j].side * lam[i] < 0.0:
                         self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
                         self.events.append(Event(t, "release", f"stop {j}"))
+                        self.grounded.add(j)
                         changed = True
                         break
                 else:
@@ -464,6 +548,8 @@ class _Integrator:
                 if e in self.mode.stuck:
                     continue
                 rel = self.dyn.W[e] @ y[self.n :]
+                if e in self.unstuck and abs(rel) <= self.slip_tol:
+                    continue  # zero to the tolerance: the direction chosen stands
                 if rel != 0.0 and int(np.sign(rel)) != self.mode.slip[e]:
                     slip = list(self.mode.slip)
                     slip[e] = int(np.sign(rel))
@@ -553,7 +639,15 @@ class _Integrator:
         h = self.initial_step(t, y, f0)
         status, message = Status.SUCCESS, "reached t_end"
         t_min = 1e-14 * max(1.0, abs(t_end))
+        if self.opt.first_step is None and h < t_min:
+            # the estimate (0.01 |y| / |y'|) collapses for a start a few atol from zero at rest:
+            # never start below the underflow limit (the error control corrects a long step)
+            h = min(100.0 * t_min, self.h_max)
         n_steps = 0
+        # events that leave t unchanged: a few in a row are normal (an impact that ends a
+        # chatter sequence, then a release); an unbounded run of them is a Zeno point
+        n_stalled = 0
+        max_stalled = 64 + 8 * (len(self.sys.stops) + len(self.sys.friction))
         while t < t_end:
             if n_steps >= opt.max_steps:
                 status = Status.MAX_STEPS
@@ -598,11 +692,22 @@ class _Integrator:
                     n_steps += 1
                 else:
                     y_new = y
+                t_prev = t
                 t = t + hh
                 y = y_new
+                if self.grounded or self.unstuck:
+                    self.lift(y)
                 y = self.apply_event(t, y, name, idx)
                 y = self.settle(t, y)
                 f0 = self.f(t, y)
+                n_stalled = n_stalled + 1 if t == t_prev else 0
+                if n_stalled > max_stalled:
+                    status = Status.STALLED
+                    message = (
+                        f"stalled at t = {t:.17g}: {n_stalled} events without time advancing "
+                        f"(last: {name})"
+                    )
+                    break
                 factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
                 h = h * factor
                 continue
@@ -611,6 +716,9 @@ class _Integrator:
             n_steps += 1
             t_new = t_stop if hit_stop else t + h
             t, y = t_new, y_new
+            n_stalled = 0
+            if self.grounded or self.unstuck:
+                self.lift(y)
             f0 = K[_NS]
             factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             h_next = h * factor
@@ -621,6 +729,38 @@ class _Integrator:
                 h_next = max(h_next, h)
             h = h_next
         return self.finish(t, status, message)
+
+    def unhold(self, t: float, y: np.ndarray, dof: int) -> None:
+        """A kick has moved ``dof``: a contact on it and friction elements it has set slipping
+        no longer hold (what follows is decided by the new state: an impact, a flight, ...)."""
+        for j in sorted(self.mode.contact):
+            if self.sys.stops[j].dof == dof:
+                self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
+                self.events.append(Event(t, "release", f"stop {j}"))
+        self.slip_jumped(t, y)
+
+    def slip_jumped(self, t: float, y: np.ndarray) -> None:
+        """Sticking elements whose relative velocity a jump (impact, kick) has made nonzero slip:
+        a Coulomb element carries a bounded force, so it cannot pass on an impulse."""
+        for e in sorted(self.mode.stuck):
+            rel = float(self.dyn.W[e] @ y[self.n :])
+            if rel != 0.0:
+                slip = list(self.mode.slip)
+                slip[e] = 1 if rel > 0.0 else -1
+                self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+                self.events.append(Event(t, "slip", f"friction {e}"))
+
+    def lift(self, y: np.ndarray) -> None:
+        """A mass lying on a stop that has moved clear of it by more than the tolerance is no
+        longer lying there; a friction element whose relative velocity has left zero by more
+        than the tolerance no longer slips from zero."""
+        for j in tuple(self.grounded):
+            st = self.sys.stops[j]
+            if st.side * (st.position - y[st.dof]) > self.ground_tol(j):
+                self.grounded.discard(j)
+        for e in tuple(self.unstuck):
+            if abs(self.dyn.W[e] @ y[self.n :]) > self.slip_tol:
+                self.unstuck.discard(e)
 
     def at_stop(self, t: float, y: np.ndarray):
         """Actions due at a scheduled time: kicks, the loop switching off, breakpoints."""
@@ -633,6 +773,10 @@ class _Integrator:
             self.events.append(Event(t, "kick", f"dof {kick.dof}"))
             self.add_jump(t)
             self.kick_i += 1
+            self.grounded.clear()
+            self.unstuck.clear()
+            if kick.dx != 0.0 or kick.dv != 0.0:
+                self.unhold(t, y, kick.dof)
             changed = True
         if self.off_at is not None and t >= self.off_at * (1 - 1e-15):
             self.set_loop(t, False)
@@ -650,9 +794,12 @@ class _Integrator:
         if name == "slip":
             self.unstick(t, y, idx)
             return y
+        if name == "touchdown":
+            return self.impact(t, y, idx, touchdown=True)
         if name == "release":
             self.mode = _Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
             self.events.append(Event(t, "release", f"stop {idx}"))
+            self.grounded.add(idx)
             return y
         if name == "loop_on":
             self.set_loop(t, True)

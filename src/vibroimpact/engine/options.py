@@ -41,6 +41,10 @@ class SolverOptions:
     chatter_velocity : float
         Impacts with an incoming velocity below this [m/s] are treated as the end of a chatter
         sequence: the mass is put at rest on the stop (if the force presses it there).
+    grazing_velocity : float
+        Impacts with an incoming velocity below this [m/s] are reported as grazing by
+        :func:`vibroimpact.analysis.find_grazing` (and ``Trajectory.grazing()``). Bookkeeping
+        only: it does not change the integration.
     """
 
     rtol: float = 1e-10
@@ -51,6 +55,7 @@ class SolverOptions:
     breakpoint_depth: int = 8
     event_samples: int = 8
     chatter_velocity: float = 1e-9
+    grazing_velocity: float = 1e-6
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rtol", check_real("rtol", self.rtol, ge=1e-14, lt=1.0))
@@ -70,6 +75,9 @@ class SolverOptions:
         )
         object.__setattr__(
             self, "chatter_velocity", check_real("chatter_velocity", self.chatter_velocity, ge=0.0)
+        )
+        object.__setattr__(
+            self, "grazing_velocity", check_real("grazing_velocity", self.grazing_velocity, ge=0.0)
         )
 
 

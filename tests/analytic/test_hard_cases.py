@@ -1,0 +1,255 @@
+"""The hard cases against closed forms: grazing, near grazing, resting, release, kicks on a
+resting mass, sticking, and the stop below the static equilibrium.
+
+Provenance: exact solutions of a mass under a constant or harmonic force (parabolas and
+sinusoids), the bouncing ball's geometric series, and the Coulomb oscillator.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+import vibroimpact as vi
+from vibroimpact.analysis import find_grazing
+
+
+def mass_under(force, omega=1e-12, s=0.0, R=0.5, friction=()):
+    """A unit mass pushed by force * cos(omega t) (omega tiny: a constant force), stop above s."""
+    return vi.LinearSystem(
+        M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[force], f_sin=[0.0], omega=omega,
+        stops=(vi.Stop(0, s, 1, R),), friction=friction,
+    )
+
+
+def assert_resting_where_labelled(tr, n=7):
+    """Inside every 'contact' interval the stopped DOF sits exactly on the stop."""
+    st = tr.system.stops[0]
+    for a, b, label in tr.regimes():
+        if label != "contact" or b - a < 1e-9:
+            continue
+        t = np.linspace(a, b, n + 2)[1:-1]
+        np.testing.assert_array_equal(tr.x(t)[:, st.dof], st.position)
+        np.testing.assert_array_equal(tr.v(t)[:, st.dof], 0.0)
+
+
+# --- grazing ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("engine", ["auto", "python"])
+@pytest.mark.parametrize("delta", [1e-6, 1e-9, 1e-13])
+def test_grazing_impact_is_found_with_its_closed_form(engine, delta):
+    # thrown up against a unit force from x = 0, the apex s + delta lies just beyond the stop:
+    # the impact comes at t = (v0 - sqrt(2 delta)) / a with v_minus = sqrt(2 delta)
+    a, s = 1.0, 0.5
+    v0 = math.sqrt(2 * a * (s + delta))
+    tr = vi.simulate(mass_under(-a, s=s), 2.0, v0=[v0], rtol=1e-12, atol=1e-15, engine=engine)
+    vm = math.sqrt((v0 - 1.0) * (v0 + 1.0))  # sqrt(v0^2 - 2 a s) for the rounded v0
+    assert len(tr.impacts) == 1
+    # Parabolas are integrated exactly up to rounding, but a graze is ill-conditioned: a
+    # rounding error eps_x of the position (a few ulps of s) moves the crossing by eps_x / vm
+    # in time and by a eps_x / vm in velocity (0.3 % at delta = 1e-13).
+    eps_x = 16 * np.spacing(s)
+    dt = 1e-12 + eps_x / vm
+    assert abs(tr.impacts.t[0] - (v0 - vm) / a) < dt
+    assert abs(tr.impacts.v_minus[0] - vm) < a * dt
+    assert tr.impacts.v_plus[0] == -0.5 * tr.impacts.v_minus[0]
+    grazing = [e for e in find_grazing(tr) if e.kind == "grazing"]
+    # default threshold: options.grazing_velocity = 1e-6
+    assert len(grazing) == (1 if vm < 1e-6 else 0)
+    if grazing:
+        assert grazing[0].t == tr.impacts.t[0] and grazing[0].detail == "stop 0"
+    assert [e.kind for e in tr.grazing(velocity=1.0)] == ["grazing"]
+
+
+def test_grazing_threshold_is_an_option_that_changes_no_numerics():
+    sysm = mass_under(-1.0, s=0.5)
+    v0 = math.sqrt(2 * (0.5 + 1e-9))
+    base = vi.simulate(sysm, 2.0, v0=[v0])
+    wide = vi.simulate(sysm, 2.0, v0=[v0], options=vi.SolverOptions(grazing_velocity=1e-3))
+    assert np.array_equal(base.t0, wide.t0) and np.array_equal(base.F, wide.F)
+    assert base.events == wide.events
+    assert len(find_grazing(base)) == 0  # v_minus = 4.5e-5 > 1e-6
+    assert [e.kind for e in find_grazing(wide)] == ["grazing"]
+    with pytest.raises(vi.ParameterError) as err:
+        vi.SolverOptions(grazing_velocity=-1e-6)
+    assert err.value.name == "grazing_velocity"
+
+
+@pytest.mark.parametrize("engine", ["auto", "python"])
+def test_near_grazing_flight_is_reported_at_its_closest_approach(engine):
+    # the apex s - delta stays short of the stop: no impact, closest approach at t = v0 / a
+    a, s, delta = 1.0, 0.5, 1e-11
+    v0 = math.sqrt(2 * a * (s - delta))
+    tr = vi.simulate(mass_under(-a, s=s), 2.0, v0=[v0], rtol=1e-12, atol=1e-15, engine=engine)
+    assert len(tr.impacts) == 0
+    near = find_grazing(tr, tol=2 * delta)
+    assert [(e.kind, e.detail) for e in near] == [("near-grazing", "stop 0")]
+    assert abs(near[0].t - v0 / a) < 1e-9
+    assert find_grazing(tr, tol=delta / 2) == ()
+    # default tol: atol + rtol |s| = 1e-15 + 5e-13 < delta
+    assert find_grazing(tr) == ()
+
+
+def test_find_grazing_validates_its_arguments():
+    tr = vi.simulate(mass_under(-1.0, s=0.5), 1.0)
+    for kw, name in (({"tol": -1.0}, "tol"), ({"velocity": float("nan")}, "velocity")):
+        with pytest.raises(vi.ParameterError) as err:
+            find_grazing(tr, **kw)
+        assert err.value.name == name
+
+
+# --- resting, release, chatter -------------------------------------------------------------------
+def test_mass_pressed_by_a_harmonic_force_rests_then_leaves_on_the_closed_form():
+    # x'' = a cos(w t) + contact force, starting at rest on the stop x = 0: it is pressed there
+    # until cos changes sign at t_r = pi / (2 w), then x(t) = -(a/w^2) cos(w t) - (a/w)(t - t_r)
+    a, w = 1.0, 1.0
+    tr = vi.simulate(mass_under(a, omega=w), 6.0, rtol=1e-12, atol=1e-15)
+    t_r = math.pi / (2 * w)
+    assert tr.status.ok
+    assert [e.kind for e in tr.events] == ["contact", "release"]
+    # event location on the interpolant, then one real step: 1e-9 in time
+    assert abs(tr.events[1].t - t_r) < 1e-9
+    # no impacts: the noise-level dips right after the release are not impacts
+    assert len(tr.impacts) == 0
+    (a0, b0, l0), (a1, b1, l1) = tr.regimes()
+    assert (a0, l0, l1, b1) == (0.0, "contact", "free", 6.0) and b0 == a1 == tr.events[1].t
+    t = np.linspace(t_r + 0.01, 6.0, 40)
+    exact_x = -(a / w**2) * np.cos(w * t) - (a / w) * (t - t_r)
+    exact_v = (a / w) * (np.sin(w * t) - 1.0)
+    np.testing.assert_allclose(tr.x(t)[:, 0], exact_x, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(tr.v(t)[:, 0], exact_v, rtol=0, atol=1e-9)
+    assert_resting_where_labelled(tr)
+
+
+def test_plastic_impact_rests_until_the_force_reverses():
+    # from x = -d at rest: x(t) = -d + (a/w^2)(1 - cos w t) reaches 0 at cos(w t_i) = 1 - d w^2/a
+    # with v_minus = (a/w) sin(w t_i); R = 0 holds it there until t_r = pi / (2 w)
+    a, w, d = 1.0, 1.0, 0.2
+    tr = vi.simulate(mass_under(a, omega=w, R=0.0), 4.0, x0=[-d], rtol=1e-12, atol=1e-15)
+    t_i = math.acos(1 - d * w**2 / a) / w
+    assert len(tr.impacts) == 1
+    assert abs(tr.impacts.t[0] - t_i) < 1e-10
+    assert abs(tr.impacts.v_minus[0] - (a / w) * math.sin(w * t_i)) < 1e-10
+    assert tr.impacts.v_plus[0] == 0.0
+    assert [e.kind for e in tr.events] == ["contact", "release"]
+    assert abs(tr.events[1].t - math.pi / (2 * w)) < 1e-9
+    assert [r[2] for r in tr.regimes()] == ["free", "contact", "free"]
+    assert tr.regimes()[1][:2] == (tr.events[0].t, tr.events[1].t)
+    assert_resting_where_labelled(tr)
+
+
+def test_chatter_regimes_follow_the_geometric_limit():
+    a, R, d = 1.0, 0.5, 0.05
+    tr = vi.simulate(mass_under(a, R=R), 3.0, x0=[-d], rtol=1e-12, atol=1e-15)
+    t1 = math.sqrt(2 * d / a)
+    t_inf = t1 + 2 * R * (a * t1) / (a * (1 - R))
+    (a0, b0, l0), (a1, b1, l1) = tr.regimes()
+    assert (a0, l0, l1, b1) == (0.0, "free", "contact", 3.0)
+    assert b0 == a1 and abs(b0 - t_inf) < 1e-8  # as in test_engine_closed_forms
+    assert_resting_where_labelled(tr)
+    # the chatter sequence's last impacts are slow: reported as grazing
+    slow = [e for e in find_grazing(tr) if e.kind == "grazing"]
+    assert slow and all(e.t < t_inf for e in slow)
+    assert len(slow) == int(np.sum(tr.impacts.v_minus < 1e-6))
+
+
+def test_kick_on_a_resting_mass_releases_it_on_the_closed_form():
+    # resting on the stop (plastic impact), kicked away with speed u at t_k: the parabola
+    # x = -u (t - t_k) + a (t - t_k)^2 / 2 brings it back at t_k + 2 u / a with v_minus = u
+    a, u, t_k = 1.0, 0.3, 2.0
+    tr = vi.simulate(
+        mass_under(a, R=0.0), 4.0, x0=[-0.02], kicks=[vi.Kick(t=t_k, dv=-u)],
+        rtol=1e-12, atol=1e-15,
+    )
+    assert [e.kind for e in tr.events] == ["contact", "kick", "release", "contact"]
+    assert tr.events[2].t == t_k
+    assert len(tr.impacts) == 2
+    assert abs(tr.impacts.t[1] - (t_k + 2 * u / a)) < 1e-12
+    assert abs(tr.impacts.v_minus[1] - u) < 1e-12
+    t = np.linspace(t_k, t_k + 2 * u / a, 11)
+    np.testing.assert_allclose(tr.x(t)[:, 0], -u * (t - t_k) + a * (t - t_k) ** 2 / 2, atol=1e-13)
+    assert [r[2] for r in tr.regimes()] == ["free", "contact", "free", "contact"]
+    assert_resting_where_labelled(tr)
+
+
+def test_kick_on_a_sticking_friction_element_sets_it_slipping():
+    # a mass stuck by ground friction f > |k x| is kicked: it slips at once, then sticks again
+    sysm = vi.LinearSystem(
+        M=[[1.0]], C=[[0.0]], K=[[4.0]], f_cos=[0.0], f_sin=[0.0], omega=1.0,
+        friction=(vi.Friction(0, None, 0.3),),
+    )
+    tr = vi.simulate(sysm, 6.0, x0=[0.05], kicks=[vi.Kick(t=1.0, dv=0.5)], rtol=1e-12)
+    kinds = [e.kind for e in tr.events]
+    assert kinds[:3] == ["stick", "kick", "slip"] and kinds[-1] == "stick"
+    assert tr.events[2].t == 1.0
+    labels = [r[2] for r in tr.regimes()]
+    assert labels == ["stick", "free", "stick"]
+    a, b, _ = tr.regimes()[1]
+    assert a == 1.0 and b > 1.0
+    assert abs(tr.v(1.0 + 1e-9)[0] - 0.5) < 1e-8
+
+
+def test_coulomb_oscillator_regimes():
+    m, k, f, x0 = 1.0, 4.0, 0.3, 1.0
+    sysm = vi.LinearSystem(
+        M=[[m]], C=[[0.0]], K=[[k]], f_cos=[0.0], f_sin=[0.0], omega=1.0,
+        friction=(vi.Friction(0, None, f),),
+    )
+    tr = vi.simulate(sysm, 14.0, x0=[x0], rtol=1e-12, atol=1e-14)
+    amp, n = x0, 0
+    while k * amp > f:
+        amp, n = amp - 2 * f / k, n + 1
+    (a0, b0, l0), (a1, b1, l1) = tr.regimes()
+    assert (a0, l0, l1, b1) == (0.0, "free", "stick", 14.0)
+    assert abs(b0 - n * math.pi / math.sqrt(k / m)) < 1e-9
+    np.testing.assert_allclose(tr.v(np.linspace(b0, 14.0, 9)), 0.0, atol=1e-12)
+
+
+# --- the stop below the static equilibrium (runs that used to stall) ---------------------------
+def test_1dof_stop_below_equilibrium_with_the_loop_finishes():
+    # s < 0: the spring presses the mass on the stop for part of each period; it rests, leaves
+    # when the contact force changes sign, and chatters back. This run used to loop forever at a
+    # release (rest and release alternating at one instant); now it takes ~5e3 steps.
+    model = vi.preset("paper-1dof", s=-0.001, q=-0.01)
+    t0 = time.perf_counter()
+    tr = vi.simulate(model, 30.0, x0=[-0.001], options=vi.SolverOptions(max_steps=50_000))
+    elapsed = time.perf_counter() - t0
+    assert tr.status is vi.Status.SUCCESS and tr.t_end == 30.0
+    assert tr.n_steps < 20_000, (tr.n_steps, elapsed)
+    kinds = {e.kind for e in tr.events}
+    assert {"chatter", "release"} <= kinds
+    assert np.all(tr.impacts.v_minus > 0.0)  # every recorded impact approaches the stop
+    assert np.all(np.abs(tr.impacts.v_plus) <= model.R * tr.impacts.v_minus)
+    labels = [r[2] for r in tr.regimes()]
+    assert labels.count("contact") >= 10
+    assert_resting_where_labelled(tr)
+    t = np.linspace(0.0, 30.0, 20001)
+    assert np.all(tr.x(t)[:, 0] <= model.s + 1e-10)
+
+
+def test_2dof_starting_on_the_stop_without_force_finishes():
+    # x1 = x2 = s: no force on mass 2 at t = 0, but mass 1 pulls it into the stop at once. The
+    # contact force starts at zero; the run used to repeat a zero-length impact at t = 0.
+    model = vi.preset("paper-2dof", omega=0.4, s=-0.1)
+    tr = vi.simulate(model, 30.0, x0=[-0.1, -0.1], options=vi.SolverOptions(max_steps=20_000))
+    assert tr.status is vi.Status.SUCCESS
+    assert tr.events[0].kind == "contact" and tr.events[0].t < 0.01
+    assert tr.regimes()[0][2] in ("free", "contact")
+    assert "contact" in [r[2] for r in tr.regimes()]
+    assert_resting_where_labelled(tr)
+    t = np.linspace(0.0, 30.0, 6001)
+    assert np.all(tr.x(t)[:, 1] <= model.s + 1e-10)
+
+
+def test_regimes_cover_the_run_without_gaps():
+    tr = vi.simulate(vi.preset("paper-2dof", f=0.02), 60.0)
+    reg = tr.regimes()
+    assert reg[0][0] == tr.t_start and reg[-1][1] == tr.t_end
+    for (a0, b0, l0), (a1, _, l1) in zip(reg, reg[1:], strict=False):
+        assert b0 == a1 and a0 < b0 and l0 != l1
+    assert {r[2] for r in reg} <= {"free", "contact", "stick"}
+    assert "stick" in {r[2] for r in reg}
+    free = vi.simulate(vi.preset("paper-1dof"), 10.0)
+    assert free.regimes() == ((0.0, 10.0, "free"),)
