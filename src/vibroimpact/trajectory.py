@@ -94,7 +94,8 @@ class Event:
 
     The engine's mode events: 'contact' (a plastic impact, or a mass lying on a stop that
     touches down, comes to rest on stop j), 'chatter' (a chatter sequence ends: the mass rests
-    on stop j), 'release' (it leaves stop j: the contact force changes sign, or a kick moves it),
+    on stop j; dated at the sequence's accumulation point, see :mod:`vibroimpact.engine.chatter`),
+    'release' (it leaves stop j: the contact force changes sign, or a kick moves it),
     'stick' (friction element e sticks), 'slip' (it slips again; 'friction e reverses': it did
     not stick, its slip direction reversed).
     """
@@ -182,7 +183,11 @@ class Trajectory:
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         scalar = np.ndim(t) == 0
-        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(None))
+        return out[0] if scalar else out
+
+    def _dense(self, tt: np.ndarray, side: str, cols: slice) -> np.ndarray:
+        """:meth:`state` at the times ``tt`` (1-D) for the state components ``cols`` only."""
         if np.any(tt > self.t_end + 1e-12 * max(1.0, abs(self.t_end))):
             raise ValueError(f"t = {tt.max()!r} is after the end of the run ({self.t_end!r})")
         eps = 4e-15 * np.maximum(1.0, np.abs(tt))
@@ -190,30 +195,37 @@ class Trajectory:
             k = np.searchsorted(self.t0, tt + eps, side="right") - 1
         else:
             k = np.searchsorted(self.t0, tt - eps, side="left") - 1
-        out = np.empty((tt.size, self.y0.shape[1]))
+        width = len(range(*cols.indices(self.y0.shape[1])))
+        out = np.empty((tt.size, width))
         before = k < 0
-        if self.history is not None:
-            for i in np.nonzero(before)[0]:
-                out[i] = self.history.evaluate(float(tt[i]), 1 if side == "right" else -1)
-        else:
-            out[before] = self.y_hist
+        if np.any(before):
+            if self.history is not None:
+                for i in np.nonzero(before)[0]:
+                    out[i] = self.history.evaluate(float(tt[i]), 1 if side == "right" else -1)[
+                        cols
+                    ]
+            else:
+                out[before] = self.y_hist[cols]
         after = ~before
         if np.any(after):
             kk = k[after]
             th = np.clip((tt[after] - self.t0[kk]) / self.h[kk], 0.0, 1.0)[:, None]
             # dense_eval's nested form, vectorised over the steps (the same operations, so the
             # same bits as evaluating step by step)
-            F = self.F[kk]
-            y = np.zeros((kk.size, self.y0.shape[1]))
+            F = self.F[kk][:, :, cols]
+            y = np.zeros((kk.size, width))
             for i in range(F.shape[1] - 1, -1, -1):
                 y = y + F[:, i]
                 y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
-            out[after] = y + self.y0[kk]
-        return out[0] if scalar else out
+            out[after] = y + self.y0[kk][:, cols]
+        return out
 
     def x(self, t, side: str = "right") -> np.ndarray:
         """Displacements at ``t``: (n,) or (m, n)."""
-        return self.state(t, side)[..., : self.n_dof]
+        if side not in ("left", "right"):
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof))
+        return out[0] if np.ndim(t) == 0 else out
 
     def v(self, t, side: str = "right") -> np.ndarray:
         """Velocities at ``t``: (n,) or (m, n)."""

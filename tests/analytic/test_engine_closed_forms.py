@@ -91,9 +91,12 @@ def test_chatter_accumulates_at_the_geometric_limit_and_the_mass_rests():
     t_inf = t1 + 2 * R * (a * t1) / (a * (1 - R))
     rest = [e for e in tr.events if e.kind == "chatter"]
     assert len(rest) == 1
-    # the chatter sequence is cut at v_minus < chatter_velocity = 1e-9, which leaves
-    # 2 * 1e-9 / (a (1 - R)) = 4e-9 of flight unresolved: 1e-8 bounds it
-    assert abs(rest[0].t - t_inf) < 1e-8
+    # the sequence is cut where the next bounce would rise below atol + rtol |s| = 1e-15 and
+    # the event dated at the geometric limit from the last flight (engine/chatter.py): only the
+    # rounding of the impact times is left (observed 4e-13). Without the jump
+    # (accumulation=False) it is cut at v_minus < chatter_velocity = 1e-9, which leaves
+    # 2 R 1e-9 / (a (1 - R)) ~ 2e-9 of flight unresolved (test_hard_cases.py compares the two)
+    assert abs(rest[0].t - t_inf) < 1e-11
     x_after = tr.x(np.linspace(t_inf + 1e-6, 3.0, 50))
     np.testing.assert_allclose(x_after, 0.0, atol=1e-15)
 

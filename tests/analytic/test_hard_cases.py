@@ -155,6 +155,148 @@ def test_chatter_regimes_follow_the_geometric_limit():
     assert len(slow) == int(np.sum(tr.impacts.v_minus < 1e-6))
 
 
+# --- the jump to the accumulation point (options.accumulation) -----------------------------------
+def thrown_ball(g, R, d, u):
+    """Closed form of a unit mass under the constant force g towards the stop x <= 0, thrown from
+    x = -d away from it with speed u: impact k (k = 1, 2, ...) at t_k with v_minus v_k.
+
+    The first impact comes at t_1 = (u + v_1) / g with v_1 = sqrt(u^2 + 2 g d); then
+    v_{k+1} = R v_k, t_{k+1} = t_k + 2 R v_k / g, accumulating at t_1 + 2 R v_1 / (g (1 - R)).
+    """
+    v1 = math.sqrt(u * u + 2 * g * d)
+    t1 = (v1 + u) / g
+    t_inf = t1 + 2 * R * v1 / (g * (1 - R))
+
+    def speed(k):
+        return v1 * R ** (k - 1)
+
+    return t_inf, speed
+
+
+def first_index(pred, start=1):
+    k = start
+    while not pred(k):
+        k += 1
+    return k
+
+
+@pytest.mark.parametrize("R", [0.5, 0.8, 0.95])
+def test_chatter_jumps_to_the_closed_form_accumulation_point(R):
+    g, d, u = 2.0, 0.05, 0.3
+    t_inf, speed = thrown_ball(g, R, d, u)
+    sysm = mass_under(g, R=R)
+    runs = {}
+    for acc in (True, False):
+        opts = vi.SolverOptions(accumulation=acc)
+        runs[acc] = vi.simulate(sysm, t_inf + 1.0, x0=[-d], v0=[-u], options=opts)
+    on, off = runs[True], runs[False]
+    for tr in (on, off):
+        assert tr.status is vi.Status.SUCCESS and tr.info["engine"] == "python"
+        assert [e.kind for e in tr.events] == ["chatter"]
+        assert [r[2] for r in tr.regimes()] == ["free", "contact"]
+        assert tr.regimes()[0][1] == tr.events[0].t
+        assert_resting_where_labelled(tr)
+    # on: the event is the geometric sum from the last resolved flight; the impact times carry
+    # only rounding (parabolas are integrated exactly), so what is left is ~1e-12 .. 1e-10 (R =
+    # 0.95: 244 impacts; observed 1.7e-13, 1.7e-12, 3.2e-11). off: the sequence is cut at
+    # v_minus <= 1e-9, which dates the event 2 R v / (g (1 - R)) early: 5e-10, 3.3e-9, 1.9e-8.
+    err_on = abs(on.events[0].t - t_inf)
+    assert err_on < 1e-9, err_on
+    assert abs(off.events[0].t - t_inf) > 100 * err_on
+    # the impacts resolved: on, up to the first k >= 3 whose next bounce, R^2 v_k^2 / (2 g),
+    # is at most atol + rtol |s| = 1e-12; off, up to the first v_k <= chatter_velocity
+    tol = on.options.atol
+    n_on = first_index(lambda k: R**2 * speed(k) ** 2 / (2 * g) <= tol, start=3)
+    n_off = first_index(lambda k: speed(k) <= 1e-9)
+    assert (len(on.impacts), len(off.impacts)) == (n_on, n_off)
+    # off is early by exactly the flights after its last impact
+    assert off.events[0].t == pytest.approx(t_inf - 2 * R * speed(n_off) / (g * (1 - R)), abs=1e-9)
+    # observed (on, off): 19, 31; 57, 92; 244, 393 impacts and 3 more steps each
+    assert len(on.impacts) < 0.7 * len(off.impacts)
+    assert on.n_steps < 0.7 * off.n_steps
+    # the resolved impacts are the same in both runs (the jump changes nothing before it)
+    np.testing.assert_array_equal(on.impacts.t, off.impacts.t[:n_on])
+    # the mass rests on the stop from the jump on
+    t = np.linspace(on.impacts.t[-1], on.t_end, 50)[1:]
+    np.testing.assert_array_equal(on.x(t)[:, 0], 0.0)
+    np.testing.assert_array_equal(on.v(t)[:, 0], 0.0)
+
+
+def test_chatter_jump_agrees_with_resolving_the_sequence_under_harmonic_forcing():
+    # the stop below the static equilibrium, the loop on: each period the mass chatters down
+    # onto the stop, rests, and is pulled off when the contact force (the delayed terms
+    # included) changes sign. The second method is the same run without the jump (sequences
+    # resolved down to v_minus <= 1e-9).
+    model = vi.preset("paper-1dof", s=-0.001, q=-0.01)
+    t_end = 15.0  # 6.7 forcing periods
+    runs = {}
+    for acc in (True, False):
+        opts = vi.SolverOptions(accumulation=acc, max_steps=50_000)
+        runs[acc] = vi.simulate(model, t_end, x0=[-0.001], options=opts, engine="python")
+    on, off = runs[True], runs[False]
+    assert on.status is vi.Status.SUCCESS and off.status is vi.Status.SUCCESS
+    chat_on = [e.t for e in on.events if e.kind == "chatter"]
+    chat_off = [e.t for e in off.events if e.kind == "chatter"]
+    rel_on = [e.t for e in on.events if e.kind == "release"]
+    rel_off = [e.t for e in off.events if e.kind == "release"]
+    assert len(chat_on) == len(chat_off) >= 5 and len(rel_on) == len(rel_off) >= 5
+    # the bounces skipped rise at most atol + rtol |s| = 1.1e-12 (observed: the two runs agree
+    # to 1e-15 in x, 1e-14 in x'); 1e-10, the rtol, bounds the difference with a margin
+    t = np.linspace(0.0, t_end, 4001)
+    np.testing.assert_allclose(on.state(t), off.state(t), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(rel_on, rel_off, rtol=0, atol=1e-9)
+    # the cut at 1e-9 comes before the accumulation point, the jump at it (~2e-7 later here)
+    gaps = np.array(chat_on) - np.array(chat_off)
+    assert np.all(gaps > 0.0) and np.all(gaps < 1e-6)
+    # cheaper: under 0.7 of the impacts and 0.8 of the steps (observed 132 / 210 = 0.63 and
+    # 812 / 1131 = 0.72)
+    assert len(on.impacts) < 0.7 * len(off.impacts)
+    assert on.n_steps < 0.8 * off.n_steps
+    reg = on.regimes()
+    assert reg[0][0] == 0.0 and reg[-1][1] == t_end
+    for (a0, b0, l0), (a1, _, l1) in zip(reg, reg[1:], strict=False):
+        assert b0 == a1 and a0 < b0 and l0 != l1
+    # it starts resting on the stop; each later contact interval starts at a 'chatter' event
+    assert [r[0] for r in reg if r[2] == "contact"] == [0.0, *chat_on]
+    assert_resting_where_labelled(on)
+
+
+@pytest.mark.parametrize("accumulation", [True, False])
+def test_compiled_engine_hands_back_at_the_chatter_jump(accumulation):
+    pytest.importorskip("numba")
+    from vibroimpact.engine.compiled import _NeedsPythonEngine, integrate_compiled
+
+    opts = vi.SolverOptions(accumulation=accumulation)
+    cases = (
+        (mass_under(2.0, R=0.8), 3.0, [-0.05], [-0.3]),
+        (vi.preset("paper-1dof", s=-0.001, q=-0.01).system(), 4.0, [-0.002], [0.0]),
+    )
+    for system, t_end, x0, v0 in cases:
+        args = dict(
+            x0=np.array(x0), v0=np.array(v0), y_hist=np.array(x0 + v0), options=opts,
+            loop_mode="on",
+        )
+        ref = vi.simulate(system, t_end, x0=x0, v0=v0, options=opts, engine="python")
+        auto = vi.simulate(system, t_end, x0=x0, v0=v0, options=opts, engine="auto")
+        with pytest.raises(_NeedsPythonEngine) as exc:
+            integrate_compiled(system, t_end, **args)
+        assert "accumulation" in exc.value.reason
+        # the hand-back is at the impact where the jump criterion first holds: with the jump
+        # on, the last one before the first 'chatter' event; well above chatter_velocity
+        i = int(np.searchsorted(ref.impacts.t, exc.value.t))
+        assert ref.impacts.t[i] == exc.value.t
+        assert ref.impacts.v_minus[i] > 100 * opts.chatter_velocity
+        if accumulation:
+            first = next(e.t for e in ref.events if e.kind == "chatter")
+            assert ref.impacts.t[i] == ref.impacts.t[ref.impacts.t < first][-1]
+        # engine='auto' gives the Python engine's run
+        assert auto.info["engine"] == "python" and auto.info["fallback"] == exc.value.reason
+        assert auto.events == ref.events
+        np.testing.assert_array_equal(auto.impacts.t, ref.impacts.t)
+        np.testing.assert_array_equal(auto.t0, ref.t0)
+        np.testing.assert_array_equal(auto.F, ref.F)
+
+
 def test_kick_on_a_resting_mass_releases_it_on_the_closed_form():
     # resting on the stop (plastic impact), kicked away with speed u at t_k: the parabola
     # x = -u (t - t_k) + a (t - t_k)^2 / 2 brings it back at t_k + 2 u / a with v_minus = u

@@ -12,7 +12,8 @@ rtol = 1e-10 with the same algorithm and agree to rounding; 1e-10 is the toleran
 real difference such as a missed impact or a wrong stage side, which shifts times by 1e-6 or
 more, cannot hide), and the mass never passes the stop by more than 1e-10 at dense samples.
 A run the compiled engine hands back must be one where the Python engine, stopped a few steps
-later, has an impact at that time slower than options.chatter_velocity.
+later, has an impact at that time slower than options.chatter_velocity or one at which the
+chatter sequence may be cut at its accumulation point (vibroimpact.engine.chatter).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from hypothesis import strategies as st
 pytest.importorskip("numba")
 
 import vibroimpact as vi  # noqa: E402
+from vibroimpact.engine.chatter import accumulation_limit  # noqa: E402
 from vibroimpact.engine.compiled import _NeedsPythonEngine, integrate_compiled  # noqa: E402
 from vibroimpact.engine.integrator import integrate  # noqa: E402
 
@@ -43,6 +45,20 @@ def _linear_start(system, dof: int):
     t0 = ((math.pi - np.angle(Z[dof])) % (2.0 * math.pi)) / w
     e = np.exp(1j * w * t0)
     return float(abs(Z[dof])), float(t0), (Z * e).real, (1j * w * Z * e).real
+
+
+def _jumps(traj, i: int, opts) -> bool:
+    """Whether impact i of ``traj`` is one where a chatter sequence may be cut at its
+    accumulation point (:func:`vibroimpact.engine.chatter.accumulation_limit`)."""
+    imp = traj.impacts
+    if i < 2 or not (imp.stop[i - 2] == imp.stop[i - 1] == imp.stop[i]):
+        return False
+    st = traj.system.stops[int(imp.stop[i])]
+    tol = opts.atol + opts.rtol * abs(st.position)
+    t_inf = accumulation_limit(
+        imp.t[i - 2], imp.t[i - 1], imp.t[i], imp.v_minus[i - 1], imp.v_minus[i], st.R, tol
+    )
+    return not math.isnan(t_inf)
 
 
 def _check(model, dof: int, u: float):
@@ -67,7 +83,9 @@ def _check(model, dof: int, u: float):
         ref = integrate(system, t_end, **dict(args, options=opts))
         i = np.argmin(np.abs(ref.impacts.t - exc.t))
         assert abs(ref.impacts.t[i] - exc.t) <= 1e-10
-        assert ref.impacts.v_minus[i] <= args["options"].chatter_velocity
+        assert ref.impacts.v_minus[i] <= args["options"].chatter_velocity or _jumps(
+            ref, i, args["options"]
+        )
         event("handed back to the Python engine")
         return
     event("compiled run")

@@ -171,6 +171,8 @@ def test_tolerances_must_be_in_range(capsys, name, value):
         ("chatter_velocity", -1e-9),
         ("grazing_velocity", -1e-6),
         ("grazing_velocity", "slow"),
+        ("accumulation", 1),
+        ("accumulation", "yes"),
     ],
 )
 def test_solver_options_must_be_in_range(name, value):

@@ -1,14 +1,10 @@
 """The compiled engine against its reference twin, the Python engine (same algorithm).
 
-Both engines run the same arithmetic (numba calls the same BLAS and LAPACK routines where numpy
-does), so on the paper's cases they take the same steps and agree to the bit. The tolerances
-below (1e-12) leave room for libm/BLAS rounding only; an algorithmic difference (a missed
-breakpoint, another stage side, another step-size rule) moves the step grid by 1e-9 relative or
+Both engines run the same arithmetic (every sum in the fixed order of
+:mod:`vibroimpact.engine.arith`; the same LAPACK routine for the eigenvalues), so they take the
+same steps and agree to the bit. An algorithmic difference (a missed breakpoint, another stage
+side, another step-size rule, another summation order) moves the step grid by 1e-9 relative or
 more, because the error estimate turns any change in a stage into a change of the next step.
-
-If numba's BLAS rounds differently from numpy's on a machine (see ``_blas_matches_numpy``), the
-grids drift apart at the 1e-9 level while the solutions still agree to the tolerance; the
-step-by-step comparisons are then skipped and only the physical results are compared.
 """
 
 from __future__ import annotations
@@ -22,17 +18,11 @@ pytest.importorskip("numba")
 
 import vibroimpact as vi  # noqa: E402
 from vibroimpact.engine.compiled import (  # noqa: E402
-    _blas_matches_numpy,
     _NeedsPythonEngine,
     integrate_auto,
     integrate_compiled,
 )
 from vibroimpact.engine.integrator import integrate  # noqa: E402
-
-BITWISE = _blas_matches_numpy()
-needs_same_blas = pytest.mark.skipif(
-    not BITWISE, reason="numba's BLAS rounds differently from numpy's here: grids drift"
-)
 
 
 def _arguments(
@@ -69,30 +59,19 @@ def _both(system, t_end, **kw):
 
 
 def _assert_same_run(ref, fast):
-    """Same steps, impacts, events and counters, to rounding."""
+    """Same steps, impacts, events and counters, to the bit (see the module docstring)."""
     assert fast.status is ref.status
     assert fast.message == ref.message
-    assert len(fast.impacts) == len(ref.impacts)
-    np.testing.assert_array_equal(fast.impacts.stop, ref.impacts.stop)
-    np.testing.assert_array_equal(fast.impacts.dof, ref.impacts.dof)
-    # impact times to 1e-12 (absolute, times are O(100)): rounding only, see the module doc
-    np.testing.assert_allclose(fast.impacts.t, ref.impacts.t, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fast.impacts.v_minus, ref.impacts.v_minus, rtol=1e-12, atol=1e-15)
-    np.testing.assert_allclose(fast.impacts.v_plus, ref.impacts.v_plus, rtol=1e-12, atol=1e-15)
-    assert [(e.kind, e.detail) for e in fast.events] == [(e.kind, e.detail) for e in ref.events]
-    np.testing.assert_allclose([e.t for e in fast.events], [e.t for e in ref.events], atol=1e-12)
-    np.testing.assert_allclose(fast.loop_intervals, ref.loop_intervals, rtol=0, atol=1e-12)
-    assert fast.t_end == pytest.approx(ref.t_end, abs=1e-12)
-    if not BITWISE:
-        return
     assert fast.n_steps == ref.n_steps
     assert fast.info["n_rejected"] == ref.info["n_rejected"]
     assert fast.info["n_fev"] == ref.info["n_fev"]
-    np.testing.assert_allclose(fast.t0, ref.t0, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(fast.h, ref.h, rtol=1e-12, atol=0)
-    scale = np.max(np.abs(ref.y0), axis=0)  # per component: x and x' differ in size
-    np.testing.assert_allclose(fast.y0, ref.y0, rtol=0, atol=1e-12 * float(scale.max()))
-    np.testing.assert_allclose(fast.F, ref.F, rtol=0, atol=1e-12 * float(scale.max()))
+    for name in ("t", "dof", "stop", "v_minus", "v_plus"):
+        np.testing.assert_array_equal(getattr(fast.impacts, name), getattr(ref.impacts, name))
+    assert fast.events == ref.events
+    np.testing.assert_array_equal(fast.loop_intervals, ref.loop_intervals)
+    assert fast.t_end == ref.t_end
+    for name in ("t0", "h", "y0", "F"):
+        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
 
 
 PAPER_CASES = [
@@ -111,14 +90,6 @@ def test_paper_cases_run_the_same_steps(name, overrides, t_end):
     assert len(ref.impacts) > 5  # the comparison covers impacts and breakpoints
     _assert_same_run(ref, fast)
     assert fast.info["engine"] == "compiled"
-
-
-@needs_same_blas
-def test_paper_1dof_agrees_to_the_bit():
-    # the strongest form of the claim: not one rounding apart
-    ref, fast = _both(vi.preset("paper-1dof", q=-0.01).system(), 60.0)
-    assert np.array_equal(fast.t0, ref.t0) and np.array_equal(fast.F, ref.F)
-    assert np.array_equal(fast.impacts.t, ref.impacts.t)
 
 
 def test_kicks_are_applied_and_recorded_like_the_python_engine():

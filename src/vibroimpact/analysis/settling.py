@@ -29,6 +29,22 @@ class SettlingTime:
         return self.per_dof[i]
 
 
+def _step_samples(trajectory, theta: np.ndarray) -> np.ndarray:
+    """Displacements at t0_k + theta_j h_k for every step k and theta_j in [0, 1), in the order
+    (k, j): the dense output's nested form at fixed theta, vectorised over the steps (no lookup).
+    """
+    n = trajectory.n_dof
+    F = trajectory.F[:, :, :n]
+    out = np.empty((F.shape[0], theta.size, n))
+    for j, th in enumerate(theta):
+        y = np.zeros((F.shape[0], n))
+        for i in range(F.shape[1] - 1, -1, -1):
+            y = y + F[:, i]
+            y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
+        out[:, j] = y + trajectory.y0[:, :n]
+    return out.reshape(-1, n)
+
+
 def settling_time(trajectory, mu: float | None = None, samples_per_step: int = 8) -> SettlingTime:
     """The time after which |x_i(t) - x_i(t - T)| < mu for good, for each DOF i.
 
@@ -51,8 +67,10 @@ def settling_time(trajectory, mu: float | None = None, samples_per_step: int = 8
     theta = np.linspace(0.0, 1.0, samples_per_step + 1)[:-1]
     t = (trajectory.t0[:, None] + trajectory.h[:, None] * theta[None, :]).ravel()
     t = np.append(t, trajectory.t_end)
-    t = t[t >= trajectory.t_start]
-    e = np.abs(trajectory.delay_difference(t))
+    x_now = np.concatenate([_step_samples(trajectory, theta), trajectory.x(t[-1:])])
+    keep = t >= trajectory.t_start
+    t = t[keep]
+    e = np.abs(x_now[keep] - trajectory.x(t - T))
     out: list[float | None] = []
     for i in range(trajectory.n_dof):
         above = np.nonzero(e[:, i] >= mu)[0]

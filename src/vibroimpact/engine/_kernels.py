@@ -6,16 +6,19 @@ preallocated arrays instead of Python objects. The tableau, the power-basis matr
 step-size constants are arguments, never module globals, so a change in the Python engine reaches
 the kernels without invalidating numba's on-disk cache by hand.
 
-Where numpy calls BLAS (``@`` on vectors and matrices, ``norm``) the kernels call it too, through
-``np.dot`` (numba binds scipy's BLAS), and the critical points come from LAPACK's dgeev on the
-same companion matrix as ``np.roots``: with the same BLAS kernels the arithmetic is the Python
-engine's to the last bit. That matters beyond tidiness: the error estimate is a difference of
-nearly equal stage sums, so one ulp in a stage moves the next step size by ~1e-9 relative, and
-two runs differing only in summation order drift apart in their step grids (not in accuracy).
+Every sum of products is a loop in the order of :mod:`vibroimpact.engine.arith` (left to
+right, each product rounded; numba does not contract into FMA without ``fastmath``), which the
+Python engine follows with ``np.add.accumulate``; the critical points come from LAPACK's dgeev on
+the same companion matrix as ``np.roots``. So the arithmetic is the Python engine's to the last
+bit. That matters beyond tidiness: the error estimate is a difference of nearly equal stage
+sums, so one ulp in a stage moves the next step size by ~1e-9 relative, and two runs differing
+only in summation order drift apart in their step grids (not in accuracy). The loops also avoid
+a BLAS call per stage (~0.3 us each), which was most of the kernels' time.
 
 Argument groups (tuples, unpacked inside the kernels):
 
-* ``mdl = (MC, MK, fc, fs, MGx, MGv, omega, T, delayed)``: the mass-normalised system,
+* ``mdl = (MD, omega, T, delayed)``: the mass-normalised system, MD = [MC | MK | MGx | MGv |
+  fc | fs],
 * ``tab = (A, B, C, E3, E5, D, SIDE, P)``: DOP853 tableau, stage sides, power-basis matrix,
 * ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored.
 
@@ -29,6 +32,11 @@ import math
 
 import numpy as np
 from numba import njit
+
+from .chatter import accumulation_limit
+
+# the chatter criterion, compiled from the Python engine's own source
+_accum = njit(cache=True, error_model="numpy")(accumulation_limit)
 
 try:  # numba's own LAPACK binding (private API): dgeev, which numpy's eigvals also calls
     from numba.core import types as _nbtypes
@@ -105,23 +113,68 @@ def dense_eval(out, th, y0, F):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def hist_eval(out, t, side, hist):
-    """History.segment + History.evaluate (same 4e-15 max(1, |t|) boundary tolerance)."""
-    t0, hs, Y0, FF, nhist, y_hist = hist
+def _segment(t0, nh, x, side, hint):
+    """History.segment's index for the point x (already shifted by the boundary tolerance):
+    the last k with t0[k] <= x (side > 0) or t0[k] < x (side < 0), -1 if none.
+
+    The same k as the bisection of History.segment, found by walking from ``hint`` (the
+    previous lookup's segment: successive delayed lookups move forward by about one step), with
+    the bisection as the fallback after a few steps.
+    """
+    k = min(max(hint, 0), nh - 1)
+    for _ in range(4):
+        if side > 0:
+            below = t0[k] <= x
+            above_next = k + 1 >= nh or t0[k + 1] > x
+        else:
+            below = t0[k] < x
+            above_next = k + 1 >= nh or t0[k + 1] >= x
+        if below and above_next:
+            return k
+        if below:
+            k += 1
+        elif k == 0:
+            return -1
+        else:
+            k -= 1
+    if side > 0:
+        return _bisect_right(t0, nh, x) - 1
+    return _bisect_left(t0, nh, x) - 1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _hist_eval(out, t, side, t0, hs, Y0, FF, nhist, y_hist):
+    """History.segment + History.evaluate (same 4e-15 max(1, |t|) boundary tolerance).
+
+    The history's arrays come one by one, not as the ``hist`` tuple: taking an array out of a
+    tuple costs a reference-count round trip, which at ~16 calls per step was a third of the
+    kernels' time.
+    """
     nh = nhist[0]
     eps = 4e-15 * max(1.0, abs(t))
-    if side > 0:
-        k = _bisect_right(t0, nh, t + eps) - 1
+    if nh == 0:
+        k = -1
+    elif side > 0:
+        k = _segment(t0, nh, t + eps, side, nhist[1])
     else:
-        k = _bisect_left(t0, nh, t - eps) - 1
+        k = _segment(t0, nh, t - eps, side, nhist[1])
     if k < 0:
         for c in range(out.shape[0]):
             out[c] = y_hist[c]
         return
+    nhist[1] = k
     th = (t - t0[k]) / hs[k]
     if th > 1.0:
         th = 1.0
-    dense_eval(out, th, Y0[k], FF[k])
+    for c in range(out.shape[0]):  # dense_eval(out, th, Y0[k], FF[k]) without the views
+        acc = 0.0
+        for i in range(_NP - 1, -1, -1):
+            acc = acc + FF[k, i, c]
+            if (_NP - 1 - i) % 2 == 0:
+                acc = acc * th
+            else:
+                acc = acc * (1.0 - th)
+        out[c] = acc + Y0[k, c]
 
 
 @njit(cache=True, error_model="numpy")
@@ -209,69 +262,141 @@ def _heap_pop(heap, n):
 
 
 # --- right-hand side and one RK step -----------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def rhs(out, t, y, side, mdl, hist, yd, cnt):
-    """_Integrator.f without friction or contact: out = (x', x'')."""
-    MC, MK, fc, fs, MGx, MGv, omega, T, delayed = mdl
-    n = fc.shape[0]
+@njit(cache=True, error_model="numpy", inline="always")
+def _rowdot(M, i, v, off, m):
+    """arith.matvec row i: sum_k M[i, k] v[off + k], left to right."""
+    acc = M[i, 0] * v[off]
+    for k in range(1, m):
+        acc = acc + M[i, k] * v[off + k]
+    return acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lincomb(out, a, row, K, m, dim):
+    """arith.lincomb(a[row, :m], K[:m]) into out (a 2-D coefficient array)."""
+    for c in range(dim):
+        acc = a[row, 0] * K[0, c]
+        for i in range(1, m):
+            acc = acc + a[row, i] * K[i, c]
+        out[c] = acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
+    """_Integrator.f without friction or contact: out = (x', x'').
+
+    ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
+    :func:`_hist_eval` for why the arrays are not passed as tuples).
+    """
+    n = MD.shape[0]
     cnt[0] += 1
     if delayed:
-        hist_eval(yd, t - T, side, hist)
+        _hist_eval(yd, t - T, side, t0, hs, Y0, FF, nhist, y_hist)
+        for i in range(n):  # the differences x - x(t - T), v - v(t - T), kept in yd
+            yd[i] = y[i] - yd[i]
+            yd[n + i] = y[n + i] - yd[n + i]
     wt = omega * t
     cw = math.cos(wt)
     sw = math.sin(wt)
-    if n == 1:
-        # a one-term BLAS sum is the rounded product: the same bits without the call
-        a = fc[0] * cw + fs[0] * sw - MC[0, 0] * y[1] - MK[0, 0] * y[0]
+    for i in range(n):
+        a = MD[i, 4 * n] * cw + MD[i, 4 * n + 1] * sw
+        mcv = MD[i, 0] * y[n]  # arith.matvec(MC, v), then (MK, x), left to right
+        mkx = MD[i, n] * y[0]
+        for k in range(1, n):
+            mcv = mcv + MD[i, k] * y[n + k]
+            mkx = mkx + MD[i, n + k] * y[k]
+        a = a - mcv - mkx
         if delayed:
-            a = a + MGx[0, 0] * (y[0] - yd[0]) + MGv[0, 0] * (y[1] - yd[1])
-        out[1] = a
-    else:
-        x = y[:n]
-        v = y[n:]
-        mcv = np.dot(MC, v)
-        mkx = np.dot(MK, x)
-        if delayed:
-            dx = np.empty(n)
-            dv = np.empty(n)
-            for i in range(n):
-                dx[i] = y[i] - yd[i]
-                dv[i] = y[n + i] - yd[n + i]
-            gx = np.dot(MGx, dx)
-            gv = np.dot(MGv, dv)
-        for i in range(n):
-            a = fc[i] * cw + fs[i] * sw - mcv[i] - mkx[i]
-            if delayed:
-                a = a + gx[i] + gv[i]
-            out[n + i] = a
+            gx = MD[i, 2 * n] * yd[0]
+            gv = MD[i, 3 * n] * yd[n]
+            for k in range(1, n):
+                gx = gx + MD[i, 2 * n + k] * yd[k]
+                gv = gv + MD[i, 3 * n + k] * yd[n + k]
+            a = a + gx + gv
+        out[n + i] = a
     for i in range(n):
         out[i] = y[n + i]
+
+
+@njit(cache=True, error_model="numpy")
+def rhs(out, t, y, side, mdl, hist, yd, cnt):
+    """:func:`_rhs` with the model and the history as tuples (for the calls outside a step)."""
+    MD, omega, T, delayed = mdl
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt)
 
 
 @njit(cache=True, error_model="numpy")
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
     A, B, C, E3, E5, D, SIDE, P = tab
+    MD, omega, T, delayed = mdl
+    t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     for c in range(dim):
         K[0, c] = f0[c]
     for s in range(1, _NS):
-        acc = np.dot(A[s, :s], K[:s])
+        _lincomb(ys, A, s, K, s, dim)
         for c in range(dim):
-            ys[c] = y[c] + h * acc[c]
-        rhs(K[s], t + C[s] * h, ys, SIDE[s], mdl, hist, yd, cnt)
-    acc = np.dot(B, K[:_NS])
+            ys[c] = y[c] + h * ys[c]
+        _rhs(
+            K[s],
+            t + C[s] * h,
+            ys,
+            SIDE[s],
+            MD,
+            omega,
+            T,
+            delayed,
+            t0,
+            hs,
+            Y0,
+            FF,
+            nhist,
+            y_hist,
+            yd,
+            cnt,
+        )
     for c in range(dim):
-        y_new[c] = y[c] + h * acc[c]
-    rhs(K[_NS], t + h, y_new, np.int64(-1), mdl, hist, yd, cnt)
-    a5 = np.dot(E5, K[: _NS + 1])
-    a3 = np.dot(E3, K[: _NS + 1])
+        acc = B[0] * K[0, c]
+        for i in range(1, _NS):
+            acc = acc + B[i] * K[i, c]
+        y_new[c] = y[c] + h * acc
+    _rhs(
+        K[_NS],
+        t + h,
+        y_new,
+        np.int64(-1),
+        MD,
+        omega,
+        T,
+        delayed,
+        t0,
+        hs,
+        Y0,
+        FF,
+        nhist,
+        y_hist,
+        yd,
+        cnt,
+    )
+    e5 = 0.0
+    e3 = 0.0
     for c in range(dim):
+        a5 = E5[0] * K[0, c]
+        a3 = E3[0] * K[0, c]
+        for i in range(1, _NS + 1):
+            a5 = a5 + E5[i] * K[i, c]
+            a3 = a3 + E3[i] * K[i, c]
         sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
-        a5[c] = a5[c] / sc
-        a3[c] = a3[c] / sc
-    e5 = np.dot(a5, a5)
-    e3 = np.dot(a3, a3)
+        a5 = a5 / sc
+        a3 = a3 / sc
+        if c == 0:  # arith.sumsq: the first square, then the others added in order
+            e5 = a5 * a5
+            e3 = a3 * a3
+        else:
+            e5 = e5 + a5 * a5
+            e3 = e3 + a3 * a3
     if e5 == 0.0 and e3 == 0.0:
         return 0.0
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
@@ -281,20 +406,40 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
     A, B, C, E3, E5, D, SIDE, P = tab
+    MD, omega, T, delayed = mdl
+    t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     for s in range(_NS + 1, _NX):
-        acc = np.dot(A[s, :s], K[:s])
+        _lincomb(ys, A, s, K, s, dim)
         for c in range(dim):
-            ys[c] = y[c] + h * acc[c]
-        rhs(K[s], t + C[s] * h, ys, SIDE[s], mdl, hist, yd, cnt)
-    DK = np.dot(D, K)
+            ys[c] = y[c] + h * ys[c]
+        _rhs(
+            K[s],
+            t + C[s] * h,
+            ys,
+            SIDE[s],
+            MD,
+            omega,
+            T,
+            delayed,
+            t0,
+            hs,
+            Y0,
+            FF,
+            nhist,
+            y_hist,
+            yd,
+            cnt,
+        )
     for c in range(dim):
         dy = y_new[c] - y[c]
         F[0, c] = dy
         F[1, c] = h * K[0, c] - dy
         F[2, c] = 2.0 * dy - h * (K[_NS, c] + K[0, c])
-        for r in range(4):
-            F[3 + r, c] = h * DK[r, c]
+    for r in range(4):
+        _lincomb(ys, D, r, K, _NX, dim)
+        for c in range(dim):
+            F[3 + r, c] = h * ys[c]
 
 
 # --- root finding -------------------------------------------------------------------------------
@@ -520,7 +665,9 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut):
         Z[0, c] = y0[c]
         for r in range(_NP):
             Z[r + 1, c] = F[r, c]
-    coef = np.dot(P, Z)  # history.power_coefficients
+    coef = np.empty((8, dim))  # history.power_coefficients
+    for r in range(8):
+        _lincomb(coef[r], P, r, Z, _NP + 1, dim)
     c = np.empty(8)
     dc = np.empty(7)
     pts = np.empty(8)
@@ -649,6 +796,15 @@ def refine_impact(
 
 
 # --- the main loop ------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy", inline="always")
+def _sumsq(u):
+    """arith.sumsq."""
+    acc = u[0] * u[0]
+    for c in range(1, u.shape[0]):
+        acc = acc + u[c] * u[c]
+    return acc
+
+
 @njit(cache=True, error_model="numpy")
 def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt):
     """_Integrator.initial_step (first_step <= 0: estimate it)."""
@@ -663,8 +819,8 @@ def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, 
     for c in range(dim):
         u0[c] = y[c] / sc[c]
         u1[c] = f0[c] / sc[c]
-    d0 = math.sqrt(np.dot(u0, u0)) / math.sqrt(dim)
-    d1 = math.sqrt(np.dot(u1, u1)) / math.sqrt(dim)
+    d0 = math.sqrt(_sumsq(u0)) / math.sqrt(dim)
+    d1 = math.sqrt(_sumsq(u1)) / math.sqrt(dim)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
     h0 = min(h0, h_max)
     y1 = np.empty(dim)
@@ -675,7 +831,7 @@ def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, 
     u2 = np.empty(dim)
     for c in range(dim):
         u2[c] = (f1[c] - f0[c]) / sc[c]
-    d2 = math.sqrt(np.dot(u2, u2)) / math.sqrt(dim) / h0
+    d2 = math.sqrt(_sumsq(u2)) / math.sqrt(dim) / h0
     if d1 <= 1e-15 and d2 <= 1e-15:
         h1 = max(1e-6, h0 * 1e-3)
     else:
@@ -721,8 +877,8 @@ def run(
         err_exp,
         order,
     ) = ctrl
-    delayed = mdl[8]
-    T = mdl[7]
+    delayed = mdl[3]
+    T = mdl[2]
     dim = y_start.shape[0]
     n = dim // 2
     n_kicks = kick_t.shape[0]
@@ -732,7 +888,7 @@ def run(
     hs = np.empty(cap)
     Y0 = np.empty((cap, dim))
     FF = np.empty((cap, _NP, dim))
-    nhist = np.zeros(1, np.int64)
+    nhist = np.zeros(2, np.int64)  # steps stored, segment of the last lookup
     hist = (t0, hs, Y0, FF, nhist, y_hist)
     right = np.int64(1)
 
@@ -869,6 +1025,28 @@ def run(
                     status = ST_NEEDS_PYTHON
                     reason = R_CHATTER if vm <= chatter_v else R_PLASTIC
                     break
+                # _Integrator.accumulation_point: the Python engine may end the chatter sequence
+                # here (rest on the stop): hand back (whatever options.accumulation says)
+                if n_imp >= 3 and imp_j[n_imp - 2] == j and imp_j[n_imp - 3] == j:
+                    t_a = imp_t[n_imp - 3]
+                    if (
+                        imp_vp[n_imp - 3] != 0.0
+                        and imp_vp[n_imp - 2] != 0.0
+                        and (kick_i == 0 or kick_ev_t[kick_i - 1] < t_a)
+                    ):
+                        t_inf = _accum(
+                            t_a,
+                            imp_t[n_imp - 2],
+                            t,
+                            imp_vm[n_imp - 2],
+                            vm,
+                            stop_R[j],
+                            atol + rtol * abs(stop_pos[j]),
+                        )
+                        if not math.isnan(t_inf):
+                            status = ST_NEEDS_PYTHON
+                            reason = R_CHATTER
+                            break
                 if delayed:
                     for jj in range(1, depth + 1):
                         heap = _heap_push(heap, nb, t + jj * T)
@@ -940,9 +1118,3 @@ def run(
         cnt[1],
         cnt[0],
     )
-
-
-@njit(cache=True, error_model="numpy")
-def dot_probe(a, K, D, M, v):
-    """The kinds of BLAS product the kernels use (for checking they round as numpy's do)."""
-    return np.dot(a, K), np.dot(D, K), np.dot(M, v), np.dot(v, v)

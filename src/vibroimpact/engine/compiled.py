@@ -5,25 +5,28 @@ The kernels (:mod:`vibroimpact.engine._kernels`) run the same algorithm as the P
 DOP853 steps with scipy's tableau, the same error norm and step-size control, the same initial
 step, breakpoints t_jump + j T, stage sides for the history lookups, impact detection from the
 interpolant's critical points, Newton on the length of a real RK step (Brent's method as the
-fallback, transcribed from scipy's C source) and Newton's law at the impacts. The kernels also
-call the same BLAS/LAPACK routines where numpy does, so the runs are identical to the bit
-(same steps, counters, impacts; checked by ``tests/unit/test_compiled_engine.py``) wherever
-numba's BLAS (scipy's) rounds like numpy's; otherwise they agree to the tolerance while their
-step grids drift apart, because the step-size control amplifies any rounding difference.
+fallback, transcribed from scipy's C source) and Newton's law at the impacts. Every sum of
+products is done in one fixed order, left to right, in both engines (:mod:`.arith`; no BLAS),
+so the runs are identical to the bit (same steps, counters, impacts; checked by
+``tests/unit/test_compiled_engine.py`` and fuzzed by ``tests/property/test_compiled_fuzz.py``)
+on any machine, whatever BLAS it has. The eigenvalues of the impact search come from LAPACK's
+dgeev on the same companion matrix as ``np.roots``.
 
-Two shortcuts skip work without changing a bit of the result: a 1-DOF matrix-vector product is
-done as the rounded product a one-term BLAS sum is, and the impact search skips the eigenvalues
-(np.roots) on steps where the triangle inequality already shows that the gap polynomial stays
-positive or is monotone. The first call compiles the kernels (about 15 s; numba caches them on
-disk, later processes load them in about 0.2 s).
+One shortcut skips work without changing a bit of the result: the impact search skips the
+eigenvalues (np.roots) on steps where the triangle inequality already shows that the gap
+polynomial stays positive or is monotone. The first call compiles the kernels (about 15 s; numba
+caches them on disk, later processes load them in about 0.2 s).
 
 What is compiled: :class:`LinearSystem` with any number of DOFs and stops (either side), no
 friction elements, ``loop_mode`` 'on' or 'off', kicks. Everything else falls back:
 
 * statically (before the run): friction elements, ``loop_mode='supervised'`` or a supervisor,
   numba not installed;
-* during the run: an impact with incoming velocity <= ``options.chatter_velocity`` or a stop
-  with R = 0 (the mass may come to rest on the stop, a mode only the Python engine has), and
+* during the run: an impact that may end a chatter sequence (incoming velocity <=
+  ``options.chatter_velocity``, or the jump criterion of :mod:`vibroimpact.engine.chatter`,
+  checked by the same function compiled, on the same impacts, whatever
+  ``options.accumulation`` says) or a stop with R = 0 (the mass may come to rest on the stop,
+  a mode only the Python engine has), and
   the rare failures on which the Python engine raises (impact bracket without a sign change,
   Brent's method not converging, a non-finite interpolant, LAPACK failing); the Python engine
   then raises its own error, or runs if it does not fail.
@@ -66,7 +69,10 @@ class _NeedsPythonEngine(Exception):
 
 
 _REASONS = {
-    1: "an impact slower than options.chatter_velocity (the mass may come to rest on the stop)",
+    1: (
+        "the end of a chatter sequence: an impact slower than options.chatter_velocity or at "
+        "the accumulation jump (the mass may come to rest on the stop)"
+    ),
     2: "a plastic impact, R = 0 (the mass may come to rest on the stop)",
     3: "an impact bracket on real steps without a sign change",
     4: "Brent's method did not converge",
@@ -81,29 +87,6 @@ def _kernels():
     except ImportError as exc:  # numba missing or broken
         raise _NeedsPythonEngine(f"numba is not available ({exc})") from exc
     return k
-
-
-def _blas_matches_numpy(seed: int = 0) -> bool:
-    """Whether numba's BLAS (scipy's) rounds the kernels' kinds of product as numpy's does.
-
-    When it does (the usual case: both bundle OpenBLAS), the two engines agree to the bit;
-    otherwise they agree to the integration tolerance but their step grids drift apart (see
-    :mod:`vibroimpact.engine._kernels`).
-    """
-    k = _kernels()
-    rng = np.random.default_rng(seed)
-    for dim in (2, 4, 6):
-        for _ in range(20):
-            K = rng.standard_normal((16, dim)) * 10.0 ** rng.uniform(-3, 3, (16, 1))
-            a = rng.standard_normal(16)
-            D = rng.standard_normal((4, 16))
-            M = rng.standard_normal((dim // 2, dim // 2))
-            v = K[0, : dim // 2].copy()
-            got = k.dot_probe(a, K, D, M, v)
-            want = (a @ K, D @ K, M @ v, v @ v)
-            if not all(np.array_equal(g, w) for g, w in zip(got, want, strict=True)):
-                return False
-    return True
 
 
 def compiled_unsupported_reason(system, loop_mode: str, supervisor=None) -> str | None:
@@ -159,13 +142,9 @@ def integrate_compiled(
     opt = options
     dyn = _Dynamics(system)
     delayed = bool(system.has_loop and loop_mode != "off")
+    MD = np.hstack([dyn.MC, dyn.MK, dyn.MGx, dyn.MGv, dyn.fc[:, None], dyn.fs[:, None]])
     mdl = (
-        np.ascontiguousarray(dyn.MC, dtype=float),
-        np.ascontiguousarray(dyn.MK, dtype=float),
-        np.ascontiguousarray(dyn.fc, dtype=float),
-        np.ascontiguousarray(dyn.fs, dtype=float),
-        np.ascontiguousarray(dyn.MGx, dtype=float),
-        np.ascontiguousarray(dyn.MGv, dtype=float),
+        np.ascontiguousarray(MD, dtype=float),
         float(system.omega),
         float(system.delay),
         delayed,

@@ -11,6 +11,7 @@ from bisect import bisect_left, bisect_right
 
 import numpy as np
 
+from .arith import lincomb_rows
 from .tableau import DENSE_POWER
 
 __all__ = ["History", "dense_eval", "OrbitHistory"]
@@ -198,4 +199,4 @@ POWER_MATRIX.setflags(write=False)
 
 def power_coefficients(y0: np.ndarray, F: np.ndarray) -> np.ndarray:
     """Ascending power-basis coefficients in theta of each state component, shape (8, dim)."""
-    return POWER_MATRIX @ np.vstack([y0[None, :], F])
+    return lincomb_rows(POWER_MATRIX, np.vstack([y0[None, :], F]))

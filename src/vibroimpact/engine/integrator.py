@@ -17,6 +17,14 @@ stays within f) and a mass may rest on a stop (after plastic impact or at the en
 sequence, while the net force presses it there). Constrained accelerations come from the
 constraint forces lambda solving (G M^-1 G^T) lambda = -G a_free; release events watch lambda.
 
+Chatter: a sequence of impacts at one stop that has become geometric ends at the impact where
+the next bounce would rise less than atol + rtol |s| (:mod:`.chatter`): the mass rests on the
+stop from that impact (if pressed there) and the 'chatter' event is dated at the accumulation
+point t_inf, recorded once the run passes t_inf (or earlier, at t, if another event at t < t_inf
+comes first or the run ends), so the events stay sorted. Sequences that are not geometric (and
+all, with ``options.accumulation`` off) end at the first impact slower than
+``chatter_velocity``.
+
 Near a vanishing contact force the decisions "rest" and "leave" are taken on rounding noise. A
 mass released from a stop (or refused rest there) lies free on it with v = 0; for such a stop a
 crossing counts only once the interpolant is deeper than ``ground_tol`` (1e-14 max(1, |s|)),
@@ -26,7 +34,8 @@ followed by a rest and a release at the same instant: runs with the stop below t
 equilibrium looped without advancing time. An impact with v_minus <= 0 is no impact (the mass
 moves away) and is not recorded. As a last guard, a run of events that leaves t unchanged ends
 the run with status ``STALLED``. None of this concerns the compiled twin: it hands a run back
-at the first impact slower than ``chatter_velocity``, before any of these states.
+at the first impact that may end a chatter sequence (slower than ``chatter_velocity``, or where
+the accumulation jump applies), before any of these states.
 """
 
 from __future__ import annotations
@@ -41,6 +50,8 @@ from scipy.optimize import brentq
 from ..errors import ParameterError, SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
+from .arith import lincomb, lincomb_rows, matvec, sumsq
+from .chatter import accumulation_limit
 from .history import History, dense_eval, power_coefficients
 from .options import Kick, SolverOptions, Supervisor
 
@@ -119,9 +130,10 @@ class _Dynamics:
     def accel(self, t, x, v, xd, vd, loop: bool, mode: _Mode):
         """Acceleration and constraint forces (lambda: contacts first, then stuck elements)."""
         wt = self.omega * t
-        a = self.fc * math.cos(wt) + self.fs * math.sin(wt) - self.MC @ v - self.MK @ x
+        a = self.fc * math.cos(wt) + self.fs * math.sin(wt)
+        a = a - matvec(self.MC, v) - matvec(self.MK, x)
         if loop:
-            a = a + self.MGx @ (x - xd) + self.MGv @ (v - vd)
+            a = a + matvec(self.MGx, x - xd) + matvec(self.MGv, v - vd)
         for e in range(len(self.fric)):
             if e not in mode.stuck:
                 a = a - (self.f[e] * mode.slip[e]) * self.MW[e]
@@ -161,6 +173,9 @@ class _Integrator:
         # stick), and the relative velocity [m/s] that counts as zero for them
         self.unstuck: set[int] = set()
         self.slip_tol = 1e-14
+        # a chatter sequence cut at its accumulation point: (t_inf, stop, t_n); the mass rests
+        # on the stop from the impact at t_n, the 'chatter' event is dated t_inf (flush_chatter)
+        self.pending_chatter: tuple[float, int, float] | None = None
 
     # --- right-hand side --------------------------------------------------------------------
     def delayed_state(self, t: float, side: int) -> np.ndarray | None:
@@ -196,15 +211,15 @@ class _Integrator:
         K = np.empty((_NX, y.size))
         K[0] = f0
         for s in range(1, _NS):
-            ys = y + h * (_A[s, :s] @ K[:s])
+            ys = y + h * lincomb(_A[s, :s], K[:s])
             K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
-        y_new = y + h * (_B @ K[:_NS])
+        y_new = y + h * lincomb(_B, K[:_NS])
         K[_NS] = self.f(t + h, y_new, -1)
         scale = self.opt.atol + self.opt.rtol * np.maximum(np.abs(y), np.abs(y_new))
-        err5 = (_E5 @ K[: _NS + 1]) / scale
-        err3 = (_E3 @ K[: _NS + 1]) / scale
-        e5 = float(err5 @ err5)
-        e3 = float(err3 @ err3)
+        err5 = lincomb(_E5, K[: _NS + 1]) / scale
+        err3 = lincomb(_E3, K[: _NS + 1]) / scale
+        e5 = sumsq(err5)
+        e3 = sumsq(err3)
         if e5 == 0.0 and e3 == 0.0:
             err = 0.0
         else:
@@ -213,14 +228,14 @@ class _Integrator:
 
     def dense(self, t: float, y: np.ndarray, y_new: np.ndarray, K: np.ndarray, h: float):
         for s in range(_NS + 1, _NX):
-            ys = y + h * (_A[s, :s] @ K[:s])
+            ys = y + h * lincomb(_A[s, :s], K[:s])
             K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
         F = np.empty((tb.DENSE_POWER, y.size))
         dy = y_new - y
         F[0] = dy
         F[1] = h * K[0] - dy
         F[2] = 2.0 * dy - h * (K[_NS] + K[0])
-        F[3:] = h * (_D @ K)
+        F[3:] = h * lincomb_rows(_D, K)
         return F
 
     # --- scheduling -------------------------------------------------------------------------
@@ -422,16 +437,55 @@ class _Integrator:
         self.off_at = None if self.below_since is None else self.below_since + sup.hold * self.T
 
     # --- event actions ----------------------------------------------------------------------
+    def event(self, t: float, kind: str, detail: str = "") -> None:
+        """Record a mode event (or a kick) at t, after a pending 'chatter' event."""
+        self.flush_chatter(t)
+        self.events.append(Event(t, kind, detail))
+
+    def flush_chatter(self, t: float) -> None:
+        """Record the pending 'chatter' event at min(t, t_inf): at its accumulation point once
+        the run has got there, or earlier at an event (or the end of the run) before it, so the
+        events stay sorted and ``Trajectory.regimes`` contiguous."""
+        if self.pending_chatter is None:
+            return
+        t_inf, j, _ = self.pending_chatter
+        self.pending_chatter = None
+        self.events.append(Event(min(t, t_inf), "chatter", f"stop {j}"))
+
+    def accumulation_point(self, t: float, j: int) -> float:
+        """t_inf of the chatter sequence whose latest impact (at t, stop j, just recorded) may
+        be its last resolved one, else NaN (:func:`.chatter.accumulation_limit`).
+
+        The two impacts before it must be at stop j too, Newton impacts (not touchdowns), with
+        no event (kick, mode change, loop switch) since the first of them. The compiled twin
+        checks the same on its arrays (kicks are its only events) and hands the run back here.
+        """
+        imp = self.impacts
+        if len(imp) < 3:
+            return math.nan
+        t0, _, j0, _, p0 = imp[-3]
+        t1, _, j1, v1, p1 = imp[-2]
+        if j0 != j or j1 != j or p0 == 0.0 or p1 == 0.0:
+            return math.nan
+        if self.events and self.events[-1].t >= t0:
+            return math.nan
+        if self.pending_chatter is not None and self.pending_chatter[2] >= t0:
+            return math.nan
+        st = self.sys.stops[j]
+        vm = imp[-1][3]
+        tol = self.opt.atol + self.opt.rtol * abs(st.position)
+        return accumulation_limit(t0, t1, t, v1, vm, st.R, tol)
+
     def set_loop(self, t: float, on: bool) -> None:
         if on == self.loop:
             return
         self.loop = on
         if on:
             self.loop_intervals.append([t, math.nan])
-            self.events.append(Event(t, "loop_on"))
+            self.event(t, "loop_on")
         else:
             self.loop_intervals[-1][1] = t
-            self.events.append(Event(t, "loop_off"))
+            self.event(t, "loop_off")
         self.below_since = None
         self.off_at = None
         self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
@@ -439,6 +493,13 @@ class _Integrator:
     def impact(self, t: float, y: np.ndarray, j: int, touchdown: bool = False) -> np.ndarray:
         """Newton's law at stop j; the end of a chatter sequence, a plastic impact, or a mass
         lying on the stop that touches down (``touchdown``) rests on the stop if pressed there.
+
+        The end of a chatter sequence: an impact at which the sequence is geometric and the
+        bounces left are below the tolerance (:func:`.chatter.accumulation_limit`; the
+        'chatter' event is dated at the accumulation point t_inf, the mass rests from t), or,
+        for sequences that are not geometric (or ``options.accumulation`` off), the first
+        impact slower than ``options.chatter_velocity`` (the event at t). An impact at which
+        the sequence could be cut but the force does not press the mass there is a normal one.
         """
         st = self.sys.stops[j]
         n, d = self.n, st.dof
@@ -458,21 +519,34 @@ class _Integrator:
         y[n + d] = st.side * vp
         if self.mode.stuck:
             self.slip_jumped(t, y)
-        if slow or touchdown or st.R == 0.0:
+        t_inf = math.nan
+        if self.opt.accumulation and not (slow or touchdown) and st.R > 0.0:
+            t_inf = self.accumulation_point(t, j)
+        accumulates = not math.isnan(t_inf)
+        if slow or touchdown or st.R == 0.0 or accumulates:
             # end of a chatter sequence or a plastic impact: rest on the stop if pressed there
-            y[n + d] = 0.0
+            rest = y.copy()
+            rest[n + d] = 0.0
             trial = _Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
-            _, lam = self.lam(t, y, trial)
+            _, lam = self.lam(t, rest, trial)
             pos_j = sorted(trial.contact).index(j)
             if -st.side * lam[pos_j] >= 0.0:
+                y = rest
                 self.mode = trial
                 self.grounded.discard(j)
-                # 'chatter': a sequence of impacts ends; 'contact': a plastic impact, a mass that
-                # touches down or one that starts on the stop
-                chatter = slow and vm > 0.0 and st.R > 0 and not touchdown
-                kind = "chatter" if chatter else "contact"
-                self.events.append(Event(t, kind, f"stop {j}"))
+                if accumulates:
+                    # held from t (not t_inf): the bounces skipped in between rise at most
+                    # atol + rtol |s| (chatter.py); the sequence ends at its accumulation point
+                    self.pending_chatter = (t_inf, j, t)
+                else:
+                    # 'chatter': a sequence of impacts ends; 'contact': a plastic impact, a mass
+                    # that touches down or one that starts on the stop
+                    chatter = slow and vm > 0.0 and st.R > 0 and not touchdown
+                    self.event(t, "chatter" if chatter else "contact", f"stop {j}")
+            elif accumulates:
+                self.grounded.discard(j)  # not pressed there: the impact stands
             else:
+                y = rest
                 self.grounded.add(j)
         else:
             self.grounded.discard(j)
@@ -500,13 +574,13 @@ class _Integrator:
         if abs(le) <= self.dyn.f[e]:
             self.mode = trial
             self.unstuck.discard(e)
-            self.events.append(Event(t, "stick", f"friction {e}"))
+            self.event(t, "stick", f"friction {e}")
         else:
             slip = list(self.mode.slip)
             slip[e] = -int(np.sign(le))
             self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
             self.unstuck.add(e)
-            self.events.append(Event(t, "slip", f"friction {e} reverses"))
+            self.event(t, "slip", f"friction {e} reverses")
         return y
 
     def unstick(self, t: float, y: np.ndarray, e: int) -> None:
@@ -516,7 +590,7 @@ class _Integrator:
         slip[e] = -int(np.sign(le)) or 1
         self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
         self.unstuck.add(e)
-        self.events.append(Event(t, "slip", f"friction {e}"))
+        self.event(t, "slip", f"friction {e}")
 
     def settle(self, t: float, y: np.ndarray) -> np.ndarray:
         """Resolve conditions that hold already at the current instant (no step needed)."""
@@ -534,7 +608,7 @@ class _Integrator:
                 for i, j in enumerate(sorted(self.mode.contact)):
                     if -self.sys.stops[j].side * lam[i] < 0.0:
                         self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
-                        self.events.append(Event(t, "release", f"stop {j}"))
+                        self.event(t, "release", f"stop {j}")
                         self.grounded.add(j)
                         changed = True
                         break
@@ -564,13 +638,13 @@ class _Integrator:
         if self.opt.first_step is not None:
             return self.opt.first_step
         scale = self.opt.atol + self.opt.rtol * np.abs(y)
-        d0 = np.linalg.norm(y / scale) / math.sqrt(y.size)
-        d1 = np.linalg.norm(f0 / scale) / math.sqrt(y.size)
+        d0 = math.sqrt(sumsq(y / scale)) / math.sqrt(y.size)
+        d1 = math.sqrt(sumsq(f0 / scale)) / math.sqrt(y.size)
         h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
         h0 = min(h0, self.h_max)
         y1 = y + h0 * f0
         f1 = self.f(t + h0, y1)
-        d2 = np.linalg.norm((f1 - f0) / scale) / math.sqrt(y.size) / h0
+        d2 = math.sqrt(sumsq((f1 - f0) / scale)) / math.sqrt(y.size) / h0
         if d1 <= 1e-15 and d2 <= 1e-15:
             h1 = max(1e-6, h0 * 1e-3)
         else:
@@ -695,6 +769,8 @@ class _Integrator:
                 t_prev = t
                 t = t + hh
                 y = y_new
+                if self.pending_chatter is not None and t >= self.pending_chatter[0]:
+                    self.flush_chatter(t)
                 if self.grounded or self.unstuck:
                     self.lift(y)
                 y = self.apply_event(t, y, name, idx)
@@ -717,6 +793,8 @@ class _Integrator:
             t_new = t_stop if hit_stop else t + h
             t, y = t_new, y_new
             n_stalled = 0
+            if self.pending_chatter is not None and t >= self.pending_chatter[0]:
+                self.flush_chatter(t)
             if self.grounded or self.unstuck:
                 self.lift(y)
             f0 = K[_NS]
@@ -736,7 +814,7 @@ class _Integrator:
         for j in sorted(self.mode.contact):
             if self.sys.stops[j].dof == dof:
                 self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
-                self.events.append(Event(t, "release", f"stop {j}"))
+                self.event(t, "release", f"stop {j}")
         self.slip_jumped(t, y)
 
     def slip_jumped(self, t: float, y: np.ndarray) -> None:
@@ -748,7 +826,7 @@ class _Integrator:
                 slip = list(self.mode.slip)
                 slip[e] = 1 if rel > 0.0 else -1
                 self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
-                self.events.append(Event(t, "slip", f"friction {e}"))
+                self.event(t, "slip", f"friction {e}")
 
     def lift(self, y: np.ndarray) -> None:
         """A mass lying on a stop that has moved clear of it by more than the tolerance is no
@@ -770,7 +848,7 @@ class _Integrator:
             y = y.copy()
             y[kick.dof] += kick.dx
             y[self.n + kick.dof] += kick.dv
-            self.events.append(Event(t, "kick", f"dof {kick.dof}"))
+            self.event(t, "kick", f"dof {kick.dof}")
             self.add_jump(t)
             self.kick_i += 1
             self.grounded.clear()
@@ -798,7 +876,7 @@ class _Integrator:
             return self.impact(t, y, idx, touchdown=True)
         if name == "release":
             self.mode = _Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
-            self.events.append(Event(t, "release", f"stop {idx}"))
+            self.event(t, "release", f"stop {idx}")
             self.grounded.add(idx)
             return y
         if name == "loop_on":
@@ -807,6 +885,7 @@ class _Integrator:
         raise AssertionError(name)
 
     def finish(self, t: float, status: Status, message: str) -> Trajectory:
+        self.flush_chatter(t)
         if self.loop_intervals and math.isnan(self.loop_intervals[-1][1]):
             self.loop_intervals[-1][1] = t
         arrays = self.hist.freeze()

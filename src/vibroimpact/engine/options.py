@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+import numpy as np
+
 from ..errors import ParameterError, check_int, check_real
 
 __all__ = ["SolverOptions", "Supervisor", "Kick", "LoopMode"]
@@ -40,7 +42,18 @@ class SolverOptions:
         (a mass entering and leaving the stop inside a step is caught from the velocity sign).
     chatter_velocity : float
         Impacts with an incoming velocity below this [m/s] are treated as the end of a chatter
-        sequence: the mass is put at rest on the stop (if the force presses it there).
+        sequence: the mass is put at rest on the stop (if the force presses it there). With
+        ``accumulation`` on this is the fallback for sequences that are not geometric.
+    accumulation : bool
+        Jump to the accumulation point of a chatter sequence (:mod:`vibroimpact.engine.chatter`):
+        at an impact whose two predecessors at the same stop (nothing in between) form a
+        geometric sequence (flight times and impact speeds shrinking by R to a relative 1e-3)
+        and whose next bounce would rise at most R^2 v_minus tau / 4 <= atol + rtol |s| above
+        the stop, the mass rests on the stop at once if the net force (the delayed terms
+        included) presses it there, and the 'chatter' event is dated at the accumulation point
+        t_n + tau R / (1 - R). False: only ``chatter_velocity`` ends a sequence (the old
+        behaviour, ~ln(1000) / ln(1 / R) more impacts per sequence). The compiled engine hands
+        a run back to the Python engine at such an impact either way.
     grazing_velocity : float
         Impacts with an incoming velocity below this [m/s] are reported as grazing by
         :func:`vibroimpact.analysis.find_grazing` (and ``Trajectory.grazing()``). Bookkeeping
@@ -55,6 +68,7 @@ class SolverOptions:
     breakpoint_depth: int = 8
     event_samples: int = 8
     chatter_velocity: float = 1e-9
+    accumulation: bool = True
     grazing_velocity: float = 1e-6
 
     def __post_init__(self) -> None:
@@ -76,6 +90,14 @@ class SolverOptions:
         object.__setattr__(
             self, "chatter_velocity", check_real("chatter_velocity", self.chatter_velocity, ge=0.0)
         )
+        if isinstance(self.accumulation, np.bool_):
+            object.__setattr__(self, "accumulation", bool(self.accumulation))
+        if not isinstance(self.accumulation, bool):
+            raise ParameterError(
+                "accumulation",
+                self.accumulation,
+                f"must be True or False (got type {type(self.accumulation).__name__})",
+            )
         object.__setattr__(
             self, "grazing_velocity", check_real("grazing_velocity", self.grazing_velocity, ge=0.0)
         )
