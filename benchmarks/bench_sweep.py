@@ -34,6 +34,7 @@ def main() -> None:
     parser.add_argument("--lo", type=float, default=0.5, help="first omega/alpha")
     parser.add_argument("--hi", type=float, default=1.5, help="last omega/alpha")
     parser.add_argument("--sample", type=int, default=50, help="points timed serially")
+    parser.add_argument("--json", default=None, help="also write the row as JSON to this file")
     args = parser.parse_args()
 
     import vibroimpact as vi
@@ -77,6 +78,28 @@ def main() -> None:
     engines = collections.Counter(str(e) for e in ds.engine.values)
     cls = ", ".join(f"{k} {n}" for k, n in sorted(counts.items()))
     eng = ", ".join(f"{k} {n}" for k, n in sorted(engines.items()))
+    if args.json:
+        import json
+
+        row = dict(
+            n=args.n,
+            periods=300,
+            workers=args.workers,
+            cores=os.cpu_count(),
+            load=load,
+            wall_s=wall,
+            cpu_s=cpu_s,
+            cpu_per_worker_s=cpu_s / args.workers,
+            target_s=20.0,
+            simulate_ms_per_point=per_sim,
+            summary_ms_per_point=per_sum,
+            classes=dict(counts),
+            engines=dict(engines),
+            lo=args.lo,
+            hi=args.hi,
+        )
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(row, fh, indent=2)
     print(
         "| points x periods | workers | cores | load | wall [s] | CPU [s] | CPU / workers [s] "
         "| target [s] | CPU per point: simulate / summary [ms] | classes | engines | machine |"

@@ -1099,6 +1099,48 @@ def discussion_lines(cases, compile_info):
 
 
 # --------------------------------------------------------------------------------------------
+def run_sweep_benchmark(res_dir: Path, quick: bool) -> dict:
+    """benchmarks/bench_sweep.py in a fresh process (its own worker pool): the sweep target."""
+    out = res_dir / "sweep.json"
+    n = "40" if quick else "1000"
+    cmd = [sys.executable, str(HERE / "bench_sweep.py"), "--n", n, "--json", str(out)]
+    print("sweep:", " ".join(cmd[1:]))
+    subprocess.run(cmd, check=True, cwd=ROOT)
+    return json.loads(out.read_text())
+
+
+def sweep_section(row: dict, quick: bool) -> list[str]:
+    L = ["", "## Sweep", ""]
+    A = L.append
+    A(
+        f"`python benchmarks/bench_sweep.py --n {row['n']}` (run by this command): "
+        f"`vi.sweep(preset('paper-1dof'), 'omega_ratio', linspace({row['lo']:g}, {row['hi']:g}, "
+        f"{row['n']}))`, 300 forcing periods per point (268 transient, 32 kept), "
+        f"{row['workers']} local worker processes, everything a user waits for (pool start, "
+        "runs, per-point summaries: settling time, period detection, grazing measures; the "
+        'dataset). Target (issue "Speed"): 1000 points in under 20 s on 2 cores.'
+    )
+    A("")
+    A(
+        "| points | workers | load at the end | wall [s] | CPU [s] | CPU per point: simulate / "
+        "summary [ms] | classes | target |"
+    )
+    A("|---|---|---|---|---|---|---|---|")
+    met = (
+        "met"
+        if row["wall_s"] < row["target_s"] and row["n"] >= 1000
+        else ("not measured (--quick)" if quick else "**not met**")
+    )
+    cls = ", ".join(f"{k} {v}" for k, v in sorted(row["classes"].items()))
+    A(
+        f"| {row['n']} | {row['workers']} | {row['load']:.1f} | {row['wall_s']:.1f} | "
+        f"{row['cpu_s']:.1f} | {row['simulate_ms_per_point']:.1f} / "
+        f"{row['summary_ms_per_point']:.1f} | {cls} | < 20 s: {met} |"
+    )
+    A("")
+    return L
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -1138,6 +1180,7 @@ def main(argv=None):
         (res_dir / f"{key}.json").write_text(json.dumps(case, indent=2, default=float))
         cases.append(case)
     plot(cases, png_path)
+    sweep_row = run_sweep_benchmark(res_dir, quick=args.quick)
     total = time.perf_counter() - t_start
     try:
         machine["load_average_end"] = os.getloadavg()
@@ -1145,6 +1188,8 @@ def main(argv=None):
         machine["load_average_end"] = None
     (res_dir / "machine.json").write_text(json.dumps(machine, indent=2))
     write_doc(doc_path, cases, machine, compile_info, command, total, png_path.name)
+    with open(doc_path, "a", encoding="utf-8") as fh:
+        fh.write("\n".join(sweep_section(sweep_row, quick=args.quick)) + "\n")
     print(f"wrote {doc_path}, {png_path}, {res_dir}/*.json in {total:.0f} s")
     for case in cases:
         for k, v in case["ratios"].items():

@@ -456,8 +456,10 @@ def _configure_sweep(p: argparse.ArgumentParser) -> None:
 
 def _run_sweep(args: argparse.Namespace) -> int:
     """``vibroimpact sweep``. JSON summary: {"parameters": {name: {"start", "stop", "num"}},
-    "points": int, "counts": {classification: int}, "out": str | null, "plot": str | null,
-    "version": str}. Exit code 1 if any point failed."""
+    "points": int, "counts": {classification: int}, "transitions": int,
+    "grazing_transitions": int, "grazing_points": int, "out": str | null, "plot": str | null,
+    "version": str} (transitions counted between neighbours along every axis). Exit code 1 if
+    any point failed."""
     from collections import Counter
 
     from . import __version__
@@ -502,6 +504,9 @@ def _run_sweep(args: argparse.Namespace) -> int:
         },
         "points": int(ds["classification"].size),
         "counts": dict(sorted(counts.items())),
+        "transitions": int(ds["transition"].values.sum()),
+        "grazing_transitions": int(ds["grazing_transition"].values.sum()),
+        "grazing_points": int(ds["grazing"].values.sum()),
         "out": args.out,
         "plot": args.plot,
         "version": __version__,
@@ -514,6 +519,10 @@ def _run_sweep(args: argparse.Namespace) -> int:
         print(f"{source}: swept {grid}, {summary['points']} points")
         for c, n in summary["counts"].items():
             print(f"  {c}: {n}")
+        print(
+            f"  transitions between neighbours: {summary['transitions']}, grazing transitions: "
+            f"{summary['grazing_transitions']}, grazing points: {summary['grazing_points']}"
+        )
         for w in (args.out, args.plot):
             if w is not None:
                 print(f"wrote {w}")

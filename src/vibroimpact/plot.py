@@ -301,10 +301,16 @@ def bifurcation_diagram(ds, ax=None, var: str = "v_minus", mark: float | None = 
     mark : float, optional
         A parameter value drawn as a vertical dashed line (e.g. the paper's operating point).
 
+    The sweep's grazing transitions (``grazing_transition``, see
+    :func:`vibroimpact.sweep.grazing_transitions`) are drawn as red dashed vertical lines
+    midway between the two neighbouring points, labelled once ('grazing transition'), with a
+    legend.
+
     Returns
     -------
     list of Artist
-        The scatter (PathCollection), then the mark line (Line2D) if any.
+        The scatter (PathCollection), then the mark line (Line2D) if any, then one line
+        (Line2D) per grazing transition.
     """
     ax = _new_axes(ax)
     (name,) = _sweep_dims(ds, var, 1, per_impact=True)
@@ -322,9 +328,43 @@ def bifurcation_diagram(ds, ax=None, var: str = "v_minus", mark: float | None = 
                 label=f"{name} = {float(mark):g}",
             )
         )
+    midpoints = _grazing_midpoints(ds, name)
+    for k, xm in enumerate(midpoints):
+        drawn.append(
+            ax.axvline(
+                xm,
+                color="tab:red",
+                linestyle="--",
+                linewidth=0.8,
+                label="grazing transition" if k == 0 else "_nolegend_",
+            )
+        )
+    if midpoints:
+        ax.legend(loc="best", fontsize="small")
     ax.set_xlabel(name)
     ax.set_ylabel(_SWEEP_LABELS.get(var, var))
     return drawn
+
+
+def _next_larger(values: np.ndarray) -> np.ndarray:
+    """For each value, the index of the next larger one (itself for the largest)."""
+    order = np.argsort(values, kind="stable")
+    nxt = np.arange(values.size)
+    nxt[order[:-1]] = order[1:]
+    return nxt
+
+
+def _grazing_midpoints(ds, name: str) -> list[float]:
+    """Midpoints of the grazing transitions of a 1-D sweep along ``name`` (none if absent)."""
+    if "grazing_transition" not in ds.data_vars:
+        return []
+    marks = ds["grazing_transition"]
+    if "axis" in marks.dims:
+        marks = marks.sel(axis=name)
+    x = np.asarray(ds[name].values, dtype=float)
+    nxt = _next_larger(x)
+    hit = np.nonzero(np.asarray(marks.transpose(name).values, dtype=bool))[0]
+    return [0.5 * (x[i] + x[nxt[i]]) for i in hit]
 
 
 def sweep_map(ds, ax=None, var: str = "period_n") -> list[Any]:
@@ -332,11 +372,14 @@ def sweep_map(ds, ax=None, var: str = "period_n") -> list[Any]:
 
     The first swept parameter is on the x axis, the second on the y axis; each distinct value
     gets its own colour, named on the colour bar (period_n: 'no impact' for 0, 'none' for -1).
+    The sweep's grazing transitions are drawn as red edges between the two cells (midway
+    between the points, across the cell), points flagged ``grazing`` with a red 'x'.
 
     Returns
     -------
     list
-        The cells (QuadMesh) and the colour bar.
+        The cells (QuadMesh) and the colour bar, then the grazing edges (LineCollection) and
+        the grazing points (PathCollection) if there are any.
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
@@ -373,9 +416,60 @@ def sweep_map(ds, ax=None, var: str = "period_n") -> list[Any]:
     mesh = ax.pcolormesh(x, y, codes.T, cmap=cmap, norm=norm, shading="nearest")
     cbar = ax.figure.colorbar(mesh, ax=ax, ticks=np.arange(len(labels)))
     cbar.ax.set_yticklabels(labels)
+    drawn: list[Any] = [mesh, cbar]
+    segments = _grazing_edges(ds, name1, name2, x, y)
+    if segments:
+        from matplotlib.collections import LineCollection
+
+        drawn.append(
+            ax.add_collection(
+                LineCollection(
+                    segments, colors="tab:red", linewidths=1.5, label="grazing transition"
+                )
+            )
+        )
+    if "grazing" in ds.data_vars:
+        g = np.asarray(ds["grazing"].transpose(name1, name2).values, dtype=bool)
+        i, j = np.nonzero(g)
+        if i.size:
+            drawn.append(ax.scatter(x[i], y[j], marker="x", c="tab:red", s=16, label="grazing"))
     ax.set_xlabel(name1)
     ax.set_ylabel(name2)
-    return [mesh, cbar]
+    return drawn
+
+
+def _cell_edges(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper cell edge of each value: midway to its neighbours (+-0.5 if alone)."""
+    order = np.argsort(v, kind="stable")
+    srt = v[order]
+    if srt.size == 1:
+        return v - 0.5, v + 0.5
+    mids = 0.5 * (srt[1:] + srt[:-1])
+    lo = np.concatenate([[2.0 * srt[0] - mids[0]], mids])
+    hi = np.concatenate([mids, [2.0 * srt[-1] - mids[-1]]])
+    out_lo, out_hi = np.empty_like(v), np.empty_like(v)
+    out_lo[order], out_hi[order] = lo, hi
+    return out_lo, out_hi
+
+
+def _grazing_edges(ds, name1: str, name2: str, x: np.ndarray, y: np.ndarray) -> list:
+    """Line segments between the cells of a 2-D sweep's grazing transitions."""
+    if "grazing_transition" not in ds.data_vars or "axis" not in ds["grazing_transition"].dims:
+        return []
+    marks = ds["grazing_transition"]
+    segments = []
+    x_lo, x_hi = _cell_edges(x)
+    y_lo, y_hi = _cell_edges(y)
+    nx, ny = _next_larger(x), _next_larger(y)
+    along1 = np.asarray(marks.sel(axis=name1).transpose(name1, name2).values, dtype=bool)
+    for i, j in zip(*np.nonzero(along1), strict=True):
+        xm = 0.5 * (x[i] + x[nx[i]])
+        segments.append([(xm, y_lo[j]), (xm, y_hi[j])])
+    along2 = np.asarray(marks.sel(axis=name2).transpose(name1, name2).values, dtype=bool)
+    for i, j in zip(*np.nonzero(along2), strict=True):
+        ym = 0.5 * (y[j] + y[ny[j]])
+        segments.append([(x_lo[i], ym), (x_hi[i], ym)])
+    return segments
 
 
 __all__ += ["bifurcation_diagram", "sweep_map"]

@@ -1,9 +1,10 @@
 """Parameter sweeps and bifurcation data: one simulation per parameter point, locally or on Dask.
 
 Each point of a sweep is an independent task: the model with one (or two) parameters changed by
-``model.replace``, simulated from rest for ``transient_periods + periods_kept`` periods of the
-excitation (``system.period`` of that point: the period changes when omega does), then summarised
-from its *kept window*, the last ``periods_kept`` periods:
+``model.replace``, simulated from rest (or from the start state ``x0``, ``v0``, the same for every
+point) for ``transient_periods + periods_kept`` periods of the excitation (``system.period`` of
+that point: the period changes when omega does), then summarised from its *kept window*, the last
+``periods_kept`` periods:
 
 * the last ``keep`` impacts of the window: ``v_minus``, the impact phase ``omega t mod 2 pi``,
   which DOF and which stop (NaN / -1 padded at the end when the window holds fewer);
@@ -17,7 +18,65 @@ from its *kept window*, the last ``periods_kept`` periods:
 * ``classification``, checked in this order: ``'failed'`` (the run raised or ended early without
   a chatter diagnosis), ``'no impact'``, ``'chatter'`` (the engine reports chatter, contact or
   sticking in the window or in its stop message, or at least
-  :data:`CHATTER_IMPACTS_PER_PERIOD` impacts per period), ``'period-n'``, ``'irregular'``.
+  :data:`CHATTER_IMPACTS_PER_PERIOD` impacts per period), ``'period-n'``, ``'irregular'``;
+* how close the window comes to grazing: ``min_v_minus``, the incoming velocity of its slowest
+  impact (NaN without impacts); ``min_gap``, the smallest interior minimum of the gap to any stop
+  over its flights, i.e. the closest approach of a flight that turns back before the stop
+  (:func:`vibroimpact.analysis.closest_approach`; NaN if no flight turns back); the scales
+  ``amplitude`` (peak-to-peak displacement) and ``peak_speed`` (largest speed, impacts included)
+  of the DOFs that carry a stop, from the step starts and 64 samples per period (to ~0.1 %);
+  and ``grazing``: the window holds a grazing impact or a near-grazing flight at the run's
+  tolerances, as :func:`vibroimpact.analysis.find_grazing` decides (v_minus <
+  ``grazing_velocity`` = 1e-6 m/s, or a gap minimum within ``atol + rtol |s|`` of the stop).
+
+Grazing transitions
+-------------------
+Between neighbouring points along each swept axis (neighbours in the order of the parameter's
+values; variables on the extra dim ``axis``, stored at the point with the smaller value), the
+sweep marks (:func:`grazing_transitions`):
+
+* ``transition``: the *impact pattern* differs and neither point failed. The pattern of a
+  'no impact' or 'period-n' point is (classification, period_n, n_impacts_per_period); of a
+  'chatter' or 'irregular' point only its classification (their counts are not a pattern).
+* ``grazing_transition``: a transition that a grazing explains. Two dimensionless measures of a
+  point vanish linearly at a grazing bifurcation at p*, where a flight's gap minimum reaches the
+  stop: on the side without the new impact the closest approach
+  ``g_F = min_gap / amplitude ~ |p - p*|``; on the side with it the new impact is slow,
+  ``v_minus ~ sqrt(|p - p*|)``, so ``g_M = (min_v_minus / peak_speed)^2 ~ |p - p*|`` (for a
+  near-harmonic motion g_M ~ 4 x the relative depth the orbit without the impact would reach
+  beyond the stop). The side with fewer impacts per period is tested with g_F, the one with more
+  with g_M (with equal counts both sides with both; a chatter side is not tested with g_M, its
+  accumulating impacts are always slow). A side f, with its neighbour c across the transition
+  and its outer neighbour o (the next point beyond f, away from c), and g finite at f:
+
+  - if o can give a rate (o has f's pattern, both are 'no impact' or 'period-n', g is finite
+    at o), f is *grazing* when g closes towards the transition, g(o) > g(f), and its linear
+    extrapolation through o and f vanishes within :data:`GRAZING_SPACINGS` (2) spacings
+    |p_c - p_f| of f: ``delta = g(f) |p_f - p_o| / (g(o) - g(f)) <= 2 |p_c - p_f|``;
+    ``grazing_parameter`` is then p_f + delta towards c, the estimated p*;
+  - if not (the end of the sweep, another pattern beyond f, irregular motion), f is grazing
+    when ``g(f) <= ``:data:`GRAZING_MEASURE` (0.01; no estimate).
+
+  The transition is grazing when a side is (the first in the order g_F, g_M gives the
+  estimate).
+
+  What this implies on a grid of spacing d: a grazing bifurcation lies within d of the point
+  on either side of it, so there g ~ g' delta with delta <= d, and the secant through that
+  point and the next one recovers delta: the grazing is marked whatever d, as long as g is
+  close to linear over a couple of spacings (the factor 2 absorbs the secant's bias from the
+  curvature of g, and a p* right next to c). Which side carries it depends on the grazing: if
+  the motion past it is the orbit born with the slow impact, both; if it jumps to a distant
+  motion, only the side that follows the grazing orbit (the paper's 1-DOF case at
+  omega_ratio = 0.826 is of this kind: the two-impact motion below has its slowest impact at
+  55 % of the peak speed). Another transition (a fold, a period doubling) at a distance D from
+  the extrapolated grazing of an orbit beside it is marked only if D <= 2 d, when the grid
+  cannot separate the two; refining the grid removes the mark. Near a fold at p_f the
+  measures stay away from zero, g ~ g0 + b sqrt|p - p_f| with g0 > 0, and the secant slope
+  grows only like b / sqrt(d), so delta / d >~ g0 / (b sqrt(d)) grows as the grid is refined
+  (the fold of the two-impact motion at 0.8745 in that case: delta ~ 4 d at d = 0.01). The fixed
+  threshold 0.01 (1 % of the amplitude, or a slow impact at 10 % of the peak speed) is the
+  fallback where no rate can be measured; it catches a grazing only within 0.01 / g' of it
+  (0.003 in omega_ratio for the paper's 1-DOF case, where g' ~ 3.5 per unit omega_ratio).
 
 A point depends only on the model, its parameter values and the fixed settings, so results are
 the same whether the points run in-process (``workers=1``), in local processes
@@ -30,11 +89,13 @@ Files
 unrounded, NaN stored as NaN), atomically. While the sweep runs, finished points go to a sidecar
 directory ``FILE.nc.partial/``: ``manifest.json`` (the settings that define the sweep: model
 class and parameters, swept names and values, transient/kept periods, keep, tolerances, loop,
-engine, tol, package version) and one ``p<index>.json`` per point (its parameter values and
-results; floats as exact JSON reprs, so a resumed point is bit-identical to a computed one),
-each written atomically. A re-run with the same settings loads those points and computes only the
-others; one with different settings raises :class:`~vibroimpact.ParameterError` instead of mixing
-results. The sidecar is removed once the final file is written.
+engine, tol, start state, package version) and one ``p<index>.json`` per point (its parameter
+values and results; floats as exact JSON reprs, so a resumed point is bit-identical to a computed
+one), each written atomically. A re-run with the same settings loads those points and computes
+only the others; one with different settings raises :class:`~vibroimpact.ParameterError` instead
+of mixing results. The manifest also names :data:`FORMAT_VERSION`, the layout of a point's
+results: a store of another version (version 1 wrote none) is refused in the same way, naming
+both versions. The sidecar is removed once the final file is written.
 """
 
 from __future__ import annotations
@@ -56,7 +117,16 @@ import numpy as np
 
 from .errors import ParameterError, VibroimpactError, check_int, check_real
 
-__all__ = ["sweep", "sweep2d", "classify_impacts", "CLASSIFICATIONS", "CHATTER_IMPACTS_PER_PERIOD"]
+__all__ = [
+    "sweep",
+    "sweep2d",
+    "classify_impacts",
+    "grazing_transitions",
+    "CLASSIFICATIONS",
+    "CHATTER_IMPACTS_PER_PERIOD",
+    "GRAZING_SPACINGS",
+    "GRAZING_MEASURE",
+]
 
 #: The values the ``classification`` variable takes ('period-n' stands for 'period-1', ...).
 CLASSIFICATIONS: tuple[str, ...] = ("no impact", "period-n", "chatter", "irregular", "failed")
@@ -64,11 +134,21 @@ CLASSIFICATIONS: tuple[str, ...] = ("no impact", "period-n", "chatter", "irregul
 #: A window with at least this many impacts per excitation period is classified 'chatter'.
 CHATTER_IMPACTS_PER_PERIOD: int = 20
 
+#: A grazing measure that extrapolates to zero within this many grid spacings marks a grazing
+#: transition (see "Grazing transitions" in the module docstring).
+GRAZING_SPACINGS: float = 2.0
+
+#: The threshold on a grazing measure where no rate can be measured (no outer neighbour).
+GRAZING_MEASURE: float = 0.01
+
 FORMAT_NAME = "vibroimpact-sweep"
-FORMAT_VERSION = 1
+#: Version of the per-point results (partial store) and the dataset. 2: min_v_minus, min_gap,
+#: amplitude, peak_speed, grazing per point; the grazing transitions; the start state x0, v0.
+FORMAT_VERSION = 2
 _PARTIAL_FORMAT = "vibroimpact-sweep-partial"
 _CHATTER_EVENTS = ("chatter", "contact", "stick")
-_RESERVED = ("impact", "dof")
+_RESERVED = ("impact", "dof", "axis")
+_SAMPLES_PER_PERIOD = 64
 _POINT_FILE = re.compile(r"p(\d+)\.json\Z")
 
 Progress = bool | Callable[[int, int], Any]
@@ -87,6 +167,8 @@ class _Settings:
     loop: str
     engine: str
     tol: float
+    x0: tuple[float, ...] | None = None
+    v0: tuple[float, ...] | None = None
 
 
 def classify_impacts(
@@ -147,6 +229,31 @@ def _settling_times(traj, mu: float) -> list[float]:
     return [np.nan if v is None else float(v) for v in settling_time(traj, mu).per_dof]
 
 
+def _closeness(traj, system, t_window: float) -> dict[str, Any]:
+    """min_v_minus, min_gap, amplitude, peak_speed and grazing of the window ``t >= t_window``."""
+    from .analysis.grazing import closest_approach, find_grazing
+
+    imp = traj.impacts
+    vm = imp.v_minus[imp.t >= t_window]
+    approach = closest_approach(traj, t_from=t_window)
+    dofs = sorted({st.dof for st in system.stops})
+    amplitude = peak_speed = math.nan
+    if dofs and traj.n_steps and traj.t_end > t_window:
+        ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
+        y = np.vstack([traj.state(ts[ts <= traj.t_end]), traj.y0[traj.t0 >= t_window]])
+        x = y[:, dofs]
+        amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
+        speed = np.abs(y[:, [system.n_dof + d for d in dofs]])
+        peak_speed = float(max(np.max(speed), np.max(vm, initial=0.0)))
+    return {
+        "min_v_minus": float(np.min(vm)) if vm.size else math.nan,
+        "min_gap": math.nan if approach is None else float(approach.gap),
+        "amplitude": amplitude,
+        "peak_speed": peak_speed,
+        "grazing": bool(find_grazing(traj, t_from=t_window)),
+    }
+
+
 def _compute_point(index: int, model: Any, s: _Settings) -> dict[str, Any]:
     """Simulate one point and summarise its kept window (see the module docstring).
 
@@ -172,9 +279,23 @@ def _compute_point(index: int, model: Any, s: _Settings) -> dict[str, Any]:
         "status": "error",
         "message": "",
         "engine": "",
+        "min_v_minus": math.nan,
+        "min_gap": math.nan,
+        "amplitude": math.nan,
+        "peak_speed": math.nan,
+        "grazing": False,
     }
     try:
-        traj = simulate(model, t_end, rtol=s.rtol, atol=s.atol, loop=s.loop, engine=s.engine)
+        traj = simulate(
+            model,
+            t_end,
+            x0=s.x0,
+            v0=s.v0,
+            rtol=s.rtol,
+            atol=s.atol,
+            loop=s.loop,
+            engine=s.engine,
+        )
     except VibroimpactError as exc:
         result["message"] = " ".join(str(exc).split())
         return result
@@ -190,6 +311,7 @@ def _compute_point(index: int, model: Any, s: _Settings) -> dict[str, Any]:
     result["impact_stop"] = [int(j) for j in imp.stop[last]]
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = _settling_times(traj, float(model.mu))
+    result.update(_closeness(traj, system, t_window))
     chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
     if not traj.status.ok:
         said = str(traj.message).lower()
@@ -247,21 +369,38 @@ def _check_parameter(model: Any, what: str, name: Any) -> str:
     return name
 
 
-def _point_models(model: Any, axes: list[tuple[str, np.ndarray]]) -> list[Any]:
+def _check_start(model: Any, name: str, value: Any) -> tuple[float, ...] | None:
+    """``x0`` / ``v0``: None (rest) or one finite real number per DOF, as a tuple."""
+    if value is None:
+        return None
+    n = model.system().n_dof
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(name, value, f"must be {n} real numbers (one per DOF)") from exc
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise ParameterError(name, value, f"must be {n} finite real numbers (one per DOF)")
+    return tuple(float(v) for v in a)
+
+
+def _point_models(
+    model: Any, axes: list[tuple[str, np.ndarray]], x0: tuple[float, ...] | None = None
+) -> list[Any]:
     """The model of every point, in C order of the grid (validates each value up front)."""
     grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
     flat = [g.ravel() for g in grids]
     models = []
+    start = "at rest" if x0 is None else f"x0 = {list(x0)}"
     for p in range(flat[0].size):
         overrides = {name: flat[a][p].item() for a, (name, _) in enumerate(axes)}
         pm = model.replace(**overrides)
         system = pm.system()
         try:
-            system.check_state(np.zeros(system.n_dof))
+            system.check_state(np.zeros(system.n_dof) if x0 is None else np.array(x0))
         except ParameterError as exc:
             name, value = next(iter(overrides.items()))
             raise ParameterError(
-                name, value, f"the start at rest is not admissible: {exc.valid}"
+                name, value, f"the start {start} is not admissible: {exc.valid}"
             ) from exc
         models.append(pm)
     return models
@@ -279,6 +418,8 @@ def _settings_record(model: Any, axes, s: _Settings) -> dict[str, Any]:
         "axes": [[name, values.tolist()] for name, values in axes],
         **asdict(s),
         "chatter_impacts_per_period": CHATTER_IMPACTS_PER_PERIOD,
+        "grazing_spacings": GRAZING_SPACINGS,
+        "grazing_measure": GRAZING_MEASURE,
         "vibroimpact_version": __version__,
     }
 
@@ -308,7 +449,10 @@ def _open_partial(out: Path, record: dict[str, Any], point_values: list[list]) -
             raise ParameterError(
                 "out", str(out), f"{store} holds points but no manifest; remove it to start over"
             )
-        _write_json(manifest, {"format": _PARTIAL_FORMAT, "settings": record})
+        _write_json(
+            manifest,
+            {"format": _PARTIAL_FORMAT, "format_version": FORMAT_VERSION, "settings": record},
+        )
         return {}
     try:
         stored = json.loads(manifest.read_text(encoding="utf-8"))
@@ -317,6 +461,16 @@ def _open_partial(out: Path, record: dict[str, Any], point_values: list[list]) -
     old = stored.get("settings") if isinstance(stored, dict) else None
     if not isinstance(old, dict) or stored.get("format") != _PARTIAL_FORMAT:
         raise ParameterError("out", str(out), f"{manifest} is not a vibroimpact sweep checkpoint")
+    version = stored.get("format_version", 1)  # version 1 did not write it
+    if version != FORMAT_VERSION:
+        raise ParameterError(
+            "out",
+            str(out),
+            f"the partial sweep in {store} has format version {version}, this vibroimpact "
+            f"(version {record['vibroimpact_version']}) writes and resumes format version "
+            f"{FORMAT_VERSION} only (its points lack or differ in per-point results); remove "
+            f"{store} to start over",
+        )
     # compare through JSON, so the exact float reprs are compared
     new = json.loads(json.dumps(record))
     if old != new:
@@ -488,6 +642,174 @@ def _run_dask(tasks: list[Task], client: Any) -> Iterator[dict]:
         client.cancel(futures)
 
 
+# --- grazing transitions ------------------------------------------------------------------
+def _is_periodic(cls: str) -> bool:
+    return cls == "no impact" or cls.startswith("period-")
+
+
+def _pattern(cls: str, period_n: int, per_period: float) -> tuple:
+    if cls in ("chatter", "irregular"):
+        return (cls,)
+    return (cls, int(period_n), float(per_period))
+
+
+def _graze_side(p, pattern, periodic, g, f: int, c: int, o: int | None):
+    """Whether side ``f`` (across: ``c``, outer neighbour: ``o``) is grazing by measure ``g``.
+
+    Returns (grazing, estimated grazing parameter or NaN). See the module docstring.
+    """
+    gf = g[f]
+    if not math.isfinite(gf):
+        return False, math.nan
+    spacing = abs(p[c] - p[f])
+    usable = o is not None and p[o] != p[f] and math.isfinite(g[o])
+    if usable and periodic[f] and pattern[o] == pattern[f]:
+        if not g[o] > gf:
+            return False, math.nan  # the approach does not close towards the transition
+        delta = gf * abs(p[f] - p[o]) / (g[o] - gf)
+        if delta <= GRAZING_SPACINGS * spacing:
+            return True, p[f] + math.copysign(delta, p[c] - p[f])
+        return False, math.nan
+    return gf <= GRAZING_MEASURE, math.nan
+
+
+def _line_marks(p, cls, pattern, per_period, g_f, g_m):
+    """Marks along one line of points, ``p`` sorted ascending: arrays for the intervals."""
+    m = len(p)
+    trans = np.zeros(m, dtype=bool)
+    graz = np.zeros(m, dtype=bool)
+    est = np.full(m, np.nan)
+    periodic = [_is_periodic(c) for c in cls]
+    for i in range(m - 1):
+        j = i + 1
+        if "failed" in (cls[i], cls[j]) or pattern[i] == pattern[j] or not p[j] > p[i]:
+            continue
+        trans[i] = True
+        if per_period[i] < per_period[j]:
+            roles = [(i, j, g_f), (j, i, g_m)]  # (side, across, measure)
+        elif per_period[i] > per_period[j]:
+            roles = [(j, i, g_f), (i, j, g_m)]
+        else:
+            roles = [(i, j, g_f), (j, i, g_f), (i, j, g_m), (j, i, g_m)]
+        for f, c, g in roles:
+            if g is g_m and cls[f] == "chatter":
+                continue  # a chatter sequence's accumulating impacts are always slow
+            o = 2 * f - c
+            hit, at = _graze_side(p, pattern, periodic, g, f, c, o if 0 <= o < m else None)
+            if hit:
+                graz[i], est[i] = True, at
+                break
+    return trans, graz, est
+
+
+def grazing_transitions(ds):
+    """The transitions of a sweep between neighbouring points, and which of them are grazing.
+
+    The criterion is in the module docstring ("Grazing transitions"). Works on any dataset with
+    the per-point variables of a sweep (``classification``, ``period_n``,
+    ``n_impacts_per_period``, ``min_v_minus``, ``min_gap``, ``amplitude``, ``peak_speed``) over
+    one or more swept dims; :func:`sweep` and :func:`sweep2d` add its result to theirs.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``transition``, ``grazing_transition`` (bool) and ``grazing_parameter`` (float, NaN
+        where not estimated), dims ``(*swept dims, 'axis')``, the coordinate ``axis`` naming the
+        swept dims: the value at a point and axis refers to the interval between that point and
+        its neighbour with the next larger value along that axis (False / NaN at the largest).
+
+    Examples
+    --------
+    >>> import numpy as np, xarray as xr
+    >>> w = np.array([0.82, 0.825, 0.83, 0.835])
+    >>> per_point = dict(
+    ...     classification=["period-1"] * 4, period_n=[1] * 4,
+    ...     n_impacts_per_period=[2.0, 2.0, 1.0, 1.0],
+    ...     min_v_minus=[0.0039, 0.0039, 0.0089, 0.0087],
+    ...     min_gap=[np.nan, np.nan, 3.8e-5, 8.3e-5],  # closing in linearly towards 0.826
+    ...     amplitude=[0.0027] * 4, peak_speed=[0.009] * 4)
+    >>> ds = xr.Dataset({k: ("omega_ratio", v) for k, v in per_point.items()},
+    ...                 coords={"omega_ratio": w})
+    >>> marks = grazing_transitions(ds)
+    >>> marks.grazing_transition.sel(axis="omega_ratio").values
+    array([False,  True, False, False])
+    >>> round(float(marks.grazing_parameter.sel(axis="omega_ratio")[1]), 4)
+    0.8258
+    """
+    import xarray as xr
+
+    cls_da = ds["classification"]
+    dims = tuple(cls_da.dims)
+    shape = tuple(cls_da.shape)
+    cls = np.asarray(cls_da.values, dtype=object).astype(str)
+
+    def values(name):
+        return np.asarray(ds[name].transpose(*dims).values)
+
+    per_period = values("n_impacts_per_period").astype(float)
+    period_n = values("period_n").astype(np.int64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_f = values("min_gap").astype(float) / values("amplitude").astype(float)
+        g_m = (values("min_v_minus").astype(float) / values("peak_speed").astype(float)) ** 2
+    g_f = np.where(np.isfinite(g_f), g_f, np.nan)
+    g_m = np.where(np.isfinite(g_m), g_m, np.nan)
+    trans = np.zeros(shape + (len(dims),), dtype=bool)
+    graz = np.zeros(shape + (len(dims),), dtype=bool)
+    est = np.full(shape + (len(dims),), np.nan)
+    for a, name in enumerate(dims):
+        coord = np.asarray(ds[name].values, dtype=float)
+        order = np.argsort(coord, kind="stable")
+        p = coord[order].tolist()
+        for rest in np.ndindex(*(shape[:a] + shape[a + 1 :])):
+            idx = [rest[:a] + (int(k),) + rest[a:] for k in order]
+            line_cls = [cls[i] for i in idx]
+            pattern = [_pattern(cls[i], period_n[i], per_period[i]) for i in idx]
+            t, g, e = _line_marks(
+                p,
+                line_cls,
+                pattern,
+                [per_period[i] for i in idx],
+                [float(g_f[i]) for i in idx],
+                [float(g_m[i]) for i in idx],
+            )
+            for k, i in enumerate(idx):
+                trans[i + (a,)], graz[i + (a,)], est[i + (a,)] = t[k], g[k], e[k]
+    grid = dims + ("axis",)
+    axis = np.empty(len(dims), dtype=object)
+    axis[:] = list(dims)
+    return xr.Dataset(
+        {
+            "transition": (
+                grid,
+                trans,
+                {
+                    "long_name": "the impact pattern changes between this point and the next "
+                    "larger value along axis",
+                },
+            ),
+            "grazing_transition": (
+                grid,
+                graz,
+                {
+                    "long_name": "a grazing explains the transition to the next larger value "
+                    "along axis",
+                    "grazing_spacings": GRAZING_SPACINGS,
+                    "grazing_measure": GRAZING_MEASURE,
+                },
+            ),
+            "grazing_parameter": (
+                grid,
+                est,
+                {
+                    "long_name": "estimated parameter value of the grazing (the axis' "
+                    "parameter; NaN: none or not estimated)",
+                },
+            ),
+        },
+        coords={"axis": ("axis", axis)},
+    )
+
+
 # --- assembly -----------------------------------------------------------------------------
 def _strings(items: Iterable[str], shape: tuple[int, ...]) -> np.ndarray:
     """An object array of str (what xarray reads back from NetCDF, so files round-trip)."""
@@ -518,6 +840,10 @@ def _dataset(model: Any, axes, s: _Settings, record: dict, results: list[dict]):
         istop[p, :m] = r["impact_stop"]
         st[p, :] = r["settling_time"]
     n_imp = np.array([r["n_impacts"] for r in results], dtype=np.int64).reshape(shape)
+
+    def per_point(key: str, dtype) -> np.ndarray:
+        return np.array([r[key] for r in results], dtype=dtype).reshape(shape)
+
     grid_i = dims + ("impact",)
     variables = {
         "v_minus": (
@@ -593,6 +919,47 @@ def _dataset(model: Any, axes, s: _Settings, record: dict, results: list[dict]):
                 "long_name": "engine that ran the point",
             },
         ),
+        "min_v_minus": (
+            dims,
+            per_point("min_v_minus", float),
+            {
+                "units": "m/s",
+                "long_name": "v_minus of the slowest impact in the kept window (NaN: none)",
+            },
+        ),
+        "min_gap": (
+            dims,
+            per_point("min_gap", float),
+            {
+                "units": "m",
+                "long_name": "closest approach to a stop of a flight that turns back before it "
+                "(smallest interior gap minimum in the kept window; NaN: none)",
+            },
+        ),
+        "amplitude": (
+            dims,
+            per_point("amplitude", float),
+            {
+                "units": "m",
+                "long_name": "peak-to-peak displacement of the DOFs with a stop in the window",
+            },
+        ),
+        "peak_speed": (
+            dims,
+            per_point("peak_speed", float),
+            {
+                "units": "m/s",
+                "long_name": "largest speed of the DOFs with a stop in the window",
+            },
+        ),
+        "grazing": (
+            dims,
+            per_point("grazing", bool),
+            {
+                "long_name": "a grazing impact or near-grazing flight in the kept window at the "
+                "run's tolerances (find_grazing)",
+            },
+        ),
     }
     coords = {name: (name, values) for name, values in axes}
     coords["impact"] = ("impact", np.arange(keep, dtype=np.int64))
@@ -613,9 +980,14 @@ def _dataset(model: Any, axes, s: _Settings, record: dict, results: list[dict]):
         "loop": s.loop,
         "engine": s.engine,
         "tol": s.tol,
+        "x0": json.dumps(None if s.x0 is None else list(s.x0)),
+        "v0": json.dumps(None if s.v0 is None else list(s.v0)),
         "chatter_impacts_per_period": CHATTER_IMPACTS_PER_PERIOD,
+        "grazing_spacings": GRAZING_SPACINGS,
+        "grazing_measure": GRAZING_MEASURE,
     }
-    return xr.Dataset(variables, coords=coords, attrs=attrs)
+    ds = xr.Dataset(variables, coords=coords, attrs=attrs)
+    return ds.merge(grazing_transitions(ds), combine_attrs="override")
 
 
 def _write_netcdf(ds, out: Path) -> None:
@@ -645,6 +1017,8 @@ def _run(
     loop: str,
     engine: str,
     tol: float,
+    x0: Any = None,
+    v0: Any = None,
 ):
     if not (hasattr(model, "replace") and hasattr(model, "parameter_names")):
         raise ParameterError(
@@ -669,6 +1043,8 @@ def _run(
     if engine not in ("auto", "compiled", "python"):
         raise ParameterError("engine", engine, "must be 'auto', 'compiled' or 'python'")
     tol = check_real("tol", tol, gt=0.0)
+    x0 = _check_start(model, "x0", x0)
+    v0 = _check_start(model, "v0", v0)
     if workers is not None:
         workers = check_int("workers", workers, ge=1)
         if scheduler is not None:
@@ -691,8 +1067,10 @@ def _run(
         loop=str(loop),
         engine=str(engine),
         tol=tol,
+        x0=x0,
+        v0=v0,
     )
-    models = _point_models(model, axes)
+    models = _point_models(model, axes, x0)
     grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
     point_values = [[g.ravel()[p].item() for g in grids] for p in range(len(models))]
     record = _settings_record(model, axes, s)
@@ -747,6 +1125,8 @@ def sweep(
     loop: str = "on",
     engine: str = "auto",
     tol: float = 1e-4,
+    x0: Sequence[float] | float | None = None,
+    v0: Sequence[float] | float | None = None,
 ):
     """Simulate ``model`` at each value of one parameter and summarise the steady motion.
 
@@ -786,6 +1166,10 @@ def sweep(
     engine : {'auto', 'compiled', 'python'}
     tol : float
         Tolerance of the repetition test: phase [rad], and v_minus relative to its largest value.
+    x0, v0 : array_like, shape (n_dof,), optional
+        The start state of every point (default: at rest at x = 0; the history before it is
+        that state, as in :func:`vibroimpact.simulate`). Where attractors coexist, this picks
+        the one a sweep follows, e.g. a start near a periodic orbit of one point of the sweep.
 
     Returns
     -------
@@ -793,8 +1177,11 @@ def sweep(
         Dims ``(parameter, 'impact')`` and ``(parameter, 'dof')``; variables ``v_minus``,
         ``phase``, ``impact_dof``, ``impact_stop`` (per impact, NaN / -1 padded),
         ``n_impacts``, ``n_impacts_per_period``, ``settling_time`` (per DOF), ``period_n``,
-        ``classification``, ``status``, ``message``, ``engine``; attrs: the model class and
-        parameters (JSON), the settings and the package version.
+        ``classification``, ``status``, ``message``, ``engine``, ``min_v_minus``, ``min_gap``,
+        ``amplitude``, ``peak_speed``, ``grazing``; over ``(parameter, 'axis')``:
+        ``transition``, ``grazing_transition``, ``grazing_parameter`` (see
+        :func:`grazing_transitions`); attrs: the model class and parameters (JSON), the settings
+        and the package version.
 
     Examples
     --------
@@ -819,6 +1206,8 @@ def sweep(
         loop=loop,
         engine=engine,
         tol=tol,
+        x0=x0,
+        v0=v0,
     )
 
 
@@ -841,6 +1230,8 @@ def sweep2d(
     loop: str = "on",
     engine: str = "auto",
     tol: float = 1e-4,
+    x0: Sequence[float] | float | None = None,
+    v0: Sequence[float] | float | None = None,
 ):
     """:func:`sweep` over the grid ``values x values2`` of two parameters.
 
@@ -872,4 +1263,6 @@ def sweep2d(
         loop=loop,
         engine=engine,
         tol=tol,
+        x0=x0,
+        v0=v0,
     )

@@ -48,13 +48,20 @@ def read(path):
 # --- the dataset --------------------------------------------------------------------------
 def test_dataset_layout(reference, model):
     ds = reference
-    assert dict(ds.sizes) == {"omega_ratio": 6, "impact": 8, "dof": 1}
+    assert dict(ds.sizes) == {"omega_ratio": 6, "impact": 8, "dof": 1, "axis": 1}
     np.testing.assert_array_equal(ds.omega_ratio.values, VALUES)
     assert ds.v_minus.dims == ("omega_ratio", "impact")
     assert ds.phase.dims == ("omega_ratio", "impact")
     assert ds.settling_time.dims == ("omega_ratio", "dof")
-    for name in ("period_n", "classification", "status", "n_impacts_per_period"):
+    for name in ("period_n", "classification", "status", "n_impacts_per_period", "min_v_minus"):
         assert ds[name].dims == ("omega_ratio",)
+    for name in ("min_gap", "amplitude", "peak_speed", "grazing"):
+        assert ds[name].dims == ("omega_ratio",)
+    for name in ("transition", "grazing_transition", "grazing_parameter"):
+        assert ds[name].dims == ("omega_ratio", "axis")
+    assert list(ds.axis.values) == ["omega_ratio"]
+    assert ds.attrs["format_version"] == 2
+    assert json.loads(ds.attrs["x0"]) is None and json.loads(ds.attrs["v0"]) is None
     assert ds.period_n.dtype == np.int64
     assert list(ds.dof.values) == ["x"]
     assert ds.attrs["model_class"] == "OneDOF"
@@ -138,6 +145,8 @@ def test_chatter(model):
     assert str(ds.classification.values[0]) == "chatter"
     assert float(ds.n_impacts_per_period.values[0]) >= 20
     assert np.all(np.isfinite(ds.v_minus.values[0]))
+    # the chatter sequence's last impacts are slower than grazing_velocity = 1e-6 m/s
+    assert bool(ds.grazing.values[0]) and float(ds.min_v_minus.values[0]) < 1e-6
 
 
 def test_classify_impacts_synthetic():
@@ -189,8 +198,16 @@ def test_sweep2d_matches_1d(model, reference):
     assert ds.period_n.shape == (3, 2)
     np.testing.assert_array_equal(ds.R.values, [0.65, 0.6])
     assert json.loads(ds.attrs["parameters"]) == ["omega_ratio", "R"]
-    # the R = 0.65 column is the 1-D sweep of the same model (attrs differ: what was swept)
-    xr.testing.assert_equal(ds.sel(R=0.65, drop=True), reference.isel(omega_ratio=slice(0, 3)))
+    # the R = 0.65 column is the 1-D sweep of the same model (attrs differ: what was swept;
+    # the transitions are between the points of each grid, over both axes here)
+    marks = ["transition", "grazing_transition", "grazing_parameter", "axis"]
+    xr.testing.assert_equal(
+        ds.sel(R=0.65, drop=True).drop_vars(marks),
+        reference.isel(omega_ratio=slice(0, 3)).drop_vars(marks),
+    )
+    assert list(ds.axis.values) == ["omega_ratio", "R"]
+    assert ds.transition.dims == ("omega_ratio", "R", "axis")
+    assert not ds.transition.any()  # all period-1, one impact per period
     assert not np.array_equal(ds.v_minus.values[:, 1], ds.v_minus.values[:, 0])
 
 
@@ -294,10 +311,29 @@ def test_resume_after_kill(model, reference, tmp_path, monkeypatch):
     xr.testing.assert_identical(read(out), reference)
 
 
+def test_resume_refuses_an_old_format(model, tmp_path):
+    out = tmp_path / "s.nc"
+    with pytest.raises(Stop):
+        vi.sweep(
+            model, "omega_ratio", VALUES, workers=1, out=out, **{**FAST, "progress": stop_after(1)}
+        )
+    manifest = tmp_path / "s.nc.partial" / "manifest.json"
+    stored = json.loads(manifest.read_text())
+    assert stored["format_version"] == sweep_module.FORMAT_VERSION == 2
+    del stored["format_version"]  # as format version 1 wrote it (its points lack min_gap, ...)
+    manifest.write_text(json.dumps(stored))
+    with pytest.raises(ParameterError) as exc:
+        vi.sweep(model, "omega_ratio", VALUES, workers=1, out=out, **FAST)
+    assert exc.value.name == "out"
+    assert "format version 1" in str(exc.value) and "format version 2" in str(exc.value)
+    assert len(list((tmp_path / "s.nc.partial").glob("p*.json"))) == 1  # left as it was
+
+
 @pytest.mark.parametrize(
     "change",
     [
         {"transient_periods": 40},
+        {"x0": [0.0001]},
         {"keep": 6},
         {"rtol": 1e-10},
         {"values": VALUES[:5]},
@@ -351,6 +387,9 @@ def test_progress_goes_to_stderr_only(model, capsys):
         (("omega_ratio", [-1.0]), {}, "omega_ratio", "> 0"),
         (("R", [0.5, 1.5]), {}, "R", "<= 1"),
         (("s", [0.001, -0.001]), {}, "s", "start at rest"),
+        (("s", [0.001, 0.0002]), {"x0": [0.0005]}, "s", "start x0 = [0.0005]"),
+        (("omega_ratio", [1.0]), {"x0": [0.0, 0.0]}, "x0", "1 finite real numbers"),
+        (("omega_ratio", [1.0]), {"v0": ["a"]}, "v0", "1 real numbers"),
     ],
 )
 def test_bad_input(model, args, kwargs, name, text):
@@ -433,6 +472,7 @@ def test_cli_sweep_writes_nc_and_png(tmp_path, capsys):
     assert rc == 0, stderr
     summary = json.loads(stdout)
     assert summary["points"] == 6 and sum(summary["counts"].values()) == 6
+    assert summary["grazing_transitions"] == 0 and summary["grazing_points"] == 0
     assert summary["out"] == str(out) and summary["plot"] == str(png)
     assert summary["parameters"] == {"omega_ratio": {"start": 0.95, "stop": 1.03, "num": 6}}
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -469,6 +509,7 @@ def test_cli_sweep_2d_human(tmp_path, capsys):
     stdout, _ = capsys.readouterr()
     assert rc == 0
     assert "omega_ratio (2 values) x R (2 values), 4 points" in stdout
+    assert "grazing transitions: 0" in stdout
     assert png.is_file()
 
 

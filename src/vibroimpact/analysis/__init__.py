@@ -28,7 +28,7 @@ from .continuation import (
 )
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
 from .flow import LinearFlow
-from .grazing import find_grazing
+from .grazing import Approach, closest_approach, find_grazing
 from .linearisation import (
     EquivalentLinear,
     dde_root_near_resonance,
@@ -60,6 +60,8 @@ __all__ = [
     "settling_time",
     "LinearFlow",
     "find_grazing",
+    "closest_approach",
+    "Approach",
     "PeriodicOrbit",
     "find_periodic_orbit",
     "floquet_multipliers",

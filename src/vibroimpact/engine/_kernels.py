@@ -58,7 +58,7 @@ ST_NEEDS_PYTHON = 4  # the run needs what only the Python engine does (see REASO
 
 # why the Python engine is needed
 R_NONE = 0
-R_CHATTER = 1  # impact velocity <= chatter_velocity: the mass may come to rest on the stop
+R_CHATTER = 1  # a chatter sequence ends (v_minus <= chatter_velocity or the accumulation jump)
 R_PLASTIC = 2  # R == 0: the mass may come to rest on the stop
 R_BRACKET = 3  # impact bracket on real steps without a sign change (Python raises ValueError)
 R_NOCONV = 4  # Brent's method did not converge in 100 iterations (Python raises RuntimeError)
