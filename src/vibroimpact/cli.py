@@ -185,8 +185,36 @@ def print_json(obj: Any) -> None:
 
 
 # --- simulate -------------------------------------------------------------------------------
+def _add_start_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--x0",
+        metavar="X[,X2,...]",
+        default=None,
+        help="start displacements [m], one per DOF, comma-separated (default: rest at 0)",
+    )
+    p.add_argument(
+        "--v0",
+        metavar="V[,V2,...]",
+        default=None,
+        help="start velocities [m/s], one per DOF, comma-separated (default 0)",
+    )
+
+
+def _parse_vector(text: str | None, option: str) -> tuple[float, ...] | None:
+    """``'0.1,-0.2'`` -> (0.1, -0.2); None stays None. The length is checked by the API."""
+    if text is None:
+        return None
+    try:
+        return tuple(float(part) for part in text.split(","))
+    except ValueError as exc:
+        raise ParameterError(
+            option, text, "must be comma-separated real numbers, one per DOF, e.g. 0.01,0"
+        ) from exc
+
+
 def _configure_simulate(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
+    _add_start_arguments(p)
     p.add_argument(
         "--t-end",
         type=float,
@@ -301,7 +329,15 @@ def _run_simulate(args: argparse.Namespace) -> int:
     model = model_from_args(args)
     t_end = default_t_end(model) if args.t_end is None else args.t_end
     _check_outputs(args.out, args.plot)
-    traj = simulate(model, t_end, loop=args.loop, rtol=args.rtol, atol=args.atol)
+    traj = simulate(
+        model,
+        t_end,
+        x0=_parse_vector(args.x0, "x0"),
+        v0=_parse_vector(args.v0, "v0"),
+        loop=args.loop,
+        rtol=args.rtol,
+        atol=args.atol,
+    )
     summary = simulate_summary(traj)
     written = []
     if args.out is not None:
@@ -390,6 +426,7 @@ def _parse_range(text: str, option: str):
 
 def _configure_sweep(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
+    _add_start_arguments(p)
     p.add_argument(
         "--param",
         required=True,
@@ -480,6 +517,8 @@ def _run_sweep(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         out=args.out,
         loop=args.loop,
+        x0=_parse_vector(args.x0, "x0"),
+        v0=_parse_vector(args.v0, "v0"),
         progress=sys.stderr.isatty(),
     )
     if len(axes) == 1:
@@ -548,16 +587,22 @@ from . import cli_analysis as _cli_analysis  # noqa: E402,F401
 # --- reproduce ------------------------------------------------------------------------------
 def _configure_reproduce(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--out", metavar="DIR", default="vibroimpact-report",
+        "--out",
+        metavar="DIR",
+        default="vibroimpact-report",
         help="output directory (default ./vibroimpact-report); an existing one is replaced "
         "only if it is empty or holds an earlier report",
     )
     p.add_argument(
-        "--quick", action="store_true",
+        "--quick",
+        action="store_true",
         help="a coarser stability chart and bifurcation sweep (for tests; ~20 s)",
     )
     p.add_argument(
-        "--workers", type=int, default=None, metavar="N",
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
         help="worker processes for the bifurcation sweep (default: all cores)",
     )
 
@@ -573,8 +618,9 @@ def _run_reproduce(args: argparse.Namespace) -> int:
 
     out = check_output_dir(args.out)
     workers = None if args.workers is None else check_int("workers", args.workers, ge=1)
-    settings = (ReportSettings.quick_settings(workers) if args.quick
-                else ReportSettings.full(workers))
+    settings = (
+        ReportSettings.quick_settings(workers) if args.quick else ReportSettings.full(workers)
+    )
     tty = sys.stderr.isatty()
     t0 = time.perf_counter()
     state = {"section": 0, "partial": False, "detail": ""}
@@ -624,16 +670,38 @@ register(
 # --- continue -------------------------------------------------------------------------------
 def _configure_continue(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
-    p.add_argument("--param", required=True, metavar="NAME",
-                   help="the continued parameter, e.g. omega_ratio, omega, R, s, q")
-    p.add_argument("--to", required=True, type=float, metavar="VALUE",
-                   help="where to continue to (the branch may stop earlier at a grazing)")
-    p.add_argument("--ds", type=float, default=None, metavar="DS",
-                   help="first arclength step in units of the parameter (default span/50)")
-    p.add_argument("--max-steps", type=int, default=400, metavar="N",
-                   help="most continuation steps (default 400)")
-    p.add_argument("--no-delayed", action="store_true",
-                   help="skip the delayed spectrum (rate, radii) along a branch with a loop")
+    p.add_argument(
+        "--param",
+        required=True,
+        metavar="NAME",
+        help="the continued parameter, e.g. omega_ratio, omega, R, s, q",
+    )
+    p.add_argument(
+        "--to",
+        required=True,
+        type=float,
+        metavar="VALUE",
+        help="where to continue to (the branch may stop earlier at a grazing)",
+    )
+    p.add_argument(
+        "--ds",
+        type=float,
+        default=None,
+        metavar="DS",
+        help="first arclength step in units of the parameter (default span/50)",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=400,
+        metavar="N",
+        help="most continuation steps (default 400)",
+    )
+    p.add_argument(
+        "--no-delayed",
+        action="store_true",
+        help="skip the delayed spectrum (rate, radii) along a branch with a loop",
+    )
     p.add_argument("--out", metavar="FILE.nc", default=None, help="save the branch (NetCDF)")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="draw the branch (v-)")
     p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
@@ -652,8 +720,14 @@ def _run_continue(args: argparse.Namespace) -> int:
     if args.out is not None and Path(args.out).suffix.lower() != ".nc":
         raise ParameterError("out", args.out, "unsupported file type: must end in .nc")
     _check_outputs(args.out, args.plot)
-    br = continue_orbit(model, args.param, args.to, ds=args.ds, max_steps=args.max_steps,
-                        delayed=not args.no_delayed)
+    br = continue_orbit(
+        model,
+        args.param,
+        args.to,
+        ds=args.ds,
+        max_steps=args.max_steps,
+        delayed=not args.no_delayed,
+    )
     if args.out is not None:
         br.save(args.out)
     if args.plot is not None:
@@ -688,8 +762,10 @@ def _run_continue(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         source = args.preset if args.preset is not None else args.config
-        print(f"{source}: continued {args.param} from {br.values[0]:.12g}: {len(br)} points, "
-              f"{br.status.value} ({br.message})")
+        print(
+            f"{source}: continued {args.param} from {br.values[0]:.12g}: {len(br)} points, "
+            f"{br.status.value} ({br.message})"
+        )
         for sp in special:
             print(f"  {sp['kind']} at {args.param} = {sp['parameter']:.12g}")
         for w in (args.out, args.plot):

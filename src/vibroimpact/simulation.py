@@ -26,7 +26,9 @@ def _vector(name: str, value: Any, n: int) -> np.ndarray:
     if a.size == 1 and n > 1:
         raise ParameterError(name, value, f"must have {n} entries (one per DOF)")
     if a.size != n or not np.all(np.isfinite(a)):
-        raise ParameterError(name, value, f"must be {n} finite real numbers")
+        raise ParameterError(
+            name, value, f"must be {n} finite real number{'' if n == 1 else 's'} (one per DOF)"
+        )
     return a
 
 
@@ -136,8 +138,14 @@ def simulate(
     if engine not in ("auto", "compiled", "python"):
         raise ParameterError("engine", engine, "must be 'auto', 'compiled' or 'python'")
     kw = dict(
-        x0=x, v0=v, y_hist=y_hist, t_start=t_start, options=opts, loop_mode=loop_mode,
-        supervisor=supervisor, kicks=kicks,
+        x0=x,
+        v0=v,
+        y_hist=y_hist,
+        t_start=t_start,
+        options=opts,
+        loop_mode=loop_mode,
+        supervisor=supervisor,
+        kicks=kicks,
     )
     if engine == "python" or initial is not None:
         if engine == "compiled":

@@ -371,16 +371,11 @@ def _check_parameter(model: Any, what: str, name: Any) -> str:
 
 def _check_start(model: Any, name: str, value: Any) -> tuple[float, ...] | None:
     """``x0`` / ``v0``: None (rest) or one finite real number per DOF, as a tuple."""
+    from .simulation import _vector
+
     if value is None:
         return None
-    n = model.system().n_dof
-    try:
-        a = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, value, f"must be {n} real numbers (one per DOF)") from exc
-    if a.size != n or not np.all(np.isfinite(a)):
-        raise ParameterError(name, value, f"must be {n} finite real numbers (one per DOF)")
-    return tuple(float(v) for v in a)
+    return tuple(float(v) for v in _vector(name, value, model.system().n_dof))
 
 
 def _point_models(

@@ -339,3 +339,59 @@ def test_installed_console_script(tmp_path):
     )
     assert bad.returncode == 2 and bad.stdout == ""
     one_error_line(bad.stderr)
+
+
+# --- start state ----------------------------------------------------------------------------
+def test_simulate_start_state_is_the_apis(capsys):
+    # the CLI's --x0/--v0 reach simulate(): same impacts as the API from that start, and a
+    # different run from rest (so the options cannot be silently ignored)
+    rc, out, _ = run(
+        capsys, "simulate", "--preset", "paper-1dof", "--t-end", "20", "--x0", "-0.004",
+        "--v0", "0.03", "--json",
+    )
+    assert rc == 0
+    got = json.loads(out)["impacts"]
+    model = vi.preset("paper-1dof")
+    want = vi.simulate(model, 20.0, x0=[-0.004], v0=[0.03]).impacts
+    rest = vi.simulate(model, 20.0).impacts
+    assert got["count"] == len(want)
+    np.testing.assert_array_equal([r["t"] for r in got["last"]], want.t[-len(got["last"]) :])
+    assert not np.array_equal(want.t[: len(rest)], rest.t[: len(want)])
+
+
+@pytest.mark.parametrize(
+    ("argv", "name"),
+    [
+        (["--x0", "0.1,abc"], "x0"),
+        (["--v0", ""], "v0"),
+        (["--x0", "0.001,0.002"], "x0"),  # two values for a 1-DOF model
+        (["--x0", "0.01"], "x0"),  # beyond the stop at s = 5e-4
+    ],
+)
+def test_bad_start_states_are_one_line_errors(capsys, argv, name):
+    rc, out, err = run(capsys, "simulate", "--preset", "paper-1dof", "--t-end", "1", *argv)
+    assert rc == 2 and out == ""
+    assert name in one_error_line(err)
+
+
+def test_sweep_start_state_is_the_apis(capsys, tmp_path):
+    args = ["--transient-periods", "10", "--keep", "4", "--workers", "1", "--json"]
+    rc, out, _ = run(
+        capsys, "sweep", "--preset", "paper-1dof", "--param", "omega_ratio=0.9:1.0:2",
+        "--x0", "0.0002", "--v0", "0.01", "--out", str(tmp_path / "s.nc"), *args,
+    )
+    assert rc == 0
+    xr = pytest.importorskip("xarray")
+    with xr.open_dataset(tmp_path / "s.nc") as f:
+        got = f["v_minus"].values
+    want = vi.sweep(
+        vi.preset("paper-1dof"), "omega_ratio", [0.9, 1.0], transient_periods=10, keep=4,
+        workers=1, x0=(0.0002,), v0=(0.01,), progress=False,
+    )
+    np.testing.assert_array_equal(got, want["v_minus"].values)
+    rest = vi.sweep(
+        vi.preset("paper-1dof"), "omega_ratio", [0.9, 1.0], transient_periods=10, keep=4,
+        workers=1, progress=False,
+    )
+    assert not np.array_equal(got, rest["v_minus"].values, equal_nan=True)
+    assert json.loads(out)["points"] == 2

@@ -388,7 +388,7 @@ def test_progress_goes_to_stderr_only(model, capsys):
         (("R", [0.5, 1.5]), {}, "R", "<= 1"),
         (("s", [0.001, -0.001]), {}, "s", "start at rest"),
         (("s", [0.001, 0.0002]), {"x0": [0.0005]}, "s", "start x0 = [0.0005]"),
-        (("omega_ratio", [1.0]), {"x0": [0.0, 0.0]}, "x0", "1 finite real numbers"),
+        (("omega_ratio", [1.0]), {"x0": [0.0, 0.0]}, "x0", "1 finite real number (one per DOF)"),
         (("omega_ratio", [1.0]), {"v0": ["a"]}, "v0", "1 real numbers"),
     ],
 )
