@@ -191,7 +191,7 @@ def test_chatter_jumps_to_the_closed_form_accumulation_point(R):
         runs[acc] = vi.simulate(sysm, t_inf + 1.0, x0=[-d], v0=[-u], options=opts)
     on, off = runs[True], runs[False]
     for tr in (on, off):
-        assert tr.status is vi.Status.SUCCESS and tr.info["engine"] == "python"
+        assert tr.status is vi.Status.SUCCESS and tr.info["engine"] == "compiled"
         assert [e.kind for e in tr.events] == ["chatter"]
         assert [r[2] for r in tr.regimes()] == ["free", "contact"]
         assert tr.regimes()[0][1] == tr.events[0].t
@@ -262,37 +262,24 @@ def test_chatter_jump_agrees_with_resolving_the_sequence_under_harmonic_forcing(
 
 
 @pytest.mark.parametrize("accumulation", [True, False])
-def test_compiled_engine_hands_back_at_the_chatter_jump(accumulation):
+def test_compiled_engine_runs_the_chatter_jump_like_the_python_engine(accumulation):
+    # the compiled twin has the contact mode: the jump (or the cut at chatter_velocity), the
+    # rest and the release give the Python engine's run to the bit
     pytest.importorskip("numba")
-    from vibroimpact.engine.compiled import _NeedsPythonEngine, integrate_compiled
-
     opts = vi.SolverOptions(accumulation=accumulation)
     cases = (
         (mass_under(2.0, R=0.8), 3.0, [-0.05], [-0.3]),
         (vi.preset("paper-1dof", s=-0.001, q=-0.01).system(), 4.0, [-0.002], [0.0]),
     )
     for system, t_end, x0, v0 in cases:
-        args = dict(
-            x0=np.array(x0), v0=np.array(v0), y_hist=np.array(x0 + v0), options=opts,
-            loop_mode="on",
-        )
         ref = vi.simulate(system, t_end, x0=x0, v0=v0, options=opts, engine="python")
         auto = vi.simulate(system, t_end, x0=x0, v0=v0, options=opts, engine="auto")
-        with pytest.raises(_NeedsPythonEngine) as exc:
-            integrate_compiled(system, t_end, **args)
-        assert "accumulation" in exc.value.reason
-        # the hand-back is at the impact where the jump criterion first holds: with the jump
-        # on, the last one before the first 'chatter' event; well above chatter_velocity
-        i = int(np.searchsorted(ref.impacts.t, exc.value.t))
-        assert ref.impacts.t[i] == exc.value.t
-        assert ref.impacts.v_minus[i] > 100 * opts.chatter_velocity
-        if accumulation:
-            first = next(e.t for e in ref.events if e.kind == "chatter")
-            assert ref.impacts.t[i] == ref.impacts.t[ref.impacts.t < first][-1]
-        # engine='auto' gives the Python engine's run
-        assert auto.info["engine"] == "python" and auto.info["fallback"] == exc.value.reason
+        assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
+        assert "chatter" in [e.kind for e in ref.events]
         assert auto.events == ref.events
+        assert auto.info["n_fev"] == ref.info["n_fev"]
         np.testing.assert_array_equal(auto.impacts.t, ref.impacts.t)
+        np.testing.assert_array_equal(auto.impacts.v_plus, ref.impacts.v_plus)
         np.testing.assert_array_equal(auto.t0, ref.t0)
         np.testing.assert_array_equal(auto.F, ref.F)
 

@@ -222,32 +222,189 @@ def test_trajectory_is_frozen_and_usable():
     assert fast.v(t_imp, side="right")[0] == pytest.approx(fast.impacts.v_plus[0], abs=1e-15)
 
 
-# --- fallbacks ----------------------------------------------------------------------------------
-def test_plastic_impact_needs_the_python_engine():
+# --- contact modes: resting on a stop, chatter, release (compiled since the contact mode is) ---
+def _mass_under(force, omega=1e-12, s=0.0, R=0.5):
+    """A unit mass pushed by force * cos(omega t) (omega tiny: a constant force), stop above s."""
+    return vi.LinearSystem(
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[0.0]],
+        f_cos=[force],
+        f_sin=[0.0],
+        omega=omega,
+        stops=(vi.Stop(0, s, 1, R),),
+    )
+
+
+def _kinds(traj):
+    return {e.kind for e in traj.events}
+
+
+@pytest.mark.parametrize(("loop", "periods"), [("on", 30), ("off", 50)])
+def test_stop_below_equilibrium_rests_and_releases_every_period(loop, periods):
+    # s = -0.001: each period the mass chatters down onto the stop (the accumulation jump),
+    # rests while the spring presses it there and is released when the contact force changes
+    # sign; it starts on the stop (a zero-length impact at t = 0: 'contact')
+    system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
+    ref, fast = _both(system, periods * system.period, loop=loop, x0=[-0.001])
+    assert fast.info["engine"] == "compiled"
+    kinds = [e.kind for e in ref.events]
+    assert kinds[0] == "contact" and kinds.count("chatter") == kinds.count("release") == periods
+    _assert_same_run(ref, fast)
+
+
+def test_chatter_velocity_cut_without_the_jump():
+    # accumulation off: sequences end at the first impact slower than chatter_velocity
+    system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
+    opts = vi.SolverOptions(accumulation=False, chatter_velocity=1e-3)
+    ref, fast = _both(system, 20 * system.period, x0=[-0.001], options=opts)
+    assert "chatter" in _kinds(ref)
+    _assert_same_run(ref, fast)
+
+
+def test_every_impact_slower_than_chatter_velocity_ends_a_sequence():
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    ref, fast = _both(system, 20.0, options=vi.SolverOptions(chatter_velocity=1.0))
+    assert {"chatter", "release"} <= _kinds(ref)
+    _assert_same_run(ref, fast)
+
+
+@pytest.mark.parametrize("accumulation", [True, False])
+def test_mass_pressed_by_a_constant_force_chatters_then_rests(accumulation):
+    # thrown away from the stop against a constant force: a geometric chatter sequence, then
+    # rest to the end ('chatter' dated at the accumulation point with the jump on)
+    system = _mass_under(2.0, R=0.8)
+    opts = vi.SolverOptions(accumulation=accumulation)
+    ref, fast = _both(system, 3.0, x0=[-0.05], v0=[-0.3], options=opts)
+    assert [e.kind for e in ref.events] == ["chatter"] and len(ref.impacts) > 50
+    _assert_same_run(ref, fast)
+    t = np.linspace(ref.events[0].t, 3.0, 20)[1:]
+    np.testing.assert_array_equal(fast.x(t)[:, 0], 0.0)
+
+
+def test_plastic_impact_rests_until_the_force_reverses_like_the_python_engine():
+    ref, fast = _both(_mass_under(1.0, omega=1.0, R=0.0), 20.0, x0=[-0.2])
+    assert [e.kind for e in ref.events][:2] == ["contact", "release"]
+    assert fast.impacts.v_plus[0] == 0.0
+    _assert_same_run(ref, fast)
+    # and in the paper's model, R = 0 at a stop inside the response
     base = vi.preset("paper-1dof", q=-0.01).system()
     system = dataclasses.replace(base, stops=(vi.Stop(dof=0, position=0.0005, side=1, R=0.0),))
-    args = _arguments(system)
-    with pytest.raises(_NeedsPythonEngine, match="R = 0") as info:
-        integrate_compiled(system, 20.0, **args)
-    assert info.value.t == pytest.approx(0.343285, abs=1e-6)  # at the first impact
-    ref = integrate(system, 20.0, **args)
-    auto = integrate_auto(system, 20.0, **args)
-    assert auto.info["engine"] == "python" and "R = 0" in auto.info["fallback"]
-    assert "contact" in [e.kind for e in auto.events]
-    np.testing.assert_array_equal(auto.impacts.t, ref.impacts.t)
-    np.testing.assert_array_equal(auto.t0, ref.t0)
+    ref, fast = _both(system, 20.0)
+    assert {"contact", "release"} <= _kinds(ref)
+    _assert_same_run(ref, fast)
+    auto = integrate_auto(system, 20.0, **_arguments(system))
+    assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
 
 
-def test_slow_impact_needs_the_python_engine():
-    system = vi.preset("paper-1dof", q=-0.01).system()
-    # every impact counts as the end of a chatter sequence at this threshold
-    opts = vi.SolverOptions(chatter_velocity=1.0)
-    args = _arguments(system, options=opts)
-    with pytest.raises(_NeedsPythonEngine, match="chatter_velocity"):
-        integrate_compiled(system, 20.0, **args)
-    auto = integrate_auto(system, 20.0, **args)
-    assert auto.info["engine"] == "python"
-    np.testing.assert_array_equal(auto.impacts.t, integrate(system, 20.0, **args).impacts.t)
+def test_kicks_on_a_resting_mass():
+    # a kick away from the stop releases the resting mass (plastic: it comes back to rest)
+    ref, fast = _both(_mass_under(1.0, R=0.0), 4.0, x0=[-0.02], kicks=(vi.Kick(t=2.0, dv=-0.3),))
+    assert [e.kind for e in ref.events] == ["contact", "kick", "release", "contact"]
+    _assert_same_run(ref, fast)
+    # kicks into the stop and a displacement away from it on a chattering mass (R = 0.5)
+    kicks = (vi.Kick(t=2.0, dv=0.3), vi.Kick(t=3.0, dx=-0.01))
+    ref, fast = _both(_mass_under(1.0, R=0.5), 4.0, x0=[-0.02], kicks=kicks)
+    assert [e.kind for e in ref.events].count("release") == 2
+    _assert_same_run(ref, fast)
+    # kicks in the paper's model while it rests on the stop below the equilibrium
+    system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
+    kicks = (vi.Kick(t=0.5, dv=-0.002), vi.Kick(t=10.3, dv=0.001), vi.Kick(t=20.0, dx=-0.0001))
+    ref, fast = _both(system, 12 * system.period, x0=[-0.001], kicks=kicks)
+    assert [e.kind for e in ref.events][:3] == ["contact", "kick", "release"]
+    _assert_same_run(ref, fast)
+
+
+@pytest.mark.parametrize("q", [0.0, -0.05])
+def test_2dof_mass_2_rests_on_the_stop_while_mass_1_moves(q):
+    # the stop below the equilibrium, no friction (f = 0: TwoDOF has a friction element only for
+    # f > 0): mass 2 chatters onto the stop, rests and is pulled off by mass 1, several times
+    model = vi.preset("paper-2dof", s=-0.2, omega=0.4, q=q)
+    system = model.system()
+    assert not system.friction
+    ref, fast = _both(system, 60.0, x0=[-0.2, -0.2])
+    assert [e.kind for e in ref.events].count("release") >= 3 and "chatter" in _kinds(ref)
+    _assert_same_run(ref, fast)
+    # mass 1 moves while mass 2 rests
+    a, b = next((a, b) for a, b, label in fast.regimes() if label == "contact" and b - a > 1.0)
+    t = np.linspace(a, b, 9)[1:-1]
+    np.testing.assert_array_equal(fast.x(t)[:, 1], -0.2)
+    assert np.ptp(fast.x(t)[:, 0]) > 1e-3
+
+
+def test_2dof_with_both_masses_on_stops():
+    # contact on two stops at once (two constraint rows), and a plastic stop under mass 1
+    base = vi.preset("paper-2dof", s=-0.05, q=-0.05).system()
+    both = dataclasses.replace(
+        base, stops=base.stops + (vi.Stop(dof=0, position=-0.05, side=1, R=0.5),)
+    )
+    ref, fast = _both(both, 60.0, x0=[-0.05, -0.05])
+    assert [e.kind for e in ref.events][:2] == ["contact", "contact"]
+    _assert_same_run(ref, fast)
+    below = dataclasses.replace(
+        base, stops=base.stops + (vi.Stop(dof=0, position=-0.1, side=-1, R=0.0),)
+    )
+    ref, fast = _both(below, 60.0, x0=[-0.05, -0.05])
+    assert set(ref.impacts.stop.tolist()) == {0, 1} and {"contact", "chatter"} <= _kinds(ref)
+    _assert_same_run(ref, fast)
+
+
+def test_contact_runs_do_not_depend_on_the_impact_search_shortcut():
+    system = vi.preset("paper-2dof", s=-0.2, omega=0.4, q=-0.05).system()
+    args = _arguments(system, x0=[-0.2, -0.2])
+    a = integrate_compiled(system, 40.0, **args)
+    b = integrate_compiled(system, 40.0, _shortcut=False, **args)
+    _assert_same_run(a, b)
+
+
+def test_max_steps_in_a_contact_run():
+    system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
+    opts = vi.SolverOptions(max_steps=700)
+    ref, fast = _both(system, 20.0, x0=[-0.001], options=opts)
+    assert fast.status is vi.Status.MAX_STEPS and {"chatter", "release"} <= _kinds(ref)
+    _assert_same_run(ref, fast)
+
+
+def test_simulate_uses_the_compiled_engine_for_contact_runs():
+    model = vi.preset("paper-1dof", s=-0.001)
+    t_end = 10 * model.system().period
+    auto = vi.simulate(model, t_end, x0=[-0.001])
+    ref = vi.simulate(model, t_end, x0=[-0.001], engine="python")
+    assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
+    assert vi.simulate(model, t_end, x0=[-0.001], engine="compiled").events == ref.events
+    assert auto.events == ref.events and np.array_equal(auto.F, ref.F)
+
+
+def _pressed_chain(n_dof):
+    # free unit masses, each pressed onto a plastic stop of its own by a constant unit force
+    return vi.LinearSystem(
+        M=np.eye(n_dof),
+        C=np.zeros((n_dof, n_dof)),
+        K=np.zeros((n_dof, n_dof)),
+        f_cos=np.ones(n_dof),
+        f_sin=np.zeros(n_dof),
+        omega=1e-12,
+        stops=tuple(vi.Stop(dof=i, position=0.0, side=1, R=0.0) for i in range(n_dof)),
+    )
+
+
+def test_three_masses_resting_at_once_stay_compiled():
+    system = _pressed_chain(4)
+    ref, fast = _both(system, 1.0, x0=[-0.1, -0.2, -0.3, -0.8])
+    assert [e.kind for e in ref.events] == ["contact"] * 3
+    _assert_same_run(ref, fast)
+
+
+# --- fallbacks ----------------------------------------------------------------------------------
+def test_more_than_three_contacts_at_once_need_the_python_engine():
+    system = _pressed_chain(4)
+    args = _arguments(system, x0=[-0.1, -0.2, -0.3, -0.4])
+    with pytest.raises(_NeedsPythonEngine, match="more than 3 stops") as info:
+        integrate_compiled(system, 3.0, **args)
+    assert info.value.t == pytest.approx(np.sqrt(0.8), abs=1e-9)  # the fourth rest
+    auto = integrate_auto(system, 3.0, **args)
+    assert auto.info["engine"] == "python" and "more than 3 stops" in auto.info["fallback"]
+    assert [e.kind for e in auto.events] == ["contact"] * 4
 
 
 def test_friction_and_supervisor_are_left_to_the_python_engine():

@@ -15,10 +15,20 @@ sums, so one ulp in a stage moves the next step size by ~1e-9 relative, and two 
 only in summation order drift apart in their step grids (not in accuracy). The loops also avoid
 a BLAS call per stage (~0.3 us each), which was most of the kernels' time.
 
+The modes are the Python engine's without friction: free flight, and masses resting on one or
+more stops (after a plastic impact, at the end of a chatter sequence, or at a touchdown), with
+the constraint forces of its own ``_Dynamics.constraints`` matrices, tabulated by the wrapper
+for every contact mode it may enter (a bit mask of the stops; :func:`_constrain`), the release
+events located on the same samples with the same root finder, masses lying free on a stop after
+a release (``grounded``: the ground_tol depth, touchdowns), the events and the pending 'chatter'
+event in the same order, and the STALLED guard.
+
 Argument groups (tuples, unpacked inside the kernels):
 
-* ``mdl = (MD, omega, T, delayed)``: the mass-normalised system, MD = [MC | MK | MGx | MGv |
-  fc | fs],
+* ``mdl = (MD, omega, T, delayed, CT, CI, cw, mode)``: the mass-normalised system, MD = [MC |
+  MK | MGx | MGv | fc | fs], the contact modes' matrices (CT, CI), a scratch for the constraint
+  forces (cw) and the current mode (``mode = [slot, mask]``); ``run`` builds it from the
+  wrapper's ``(MD, omega, T, delayed)``,
 * ``tab = (A, B, C, E3, E5, D, SIDE, P)``: DOP853 tableau, stage sides, power-basis matrix,
 * ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored.
 
@@ -55,15 +65,28 @@ ST_MAX_STEPS = 1
 ST_UNDERFLOW = 2
 ST_KICK_VIOLATION = 3  # a kick pushed the mass through a stop: the wrapper raises like Python
 ST_NEEDS_PYTHON = 4  # the run needs what only the Python engine does (see REASONS)
+ST_STALLED = 5  # a run of events without time advancing (the Python engine's guard)
 
-# why the Python engine is needed
+# why the Python engine is needed (1 and 2, the end of a chatter sequence and a plastic impact,
+# were handed back before the contact mode was compiled; the numbers stay as they were)
 R_NONE = 0
-R_CHATTER = 1  # a chatter sequence ends (v_minus <= chatter_velocity or the accumulation jump)
-R_PLASTIC = 2  # R == 0: the mass may come to rest on the stop
 R_BRACKET = 3  # impact bracket on real steps without a sign change (Python raises ValueError)
 R_NOCONV = 4  # Brent's method did not converge in 100 iterations (Python raises RuntimeError)
-R_NONFINITE = 5  # non-finite interpolant at event location (Python raises SimulationError)
+R_NONFINITE = 5  # non-finite interpolant or event function (Python raises an error)
 R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
+R_CONTACTS = 7  # a contact mode the wrapper did not tabulate (compiled._contact_tables)
+
+# mode events, as recorded (the wrapper names them)
+EV_KICK = 0
+EV_CONTACT = 1
+EV_CHATTER = 2
+EV_RELEASE = 3
+
+# the event a step ends at (find_event's name)
+EVN_NONE = 0
+EVN_IMPACT = 1
+EVN_TOUCHDOWN = 2
+EVN_RELEASE = 3
 
 _NS = 12  # stages of the step
 _NX = 16  # with the dense-output stages
@@ -281,9 +304,46 @@ def _lincomb(out, a, row, K, m, dim):
         out[c] = acc
 
 
+@njit(cache=True, error_model="numpy")
+def _constrain(a, off, n, slot, CT, CI, cw):
+    """The constraint part of _Dynamics.accel for the contact mode ``slot`` (nonempty):
+
+        lam = matvec(-Sinv, matvec(G, a));  a = a + matvec(MGt, lam);  a[fixed] = 0,
+
+    on a[off : off + n], with lam into cw[CM : CM + nc] (cw[:nc] holds G a). The mode's
+    matrices are rows of ``CT[slot]``: [G row r | MGt column r | -Sinv row r] for its r-th
+    contact (stops in ascending order, as ``sorted(mode.contact)``); ``CI[slot]`` = [nc,
+    stops .., dofs ..] (see :func:`vibroimpact.engine.compiled._contact_tables`). Not inlined:
+    it runs only in contact modes, and inlining it into every right-hand side doubled the
+    compile time.
+    """
+    cm = CT.shape[1]
+    nc = CI[slot, 0]
+    for r in range(nc):
+        acc = CT[slot, r, 0] * a[off]
+        for k in range(1, n):
+            acc = acc + CT[slot, r, k] * a[off + k]
+        cw[r] = acc
+    for r in range(nc):
+        acc = CT[slot, r, 2 * n] * cw[0]
+        for q in range(1, nc):
+            acc = acc + CT[slot, r, 2 * n + q] * cw[q]
+        cw[cm + r] = acc
+    for i in range(n):
+        acc = CT[slot, 0, n + i] * cw[cm]
+        for r in range(1, nc):
+            acc = acc + CT[slot, r, n + i] * cw[cm + r]
+        a[off + i] = a[off + i] + acc
+    for r in range(nc):
+        a[off + CI[slot, 1 + cm + r]] = 0.0
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
-    """_Integrator.f without friction or contact: out = (x', x'').
+def _rhs(
+    out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt, slot, CT, CI, cw
+):
+    """_Integrator.f without friction: out = (x', x''), in the contact mode ``slot`` (0: free;
+    else the constrained acceleration, and x' of a resting DOF held at zero).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples).
@@ -296,10 +356,10 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
             yd[i] = y[i] - yd[i]
             yd[n + i] = y[n + i] - yd[n + i]
     wt = omega * t
-    cw = math.cos(wt)
-    sw = math.sin(wt)
+    cw_ = math.cos(wt)
+    sw_ = math.sin(wt)
     for i in range(n):
-        a = MD[i, 4 * n] * cw + MD[i, 4 * n + 1] * sw
+        a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
         mcv = MD[i, 0] * y[n]  # arith.matvec(MC, v), then (MK, x), left to right
         mkx = MD[i, n] * y[0]
         for k in range(1, n):
@@ -314,23 +374,84 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
                 gv = gv + MD[i, 3 * n + k] * yd[n + k]
             a = a + gx + gv
         out[n + i] = a
+    if slot > 0:
+        _constrain(out, n, n, slot, CT, CI, cw)
     for i in range(n):
         out[i] = y[n + i]
+    if slot > 0:
+        cm = CT.shape[1]
+        for r in range(CI[slot, 0]):
+            out[CI[slot, 1 + cm + r]] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
 def rhs(out, t, y, side, mdl, hist, yd, cnt):
     """:func:`_rhs` with the model and the history as tuples (for the calls outside a step)."""
-    MD, omega, T, delayed = mdl
+    MD, omega, T, delayed, CT, CI, cw, mode = mdl
     t0, hs, Y0, FF, nhist, y_hist = hist
-    _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt)
+    _rhs(
+        out,
+        t,
+        y,
+        side,
+        MD,
+        omega,
+        T,
+        delayed,
+        t0,
+        hs,
+        Y0,
+        FF,
+        nhist,
+        y_hist,
+        yd,
+        cnt,
+        mode[0],
+        CT,
+        CI,
+        cw,
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def lam_at(a, t, y, slot, mdl, hist, yd):
+    """_Integrator.lam(t, y, mode) (the right-side lookup): the constraint forces of the
+    contact mode ``slot`` (nonempty) into cw[CM : CM + nc], in the order of its stops, the
+    acceleration into a[n:] (a: (2 n,)). No function evaluation is counted (as in the Python
+    engine: _rhs counts into a scratch counter)."""
+    MD, omega, T, delayed, CT, CI, cw, mode = mdl
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    scratch = np.zeros(2, np.int64)
+    _rhs(
+        a,
+        t,
+        y,
+        np.int64(1),
+        MD,
+        omega,
+        T,
+        delayed,
+        t0,
+        hs,
+        Y0,
+        FF,
+        nhist,
+        y_hist,
+        yd,
+        scratch,
+        slot,
+        CT,
+        CI,
+        cw,
+    )
 
 
 @njit(cache=True, error_model="numpy")
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
     A, B, C, E3, E5, D, SIDE, P = tab
-    MD, omega, T, delayed = mdl
+    MD, omega, T, delayed, CT, CI, cw, mode = mdl
+    slot = mode[0]
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     for c in range(dim):
@@ -356,6 +477,10 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
             y_hist,
             yd,
             cnt,
+            slot,
+            CT,
+            CI,
+            cw,
         )
     for c in range(dim):
         acc = B[0] * K[0, c]
@@ -379,6 +504,10 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
         y_hist,
         yd,
         cnt,
+        slot,
+        CT,
+        CI,
+        cw,
     )
     e5 = 0.0
     e3 = 0.0
@@ -406,7 +535,8 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
     A, B, C, E3, E5, D, SIDE, P = tab
-    MD, omega, T, delayed = mdl
+    MD, omega, T, delayed, CT, CI, cw, mode = mdl
+    slot = mode[0]
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     for s in range(_NS + 1, _NX):
@@ -430,6 +560,10 @@ def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
             y_hist,
             yd,
             cnt,
+            slot,
+            CT,
+            CI,
+            cw,
         )
     for c in range(dim):
         dy = y_new[c] - y[c]
@@ -459,8 +593,9 @@ def polyval(x, c):
 
 
 @njit(cache=True, error_model="numpy")
-def brentq_poly(c, xa, xb, xtol, rtol):
-    """scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c).
+def brentq_poly(c, xa, xb, xtol, rtol, off):
+    """scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off (off = 0.0
+    for a crossing of zero: x - 0.0 is x to the bit, the sign of a zero included).
 
     Returns (root, converged).
     """
@@ -470,8 +605,8 @@ def brentq_poly(c, xa, xb, xtol, rtol):
     fblk = 0.0
     spre = 0.0
     scur = 0.0
-    fpre = polyval(xpre, c)
-    fcur = polyval(xcur, c)
+    fpre = polyval(xpre, c) - off
+    fcur = polyval(xcur, c) - off
     if fpre == 0.0:
         return xpre, True
     if fcur == 0.0:
@@ -517,7 +652,7 @@ def brentq_poly(c, xa, xb, xtol, rtol):
             xcur += scur
         else:
             xcur += delta if sbis > 0 else -delta
-        fcur = polyval(xcur, c)
+        fcur = polyval(xcur, c) - off
     return xcur, False
 
 
@@ -593,6 +728,86 @@ def brentq_gap(
     return xcur, R_NOCONV
 
 
+@njit(cache=True, error_model="numpy")
+def _release_g(theta, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
+    """The release event function of event_functions: -side lam_j on the step's interpolant
+    (the current contact mode, the right-side lookup)."""
+    dense_eval(ybuf, theta, y0, F)
+    cw = mdl[6]
+    cm = mdl[4].shape[1]
+    lam_at(abuf, t + theta * h, ybuf, mdl[7][0], mdl, hist, yd)
+    return -sd * cw[cm + pos]
+
+
+@njit(cache=True, error_model="numpy")
+def brentq_release(xa, xb, xtol, rtol, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
+    """brentq_poly's algorithm on :func:`_release_g`; returns (root, flag 0 ok / R_*).
+
+    scipy's brentq raises ValueError on a NaN function value (``_wrap_nan_raise``): R_NONFINITE.
+    """
+    xpre = xa
+    xcur = xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    fpre = _release_g(xpre, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd)
+    if math.isnan(fpre):
+        return xpre, R_NONFINITE
+    fcur = _release_g(xcur, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd)
+    if math.isnan(fcur):
+        return xcur, R_NONFINITE
+    if fpre == 0.0:
+        return xpre, R_NONE
+    if fcur == 0.0:
+        return xcur, R_NONE
+    if _signbit(fpre) == _signbit(fcur):
+        return 0.0, R_BRACKET
+    for _ in range(100):
+        if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
+            xblk = xpre
+            fblk = fpre
+            spre = xcur - xpre
+            scur = spre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2.0
+        sbis = (xblk - xcur) / 2.0
+        if fcur == 0.0 or abs(sbis) < delta:
+            return xcur, R_NONE
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        fcur = _release_g(xcur, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd)
+        if math.isnan(fcur):
+            return xcur, R_NONFINITE
+    return xcur, R_NOCONV
+
+
 # --- impacts ------------------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _eig_companion(p):
@@ -646,12 +861,14 @@ def _eig_companion(p):
 
 
 @njit(cache=True, error_model="numpy")
-def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut):
+def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, grounded):
     """_Integrator.first_impact: (theta, stop index, flag) of the earliest crossing, j = -1: none.
 
     The gap g(theta) = side (s - x(theta)) is a degree-7 polynomial; between consecutive real
     roots of g' (np.roots: eigenvalues of the companion matrix) it is monotone, so g at those
-    points and the ends finds every crossing.
+    points and the ends finds every crossing. Stops in the contact mode (bit j of ``mask``) are
+    skipped; for a stop in ``grounded`` (a mass lying free on it) the crossing is that of the
+    depth ground_tol = 1e-14 max(1, |s|).
 
     ``shortcut`` skips the eigenvalues where their outcome is known without them (same result,
     less work): g > 0 on all of [0, 1] with a margin far above rounding (no crossing), or
@@ -673,6 +890,11 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut):
     pts = np.empty(8)
     gv = np.empty(8)
     for j in range(stop_dof.shape[0]):
+        if j < 62 and (mask >> j) & 1:
+            continue
+        thr = 0.0
+        if grounded[j]:
+            thr = -(1e-14 * max(1.0, abs(stop_pos[j])))
         d = stop_dof[j]
         sd = stop_side[j]
         for r in range(8):
@@ -726,15 +948,15 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut):
             gv[k] = polyval(pts[k], c)
         i = -1
         for k in range(1, npts):
-            if gv[k] < 0.0:
+            if gv[k] < thr:
                 i = k
                 break
         if i < 0:
             continue
-        if gv[i - 1] <= 0.0:
+        if gv[i - 1] <= thr:
             root = pts[i - 1]
         else:
-            root, ok = brentq_poly(c, pts[i - 1], pts[i], 1e-15, 1e-15)
+            root, ok = brentq_poly(c, pts[i - 1], pts[i], 1e-15, 1e-15, thr)
             if not ok:
                 return -1.0, -1, R_NOCONV
         if best_j < 0 or root < best_th:
@@ -795,6 +1017,263 @@ def refine_impact(
     return hh, R_NONE
 
 
+# --- modes and events ---------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _grow2(a):
+    b = np.empty((2 * a.shape[0], a.shape[1]), a.dtype)
+    for i in range(a.shape[0]):
+        for c in range(a.shape[1]):
+            b[i, c] = a[i, c]
+    return b
+
+
+@njit(cache=True, error_model="numpy")
+def _row_add(a, na, x0, x1, x2, x3):
+    """Append the row (x0, x1, x2[, x3]) to a[:na[0]] (growing it); returns the array."""
+    i = na[0]
+    if i == a.shape[0]:
+        a = _grow2(a)
+    a[i, 0] = x0
+    a[i, 1] = x1
+    a[i, 2] = x2
+    if a.shape[1] > 3:
+        a[i, 3] = x3
+    na[0] = i + 1
+    return a
+
+
+@njit(cache=True, error_model="numpy")
+def _flush(ev, evn, pc, t):
+    """_Integrator.flush_chatter: the pending 'chatter' event (pc = [pending, t_inf, stop, t_n])
+    at min(t, t_inf)."""
+    if pc[0] == 0.0:
+        return ev
+    pc[0] = 0.0
+    return _row_add(ev, evn, min(t, pc[1]), float(EV_CHATTER), pc[2], 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _event(ev, evn, pc, t, kind, idx):
+    """_Integrator.event: the pending 'chatter' event first, then (t, kind, index)."""
+    ev = _flush(ev, evn, pc, t)
+    return _row_add(ev, evn, t, float(kind), float(idx), 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _slot_of(masks, mask):
+    """Index of the contact mode ``mask`` (a bit per stop) in the sorted ``masks``, -1: none."""
+    lo = 0
+    hi = masks.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if masks[mid] < mask:
+            lo = mid + 1
+        else:
+            hi = mid
+    if lo < masks.shape[0] and masks[lo] == mask:
+        return lo
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _leave(mode, masks, j):
+    """mode.contact - {j} (a subset of a tabulated mode is tabulated)."""
+    mask = mode[1] & ~(np.int64(1) << j)
+    mode[0] = _slot_of(masks, mask)
+    mode[1] = mask
+
+
+@njit(cache=True, error_model="numpy")
+def _settle(t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc):
+    """_Integrator.settle without friction or supervisor: release the contacts whose force no
+    longer presses the mass on the stop (one at a time, in the order of the stops)."""
+    cw = mdl[6]
+    mode = mdl[7]
+    cm = mdl[4].shape[1]
+    for _ in range(n_iter):
+        changed = False
+        slot = mode[0]
+        if slot > 0:
+            lam_at(abuf, t, y, slot, mdl, hist, yd)
+            for i in range(CI[slot, 0]):
+                j = CI[slot, 1 + i]
+                if -stop_side[j] * cw[cm + i] < 0.0:
+                    _leave(mode, masks, j)
+                    ev = _event(ev, evn, pc, t, EV_RELEASE, j)
+                    grounded[j] = True
+                    changed = True
+                    break
+        if not changed:
+            return ev
+    return ev
+
+
+@njit(cache=True, error_model="numpy")
+def _accumulation_point(t, j, imp, nimp, ev, nev, pc, pos, R, rtol, atol):
+    """_Integrator.accumulation_point on the impact rows (t, stop, v_minus, v_plus)."""
+    if nimp < 3:
+        return math.nan
+    t0 = imp[nimp - 3, 0]
+    t1 = imp[nimp - 2, 0]
+    if imp[nimp - 3, 1] != j or imp[nimp - 2, 1] != j:
+        return math.nan
+    if imp[nimp - 3, 3] == 0.0 or imp[nimp - 2, 3] == 0.0:
+        return math.nan
+    if nev > 0 and ev[nev - 1, 0] >= t0:
+        return math.nan
+    if pc[0] != 0.0 and pc[3] >= t0:
+        return math.nan
+    tol = atol + rtol * abs(pos)
+    return _accum(t0, t1, t, imp[nimp - 2, 2], imp[nimp - 1, 2], R, tol)
+
+
+@njit(cache=True, error_model="numpy")
+def _impact(
+    t,
+    y,
+    j,
+    touchdown,
+    yr,
+    abuf,
+    mdl,
+    hist,
+    yd,
+    stop_dof,
+    stop_pos,
+    stop_side,
+    stop_R,
+    masks,
+    CI,
+    grounded,
+    imp,
+    impn,
+    ev,
+    evn,
+    pc,
+    chatter_v,
+    accumulation,
+    rtol,
+    atol,
+):
+    """_Integrator.impact without friction (y changed in place, the breakpoints left to the
+    caller): Newton's law, or the rest on the stop at the end of a chatter sequence, at a
+    plastic impact or a touchdown, if the trial constraint force presses the mass there.
+
+    Returns (imp, ev, flag): flag R_CONTACTS if the trial mode is not tabulated.
+    """
+    n = y.shape[0] // 2
+    d = stop_dof[j]
+    sd = stop_side[j]
+    Rj = stop_R[j]
+    vm = sd * y[n + d]
+    y[d] = stop_pos[j]
+    slow = vm <= chatter_v
+    if touchdown or (slow and vm <= 0.0):
+        # not an impact: held at the stop; only a real approach is recorded
+        vp = 0.0
+        if vm > 0.0:
+            imp = _row_add(imp, impn, t, float(j), vm, -0.0)
+    else:
+        vp = -Rj * vm
+        imp = _row_add(imp, impn, t, float(j), vm, vp)
+    y[n + d] = sd * vp
+    t_inf = math.nan
+    if accumulation and not (slow or touchdown) and Rj > 0.0:
+        t_inf = _accumulation_point(t, j, imp, impn[0], ev, evn[0], pc, stop_pos[j], Rj, rtol, atol)
+    accumulates = not math.isnan(t_inf)
+    if slow or touchdown or Rj == 0.0 or accumulates:
+        mode = mdl[7]
+        cw = mdl[6]
+        cm = mdl[4].shape[1]
+        tslot = -1
+        if j < 62:
+            tslot = _slot_of(masks, mode[1] | (np.int64(1) << j))
+        if tslot < 0:
+            return imp, ev, R_CONTACTS
+        for c in range(2 * n):
+            yr[c] = y[c]
+        yr[n + d] = 0.0
+        lam_at(abuf, t, yr, tslot, mdl, hist, yd)
+        pos_j = 0
+        for r in range(CI[tslot, 0]):
+            if CI[tslot, 1 + r] == j:
+                pos_j = r
+        if -sd * cw[cm + pos_j] >= 0.0:
+            for c in range(2 * n):
+                y[c] = yr[c]
+            mode[0] = tslot
+            mode[1] = mode[1] | (np.int64(1) << j)
+            grounded[j] = False
+            if accumulates:
+                # held from t; the 'chatter' event is dated at t_inf (flushed later)
+                pc[0] = 1.0
+                pc[1] = t_inf
+                pc[2] = float(j)
+                pc[3] = t
+            else:
+                chatter = slow and vm > 0.0 and Rj > 0.0 and not touchdown
+                ev = _event(ev, evn, pc, t, EV_CHATTER if chatter else EV_CONTACT, j)
+        elif accumulates:
+            grounded[j] = False  # not pressed there: the impact stands
+        else:
+            for c in range(2 * n):
+                y[c] = yr[c]
+            grounded[j] = True
+    else:
+        grounded[j] = False
+    return imp, ev, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _lift(y, grounded, stop_dof, stop_pos, stop_side):
+    """_Integrator.lift: a mass lying on a stop that has moved clear of it by more than
+    ground_tol no longer lies there."""
+    for j in range(stop_dof.shape[0]):
+        if grounded[j]:
+            if stop_side[j] * (stop_pos[j] - y[stop_dof[j]]) > 1e-14 * max(1.0, abs(stop_pos[j])):
+                grounded[j] = False
+
+
+@njit(cache=True, error_model="numpy")
+def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd):
+    """The release part of _Integrator.find_event: each contact's function -side lam_j sampled
+    at ``th``, Brent's method on its first sign change (0 if it starts at or below zero), taken
+    if earlier than the event (e_kind, e_th, e_idx) found so far (an impact wins a tie).
+
+    Returns the earliest (kind, theta, index) and a flag (R_NONE or the failure).
+    """
+    CI = mdl[5]
+    slot = mdl[7][0]
+    m = th.shape[0] - 1
+    for r in range(CI[slot, 0]):
+        jr = CI[slot, 1 + r]
+        sdr = stop_side[jr]
+        for k in range(m + 1):
+            gs[k] = _release_g(th[k], t, h, y0, F, sdr, r, ybuf, abuf, mdl, hist, yd)
+        found = False
+        root = 0.0
+        for k in range(1, m + 1):
+            if e_kind != EVN_NONE and th[k - 1] > e_th:
+                break
+            if gs[k] <= 0.0 and gs[k - 1] > 0.0:
+                root, flag = brentq_release(
+                    th[k - 1], th[k], 1e-15, 1e-15, t, h, y0, F, sdr, r, ybuf, abuf, mdl, hist, yd
+                )
+                if flag != R_NONE:
+                    return e_kind, e_th, e_idx, flag
+                found = True
+                break
+            if gs[k] <= 0.0 and gs[k - 1] <= 0.0 and k == 1:
+                root = 0.0
+                found = True
+                break
+        if found and (e_kind == EVN_NONE or root < e_th):
+            e_kind = EVN_RELEASE
+            e_th = root
+            e_idx = jr
+    return e_kind, e_th, e_idx, R_NONE
+
+
 # --- the main loop ------------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy", inline="always")
 def _sumsq(u):
@@ -845,7 +1324,7 @@ def run(
     t_end,
     y_start,
     y_hist,
-    mdl,
+    mdl0,
     stop_dof,
     stop_pos,
     stop_side,
@@ -857,11 +1336,18 @@ def run(
     tab,
     ctrl,
     shortcut,
+    masks,
+    CT,
+    CI,
+    th,
 ):
-    """_Integrator.run for the free-flight modes (no friction, no contact, no supervisor).
+    """_Integrator.run without friction and supervisor: free flight and contact modes.
 
     ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
-    safety, min_factor, max_factor, err_exp, order)`` (max_step = inf, first_step = -1: unset).
+    safety, min_factor, max_factor, err_exp, order, accumulation)`` (max_step = inf,
+    first_step = -1: unset). ``masks``, ``CT``, ``CI``: the contact modes, a bit per stop
+    (sorted, masks[0] = 0: free), and their constraint matrices (:func:`_constrain`); ``th``:
+    the event sample points np.linspace(0, 1, event_samples + 1).
     """
     (
         rtol,
@@ -876,12 +1362,20 @@ def run(
         max_factor,
         err_exp,
         order,
+        accumulation,
     ) = ctrl
-    delayed = mdl[3]
-    T = mdl[2]
+    MD, omega, T, delayed = mdl0
+    cm = CT.shape[1]
+    cw = np.zeros(2 * cm)
+    mode = np.zeros(2, np.int64)  # slot in the tables, mask of the stops rested on
+    mdl = (MD, omega, T, delayed, CT, CI, cw, mode)
     dim = y_start.shape[0]
     n = dim // 2
     n_kicks = kick_t.shape[0]
+    ns = stop_dof.shape[0]
+    n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
+    max_stalled = 64 + 8 * ns
+    m_ev = th.shape[0] - 1
 
     cap = 256
     t0 = np.empty(cap)
@@ -892,13 +1386,13 @@ def run(
     hist = (t0, hs, Y0, FF, nhist, y_hist)
     right = np.int64(1)
 
-    icap = 64
-    imp_t = np.empty(icap)
-    imp_j = np.empty(icap, np.int64)
-    imp_vm = np.empty(icap)
-    imp_vp = np.empty(icap)
-    n_imp = np.int64(0)
-    kick_ev_t = np.empty(n_kicks)
+    imp = np.empty((64, 4))  # t, stop, v_minus, v_plus
+    impn = np.zeros(1, np.int64)
+    ev = np.empty((16, 3))  # t, kind (EV_*), dof (kick) or stop
+    evn = np.zeros(1, np.int64)
+    pc = np.zeros(4)  # the pending 'chatter' event: pending, t_inf, stop, t_n
+    grounded = np.zeros(ns, np.bool_)
+    snap = np.empty(cm, np.int64)
 
     heap = np.empty(max(16, 4 * depth))
     nb = np.int64(0)
@@ -911,6 +1405,10 @@ def run(
     y_new = np.empty(dim)
     f0 = np.empty(dim)
     F = np.empty((_NP, dim))
+    yr = np.empty(dim)
+    ybuf = np.empty(dim)
+    abuf = np.empty(dim)
+    gs = np.empty(m_ev + 1)
 
     t = t_start
     h_max = min(max_step, T if delayed else np.inf)
@@ -928,6 +1426,8 @@ def run(
         h = min(100.0 * t_min, h_max)
     n_steps = np.int64(0)
     kick_i = np.int64(0)
+    n_stalled = np.int64(0)
+    last = EVN_NONE
     while t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
@@ -967,91 +1467,137 @@ def run(
                 cnt[1] += 1
                 continue
             dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
-            theta, j, flag = first_impact(y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut)
+            # find_event: the earliest impact (touchdown on a stop a mass lies on), then the
+            # release functions of the contacts, sampled on th, Brent's method on a sign change
+            theta, j, flag = first_impact(
+                y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut, mode[1], grounded
+            )
             if flag != R_NONE:
                 status = ST_NEEDS_PYTHON
                 reason = flag
                 break
+            e_kind = EVN_NONE
+            e_th = 0.0
+            e_idx = np.int64(-1)
             if j >= 0:
-                d = stop_dof[j]
-                sd = stop_side[j]
-                hh, flag = refine_impact(
-                    t,
-                    y,
-                    f0,
-                    theta * h,
-                    d,
-                    sd,
-                    stop_pos[j],
-                    h,
-                    K,
-                    ys,
-                    y_new,
-                    tab,
-                    rtol,
-                    atol,
-                    mdl,
-                    hist,
-                    yd,
-                    cnt,
+                e_kind = EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT
+                e_th = theta
+                e_idx = j
+            if mode[0] > 0:
+                e_kind, e_th, e_idx, flag = _first_release(
+                    t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
                 )
                 if flag != R_NONE:
                     status = ST_NEEDS_PYTHON
                     reason = flag
                     break
+            if e_kind != EVN_NONE:
+                if e_kind == EVN_IMPACT:
+                    hh, flag = refine_impact(
+                        t,
+                        y,
+                        f0,
+                        e_th * h,
+                        stop_dof[e_idx],
+                        stop_side[e_idx],
+                        stop_pos[e_idx],
+                        h,
+                        K,
+                        ys,
+                        y_new,
+                        tab,
+                        rtol,
+                        atol,
+                        mdl,
+                        hist,
+                        yd,
+                        cnt,
+                    )
+                    if flag != R_NONE:
+                        status = ST_NEEDS_PYTHON
+                        reason = flag
+                        break
+                else:
+                    hh = e_th * h
+                    if hh > 0:
+                        rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
                 if hh > 0:
                     dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
                     hist = _append(hist, t, hh, y, F)
                     n_steps += 1
                     for c in range(dim):
                         y[c] = y_new[c]
+                t_prev = t
                 t = t + hh
-                # _Integrator.impact
-                vm = sd * y[n + d]
-                y[d] = stop_pos[j]
-                vp = -stop_R[j] * vm
-                y[n + d] = sd * vp
-                if n_imp == imp_t.shape[0]:
-                    imp_t = _grow1(imp_t)
-                    imp_j = _grow1(imp_j)
-                    imp_vm = _grow1(imp_vm)
-                    imp_vp = _grow1(imp_vp)
-                imp_t[n_imp] = t
-                imp_j[n_imp] = j
-                imp_vm[n_imp] = vm
-                imp_vp[n_imp] = vp
-                n_imp += 1
-                if vm <= chatter_v or stop_R[j] == 0.0:
-                    status = ST_NEEDS_PYTHON
-                    reason = R_CHATTER if vm <= chatter_v else R_PLASTIC
-                    break
-                # _Integrator.accumulation_point: the Python engine may end the chatter sequence
-                # here (rest on the stop): hand back (whatever options.accumulation says)
-                if n_imp >= 3 and imp_j[n_imp - 2] == j and imp_j[n_imp - 3] == j:
-                    t_a = imp_t[n_imp - 3]
-                    if (
-                        imp_vp[n_imp - 3] != 0.0
-                        and imp_vp[n_imp - 2] != 0.0
-                        and (kick_i == 0 or kick_ev_t[kick_i - 1] < t_a)
-                    ):
-                        t_inf = _accum(
-                            t_a,
-                            imp_t[n_imp - 2],
-                            t,
-                            imp_vm[n_imp - 2],
-                            vm,
-                            stop_R[j],
-                            atol + rtol * abs(stop_pos[j]),
-                        )
-                        if not math.isnan(t_inf):
-                            status = ST_NEEDS_PYTHON
-                            reason = R_CHATTER
-                            break
-                if delayed:
-                    for jj in range(1, depth + 1):
-                        heap = _heap_push(heap, nb, t + jj * T)
-                        nb += 1
+                if pc[0] != 0.0 and t >= pc[1]:
+                    ev = _flush(ev, evn, pc, t)
+                _lift(y, grounded, stop_dof, stop_pos, stop_side)
+                # apply_event
+                if e_kind == EVN_RELEASE:
+                    _leave(mode, masks, e_idx)
+                    ev = _event(ev, evn, pc, t, EV_RELEASE, e_idx)
+                    grounded[e_idx] = True
+                else:
+                    imp, ev, flag = _impact(
+                        t,
+                        y,
+                        e_idx,
+                        e_kind == EVN_TOUCHDOWN,
+                        yr,
+                        abuf,
+                        mdl,
+                        hist,
+                        yd,
+                        stop_dof,
+                        stop_pos,
+                        stop_side,
+                        stop_R,
+                        masks,
+                        CI,
+                        grounded,
+                        imp,
+                        impn,
+                        ev,
+                        evn,
+                        pc,
+                        chatter_v,
+                        accumulation,
+                        rtol,
+                        atol,
+                    )
+                    if flag != R_NONE:
+                        status = ST_NEEDS_PYTHON
+                        reason = flag
+                        break
+                    if delayed:  # add_jump
+                        for jj in range(1, depth + 1):
+                            heap = _heap_push(heap, nb, t + jj * T)
+                            nb += 1
+                ev = _settle(
+                    t,
+                    y,
+                    n_settle,
+                    mdl,
+                    hist,
+                    yd,
+                    abuf,
+                    stop_side,
+                    masks,
+                    CI,
+                    grounded,
+                    ev,
+                    evn,
+                    pc,
+                )
                 rhs(f0, t, y, right, mdl, hist, yd, cnt)
+                if t == t_prev:
+                    n_stalled += 1
+                else:
+                    n_stalled = 0
+                if n_stalled > max_stalled:
+                    status = ST_STALLED
+                    last = e_kind
+                    break
                 if err == 0:
                     factor = max_factor
                 else:
@@ -1064,6 +1610,10 @@ def run(
             for c in range(dim):
                 y[c] = y_new[c]
                 f0[c] = K[_NS, c]
+            n_stalled = 0
+            if pc[0] != 0.0 and t >= pc[1]:
+                ev = _flush(ev, evn, pc, t)
+            _lift(y, grounded, stop_dof, stop_pos, stop_side)
             if err == 0:
                 factor = max_factor
             else:
@@ -1074,30 +1624,62 @@ def run(
                 h_next = max(h_next, h)
             h = h_next
         if at_stop:
-            # _Integrator.at_stop: kicks due now, then the first stage from the right
+            # _Integrator.at_stop: kicks due now (each releases a contact on the DOF it moves),
+            # settle, then the first stage from the right
             changed = False
             while kick_i < n_kicks and kick_t[kick_i] <= t * (1 + 1e-15):
                 kd = kick_dof[kick_i]
                 y[kd] += kick_dx[kick_i]
                 y[n + kd] += kick_dv[kick_i]
-                kick_ev_t[kick_i] = t
+                ev = _event(ev, evn, pc, t, EV_KICK, kd)
                 if delayed:
                     for jj in range(1, depth + 1):
                         heap = _heap_push(heap, nb, t + jj * T)
                         nb += 1
+                for jj in range(ns):
+                    grounded[jj] = False
+                if kick_dx[kick_i] != 0.0 or kick_dv[kick_i] != 0.0:  # unhold
+                    slot = mode[0]
+                    nc = CI[slot, 0]
+                    for r in range(nc):
+                        snap[r] = CI[slot, 1 + r]
+                    for r in range(nc):
+                        if stop_dof[snap[r]] == kd:
+                            _leave(mode, masks, snap[r])
+                            ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
                 kick_i += 1
                 changed = True
             if changed:
                 bad = False
-                for jj in range(stop_dof.shape[0]):
+                for jj in range(ns):
                     if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
                         bad = True
                 if bad:
                     status = ST_KICK_VIOLATION
                     break
+                ev = _settle(
+                    t,
+                    y,
+                    n_settle,
+                    mdl,
+                    hist,
+                    yd,
+                    abuf,
+                    stop_side,
+                    masks,
+                    CI,
+                    grounded,
+                    ev,
+                    evn,
+                    pc,
+                )
             rhs(f0, t, y, right, mdl, hist, yd, cnt)
+    if status != ST_NEEDS_PYTHON:
+        ev = _flush(ev, evn, pc, t)  # finish
     t0, hs, Y0, FF, nhist, y_hist = hist
     nh = nhist[0]
+    ni = impn[0]
+    ne = evn[0]
     return (
         status,
         reason,
@@ -1108,13 +1690,10 @@ def run(
         hs[:nh].copy(),
         Y0[:nh].copy(),
         FF[:nh].copy(),
-        n_imp,
-        imp_t[:n_imp].copy(),
-        imp_j[:n_imp].copy(),
-        imp_vm[:n_imp].copy(),
-        imp_vp[:n_imp].copy(),
-        kick_i,
-        kick_ev_t[:kick_i].copy(),
+        imp[:ni].copy(),
+        ev[:ne].copy(),
         cnt[1],
         cnt[0],
+        n_stalled,
+        last,
     )

@@ -14,22 +14,30 @@ dgeev on the same companion matrix as ``np.roots``.
 
 One shortcut skips work without changing a bit of the result: the impact search skips the
 eigenvalues (np.roots) on steps where the triangle inequality already shows that the gap
-polynomial stays positive or is monotone. The first call compiles the kernels (about 15 s; numba
-caches them on disk, later processes load them in about 0.2 s).
+polynomial stays positive or is monotone. The first call compiles the kernels (about 40 s; numba
+caches them on disk, later processes load them in about 0.3 s).
 
 What is compiled: :class:`LinearSystem` with any number of DOFs and stops (either side), no
-friction elements, ``loop_mode`` 'on' or 'off', kicks. Everything else falls back:
+friction elements, ``loop_mode`` 'on' or 'off', kicks, and the contact mode: a mass comes to
+rest on a stop at the end of a chatter sequence (an impact slower than
+``options.chatter_velocity``, or the accumulation jump of :mod:`vibroimpact.engine.chatter`
+when ``options.accumulation`` is on, the 'chatter' event dated at the accumulation point), at a
+plastic impact (R = 0) or at a touchdown, if the trial constraint force presses it there; it
+moves with the constrained acceleration (lambda from (G M^-1 G^T) lambda = -G a_free, the
+Python engine's own matrices, tabulated by :func:`_contact_tables`), is released where the
+contact force changes sign (the same event function on the same samples, Brent's method) or by
+a kick, and then lies free on the stop (the ``ground_tol`` depth, touchdowns); the events
+('contact', 'chatter', 'release', 'kick') come back in the Python engine's order, and the
+STALLED guard is the same. Everything else falls back:
 
 * statically (before the run): friction elements, ``loop_mode='supervised'`` or a supervisor,
   numba not installed;
-* during the run: an impact that may end a chatter sequence (incoming velocity <=
-  ``options.chatter_velocity``, or the jump criterion of :mod:`vibroimpact.engine.chatter`,
-  checked by the same function compiled, on the same impacts, whatever
-  ``options.accumulation`` says) or a stop with R = 0 (the mass may come to rest on the stop,
-  a mode only the Python engine has), and
-  the rare failures on which the Python engine raises (impact bracket without a sign change,
-  Brent's method not converging, a non-finite interpolant, LAPACK failing); the Python engine
-  then raises its own error, or runs if it does not fail.
+* during the run: masses resting on more than ``_MAX_CONTACTS`` (3) stops at once (fewer for
+  systems with over 29 stops), on two stops of one DOF, or on a stop past the 62nd (contact
+  modes that are not tabulated), and the rare failures on which the Python engine raises
+  (impact bracket without a sign change, Brent's method not converging, a non-finite
+  interpolant or event function, LAPACK failing); the Python engine then raises its own error,
+  or runs if it does not fail.
 
 :func:`integrate_compiled` raises :class:`_NeedsPythonEngine` in those cases;
 :func:`integrate_auto` catches it and runs the Python engine from the start instead, recording
@@ -39,6 +47,7 @@ friction elements, ``loop_mode`` 'on' or 'off', kicks. Everything else falls bac
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -47,7 +56,16 @@ from ..errors import ParameterError, SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
 from .history import POWER_MATRIX
-from .integrator import _ERR_EXP, _MAX_FACTOR, _MIN_FACTOR, _SAFETY, _SIDE, _Dynamics, integrate
+from .integrator import (
+    _ERR_EXP,
+    _MAX_FACTOR,
+    _MIN_FACTOR,
+    _SAFETY,
+    _SIDE,
+    _Dynamics,
+    _Mode,
+    integrate,
+)
 from .options import Kick, SolverOptions, Supervisor
 
 __all__ = ["integrate_compiled", "integrate_auto", "compiled_unsupported_reason"]
@@ -68,17 +86,73 @@ class _NeedsPythonEngine(Exception):
         super().__init__(f"the compiled engine does not handle this run: {reason}{where}")
 
 
+#: the most stops the compiled engine lets masses rest on at once (all such contact modes are
+#: tabulated before the run: 1 + ns + ns (ns - 1) / 2 + ... of them)
+_MAX_CONTACTS = 3
+#: and at most this many modes (a system with more than 29 stops gets fewer stops at once)
+_MAX_MODES = 4096
+
 _REASONS = {
-    1: (
-        "the end of a chatter sequence: an impact slower than options.chatter_velocity or at "
-        "the accumulation jump (the mass may come to rest on the stop)"
-    ),
-    2: "a plastic impact, R = 0 (the mass may come to rest on the stop)",
     3: "an impact bracket on real steps without a sign change",
     4: "Brent's method did not converge",
-    5: "a non-finite interpolant",
+    5: "a non-finite interpolant or event function",
     6: "the eigenvalue solver failed",
+    7: (
+        f"masses would rest on more than {_MAX_CONTACTS} stops at once (fewer with over 29 "
+        "stops), on two stops of one DOF, or on a stop beyond the 62nd (contact modes the "
+        "compiled engine does not tabulate)"
+    ),
 }
+
+_EVENT_KINDS = ("kick", "contact", "chatter", "release")
+_EVENT_NAMES = {1: "impact", 2: "touchdown", 3: "release"}
+
+
+def _contact_tables(system, dyn: _Dynamics):
+    """The contact modes the kernel may enter, and their constraint matrices.
+
+    Every set of at most ``_MAX_CONTACTS`` stops on distinct DOFs (stops 0 .. 61 only: a mode
+    is a bit mask; the sets of one more stop only while there are at most ``_MAX_MODES`` in
+    all), with the matrices of the Python engine's own ``_Dynamics.constraints`` (the same
+    call, so the same bits): ``masks`` (sorted; 0, the free mode, first), ``CT[slot, r]`` =
+    [G row r | MGt column r | -Sinv row r] and ``CI[slot]`` = [nc, stops (ascending), their
+    DOFs] (:func:`._kernels._constrain`). A mode outside the table hands the run back.
+    """
+    stops = system.stops
+    ns = len(stops)
+    n = system.n_dof
+    cm = max(1, min(_MAX_CONTACTS, ns))
+    modes = [(0, (), None)]
+    if ns <= 62:
+        total = 0
+        for size in range(1, min(_MAX_CONTACTS, ns) + 1):
+            total += math.comb(ns, size)
+            if total > _MAX_MODES:
+                break  # many stops: fewer stops at once (62 stops: at most 2)
+            for sub in itertools.combinations(range(ns), size):
+                if len({stops[j].dof for j in sub}) < size:
+                    continue  # S singular: the Python engine raises there
+                try:
+                    con = dyn.constraints(_Mode(frozenset(sub), frozenset(), ()))
+                except np.linalg.LinAlgError:  # pragma: no cover - distinct DOFs: S = M^-1 block
+                    continue
+                modes.append((sum(1 << j for j in sub), sub, con))
+    modes.sort(key=lambda m: m[0])
+    masks = np.array([m[0] for m in modes], dtype=np.int64)
+    CT = np.zeros((len(modes), cm, 2 * n + cm))
+    CI = np.zeros((len(modes), 1 + 2 * cm), dtype=np.int64)
+    for slot, (_, sub, con) in enumerate(modes):
+        if con is None:
+            continue
+        G, MGt, Sinv, fixed = con
+        nc = len(sub)
+        CI[slot, 0] = nc
+        CI[slot, 1 : 1 + nc] = sorted(sub)
+        CI[slot, 1 + cm : 1 + cm + nc] = fixed
+        CT[slot, :nc, :n] = G
+        CT[slot, :nc, n : 2 * n] = MGt.T
+        CT[slot, :nc, 2 * n : 2 * n + nc] = -Sinv
+    return masks, CT, CI
 
 
 def _kernels():
@@ -173,7 +247,10 @@ def integrate_compiled(
         _MAX_FACTOR,
         _ERR_EXP,
         int(tb.ORDER),
+        bool(opt.accumulation),
     )
+    masks, CT, CI = _contact_tables(system, dyn)
+    th = np.linspace(0.0, 1.0, opt.event_samples + 1)
     t_start = float(t_start)
     y_start = np.concatenate([x0, v0]).astype(float)
     hist0 = np.array(y_hist, dtype=float)
@@ -195,6 +272,10 @@ def integrate_compiled(
             tab,
             ctrl,
             bool(_shortcut),
+            masks,
+            CT,
+            CI,
+            th,
         )
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise _NeedsPythonEngine(f"the kernel failed ({exc})") from exc
@@ -208,15 +289,12 @@ def integrate_compiled(
         hs,
         Y0,
         FF,
-        n_imp,
-        imp_t,
-        imp_j,
-        imp_vm,
-        imp_vp,
-        n_kick_ev,
-        kick_ev_t,
+        imp,
+        ev,
         n_rejected,
         n_fev,
+        n_stalled,
+        last,
     ) = out
     if status == k.ST_KICK_VIOLATION:
         system.check_state(y[:n], tol=1e-12)  # raises the Python engine's ParameterError
@@ -231,19 +309,25 @@ def integrate_compiled(
         )
     elif status == k.ST_UNDERFLOW:
         st, message = Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
+    elif status == k.ST_STALLED:
+        st, message = (
+            Status.STALLED,
+            f"stalled at t = {t:.17g}: {int(n_stalled)} events without time advancing "
+            f"(last: {_EVENT_NAMES[int(last)]})",
+        )
     else:
         st, message = Status.SUCCESS, "reached t_end"
     rows = [
-        (
-            float(imp_t[i]),
-            int(stops[imp_j[i]].dof),
-            int(imp_j[i]),
-            float(imp_vm[i]),
-            float(imp_vp[i]),
-        )
-        for i in range(n_imp)
+        (float(r[0]), int(stops[int(r[1])].dof), int(r[1]), float(r[2]), float(r[3])) for r in imp
     ]
-    events = tuple(Event(float(kick_ev_t[i]), "kick", f"dof {ks[i].dof}") for i in range(n_kick_ev))
+    events = tuple(
+        Event(
+            float(e[0]),
+            _EVENT_KINDS[int(e[1])],
+            f"{'dof' if int(e[1]) == 0 else 'stop'} {int(e[2])}",
+        )
+        for e in ev
+    )
     loop_on = loop_mode == "on"
     li = np.array([[t_start, t]] if loop_on else [], dtype=float).reshape(-1, 2)
     for a in (t0, hs, Y0, FF, li):

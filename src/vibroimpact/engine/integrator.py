@@ -141,8 +141,8 @@ class _Dynamics:
         if con is None:
             return a, None
         G, MGt, Sinv, fixed = con
-        lam = -Sinv @ (G @ a)
-        a = a + MGt @ lam
+        lam = matvec(-Sinv, matvec(G, a))
+        a = a + matvec(MGt, lam)
         for d in fixed:
             a[d] = 0.0
         return a, lam
