@@ -113,7 +113,7 @@ def simulate(
         y_orbit = history.state(t_start)[0]
         x0 = y_orbit[:n] if x0 is None else x0
         v0 = y_orbit[n:] if v0 is None else v0
-        initial = OrbitHistory(history, t_start, opts.breakpoint_depth)
+        initial = OrbitHistory(history, t_start, opts.breakpoint_depth, system.delay)
         history = y_orbit
     x = _vector("x0", x0, n)
     v = _vector("v0", v0, n)

@@ -20,11 +20,19 @@ __all__ = ["History", "dense_eval", "OrbitHistory"]
 class OrbitHistory:
     """A periodic orbit used as the initial history (to start a run on or near the orbit).
 
-    ``evaluate(t, side)`` gives the orbit's state (left or right limit at its impacts);
-    ``jumps`` are its impact times, for the breakpoints they cause.
+    The orbit's exact flow over the delay before ``t_start`` is tabulated once as interpolants in
+    the engine's own dense-output form (:func:`tabulate_orbit`): steps that end at the orbit's
+    impacts (so a lookup gets the left or the right limit, as in the engine's own history), each
+    a degree-7 polynomial through the exact state at 8 Chebyshev-Lobatto points. Both engines then
+    read the same arrays with the same arithmetic (the compiled one prepends them to its history),
+    so a run started on an orbit is compiled and bit-identical across the twins; the tabulation
+    error is below 1e-13 relative (checked in the tests against the exact flow).
+
+    ``evaluate(t, side)`` gives the state before ``t_start`` (the exact orbit further back than
+    the table); ``jumps`` are the orbit's impact times, for the breakpoints they cause.
     """
 
-    def __init__(self, orbit, t_start: float, depth: int):
+    def __init__(self, orbit, t_start: float, depth: int, delay: float | None = None):
         self.orbit = orbit
         P = orbit.period
         jumps = []
@@ -33,9 +41,76 @@ class OrbitHistory:
             for r in range(n_back, n_back - depth - 1, -1):
                 jumps.append(tj + r * P)
         self.jumps = tuple(sorted(j for j in jumps if j <= t_start))
+        T = float(P if delay is None or not delay > 0 else delay)
+        self.t0, self.h, self.y0, self.F = tabulate_orbit(orbit, t_start - T, t_start)
 
     def evaluate(self, t: float, side: int) -> np.ndarray:
-        return self.orbit.state(t, side="right" if side > 0 else "left")[0]
+        t0 = self.t0
+        eps = 4e-15 * max(1.0, abs(t))
+        if side > 0:
+            k = bisect_right(t0, t + eps) - 1
+        else:
+            k = bisect_left(t0, t - eps) - 1
+        if k < 0:
+            return self.orbit.state(t, side="right" if side > 0 else "left")[0]
+        th = (t - t0[k]) / self.h[k]
+        if th > 1.0:
+            th = 1.0
+        return dense_eval(th, self.y0[k], self.F[k])
+
+
+#: Chebyshev-Lobatto points on [0, 1]: the interpolation nodes of :func:`tabulate_orbit`
+_NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(DENSE_POWER + 1) / DENSE_POWER))
+
+
+def tabulate_orbit(orbit, t_from: float, t_to: float, steps_per_period: int = 64):
+    """The orbit's exact flow on [t_from, t_to] as dense-output steps ``(t0, h, y0, F)``.
+
+    Step boundaries: every impact of the orbit in (t_from, t_to), and at most
+    ``period / steps_per_period`` apart. On each step the polynomial of degree 7 through the exact
+    state at the 8 Chebyshev-Lobatto points of [0, 1] is written in :func:`dense_eval`'s nested
+    form (``y0`` is the exact state at the start, the right limit at an impact; the value at
+    theta = 1 is the left limit at the step's end). For the paper's orbits (period ~2.2 s) the
+    interpolation error is ~1e-15 relative at 64 steps per period.
+    """
+    P = orbit.period
+    t_from, t_to = float(t_from), float(t_to)
+    cuts = [t_from, t_to]
+    n0 = int(np.floor((t_from - orbit.t[0]) / P)) - 1
+    n1 = int(np.ceil((t_to - orbit.t[0]) / P)) + 1
+    for r in range(n0, n1 + 1):
+        for tj in orbit.t:
+            tt = float(tj + r * P)
+            if t_from < tt < t_to:
+                cuts.append(tt)
+    cuts = np.unique(np.array(cuts))
+    h_max = P / steps_per_period
+    bounds = [cuts[0]]
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        m = max(1, int(np.ceil((b - a) / h_max * (1.0 - 1e-12))))
+        bounds.extend(a + (b - a) * np.arange(1, m) / m)
+        bounds.append(b)
+    bounds = np.array(bounds)
+    t0 = bounds[:-1]
+    h = np.diff(bounds)
+    dim = 2 * orbit.system.n_dof
+    # y(theta) - y0 has no constant term, and neither has the F part of the nested form
+    # (POWER_MATRIX maps y0 to c0 alone): solve for c1..c7 at the 7 nodes after 0, then for F
+    V = np.vander(_NODES[1:], DENSE_POWER + 1, increasing=True)[:, 1:]
+    P1 = POWER_MATRIX[1:, 1:]
+    y0 = np.empty((t0.size, dim))
+    F = np.empty((t0.size, DENSE_POWER, dim))
+    for i in range(t0.size):
+        tt = t0[i] + h[i] * _NODES
+        Y = np.empty((_NODES.size, dim))
+        Y[:-1] = orbit.state(tt[:-1], side="right")
+        Y[-1] = orbit.state(tt[-1:], side="left")[0]
+        coef = np.linalg.solve(V, Y[1:] - Y[0])  # power coefficients c1..c7 in theta
+        y0[i] = Y[0]
+        F[i] = np.linalg.solve(P1, coef)
+    for a in (t0, h, y0, F):
+        a.setflags(write=False)
+    return t0, h, y0, F
 
 
 def dense_eval(theta, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
