@@ -33,9 +33,8 @@ of the gap right after a release were taken as impacts with v_minus ~ 0 (or < 0)
 followed by a rest and a release at the same instant: runs with the stop below the static
 equilibrium looped without advancing time. An impact with v_minus <= 0 is no impact (the mass
 moves away) and is not recorded. As a last guard, a run of events that leaves t unchanged ends
-the run with status ``STALLED``. None of this concerns the compiled twin: it hands a run back
-at the first impact that may end a chatter sequence (slower than ``chatter_velocity``, or where
-the accumulation jump applies), before any of these states.
+the run with status ``STALLED``. The compiled twin transcribes all of this for systems
+without friction (see :mod:`.compiled`).
 """
 
 from __future__ import annotations
@@ -166,8 +165,7 @@ class _Integrator:
         self.loop_intervals: list[list[float]] = []
         self.n_rejected = 0
         self.n_fev = 0
-        # stops on which a mass lies free (v = 0 at x = s) after a release or a refused rest:
-        # only the Python engine gets there (the compiled one hands such runs back)
+        # stops on which a mass lies free (v = 0 at x = s) after a release or a refused rest
         self.grounded: set[int] = set()
         # friction elements slipping from zero relative velocity (after unsticking or a refused
         # stick), and the relative velocity [m/s] that counts as zero for them
@@ -458,7 +456,7 @@ class _Integrator:
 
         The two impacts before it must be at stop j too, Newton impacts (not touchdowns), with
         no event (kick, mode change, loop switch) since the first of them. The compiled twin
-        checks the same on its arrays (kicks are its only events) and hands the run back here.
+        checks the same on its arrays.
         """
         imp = self.impacts
         if len(imp) < 3:

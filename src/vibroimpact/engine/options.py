@@ -52,8 +52,7 @@ class SolverOptions:
         the stop, the mass rests on the stop at once if the net force (the delayed terms
         included) presses it there, and the 'chatter' event is dated at the accumulation point
         t_n + tau R / (1 - R). False: only ``chatter_velocity`` ends a sequence (the old
-        behaviour, ~ln(1000) / ln(1 / R) more impacts per sequence). The compiled engine hands
-        a run back to the Python engine at such an impact either way.
+        behaviour, ~ln(1000) / ln(1 / R) more impacts per sequence). Both engines do the same.
     grazing_velocity : float
         Impacts with an incoming velocity below this [m/s] are reported as grazing by
         :func:`vibroimpact.analysis.find_grazing` (and ``Trajectory.grazing()``). Bookkeeping
