@@ -147,18 +147,14 @@ def simulate(
         supervisor=supervisor,
         kicks=kicks,
     )
-    if engine == "python" or initial is not None:
-        if engine == "compiled":
-            raise ParameterError(
-                "engine", engine, "the compiled engine takes constant histories only"
-            )
+    if engine == "python":
         traj = integrate(system, t_end, initial=initial, **kw)
         traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
     elif engine == "compiled":
         from .engine.compiled import _NeedsPythonEngine, integrate_compiled
 
         try:
-            traj = integrate_compiled(system, t_end, **kw)
+            traj = integrate_compiled(system, t_end, initial=initial, **kw)
         except _NeedsPythonEngine as exc:
             raise ParameterError(
                 "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
@@ -166,5 +162,5 @@ def simulate(
     else:
         from .engine.compiled import integrate_auto
 
-        traj = integrate_auto(system, t_end, **kw)
+        traj = integrate_auto(system, t_end, initial=initial, **kw)
     return dataclasses.replace(traj, model=model if model is not system else None)

@@ -74,3 +74,21 @@ def test_tabulation_steps_end_at_the_impacts():
         t = orbit.t[0] + r * P
         if -5.0 < t < 0.0:
             assert np.min(np.abs(t0 - t)) < 1e-14
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+@pytest.mark.parametrize(("preset", "params"), CASES[:2])
+def test_a_run_started_on_the_orbit_stays_on_it(preset, params, engine):
+    # on the orbit the loop terms vanish, so the run must follow the exact flow; the bound is
+    # the integration error over 40 s at rtol 1e-10 (observed 3e-12 for the 1-DOF orbit, 7e-11
+    # for the 2-DOF one over 50 s), far below the orbit's size (1e-3 .. 1e-1). (The k = 2 orbit
+    # of CASES is not admissible: it crosses the stop between impacts, so no run follows it.)
+    model = vi.preset(preset, **params)
+    orbit = find_periodic_orbit(model)
+    assert orbit.admissible
+    traj = vi.simulate(model, 40.0, history=orbit, engine=engine)
+    assert traj.info["engine"] == engine
+    ts = np.linspace(0.0, 40.0, 400)
+    scale = np.max(np.abs(orbit.state(ts)), axis=0)
+    assert np.max(np.abs(traj.state(ts) - orbit.state(ts)) / scale) < 1e-8
+    assert len(traj.impacts) >= int(40.0 / orbit.period) * orbit.n_impacts - 1

@@ -446,3 +446,23 @@ def test_invalid_arguments_raise_like_integrate():
         integrate_compiled(system, 1.0, **_arguments(system, loop="sometimes"))
     with pytest.raises(vi.ParameterError, match="kick.dof"):
         integrate_compiled(system, 1.0, **_arguments(system, kicks=(vi.Kick(t=0.5, dof=1),)))
+
+
+@pytest.mark.parametrize(
+    ("preset", "params", "t_end"),
+    [("paper-1dof", {"q": -0.01}, 60.0), ("paper-2dof", {"q": -0.05}, 80.0)],
+)
+def test_runs_started_on_an_orbit_are_compiled_and_identical(preset, params, t_end):
+    # the orbit's tabulated past is prepended to the kernel's history; its jumps schedule the
+    # same breakpoints as in the Python engine
+    from vibroimpact.analysis.orbits import find_periodic_orbit
+
+    model = vi.preset(preset, **params)
+    orbit = find_periodic_orbit(model)
+    kicks = (vi.Kick(t=7.5, dv=0.01),)
+    ref = vi.simulate(model, t_end, history=orbit, kicks=kicks, engine="python")
+    fast = vi.simulate(model, t_end, history=orbit, kicks=kicks, engine="compiled")
+    assert fast.info["engine"] == "compiled"
+    assert len(ref.impacts) > 5
+    _assert_same_run(ref, fast)
+    assert fast.history is ref.history or fast.history is not None

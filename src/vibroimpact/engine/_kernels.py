@@ -1340,8 +1340,17 @@ def run(
     CT,
     CI,
     th,
+    pre_t0,
+    pre_h,
+    pre_Y0,
+    pre_FF,
+    pre_breaks,
 ):
     """_Integrator.run without friction and supervisor: free flight and contact modes.
+
+    ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
+    OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
+    (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
 
     ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
     safety, min_factor, max_factor, err_exp, order, accumulation)`` (max_step = inf,
@@ -1377,12 +1386,21 @@ def run(
     max_stalled = 64 + 8 * ns
     m_ev = th.shape[0] - 1
 
-    cap = 256
+    npre = pre_t0.shape[0]
+    cap = max(256, 2 * npre + 2)
     t0 = np.empty(cap)
     hs = np.empty(cap)
     Y0 = np.empty((cap, dim))
     FF = np.empty((cap, _NP, dim))
+    for i in range(npre):  # the tabulated initial history, ahead of the run's steps
+        t0[i] = pre_t0[i]
+        hs[i] = pre_h[i]
+        for c in range(dim):
+            Y0[i, c] = pre_Y0[i, c]
+            for r in range(_NP):
+                FF[i, r, c] = pre_FF[i, r, c]
     nhist = np.zeros(2, np.int64)  # steps stored, segment of the last lookup
+    nhist[0] = npre
     hist = (t0, hs, Y0, FF, nhist, y_hist)
     right = np.int64(1)
 
@@ -1413,6 +1431,9 @@ def run(
     t = t_start
     h_max = min(max_step, T if delayed else np.inf)
     h_max = min(h_max, t_end - t)
+    for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
+        heap = _heap_push(heap, nb, pre_breaks[i])
+        nb += 1
     if delayed:
         for jj in range(1, depth + 1):
             heap = _heap_push(heap, nb, t + jj * T)
@@ -1685,11 +1706,11 @@ def run(
         reason,
         t,
         y,
-        nh,
-        t0[:nh].copy(),
-        hs[:nh].copy(),
-        Y0[:nh].copy(),
-        FF[:nh].copy(),
+        nh - npre,
+        t0[npre:nh].copy(),
+        hs[npre:nh].copy(),
+        Y0[npre:nh].copy(),
+        FF[npre:nh].copy(),
         imp[:ni].copy(),
         ev[:ne].copy(),
         cnt[1],

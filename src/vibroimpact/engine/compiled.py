@@ -18,7 +18,9 @@ polynomial stays positive or is monotone. The first call compiles the kernels (a
 caches them on disk, later processes load them in about 0.3 s).
 
 What is compiled: :class:`LinearSystem` with any number of DOFs and stops (either side), no
-friction elements, ``loop_mode`` 'on' or 'off', kicks, and the contact mode: a mass comes to
+friction elements, ``loop_mode`` 'on' or 'off', kicks, a constant initial history or a periodic
+orbit as one (its tabulated past, :class:`~.history.OrbitHistory`, stored ahead of the run's
+steps), and the contact mode: a mass comes to
 rest on a stop at the end of a chatter sequence (an impact slower than
 ``options.chatter_velocity``, or the accumulation jump of :mod:`vibroimpact.engine.chatter`
 when ``options.accumulation`` is on, the 'chatter' event dated at the accumulation point), at a
@@ -195,6 +197,7 @@ def integrate_compiled(
     loop_mode: str = "on",
     kicks: tuple[Kick, ...] = (),
     supervisor: Supervisor | None = None,
+    initial=None,
     _shortcut: bool = True,
 ) -> Trajectory:
     """:func:`~vibroimpact.engine.integrator.integrate` run by the compiled kernels.
@@ -254,6 +257,28 @@ def integrate_compiled(
     t_start = float(t_start)
     y_start = np.concatenate([x0, v0]).astype(float)
     hist0 = np.array(y_hist, dtype=float)
+    dim = 2 * n
+    if initial is None:
+        pre = (np.empty(0), np.empty(0), np.empty((0, dim)), np.empty((0, tb.DENSE_POWER, dim)))
+    elif all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
+        pre = tuple(
+            np.ascontiguousarray(a, dtype=float)
+            for a in (initial.t0, initial.h, initial.y0, initial.F)
+        )
+    else:
+        raise _NeedsPythonEngine("an initial history that is not tabulated")
+    # the breakpoints the initial history's jumps cause: _Integrator.run's, in its arithmetic
+    T = float(system.delay)
+    eps = 4e-15 * max(1.0, abs(t_start))
+    pre_breaks = np.array(
+        [
+            tj + j * T
+            for tj in getattr(initial, "jumps", ())
+            for j in range(1, opt.breakpoint_depth + 1)
+            if tj + j * T > t_start + eps and delayed
+        ],
+        dtype=float,
+    )
     try:
         out = k.run(
             t_start,
@@ -276,6 +301,8 @@ def integrate_compiled(
             CT,
             CI,
             th,
+            *pre,
+            pre_breaks,
         )
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise _NeedsPythonEngine(f"the kernel failed ({exc})") from exc
@@ -342,6 +369,7 @@ def integrate_compiled(
         y0=Y0,
         F=FF,
         y_hist=hist0,
+        history=initial,
         impacts=ImpactTable.from_rows(rows),
         loop_intervals=li,
         events=events,
@@ -365,6 +393,7 @@ def integrate_auto(
     loop_mode: str = "on",
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
+    initial=None,
 ) -> Trajectory:
     """The compiled engine where it applies, else the Python engine (same arguments as
     :func:`~vibroimpact.engine.integrator.integrate`).
@@ -380,6 +409,7 @@ def integrate_auto(
         options=options,
         loop_mode=loop_mode,
         kicks=kicks,
+        initial=initial,
     )
     try:
         return integrate_compiled(system, t_end, supervisor=supervisor, **kw)
