@@ -339,11 +339,10 @@ def _constrain(a, off, n, slot, CT, CI, cw):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _rhs(
-    out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt, slot, CT, CI, cw
-):
-    """_Integrator.f without friction: out = (x', x''), in the contact mode ``slot`` (0: free;
-    else the constrained acceleration, and x' of a resting DOF held at zero).
+def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
+    """_Integrator.f without friction, free flight: out = (x', x''). In a contact mode the
+    caller applies :func:`_contact` after it (kept out of this inlined function: every array
+    passed into it costs a reference-count round trip per call, even when unused).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples).
@@ -374,14 +373,19 @@ def _rhs(
                 gv = gv + MD[i, 3 * n + k] * yd[n + k]
             a = a + gx + gv
         out[n + i] = a
-    if slot > 0:
-        _constrain(out, n, n, slot, CT, CI, cw)
     for i in range(n):
         out[i] = y[n + i]
-    if slot > 0:
-        cm = CT.shape[1]
-        for r in range(CI[slot, 0]):
-            out[CI[slot, 1 + cm + r]] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def _contact(out, slot, CT, CI, cw):
+    """The contact mode ``slot`` (nonempty) applied to a free right-hand side ``out``: the
+    constrained acceleration (:func:`_constrain`), and x' of a resting DOF held at zero."""
+    n = out.shape[0] // 2
+    _constrain(out, n, n, slot, CT, CI, cw)
+    cm = CT.shape[1]
+    for r in range(CI[slot, 0]):
+        out[CI[slot, 1 + cm + r]] = 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -406,11 +410,9 @@ def rhs(out, t, y, side, mdl, hist, yd, cnt):
         y_hist,
         yd,
         cnt,
-        mode[0],
-        CT,
-        CI,
-        cw,
     )
+    if mode[0] > 0:
+        _contact(out, mode[0], CT, CI, cw)
 
 
 @njit(cache=True, error_model="numpy")
@@ -439,11 +441,9 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         y_hist,
         yd,
         scratch,
-        slot,
-        CT,
-        CI,
-        cw,
     )
+    if slot > 0:
+        _contact(a, slot, CT, CI, cw)
 
 
 @njit(cache=True, error_model="numpy")
@@ -477,11 +477,9 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
             y_hist,
             yd,
             cnt,
-            slot,
-            CT,
-            CI,
-            cw,
         )
+        if slot > 0:
+            _contact(K[s], slot, CT, CI, cw)
     for c in range(dim):
         acc = B[0] * K[0, c]
         for i in range(1, _NS):
@@ -504,11 +502,9 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
         y_hist,
         yd,
         cnt,
-        slot,
-        CT,
-        CI,
-        cw,
     )
+    if slot > 0:
+        _contact(K[_NS], slot, CT, CI, cw)
     e5 = 0.0
     e3 = 0.0
     for c in range(dim):
@@ -560,11 +556,9 @@ def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
             y_hist,
             yd,
             cnt,
-            slot,
-            CT,
-            CI,
-            cw,
         )
+        if slot > 0:
+            _contact(K[s], slot, CT, CI, cw)
     for c in range(dim):
         dy = y_new[c] - y[c]
         F[0, c] = dy
