@@ -73,9 +73,9 @@ def simulate(
         Disturbances injected during the run.
     engine : {'auto', 'compiled', 'python'}
         'python': the pure-Python engine (the reference twin); 'compiled': its numba twin, same
-        algorithm and bitwise the same result where it applies (no friction, no supervisor, no
-        resting on a stop), an error elsewhere; 'auto' (default): compiled where it applies,
-        else Python. ``traj.info['engine']`` says which ran.
+        algorithm and bitwise the same result where it applies (no friction elements, no
+        supervisor, at most 3 stops rested on at once), an error elsewhere; 'auto' (default):
+        compiled where it applies, else Python. ``traj.info['engine']`` says which ran.
 
     Returns
     -------
