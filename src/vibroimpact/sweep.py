@@ -16,8 +16,9 @@ that point: the period changes when omega does), then summarised from its *kept 
   v_minus of the window); 0 when there is no impact in the window, -1 when no repetition with
   n <= periods_kept // 2 is found or the run failed;
 * ``classification``, checked in this order: ``'failed'`` (the run raised or ended early without
-  a chatter diagnosis), ``'no impact'``, ``'chatter'`` (the engine reports chatter, contact or
-  sticking in the window or in its stop message, or at least
+  a chatter diagnosis), ``'contact'`` (no impact in the window, and a mass rests on a stop in it:
+  pressed there by the net force), ``'no impact'``, ``'chatter'`` (the engine reports chatter,
+  contact or sticking in the window or in its stop message, or at least
   :data:`CHATTER_IMPACTS_PER_PERIOD` impacts per period), ``'period-n'``, ``'irregular'``;
 * how close the window comes to grazing: ``min_v_minus``, the incoming velocity of its slowest
   impact (NaN without impacts); ``min_gap``, the smallest interior minimum of the gap to any stop
@@ -129,7 +130,14 @@ __all__ = [
 ]
 
 #: The values the ``classification`` variable takes ('period-n' stands for 'period-1', ...).
-CLASSIFICATIONS: tuple[str, ...] = ("no impact", "period-n", "chatter", "irregular", "failed")
+CLASSIFICATIONS: tuple[str, ...] = (
+    "no impact",
+    "contact",
+    "period-n",
+    "chatter",
+    "irregular",
+    "failed",
+)
 
 #: A window with at least this many impacts per excitation period is classified 'chatter'.
 CHATTER_IMPACTS_PER_PERIOD: int = 20
@@ -144,7 +152,7 @@ GRAZING_MEASURE: float = 0.01
 FORMAT_NAME = "vibroimpact-sweep"
 #: Version of the per-point results (partial store) and the dataset. 2: min_v_minus, min_gap,
 #: amplitude, peak_speed, grazing per point; the grazing transitions; the start state x0, v0.
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
 _PARTIAL_FORMAT = "vibroimpact-sweep-partial"
 _CHATTER_EVENTS = ("chatter", "contact", "stick")
 _RESERVED = ("impact", "dof", "axis")
@@ -320,7 +328,10 @@ def _compute_point(index: int, model: Any, s: _Settings) -> dict[str, Any]:
         return result
     if sel.size == 0:
         result["period_n"] = 0
-        result["classification"] = "no impact"
+        resting = any(
+            label == "contact" and b > t_window for a, b, label in traj.regimes() if b > a
+        )
+        result["classification"] = "contact" if resting else "no impact"
         return result
     n = classify_impacts(
         imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.periods_kept // 2, s.tol

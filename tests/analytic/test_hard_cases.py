@@ -382,3 +382,27 @@ def test_regimes_cover_the_run_without_gaps():
     assert "stick" in {r[2] for r in reg}
     free = vi.simulate(vi.preset("paper-1dof"), 10.0)
     assert free.regimes() == ((0.0, 10.0, "free"),)
+
+
+@pytest.mark.parametrize("engine", ["python", "compiled"])
+def test_a_resting_mass_is_released_every_period_where_the_force_pulls(engine):
+    # closed form: resting on the stop x = s (loop off, so nothing delayed), the paper's 1-DOF
+    # mass feels K(-s) + f cos(w t) towards the stop; for s just above s* = -f / K it pulls
+    # only in a short window per period, starting at cos(w t) = K s / f. The release must come
+    # in every period in which the mass rests (a step spanning the window missed it before the
+    # steps in contact were capped at period / 32), at that time (Brent on the contact force)
+    model = vi.preset("paper-1dof")
+    sysm = model.system()
+    f, K = float(sysm.f_cos[0]), float(sysm.K[0, 0])
+    s = -f / K + 2e-5
+    m = model.replace(s=s)
+    P = m.system().period
+    traj = vi.simulate(m, 30 * P, x0=[s - 6e-4], loop="off", engine=engine)
+    assert traj.info["engine"] == engine
+    rel = np.array([e.t for e in traj.events if e.kind == "release"])
+    w = 2 * np.pi / P
+    phase = np.arccos(K * s / f)  # the force starts to pull at w t = phase (mod 2 pi)
+    n = np.round((w * rel - phase) / (2 * np.pi))
+    np.testing.assert_allclose(rel, (phase + 2 * np.pi * n) / w, rtol=0, atol=1e-9)
+    # every period after the first rest has its release
+    assert np.array_equal(np.diff(n), np.ones(len(n) - 1)) and len(n) >= 25

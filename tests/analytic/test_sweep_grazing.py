@@ -288,3 +288,20 @@ def test_two_axes_and_sweep_map():
     np.testing.assert_allclose(
         np.array(edges.get_segments()), [[[1.5, 5.0], [1.5, 15.0]], [[1.5, 15.0], [1.5, 25.0]]]
     )
+
+
+def test_a_mass_pressed_onto_the_stop_for_good_is_classified_contact():
+    # closed form: resting on the stop x = s, the 1-DOF mass feels k1 (-s) + |f| cos(w t + phi)
+    # towards the stop (the loop terms vanish at rest), so it stays there for good iff
+    # s <= s* = -|f| / K; just above s* the force pulls it off once a period (impacts follow)
+    model = vi.preset("paper-1dof")
+    sysm = model.system()
+    s_star = -float(np.hypot(sysm.f_cos[0], sysm.f_sin[0]) / sysm.K[0, 0])
+    values = [s_star - 5e-4, s_star - 2e-5, s_star + 2e-5, s_star + 2e-4]
+    ds = vi.sweep(
+        model, "s", values, workers=1, transient_periods=40, periods_kept=4, keep=4,
+        x0=(s_star - 6e-4,), progress=False,
+    )
+    cls = [str(c) for c in ds.classification.values]
+    assert cls[:2] == ["contact", "contact"]
+    assert "contact" not in cls[2:] and all(n > 0 for n in ds.n_impacts.values[2:])

@@ -60,7 +60,7 @@ def test_dataset_layout(reference, model):
     for name in ("transition", "grazing_transition", "grazing_parameter"):
         assert ds[name].dims == ("omega_ratio", "axis")
     assert list(ds.axis.values) == ["omega_ratio"]
-    assert ds.attrs["format_version"] == 2
+    assert ds.attrs["format_version"] == 3
     assert json.loads(ds.attrs["x0"]) is None and json.loads(ds.attrs["v0"]) is None
     assert ds.period_n.dtype == np.int64
     assert list(ds.dof.values) == ["x"]
@@ -319,13 +319,13 @@ def test_resume_refuses_an_old_format(model, tmp_path):
         )
     manifest = tmp_path / "s.nc.partial" / "manifest.json"
     stored = json.loads(manifest.read_text())
-    assert stored["format_version"] == sweep_module.FORMAT_VERSION == 2
+    assert stored["format_version"] == sweep_module.FORMAT_VERSION == 3
     del stored["format_version"]  # as format version 1 wrote it (its points lack min_gap, ...)
     manifest.write_text(json.dumps(stored))
     with pytest.raises(ParameterError) as exc:
         vi.sweep(model, "omega_ratio", VALUES, workers=1, out=out, **FAST)
     assert exc.value.name == "out"
-    assert "format version 1" in str(exc.value) and "format version 2" in str(exc.value)
+    assert "format version 1" in str(exc.value) and "format version 3" in str(exc.value)
     assert len(list((tmp_path / "s.nc.partial").glob("p*.json"))) == 1  # left as it was
 
 

@@ -1425,6 +1425,7 @@ def run(
     t = t_start
     h_max = min(max_step, T if delayed else np.inf)
     h_max = min(h_max, t_end - t)
+    h_rest = min(h_max, (2.0 * math.pi / mdl[1]) / 32.0)  # _Integrator.h_rest
     for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
         heap = _heap_push(heap, nb, pre_breaks[i])
         nb += 1
@@ -1457,7 +1458,10 @@ def run(
             t_stop = min(t_stop, heap[0])
         if kick_i < n_kicks:
             t_stop = min(t_stop, kick_t[kick_i])
-        h = min(h, h_max)
+        if mode[0] > 0:
+            h = min(h, h_rest)
+        else:
+            h = min(h, h_max)
         h_proposed = h
         hit_stop = False
         if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):

@@ -700,6 +700,13 @@ class _Integrator:
             self.loop_intervals.append([t, math.nan])
         self.h_max = min(opt.max_step or math.inf, self.T if self.delayed else math.inf)
         self.h_max = min(self.h_max, t_end - t)
+        # while a mass rests on a stop (or a friction element sticks) the steps are at most
+        # 1/32 period long, so the event samples (``event_samples`` per step) are at most
+        # period/256 apart: a release whose window (where the contact force pulls) is shorter
+        # than that can be missed, and the motion it would start stays within ~1e-12 m for
+        # the paper's systems (pulling force ~ |f| w^2 w^2 / 8 over a window w: excursion
+        # ~ |f| w^2 w^4 / 240 / m). Longer steps missed whole release windows.
+        self.h_rest = min(self.h_max, (2.0 * math.pi / self.sys.omega) / 32.0)
         self.add_jump(t)
         # friction elements start slipping in the direction of the relative velocity, or, at
         # zero relative velocity, stuck if the friction can hold
@@ -726,7 +733,7 @@ class _Integrator:
                 message = f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps"
                 break
             t_stop = self.next_stop(t, t_end)
-            h = min(h, self.h_max)
+            h = min(h, self.h_rest if self.mode.contact or self.mode.stuck else self.h_max)
             h_proposed = h
             hit_stop = False
             if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
