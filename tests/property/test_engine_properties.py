@@ -18,7 +18,8 @@ Checked on every run:
   grow;
 * events and impacts are in time order, inside the run;
 * ``regimes()`` covers the run; while a mass rests ('contact') its DOF sits exactly at the stop
-  with zero velocity, and while the friction element sticks its relative velocity is zero.
+  with zero velocity (and, for the 1-DOF model, the net force presses it there: no release is
+  missed), and while the friction element sticks its relative velocity is zero.
 """
 
 from __future__ import annotations
@@ -46,6 +47,25 @@ def amplitude(system, dof: int) -> float:
     w = system.omega
     H = system.K - w**2 * system.M + 1j * w * system.C
     return float(abs(np.linalg.solve(H, system.f_cos - 1j * system.f_sin)[dof]))
+
+
+def assert_pressed(tr: vi.Trajectory, a: float, b: float) -> None:
+    """While a 1-DOF mass rests on its stop, the net force (the loop's delayed terms included)
+    presses it there at 39 interior samples: no release was missed. Tolerance: 1e-9 of the force
+    scale (the release is located to ~1e-12 s; rounding is ~1e-16 of the scale)."""
+    sysm = tr.system
+    stop = sysm.stops[0]
+    ti = np.linspace(a, b, 41)[1:-1]
+    s = stop.position
+    force = sysm.f_cos[0] * np.cos(sysm.omega * ti) + sysm.f_sin[0] * np.sin(sysm.omega * ti)
+    force = force - sysm.K[0, 0] * s
+    on = tr.loop_on(ti)
+    if np.any(on):
+        yd = tr.state(ti - tr.T)
+        loop = sysm.G_x[0, 0] * (s - yd[:, 0]) + sysm.G_v[0, 0] * (0.0 - yd[:, 1])
+        force = force + np.where(on, loop, 0.0)
+    scale = float(np.hypot(sysm.f_cos[0], sysm.f_sin[0]) + abs(sysm.K[0, 0] * s))
+    assert np.all(stop.side * force >= -1e-9 * scale), (a, b, float(np.min(stop.side * force)))
 
 
 def check_run(tr: vi.Trajectory, t_end: float) -> None:
@@ -98,6 +118,8 @@ def check_run(tr: vi.Trajectory, t_end: float) -> None:
                 if np.all(y[:, stop.dof] == stop.position) and np.all(y[:, n + stop.dof] == 0.0)
             ]
             assert on, (a, b)
+            if n == 1 and len(sysm.stops) == 1:
+                assert_pressed(tr, a, b)
         else:
             for el in sysm.friction:
                 w = el.direction(n)
