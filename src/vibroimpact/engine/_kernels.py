@@ -446,17 +446,15 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         _contact(a, slot, CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy")
-def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
-    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
+@njit(cache=True, error_model="numpy", inline="always")
+def _stages(lo, hi, t, y, h, K, ys, tab, mdl, hist, yd, cnt):
+    """_Integrator.stages: the stages lo .. hi - 1 of the step into K."""
     A, B, C, E3, E5, D, SIDE, P = tab
     MD, omega, T, delayed, CT, CI, cw, mode = mdl
     slot = mode[0]
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
-    for c in range(dim):
-        K[0, c] = f0[c]
-    for s in range(1, _NS):
+    for s in range(lo, hi):
         _lincomb(ys, A, s, K, s, dim)
         for c in range(dim):
             ys[c] = y[c] + h * ys[c]
@@ -480,6 +478,19 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
         )
         if slot > 0:
             _contact(K[s], slot, CT, CI, cw)
+
+
+@njit(cache=True, error_model="numpy")
+def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
+    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
+    A, B, C, E3, E5, D, SIDE, P = tab
+    MD, omega, T, delayed, CT, CI, cw, mode = mdl
+    slot = mode[0]
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    dim = y.shape[0]
+    for c in range(dim):
+        K[0, c] = f0[c]
+    _stages(np.int64(1), np.int64(_NS), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
     for c in range(dim):
         acc = B[0] * K[0, c]
         for i in range(1, _NS):
@@ -530,35 +541,9 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
 @njit(cache=True, error_model="numpy")
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
-    A, B, C, E3, E5, D, SIDE, P = tab
-    MD, omega, T, delayed, CT, CI, cw, mode = mdl
-    slot = mode[0]
-    t0, hs, Y0, FF, nhist, y_hist = hist
+    D = tab[5]
     dim = y.shape[0]
-    for s in range(_NS + 1, _NX):
-        _lincomb(ys, A, s, K, s, dim)
-        for c in range(dim):
-            ys[c] = y[c] + h * ys[c]
-        _rhs(
-            K[s],
-            t + C[s] * h,
-            ys,
-            SIDE[s],
-            MD,
-            omega,
-            T,
-            delayed,
-            t0,
-            hs,
-            Y0,
-            FF,
-            nhist,
-            y_hist,
-            yd,
-            cnt,
-        )
-        if slot > 0:
-            _contact(K[s], slot, CT, CI, cw)
+    _stages(np.int64(_NS + 1), np.int64(_NX), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
     for c in range(dim):
         dy = y_new[c] - y[c]
         F[0, c] = dy

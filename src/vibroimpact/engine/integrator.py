@@ -205,12 +205,16 @@ class _Integrator:
         return self.dyn.accel(t, y[:n], y[n:], yd[:n], yd[n:], True, mode)
 
     # --- one RK step ------------------------------------------------------------------------
+    def stages(self, t: float, y: np.ndarray, h: float, K: np.ndarray, lo: int, hi: int):
+        """The stages lo .. hi - 1 of the step from (t, y) with length h, into K."""
+        for s in range(lo, hi):
+            ys = y + h * lincomb(_A[s, :s], K[:s])
+            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
+
     def rk_step(self, t: float, y: np.ndarray, f0: np.ndarray, h: float):
         K = np.empty((_NX, y.size))
         K[0] = f0
-        for s in range(1, _NS):
-            ys = y + h * lincomb(_A[s, :s], K[:s])
-            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
+        self.stages(t, y, h, K, 1, _NS)
         y_new = y + h * lincomb(_B, K[:_NS])
         K[_NS] = self.f(t + h, y_new, -1)
         scale = self.opt.atol + self.opt.rtol * np.maximum(np.abs(y), np.abs(y_new))
@@ -225,9 +229,7 @@ class _Integrator:
         return y_new, K, err
 
     def dense(self, t: float, y: np.ndarray, y_new: np.ndarray, K: np.ndarray, h: float):
-        for s in range(_NS + 1, _NX):
-            ys = y + h * lincomb(_A[s, :s], K[:s])
-            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
+        self.stages(t, y, h, K, _NS + 1, _NX)
         F = np.empty((tb.DENSE_POWER, y.size))
         dy = y_new - y
         F[0] = dy
