@@ -571,6 +571,54 @@ def polyval(x, c):
     return v
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol):
+    """One iteration of scipy's brentq (transcribed from its C source, ``brentq.c``) before
+    the function evaluation: ``done`` (xcur is the root), else the state with the next point
+    ``xcur`` to evaluate (the caller puts its value into ``fcur``). Shared by the three root
+    finders below, which differ only in the function they evaluate.
+    """
+    if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
+        xblk = xpre
+        fblk = fpre
+        spre = xcur - xpre
+        scur = spre
+    if abs(fblk) < abs(fcur):
+        xpre = xcur
+        xcur = xblk
+        xblk = xpre
+        fpre = fcur
+        fcur = fblk
+        fblk = fpre
+    delta = (xtol + rtol * abs(xcur)) / 2.0
+    sbis = (xblk - xcur) / 2.0
+    if fcur == 0.0 or abs(sbis) < delta:
+        return True, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur
+    if abs(spre) > delta and abs(fcur) < abs(fpre):
+        if xpre == xblk:
+            stry = -fcur * (xcur - xpre) / (fcur - fpre)
+        else:
+            dpre = (fpre - fcur) / (xpre - xcur)
+            dblk = (fblk - fcur) / (xblk - xcur)
+            stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+        if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
+            spre = scur
+            scur = stry
+        else:
+            spre = sbis
+            scur = sbis
+    else:
+        spre = sbis
+        scur = sbis
+    xpre = xcur
+    fpre = fcur
+    if abs(scur) > delta:
+        xcur += scur
+    else:
+        xcur += delta if sbis > 0 else -delta
+    return False, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur
+
+
 @njit(cache=True, error_model="numpy")
 def brentq_poly(c, xa, xb, xtol, rtol, off):
     """scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off (off = 0.0
@@ -593,44 +641,11 @@ def brentq_poly(c, xa, xb, xtol, rtol, off):
     if _signbit(fpre) == _signbit(fcur):
         return 0.0, False
     for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
-            xblk = xpre
-            fblk = fpre
-            spre = xcur - xpre
-            scur = spre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2.0
-        sbis = (xblk - xcur) / 2.0
-        if fcur == 0.0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur = _brent_iteration(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
             return xcur, True
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         fcur = polyval(xcur, c) - off
     return xcur, False
 
@@ -663,44 +678,11 @@ def brentq_gap(
     if _signbit(fpre) == _signbit(fcur):
         return 0.0, R_BRACKET
     for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
-            xblk = xpre
-            fblk = fpre
-            spre = xcur - xpre
-            scur = spre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2.0
-        sbis = (xblk - xcur) / 2.0
-        if fcur == 0.0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur = _brent_iteration(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
             return xcur, R_NONE
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         fcur = _gap(
             xcur, t, y, f0, d, sd, pos, K, ys, y_new, tab, s_rtol, s_atol, mdl, hist, yd, cnt
         )
@@ -743,44 +725,11 @@ def brentq_release(xa, xb, xtol, rtol, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hi
     if _signbit(fpre) == _signbit(fcur):
         return 0.0, R_BRACKET
     for _ in range(100):
-        if fpre != 0.0 and fcur != 0.0 and _signbit(fpre) != _signbit(fcur):
-            xblk = xpre
-            fblk = fpre
-            spre = xcur - xpre
-            scur = spre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2.0
-        sbis = (xblk - xcur) / 2.0
-        if fcur == 0.0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur = _brent_iteration(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
             return xcur, R_NONE
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2.0 * abs(stry) < min(abs(spre), 3.0 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         fcur = _release_g(xcur, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd)
         if math.isnan(fcur):
             return xcur, R_NONFINITE
