@@ -3,6 +3,10 @@
 Target: under 20 s on 2 cores. Run by hand (never in the test gate)::
 
     python benchmarks/bench_sweep.py [--n 1000] [--workers 2] [--lo 0.5] [--hi 1.5]
+    python benchmarks/bench_sweep.py --param s --lo -0.002 --hi 0.0005 --n 200 --x0 -0.002
+
+(the second: across the stop position, through chatter, resting on the stop and period-n
+motion, from a start below every stop.)
 
 The numba kernels are compiled (or loaded from numba's disk cache) before the clock starts;
 the timed call includes everything a user waits for: starting the worker processes, the runs,
@@ -29,10 +33,12 @@ import numpy as np
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=1000, help="number of omega/alpha values")
+    parser.add_argument("--param", default="omega_ratio", help="the swept parameter")
+    parser.add_argument("--x0", type=float, default=None, help="start displacement (default rest)")
+    parser.add_argument("--n", type=int, default=1000, help="number of values")
     parser.add_argument("--workers", type=int, default=2, help="local worker processes")
-    parser.add_argument("--lo", type=float, default=0.5, help="first omega/alpha")
-    parser.add_argument("--hi", type=float, default=1.5, help="last omega/alpha")
+    parser.add_argument("--lo", type=float, default=0.5, help="first value")
+    parser.add_argument("--hi", type=float, default=1.5, help="last value")
     parser.add_argument("--sample", type=int, default=50, help="points timed serially")
     parser.add_argument("--json", default=None, help="also write the row as JSON to this file")
     args = parser.parse_args()
@@ -44,9 +50,12 @@ def main() -> None:
     model = vi.preset("paper-1dof")
     values = np.linspace(args.lo, args.hi, args.n)
     kw = dict(transient_periods=268, periods_kept=32, keep=32, progress=False)
+    x0 = None if args.x0 is None else [args.x0]
+    if x0 is not None:
+        kw["x0"] = tuple(x0)
 
     # warm-up: compile (or load) the kernels in this process; not timed
-    vi.sweep(model, "omega_ratio", values[:2], workers=1, **kw)
+    vi.sweep(model, args.param, values[:2], workers=1, **kw)
 
     def cpu() -> float:
         own = resource.getrusage(resource.RUSAGE_SELF)
@@ -54,7 +63,7 @@ def main() -> None:
         return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
     c0, t0 = cpu(), time.perf_counter()
-    ds = vi.sweep(model, "omega_ratio", values, workers=args.workers, **kw)
+    ds = vi.sweep(model, args.param, values, workers=args.workers, **kw)
     wall = time.perf_counter() - t0
     cpu_s = cpu() - c0
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -63,10 +72,10 @@ def main() -> None:
     sample = values[:: max(1, args.n // args.sample)]
     t_sim = t_sum = 0.0
     for v in sample:
-        m = model.replace(omega_ratio=float(v))
+        m = model.replace(**{args.param: float(v)})
         t_end = 300 * m.system().period
         a = time.process_time()
-        traj = simulate(m, t_end, rtol=1e-9, atol=1e-12)
+        traj = simulate(m, t_end, rtol=1e-9, atol=1e-12, x0=x0)
         b = time.process_time()
         _settling_times(traj, m.mu)
         t_sim += b - a
@@ -97,6 +106,8 @@ def main() -> None:
             engines=dict(engines),
             lo=args.lo,
             hi=args.hi,
+            param=args.param,
+            x0=args.x0,
         )
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(row, fh, indent=2)
@@ -106,7 +117,7 @@ def main() -> None:
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     print(
-        f"| {args.n} x 300 (omega/alpha {args.lo:g}..{args.hi:g}) | {args.workers} | "
+        f"| {args.n} x 300 ({args.param} {args.lo:g}..{args.hi:g}) | {args.workers} | "
         f"{os.cpu_count()} | {load:.1f} | {wall:.1f} | {cpu_s:.1f} | {cpu_s / args.workers:.1f} "
         f"| 20 | {per_sim:.1f} / {per_sum:.1f} | {cls} | {eng} | "
         f"{platform.processor() or platform.machine()}, Python {platform.python_version()} |"

@@ -1099,44 +1099,74 @@ def discussion_lines(cases, compile_info):
 
 
 # --------------------------------------------------------------------------------------------
-def run_sweep_benchmark(res_dir: Path, quick: bool) -> dict:
-    """benchmarks/bench_sweep.py in a fresh process (its own worker pool): the sweep target."""
-    out = res_dir / "sweep.json"
-    n = "40" if quick else "1000"
-    cmd = [sys.executable, str(HERE / "bench_sweep.py"), "--n", n, "--json", str(out)]
-    print("sweep:", " ".join(cmd[1:]))
-    subprocess.run(cmd, check=True, cwd=ROOT)
-    return json.loads(out.read_text())
+def run_sweep_benchmark(res_dir: Path, quick: bool) -> list[dict]:
+    """benchmarks/bench_sweep.py in fresh processes (own worker pools): the sweep target over
+    omega/alpha, and a sweep across the stop position through chatter and contact."""
+    rows = []
+    specs = [
+        ("sweep.json", ["--n", "40" if quick else "1000"]),
+        (
+            "sweep_chatter.json",
+            [
+                "--param",
+                "s",
+                "--lo",
+                "-0.002",
+                "--hi",
+                "0.0005",
+                "--x0",
+                "-0.002",
+                "--n",
+                "20" if quick else "200",
+            ],
+        ),
+    ]
+    for name, extra in specs:
+        out = res_dir / name
+        cmd = [sys.executable, str(HERE / "bench_sweep.py"), *extra, "--json", str(out)]
+        print("sweep:", " ".join(cmd[1:]))
+        subprocess.run(cmd, check=True, cwd=ROOT)
+        rows.append(json.loads(out.read_text()))
+    return rows
 
 
-def sweep_section(row: dict, quick: bool) -> list[str]:
+def sweep_section(rows: list[dict], quick: bool) -> list[str]:
     L = ["", "## Sweep", ""]
     A = L.append
     A(
-        f"`python benchmarks/bench_sweep.py --n {row['n']}` (run by this command): "
-        f"`vi.sweep(preset('paper-1dof'), 'omega_ratio', linspace({row['lo']:g}, {row['hi']:g}, "
-        f"{row['n']}))`, 300 forcing periods per point (268 transient, 32 kept), "
-        f"{row['workers']} local worker processes, everything a user waits for (pool start, "
-        "runs, per-point summaries: settling time, period detection, grazing measures; the "
-        'dataset). Target (issue "Speed"): 1000 points in under 20 s on 2 cores.'
+        "`python benchmarks/bench_sweep.py` (run by this command): `vi.sweep(preset('paper-1dof'), "
+        "NAME, linspace(LO, HI, N))`, 300 forcing periods per point (268 transient, 32 kept), "
+        "local worker processes, everything a user waits for (pool start, runs, per-point "
+        "summaries: settling time, period detection, grazing measures; the dataset). Target "
+        '(issue "Speed"): 1000 values of omega/alpha in under 20 s on 2 cores. The second row '
+        "sweeps the stop position s across chatter, resting on the stop and period-n motion "
+        "(start x0 = -0.002 below every stop), which the compiled engine runs too."
     )
     A("")
     A(
-        "| points | workers | load at the end | wall [s] | CPU [s] | CPU per point: simulate / "
-        "summary [ms] | classes | target |"
+        "| sweep | points | workers | load at the end | wall [s] | CPU [s] | CPU per point: "
+        "simulate / summary [ms] | classes | engines | target |"
     )
-    A("|---|---|---|---|---|---|---|---|")
-    met = (
-        "met"
-        if row["wall_s"] < row["target_s"] and row["n"] >= 1000
-        else ("not measured (--quick)" if quick else "**not met**")
-    )
-    cls = ", ".join(f"{k} {v}" for k, v in sorted(row["classes"].items()))
-    A(
-        f"| {row['n']} | {row['workers']} | {row['load']:.1f} | {row['wall_s']:.1f} | "
-        f"{row['cpu_s']:.1f} | {row['simulate_ms_per_point']:.1f} / "
-        f"{row['summary_ms_per_point']:.1f} | {cls} | < 20 s: {met} |"
-    )
+    A("|---|---|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        is_target = row.get("param", "omega_ratio") == "omega_ratio"
+        if not is_target:
+            met = "(no target)"
+        elif quick:
+            met = "not measured (--quick)"
+        else:
+            ok = row["wall_s"] < row["target_s"] and row["n"] >= 1000
+            met = "< 20 s: met" if ok else "< 20 s: **not met**"
+        cls = ", ".join(f"{k} {v}" for k, v in sorted(row["classes"].items()))
+        eng = ", ".join(f"{k} {v}" for k, v in sorted(row["engines"].items()))
+        what = f"{row.get('param', 'omega_ratio')} {row['lo']:g} .. {row['hi']:g}"
+        if row.get("x0") is not None:
+            what += f", x0 = {row['x0']:g}"
+        A(
+            f"| {what} | {row['n']} | {row['workers']} | {row['load']:.1f} | {row['wall_s']:.1f} | "
+            f"{row['cpu_s']:.1f} | {row['simulate_ms_per_point']:.1f} / "
+            f"{row['summary_ms_per_point']:.1f} | {cls} | {eng} | {met} |"
+        )
     A("")
     return L
 
