@@ -57,7 +57,7 @@ import numpy as np
 from ..errors import ParameterError, SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
-from .history import POWER_MATRIX
+from .history import POWER_MATRIX, initial_breakpoints
 from .integrator import (
     _ERR_EXP,
     _MAX_FACTOR,
@@ -267,16 +267,9 @@ def integrate_compiled(
         )
     else:
         raise _NeedsPythonEngine("an initial history that is not tabulated")
-    # the breakpoints the initial history's jumps cause: _Integrator.run's, in its arithmetic
-    T = float(system.delay)
-    eps = 4e-15 * max(1.0, abs(t_start))
+    # the breakpoints the initial history's jumps cause, as in _Integrator.run
     pre_breaks = np.array(
-        [
-            tj + j * T
-            for tj in getattr(initial, "jumps", ())
-            for j in range(1, opt.breakpoint_depth + 1)
-            if tj + j * T > t_start + eps and delayed
-        ],
+        initial_breakpoints(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed),
         dtype=float,
     )
     try:

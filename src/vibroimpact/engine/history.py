@@ -59,6 +59,20 @@ class OrbitHistory:
         return dense_eval(th, self.y0[k], self.F[k])
 
 
+def initial_breakpoints(initial, t_start: float, T: float, depth: int, delayed: bool) -> list:
+    """The breakpoints tj + j T (j = 1 .. depth, after t_start) that the jumps tj of an initial
+    history cause; empty without a delay loop or without jumps. Both engines use this list."""
+    if not delayed:
+        return []
+    eps = 4e-15 * max(1.0, abs(t_start))
+    return [
+        tj + j * T
+        for tj in getattr(initial, "jumps", ())
+        for j in range(1, depth + 1)
+        if tj + j * T > t_start + eps
+    ]
+
+
 #: Chebyshev-Lobatto points on [0, 1]: the interpolation nodes of :func:`tabulate_orbit`
 _NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(DENSE_POWER + 1) / DENSE_POWER))
 

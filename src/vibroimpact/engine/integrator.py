@@ -51,7 +51,7 @@ from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
 from .arith import lincomb, lincomb_rows, matvec, sumsq
 from .chatter import accumulation_limit
-from .history import History, dense_eval, power_coefficients
+from .history import History, dense_eval, initial_breakpoints, power_coefficients
 from .options import Kick, SolverOptions, Supervisor
 
 __all__ = ["integrate"]
@@ -688,10 +688,8 @@ class _Integrator:
         t = self.t_start
         y = np.concatenate([x0, v0]).astype(float)
         self.hist = History(2 * n, t, y_hist, initial=initial)
-        for tj in getattr(initial, "jumps", ()):
-            for j in range(1, opt.breakpoint_depth + 1):
-                if tj + j * self.T > t + 4e-15 * max(1.0, abs(t)) and self.delayed:
-                    heapq.heappush(self.breakpoints, tj + j * self.T)
+        for tb_ in initial_breakpoints(initial, t, self.T, opt.breakpoint_depth, self.delayed):
+            heapq.heappush(self.breakpoints, tb_)
         self.mode = _Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
         self.kick_i = 0
         self.below_since = None
