@@ -465,4 +465,7 @@ def test_runs_started_on_an_orbit_are_compiled_and_identical(preset, params, t_e
     assert fast.info["engine"] == "compiled"
     assert len(ref.impacts) > 5
     _assert_same_run(ref, fast)
-    assert fast.history is ref.history or fast.history is not None
+    # both keep the orbit as the history before the start, and give the same state there
+    assert fast.history is not None and ref.history is not None
+    before = np.linspace(-orbit.period, -1e-3, 7)
+    np.testing.assert_array_equal(fast.state(before), ref.state(before))
