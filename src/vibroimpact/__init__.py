@@ -6,6 +6,7 @@
 2.24388
 """
 
+from ._version import __version__
 from .analysis.settling import SettlingTime, settling_time
 from .engine.options import Kick, SolverOptions, Supervisor
 from .errors import NoOrbitError, ParameterError, SimulationError, VibroimpactError
@@ -16,8 +17,6 @@ from .report import reproduce
 from .simulation import simulate
 from .sweep import sweep, sweep2d
 from .trajectory import Event, ImpactTable, Status, Trajectory
-
-__version__ = "0.1.0"
 
 __all__ = [
     "__version__",

@@ -112,7 +112,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Vibro-impact dynamics under delayed-feedback control.",
         epilog="Exit codes: 0 done, 1 the run ended early (status not 'success'), 2 error.",
     )
-    from . import __version__
+    from ._version import __version__
 
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -252,7 +252,7 @@ def simulate_summary(traj, settling=None, n_last: int = 5) -> dict[str, Any]:
     ``impacts.last`` holds at most ``n_last`` rows, oldest first; a ``per_dof`` entry is null
     where the run has not settled.
     """
-    from . import __version__
+    from ._version import __version__
 
     if settling is None:
         settling = traj.settling_time()
@@ -499,7 +499,7 @@ def _run_sweep(args: argparse.Namespace) -> int:
     any point failed."""
     from collections import Counter
 
-    from . import __version__
+    from ._version import __version__
     from .sweep import sweep, sweep2d
 
     model = model_from_args(args)
@@ -713,7 +713,7 @@ def _run_continue(args: argparse.Namespace) -> int:
     "special": [{"kind", "parameter", "index", "v_minus": [...], "multipliers": [[re, im], ...],
     "info"}], "out": str | null, "plot": str | null, "version": str}. Exit code 1 if the
     continuation stopped early (max steps, no convergence)."""
-    from . import __version__
+    from ._version import __version__
     from .analysis import continue_orbit
 
     model = model_from_args(args)

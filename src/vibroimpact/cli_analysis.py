@@ -122,13 +122,17 @@ def _run_orbit(args: argparse.Namespace) -> int:
             f"{b.get('paper_abs_gamma')}"
         )
     o = out["orbit"]
-    print(f"  orbit: impact phases {o['impact_phase']}, v_minus {o['v_minus']}, admissible "
-          f"{o['admissible']}")
+    print(
+        f"  orbit: impact phases {o['impact_phase']}, v_minus {o['v_minus']}, admissible "
+        f"{o['admissible']}"
+    )
     print(f"  impact-map multipliers: |mu|max = {out['multipliers']['impact_map_abs_max']:.6g}")
     if out["delayed"]:
         d = out["delayed"]
-        print(f"  delayed spectrum: rate per period {d['rate']:.6g} (pieces A {d['radius_A']:.6g},"
-              f" B {d['radius_B']:.6g}, pattern {d['pattern']})")
+        print(
+            f"  delayed spectrum: rate per period {d['rate']:.6g} (pieces A {d['radius_A']:.6g},"
+            f" B {d['radius_B']:.6g}, pattern {d['pattern']})"
+        )
     return 0
 
 
@@ -145,10 +149,16 @@ def _parse_grid(text: str, option: str) -> np.ndarray:
 
 def _configure_design(p: argparse.ArgumentParser) -> None:
     add_model_arguments(p)
-    p.add_argument("--p-range", default="-1:1:15",
-                   help="START:STOP:NUM for p [N/m]; write --p-range=-1:1:15 when START < 0")
-    p.add_argument("--q-range", default="-0.1:0.1:15",
-                   help="START:STOP:NUM for q [Ns/m]; write --q-range=-0.1:0.1:15 when START < 0")
+    p.add_argument(
+        "--p-range",
+        default="-1:1:15",
+        help="START:STOP:NUM for p [N/m]; write --p-range=-1:1:15 when START < 0",
+    )
+    p.add_argument(
+        "--q-range",
+        default="-0.1:0.1:15",
+        help="START:STOP:NUM for q [Ns/m]; write --q-range=-0.1:0.1:15 when START < 0",
+    )
     p.add_argument("--chart", default=None, help="write the stability chart PNG here")
     p.add_argument("--no-settling", action="store_true", help="skip the settling-time runs")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -167,8 +177,10 @@ def _run_design(args: argparse.Namespace) -> int:
     opt = design.optimal_loop(model, chart)
     rate_model = design.contraction_rate(model, model.p, model.q, chart.orbit)
     out: dict[str, Any] = {
-        "grid": {"p": [float(pv[0]), float(pv[-1]), int(pv.size)],
-                 "q": [float(qv[0]), float(qv[-1]), int(qv.size)]},
+        "grid": {
+            "p": [float(pv[0]), float(pv[-1]), int(pv.size)],
+            "q": [float(qv[0]), float(qv[-1]), int(qv.size)],
+        },
         "best_grid": dict(zip(("p", "q", "rate"), chart.best(), strict=True)),
         "optimum": {"p": opt.p, "q": opt.q, "rate": opt.rate},
         "rate_without_loop": opt.rate_without_loop,
@@ -179,8 +191,12 @@ def _run_design(args: argparse.Namespace) -> int:
         t_end = 60 * model.T if hasattr(model, "T") else 150.0
         st_opt = simulate(model.replace(p=opt.p, q=opt.q), t_end).settling_time().per_dof
         st_mod = simulate(model, t_end).settling_time().per_dof
-        out["settling_time"] = {"optimum": list(st_opt), "model": list(st_mod),
-                                "mu": model.mu, "t_end": t_end}
+        out["settling_time"] = {
+            "optimum": list(st_opt),
+            "model": list(st_mod),
+            "mu": model.mu,
+            "t_end": t_end,
+        }
     if args.chart:
         from matplotlib.figure import Figure
 
@@ -195,15 +211,24 @@ def _run_design(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        print(f"optimum p = {opt.p:.6g}, q = {opt.q:.6g}: rate {opt.rate:.6g} per period "
-              f"(without loop {opt.rate_without_loop:.6g}; at the model's (p, q) {rate_model:.6g})")
+        print(
+            f"optimum p = {opt.p:.6g}, q = {opt.q:.6g}: rate {opt.rate:.6g} per period "
+            f"(without loop {opt.rate_without_loop:.6g}; at the model's (p, q) {rate_model:.6g})"
+        )
         if "settling_time" in out:
-            print(f"settling time: optimum {out['settling_time']['optimum']}, model "
-                  f"{out['settling_time']['model']}")
+            print(
+                f"settling time: optimum {out['settling_time']['optimum']}, model "
+                f"{out['settling_time']['model']}"
+            )
     return 0
 
 
-register("orbit", "periodic impact orbit, its branches and multipliers", _configure_orbit,
-         _run_orbit)
-register("design", "exact stability chart over the loop gains (p, q) and its optimum",
-         _configure_design, _run_design)
+register(
+    "orbit", "periodic impact orbit, its branches and multipliers", _configure_orbit, _run_orbit
+)
+register(
+    "design",
+    "exact stability chart over the loop gains (p, q) and its optimum",
+    _configure_design,
+    _run_design,
+)

@@ -188,7 +188,7 @@ def _dataset(trajectory):
         ),
         "friction_f": (("friction",), np.array([f.f for f in fr], dtype=float)),
     }
-    from . import __version__
+    from ._version import __version__
 
     attrs = {
         "format": FORMAT_NAME,
@@ -394,7 +394,7 @@ def _fmt(x: float) -> str:
 
 
 def _header(trajectory, what: str) -> list[str]:
-    from . import __version__
+    from ._version import __version__
 
     tr = trajectory
     model = tr.model

@@ -503,8 +503,12 @@ def stability_chart(chart, ax=None, mark=None, optimum=None) -> list[Any]:
 
 # --- continuation (:func:`vibroimpact.analysis.continue_orbit`) ------------------------------
 _BRANCH_MARKERS = {
-    "fold": "s", "branch_point": "^", "period_doubling": "D", "neimark_sacker": "o",
-    "grazing": "X", "delayed_stability": "v",
+    "fold": "s",
+    "branch_point": "^",
+    "period_doubling": "D",
+    "neimark_sacker": "o",
+    "grazing": "X",
+    "delayed_stability": "v",
 }
 
 
@@ -557,17 +561,29 @@ def branch(
             if st not in seen and col == 0:
                 lab = f"{label} ({'stable' if st else 'unstable'})"
                 seen.add(st)
-            (line,) = ax.plot(x[a:hi], y[a:hi, col], color=color, linestyle="-" if st else "--",
-                              linewidth=1.2, label=lab)
+            (line,) = ax.plot(
+                x[a:hi],
+                y[a:hi, col],
+                color=color,
+                linestyle="-" if st else "--",
+                linewidth=1.2,
+                label=lab,
+            )
             drawn.append(line)
     kinds_seen: set[str] = set()
     for sp in br.special:
         yy = y[sp.index]
         lab = None if sp.kind in kinds_seen else sp.kind.replace("_", " ")
         kinds_seen.add(sp.kind)
-        (mk,) = ax.plot(np.full(yy.size, float(sp.parameter)), yy,
-                        marker=_BRANCH_MARKERS.get(sp.kind, "*"), linestyle="none", color="k",
-                        markersize=6, label=lab)
+        (mk,) = ax.plot(
+            np.full(yy.size, float(sp.parameter)),
+            yy,
+            marker=_BRANCH_MARKERS.get(sp.kind, "*"),
+            linestyle="none",
+            color="k",
+            markersize=6,
+            label=lab,
+        )
         drawn.append(mk)
     if not ax.get_xlabel():
         ax.set_xlabel(br.parameter)

@@ -521,7 +521,7 @@ def _section_stability(models, s, clock, entries, runs) -> dict[str, Any]:
         measured_contraction,
         paper_characteristic,
     )
-    from .analysis.characteristic import _paper_printed_characteristic_roots
+    from .paper import printed
 
     m1 = models["1dof"]
     q1 = _published("1dof.q_loop")
@@ -533,8 +533,8 @@ def _section_stability(models, s, clock, entries, runs) -> dict[str, Any]:
     pc0 = paper_characteristic(m1)
     pcq = paper_characteristic(m1q)
     pcq_dde = paper_characteristic(m1q, method="dde")
-    lit0 = max(abs(z) for z in _paper_printed_characteristic_roots(pc0.b2, pc0.b1, pc0.b0))
-    litq = max(abs(z) for z in _paper_printed_characteristic_roots(pcq.b2, pcq.b1, pcq.b0))
+    lit0 = max(abs(z) for z in printed.characteristic_roots(pc0.b2, pc0.b1, pc0.b0))
+    litq = max(abs(z) for z in printed.characteristic_roots(pcq.b2, pcq.b1, pcq.b0))
     dsq = delayed_spectrum(orb_q, N=s.spectrum_N)
     clock.tell("1-DOF contraction measured near the orbit", 1, 4)
     tr0 = _near_orbit_run(m1, orb, s.measure_periods, s.measure_dv)
@@ -788,12 +788,8 @@ def _section_corrections(models, orbits, entries) -> list[Correction]:
         impact_map_multipliers_closed_form,
         periodic_orbit_closed_form,
     )
-    from .analysis.closed_form import (
-        OscillatorCoefficients,
-        _paper_printed_F1,
-        _paper_printed_LM,
-        _paper_printed_v_minus,
-    )
+    from .analysis.closed_form import OscillatorCoefficients
+    from .paper import printed
 
     m1 = models["1dof"]
     q1 = _published("1dof.q_loop")
@@ -803,10 +799,10 @@ def _section_corrections(models, orbits, entries) -> list[Correction]:
     co = OscillatorCoefficients.from_model(m1)
     o = periodic_orbit_closed_form(m1)[0]
     z = abs(complex(co.alpha**2 - co.omega**2, co.c * co.omega))
-    Fp = _paper_printed_F1(co)
+    Fp = printed.F1(co)
     # the printed F1 in the (correct) eqs. (5)-(6): the resulting "orbit" misses the stop
-    Lp, Mp = _paper_printed_LM(co, m1.k, Fp)
-    vp = _paper_printed_v_minus(co.s, Fp, Lp, Mp)[0]
+    Lp, Mp = printed.LM(co, m1.k, Fp)
+    vp = printed.v_minus(co.s, Fp, Lp, Mp)[0]
     theta_p = math.atan2(Lp * vp, co.s / Fp - Mp * vp)
     t0 = (theta_p + math.atan2(co.c * co.omega, co.alpha**2 - co.omega**2)) / co.omega
     flow = LinearFlow(m1.system())
@@ -823,8 +819,8 @@ def _section_corrections(models, orbits, entries) -> list[Correction]:
         abs(o.v(o.period, left=True) - o.v_minus),
     )
     # eqs. (5)-(6): the printed L, M, v- (with the corrected F1) against Newton shooting
-    L, M = _paper_printed_LM(co, m1.k, o.F1)
-    v_printed = _paper_printed_v_minus(co.s, o.F1, L, M)[0]
+    L, M = printed.LM(co, m1.k, o.F1)
+    v_printed = printed.v_minus(co.s, o.F1, L, M)[0]
     v_shoot = float(orbits["orbit_1dof"].v_minus[0])
     # eq. (8)
     lin = equivalent_linearisation(m1q)
@@ -848,9 +844,9 @@ def _section_corrections(models, orbits, entries) -> list[Correction]:
         * ob.v_plus
         / ob.coefficients.omega
     )
-    from .analysis.characteristic import _paper_printed_characteristic_roots
+    from .paper import printed
 
-    lit = max(abs(g) for g in _paper_printed_characteristic_roots(pc0.b2, pc0.b1, pc0.b0))
+    lit = max(abs(g) for g in printed.characteristic_roots(pc0.b2, pc0.b1, pc0.b0))
 
     E = Entry
     entries += [
@@ -1474,7 +1470,7 @@ def reproduce(
     -------
     Reproduction
     """
-    from . import __version__
+    from ._version import __version__
     from .paper import preset
 
     if settings is None:

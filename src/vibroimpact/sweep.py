@@ -414,7 +414,7 @@ def _point_models(
 
 def _settings_record(model: Any, axes, s: _Settings) -> dict[str, Any]:
     """Everything that defines the sweep's results, as plain JSON values (floats exact)."""
-    from . import __version__
+    from ._version import __version__
     from .io import model_parameters
 
     return {

@@ -201,9 +201,7 @@ class Trajectory:
         if np.any(before):
             if self.history is not None:
                 for i in np.nonzero(before)[0]:
-                    out[i] = self.history.evaluate(float(tt[i]), 1 if side == "right" else -1)[
-                        cols
-                    ]
+                    out[i] = self.history.evaluate(float(tt[i]), 1 if side == "right" else -1)[cols]
             else:
                 out[before] = self.y_hist[cols]
         after = ~before

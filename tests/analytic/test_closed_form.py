@@ -18,13 +18,9 @@ from vibroimpact.analysis import (
     periodic_orbit_closed_form,
     periodic_orbit_from_coefficients,
 )
-from vibroimpact.analysis.closed_form import (
-    _paper_printed_F1,
-    _paper_printed_LM,
-    _paper_printed_v_minus,
-)
 from vibroimpact.errors import NoOrbitError, ParameterError
 from vibroimpact.models import OneDOF
+from vibroimpact.paper import printed
 
 PAPER = {"omega_ratio": 0.99}  # the paper's section 3.2 case (the OneDOF defaults)
 
@@ -177,12 +173,12 @@ def test_printed_L_M_and_quadratic_are_right(params, admissible):
     m = OneDOF(**params)
     co = OscillatorCoefficients.from_model(m)
     F1 = periodic_orbit_closed_form(m)[0].F1
-    L, M = _paper_printed_LM(co, m.k, F1)
+    L, M = printed.LM(co, m.k, F1)
     z0, z1 = _linear_solve(co, m.k, F1, 0.0), _linear_solve(co, m.k, F1, 1.0)
     assert z0[3] == pytest.approx(0.0, abs=1e-12) and z0[2] == pytest.approx(m.s / F1, rel=1e-10)
     assert z1[3] - z0[3] == pytest.approx(L, rel=1e-10)
     assert z0[2] - z1[2] == pytest.approx(M, rel=1e-10)
-    vp, vm = _paper_printed_v_minus(m.s, F1, L, M)
+    vp, vm = printed.v_minus(m.s, F1, L, M)
     for o, v in zip(periodic_orbit_closed_form(m), (vp, vm), strict=True):
         assert o.v_minus == pytest.approx(v, rel=1e-10)
         z = _linear_solve(co, m.k, F1, o.v_minus)
@@ -198,12 +194,12 @@ def test_printed_F1_is_wrong_and_matters():
     o = periodic_orbit_closed_form(m)[0]
     z = abs(complex(co.alpha**2 - co.omega**2, co.c * co.omega))
     assert o.F1 * z == pytest.approx(co.P0, rel=1e-14)
-    Fp = _paper_printed_F1(co)
+    Fp = printed.F1(co)
     assert abs(Fp * z / co.P0 - 1.0) > 0.5  # printed: 0.42 P0
     # The printed F1 fed into the (correct) eqs. (5)-(6) gives a "v_minus" that the true flight
     # does not reproduce: it misses the stop by far more than the integration error (1e-10).
-    L, M = _paper_printed_LM(co, 1, Fp)
-    v = _paper_printed_v_minus(co.s, Fp, L, M)[0]
+    L, M = printed.LM(co, 1, Fp)
+    v = printed.v_minus(co.s, Fp, L, M)[0]
     sin_t, cos_t = L * v, co.s / Fp - M * v
     theta = math.atan2(sin_t, cos_t)
     t0 = (theta + math.atan2(co.c * co.omega, co.alpha**2 - co.omega**2)) / co.omega

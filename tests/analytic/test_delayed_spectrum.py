@@ -60,8 +60,14 @@ def test_linearised_map_predicts_the_simulated_impacts(orbit0, gains):
     dv = -1e-7
     t0 = orb.t[0] + 5 * orb.period
     tr = vi.simulate(
-        model, t0 + 16 * orb.period, t_start=t0, history=orb, x0=[model.s],
-        v0=[orb.y_plus[0][1] + dv], rtol=1e-13, atol=1e-16,
+        model,
+        t0 + 16 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=[model.s],
+        v0=[orb.y_plus[0][1] + dv],
+        rtol=1e-13,
+        atol=1e-16,
     )
     d_sim = tr.impacts.v_minus[:15] - orb.v_minus[0]
     _, d_lin = linearised_response(orb, np.array([0.0, dv]), 15, N=16)
@@ -77,8 +83,14 @@ def test_rate_agrees_with_the_contraction_a_simulation_shows(orbit0, gains):
     orb = orbit_for(orbit0, **gains)
     t0 = orb.t[0] + 5 * orb.period
     tr = vi.simulate(
-        model, t0 + 50 * orb.period, t_start=t0, history=orb, x0=[model.s],
-        v0=[orb.y_plus[0][1] + 1e-6], rtol=1e-13, atol=1e-16,
+        model,
+        t0 + 50 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=[model.s],
+        v0=[orb.y_plus[0][1] + 1e-6],
+        rtol=1e-13,
+        atol=1e-16,
     )
     measured = measured_contraction(tr, orb, stride=2)
     rate = delayed_spectrum(orb, N=16).rate
@@ -102,8 +114,16 @@ def test_two_dof_linearised_map_predicts_the_simulated_impacts():
     y = orb.y_plus[0].copy()
     dv = 1e-6
     y[3] += dv
-    tr = vi.simulate(model, t0 + 16 * orb.period, t_start=t0, history=orb, x0=y[:2], v0=y[2:],
-                     rtol=1e-13, atol=1e-16)
+    tr = vi.simulate(
+        model,
+        t0 + 16 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=y[:2],
+        v0=y[2:],
+        rtol=1e-13,
+        atol=1e-16,
+    )
     d_sim = tr.impacts.v_minus[:15] - orb.v_minus[0]
     _, d_lin = linearised_response(orb, np.array([0.0, 0.0, 0.0, dv]), 15, N=16)
     # observed 1.5e-6 relative; a wrong piece gives >= 1e-3

@@ -62,7 +62,12 @@ def test_free_flight_2dof_matches_exact_linear_solution():
 def bouncing_system(a=1.0, R=0.5, s=0.0):
     """A unit mass pushed towards a stop at s by a constant force a (omega tiny: cos = 1)."""
     return vi.LinearSystem(
-        M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[a], f_sin=[0.0], omega=1e-12,
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[0.0]],
+        f_cos=[a],
+        f_sin=[0.0],
+        omega=1e-12,
         stops=(vi.Stop(0, s, 1, R),),
     )
 
@@ -119,7 +124,13 @@ def test_first_delay_interval_is_an_ode_with_the_constant_history():
     tr = vi.simulate(model, model.T, x0=[xh], v0=[vh], rtol=1e-12, atol=1e-15)
     t = np.linspace(0, model.T, 25)
     exact = linear_exact(
-        sysm.M, sysm.C - sysm.G_v, sysm.K - sysm.G_x, sysm.f_cos, sysm.omega, [xh, vh], t,
+        sysm.M,
+        sysm.C - sysm.G_v,
+        sysm.K - sysm.G_x,
+        sysm.f_cos,
+        sysm.omega,
+        [xh, vh],
+        t,
         const=-(sysm.G_x @ [xh] + sysm.G_v @ [vh]),
     )
     np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=1e-13)

@@ -15,7 +15,12 @@ def test_coulomb_oscillator_closed_form():
     # 2 f / k; the mass sticks for good at the first turning point with k |x| <= f
     m, k, f, x0 = 1.0, 4.0, 0.3, 1.0
     sysm = vi.LinearSystem(
-        M=[[m]], C=[[0.0]], K=[[k]], f_cos=[0.0], f_sin=[0.0], omega=1.0,
+        M=[[m]],
+        C=[[0.0]],
+        K=[[k]],
+        f_cos=[0.0],
+        f_sin=[0.0],
+        omega=1.0,
         friction=(vi.Friction(0, None, f),),
     )
     tr = vi.simulate(sysm, 14.0, x0=[x0], rtol=1e-12, atol=1e-14)

@@ -20,8 +20,14 @@ from vibroimpact.analysis import find_grazing
 def mass_under(force, omega=1e-12, s=0.0, R=0.5, friction=()):
     """A unit mass pushed by force * cos(omega t) (omega tiny: a constant force), stop above s."""
     return vi.LinearSystem(
-        M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[force], f_sin=[0.0], omega=omega,
-        stops=(vi.Stop(0, s, 1, R),), friction=friction,
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[0.0]],
+        f_cos=[force],
+        f_sin=[0.0],
+        omega=omega,
+        stops=(vi.Stop(0, s, 1, R),),
+        friction=friction,
     )
 
 
@@ -289,8 +295,12 @@ def test_kick_on_a_resting_mass_releases_it_on_the_closed_form():
     # x = -u (t - t_k) + a (t - t_k)^2 / 2 brings it back at t_k + 2 u / a with v_minus = u
     a, u, t_k = 1.0, 0.3, 2.0
     tr = vi.simulate(
-        mass_under(a, R=0.0), 4.0, x0=[-0.02], kicks=[vi.Kick(t=t_k, dv=-u)],
-        rtol=1e-12, atol=1e-15,
+        mass_under(a, R=0.0),
+        4.0,
+        x0=[-0.02],
+        kicks=[vi.Kick(t=t_k, dv=-u)],
+        rtol=1e-12,
+        atol=1e-15,
     )
     assert [e.kind for e in tr.events] == ["contact", "kick", "release", "contact"]
     assert tr.events[2].t == t_k
@@ -306,7 +316,12 @@ def test_kick_on_a_resting_mass_releases_it_on_the_closed_form():
 def test_kick_on_a_sticking_friction_element_sets_it_slipping():
     # a mass stuck by ground friction f > |k x| is kicked: it slips at once, then sticks again
     sysm = vi.LinearSystem(
-        M=[[1.0]], C=[[0.0]], K=[[4.0]], f_cos=[0.0], f_sin=[0.0], omega=1.0,
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[4.0]],
+        f_cos=[0.0],
+        f_sin=[0.0],
+        omega=1.0,
         friction=(vi.Friction(0, None, 0.3),),
     )
     tr = vi.simulate(sysm, 6.0, x0=[0.05], kicks=[vi.Kick(t=1.0, dv=0.5)], rtol=1e-12)
@@ -323,7 +338,12 @@ def test_kick_on_a_sticking_friction_element_sets_it_slipping():
 def test_coulomb_oscillator_regimes():
     m, k, f, x0 = 1.0, 4.0, 0.3, 1.0
     sysm = vi.LinearSystem(
-        M=[[m]], C=[[0.0]], K=[[k]], f_cos=[0.0], f_sin=[0.0], omega=1.0,
+        M=[[m]],
+        C=[[0.0]],
+        K=[[k]],
+        f_cos=[0.0],
+        f_sin=[0.0],
+        omega=1.0,
         friction=(vi.Friction(0, None, f),),
     )
     tr = vi.simulate(sysm, 14.0, x0=[x0], rtol=1e-12, atol=1e-14)

@@ -21,8 +21,8 @@ from vibroimpact.analysis import (
     paper_characteristic,
     periodic_orbit_closed_form,
 )
-from vibroimpact.analysis.characteristic import _paper_printed_characteristic_roots
 from vibroimpact.models import OneDOF
+from vibroimpact.paper import printed
 
 PAPER = {"omega_ratio": 0.99}
 CASES = [
@@ -168,7 +168,7 @@ def test_printed_b1_typo_changes_the_roots():
     m = OneDOF(**PAPER)
     p = paper_characteristic(m, 1)
     e = impact_map_multipliers_closed_form(m, 1)
-    wrong = _paper_printed_characteristic_roots(p.b2, p.b1, p.b0)
+    wrong = printed.characteristic_roots(p.b2, p.b1, p.b0)
     assert abs(max(abs(z) for z in wrong) - e.abs_gamma) > 0.05
 
 

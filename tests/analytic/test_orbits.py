@@ -105,9 +105,7 @@ def test_orbit_with_four_impacts_in_two_periods():
     assert orb.n_impacts == 4 and orb.admissible
     assert orb.period == pytest.approx(2 * 2 * np.pi / model.w)
     tr = vi.simulate(model, 150 * orb.period, loop="off", rtol=1e-12)
-    np.testing.assert_allclose(
-        np.sort(tr.impacts.v_minus[-4:]), np.sort(orb.v_minus), rtol=1e-8
-    )
+    np.testing.assert_allclose(np.sort(tr.impacts.v_minus[-4:]), np.sort(orb.v_minus), rtol=1e-8)
     mu = np.sort_complex(floquet_multipliers(orb))
     fd = np.sort_complex(np.linalg.eigvals(section_map_jacobian(orb)))
     np.testing.assert_allclose(mu, fd, atol=1e-6)

@@ -299,8 +299,15 @@ def test_a_mass_pressed_onto_the_stop_for_good_is_classified_contact():
     s_star = -float(np.hypot(sysm.f_cos[0], sysm.f_sin[0]) / sysm.K[0, 0])
     values = [s_star - 5e-4, s_star - 2e-5, s_star + 2e-5, s_star + 2e-4]
     ds = vi.sweep(
-        model, "s", values, workers=1, transient_periods=40, periods_kept=4, keep=4,
-        x0=(s_star - 6e-4,), progress=False,
+        model,
+        "s",
+        values,
+        workers=1,
+        transient_periods=40,
+        periods_kept=4,
+        keep=4,
+        x0=(s_star - 6e-4,),
+        progress=False,
     )
     cls = [str(c) for c in ds.classification.values]
     assert cls[:2] == ["contact", "contact"]

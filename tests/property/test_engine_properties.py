@@ -114,7 +114,8 @@ def check_run(tr: vi.Trajectory, t_end: float) -> None:
         y = tr.state(ti)
         if label == "contact":
             on = [
-                j for j, stop in enumerate(sysm.stops)
+                j
+                for j, stop in enumerate(sysm.stops)
                 if np.all(y[:, stop.dof] == stop.position) and np.all(y[:, n + stop.dof] == 0.0)
             ]
             assert on, (a, b)
@@ -182,7 +183,12 @@ def test_mass_under_a_harmonic_force_rests_and_leaves_consistently(R, a, d, w):
     # the hard case in its purest form: a free mass pressed on the stop by a cos(w t) bounces,
     # chatters or sticks (R = 0), rests, is released when the force reverses, and comes back
     sysm = vi.LinearSystem(
-        M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[a], f_sin=[0.0], omega=w,
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[0.0]],
+        f_cos=[a],
+        f_sin=[0.0],
+        omega=w,
         stops=(vi.Stop(0, 0.0, 1, R),),
     )
     t_end = 2.5 * 2 * math.pi / w

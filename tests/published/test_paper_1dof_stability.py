@@ -16,8 +16,8 @@ from vibroimpact.analysis import (
     impact_map_multipliers_closed_form,
     paper_characteristic,
 )
-from vibroimpact.analysis.characteristic import _paper_printed_characteristic_roots
 from vibroimpact.models import OneDOF
+from vibroimpact.paper import printed
 
 UNCONTROLLED = OneDOF(omega_ratio=0.99)
 CONTROLLED = OneDOF(omega_ratio=0.99, q=-0.01)
@@ -72,7 +72,7 @@ def test_printed_equation_15_literally():
     out = []
     for m in (UNCONTROLLED, CONTROLLED):
         p = paper_characteristic(m, 1)
-        out.append(max(abs(z) for z in _paper_printed_characteristic_roots(p.b2, p.b1, p.b0)))
+        out.append(max(abs(z) for z in printed.characteristic_roots(p.b2, p.b1, p.b0)))
     assert out[0] == pytest.approx(0.5715649232, rel=1e-6)
     assert out[1] == pytest.approx(0.5714640094, rel=1e-6)
 

@@ -31,8 +31,16 @@ def test_run_started_on_the_orbit_with_a_kick_finishes():
     t0 = orb.t[0] + 3 * orb.period
     y = orb.y_plus[0].copy()
     y[3] += 1e-6
-    tr = vi.simulate(model, t0 + 25 * orb.period, t_start=t0, history=orb, x0=y[:2], v0=y[2:],
-                     rtol=1e-13, atol=1e-16)
+    tr = vi.simulate(
+        model,
+        t0 + 25 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=y[:2],
+        v0=y[2:],
+        rtol=1e-13,
+        atol=1e-16,
+    )
     assert tr.status is vi.Status.SUCCESS, tr.message
     # and it converges back to the orbit
     assert abs(tr.impacts.v_minus[-1] - orb.v_minus[0]) < 1e-10

@@ -123,8 +123,14 @@ def test_frequency_must_be_positive(capsys, value):
     api_error("omega_ratio", vi.preset, "paper-1dof", omega_ratio=value)
     api_error("omega", vi.preset, "paper-2dof", omega=value)
     api_error(
-        "omega", vi.LinearSystem,
-        M=[[1.0]], C=[[0.0]], K=[[1.0]], f_cos=[1.0], f_sin=[0.0], omega=value,
+        "omega",
+        vi.LinearSystem,
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[1.0]],
+        f_cos=[1.0],
+        f_sin=[0.0],
+        omega=value,
     )
     cli_names(capsys, "omega_ratio", *simulate_1dof("--set", f"omega_ratio={value}"))
     cli_names(capsys, "omega", *simulate_2dof("--set", f"omega={value}"))
@@ -148,8 +154,16 @@ def test_t_end_must_be_a_finite_time_after_the_start(capsys, value):
 # --- tolerances and solver options ----------------------------------------------------------------
 @pytest.mark.parametrize(
     ("name", "value"),
-    [("rtol", 0.0), ("rtol", 1.0), ("rtol", 2.0), ("rtol", 1e-20), ("rtol", float("nan")),
-     ("atol", 0.0), ("atol", -1e-12), ("atol", float("inf"))],
+    [
+        ("rtol", 0.0),
+        ("rtol", 1.0),
+        ("rtol", 2.0),
+        ("rtol", 1e-20),
+        ("rtol", float("nan")),
+        ("atol", 0.0),
+        ("atol", -1e-12),
+        ("atol", float("inf")),
+    ],
 )
 def test_tolerances_must_be_in_range(capsys, name, value):
     model = vi.preset("paper-1dof")
@@ -186,7 +200,12 @@ def test_start_state_beyond_a_stop_is_rejected(capsys):
     assert "stop 0" in err.valid and "x[0] <= 0.0005" in err.valid
     api_error("x0", vi.simulate, vi.preset("paper-2dof"), 1.0, x0=[0.0, 0.5])
     below = vi.LinearSystem(
-        M=[[1.0]], C=[[0.0]], K=[[1.0]], f_cos=[0.0], f_sin=[0.0], omega=1.0,
+        M=[[1.0]],
+        C=[[0.0]],
+        K=[[1.0]],
+        f_cos=[0.0],
+        f_sin=[0.0],
+        omega=1.0,
         stops=(vi.Stop(0, -0.1, side=-1),),  # x >= -0.1
     )
     err = api_error("x0", vi.simulate, below, 1.0, x0=[-0.2])

@@ -346,8 +346,17 @@ def test_simulate_start_state_is_the_apis(capsys):
     # the CLI's --x0/--v0 reach simulate(): same impacts as the API from that start, and a
     # different run from rest (so the options cannot be silently ignored)
     rc, out, _ = run(
-        capsys, "simulate", "--preset", "paper-1dof", "--t-end", "20", "--x0", "-0.004",
-        "--v0", "0.03", "--json",
+        capsys,
+        "simulate",
+        "--preset",
+        "paper-1dof",
+        "--t-end",
+        "20",
+        "--x0",
+        "-0.004",
+        "--v0",
+        "0.03",
+        "--json",
     )
     assert rc == 0
     got = json.loads(out)["impacts"]
@@ -377,21 +386,44 @@ def test_bad_start_states_are_one_line_errors(capsys, argv, name):
 def test_sweep_start_state_is_the_apis(capsys, tmp_path):
     args = ["--transient-periods", "10", "--keep", "4", "--workers", "1", "--json"]
     rc, out, _ = run(
-        capsys, "sweep", "--preset", "paper-1dof", "--param", "omega_ratio=0.9:1.0:2",
-        "--x0", "0.0002", "--v0", "0.01", "--out", str(tmp_path / "s.nc"), *args,
+        capsys,
+        "sweep",
+        "--preset",
+        "paper-1dof",
+        "--param",
+        "omega_ratio=0.9:1.0:2",
+        "--x0",
+        "0.0002",
+        "--v0",
+        "0.01",
+        "--out",
+        str(tmp_path / "s.nc"),
+        *args,
     )
     assert rc == 0
     xr = pytest.importorskip("xarray")
     with xr.open_dataset(tmp_path / "s.nc") as f:
         got = f["v_minus"].values
     want = vi.sweep(
-        vi.preset("paper-1dof"), "omega_ratio", [0.9, 1.0], transient_periods=10, keep=4,
-        workers=1, x0=(0.0002,), v0=(0.01,), progress=False,
+        vi.preset("paper-1dof"),
+        "omega_ratio",
+        [0.9, 1.0],
+        transient_periods=10,
+        keep=4,
+        workers=1,
+        x0=(0.0002,),
+        v0=(0.01,),
+        progress=False,
     )
     np.testing.assert_array_equal(got, want["v_minus"].values)
     rest = vi.sweep(
-        vi.preset("paper-1dof"), "omega_ratio", [0.9, 1.0], transient_periods=10, keep=4,
-        workers=1, progress=False,
+        vi.preset("paper-1dof"),
+        "omega_ratio",
+        [0.9, 1.0],
+        transient_periods=10,
+        keep=4,
+        workers=1,
+        progress=False,
     )
     assert not np.array_equal(got, rest["v_minus"].values, equal_nan=True)
     assert json.loads(out)["points"] == 2

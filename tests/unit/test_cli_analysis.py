@@ -39,10 +39,20 @@ def test_orbit_two_dof_without_closed_form(capsys):
 
 def test_design_json_and_chart(capsys, tmp_path):
     chart = tmp_path / "chart.png"
-    out = run_json(capsys, [
-        "design", "--preset", "paper-1dof", "--p-range=-0.2:0.2:3", "--q-range=-0.05:0.0:3",
-        "--no-settling", "--chart", str(chart), "--json",
-    ])
+    out = run_json(
+        capsys,
+        [
+            "design",
+            "--preset",
+            "paper-1dof",
+            "--p-range=-0.2:0.2:3",
+            "--q-range=-0.05:0.0:3",
+            "--no-settling",
+            "--chart",
+            str(chart),
+            "--json",
+        ],
+    )
     assert chart.stat().st_size > 0
     model = vi.preset("paper-1dof")
     ref = design.stability_chart(model, np.linspace(-0.2, 0.2, 3), np.linspace(-0.05, 0.0, 3))

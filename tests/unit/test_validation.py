@@ -71,7 +71,12 @@ def test_linear_system_validation():
         vi.LinearSystem(M=[[1.0]], C=[[0, 0]], K=[[1]], f_cos=[0], f_sin=[0], omega=1.0)
     with pytest.raises(vi.ParameterError, match="n_dof"):
         vi.LinearSystem(
-            M=[[1.0]], C=[[0]], K=[[1]], f_cos=[0], f_sin=[0], omega=1.0,
+            M=[[1.0]],
+            C=[[0]],
+            K=[[1]],
+            f_cos=[0],
+            f_sin=[0],
+            omega=1.0,
             stops=(vi.Stop(3, 0.1),),
         )
     with pytest.raises(vi.ParameterError, match="side"):

@@ -122,7 +122,7 @@ def _check_branch(branch: int) -> int:
     return branch
 
 
-def _roots(a: float, b: float, c: float) -> tuple[complex, complex]:
+def quadratic_roots(a: float, b: float, c: float) -> tuple[complex, complex]:
     r = np.roots([a, b, c]).astype(complex)
     if r.size != 2:
         raise NoOrbitError(f"degenerate characteristic equation ({a!r}) gamma^2 + ...")
@@ -155,7 +155,7 @@ def paper_characteristic_from_orbit(orbit: ClosedFormOrbit) -> PaperStability:
     See docs/corrections.md.
     """
     b2, b1, b0 = _paper_b(orbit)
-    g = _roots(b2, b1, b0)
+    g = quadratic_roots(b2, b1, b0)
     ag = max(abs(g[0]), abs(g[1]))
     return PaperStability(orbit.branch, b2, b1, b0, g, ag, bool(ag < 1.0), orbit)
 
@@ -203,12 +203,6 @@ def paper_characteristic(
     else:
         orbits = periodic_orbit_closed_form(model)
     return paper_characteristic_from_orbit(_pick(orbits, branch))
-
-
-def _paper_printed_characteristic_roots(b2: float, b1: float, b0: float) -> tuple[complex, complex]:
-    """Eq. (15) exactly as printed: b1 gamma^2 + b1 gamma + b0 = 0 (b2 unused: the typo)."""
-    del b2
-    return _roots(b1, b1, b0)
 
 
 # --- the exact impact map of the uncontrolled oscillator ---------------------------------------

@@ -405,30 +405,3 @@ def periodic_orbit_closed_form(model: OneDOF, k: int | None = None) -> tuple[Clo
             "(set p = q = 0 for the uncontrolled orbit)",
         )
     return periodic_orbit_from_coefficients(OscillatorCoefficients.from_model(model), kk)
-
-
-# --- the formulas as printed in the paper (kept to show in tests that the typos matter) ---------
-def _paper_printed_F1(co: OscillatorCoefficients) -> float:
-    """Eq. (3) as printed: P0 / sqrt((alpha^2 - omega^2) + c^2 omega^2) (the square is missing)."""
-    return co.P0 / math.sqrt((co.alpha**2 - co.omega**2) + co.c**2 * co.omega**2)
-
-
-def _paper_printed_LM(co: OscillatorCoefficients, k: int, F1: float) -> tuple[float, float]:
-    """Eq. (6) exactly as printed (given F1): (L, M)."""
-    c, R, w = co.c, co.R, co.omega
-    lam = math.sqrt(co.alpha**2 - 0.25 * c**2)
-    beta = math.pi * k / w
-    ph = 2.0 * beta * lam
-    den = 2.0 * math.cos(ph) - math.exp(beta * c) - math.exp(-beta * c)
-    L = (
-        -0.5 * c * (R + 1.0) * math.sin(ph)
-        + lam * ((R - 1.0) * math.cos(ph) + math.exp(beta * c) - R * math.exp(-beta * c))
-    ) / (lam * F1 * w * den)
-    M = (R + 1.0) * math.sin(ph) / (lam * F1 * den)
-    return L, M
-
-
-def _paper_printed_v_minus(s: float, F1: float, L: float, M: float) -> tuple[float, float]:
-    """Eq. (5) as printed: the two roots (+, -) for x'_-."""
-    r = math.sqrt(L**2 * (1.0 - s**2 / F1**2) + M**2)
-    return ((s / F1) * M + r) / (L**2 + M**2), ((s / F1) * M - r) / (L**2 + M**2)

@@ -764,7 +764,7 @@ class Branch:
         """
         import xarray as xr
 
-        from .. import __version__
+        from .._version import __version__
         from ..io import model_parameters
 
         sp = self.special
@@ -1249,7 +1249,7 @@ class SpecialCurve:
     def to_dataset(self):
         import xarray as xr
 
-        from .. import __version__
+        from .._version import __version__
         from ..io import model_parameters
 
         data = {

@@ -98,9 +98,7 @@ class _Linearised:
         Minv = np.linalg.inv(system.M)
         MGx, MGv = Minv @ system.G_x, Minv @ system.G_v
         Z, eye = np.zeros((n, n)), np.eye(n)
-        self.Ac = np.block(
-            [[Z, eye], [-Minv @ system.K + MGx, -Minv @ system.C + MGv]]
-        )
+        self.Ac = np.block([[Z, eye], [-Minv @ system.K + MGx, -Minv @ system.C + MGv]])
         self.Bd = np.block([[Z, Z], [MGx, MGv]])
         flow = LinearFlow(system)
         D, x = _cheb(N)
@@ -171,7 +169,10 @@ class _Linearised:
 
 
 def delayed_spectrum(
-    orbit: PeriodicOrbit, N: int = 24, n_iter: int = 3000, n_show: int = 6,
+    orbit: PeriodicOrbit,
+    N: int = 24,
+    n_iter: int = 3000,
+    n_show: int = 6,
     rng: np.random.Generator | None = None,
 ) -> DelayedSpectrum:
     """Dominant spectrum of the monodromy operator of the orbit under its system's delay loop.

@@ -36,8 +36,9 @@ def _orbit_with_gains(model, orbit: PeriodicOrbit, p: float, q: float) -> Period
     return dataclasses.replace(orbit, system=sysm)
 
 
-def contraction_rate(model, p: float, q: float, orbit: PeriodicOrbit | None = None,
-                     N: int = 12, n_iter: int = 800) -> float:
+def contraction_rate(
+    model, p: float, q: float, orbit: PeriodicOrbit | None = None, N: int = 12, n_iter: int = 800
+) -> float:
     """Exact asymptotic contraction per period of the orbit under the loop (p, q)."""
     orbit = orbit or find_periodic_orbit(model)
     return delayed_spectrum(_orbit_with_gains(model, orbit, p, q), N=N, n_iter=n_iter).rate
@@ -76,7 +77,7 @@ class StabilityChart:
 
         import xarray as xr
 
-        from .. import __version__
+        from .._version import __version__
 
         return xr.Dataset(
             {
@@ -159,9 +160,7 @@ def optimal_loop(
     The search is kept inside the chart's (or the given) ranges.
     """
     if chart is None:
-        chart = stability_chart(
-            model, np.linspace(*p_range, 9), np.linspace(*q_range, 9), N=N
-        )
+        chart = stability_chart(model, np.linspace(*p_range, 9), np.linspace(*q_range, 9), N=N)
     p_lo, p_hi = float(chart.p.min()), float(chart.p.max())
     q_lo, q_hi = float(chart.q.min()), float(chart.q.max())
     orbit = chart.orbit
@@ -173,13 +172,18 @@ def optimal_loop(
 
     scale = np.array([max(p_hi - p_lo, 1e-12), max(q_hi - q_lo, 1e-12)]) / 20
     simplex = np.array([[p0, q0], [p0 + scale[0], q0], [p0, q0 + scale[1]]])
-    res = minimize(f, [p0, q0], method="Nelder-Mead",
-                   options={"initial_simplex": simplex, "xatol": 1e-5, "fatol": 1e-6,
-                            "maxiter": 200})
+    res = minimize(
+        f,
+        [p0, q0],
+        method="Nelder-Mead",
+        options={"initial_simplex": simplex, "xatol": 1e-5, "fatol": 1e-6, "maxiter": 200},
+    )
     p_opt = float(np.clip(res.x[0], p_lo, p_hi))
     q_opt = float(np.clip(res.x[1], q_lo, q_hi))
     return LoopDesign(
-        p=p_opt, q=q_opt, rate=float(f([p_opt, q_opt])),
+        p=p_opt,
+        q=q_opt,
+        rate=float(f([p_opt, q_opt])),
         rate_without_loop=contraction_rate(model, 0.0, 0.0, orbit, N=N, n_iter=1500),
     )
 
@@ -203,12 +207,21 @@ def paper_loop_coefficients(model: Any, h_e: float, alpha_e: float | None = None
     a, c, T = model.alpha, model.c, model.T
     alpha_e = a if alpha_e is None else check_real("alpha_e", alpha_e, gt=0.0)
     aT = a * T
-    Amat = np.array([[-math.sin(aT) / (2 * a), -(1 - math.cos(aT)) / 2],
-                     [(math.cos(aT) - 1) / (2 * a), math.sin(aT) / 2]])
+    Amat = np.array(
+        [
+            [-math.sin(aT) / (2 * a), -(1 - math.cos(aT)) / 2],
+            [(math.cos(aT) - 1) / (2 * a), math.sin(aT) / 2],
+        ]
+    )
     rhs = np.array([h_e - c / 2, alpha_e - a])
     cond = float(np.linalg.cond(Amat))
     if not math.isfinite(cond) or cond > 1e12:
         raise ParameterError("T", T, "alpha T is a multiple of 2 pi: eq. (8) cannot set S, Q")
     S, Q = np.linalg.solve(Amat, rhs)
-    return {"p": S * model.m / model.k2, "q": Q * model.m / model.k2, "S": float(S),
-            "Q": float(Q), "condition": cond}
+    return {
+        "p": S * model.m / model.k2,
+        "q": Q * model.m / model.k2,
+        "S": float(S),
+        "Q": float(Q),
+        "condition": cond,
+    }

@@ -24,8 +24,15 @@ from scipy.optimize import minimize_scalar
 from ..errors import NoOrbitError, ParameterError, check_int
 from .flow import LinearFlow
 
-__all__ = ["PeriodicOrbit", "find_periodic_orbit", "monodromy", "floquet_multipliers",
-           "section_map_jacobian", "gap_margin", "saltation_matrix"]
+__all__ = [
+    "PeriodicOrbit",
+    "find_periodic_orbit",
+    "monodromy",
+    "floquet_multipliers",
+    "section_map_jacobian",
+    "gap_margin",
+    "saltation_matrix",
+]
 
 
 def _reset_matrix(system, j: int) -> np.ndarray:
@@ -267,11 +274,22 @@ def find_periodic_orbit(
     if np.any(dur <= 0):
         raise NoOrbitError("the impacts of the converged orbit are not in time order")
     n = system.n_dof
-    vm = np.array([system.stops[seq[j]].side * ym[j, n + system.stops[seq[j]].dof]
-                   for j in range(m)])
+    vm = np.array(
+        [system.stops[seq[j]].side * ym[j, n + system.stops[seq[j]].dof] for j in range(m)]
+    )
     orbit = PeriodicOrbit(
-        system=system, period=period, k=k, stops=seq, t=tt, y_minus=ym, y_plus=yp,
-        durations=dur, v_minus=vm, margin=math.inf, residual=res, info={"iterations": it + 1},
+        system=system,
+        period=period,
+        k=k,
+        stops=seq,
+        t=tt,
+        y_minus=ym,
+        y_plus=yp,
+        durations=dur,
+        v_minus=vm,
+        margin=math.inf,
+        residual=res,
+        info={"iterations": it + 1},
     )
     margin = gap_margin(orbit, flow)
     return PeriodicOrbit(**{**orbit.__dict__, "margin": margin})
@@ -296,13 +314,15 @@ def gap_margin(orbit: PeriodicOrbit, flow: LinearFlow | None = None, samples: in
         for js, st in enumerate(system.stops):
             g = st.side * (st.position - ys[:, st.dof])
             idx = [i for i in range(1, samples - 1) if g[i] <= g[i - 1] and g[i] <= g[i + 1]]
+
             def gap(q, st=st, t0=t0, y0=y0):
                 return st.side * (st.position - flow.propagate(t0, y0, t0 + q)[st.dof])
 
             for i in idx:
                 res = minimize_scalar(
                     gap,
-                    bounds=(tau[i - 1], tau[i + 1]), method="bounded",
+                    bounds=(tau[i - 1], tau[i + 1]),
+                    method="bounded",
                     options={"xatol": 1e-14 * max(1.0, dur)},
                 )
                 best = min(best, float(res.fun))

@@ -365,7 +365,10 @@ class _Integrator:
                 else:
                     root = brentq(
                         lambda q, c=c, thr=thr: np.polynomial.polynomial.polyval(q, c) - thr,
-                        pts[i - 1], pts[i], xtol=1e-15, rtol=1e-15,
+                        pts[i - 1],
+                        pts[i],
+                        xtol=1e-15,
+                        rtol=1e-15,
                     )
                 if best is None or root < best[0]:
                     best = (float(root), j)
@@ -379,7 +382,10 @@ class _Integrator:
             else:
                 root = brentq(
                     lambda q, c=c: np.polynomial.polynomial.polyval(q, c),
-                    pts[i - 1], pts[i], xtol=1e-15, rtol=1e-15,
+                    pts[i - 1],
+                    pts[i],
+                    xtol=1e-15,
+                    rtol=1e-15,
                 )
             if best is None or root < best[0]:
                 best = (float(root), j)

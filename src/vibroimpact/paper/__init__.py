@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .errors import ParameterError
-from .models import OneDOF, TwoDOF
+from ..errors import ParameterError
+from ..models import OneDOF, TwoDOF
 
 __all__ = ["PRESETS", "PUBLISHED", "preset"]
 
@@ -17,14 +17,37 @@ PRESETS: dict[str, Any] = {
     # section 3.2: m = 1, c1 = 0.02, k1 = 7, k2 = 1, omega/alpha = 0.99, y0 = 0.01, R = 0.65,
     # s = 0.0005, p = 0, q = -0.01 (with the loop), mu = 1e-6
     "paper-1dof": OneDOF(
-        m=1.0, c1=0.02, k1=7.0, k2=1.0, y0=0.01, omega_ratio=0.99, R=0.65, s=0.0005,
-        p=0.0, q=0.0, k=1, mu=1e-6,
+        m=1.0,
+        c1=0.02,
+        k1=7.0,
+        k2=1.0,
+        y0=0.01,
+        omega_ratio=0.99,
+        R=0.65,
+        s=0.0005,
+        p=0.0,
+        q=0.0,
+        k=1,
+        mu=1e-6,
     ),
     # section 4: m1 = 1, m2 = 0.36, c1 = c2 = 0.05, f = 0, k1 = 0.64, k2 = 0.36, P0 = 0.1,
     # omega = 0.8, R = 0.65, s = 0.28, p = 0, q = -0.05 (with the loop), mu = 1e-3
     "paper-2dof": TwoDOF(
-        m1=1.0, m2=0.36, c1=0.05, c2=0.05, f=0.0, k1=0.64, k2=0.36, P0=0.1, omega=0.8,
-        R=0.65, s=0.28, p=0.0, q=0.0, k=1, mu=1e-3,
+        m1=1.0,
+        m2=0.36,
+        c1=0.05,
+        c2=0.05,
+        f=0.0,
+        k1=0.64,
+        k2=0.36,
+        P0=0.1,
+        omega=0.8,
+        R=0.65,
+        s=0.28,
+        p=0.0,
+        q=0.0,
+        k=1,
+        mu=1e-3,
     ),
 }
 

@@ -1,0 +1,145 @@
+"""One JSON policy and one provenance record for every file and every ``--json`` output.
+
+JSON policy (:func:`to_json`): plain Python values only; NaN and infinities become ``null``
+(strict JSON, readable by every parser); complex numbers become ``[re, im]``; numpy scalars and
+arrays become Python numbers and lists; enums their value; dataclasses a dict of their fields;
+paths a string. Floats keep their exact ``repr`` (so parameters round-trip bit for bit).
+
+Provenance (:func:`provenance`): the attributes every file the package writes carries: what
+it is (``format``, ``format_version``), who wrote it (``vibroimpact_version``) and the model
+it belongs to (``model_class``, ``model_module``, ``model_parameters`` as JSON), so that
+:func:`vibroimpact.load` can dispatch on ``format`` and rebuild the model with
+:func:`rebuild_model`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import enum
+import importlib
+import json
+import math
+import os
+import warnings
+from typing import Any
+
+import numpy as np
+
+from ._version import __version__
+
+__all__ = ["to_json", "dumps", "model_parameters", "provenance", "rebuild_model"]
+
+
+def to_json(value: Any) -> Any:
+    """Return ``value`` as plain JSON-encodable Python values (NaN and inf as None).
+
+    Examples
+    --------
+    >>> to_json({"a": np.float64("nan"), "b": (1, 2.5), "c": 1 + 2j})
+    {'a': None, 'b': [1, 2.5], 'c': [1.0, 2.0]}
+    """
+    if isinstance(value, dict):
+        return {str(k): to_json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_json(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return to_json(value.tolist())
+    if isinstance(value, enum.Enum):
+        return to_json(value.value)
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, (complex, np.complexfloating)):
+        return [to_json(float(value.real)), to_json(float(value.imag))]
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: to_json(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    return str(value)
+
+
+def dumps(value: Any, **kwargs: Any) -> str:
+    """Return ``value`` as a strict JSON string under the package's policy (see :func:`to_json`).
+
+    Examples
+    --------
+    >>> dumps([float("inf"), 0.1])
+    '[null, 0.1]'
+    """
+    return json.dumps(to_json(value), allow_nan=False, **kwargs)
+
+
+def model_parameters(model: Any) -> dict[str, Any]:
+    """Return the physical parameters of ``model`` as a plain dict ({} for None)."""
+    if model is None:
+        return {}
+    if hasattr(model, "parameters"):
+        return to_json(model.parameters())
+    if dataclasses.is_dataclass(model) and not isinstance(model, type):
+        return to_json(model)
+    return {}
+
+
+def provenance(format: str, format_version: int, model: Any = None) -> dict[str, Any]:
+    """Return the attributes that every file written by the package carries.
+
+    Parameters
+    ----------
+    format : str
+        What the file holds, e.g. ``"vibroimpact.trajectory"``; :func:`vibroimpact.load`
+        dispatches on it.
+    format_version : int
+        The version of that format's layout.
+    model : object, optional
+        The model the result belongs to (its class, module and parameters are recorded).
+
+    Examples
+    --------
+    >>> sorted(provenance("vibroimpact.example", 1))  # doctest: +NORMALIZE_WHITESPACE
+    ['format', 'format_version', 'model_class', 'model_module', 'model_parameters',
+     'vibroimpact_version']
+    """
+    return {
+        "format": str(format),
+        "format_version": int(format_version),
+        "vibroimpact_version": __version__,
+        "model_class": "" if model is None else type(model).__name__,
+        "model_module": "" if model is None else type(model).__module__,
+        "model_parameters": dumps(model_parameters(model)),
+    }
+
+
+def rebuild_model(attrs: dict[str, Any]) -> Any:
+    """Return the model recorded by :func:`provenance` in ``attrs`` (None if there is none).
+
+    Only classes of this package are rebuilt (a file never names code to import from
+    elsewhere); an unknown class gives a warning and None.
+    """
+    cls_name = str(attrs.get("model_class", ""))
+    module = str(attrs.get("model_module", ""))
+    if not cls_name:
+        return None
+    params = json.loads(str(attrs.get("model_parameters", "{}")))
+    cls = None
+    if module.split(".")[0] == "vibroimpact":
+        with contextlib.suppress(ImportError):
+            cls = getattr(importlib.import_module(module), cls_name, None)
+    if cls is None:
+        import vibroimpact
+
+        cls = getattr(vibroimpact, cls_name, None)
+    if cls is None:
+        warnings.warn(
+            f"model class {cls_name!r} ({module}) is unknown to this version of vibroimpact; "
+            "the result is loaded without its model",
+            stacklevel=3,
+        )
+        return None
+    return cls(**params)
