@@ -475,7 +475,7 @@ def _grazing_edges(ds, name1: str, name2: str, x: np.ndarray, y: np.ndarray) -> 
 __all__ += ["bifurcation_diagram", "sweep_map"]
 
 
-def stability_chart(chart, ax=None, mark=None, optimum=None) -> list[Any]:
+def stability_map(chart, ax=None, mark=None, optimum=None) -> list[Any]:
     """Filled contours of the exact contraction per period over (p, q).
 
     The stable region (rate < 1) is outlined; ``mark`` (p, q) marks a chosen point (e.g. the

@@ -1,0 +1,142 @@
+"""``vibroimpact continue``: continue a periodic impact orbit in one parameter.
+
+``vibroimpact continue (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
+--param NAME --to VALUE [--ds DS] [--max-steps N] [--no-delayed] [--out FILE.nc]
+[--plot FILE.png] [--json]``
+
+JSON summary: ``{"parameter": str, "start": float, "to": float, "status": str,
+"message": str, "points": int, "stable_points": int, "special": [{"kind", "parameter",
+"index", "v_minus": [...], "multipliers": [[re, im], ...], "info"}], "out": str | null,
+"plot": str | null, "version": str}``. Exit code 1 if the continuation stopped early (max
+steps, no convergence).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from .._version import __version__
+from .common import (
+    Command,
+    add_model_arguments,
+    check_netcdf_out,
+    check_outputs,
+    model_from_args,
+    model_source,
+    print_json,
+)
+
+__all__ = ["COMMAND"]
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``vibroimpact continue`` to ``p``."""
+    add_model_arguments(p)
+    p.add_argument(
+        "--param",
+        required=True,
+        metavar="NAME",
+        help="the continued parameter, e.g. omega_ratio, omega, R, s, q",
+    )
+    p.add_argument(
+        "--to",
+        required=True,
+        type=float,
+        metavar="VALUE",
+        help="where to continue to (the branch may stop earlier at a grazing)",
+    )
+    p.add_argument(
+        "--ds",
+        type=float,
+        default=None,
+        metavar="DS",
+        help="first arclength step in units of the parameter (default span/50)",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=400,
+        metavar="N",
+        help="most continuation steps (default 400)",
+    )
+    p.add_argument(
+        "--no-delayed",
+        action="store_true",
+        help="skip the delayed spectrum (rate, radii) along a branch with a loop",
+    )
+    p.add_argument("--out", metavar="FILE.nc", default=None, help="save the branch (NetCDF)")
+    p.add_argument("--plot", metavar="FILE.png", default=None, help="draw the branch (v-)")
+    p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+
+
+def _special_points(br: Any) -> list[dict[str, Any]]:
+    return [
+        {
+            "kind": sp.kind,
+            "parameter": float(sp.parameter),
+            "index": int(sp.index),
+            "v_minus": [float(v) for v in sp.orbit.v_minus],
+            "multipliers": [[float(mu.real), float(mu.imag)] for mu in sp.multipliers],
+            "info": sp.info,
+        }
+        for sp in br.special
+    ]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``vibroimpact continue``; return 0, or 1 if the continuation stopped early."""
+    from ..analysis import continue_orbit
+
+    model = model_from_args(args)
+    check_netcdf_out(args.out)
+    check_outputs(args.out, args.plot)
+    br = continue_orbit(
+        model,
+        args.param,
+        args.to,
+        ds=args.ds,
+        max_steps=args.max_steps,
+        delayed=not args.no_delayed,
+    )
+    if args.out is not None:
+        br.save(args.out)
+    if args.plot is not None:
+        from ..plot import branch, save_figure
+
+        save_figure(branch(br)[0].figure, args.plot, dpi=120)
+    special = _special_points(br)
+    summary = {
+        "parameter": args.param,
+        "start": float(br.values[0]),
+        "to": float(args.to),
+        "status": br.status.value,
+        "message": br.message,
+        "points": len(br),
+        "stable_points": int(br.stable.sum()),
+        "special": special,
+        "out": args.out,
+        "plot": args.plot,
+        "version": __version__,
+    }
+    if args.json:
+        print_json(summary)
+    else:
+        print(
+            f"{model_source(args)}: continued {args.param} from {br.values[0]:.12g}: "
+            f"{len(br)} points, {br.status.value} ({br.message})"
+        )
+        for sp in special:
+            print(f"  {sp['kind']} at {args.param} = {sp['parameter']:.12g}")
+        for w in (args.out, args.plot):
+            if w is not None:
+                print(f"wrote {w}")
+    return 0 if br.status.ok else 1
+
+
+COMMAND = Command(
+    "continue",
+    "continue a periodic impact orbit in one parameter: stability, bifurcations, grazing",
+    configure,
+    run,
+)
