@@ -121,9 +121,22 @@ def _parse_value(text: str) -> Any:
 
 
 def parse_set(items: list[str] | tuple[str, ...] | None) -> dict[str, Any]:
-    """Parse ``NAME=VALUE`` overrides: integer literals become int, other numbers float,
-    ``none``/``null`` None; anything else stays a string (and the model rejects it by name).
+    """Parse ``NAME=VALUE`` overrides into a dict.
 
+    Integer literals become int, other numbers float, ``none``/``null`` None; anything else
+    stays a string (and the model rejects it by name).
+
+    Parameters
+    ----------
+    items : list of str or None
+        The ``--set`` values.
+
+    Returns
+    -------
+    dict
+
+    Examples
+    --------
     >>> parse_set(["q=-0.01", "k=2"])
     {'q': -0.01, 'k': 2}
     """

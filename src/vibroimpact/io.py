@@ -2,45 +2,156 @@
 
 The NetCDF file (``.nc``, written with xarray's ``h5netcdf`` engine) holds everything a
 :class:`~vibroimpact.Trajectory` is made of: the step arrays and interpolant coefficients, the
-initial history, the impact table, the loop's intervals, the events, the status, the system it
-integrated (matrices, stops, friction, delay), the model's class and parameters (as a JSON
-attribute) and the package version. :func:`load` rebuilds a Trajectory that evaluates exactly as
-the one saved (all floats are stored as float64, unrounded).
+initial history (the constant state, or the periodic orbit the run started on, as data), the
+impact table, the loop's intervals, the events, the status, the system it integrated
+(matrices, stops, friction, delay) and the provenance attributes of
+:func:`vibroimpact.serialize.provenance` (format, version, the model's class and parameters).
+:func:`load_trajectory` rebuilds a Trajectory that evaluates exactly as the one saved (all
+floats are stored as float64, unrounded).
+
+:func:`load` reads any result file the package writes: it dispatches on the file's ``format``
+attribute to the loader of that kind of result (a trajectory, a continuation branch, ...).
 
 The CSV export is for people and other tools: a time history sampled ``n_per_period`` times per
 excitation period, with the parameters in a ``#`` comment header, and the impacts in a second
 file ``<stem>_impacts.csv``. It cannot be loaded back.
 
-Every write is atomic: the data go to a temporary file in the target's directory that replaces
-the target only once complete; on any error the temporary file is removed and nothing partial is
-left behind.
+Every write is atomic (:func:`atomic_path`): the data go to a hidden temporary file
+``.NAME.PID.XXXXXXXX.tmp.SUFFIX`` in the target's directory that replaces the target only once
+complete; on any error the temporary file is removed and nothing partial is left behind. SIGINT
+and SIGTERM arriving during the write take effect once it is complete, so an interruption
+never leaves a temporary file and never interrupts the NetCDF library mid-close. A process
+killed outright (SIGKILL, the OOM killer) cannot clean up: its temporary files are removed by
+the next process that writes into the same directory (only files of this naming whose writer no
+longer runs and that are older than the process that removes them).
 """
 
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import importlib
 import json
 import math
 import os
+import re
 import secrets
-import warnings
+import signal
+import threading
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import ParameterError
+from .errors import ParameterError, check_int
+from .serialize import dumps, model_parameters, provenance, rebuild_model
 
-__all__ = ["save", "load", "save_netcdf", "save_csv", "atomic_path", "impacts_csv_path"]
+__all__ = [
+    "save",
+    "load",
+    "load_trajectory",
+    "save_netcdf",
+    "save_csv",
+    "atomic_path",
+    "signals_deferred",
+    "remove_stale_temporaries",
+    "impacts_csv_path",
+    "write_netcdf",
+    "open_result",
+    "strings",
+    "LOADERS",
+]
 
 FORMAT_NAME = "vibroimpact.trajectory"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 
 # --- atomic writes --------------------------------------------------------------------------
+#: Our temporary names: ``.TARGET.PID.XXXXXXXX.tmp.SUFFIX`` (PID absent in older files).
+_TEMP_NAME = re.compile(
+    r"\.(?P<target>.+?)\.(?:(?P<pid>[0-9]+)\.)?[0-9a-f]{8}\.tmp(?P<suffix>(\.[^.]*)?)\Z"
+)
+#: Directories this process has already cleaned of stale temporary files.
+_CLEANED: set[str] = set()
+_CLEANED_LOCK = threading.Lock()
+
+
+def _process_start_time() -> float:
+    """When this process started (wall clock, s), from /proc; else when this module loaded."""
+    try:
+        with open("/proc/self/stat", encoding="ascii") as fh:
+            ticks = int(fh.read().rsplit(")", 1)[1].split()[19])
+        with open("/proc/stat", encoding="ascii") as fh:
+            boot = next(float(ln.split()[1]) for ln in fh if ln.startswith("btime "))
+        return boot + ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, StopIteration):
+        return _LOADED
+
+
+_LOADED = time.time()
+#: Temporary files older than this (and whose writer is gone) are stale.
+_STARTED = _process_start_time()
+
+
+def _running(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError, ValueError):
+        return True
+    return True
+
+
+def remove_stale_temporaries(directory: str | os.PathLike) -> list[Path]:
+    """Remove the temporary files that interrupted writes left in ``directory``.
+
+    Only files named as :func:`atomic_path` names them are considered, and one is removed only
+    if the process that wrote it no longer runs and it is older than the current process (so
+    a write in progress elsewhere is never touched).
+
+    Parameters
+    ----------
+    directory : str or path-like
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
+    removed = []
+    try:
+        entries = list(os.scandir(directory))
+    except OSError:
+        return removed
+    for entry in entries:
+        m = _TEMP_NAME.match(entry.name)
+        if m is None or Path(m["target"]).suffix != m["suffix"]:
+            continue
+        pid = m["pid"]
+        try:
+            old = entry.stat(follow_symlinks=False).st_mtime < _STARTED
+            if old and entry.is_file(follow_symlinks=False) and not (pid and _running(int(pid))):
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+        except OSError:
+            continue
+    return removed
+
+
+def _clean_once(directory: Path) -> None:
+    """:func:`remove_stale_temporaries` at this process's first write into ``directory``."""
+    key = os.path.abspath(directory)
+    with _CLEANED_LOCK:
+        if key in _CLEANED:
+            return
+        _CLEANED.add(key)
+    remove_stale_temporaries(directory)
+
+
 def _temp_sibling(path: Path) -> Path:
     """Create (exclusively, mode 0666 & ~umask) an empty temporary file next to ``path``.
 
@@ -48,7 +159,7 @@ def _temp_sibling(path: Path) -> Path:
     right format.
     """
     for _ in range(100):
-        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp{path.suffix}")
+        tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
         try:
             fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except FileExistsError:
@@ -61,10 +172,49 @@ def _temp_sibling(path: Path) -> Path:
 
 
 @contextlib.contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back while the body runs; deliver them once it is done.
+
+    In the main thread only (elsewhere Python delivers no signals anyway). A signal whose
+    handler is "ignore" stays ignored; one that arrived is re-raised after the body, to the
+    handler that was in place before (so Ctrl-C still raises KeyboardInterrupt, just later).
+
+    Examples
+    --------
+    >>> with signals_deferred():
+    ...     pass
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+
+    def hold(signum: int, frame: Any) -> None:
+        if signum not in pending:
+            pending.append(signum)
+
+    previous = {}
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        handler = signal.getsignal(sig)
+        if handler not in (signal.SIG_IGN, None):
+            previous[sig] = signal.signal(sig, hold)
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for sig in pending:
+            signal.raise_signal(sig)
+
+
+@contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path next to ``path``; on success it replaces ``path`` atomically.
 
-    If the body raises, the temporary file is removed and ``path`` is left untouched.
+    If the body raises, the temporary file is removed and ``path`` is left untouched. SIGINT
+    and SIGTERM are held back while the body runs (see :func:`signals_deferred`), so the body
+    should do the writing only. The first write of a process into a directory removes the
+    stale temporary files of interrupted writes there (:func:`remove_stale_temporaries`).
 
     Examples
     --------
@@ -76,82 +226,195 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     'done'
     """
     path = Path(path)
-    tmp = _temp_sibling(path)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
+    _clean_once(path.absolute().parent)
+    with signals_deferred():
+        tmp = _temp_sibling(path)
+        try:
+            yield tmp
+            os.replace(tmp, path)
+        except BaseException:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            raise
 
 
 @contextlib.contextmanager
 def _atomic_paths(paths: list[Path]) -> Iterator[list[Path]]:
     """Like :func:`atomic_path` for several files that are written together."""
+    for p in paths:
+        _clean_once(p.absolute().parent)
     tmps: list[Path] = []
-    try:
-        for p in paths:
-            tmps.append(_temp_sibling(p))
-        yield tmps
-        for tmp, p in zip(tmps, paths, strict=True):
-            os.replace(tmp, p)
-    except BaseException:
-        for tmp in tmps:
-            with contextlib.suppress(OSError):
-                tmp.unlink()
-        raise
+    with signals_deferred():
+        try:
+            for p in paths:
+                tmps.append(_temp_sibling(p))
+            yield tmps
+            for tmp, p in zip(tmps, paths, strict=True):
+                os.replace(tmp, p)
+        except BaseException:
+            for tmp in tmps:
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+            raise
 
 
-# --- JSON helpers ---------------------------------------------------------------------------
-def _jsonable(value: Any) -> Any:
-    """Plain Python (JSON-encodable) values; floats keep their exact repr."""
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _jsonable(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        return float(value)
-    if value is None or isinstance(value, str):
-        return value
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {f.name: _jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
-    return repr(value)
+# --- NetCDF: the pieces of a trajectory ---------------------------------------------------
+def _system_variables(system: Any, prefix: str = "") -> tuple[dict[str, Any], dict[str, Any]]:
+    """A LinearSystem as dataset variables and attributes, names prefixed with ``prefix``."""
+    d, st, fr = f"{prefix}dof", f"{prefix}stop", f"{prefix}friction"
+    dd = (d, f"{prefix}dof_")
+    variables = {
+        f"{prefix}{name}": (dd, np.asarray(getattr(system, name), float))
+        for name in ("M", "C", "K", "G_x", "G_v")
+    }
+    variables.update(
+        {
+            f"{prefix}f_cos": ((d,), np.asarray(system.f_cos, float)),
+            f"{prefix}f_sin": ((d,), np.asarray(system.f_sin, float)),
+            f"{prefix}stop_dof": ((st,), np.array([s.dof for s in system.stops], np.int64)),
+            f"{prefix}stop_position": ((st,), np.array([s.position for s in system.stops], float)),
+            f"{prefix}stop_side": ((st,), np.array([s.side for s in system.stops], np.int64)),
+            f"{prefix}stop_R": ((st,), np.array([s.R for s in system.stops], float)),
+            f"{prefix}friction_a": ((fr,), np.array([f.a for f in system.friction], np.int64)),
+            f"{prefix}friction_b": (
+                (fr,),
+                np.array([-1 if f.b is None else f.b for f in system.friction], np.int64),
+                {"comment": "-1: the ground"},
+            ),
+            f"{prefix}friction_f": ((fr,), np.array([f.f for f in system.friction], float)),
+        }
+    )
+    attrs = {
+        f"{prefix}omega": float(system.omega),
+        f"{prefix}delay": float(system.delay),
+        f"{prefix}names": json.dumps(list(system.names)),
+    }
+    return variables, attrs
 
 
-def model_parameters(model: Any) -> dict[str, Any]:
-    """The physical parameters of ``model`` as a plain dict ({} for None)."""
-    if model is None:
-        return {}
-    if hasattr(model, "parameters"):
-        return _jsonable(model.parameters())
-    if dataclasses.is_dataclass(model):
-        return _jsonable(model)
-    return {}
+def _system_from(ds: Any, prefix: str = "") -> Any:
+    """The LinearSystem stored by :func:`_system_variables`."""
+    from .models import Friction, LinearSystem, Stop
+
+    def arr(name: str, dtype: Any = float) -> np.ndarray:
+        return np.asarray(ds[prefix + name].values, dtype=dtype)
+
+    stops = tuple(
+        Stop(dof=int(d), position=float(p), side=int(s), R=float(r))
+        for d, p, s, r in zip(
+            arr("stop_dof", np.int64),
+            arr("stop_position"),
+            arr("stop_side", np.int64),
+            arr("stop_R"),
+            strict=True,
+        )
+    )
+    friction = tuple(
+        Friction(a=int(fa), b=None if int(fb) < 0 else int(fb), f=float(ff))
+        for fa, fb, ff in zip(
+            arr("friction_a", np.int64), arr("friction_b", np.int64), arr("friction_f"), strict=True
+        )
+    )
+    a = ds.attrs
+    return LinearSystem(
+        M=arr("M"),
+        C=arr("C"),
+        K=arr("K"),
+        f_cos=arr("f_cos"),
+        f_sin=arr("f_sin"),
+        omega=float(a[prefix + "omega"]),
+        stops=stops,
+        friction=friction,
+        G_x=arr("G_x"),
+        G_v=arr("G_v"),
+        delay=float(a[prefix + "delay"]),
+        names=tuple(json.loads(a[prefix + "names"])),
+    )
 
 
-def _dumps(value: Any) -> str:
-    # NaN/inf are kept (json's extension), so parameters round-trip exactly
-    return json.dumps(_jsonable(value))
+#: The periodic orbit of a run started on it: its fields, stored with this prefix.
+_ORBIT = "history_orbit_"
 
 
-# --- NetCDF ---------------------------------------------------------------------------------
-def _dataset(trajectory):
+def _history_variables(trajectory: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Return the initial history as dataset variables and attributes.
+
+    Nothing for a constant one (``y_hist`` holds it); for a periodic orbit every field of the
+    PeriodicOrbit and the breakpoint depth the run tabulated it with.
+    """
+    hist = trajectory.history
+    if hist is None:
+        return {}, {"history": "constant"}
+    orbit = getattr(hist, "orbit", None)
+    if orbit is None or trajectory.options is None:
+        raise ParameterError(
+            "trajectory",
+            type(hist).__name__,
+            "has an initial history that cannot be saved: only a constant state or a periodic "
+            "orbit (simulate(..., history=orbit)) can",
+        )
+    variables, attrs = _system_variables(orbit.system, _ORBIT)
+    imp, st = f"{_ORBIT}impact", "state"
+    variables.update(
+        {
+            f"{_ORBIT}t": ((imp,), np.asarray(orbit.t, float)),
+            f"{_ORBIT}y_minus": ((imp, st), np.asarray(orbit.y_minus, float)),
+            f"{_ORBIT}y_plus": ((imp, st), np.asarray(orbit.y_plus, float)),
+            f"{_ORBIT}durations": ((imp,), np.asarray(orbit.durations, float)),
+            f"{_ORBIT}v_minus": ((imp,), np.asarray(orbit.v_minus, float)),
+        }
+    )
+    attrs.update(
+        {
+            "history": "periodic_orbit",
+            f"{_ORBIT}period": float(orbit.period),
+            f"{_ORBIT}k": int(orbit.k),
+            f"{_ORBIT}stops": json.dumps([int(s) for s in orbit.stops]),
+            f"{_ORBIT}margin": float(orbit.margin),
+            f"{_ORBIT}residual": float(orbit.residual),
+            f"{_ORBIT}info": dumps(orbit.info),
+            "history_depth": int(trajectory.options.breakpoint_depth),
+        }
+    )
+    return variables, attrs
+
+
+def _history_from(ds: Any, t_start: float, delay: float) -> Any:
+    """The initial history stored by :func:`_history_variables` (None for a constant one)."""
+    a = ds.attrs
+    if a.get("history", "constant") == "constant":
+        return None
+    from .analysis import PeriodicOrbit
+    from .engine.history import OrbitHistory
+
+    def arr(name: str) -> np.ndarray:
+        return _frozen(np.asarray(ds[_ORBIT + name].values, dtype=float))
+
+    n2 = ds.sizes["state"]
+    orbit = PeriodicOrbit(
+        system=_system_from(ds, _ORBIT),
+        period=float(a[f"{_ORBIT}period"]),
+        k=int(a[f"{_ORBIT}k"]),
+        stops=tuple(json.loads(a[f"{_ORBIT}stops"])),
+        t=arr("t"),
+        y_minus=arr("y_minus").reshape(-1, n2),
+        y_plus=arr("y_plus").reshape(-1, n2),
+        durations=arr("durations"),
+        v_minus=arr("v_minus"),
+        margin=float(a[f"{_ORBIT}margin"]),
+        residual=float(a[f"{_ORBIT}residual"]),
+        info=json.loads(a[f"{_ORBIT}info"]),
+    )
+    return OrbitHistory(orbit, t_start, int(a["history_depth"]), delay)
+
+
+def _dataset(trajectory: Any) -> Any:
     import xarray as xr
 
     tr = trajectory
-    sys = tr.system
     n2 = tr.y0.shape[1]
     imp = tr.impacts
     ev = tr.events
-    model = tr.model
-    fr = sys.friction
     variables = {
         "t0": (("step",), np.asarray(tr.t0, float)),
         "h": (("step",), np.asarray(tr.h, float)),
@@ -170,54 +433,40 @@ def _dataset(trajectory):
         "event_t": (("event",), np.array([float(e.t) for e in ev], dtype=float)),
         "event_kind": (("event",), np.array([e.kind for e in ev], dtype=object)),
         "event_detail": (("event",), np.array([e.detail for e in ev], dtype=object)),
-        "M": (("dof", "dof_"), np.asarray(sys.M, float)),
-        "C": (("dof", "dof_"), np.asarray(sys.C, float)),
-        "K": (("dof", "dof_"), np.asarray(sys.K, float)),
-        "G_x": (("dof", "dof_"), np.asarray(sys.G_x, float)),
-        "G_v": (("dof", "dof_"), np.asarray(sys.G_v, float)),
-        "f_cos": (("dof",), np.asarray(sys.f_cos, float)),
-        "f_sin": (("dof",), np.asarray(sys.f_sin, float)),
-        "stop_dof": (("stop",), np.array([s.dof for s in sys.stops], dtype=np.int64)),
-        "stop_position": (("stop",), np.array([s.position for s in sys.stops], dtype=float)),
-        "stop_side": (("stop",), np.array([s.side for s in sys.stops], dtype=np.int64)),
-        "stop_R": (("stop",), np.array([s.R for s in sys.stops], dtype=float)),
-        "friction_a": (("friction",), np.array([f.a for f in fr], dtype=np.int64)),
-        "friction_b": (
-            ("friction",),
-            np.array([-1 if f.b is None else f.b for f in fr], dtype=np.int64),
-        ),
-        "friction_f": (("friction",), np.array([f.f for f in fr], dtype=float)),
     }
-    from ._version import __version__
-
+    system_vars, system_attrs = _system_variables(tr.system)
+    history_vars, history_attrs = _history_variables(tr)
     attrs = {
-        "format": FORMAT_NAME,
-        "format_version": FORMAT_VERSION,
-        "vibroimpact_version": __version__,
+        **provenance(FORMAT_NAME, FORMAT_VERSION, tr.model),
         "t_start": float(tr.t_start),
         "t_end": float(tr.t_end),
         "status": tr.status.value,
         "message": str(tr.message),
         "loop_mode": str(tr.loop_mode),
-        "omega": float(sys.omega),
-        "delay": float(sys.delay),
-        "names": json.dumps(list(sys.names)),
-        "model_class": "" if model is None else type(model).__name__,
-        "model_module": "" if model is None else type(model).__module__,
-        "model_parameters": _dumps(model_parameters(model)),
+        **system_attrs,
         "options_class": "" if tr.options is None else type(tr.options).__name__,
-        "options": _dumps(tr.options) if tr.options is not None else "null",
-        "info": _dumps(tr.info),
+        "options": dumps(tr.options),
+        "info": dumps(tr.info),
+        **history_attrs,
     }
-    ds = xr.Dataset(variables, attrs=attrs)
-    ds["friction_b"].attrs["comment"] = "-1: the ground"
-    return ds
+    return xr.Dataset({**variables, **system_vars, **history_vars}, attrs=attrs)
 
 
-def save_netcdf(trajectory, path: str | os.PathLike) -> Path:
-    """Write ``trajectory`` to a NetCDF file (atomically); see :func:`load`."""
+def write_netcdf(ds: Any, path: str | os.PathLike) -> Path:
+    """Write the dataset ``ds`` to ``path`` atomically, float64 unrounded and without fill values.
+
+    The one NetCDF writer of the package (h5netcdf engine), for every kind of result.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    path : str or path-like
+
+    Returns
+    -------
+    Path
+    """
     path = Path(path)
-    ds = _dataset(trajectory)
     encoding = {
         name: {"_FillValue": None} for name, var in ds.variables.items() if var.dtype.kind == "f"
     }
@@ -226,123 +475,128 @@ def save_netcdf(trajectory, path: str | os.PathLike) -> Path:
     return path
 
 
+def save_netcdf(trajectory: Any, path: str | os.PathLike) -> Path:
+    """Write ``trajectory`` to a NetCDF file (atomically); see :func:`load_trajectory`.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    path : str or path-like
+
+    Returns
+    -------
+    Path
+    """
+    return write_netcdf(_dataset(trajectory), path)
+
+
 def _frozen(a: np.ndarray) -> np.ndarray:
     a = np.array(a)
     a.setflags(write=False)
     return a
 
 
-def _strings(values: np.ndarray) -> list[str]:
+def strings(values: Any) -> list[str]:
+    """Return the str entries of a string variable read from NetCDF (bytes decoded)."""
     return [v.decode() if isinstance(v, bytes) else str(v) for v in np.asarray(values).tolist()]
 
 
-def _rebuild_model(cls_name: str, module: str, params: dict[str, Any]):
-    if not cls_name:
-        return None
-    cls = None
-    if module.split(".")[0] == "vibroimpact":
-        with contextlib.suppress(ImportError):
-            cls = getattr(importlib.import_module(module), cls_name, None)
-    if cls is None:
-        import vibroimpact
+def open_result(path: str | os.PathLike, what: str = "result") -> Any:
+    """Read a ``.nc`` file written by the package into memory as an :class:`xarray.Dataset`.
 
-        cls = getattr(vibroimpact, cls_name, None)
-    if cls is None:
-        warnings.warn(
-            f"model class {cls_name!r} ({module}) is unknown to this version of vibroimpact; "
-            "the trajectory is loaded without its model",
-            stacklevel=3,
+    Parameters
+    ----------
+    path : str or path-like
+    what : str
+        What the file should hold, for the errors.
+
+    Returns
+    -------
+    xarray.Dataset
+        Loaded, with the file closed.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ParameterError
+        If the name does not end in ``.nc`` or the file is not readable NetCDF.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if path.suffix.lower() != ".nc":
+        raise ParameterError("path", str(path), f"must be a .nc file holding a vibroimpact {what}")
+    if not path.is_file():
+        raise FileNotFoundError(2, "No such file", str(path))
+    try:
+        with (
+            signals_deferred(),
+            xr.open_dataset(path, engine="h5netcdf", mask_and_scale=False) as ds,
+        ):
+            return ds.load()
+    except (OSError, ValueError) as exc:
+        raise ParameterError("path", str(path), f"not a readable NetCDF file ({exc})") from exc
+
+
+def _check_format(ds: Any, path: Path, name: str, version: int, what: str) -> None:
+    a = ds.attrs
+    if a.get("format") != name:
+        raise ParameterError("path", str(path), f"not a vibroimpact {what} file")
+    if int(a.get("format_version", 0)) > version:
+        raise ParameterError(
+            "path",
+            str(path),
+            f"written in format version {a['format_version']} by vibroimpact "
+            f"{a.get('vibroimpact_version')}; this version reads up to {version}",
         )
+
+
+def _options_from(attrs: dict[str, Any]) -> Any:
+    from .engine.options import SolverOptions
+
+    options_dict = json.loads(attrs.get("options", "null"))
+    if options_dict is None:
         return None
-    return cls(**params)
+    try:
+        return SolverOptions(**options_dict)
+    except TypeError:  # written by a version with other option fields
+        return None
 
 
-def load(path: str | os.PathLike):
+def load_trajectory(path: str | os.PathLike) -> Any:
     """Read a :class:`~vibroimpact.Trajectory` saved by :func:`save` to a ``.nc`` file.
 
     The result evaluates exactly as the trajectory that was saved (``state``, ``x``, ``v`` on
-    either side of an impact, ``delay_difference``, ``settling_time``).
+    either side of an impact, before the start on its initial history, ``delay_difference``,
+    ``settling_time``).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    Trajectory
 
     Examples
     --------
     >>> import tempfile, pathlib, numpy as np, vibroimpact as vi
     >>> tr = vi.simulate(vi.preset("paper-1dof"), t_end=5.0)
-    >>> back = vi.load(vi.save(tr, pathlib.Path(tempfile.mkdtemp()) / "run.nc"))
+    >>> back = load_trajectory(vi.save(tr, pathlib.Path(tempfile.mkdtemp()) / "run.nc"))
     >>> bool(np.array_equal(back.state(3.0), tr.state(3.0)))
     True
     """
-    import xarray as xr
-
-    from .engine.options import SolverOptions
-    from .models import Friction, LinearSystem, Stop
     from .trajectory import Event, ImpactTable, Status, Trajectory
 
     path = Path(path)
-    if path.suffix.lower() != ".nc":
-        raise ParameterError("path", str(path), "must be a .nc file written by vibroimpact.save")
-    if not path.is_file():
-        raise FileNotFoundError(2, "No such file", str(path))
-    try:
-        with xr.open_dataset(path, engine="h5netcdf", mask_and_scale=False) as ds:
-            ds = ds.load()
-    except (OSError, ValueError) as exc:
-        raise ParameterError("path", str(path), f"not a readable NetCDF file ({exc})") from exc
+    ds = open_result(path, "trajectory")
+    _check_format(ds, path, FORMAT_NAME, FORMAT_VERSION, "trajectory")
     a = ds.attrs
-    if a.get("format") != FORMAT_NAME:
-        raise ParameterError("path", str(path), "not a vibroimpact trajectory file")
-    if int(a.get("format_version", 0)) > FORMAT_VERSION:
-        raise ParameterError(
-            "path",
-            str(path),
-            f"written in format version {a['format_version']} by vibroimpact "
-            f"{a.get('vibroimpact_version')}; this version reads up to {FORMAT_VERSION}",
-        )
 
-    def arr(name, dtype=float):
+    def arr(name: str, dtype: Any = float) -> np.ndarray:
         return np.asarray(ds[name].values, dtype=dtype)
 
-    stops = tuple(
-        Stop(dof=int(d), position=float(p), side=int(s), R=float(r))
-        for d, p, s, r in zip(
-            arr("stop_dof", np.int64),
-            arr("stop_position"),
-            arr("stop_side", np.int64),
-            arr("stop_R"),
-            strict=True,
-        )
-    )
-    friction = tuple(
-        Friction(a=int(fa), b=None if int(fb) < 0 else int(fb), f=float(ff))
-        for fa, fb, ff in zip(
-            arr("friction_a", np.int64), arr("friction_b", np.int64), arr("friction_f"), strict=True
-        )
-    )
-    system = LinearSystem(
-        M=arr("M"),
-        C=arr("C"),
-        K=arr("K"),
-        f_cos=arr("f_cos"),
-        f_sin=arr("f_sin"),
-        omega=float(a["omega"]),
-        stops=stops,
-        friction=friction,
-        G_x=arr("G_x"),
-        G_v=arr("G_v"),
-        delay=float(a["delay"]),
-        names=tuple(json.loads(a["names"])),
-    )
-    model = _rebuild_model(
-        str(a.get("model_class", "")),
-        str(a.get("model_module", "")),
-        json.loads(a.get("model_parameters", "{}")),
-    )
-    options_dict = json.loads(a.get("options", "null"))
-    options = None
-    if options_dict is not None:
-        try:
-            options = SolverOptions(**options_dict)
-        except TypeError:  # written by a version with other option fields
-            options = None
     impacts = ImpactTable(
         t=_frozen(arr("impact_t")),
         dof=_frozen(arr("impact_dof", int)),
@@ -355,16 +609,18 @@ def load(path: str | os.PathLike):
         Event(float(t), k, d)
         for t, k, d in zip(
             arr("event_t").reshape(n_events),
-            _strings(ds["event_kind"].values) if n_events else [],
-            _strings(ds["event_detail"].values) if n_events else [],
+            strings(ds["event_kind"].values) if n_events else [],
+            strings(ds["event_detail"].values) if n_events else [],
             strict=True,
         )
     )
+    system = _system_from(ds)
+    t_start = float(a["t_start"])
     n2 = ds.sizes["state"]
     return Trajectory(
         system=system,
-        model=model,
-        t_start=float(a["t_start"]),
+        model=rebuild_model(a),
+        t_start=t_start,
         t_end=float(a["t_end"]),
         t0=_frozen(arr("t0")),
         h=_frozen(arr("h")),
@@ -376,15 +632,96 @@ def load(path: str | os.PathLike):
         events=events,
         status=Status(a["status"]),
         message=str(a["message"]),
-        options=options,
+        options=_options_from(a),
         loop_mode=str(a.get("loop_mode", "on")),
+        history=_history_from(ds, t_start, system.delay),
         info=json.loads(a.get("info", "{}")),
     )
 
 
+# --- any result file: dispatch on the format attribute --------------------------------------
+#: The loader of each file format the package writes: ``format`` attribute -> "module:function".
+LOADERS: dict[str, str] = {
+    FORMAT_NAME: "vibroimpact.io:load_trajectory",
+    "vibroimpact-branch": "vibroimpact.analysis:load_branch",
+}
+
+
+def _file_format(path: Path) -> str:
+    """The ``format`` attribute of a result file ('' if it has none)."""
+    import xarray as xr
+
+    if path.suffix.lower() != ".nc":
+        raise ParameterError("path", str(path), "must be a .nc file written by vibroimpact")
+    if not path.is_file():
+        raise FileNotFoundError(2, "No such file", str(path))
+    try:
+        with signals_deferred(), xr.open_dataset(path, engine="h5netcdf") as ds:
+            return str(ds.attrs.get("format", ""))
+    except (OSError, ValueError) as exc:
+        raise ParameterError("path", str(path), f"not a readable NetCDF file ({exc})") from exc
+
+
+def load(path: str | os.PathLike) -> Any:
+    """Read a result file written by the package, whatever it holds.
+
+    The file's ``format`` attribute picks the loader (:data:`LOADERS`): a trajectory
+    (:func:`load_trajectory`), a continuation branch
+    (:func:`vibroimpact.analysis.load_branch`), ...
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ``.nc`` file.
+
+    Returns
+    -------
+    Trajectory, Branch, ...
+        What was saved, evaluating exactly as it did.
+
+    Raises
+    ------
+    FileNotFoundError
+        If there is no such file.
+    ParameterError
+        If the file is not NetCDF, or not one of the formats this version reads.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, numpy as np, vibroimpact as vi
+    >>> tr = vi.simulate(vi.preset("paper-1dof"), t_end=5.0)
+    >>> back = vi.load(vi.save(tr, pathlib.Path(tempfile.mkdtemp()) / "run.nc"))
+    >>> bool(np.array_equal(back.state(3.0), tr.state(3.0)))
+    True
+    """
+    path = Path(path)
+    fmt = _file_format(path)
+    if fmt not in LOADERS:
+        what = f"its format {fmt!r}" if fmt else "it has no format attribute"
+        raise ParameterError(
+            "path",
+            str(path),
+            f"not a vibroimpact result file this version reads ({what}; readable formats: "
+            + ", ".join(sorted(LOADERS))
+            + ")",
+        )
+    module, _, name = LOADERS[fmt].partition(":")
+    return getattr(importlib.import_module(module), name)(path)
+
+
+def _rebuild_model(cls_name: str, module: str, params: dict[str, Any]) -> Any:
+    """Kept for callers not yet on :func:`vibroimpact.serialize.rebuild_model`."""
+    return rebuild_model(
+        {"model_class": cls_name, "model_module": module, "model_parameters": json.dumps(params)}
+    )
+
+
+_strings = strings
+
+
 # --- CSV ------------------------------------------------------------------------------------
 def impacts_csv_path(path: str | os.PathLike) -> Path:
-    """The impacts file written beside a CSV time history: ``<stem>_impacts.csv``."""
+    """Return the impacts file written beside a CSV time history: ``<stem>_impacts.csv``."""
     path = Path(path)
     return path.with_name(f"{path.stem}_impacts.csv")
 
@@ -393,7 +730,7 @@ def _fmt(x: float) -> str:
     return repr(float(x)) if math.isfinite(x) else ("nan" if math.isnan(x) else str(float(x)))
 
 
-def _header(trajectory, what: str) -> list[str]:
+def _header(trajectory: Any, what: str) -> list[str]:
     from ._version import __version__
 
     tr = trajectory
@@ -401,7 +738,7 @@ def _header(trajectory, what: str) -> list[str]:
     return [
         f"# vibroimpact {__version__}: {what}",
         f"# model: {'LinearSystem' if model is None else type(model).__name__}",
-        f"# parameters: {json.dumps(model_parameters(model))}",
+        f"# parameters: {dumps(model_parameters(model))}",
         f"# T: {_fmt(tr.T)}",
         f"# period: {_fmt(tr.system.period)}",
         f"# t_start: {_fmt(tr.t_start)}",
@@ -419,7 +756,7 @@ def _write_lines(path: Path, lines: list[str]) -> None:
             fh.write("\n")
 
 
-def save_csv(trajectory, path: str | os.PathLike, n_per_period: int = 200) -> Path:
+def save_csv(trajectory: Any, path: str | os.PathLike, n_per_period: int = 200) -> Path:
     """Export a sampled time history to CSV, and the impacts to ``<stem>_impacts.csv``.
 
     Columns of the time history: ``t``, ``x1 .. xn``, ``v1 .. vn``, ``dx1 .. dxn``
@@ -429,10 +766,19 @@ def save_csv(trajectory, path: str | os.PathLike, n_per_period: int = 200) -> Pa
     ``#`` holding the version, the model's class and its parameters (as JSON), the delay and the
     run's status. Floats are written unrounded (Python's repr). Both files are written atomically.
 
-    Returns the path of the time history.
-    """
-    from .errors import check_int
+    Parameters
+    ----------
+    trajectory : Trajectory
+    path : str or path-like
+        The time history's file.
+    n_per_period : int
+        Samples per excitation period, >= 1.
 
+    Returns
+    -------
+    Path
+        The path of the time history.
+    """
     n_per_period = check_int("n_per_period", n_per_period, ge=1)
     path = Path(path)
     tr = trajectory
@@ -472,16 +818,32 @@ def save_csv(trajectory, path: str | os.PathLike, n_per_period: int = 200) -> Pa
     return path
 
 
-# --- dispatch -------------------------------------------------------------------------------
+# --- dispatch by suffix ---------------------------------------------------------------------
 _WRITERS = {".nc": "netcdf", ".csv": "csv"}
 
 
-def save(trajectory, path: str | os.PathLike, **kwargs: Any) -> Path:
-    """Save ``trajectory``: ``.nc`` -> :func:`save_netcdf` (complete, reloadable with
-    :func:`load`), ``.csv`` -> :func:`save_csv` (sampled export; ``kwargs`` go to it).
+def save(trajectory: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
+    """Save ``trajectory`` to ``.nc`` (complete, reloadable) or ``.csv`` (a sampled export).
 
-    Any other suffix raises :class:`~vibroimpact.ParameterError` naming ``out``. Returns the
-    path written.
+    ``.nc`` goes to :func:`save_netcdf` (read back with :func:`load`), ``.csv`` to
+    :func:`save_csv` (``kwargs`` go to it).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+    path : str or path-like
+    **kwargs
+        Options of :func:`save_csv`.
+
+    Returns
+    -------
+    Path
+        The path written.
+
+    Raises
+    ------
+    ParameterError
+        For any other suffix (naming ``out``).
     """
     path = Path(path)
     kind = _WRITERS.get(path.suffix.lower())
