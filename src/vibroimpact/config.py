@@ -38,7 +38,7 @@ MODELS: dict[str, type] = {"OneDOF": OneDOF, "TwoDOF": TwoDOF}
 CONFIG_KEYS: tuple[str, ...] = ("preset", "model", "parameters")
 
 
-def model_from_dict(config: dict[str, Any], *, source: str = "config"):
+def model_from_dict(config: dict[str, Any], *, source: str = "config") -> Any:
     """Build a model from a parsed config (the dict a TOML file gives); see :func:`load_config`.
 
     >>> model_from_dict({"preset": "paper-1dof", "parameters": {"q": -0.01}}).q
@@ -86,7 +86,7 @@ def model_from_dict(config: dict[str, Any], *, source: str = "config"):
     return cls(**params)
 
 
-def load_config(path: str | os.PathLike):
+def load_config(path: str | os.PathLike) -> Any:
     """Read a TOML config file and return the model it describes.
 
     Raises

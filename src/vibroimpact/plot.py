@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,7 +22,7 @@ import numpy as np
 __all__ = ["time_history", "phase_plane", "transient", "overview", "save_figure"]
 
 
-def _new_axes(ax):
+def _new_axes(ax: Any) -> Any:
     if ax is not None:
         return ax
     from matplotlib.figure import Figure
@@ -47,7 +48,7 @@ def _window(traj, t_range: Sequence[float] | None) -> tuple[float, float]:
 
 
 def dense_samples(
-    traj, t_range: Sequence[float] | None = None, n_per_period: int = 200
+    traj: Any, t_range: Sequence[float] | None = None, n_per_period: int = 200
 ) -> tuple[np.ndarray, np.ndarray]:
     """Times and states for drawing: shapes (m,) and (m, 2 n_dof).
 
@@ -96,8 +97,8 @@ def _stop_positions(traj, d: int) -> list[float]:
 
 
 def time_history(
-    traj,
-    ax=None,
+    traj: Any,
+    ax: Any = None,
     dof: int | Sequence[int] | None = None,
     t_range: Sequence[float] | None = None,
     n_per_period: int = 200,
@@ -139,8 +140,8 @@ def time_history(
 
 
 def phase_plane(
-    traj,
-    ax=None,
+    traj: Any,
+    ax: Any = None,
     dof: int = 0,
     t_range: Sequence[float] | None = None,
     n_per_period: int = 200,
@@ -170,8 +171,8 @@ def phase_plane(
 
 
 def transient(
-    traj,
-    ax=None,
+    traj: Any,
+    ax: Any = None,
     dof: int | Sequence[int] | None = None,
     mu: float | None = None,
     t_range: Sequence[float] | None = None,
@@ -225,7 +226,7 @@ def transient(
     return drawn
 
 
-def overview(traj, fig=None, n_per_period: int = 200):
+def overview(traj: Any, fig: Any = None, n_per_period: int = 200) -> Any:
     """A 3-panel figure: time history, phase plane (of the DOF with a stop), transient.
 
     Returns
@@ -247,10 +248,8 @@ def overview(traj, fig=None, n_per_period: int = 200):
     return fig
 
 
-def save_figure(fig, path: str | os.PathLike, **kwargs: Any):
+def save_figure(fig: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
     """Write ``fig`` to ``path`` atomically (format from the suffix); returns the path."""
-    from pathlib import Path
-
     from matplotlib.backend_bases import FigureCanvasBase
 
     from .errors import ParameterError
@@ -288,7 +287,9 @@ def _sweep_dims(ds, var: str, n_dims: int, per_impact: bool) -> list[str]:
     return dims
 
 
-def bifurcation_diagram(ds, ax=None, var: str = "v_minus", mark: float | None = None) -> list[Any]:
+def bifurcation_diagram(
+    ds: Any, ax: Any = None, var: str = "v_minus", mark: float | None = None
+) -> list[Any]:
     """The kept impacts' ``var`` against the swept parameter: a bifurcation diagram.
 
     Parameters
@@ -367,7 +368,7 @@ def _grazing_midpoints(ds, name: str) -> list[float]:
     return [0.5 * (x[i] + x[nxt[i]]) for i in hit]
 
 
-def sweep_map(ds, ax=None, var: str = "period_n") -> list[Any]:
+def sweep_map(ds: Any, ax: Any = None, var: str = "period_n") -> list[Any]:
     """A 2-D map of a sweep's ``period_n`` (default) or ``classification``, one cell per point.
 
     The first swept parameter is on the x axis, the second on the y axis; each distinct value
@@ -472,14 +473,20 @@ def _grazing_edges(ds, name1: str, name2: str, x: np.ndarray, y: np.ndarray) -> 
     return segments
 
 
-__all__ += ["bifurcation_diagram", "sweep_map"]
+__all__ += ["bifurcation_diagram", "sweep_map", "stability_map"]
 
 
-def stability_map(chart, ax=None, mark=None, optimum=None) -> list[Any]:
-    """Filled contours of the exact contraction per period over (p, q).
+def stability_map(
+    chart: Any,
+    ax: Any = None,
+    mark: Sequence[float] | None = None,
+    optimum: Sequence[float] | None = None,
+) -> list[Any]:
+    """Draw a stability chart: filled contours of the exact contraction per period over (p, q).
 
-    The stable region (rate < 1) is outlined; ``mark`` (p, q) marks a chosen point (e.g. the
-    paper's), ``optimum`` (p, q) the optimum. Returns what it drew.
+    ``chart`` is computed by :func:`vibroimpact.analysis.design.stability_chart`; this only
+    draws it. The stable region (rate < 1) is outlined; ``mark`` (p, q) marks a chosen point
+    (e.g. the paper's), ``optimum`` (p, q) the optimum. Returns what it drew.
     """
     ax = _new_axes(ax)
     Q, P = np.meshgrid(chart.q, chart.p)
@@ -513,7 +520,7 @@ _BRANCH_MARKERS = {
 
 
 def branch(
-    br, ax=None, var: str = "v_minus", color: Any = "C3", label: str | None = None
+    br: Any, ax: Any = None, var: str = "v_minus", color: Any = "C3", label: str | None = None
 ) -> list[Any]:
     """A continued branch: stable parts solid, unstable dashed, special points marked.
 

@@ -215,7 +215,9 @@ def error_line(message: str) -> int:
     return 2
 
 
-def warning_line(message: Any, category: Any, filename: Any, lineno: Any, file=None, line=None):
+def warning_line(
+    message: Any, category: Any, filename: Any, lineno: Any, file: Any = None, line: Any = None
+) -> None:
     """Show a warning as one line ``vibroimpact: warning: <message>`` on stderr.
 
     A drop-in for :func:`warnings.showwarning`.

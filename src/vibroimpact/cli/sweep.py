@@ -145,7 +145,7 @@ def _draw(ds: Any, model: Any, axes: list[tuple[str, np.ndarray]], path: str) ->
     save_figure(drawn[0].figure, path, dpi=120)
 
 
-def _print_human(summary: dict[str, Any], axes: list[tuple[str, np.ndarray]], source: str):
+def _print_human(summary: dict[str, Any], axes: list[tuple[str, np.ndarray]], source: str) -> None:
     grid = " x ".join(f"{n} ({v.size} values)" for n, v in axes)
     print(f"{source}: swept {grid}, {summary['points']} points")
     for c, n in summary["counts"].items():
