@@ -129,3 +129,24 @@ def test_bad_dof(traj, ax):
         plot.time_history(traj, ax=ax, dof=3)
     with pytest.raises(ParameterError):
         plot.phase_plane(traj, ax=ax, t_range=(50.0, 60.0))
+
+
+def test_stability_map_draws_the_computed_chart(ax):
+    """plot.stability_map draws what analysis.design.stability_chart computed: the filled
+    contours span the chart's rates, q on x and p on y, the marks where they were asked."""
+    from vibroimpact.analysis import design
+
+    model = vi.preset("paper-1dof")
+    chart = design.stability_chart(model, np.linspace(-0.3, 0.3, 3), np.linspace(-0.06, 0.02, 4))
+    figures_before = plt.get_fignums()
+    drawn = plot.stability_map(chart, ax=ax, mark=(model.p, model.q), optimum=(0.1, -0.02))
+    assert plt.get_fignums() == figures_before
+    filled = drawn[0]
+    assert filled.levels[0] == pytest.approx(np.nanmin(chart.rate))
+    assert filled.levels[-1] == pytest.approx(np.nanmax(chart.rate))
+    markers = [a for a in drawn if isinstance(a, Line2D)]
+    assert [tuple(np.ravel(m.get_xydata())) for m in markers] == [(model.q, model.p), (-0.02, 0.1)]
+    assert ax.get_xlabel().startswith("q") and ax.get_ylabel().startswith("p")
+    assert not hasattr(
+        plot, "stability_chart"
+    )  # the drawing and the computing function have distinct names
