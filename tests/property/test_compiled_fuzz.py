@@ -10,11 +10,15 @@ run starts on the linear steady state where the stopped DOF is lowest (so the fi
 a real one, not a graze), with that state as the constant history.
 
 Checked: the two runs are the same to the bit (steps, interpolants, impacts, events, counters:
-the twins do the same arithmetic), and the mass never passes the stop by more than 1e-10 at
-dense samples. A run the compiled engine hands back must do so for one of the reasons that
-remain documented (``compiled._REASONS``: rare numerical failures on which the Python engine
-raises, contact modes it does not tabulate), never for the end of a chatter sequence or a
-plastic impact, which it now runs itself.
+the twins do the same arithmetic), and the mass never passes the stop by more than
+``tolerances.PENETRATION`` at dense samples. A run the compiled engine hands back must do so for
+one of the reasons that remain documented (``compiled._REASONS``: rare numerical failures on
+which the Python engine raises, contact modes it does not tabulate), never for the end of a
+chatter sequence or a plastic impact, which it now runs itself; the Python engine then runs the
+case and its run must have the invariants of every run (``engine_invariants.check_run``). The
+hand-backs are counted: at most ``tolerances.MAX_HANDBACK_FRACTION`` of the examples (none of
+the 50 observed; with one stop the untabulated contact modes cannot occur), so most examples
+compare the two engines and the test cannot become vacuous unnoticed.
 """
 
 from __future__ import annotations
@@ -22,22 +26,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
-from hypothesis import event, given, settings
+from engine_invariants import Tally, check_run
+from hypothesis import event, given
 from hypothesis import strategies as st
 
-pytest.importorskip("numba")
-
-import vibroimpact as vi  # noqa: E402
-from vibroimpact.engine.compiled import (  # noqa: E402
-    _REASONS,
-    _NeedsPythonEngine,
-    integrate_compiled,
-)
-from vibroimpact.engine.integrator import integrate  # noqa: E402
+import tolerances as tol
+import vibroimpact as vi
+from vibroimpact.engine.compiled import _REASONS, _NeedsPythonEngine, integrate_compiled
+from vibroimpact.engine.integrator import integrate
 
 DURATION = 30.0
-FUZZ = settings(max_examples=25, deadline=None, derandomize=True)
 _REMAINING = set(_REASONS.values())
 
 
@@ -51,28 +49,8 @@ def _linear_start(system, dof: int):
     return float(abs(Z[dof])), float(t0), (Z * e).real, (1j * w * Z * e).real
 
 
-def _check(model, dof: int, u: float):
-    X, t0, x0, v0 = _linear_start(model.system(), dof)
-    system = model.replace(s=u * X).system()
-    stop = system.stops[0]
-    t_end = t0 + DURATION
-    args = dict(
-        x0=x0,
-        v0=v0,
-        y_hist=np.concatenate([x0, v0]),
-        t_start=t0,
-        options=vi.SolverOptions(rtol=1e-10),
-        loop_mode="on",
-        kicks=(),
-    )
-    try:
-        fast = integrate_compiled(system, t_end, **args)
-    except _NeedsPythonEngine as exc:
-        assert exc.reason in _REMAINING, exc.reason
-        event("handed back to the Python engine")
-        return
-    ref = integrate(system, t_end, **args)
-    event("compiled run" + (" with contact" if "contact" in {r[2] for r in ref.regimes()} else ""))
+def _assert_same_run(fast, ref) -> None:
+    """The compiled run ``fast`` is the Python run ``ref`` to the bit."""
     assert fast.status is ref.status and fast.message == ref.message
     assert fast.n_steps == ref.n_steps
     assert fast.info["n_fev"] == ref.info["n_fev"]
@@ -83,30 +61,75 @@ def _check(model, dof: int, u: float):
     for name in ("t0", "h", "y0", "F"):
         np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
     assert fast.t_end == ref.t_end
+
+
+def _check(model, dof: int, u: float, tally: Tally) -> None:
+    X, t0, x0, v0 = _linear_start(model.system(), dof)
+    system = model.replace(s=u * X).system()
+    stop = system.stops[0]
+    t_end = t0 + DURATION
+    opts = vi.SolverOptions(rtol=1e-10)
+    args = dict(
+        x0=x0,
+        v0=v0,
+        y_hist=np.concatenate([x0, v0]),
+        t_start=t0,
+        options=opts,
+        loop_mode="on",
+        kicks=(),
+    )
+    try:
+        fast = integrate_compiled(system, t_end, **args)
+    except _NeedsPythonEngine as exc:
+        assert exc.reason in _REMAINING, exc.reason
+        event("handed back to the Python engine")
+        tally.hand_back(exc.reason)
+        ref = integrate(system, t_end, **args)
+        check_run(ref, t_end, opts.max_steps)
+        tally.run(ref)
+        return
+    ref = integrate(system, t_end, **args)
+    event("compiled run" + (" with contact" if "contact" in {r[2] for r in ref.regimes()} else ""))
+    _assert_same_run(fast, ref)
+    tally.run(fast)
     t = np.linspace(t0, fast.t_end, 6001)
     gap = stop.side * (stop.position - fast.x(t)[:, stop.dof])
-    assert gap.min() >= -1e-10
+    assert gap.min() >= -tol.PENETRATION
 
 
-@FUZZ
-@given(
-    R=st.floats(0.0, 1.0),
-    ratio=st.floats(0.5, 1.5),
-    u=st.floats(-1.0, 0.8),
-    p=st.floats(-0.05, 0.05),
-    q=st.floats(-0.05, 0.01),
-)
-def test_1dof_compiled_matches_python(R, ratio, u, p, q):
-    _check(vi.preset("paper-1dof", omega_ratio=ratio, p=p, q=q, R=R), 0, u)
+def test_1dof_compiled_matches_python(hypothesis_profile):
+    """Random 1-DOF cases: the compiled run is the Python run to the bit."""
+    tally = Tally("1-DOF compiled against Python")
+
+    @hypothesis_profile
+    @given(
+        R=st.floats(0.0, 1.0),
+        ratio=st.floats(0.5, 1.5),
+        u=st.floats(-1.0, 0.8),
+        p=st.floats(-0.05, 0.05),
+        q=st.floats(-0.05, 0.01),
+    )
+    def example(R, ratio, u, p, q):
+        _check(vi.preset("paper-1dof", omega_ratio=ratio, p=p, q=q, R=R), 0, u, tally)
+
+    example()
+    tally.check(hypothesis_profile.max_examples)
 
 
-@FUZZ
-@given(
-    R=st.floats(0.0, 1.0),
-    ratio=st.floats(0.5, 1.5),
-    u=st.floats(-1.0, 0.8),
-    p=st.floats(-0.05, 0.05),
-    q=st.floats(-0.08, 0.01),
-)
-def test_2dof_compiled_matches_python(R, ratio, u, p, q):
-    _check(vi.preset("paper-2dof", omega=0.8 * ratio, p=p, q=q, R=R), 1, u)
+def test_2dof_compiled_matches_python(hypothesis_profile):
+    """Random 2-DOF cases: the compiled run is the Python run to the bit."""
+    tally = Tally("2-DOF compiled against Python")
+
+    @hypothesis_profile
+    @given(
+        R=st.floats(0.0, 1.0),
+        ratio=st.floats(0.5, 1.5),
+        u=st.floats(-1.0, 0.8),
+        p=st.floats(-0.05, 0.05),
+        q=st.floats(-0.08, 0.01),
+    )
+    def example(R, ratio, u, p, q):
+        _check(vi.preset("paper-2dof", omega=0.8 * ratio, p=p, q=q, R=R), 1, u, tally)
+
+    example()
+    tally.check(hypothesis_profile.max_examples)
