@@ -40,6 +40,23 @@ STATE_V = 1000.0
 #: a test that compares a run with its reference can then fail if the engine ignores it.
 VISIBLE = 1e3
 
+# --- the engine against closed forms (tests/analytic/test_engine_closed_forms.py) -------------
+
+#: Free flight of the 1-DOF model over ~18 periods against the matrix exponential, in units of
+#: rtol (absolute, response of amplitude ~0.06): observed 0.42 rtol at rtol 1e-11.
+FREE_FLIGHT_1DOF = 1.0
+
+#: The same for the 2-DOF model over 60 s (amplitudes ~0.1-1, two modes): observed 2.9 rtol.
+FREE_FLIGHT_2DOF = 10.0
+
+#: The first delay interval (an ODE with the constant history's extra force) over one period T
+#: (amplitude ~0.01): observed 0.032 rtol at rtol 1e-12.
+FIRST_DELAY = 0.1
+
+#: Convergence: the impact-time error at the tighter rtol stays below this many rtol (1: the
+#: tolerance is honoured in the impact times over 20 s of the paper's 1-DOF run).
+IMPACT_TIME_PER_RTOL = 1.0
+
 # --- properties of every run (tests/property) --------------------------------------------------
 
 #: How far a mass may be found past its stop at dense samples (absolute, in length units). At

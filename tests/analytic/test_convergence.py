@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import tolerances as tol
 import vibroimpact as vi
 
 
@@ -44,8 +45,9 @@ def test_fixed_step_error_falls_at_eighth_order(case):
 
 def test_error_follows_the_tolerance(case):
     model, ref = case
-    errs = [errors(vi.simulate(model, 20.0, rtol=r, atol=r * 1e-3), ref)[0] for r in (1e-6, 1e-9)]
+    rtols = (1e-6, 1e-9)
+    errs = [errors(vi.simulate(model, 20.0, rtol=r, atol=r * 1e-3), ref)[0] for r in rtols]
     # tolerance proportionality: three decades of rtol give about three decades of error;
     # we ask for at least two, and for the error at rtol = 1e-9 to be below 1e-9
     assert errs[0] / errs[1] > 1e2
-    assert errs[1] < 1e-9
+    assert errs[1] < tol.IMPACT_TIME_PER_RTOL * rtols[1]

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+import tolerances as tol
 import vibroimpact as vi
 
 
@@ -39,24 +40,26 @@ def linear_exact(M, C, K, f, omega, y0, t, G_extra=None, const=None):
 def test_free_flight_1dof_matches_exact_linear_solution():
     # the stop is out of reach, so the run is a forced damped linear oscillator
     model = vi.preset("paper-1dof", s=1.0)
-    tr = vi.simulate(model, 40.0, x0=[0.01], v0=[-0.02], loop="off", rtol=1e-11, atol=1e-14)
+    rtol = 1e-11
+    tr = vi.simulate(model, 40.0, x0=[0.01], v0=[-0.02], loop="off", rtol=rtol, atol=1e-14)
     sysm = model.system()
     t = np.linspace(0, 40, 97)
     exact = linear_exact(sysm.M, sysm.C, sysm.K, sysm.f_cos, sysm.omega, [0.01, -0.02], t)
     assert len(tr.impacts) == 0
     # global error of a DOP853 run at rtol 1e-11 over ~18 periods of an O(0.06) response:
     # 1e-11 absolute leaves a margin of 10x over what such runs show (~1e-12)
-    np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=1e-11)
+    np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=tol.FREE_FLIGHT_1DOF * rtol)
 
 
 def test_free_flight_2dof_matches_exact_linear_solution():
     model = vi.preset("paper-2dof", s=10.0)
-    tr = vi.simulate(model, 60.0, x0=[0.05, -0.02], v0=[0.0, 0.1], loop="off", rtol=1e-11)
+    rtol = 1e-11
+    tr = vi.simulate(model, 60.0, x0=[0.05, -0.02], v0=[0.0, 0.1], loop="off", rtol=rtol)
     sysm = model.system()
     t = np.linspace(0, 60, 61)
     y0 = [0.05, -0.02, 0.0, 0.1]
     exact = linear_exact(sysm.M, sysm.C, sysm.K, sysm.f_cos, sysm.omega, y0, t)
-    np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=tol.FREE_FLIGHT_2DOF * rtol)
 
 
 def bouncing_system(a=1.0, R=0.5, s=0.0):
@@ -121,7 +124,8 @@ def test_first_delay_interval_is_an_ode_with_the_constant_history():
     model = vi.preset("paper-1dof", s=1.0, p=0.3, q=-0.05)
     sysm = model.system()
     xh, vh = 0.004, -0.01
-    tr = vi.simulate(model, model.T, x0=[xh], v0=[vh], rtol=1e-12, atol=1e-15)
+    rtol = 1e-12
+    tr = vi.simulate(model, model.T, x0=[xh], v0=[vh], rtol=rtol, atol=1e-15)
     t = np.linspace(0, model.T, 25)
     exact = linear_exact(
         sysm.M,
@@ -133,7 +137,7 @@ def test_first_delay_interval_is_an_ode_with_the_constant_history():
         t,
         const=-(sysm.G_x @ [xh] + sysm.G_v @ [vh]),
     )
-    np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(tr.state(t), exact, rtol=0, atol=tol.FIRST_DELAY * rtol)
 
 
 @pytest.mark.parametrize("side", ["left", "right"])

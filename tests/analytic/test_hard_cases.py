@@ -271,7 +271,6 @@ def test_chatter_jump_agrees_with_resolving_the_sequence_under_harmonic_forcing(
 def test_compiled_engine_runs_the_chatter_jump_like_the_python_engine(accumulation):
     # the compiled twin has the contact mode: the jump (or the cut at chatter_velocity), the
     # rest and the release give the Python engine's run to the bit
-    pytest.importorskip("numba")
     opts = vi.SolverOptions(accumulation=accumulation)
     cases = (
         (mass_under(2.0, R=0.8), 3.0, [-0.05], [-0.3]),

@@ -10,6 +10,7 @@ import tomllib
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import vibroimpact as vi
 from vibroimpact.cli import default_t_end, main, simulate_summary
@@ -401,7 +402,6 @@ def test_sweep_start_state_is_the_apis(capsys, tmp_path):
         *args,
     )
     assert rc == 0
-    xr = pytest.importorskip("xarray")
     with xr.open_dataset(tmp_path / "s.nc") as f:
         got = f["v_minus"].values
     want = vi.sweep(

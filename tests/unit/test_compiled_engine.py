@@ -14,15 +14,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-pytest.importorskip("numba")
-
-import vibroimpact as vi  # noqa: E402
-from vibroimpact.engine.compiled import (  # noqa: E402
+import vibroimpact as vi
+from vibroimpact.engine.compiled import (
     _NeedsPythonEngine,
     integrate_auto,
     integrate_compiled,
 )
-from vibroimpact.engine.integrator import integrate  # noqa: E402
+from vibroimpact.engine.integrator import integrate
 
 
 def _arguments(
