@@ -41,7 +41,7 @@ from vibroimpact.analysis import (
     periodic_orbit_closed_form,
     section_map_jacobian,
 )
-from vibroimpact.report_render import FILES, FORMAT_NAME, check_output_dir
+from vibroimpact.report import FILES, FORMAT_NAME, check_output_dir
 
 PNG = b"\x89PNG\r\n\x1a\n"
 ENTRY_FIELDS = {"key", "label", "paper", "ours", "method", "parameters"}
