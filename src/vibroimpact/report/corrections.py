@@ -349,7 +349,8 @@ def compute(models: dict[str, Any], stability: Any) -> Section:
         + _eq8_9(m1)
         + _eq15_16(m1, o.period / 2, stability.data["pc0"])
     )
-    values = {e.key: e.ours for e in entries}
+    # the stop's position (an entry of section 1) scales the residual of (4)
+    values = {e.key: e.ours for e in entries} | {"1dof.parameter.s": m1.s}
     corrections = tuple(
         Correction(
             key,

@@ -21,7 +21,9 @@ from .base import (
 __all__ = ["compute"]
 
 
-def _chart_entries(m1: Any, s: ReportSettings, chart: Any, design: Any, rate_paper: float):
+def _chart_entries(
+    m1: Any, s: ReportSettings, chart: Any, design: Any, rate_paper: float
+) -> list[Entry]:
     q_vals = np.linspace(*s.chart_q[:2], s.chart_q[2])
     cp = {
         "preset": "paper-1dof",
@@ -160,7 +162,9 @@ def _run_entries(runs: dict[str, Any], models: dict[str, Any], t_end: float) -> 
     return out
 
 
-def _supervisor_entries(m1: Any, paper_model: Any, s: ReportSettings, runs: dict[str, Any]):
+def _supervisor_entries(
+    m1: Any, paper_model: Any, s: ReportSettings, runs: dict[str, Any]
+) -> list[Entry]:
     tr_sup, tr_off = runs["supervisor"], runs["supervisor.off"]
     iv = np.asarray(tr_sup.loop_intervals, dtype=float).reshape(-1, 2)
     sup_par = model_params(

@@ -456,10 +456,12 @@ def _correction_rule(key: str, v: Mapping[str, Any]) -> tuple[bool, str]:
         )
         return holds, f"|printed ratio - 1| > {tol} and corrected residual <= {tol}"
     if key == "eq5":
-        holds = abs(v["correction.eq5.D.difference"]) <= IDENTITY * abs(
-            v["correction.eq5.D.value"]
-        ) and v["correction.eq4.residual"] <= IDENTITY * abs(v["correction.eq5.D.value"])
-        return holds, f"|D - D(corrected form)| and the residual of (4) <= {tol} |D|"
+        scale = max(abs(v["1dof.parameter.s"]), abs(v["correction.eq5.v_minus.shooting"]))
+        holds = (
+            abs(v["correction.eq5.D.difference"]) <= IDENTITY * abs(v["correction.eq5.D.value"])
+            and v["correction.eq4.residual"] <= IDENTITY * scale
+        )
+        return holds, f"|D - D(corrected form)| <= {tol} |D|, residual of (4) <= {tol} max(s, v-)"
     if key == "eq56":
         holds = v["correction.eq5.v_minus.rel_diff"] <= IDENTITY
         return holds, f"|v-(printed) - v-(shooting)| <= {tol} |v-(shooting)|"
