@@ -432,6 +432,7 @@ def rebuilt_reproduction(results, **altered):
     The runs, the chart and the design are stand-ins holding what the document reads of them
     (the models, the engine, the optimum): the document's text depends on nothing else.
     """
+
     def value(d):
         if ".multipliers." in d["key"] or ".gamma." in d["key"]:  # complex as [re, im]
             return [complex(*z) for z in d["ours"]]
@@ -593,3 +594,21 @@ def test_correction_and_supervisor_verdicts_follow_the_numbers(report):
     no_kick = document(res, **{"supervisor__loop_intervals": iv[:1]})
     assert "not switched on by the kick" in no_kick
     assert "on again at the kick" in base
+
+
+@pytest.mark.slow
+def test_full_reproduction_verdicts_agree_with_the_numbers():
+    """The full reproduction (15 x 15 chart, 200-point sweep; ~40 s): every comparison verdict
+    holds exactly when |ours - paper| <= its tolerance (restated here as in the quick test),
+    and the optimum is no worse than the paper's loop on the finer chart."""
+    from vibroimpact.report import reproduce, results_json
+
+    rep = reproduce()
+    res = results_json(rep)
+    entries = {e["key"]: e for e in res["entries"]}
+    verdicts = {v["key"]: v for v in res["verdicts"]}
+    for key, *_ in SETTLING_KEYS:
+        assert verdicts[key]["holds"] is close_to_paper(entries[key], PLOT_READING), key
+    for key in GAMMA_KEYS:
+        assert verdicts[key]["holds"] is close_to_paper(entries[key], GAMMA_DIGITS), key
+    assert entries["design.optimum.rate"]["ours"] <= entries["design.paper_choice.rate"]["ours"]
