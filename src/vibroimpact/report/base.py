@@ -284,7 +284,7 @@ def published(key: str) -> float:
 
 def settling(traj: Any, t_start: float = 0.0) -> tuple[float | None, ...]:
     """Return the settling times of ``traj`` per DOF, counted from ``t_start``."""
-    from ..analysis.settling import settling_time
+    from ..analysis import settling_time
 
     return tuple(None if v is None else float(v) - t_start for v in settling_time(traj).per_dof)
 

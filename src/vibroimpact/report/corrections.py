@@ -18,8 +18,7 @@ def _eq3_to_6(m1: Any, o: Any, orbit_1dof: Any) -> list[Entry]:
 
     ``o`` is the closed-form orbit, ``orbit_1dof`` the one found by Newton shooting.
     """
-    from ..analysis import LinearFlow
-    from ..analysis.closed_form import OscillatorCoefficients
+    from ..analysis import LinearFlow, OscillatorCoefficients
     from ..paper import printed
 
     p0 = {"preset": "paper-1dof", "q": 0.0}

@@ -248,9 +248,8 @@ def compute(models: dict[str, Any], s: ReportSettings, clock: Clock) -> Section:
     ``design.optimum``) and the supervised run with a kick and its loop-off twin
     (``supervisor``, ``supervisor.off``).
     """
+    from .. import Kick, simulate
     from ..analysis.design import contraction_rate, optimal_loop, stability_chart
-    from ..engine.options import Kick
-    from ..simulation import simulate
 
     m1 = models["1dof"]
     p_vals = np.linspace(*s.chart_p[:2], s.chart_p[2])

@@ -16,7 +16,7 @@ def compute(sysname: str, models: dict[str, Any], s: ReportSettings) -> Section:
     The runs are ``runs['fig3.no_loop']``, ``runs['fig3.loop']`` (or ``fig8.*``); the
     entries hold the settling times with their verdicts, and each run's end and impacts.
     """
-    from ..simulation import simulate
+    from .. import simulate
 
     base = models[sysname]
     t_end = s.t_end(sysname)

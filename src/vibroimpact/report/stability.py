@@ -17,7 +17,7 @@ def near_orbit_run(model: Any, orbit: Any, n_periods: int, dv: float) -> Any:
     The impacting mass's velocity is kicked by ``dv`` just after the orbit's first impact
     (as in tests/analytic/test_delayed_spectrum.py); the run lasts ``n_periods`` periods.
     """
-    from ..simulation import simulate
+    from .. import simulate
 
     system = model.system()
     n = system.n_dof

@@ -24,7 +24,7 @@ _START_LABELS = {
 
 def _start_state(key: str, model: Any, s: ReportSettings) -> tuple[Any, Any, float, str]:
     """Return (x0, v0, t0, description) of the start ``key`` for ``model``."""
-    from ..analysis.flow import LinearFlow
+    from ..analysis import LinearFlow
 
     system = model.system()
     n = system.n_dof
@@ -68,7 +68,7 @@ def compute_starts(models: dict[str, Any], s: ReportSettings, clock: Clock) -> l
     The starts: rest (the default), a small displacement, a small velocity of the impacting
     mass, and the linear steady state (no stop).
     """
-    from ..simulation import simulate
+    from .. import simulate
 
     out = []
     for i, key in enumerate(_START_LABELS):
