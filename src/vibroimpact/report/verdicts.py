@@ -489,35 +489,48 @@ def _correction_rule(key: str, v: Mapping[str, Any]) -> tuple[bool, str]:
     raise KeyError(key)
 
 
-_CORRECTION_TEXT: dict[str, tuple[str, str]] = {
-    "eq3": (
-        "wrong: the square is missing",
-        "the check does not show the missing square (printed ratio {r:.6g}, residual {res:.2g})",
-    ),
-    "eq5": (
-        "wrong: exp(beta x) for exp(beta c)",
-        "the corrected D fails its check (difference {d:.2g}, residual of (4) {res:.2g})",
-    ),
-    "eq56": (
-        "correct as printed (given the corrected F1)",
-        "v- of eq. (5) differs from Newton shooting (relative difference {rd:.2g})",
-    ),
-    "eq9": (
-        "wrong: the same missing square as (3); e^{-h_s t} means e^{-h_e t}",
-        "the printed and corrected F agree at these parameters; e^{-h_s t} means e^{-h_e t}",
-    ),
-    "eq15": (
-        "typo: b1 for b2",
-        "the check does not show the typo (printed {p:.4g}, corrected {c:.4g}, "
-        "against the impact map {m:.2g})",
-    ),
-    "eq16": (
-        "correct as printed (reading e^{-2 beta t_i} in (13) as e^{-2 beta h_e}); they imply "
-        "b2 = -lambda v-/omega, b0 = R lambda e^{-4 beta h_e} v+/omega, so gamma1 gamma2 = "
-        "R^2 e^{-4 beta h_e}",
-        "the identities of (16) fail (b2 {b2:.2g}, b0 {b0:.2g}, product {pr:.2g})",
-    ),
+_CORRECTION_TEXT: dict[str, str] = {
+    "eq3": "wrong: the square is missing",
+    "eq5": "wrong: exp(beta x) for exp(beta c)",
+    "eq56": "correct as printed (given the corrected F1)",
+    "eq9": "wrong: the same missing square as (3); e^{-h_s t} means e^{-h_e t}",
+    "eq15": "typo: b1 for b2",
+    "eq16": "correct as printed (reading e^{-2 beta t_i} in (13) as e^{-2 beta h_e}); they imply "
+    "b2 = -lambda v-/omega, b0 = R lambda e^{-4 beta h_e} v+/omega, so gamma1 gamma2 = "
+    "R^2 e^{-4 beta h_e}",
 }
+
+
+def _correction_failure(key: str, v: Mapping[str, Any]) -> str:
+    """The verdict on ``key`` when its check values do not show what the paper's print is."""
+    c = {k[len("correction.") :]: x for k, x in v.items() if k.startswith("correction.")}
+    if key == "eq3":
+        return (
+            "the check does not show the missing square (printed ratio "
+            f"{c['eq3.F1.printed_ratio']:.6g}, residual {c['eq3.F1.residual']:.2g})"
+        )
+    if key == "eq5":
+        return (
+            f"the corrected D fails its check (difference {c['eq5.D.difference']:.2g}, "
+            f"residual of (4) {c['eq4.residual']:.2g})"
+        )
+    if key == "eq56":
+        return (
+            "v- of eq. (5) differs from Newton shooting (relative difference "
+            f"{c['eq5.v_minus.rel_diff']:.2g})"
+        )
+    if key == "eq9":
+        return "the printed and corrected F agree at these parameters"
+    if key == "eq15":
+        return (
+            f"the check does not show the typo (printed {c['eq15.printed']:.4g}, corrected "
+            f"{c['eq15.corrected']:.4g}, against the impact map {c['eq15.vs_impact_map']:.2g})"
+        )
+    return (
+        f"the identities of (16) fail (b2 {c['eq16.b2_identity']:.2g}, b0 "
+        f"{c['eq16.b0_identity']:.2g}, product {c['eq16.product_identity']:.2g})"
+    )
+
 
 _EQ8_TEXT = (
     "correct to first order; (7) is undefined for Q = 0 (the intended equation is (1)); "
@@ -544,22 +557,7 @@ def correction_verdict(key: str, v: Mapping[str, Any]) -> Verdict:
                 "damping right"
             )
         return Verdict(f"correction.{key}", holds, text, text, rule, values)
-    good, bad = _CORRECTION_TEXT[key]
-    if holds:
-        text = good
-    else:
-        text = bad.format(
-            r=v.get("correction.eq3.F1.printed_ratio", math.nan),
-            res=v.get("correction.eq3.F1.residual", v.get("correction.eq4.residual", math.nan)),
-            d=v.get("correction.eq5.D.difference", math.nan),
-            rd=v.get("correction.eq5.v_minus.rel_diff", math.nan),
-            p=v.get("correction.eq15.printed", math.nan),
-            c=v.get("correction.eq15.corrected", math.nan),
-            m=v.get("correction.eq15.vs_impact_map", math.nan),
-            b2=v.get("correction.eq16.b2_identity", math.nan),
-            b0=v.get("correction.eq16.b0_identity", math.nan),
-            pr=v.get("correction.eq16.product_identity", math.nan),
-        )
+    text = _CORRECTION_TEXT[key] if holds else _correction_failure(key, v)
     return Verdict(f"correction.{key}", holds, text, text, rule, values)
 
 
@@ -569,7 +567,8 @@ def judge(entries: Iterable[Any]) -> tuple[Verdict, ...]:
     Parameters
     ----------
     entries : iterable of Entry
-        The report's entries (only their ``key``, ``label`` and ``ours`` are used).
+        The report's entries (their ``key``, ``label``, ``ours`` and, for the supervisor's
+        run, ``parameters``).
 
     Returns
     -------
