@@ -714,7 +714,7 @@ def _run_continue(args: argparse.Namespace) -> int:
     "info"}], "out": str | null, "plot": str | null, "version": str}. Exit code 1 if the
     continuation stopped early (max steps, no convergence)."""
     from ._version import __version__
-    from .analysis import continue_orbit
+    from .analysis import ContinuationOptions, continue_orbit
 
     model = model_from_args(args)
     if args.out is not None and Path(args.out).suffix.lower() != ".nc":
@@ -724,8 +724,7 @@ def _run_continue(args: argparse.Namespace) -> int:
         model,
         args.param,
         args.to,
-        ds=args.ds,
-        max_steps=args.max_steps,
+        options=ContinuationOptions(ds=args.ds, max_steps=args.max_steps),
         delayed=not args.no_delayed,
     )
     if args.out is not None:

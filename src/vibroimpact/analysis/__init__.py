@@ -19,14 +19,25 @@ from .closed_form import (
 from .continuation import (
     Branch,
     BranchStatus,
+    ContinuationOptions,
     SpecialCurve,
     SpecialPoint,
     continue_orbit,
     continue_period_doubled,
     continue_special_point,
     load_branch,
+    load_curve,
 )
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
+from .design import (
+    LoopDesign,
+    StabilityChart,
+    contraction_rate,
+    load_chart,
+    optimal_loop,
+    paper_loop_coefficients,
+    stability_chart,
+)
 from .flow import LinearFlow
 from .grazing import Approach, closest_approach, find_grazing
 from .linearisation import (
@@ -42,6 +53,7 @@ from .orbits import (
     floquet_multipliers,
     gap_margin,
     monodromy,
+    orbit_from_shooting,
     saltation_matrix,
     section_map_jacobian,
 )
@@ -56,6 +68,15 @@ __all__ = [
     "continue_period_doubled",
     "continue_special_point",
     "load_branch",
+    "load_curve",
+    "ContinuationOptions",
+    "StabilityChart",
+    "LoopDesign",
+    "stability_chart",
+    "load_chart",
+    "optimal_loop",
+    "paper_loop_coefficients",
+    "contraction_rate",
     "SettlingTime",
     "settling_time",
     "LinearFlow",
@@ -66,6 +87,7 @@ __all__ = [
     "find_periodic_orbit",
     "floquet_multipliers",
     "monodromy",
+    "orbit_from_shooting",
     "saltation_matrix",
     "section_map_jacobian",
     "gap_margin",

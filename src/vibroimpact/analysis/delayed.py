@@ -33,7 +33,8 @@ import numpy as np
 
 from ..errors import ParameterError, check_int
 from .flow import LinearFlow
-from .orbits import PeriodicOrbit, _reset_matrix, saltation_matrix
+from .orbits import PeriodicOrbit, saltation_matrix
+from .shooting import reset_matrix
 
 __all__ = ["DelayedSpectrum", "delayed_spectrum", "linearised_response"]
 
@@ -109,7 +110,7 @@ class _Linearised:
             t_imp = orbit.t[j]
             st = system.stops[orbit.stops[j]]
             S = saltation_matrix(system, orbit.stops[j], t_imp, orbit.y_minus[j], flow)
-            Rm = _reset_matrix(system, orbit.stops[j])
+            Rm = reset_matrix(system, orbit.stops[j])
             nvec = np.zeros(self.dim)
             nvec[st.dof] = -st.side
             ndotf = nvec @ flow.field(t_imp, orbit.y_minus[j])

@@ -10,15 +10,19 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy.optimize import minimize
 
 from ..errors import ParameterError, check_real
+from ..serialize import provenance, rebuild_model
 from .delayed import delayed_spectrum
+from .orbit_io import orbit_variables, orbits_from_dataset
 from .orbits import PeriodicOrbit, find_periodic_orbit
 
 __all__ = [
@@ -28,7 +32,13 @@ __all__ = [
     "optimal_loop",
     "paper_loop_coefficients",
     "contraction_rate",
+    "load_chart",
+    "CHART_FORMAT",
 ]
+
+#: The ``format`` attribute of stability-chart files.
+CHART_FORMAT = "vibroimpact.chart"
+_CHART_FORMAT_VERSION = 1
 
 
 def _orbit_with_gains(model, orbit: PeriodicOrbit, p: float, q: float) -> PeriodicOrbit:
@@ -71,28 +81,96 @@ class StabilityChart:
         i, j = np.unravel_index(np.argmin(self.rate), self.rate.shape)
         return float(self.p[i]), float(self.q[j]), float(self.rate[i, j])
 
-    def to_dataset(self):
-        """As an xarray Dataset (dims p, q), with the model's parameters in the attributes."""
-        import json
-
+    def to_dataset(self) -> Any:
+        """Return the chart as an :class:`xarray.Dataset` (dims p, q), with its orbit in full
+        (``orbit_*`` variables) and the provenance of the model in the attributes."""
         import xarray as xr
-
-        from .._version import __version__
 
         return xr.Dataset(
             {
                 "rate": (("p", "q"), self.rate),
                 "radius_A": (("p", "q"), self.radius_A),
                 "radius_B": (("p", "q"), self.radius_B),
+                **orbit_variables([self.orbit], "orbit", "orbit_"),
             },
             coords={"p": self.p, "q": self.q},
             attrs={
-                "model": type(self.model).__name__,
-                "parameters": json.dumps(self.model.parameters(), default=str),
-                "vibroimpact_version": __version__,
+                **provenance(CHART_FORMAT, _CHART_FORMAT_VERSION, self.model),
                 "quantity": "asymptotic contraction per period of the delayed hybrid system",
             },
         )
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write :meth:`to_dataset` to a NetCDF file, atomically; see :func:`load_chart`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            Must end in ``.nc``.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
+        from ..io import atomic_path
+
+        path = Path(path)
+        if path.suffix.lower() != ".nc":
+            raise ParameterError("path", str(path), "must end in .nc")
+        ds = self.to_dataset()
+        enc = {k: {"_FillValue": None} for k, v in ds.variables.items() if v.dtype.kind == "f"}
+        with atomic_path(path) as tmp:
+            ds.to_netcdf(tmp, engine="h5netcdf", encoding=enc)
+        return path
+
+
+def load_chart(path: str | os.PathLike) -> StabilityChart:
+    """Read a :class:`StabilityChart` written by :meth:`StabilityChart.save`, every field.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file of format "vibroimpact.chart".
+
+    Returns
+    -------
+    StabilityChart
+        With its model rebuilt from the file's provenance and its orbit as it was saved.
+
+    Raises
+    ------
+    ParameterError
+        If the file is not a chart file or was written by a newer format version.
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(2, "No such file", str(path))
+    try:
+        with xr.open_dataset(path, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except (OSError, ValueError) as exc:
+        raise ParameterError("path", str(path), f"not a readable NetCDF file ({exc})") from exc
+    a = ds.attrs
+    if a.get("format") != CHART_FORMAT:
+        raise ParameterError("path", str(path), "not a vibroimpact stability chart file")
+    if int(a.get("format_version", 0)) > _CHART_FORMAT_VERSION:
+        raise ParameterError(
+            "path", str(path), f"format version {a['format_version']} is newer than this reader"
+        )
+    model = rebuild_model(a)
+    (orbit,) = orbits_from_dataset(ds, "orbit_", [model.system()])
+    return StabilityChart(
+        p=np.array(ds["p"].values, float),
+        q=np.array(ds["q"].values, float),
+        rate=np.array(ds["rate"].values, float),
+        radius_A=np.array(ds["radius_A"].values, float),
+        radius_B=np.array(ds["radius_B"].values, float),
+        orbit=orbit,
+        model=model,
+    )
 
 
 def stability_chart(

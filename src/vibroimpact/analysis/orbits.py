@@ -23,6 +23,7 @@ from scipy.optimize import minimize_scalar
 
 from ..errors import NoOrbitError, ParameterError, check_int
 from .flow import LinearFlow
+from .shooting import reset_matrix, shooting_residual, sorted_multipliers, split_unknowns
 
 __all__ = [
     "PeriodicOrbit",
@@ -32,16 +33,8 @@ __all__ = [
     "section_map_jacobian",
     "gap_margin",
     "saltation_matrix",
+    "orbit_from_shooting",
 ]
-
-
-def _reset_matrix(system, j: int) -> np.ndarray:
-    """Jacobian of Newton's law at stop j: v_d -> -R v_d."""
-    n = system.n_dof
-    st = system.stops[j]
-    Rm = np.eye(2 * n)
-    Rm[n + st.dof, n + st.dof] = -st.R
-    return Rm
 
 
 @dataclass(frozen=True)
@@ -131,45 +124,6 @@ class PeriodicOrbit:
         return floquet_multipliers(self)
 
 
-def _unpack(z: np.ndarray, m: int, dim: int):
-    t = z[:m]
-    y = z[m:].reshape(m, dim)
-    return t, y
-
-
-def _residual_and_jacobian(z, flow: LinearFlow, seq, period):
-    system = flow.system
-    m = len(seq)
-    dim = 2 * system.n_dof
-    t, ym = _unpack(z, m, dim)
-    nvar = m * (1 + dim)
-    F = np.empty(nvar)
-    J = np.zeros((nvar, nvar))
-    n = system.n_dof
-    for j in range(m):
-        st = system.stops[seq[j]]
-        # surface: gap = side (s - x_d) = 0
-        F[j] = st.side * (st.position - ym[j, st.dof])
-        J[j, m + j * dim + st.dof] = -st.side
-    for j in range(m):
-        jn = (j + 1) % m
-        t0 = t[j]
-        t1 = t[jn] + (period if jn == 0 else 0.0)
-        Rm = _reset_matrix(system, seq[j])
-        y0 = Rm @ ym[j]
-        E = flow.E(t1 - t0)
-        y1 = flow.particular(t1) + E @ (y0 - flow.particular(t0))
-        rows = slice(m + j * dim, m + (j + 1) * dim)
-        F[rows] = y1 - ym[jn]
-        # d/dt1, d/dt0 of the flow
-        J[rows, jn] += flow.field(t1, y1)
-        J[rows, j] += -E @ flow.field(t0, y0)
-        J[rows, m + j * dim : m + (j + 1) * dim] += E @ Rm
-        J[rows, m + jn * dim : m + (jn + 1) * dim] -= np.eye(dim)
-    del n
-    return F, J
-
-
 def _guess_from_simulation(model, seq_len: int, period: float, transient_periods: int):
     from ..simulation import simulate
 
@@ -251,7 +205,7 @@ def find_periodic_orbit(
     scale = np.concatenate([np.full(m, period), np.full(m * dim, 1.0)])
     converged = False
     for it in range(max_iter):
-        F, J = _residual_and_jacobian(z, flow, seq, period)
+        F, J = shooting_residual(z, flow, seq, period)
         try:
             dz = np.linalg.solve(J, -F)
         except np.linalg.LinAlgError as exc:
@@ -262,17 +216,65 @@ def find_periodic_orbit(
         if np.max(np.abs(dz) / scale) < tol:
             converged = True
             break
-    F, _ = _residual_and_jacobian(z, flow, seq, period)
-    res = float(np.max(np.abs(F)))
-    if not converged or not np.isfinite(res):
+    F, _ = shooting_residual(z, flow, seq, period)
+    if not converged or not np.all(np.isfinite(F)):
         raise NoOrbitError(f"Newton shooting did not converge in {max_iter} iterations")
-    tt, ym = _unpack(z, m, dim)
-    shift = period * math.floor(tt[0] / period)
-    tt = tt - shift
-    yp = np.array([_reset_matrix(system, seq[j]) @ ym[j] for j in range(m)])
+    return orbit_from_shooting(system, flow, k, seq, z, period, info={"iterations": it + 1})
+
+
+def orbit_from_shooting(
+    system: Any,
+    flow: LinearFlow,
+    k: int,
+    seq: tuple[int, ...],
+    z: np.ndarray,
+    period: float,
+    *,
+    margin: bool = True,
+    info: dict | None = None,
+) -> PeriodicOrbit:
+    """Return the :class:`PeriodicOrbit` of a solution ``z`` of the shooting equations.
+
+    Parameters
+    ----------
+    system : LinearSystem
+        The system the orbit belongs to.
+    flow : LinearFlow
+        Its exact flow (used for the residual and the gap margin).
+    k : int
+        Excitation periods per orbit period.
+    seq : tuple of int
+        The impact sequence.
+    z : ndarray, shape (m (1 + 2 n),)
+        Impact times and states just before the impacts
+        (:func:`~vibroimpact.analysis.shooting.split_unknowns`).
+    period : float
+        The period P = 2 pi k / omega.
+    margin : bool
+        Compute :func:`gap_margin` (else the orbit's margin is inf).
+    info : dict, optional
+        Stored as the orbit's ``info``.
+
+    Returns
+    -------
+    PeriodicOrbit
+        With the first impact time shifted into [0, P).
+
+    Raises
+    ------
+    NoOrbitError
+        If the impacts are not in time order.
+    """
+    m = len(seq)
+    dim = 2 * system.n_dof
+    z = np.asarray(z, float)
+    F, _ = shooting_residual(z, flow, seq, period)
+    tt, ym = split_unknowns(z, m, dim)
+    tt = tt - period * math.floor(tt[0] / period)
+    yp = np.array([reset_matrix(system, seq[j]) @ ym[j] for j in range(m)])
     dur = np.array([(tt[(j + 1) % m] + (period if j == m - 1 else 0.0)) - tt[j] for j in range(m)])
     if np.any(dur <= 0):
-        raise NoOrbitError("the impacts of the converged orbit are not in time order")
+        raise NoOrbitError("the impacts of the orbit are not in time order")
     n = system.n_dof
     vm = np.array(
         [system.stops[seq[j]].side * ym[j, n + system.stops[seq[j]].dof] for j in range(m)]
@@ -281,18 +283,19 @@ def find_periodic_orbit(
         system=system,
         period=period,
         k=k,
-        stops=seq,
+        stops=tuple(seq),
         t=tt,
-        y_minus=ym,
+        y_minus=np.array(ym),
         y_plus=yp,
         durations=dur,
         v_minus=vm,
         margin=math.inf,
-        residual=res,
-        info={"iterations": it + 1},
+        residual=float(np.max(np.abs(F))),
+        info={} if info is None else dict(info),
     )
-    margin = gap_margin(orbit, flow)
-    return PeriodicOrbit(**{**orbit.__dict__, "margin": margin})
+    if margin:
+        orbit = PeriodicOrbit(**{**orbit.__dict__, "margin": gap_margin(orbit, flow)})
+    return orbit
 
 
 def gap_margin(orbit: PeriodicOrbit, flow: LinearFlow | None = None, samples: int = 400) -> float:
@@ -302,7 +305,7 @@ def gap_margin(orbit: PeriodicOrbit, flow: LinearFlow | None = None, samples: in
     end next to a non-impacting stop) is refined by a bounded scalar minimisation of the exact
     flow. Negative: the orbit crosses a stop between impacts (not admissible).
     """
-    flow = flow or LinearFlow(orbit.system)
+    flow = LinearFlow(orbit.system) if flow is None else flow
     system = orbit.system
     best = math.inf
     for j in range(orbit.n_impacts):
@@ -339,7 +342,7 @@ def saltation_matrix(system, j: int, t: float, y_minus: np.ndarray, flow: Linear
     S = R + (f+ - R f-) n^T / (n^T f-), n the gradient of the gap."""
     n_dof = system.n_dof
     st = system.stops[j]
-    Rm = _reset_matrix(system, j)
+    Rm = reset_matrix(system, j)
     y_plus = Rm @ y_minus
     f_m = flow.field(t, y_minus)
     f_p = flow.field(t, y_plus)
@@ -351,9 +354,22 @@ def saltation_matrix(system, j: int, t: float, y_minus: np.ndarray, flow: Linear
     return Rm + np.outer(f_p - Rm @ f_m, nvec) / denom
 
 
-def monodromy(orbit: PeriodicOrbit) -> np.ndarray:
-    """Monodromy matrix over one period, from just after the first impact, (2n, 2n)."""
-    flow = LinearFlow(orbit.system)
+def monodromy(orbit: PeriodicOrbit, flow: LinearFlow | None = None) -> np.ndarray:
+    """Return the monodromy matrix over one period, from just after the first impact.
+
+    Parameters
+    ----------
+    orbit : PeriodicOrbit
+        The orbit.
+    flow : LinearFlow, optional
+        The flow of ``orbit.system`` to use (default: a new :class:`LinearFlow`).
+
+    Returns
+    -------
+    ndarray, shape (2 n, 2 n)
+        Flights and saltation matrices multiplied over one period.
+    """
+    flow = LinearFlow(orbit.system) if flow is None else flow
     m = orbit.n_impacts
     Mono = np.eye(2 * orbit.system.n_dof)
     for i in range(m):
@@ -366,8 +382,7 @@ def monodromy(orbit: PeriodicOrbit) -> np.ndarray:
 
 def floquet_multipliers(orbit: PeriodicOrbit) -> np.ndarray:
     """Eigenvalues of the monodromy matrix, sorted by decreasing modulus."""
-    mu = np.linalg.eigvals(monodromy(orbit))
-    return mu[np.argsort(-np.abs(mu))]
+    return sorted_multipliers(monodromy(orbit))
 
 
 def section_map_jacobian(orbit: PeriodicOrbit, eps: float = 1e-7) -> np.ndarray:
@@ -405,7 +420,7 @@ def section_map_jacobian(orbit: PeriodicOrbit, eps: float = 1e-7) -> np.ndarray:
                 raise NoOrbitError("the perturbed flight does not reach the stop")
             q = brentq(g, qs[k_ - 1], qs[k_], xtol=1e-15, rtol=1e-15)
             ym = flow.propagate(t, y, t + q)
-            t, y = t + q, _reset_matrix(system, orbit.stops[j]) @ ym
+            t, y = t + q, reset_matrix(system, orbit.stops[j]) @ ym
         return t, y
 
     base_t, base_y = orbit.t[0], orbit.y_plus[0]
