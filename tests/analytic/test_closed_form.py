@@ -261,13 +261,19 @@ def test_loop_with_other_k_is_rejected():
 def test_never_nan():
     # A sweep through resonance and over s: every returned number is finite or +inf (the gap
     # margin when the flight has no interior approach); the rest raise NoOrbitError.
+    # Count guard: with s = 0 the discriminant L^2 (1 - s^2/F1^2) + M^2 of eq. (5) is L^2 + M^2,
+    # positive at every one of the 38 frequencies (c > 0, P0 != 0, underdamped), so at least
+    # those 38 cases must produce orbits; a closed form that raises everywhere fails here.
+    produced = 0
     for r in np.linspace(0.3, 4.0, 38):
         for s in (-0.02, 0.0, 0.0005, 0.05):
             try:
                 orbits = periodic_orbit_closed_form(OneDOF(omega_ratio=float(r), s=s))
             except NoOrbitError:
                 continue
+            produced += 1
             for o in orbits:
                 vals = [o.v_minus, o.v_plus, o.theta, o.C, o.D, o.F1, o.lambda1, o.impact_phase]
                 assert all(math.isfinite(v) for v in vals)
                 assert not math.isnan(o.gap_margin)
+    assert produced >= 38

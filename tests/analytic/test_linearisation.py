@@ -73,18 +73,41 @@ def test_paper_case_sign_of_the_loop_effect():
     assert exact.lam == pytest.approx(dde_root_near_resonance(m).imag, rel=1e-14)
 
 
-def test_averaging_of_the_delay_terms():
-    # The replacement used in the derivation of eq. (8), checked on x = cos(alpha t + phi):
-    # the residual of x - x(t-T) against (1 - cos aT) x + (sin aT / alpha) x' vanishes exactly.
-    alpha, T, phi = 2.3, 2.9, 0.4
-    t = np.linspace(0, 10, 50)
-    x = np.cos(alpha * t + phi)
-    xd = np.cos(alpha * (t - T) + phi)
-    v = -alpha * np.sin(alpha * t + phi)
-    vd = -alpha * np.sin(alpha * (t - T) + phi)
-    aT = alpha * T
-    np.testing.assert_allclose(x - xd, (1 - np.cos(aT)) * x + np.sin(aT) / alpha * v, atol=1e-14)
-    np.testing.assert_allclose(v - vd, (1 - np.cos(aT)) * v - alpha * np.sin(aT) * x, atol=1e-13)
+@pytest.mark.parametrize(
+    "params",
+    [
+        dict(omega_ratio=0.99, q=-0.01),
+        dict(omega_ratio=0.9, p=0.05, q=-0.03),
+        dict(omega_ratio=1.3, p=-0.2, q=0.02),
+        dict(omega_ratio=0.7, p=0.3, q=0.05, k=2),
+    ],
+)
+def test_eq8_coefficients_by_harmonic_balance(params):
+    # An independent derivation of eq. (8): on x = a cos(alpha t), sample the delay force
+    # f(t) = S [x(t) - x(t - T)] + Q [x'(t) - x'(t - T)] over one period 2 pi / alpha and take its
+    # first Fourier coefficients (trapezoid rule on a periodic grid: exact for a trigonometric
+    # polynomial of degree 1, error ~1e-16). Balancing f = A x + B x' gives
+    # x'' + (c - B) x' + (alpha^2 - A) x = 0: h_e = (c - B) / 2 exactly, and to first order in the
+    # gains alpha_e = alpha - A / (2 alpha). The project's eq. (8) must agree to rounding
+    # (rel 1e-12, 1e4 ulps of the O(1) terms); a wrong sign or a swapped sin/cos fails by O(gain).
+    m = OneDOF(**params)
+    alpha, c, S, Q, T = m.alpha, m.c, m.S, m.Q, m.T
+    a = 0.37
+    n = 64
+    t = np.arange(n) * (2 * math.pi / alpha) / n
+    x, xd = a * np.cos(alpha * t), a * np.cos(alpha * (t - T))
+    v, vd = -a * alpha * np.sin(alpha * t), -a * alpha * np.sin(alpha * (t - T))
+    f = S * (x - xd) + Q * (v - vd)
+    a1 = 2 * np.mean(f * np.cos(alpha * t))
+    b1 = 2 * np.mean(f * np.sin(alpha * t))
+    A, B = a1 / a, -b1 / (a * alpha)
+    # the sampled force is exactly A x + B x' (first harmonic only): no higher harmonics left
+    np.testing.assert_allclose(f, A * x + B * v, atol=1e-13 * max(1.0, np.max(np.abs(f))))
+    lin = equivalent_linearisation(m)
+    assert lin.h_e == pytest.approx((c - B) / 2, rel=1e-12)
+    assert lin.alpha_e == pytest.approx(alpha - A / (2 * alpha), rel=1e-12)
+    # the loop matters in these cases (the check is not the loop-free identity)
+    assert abs(B) + abs(A) > 1e-4
 
 
 def test_bad_method():
