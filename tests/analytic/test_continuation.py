@@ -1,4 +1,4 @@
-"""Pseudo-arclength continuation of periodic impact orbits (analysis/continuation.py).
+"""Pseudo-arclength continuation of periodic impact orbits (analysis/continuation/).
 
 Checked against independent computations: the fixed-parameter Newton shooting
 (find_periodic_orbit + floquet_multipliers), the closed-form orbit of eqs. (3)-(6) (its gap
@@ -27,10 +27,10 @@ from vibroimpact.analysis import (
     continue_orbit,
     continue_period_doubled,
     continue_special_point,
-    delayed_spectrum,
     find_periodic_orbit,
     floquet_multipliers,
     load_branch,
+    measured_contraction,
     periodic_orbit_closed_form,
 )
 from vibroimpact.errors import NoOrbitError, ParameterError
@@ -267,16 +267,47 @@ def test_period_doubling_curve_in_omega_ratio_and_s(doubling):
 
 
 # --- delayed spectrum along a branch -----------------------------------------------------------
+def measured_rate(branch, i, dv):
+    """The contraction per period a disturbed simulation shows at branch point i.
+
+    The run starts on the orbit's impact, with the orbit as its history before the start and
+    the velocity after the impact disturbed by ``dv``; the integrator (rtol 1e-13) and a Prony
+    fit of the impact velocities (:func:`measured_contraction`) are independent of the delayed
+    spectrum's Chebyshev collocation.
+    """
+    model, orb = branch.model_at(i), branch.orbit(i)
+    t0 = orb.t[0] + 5 * orb.period
+    tr = vi.simulate(
+        model,
+        t0 + 50 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=[model.s],
+        v0=[orb.y_plus[0][1] + dv],
+        rtol=1e-13,
+        atol=1e-16,
+    )
+    return measured_contraction(tr, orb, stride=2)
+
+
+#: |measured - rate| bound: the delayed rate is accurate to ~1e-4 (its iteration), the measured
+#: one to ~5e-5 (observed on these branches); 1e-3 is 10x that and still 18x smaller than the
+#: loop's effect on the rate (0.6175 with q = -0.01 against 0.6356 without the loop at 0.99).
+RATE_TOL = 1e-3
+
+
 def test_delayed_rate_along_a_branch_with_the_loop():
     model = vi.preset("paper-1dof", q=-0.01)
     br = continue_orbit(model, "omega_ratio", 1.02, N=16)
-    assert np.all(np.isfinite(br.rate)) and np.all(br.stable == (br.rate < 1))
-    i = len(br) // 2
-    orb = find_periodic_orbit(br.model_at(i), guess=br.orbit(i))
-    assert orb.system.delay == pytest.approx(orb.period, rel=1e-12)
-    ref = delayed_spectrum(orb, N=16)
-    assert br.rate[i] == pytest.approx(ref.rate, rel=1e-9)
-    assert br.radius_A[i] == pytest.approx(ref.radius["A"], rel=1e-9)
+    assert np.all(np.isfinite(br.rate))
+    for i in (0, len(br) // 2, len(br) - 1):
+        orb = br.orbit(i)
+        assert orb.system.delay == pytest.approx(orb.period, rel=1e-12)
+        measured = measured_rate(br, i, 1e-6)
+        assert measured == pytest.approx(br.rate[i], abs=RATE_TOL), br.values[i]
+        # the loop's rate, not the loop-free multiplier
+        assert abs(measured - br.max_abs_multiplier[i]) > 10 * RATE_TOL
+        assert br.stable[i] == (measured < 1.0)
     off = continue_orbit(model, "omega_ratio", 1.02, delayed=False)
     assert np.all(np.isnan(off.rate))
 
@@ -292,6 +323,14 @@ def test_delayed_stability_changes_are_reported():
         assert (br.rate[i - 1] - 1) * (br.rate[i + 1] - 1) < 0
     assert np.all(br.max_abs_multiplier < 1)
     assert not np.all(br.stable) and br.stable[0]
+    # the flags against simulations: a disturbance decays at the start and grows between the
+    # two changes (at the largest rate, ~1.027: its distance to 1 is 27 x RATE_TOL)
+    inside = pts[0].index + int(np.argmax(br.rate[pts[0].index : pts[1].index + 1]))
+    for i, dv in ((0, 1e-6), (inside, 1e-9)):
+        measured = measured_rate(br, i, dv)
+        assert measured == pytest.approx(br.rate[i], abs=RATE_TOL), br.values[i]
+        assert br.stable[i] == (measured < 1.0)
+    assert not br.stable[inside]
 
 
 # --- data, files, plot, CLI ----------------------------------------------------------------
