@@ -55,10 +55,41 @@ def test_design_json_and_chart(capsys, tmp_path):
     )
     assert chart.stat().st_size > 0
     model = vi.preset("paper-1dof")
-    ref = design.stability_chart(model, np.linspace(-0.2, 0.2, 3), np.linspace(-0.05, 0.0, 3))
-    assert out["best_grid"]["rate"] == pytest.approx(ref.best()[2], rel=1e-12)
-    assert out["optimum"]["rate"] <= out["best_grid"]["rate"] + 1e-4
+    orbit = find_periodic_orbit(model)
+    best, opt = out["best_grid"], out["optimum"]
+    # the best grid point's rate against the contraction of a disturbed simulation there (the
+    # delayed rate is accurate to ~1e-4, the measured one agrees to ~4e-4 here: 2e-3)
+    gained = model.replace(p=best["p"], q=best["q"])
+    assert simulated_rate(gained, find_periodic_orbit(gained)) == pytest.approx(
+        best["rate"], abs=2e-3
+    )
+    # the optimiser moved off the best grid point (its start) and no point of a 5 x 5 grid
+    # around its optimum (1/40 of the ranges apart, clipped to them) is lower by more than the
+    # rate's ~1e-4 accuracy: an optimiser that returns its start fails both
+    assert opt["rate"] < best["rate"] - 1e-3
+    around = [
+        design.contraction_rate(model, float(p), float(q), orbit, N=12, n_iter=1500)
+        for p in np.unique(np.clip(opt["p"] + 0.01 * np.arange(-2, 3), -0.2, 0.2))
+        for q in np.unique(np.clip(opt["q"] + 0.00125 * np.arange(-2, 3), -0.05, 0.0))
+    ]
+    assert min(around) >= opt["rate"] - 1e-4
     assert out["rate_without_loop"] == pytest.approx(0.6356, abs=1e-3)
+
+
+def simulated_rate(model, orbit):
+    """Contraction per period of a run disturbed by 1e-6 off ``orbit`` (Prony fit)."""
+    t0 = orbit.t[0] + 5 * orbit.period
+    tr = vi.simulate(
+        model,
+        t0 + 50 * orbit.period,
+        t_start=t0,
+        history=orbit,
+        x0=[model.s],
+        v0=[orbit.y_plus[0][1] + 1e-6],
+        rtol=1e-13,
+        atol=1e-16,
+    )
+    return vi.analysis.measured_contraction(tr, orbit, stride=2)
 
 
 def test_design_bad_range_is_one_line_error(capsys):
