@@ -30,6 +30,7 @@ from vibroimpact.analysis import (
     find_periodic_orbit,
     floquet_multipliers,
     load_branch,
+    load_curve,
     measured_contraction,
     periodic_orbit_closed_form,
 )
@@ -351,6 +352,69 @@ def test_dataset_save_and_load(doubling, tmp_path):
     assert back.status is single.status and back.model == single.model
     with pytest.raises(ParameterError):
         single.save(tmp_path / "branch.csv")
+
+
+def assert_same(a, b, where="result"):
+    """Every field of two results equal (arrays bit for bit, NaN == NaN; dicts under the JSON
+    policy, which writes NaN as null)."""
+    import dataclasses
+
+    from vibroimpact.serialize import to_json
+
+    if dataclasses.is_dataclass(a) and not isinstance(a, type):
+        assert type(a) is type(b), where
+        for f in dataclasses.fields(a):
+            if f.name == "system":
+                assert a.system == b.system, where
+            elif f.name == "model":
+                assert a.model == b.model, where
+            else:
+                assert_same(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, np.ndarray):
+        assert a.dtype.kind == np.asarray(b).dtype.kind, where
+        np.testing.assert_array_equal(a, b, err_msg=where)
+    elif isinstance(a, (tuple, list)) and a and not isinstance(a[0], (int, float, str)):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{where}[{i}]")
+    elif isinstance(a, dict):
+        assert to_json(a) == b, where
+    else:
+        assert a == b, where
+
+
+def test_branch_file_keeps_every_field(doubling, tmp_path):
+    _, single, _, doubled = doubling
+    for br in (single, doubled):
+        assert br.special  # the special points' orbits are compared too
+        back = load_branch(br.save(tmp_path / "branch.nc"))
+        assert_same(br, back, "branch")
+
+
+def test_branch_file_of_the_older_format_name(doubling, tmp_path):
+    _, single, _, _ = doubling
+    ds = single.to_dataset()
+    ds = ds.drop_vars([v for v in ds.variables if str(v).startswith("special_orbit_")])
+    ds.attrs["format"] = "vibroimpact-branch"
+    path = tmp_path / "old.nc"
+    enc = {k: {"_FillValue": None} for k, v in ds.variables.items() if v.dtype.kind == "f"}
+    ds.to_netcdf(path, engine="h5netcdf", encoding=enc)
+    back = load_branch(path)
+    np.testing.assert_array_equal(back.values, single.values)
+    # without the stored orbits the special points' orbits are rebuilt from the branch's rows
+    for sp, orig in zip(back.special, single.special, strict=True):
+        np.testing.assert_allclose(sp.orbit.y_minus, orig.orbit.y_minus, rtol=1e-12)
+
+
+def test_special_curve_file_keeps_every_field(paper, tmp_path):
+    model, down, _ = paper
+    g = down.special_points("grazing")[0]
+    curve = continue_special_point(model, "grazing", "omega_ratio", "s", 0.0006, point=g)
+    assert len(curve) >= 2
+    back = load_curve(curve.save(tmp_path / "curve.nc"))
+    assert_same(curve, back, "curve")
+    with pytest.raises(ParameterError):
+        load_branch(tmp_path / "curve.nc")
 
 
 def test_plot_branch_over_a_bifurcation_diagram(doubling):

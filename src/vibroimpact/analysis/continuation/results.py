@@ -404,7 +404,14 @@ def build_branch(
     for i, nd in enumerate(nodes):
         if nd.kind is not None:
             special.append(
-                SpecialPoint(nd.kind, float(nd.p), i, nd.orbit, frozen(nd.mu), dict(nd.info))
+                SpecialPoint(
+                    nd.kind,
+                    float(nd.p),
+                    i,
+                    nd.orbit,
+                    frozen(np.asarray(nd.mu, complex)),
+                    dict(nd.info),
+                )
             )
     nan = math.nan
     return Branch(
