@@ -1,5 +1,9 @@
-"""Analyses of the paper's models: closed-form orbits (eqs. 3-6), equivalent linearisation
-(eq. 8) and stability (eqs. 15-16, and the exact impact map)."""
+"""Analyses of the paper's models.
+
+Closed-form orbits (eqs. 3-6), equivalent linearisation (eq. 8), stability (eqs. 15-16, the
+exact impact map, the delayed spectrum), numerical orbits by shooting, continuation, grazing,
+settling times and loop design.
+"""
 
 from .characteristic import (
     ImpactMapStability,

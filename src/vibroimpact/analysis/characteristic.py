@@ -1,5 +1,7 @@
-"""Stability of the one-impact orbit: the paper's characteristic equation (15)-(16) and the exact
-impact map of the uncontrolled oscillator.
+"""Stability of the one-impact orbit.
+
+The paper's characteristic equation (15)-(16) and the exact impact map of the uncontrolled
+oscillator.
 
 Paper. Perturbing C, D and the phase theta of the orbit (9) after the l-th impact and imposing the
 impact conditions at the (l+1)-th gives the linear recurrence (13); the ansatz (14) leads to

@@ -1,5 +1,7 @@
-"""Stability of a periodic impact orbit under the delay loop: the spectrum of the monodromy
-operator of the linearised delayed hybrid system, by Chebyshev collocation of the history.
+"""Stability of a periodic impact orbit under the delay loop.
+
+The spectrum of the monodromy operator of the linearised delayed hybrid system, by Chebyshev
+collocation of the history.
 
 On a T-periodic orbit (T = P) the loop force G_x [x - x(t-T)] + G_v [x' - x'(t-T)] vanishes, but
 perturbations obey the linear delay equation
@@ -30,6 +32,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import ParameterError, check_int
 from .flow import LinearFlow
@@ -81,6 +84,7 @@ class DelayedSpectrum:
 
     @property
     def stable(self) -> bool:
+        """True when the asymptotic contraction per period is below 1."""
         return self.rate < 1.0
 
 
@@ -231,7 +235,9 @@ def delayed_spectrum(
     return DelayedSpectrum(mults, radius, rate, pattern, N)
 
 
-def linearised_response(orbit: PeriodicOrbit, kick, n_periods: int, N: int = 24):
+def linearised_response(
+    orbit: PeriodicOrbit, kick: ArrayLike, n_periods: int, N: int = 24
+) -> np.ndarray:
     """Predicted deviations of the impacts after a small kick just after the orbit's first impact.
 
     The run starts on the orbit (history = the orbit) and ``kick`` (2n,) is added to the state

@@ -47,7 +47,12 @@ def _orbit_with_gains(model, orbit: PeriodicOrbit, p: float, q: float) -> Period
 
 
 def contraction_rate(
-    model, p: float, q: float, orbit: PeriodicOrbit | None = None, N: int = 12, n_iter: int = 800
+    model: Any,
+    p: float,
+    q: float,
+    orbit: PeriodicOrbit | None = None,
+    N: int = 12,
+    n_iter: int = 800,
 ) -> float:
     """Exact asymptotic contraction per period of the orbit under the loop (p, q)."""
     orbit = orbit or find_periodic_orbit(model)
@@ -82,8 +87,11 @@ class StabilityChart:
         return float(self.p[i]), float(self.q[j]), float(self.rate[i, j])
 
     def to_dataset(self) -> Any:
-        """Return the chart as an :class:`xarray.Dataset` (dims p, q), with its orbit in full
-        (``orbit_*`` variables) and the provenance of the model in the attributes."""
+        """Return the chart as an :class:`xarray.Dataset` (dims p, q).
+
+        With its orbit in full (``orbit_*`` variables) and the provenance of the model in the
+        attributes.
+        """
         import xarray as xr
 
         return xr.Dataset(
@@ -266,7 +274,9 @@ def optimal_loop(
     )
 
 
-def paper_loop_coefficients(model: Any, h_e: float, alpha_e: float | None = None):
+def paper_loop_coefficients(
+    model: Any, h_e: float, alpha_e: float | None = None
+) -> dict[str, float]:
     """The (p, q) that the equivalent linearisation (eq. 8) recommends for a target h_e.
 
     Eq. (8) is linear in (S, Q):

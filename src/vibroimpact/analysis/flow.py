@@ -8,7 +8,10 @@ solution y_p(t) = Re(Y e^{i w t}), (i w I - A) Y = (0, M^-1 (f_cos - i f_sin)).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import expm
 
 from ..errors import NoOrbitError
@@ -26,7 +29,7 @@ class LinearFlow:
         Unused placeholder for symmetry; the loop terms vanish on a T-periodic orbit.
     """
 
-    def __init__(self, system) -> None:
+    def __init__(self, system: Any) -> None:
         if system.friction:
             raise NotImplementedError(
                 "the exact linear flow covers systems without friction elements"
@@ -50,13 +53,14 @@ class LinearFlow:
         # eigen-propagation for many times at once when A is safely diagonalisable
         self._eig = (lam, V, np.linalg.inv(V)) if np.linalg.cond(V) < 1e8 else None
 
-    def particular(self, t):
+    def particular(self, t: ArrayLike) -> np.ndarray:
         """The harmonic steady state y_p(t): (2n,) or (m, 2n)."""
         t = np.asarray(t, dtype=float)
         e = np.exp(1j * self.omega * t)
         return np.real(np.multiply.outer(e, self.Y))
 
     def b(self, t: float) -> np.ndarray:
+        """Return the forcing vector b(t) of y' = A y + b(t), shape (2 n,)."""
         wt = self.omega * t
         return self.bc * np.cos(wt) + self.bs * np.sin(wt)
 
@@ -68,7 +72,7 @@ class LinearFlow:
         """expm(A dt)."""
         return expm(self.A * dt)
 
-    def propagate(self, t0: float, y0: np.ndarray, t) -> np.ndarray:
+    def propagate(self, t0: float, y0: np.ndarray, t: ArrayLike) -> np.ndarray:
         """The state at time(s) ``t`` from (t0, y0): (2n,) or (m, 2n)."""
         t = np.asarray(t, dtype=float)
         d0 = y0 - self.particular(t0)

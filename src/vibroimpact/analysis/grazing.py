@@ -53,8 +53,10 @@ _BERNSTEIN_6 = _bernstein(6)
 
 
 def _gap_coefficients(traj: Trajectory, j: int, rows: np.ndarray | None = None) -> np.ndarray:
-    """Ascending power coefficients in theta of the gap to stop j on each step (or on the steps
-    ``rows``), (N, 8)."""
+    """Return the gap to stop j on each step as ascending power coefficients in theta, (N, 8).
+
+    Only the steps ``rows`` when given.
+    """
     st = traj.system.stops[j]
     d = st.dof
     y0 = traj.y0[:, d] if rows is None else traj.y0[rows, d]
@@ -93,9 +95,10 @@ def _step_minima(traj: Trajectory, c: np.ndarray, i: int, released: set[float]):
 
 
 def _candidate_steps(traj: Trajectory, j: int, t_from: float, t_to: float):
-    """The steps in ``[t_from, t_to]`` that may hold a local minimum of the gap to stop j
-    (indices), their gap coefficients, a lower bound of the gap on each, and the release times
-    from stop j.
+    """Return the steps in ``[t_from, t_to]`` that may hold a local minimum of the gap to stop j.
+
+    Returned: their indices, their gap coefficients, a lower bound of the gap on each, and the
+    release times from stop j.
 
     A step is left out when the gap is constant on it (a mass resting on the stop) or provably
     monotone: the Bernstein coefficients of its derivative all have one sign with a margin of

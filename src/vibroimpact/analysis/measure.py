@@ -8,9 +8,15 @@ whose deviation lies between ``lo`` and ``hi`` (above rounding, below nonlineari
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import NoOrbitError, check_int
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
+    from .orbits import PeriodicOrbit
 
 __all__ = ["measured_multipliers", "measured_contraction"]
 
@@ -32,7 +38,12 @@ def _prony(d: np.ndarray, order: int) -> np.ndarray:
 
 
 def measured_contraction(
-    trajectory, orbit, *, stride: int = 2, lo: float = 1e-12, hi: float = 1e-5
+    trajectory: Trajectory,
+    orbit: PeriodicOrbit,
+    *,
+    stride: int = 2,
+    lo: float = 1e-12,
+    hi: float = 1e-5,
 ) -> float:
     """Asymptotic contraction per period shown by a run converging to ``orbit``.
 
@@ -54,7 +65,12 @@ def measured_contraction(
 
 
 def measured_multipliers(
-    trajectory, orbit, *, order: int = 2, lo: float = 1e-11, hi: float = 1e-5
+    trajectory: Trajectory,
+    orbit: PeriodicOrbit,
+    *,
+    order: int = 2,
+    lo: float = 1e-11,
+    hi: float = 1e-5,
 ) -> np.ndarray:
     """Dominant multipliers per orbit period estimated from a run's impacts (Prony fit).
 

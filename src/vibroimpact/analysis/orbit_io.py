@@ -1,5 +1,8 @@
-"""Periodic orbits inside result files: every field of a :class:`PeriodicOrbit` as dataset
-variables along one dimension, and back (exact: the arrays are stored, not recomputed)."""
+"""Periodic orbits inside result files.
+
+Every field of a :class:`PeriodicOrbit` as dataset variables along one dimension, and back
+(exact: the arrays are stored, not recomputed).
+"""
 
 from __future__ import annotations
 

@@ -19,6 +19,7 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
 from ..errors import NoOrbitError, ParameterError, check_int
@@ -80,22 +81,25 @@ class PeriodicOrbit:
 
     @property
     def n_impacts(self) -> int:
+        """Impacts per period."""
         return int(self.t.size)
 
     @property
     def admissible(self) -> bool:
+        """True when no gap crosses its stop between impacts and every impact is incoming."""
         return bool(self.margin > 0 and np.all(self.v_minus > 0))
 
     @property
     def impact_phase(self) -> np.ndarray:
-        """omega t_j mod 2 pi: the phase of the excitation cos(omega t) at each impact."""
+        """Return omega t_j mod 2 pi, the phase of the excitation cos(omega t) at each impact."""
         return np.mod(self.system.omega * self.t, 2 * math.pi)
 
     @cached_property
     def flow(self) -> LinearFlow:
+        """The exact flow of the orbit's system between impacts."""
         return LinearFlow(self.system)
 
-    def state(self, t, side: str = "right") -> np.ndarray:
+    def state(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """The orbit's state at times ``t`` (any real times), shape (m, 2 n).
 
         ``side`` picks the limit at an impact time: 'left' gives y_minus, 'right' y_plus.
@@ -337,9 +341,13 @@ def gap_margin(orbit: PeriodicOrbit, flow: LinearFlow | None = None, samples: in
     return best
 
 
-def saltation_matrix(system, j: int, t: float, y_minus: np.ndarray, flow: LinearFlow):
-    """The saltation matrix of stop j's impact at (t, y_minus):
-    S = R + (f+ - R f-) n^T / (n^T f-), n the gradient of the gap."""
+def saltation_matrix(
+    system: Any, j: int, t: float, y_minus: np.ndarray, flow: LinearFlow
+) -> np.ndarray:
+    """Return the saltation matrix of stop j's impact at (t, y_minus).
+
+    S = R + (f+ - R f-) n^T / (n^T f-), n the gradient of the gap.
+    """
     n_dof = system.n_dof
     st = system.stops[j]
     Rm = reset_matrix(system, j)
@@ -386,8 +394,9 @@ def floquet_multipliers(orbit: PeriodicOrbit) -> np.ndarray:
 
 
 def section_map_jacobian(orbit: PeriodicOrbit, eps: float = 1e-7) -> np.ndarray:
-    """Central finite differences of the exact impact map over one period (an independent
-    check of :func:`monodromy`).
+    """Return central finite differences of the exact impact map over one period.
+
+    An independent check of :func:`monodromy`.
 
     The map takes the state on the first stop's surface just after impact, parametrised by
     (t, y^+ without the surface coordinate), to the same surface one period later. Each flight

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq
 
 from ..errors import check_real
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
 
 __all__ = ["SettlingTime", "settling_time"]
 
@@ -30,8 +34,10 @@ class SettlingTime:
 
 
 def _step_samples(trajectory, theta: np.ndarray) -> np.ndarray:
-    """Displacements at t0_k + theta_j h_k for every step k and theta_j in [0, 1), in the order
-    (k, j): the dense output's nested form at fixed theta, vectorised over the steps (no lookup).
+    """Return the displacements at t0_k + theta_j h_k for every step k and theta_j in [0, 1).
+
+    In the order (k, j): the dense output's nested form at fixed theta, vectorised over the
+    steps (no lookup).
     """
     n = trajectory.n_dof
     F = trajectory.F[:, :, :n]
@@ -45,7 +51,9 @@ def _step_samples(trajectory, theta: np.ndarray) -> np.ndarray:
     return out.reshape(-1, n)
 
 
-def settling_time(trajectory, mu: float | None = None, samples_per_step: int = 8) -> SettlingTime:
+def settling_time(
+    trajectory: Trajectory, mu: float | None = None, samples_per_step: int = 8
+) -> SettlingTime:
     """The time after which |x_i(t) - x_i(t - T)| < mu for good, for each DOF i.
 
     The difference is sampled on every step of the run (``samples_per_step`` points each) and the

@@ -1,5 +1,8 @@
-"""The corrector of every continuation: Newton's method, the bordered tangent and the
-pseudo-arclength frame of an underdetermined system r(x) = 0 (N - 1 equations, N unknowns)."""
+"""The corrector of every continuation.
+
+Newton's method, the bordered tangent and the pseudo-arclength frame of an underdetermined
+system r(x) = 0 (N - 1 equations, N unknowns).
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""Detection of special points along a branch: fold, branch point, period doubling,
-Neimark-Sacker, grazing and changes of the delayed stability.
+"""Detection of special points along a branch.
+
+Fold, branch point, period doubling, Neimark-Sacker, grazing and changes of the delayed
+stability.
 
 The test functions are evaluated at every branch point (:func:`test_values`); a sign change
 between two accepted points is located by Brent's method on the arclength within the step,

@@ -1,5 +1,8 @@
-"""The orbit family: the shooting equations F(z; p) of one impact sequence as a function of
-model parameters, and the one-parameter problem (z, p) -> F that a branch continues."""
+"""The orbit family and the one-parameter problem.
+
+The shooting equations F(z; p) of one impact sequence as a function of model parameters, and
+the one-parameter problem (z, p) -> F that a branch continues.
+"""
 
 from __future__ import annotations
 
@@ -82,8 +85,10 @@ def check_parameter(model: Any, name: str) -> None:
 
 
 class FastFlow(LinearFlow):
-    """LinearFlow whose matrix exponential uses the eigendecomposition of A when it is well
-    conditioned (scipy's expm on tiny matrices can be very slow under BLAS thread contention)."""
+    """LinearFlow with exp(A dt) from the eigendecomposition of A when it is well conditioned.
+
+    scipy's expm on tiny matrices can be very slow under BLAS thread contention.
+    """
 
     def __init__(self, system: Any) -> None:
         super().__init__(system)

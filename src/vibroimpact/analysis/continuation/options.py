@@ -40,10 +40,10 @@ class ContinuationOptions:
     --------
     >>> ContinuationOptions(ds=0.01, max_steps=50).max_steps
     50
-    >>> ContinuationOptions(ds=0.1, ds_max=0.01)
+    >>> ContinuationOptions(ds=0.1, ds_max=0.01)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    vibroimpact.errors.ParameterError: ds = (None, 0.1, 0.01): must satisfy ds_min <= ds <= ds_max
+    vibroimpact.errors.ParameterError: parameter 'ds' = (None, 0.1, 0.01) is invalid: ...
     """
 
     ds: float | None = None
@@ -67,8 +67,9 @@ class ContinuationOptions:
         return default if self.max_steps is None else int(self.max_steps)
 
     def steps(self, start: float, to: float, scale: float) -> tuple[float, float, float]:
-        """Return (ds, ds_min, ds_max) for a continuation from ``start`` to ``to``, divided by
-        ``scale`` (the parameter's unit in the scaled unknowns).
+        """Return (ds, ds_min, ds_max) for a continuation from ``start`` to ``to``, scaled.
+
+        The steps are divided by ``scale`` (the parameter's unit in the scaled unknowns).
 
         Parameters
         ----------

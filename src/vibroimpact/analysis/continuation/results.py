@@ -1,6 +1,8 @@
-"""Results of continuations as data: :class:`Branch`, :class:`SpecialPoint`,
-:class:`SpecialCurve`, their NetCDF files (:meth:`Branch.save`, :func:`load_branch`,
-:meth:`SpecialCurve.save`, :func:`load_curve`)."""
+"""Results of continuations as data, and their files.
+
+:class:`Branch`, :class:`SpecialPoint`, :class:`SpecialCurve`, their NetCDF files
+(:meth:`Branch.save`, :func:`load_branch`, :meth:`SpecialCurve.save`, :func:`load_curve`).
+"""
 
 from __future__ import annotations
 
@@ -223,8 +225,9 @@ class Branch:
         return np.max(np.abs(self.multipliers), axis=1)
 
     def to_dataset(self) -> Any:
-        """Return the branch as an :class:`xarray.Dataset` (dims point, impact, multiplier,
-        special).
+        """Return the branch as an :class:`xarray.Dataset`.
+
+        Dimensions point, impact, multiplier, special.
 
         Complex numbers are stored as ``*_real`` and ``*_imag`` pairs; ``stable`` as int8; the
         special points' orbits in full (``special_*`` variables).
