@@ -24,6 +24,7 @@ import vibroimpact as vi
 from vibroimpact import plot
 from vibroimpact.analysis import (
     BranchStatus,
+    ContinuationOptions,
     continue_orbit,
     continue_period_doubled,
     continue_special_point,
@@ -469,3 +470,38 @@ def test_bad_arguments():
         continue_orbit(model, "omega_ratio", 0.99)
     with pytest.raises(ParameterError):
         continue_special_point(model, "cusp", "omega_ratio", "s", 0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        (dict(ds=-0.1), "ds"),
+        (dict(ds_min=float("nan")), "ds_min"),
+        (dict(ds_max="0.1"), "ds_max"),
+        (dict(max_steps=0), "max_steps"),
+        (dict(max_steps=2.5), "max_steps"),
+        (dict(ds=0.1, ds_max=0.01), "ds"),
+        (dict(ds_min=0.2, ds=0.1), "ds"),
+    ],
+)
+def test_continuation_options_are_validated(kwargs, name):
+    with pytest.raises(ParameterError) as err:
+        ContinuationOptions(**kwargs)
+    assert err.value.name == name
+
+
+def test_continuation_options_are_used():
+    model = vi.preset("paper-1dof")
+    with pytest.raises(ParameterError, match="options"):
+        continue_orbit(model, "omega_ratio", 0.95, options={"ds": 0.01})
+    # the defaults span / 50 and 400 steps would reach 0.95; 3 steps of 0.001 cannot
+    br = continue_orbit(
+        model, "omega_ratio", 0.95, options=ContinuationOptions(ds=1e-3, ds_max=1e-3, max_steps=3)
+    )
+    assert br.status is BranchStatus.MAX_STEPS and len(br) == 4
+    # each arclength step of 1e-3 moves the parameter by at most 1e-3 (the scaled state moves
+    # too); here the branch is nearly flat in the state, so nearly by 1e-3
+    assert 0.99 - 3e-3 - 1e-12 <= br.values[-1] < 0.99 - 2.5e-3
+    # ds larger than the default ds_max raises the largest step with it
+    with pytest.raises(ParameterError, match="ds_min <= ds <= ds_max"):
+        continue_orbit(model, "omega_ratio", 0.95, options=ContinuationOptions(ds_min=0.1))
