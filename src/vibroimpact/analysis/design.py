@@ -66,11 +66,22 @@ class StabilityChart:
     Attributes
     ----------
     p, q : ndarray, shape (n_p,), (n_q,)
+        The grid of loop gains.
     rate : ndarray, shape (n_p, n_q)
         Asymptotic contraction per period of the piecewise-linear map (< 1: stable).
     radius_A, radius_B : ndarray, shape (n_p, n_q)
         Spectral radii of its two linear pieces.
     orbit : PeriodicOrbit
+        The orbit (the same for every gain: the loop vanishes on it).
+    model : OneDOF or TwoDOF
+        The model whose gains are replaced by each grid point.
+
+    Examples
+    --------
+    >>> import vibroimpact as vi
+    >>> chart = stability_chart(vi.preset("paper-1dof"), [0.0], [-0.05, 0.0])
+    >>> [round(float(r), 3) for r in chart.rate[0]]
+    [0.543, 0.636]
     """
 
     p: np.ndarray
@@ -225,7 +236,17 @@ def stability_chart(
 
 @dataclass(frozen=True)
 class LoopDesign:
-    """The loop gains that minimise the contraction per period (locally, from a grid point)."""
+    """The loop gains that minimise the contraction per period (locally, from a grid point).
+
+    Attributes
+    ----------
+    p, q : float
+        The gains found.
+    rate : float
+        The contraction per period there.
+    rate_without_loop : float
+        The contraction per period with p = q = 0.
+    """
 
     p: float
     q: float
