@@ -2,7 +2,7 @@
 
 * :func:`contraction_rate` against the contraction a disturbed simulation shows;
 * :func:`optimal_loop` against a brute-force grid of the same objective around its optimum
-  (coarse and fine);
+  (coarse in the gate, fine under ``-m slow``);
 * :func:`paper_loop_coefficients` against eq. (8) evaluated by hand from the paper's symbols;
 * the chart's file round trip (:meth:`StabilityChart.save`, :func:`load_chart`).
 """
@@ -92,8 +92,9 @@ def test_optimal_loop_is_a_local_minimum_coarse(paper_design):
     assert opt.rate_without_loop == pytest.approx(0.6356, abs=1e-3)
 
 
+@pytest.mark.slow
 def test_optimal_loop_is_a_local_minimum_fine(paper_design):
-    # 21 x 21 points a four-hundredth of the chart's range apart (~231 inside it: ~5 s)
+    # 21 x 21 points a four-hundredth of the chart's range apart (~231 inside it: 5-8 s)
     model, chart, opt = paper_design
     dp = (chart.p.max() - chart.p.min()) / 400
     dq = (chart.q.max() - chart.q.min()) / 400
