@@ -1,4 +1,4 @@
-"""Pseudo-arclength continuation of periodic impact orbits (analysis/continuation.py).
+"""Pseudo-arclength continuation of periodic impact orbits (analysis/continuation/).
 
 Checked against independent computations: the fixed-parameter Newton shooting
 (find_periodic_orbit + floquet_multipliers), the closed-form orbit of eqs. (3)-(6) (its gap
@@ -24,13 +24,15 @@ import vibroimpact as vi
 from vibroimpact import plot
 from vibroimpact.analysis import (
     BranchStatus,
+    ContinuationOptions,
     continue_orbit,
     continue_period_doubled,
     continue_special_point,
-    delayed_spectrum,
     find_periodic_orbit,
     floquet_multipliers,
     load_branch,
+    load_curve,
+    measured_contraction,
     periodic_orbit_closed_form,
 )
 from vibroimpact.errors import NoOrbitError, ParameterError
@@ -267,16 +269,47 @@ def test_period_doubling_curve_in_omega_ratio_and_s(doubling):
 
 
 # --- delayed spectrum along a branch -----------------------------------------------------------
+def measured_rate(branch, i, dv):
+    """The contraction per period a disturbed simulation shows at branch point i.
+
+    The run starts on the orbit's impact, with the orbit as its history before the start and
+    the velocity after the impact disturbed by ``dv``; the integrator (rtol 1e-13) and a Prony
+    fit of the impact velocities (:func:`measured_contraction`) are independent of the delayed
+    spectrum's Chebyshev collocation.
+    """
+    model, orb = branch.model_at(i), branch.orbit(i)
+    t0 = orb.t[0] + 5 * orb.period
+    tr = vi.simulate(
+        model,
+        t0 + 50 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=[model.s],
+        v0=[orb.y_plus[0][1] + dv],
+        rtol=1e-13,
+        atol=1e-16,
+    )
+    return measured_contraction(tr, orb, stride=2)
+
+
+#: |measured - rate| bound: the delayed rate is accurate to ~1e-4 (its iteration), the measured
+#: one to ~5e-5 (observed on these branches); 1e-3 is 10x that and still 18x smaller than the
+#: loop's effect on the rate (0.6175 with q = -0.01 against 0.6356 without the loop at 0.99).
+RATE_TOL = 1e-3
+
+
 def test_delayed_rate_along_a_branch_with_the_loop():
     model = vi.preset("paper-1dof", q=-0.01)
     br = continue_orbit(model, "omega_ratio", 1.02, N=16)
-    assert np.all(np.isfinite(br.rate)) and np.all(br.stable == (br.rate < 1))
-    i = len(br) // 2
-    orb = find_periodic_orbit(br.model_at(i), guess=br.orbit(i))
-    assert orb.system.delay == pytest.approx(orb.period, rel=1e-12)
-    ref = delayed_spectrum(orb, N=16)
-    assert br.rate[i] == pytest.approx(ref.rate, rel=1e-9)
-    assert br.radius_A[i] == pytest.approx(ref.radius["A"], rel=1e-9)
+    assert np.all(np.isfinite(br.rate))
+    for i in (0, len(br) // 2, len(br) - 1):
+        orb = br.orbit(i)
+        assert orb.system.delay == pytest.approx(orb.period, rel=1e-12)
+        measured = measured_rate(br, i, 1e-6)
+        assert measured == pytest.approx(br.rate[i], abs=RATE_TOL), br.values[i]
+        # the loop's rate, not the loop-free multiplier
+        assert abs(measured - br.max_abs_multiplier[i]) > 10 * RATE_TOL
+        assert br.stable[i] == (measured < 1.0)
     off = continue_orbit(model, "omega_ratio", 1.02, delayed=False)
     assert np.all(np.isnan(off.rate))
 
@@ -292,6 +325,14 @@ def test_delayed_stability_changes_are_reported():
         assert (br.rate[i - 1] - 1) * (br.rate[i + 1] - 1) < 0
     assert np.all(br.max_abs_multiplier < 1)
     assert not np.all(br.stable) and br.stable[0]
+    # the flags against simulations: a disturbance decays at the start and grows between the
+    # two changes (at the largest rate, ~1.027: its distance to 1 is 27 x RATE_TOL)
+    inside = pts[0].index + int(np.argmax(br.rate[pts[0].index : pts[1].index + 1]))
+    for i, dv in ((0, 1e-6), (inside, 1e-9)):
+        measured = measured_rate(br, i, dv)
+        assert measured == pytest.approx(br.rate[i], abs=RATE_TOL), br.values[i]
+        assert br.stable[i] == (measured < 1.0)
+    assert not br.stable[inside]
 
 
 # --- data, files, plot, CLI ----------------------------------------------------------------
@@ -312,6 +353,69 @@ def test_dataset_save_and_load(doubling, tmp_path):
     assert back.status is single.status and back.model == single.model
     with pytest.raises(ParameterError):
         single.save(tmp_path / "branch.csv")
+
+
+def assert_same(a, b, where="result"):
+    """Every field of two results equal (arrays bit for bit, NaN == NaN; dicts under the JSON
+    policy, which writes NaN as null)."""
+    import dataclasses
+
+    from vibroimpact.serialize import to_json
+
+    if dataclasses.is_dataclass(a) and not isinstance(a, type):
+        assert type(a) is type(b), where
+        for f in dataclasses.fields(a):
+            if f.name == "system":
+                assert a.system == b.system, where
+            elif f.name == "model":
+                assert a.model == b.model, where
+            else:
+                assert_same(getattr(a, f.name), getattr(b, f.name), f"{where}.{f.name}")
+    elif isinstance(a, np.ndarray):
+        assert a.dtype.kind == np.asarray(b).dtype.kind, where
+        np.testing.assert_array_equal(a, b, err_msg=where)
+    elif isinstance(a, (tuple, list)) and a and not isinstance(a[0], (int, float, str)):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            assert_same(x, y, f"{where}[{i}]")
+    elif isinstance(a, dict):
+        assert to_json(a) == b, where
+    else:
+        assert a == b, where
+
+
+def test_branch_file_keeps_every_field(doubling, tmp_path):
+    _, single, _, doubled = doubling
+    for br in (single, doubled):
+        assert br.special  # the special points' orbits are compared too
+        back = load_branch(br.save(tmp_path / "branch.nc"))
+        assert_same(br, back, "branch")
+
+
+def test_branch_file_of_the_older_format_name(doubling, tmp_path):
+    _, single, _, _ = doubling
+    ds = single.to_dataset()
+    ds = ds.drop_vars([v for v in ds.variables if str(v).startswith("special_orbit_")])
+    ds.attrs["format"] = "vibroimpact-branch"
+    path = tmp_path / "old.nc"
+    enc = {k: {"_FillValue": None} for k, v in ds.variables.items() if v.dtype.kind == "f"}
+    ds.to_netcdf(path, engine="h5netcdf", encoding=enc)
+    back = load_branch(path)
+    np.testing.assert_array_equal(back.values, single.values)
+    # without the stored orbits the special points' orbits are rebuilt from the branch's rows
+    for sp, orig in zip(back.special, single.special, strict=True):
+        np.testing.assert_allclose(sp.orbit.y_minus, orig.orbit.y_minus, rtol=1e-12)
+
+
+def test_special_curve_file_keeps_every_field(paper, tmp_path):
+    model, down, _ = paper
+    g = down.special_points("grazing")[0]
+    curve = continue_special_point(model, "grazing", "omega_ratio", "s", 0.0006, point=g)
+    assert len(curve) >= 2
+    back = load_curve(curve.save(tmp_path / "curve.nc"))
+    assert_same(curve, back, "curve")
+    with pytest.raises(ParameterError):
+        load_branch(tmp_path / "curve.nc")
 
 
 def test_plot_branch_over_a_bifurcation_diagram(doubling):
@@ -366,3 +470,38 @@ def test_bad_arguments():
         continue_orbit(model, "omega_ratio", 0.99)
     with pytest.raises(ParameterError):
         continue_special_point(model, "cusp", "omega_ratio", "s", 0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        (dict(ds=-0.1), "ds"),
+        (dict(ds_min=float("nan")), "ds_min"),
+        (dict(ds_max="0.1"), "ds_max"),
+        (dict(max_steps=0), "max_steps"),
+        (dict(max_steps=2.5), "max_steps"),
+        (dict(ds=0.1, ds_max=0.01), "ds"),
+        (dict(ds_min=0.2, ds=0.1), "ds"),
+    ],
+)
+def test_continuation_options_are_validated(kwargs, name):
+    with pytest.raises(ParameterError) as err:
+        ContinuationOptions(**kwargs)
+    assert err.value.name == name
+
+
+def test_continuation_options_are_used():
+    model = vi.preset("paper-1dof")
+    with pytest.raises(ParameterError, match="options"):
+        continue_orbit(model, "omega_ratio", 0.95, options={"ds": 0.01})
+    # the defaults span / 50 and 400 steps would reach 0.95; 3 steps of 0.001 cannot
+    br = continue_orbit(
+        model, "omega_ratio", 0.95, options=ContinuationOptions(ds=1e-3, ds_max=1e-3, max_steps=3)
+    )
+    assert br.status is BranchStatus.MAX_STEPS and len(br) == 4
+    # each arclength step of 1e-3 moves the parameter by at most 1e-3 (the scaled state moves
+    # too); here the branch is nearly flat in the state, so nearly by 1e-3
+    assert 0.99 - 3e-3 - 1e-12 <= br.values[-1] < 0.99 - 2.5e-3
+    # ds larger than the default ds_max raises the largest step with it
+    with pytest.raises(ParameterError, match="ds_min <= ds <= ds_max"):
+        continue_orbit(model, "omega_ratio", 0.95, options=ContinuationOptions(ds_min=0.1))

@@ -1,5 +1,9 @@
-"""Analyses of the paper's models: closed-form orbits (eqs. 3-6), equivalent linearisation
-(eq. 8) and stability (eqs. 15-16, and the exact impact map)."""
+"""Analyses of the paper's models.
+
+Closed-form orbits (eqs. 3-6), equivalent linearisation (eq. 8), stability (eqs. 15-16, the
+exact impact map, the delayed spectrum), numerical orbits by shooting, continuation, grazing,
+settling times and loop design.
+"""
 
 from .characteristic import (
     ImpactMapStability,
@@ -19,14 +23,25 @@ from .closed_form import (
 from .continuation import (
     Branch,
     BranchStatus,
+    ContinuationOptions,
     SpecialCurve,
     SpecialPoint,
     continue_orbit,
     continue_period_doubled,
     continue_special_point,
     load_branch,
+    load_curve,
 )
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
+from .design import (
+    LoopDesign,
+    StabilityChart,
+    contraction_rate,
+    load_chart,
+    optimal_loop,
+    paper_loop_coefficients,
+    stability_chart,
+)
 from .flow import LinearFlow
 from .grazing import Approach, closest_approach, find_grazing
 from .linearisation import (
@@ -42,6 +57,7 @@ from .orbits import (
     floquet_multipliers,
     gap_margin,
     monodromy,
+    orbit_from_shooting,
     saltation_matrix,
     section_map_jacobian,
 )
@@ -56,6 +72,15 @@ __all__ = [
     "continue_period_doubled",
     "continue_special_point",
     "load_branch",
+    "load_curve",
+    "ContinuationOptions",
+    "StabilityChart",
+    "LoopDesign",
+    "stability_chart",
+    "load_chart",
+    "optimal_loop",
+    "paper_loop_coefficients",
+    "contraction_rate",
     "SettlingTime",
     "settling_time",
     "LinearFlow",
@@ -66,6 +91,7 @@ __all__ = [
     "find_periodic_orbit",
     "floquet_multipliers",
     "monodromy",
+    "orbit_from_shooting",
     "saltation_matrix",
     "section_map_jacobian",
     "gap_margin",

@@ -86,7 +86,7 @@ def _special_points(br: Any) -> list[dict[str, Any]]:
 
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact continue``; return 0, or 1 if the continuation stopped early."""
-    from ..analysis import continue_orbit
+    from ..analysis import ContinuationOptions, continue_orbit
 
     model = model_from_args(args)
     check_netcdf_out(args.out)
@@ -95,8 +95,7 @@ def run(args: argparse.Namespace) -> int:
         model,
         args.param,
         args.to,
-        ds=args.ds,
-        max_steps=args.max_steps,
+        options=ContinuationOptions(ds=args.ds, max_steps=args.max_steps),
         delayed=not args.no_delayed,
     )
     if args.out is not None:
