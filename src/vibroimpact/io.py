@@ -643,7 +643,11 @@ def load_trajectory(path: str | os.PathLike) -> Any:
 #: The loader of each file format the package writes: ``format`` attribute -> "module:function".
 LOADERS: dict[str, str] = {
     FORMAT_NAME: "vibroimpact.io:load_trajectory",
+    "vibroimpact.branch": "vibroimpact.analysis:load_branch",
     "vibroimpact-branch": "vibroimpact.analysis:load_branch",
+    "vibroimpact.curve": "vibroimpact.analysis:load_curve",
+    "vibroimpact-special-curve": "vibroimpact.analysis:load_curve",
+    "vibroimpact.chart": "vibroimpact.analysis:load_chart",
 }
 
 
