@@ -414,6 +414,7 @@ def test_special_curve_file_keeps_every_field(paper, tmp_path):
     assert len(curve) >= 2
     back = load_curve(curve.save(tmp_path / "curve.nc"))
     assert_same(curve, back, "curve")
+    assert_same(curve, vi.load(tmp_path / "curve.nc"), "curve by vi.load")
     with pytest.raises(ParameterError):
         load_branch(tmp_path / "curve.nc")
 

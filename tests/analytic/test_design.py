@@ -145,5 +145,9 @@ def test_chart_file_round_trip(paper_design, tmp_path):
         assert getattr(back.orbit, name) == getattr(chart.orbit, name), name
     assert back.orbit.system == chart.orbit.system
     assert [p.name for p in tmp_path.iterdir()] == ["chart.nc"]
+    # vi.load dispatches on the file's format attribute
+    again = vi.load(tmp_path / "chart.nc")
+    assert type(again) is type(chart)
+    np.testing.assert_array_equal(again.rate, chart.rate)
     with pytest.raises(vi.ParameterError):
         chart.save(tmp_path / "chart.csv")

@@ -143,7 +143,9 @@ def test_orbit_history_is_not_the_constant_state(tmp_path):
 
 def test_branch_round_trip(tmp_path):
     """``Branch.save`` then ``vi.load``: every field of the Branch (special points included)."""
-    br = an.continue_orbit(vi.preset("paper-1dof"), "omega_ratio", 0.8, options=an.ContinuationOptions(max_steps=12))
+    br = an.continue_orbit(
+        vi.preset("paper-1dof"), "omega_ratio", 0.8, options=an.ContinuationOptions(max_steps=12)
+    )
     assert len(br) > 2
     back = vi.load(br.save(tmp_path / "branch.nc"))
     assert_same(br, back, "branch")
