@@ -9,8 +9,9 @@ turns one such string into an :class:`Expression`:
   functions in :data:`FUNCTIONS`, delayed states). Nothing is ever passed to ``eval``: the
   sympy expression is built node by node from the tree, so a string cannot run code.
 * Every name must be declared: a state, a parameter, a delay, ``t``, or the constants ``pi``
-  and ``e``. A delayed state is written ``v(t - T)``: a state called with ``t`` minus a delay
-  (a declared delay name, a number, or an expression of the parameters).
+  and ``e`` (a declared name of the same spelling wins). A delayed state is written
+  ``v(t - T)``: a state called with ``t`` minus a delay (a declared delay name, a number, or an
+  expression of the parameters).
 * :func:`to_python` prints the expression as scalar Python source over the ``math`` module
   (numba compiles it), with the states, delayed states and parameters read from arrays.
 
@@ -201,8 +202,6 @@ class _Builder:
 
     def name(self, name: str) -> sp.Expr:
         n = self.names
-        if name in _CONSTANTS:
-            return _CONSTANTS[name]
         if name == "t":
             if not n.time:
                 raise self.fail("'t' is not allowed here (constant expressions only)")
@@ -211,6 +210,8 @@ class _Builder:
             return n.symbol(name)
         if n.delays is not None and name in n.delays:
             return n.delays[name]
+        if name in _CONSTANTS:  # after the declared names: a parameter may be called e
+            return _CONSTANTS[name]
         if name in FUNCTIONS or name == "where":
             raise self.fail(f"'{name}' is a function: call it, e.g. {name}(x)")
         raise self.fail(f"unknown name '{name}' (declare it as a state or a parameter)")
@@ -369,7 +370,7 @@ def check_finite(value: float, *, field: str, source: str = "", at: str = "at th
 def declared(names: Iterable[str], *, what: str, field: str, source: str = "") -> tuple[str, ...]:
     """Check a list of declared names (identifiers, unique, not reserved); return it as a tuple."""
     out: list[str] = []
-    reserved = {"t", "where", *FUNCTIONS, *_CONSTANTS}
+    reserved = {"t", "where", *FUNCTIONS}
     for name in names:
         if not isinstance(name, str) or not name.isidentifier():
             raise ModelDefinitionError(source, field, f"{what} name {name!r} is not an identifier")
