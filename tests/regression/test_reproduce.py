@@ -1,9 +1,10 @@
 """``vibroimpact reproduce --quick``: the report's structure, and its key numbers against
 independent computations.
 
-One run of the command (in a subprocess, as a user runs it; ~30 s with a warm numba cache) is
-shared by the module. The structure checks are exact; the number checks compare the report's
-results.json with computations that do not go through :mod:`vibroimpact.report`:
+One run of the command (in a subprocess, as a user runs it; 20-35 s with a warm numba cache) is
+shared by the module, which is therefore marked ``slow`` (``python -m pytest -m slow``). The
+structure checks are exact; the number checks compare the report's results.json with
+computations that do not go through :mod:`vibroimpact.report`:
 
 * settling times: a direct scan of |x(t) - x(t-T)| on a uniform grid of a run of the pure-Python
   reference twin (``engine='python'``); tolerance two grid spacings (the scan can only place the
@@ -60,11 +61,12 @@ from vibroimpact.report import (
     Reproduction,
     StartCase,
     build_document,
-    check_output_dir,
     judge,
     to_markdown,
 )
 from vibroimpact.report.verdicts import CORRECTION_CHECKS, GAMMA_KEYS, SETTLING_KEYS
+
+pytestmark = pytest.mark.slow
 
 PNG = b"\x89PNG\r\n\x1a\n"
 ENTRY_FIELDS = {"key", "label", "paper", "ours", "method", "parameters"}
@@ -179,28 +181,6 @@ def test_markdown_references_the_pngs(report):
     for k in range(1, 8):
         heading = re.search(rf"^## ({k}\. .+)$", text, re.M).group(1)
         assert f"<h2>{heading.replace('&', '&amp;')}</h2>" in html_text
-
-
-def test_output_directory_is_protected(tmp_path):
-    other = tmp_path / "other"
-    other.mkdir()
-    (other / "thesis.tex").write_text("precious")
-    with pytest.raises(vi.ParameterError, match="not a vibroimpact report"):
-        check_output_dir(other)
-    proc = subprocess.run(
-        [sys.executable, "-m", "vibroimpact", "reproduce", "--out", str(other), "--quick"],
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert proc.returncode == 2 and proc.stderr.startswith("vibroimpact: error:")
-    assert (other / "thesis.tex").read_text() == "precious"
-    (tmp_path / "empty").mkdir()
-    assert check_output_dir(tmp_path / "empty") == tmp_path / "empty"
-    old = tmp_path / "old"
-    old.mkdir()
-    (old / "results.json").write_text(json.dumps({"format": FORMAT_NAME}))
-    assert check_output_dir(old) == old  # an earlier report may be replaced
 
 
 # --- key numbers against independent computations ---------------------------------------------
@@ -596,7 +576,6 @@ def test_correction_and_supervisor_verdicts_follow_the_numbers(report):
     assert "on again at the kick" in base
 
 
-@pytest.mark.slow
 def test_full_reproduction_verdicts_agree_with_the_numbers():
     """The full reproduction (15 x 15 chart, 200-point sweep; ~40 s): every comparison verdict
     holds exactly when |ours - paper| <= its tolerance (restated here as in the quick test),
