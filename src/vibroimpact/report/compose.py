@@ -42,20 +42,21 @@ def reproduce(
     s = settings
     clock = Clock(progress)
     models = {"1dof": preset("paper-1dof"), "2dof": preset("paper-2dof")}
-    steps: list[Callable[[list[Section]], Section]] = [
-        lambda done: systems.compute(models, s, clock),
-        lambda done: figures.compute("1dof", models, s),
-        lambda done: figures.compute("2dof", models, s),
-        lambda done: stability.compute(models, s, clock),
-        lambda done: corrections.compute(models, done[3]),
-        lambda done: design.compute(models, s, clock),
-        lambda done: bifurcation.compute(models, s, clock),
-    ]
-    sections: list[Section] = []
-    for i, step in enumerate(steps):
-        clock.start(i + 1)
-        sections.append(step(sections))
+
+    def timed(section: int, compute: Callable[..., Section], *args: Any) -> Section:
+        clock.start(section)
+        out = compute(*args)
         clock.stop()
+        return out
+
+    start = timed(1, systems.compute, models, s, clock)
+    fig3 = timed(2, figures.compute, "1dof", models, s)
+    fig8 = timed(3, figures.compute, "2dof", models, s)
+    stab = timed(4, stability.compute, models, s, clock)
+    corr = timed(5, corrections.compute, models, stab)
+    beyond = timed(6, design.compute, models, s, clock)
+    bif = timed(7, bifurcation.compute, models, s, clock)
+    sections = (start, fig3, fig8, stab, corr, beyond, bif)
     entries = tuple(e for sec in sections for e in sec.entries)
     keys = [e.key for e in entries]
     dup = {k for k in keys if keys.count(k) > 1}
@@ -65,12 +66,12 @@ def reproduce(
     return Reproduction(
         settings=s,
         models=models,
-        starts=sections[0].data["starts"],
+        starts=start.data["starts"],
         runs=runs,
-        corrections=sections[4].data["corrections"],
-        chart=sections[5].data["chart"],
-        design=sections[5].data["design"],
-        bifurcation=sections[6].data["dataset"],
+        corrections=corr.data["corrections"],
+        chart=beyond.data["chart"],
+        design=beyond.data["design"],
+        bifurcation=bif.data["dataset"],
         entries=entries,
         timings=dict(clock.timings),
         version=__version__,
