@@ -80,8 +80,7 @@ class _Progress:
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact reproduce``; return 0."""
     from ..errors import check_int
-    from ..report import ReportSettings, reproduce
-    from ..report_render import check_output_dir, write_report
+    from ..report import ReportSettings, check_output_dir, reproduce, write_report
 
     out = check_output_dir(args.out)
     workers = None if args.workers is None else check_int("workers", args.workers, ge=1)
