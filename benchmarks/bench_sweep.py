@@ -45,14 +45,14 @@ def main() -> None:
 
     import vibroimpact as vi
     from vibroimpact.simulation import simulate
-    from vibroimpact.sweep import _settling_times
+    from vibroimpact.sweep import DEFAULT_OPTIONS, SweepSettings
+    from vibroimpact.sweep.point import settling_times
 
     model = vi.preset("paper-1dof")
     values = np.linspace(args.lo, args.hi, args.n)
-    kw = dict(transient_periods=268, periods_kept=32, keep=32, progress=False)
     x0 = None if args.x0 is None else [args.x0]
-    if x0 is not None:
-        kw["x0"] = tuple(x0)
+    settings = SweepSettings(transient_periods=268, periods_kept=32, keep=32, x0=x0)
+    kw = dict(settings=settings, progress=False)
 
     # warm-up: compile (or load) the kernels in this process; not timed
     vi.sweep(model, args.param, values[:2], workers=1, **kw)
@@ -75,9 +75,9 @@ def main() -> None:
         m = model.replace(**{args.param: float(v)})
         t_end = 300 * m.system().period
         a = time.process_time()
-        traj = simulate(m, t_end, rtol=1e-9, atol=1e-12, x0=x0)
+        traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
         b = time.process_time()
-        _settling_times(traj, m.mu)
+        settling_times(traj, m.mu)
         t_sim += b - a
         t_sum += time.process_time() - b
     per_sim = 1e3 * t_sim / sample.size

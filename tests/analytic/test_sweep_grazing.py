@@ -25,13 +25,15 @@ from scipy.optimize import brentq
 import vibroimpact as vi
 from vibroimpact import plot
 from vibroimpact.analysis import closest_approach, find_grazing, periodic_orbit_closed_form
+from vibroimpact.sweep import SweepSettings
 
 # the module (the package attribute `vibroimpact.sweep` is the function)
 grazing_transitions = importlib.import_module("vibroimpact.sweep").grazing_transitions
 
 # 60 periods per point, as in tests/unit/test_sweep.py; the one-impact orbit here has multipliers
 # of modulus 0.633, so 52 transient periods shrink the start's offset by 0.633^52 ~ 5e-11
-FAST = dict(transient_periods=52, periods_kept=8, keep=8, progress=False, workers=1)
+SETTINGS = SweepSettings(transient_periods=52, periods_kept=8, keep=8)
+FAST = dict(settings=SETTINGS, progress=False, workers=1)
 GRAZING_CONTINUATION = 0.826011729659  # tests/analytic/test_continuation.py::test_cli_continue
 
 
@@ -59,7 +61,8 @@ def across(model):
     start = one_impact(model, 0.83)
     t0 = -start.t_impact  # absolute t = 0 on the orbit's local clock
     values = [0.815, 0.82, 0.825, 0.83, 0.835, 0.84]
-    return vi.sweep(model, "omega_ratio", values, x0=[start.x(t0)], v0=[start.v(t0)], **FAST)
+    settings = SETTINGS.replace(x0=[start.x(t0)], v0=[start.v(t0)])
+    return vi.sweep(model, "omega_ratio", values, **{**FAST, "settings": settings})
 
 
 # --- closest_approach ------------------------------------------------------------------------
@@ -303,10 +306,7 @@ def test_a_mass_pressed_onto_the_stop_for_good_is_classified_contact():
         "s",
         values,
         workers=1,
-        transient_periods=40,
-        periods_kept=4,
-        keep=4,
-        x0=(s_star - 6e-4,),
+        settings=SweepSettings(transient_periods=40, periods_kept=4, keep=4, x0=(s_star - 6e-4,)),
         progress=False,
     )
     cls = [str(c) for c in ds.classification.values]

@@ -16,6 +16,7 @@ import vibroimpact as vi
 from vibroimpact.cli import default_t_end, main, simulate_summary
 from vibroimpact.config import load_config, parse_set
 from vibroimpact.errors import ParameterError
+from vibroimpact.sweep import SweepSettings
 
 KEYS = {"status", "message", "t_end", "impacts", "settling_time", "loop_intervals", "parameters"}
 
@@ -408,11 +409,8 @@ def test_sweep_start_state_is_the_apis(capsys, tmp_path):
         vi.preset("paper-1dof"),
         "omega_ratio",
         [0.9, 1.0],
-        transient_periods=10,
-        keep=4,
+        settings=SweepSettings(transient_periods=10, keep=4, x0=(0.0002,), v0=(0.01,)),
         workers=1,
-        x0=(0.0002,),
-        v0=(0.01,),
         progress=False,
     )
     np.testing.assert_array_equal(got, want["v_minus"].values)
@@ -420,8 +418,7 @@ def test_sweep_start_state_is_the_apis(capsys, tmp_path):
         vi.preset("paper-1dof"),
         "omega_ratio",
         [0.9, 1.0],
-        transient_periods=10,
-        keep=4,
+        settings=SweepSettings(transient_periods=10, keep=4),
         workers=1,
         progress=False,
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import math
@@ -19,13 +20,22 @@ import vibroimpact as vi
 from vibroimpact import plot
 from vibroimpact.cli import main
 from vibroimpact.errors import ParameterError
-from vibroimpact.sweep import classify_impacts
+from vibroimpact.sweep import SweepSettings, classify_impacts
+from vibroimpact.sweep import point as sweep_point
 
 # the module (the package attribute `vibroimpact.sweep` is the function)
 sweep_module = importlib.import_module("vibroimpact.sweep")
 
 # small and fast: 60 periods per point, well settled near the paper's point (|gamma| = 0.635)
-FAST = dict(transient_periods=52, periods_kept=8, keep=8, progress=False)
+SETTINGS = SweepSettings(transient_periods=52, periods_kept=8, keep=8)
+FAST = dict(settings=SETTINGS, progress=False)
+
+
+def fast(**changes):
+    """FAST with some settings changed."""
+    return dict(settings=SETTINGS.replace(**changes), progress=False)
+
+
 VALUES = np.linspace(0.95, 1.03, 6)
 
 
@@ -60,7 +70,7 @@ def test_dataset_layout(reference, model):
     for name in ("transition", "grazing_transition", "grazing_parameter"):
         assert ds[name].dims == ("omega_ratio", "axis")
     assert list(ds.axis.values) == ["omega_ratio"]
-    assert ds.attrs["format_version"] == 3
+    assert ds.attrs["format_version"] == 4 and ds.attrs["format"] == "vibroimpact.sweep"
     assert json.loads(ds.attrs["x0"]) is None and json.loads(ds.attrs["v0"]) is None
     assert ds.period_n.dtype == np.int64
     assert list(ds.dof.values) == ["x"]
@@ -109,8 +119,7 @@ def test_period_2():
         "omega_ratio",
         [0.7],
         workers=1,
-        transient_periods=200,
-        keep=40,
+        settings=SweepSettings(transient_periods=200, keep=40),
         progress=False,
     )
     assert str(ds.classification.values[0]) == "period-2"
@@ -123,7 +132,7 @@ def test_period_2():
 
 
 def test_padding(model):
-    ds = vi.sweep(model, "omega_ratio", [0.99], workers=1, **{**FAST, "keep": 12})
+    ds = vi.sweep(model, "omega_ratio", [0.99], workers=1, **fast(keep=12))
     assert int(ds.n_impacts.values[0]) == 8  # 8 periods kept, one impact each
     assert np.all(np.isfinite(ds.v_minus.values[0, :8]))
     assert np.all(np.isnan(ds.v_minus.values[0, 8:])) and np.all(np.isnan(ds.phase.values[0, 8:]))
@@ -137,9 +146,7 @@ def test_chatter(model):
         "omega_ratio",
         [0.3],
         workers=1,
-        transient_periods=4,
-        periods_kept=2,
-        keep=16,
+        settings=SweepSettings(transient_periods=4, periods_kept=2, keep=16),
         progress=False,
     )
     assert str(ds.classification.values[0]) == "chatter"
@@ -184,9 +191,10 @@ def test_order_independent(model, reference):
     rev = vi.sweep(model, "omega_ratio", VALUES[::-1], workers=2, **FAST)
     xr.testing.assert_identical(rev.isel(omega_ratio=slice(None, None, -1)), reference)
     # points computed one by one in a shuffled order give the same results
-    s = sweep_module._Settings(52, 8, 8, 1e-9, 1e-12, "on", "auto", 1e-4)
+    opts = vi.SolverOptions(rtol=1e-9, atol=1e-12)
     for p in np.random.default_rng(0).permutation(VALUES.size)[:3]:
-        got = sweep_module._compute_point(int(p), model.replace(omega_ratio=VALUES[p]), s)
+        point_model = model.replace(omega_ratio=VALUES[p])
+        got = sweep_point.compute_point(int(p), point_model, SETTINGS, opts)
         np.testing.assert_array_equal(got["v_minus"], reference.v_minus.values[p])
         assert got["classification"] == reference.classification.values[p]
 
@@ -235,13 +243,13 @@ def stop_after(k):
 
 def count_computations(monkeypatch):
     calls = []
-    real = sweep_module._compute_point
+    real = sweep_point.compute_point
 
-    def counted(index, model, s):
+    def counted(index, model, s, options):
         calls.append(index)
-        return real(index, model, s)
+        return real(index, model, s, options)
 
-    monkeypatch.setattr(sweep_module, "_compute_point", counted)
+    monkeypatch.setattr(sweep_point, "compute_point", counted)
     return calls
 
 
@@ -292,14 +300,15 @@ def test_resume_after_kill(model, reference, tmp_path, monkeypatch):
         import os, signal
         import numpy as np
         import vibroimpact as vi
+        from vibroimpact.sweep import SweepSettings
 
         def die(done, total):
             if done >= 3:
                 os.kill(os.getpid(), signal.SIGKILL)
 
         vi.sweep(vi.preset("paper-1dof"), "omega_ratio", np.linspace(0.95, 1.03, 6),
-                 transient_periods=52, periods_kept=8, keep=8, workers=1,
-                 out={str(out)!r}, progress=die)
+                 settings=SweepSettings(transient_periods=52, periods_kept=8, keep=8),
+                 workers=1, out={str(out)!r}, progress=die)
     """)
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, timeout=120)
     assert proc.returncode == -9, proc.stderr.decode()
@@ -319,14 +328,28 @@ def test_resume_refuses_an_old_format(model, tmp_path):
         )
     manifest = tmp_path / "s.nc.partial" / "manifest.json"
     stored = json.loads(manifest.read_text())
-    assert stored["format_version"] == sweep_module.FORMAT_VERSION == 3
+    assert stored["format_version"] == sweep_module.FORMAT_VERSION == 4
     del stored["format_version"]  # as format version 1 wrote it (its points lack min_gap, ...)
     manifest.write_text(json.dumps(stored))
     with pytest.raises(ParameterError) as exc:
         vi.sweep(model, "omega_ratio", VALUES, workers=1, out=out, **FAST)
     assert exc.value.name == "out"
-    assert "format version 1" in str(exc.value) and "format version 3" in str(exc.value)
+    assert "format version 1" in str(exc.value) and "format version 4" in str(exc.value)
     assert len(list((tmp_path / "s.nc.partial").glob("p*.json"))) == 1  # left as it was
+
+
+SETTING_NAMES = {f.name for f in dataclasses.fields(SweepSettings)}
+
+
+def split(kwargs):
+    """Keyword arguments of sweep: settings and options fields go into those objects."""
+    settings = {k: v for k, v in kwargs.items() if k in SETTING_NAMES}
+    options = {k: v for k, v in kwargs.items() if k in ("rtol", "atol")}
+    rest = {k: v for k, v in kwargs.items() if k not in settings and k not in options}
+    kw = {**FAST, "settings": SETTINGS.replace(**settings), **rest}
+    if options:
+        kw["options"] = vi.SolverOptions(**{"rtol": 1e-9, "atol": 1e-12, **options})
+    return kw
 
 
 @pytest.mark.parametrize(
@@ -346,10 +369,10 @@ def test_resume_refuses_other_settings(model, tmp_path, change):
         vi.sweep(
             model, "omega_ratio", VALUES, workers=1, out=out, **{**FAST, "progress": stop_after(1)}
         )
-    kw = dict(FAST)
+    change = dict(change)
     values = change.pop("values", VALUES)
     other = model.replace(**change.pop("model", {}))
-    kw.update(change)
+    kw = split(change)
     with pytest.raises(ParameterError) as exc:
         vi.sweep(other, "omega_ratio", values, workers=1, out=out, **kw)
     assert exc.value.name == "out"
@@ -389,12 +412,12 @@ def test_progress_goes_to_stderr_only(model, capsys):
         (("s", [0.001, -0.001]), {}, "s", "start at rest"),
         (("s", [0.001, 0.0002]), {"x0": [0.0005]}, "s", "start x0 = [0.0005]"),
         (("omega_ratio", [1.0]), {"x0": [0.0, 0.0]}, "x0", "1 finite real number (one per DOF)"),
-        (("omega_ratio", [1.0]), {"v0": ["a"]}, "v0", "1 real numbers"),
+        (("omega_ratio", [1.0]), {"v0": ["a"]}, "v0", "real numbers, one per DOF"),
     ],
 )
 def test_bad_input(model, args, kwargs, name, text):
     with pytest.raises(ParameterError) as exc:
-        vi.sweep(model, *args, **{**FAST, **kwargs})
+        vi.sweep(model, *args, **split(kwargs))
     assert exc.value.name == name
     assert text in str(exc.value)
 

@@ -7,11 +7,12 @@ import pytest
 import xarray as xr
 
 import vibroimpact as vi
+from vibroimpact.sweep import SweepSettings
 
 distributed = pytest.importorskip("distributed")
 dask = pytest.importorskip("dask")
 
-FAST = dict(transient_periods=52, periods_kept=8, keep=8, progress=False)
+FAST = dict(settings=SweepSettings(transient_periods=52, periods_kept=8, keep=8), progress=False)
 VALUES = np.linspace(0.95, 1.03, 8)
 
 

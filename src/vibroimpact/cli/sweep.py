@@ -161,7 +161,7 @@ def _print_human(summary: dict[str, Any], axes: list[tuple[str, np.ndarray]], so
 
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact sweep``; return 0, or 1 if any point failed."""
-    from ..sweep import sweep, sweep2d
+    from ..sweep import SweepSettings, sweep, sweep2d
 
     model = model_from_args(args)
     axes = [parse_range(args.param, "param")]
@@ -169,16 +169,19 @@ def run(args: argparse.Namespace) -> int:
         axes.append(parse_range(args.param2, "param2"))
     check_netcdf_out(args.out)
     check_outputs(args.out, args.plot)
-    kw = dict(
+    settings = SweepSettings(
         transient_periods=args.transient_periods,
         keep=args.keep,
         periods_kept=args.periods_kept,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        out=args.out,
         loop=args.loop,
         x0=parse_vector(args.x0, "x0"),
         v0=parse_vector(args.v0, "v0"),
+    )
+    kw = dict(
+        settings=settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        out=args.out,
         progress=sys.stderr.isatty(),
     )
     if len(axes) == 1:

@@ -18,7 +18,7 @@ def compute(models: dict[str, Any], s: ReportSettings, clock: Clock) -> Section:
     The 1-DOF system without the loop is swept over ``omega_ratio`` from rest
     (:func:`vibroimpact.sweep`), keeping the v- of the last impacts of each point.
     """
-    from ..sweep import sweep
+    from ..sweep import SweepSettings, sweep
 
     m1 = models["1dof"]
     values = np.linspace(*s.bifurcation[:2], s.bifurcation[2])
@@ -30,11 +30,11 @@ def compute(models: dict[str, Any], s: ReportSettings, clock: Clock) -> Section:
         m1,
         "omega_ratio",
         values,
-        transient_periods=s.bifurcation_transient_periods,
-        keep=s.bifurcation_keep,
+        settings=SweepSettings(
+            transient_periods=s.bifurcation_transient_periods, keep=s.bifurcation_keep, loop="off"
+        ),
         workers=s.workers,
         progress=tick,
-        loop="off",
     )
     counts = Counter(str(c) for c in ds["classification"].values)
     per = Counter(

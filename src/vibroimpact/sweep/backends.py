@@ -1,0 +1,375 @@
+"""Where the points of a sweep run: in this process, in local processes, or on Dask.
+
+Each backend is a generator over tasks ``(index, model, settings, options)`` that yields the
+results (dicts from :func:`~vibroimpact.sweep.point.compute_point`) as they finish, in any
+order; the caller stores and assembles them by index. Interruptions end with one error:
+
+* a local worker process that dies (SIGKILL, e.g. from the out-of-memory killer) raises
+  :class:`WorkerLostError`; a Dask scheduler that goes away (or cancels the sweep's tasks)
+  raises :class:`SchedulerLostError`. The points finished before are yielded first (so they are
+  in the store), and the message says how to resume;
+* SIGTERM (while the signal has its default action) and KeyboardInterrupt terminate the local
+  workers before the process ends: no worker outlives the sweep (see :func:`interruptible`).
+  Workers ignore SIGINT (Ctrl-C reaches the whole process group; the parent handles it) and on
+  Linux are killed when the parent dies, even by SIGKILL.
+
+Worker processes limit the BLAS and OpenMP thread pools to one thread (threadpoolctl): the
+parallelism is over points.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import threading
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from ..errors import ParameterError, VibroimpactError
+from . import point
+
+__all__ = [
+    "SweepInterruptedError",
+    "WorkerLostError",
+    "SchedulerLostError",
+    "run_inprocess",
+    "run_processes",
+    "run_dask",
+    "dask_client",
+    "interruptible",
+]
+
+Task = tuple[int, Any, Any, Any]
+
+
+class SweepInterruptedError(VibroimpactError):
+    """A sweep stopped before all its points were computed; it resumes from its ``out`` file."""
+
+
+class WorkerLostError(SweepInterruptedError):
+    """A local worker process of the sweep died (killed by a signal, e.g. out of memory)."""
+
+
+class SchedulerLostError(SweepInterruptedError):
+    """The Dask scheduler of the sweep went away, or the sweep's tasks were cancelled."""
+
+
+# --- worker processes -----------------------------------------------------------------------
+_PINNED_PID: int | None = None
+
+
+def _pin_threads() -> None:
+    """Limit BLAS / OpenMP pools of this worker process to one thread (once per process)."""
+    global _PINNED_PID
+    if _PINNED_PID == os.getpid():
+        return
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)
+    _PINNED_PID = os.getpid()
+
+
+def _init_worker() -> None:
+    """Initialise a local pool worker: one BLAS thread, SIGINT ignored, die with the parent."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent()
+    _pin_threads()
+
+
+def _die_with_parent() -> None:
+    """On Linux, ask the kernel to SIGKILL this process when its parent dies."""
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        libc.prctl(pr_set_pdeathsig, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() == 1:  # the parent died before the call
+            os._exit(1)
+
+
+def remote_point(index: int, model: Any, settings: Any, options: Any) -> dict[str, Any]:
+    """:func:`~vibroimpact.sweep.point.compute_point` in a worker, BLAS pinned to one thread.
+
+    Parameters
+    ----------
+    index : int
+        The point's index.
+    model : OneDOF or TwoDOF
+        The point's model.
+    settings : SweepSettings
+        The sweep's settings.
+    options : SolverOptions
+        The integrator's options.
+
+    Returns
+    -------
+    dict
+        The point's result.
+    """
+    _pin_threads()
+    return point.compute_point(index, model, settings, options)
+
+
+# --- interruption ---------------------------------------------------------------------------
+class _Terminated(BaseException):
+    """SIGTERM arrived during the sweep (re-delivered once the workers are gone)."""
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Turn SIGTERM into an exception while the sweep runs, so its workers are shut down.
+
+    Only in the main thread and only while SIGTERM has its default action (a handler installed
+    by the caller, e.g. a CLI, is left alone: its exception unwinds the sweep the same way).
+    After the clean-up the default action is restored and SIGTERM delivered again, so the
+    process ends as it would have (killed by SIGTERM).
+    """
+    if (
+        threading.current_thread() is not threading.main_thread()
+        or signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL
+    ):
+        yield
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        raise _Terminated
+
+    signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    except _Terminated:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        os.kill(os.getpid(), signal.SIGTERM)
+        raise  # only if SIGTERM is blocked
+    finally:
+        if signal.getsignal(signal.SIGTERM) is handler:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
+# --- backends -------------------------------------------------------------------------------
+def run_inprocess(tasks: Iterable[Task]) -> Iterator[dict[str, Any]]:
+    """Compute the points one by one in this process.
+
+    Parameters
+    ----------
+    tasks : iterable of (index, model, settings, options)
+        The points to compute.
+
+    Yields
+    ------
+    dict
+        Each point's result, in task order.
+    """
+    for index, model, settings, options in tasks:
+        yield point.compute_point(index, model, settings, options)
+
+
+def _take(it: Iterator, n: int) -> list:
+    out = []
+    for _ in range(n):
+        try:
+            out.append(next(it))
+        except StopIteration:
+            break
+    return out
+
+
+def _terminate_pool(ex: ProcessPoolExecutor) -> None:
+    """Stop a pool at once: cancel what waits, terminate the workers, then join them."""
+    processes = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            proc.terminate()
+    for proc in processes:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            proc.join(5.0)
+            if proc.is_alive():
+                proc.kill()
+                proc.join()
+
+
+def run_processes(
+    tasks: list[Task], workers: int, resume: Callable[[], str]
+) -> Iterator[dict[str, Any]]:
+    """Compute the points in ``workers`` local processes (multiprocessing's default method).
+
+    Parameters
+    ----------
+    tasks : list of (index, model, settings, options)
+        The points to compute.
+    workers : int
+        Number of worker processes.
+    resume : callable
+        Returns how to resume the sweep, appended to the message of a :class:`WorkerLostError`.
+
+    Yields
+    ------
+    dict
+        Each point's result, as it finishes.
+
+    Raises
+    ------
+    WorkerLostError
+        A worker process died; the points finished before it were yielded.
+    """
+    import multiprocessing
+
+    # the default start method (or the one set by multiprocessing.set_start_method): 'fork' on
+    # Linux before Python 3.14, so unguarded scripts work; 'spawn' and 'forkserver' need the
+    # caller's script to run the sweep under `if __name__ == "__main__":`
+    ctx = multiprocessing.get_context()
+    pending = iter(tasks)
+    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
+    running: set[Future] = set()
+    clean = False
+    try:
+        for task in _take(pending, 4 * workers):
+            running.add(ex.submit(remote_point, *task))
+        while running:
+            finished, running = wait(running, return_when=FIRST_COMPLETED)
+            lost = [f for f in finished if isinstance(f.exception(), BrokenProcessPool)]
+            if lost:
+                yield from _salvage(finished | running)
+                raise WorkerLostError(
+                    "a worker process of the sweep died abruptly (killed by a signal, e.g. "
+                    f"SIGKILL from the out-of-memory killer); {resume()}"
+                )
+            for task in _take(pending, len(finished)):
+                running.add(ex.submit(remote_point, *task))
+            for fut in finished:
+                yield fut.result()
+        clean = True
+    finally:
+        if clean:
+            ex.shutdown(wait=True)
+        else:
+            _terminate_pool(ex)
+
+
+def _salvage(futures: Iterable[Future]) -> Iterator[dict[str, Any]]:
+    """The results of the futures that completed before the pool broke."""
+    for fut in futures:
+        if fut.done() and not fut.cancelled() and fut.exception() is None:
+            yield fut.result()
+
+
+def dask_client(scheduler: Any) -> tuple[Any, bool]:
+    """Return the Client for ``scheduler`` and whether this sweep owns it (and must close it).
+
+    Parameters
+    ----------
+    scheduler : str or distributed.Client
+        A scheduler address or a client.
+
+    Returns
+    -------
+    (distributed.Client, bool)
+        The client, and True when it was opened here.
+    """
+    try:
+        import distributed
+    except ImportError as exc:
+        raise ParameterError(
+            "scheduler",
+            scheduler,
+            "needs the optional 'distributed' package: pip install 'vibroimpact[dask]'",
+        ) from exc
+    if isinstance(scheduler, distributed.Client):
+        return scheduler, False
+    if not isinstance(scheduler, str):
+        raise ParameterError(
+            "scheduler", scheduler, "must be a scheduler address or a distributed.Client"
+        )
+    try:
+        return distributed.Client(scheduler, set_as_default=False), True
+    except (OSError, ValueError) as exc:
+        raise ParameterError(
+            "scheduler", scheduler, f"cannot connect to the Dask scheduler: {exc}"
+        ) from exc
+
+
+def _lost(future: Any, result: Any, resume: Callable[[], str]) -> SweepInterruptedError | None:
+    """The error for a future that did not finish with a result (None if it did)."""
+    import distributed
+
+    if future.status == "finished" and not isinstance(result, BaseException):
+        return None
+    if isinstance(result, distributed.KilledWorker):
+        return WorkerLostError(
+            f"Dask workers running a point of the sweep died repeatedly ({result}); {resume()}"
+        )
+    if future.status == "cancelled" or isinstance(result, distributed.client.CancelledError):
+        return SchedulerLostError(
+            "the Dask scheduler of the sweep was lost (or cancelled its tasks: "
+            f"{type(result).__name__}: {result}); {resume()}"
+        )
+    return None
+
+
+def run_dask(tasks: list[Task], client: Any, resume: Callable[[], str]) -> Iterator[dict[str, Any]]:
+    """Compute the points on the Dask cluster of ``client``.
+
+    Parameters
+    ----------
+    tasks : list of (index, model, settings, options)
+        The points to compute.
+    client : distributed.Client
+        The cluster's client.
+    resume : callable
+        Returns how to resume the sweep, appended to the message of a lost scheduler or worker.
+
+    Yields
+    ------
+    dict
+        Each point's result, as it finishes.
+
+    Raises
+    ------
+    SchedulerLostError
+        The scheduler went away or cancelled the tasks.
+    WorkerLostError
+        Dask gave up on a point whose workers kept dying.
+    """
+    import distributed
+
+    if not tasks:
+        return
+    n_threads = sum(client.nthreads().values()) or 1
+    pending = iter(tasks)
+    futures = [
+        client.submit(remote_point, *task, pure=False)
+        for task in _take(pending, max(64, 4 * n_threads))
+    ]
+    seq = distributed.as_completed(futures, loop=client.loop, with_results=True)
+    intact = True
+    try:
+        for fut, result in seq:
+            if _lost(fut, result, resume) is not None:
+                intact = False
+                # the results already received are kept (stored); the rest are lost
+                with contextlib.suppress(Exception):
+                    for other, res in seq.next_batch(block=False):
+                        if _lost(other, res, resume) is None and not isinstance(res, Exception):
+                            yield res
+                raise _lost(fut, result, resume)  # counts the points kept
+            if isinstance(result, BaseException):
+                raise result  # a point raised: the error of the computation itself
+            for task in _take(pending, 1):
+                nxt = client.submit(remote_point, *task, pure=False)
+                futures.append(nxt)
+                seq.add(nxt)
+            yield result
+    finally:
+        seq.clear()
+        if intact:
+            with contextlib.suppress(Exception):
+                client.cancel(futures)

@@ -1,0 +1,226 @@
+"""One point of a sweep: simulate it and summarise its kept window (see :mod:`vibroimpact.sweep`).
+
+A point depends only on its model, the :class:`~vibroimpact.sweep.SweepSettings` and the
+:class:`~vibroimpact.SolverOptions`, so it gives the same result in whatever process it runs.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..engine.options import SolverOptions
+from ..errors import VibroimpactError
+from .settings import SweepSettings
+
+__all__ = ["classify_impacts", "compute_point", "CLASSIFICATIONS", "CHATTER_IMPACTS_PER_PERIOD"]
+
+#: The values the ``classification`` variable takes ('period-n' stands for 'period-1', ...).
+CLASSIFICATIONS: tuple[str, ...] = (
+    "no impact",
+    "contact",
+    "period-n",
+    "chatter",
+    "irregular",
+    "failed",
+)
+
+#: A window with at least this many impacts per excitation period is classified 'chatter'.
+CHATTER_IMPACTS_PER_PERIOD: int = 20
+
+#: The float-valued fields of a point's result (NaN where undefined; JSON null in the store).
+FLOAT_FIELDS = (
+    "v_minus",
+    "phase",
+    "settling_time",
+    "min_v_minus",
+    "min_gap",
+    "amplitude",
+    "peak_speed",
+)
+
+_CHATTER_EVENTS = ("chatter", "contact", "stick")
+_SAMPLES_PER_PERIOD = 64
+
+
+def classify_impacts(
+    t: np.ndarray,
+    v_minus: np.ndarray,
+    stop: np.ndarray,
+    period: float,
+    n_max: int,
+    tol: float,
+) -> int:
+    """The smallest n <= n_max such that an impact sequence repeats after n periods, or -1.
+
+    The sequence ``(t, v_minus, stop)`` (time order) repeats after n periods when some m >= 1
+    impacts make up n periods: impact i + m comes ``n * period`` after impact i (to ``tol``
+    in phase, i.e. ``2 pi / period * dt``), at the same stop, with v_minus within
+    ``tol * max|v_minus|``, for every i, and the sequence holds at least two copies (2 m impacts).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(8.0)  # one impact per period of 1.0
+    >>> classify_impacts(t, np.ones(8), np.zeros(8, int), 1.0, 4, 1e-6)
+    1
+    >>> classify_impacts(t, np.tile([1.0, 2.0], 4), np.zeros(8, int), 1.0, 4, 1e-6)
+    2
+    """
+    t = np.asarray(t, dtype=float)
+    v = np.asarray(v_minus, dtype=float)
+    stop = np.asarray(stop)
+    n_imp = t.size
+    if n_imp < 2:
+        return -1
+    omega = 2.0 * math.pi / period
+    v_tol = tol * max(float(np.max(np.abs(v))), np.finfo(float).tiny)
+    for n in range(1, n_max + 1):
+        target = t[-1] - n * period
+        j = int(np.searchsorted(t, target))
+        cands = [c for c in (j - 1, j) if 0 <= c < n_imp - 1]
+        if not cands:
+            continue
+        j = min(cands, key=lambda c: abs(t[c] - target))
+        if omega * abs(t[j] - target) > tol:
+            continue
+        m = n_imp - 1 - j
+        if n_imp < 2 * m:
+            continue
+        d_phase = np.abs(omega * (t[m:] - t[:-m]) - 2.0 * math.pi * n)
+        d_v = np.abs(v[m:] - v[:-m])
+        if np.all(d_phase <= tol) and np.all(d_v <= v_tol) and np.all(stop[m:] == stop[:-m]):
+            return n
+    return -1
+
+
+def settling_times(traj: Any, mu: float) -> list[float]:
+    """Return :func:`vibroimpact.settling_time` per DOF of ``traj``, None (not settled) as NaN."""
+    from ..analysis.settling import settling_time
+
+    return [np.nan if v is None else float(v) for v in settling_time(traj, mu).per_dof]
+
+
+def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
+    """Return min_v_minus, min_gap, amplitude, peak_speed and grazing of ``t >= t_window``."""
+    from ..analysis.grazing import closest_approach, find_grazing
+
+    imp = traj.impacts
+    vm = imp.v_minus[imp.t >= t_window]
+    approach = closest_approach(traj, t_from=t_window)
+    dofs = sorted({st.dof for st in system.stops})
+    amplitude = peak_speed = math.nan
+    if dofs and traj.n_steps and traj.t_end > t_window:
+        ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
+        y = np.vstack([traj.state(ts[ts <= traj.t_end]), traj.y0[traj.t0 >= t_window]])
+        x = y[:, dofs]
+        amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
+        speed = np.abs(y[:, [system.n_dof + d for d in dofs]])
+        peak_speed = float(max(np.max(speed), np.max(vm, initial=0.0)))
+    return {
+        "min_v_minus": float(np.min(vm)) if vm.size else math.nan,
+        "min_gap": math.nan if approach is None else float(approach.gap),
+        "amplitude": amplitude,
+        "peak_speed": peak_speed,
+        "grazing": bool(find_grazing(traj, t_from=t_window)),
+    }
+
+
+def compute_point(
+    index: int, model: Any, s: SweepSettings, options: SolverOptions
+) -> dict[str, Any]:
+    """Simulate one point and summarise its kept window (see :mod:`vibroimpact.sweep`).
+
+    Parameters
+    ----------
+    index : int
+        The point's index in the sweep (C order of the grid); returned in the result.
+    model : OneDOF or TwoDOF
+        The point's model.
+    s : SweepSettings
+        The sweep's settings.
+    options : SolverOptions
+        The integrator's options.
+
+    Returns
+    -------
+    dict
+        Plain Python values only (they go through pickling and JSON unchanged): the point's
+        impacts, counts, settling times, period, classification, status and grazing measures.
+    """
+    from ..simulation import simulate
+
+    system = model.system()
+    n_dof = system.n_dof
+    period = system.period
+    t_window = s.transient_periods * period
+    t_end = (s.transient_periods + s.window) * period
+    result: dict[str, Any] = {
+        "index": int(index),
+        "v_minus": [],
+        "phase": [],
+        "impact_dof": [],
+        "impact_stop": [],
+        "n_impacts": 0,
+        "settling_time": [math.nan] * n_dof,
+        "period_n": -1,
+        "classification": "failed",
+        "status": "error",
+        "message": "",
+        "engine": "",
+        "min_v_minus": math.nan,
+        "min_gap": math.nan,
+        "amplitude": math.nan,
+        "peak_speed": math.nan,
+        "grazing": False,
+    }
+    try:
+        traj = simulate(
+            model,
+            t_end,
+            x0=s.x0,
+            v0=s.v0,
+            options=options,
+            loop=s.loop,
+            engine=s.engine,
+        )
+    except VibroimpactError as exc:
+        result["message"] = " ".join(str(exc).split())
+        return result
+    result["status"] = traj.status.value
+    result["message"] = str(traj.message)
+    result["engine"] = str(traj.info.get("engine", ""))
+    imp = traj.impacts
+    sel = np.nonzero(imp.t >= t_window)[0]
+    last = sel[-s.keep :]
+    result["v_minus"] = [float(v) for v in imp.v_minus[last]]
+    result["phase"] = [float(p) for p in np.mod(system.omega * imp.t[last], 2.0 * math.pi)]
+    result["impact_dof"] = [int(d) for d in imp.dof[last]]
+    result["impact_stop"] = [int(j) for j in imp.stop[last]]
+    result["n_impacts"] = int(sel.size)
+    result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
+    result.update(_closeness(traj, system, t_window))
+    chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
+    if not traj.status.ok:
+        said = str(traj.message).lower()
+        if chatter or any(word in said for word in _CHATTER_EVENTS):
+            result["classification"] = "chatter"
+        return result
+    if sel.size == 0:
+        result["period_n"] = 0
+        resting = any(
+            label == "contact" and b > t_window for a, b, label in traj.regimes() if b > a
+        )
+        result["classification"] = "contact" if resting else "no impact"
+        return result
+    n = classify_impacts(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
+    result["period_n"] = int(n)
+    if chatter or sel.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
+        result["classification"] = "chatter"
+    elif n > 0:
+        result["classification"] = f"period-{n}"
+    else:
+        result["classification"] = "irregular"
+    return result
