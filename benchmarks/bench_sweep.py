@@ -32,6 +32,7 @@ import numpy as np
 
 
 def main() -> None:
+    """Run the benchmark from the command line and print its markdown row."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--param", default="omega_ratio", help="the swept parameter")
     parser.add_argument("--x0", type=float, default=None, help="start displacement (default rest)")

@@ -413,6 +413,22 @@ def test_progress_goes_to_stderr_only(model, capsys):
         (("s", [0.001, 0.0002]), {"x0": [0.0005]}, "s", "start x0 = [0.0005]"),
         (("omega_ratio", [1.0]), {"x0": [0.0, 0.0]}, "x0", "1 finite real number (one per DOF)"),
         (("omega_ratio", [1.0]), {"v0": ["a"]}, "v0", "real numbers, one per DOF"),
+        # refused up front (before: accepted, coerced, or an error after every point ran)
+        (("omega_ratio", [1.0]), {"keep": 1e300}, "keep", "<= 100_000"),
+        (("omega_ratio", [1.0]), {"transient_periods": 1e300}, "transient_periods", "<= 10_000"),
+        (("omega_ratio", [1.0]), {"periods_kept": 10**8}, "periods_kept", "<= 10_000_000"),
+        (("omega_ratio", [1.0]), {"tol": 1e300}, "tol", "< 1"),
+        (("omega_ratio", [1.0]), {"tol": 0.0}, "tol", "> 0"),
+        (("omega_ratio", [0.9, True]), {}, "values", "boolean"),
+        (("omega_ratio", np.array([0.9, True], dtype=object)), {}, "values", "boolean"),
+        (("omega_ratio", [1.0]), {"out": 1.0}, "out", "path to a .nc file"),
+        (("omega_ratio", [1.0]), {"x0": [True]}, "x0", "no booleans"),
+        (("omega_ratio", [1.0]), {"v0": True}, "v0", "no booleans"),
+        (("omega_ratio", [1.0]), {"x0": [float("nan")]}, "x0", "NaN"),
+        (("omega_ratio", [1.0]), {"mu": 0.0}, "mu", "> 0"),
+        (("omega_ratio", [1.0]), {"engine": "fast"}, "engine", "'compiled'"),
+        (("omega_ratio", [1.0]), {"settings": {"keep": 8}}, "settings", "SweepSettings"),
+        (("omega_ratio", [1.0]), {"options": {"rtol": 1e-9}}, "options", "SolverOptions"),
     ],
 )
 def test_bad_input(model, args, kwargs, name, text):

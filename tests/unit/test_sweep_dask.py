@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -92,3 +94,54 @@ def test_bad_scheduler(tmp_path):
             )
     assert exc.value.name == "scheduler" and "cannot connect" in str(exc.value)
     assert list(tmp_path.iterdir()) == []  # nothing started
+
+
+def test_a_lost_scheduler_is_one_error_and_the_sweep_resumes_on_a_new_cluster(local, tmp_path):
+    """The scheduler goes away mid-sweep: SchedulerLostError; a new cluster finishes the rest.
+
+    The points finished before are in the store and are not recomputed; the resumed dataset is
+    the uninterrupted local one, bit for bit. Fails before the fix: TypeError
+    ('FutureCancelledError' object is not subscriptable).
+    """
+    from vibroimpact.sweep import SchedulerLostError
+
+    out = tmp_path / "s.nc"
+    model = vi.preset("paper-1dof")
+    kw = dict(processes=False, n_workers=1, threads_per_worker=1, dashboard_address=":0")
+    cluster = distributed.LocalCluster(**kw)
+    client = distributed.Client(cluster, set_as_default=False)
+
+    def lose_the_scheduler(done, total):
+        if done == 3:
+            client.sync(cluster.scheduler.close)
+
+    try:
+        with pytest.raises(SchedulerLostError) as exc:
+            vi.sweep(
+                model,
+                "omega_ratio",
+                VALUES,
+                scheduler=client,
+                out=out,
+                **{**FAST, "progress": lose_the_scheduler},
+            )
+    finally:
+        client.close()
+        with contextlib.suppress(TimeoutError):  # its worker waits for the scheduler
+            cluster.close(timeout=2)
+    assert isinstance(exc.value, vi.VibroimpactError)
+    assert "scheduler" in str(exc.value) and "resume" in str(exc.value)
+    stored = len(list((tmp_path / "s.nc.partial").glob("p*.json")))
+    assert 3 <= stored < VALUES.size
+    seen = []
+    with distributed.LocalCluster(**kw) as cluster2, distributed.Client(cluster2) as client2:
+        ds = vi.sweep(
+            model,
+            "omega_ratio",
+            VALUES,
+            scheduler=client2,
+            out=out,
+            **{**FAST, "progress": lambda d, n: seen.append(d)},
+        )
+    assert seen[0] == stored
+    xr.testing.assert_identical(ds, local)

@@ -62,9 +62,15 @@ _PINNED_PID: int | None = None
 
 
 def _pin_threads() -> None:
-    """Limit BLAS / OpenMP pools of this worker process to one thread (once per process)."""
+    """Limit BLAS / OpenMP pools of this worker process to one thread (once per process).
+
+    Only in a child process (a local pool worker, a Dask worker under its nanny): a Dask
+    worker thread inside the user's own process leaves that process's pools alone.
+    """
+    import multiprocessing
+
     global _PINNED_PID
-    if _PINNED_PID == os.getpid():
+    if _PINNED_PID == os.getpid() or multiprocessing.parent_process() is None:
         return
     from threadpoolctl import threadpool_limits
 
@@ -308,9 +314,10 @@ def _lost(future: Any, result: Any, resume: Callable[[], str]) -> SweepInterrupt
             f"Dask workers running a point of the sweep died repeatedly ({result}); {resume()}"
         )
     if future.status == "cancelled" or isinstance(result, distributed.client.CancelledError):
+        said = str(result).strip().splitlines()[0] if str(result).strip() else ""
         return SchedulerLostError(
-            "the Dask scheduler of the sweep was lost (or cancelled its tasks: "
-            f"{type(result).__name__}: {result}); {resume()}"
+            "the Dask scheduler of the sweep was lost, or it cancelled the sweep's tasks "
+            f"({type(result).__name__}: {said}); {resume()}"
         )
     return None
 
