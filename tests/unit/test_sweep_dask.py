@@ -34,11 +34,13 @@ def local():
     return vi.sweep(vi.preset("paper-1dof"), "omega_ratio", VALUES, workers=1, **FAST)
 
 
+@pytest.mark.slow  # a cluster of two worker processes: ~10 s to start
 def test_dask_client_identical_to_local(client, local):
     ds = vi.sweep(vi.preset("paper-1dof"), "omega_ratio", VALUES, scheduler=client, **FAST)
     xr.testing.assert_identical(ds, local)
 
 
+@pytest.mark.slow  # a cluster of two worker processes: ~10 s to start
 def test_dask_address_identical_to_local(client, local):
     ds = vi.sweep(
         vi.preset("paper-1dof"), "omega_ratio", VALUES, scheduler=client.scheduler.address, **FAST
@@ -46,6 +48,7 @@ def test_dask_address_identical_to_local(client, local):
     xr.testing.assert_identical(ds, local)
 
 
+@pytest.mark.slow  # a cluster of two worker processes: ~10 s to start
 def test_dask_2d_identical_to_local(client):
     model = vi.preset("paper-1dof")
     args = (model, "omega_ratio", VALUES[:3], "R", [0.6, 0.65])
@@ -54,6 +57,7 @@ def test_dask_2d_identical_to_local(client):
     )
 
 
+@pytest.mark.slow  # a cluster of two worker processes: ~10 s to start
 def test_dask_resume_from_local_partial(client, local, tmp_path):
     class Stop(Exception):
         pass

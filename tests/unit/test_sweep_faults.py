@@ -245,20 +245,31 @@ def test_a_damaged_manifest_is_rebuilt_from_the_points(
 
 
 def test_stale_temp_files_of_the_store_are_removed(model, reference, tmp_path):
-    """Temp files of interrupted atomic writes (ours) go on the next run; others' stay.
+    """Temp files of interrupted atomic writes (a writer that is gone) go on the next run.
 
-    Fails before the fix: both stayed (the one beside out even after a finished sweep).
+    Files named as the atomic writer names them, by a process that no longer runs, older than
+    this process (as a SIGKILLed earlier run leaves them); others' files stay. Fails before the
+    fix: the store's stayed while the store lived, the one beside out even after the sweep.
     """
     out = tmp_path / "s.nc"
     store = interrupted(model, out, 2)
+    gone = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    dead = int(gone.stdout)
     ours = [
-        store / ".p0000002.json.0123abcd.tmp.json",
-        store / ".manifest.json.89abcdef.tmp.json",
-        tmp_path / ".s.nc.0badc0de.tmp.nc",
+        store / f".p0000002.json.{dead}.0123abcd.tmp.json",
+        store / f".manifest.json.{dead}.89abcdef.tmp.json",
+        tmp_path / f".s.nc.{dead}.0badc0de.tmp.nc",
     ]
-    others = [tmp_path / ".t.nc.0badc0de.tmp.nc", store / "notes.txt"]
+    others = [tmp_path / ".t.nc.tmp.nc", store / "notes.txt"]
+    hour_ago = time.time() - 3600
     for path in ours + others:
         path.write_text("left by a kill")
+        os.utime(path, (hour_ago, hour_ago))
     with pytest.raises(Stop):
         vi.sweep(
             model, "omega_ratio", VALUES, workers=1, out=out, **{**FAST, "progress": stop_after(3)}

@@ -228,14 +228,10 @@ def assemble(
 
 
 def write_netcdf(ds: Any, out: Path) -> None:
-    """Write ``ds`` to ``out`` atomically (h5netcdf, no fill value on floats: NaN stays NaN)."""
-    from ..io import atomic_path
+    """Write ``ds`` to ``out`` with the package's one NetCDF writer (atomic, NaN kept)."""
+    from ..io import write_netcdf as write
 
-    encoding = {
-        name: {"_FillValue": None} for name, var in ds.variables.items() if var.dtype.kind == "f"
-    }
-    with atomic_path(out) as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf", encoding=encoding)
+    write(ds, out)
 
 
 def load_sweep(path: str | os.PathLike) -> Any:
@@ -253,15 +249,16 @@ def load_sweep(path: str | os.PathLike) -> Any:
 
     Raises
     ------
+    FileNotFoundError
+        There is no such file.
     ParameterError
         The file is not a sweep, or of a format version this package does not read.
     """
-    import xarray as xr
+    from ..io import open_result
 
     if not isinstance(path, (str, os.PathLike)):
         raise ParameterError("path", path, "must be a path to a sweep's .nc file")
-    with xr.open_dataset(Path(path), engine="h5netcdf") as f:
-        ds = f.load()
+    ds = open_result(path, "sweep")
     found = (str(ds.attrs.get("format", "")), int(ds.attrs.get("format_version", 0)))
     if found not in READABLE_FORMATS:
         readable = ", ".join(f"{n!r} version {v}" for n, v in READABLE_FORMATS)

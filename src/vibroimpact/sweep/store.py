@@ -12,20 +12,20 @@ While a sweep with ``out=FILE.nc`` runs, finished points go to the sidecar direc
   exact JSON reprs (a resumed point is bit-identical to a computed one), NaN is ``null``
   (:mod:`vibroimpact.serialize`'s policy).
 
-Every file is written atomically. A re-run with the same settings loads the points that pass
-their checksum and computes the others; a point that fails it (edited, truncated, from another
-sweep) is computed again, with a :class:`SweepStoreWarning`. A missing or unreadable manifest is
-rebuilt from the current settings (the points still have to pass their checksums against it). A
-manifest with other settings raises :class:`~vibroimpact.ParameterError` instead of mixing
-results; one of another format version is refused the same way, naming both versions. Stale
-temporary files of interrupted atomic writes (``.NAME.XXXXXXXX.tmp.EXT``) of the store's own
-files and of the output file are removed when the store is opened. The sidecar is removed once
-the final file is written.
+Every file is written atomically (:func:`vibroimpact.io.atomic_path`). A re-run with the same
+settings loads the points that pass their checksum and computes the others; a point that fails
+it (edited, truncated, from another sweep) is computed again, with a :class:`SweepStoreWarning`.
+A missing or unreadable manifest is rebuilt from the current settings (the points still have to
+pass their checksums against it). A manifest with other settings raises
+:class:`~vibroimpact.ParameterError` instead of mixing results; one of another format version
+is refused the same way, naming both versions. Stale temporary files of interrupted atomic
+writes, in the store and beside the output file, are removed when the store is opened
+(:func:`vibroimpact.io.remove_stale_temporaries`: only those whose writer is gone). The sidecar
+is removed once the final file is written.
 """
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
@@ -51,19 +51,6 @@ _MANIFEST = "manifest.json"
 
 class SweepStoreWarning(UserWarning):
     """A stored point or manifest could not be trusted and is computed or written again."""
-
-
-def _stale_temp(name: str, target: str) -> bool:
-    """Whether ``name`` is an atomic writer's temporary file for ``target`` (io.atomic_path)."""
-    suffix = Path(target).suffix
-    pattern = rf"\.{re.escape(target)}\.[0-9a-f]{{8}}\.tmp{re.escape(suffix)}\Z"
-    return re.match(pattern, name) is not None
-
-
-def _own_temp(name: str) -> bool:
-    """Whether ``name`` is a temporary file of the manifest or of a point file."""
-    match = re.match(r"\.(manifest\.json|p\d+\.json)\.[0-9a-f]{8}\.tmp\.json\Z", name)
-    return match is not None
 
 
 def _checksum(record: dict[str, Any], item: dict[str, Any]) -> str:
@@ -134,13 +121,11 @@ class PartialStore:
         }
 
     def _remove_stale_temps(self) -> None:
-        """Remove temporary files left by interrupted atomic writes of the store and of out."""
-        stale = [p for p in self.directory.iterdir() if _own_temp(p.name)]
-        parent = self.out.absolute().parent
-        stale += [p for p in parent.iterdir() if _stale_temp(p.name, self.out.name)]
-        for path in stale:
-            with contextlib.suppress(OSError):
-                path.unlink()
+        """Remove temporary files that interrupted writes left in the store and beside out."""
+        from ..io import remove_stale_temporaries
+
+        remove_stale_temporaries(self.directory)
+        remove_stale_temporaries(self.out.absolute().parent)
 
     def _read_manifest(self, manifest: Path) -> dict[str, Any] | None:
         """The manifest's content, or None if it is missing or not readable JSON."""
