@@ -19,7 +19,9 @@ parallelism is over points.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import logging
 import os
 import signal
 import threading
@@ -40,6 +42,7 @@ __all__ = [
     "run_dask",
     "dask_client",
     "interruptible",
+    "quiet_dask_client",
 ]
 
 Task = tuple[int, Any, Any, Any]
@@ -301,6 +304,40 @@ def dask_client(scheduler: Any) -> tuple[Any, bool]:
         raise ParameterError(
             "scheduler", scheduler, f"cannot connect to the Dask scheduler: {exc}"
         ) from exc
+
+
+class _LostSchedulerNoise(logging.Filter):
+    """Drop the tracebacks of a lost scheduler's connections (cancelled or closed)."""
+
+    def __init__(self, kinds: tuple[type[BaseException], ...]) -> None:
+        super().__init__()
+        self.kinds = kinds
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        """Keep ``record`` unless it carries a cancelled or closed connection's exception."""
+        exc = record.exc_info[1] if record.exc_info else None
+        return not isinstance(exc, self.kinds)
+
+
+@contextlib.contextmanager
+def quiet_dask_client() -> Iterator[None]:
+    """While the body runs, Dask's logs carry no tracebacks of a lost scheduler's connections.
+
+    A client that loses its scheduler logs, with tracebacks, the closed connections of the
+    results it was fetching and the cancelled coroutines of its own shutdown; the sweep reports
+    the loss as one error (:class:`SchedulerLostError`) instead.
+    """
+    from distributed.comm.core import CommClosedError
+
+    noise = _LostSchedulerNoise((asyncio.CancelledError, CommClosedError))
+    loggers = [logging.getLogger(name) for name in ("distributed.client", "tornado.application")]
+    for logger in loggers:
+        logger.addFilter(noise)
+    try:
+        yield
+    finally:
+        for logger in loggers:
+            logger.removeFilter(noise)
 
 
 def _lost(future: Any, result: Any, resume: Callable[[], str]) -> SweepInterruptedError | None:

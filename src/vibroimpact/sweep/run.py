@@ -175,8 +175,10 @@ def _run(
     record = settings_record(model, axes, settings, options, _CONSTANTS)
     store = None if out_path is None else PartialStore(out_path, record, point_values)
     client, own_client = (None, False)
+    quiet: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext
     if scheduler is not None:
         client, own_client = backends.dask_client(scheduler)
+        quiet = backends.quiet_dask_client
     results: list[dict | None] = [None] * len(models)
     try:
         if store is not None:
@@ -188,13 +190,14 @@ def _run(
         done = [len(models) - len(tasks)]
         bar = _Progress(progress, len(models), done[0])
         try:
-            with backends.interruptible():
+            with backends.interruptible(), quiet():
                 _collect(_runner, tasks, workers, client, store, results, bar, done)
         finally:
             bar.close()
     finally:
         if own_client:
-            client.close()
+            with quiet():
+                client.close()
     ds = assemble(model, axes, settings, options, results)  # type: ignore[arg-type]
     if store is not None:
         write_netcdf(ds, store.out)
