@@ -193,6 +193,8 @@ def _take(it: Iterator, n: int) -> list:
 
 def _terminate_pool(ex: ProcessPoolExecutor) -> None:
     """Stop a pool at once: cancel what waits, terminate the workers, then join them."""
+    # the executor's table of its worker processes: Python < 3.14 has no public way to stop
+    # them (3.14 adds terminate_workers), and shutdown() would wait for the running points
     processes = list((getattr(ex, "_processes", None) or {}).values())
     ex.shutdown(wait=False, cancel_futures=True)
     for proc in processes:
