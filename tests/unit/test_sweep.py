@@ -569,3 +569,58 @@ def test_cli_sweep_errors(argv, capsys):
     assert rc == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("vibroimpact: error: "), err
+
+
+# --- the API ------------------------------------------------------------------------------
+def test_public_names_stay_importable_from_vibroimpact_sweep():
+    for name in (
+        "sweep",
+        "sweep2d",
+        "grazing_transitions",
+        "classify_impacts",
+        "CLASSIFICATIONS",
+        "CHATTER_IMPACTS_PER_PERIOD",
+        "GRAZING_SPACINGS",
+        "GRAZING_MEASURE",
+        "SweepSettings",
+        "load_sweep",
+    ):
+        assert name in sweep_module.__all__ and hasattr(sweep_module, name)
+    assert vi.sweep is sweep_module.sweep and vi.sweep2d is sweep_module.sweep2d
+
+
+def test_the_solver_options_reach_every_point(model):
+    """A sweep's points are the runs simulate() makes with the same options and start.
+
+    The last impacts of the kept window equal those of simulate(model, t_end, options=...)
+    bit for bit, and differ from a run at the sweep's default tolerances (so the options are
+    not ignored).
+    """
+    opts = vi.SolverOptions(rtol=1e-11, atol=1e-13)
+    s = SETTINGS.replace(x0=(0.0002,))
+    ds = vi.sweep(model, "omega_ratio", [0.97], workers=1, settings=s, options=opts, progress=False)
+    assert ds.attrs["rtol"] == 1e-11 and json.loads(ds.attrs["options"])["atol"] == 1e-13
+    point = model.replace(omega_ratio=0.97)
+    period = point.system().period
+    t_end = (s.transient_periods + s.window) * period
+    for options, same in ((opts, True), (sweep_module.DEFAULT_OPTIONS, False)):
+        traj = vi.simulate(point, t_end, x0=s.x0, options=options)
+        v = traj.impacts.v_minus[traj.impacts.t >= s.transient_periods * period]
+        assert np.array_equal(ds.v_minus.values[0], v[-s.keep :]) == same
+
+
+def test_sweep_settings_defaults_and_replace():
+    s = SweepSettings()
+    assert (s.transient_periods, s.keep, s.window, s.tol, s.loop, s.engine) == (
+        200,
+        32,
+        32,
+        1e-4,
+        "on",
+        "auto",
+    )
+    assert s.replace(keep=1).window == 2 and s.replace(periods_kept=5).window == 5
+    assert SweepSettings(x0=0.001).x0 == (0.001,) and SweepSettings(v0=np.array([1])).v0 == (1.0,)
+    with pytest.raises(ParameterError) as exc:
+        s.replace(keep=0)
+    assert exc.value.name == "keep"
