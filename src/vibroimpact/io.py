@@ -648,6 +648,8 @@ LOADERS: dict[str, str] = {
     "vibroimpact.curve": "vibroimpact.analysis:load_curve",
     "vibroimpact-special-curve": "vibroimpact.analysis:load_curve",
     "vibroimpact.chart": "vibroimpact.analysis:load_chart",
+    "vibroimpact.sweep": "vibroimpact.sweep:load_sweep",
+    "vibroimpact-sweep": "vibroimpact.sweep:load_sweep",
 }
 
 
