@@ -61,6 +61,7 @@ __all__ = [
     "open_result",
     "strings",
     "LOADERS",
+    "loader",
 ]
 
 FORMAT_NAME = "vibroimpact.trajectory"
@@ -641,6 +642,7 @@ def load_trajectory(path: str | os.PathLike) -> Any:
 
 # --- any result file: dispatch on the format attribute --------------------------------------
 #: The loader of each file format the package writes: ``format`` attribute -> "module:function".
+#: The hyphenated names are those of files written by earlier releases.
 LOADERS: dict[str, str] = {
     FORMAT_NAME: "vibroimpact.io:load_trajectory",
     "vibroimpact.branch": "vibroimpact.analysis:load_branch",
@@ -651,6 +653,47 @@ LOADERS: dict[str, str] = {
     "vibroimpact.sweep": "vibroimpact.sweep:load_sweep",
     "vibroimpact-sweep": "vibroimpact.sweep:load_sweep",
 }
+
+
+def loader(fmt: str) -> Any:
+    """Return the function that reads files of format ``fmt`` (see :data:`LOADERS`).
+
+    Parameters
+    ----------
+    fmt : str
+        A file's ``format`` attribute.
+
+    Returns
+    -------
+    callable
+        ``loader(path) -> result``.
+
+    Raises
+    ------
+    ParameterError
+        If no loader of this version of the package reads that format.
+    """
+    spec = LOADERS.get(fmt)
+    func = None
+    if spec is not None:
+        module, _, name = spec.partition(":")
+        func = getattr(importlib.import_module(module), name, None)
+    if func is None:
+        readable = sorted(f for f in LOADERS if f == FORMAT_NAME or _resolves(f))
+        what = f"format {fmt!r}" if fmt else "no format attribute"
+        raise ParameterError(
+            "format",
+            fmt,
+            f"not a vibroimpact result file this version reads ({what}; it reads: "
+            + ", ".join(readable)
+            + ")",
+        )
+    return func
+
+
+def _resolves(fmt: str) -> bool:
+    module, _, name = LOADERS[fmt].partition(":")
+    return hasattr(importlib.import_module(module), name)
 
 
 def _file_format(path: Path) -> str:
@@ -671,9 +714,10 @@ def _file_format(path: Path) -> str:
 def load(path: str | os.PathLike) -> Any:
     """Read a result file written by the package, whatever it holds.
 
-    The file's ``format`` attribute picks the loader (:data:`LOADERS`): a trajectory
-    (:func:`load_trajectory`), a continuation branch
-    (:func:`vibroimpact.analysis.load_branch`), ...
+    The file's ``format`` attribute picks the loader (:data:`LOADERS`, imported only when
+    needed): a trajectory (:func:`load_trajectory`), a continuation branch or special curve
+    (:func:`vibroimpact.analysis.load_branch`, ``load_curve``), a stability chart
+    (``vibroimpact.analysis.load_chart``), a sweep (``vibroimpact.sweep.load_sweep``).
 
     Parameters
     ----------
@@ -682,7 +726,7 @@ def load(path: str | os.PathLike) -> Any:
 
     Returns
     -------
-    Trajectory, Branch, ...
+    Trajectory, Branch, SpecialCurve, StabilityChart or xarray.Dataset
         What was saved, evaluating exactly as it did.
 
     Raises
@@ -702,17 +746,11 @@ def load(path: str | os.PathLike) -> Any:
     """
     path = Path(path)
     fmt = _file_format(path)
-    if fmt not in LOADERS:
-        what = f"its format {fmt!r}" if fmt else "it has no format attribute"
-        raise ParameterError(
-            "path",
-            str(path),
-            f"not a vibroimpact result file this version reads ({what}; readable formats: "
-            + ", ".join(sorted(LOADERS))
-            + ")",
-        )
-    module, _, name = LOADERS[fmt].partition(":")
-    return getattr(importlib.import_module(module), name)(path)
+    try:
+        read = loader(fmt)
+    except ParameterError as exc:
+        raise ParameterError("path", str(path), exc.valid) from None
+    return read(path)
 
 
 def _rebuild_model(cls_name: str, module: str, params: dict[str, Any]) -> Any:

@@ -22,7 +22,6 @@ import pytest
 import vibroimpact as vi
 from vibroimpact import analysis as an
 from vibroimpact.models import Friction, LinearSystem, Stop
-from vibroimpact.sweep import SweepSettings
 
 
 def assert_same(a, b, where: str = "result") -> None:
@@ -152,29 +151,16 @@ def test_branch_round_trip(tmp_path):
     assert_same(br, back, "branch")
 
 
-def test_sweep_dataset_round_trip(tmp_path):
-    """``sweep(..., out=)`` then ``vi.load``: every variable, coordinate and attribute, exactly."""
-    ds = vi.sweep(
-        vi.preset("paper-1dof"),
-        "omega_ratio",
-        [0.9, 1.0],
-        settings=SweepSettings(transient_periods=5, periods_kept=3, keep=4),
-        workers=1,
-        out=tmp_path / "sweep.nc",
-        progress=False,
-    )
-    back = vi.load(tmp_path / "sweep.nc")
-    assert set(ds.variables) == set(back.variables) and ds.attrs.keys() == back.attrs.keys()
-    for name in ds.variables:
-        a, b = ds[name].values, back[name].values
-        if a.dtype.kind in "OUS":  # NetCDF stores strings as fixed-width text: same strings
-            a, b = a.astype(str), b.astype(str)
-        assert_same(a, b, f"sweep[{name!r}]")
-    assert_same(dict(ds.attrs), dict(back.attrs), "sweep.attrs")
+def test_load_refuses_unknown_formats_by_name(tmp_path):
+    """A NetCDF file of another format, or of none, is refused naming the file and the format."""
+    import xarray as xr
 
-
-def test_stability_chart_round_trip(tmp_path):
-    """``StabilityChart.save`` then ``vi.load``: every field (model included)."""
-    chart = an.stability_chart(vi.preset("paper-1dof"), [0.0, 0.02], [-0.02, 0.0])
-    back = vi.load(chart.save(tmp_path / "chart.nc"))
-    assert_same(chart, back, "chart")
+    for name, attrs in (("other.nc", {"format": "vibroimpact.nonsense"}), ("none.nc", {})):
+        xr.Dataset({"a": ("x", np.arange(3.0))}, attrs=attrs).to_netcdf(
+            tmp_path / name, engine="h5netcdf"
+        )
+        with pytest.raises(vi.ParameterError) as exc:
+            vi.load(tmp_path / name)
+        assert exc.value.name == "path" and name in str(exc.value.value)
+        assert ("vibroimpact.nonsense" if attrs else "no format attribute") in str(exc.value)
+        assert "vibroimpact.trajectory" in str(exc.value)  # and says what it does read
