@@ -164,6 +164,9 @@ def test_sigterm_during_sweep_leaves_no_worker(tmp_path, started):
     try:
         out, err = proc.communicate(timeout=120)
     finally:
+        t0 = time.monotonic()  # helper processes may take a moment to see their parent gone
+        while any(map(_running_not_zombie, workers)) and time.monotonic() - t0 < 10:
+            time.sleep(0.05)
         alive = [pid for pid in workers if _running_not_zombie(pid)]
         for pid in alive:  # orphans would hold the pipes open: do not leave them behind
             with contextlib.suppress(OSError):
