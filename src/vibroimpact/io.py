@@ -59,7 +59,6 @@ __all__ = [
     "impacts_csv_path",
     "write_netcdf",
     "open_result",
-    "strings",
     "LOADERS",
     "loader",
 ]
@@ -341,7 +340,7 @@ def _history_variables(trajectory: Any) -> tuple[dict[str, Any], dict[str, Any]]
     """Return the initial history as dataset variables and attributes.
 
     Nothing for a constant one (``y_hist`` holds it); for a periodic orbit every field of the
-    PeriodicOrbit and the breakpoint depth the run tabulated it with.
+    PeriodicOrbit (its system included) and the breakpoint depth the run tabulated it with.
     """
     hist = trajectory.history
     if hist is None:
@@ -354,58 +353,25 @@ def _history_variables(trajectory: Any) -> tuple[dict[str, Any], dict[str, Any]]
             "has an initial history that cannot be saved: only a constant state or a periodic "
             "orbit (simulate(..., history=orbit)) can",
         )
+    from .analysis.orbit_io import orbit_variables
+
     variables, attrs = _system_variables(orbit.system, _ORBIT)
-    imp, st = f"{_ORBIT}impact", "state"
-    variables.update(
-        {
-            f"{_ORBIT}t": ((imp,), np.asarray(orbit.t, float)),
-            f"{_ORBIT}y_minus": ((imp, st), np.asarray(orbit.y_minus, float)),
-            f"{_ORBIT}y_plus": ((imp, st), np.asarray(orbit.y_plus, float)),
-            f"{_ORBIT}durations": ((imp,), np.asarray(orbit.durations, float)),
-            f"{_ORBIT}v_minus": ((imp,), np.asarray(orbit.v_minus, float)),
-        }
-    )
+    variables.update(orbit_variables([orbit], f"{_ORBIT}index", _ORBIT))
     attrs.update(
-        {
-            "history": "periodic_orbit",
-            f"{_ORBIT}period": float(orbit.period),
-            f"{_ORBIT}k": int(orbit.k),
-            f"{_ORBIT}stops": json.dumps([int(s) for s in orbit.stops]),
-            f"{_ORBIT}margin": float(orbit.margin),
-            f"{_ORBIT}residual": float(orbit.residual),
-            f"{_ORBIT}info": dumps(orbit.info),
-            "history_depth": int(trajectory.options.breakpoint_depth),
-        }
+        {"history": "periodic_orbit", "history_depth": int(trajectory.options.breakpoint_depth)}
     )
     return variables, attrs
 
 
 def _history_from(ds: Any, t_start: float, delay: float) -> Any:
-    """The initial history stored by :func:`_history_variables` (None for a constant one)."""
+    """Return the initial history stored by :func:`_history_variables` (None if constant)."""
     a = ds.attrs
     if a.get("history", "constant") == "constant":
         return None
-    from .analysis import PeriodicOrbit
+    from .analysis.orbit_io import orbits_from_dataset
     from .engine.history import OrbitHistory
 
-    def arr(name: str) -> np.ndarray:
-        return _frozen(np.asarray(ds[_ORBIT + name].values, dtype=float))
-
-    n2 = ds.sizes["state"]
-    orbit = PeriodicOrbit(
-        system=_system_from(ds, _ORBIT),
-        period=float(a[f"{_ORBIT}period"]),
-        k=int(a[f"{_ORBIT}k"]),
-        stops=tuple(json.loads(a[f"{_ORBIT}stops"])),
-        t=arr("t"),
-        y_minus=arr("y_minus").reshape(-1, n2),
-        y_plus=arr("y_plus").reshape(-1, n2),
-        durations=arr("durations"),
-        v_minus=arr("v_minus"),
-        margin=float(a[f"{_ORBIT}margin"]),
-        residual=float(a[f"{_ORBIT}residual"]),
-        info=json.loads(a[f"{_ORBIT}info"]),
-    )
+    (orbit,) = orbits_from_dataset(ds, _ORBIT, [_system_from(ds, _ORBIT)])
     return OrbitHistory(orbit, t_start, int(a["history_depth"]), delay)
 
 
@@ -497,7 +463,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def strings(values: Any) -> list[str]:
+def _strings(values: Any) -> list[str]:
     """Return the str entries of a string variable read from NetCDF (bytes decoded)."""
     return [v.decode() if isinstance(v, bytes) else str(v) for v in np.asarray(values).tolist()]
 
@@ -610,8 +576,8 @@ def load_trajectory(path: str | os.PathLike) -> Any:
         Event(float(t), k, d)
         for t, k, d in zip(
             arr("event_t").reshape(n_events),
-            strings(ds["event_kind"].values) if n_events else [],
-            strings(ds["event_detail"].values) if n_events else [],
+            _strings(ds["event_kind"].values) if n_events else [],
+            _strings(ds["event_detail"].values) if n_events else [],
             strict=True,
         )
     )
@@ -751,16 +717,6 @@ def load(path: str | os.PathLike) -> Any:
     except ParameterError as exc:
         raise ParameterError("path", str(path), exc.valid) from None
     return read(path)
-
-
-def _rebuild_model(cls_name: str, module: str, params: dict[str, Any]) -> Any:
-    """Kept for callers not yet on :func:`vibroimpact.serialize.rebuild_model`."""
-    return rebuild_model(
-        {"model_class": cls_name, "model_module": module, "model_parameters": json.dumps(params)}
-    )
-
-
-_strings = strings
 
 
 # --- CSV ------------------------------------------------------------------------------------

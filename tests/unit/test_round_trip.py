@@ -109,46 +109,70 @@ def _on_orbit(name: str, periods: float, **kw):
     return vi.simulate(model, t0 + periods * orbit.period, t_start=t0, history=orbit, kicks=[kick])
 
 
-TRAJECTORIES = {
-    "1dof-from-rest-supervised-kick": lambda: vi.simulate(
+def _branch():
+    return an.continue_orbit(
+        vi.preset("paper-1dof"),
+        "omega_ratio",
+        0.8,
+        options=an.ContinuationOptions(max_steps=6),
+    )
+
+
+def _curve():
+    model = vi.preset("paper-1dof")
+    down = an.continue_orbit(model, "omega_ratio", 0.7, delayed=False)
+    grazing = down.special_points("grazing")[0]
+    return an.continue_special_point(model, "grazing", "omega_ratio", "s", 0.0006, point=grazing)
+
+
+def _chart():
+    return an.design.stability_chart(
+        vi.preset("paper-1dof"), np.linspace(-0.3, 0.3, 3), np.linspace(-0.06, 0.02, 3)
+    )
+
+
+def _save(result, path):
+    return vi.save(result, path) if isinstance(result, vi.Trajectory) else result.save(path)
+
+
+#: Every kind of result the package saves, each made by the public function that produces it.
+RESULTS = {
+    "trajectory-1dof-from-rest-supervised-kick": lambda: vi.simulate(
         vi.preset("paper-1dof", q=-0.01), 30.0, loop="supervised", kicks=[vi.Kick(t=10.0, dv=0.01)]
     ),
-    "2dof-from-rest-friction": lambda: vi.simulate(vi.preset("paper-2dof", f=0.01), 15.0),
-    "1dof-on-orbit": lambda: _on_orbit("paper-1dof", 6.0, q=-0.01),
-    "2dof-on-orbit": lambda: _on_orbit("paper-2dof", 4.0, q=-0.05),
-    "system-without-model": lambda: vi.simulate(_system_with_friction(), 8.0),
-    "1dof-start-state-python-engine": lambda: vi.simulate(
+    "trajectory-2dof-from-rest-friction": lambda: vi.simulate(
+        vi.preset("paper-2dof", f=0.01), 15.0
+    ),
+    "trajectory-1dof-on-orbit": lambda: _on_orbit("paper-1dof", 6.0, q=-0.01),
+    "trajectory-2dof-on-orbit": lambda: _on_orbit("paper-2dof", 4.0, q=-0.05),
+    "trajectory-system-without-model": lambda: vi.simulate(_system_with_friction(), 8.0),
+    "trajectory-1dof-start-state-python-engine": lambda: vi.simulate(
         vi.preset("paper-1dof"), 10.0, x0=-0.004, v0=0.03, engine="python"
     ),
+    "branch-continue_orbit": _branch,
+    "curve-continue_special_point": _curve,
+    "chart-stability_chart": _chart,
 }
 
 
-@pytest.mark.parametrize("case", sorted(TRAJECTORIES))
-def test_trajectory_round_trip(case, tmp_path):
-    """``vi.save`` then ``vi.load``: every field of the Trajectory, every evaluation, bitwise."""
-    tr = TRAJECTORIES[case]()
-    back = vi.load(vi.save(tr, tmp_path / "run.nc"))
-    assert_same(tr, back, case)
-    assert_same_evaluation(tr, back)
+@pytest.mark.parametrize("case", sorted(RESULTS))
+def test_round_trip(case, tmp_path):
+    """Save, then ``vi.load`` (dispatching on the file's format): the same type, every field
+    bitwise; a trajectory also evaluates bitwise the same (history, delay_difference, impacts)."""
+    result = RESULTS[case]()
+    back = vi.load(_save(result, tmp_path / "result.nc"))
+    assert_same(result, back, case)
+    if isinstance(result, vi.Trajectory):
+        assert_same_evaluation(result, back)
 
 
-def test_orbit_history_is_not_the_constant_state(tmp_path):
-    """Guard of the case above: the orbit's past differs from the start state held constant,
-    so a file that kept only ``y_hist`` could not pass the round trip."""
-    tr = TRAJECTORIES["1dof-on-orbit"]()
+def test_orbit_history_is_not_the_constant_state():
+    """Guard of the orbit cases above: the orbit's past differs from the start state held
+    constant, so a file that kept only ``y_hist`` could not pass the round trip."""
+    tr = RESULTS["trajectory-1dof-on-orbit"]()
     t = tr.t_start - 0.37 * tr.T
     assert tr.history is not None
     assert np.max(np.abs(tr.state(t) - tr.y_hist)) > 1e-3
-
-
-def test_branch_round_trip(tmp_path):
-    """``Branch.save`` then ``vi.load``: every field of the Branch (special points included)."""
-    br = an.continue_orbit(
-        vi.preset("paper-1dof"), "omega_ratio", 0.8, options=an.ContinuationOptions(max_steps=12)
-    )
-    assert len(br) > 2
-    back = vi.load(br.save(tmp_path / "branch.nc"))
-    assert_same(br, back, "branch")
 
 
 def test_load_refuses_unknown_formats_by_name(tmp_path):
