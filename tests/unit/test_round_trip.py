@@ -188,3 +188,19 @@ def test_load_refuses_unknown_formats_by_name(tmp_path):
         assert exc.value.name == "path" and name in str(exc.value.value)
         assert ("vibroimpact.nonsense" if attrs else "no format attribute") in str(exc.value)
         assert "vibroimpact.trajectory" in str(exc.value)  # and says what it does read
+
+
+def test_trajectory_file_of_format_version_1_loads(tmp_path):
+    """A file of the first layout (no history attributes: the constant start state) loads whole."""
+    import xarray as xr
+
+    tr = RESULTS["trajectory-1dof-from-rest-supervised-kick"]()
+    with xr.open_dataset(vi.save(tr, tmp_path / "new.nc"), engine="h5netcdf") as ds:
+        ds = ds.load()
+    assert ds.attrs.pop("history") == "constant"
+    ds.attrs["format_version"] = 1
+    enc = {k: {"_FillValue": None} for k, v in ds.variables.items() if v.dtype.kind == "f"}
+    ds.to_netcdf(tmp_path / "v1.nc", engine="h5netcdf", encoding=enc)
+    back = vi.load(tmp_path / "v1.nc")
+    assert_same(tr, back, "v1")
+    assert_same_evaluation(tr, back)
