@@ -1,10 +1,11 @@
 """Every result the package saves loads back whole: every field, every evaluation.
 
 One generic comparison (:func:`assert_same`) walks a result and its reloaded copy field by field
-(dataclass fields, the attributes of plain objects, arrays, dicts, tuples), so a field that a
-saver forgets fails here without anyone having to name it. On top, a trajectory is evaluated
-where files used to lose information: on its initial history (the first delay before the
-start), in ``delay_difference`` over the first delay after it, on both sides of every impact.
+(dataclass fields, dataset variables and attributes, the attributes of plain objects, arrays,
+dicts, tuples), so a field that a saver forgets fails here without anyone having to name it. On
+top, a trajectory is evaluated where a file can lose information: on its initial history (the
+first delay before the start), in ``delay_difference`` over the first delay after it, on both
+sides of every impact.
 
 The comparisons are exact (bitwise, NaN equal to NaN): the files store float64 unrounded, so
 anything short of equality is a lost or altered field, not rounding.
@@ -14,10 +15,12 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import importlib
 import math
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import vibroimpact as vi
 from vibroimpact import analysis as an
@@ -29,11 +32,23 @@ def assert_same(a, b, where: str = "result") -> None:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         a, b = np.asarray(a), np.asarray(b)
         assert a.shape == b.shape, f"{where}: shape {a.shape} != {b.shape}"
+        if a.dtype.kind in "OUS" and b.dtype.kind in "OUS":  # NetCDF gives strings as objects
+            assert [str(v) for v in a.ravel()] == [str(v) for v in b.ravel()], f"{where}"
+            return
         assert a.dtype.kind == b.dtype.kind, f"{where}: dtype {a.dtype} != {b.dtype}"
         if a.dtype.kind in "fc":
             assert np.array_equal(a, b, equal_nan=True), f"{where}: values differ"
         else:
             assert np.array_equal(a, b), f"{where}: values differ"
+        return
+    if isinstance(a, xr.Dataset):
+        assert isinstance(b, xr.Dataset), f"{where}: Dataset != {type(b).__name__}"
+        assert set(a.variables) == set(b.variables), f"{where}: variables differ"
+        for name, var in a.variables.items():
+            assert var.dims == b[name].dims, f"{where}[{name!r}]: dims differ"
+            assert_same(var.values, b[name].values, f"{where}[{name!r}]")
+            assert_same(dict(var.attrs), dict(b[name].attrs), f"{where}[{name!r}].attrs")
+        assert_same(dict(a.attrs), dict(b.attrs), f"{where}.attrs")
         return
     if dataclasses.is_dataclass(a) and not isinstance(a, type):
         assert type(a) is type(b), f"{where}: {type(a).__name__} != {type(b).__name__}"
@@ -131,36 +146,72 @@ def _chart():
     )
 
 
-def _save(result, path):
-    return vi.save(result, path) if isinstance(result, vi.Trajectory) else result.save(path)
+def _sweep(path):
+    ds = vi.sweep(vi.preset("paper-1dof"), "omega_ratio", [0.9, 1.0], workers=1, out=path)
+    return ds, path
 
 
-#: Every kind of result the package saves, each made by the public function that produces it.
+def _saved(make):
+    """A case whose result is saved after it is made (by ``vi.save`` or its ``save`` method)."""
+
+    def case(path):
+        result = make()
+        if isinstance(result, vi.Trajectory):
+            return result, vi.save(result, path)
+        return result, result.save(path)
+
+    return case
+
+
+#: Every kind of result the package saves, each made by the public function that produces it:
+#: ``case(path) -> (result, file)``.
 RESULTS = {
-    "trajectory-1dof-from-rest-supervised-kick": lambda: vi.simulate(
-        vi.preset("paper-1dof", q=-0.01), 30.0, loop="supervised", kicks=[vi.Kick(t=10.0, dv=0.01)]
+    "trajectory-1dof-from-rest-supervised-kick": _saved(
+        lambda: vi.simulate(
+            vi.preset("paper-1dof", q=-0.01),
+            30.0,
+            loop="supervised",
+            kicks=[vi.Kick(t=10.0, dv=0.01)],
+        )
     ),
-    "trajectory-2dof-from-rest-friction": lambda: vi.simulate(
-        vi.preset("paper-2dof", f=0.01), 15.0
+    "trajectory-2dof-from-rest-friction": _saved(
+        lambda: vi.simulate(vi.preset("paper-2dof", f=0.01), 15.0)
     ),
-    "trajectory-1dof-on-orbit": lambda: _on_orbit("paper-1dof", 6.0, q=-0.01),
-    "trajectory-2dof-on-orbit": lambda: _on_orbit("paper-2dof", 4.0, q=-0.05),
-    "trajectory-system-without-model": lambda: vi.simulate(_system_with_friction(), 8.0),
-    "trajectory-1dof-start-state-python-engine": lambda: vi.simulate(
-        vi.preset("paper-1dof"), 10.0, x0=-0.004, v0=0.03, engine="python"
+    "trajectory-1dof-on-orbit": _saved(lambda: _on_orbit("paper-1dof", 6.0, q=-0.01)),
+    "trajectory-2dof-on-orbit": _saved(lambda: _on_orbit("paper-2dof", 4.0, q=-0.05)),
+    "trajectory-system-without-model": _saved(lambda: vi.simulate(_system_with_friction(), 8.0)),
+    "trajectory-1dof-start-state-python-engine": _saved(
+        lambda: vi.simulate(vi.preset("paper-1dof"), 10.0, x0=-0.004, v0=0.03, engine="python")
     ),
-    "branch-continue_orbit": _branch,
-    "curve-continue_special_point": _curve,
-    "chart-stability_chart": _chart,
+    "branch-continue_orbit": _saved(_branch),
+    "curve-continue_special_point": _saved(_curve),
+    "chart-stability_chart": _saved(_chart),
+    "sweep-sweep": _sweep,
+}
+
+#: Result kinds whose loader is not in this version yet (the case then must fail).
+PENDING = {
+    "sweep-sweep": not hasattr(importlib.import_module("vibroimpact.sweep"), "load_sweep"),
 }
 
 
-@pytest.mark.parametrize("case", sorted(RESULTS))
+@pytest.mark.parametrize(
+    "case",
+    [
+        pytest.param(
+            name,
+            marks=pytest.mark.xfail(
+                PENDING.get(name, False), reason="no loader for this format yet", strict=True
+            ),
+        )
+        for name in sorted(RESULTS)
+    ],
+)
 def test_round_trip(case, tmp_path):
     """Save, then ``vi.load`` (dispatching on the file's format): the same type, every field
     bitwise; a trajectory also evaluates bitwise the same (history, delay_difference, impacts)."""
-    result = RESULTS[case]()
-    back = vi.load(_save(result, tmp_path / "result.nc"))
+    result, path = RESULTS[case](tmp_path / "result.nc")
+    back = vi.load(path)
     assert_same(result, back, case)
     if isinstance(result, vi.Trajectory):
         assert_same_evaluation(result, back)
@@ -169,7 +220,7 @@ def test_round_trip(case, tmp_path):
 def test_orbit_history_is_not_the_constant_state():
     """Guard of the orbit cases above: the orbit's past differs from the start state held
     constant, so a file that kept only ``y_hist`` could not pass the round trip."""
-    tr = RESULTS["trajectory-1dof-on-orbit"]()
+    tr = _on_orbit("paper-1dof", 6.0, q=-0.01)
     t = tr.t_start - 0.37 * tr.T
     assert tr.history is not None
     assert np.max(np.abs(tr.state(t) - tr.y_hist)) > 1e-3
@@ -194,8 +245,8 @@ def test_trajectory_file_of_format_version_1_loads(tmp_path):
     """A file of the first layout (no history attributes: the constant start state) loads whole."""
     import xarray as xr
 
-    tr = RESULTS["trajectory-1dof-from-rest-supervised-kick"]()
-    with xr.open_dataset(vi.save(tr, tmp_path / "new.nc"), engine="h5netcdf") as ds:
+    tr, path = RESULTS["trajectory-1dof-from-rest-supervised-kick"](tmp_path / "new.nc")
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
         ds = ds.load()
     assert ds.attrs.pop("history") == "constant"
     ds.attrs["format_version"] = 1
