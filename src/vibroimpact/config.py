@@ -32,7 +32,7 @@ from .paper import PRESETS, preset
 __all__ = ["MODELS", "CONFIG_KEYS", "load_config", "model_from_dict", "parse_set"]
 
 #: The model classes a config file may name with ``model = "..."``.
-MODELS: dict[str, type] = {"OneDOF": OneDOF, "TwoDOF": TwoDOF}
+MODELS: dict[str, Any] = {"OneDOF": OneDOF, "TwoDOF": TwoDOF}
 
 #: The valid top-level keys of a config file.
 CONFIG_KEYS: tuple[str, ...] = ("preset", "model", "parameters")

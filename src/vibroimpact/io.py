@@ -122,9 +122,9 @@ def remove_stale_temporaries(directory: str | os.PathLike) -> list[Path]:
     list of Path
         The files removed.
     """
-    removed = []
+    removed: list[Path] = []
     try:
-        entries = list(os.scandir(directory))
+        entries = list(os.scandir(os.fspath(directory)))
     except OSError:
         return removed
     for entry in entries:
@@ -203,8 +203,8 @@ def signals_deferred() -> Iterator[None]:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        for sig in pending:
-            signal.raise_signal(sig)
+        for signum in pending:
+            signal.raise_signal(signum)
 
 
 @contextlib.contextmanager
@@ -263,7 +263,7 @@ def _system_variables(system: Any, prefix: str = "") -> tuple[dict[str, Any], di
     """A LinearSystem as dataset variables and attributes, names prefixed with ``prefix``."""
     d, st, fr = f"{prefix}dof", f"{prefix}stop", f"{prefix}friction"
     dd = (d, f"{prefix}dof_")
-    variables = {
+    variables: dict[str, Any] = {
         f"{prefix}{name}": (dd, np.asarray(getattr(system, name), float))
         for name in ("M", "C", "K", "G_x", "G_v")
     }

@@ -34,8 +34,8 @@ def parse_grid(text: str, option: str) -> np.ndarray:
     ndarray
     """
     try:
-        a, b, n = text.split(":")
-        a, b, n = float(a), float(b), int(n)
+        start, stop, num = text.split(":")
+        a, b, n = float(start), float(stop), int(num)
     except ValueError as exc:
         raise ParameterError(option, text, "must be START:STOP:NUM, e.g. -0.1:0.1:15") from exc
     if n < 1 or n > 10_000:
