@@ -684,6 +684,7 @@ def load(path: str | os.PathLike) -> Any:
     needed): a trajectory (:func:`load_trajectory`), a continuation branch or special curve
     (:func:`vibroimpact.analysis.load_branch`, ``load_curve``), a stability chart
     (``vibroimpact.analysis.load_chart``), a sweep (``vibroimpact.sweep.load_sweep``).
+    SIGINT and SIGTERM arriving while the file is read take effect once it is read.
 
     Parameters
     ----------
@@ -716,7 +717,8 @@ def load(path: str | os.PathLike) -> Any:
         read = loader(fmt)
     except ParameterError as exc:
         raise ParameterError("path", str(path), exc.valid) from None
-    return read(path)
+    with signals_deferred():  # Ctrl-C must not land inside the NetCDF library's close
+        return read(path)
 
 
 # --- CSV ------------------------------------------------------------------------------------

@@ -261,3 +261,31 @@ def test_sigkill_mid_write_then_next_process_cleans(tmp_path):
     )
     assert nxt.returncode == 0, nxt.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.nc"]
+
+
+def test_interrupt_during_a_load_waits_for_it(tmp_path, capfd, monkeypatch):
+    """Ctrl-C arriving while ``vi.load`` reads a file: KeyboardInterrupt only once the loader
+    has finished (the file read and closed), nothing printed by the NetCDF library."""
+    import xarray as xr
+
+    path = vi.save(vi.simulate(vi.preset("paper-1dof"), 5.0), tmp_path / "run.nc")
+    real_open, real_load = xr.open_dataset, io.load_trajectory
+    finished = []
+
+    def interrupted_open(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # the signal is pending here, as if it came mid-read
+        return real_open(*args, **kwargs)
+
+    def load_trajectory(p):
+        monkeypatch.setattr(xr, "open_dataset", interrupted_open)
+        out = real_load(p)
+        finished.append(out)
+        return out
+
+    monkeypatch.setattr(io, "load_trajectory", load_trajectory)
+    with pytest.raises(KeyboardInterrupt):
+        vi.load(path)
+    monkeypatch.undo()
+    assert len(finished) == 1  # the interruption waited for the loader
+    assert capfd.readouterr().err == ""
