@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import importlib
 import math
 
 import numpy as np
@@ -25,6 +24,7 @@ import xarray as xr
 import vibroimpact as vi
 from vibroimpact import analysis as an
 from vibroimpact.models import Friction, LinearSystem, Stop
+from vibroimpact.sweep import SweepSettings
 
 
 def assert_same(a, b, where: str = "result") -> None:
@@ -147,7 +147,15 @@ def _chart():
 
 
 def _sweep(path):
-    ds = vi.sweep(vi.preset("paper-1dof"), "omega_ratio", [0.9, 1.0], workers=1, out=path)
+    ds = vi.sweep(
+        vi.preset("paper-1dof"),
+        "omega_ratio",
+        [0.9, 1.0],
+        settings=SweepSettings(transient_periods=5, periods_kept=3, keep=4),
+        workers=1,
+        out=path,
+        progress=False,
+    )
     return ds, path
 
 
@@ -189,24 +197,8 @@ RESULTS = {
     "sweep-sweep": _sweep,
 }
 
-#: Result kinds whose loader is not in this version yet (the case then must fail).
-PENDING = {
-    "sweep-sweep": not hasattr(importlib.import_module("vibroimpact.sweep"), "load_sweep"),
-}
 
-
-@pytest.mark.parametrize(
-    "case",
-    [
-        pytest.param(
-            name,
-            marks=pytest.mark.xfail(
-                PENDING.get(name, False), reason="no loader for this format yet", strict=True
-            ),
-        )
-        for name in sorted(RESULTS)
-    ],
-)
+@pytest.mark.parametrize("case", sorted(RESULTS))
 def test_round_trip(case, tmp_path):
     """Save, then ``vi.load`` (dispatching on the file's format): the same type, every field
     bitwise; a trajectory also evaluates bitwise the same (history, delay_difference, impacts)."""
