@@ -59,8 +59,8 @@ __all__ = [
     "impacts_csv_path",
     "write_netcdf",
     "open_result",
-    "strings",
     "LOADERS",
+    "loader",
 ]
 
 FORMAT_NAME = "vibroimpact.trajectory"
@@ -122,9 +122,9 @@ def remove_stale_temporaries(directory: str | os.PathLike) -> list[Path]:
     list of Path
         The files removed.
     """
-    removed = []
+    removed: list[Path] = []
     try:
-        entries = list(os.scandir(directory))
+        entries = list(os.scandir(os.fspath(directory)))
     except OSError:
         return removed
     for entry in entries:
@@ -203,8 +203,8 @@ def signals_deferred() -> Iterator[None]:
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        for sig in pending:
-            signal.raise_signal(sig)
+        for signum in pending:
+            signal.raise_signal(signum)
 
 
 @contextlib.contextmanager
@@ -263,7 +263,7 @@ def _system_variables(system: Any, prefix: str = "") -> tuple[dict[str, Any], di
     """A LinearSystem as dataset variables and attributes, names prefixed with ``prefix``."""
     d, st, fr = f"{prefix}dof", f"{prefix}stop", f"{prefix}friction"
     dd = (d, f"{prefix}dof_")
-    variables = {
+    variables: dict[str, Any] = {
         f"{prefix}{name}": (dd, np.asarray(getattr(system, name), float))
         for name in ("M", "C", "K", "G_x", "G_v")
     }
@@ -340,7 +340,7 @@ def _history_variables(trajectory: Any) -> tuple[dict[str, Any], dict[str, Any]]
     """Return the initial history as dataset variables and attributes.
 
     Nothing for a constant one (``y_hist`` holds it); for a periodic orbit every field of the
-    PeriodicOrbit and the breakpoint depth the run tabulated it with.
+    PeriodicOrbit (its system included) and the breakpoint depth the run tabulated it with.
     """
     hist = trajectory.history
     if hist is None:
@@ -353,58 +353,25 @@ def _history_variables(trajectory: Any) -> tuple[dict[str, Any], dict[str, Any]]
             "has an initial history that cannot be saved: only a constant state or a periodic "
             "orbit (simulate(..., history=orbit)) can",
         )
+    from .analysis.orbit_io import orbit_variables
+
     variables, attrs = _system_variables(orbit.system, _ORBIT)
-    imp, st = f"{_ORBIT}impact", "state"
-    variables.update(
-        {
-            f"{_ORBIT}t": ((imp,), np.asarray(orbit.t, float)),
-            f"{_ORBIT}y_minus": ((imp, st), np.asarray(orbit.y_minus, float)),
-            f"{_ORBIT}y_plus": ((imp, st), np.asarray(orbit.y_plus, float)),
-            f"{_ORBIT}durations": ((imp,), np.asarray(orbit.durations, float)),
-            f"{_ORBIT}v_minus": ((imp,), np.asarray(orbit.v_minus, float)),
-        }
-    )
+    variables.update(orbit_variables([orbit], f"{_ORBIT}index", _ORBIT))
     attrs.update(
-        {
-            "history": "periodic_orbit",
-            f"{_ORBIT}period": float(orbit.period),
-            f"{_ORBIT}k": int(orbit.k),
-            f"{_ORBIT}stops": json.dumps([int(s) for s in orbit.stops]),
-            f"{_ORBIT}margin": float(orbit.margin),
-            f"{_ORBIT}residual": float(orbit.residual),
-            f"{_ORBIT}info": dumps(orbit.info),
-            "history_depth": int(trajectory.options.breakpoint_depth),
-        }
+        {"history": "periodic_orbit", "history_depth": int(trajectory.options.breakpoint_depth)}
     )
     return variables, attrs
 
 
 def _history_from(ds: Any, t_start: float, delay: float) -> Any:
-    """The initial history stored by :func:`_history_variables` (None for a constant one)."""
+    """Return the initial history stored by :func:`_history_variables` (None if constant)."""
     a = ds.attrs
     if a.get("history", "constant") == "constant":
         return None
-    from .analysis import PeriodicOrbit
+    from .analysis.orbit_io import orbits_from_dataset
     from .engine.history import OrbitHistory
 
-    def arr(name: str) -> np.ndarray:
-        return _frozen(np.asarray(ds[_ORBIT + name].values, dtype=float))
-
-    n2 = ds.sizes["state"]
-    orbit = PeriodicOrbit(
-        system=_system_from(ds, _ORBIT),
-        period=float(a[f"{_ORBIT}period"]),
-        k=int(a[f"{_ORBIT}k"]),
-        stops=tuple(json.loads(a[f"{_ORBIT}stops"])),
-        t=arr("t"),
-        y_minus=arr("y_minus").reshape(-1, n2),
-        y_plus=arr("y_plus").reshape(-1, n2),
-        durations=arr("durations"),
-        v_minus=arr("v_minus"),
-        margin=float(a[f"{_ORBIT}margin"]),
-        residual=float(a[f"{_ORBIT}residual"]),
-        info=json.loads(a[f"{_ORBIT}info"]),
-    )
+    (orbit,) = orbits_from_dataset(ds, _ORBIT, [_system_from(ds, _ORBIT)])
     return OrbitHistory(orbit, t_start, int(a["history_depth"]), delay)
 
 
@@ -496,7 +463,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def strings(values: Any) -> list[str]:
+def _strings(values: Any) -> list[str]:
     """Return the str entries of a string variable read from NetCDF (bytes decoded)."""
     return [v.decode() if isinstance(v, bytes) else str(v) for v in np.asarray(values).tolist()]
 
@@ -609,8 +576,8 @@ def load_trajectory(path: str | os.PathLike) -> Any:
         Event(float(t), k, d)
         for t, k, d in zip(
             arr("event_t").reshape(n_events),
-            strings(ds["event_kind"].values) if n_events else [],
-            strings(ds["event_detail"].values) if n_events else [],
+            _strings(ds["event_kind"].values) if n_events else [],
+            _strings(ds["event_detail"].values) if n_events else [],
             strict=True,
         )
     )
@@ -641,6 +608,7 @@ def load_trajectory(path: str | os.PathLike) -> Any:
 
 # --- any result file: dispatch on the format attribute --------------------------------------
 #: The loader of each file format the package writes: ``format`` attribute -> "module:function".
+#: The hyphenated names are those of files written by earlier releases.
 LOADERS: dict[str, str] = {
     FORMAT_NAME: "vibroimpact.io:load_trajectory",
     "vibroimpact.branch": "vibroimpact.analysis:load_branch",
@@ -651,6 +619,47 @@ LOADERS: dict[str, str] = {
     "vibroimpact.sweep": "vibroimpact.sweep:load_sweep",
     "vibroimpact-sweep": "vibroimpact.sweep:load_sweep",
 }
+
+
+def loader(fmt: str) -> Any:
+    """Return the function that reads files of format ``fmt`` (see :data:`LOADERS`).
+
+    Parameters
+    ----------
+    fmt : str
+        A file's ``format`` attribute.
+
+    Returns
+    -------
+    callable
+        ``loader(path) -> result``.
+
+    Raises
+    ------
+    ParameterError
+        If no loader of this version of the package reads that format.
+    """
+    spec = LOADERS.get(fmt)
+    func = None
+    if spec is not None:
+        module, _, name = spec.partition(":")
+        func = getattr(importlib.import_module(module), name, None)
+    if func is None:
+        readable = sorted(f for f in LOADERS if f == FORMAT_NAME or _resolves(f))
+        what = f"format {fmt!r}" if fmt else "no format attribute"
+        raise ParameterError(
+            "format",
+            fmt,
+            f"not a vibroimpact result file this version reads ({what}; it reads: "
+            + ", ".join(readable)
+            + ")",
+        )
+    return func
+
+
+def _resolves(fmt: str) -> bool:
+    module, _, name = LOADERS[fmt].partition(":")
+    return hasattr(importlib.import_module(module), name)
 
 
 def _file_format(path: Path) -> str:
@@ -671,9 +680,11 @@ def _file_format(path: Path) -> str:
 def load(path: str | os.PathLike) -> Any:
     """Read a result file written by the package, whatever it holds.
 
-    The file's ``format`` attribute picks the loader (:data:`LOADERS`): a trajectory
-    (:func:`load_trajectory`), a continuation branch
-    (:func:`vibroimpact.analysis.load_branch`), ...
+    The file's ``format`` attribute picks the loader (:data:`LOADERS`, imported only when
+    needed): a trajectory (:func:`load_trajectory`), a continuation branch or special curve
+    (:func:`vibroimpact.analysis.load_branch`, ``load_curve``), a stability chart
+    (``vibroimpact.analysis.load_chart``), a sweep (``vibroimpact.sweep.load_sweep``).
+    SIGINT and SIGTERM arriving while the file is read take effect once it is read.
 
     Parameters
     ----------
@@ -682,7 +693,7 @@ def load(path: str | os.PathLike) -> Any:
 
     Returns
     -------
-    Trajectory, Branch, ...
+    Trajectory, Branch, SpecialCurve, StabilityChart or xarray.Dataset
         What was saved, evaluating exactly as it did.
 
     Raises
@@ -702,27 +713,12 @@ def load(path: str | os.PathLike) -> Any:
     """
     path = Path(path)
     fmt = _file_format(path)
-    if fmt not in LOADERS:
-        what = f"its format {fmt!r}" if fmt else "it has no format attribute"
-        raise ParameterError(
-            "path",
-            str(path),
-            f"not a vibroimpact result file this version reads ({what}; readable formats: "
-            + ", ".join(sorted(LOADERS))
-            + ")",
-        )
-    module, _, name = LOADERS[fmt].partition(":")
-    return getattr(importlib.import_module(module), name)(path)
-
-
-def _rebuild_model(cls_name: str, module: str, params: dict[str, Any]) -> Any:
-    """Kept for callers not yet on :func:`vibroimpact.serialize.rebuild_model`."""
-    return rebuild_model(
-        {"model_class": cls_name, "model_module": module, "model_parameters": json.dumps(params)}
-    )
-
-
-_strings = strings
+    try:
+        read = loader(fmt)
+    except ParameterError as exc:
+        raise ParameterError("path", str(path), exc.valid) from None
+    with signals_deferred():  # Ctrl-C must not land inside the NetCDF library's close
+        return read(path)
 
 
 # --- CSV ------------------------------------------------------------------------------------

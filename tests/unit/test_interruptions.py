@@ -164,6 +164,9 @@ def test_sigterm_during_sweep_leaves_no_worker(tmp_path, started):
     try:
         out, err = proc.communicate(timeout=120)
     finally:
+        t0 = time.monotonic()  # helper processes may take a moment to see their parent gone
+        while any(map(_running_not_zombie, workers)) and time.monotonic() - t0 < 10:
+            time.sleep(0.05)
         alive = [pid for pid in workers if _running_not_zombie(pid)]
         for pid in alive:  # orphans would hold the pipes open: do not leave them behind
             with contextlib.suppress(OSError):
@@ -258,3 +261,31 @@ def test_sigkill_mid_write_then_next_process_cleans(tmp_path):
     )
     assert nxt.returncode == 0, nxt.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["run.nc"]
+
+
+def test_interrupt_during_a_load_waits_for_it(tmp_path, capfd, monkeypatch):
+    """Ctrl-C arriving while ``vi.load`` reads a file: KeyboardInterrupt only once the loader
+    has finished (the file read and closed), nothing printed by the NetCDF library."""
+    import xarray as xr
+
+    path = vi.save(vi.simulate(vi.preset("paper-1dof"), 5.0), tmp_path / "run.nc")
+    real_open, real_load = xr.open_dataset, io.load_trajectory
+    finished = []
+
+    def interrupted_open(*args, **kwargs):
+        os.kill(os.getpid(), signal.SIGINT)
+        time.sleep(0.05)  # the signal is pending here, as if it came mid-read
+        return real_open(*args, **kwargs)
+
+    def load_trajectory(p):
+        monkeypatch.setattr(xr, "open_dataset", interrupted_open)
+        out = real_load(p)
+        finished.append(out)
+        return out
+
+    monkeypatch.setattr(io, "load_trajectory", load_trajectory)
+    with pytest.raises(KeyboardInterrupt):
+        vi.load(path)
+    monkeypatch.undo()
+    assert len(finished) == 1  # the interruption waited for the loader
+    assert capfd.readouterr().err == ""
