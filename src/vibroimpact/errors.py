@@ -10,6 +10,8 @@ import math
 import numbers
 from typing import Any
 
+import numpy as np
+
 __all__ = [
     "VibroimpactError",
     "ParameterError",
@@ -17,6 +19,7 @@ __all__ = [
     "SimulationError",
     "check_real",
     "check_int",
+    "check_state_vector",
 ]
 
 
@@ -97,3 +100,40 @@ def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
     if ge is not None and v < ge:
         raise ParameterError(name, value, valid)
     return v
+
+
+def check_state_vector(name: str, value: Any, n: int) -> np.ndarray:
+    """Return ``value`` as n finite floats (None: zeros), or raise :class:`ParameterError`.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message ('x0', 'v0', 'history', ...).
+    value : array_like or None
+        The given vector (a scalar is accepted for n = 1).
+    n : int
+        The number of entries it must have.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        A new float array.
+
+    Examples
+    --------
+    >>> check_state_vector("x0", [0.1, 0.0], 2)
+    array([0.1, 0. ])
+    """
+    if value is None:
+        return np.zeros(n)
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(name, value, f"must be {n} real numbers") from exc
+    if a.size == 1 and n > 1:
+        raise ParameterError(name, value, f"must have {n} entries (one per DOF)")
+    if a.size != n or not np.all(np.isfinite(a)):
+        raise ParameterError(
+            name, value, f"must be {n} finite real number{'' if n == 1 else 's'} (one per DOF)"
+        )
+    return a

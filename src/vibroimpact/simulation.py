@@ -8,28 +8,13 @@ from typing import Any
 
 import numpy as np
 
+from .engine.codes import NeedsPythonEngine
 from .engine.integrator import integrate
-from .engine.options import Kick, SolverOptions, Supervisor
-from .errors import ParameterError, check_real
+from .engine.options import Kick, SolverOptions, Supervisor, check_run_arguments
+from .errors import ParameterError, check_real, check_state_vector
 from .trajectory import Trajectory
 
 __all__ = ["simulate"]
-
-
-def _vector(name: str, value: Any, n: int) -> np.ndarray:
-    if value is None:
-        return np.zeros(n)
-    try:
-        a = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, value, f"must be {n} real numbers") from exc
-    if a.size == 1 and n > 1:
-        raise ParameterError(name, value, f"must have {n} entries (one per DOF)")
-    if a.size != n or not np.all(np.isfinite(a)):
-        raise ParameterError(
-            name, value, f"must be {n} finite real number{'' if n == 1 else 's'} (one per DOF)"
-        )
-    return a
 
 
 def simulate(
@@ -115,28 +100,22 @@ def simulate(
         v0 = y_orbit[n:] if v0 is None else v0
         initial = OrbitHistory(history, t_start, opts.breakpoint_depth, system.delay)
         history = y_orbit
-    x = _vector("x0", x0, n)
-    v = _vector("v0", v0, n)
+    x = check_state_vector("x0", x0, n)
+    v = check_state_vector("v0", v0, n)
     system.check_state(x, tol=1e-12 if initial is not None else 0.0)
-    y_hist = np.concatenate([x, v]) if history is None else _vector("history", history, 2 * n)
-    supervisor = None
-    if isinstance(loop, Supervisor):
-        supervisor, loop_mode = loop, "supervised"
-    elif loop == "supervised":
-        mu = float(getattr(model, "mu", 1e-6))
-        supervisor, loop_mode = Supervisor(on_threshold=10 * mu, off_threshold=mu), "supervised"
-    elif loop in ("on", "off"):
-        loop_mode = loop
+    if history is None:
+        y_hist = np.concatenate([x, v])
     else:
-        raise ParameterError("loop", loop, "must be 'on', 'off', 'supervised' or a Supervisor")
-    kicks = tuple(kicks)
-    for kick in kicks:
-        if not isinstance(kick, Kick):
-            raise ParameterError("kicks", kick, "must be Kick instances")
-        if not t_start < kick.t < t_end:
-            raise ParameterError("kick.t", kick.t, f"must lie in ({t_start:g}, {t_end:g})")
-    if engine not in ("auto", "compiled", "python"):
-        raise ParameterError("engine", engine, "must be 'auto', 'compiled' or 'python'")
+        y_hist = check_state_vector("history", history, 2 * n)
+    loop_mode, supervisor, kicks = check_run_arguments(
+        loop,
+        engine,
+        kicks,
+        n_dof=n,
+        t_start=t_start,
+        t_end=t_end,
+        mu=float(getattr(model, "mu", 1e-6)) if isinstance(loop, str) else 1e-6,
+    )
     kw = dict(
         x0=x,
         v0=v,
@@ -151,11 +130,11 @@ def simulate(
         traj = integrate(system, t_end, initial=initial, **kw)
         traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
     elif engine == "compiled":
-        from .engine.compiled import _NeedsPythonEngine, integrate_compiled
+        from .engine.compiled import integrate_compiled
 
         try:
             traj = integrate_compiled(system, t_end, initial=initial, **kw)
-        except _NeedsPythonEngine as exc:
+        except NeedsPythonEngine as exc:
             raise ParameterError(
                 "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
             ) from exc

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from .engine.codes import EventKind
+
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
 
@@ -87,9 +89,12 @@ class ImpactTable:
 
 @dataclass(frozen=True)
 class Event:
-    """A discrete event of a run: ``kind`` is one of 'impact', 'kick', 'loop_on', 'loop_off',
-    'stick', 'slip', 'contact', 'release', 'chatter' (recorded by the engine) or 'grazing',
-    'near-grazing' (found after the run by :func:`vibroimpact.analysis.find_grazing`);
+    """A discrete event of a run.
+
+    ``kind`` is an :class:`~vibroimpact.engine.codes.EventKind` (a ``str`` enum, so
+    ``ev.kind == "contact"`` holds): IMPACT, KICK, LOOP_ON, LOOP_OFF, STICK, SLIP, CONTACT,
+    RELEASE, CHATTER (recorded by the engine) or GRAZING, NEAR_GRAZING (found after the run by
+    :func:`vibroimpact.analysis.find_grazing`); a string naming one of them is converted.
     ``detail`` says which element ('stop 0', 'friction 1', 'dof 0', ...).
 
     The engine's mode events: 'contact' (a plastic impact, or a mass lying on a stop that
@@ -101,8 +106,12 @@ class Event:
     """
 
     t: float
-    kind: str
+    kind: EventKind
     detail: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, EventKind):
+            object.__setattr__(self, "kind", EventKind(self.kind))
 
 
 @dataclass(frozen=True)
@@ -266,13 +275,13 @@ class Trajectory:
         stuck: set[str] = set()
         changes: list[tuple[float, str]] = [(float(self.t_start), "free")]
         for ev in self.events:
-            if ev.kind in ("contact", "chatter"):
+            if ev.kind in (EventKind.CONTACT, EventKind.CHATTER):
                 contact.add(ev.detail)
-            elif ev.kind == "release":
+            elif ev.kind == EventKind.RELEASE:
                 contact.discard(ev.detail)
-            elif ev.kind == "stick":
+            elif ev.kind == EventKind.STICK:
                 stuck.add(ev.detail)
-            elif ev.kind == "slip" and not ev.detail.endswith("reverses"):
+            elif ev.kind == EventKind.SLIP and not ev.detail.endswith("reverses"):
                 stuck.discard(ev.detail)
             else:
                 continue

@@ -12,7 +12,7 @@ a real one, not a graze), with that state as the constant history.
 Checked: the two runs are the same to the bit (steps, interpolants, impacts, events, counters:
 the twins do the same arithmetic), and the mass never passes the stop by more than
 ``tolerances.PENETRATION`` at dense samples. A run the compiled engine hands back must do so for
-one of the reasons that remain documented (``compiled._REASONS``: rare numerical failures on
+one of the reasons that remain documented (``codes.REASONS``: rare numerical failures on
 which the Python engine raises, contact modes it does not tabulate), never for the end of a
 chatter sequence or a plastic impact, which it now runs itself; the Python engine then runs the
 case and its run must have the invariants of every run (``engine_invariants.check_run``). The
@@ -32,11 +32,12 @@ from hypothesis import strategies as st
 
 import tolerances as tol
 import vibroimpact as vi
-from vibroimpact.engine.compiled import _REASONS, _NeedsPythonEngine, integrate_compiled
+from vibroimpact.engine.codes import REASONS, NeedsPythonEngine
+from vibroimpact.engine.compiled import integrate_compiled
 from vibroimpact.engine.integrator import integrate
 
 DURATION = 30.0
-_REMAINING = set(_REASONS.values())
+_REMAINING = set(REASONS.values())
 
 
 def _linear_start(system, dof: int):
@@ -80,7 +81,7 @@ def _check(model, dof: int, u: float, tally: Tally) -> None:
     )
     try:
         fast = integrate_compiled(system, t_end, **args)
-    except _NeedsPythonEngine as exc:
+    except NeedsPythonEngine as exc:
         assert exc.reason in _REMAINING, exc.reason
         event("handed back to the Python engine")
         tally.hand_back(exc.reason)

@@ -16,7 +16,7 @@ import pytest
 
 import vibroimpact as vi
 from vibroimpact.engine.compiled import (
-    _NeedsPythonEngine,
+    NeedsPythonEngine,
     integrate_auto,
     integrate_compiled,
 )
@@ -397,7 +397,7 @@ def test_three_masses_resting_at_once_stay_compiled():
 def test_more_than_three_contacts_at_once_need_the_python_engine():
     system = _pressed_chain(4)
     args = _arguments(system, x0=[-0.1, -0.2, -0.3, -0.4])
-    with pytest.raises(_NeedsPythonEngine, match="more than 3 stops") as info:
+    with pytest.raises(NeedsPythonEngine, match="more than 3 stops") as info:
         integrate_compiled(system, 3.0, **args)
     assert info.value.t == pytest.approx(np.sqrt(0.8), abs=1e-9)  # the fourth rest
     auto = integrate_auto(system, 3.0, **args)
@@ -410,13 +410,13 @@ def test_friction_and_supervisor_are_left_to_the_python_engine():
     system = model.system()
     assert system.friction
     args = _arguments(system)
-    with pytest.raises(_NeedsPythonEngine, match="friction"):
+    with pytest.raises(NeedsPythonEngine, match="friction"):
         integrate_compiled(system, 10.0, **args)
     assert integrate_auto(system, 10.0, **args).info["fallback"] == "friction elements"
     s1 = vi.preset("paper-1dof", q=-0.01).system()
     sup = vi.Supervisor(on_threshold=1e-5, off_threshold=1e-6)
     args = _arguments(s1, loop="supervised")
-    with pytest.raises(_NeedsPythonEngine, match="supervised"):
+    with pytest.raises(NeedsPythonEngine, match="supervised"):
         integrate_compiled(s1, 10.0, supervisor=sup, **args)
     auto = integrate_auto(s1, 10.0, supervisor=sup, **args)
     assert auto.info["engine"] == "python"

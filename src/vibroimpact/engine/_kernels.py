@@ -44,6 +44,28 @@ import numpy as np
 from numba import njit
 
 from .chatter import accumulation_limit
+from .codes import (
+    EV_CHATTER,
+    EV_CONTACT,
+    EV_KICK,
+    EV_RELEASE,
+    EVN_IMPACT,
+    EVN_NONE,
+    EVN_RELEASE,
+    EVN_TOUCHDOWN,
+    R_BRACKET,
+    R_CONTACTS,
+    R_EIG,
+    R_NOCONV,
+    R_NONE,
+    R_NONFINITE,
+    ST_KICK_VIOLATION,
+    ST_MAX_STEPS,
+    ST_NEEDS_PYTHON,
+    ST_STALLED,
+    ST_SUCCESS,
+    ST_UNDERFLOW,
+)
 
 # the chatter criterion, compiled from the Python engine's own source
 _accum = njit(cache=True, error_model="numpy")(accumulation_limit)
@@ -58,35 +80,6 @@ try:  # numba's own LAPACK binding (private API): dgeev, which numpy's eigvals a
 except Exception:  # pragma: no cover - other numba versions: complex np.roots below
     _rgeev = None
     HAVE_RGEEV = False
-
-# run status (mapped to vibroimpact.Status by the wrapper)
-ST_SUCCESS = 0
-ST_MAX_STEPS = 1
-ST_UNDERFLOW = 2
-ST_KICK_VIOLATION = 3  # a kick pushed the mass through a stop: the wrapper raises like Python
-ST_NEEDS_PYTHON = 4  # the run needs what only the Python engine does (see REASONS)
-ST_STALLED = 5  # a run of events without time advancing (the Python engine's guard)
-
-# why the Python engine is needed (1 and 2, the end of a chatter sequence and a plastic impact,
-# were handed back before the contact mode was compiled; the numbers stay as they were)
-R_NONE = 0
-R_BRACKET = 3  # impact bracket on real steps without a sign change (Python raises ValueError)
-R_NOCONV = 4  # Brent's method did not converge in 100 iterations (Python raises RuntimeError)
-R_NONFINITE = 5  # non-finite interpolant or event function (Python raises an error)
-R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
-R_CONTACTS = 7  # a contact mode the wrapper did not tabulate (compiled._contact_tables)
-
-# mode events, as recorded (the wrapper names them)
-EV_KICK = 0
-EV_CONTACT = 1
-EV_CHATTER = 2
-EV_RELEASE = 3
-
-# the event a step ends at (find_event's name)
-EVN_NONE = 0
-EVN_IMPACT = 1
-EVN_TOUCHDOWN = 2
-EVN_RELEASE = 3
 
 _NS = 12  # stages of the step
 _NX = 16  # with the dense-output stages
@@ -313,7 +306,7 @@ def _constrain(a, off, n, slot, CT, CI, cw):
     on a[off : off + n], with lam into cw[CM : CM + nc] (cw[:nc] holds G a). The mode's
     matrices are rows of ``CT[slot]``: [G row r | MGt column r | -Sinv row r] for its r-th
     contact (stops in ascending order, as ``sorted(mode.contact)``); ``CI[slot]`` = [nc,
-    stops .., dofs ..] (see :func:`vibroimpact.engine.compiled._contact_tables`). Not inlined:
+    stops .., dofs ..] (see :func:`vibroimpact.engine.dynamics.contact_tables`). Not inlined:
     it runs only in contact modes, and inlining it into every right-hand side doubled the
     compile time.
     """

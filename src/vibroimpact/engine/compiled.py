@@ -26,7 +26,7 @@ rest on a stop at the end of a chatter sequence (an impact slower than
 when ``options.accumulation`` is on, the 'chatter' event dated at the accumulation point), at a
 plastic impact (R = 0) or at a touchdown, if the trial constraint force presses it there; it
 moves with the constrained acceleration (lambda from (G M^-1 G^T) lambda = -G a_free, the
-Python engine's own matrices, tabulated by :func:`_contact_tables`), is released where the
+Python engine's own matrices, tabulated by :func:`.dynamics.contact_tables`), is released where the
 contact force changes sign (the same event function on the same samples, Brent's method) or by
 a kick, and then lies free on the stop (the ``ground_tol`` depth, touchdowns); the events
 ('contact', 'chatter', 'release', 'kick') come back in the Python engine's order, and the
@@ -34,14 +34,14 @@ STALLED guard is the same. Everything else falls back:
 
 * statically (before the run): friction elements, ``loop_mode='supervised'`` or a supervisor,
   numba not installed;
-* during the run: masses resting on more than ``_MAX_CONTACTS`` (3) stops at once (fewer for
+* during the run: masses resting on more than ``codes.MAX_CONTACTS`` (3) stops at once (fewer for
   systems with over 29 stops), on two stops of one DOF, or on a stop past the 62nd (contact
   modes that are not tabulated), and the rare failures on which the Python engine raises
   (impact bracket without a sign change, Brent's method not converging, a non-finite
   interpolant or event function, LAPACK failing); the Python engine then raises its own error,
   or runs if it does not fail.
 
-:func:`integrate_compiled` raises :class:`_NeedsPythonEngine` in those cases;
+:func:`integrate_compiled` raises :class:`NeedsPythonEngine` in those cases;
 :func:`integrate_auto` catches it and runs the Python engine from the start instead, recording
 ``info['engine']`` ('compiled' or 'python') and ``info['fallback']`` (the reason) on the result.
 """
@@ -49,119 +49,33 @@ STALLED guard is the same. Everything else falls back:
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
+from ..errors import SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
+from . import codes
 from . import tableau as tb
+from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
+from .dynamics import Dynamics, contact_tables, pack_model
 from .history import POWER_MATRIX, initial_breakpoints
-from .integrator import (
-    _ERR_EXP,
-    _MAX_FACTOR,
-    _MIN_FACTOR,
-    _SAFETY,
-    _SIDE,
-    _Dynamics,
-    _Mode,
-    integrate,
-)
-from .options import Kick, SolverOptions, Supervisor
+from .integrator import integrate
+from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
-__all__ = ["integrate_compiled", "integrate_auto", "compiled_unsupported_reason"]
-
-
-class _NeedsPythonEngine(Exception):
-    """This run needs the Python engine (see the module docstring for when).
-
-    ``reason`` says why; ``t`` is the time the compiled run reached and ``n_steps`` the steps it
-    had taken (None: it did not start).
-    """
-
-    def __init__(self, reason: str, t: float | None = None, n_steps: int | None = None):
-        self.reason = reason
-        self.t = t
-        self.n_steps = n_steps
-        where = "" if t is None else f" (at t = {t:.17g})"
-        super().__init__(f"the compiled engine does not handle this run: {reason}{where}")
-
-
-#: the most stops the compiled engine lets masses rest on at once (all such contact modes are
-#: tabulated before the run: 1 + ns + ns (ns - 1) / 2 + ... of them)
-_MAX_CONTACTS = 3
-#: and at most this many modes (a system with more than 29 stops gets fewer stops at once)
-_MAX_MODES = 4096
-
-_REASONS = {
-    3: "an impact bracket on real steps without a sign change",
-    4: "Brent's method did not converge",
-    5: "a non-finite interpolant or event function",
-    6: "the eigenvalue solver failed",
-    7: (
-        f"masses would rest on more than {_MAX_CONTACTS} stops at once (fewer with over 29 "
-        "stops), on two stops of one DOF, or on a stop beyond the 62nd (contact modes the "
-        "compiled engine does not tabulate)"
-    ),
-}
-
-_EVENT_KINDS = ("kick", "contact", "chatter", "release")
-_EVENT_NAMES = {1: "impact", 2: "touchdown", 3: "release"}
-
-
-def _contact_tables(system, dyn: _Dynamics):
-    """The contact modes the kernel may enter, and their constraint matrices.
-
-    Every set of at most ``_MAX_CONTACTS`` stops on distinct DOFs (stops 0 .. 61 only: a mode
-    is a bit mask; the sets of one more stop only while there are at most ``_MAX_MODES`` in
-    all), with the matrices of the Python engine's own ``_Dynamics.constraints`` (the same
-    call, so the same bits): ``masks`` (sorted; 0, the free mode, first), ``CT[slot, r]`` =
-    [G row r | MGt column r | -Sinv row r] and ``CI[slot]`` = [nc, stops (ascending), their
-    DOFs] (:func:`._kernels._constrain`). A mode outside the table hands the run back.
-    """
-    stops = system.stops
-    ns = len(stops)
-    n = system.n_dof
-    cm = max(1, min(_MAX_CONTACTS, ns))
-    modes = [(0, (), None)]
-    if ns <= 62:
-        total = 0
-        for size in range(1, min(_MAX_CONTACTS, ns) + 1):
-            total += math.comb(ns, size)
-            if total > _MAX_MODES:
-                break  # many stops: fewer stops at once (62 stops: at most 2)
-            for sub in itertools.combinations(range(ns), size):
-                if len({stops[j].dof for j in sub}) < size:
-                    continue  # S singular: the Python engine raises there
-                try:
-                    con = dyn.constraints(_Mode(frozenset(sub), frozenset(), ()))
-                except np.linalg.LinAlgError:  # pragma: no cover - distinct DOFs: S = M^-1 block
-                    continue
-                modes.append((sum(1 << j for j in sub), sub, con))
-    modes.sort(key=lambda m: m[0])
-    masks = np.array([m[0] for m in modes], dtype=np.int64)
-    CT = np.zeros((len(modes), cm, 2 * n + cm))
-    CI = np.zeros((len(modes), 1 + 2 * cm), dtype=np.int64)
-    for slot, (_, sub, con) in enumerate(modes):
-        if con is None:
-            continue
-        G, MGt, Sinv, fixed = con
-        nc = len(sub)
-        CI[slot, 0] = nc
-        CI[slot, 1 : 1 + nc] = sorted(sub)
-        CI[slot, 1 + cm : 1 + cm + nc] = fixed
-        CT[slot, :nc, :n] = G
-        CT[slot, :nc, n : 2 * n] = MGt.T
-        CT[slot, :nc, 2 * n : 2 * n + nc] = -Sinv
-    return masks, CT, CI
+__all__ = [
+    "integrate_compiled",
+    "integrate_auto",
+    "compiled_unsupported_reason",
+    "NeedsPythonEngine",
+]
 
 
 def _kernels():
     try:
         from . import _kernels as k
     except ImportError as exc:  # numba missing or broken
-        raise _NeedsPythonEngine(f"numba is not available ({exc})") from exc
+        raise NeedsPythonEngine(f"numba is not available ({exc})") from exc
     return k
 
 
@@ -174,15 +88,6 @@ def compiled_unsupported_reason(system, loop_mode: str, supervisor=None) -> str 
     if loop_mode not in ("on", "off"):
         return f"loop_mode {loop_mode!r}"
     return None
-
-
-def _check_arguments(system, loop_mode, kicks) -> None:
-    # the same validation as integrate()
-    if loop_mode not in ("on", "off", "supervised"):
-        raise ParameterError("loop", loop_mode, "must be 'on', 'off' or 'supervised'")
-    for kick in kicks:
-        if kick.dof >= system.n_dof:
-            raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {system.n_dof}")
 
 
 def integrate_compiled(
@@ -203,25 +108,24 @@ def integrate_compiled(
     """:func:`~vibroimpact.engine.integrator.integrate` run by the compiled kernels.
 
     Same arguments and the same :class:`Trajectory` (with ``info['engine'] = 'compiled'``).
-    Raises :class:`_NeedsPythonEngine` for what only the Python engine handles (module
+    Raises :class:`NeedsPythonEngine` for what only the Python engine handles (module
     docstring). ``_shortcut=False`` makes the impact search call np.roots on every step, as the
     Python engine does, instead of only where the outcome is not known without it (tests check
     that both give the same run).
 
     The first call compiles the kernels (cached on disk by numba: later processes load them).
     """
-    _check_arguments(system, loop_mode, kicks)
+    check_run_arguments(loop_mode, kicks=kicks, n_dof=system.n_dof)
     why = compiled_unsupported_reason(system, loop_mode, supervisor)
     if why is not None:
-        raise _NeedsPythonEngine(why)
+        raise NeedsPythonEngine(why)
     k = _kernels()
     n = system.n_dof
     opt = options
-    dyn = _Dynamics(system)
+    dyn = Dynamics(system)
     delayed = bool(system.has_loop and loop_mode != "off")
-    MD = np.hstack([dyn.MC, dyn.MK, dyn.MGx, dyn.MGv, dyn.fc[:, None], dyn.fs[:, None]])
     mdl = (
-        np.ascontiguousarray(MD, dtype=float),
+        pack_model(dyn),
         float(system.omega),
         float(system.delay),
         delayed,
@@ -236,7 +140,16 @@ def integrate_compiled(
     kick_dof = np.array([kk.dof for kk in ks], dtype=np.int64)
     kick_dx = np.array([kk.dx for kk in ks], dtype=float)
     kick_dv = np.array([kk.dv for kk in ks], dtype=float)
-    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, np.asarray(_SIDE, dtype=np.int64), POWER_MATRIX)
+    tab = (
+        tb.A,
+        tb.B,
+        tb.C,
+        tb.E3,
+        tb.E5,
+        tb.D,
+        np.asarray(tb.STAGE_SIDE, dtype=np.int64),
+        POWER_MATRIX,
+    )
     ctrl = (
         float(opt.rtol),
         float(opt.atol),
@@ -245,14 +158,14 @@ def integrate_compiled(
         int(opt.max_steps),
         int(opt.breakpoint_depth),
         float(opt.chatter_velocity),
-        _SAFETY,
-        _MIN_FACTOR,
-        _MAX_FACTOR,
-        _ERR_EXP,
+        tb.SAFETY,
+        tb.MIN_FACTOR,
+        tb.MAX_FACTOR,
+        tb.ERR_EXP,
         int(tb.ORDER),
         bool(opt.accumulation),
     )
-    masks, CT, CI = _contact_tables(system, dyn)
+    masks, CT, CI = contact_tables(system, dyn)
     th = np.linspace(0.0, 1.0, opt.event_samples + 1)
     t_start = float(t_start)
     y_start = np.concatenate([x0, v0]).astype(float)
@@ -266,7 +179,7 @@ def integrate_compiled(
             for a in (initial.t0, initial.h, initial.y0, initial.F)
         )
     else:
-        raise _NeedsPythonEngine("an initial history that is not tabulated")
+        raise NeedsPythonEngine("an initial history that is not tabulated")
     # the breakpoints the initial history's jumps cause, as in _Integrator.run
     pre_breaks = np.array(
         initial_breakpoints(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed),
@@ -298,7 +211,7 @@ def integrate_compiled(
             pre_breaks,
         )
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
-        raise _NeedsPythonEngine(f"the kernel failed ({exc})") from exc
+        raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
     (
         status,
         reason,
@@ -316,24 +229,24 @@ def integrate_compiled(
         n_stalled,
         last,
     ) = out
-    if status == k.ST_KICK_VIOLATION:
+    if status == codes.ST_KICK_VIOLATION:
         system.check_state(y[:n], tol=1e-12)  # raises the Python engine's ParameterError
         raise SimulationError("a kick violated a stop")  # pragma: no cover - check_state raised
-    if status == k.ST_NEEDS_PYTHON:
-        raise _NeedsPythonEngine(_REASONS.get(int(reason), f"reason {reason}"), float(t), int(nh))
+    if status == codes.ST_NEEDS_PYTHON:
+        raise NeedsPythonEngine(REASONS.get(int(reason), f"reason {reason}"), float(t), int(nh))
     t = float(t)
-    if status == k.ST_MAX_STEPS:
+    if status == codes.ST_MAX_STEPS:
         st, message = (
             Status.MAX_STEPS,
             f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps",
         )
-    elif status == k.ST_UNDERFLOW:
+    elif status == codes.ST_UNDERFLOW:
         st, message = Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
-    elif status == k.ST_STALLED:
+    elif status == codes.ST_STALLED:
         st, message = (
             Status.STALLED,
             f"stalled at t = {t:.17g}: {int(n_stalled)} events without time advancing "
-            f"(last: {_EVENT_NAMES[int(last)]})",
+            f"(last: {STEP_EVENTS[int(last)]})",
         )
     else:
         st, message = Status.SUCCESS, "reached t_end"
@@ -343,7 +256,7 @@ def integrate_compiled(
     events = tuple(
         Event(
             float(e[0]),
-            _EVENT_KINDS[int(e[1])],
+            RECORDED_EVENTS[int(e[1])],
             f"{'dof' if int(e[1]) == 0 else 'stop'} {int(e[2])}",
         )
         for e in ev
@@ -406,7 +319,7 @@ def integrate_auto(
     )
     try:
         return integrate_compiled(system, t_end, supervisor=supervisor, **kw)
-    except _NeedsPythonEngine as exc:
+    except NeedsPythonEngine as exc:
         reason = exc.reason
     traj = integrate(system, t_end, supervisor=supervisor, **kw)
     info = dict(traj.info, engine="python", fallback=reason)

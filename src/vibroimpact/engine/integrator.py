@@ -41,117 +41,42 @@ from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import ParameterError, SimulationError
+from ..errors import SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
-from .arith import lincomb, lincomb_rows, matvec, sumsq
+from .arith import lincomb, lincomb_rows, sumsq
 from .chatter import accumulation_limit
+from .codes import EventKind
+from .dynamics import Dynamics, Mode
 from .history import History, dense_eval, initial_breakpoints, power_coefficients
-from .options import Kick, SolverOptions, Supervisor
+from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
 __all__ = ["integrate"]
 
-_SAFETY = 0.9
-_MIN_FACTOR = 0.2
-_MAX_FACTOR = 10.0
-_ERR_EXP = -1.0 / (tb.ERROR_ORDER + 1)
 _A = tb.A
 _B = tb.B
 _C = tb.C
+_D = tb.D
 _E3 = tb.E3
 _E5 = tb.E5
-_D = tb.D
 _NS = tb.N_STAGES
 _NX = tb.N_STAGES_EXTENDED
-# side of the history lookup for each stage: the first stage (c = 0) takes the right limit at a
-# step boundary, the stages at c = 1 the left one; interior stages never sit on a boundary.
-_SIDE = np.where(_C >= 1.0, -1, 1)
-
-
-@dataclass(frozen=True)
-class _Mode:
-    contact: frozenset[int]  # stops the mass rests on
-    stuck: frozenset[int]  # friction elements sticking
-    slip: tuple[int, ...]  # slip direction of each friction element (+1 / -1; ignored if stuck)
-
-
-class _Dynamics:
-    """The right-hand side in mass-normalised form, with its constraint solves cached by mode."""
-
-    def __init__(self, system) -> None:
-        n = system.n_dof
-        self.n = n
-        Minv = np.linalg.inv(system.M)
-        self.Minv = Minv
-        self.MC = Minv @ system.C
-        self.MK = Minv @ system.K
-        self.fc = Minv @ system.f_cos
-        self.fs = Minv @ system.f_sin
-        self.MGx = Minv @ system.G_x
-        self.MGv = Minv @ system.G_v
-        self.omega = system.omega
-        self.T = system.delay
-        self.stops = system.stops
-        self.fric = system.friction
-        self.W = np.array([el.direction(n) for el in self.fric]).reshape(len(self.fric), n)
-        self.f = np.array([el.f for el in self.fric])
-        self.MW = (Minv @ self.W.T).T if len(self.fric) else np.zeros((0, n))
-        self._cache: dict = {}
-
-    def constraints(self, mode: _Mode):
-        key = (mode.contact, mode.stuck)
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
-        rows = []
-        for j in sorted(mode.contact):
-            g = np.zeros(self.n)
-            g[self.stops[j].dof] = 1.0
-            rows.append(g)
-        for e in sorted(mode.stuck):
-            rows.append(self.W[e])
-        if not rows:
-            out = None
-        else:
-            G = np.array(rows)
-            MGt = self.Minv @ G.T
-            S = G @ MGt
-            fixed = [self.stops[j].dof for j in sorted(mode.contact)]
-            out = (G, MGt, np.linalg.inv(S), fixed)
-        self._cache[key] = out
-        return out
-
-    def accel(self, t, x, v, xd, vd, loop: bool, mode: _Mode):
-        """Acceleration and constraint forces (lambda: contacts first, then stuck elements)."""
-        wt = self.omega * t
-        a = self.fc * math.cos(wt) + self.fs * math.sin(wt)
-        a = a - matvec(self.MC, v) - matvec(self.MK, x)
-        if loop:
-            a = a + matvec(self.MGx, x - xd) + matvec(self.MGv, v - vd)
-        for e in range(len(self.fric)):
-            if e not in mode.stuck:
-                a = a - (self.f[e] * mode.slip[e]) * self.MW[e]
-        con = self.constraints(mode)
-        if con is None:
-            return a, None
-        G, MGt, Sinv, fixed = con
-        lam = matvec(-Sinv, matvec(G, a))
-        a = a + matvec(MGt, lam)
-        for d in fixed:
-            a[d] = 0.0
-        return a, lam
+_SIDE = tb.STAGE_SIDE
+_SAFETY = tb.SAFETY
+_MIN_FACTOR = tb.MIN_FACTOR
+_MAX_FACTOR = tb.MAX_FACTOR
+_ERR_EXP = tb.ERR_EXP
 
 
 class _Integrator:
     def __init__(self, system, options: SolverOptions, loop_mode, supervisor, kicks, t_start):
         self.sys = system
         self.opt = options
-        self.dyn = _Dynamics(system)
+        self.dyn = Dynamics(system)
         self.n = system.n_dof
         self.T = system.delay
         self.loop_mode = loop_mode
@@ -196,7 +121,7 @@ class _Integrator:
             out[self.sys.stops[j].dof] = 0.0
         return out
 
-    def lam(self, t: float, y: np.ndarray, mode: _Mode | None = None, side: int = 1):
+    def lam(self, t: float, y: np.ndarray, mode: Mode | None = None, side: int = 1):
         mode = self.mode if mode is None else mode
         n = self.n
         yd = self.delayed_state(t, side)
@@ -443,7 +368,7 @@ class _Integrator:
         self.off_at = None if self.below_since is None else self.below_since + sup.hold * self.T
 
     # --- event actions ----------------------------------------------------------------------
-    def event(self, t: float, kind: str, detail: str = "") -> None:
+    def event(self, t: float, kind: EventKind, detail: str = "") -> None:
         """Record a mode event (or a kick) at t, after a pending 'chatter' event."""
         self.flush_chatter(t)
         self.events.append(Event(t, kind, detail))
@@ -456,7 +381,7 @@ class _Integrator:
             return
         t_inf, j, _ = self.pending_chatter
         self.pending_chatter = None
-        self.events.append(Event(min(t, t_inf), "chatter", f"stop {j}"))
+        self.events.append(Event(min(t, t_inf), EventKind.CHATTER, f"stop {j}"))
 
     def accumulation_point(self, t: float, j: int) -> float:
         """t_inf of the chatter sequence whose latest impact (at t, stop j, just recorded) may
@@ -488,10 +413,10 @@ class _Integrator:
         self.loop = on
         if on:
             self.loop_intervals.append([t, math.nan])
-            self.event(t, "loop_on")
+            self.event(t, EventKind.LOOP_ON)
         else:
             self.loop_intervals[-1][1] = t
-            self.event(t, "loop_off")
+            self.event(t, EventKind.LOOP_OFF)
         self.below_since = None
         self.off_at = None
         self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
@@ -533,7 +458,7 @@ class _Integrator:
             # end of a chatter sequence or a plastic impact: rest on the stop if pressed there
             rest = y.copy()
             rest[n + d] = 0.0
-            trial = _Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
+            trial = Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
             _, lam = self.lam(t, rest, trial)
             pos_j = sorted(trial.contact).index(j)
             if -st.side * lam[pos_j] >= 0.0:
@@ -548,7 +473,7 @@ class _Integrator:
                     # 'chatter': a sequence of impacts ends; 'contact': a plastic impact, a mass
                     # that touches down or one that starts on the stop
                     chatter = slow and vm > 0.0 and st.R > 0 and not touchdown
-                    self.event(t, "chatter" if chatter else "contact", f"stop {j}")
+                    self.event(t, EventKind.CHATTER if chatter else EventKind.CONTACT, f"stop {j}")
             elif accumulates:
                 self.grounded.discard(j)  # not pressed there: the impact stands
             else:
@@ -565,7 +490,7 @@ class _Integrator:
         w, mw = self.dyn.W[e], self.dyn.MW[e]
         y = y.copy()
         v = y[n:]
-        trial = _Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
+        trial = Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
         if self.mode.contact or self.mode.stuck:
             # the projection must keep the other constraints: a DOF resting on a stop stays
             # at zero velocity, other sticking elements stay stuck
@@ -580,13 +505,13 @@ class _Integrator:
         if abs(le) <= self.dyn.f[e]:
             self.mode = trial
             self.unstuck.discard(e)
-            self.event(t, "stick", f"friction {e}")
+            self.event(t, EventKind.STICK, f"friction {e}")
         else:
             slip = list(self.mode.slip)
             slip[e] = -int(np.sign(le))
-            self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+            self.mode = Mode(self.mode.contact, self.mode.stuck, tuple(slip))
             self.unstuck.add(e)
-            self.event(t, "slip", f"friction {e} reverses")
+            self.event(t, EventKind.SLIP, f"friction {e} reverses")
         return y
 
     def unstick(self, t: float, y: np.ndarray, e: int) -> None:
@@ -594,9 +519,9 @@ class _Integrator:
         le = lam[len(self.mode.contact) + self._stuck_pos(e)]
         slip = list(self.mode.slip)
         slip[e] = -int(np.sign(le)) or 1
-        self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+        self.mode = Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
         self.unstuck.add(e)
-        self.event(t, "slip", f"friction {e}")
+        self.event(t, EventKind.SLIP, f"friction {e}")
 
     def settle(self, t: float, y: np.ndarray) -> np.ndarray:
         """Resolve conditions that hold already at the current instant (no step needed)."""
@@ -613,8 +538,8 @@ class _Integrator:
                 nc = len(self.mode.contact)
                 for i, j in enumerate(sorted(self.mode.contact)):
                     if -self.sys.stops[j].side * lam[i] < 0.0:
-                        self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
-                        self.event(t, "release", f"stop {j}")
+                        self.mode = Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
+                        self.event(t, EventKind.RELEASE, f"stop {j}")
                         self.grounded.add(j)
                         changed = True
                         break
@@ -633,7 +558,7 @@ class _Integrator:
                 if rel != 0.0 and int(np.sign(rel)) != self.mode.slip[e]:
                     slip = list(self.mode.slip)
                     slip[e] = int(np.sign(rel))
-                    self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+                    self.mode = Mode(self.mode.contact, self.mode.stuck, tuple(slip))
                     changed = True
             if not changed:
                 return y
@@ -696,7 +621,7 @@ class _Integrator:
         self.hist = History(2 * n, t, y_hist, initial=initial)
         for tb_ in initial_breakpoints(initial, t, self.T, opt.breakpoint_depth, self.delayed):
             heapq.heappush(self.breakpoints, tb_)
-        self.mode = _Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
+        self.mode = Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
         self.kick_i = 0
         self.below_since = None
         self.off_at = None
@@ -824,8 +749,8 @@ class _Integrator:
         no longer hold (what follows is decided by the new state: an impact, a flight, ...)."""
         for j in sorted(self.mode.contact):
             if self.sys.stops[j].dof == dof:
-                self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
-                self.event(t, "release", f"stop {j}")
+                self.mode = Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
+                self.event(t, EventKind.RELEASE, f"stop {j}")
         self.slip_jumped(t, y)
 
     def slip_jumped(self, t: float, y: np.ndarray) -> None:
@@ -836,8 +761,8 @@ class _Integrator:
             if rel != 0.0:
                 slip = list(self.mode.slip)
                 slip[e] = 1 if rel > 0.0 else -1
-                self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
-                self.event(t, "slip", f"friction {e}")
+                self.mode = Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+                self.event(t, EventKind.SLIP, f"friction {e}")
 
     def lift(self, y: np.ndarray) -> None:
         """A mass lying on a stop that has moved clear of it by more than the tolerance is no
@@ -859,7 +784,7 @@ class _Integrator:
             y = y.copy()
             y[kick.dof] += kick.dx
             y[self.n + kick.dof] += kick.dv
-            self.event(t, "kick", f"dof {kick.dof}")
+            self.event(t, EventKind.KICK, f"dof {kick.dof}")
             self.add_jump(t)
             self.kick_i += 1
             self.grounded.clear()
@@ -886,8 +811,8 @@ class _Integrator:
         if name == "touchdown":
             return self.impact(t, y, idx, touchdown=True)
         if name == "release":
-            self.mode = _Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
-            self.event(t, "release", f"stop {idx}")
+            self.mode = Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
+            self.event(t, EventKind.RELEASE, f"stop {idx}")
             self.grounded.add(idx)
             return y
         if name == "loop_on":
@@ -943,11 +868,7 @@ def integrate(
     ``initial``, if given, replaces the constant history ``y_hist`` for t < t_start: an object
     with ``evaluate(t, side)`` and ``jumps`` (e.g. :class:`~.history.OrbitHistory`).
     """
-    if loop_mode not in ("on", "off", "supervised"):
-        raise ParameterError("loop", loop_mode, "must be 'on', 'off' or 'supervised'")
-    for kick in kicks:
-        if kick.dof >= system.n_dof:
-            raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {system.n_dof}")
+    check_run_arguments(loop_mode, kicks=kicks, n_dof=system.n_dof)
     sim = _Integrator(system, options, loop_mode, supervisor, kicks, t_start)
     try:
         return sim.run(t_end, x0, v0, y_hist, initial)

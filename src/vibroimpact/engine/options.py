@@ -6,6 +6,7 @@ functions, so one run is fully described by its arguments.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from ..errors import ParameterError, check_int, check_real
 
-__all__ = ["SolverOptions", "Supervisor", "Kick", "LoopMode"]
+__all__ = ["SolverOptions", "Supervisor", "Kick", "LoopMode", "ENGINES", "check_run_arguments"]
 
 LoopMode = Literal["on", "off", "supervised"]
 
@@ -146,3 +147,72 @@ class Kick:
         object.__setattr__(self, "dof", check_int("kick.dof", self.dof, ge=0))
         object.__setattr__(self, "dv", check_real("kick.dv", self.dv))
         object.__setattr__(self, "dx", check_real("kick.dx", self.dx))
+
+
+#: the engines :func:`vibroimpact.simulate` can run
+ENGINES = ("auto", "compiled", "python")
+
+
+def check_run_arguments(
+    loop: str | Supervisor = "on",
+    engine: str = "auto",
+    kicks: Sequence[Kick] = (),
+    *,
+    n_dof: int | None = None,
+    t_start: float | None = None,
+    t_end: float | None = None,
+    mu: float = 1e-6,
+) -> tuple[LoopMode, Supervisor | None, tuple[Kick, ...]]:
+    """Check a run's loop, engine and kicks; the one validation every entry point calls.
+
+    Parameters
+    ----------
+    loop : {'on', 'off', 'supervised'} or Supervisor
+        The delay loop (as in :func:`vibroimpact.simulate`).
+    engine : {'auto', 'compiled', 'python'}
+        The engine.
+    kicks : sequence of Kick
+        The disturbances.
+    n_dof : int, optional
+        If given, every ``kick.dof`` must be below it.
+    t_start, t_end : float, optional
+        If both are given, every ``kick.t`` must lie strictly between them.
+    mu : float
+        The settling threshold of the default supervisor for ``loop='supervised'`` (on at
+        10 mu, off below mu).
+
+    Returns
+    -------
+    loop_mode : {'on', 'off', 'supervised'}
+        The loop mode.
+    supervisor : Supervisor or None
+        The supervisor of a supervised loop (None for 'on' and 'off').
+    kicks : tuple of Kick
+        The kicks, as given.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first argument that is not valid, its value and the valid choices.
+    """
+    supervisor: Supervisor | None = None
+    if isinstance(loop, Supervisor):
+        loop_mode, supervisor = "supervised", loop
+    elif loop == "supervised":
+        loop_mode = "supervised"
+        supervisor = Supervisor(on_threshold=10 * mu, off_threshold=mu)
+    elif loop in ("on", "off"):
+        loop_mode = loop
+    else:
+        raise ParameterError("loop", loop, "must be 'on', 'off', 'supervised' or a Supervisor")
+    kicks = tuple(kicks)
+    for kick in kicks:
+        if not isinstance(kick, Kick):
+            raise ParameterError("kicks", kick, "must be Kick instances")
+        if t_start is not None and t_end is not None and not t_start < kick.t < t_end:
+            raise ParameterError("kick.t", kick.t, f"must lie in ({t_start:g}, {t_end:g})")
+        if n_dof is not None and kick.dof >= n_dof:
+            raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {n_dof}")
+    if engine not in ENGINES:
+        raise ParameterError("engine", engine, "must be 'auto', 'compiled' or 'python'")
+    return loop_mode, supervisor, kicks

@@ -1,7 +1,9 @@
-"""The Dormand-Prince 8(5,3) tableau with its 7th-order dense output.
+"""The Dormand-Prince 8(5,3) tableau with its 7th-order dense output, and the step control.
 
 The coefficients are scipy's (``scipy.integrate._ivp.dop853_coefficients``, from Hairer's
-DOP853): read from scipy at import so the engine never carries a hand-typed copy.
+DOP853): read from scipy at import so the engine never carries a hand-typed copy. The step-size
+control constants are scipy's too (``scipy.integrate._ivp.rk``). Both engine twins read this
+module (the kernels receive the arrays as arguments).
 """
 
 from __future__ import annotations
@@ -9,7 +11,24 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _d
 
-__all__ = ["A", "B", "C", "E3", "E5", "D", "N_STAGES", "N_STAGES_EXTENDED", "ORDER", "DENSE_POWER"]
+__all__ = [
+    "A",
+    "B",
+    "C",
+    "E3",
+    "E5",
+    "D",
+    "N_STAGES",
+    "N_STAGES_EXTENDED",
+    "ORDER",
+    "ERROR_ORDER",
+    "DENSE_POWER",
+    "STAGE_SIDE",
+    "SAFETY",
+    "MIN_FACTOR",
+    "MAX_FACTOR",
+    "ERR_EXP",
+]
 
 N_STAGES: int = _d.N_STAGES  # 12 stages for the step
 N_STAGES_EXTENDED: int = _d.N_STAGES_EXTENDED  # 16 with the dense-output stages
@@ -25,3 +44,14 @@ E5 = np.array(_d.E5, dtype=float)  # (13,)
 D = np.array(_d.D, dtype=float)  # (4, 16)
 for _a in (A, B, C, E3, E5, D):
     _a.setflags(write=False)
+
+#: side of the history lookup for each stage: the first stage (c = 0) takes the right limit at a
+#: step boundary, the stages at c = 1 the left one; interior stages never sit on a boundary
+STAGE_SIDE = np.where(C >= 1.0, -1, 1)
+STAGE_SIDE.setflags(write=False)
+
+#: step-size control: h_new = h * clip(SAFETY * err ** ERR_EXP, MIN_FACTOR, MAX_FACTOR)
+SAFETY = 0.9
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+ERR_EXP = -1.0 / (ERROR_ORDER + 1)

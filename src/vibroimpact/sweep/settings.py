@@ -228,13 +228,13 @@ def check_parameter(model: Any, what: str, name: Any) -> str:
 
 def check_start(model: Any, settings: SweepSettings) -> None:
     """``x0`` / ``v0`` of ``settings``: one value per DOF of ``model``."""
-    from ..simulation import _vector
+    from ..errors import check_state_vector
 
     n_dof = model.system().n_dof
     for name in ("x0", "v0"):
         value = getattr(settings, name)
         if value is not None:
-            _vector(name, list(value), n_dof)
+            check_state_vector(name, list(value), n_dof)
 
 
 def check_out(out: Any) -> Path | None:
