@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .engine.codes import EventKind
+from .engine.history import dense_eval
 
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
@@ -216,15 +217,8 @@ class Trajectory:
         after = ~before
         if np.any(after):
             kk = k[after]
-            th = np.clip((tt[after] - self.t0[kk]) / self.h[kk], 0.0, 1.0)[:, None]
-            # dense_eval's nested form, vectorised over the steps (the same operations, so the
-            # same bits as evaluating step by step)
-            F = self.F[kk][:, :, cols]
-            y = np.zeros((kk.size, width))
-            for i in range(F.shape[1] - 1, -1, -1):
-                y = y + F[:, i]
-                y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
-            out[after] = y + self.y0[kk][:, cols]
+            th = np.clip((tt[after] - self.t0[kk]) / self.h[kk], 0.0, 1.0)
+            out[after] = dense_eval(th, self.y0[kk][:, cols], self.F[kk][:, :, cols])
         return out
 
     def x(self, t, side: str = "right") -> np.ndarray:

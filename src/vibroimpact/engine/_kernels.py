@@ -38,7 +38,9 @@ specialisation per literal value).
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -66,6 +68,24 @@ from .codes import (
     ST_SUCCESS,
     ST_UNDERFLOW,
 )
+
+#: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
+#: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
+#: cache on this file alone, so a change there would leave stale machine code in the cache.
+#: DEPENDENCY_HASH is the SHA-256 of those files (:func:`dependency_hash`), checked by
+#: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
+#: numba recompiles every kernel.
+DEPENDENCIES = ("chatter.py", "codes.py")
+DEPENDENCY_HASH = "34361e1c870e8ce87d3ffc5b8b6a7fa48af84f0153e008e86cb130d514054c99"
+
+
+def dependency_hash() -> str:
+    """The SHA-256 (hex) of the :data:`DEPENDENCIES`, in order, as bytes on disk."""
+    digest = hashlib.sha256()
+    for name in DEPENDENCIES:
+        digest.update((Path(__file__).parent / name).read_bytes())
+    return digest.hexdigest()
+
 
 # the chatter criterion, compiled from the Python engine's own source
 _accum = njit(cache=True, error_model="numpy")(accumulation_limit)
@@ -1239,6 +1259,270 @@ def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, 
     return min(100 * h0, h1, h_max)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _add_jump(heap, nbh, t, T, depth, delayed):
+    """_Integrator.add_jump: the breakpoints t + j T, j = 1 .. depth (``nbh[0]`` scheduled)."""
+    if delayed:
+        for jj in range(1, depth + 1):
+            heap = _heap_push(heap, nbh[0], t + jj * T)
+            nbh[0] += 1
+    return heap
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def next_stop(t, t_end, heap, nbh, kick_t, kick_i):
+    """_Integrator.next_stop: drop the breakpoints passed, the next of t_end, breakpoint, kick."""
+    eps = 4e-15 * max(1.0, abs(t))
+    while nbh[0] > 0 and heap[0] <= t + eps:
+        _heap_pop(heap, nbh[0])
+        nbh[0] -= 1
+    t_stop = t_end
+    if nbh[0] > 0:
+        t_stop = min(t_stop, heap[0])
+    if kick_i < kick_t.shape[0]:
+        t_stop = min(t_stop, kick_t[kick_i])
+    return t_stop
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_factor(err, safety, max_factor, err_exp):
+    """The growth factor of the next step after an accepted one (_Integrator.run)."""
+    if err == 0:
+        return max_factor
+    return min(max_factor, safety * err**err_exp)
+
+
+@njit(cache=True, error_model="numpy")
+def find_event(t, h, y, F, stops, shortcut, tab, th, bufs, mdl, hist, grounded):
+    """_Integrator.find_event without friction and supervisor: the earliest impact (touchdown on
+    a stop a mass lies on), then the contacts' release functions sampled on ``th``.
+
+    Returns (kind EVN_*, theta, index, flag): flag R_NONE or why the Python engine is needed.
+    """
+    stop_dof, stop_pos, stop_side, _ = stops
+    K, ys, yd, y_new, F_, yr, ybuf, abuf, gs, snap = bufs
+    mode = mdl[7]
+    theta, j, flag = first_impact(
+        y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut, mode[1], grounded
+    )
+    e_kind = EVN_NONE
+    e_th = 0.0
+    e_idx = np.int64(-1)
+    if flag != R_NONE:
+        return e_kind, e_th, e_idx, flag
+    if j >= 0:
+        e_kind = EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT
+        e_th = theta
+        e_idx = j
+    if mode[0] > 0:
+        return _first_release(
+            t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
+        )
+    return e_kind, e_th, e_idx, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt):
+    """_Integrator.step_to_event: the real step from (t, y) that ends at the event (Newton on
+    its length for an impact), stored in the history; y becomes its end state.
+
+    Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
+    was stored, and R_NONE or why the Python engine is needed.
+    """
+    stop_dof, stop_pos, stop_side, _ = stops
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    rtol = ctrl[0]
+    atol = ctrl[1]
+    if e_kind == EVN_IMPACT:
+        hh, flag = refine_impact(
+            t,
+            y,
+            f0,
+            e_th * h,
+            stop_dof[e_idx],
+            stop_side[e_idx],
+            stop_pos[e_idx],
+            h,
+            K,
+            ys,
+            y_new,
+            tab,
+            rtol,
+            atol,
+            mdl,
+            hist,
+            yd,
+            cnt,
+        )
+        if flag != R_NONE:
+            return hh, hist, False, flag
+    else:
+        hh = e_th * h
+        if hh > 0:
+            rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+    if hh > 0:
+        dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
+        hist = _append(hist, t, hh, y, F)
+        for c in range(y.shape[0]):
+            y[c] = y_new[c]
+        return hh, hist, True, R_NONE
+    return hh, hist, False, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl, hist, cnt):
+    """The event a step ended at, as in _Integrator.run: the pending 'chatter' event if due,
+    lift, apply_event (a release, or _impact and its breakpoints), settle, and f0 = f(t, y).
+
+    Returns (rec, heap, flag): the event records (reallocated as they grow), the breakpoints,
+    and R_NONE or why the Python engine is needed.
+    """
+    stop_dof, stop_pos, stop_side, stop_R = stops
+    imp, impn, ev, evn, pc, grounded = rec
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    rtol, atol = ctrl[0], ctrl[1]
+    depth, chatter_v, accumulation = ctrl[5], ctrl[6], ctrl[12]
+    T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
+    if pc[0] != 0.0 and t >= pc[1]:
+        ev = _flush(ev, evn, pc, t)
+    _lift(y, grounded, stop_dof, stop_pos, stop_side)
+    if e_kind == EVN_RELEASE:
+        _leave(mode, masks, e_idx)
+        ev = _event(ev, evn, pc, t, EV_RELEASE, e_idx)
+        grounded[e_idx] = True
+    else:
+        imp, ev, flag = _impact(
+            t,
+            y,
+            e_idx,
+            e_kind == EVN_TOUCHDOWN,
+            yr,
+            abuf,
+            mdl,
+            hist,
+            yd,
+            stop_dof,
+            stop_pos,
+            stop_side,
+            stop_R,
+            masks,
+            CI,
+            grounded,
+            imp,
+            impn,
+            ev,
+            evn,
+            pc,
+            chatter_v,
+            accumulation,
+            rtol,
+            atol,
+        )
+        if flag != R_NONE:
+            return (imp, impn, ev, evn, pc, grounded), heap, flag
+        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    n_settle = 4 + 2 * stop_dof.shape[0]  # settle's passes (no friction elements)
+    ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
+    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+    return (imp, impn, ev, evn, pc, grounded), heap, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def at_stop(t, y, f0, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist, cnt):
+    """_Integrator.at_stop: the kicks due at t (each releases a contact on the DOF it moves),
+    settle, then f0 = f(t, y) from the right (the first stage after a breakpoint).
+
+    Returns (kick_i, rec, heap, status): ST_KICK_VIOLATION if a kick put a mass through a stop
+    (the wrapper raises the Python engine's error), else ST_SUCCESS.
+    """
+    kick_t, kick_dof, kick_dx, kick_dv = kicks
+    stop_dof, stop_pos, stop_side, _ = stops
+    imp, impn, ev, evn, pc, grounded = rec
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
+    n = y.shape[0] // 2
+    ns = stop_dof.shape[0]
+    changed = False
+    while kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15):
+        kd = kick_dof[kick_i]
+        y[kd] += kick_dx[kick_i]
+        y[n + kd] += kick_dv[kick_i]
+        ev = _event(ev, evn, pc, t, EV_KICK, kd)
+        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+        for jj in range(ns):
+            grounded[jj] = False
+        if kick_dx[kick_i] != 0.0 or kick_dv[kick_i] != 0.0:  # unhold
+            slot = mode[0]
+            nc = CI[slot, 0]
+            for r in range(nc):
+                snap[r] = CI[slot, 1 + r]
+            for r in range(nc):
+                if stop_dof[snap[r]] == kd:
+                    _leave(mode, masks, snap[r])
+                    ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
+        kick_i += 1
+        changed = True
+    if changed:
+        for jj in range(ns):
+            if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
+                return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_KICK_VIOLATION
+        n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
+        ev = _settle(
+            t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc
+        )
+    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+    return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_SUCCESS
+
+
+@njit(cache=True, error_model="numpy")
+def _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim):
+    """The history store (t0, hs, Y0, FF, nhist, y_hist), the tabulated initial history (an
+    orbit, history.OrbitHistory) stored ahead of the run's own steps."""
+    npre = pre_t0.shape[0]
+    cap = max(256, 2 * npre + 2)
+    t0 = np.empty(cap)
+    hs = np.empty(cap)
+    Y0 = np.empty((cap, dim))
+    FF = np.empty((cap, _NP, dim))
+    for i in range(npre):
+        t0[i] = pre_t0[i]
+        hs[i] = pre_h[i]
+        for c in range(dim):
+            Y0[i, c] = pre_Y0[i, c]
+            for r in range(_NP):
+                FF[i, r, c] = pre_FF[i, r, c]
+    nhist = np.zeros(2, np.int64)  # steps stored, segment of the last lookup
+    nhist[0] = npre
+    return (t0, hs, Y0, FF, nhist, y_hist)
+
+
+@njit(cache=True, error_model="numpy")
+def finish(status, reason, t, y, hist, npre, rec, cnt, n_stalled, last):
+    """_Integrator.finish: the pending 'chatter' event, and the run's own records trimmed."""
+    imp, impn, ev, evn, pc, grounded = rec
+    if status != ST_NEEDS_PYTHON:
+        ev = _flush(ev, evn, pc, t)
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    nh = nhist[0]
+    return (
+        status,
+        reason,
+        t,
+        y,
+        nh - npre,
+        t0[npre:nh].copy(),
+        hs[npre:nh].copy(),
+        Y0[npre:nh].copy(),
+        FF[npre:nh].copy(),
+        imp[: impn[0]].copy(),
+        ev[: evn[0]].copy(),
+        cnt[1],
+        cnt[0],
+        n_stalled,
+        last,
+    )
+
+
 @njit(cache=True, error_model="numpy")
 def run(
     t_start,
@@ -1269,6 +1553,11 @@ def run(
 ):
     """_Integrator.run without friction and supervisor: free flight and contact modes.
 
+    The step loop: ``next_stop``, one DOP853 step, then ``find_event`` on its interpolant and,
+    at an event, ``step_to_event`` and ``at_event``; ``at_stop`` at a breakpoint or kick;
+    ``finish``. The helpers carry the names of the Python twin's methods. The arguments stay
+    flat arrays and tuples (numba's cache keys on their types).
+
     ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
     OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
     (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
@@ -1296,71 +1585,56 @@ def run(
     ) = ctrl
     MD, omega, T, delayed = mdl0
     cm = CT.shape[1]
-    cw = np.zeros(2 * cm)
     mode = np.zeros(2, np.int64)  # slot in the tables, mask of the stops rested on
-    mdl = (MD, omega, T, delayed, CT, CI, cw, mode)
+    mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * cm), mode)
     dim = y_start.shape[0]
-    n = dim // 2
-    n_kicks = kick_t.shape[0]
-    ns = stop_dof.shape[0]
-    n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
-    max_stalled = 64 + 8 * ns
-    m_ev = th.shape[0] - 1
-
-    npre = pre_t0.shape[0]
-    cap = max(256, 2 * npre + 2)
-    t0 = np.empty(cap)
-    hs = np.empty(cap)
-    Y0 = np.empty((cap, dim))
-    FF = np.empty((cap, _NP, dim))
-    for i in range(npre):  # the tabulated initial history, ahead of the run's steps
-        t0[i] = pre_t0[i]
-        hs[i] = pre_h[i]
-        for c in range(dim):
-            Y0[i, c] = pre_Y0[i, c]
-            for r in range(_NP):
-                FF[i, r, c] = pre_FF[i, r, c]
-    nhist = np.zeros(2, np.int64)  # steps stored, segment of the last lookup
-    nhist[0] = npre
-    hist = (t0, hs, Y0, FF, nhist, y_hist)
-    right = np.int64(1)
-
-    imp = np.empty((64, 4))  # t, stop, v_minus, v_plus
-    impn = np.zeros(1, np.int64)
-    ev = np.empty((16, 3))  # t, kind (EV_*), dof (kick) or stop
-    evn = np.zeros(1, np.int64)
-    pc = np.zeros(4)  # the pending 'chatter' event: pending, t_inf, stop, t_n
-    grounded = np.zeros(ns, np.bool_)
-    snap = np.empty(cm, np.int64)
-
-    heap = np.empty(max(16, 4 * depth))
-    nb = np.int64(0)
-
-    cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
+    stops = (stop_dof, stop_pos, stop_side, stop_R)
+    kicks = (kick_t, kick_dof, kick_dx, kick_dv)
+    max_stalled = 64 + 8 * stop_dof.shape[0]
+    hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim)
+    # event records: impacts (t, stop, v_minus, v_plus), events (t, kind EV_*, dof or stop),
+    # the pending 'chatter' event (pending, t_inf, stop, t_n), the stops a mass lies free on
+    rec = (
+        np.empty((64, 4)),
+        np.zeros(1, np.int64),
+        np.empty((16, 3)),
+        np.zeros(1, np.int64),
+        np.zeros(4),
+        np.zeros(stop_dof.shape[0], np.bool_),
+    )
     K = np.empty((_NX, dim))
+    F = np.empty((_NP, dim))
+    y_new = np.empty(dim)
     ys = np.empty(dim)
     yd = np.empty(dim)
+    # K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap: the scratch arrays of the helpers
+    bufs = (
+        K,
+        ys,
+        yd,
+        y_new,
+        F,
+        np.empty(dim),
+        np.empty(dim),
+        np.empty(dim),
+        np.empty(th.shape[0]),
+        np.empty(cm, np.int64),
+    )
+    heap = np.empty(max(16, 4 * depth))
+    nbh = np.zeros(1, np.int64)  # breakpoints scheduled
+    cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
     y = y_start.copy()
-    y_new = np.empty(dim)
     f0 = np.empty(dim)
-    F = np.empty((_NP, dim))
-    yr = np.empty(dim)
-    ybuf = np.empty(dim)
-    abuf = np.empty(dim)
-    gs = np.empty(m_ev + 1)
 
     t = t_start
     h_max = min(max_step, T if delayed else np.inf)
     h_max = min(h_max, t_end - t)
-    h_rest = min(h_max, (2.0 * math.pi / mdl[1]) / 32.0)  # _Integrator.h_rest
+    h_rest = min(h_max, (2.0 * math.pi / omega) / 32.0)  # _Integrator.h_rest
     for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
-        heap = _heap_push(heap, nb, pre_breaks[i])
-        nb += 1
-    if delayed:
-        for jj in range(1, depth + 1):
-            heap = _heap_push(heap, nb, t + jj * T)
-            nb += 1
-    rhs(f0, t, y, right, mdl, hist, yd, cnt)
+        heap = _heap_push(heap, nbh[0], pre_breaks[i])
+        nbh[0] += 1
+    heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
     h = initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt)
     status = ST_SUCCESS
     reason = R_NONE
@@ -1371,184 +1645,60 @@ def run(
     kick_i = np.int64(0)
     n_stalled = np.int64(0)
     last = EVN_NONE
+    t_prev = t
     while t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
             break
-        # next_stop
-        eps = 4e-15 * max(1.0, abs(t))
-        while nb > 0 and heap[0] <= t + eps:
-            _heap_pop(heap, nb)
-            nb -= 1
-        t_stop = t_end
-        if nb > 0:
-            t_stop = min(t_stop, heap[0])
-        if kick_i < n_kicks:
-            t_stop = min(t_stop, kick_t[kick_i])
-        if mode[0] > 0:
-            h = min(h, h_rest)
-        else:
-            h = min(h, h_max)
+        t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
+        h = min(h, h_rest if mode[0] > 0 else h_max)
         h_proposed = h
         hit_stop = False
         if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
             h = t_stop - t
             hit_stop = True
-        at_stop = False
+        at_a_stop = False
         if h < t_min:
             if not hit_stop:
                 status = ST_UNDERFLOW
                 break
             t = t_stop
-            at_stop = True
+            at_a_stop = True
             h = h_proposed  # as the Python engine: the clipped length is not the next proposal
         else:
             err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
             if not err <= 1.0:
-                if math.isfinite(err):
-                    factor = max(min_factor, safety * err**err_exp)
-                else:
-                    factor = 0.1
-                h *= factor
+                h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
                 cnt[1] += 1
                 continue
             dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
-            # find_event: the earliest impact (touchdown on a stop a mass lies on), then the
-            # release functions of the contacts, sampled on th, Brent's method on a sign change
-            theta, j, flag = first_impact(
-                y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut, mode[1], grounded
+            e_kind, e_th, e_idx, flag = find_event(
+                t, h, y, F, stops, shortcut, tab, th, bufs, mdl, hist, rec[5]
             )
+            if flag == R_NONE and e_kind != EVN_NONE:
+                hh, hist, stepped, flag = step_to_event(
+                    t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt
+                )
+                if flag == R_NONE:
+                    if stepped:
+                        n_steps += 1
+                    t_prev = t
+                    t = t + hh
+                    rec, heap, flag = at_event(
+                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl,
+                        hist, cnt,
+                    )  # fmt: skip
             if flag != R_NONE:
                 status = ST_NEEDS_PYTHON
                 reason = flag
                 break
-            e_kind = EVN_NONE
-            e_th = 0.0
-            e_idx = np.int64(-1)
-            if j >= 0:
-                e_kind = EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT
-                e_th = theta
-                e_idx = j
-            if mode[0] > 0:
-                e_kind, e_th, e_idx, flag = _first_release(
-                    t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
-                )
-                if flag != R_NONE:
-                    status = ST_NEEDS_PYTHON
-                    reason = flag
-                    break
             if e_kind != EVN_NONE:
-                if e_kind == EVN_IMPACT:
-                    hh, flag = refine_impact(
-                        t,
-                        y,
-                        f0,
-                        e_th * h,
-                        stop_dof[e_idx],
-                        stop_side[e_idx],
-                        stop_pos[e_idx],
-                        h,
-                        K,
-                        ys,
-                        y_new,
-                        tab,
-                        rtol,
-                        atol,
-                        mdl,
-                        hist,
-                        yd,
-                        cnt,
-                    )
-                    if flag != R_NONE:
-                        status = ST_NEEDS_PYTHON
-                        reason = flag
-                        break
-                else:
-                    hh = e_th * h
-                    if hh > 0:
-                        rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
-                if hh > 0:
-                    dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
-                    hist = _append(hist, t, hh, y, F)
-                    n_steps += 1
-                    for c in range(dim):
-                        y[c] = y_new[c]
-                t_prev = t
-                t = t + hh
-                if pc[0] != 0.0 and t >= pc[1]:
-                    ev = _flush(ev, evn, pc, t)
-                _lift(y, grounded, stop_dof, stop_pos, stop_side)
-                # apply_event
-                if e_kind == EVN_RELEASE:
-                    _leave(mode, masks, e_idx)
-                    ev = _event(ev, evn, pc, t, EV_RELEASE, e_idx)
-                    grounded[e_idx] = True
-                else:
-                    imp, ev, flag = _impact(
-                        t,
-                        y,
-                        e_idx,
-                        e_kind == EVN_TOUCHDOWN,
-                        yr,
-                        abuf,
-                        mdl,
-                        hist,
-                        yd,
-                        stop_dof,
-                        stop_pos,
-                        stop_side,
-                        stop_R,
-                        masks,
-                        CI,
-                        grounded,
-                        imp,
-                        impn,
-                        ev,
-                        evn,
-                        pc,
-                        chatter_v,
-                        accumulation,
-                        rtol,
-                        atol,
-                    )
-                    if flag != R_NONE:
-                        status = ST_NEEDS_PYTHON
-                        reason = flag
-                        break
-                    if delayed:  # add_jump
-                        for jj in range(1, depth + 1):
-                            heap = _heap_push(heap, nb, t + jj * T)
-                            nb += 1
-                ev = _settle(
-                    t,
-                    y,
-                    n_settle,
-                    mdl,
-                    hist,
-                    yd,
-                    abuf,
-                    stop_side,
-                    masks,
-                    CI,
-                    grounded,
-                    ev,
-                    evn,
-                    pc,
-                )
-                rhs(f0, t, y, right, mdl, hist, yd, cnt)
-                if t == t_prev:
-                    n_stalled += 1
-                else:
-                    n_stalled = 0
+                n_stalled = n_stalled + 1 if t == t_prev else 0
                 if n_stalled > max_stalled:
                     status = ST_STALLED
                     last = e_kind
                     break
-                if err == 0:
-                    factor = max_factor
-                else:
-                    factor = min(max_factor, safety * err**err_exp)
-                h = h * factor
+                h = h * _step_factor(err, safety, max_factor, err_exp)
                 continue
             hist = _append(hist, t, h, y, F)
             n_steps += 1
@@ -1557,89 +1707,20 @@ def run(
                 y[c] = y_new[c]
                 f0[c] = K[_NS, c]
             n_stalled = 0
+            pc = rec[4]
             if pc[0] != 0.0 and t >= pc[1]:
-                ev = _flush(ev, evn, pc, t)
-            _lift(y, grounded, stop_dof, stop_pos, stop_side)
-            if err == 0:
-                factor = max_factor
-            else:
-                factor = min(max_factor, safety * err**err_exp)
-            h_next = h * factor
+                rec = (rec[0], rec[1], _flush(rec[2], rec[3], pc, t), rec[3], pc, rec[5])
+            _lift(y, rec[5], stop_dof, stop_pos, stop_side)
+            h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
-                at_stop = True
+                at_a_stop = True
                 h_next = max(h_next, h)
             h = h_next
-        if at_stop:
-            # _Integrator.at_stop: kicks due now (each releases a contact on the DOF it moves),
-            # settle, then the first stage from the right
-            changed = False
-            while kick_i < n_kicks and kick_t[kick_i] <= t * (1 + 1e-15):
-                kd = kick_dof[kick_i]
-                y[kd] += kick_dx[kick_i]
-                y[n + kd] += kick_dv[kick_i]
-                ev = _event(ev, evn, pc, t, EV_KICK, kd)
-                if delayed:
-                    for jj in range(1, depth + 1):
-                        heap = _heap_push(heap, nb, t + jj * T)
-                        nb += 1
-                for jj in range(ns):
-                    grounded[jj] = False
-                if kick_dx[kick_i] != 0.0 or kick_dv[kick_i] != 0.0:  # unhold
-                    slot = mode[0]
-                    nc = CI[slot, 0]
-                    for r in range(nc):
-                        snap[r] = CI[slot, 1 + r]
-                    for r in range(nc):
-                        if stop_dof[snap[r]] == kd:
-                            _leave(mode, masks, snap[r])
-                            ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
-                kick_i += 1
-                changed = True
-            if changed:
-                bad = False
-                for jj in range(ns):
-                    if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
-                        bad = True
-                if bad:
-                    status = ST_KICK_VIOLATION
-                    break
-                ev = _settle(
-                    t,
-                    y,
-                    n_settle,
-                    mdl,
-                    hist,
-                    yd,
-                    abuf,
-                    stop_side,
-                    masks,
-                    CI,
-                    grounded,
-                    ev,
-                    evn,
-                    pc,
-                )
-            rhs(f0, t, y, right, mdl, hist, yd, cnt)
-    if status != ST_NEEDS_PYTHON:
-        ev = _flush(ev, evn, pc, t)  # finish
-    t0, hs, Y0, FF, nhist, y_hist = hist
-    nh = nhist[0]
-    ni = impn[0]
-    ne = evn[0]
-    return (
-        status,
-        reason,
-        t,
-        y,
-        nh - npre,
-        t0[npre:nh].copy(),
-        hs[npre:nh].copy(),
-        Y0[npre:nh].copy(),
-        FF[npre:nh].copy(),
-        imp[:ni].copy(),
-        ev[:ne].copy(),
-        cnt[1],
-        cnt[0],
-        n_stalled,
-        last,
-    )
+        if at_a_stop:
+            kick_i, rec, heap, st = at_stop(
+                t, y, f0, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist, cnt
+            )
+            if st != ST_SUCCESS:
+                status = st
+                break
+    return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)

@@ -127,19 +127,35 @@ def tabulate_orbit(orbit, t_from: float, t_to: float, steps_per_period: int = 64
     return t0, h, y0, F
 
 
-def dense_eval(theta, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Evaluate the DOP853 interpolant at ``theta`` in [0, 1] (scalar or (m,)).
+def dense_eval(theta: float | np.ndarray, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Evaluate the DOP853 interpolant of one step, or of one step per point.
 
-    ``F`` has shape (7, dim); returns (dim,) or (m, dim).
+    The nested form ``y0 + th (F0 + (1 - th) (F1 + th (F2 + ...)))``, evaluated from the inside
+    out; the one Python evaluation (the kernels' ``dense_eval`` is its numba twin, the same
+    operations in the same order).
+
+    Parameters
+    ----------
+    theta : float or ndarray, shape (m,)
+        Position in the step, in [0, 1].
+    y0 : ndarray, shape (dim,) or (m, dim)
+        The state at the step's start (one row per point for ``F`` of shape (m, 7, dim)).
+    F : ndarray, shape (7, dim) or (m, 7, dim)
+        The dense-output coefficients.
+
+    Returns
+    -------
+    ndarray, shape (dim,) or (m, dim)
+        The state at ``theta``.
     """
     th = np.asarray(theta, dtype=float)
     if th.ndim == 0:
         y = np.zeros_like(y0)
     else:
         th = th[:, None]
-        y = np.zeros((th.shape[0], y0.shape[0]))
+        y = np.zeros((th.shape[0], y0.shape[-1]))
     for i in range(DENSE_POWER - 1, -1, -1):
-        y = y + F[i]
+        y = y + F[..., i, :]
         if (DENSE_POWER - 1 - i) % 2 == 0:
             y = y * th
         else:

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -611,9 +612,18 @@ class _Integrator:
         hh = brentq(lambda q: gap(q)[0], lo, hi, xtol=1e-16 * max(1.0, t), rtol=1e-15)
         return hh, gap(hh)[2]
 
-    def run(
-        self, t_end: float, x0: np.ndarray, v0: np.ndarray, y_hist: np.ndarray, initial=None
-    ) -> Trajectory:
+    def start(
+        self,
+        t_end: float,
+        x0: np.ndarray,
+        v0: np.ndarray,
+        y_hist: np.ndarray,
+        initial: Any = None,
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Set up the run at t_start: history, breakpoints, mode, loop, step caps.
+
+        Returns the start state y, f0 = f(t_start, y) and the first step length.
+        """
         opt = self.opt
         n = self.n
         t = self.t_start
@@ -636,7 +646,7 @@ class _Integrator:
         # period/256 apart: a release whose window (where the contact force pulls) is shorter
         # than that can be missed, and the motion it would start stays within ~1e-12 m for
         # the paper's systems (pulling force ~ |f| w^2 w^2 / 8 over a window w: excursion
-        # ~ |f| w^2 w^4 / 240 / m). Longer steps missed whole release windows.
+        # ~ |f| w^2 w^4 / 240 / m); longer steps would skip whole release windows.
         self.h_rest = min(self.h_max, (2.0 * math.pi / self.sys.omega) / 32.0)
         self.add_jump(t)
         # friction elements start slipping in the direction of the relative velocity, or, at
@@ -647,12 +657,62 @@ class _Integrator:
         y = self.settle(t, y)
         f0 = self.f(t, y)
         h = self.initial_step(t, y, f0)
-        status, message = Status.SUCCESS, "reached t_end"
         t_min = 1e-14 * max(1.0, abs(t_end))
         if self.opt.first_step is None and h < t_min:
             # the estimate (0.01 |y| / |y'|) collapses for a start a few atol from zero at rest:
             # never start below the underflow limit (the error control corrects a long step)
             h = min(100.0 * t_min, self.h_max)
+        return y, f0, h
+
+    def step_to_event(
+        self, t: float, y: np.ndarray, f0: np.ndarray, h: float, theta: float, name: str, idx: int
+    ) -> tuple[float, np.ndarray]:
+        """The real step from (t, y) that ends at the event at ``theta`` of the step of length
+        h (Newton on its length for an impact), stored in the history.
+
+        Returns its length (0: the event is at t) and its end state.
+        """
+        if name == "impact":
+            hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
+        else:
+            hh = theta * h
+            if hh > 0:
+                y_new, K, _ = self.rk_step(t, y, f0, hh)
+        if not hh > 0:
+            return hh, y
+        F = self.dense(t, y, y_new, K, hh)
+        self.hist.append(t, hh, y, F)
+        self.update_supervisor(t, hh, y, F)
+        return hh, y_new
+
+    def passed(self, t: float, y: np.ndarray) -> None:
+        """Bookkeeping once the run has reached t: the pending 'chatter' event if due, lift."""
+        if self.pending_chatter is not None and t >= self.pending_chatter[0]:
+            self.flush_chatter(t)
+        if self.grounded or self.unstuck:
+            self.lift(y)
+
+    def at_event(self, t: float, y: np.ndarray, name: str, idx: int):
+        """The event a step ended at: bookkeeping, the event's action, settle; (y, f(t, y))."""
+        self.passed(t, y)
+        y = self.apply_event(t, y, name, idx)
+        y = self.settle(t, y)
+        return y, self.f(t, y)
+
+    def run(
+        self,
+        t_end: float,
+        x0: np.ndarray,
+        v0: np.ndarray,
+        y_hist: np.ndarray,
+        initial: Any = None,
+    ) -> Trajectory:
+        """Integrate to t_end: steps between the scheduled stops, cut at the events."""
+        opt = self.opt
+        t = self.t_start
+        y, f0, h = self.start(t_end, x0, v0, y_hist, initial)
+        status, message = Status.SUCCESS, "reached t_end"
+        t_min = 1e-14 * max(1.0, abs(t_end))
         n_steps = 0
         # events that leave t unchanged: a few in a row are normal (an impact that ends a
         # chatter sequence, then a release); an unbounded run of them is a Zeno point
@@ -687,31 +747,14 @@ class _Integrator:
                 continue
             F = self.dense(t, y, y_new, K, h)
             ev = self.find_event(t, h, y, F)
+            factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             if ev is not None:
                 theta, name, idx = ev
-                if name == "impact":
-                    hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
-                else:
-                    hh = theta * h
-                    if hh > 0:
-                        y_new, K, _ = self.rk_step(t, y, f0, hh)
-                if hh > 0:
-                    F = self.dense(t, y, y_new, K, hh)
-                    self.hist.append(t, hh, y, F)
-                    self.update_supervisor(t, hh, y, F)
-                    n_steps += 1
-                else:
-                    y_new = y
+                hh, y = self.step_to_event(t, y, f0, h, theta, name, idx)
+                n_steps += hh > 0
                 t_prev = t
                 t = t + hh
-                y = y_new
-                if self.pending_chatter is not None and t >= self.pending_chatter[0]:
-                    self.flush_chatter(t)
-                if self.grounded or self.unstuck:
-                    self.lift(y)
-                y = self.apply_event(t, y, name, idx)
-                y = self.settle(t, y)
-                f0 = self.f(t, y)
+                y, f0 = self.at_event(t, y, name, idx)
                 n_stalled = n_stalled + 1 if t == t_prev else 0
                 if n_stalled > max_stalled:
                     status = Status.STALLED
@@ -720,21 +763,15 @@ class _Integrator:
                         f"(last: {name})"
                     )
                     break
-                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
                 h = h * factor
                 continue
             self.hist.append(t, h, y, F)
             self.update_supervisor(t, h, y, F)
             n_steps += 1
-            t_new = t_stop if hit_stop else t + h
-            t, y = t_new, y_new
+            t, y = (t_stop if hit_stop else t + h), y_new
             n_stalled = 0
-            if self.pending_chatter is not None and t >= self.pending_chatter[0]:
-                self.flush_chatter(t)
-            if self.grounded or self.unstuck:
-                self.lift(y)
+            self.passed(t, y)
             f0 = K[_NS]
-            factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             h_next = h * factor
             if hit_stop:
                 # the last stage saw the delayed state from the left of the breakpoint; the next
