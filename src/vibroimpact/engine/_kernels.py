@@ -1292,18 +1292,35 @@ def _step_factor(err, safety, max_factor, err_exp):
     return min(max_factor, safety * err**err_exp)
 
 
-@njit(cache=True, error_model="numpy")
-def find_event(t, h, y, F, stops, shortcut, tab, th, bufs, mdl, hist, grounded):
+@njit(cache=True, error_model="numpy", inline="always")
+def find_event(
+    t,
+    h,
+    y,
+    F,
+    stop_dof,
+    stop_pos,
+    stop_side,
+    shortcut,
+    P,
+    th,
+    gs,
+    ybuf,
+    abuf,
+    yd,
+    mdl,
+    hist,
+    grounded,
+):
     """_Integrator.find_event without friction and supervisor: the earliest impact (touchdown on
     a stop a mass lies on), then the contacts' release functions sampled on ``th``.
 
     Returns (kind EVN_*, theta, index, flag): flag R_NONE or why the Python engine is needed.
+    Inlined, with its arrays passed one by one: it runs on every step.
     """
-    stop_dof, stop_pos, stop_side, _ = stops
-    K, ys, yd, y_new, F_, yr, ybuf, abuf, gs, snap = bufs
     mode = mdl[7]
     theta, j, flag = first_impact(
-        y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut, mode[1], grounded
+        y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded
     )
     e_kind = EVN_NONE
     e_th = 0.0
@@ -1427,13 +1444,35 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
     return (imp, impn, ev, evn, pc, grounded), heap, R_NONE
 
 
-@njit(cache=True, error_model="numpy")
-def at_stop(t, y, f0, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist, cnt):
-    """_Integrator.at_stop: the kicks due at t (each releases a contact on the DOF it moves),
-    settle, then f0 = f(t, y) from the right (the first stage after a breakpoint).
+@njit(cache=True, error_model="numpy", inline="always")
+def at_stop(
+    t, y, f0, kick_i, kick_t, kicks, stops, imp, impn, ev, evn, pc, grounded, heap, nbh, bufs,
+    depth, masks, mdl, hist, yd, cnt,
+):  # fmt: skip
+    """_Integrator.at_stop: the kicks due at t (:func:`_kicks`), then f0 = f(t, y) from the
+    right (the first stage after a breakpoint). Inlined, with the arrays of its common path
+    passed one by one: it runs at every breakpoint, and kicks are rare.
 
-    Returns (kick_i, rec, heap, status): ST_KICK_VIOLATION if a kick put a mass through a stop
-    (the wrapper raises the Python engine's error), else ST_SUCCESS.
+    Returns (kick_i, imp, ev, heap, status): ST_KICK_VIOLATION if a kick put a mass through a
+    stop (the wrapper raises the Python engine's error), else ST_SUCCESS.
+    """
+    if kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15):
+        rec = (imp, impn, ev, evn, pc, grounded)
+        kick_i, rec, heap, st = _kicks(
+            t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
+        )
+        imp, ev = rec[0], rec[2]
+        if st != ST_SUCCESS:
+            return kick_i, imp, ev, heap, st
+    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+    return kick_i, imp, ev, heap, ST_SUCCESS
+
+
+@njit(cache=True, error_model="numpy")
+def _kicks(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist):
+    """The kicks due at t (each releases a contact on the DOF it moves), then settle.
+
+    Returns (kick_i, rec, heap, status), status ST_KICK_VIOLATION or ST_SUCCESS.
     """
     kick_t, kick_dof, kick_dx, kick_dv = kicks
     stop_dof, stop_pos, stop_side, _ = stops
@@ -1442,7 +1481,6 @@ def at_stop(t, y, f0, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, 
     T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
     n = y.shape[0] // 2
     ns = stop_dof.shape[0]
-    changed = False
     while kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15):
         kd = kick_dof[kick_i]
         y[kd] += kick_dx[kick_i]
@@ -1461,16 +1499,11 @@ def at_stop(t, y, f0, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, 
                     _leave(mode, masks, snap[r])
                     ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
         kick_i += 1
-        changed = True
-    if changed:
-        for jj in range(ns):
-            if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
-                return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_KICK_VIOLATION
-        n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
-        ev = _settle(
-            t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc
-        )
-    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+    for jj in range(ns):
+        if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
+            return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_KICK_VIOLATION
+    n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
+    ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
     return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_SUCCESS
 
 
@@ -1588,38 +1621,30 @@ def run(
     mode = np.zeros(2, np.int64)  # slot in the tables, mask of the stops rested on
     mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * cm), mode)
     dim = y_start.shape[0]
+    P = tab[7]
     stops = (stop_dof, stop_pos, stop_side, stop_R)
     kicks = (kick_t, kick_dof, kick_dx, kick_dv)
     max_stalled = 64 + 8 * stop_dof.shape[0]
     hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim)
     # event records: impacts (t, stop, v_minus, v_plus), events (t, kind EV_*, dof or stop),
     # the pending 'chatter' event (pending, t_inf, stop, t_n), the stops a mass lies free on
-    rec = (
-        np.empty((64, 4)),
-        np.zeros(1, np.int64),
-        np.empty((16, 3)),
-        np.zeros(1, np.int64),
-        np.zeros(4),
-        np.zeros(stop_dof.shape[0], np.bool_),
-    )
+    # (helpers that may grow imp and ev get them as the tuple rec and return it)
+    imp = np.empty((64, 4))
+    impn = np.zeros(1, np.int64)
+    ev = np.empty((16, 3))
+    evn = np.zeros(1, np.int64)
+    pc = np.zeros(4)
+    grounded = np.zeros(stop_dof.shape[0], np.bool_)
     K = np.empty((_NX, dim))
     F = np.empty((_NP, dim))
     y_new = np.empty(dim)
     ys = np.empty(dim)
     yd = np.empty(dim)
-    # K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap: the scratch arrays of the helpers
-    bufs = (
-        K,
-        ys,
-        yd,
-        y_new,
-        F,
-        np.empty(dim),
-        np.empty(dim),
-        np.empty(dim),
-        np.empty(th.shape[0]),
-        np.empty(cm, np.int64),
-    )
+    ybuf = np.empty(dim)
+    abuf = np.empty(dim)
+    gs = np.empty(th.shape[0])
+    # the scratch arrays of the helpers that are not inlined
+    bufs = (K, ys, yd, y_new, F, np.empty(dim), ybuf, abuf, gs, np.empty(cm, np.int64))
     heap = np.empty(max(16, 4 * depth))
     nbh = np.zeros(1, np.int64)  # breakpoints scheduled
     cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
@@ -1673,8 +1698,9 @@ def run(
                 continue
             dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
             e_kind, e_th, e_idx, flag = find_event(
-                t, h, y, F, stops, shortcut, tab, th, bufs, mdl, hist, rec[5]
-            )
+                t, h, y, F, stop_dof, stop_pos, stop_side, shortcut, P, th, gs, ybuf, abuf, yd,
+                mdl, hist, grounded,
+            )  # fmt: skip
             if flag == R_NONE and e_kind != EVN_NONE:
                 hh, hist, stepped, flag = step_to_event(
                     t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt
@@ -1684,10 +1710,12 @@ def run(
                         n_steps += 1
                     t_prev = t
                     t = t + hh
+                    rec = (imp, impn, ev, evn, pc, grounded)
                     rec, heap, flag = at_event(
                         t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl,
                         hist, cnt,
                     )  # fmt: skip
+                    imp, ev = rec[0], rec[2]
             if flag != R_NONE:
                 status = ST_NEEDS_PYTHON
                 reason = flag
@@ -1707,20 +1735,21 @@ def run(
                 y[c] = y_new[c]
                 f0[c] = K[_NS, c]
             n_stalled = 0
-            pc = rec[4]
             if pc[0] != 0.0 and t >= pc[1]:
-                rec = (rec[0], rec[1], _flush(rec[2], rec[3], pc, t), rec[3], pc, rec[5])
-            _lift(y, rec[5], stop_dof, stop_pos, stop_side)
+                ev = _flush(ev, evn, pc, t)
+            _lift(y, grounded, stop_dof, stop_pos, stop_side)
             h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
                 at_a_stop = True
                 h_next = max(h_next, h)
             h = h_next
         if at_a_stop:
-            kick_i, rec, heap, st = at_stop(
-                t, y, f0, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist, cnt
-            )
+            kick_i, imp, ev, heap, st = at_stop(
+                t, y, f0, kick_i, kick_t, kicks, stops, imp, impn, ev, evn, pc, grounded, heap,
+                nbh, bufs, depth, masks, mdl, hist, yd, cnt,
+            )  # fmt: skip
             if st != ST_SUCCESS:
                 status = st
                 break
+    rec = (imp, impn, ev, evn, pc, grounded)
     return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)
