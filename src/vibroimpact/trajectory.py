@@ -35,6 +35,7 @@ class Status(enum.Enum):
 
     @property
     def ok(self) -> bool:
+        """Whether the run reached t_end."""
         return self is Status.SUCCESS
 
 
@@ -58,6 +59,7 @@ class ImpactTable:
 
     @staticmethod
     def from_rows(rows: list[tuple[float, int, int, float, float]]) -> ImpactTable:
+        """The table of rows (t, dof, stop, v_minus, v_plus), read-only arrays."""
         if rows:
             t, dof, stop, vm, vp = (np.array(c) for c in zip(*rows, strict=True))
         else:
@@ -75,6 +77,7 @@ class ImpactTable:
         return ImpactTable(*arrays)
 
     def rows(self, last: int | None = None) -> list[dict[str, float | int]]:
+        """The impacts as dicts, all or the ``last`` ones."""
         idx = range(len(self)) if last is None else range(max(0, len(self) - last), len(self))
         return [
             {
@@ -165,6 +168,7 @@ class Trajectory:
     # --- shape ------------------------------------------------------------------------------
     @property
     def n_dof(self) -> int:
+        """The number of degrees of freedom."""
         return self.y0.shape[1] // 2
 
     @property
@@ -174,6 +178,7 @@ class Trajectory:
 
     @property
     def n_steps(self) -> int:
+        """The number of accepted steps."""
         return int(self.t0.size)
 
     @property

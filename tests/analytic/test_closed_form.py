@@ -70,7 +70,7 @@ def test_boundary_conditions(params, admissible):
         assert abs(o.v(0.0) - o.v_plus) < 1e-12
         assert abs(o.v(o.period, left=True) - o.v_minus) < 1e-12
         assert o.v_plus == pytest.approx(-m.R * o.v_minus, rel=1e-15)
-        assert o.period == pytest.approx(2 * math.pi * m.k / m.w, rel=1e-15)
+        assert o.period == pytest.approx(2 * math.pi * m.k / m.omega, rel=1e-15)
         assert o.admissible is admissible[o.branch]
 
 

@@ -111,12 +111,12 @@ def test_stable_parts_match_simulation(paper, w):
     i = int(np.argmin(np.abs(br.values[:n] - w)))
     assert br.stable[i] and abs(br.values[i] - w) < 0.03
     model = br.model_at(i)
-    tr = vi.simulate(model, 300 * 2 * math.pi / model.w, loop="off")
+    tr = vi.simulate(model, 300 * 2 * math.pi / model.omega, loop="off")
     # 300 periods at |mu| <= 0.9 leave < 1e-13 of the transient; the integrator's default
     # tolerance gives ~1e-10 relative: 1e-8 holds with margin and fails on any other orbit
     assert tr.impacts.v_minus[-1] == pytest.approx(br.v_minus[i, 0], rel=1e-8)
     dt = np.diff(tr.impacts.t[-5:])
-    np.testing.assert_allclose(dt, 2 * math.pi / model.w, rtol=1e-8)
+    np.testing.assert_allclose(dt, 2 * math.pi / model.omega, rtol=1e-8)
 
 
 def test_fold_is_the_closed_form_saddle_node(paper):
@@ -206,7 +206,7 @@ def test_simulation_either_side_of_the_period_doubling(doubling):
     j = nearest(single, doubled.values[i2])
     assert not single.stable[j] or abs(single.values[j] - doubled.values[i2]) > 1e-3
     m2 = doubled.model_at(i2)
-    tr = vi.simulate(m2, 300 * 2 * math.pi / m2.w, loop="off")
+    tr = vi.simulate(m2, 300 * 2 * math.pi / m2.omega, loop="off")
     last = np.sort(tr.impacts.v_minus[-2:])
     np.testing.assert_allclose(last, np.sort(doubled.v_minus[i2]), rtol=1e-6)
     assert abs(last[1] - last[0]) > 0.1 * last[0]
@@ -214,7 +214,7 @@ def test_simulation_either_side_of_the_period_doubling(doubling):
     i1 = nearest(single, pd.parameter + 0.01)
     assert single.stable[i1] and single.values[i1] > pd.parameter
     m1 = single.model_at(i1)
-    tr = vi.simulate(m1, 300 * 2 * math.pi / m1.w, loop="off")
+    tr = vi.simulate(m1, 300 * 2 * math.pi / m1.omega, loop="off")
     np.testing.assert_allclose(tr.impacts.v_minus[-4:], single.v_minus[i1, 0], rtol=1e-6)
 
 

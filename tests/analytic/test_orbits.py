@@ -103,7 +103,7 @@ def test_orbit_with_four_impacts_in_two_periods():
     model = vi.preset("paper-1dof", R=0.95, omega_ratio=0.7)
     orb = find_periodic_orbit(model, k=2, n_impacts=4)
     assert orb.n_impacts == 4 and orb.admissible
-    assert orb.period == pytest.approx(2 * 2 * np.pi / model.w)
+    assert orb.period == pytest.approx(2 * 2 * np.pi / model.omega)
     tr = vi.simulate(model, 150 * orb.period, loop="off", rtol=1e-12)
     np.testing.assert_allclose(np.sort(tr.impacts.v_minus[-4:]), np.sort(orb.v_minus), rtol=1e-8)
     mu = np.sort_complex(floquet_multipliers(orb))

@@ -51,7 +51,7 @@ def test_1dof_runs_have_the_properties(hypothesis_profile):
         X = amplitude(base.system(), 0)
         s = u * X
         model = base.replace(R=R, s=s, p=p, q=q, k=k)
-        t_end = 5 * 2 * math.pi / model.w
+        t_end = 5 * 2 * math.pi / model.omega
         x0 = min(0.0, s) - start * X  # on or below the stop
         opts = vi.SolverOptions(rtol=1e-9, atol=1e-12, max_steps=MAX_STEPS)
         tr = vi.simulate(model, t_end, x0=[x0], options=opts, engine=engine)

@@ -33,7 +33,7 @@ def test_without_loop_reproduces_0635():
     assert p.abs_gamma == pytest.approx(0.635, abs=1e-3)
     assert e.abs_gamma == pytest.approx(p.abs_gamma, rel=1e-12)
     # complex pair: |gamma| = R exp(-beta c) exactly (product of the roots R^2 exp(-2 beta c))
-    beta = math.pi / UNCONTROLLED.w
+    beta = math.pi / UNCONTROLLED.omega
     assert p.abs_gamma == pytest.approx(
         UNCONTROLLED.R * math.exp(-beta * UNCONTROLLED.c), rel=1e-12
     )
@@ -55,7 +55,7 @@ def test_with_loop_does_not_reproduce_0574():
     assert e.abs_gamma == pytest.approx(p.abs_gamma, rel=1e-10)
     assert abs(p.abs_gamma - 0.574) > 0.06
     lin = equivalent_linearisation(CONTROLLED)
-    beta = math.pi / CONTROLLED.w
+    beta = math.pi / CONTROLLED.omega
     assert p.abs_gamma == pytest.approx(CONTROLLED.R * math.exp(-2 * beta * lin.h_e), rel=1e-12)
     h_needed = math.log(CONTROLLED.R / 0.574) / (2 * beta)
     assert h_needed == pytest.approx(0.0554, abs=1e-4)

@@ -232,7 +232,7 @@ def test_paper_formula_with_loop_is_R_exp_minus_2_beta_h_e(report):
     m = vi.preset("paper-1dof", q=-0.01)
     aT = m.alpha * m.T
     h_e = -0.5 * (m.S / m.alpha * math.sin(aT) - m.c + m.Q * (1 - math.cos(aT)))  # eq. (8)
-    beta = math.pi / m.w
+    beta = math.pi / m.omega
     assert ours(report, "1dof.abs_gamma.loop.paper_formula") == pytest.approx(
         m.R * math.exp(-2 * beta * h_e), rel=1e-12
     )
@@ -254,12 +254,12 @@ def test_2dof_multipliers_against_finite_differences(report):
 
 def test_printed_F1_as_printed(report):
     m = vi.preset("paper-1dof")
-    a2w2 = m.alpha**2 - m.w**2
+    a2w2 = m.alpha**2 - m.omega**2
     assert ours(report, "correction.eq3.F1.printed") == pytest.approx(
-        m.P0 / math.sqrt(a2w2 + m.c**2 * m.w**2), rel=1e-14
+        m.P0 / math.sqrt(a2w2 + m.c**2 * m.omega**2), rel=1e-14
     )
     assert ours(report, "correction.eq3.F1.corrected") == pytest.approx(
-        m.P0 / math.hypot(a2w2, m.c * m.w), rel=1e-14
+        m.P0 / math.hypot(a2w2, m.c * m.omega), rel=1e-14
     )
 
 

@@ -97,7 +97,7 @@ def test_paper_point_is_period_1_on_the_periodic_orbit(model):
     assert int(ds.period_n.values[0]) == 1
     orbit = vi.analysis.find_periodic_orbit(model)
     assert np.all(np.abs(ds.v_minus.values[0] - orbit.v_minus[0]) < 1e-8)
-    phase = (model.w * orbit.t[0]) % (2 * math.pi)
+    phase = (model.omega * orbit.t[0]) % (2 * math.pi)
     assert np.all(np.abs(ds.phase.values[0] - phase) < 1e-8)
     # the settling time is the paper's measure of the same run
     traj = vi.simulate(model, 60 * model.T, rtol=1e-9, atol=1e-12)

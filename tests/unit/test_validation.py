@@ -34,7 +34,7 @@ def test_onedof_rejects_bad_parameters(kwargs, name):
 def test_omega_and_ratio_are_exclusive():
     with pytest.raises(vi.ParameterError, match="exactly one"):
         vi.OneDOF(omega=2.0, omega_ratio=0.9)
-    assert vi.preset("paper-1dof", omega=2.0).w == 2.0  # the override clears omega_ratio
+    assert vi.preset("paper-1dof", omega=2.0).omega == 2.0  # the override clears omega_ratio
 
 
 def test_unknown_parameter_lists_valid_names():

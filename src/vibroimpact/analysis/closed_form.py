@@ -76,7 +76,9 @@ class OscillatorCoefficients:
     @classmethod
     def from_model(cls, model: OneDOF) -> OscillatorCoefficients:
         """The uncontrolled coefficients of a :class:`~vibroimpact.models.OneDOF` (S, Q ignored)."""
-        return cls(c=model.c, alpha=model.alpha, P0=model.P0, omega=model.w, R=model.R, s=model.s)
+        return cls(
+            c=model.c, alpha=model.alpha, P0=model.P0, omega=model.omega, R=model.R, s=model.s
+        )
 
     @property
     def forced_response(self) -> complex:

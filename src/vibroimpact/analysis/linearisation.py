@@ -111,7 +111,7 @@ def equivalent_linearisation(model: OneDOF, *, method: str = "paper") -> Equival
         raise NoOrbitError(
             f"alpha_e^2 - h_e^2 = {lam2:g} <= 0: the equivalent linear system (8) is overdamped"
         )
-    den = math.hypot(alpha_e**2 - model.w**2, 2.0 * h_e * model.w)
+    den = math.hypot(alpha_e**2 - model.omega**2, 2.0 * h_e * model.omega)
     if den == 0.0:
         raise NoOrbitError("alpha_e = omega and h_e = 0: the forced amplitude F of (9) is infinite")
     return EquivalentLinear(h_e=h_e, alpha_e=alpha_e, F=abs(model.P0) / den, lam=math.sqrt(lam2))
@@ -195,6 +195,6 @@ def periodic_orbit_linearised(
     """
     lin = equivalent_linearisation(model, method=method)
     co = OscillatorCoefficients(
-        c=2.0 * lin.h_e, alpha=lin.alpha_e, P0=model.P0, omega=model.w, R=model.R, s=model.s
+        c=2.0 * lin.h_e, alpha=lin.alpha_e, P0=model.P0, omega=model.omega, R=model.R, s=model.s
     )
     return periodic_orbit_from_coefficients(co, model.k)

@@ -1,27 +1,13 @@
 """Numba kernels of the compiled engine (the wrapper is :mod:`vibroimpact.engine.compiled`).
 
-Each function here is a line-by-line transcription of a method of
-:class:`vibroimpact.engine.integrator._Integrator` (named in its docstring), with the state held in
-preallocated arrays instead of Python objects. The tableau, the power-basis matrix and the
-step-size constants are arguments, never module globals, so a change in the Python engine reaches
-the kernels without invalidating numba's on-disk cache by hand.
-
-Every sum of products is a loop in the order of :mod:`vibroimpact.engine.arith` (left to
-right, each product rounded; numba does not contract into FMA without ``fastmath``), which the
-Python engine follows with ``np.add.accumulate``; the critical points come from LAPACK's dgeev on
-the same companion matrix as ``np.roots``. So the arithmetic is the Python engine's to the last
-bit. That matters beyond tidiness: the error estimate is a difference of nearly equal stage
-sums, so one ulp in a stage moves the next step size by ~1e-9 relative, and two runs differing
-only in summation order drift apart in their step grids (not in accuracy). The loops also avoid
-a BLAS call per stage (~0.3 us each), which was most of the kernels' time.
-
-The modes are the Python engine's without friction: free flight, and masses resting on one or
-more stops (after a plastic impact, at the end of a chatter sequence, or at a touchdown), with
-the constraint forces of its own ``_Dynamics.constraints`` matrices, tabulated by the wrapper
-for every contact mode it may enter (a bit mask of the stops; :func:`_constrain`), the release
-events located on the same samples with the same root finder, masses lying free on a stop after
-a release (``grounded``: the ground_tol depth, touchdowns), the events and the pending 'chatter'
-event in the same order, and the STALLED guard.
+Each function here transcribes a method of :class:`vibroimpact.engine.integrator._Integrator`
+(named in its docstring; :func:`run`'s helpers carry the method names), with the state held in
+preallocated arrays. The tableau, the power-basis matrix, the dynamics tables
+(:mod:`.dynamics`) and the step-size constants are arguments, never module globals; what is
+compiled in from other files is guarded by :data:`DEPENDENCY_HASH`. Every sum of products is a
+loop in the order of :mod:`vibroimpact.engine.arith`, so the arithmetic is the Python engine's
+to the last bit (why: docs/design-notes.md, "A fixed summation order instead of BLAS"). The
+modes are the Python engine's without friction (free flight, masses resting on stops).
 
 Argument groups (tuples, unpacked inside the kernels):
 
@@ -30,7 +16,9 @@ Argument groups (tuples, unpacked inside the kernels):
   forces (cw) and the current mode (``mode = [slot, mask]``); ``run`` builds it from the
   wrapper's ``(MD, omega, T, delayed)``,
 * ``tab = (A, B, C, E3, E5, D, SIDE, P)``: DOP853 tableau, stage sides, power-basis matrix,
-* ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored.
+* ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored,
+* ``stops``, ``kicks``: their arrays; ``rec = (imp, impn, ev, evn, pc, grounded)``: the event
+  records (imp and ev grow, so the helpers that record return rec).
 
 Counters and sides passed to other kernels are never integer literals (numba would compile one
 specialisation per literal value).
@@ -76,7 +64,7 @@ from .codes import (
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
 DEPENDENCIES = ("chatter.py", "codes.py")
-DEPENDENCY_HASH = "34361e1c870e8ce87d3ffc5b8b6a7fa48af84f0153e008e86cb130d514054c99"
+DEPENDENCY_HASH = "073aeeac391a54cf085a4380e7e42311d5b8b42eb8679e329adf6d2c691c9330"
 
 
 def dependency_hash() -> str:
@@ -150,7 +138,8 @@ def dense_eval(out, th, y0, F):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _segment(t0, nh, x, side, hint):
-    """History.segment's index for the point x (already shifted by the boundary tolerance):
+    """History.segment's index for the point x (already shifted by the boundary tolerance).
+
     the last k with t0[k] <= x (side > 0) or t0[k] < x (side < 0), -1 if none.
 
     The same k as the bisection of History.segment, found by walking from ``hint`` (the
@@ -319,7 +308,7 @@ def _lincomb(out, a, row, K, m, dim):
 
 @njit(cache=True, error_model="numpy")
 def _constrain(a, off, n, slot, CT, CI, cw):
-    """The constraint part of _Dynamics.accel for the contact mode ``slot`` (nonempty):
+    """The constraint part of Dynamics.accel for the contact mode ``slot`` (nonempty).
 
         lam = matvec(-Sinv, matvec(G, a));  a = a + matvec(MGt, lam);  a[fixed] = 0,
 
@@ -353,9 +342,11 @@ def _constrain(a, off, n, slot, CT, CI, cw):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
-    """_Integrator.f without friction, free flight: out = (x', x''). In a contact mode the
-    caller applies :func:`_contact` after it (kept out of this inlined function: every array
-    passed into it costs a reference-count round trip per call, even when unused).
+    """_Integrator.f without friction, free flight.
+
+    out = (x', x''). In a contact mode the caller applies :func:`_contact` after it (kept out of
+    this inlined function: every array passed into it costs a reference-count round trip per
+    call, even when unused).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples).
@@ -392,8 +383,10 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
 
 @njit(cache=True, error_model="numpy")
 def _contact(out, slot, CT, CI, cw):
-    """The contact mode ``slot`` (nonempty) applied to a free right-hand side ``out``: the
-    constrained acceleration (:func:`_constrain`), and x' of a resting DOF held at zero."""
+    """The contact mode ``slot`` (nonempty) applied to a free right-hand side ``out``.
+
+    the constrained acceleration (:func:`_constrain`), and x' of a resting DOF held at zero.
+    """
     n = out.shape[0] // 2
     _constrain(out, n, n, slot, CT, CI, cw)
     cm = CT.shape[1]
@@ -430,10 +423,12 @@ def rhs(out, t, y, side, mdl, hist, yd, cnt):
 
 @njit(cache=True, error_model="numpy")
 def lam_at(a, t, y, slot, mdl, hist, yd):
-    """_Integrator.lam(t, y, mode) (the right-side lookup): the constraint forces of the
-    contact mode ``slot`` (nonempty) into cw[CM : CM + nc], in the order of its stops, the
-    acceleration into a[n:] (a: (2 n,)). No function evaluation is counted (as in the Python
-    engine: _rhs counts into a scratch counter)."""
+    """_Integrator.lam(t, y, mode) (the right-side lookup).
+
+    the constraint forces of the contact mode ``slot`` (nonempty) into cw[CM : CM + nc], in the
+    order of its stops, the acceleration into a[n:] (a: (2 n,)). No function evaluation is
+    counted (as in the Python engine: _rhs counts into a scratch counter).
+    """
     MD, omega, T, delayed, CT, CI, cw, mode = mdl
     t0, hs, Y0, FF, nhist, y_hist = hist
     scratch = np.zeros(2, np.int64)
@@ -586,8 +581,9 @@ def polyval(x, c):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol):
-    """One iteration of scipy's brentq (transcribed from its C source, ``brentq.c``) before
-    the function evaluation: ``done`` (xcur is the root), else the state with the next point
+    """One iteration of scipy's brentq (transcribed from its C source, ``brentq.c``).
+
+    Before the function evaluation: ``done`` (xcur is the root), else the state with the next point
     ``xcur`` to evaluate (the caller puts its value into ``fcur``). Shared by the three root
     finders below, which differ only in the function they evaluate.
     """
@@ -634,8 +630,9 @@ def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol)
 
 @njit(cache=True, error_model="numpy")
 def brentq_poly(c, xa, xb, xtol, rtol, off):
-    """scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off (off = 0.0
-    for a crossing of zero: x - 0.0 is x to the bit, the sign of a zero included).
+    """Scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off.
+
+    off = 0.0 for a crossing of zero: x - 0.0 is x to the bit, the sign of a zero included.
 
     Returns (root, converged).
     """
@@ -704,8 +701,10 @@ def brentq_gap(
 
 @njit(cache=True, error_model="numpy")
 def _release_g(theta, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
-    """The release event function of event_functions: -side lam_j on the step's interpolant
-    (the current contact mode, the right-side lookup)."""
+    """The release event function of event_functions.
+
+    -side lam_j on the step's interpolant (the current contact mode, the right-side lookup).
+    """
     dense_eval(ybuf, theta, y0, F)
     cw = mdl[6]
     cm = mdl[4].shape[1]
@@ -752,8 +751,11 @@ def brentq_release(xa, xb, xtol, rtol, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hi
 # --- impacts ------------------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _eig_companion(p):
-    """np.roots(p) for real p: eigenvalues (real parts, imaginary parts) of numpy's companion
-    matrix, and a flag (R_NONE, R_NONFINITE or R_EIG)."""
+    """np.roots(p) for real p.
+
+    eigenvalues (real parts, imaginary parts) of numpy's companion matrix, and a flag (R_NONE,
+    R_NONFINITE or R_EIG).
+    """
     nz0 = -1
     nz1 = -1
     for k in range(p.shape[0]):
@@ -985,8 +987,10 @@ def _row_add(a, na, x0, x1, x2, x3):
 
 @njit(cache=True, error_model="numpy")
 def _flush(ev, evn, pc, t):
-    """_Integrator.flush_chatter: the pending 'chatter' event (pc = [pending, t_inf, stop, t_n])
-    at min(t, t_inf)."""
+    """_Integrator.flush_chatter.
+
+    the pending 'chatter' event (pc = [pending, t_inf, stop, t_n]) at min(t, t_inf).
+    """
     if pc[0] == 0.0:
         return ev
     pc[0] = 0.0
@@ -1026,8 +1030,11 @@ def _leave(mode, masks, j):
 
 @njit(cache=True, error_model="numpy")
 def _settle(t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc):
-    """_Integrator.settle without friction or supervisor: release the contacts whose force no
-    longer presses the mass on the stop (one at a time, in the order of the stops)."""
+    """_Integrator.settle without friction or supervisor.
+
+    release the contacts whose force no longer presses the mass on the stop (one at a time, in
+    the order of the stops).
+    """
     cw = mdl[6]
     mode = mdl[7]
     cm = mdl[4].shape[1]
@@ -1096,9 +1103,10 @@ def _impact(
     rtol,
     atol,
 ):
-    """_Integrator.impact without friction (y changed in place, the breakpoints left to the
-    caller): Newton's law, or the rest on the stop at the end of a chatter sequence, at a
-    plastic impact or a touchdown, if the trial constraint force presses the mass there.
+    """_Integrator.impact without friction (y changed in place, the breakpoints left to the caller).
+
+    Newton's law, or the rest on the stop at the end of a chatter sequence, at a plastic impact
+    or a touchdown, if the trial constraint force presses the mass there.
 
     Returns (imp, ev, flag): flag R_CONTACTS if the trial mode is not tabulated.
     """
@@ -1167,8 +1175,11 @@ def _impact(
 
 @njit(cache=True, error_model="numpy")
 def _lift(y, grounded, stop_dof, stop_pos, stop_side):
-    """_Integrator.lift: a mass lying on a stop that has moved clear of it by more than
-    ground_tol no longer lies there."""
+    """_Integrator.lift.
+
+    a mass lying on a stop that has moved clear of it by more than ground_tol no longer lies
+    there.
+    """
     for j in range(stop_dof.shape[0]):
         if grounded[j]:
             if stop_side[j] * (stop_pos[j] - y[stop_dof[j]]) > 1e-14 * max(1.0, abs(stop_pos[j])):
@@ -1177,9 +1188,11 @@ def _lift(y, grounded, stop_dof, stop_pos, stop_side):
 
 @njit(cache=True, error_model="numpy")
 def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd):
-    """The release part of _Integrator.find_event: each contact's function -side lam_j sampled
-    at ``th``, Brent's method on its first sign change (0 if it starts at or below zero), taken
-    if earlier than the event (e_kind, e_th, e_idx) found so far (an impact wins a tie).
+    """The release part of _Integrator.find_event.
+
+    each contact's function -side lam_j sampled at ``th``, Brent's method on its first sign
+    change (0 if it starts at or below zero), taken if earlier than the event (e_kind, e_th,
+    e_idx) found so far (an impact wins a tie).
 
     Returns the earliest (kind, theta, index) and a flag (R_NONE or the failure).
     """
@@ -1312,8 +1325,10 @@ def find_event(
     hist,
     grounded,
 ):
-    """_Integrator.find_event without friction and supervisor: the earliest impact (touchdown on
-    a stop a mass lies on), then the contacts' release functions sampled on ``th``.
+    """_Integrator.find_event without friction and supervisor.
+
+    the earliest impact (touchdown on a stop a mass lies on), then the contacts' release
+    functions sampled on ``th``.
 
     Returns (kind EVN_*, theta, index, flag): flag R_NONE or why the Python engine is needed.
     Inlined, with its arrays passed one by one: it runs on every step.
@@ -1340,8 +1355,10 @@ def find_event(
 
 @njit(cache=True, error_model="numpy")
 def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt):
-    """_Integrator.step_to_event: the real step from (t, y) that ends at the event (Newton on
-    its length for an impact), stored in the history; y becomes its end state.
+    """_Integrator.step_to_event.
+
+    the real step from (t, y) that ends at the event (Newton on its length for an impact),
+    stored in the history; y becomes its end state.
 
     Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
     was stored, and R_NONE or why the Python engine is needed.
@@ -1388,8 +1405,10 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
 
 @njit(cache=True, error_model="numpy")
 def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl, hist, cnt):
-    """The event a step ended at, as in _Integrator.run: the pending 'chatter' event if due,
-    lift, apply_event (a release, or _impact and its breakpoints), settle, and f0 = f(t, y).
+    """The event a step ended at, as in _Integrator.run.
+
+    the pending 'chatter' event if due, lift, apply_event (a release, or _impact and its
+    breakpoints), settle, and f0 = f(t, y).
 
     Returns (rec, heap, flag): the event records (reallocated as they grow), the breakpoints,
     and R_NONE or why the Python engine is needed.
@@ -1449,9 +1468,11 @@ def at_stop(
     t, y, f0, kick_i, kick_t, kicks, stops, imp, impn, ev, evn, pc, grounded, heap, nbh, bufs,
     depth, masks, mdl, hist, yd, cnt,
 ):  # fmt: skip
-    """_Integrator.at_stop: the kicks due at t (:func:`_kicks`), then f0 = f(t, y) from the
-    right (the first stage after a breakpoint). Inlined, with the arrays of its common path
-    passed one by one: it runs at every breakpoint, and kicks are rare.
+    """_Integrator.at_stop.
+
+    the kicks due at t (:func:`_kicks`), then f0 = f(t, y) from the right (the first stage after
+    a breakpoint). Inlined, with the arrays of its common path passed one by one: it runs at
+    every breakpoint, and kicks are rare.
 
     Returns (kick_i, imp, ev, heap, status): ST_KICK_VIOLATION if a kick put a mass through a
     stop (the wrapper raises the Python engine's error), else ST_SUCCESS.
@@ -1509,8 +1530,11 @@ def _kicks(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, 
 
 @njit(cache=True, error_model="numpy")
 def _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim):
-    """The history store (t0, hs, Y0, FF, nhist, y_hist), the tabulated initial history (an
-    orbit, history.OrbitHistory) stored ahead of the run's own steps."""
+    """The history store (t0, hs, Y0, FF, nhist, y_hist).
+
+    The tabulated initial history (an orbit, history.OrbitHistory) is stored ahead of the run's
+    own steps.
+    """
     npre = pre_t0.shape[0]
     cap = max(256, 2 * npre + 2)
     t0 = np.empty(cap)

@@ -1,18 +1,14 @@
 """The few sums of products the engine does, in one fixed order (left to right).
 
-The Python engine and the compiled kernels (:mod:`vibroimpact.engine._kernels`) must do the same
-floating-point operations in the same order to agree to the last bit (the error estimate is a
-difference of nearly equal stage sums: one ulp in a stage moves the next step by ~1e-9 relative,
-and two runs that differ only in summation order drift apart in their step grids, though not in
-accuracy). BLAS (numpy's ``@``) fixes no order: its kernels use FMA and SIMD partial sums that
-differ between builds and CPUs, and a compiled kernel calling BLAS pays ~0.3 us per call, which
-was most of the compiled engine's time. So every sum here is sequential,
+The Python engine and the compiled kernels (:mod:`vibroimpact.engine._kernels`) do the same
+floating-point operations in the same order, so they agree to the last bit on any machine (why
+not BLAS: docs/design-notes.md, "A fixed summation order instead of BLAS"). Every sum is
 
     acc = a[0] b[0];  acc = acc + a[i] b[i]  for i = 1, 2, ...,
 
-each product rounded on its own (no FMA: numpy's ufuncs never fuse, and numba does not contract
-without ``fastmath``). ``np.add.accumulate`` is sequential by definition (each partial sum is the
-previous one plus the next term), so these numpy forms and the kernels' loops give the same bits.
+each product rounded on its own (numpy's ufuncs never fuse into FMA, and numba does not
+contract without ``fastmath``); ``np.add.accumulate`` is sequential by definition, so these
+numpy forms and the kernels' loops give the same bits.
 """
 
 from __future__ import annotations

@@ -43,7 +43,7 @@ class EventKind(enum.StrEnum):
 
 
 class NeedsPythonEngine(Exception):
-    """This run needs the Python engine (see :mod:`vibroimpact.engine.compiled` for when).
+    """The run needs the Python engine (see :mod:`vibroimpact.engine.compiled` for when).
 
     Parameters
     ----------

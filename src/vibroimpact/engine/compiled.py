@@ -1,55 +1,37 @@
 """The numba-compiled twin of the engine's hot path, behind the same API as :func:`integrate`.
 
-The kernels (:mod:`vibroimpact.engine._kernels`) run the same algorithm as the Python engine
-(:mod:`vibroimpact.engine.integrator`), which stays the reference twin and the test oracle:
-DOP853 steps with scipy's tableau, the same error norm and step-size control, the same initial
-step, breakpoints t_jump + j T, stage sides for the history lookups, impact detection from the
-interpolant's critical points, Newton on the length of a real RK step (Brent's method as the
-fallback, transcribed from scipy's C source) and Newton's law at the impacts. Every sum of
-products is done in one fixed order, left to right, in both engines (:mod:`.arith`; no BLAS),
-so the runs are identical to the bit (same steps, counters, impacts; checked by
-``tests/unit/test_compiled_engine.py`` and fuzzed by ``tests/property/test_compiled_fuzz.py``)
-on any machine, whatever BLAS it has. The eigenvalues of the impact search come from LAPACK's
-dgeev on the same companion matrix as ``np.roots``.
+The kernels (:mod:`vibroimpact.engine._kernels`) run the Python engine's algorithm
+(:mod:`vibroimpact.engine.integrator`, the reference twin and test oracle) with the same
+operations in the same order (:mod:`.arith`), so a run is identical to the bit: same steps,
+counters, impacts and events (``tests/unit/test_compiled_engine.py``,
+``tests/property/test_compiled_fuzz.py``). One shortcut skips work without changing a bit: the
+impact search skips the eigenvalues on steps where the triangle inequality already shows the gap
+polynomial positive or monotone. The first call compiles the kernels (about 40 s; numba caches
+them on disk, later processes load them in about 0.3 s).
 
-One shortcut skips work without changing a bit of the result: the impact search skips the
-eigenvalues (np.roots) on steps where the triangle inequality already shows that the gap
-polynomial stays positive or is monotone. The first call compiles the kernels (about 40 s; numba
-caches them on disk, later processes load them in about 0.3 s).
-
-What is compiled: :class:`LinearSystem` with any number of DOFs and stops (either side), no
-friction elements, ``loop_mode`` 'on' or 'off', kicks, a constant initial history or a periodic
-orbit as one (its tabulated past, :class:`~.history.OrbitHistory`, stored ahead of the run's
-steps), and the contact mode: a mass comes to
-rest on a stop at the end of a chatter sequence (an impact slower than
-``options.chatter_velocity``, or the accumulation jump of :mod:`vibroimpact.engine.chatter`
-when ``options.accumulation`` is on, the 'chatter' event dated at the accumulation point), at a
-plastic impact (R = 0) or at a touchdown, if the trial constraint force presses it there; it
-moves with the constrained acceleration (lambda from (G M^-1 G^T) lambda = -G a_free, the
-Python engine's own matrices, tabulated by :func:`.dynamics.contact_tables`), is released where the
-contact force changes sign (the same event function on the same samples, Brent's method) or by
-a kick, and then lies free on the stop (the ``ground_tol`` depth, touchdowns); the events
-('contact', 'chatter', 'release', 'kick') come back in the Python engine's order, and the
-STALLED guard is the same. Everything else falls back:
+What is compiled: :class:`LinearSystem` with any number of DOFs and stops, no friction elements,
+``loop_mode`` 'on' or 'off', kicks, a constant or tabulated (:class:`~.history.OrbitHistory`)
+initial history, and the contact modes (masses resting on stops after a chatter sequence, a
+plastic impact or a touchdown, released where the contact force changes sign or by a kick),
+with the Python engine's matrices (:func:`.dynamics.contact_tables`). Everything else falls back
+to the Python engine:
 
 * statically (before the run): friction elements, ``loop_mode='supervised'`` or a supervisor,
   numba not installed;
-* during the run: masses resting on more than ``codes.MAX_CONTACTS`` (3) stops at once (fewer for
-  systems with over 29 stops), on two stops of one DOF, or on a stop past the 62nd (contact
-  modes that are not tabulated), and the rare failures on which the Python engine raises
-  (impact bracket without a sign change, Brent's method not converging, a non-finite
-  interpolant or event function, LAPACK failing); the Python engine then raises its own error,
-  or runs if it does not fail.
+* during the run: masses resting on more than ``codes.MAX_CONTACTS`` (3) stops at once (fewer
+  with over 29 stops), on two stops of one DOF, or on a stop past the 62nd, and the rare
+  numerical failures on which the Python engine raises (``codes.REASONS``).
 
-:func:`integrate_compiled` raises :class:`NeedsPythonEngine` in those cases;
+:func:`integrate_compiled` raises :class:`~.codes.NeedsPythonEngine` in those cases;
 :func:`integrate_auto` catches it and runs the Python engine from the start instead, recording
-``info['engine']`` ('compiled' or 'python') and ``info['fallback']`` (the reason) on the result.
+``info['engine']`` ('compiled' or 'python') and ``info['fallback']`` (the reason).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
@@ -91,7 +73,7 @@ def compiled_unsupported_reason(system, loop_mode: str, supervisor=None) -> str 
 
 
 def integrate_compiled(
-    system,
+    system: Any,
     t_end: float,
     *,
     x0: np.ndarray,
@@ -102,7 +84,7 @@ def integrate_compiled(
     loop_mode: str = "on",
     kicks: tuple[Kick, ...] = (),
     supervisor: Supervisor | None = None,
-    initial=None,
+    initial: Any = None,
     _shortcut: bool = True,
 ) -> Trajectory:
     """:func:`~vibroimpact.engine.integrator.integrate` run by the compiled kernels.
@@ -120,36 +102,49 @@ def integrate_compiled(
     if why is not None:
         raise NeedsPythonEngine(why)
     k = _kernels()
+    args = _kernel_arguments(
+        system, t_end, x0, v0, y_hist, float(t_start), options, loop_mode, kicks, initial
+    )
+    try:
+        out = k.run(*args[:15], bool(_shortcut), *args[15:])
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
+    return _trajectory(out, system, float(t_start), args[3], options, loop_mode, initial)
+
+
+def _kernel_arguments(
+    system: Any,
+    t_end: float,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    y_hist: np.ndarray,
+    t_start: float,
+    opt: SolverOptions,
+    loop_mode: str,
+    kicks: tuple[Kick, ...],
+    initial: Any,
+) -> tuple:
+    """The arguments of ``_kernels.run`` (all but ``shortcut``, which follows the 15th)."""
     n = system.n_dof
-    opt = options
     dyn = Dynamics(system)
     delayed = bool(system.has_loop and loop_mode != "off")
-    mdl = (
-        pack_model(dyn),
-        float(system.omega),
-        float(system.delay),
-        delayed,
-    )
+    mdl = (pack_model(dyn), float(system.omega), float(system.delay), delayed)
     stops = system.stops
-    stop_dof = np.array([st.dof for st in stops], dtype=np.int64)
-    stop_pos = np.array([st.position for st in stops], dtype=float)
-    stop_side = np.array([st.side for st in stops], dtype=float)
-    stop_R = np.array([st.R for st in stops], dtype=float)
-    ks = sorted(kicks, key=lambda kk: kk.t)
-    kick_t = np.array([kk.t for kk in ks], dtype=float)
-    kick_dof = np.array([kk.dof for kk in ks], dtype=np.int64)
-    kick_dx = np.array([kk.dx for kk in ks], dtype=float)
-    kick_dv = np.array([kk.dv for kk in ks], dtype=float)
-    tab = (
-        tb.A,
-        tb.B,
-        tb.C,
-        tb.E3,
-        tb.E5,
-        tb.D,
-        np.asarray(tb.STAGE_SIDE, dtype=np.int64),
-        POWER_MATRIX,
+    stop_arrays = (
+        np.array([st.dof for st in stops], dtype=np.int64),
+        np.array([st.position for st in stops], dtype=float),
+        np.array([st.side for st in stops], dtype=float),
+        np.array([st.R for st in stops], dtype=float),
     )
+    ks = sorted(kicks, key=lambda kk: kk.t)
+    kick_arrays = (
+        np.array([kk.t for kk in ks], dtype=float),
+        np.array([kk.dof for kk in ks], dtype=np.int64),
+        np.array([kk.dx for kk in ks], dtype=float),
+        np.array([kk.dv for kk in ks], dtype=float),
+    )
+    side = np.asarray(tb.STAGE_SIDE, dtype=np.int64)
+    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, side, POWER_MATRIX)
     ctrl = (
         float(opt.rtol),
         float(opt.atol),
@@ -167,7 +162,6 @@ def integrate_compiled(
     )
     masks, CT, CI = contact_tables(system, dyn)
     th = np.linspace(0.0, 1.0, opt.event_samples + 1)
-    t_start = float(t_start)
     y_start = np.concatenate([x0, v0]).astype(float)
     hist0 = np.array(y_hist, dtype=float)
     dim = 2 * n
@@ -180,55 +174,35 @@ def integrate_compiled(
         )
     else:
         raise NeedsPythonEngine("an initial history that is not tabulated")
-    # the breakpoints the initial history's jumps cause, as in _Integrator.run
+    # the breakpoints the initial history's jumps cause, as in _Integrator.start
     pre_breaks = np.array(
         initial_breakpoints(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed),
         dtype=float,
     )
-    try:
-        out = k.run(
-            t_start,
-            float(t_end),
-            y_start,
-            hist0,
-            mdl,
-            stop_dof,
-            stop_pos,
-            stop_side,
-            stop_R,
-            kick_t,
-            kick_dof,
-            kick_dx,
-            kick_dv,
-            tab,
-            ctrl,
-            bool(_shortcut),
-            masks,
-            CT,
-            CI,
-            th,
-            *pre,
-            pre_breaks,
-        )
-    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
-        raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
-    (
-        status,
-        reason,
-        t,
-        y,
-        nh,
-        t0,
-        hs,
-        Y0,
-        FF,
-        imp,
-        ev,
-        n_rejected,
-        n_fev,
-        n_stalled,
-        last,
-    ) = out
+    return (
+        (t_start, float(t_end), y_start, hist0, mdl)
+        + stop_arrays
+        + kick_arrays
+        + (tab, ctrl)
+        + (masks, CT, CI, th)
+        + pre
+        + (pre_breaks,)
+    )
+
+
+def _trajectory(
+    out: tuple,
+    system: Any,
+    t_start: float,
+    hist0: np.ndarray,
+    opt: SolverOptions,
+    loop_mode: str,
+    initial: Any,
+) -> Trajectory:
+    """The Trajectory of the kernel's result (or the error the Python engine would raise)."""
+    n = system.n_dof
+    stops = system.stops
+    (status, reason, t, y, nh, t0, hs, Y0, FF, imp, ev, n_rejected, n_fev, n_stalled, last) = out
     if status == codes.ST_KICK_VIOLATION:
         system.check_state(y[:n], tol=1e-12)  # raises the Python engine's ParameterError
         raise SimulationError("a kick violated a stop")  # pragma: no cover - check_state raised
@@ -257,7 +231,7 @@ def integrate_compiled(
         Event(
             float(e[0]),
             RECORDED_EVENTS[int(e[1])],
-            f"{'dof' if int(e[1]) == 0 else 'stop'} {int(e[2])}",
+            f"{'dof' if int(e[1]) == codes.EV_KICK else 'stop'} {int(e[2])}",
         )
         for e in ev
     )
@@ -301,8 +275,9 @@ def integrate_auto(
     kicks: tuple[Kick, ...] = (),
     initial=None,
 ) -> Trajectory:
-    """The compiled engine where it applies, else the Python engine (same arguments as
-    :func:`~vibroimpact.engine.integrator.integrate`).
+    """The compiled engine where it applies, else the Python engine.
+
+    Same arguments as :func:`~vibroimpact.engine.integrator.integrate`.
 
     A fallback reruns the whole case in Python; ``info['engine']`` says which engine produced
     the result and ``info['fallback']`` why the compiled one was not used.

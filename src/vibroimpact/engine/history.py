@@ -45,6 +45,7 @@ class OrbitHistory:
         self.t0, self.h, self.y0, self.F = tabulate_orbit(orbit, t_start - T, t_start)
 
     def evaluate(self, t: float, side: int) -> np.ndarray:
+        """The state at t before t_start (``side`` +1: right limit, -1: left limit)."""
         t0 = self.t0
         eps = 4e-15 * max(1.0, abs(t))
         if side > 0:
@@ -60,8 +61,11 @@ class OrbitHistory:
 
 
 def initial_breakpoints(initial, t_start: float, T: float, depth: int, delayed: bool) -> list:
-    """The breakpoints tj + j T (j = 1 .. depth, after t_start) that the jumps tj of an initial
-    history cause; empty without a delay loop or without jumps. Both engines use this list."""
+    """The breakpoints tj + j T that the jumps tj of an initial history cause.
+
+    j = 1 .. depth, after t_start; empty without a delay loop or without jumps. Both engines use
+    this list.
+    """
     if not delayed:
         return []
     eps = 4e-15 * max(1.0, abs(t_start))
@@ -191,6 +195,7 @@ class History:
         self.F = np.empty((capacity, DENSE_POWER, dim))
 
     def append(self, t0: float, h: float, y0: np.ndarray, F: np.ndarray) -> None:
+        """Store the step [t0, t0 + h] with its interpolant (y0, F)."""
         if self.n == self._cap:
             self._cap *= 2
             self.h = np.resize(self.h, self._cap)
@@ -204,10 +209,12 @@ class History:
 
     @property
     def t0(self) -> np.ndarray:
+        """The steps' start times."""
         return np.asarray(self._t0)
 
     @property
     def t_last(self) -> float:
+        """The end of the last step stored (t_start before the first)."""
         if self.n == 0:
             return self.t_start
         return self._t0[-1] + self.h[self.n - 1]

@@ -28,13 +28,12 @@ all, with ``options.accumulation`` off) end at the first impact slower than
 Near a vanishing contact force the decisions "rest" and "leave" are taken on rounding noise. A
 mass released from a stop (or refused rest there) lies free on it with v = 0; for such a stop a
 crossing counts only once the interpolant is deeper than ``ground_tol`` (1e-14 max(1, |s|)),
-and then as a touchdown (a plastic re-contact), not as an impact. Without that, noise-level dips
-of the gap right after a release were taken as impacts with v_minus ~ 0 (or < 0), each
-followed by a rest and a release at the same instant: runs with the stop below the static
-equilibrium looped without advancing time. An impact with v_minus <= 0 is no impact (the mass
-moves away) and is not recorded. As a last guard, a run of events that leaves t unchanged ends
-the run with status ``STALLED``. The compiled twin transcribes all of this for systems
-without friction (see :mod:`.compiled`).
+and then as a touchdown (a plastic re-contact), not as an impact: noise-level dips of the gap
+right after a release would otherwise be impacts with v_minus ~ 0, each followed by a rest and
+a release at the same instant, without time advancing. An impact with v_minus <= 0 is no impact
+(the mass moves away) and is not recorded. As a last guard, a run of events that leaves t
+unchanged ends the run with status ``STALLED``. The compiled twin transcribes all of this for
+systems without friction (see :mod:`.compiled`).
 """
 
 from __future__ import annotations
@@ -375,9 +374,12 @@ class _Integrator:
         self.events.append(Event(t, kind, detail))
 
     def flush_chatter(self, t: float) -> None:
-        """Record the pending 'chatter' event at min(t, t_inf): at its accumulation point once
-        the run has got there, or earlier at an event (or the end of the run) before it, so the
-        events stay sorted and ``Trajectory.regimes`` contiguous."""
+        """Record the pending 'chatter' event at min(t, t_inf).
+
+        at its accumulation point once the run has got there, or earlier at an event (or the
+        end of the run) before it, so the events stay sorted and ``Trajectory.regimes``
+        contiguous.
+        """
         if self.pending_chatter is None:
             return
         t_inf, j, _ = self.pending_chatter
@@ -385,8 +387,10 @@ class _Integrator:
         self.events.append(Event(min(t, t_inf), EventKind.CHATTER, f"stop {j}"))
 
     def accumulation_point(self, t: float, j: int) -> float:
-        """t_inf of the chatter sequence whose latest impact (at t, stop j, just recorded) may
-        be its last resolved one, else NaN (:func:`.chatter.accumulation_limit`).
+        """The accumulation point t_inf of the chatter sequence at stop j, else NaN.
+
+        NaN unless the latest impact (at t, stop j, just recorded) may be the sequence's last
+        resolved one (:func:`.chatter.accumulation_limit`).
 
         The two impacts before it must be at stop j too, Newton impacts (not touchdowns), with
         no event (kick, mode change, loop switch) since the first of them. The compiled twin
@@ -423,8 +427,10 @@ class _Integrator:
         self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
 
     def impact(self, t: float, y: np.ndarray, j: int, touchdown: bool = False) -> np.ndarray:
-        """Newton's law at stop j; the end of a chatter sequence, a plastic impact, or a mass
-        lying on the stop that touches down (``touchdown``) rests on the stop if pressed there.
+        """Newton's law at stop j.
+
+        the end of a chatter sequence, a plastic impact, or a mass lying on the stop that
+        touches down (``touchdown``) rests on the stop if pressed there.
 
         The end of a chatter sequence: an impact at which the sequence is geometric and the
         bounces left are below the tolerance (:func:`.chatter.accumulation_limit`; the
@@ -667,8 +673,9 @@ class _Integrator:
     def step_to_event(
         self, t: float, y: np.ndarray, f0: np.ndarray, h: float, theta: float, name: str, idx: int
     ) -> tuple[float, np.ndarray]:
-        """The real step from (t, y) that ends at the event at ``theta`` of the step of length
-        h (Newton on its length for an impact), stored in the history.
+        """The real step from (t, y) that ends at the event, stored in the history.
+
+        The event is at ``theta`` of the step of length h (Newton on the length for an impact).
 
         Returns its length (0: the event is at t) and its end state.
         """
@@ -782,8 +789,11 @@ class _Integrator:
         return self.finish(t, status, message)
 
     def unhold(self, t: float, y: np.ndarray, dof: int) -> None:
-        """A kick has moved ``dof``: a contact on it and friction elements it has set slipping
-        no longer hold (what follows is decided by the new state: an impact, a flight, ...)."""
+        """A kick has moved ``dof``.
+
+        a contact on it and friction elements it has set slipping no longer hold (what
+        follows is decided by the new state: an impact, a flight, ...).
+        """
         for j in sorted(self.mode.contact):
             if self.sys.stops[j].dof == dof:
                 self.mode = Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
@@ -791,8 +801,10 @@ class _Integrator:
         self.slip_jumped(t, y)
 
     def slip_jumped(self, t: float, y: np.ndarray) -> None:
-        """Sticking elements whose relative velocity a jump (impact, kick) has made nonzero slip:
-        a Coulomb element carries a bounded force, so it cannot pass on an impulse."""
+        """Sticking elements whose relative velocity a jump (impact, kick) has made nonzero slip.
+
+        a Coulomb element carries a bounded force, so it cannot pass on an impulse.
+        """
         for e in sorted(self.mode.stuck):
             rel = float(self.dyn.W[e] @ y[self.n :])
             if rel != 0.0:
@@ -802,9 +814,12 @@ class _Integrator:
                 self.event(t, EventKind.SLIP, f"friction {e}")
 
     def lift(self, y: np.ndarray) -> None:
-        """A mass lying on a stop that has moved clear of it by more than the tolerance is no
+        """Forget the masses and friction elements that have left their rest by the tolerance.
+
+        A mass lying on a stop that has moved clear of it by more than the tolerance is no
         longer lying there; a friction element whose relative velocity has left zero by more
-        than the tolerance no longer slips from zero."""
+        than the tolerance no longer slips from zero.
+        """
         for j in tuple(self.grounded):
             st = self.sys.stops[j]
             if st.side * (st.position - y[st.dof]) > self.ground_tol(j):

@@ -50,7 +50,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ..errors import ParameterError, SimulationError, check_int, check_real
+from ..errors import ParameterError, SimulationError, check_int, check_real, check_state_vector
 from ..models.system import LinearSystem, Stop
 
 __all__ = ["ReferenceResult", "reference_simulate"]
@@ -118,6 +118,7 @@ class ReferenceResult:
 
     @property
     def n_impacts(self) -> int:
+        """The number of impacts."""
         return int(self.impact_times.shape[0])
 
     def evaluate(self, t, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
@@ -156,18 +157,6 @@ class ReferenceResult:
             mask = idx == i
             y[mask] = np.asarray(segs[i](ts[mask])).T
         return y[:, :n], y[:, n:]
-
-
-def _vector(name: str, value, n: int) -> np.ndarray:
-    if value is None:
-        return np.zeros(n)
-    try:
-        a = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise ParameterError(name, value, f"must be a real array of shape ({n},)") from exc
-    if a.shape != (n,) or not np.all(np.isfinite(a)):
-        raise ParameterError(name, value, f"must be a finite real array of shape ({n},)")
-    return a
 
 
 def _default_max_step(system: LinearSystem) -> float:
@@ -260,51 +249,108 @@ def reference_simulate(
     >>> bool(r.n_impacts > 0 and abs(r.v_plus[0] + 0.65 * r.v_minus[0]) < 1e-12)
     True
     """
+    max_step = _check_arguments(
+        system, t_end, rtol, atol, method, breakpoint_depth, loop_on, max_step, max_impacts
+    )
+    n = system.n_dof
+    x_init = check_state_vector("x0", x0, n)
+    v_init = check_state_vector("v0", v0, n)
+    system.check_state(x_init)
+    run = _ReferenceRun(
+        system,
+        np.concatenate([x_init, v_init]),
+        rtol=float(rtol),
+        atol=float(atol),
+        method=method,
+        depth=int(breakpoint_depth),
+        use_loop=loop_on and system.has_loop,
+        max_step=max_step,
+        max_impacts=int(max_impacts),
+    )
+    return run.run(float(t_end))
+
+
+def _check_arguments(
+    system: LinearSystem,
+    t_end: float,
+    rtol: float,
+    atol: float,
+    method: str,
+    breakpoint_depth: int,
+    loop_on: bool,
+    max_step: float | None,
+    max_impacts: int,
+) -> float:
+    """Validate :func:`reference_simulate`'s arguments; returns the max_step to use."""
     if not isinstance(system, LinearSystem):
         raise ParameterError("system", type(system).__name__, "must be a LinearSystem")
     if any(el.f != 0.0 for el in system.friction):
         raise NotImplementedError("reference_simulate does not support friction elements")
-    t_end = check_real("t_end", t_end, gt=0.0)
-    rtol = check_real("rtol", rtol, gt=0.0, lt=1.0)
-    atol = check_real("atol", atol, gt=0.0)
+    check_real("t_end", t_end, gt=0.0)
+    check_real("rtol", rtol, gt=0.0, lt=1.0)
+    check_real("atol", atol, gt=0.0)
     if method not in _METHODS:
         raise ParameterError("method", method, "must be one of " + ", ".join(_METHODS))
-    depth = check_int("breakpoint_depth", breakpoint_depth, ge=0)
-    max_impacts = check_int("max_impacts", max_impacts, ge=0)
+    check_int("breakpoint_depth", breakpoint_depth, ge=0)
+    check_int("max_impacts", max_impacts, ge=0)
     if not isinstance(loop_on, bool):
         raise ParameterError("loop_on", loop_on, "must be True or False")
     if max_step is None:
         max_step = _default_max_step(system)
     else:
         max_step = check_real("max_step", max_step, gt=0.0)
-    max_step = min(max_step, system.delay / 4.0)
+    return min(max_step, system.delay / 4.0)
 
-    n = system.n_dof
-    x_init = _vector("x0", x0, n)
-    v_init = _vector("v0", v0, n)
-    system.check_state(x_init)
-    y_init = np.concatenate([x_init, v_init])
 
-    T = system.delay
-    M = system.M
-    use_loop = loop_on and system.has_loop
-    Gx = system.G_x if use_loop else np.zeros((n, n))
-    Gv = system.G_v if use_loop else np.zeros((n, n))
-    Ax = np.linalg.solve(M, Gx - system.K)
-    Av = np.linalg.solve(M, Gv - system.C)
-    Dx = np.linalg.solve(M, -Gx)
-    Dv = np.linalg.solve(M, -Gv)
-    fc = np.linalg.solve(M, system.f_cos)
-    fs = np.linalg.solve(M, system.f_sin)
-    omega = system.omega
+def _frozen(a: list, dtype: type = float) -> np.ndarray:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
 
-    history = _Segment(-math.inf, 0.0, _constant(y_init))
-    segments: list[_Segment] = [history]
-    seg_t1: list[float] = [0.0]  # the t1 of each segment, sorted (segments are contiguous)
 
-    def delayed_lookup(a: float, b: float) -> Callable[[float], np.ndarray]:
+class _ReferenceRun:
+    """One run of :func:`reference_simulate`: the stored segments, impacts and breakpoints."""
+
+    def __init__(
+        self,
+        system: LinearSystem,
+        y_init: np.ndarray,
+        *,
+        rtol: float,
+        atol: float,
+        method: str,
+        depth: int,
+        use_loop: bool,
+        max_step: float,
+        max_impacts: int,
+    ) -> None:
+        self.system = system
+        self.n = n = system.n_dof
+        self.y_init = y_init
+        self.rtol, self.atol, self.method, self.max_step = rtol, atol, method, max_step
+        self.depth = depth
+        self.use_loop = use_loop
+        self.max_impacts = max_impacts
+        self.T = system.delay
+        M = system.M
+        Gx = system.G_x if use_loop else np.zeros((n, n))
+        Gv = system.G_v if use_loop else np.zeros((n, n))
+        self.Ax = np.linalg.solve(M, Gx - system.K)
+        self.Av = np.linalg.solve(M, Gv - system.C)
+        self.Dx = np.linalg.solve(M, -Gx)
+        self.Dv = np.linalg.solve(M, -Gv)
+        self.fc = np.linalg.solve(M, system.f_cos)
+        self.fs = np.linalg.solve(M, system.f_sin)
+        self.omega = system.omega
+        self.segments: list[_Segment] = [_Segment(-math.inf, 0.0, _constant(y_init))]
+        self.seg_t1: list[float] = [0.0]  # the t1 of each segment (segments are contiguous)
+        self.breakpoints: list[float] = []
+        self.impacts: list[tuple[float, int, int, float, float]] = []
+
+    def delayed_lookup(self, a: float, b: float) -> Callable[[float], np.ndarray]:
         """History y(s) for s in the window [a - T, b - T] of the call on [a, b]."""
-        wlo, whi = a - T, b - T
+        segments, seg_t1 = self.segments, self.seg_t1
+        wlo, whi = a - self.T, b - self.T
         tol = _time_tol(b)
         if whi - wlo > 2.0 * tol:
             lo, hi = wlo + tol, whi - tol
@@ -326,7 +372,10 @@ def reference_simulate(
 
         return hist
 
-    def make_rhs(hist):
+    def make_rhs(self, hist: Callable | None) -> Callable:
+        """The right-hand side of one call (``hist``: the delayed state, None without loop)."""
+        n, T, omega = self.n, self.T, self.omega
+        Ax, Av, Dx, Dv, fc, fs = self.Ax, self.Av, self.Dx, self.Dv, self.fc, self.fs
         if hist is None:
 
             def rhs(t, y):
@@ -351,9 +400,10 @@ def reference_simulate(
 
         return rhs
 
-    def make_events(t_start: float):
+    def make_events(self, t_start: float) -> list[Callable]:
+        """One terminal event per stop: its gap crossing zero downwards."""
         events = []
-        for st in system.stops:
+        for st in self.system.stops:
 
             def ev(t, y, st=st):
                 if t == t_start:
@@ -366,112 +416,106 @@ def reference_simulate(
             events.append(ev)
         return events
 
-    breakpoints: list[float] = []
+    def add_jump(self, tj: float) -> None:
+        """The breakpoints tj + m T, m = 1 .. depth."""
+        for m in range(1, self.depth + 1):
+            heapq.heappush(self.breakpoints, tj + m * self.T)
 
-    def add_jump(tj: float) -> None:
-        for m in range(1, depth + 1):
-            heapq.heappush(breakpoints, tj + m * T)
-
-    imp_t: list[float] = []
-    imp_dof: list[int] = []
-    imp_stop: list[int] = []
-    imp_vm: list[float] = []
-    imp_vp: list[float] = []
-
-    def apply_impact(t: float, y: np.ndarray, j: int) -> np.ndarray:
-        st = system.stops[j]
-        if len(imp_t) >= max_impacts:
-            raise SimulationError(f"more than max_impacts = {max_impacts} impacts by t = {t:g}")
+    def apply_impact(self, t: float, y: np.ndarray, j: int) -> np.ndarray:
+        """Newton's law at stop j; the impact recorded, its breakpoints scheduled."""
+        st = self.system.stops[j]
+        n = self.n
+        if len(self.impacts) >= self.max_impacts:
+            raise SimulationError(
+                f"more than max_impacts = {self.max_impacts} impacts by t = {t:g}"
+            )
         vm = st.side * y[n + st.dof]
         y = y.copy()
         y[st.dof] = st.position
         y[n + st.dof] = -st.R * y[n + st.dof]
-        imp_t.append(t)
-        imp_dof.append(st.dof)
-        imp_stop.append(j)
-        imp_vm.append(float(vm))
-        imp_vp.append(float(st.side * y[n + st.dof]))
-        add_jump(t)
+        self.impacts.append((t, st.dof, j, float(vm), float(st.side * y[n + st.dof])))
+        self.add_jump(t)
         return y
 
-    def store(seg: _Segment) -> None:
-        segments.append(seg)
-        seg_t1.append(seg.t1)
+    def store(self, seg: _Segment) -> None:
+        self.segments.append(seg)
+        self.seg_t1.append(seg.t1)
 
-    t = 0.0
-    y = y_init.copy()
-    add_jump(0.0)
-    while True:
-        # a mass resting exactly at a stop and moving into it (only possible at the start)
-        for j, st in enumerate(system.stops):
-            if st.gap(y[:n]) <= 0.0 and st.side * y[n + st.dof] > 0.0:
-                if not imp_t or imp_t[-1] != t:
-                    y = apply_impact(t, y, j)
+    def call_end(self, t: float, t_end: float) -> float:
+        """The end of the call from t: t_end, t + T or the next breakpoint, whichever first."""
         tol = _time_tol(t)
-        if t_end - t <= tol:
-            if t < t_end:
-                store(_Segment(t, t_end, _constant(y)))
-            break
-        while breakpoints and breakpoints[0] <= t + tol:
-            heapq.heappop(breakpoints)
-        b = min(t_end, t + T)
-        if breakpoints:
-            b = min(b, breakpoints[0])
+        while self.breakpoints and self.breakpoints[0] <= t + tol:
+            heapq.heappop(self.breakpoints)
+        b = min(t_end, t + self.T)
+        if self.breakpoints:
+            b = min(b, self.breakpoints[0])
         if t_end - b <= _time_tol(t_end):
             b = t_end
-        hist = delayed_lookup(t, b) if use_loop else None
-        events = make_events(t) if system.stops else None
+        return b
+
+    def step(self, t: float, y: np.ndarray, b: float) -> tuple[float, np.ndarray]:
+        """One solve_ivp call on [t, b], to b or to the first impact; the new (t, y)."""
+        stops = self.system.stops
+        hist = self.delayed_lookup(t, b) if self.use_loop else None
         sol = solve_ivp(
-            make_rhs(hist),
+            self.make_rhs(hist),
             (t, b),
             y,
-            method=method,
-            rtol=rtol,
-            atol=atol,
-            max_step=max_step,
+            method=self.method,
+            rtol=self.rtol,
+            atol=self.atol,
+            max_step=self.max_step,
             dense_output=True,
-            events=events,
+            events=self.make_events(t) if stops else None,
         )
         if sol.status == -1:
             raise SimulationError(f"solve_ivp failed on [{t:.15g}, {b:.15g}]: {sol.message}")
         dense = sol.sol
-        if sol.status == 1:
-            if dense is None or len(sol.t) < 2:
-                raise SimulationError(
-                    f"an impact at the start of the call at t = {t:.15g} (sticking or chatter)"
-                )
-            interp = dense.interpolants[-1]
-            hits = [j for j, te in enumerate(sol.t_events) if len(te) > 0]
-            located = [(_locate_impact(interp, system.stops[j], n), j) for j in hits]
-            t_imp, j = min(located)
-            if t_imp - t <= _time_tol(t):
-                if imp_t and imp_t[-1] == t:
-                    raise SimulationError(f"impact located at the restart time t = {t:.15g}")
-                # the previous call ended at a breakpoint that is also an impact time (common
-                # on a T-periodic orbit): the impact is at the call's start
-                y = apply_impact(t, y, j)
-                continue
-            store(_Segment(t, t_imp, dense))
-            y_left = np.asarray(interp(t_imp), dtype=float)
-            y = apply_impact(t_imp, y_left, j)
-            t = t_imp
-        else:
-            store(_Segment(t, b, dense))
-            y = np.asarray(sol.y[:, -1], dtype=float)
-            t = b
+        if sol.status != 1:
+            self.store(_Segment(t, b, dense))
+            return b, np.asarray(sol.y[:, -1], dtype=float)
+        if dense is None or len(sol.t) < 2:
+            raise SimulationError(
+                f"an impact at the start of the call at t = {t:.15g} (sticking or chatter)"
+            )
+        interp = dense.interpolants[-1]
+        hits = [j for j, te in enumerate(sol.t_events) if len(te) > 0]
+        t_imp, j = min((_locate_impact(interp, stops[j], self.n), j) for j in hits)
+        if t_imp - t <= _time_tol(t):
+            if self.impacts and self.impacts[-1][0] == t:
+                raise SimulationError(f"impact located at the restart time t = {t:.15g}")
+            # the previous call ended at a breakpoint that is also an impact time (common
+            # on a T-periodic orbit): the impact is at the call's start
+            return t, self.apply_impact(t, y, j)
+        self.store(_Segment(t, t_imp, dense))
+        y_left = np.asarray(interp(t_imp), dtype=float)
+        return t_imp, self.apply_impact(t_imp, y_left, j)
 
-    def frozen(a, dtype=float):
-        arr = np.array(a, dtype=dtype)
-        arr.setflags(write=False)
-        return arr
-
-    return ReferenceResult(
-        impact_times=frozen(imp_t),
-        impact_dof=frozen(imp_dof, int),
-        impact_stop=frozen(imp_stop, int),
-        v_minus=frozen(imp_vm),
-        v_plus=frozen(imp_vp),
-        t_end=t_end,
-        n_dof=n,
-        _segments=tuple(segments),
-    )
+    def run(self, t_end: float) -> ReferenceResult:
+        """Integrate from 0 to t_end, call by call."""
+        n = self.n
+        t = 0.0
+        y = self.y_init.copy()
+        self.add_jump(0.0)
+        while True:
+            # a mass resting exactly at a stop and moving into it (only possible at the start)
+            for j, st in enumerate(self.system.stops):
+                if st.gap(y[:n]) <= 0.0 and st.side * y[n + st.dof] > 0.0:
+                    if not self.impacts or self.impacts[-1][0] != t:
+                        y = self.apply_impact(t, y, j)
+            if t_end - t <= _time_tol(t):
+                if t < t_end:
+                    self.store(_Segment(t, t_end, _constant(y)))
+                break
+            t, y = self.step(t, y, self.call_end(t, t_end))
+        cols = list(zip(*self.impacts, strict=True)) if self.impacts else [[]] * 5
+        return ReferenceResult(
+            impact_times=_frozen(list(cols[0])),
+            impact_dof=_frozen(list(cols[1]), int),
+            impact_stop=_frozen(list(cols[2]), int),
+            v_minus=_frozen(list(cols[3])),
+            v_plus=_frozen(list(cols[4])),
+            t_end=t_end,
+            n_dof=n,
+            _segments=tuple(self.segments),
+        )

@@ -25,7 +25,8 @@ class ModelBase:
         """Return a copy with some parameters changed (unknown names raise ParameterError).
 
         Setting ``omega`` clears ``omega_ratio`` and the other way round, so a preset given as a
-        frequency ratio can be overridden by an absolute frequency.
+        frequency ratio can be overridden by an absolute frequency; a model given by its ratio
+        keeps the ratio (omega follows alpha).
         """
         names = self.parameter_names()
         for key in overrides:
@@ -38,4 +39,6 @@ class ModelBase:
                 overrides["omega_ratio"] = None
             if overrides.get("omega_ratio") is not None and "omega" not in overrides:
                 overrides["omega"] = None
+            if "omega" not in overrides and getattr(self, "omega_ratio", None) is not None:
+                overrides["omega"] = None  # recomputed from the ratio (alpha may change)
         return dataclasses.replace(self, **overrides)  # type: ignore[type-var]

@@ -61,34 +61,36 @@ class OneDOF(ModelBase):
         ):
             object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
-        if (self.omega is None) == (self.omega_ratio is None):
+        if self.omega_ratio is None:
+            if self.omega is None:
+                raise ParameterError(
+                    "omega",
+                    (self.omega, self.omega_ratio),
+                    "give exactly one of omega (> 0) and omega_ratio = omega/alpha (> 0)",
+                )
+            object.__setattr__(self, "omega", check_real("omega", self.omega, gt=0.0))
+            return
+        ratio = check_real("omega_ratio", self.omega_ratio, gt=0.0)
+        object.__setattr__(self, "omega_ratio", ratio)
+        omega = ratio * self.alpha
+        if self.omega is not None and self.omega != omega:
             raise ParameterError(
                 "omega",
                 (self.omega, self.omega_ratio),
                 "give exactly one of omega (> 0) and omega_ratio = omega/alpha (> 0)",
             )
-        if self.omega is not None:
-            object.__setattr__(self, "omega", check_real("omega", self.omega, gt=0.0))
-        else:
-            object.__setattr__(
-                self, "omega_ratio", check_real("omega_ratio", self.omega_ratio, gt=0.0)
-            )
+        object.__setattr__(self, "omega", omega)
 
     # --- the paper's coefficients (eq. 1) -------------------------------------------------
     @property
     def c(self) -> float:
-        """c = c1 / m."""
+        """C = c1 / m."""
         return self.c1 / self.m
 
     @property
     def alpha(self) -> float:
-        """alpha = sqrt((k1 + k2) / m)."""
+        """Alpha = sqrt((k1 + k2) / m)."""
         return math.sqrt((self.k1 + self.k2) / self.m)
-
-    @property
-    def w(self) -> float:
-        """The excitation frequency omega [rad/s], whichever way it was given."""
-        return self.omega if self.omega is not None else self.omega_ratio * self.alpha
 
     @property
     def P0(self) -> float:
@@ -108,14 +110,14 @@ class OneDOF(ModelBase):
     @property
     def T(self) -> float:
         """The delay T = 2 pi k / omega."""
-        return 2.0 * math.pi * self.k / self.w
+        return 2.0 * math.pi * self.k / self.omega
 
     def coefficients(self) -> dict[str, float]:
         """The paper's coefficients of eq. (1)."""
         return {
             "c": self.c,
             "alpha": self.alpha,
-            "omega": self.w,
+            "omega": self.omega,
             "P0": self.P0,
             "S": self.S,
             "Q": self.Q,
@@ -132,7 +134,7 @@ class OneDOF(ModelBase):
             K=np.array([[self.k1 + self.k2]]),
             f_cos=np.array([self.k2 * self.y0]),
             f_sin=np.zeros(1),
-            omega=self.w,
+            omega=self.omega,
             stops=(Stop(dof=0, position=self.s, side=1, R=self.R),),
             G_x=np.array([[self.k2 * self.p]]),
             G_v=np.array([[self.k2 * self.q]]),

@@ -174,6 +174,7 @@ class LinearSystem:
 
     @property
     def n_dof(self) -> int:
+        """The number of degrees of freedom."""
         return self.M.shape[0]
 
     @property

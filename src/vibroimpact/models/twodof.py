@@ -69,10 +69,6 @@ class TwoDOF(ModelBase):
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
 
     @property
-    def w(self) -> float:
-        return self.omega
-
-    @property
     def T(self) -> float:
         """The delay T = 2 pi k / omega."""
         return 2.0 * math.pi * self.k / self.omega

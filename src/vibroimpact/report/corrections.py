@@ -147,7 +147,7 @@ def _eq8_9(m1: Any) -> list[Entry]:
     pq = {"preset": "paper-1dof", "q": q1}
     lin = equivalent_linearisation(m1q)
     root = dde_root_near_resonance(m1q)
-    F9p = m1.P0 / math.sqrt((lin.alpha_e**2 - m1.w**2) + 4 * lin.h_e**2 * m1.w**2)
+    F9p = m1.P0 / math.sqrt((lin.alpha_e**2 - m1.omega**2) + 4 * lin.h_e**2 * m1.omega**2)
     E = Entry
     return [
         E(

@@ -80,7 +80,7 @@ def _gamma_values(r: dict[str, Any]) -> dict[str, float]:
 
 def _no_loop_entries(m1: Any, s: ReportSettings, r: dict[str, Any]) -> list[Entry]:
     """The 1-DOF entries without the loop: |gamma| by the paper's formula, exact, measured."""
-    beta = math.pi * m1.k / m1.w
+    beta = math.pi * m1.k / m1.omega
     p0 = {"preset": "paper-1dof", "p": m1.p, "q": 0.0}
     g0 = published("1dof.abs_gamma.no_loop")
     pc0, fl = r["pc0"], r["fl"]
@@ -148,7 +148,7 @@ def _loop_entries(m1: Any, s: ReportSettings, r: dict[str, Any]) -> list[Entry]:
     """The 1-DOF entries with the loop: |gamma| four ways, and h_e against eq. (8)."""
     q1 = published("1dof.q_loop")
     m1q = m1.replace(q=q1)
-    beta = math.pi * m1.k / m1.w
+    beta = math.pi * m1.k / m1.omega
     paper_q = published("1dof.abs_gamma.loop")
     p0 = {"preset": "paper-1dof", "p": m1.p, "q": 0.0}
     pq = {"preset": "paper-1dof", "p": m1.p, "q": q1}

@@ -57,9 +57,9 @@ def model_values(model: Any, names: tuple[str, ...]) -> tuple[float, ...]:
     for name in names:
         v = getattr(model, name, None)
         if v is None and name == "omega_ratio" and hasattr(model, "alpha"):
-            v = model.w / model.alpha
+            v = model.omega / model.alpha
         if v is None and name == "omega" and hasattr(model, "w"):
-            v = model.w
+            v = model.omega
         out.append(check_real(name, v))
     return tuple(out)
 
