@@ -1305,7 +1305,7 @@ def _step_factor(err, safety, max_factor, err_exp):
     return min(max_factor, safety * err**err_exp)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy")
 def find_event(
     t,
     h,
@@ -1331,7 +1331,7 @@ def find_event(
     functions sampled on ``th``.
 
     Returns (kind EVN_*, theta, index, flag): flag R_NONE or why the Python engine is needed.
-    Inlined, with its arrays passed one by one: it runs on every step.
+    Its arrays are passed one by one (no tuples to unpack): it runs on every step.
     """
     mode = mdl[7]
     theta, j, flag = first_impact(
@@ -1464,34 +1464,16 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def at_stop(
-    t, y, f0, kick_i, kick_t, kicks, stops, imp, impn, ev, evn, pc, grounded, heap, nbh, bufs,
-    depth, masks, mdl, hist, yd, cnt,
-):  # fmt: skip
-    """_Integrator.at_stop.
-
-    the kicks due at t (:func:`_kicks`), then f0 = f(t, y) from the right (the first stage after
-    a breakpoint). Inlined, with the arrays of its common path passed one by one: it runs at
-    every breakpoint, and kicks are rare.
-
-    Returns (kick_i, imp, ev, heap, status): ST_KICK_VIOLATION if a kick put a mass through a
-    stop (the wrapper raises the Python engine's error), else ST_SUCCESS.
-    """
-    if kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15):
-        rec = (imp, impn, ev, evn, pc, grounded)
-        kick_i, rec, heap, st = _kicks(
-            t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
-        )
-        imp, ev = rec[0], rec[2]
-        if st != ST_SUCCESS:
-            return kick_i, imp, ev, heap, st
-    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
-    return kick_i, imp, ev, heap, ST_SUCCESS
+def kicks_due(t, kick_t, kick_i):
+    """Whether _Integrator.at_stop has a kick to apply at t (else it only recomputes f0)."""
+    return kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15)
 
 
 @njit(cache=True, error_model="numpy")
-def _kicks(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist):
-    """The kicks due at t (each releases a contact on the DOF it moves), then settle.
+def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist):
+    """_Integrator.at_stop when kicks are due (:func:`kicks_due`): the kicks due at t (each
+    releases a contact on the DOF it moves), then settle. The caller then recomputes f0 from
+    the right, as at every breakpoint.
 
     Returns (kick_i, rec, heap, status), status ST_KICK_VIOLATION or ST_SUCCESS.
     """
@@ -1768,12 +1750,15 @@ def run(
                 h_next = max(h_next, h)
             h = h_next
         if at_a_stop:
-            kick_i, imp, ev, heap, st = at_stop(
-                t, y, f0, kick_i, kick_t, kicks, stops, imp, impn, ev, evn, pc, grounded, heap,
-                nbh, bufs, depth, masks, mdl, hist, yd, cnt,
-            )  # fmt: skip
-            if st != ST_SUCCESS:
-                status = st
-                break
+            if kicks_due(t, kick_t, kick_i):
+                rec = (imp, impn, ev, evn, pc, grounded)
+                kick_i, rec, heap, st = at_stop(
+                    t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
+                )
+                imp, ev = rec[0], rec[2]
+                if st != ST_SUCCESS:
+                    status = st
+                    break
+            rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
     rec = (imp, impn, ev, evn, pc, grounded)
     return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)

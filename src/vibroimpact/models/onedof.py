@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -80,6 +81,19 @@ class OneDOF(ModelBase):
                 "give exactly one of omega (> 0) and omega_ratio = omega/alpha (> 0)",
             )
         object.__setattr__(self, "omega", omega)
+
+    def parameters(self) -> dict[str, Any]:
+        """The parameters as given: ``omega`` is None for a model given by ``omega_ratio``.
+
+        Returns
+        -------
+        dict
+            One entry per field; ``OneDOF(**p)`` rebuilds the model.
+        """
+        p = super().parameters()
+        if self.omega_ratio is not None:
+            p["omega"] = None
+        return p
 
     # --- the paper's coefficients (eq. 1) -------------------------------------------------
     @property
