@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .engine.codes import EventKind
 from .engine.history import dense_eval
@@ -189,7 +190,7 @@ class Trajectory:
         return np.append(self.t0, self.t0[-1] + self.h[-1])
 
     # --- dense evaluation -------------------------------------------------------------------
-    def state(self, t, side: str = "right") -> np.ndarray:
+    def state(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """The state (x, x') at times ``t``: shape (2 n,) for a scalar, (m, 2 n) for an array.
 
         ``side='left'`` gives the limit from before at an impact (the velocity v_minus),
@@ -226,18 +227,18 @@ class Trajectory:
             out[after] = dense_eval(th, self.y0[kk][:, cols], self.F[kk][:, :, cols])
         return out
 
-    def x(self, t, side: str = "right") -> np.ndarray:
+    def x(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """Displacements at ``t``: (n,) or (m, n)."""
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof))
         return out[0] if np.ndim(t) == 0 else out
 
-    def v(self, t, side: str = "right") -> np.ndarray:
+    def v(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """Velocities at ``t``: (n,) or (m, n)."""
         return self.state(t, side)[..., self.n_dof :]
 
-    def delay_difference(self, t) -> np.ndarray:
+    def delay_difference(self, t: ArrayLike) -> np.ndarray:
         """x(t) - x(t - T) at ``t``, the signal the loop feeds back: (n,) or (m, n)."""
         t = np.asarray(t, dtype=float)
         return self.x(t) - self.x(t - self.T)
@@ -249,7 +250,7 @@ class Trajectory:
         n = int(np.floor((self.t_end - t_from) / dt)) + 1
         return t_from + dt * np.arange(n)
 
-    def loop_on(self, t) -> np.ndarray:
+    def loop_on(self, t: ArrayLike) -> np.ndarray:
         """Whether the loop was on at times ``t`` (bool array)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         on = np.zeros(t.shape, dtype=bool)
@@ -304,19 +305,19 @@ class Trajectory:
         return tuple(out)
 
     # --- conveniences that delegate ---------------------------------------------------------
-    def grazing(self, tol: float | None = None, velocity: float | None = None):
+    def grazing(self, tol: float | None = None, velocity: float | None = None) -> Any:
         """See :func:`vibroimpact.analysis.find_grazing`."""
         from .analysis.grazing import find_grazing
 
         return find_grazing(self, tol=tol, velocity=velocity)
 
-    def settling_time(self, mu: float | None = None):
+    def settling_time(self, mu: float | None = None) -> Any:
         """See :func:`vibroimpact.analysis.settling_time`."""
         from .analysis.settling import settling_time
 
         return settling_time(self, mu)
 
-    def plot(self, kind: str = "transient", ax=None, **kwargs):
+    def plot(self, kind: str = "transient", ax: Any = None, **kwargs: Any) -> Any:
         """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (:mod:`vibroimpact.plot`)."""
         from . import plot
 

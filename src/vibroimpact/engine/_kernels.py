@@ -1471,9 +1471,10 @@ def kicks_due(t, kick_t, kick_i):
 
 @njit(cache=True, error_model="numpy")
 def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist):
-    """_Integrator.at_stop when kicks are due (:func:`kicks_due`): the kicks due at t (each
-    releases a contact on the DOF it moves), then settle. The caller then recomputes f0 from
-    the right, as at every breakpoint.
+    """_Integrator.at_stop when kicks are due (:func:`kicks_due`).
+
+    The kicks due at t (each releases a contact on the DOF it moves), then settle. The caller
+    then recomputes f0 from the right, as at every breakpoint.
 
     Returns (kick_i, rec, heap, status), status ST_KICK_VIOLATION or ST_SUCCESS.
     """

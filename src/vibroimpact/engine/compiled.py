@@ -61,7 +61,9 @@ def _kernels():
     return k
 
 
-def compiled_unsupported_reason(system, loop_mode: str, supervisor=None) -> str | None:
+def compiled_unsupported_reason(
+    system: Any, loop_mode: str, supervisor: Supervisor | None = None
+) -> str | None:
     """Why the compiled engine cannot run this case, or None if it can (before the run)."""
     if system.friction:
         return "friction elements"
@@ -262,7 +264,7 @@ def _trajectory(
 
 
 def integrate_auto(
-    system,
+    system: Any,
     t_end: float,
     *,
     x0: np.ndarray,
@@ -273,7 +275,7 @@ def integrate_auto(
     loop_mode: str = "on",
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
-    initial=None,
+    initial: Any = None,
 ) -> Trajectory:
     """The compiled engine where it applies, else the Python engine.
 

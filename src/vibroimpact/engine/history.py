@@ -8,6 +8,7 @@ names the side it wants, and ``x'(t - T)`` just before and just after a past imp
 from __future__ import annotations
 
 from bisect import bisect_left, bisect_right
+from typing import Any
 
 import numpy as np
 
@@ -60,7 +61,9 @@ class OrbitHistory:
         return dense_eval(th, self.y0[k], self.F[k])
 
 
-def initial_breakpoints(initial, t_start: float, T: float, depth: int, delayed: bool) -> list:
+def initial_breakpoints(
+    initial: Any, t_start: float, T: float, depth: int, delayed: bool
+) -> list[float]:
     """The breakpoints tj + j T that the jumps tj of an initial history cause.
 
     j = 1 .. depth, after t_start; empty without a delay loop or without jumps. Both engines use
@@ -81,7 +84,9 @@ def initial_breakpoints(initial, t_start: float, T: float, depth: int, delayed: 
 _NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(DENSE_POWER + 1) / DENSE_POWER))
 
 
-def tabulate_orbit(orbit, t_from: float, t_to: float, steps_per_period: int = 64):
+def tabulate_orbit(
+    orbit: Any, t_from: float, t_to: float, steps_per_period: int = 64
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The orbit's exact flow on [t_from, t_to] as dense-output steps ``(t0, h, y0, F)``.
 
     Step boundaries: every impact of the orbit in (t_from, t_to), and at most

@@ -902,7 +902,7 @@ class _Integrator:
 
 
 def integrate(
-    system,
+    system: Any,
     t_end: float,
     *,
     x0: np.ndarray,
@@ -913,7 +913,7 @@ def integrate(
     loop_mode: str = "on",
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
-    initial=None,
+    initial: Any = None,
 ) -> Trajectory:
     """Integrate ``system`` from ``t_start`` to ``t_end`` (see :func:`vibroimpact.simulate`).
 

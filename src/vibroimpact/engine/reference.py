@@ -47,6 +47,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
@@ -121,7 +122,7 @@ class ReferenceResult:
         """The number of impacts."""
         return int(self.impact_times.shape[0])
 
-    def evaluate(self, t, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, t: ArrayLike, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
         """Displacements and velocities at the times ``t`` from the stored dense outputs.
 
         Parameters
@@ -203,8 +204,8 @@ def reference_simulate(
     system: LinearSystem,
     t_end: float,
     *,
-    x0=None,
-    v0=None,
+    x0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
     rtol: float = 1e-10,
     atol: float = 1e-12,
     method: str = "DOP853",

@@ -21,7 +21,7 @@ class ModelBase:
         """The physical parameters as a plain dict (for output files and JSON)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
 
-    def replace(self, **overrides: Any):
+    def replace(self, **overrides: Any) -> Any:
         """Return a copy with some parameters changed (unknown names raise ParameterError).
 
         Setting ``omega`` clears ``omega_ratio`` and the other way round, so a preset given as a
