@@ -87,7 +87,7 @@ MIN_COVERED = 0.9
 MAX_EARLY_FRACTION = 0.01
 
 #: The compiled engine may hand a run back to the Python engine only for the rare numerical
-#: reasons left in ``compiled._REASONS``; observed 0 of 50 fuzz cases. At most this fraction of
+#: reasons left in ``codes.REASONS``; observed 0 of 50 fuzz cases. At most this fraction of
 #: the examples, so that the bit-identity test cannot become vacuous unnoticed.
 MAX_HANDBACK_FRACTION = 0.1
 
