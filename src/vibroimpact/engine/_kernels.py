@@ -1598,6 +1598,12 @@ def run(
     ``finish``. The helpers carry the names of the Python twin's methods. The arguments stay
     flat arrays and tuples (numba's cache keys on their types).
 
+    Why it is still about 200 lines (the limit elsewhere is 150): some 70 are its signature,
+    this docstring and the allocation of the work arrays, which stay locals of ``run`` and are
+    passed to the per-step helpers one by one; holding them in tuples made the kernel 17 to 25 %
+    slower (numba increfs every member a helper unpacks; docs/performance.md, "Kernel
+    structure"). The step loop itself is the Python twin's ``run``, line for line.
+
     ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
     OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
     (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
