@@ -13,6 +13,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
+
+from .engine.codes import EventKind
+from .engine.history import dense_eval
 
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
@@ -32,6 +36,7 @@ class Status(enum.Enum):
 
     @property
     def ok(self) -> bool:
+        """Whether the run reached t_end."""
         return self is Status.SUCCESS
 
 
@@ -55,6 +60,7 @@ class ImpactTable:
 
     @staticmethod
     def from_rows(rows: list[tuple[float, int, int, float, float]]) -> ImpactTable:
+        """The table of rows (t, dof, stop, v_minus, v_plus), read-only arrays."""
         if rows:
             t, dof, stop, vm, vp = (np.array(c) for c in zip(*rows, strict=True))
         else:
@@ -72,6 +78,7 @@ class ImpactTable:
         return ImpactTable(*arrays)
 
     def rows(self, last: int | None = None) -> list[dict[str, float | int]]:
+        """The impacts as dicts, all or the ``last`` ones."""
         idx = range(len(self)) if last is None else range(max(0, len(self) - last), len(self))
         return [
             {
@@ -87,9 +94,12 @@ class ImpactTable:
 
 @dataclass(frozen=True)
 class Event:
-    """A discrete event of a run: ``kind`` is one of 'impact', 'kick', 'loop_on', 'loop_off',
-    'stick', 'slip', 'contact', 'release', 'chatter' (recorded by the engine) or 'grazing',
-    'near-grazing' (found after the run by :func:`vibroimpact.analysis.find_grazing`);
+    """A discrete event of a run.
+
+    ``kind`` is an :class:`~vibroimpact.engine.codes.EventKind` (a ``str`` enum, so
+    ``ev.kind == "contact"`` holds): IMPACT, KICK, LOOP_ON, LOOP_OFF, STICK, SLIP, CONTACT,
+    RELEASE, CHATTER (recorded by the engine) or GRAZING, NEAR_GRAZING (found after the run by
+    :func:`vibroimpact.analysis.find_grazing`); a string naming one of them is converted.
     ``detail`` says which element ('stop 0', 'friction 1', 'dof 0', ...).
 
     The engine's mode events: 'contact' (a plastic impact, or a mass lying on a stop that
@@ -101,8 +111,12 @@ class Event:
     """
 
     t: float
-    kind: str
+    kind: EventKind
     detail: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.kind, EventKind):
+            object.__setattr__(self, "kind", EventKind(self.kind))
 
 
 @dataclass(frozen=True)
@@ -155,6 +169,7 @@ class Trajectory:
     # --- shape ------------------------------------------------------------------------------
     @property
     def n_dof(self) -> int:
+        """The number of degrees of freedom."""
         return self.y0.shape[1] // 2
 
     @property
@@ -164,6 +179,7 @@ class Trajectory:
 
     @property
     def n_steps(self) -> int:
+        """The number of accepted steps."""
         return int(self.t0.size)
 
     @property
@@ -174,7 +190,7 @@ class Trajectory:
         return np.append(self.t0, self.t0[-1] + self.h[-1])
 
     # --- dense evaluation -------------------------------------------------------------------
-    def state(self, t, side: str = "right") -> np.ndarray:
+    def state(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """The state (x, x') at times ``t``: shape (2 n,) for a scalar, (m, 2 n) for an array.
 
         ``side='left'`` gives the limit from before at an impact (the velocity v_minus),
@@ -207,29 +223,22 @@ class Trajectory:
         after = ~before
         if np.any(after):
             kk = k[after]
-            th = np.clip((tt[after] - self.t0[kk]) / self.h[kk], 0.0, 1.0)[:, None]
-            # dense_eval's nested form, vectorised over the steps (the same operations, so the
-            # same bits as evaluating step by step)
-            F = self.F[kk][:, :, cols]
-            y = np.zeros((kk.size, width))
-            for i in range(F.shape[1] - 1, -1, -1):
-                y = y + F[:, i]
-                y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
-            out[after] = y + self.y0[kk][:, cols]
+            th = np.clip((tt[after] - self.t0[kk]) / self.h[kk], 0.0, 1.0)
+            out[after] = dense_eval(th, self.y0[kk][:, cols], self.F[kk][:, :, cols])
         return out
 
-    def x(self, t, side: str = "right") -> np.ndarray:
+    def x(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """Displacements at ``t``: (n,) or (m, n)."""
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof))
         return out[0] if np.ndim(t) == 0 else out
 
-    def v(self, t, side: str = "right") -> np.ndarray:
+    def v(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """Velocities at ``t``: (n,) or (m, n)."""
         return self.state(t, side)[..., self.n_dof :]
 
-    def delay_difference(self, t) -> np.ndarray:
+    def delay_difference(self, t: ArrayLike) -> np.ndarray:
         """x(t) - x(t - T) at ``t``, the signal the loop feeds back: (n,) or (m, n)."""
         t = np.asarray(t, dtype=float)
         return self.x(t) - self.x(t - self.T)
@@ -241,7 +250,7 @@ class Trajectory:
         n = int(np.floor((self.t_end - t_from) / dt)) + 1
         return t_from + dt * np.arange(n)
 
-    def loop_on(self, t) -> np.ndarray:
+    def loop_on(self, t: ArrayLike) -> np.ndarray:
         """Whether the loop was on at times ``t`` (bool array)."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         on = np.zeros(t.shape, dtype=bool)
@@ -266,13 +275,13 @@ class Trajectory:
         stuck: set[str] = set()
         changes: list[tuple[float, str]] = [(float(self.t_start), "free")]
         for ev in self.events:
-            if ev.kind in ("contact", "chatter"):
+            if ev.kind in (EventKind.CONTACT, EventKind.CHATTER):
                 contact.add(ev.detail)
-            elif ev.kind == "release":
+            elif ev.kind == EventKind.RELEASE:
                 contact.discard(ev.detail)
-            elif ev.kind == "stick":
+            elif ev.kind == EventKind.STICK:
                 stuck.add(ev.detail)
-            elif ev.kind == "slip" and not ev.detail.endswith("reverses"):
+            elif ev.kind == EventKind.SLIP and not ev.detail.endswith("reverses"):
                 stuck.discard(ev.detail)
             else:
                 continue
@@ -296,19 +305,19 @@ class Trajectory:
         return tuple(out)
 
     # --- conveniences that delegate ---------------------------------------------------------
-    def grazing(self, tol: float | None = None, velocity: float | None = None):
+    def grazing(self, tol: float | None = None, velocity: float | None = None) -> Any:
         """See :func:`vibroimpact.analysis.find_grazing`."""
         from .analysis.grazing import find_grazing
 
         return find_grazing(self, tol=tol, velocity=velocity)
 
-    def settling_time(self, mu: float | None = None):
+    def settling_time(self, mu: float | None = None) -> Any:
         """See :func:`vibroimpact.analysis.settling_time`."""
         from .analysis.settling import settling_time
 
         return settling_time(self, mu)
 
-    def plot(self, kind: str = "transient", ax=None, **kwargs):
+    def plot(self, kind: str = "transient", ax: Any = None, **kwargs: Any) -> Any:
         """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (:mod:`vibroimpact.plot`)."""
         from . import plot
 

@@ -1,27 +1,13 @@
 """Numba kernels of the compiled engine (the wrapper is :mod:`vibroimpact.engine.compiled`).
 
-Each function here is a line-by-line transcription of a method of
-:class:`vibroimpact.engine.integrator._Integrator` (named in its docstring), with the state held in
-preallocated arrays instead of Python objects. The tableau, the power-basis matrix and the
-step-size constants are arguments, never module globals, so a change in the Python engine reaches
-the kernels without invalidating numba's on-disk cache by hand.
-
-Every sum of products is a loop in the order of :mod:`vibroimpact.engine.arith` (left to
-right, each product rounded; numba does not contract into FMA without ``fastmath``), which the
-Python engine follows with ``np.add.accumulate``; the critical points come from LAPACK's dgeev on
-the same companion matrix as ``np.roots``. So the arithmetic is the Python engine's to the last
-bit. That matters beyond tidiness: the error estimate is a difference of nearly equal stage
-sums, so one ulp in a stage moves the next step size by ~1e-9 relative, and two runs differing
-only in summation order drift apart in their step grids (not in accuracy). The loops also avoid
-a BLAS call per stage (~0.3 us each), which was most of the kernels' time.
-
-The modes are the Python engine's without friction: free flight, and masses resting on one or
-more stops (after a plastic impact, at the end of a chatter sequence, or at a touchdown), with
-the constraint forces of its own ``_Dynamics.constraints`` matrices, tabulated by the wrapper
-for every contact mode it may enter (a bit mask of the stops; :func:`_constrain`), the release
-events located on the same samples with the same root finder, masses lying free on a stop after
-a release (``grounded``: the ground_tol depth, touchdowns), the events and the pending 'chatter'
-event in the same order, and the STALLED guard.
+Each function here transcribes a method of :class:`vibroimpact.engine.integrator._Integrator`
+(named in its docstring; :func:`run`'s helpers carry the method names), with the state held in
+preallocated arrays. The tableau, the power-basis matrix, the dynamics tables
+(:mod:`.dynamics`) and the step-size constants are arguments, never module globals; what is
+compiled in from other files is guarded by :data:`DEPENDENCY_HASH`. Every sum of products is a
+loop in the order of :mod:`vibroimpact.engine.arith`, so the arithmetic is the Python engine's
+to the last bit (why: docs/design-notes.md, "A fixed summation order instead of BLAS"). The
+modes are the Python engine's without friction (free flight, masses resting on stops).
 
 Argument groups (tuples, unpacked inside the kernels):
 
@@ -30,7 +16,9 @@ Argument groups (tuples, unpacked inside the kernels):
   forces (cw) and the current mode (``mode = [slot, mask]``); ``run`` builds it from the
   wrapper's ``(MD, omega, T, delayed)``,
 * ``tab = (A, B, C, E3, E5, D, SIDE, P)``: DOP853 tableau, stage sides, power-basis matrix,
-* ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored.
+* ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored,
+* ``stops``, ``kicks``: their arrays; ``rec = (imp, impn, ev, evn, pc, grounded)``: the event
+  records (imp and ev grow, so the helpers that record return rec).
 
 Counters and sides passed to other kernels are never integer literals (numba would compile one
 specialisation per literal value).
@@ -38,12 +26,54 @@ specialisation per literal value).
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 from numba import njit
 
 from .chatter import accumulation_limit
+from .codes import (
+    EV_CHATTER,
+    EV_CONTACT,
+    EV_KICK,
+    EV_RELEASE,
+    EVN_IMPACT,
+    EVN_NONE,
+    EVN_RELEASE,
+    EVN_TOUCHDOWN,
+    R_BRACKET,
+    R_CONTACTS,
+    R_EIG,
+    R_NOCONV,
+    R_NONE,
+    R_NONFINITE,
+    ST_KICK_VIOLATION,
+    ST_MAX_STEPS,
+    ST_NEEDS_PYTHON,
+    ST_STALLED,
+    ST_SUCCESS,
+    ST_UNDERFLOW,
+)
+
+#: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
+#: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
+#: cache on this file alone, so a change there would leave stale machine code in the cache.
+#: DEPENDENCY_HASH is the SHA-256 of those files (:func:`dependency_hash`), checked by
+#: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
+#: numba recompiles every kernel.
+DEPENDENCIES = ("chatter.py", "codes.py")
+DEPENDENCY_HASH = "073aeeac391a54cf085a4380e7e42311d5b8b42eb8679e329adf6d2c691c9330"
+
+
+def dependency_hash() -> str:
+    """The SHA-256 (hex) of the :data:`DEPENDENCIES`, in order, as bytes on disk."""
+    digest = hashlib.sha256()
+    for name in DEPENDENCIES:
+        digest.update((Path(__file__).parent / name).read_bytes())
+    return digest.hexdigest()
+
 
 # the chatter criterion, compiled from the Python engine's own source
 _accum = njit(cache=True, error_model="numpy")(accumulation_limit)
@@ -58,35 +88,6 @@ try:  # numba's own LAPACK binding (private API): dgeev, which numpy's eigvals a
 except Exception:  # pragma: no cover - other numba versions: complex np.roots below
     _rgeev = None
     HAVE_RGEEV = False
-
-# run status (mapped to vibroimpact.Status by the wrapper)
-ST_SUCCESS = 0
-ST_MAX_STEPS = 1
-ST_UNDERFLOW = 2
-ST_KICK_VIOLATION = 3  # a kick pushed the mass through a stop: the wrapper raises like Python
-ST_NEEDS_PYTHON = 4  # the run needs what only the Python engine does (see REASONS)
-ST_STALLED = 5  # a run of events without time advancing (the Python engine's guard)
-
-# why the Python engine is needed (1 and 2, the end of a chatter sequence and a plastic impact,
-# were handed back before the contact mode was compiled; the numbers stay as they were)
-R_NONE = 0
-R_BRACKET = 3  # impact bracket on real steps without a sign change (Python raises ValueError)
-R_NOCONV = 4  # Brent's method did not converge in 100 iterations (Python raises RuntimeError)
-R_NONFINITE = 5  # non-finite interpolant or event function (Python raises an error)
-R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
-R_CONTACTS = 7  # a contact mode the wrapper did not tabulate (compiled._contact_tables)
-
-# mode events, as recorded (the wrapper names them)
-EV_KICK = 0
-EV_CONTACT = 1
-EV_CHATTER = 2
-EV_RELEASE = 3
-
-# the event a step ends at (find_event's name)
-EVN_NONE = 0
-EVN_IMPACT = 1
-EVN_TOUCHDOWN = 2
-EVN_RELEASE = 3
 
 _NS = 12  # stages of the step
 _NX = 16  # with the dense-output stages
@@ -137,7 +138,8 @@ def dense_eval(out, th, y0, F):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _segment(t0, nh, x, side, hint):
-    """History.segment's index for the point x (already shifted by the boundary tolerance):
+    """History.segment's index for the point x (already shifted by the boundary tolerance).
+
     the last k with t0[k] <= x (side > 0) or t0[k] < x (side < 0), -1 if none.
 
     The same k as the bisection of History.segment, found by walking from ``hint`` (the
@@ -306,14 +308,14 @@ def _lincomb(out, a, row, K, m, dim):
 
 @njit(cache=True, error_model="numpy")
 def _constrain(a, off, n, slot, CT, CI, cw):
-    """The constraint part of _Dynamics.accel for the contact mode ``slot`` (nonempty):
+    """The constraint part of Dynamics.accel for the contact mode ``slot`` (nonempty).
 
         lam = matvec(-Sinv, matvec(G, a));  a = a + matvec(MGt, lam);  a[fixed] = 0,
 
     on a[off : off + n], with lam into cw[CM : CM + nc] (cw[:nc] holds G a). The mode's
     matrices are rows of ``CT[slot]``: [G row r | MGt column r | -Sinv row r] for its r-th
     contact (stops in ascending order, as ``sorted(mode.contact)``); ``CI[slot]`` = [nc,
-    stops .., dofs ..] (see :func:`vibroimpact.engine.compiled._contact_tables`). Not inlined:
+    stops .., dofs ..] (see :func:`vibroimpact.engine.dynamics.contact_tables`). Not inlined:
     it runs only in contact modes, and inlining it into every right-hand side doubled the
     compile time.
     """
@@ -340,9 +342,11 @@ def _constrain(a, off, n, slot, CT, CI, cw):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
-    """_Integrator.f without friction, free flight: out = (x', x''). In a contact mode the
-    caller applies :func:`_contact` after it (kept out of this inlined function: every array
-    passed into it costs a reference-count round trip per call, even when unused).
+    """_Integrator.f without friction, free flight.
+
+    out = (x', x''). In a contact mode the caller applies :func:`_contact` after it (kept out of
+    this inlined function: every array passed into it costs a reference-count round trip per
+    call, even when unused).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples).
@@ -379,8 +383,10 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
 
 @njit(cache=True, error_model="numpy")
 def _contact(out, slot, CT, CI, cw):
-    """The contact mode ``slot`` (nonempty) applied to a free right-hand side ``out``: the
-    constrained acceleration (:func:`_constrain`), and x' of a resting DOF held at zero."""
+    """The contact mode ``slot`` (nonempty) applied to a free right-hand side ``out``.
+
+    the constrained acceleration (:func:`_constrain`), and x' of a resting DOF held at zero.
+    """
     n = out.shape[0] // 2
     _constrain(out, n, n, slot, CT, CI, cw)
     cm = CT.shape[1]
@@ -417,10 +423,12 @@ def rhs(out, t, y, side, mdl, hist, yd, cnt):
 
 @njit(cache=True, error_model="numpy")
 def lam_at(a, t, y, slot, mdl, hist, yd):
-    """_Integrator.lam(t, y, mode) (the right-side lookup): the constraint forces of the
-    contact mode ``slot`` (nonempty) into cw[CM : CM + nc], in the order of its stops, the
-    acceleration into a[n:] (a: (2 n,)). No function evaluation is counted (as in the Python
-    engine: _rhs counts into a scratch counter)."""
+    """_Integrator.lam(t, y, mode) (the right-side lookup).
+
+    the constraint forces of the contact mode ``slot`` (nonempty) into cw[CM : CM + nc], in the
+    order of its stops, the acceleration into a[n:] (a: (2 n,)). No function evaluation is
+    counted (as in the Python engine: _rhs counts into a scratch counter).
+    """
     MD, omega, T, delayed, CT, CI, cw, mode = mdl
     t0, hs, Y0, FF, nhist, y_hist = hist
     scratch = np.zeros(2, np.int64)
@@ -573,8 +581,9 @@ def polyval(x, c):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol):
-    """One iteration of scipy's brentq (transcribed from its C source, ``brentq.c``) before
-    the function evaluation: ``done`` (xcur is the root), else the state with the next point
+    """One iteration of scipy's brentq (transcribed from its C source, ``brentq.c``).
+
+    Before the function evaluation: ``done`` (xcur is the root), else the state with the next point
     ``xcur`` to evaluate (the caller puts its value into ``fcur``). Shared by the three root
     finders below, which differ only in the function they evaluate.
     """
@@ -621,8 +630,9 @@ def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol)
 
 @njit(cache=True, error_model="numpy")
 def brentq_poly(c, xa, xb, xtol, rtol, off):
-    """scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off (off = 0.0
-    for a crossing of zero: x - 0.0 is x to the bit, the sign of a zero included).
+    """Scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off.
+
+    off = 0.0 for a crossing of zero: x - 0.0 is x to the bit, the sign of a zero included.
 
     Returns (root, converged).
     """
@@ -691,8 +701,10 @@ def brentq_gap(
 
 @njit(cache=True, error_model="numpy")
 def _release_g(theta, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
-    """The release event function of event_functions: -side lam_j on the step's interpolant
-    (the current contact mode, the right-side lookup)."""
+    """The release event function of event_functions.
+
+    -side lam_j on the step's interpolant (the current contact mode, the right-side lookup).
+    """
     dense_eval(ybuf, theta, y0, F)
     cw = mdl[6]
     cm = mdl[4].shape[1]
@@ -739,8 +751,11 @@ def brentq_release(xa, xb, xtol, rtol, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hi
 # --- impacts ------------------------------------------------------------------------------------
 @njit(cache=True, error_model="numpy")
 def _eig_companion(p):
-    """np.roots(p) for real p: eigenvalues (real parts, imaginary parts) of numpy's companion
-    matrix, and a flag (R_NONE, R_NONFINITE or R_EIG)."""
+    """np.roots(p) for real p.
+
+    eigenvalues (real parts, imaginary parts) of numpy's companion matrix, and a flag (R_NONE,
+    R_NONFINITE or R_EIG).
+    """
     nz0 = -1
     nz1 = -1
     for k in range(p.shape[0]):
@@ -972,8 +987,10 @@ def _row_add(a, na, x0, x1, x2, x3):
 
 @njit(cache=True, error_model="numpy")
 def _flush(ev, evn, pc, t):
-    """_Integrator.flush_chatter: the pending 'chatter' event (pc = [pending, t_inf, stop, t_n])
-    at min(t, t_inf)."""
+    """_Integrator.flush_chatter.
+
+    the pending 'chatter' event (pc = [pending, t_inf, stop, t_n]) at min(t, t_inf).
+    """
     if pc[0] == 0.0:
         return ev
     pc[0] = 0.0
@@ -1013,8 +1030,11 @@ def _leave(mode, masks, j):
 
 @njit(cache=True, error_model="numpy")
 def _settle(t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc):
-    """_Integrator.settle without friction or supervisor: release the contacts whose force no
-    longer presses the mass on the stop (one at a time, in the order of the stops)."""
+    """_Integrator.settle without friction or supervisor.
+
+    release the contacts whose force no longer presses the mass on the stop (one at a time, in
+    the order of the stops).
+    """
     cw = mdl[6]
     mode = mdl[7]
     cm = mdl[4].shape[1]
@@ -1083,9 +1103,10 @@ def _impact(
     rtol,
     atol,
 ):
-    """_Integrator.impact without friction (y changed in place, the breakpoints left to the
-    caller): Newton's law, or the rest on the stop at the end of a chatter sequence, at a
-    plastic impact or a touchdown, if the trial constraint force presses the mass there.
+    """_Integrator.impact without friction (y changed in place, the breakpoints left to the caller).
+
+    Newton's law, or the rest on the stop at the end of a chatter sequence, at a plastic impact
+    or a touchdown, if the trial constraint force presses the mass there.
 
     Returns (imp, ev, flag): flag R_CONTACTS if the trial mode is not tabulated.
     """
@@ -1154,8 +1175,11 @@ def _impact(
 
 @njit(cache=True, error_model="numpy")
 def _lift(y, grounded, stop_dof, stop_pos, stop_side):
-    """_Integrator.lift: a mass lying on a stop that has moved clear of it by more than
-    ground_tol no longer lies there."""
+    """_Integrator.lift.
+
+    a mass lying on a stop that has moved clear of it by more than ground_tol no longer lies
+    there.
+    """
     for j in range(stop_dof.shape[0]):
         if grounded[j]:
             if stop_side[j] * (stop_pos[j] - y[stop_dof[j]]) > 1e-14 * max(1.0, abs(stop_pos[j])):
@@ -1164,9 +1188,11 @@ def _lift(y, grounded, stop_dof, stop_pos, stop_side):
 
 @njit(cache=True, error_model="numpy")
 def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd):
-    """The release part of _Integrator.find_event: each contact's function -side lam_j sampled
-    at ``th``, Brent's method on its first sign change (0 if it starts at or below zero), taken
-    if earlier than the event (e_kind, e_th, e_idx) found so far (an impact wins a tie).
+    """The release part of _Integrator.find_event.
+
+    each contact's function -side lam_j sampled at ``th``, Brent's method on its first sign
+    change (0 if it starts at or below zero), taken if earlier than the event (e_kind, e_th,
+    e_idx) found so far (an impact wins a tie).
 
     Returns the earliest (kind, theta, index) and a flag (R_NONE or the failure).
     """
@@ -1246,6 +1272,297 @@ def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, 
     return min(100 * h0, h1, h_max)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _add_jump(heap, nbh, t, T, depth, delayed):
+    """_Integrator.add_jump: the breakpoints t + j T, j = 1 .. depth (``nbh[0]`` scheduled)."""
+    if delayed:
+        for jj in range(1, depth + 1):
+            heap = _heap_push(heap, nbh[0], t + jj * T)
+            nbh[0] += 1
+    return heap
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def next_stop(t, t_end, heap, nbh, kick_t, kick_i):
+    """_Integrator.next_stop: drop the breakpoints passed, the next of t_end, breakpoint, kick."""
+    eps = 4e-15 * max(1.0, abs(t))
+    while nbh[0] > 0 and heap[0] <= t + eps:
+        _heap_pop(heap, nbh[0])
+        nbh[0] -= 1
+    t_stop = t_end
+    if nbh[0] > 0:
+        t_stop = min(t_stop, heap[0])
+    if kick_i < kick_t.shape[0]:
+        t_stop = min(t_stop, kick_t[kick_i])
+    return t_stop
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_factor(err, safety, max_factor, err_exp):
+    """The growth factor of the next step after an accepted one (_Integrator.run)."""
+    if err == 0:
+        return max_factor
+    return min(max_factor, safety * err**err_exp)
+
+
+@njit(cache=True, error_model="numpy")
+def find_event(
+    t,
+    h,
+    y,
+    F,
+    stop_dof,
+    stop_pos,
+    stop_side,
+    shortcut,
+    P,
+    th,
+    gs,
+    ybuf,
+    abuf,
+    yd,
+    mdl,
+    hist,
+    grounded,
+):
+    """_Integrator.find_event without friction and supervisor.
+
+    the earliest impact (touchdown on a stop a mass lies on), then the contacts' release
+    functions sampled on ``th``.
+
+    Returns (kind EVN_*, theta, index, flag): flag R_NONE or why the Python engine is needed.
+    Its arrays are passed one by one (no tuples to unpack): it runs on every step.
+    """
+    mode = mdl[7]
+    theta, j, flag = first_impact(
+        y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded
+    )
+    e_kind = EVN_NONE
+    e_th = 0.0
+    e_idx = np.int64(-1)
+    if flag != R_NONE:
+        return e_kind, e_th, e_idx, flag
+    if j >= 0:
+        e_kind = EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT
+        e_th = theta
+        e_idx = j
+    if mode[0] > 0:
+        return _first_release(
+            t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
+        )
+    return e_kind, e_th, e_idx, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt):
+    """_Integrator.step_to_event.
+
+    the real step from (t, y) that ends at the event (Newton on its length for an impact),
+    stored in the history; y becomes its end state.
+
+    Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
+    was stored, and R_NONE or why the Python engine is needed.
+    """
+    stop_dof, stop_pos, stop_side, _ = stops
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    rtol = ctrl[0]
+    atol = ctrl[1]
+    if e_kind == EVN_IMPACT:
+        hh, flag = refine_impact(
+            t,
+            y,
+            f0,
+            e_th * h,
+            stop_dof[e_idx],
+            stop_side[e_idx],
+            stop_pos[e_idx],
+            h,
+            K,
+            ys,
+            y_new,
+            tab,
+            rtol,
+            atol,
+            mdl,
+            hist,
+            yd,
+            cnt,
+        )
+        if flag != R_NONE:
+            return hh, hist, False, flag
+    else:
+        hh = e_th * h
+        if hh > 0:
+            rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+    if hh > 0:
+        dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
+        hist = _append(hist, t, hh, y, F)
+        for c in range(y.shape[0]):
+            y[c] = y_new[c]
+        return hh, hist, True, R_NONE
+    return hh, hist, False, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl, hist, cnt):
+    """The event a step ended at, as in _Integrator.run.
+
+    the pending 'chatter' event if due, lift, apply_event (a release, or _impact and its
+    breakpoints), settle, and f0 = f(t, y).
+
+    Returns (rec, heap, flag): the event records (reallocated as they grow), the breakpoints,
+    and R_NONE or why the Python engine is needed.
+    """
+    stop_dof, stop_pos, stop_side, stop_R = stops
+    imp, impn, ev, evn, pc, grounded = rec
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    rtol, atol = ctrl[0], ctrl[1]
+    depth, chatter_v, accumulation = ctrl[5], ctrl[6], ctrl[12]
+    T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
+    if pc[0] != 0.0 and t >= pc[1]:
+        ev = _flush(ev, evn, pc, t)
+    _lift(y, grounded, stop_dof, stop_pos, stop_side)
+    if e_kind == EVN_RELEASE:
+        _leave(mode, masks, e_idx)
+        ev = _event(ev, evn, pc, t, EV_RELEASE, e_idx)
+        grounded[e_idx] = True
+    else:
+        imp, ev, flag = _impact(
+            t,
+            y,
+            e_idx,
+            e_kind == EVN_TOUCHDOWN,
+            yr,
+            abuf,
+            mdl,
+            hist,
+            yd,
+            stop_dof,
+            stop_pos,
+            stop_side,
+            stop_R,
+            masks,
+            CI,
+            grounded,
+            imp,
+            impn,
+            ev,
+            evn,
+            pc,
+            chatter_v,
+            accumulation,
+            rtol,
+            atol,
+        )
+        if flag != R_NONE:
+            return (imp, impn, ev, evn, pc, grounded), heap, flag
+        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    n_settle = 4 + 2 * stop_dof.shape[0]  # settle's passes (no friction elements)
+    ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
+    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+    return (imp, impn, ev, evn, pc, grounded), heap, R_NONE
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def kicks_due(t, kick_t, kick_i):
+    """Whether _Integrator.at_stop has a kick to apply at t (else it only recomputes f0)."""
+    return kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15)
+
+
+@njit(cache=True, error_model="numpy")
+def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist):
+    """_Integrator.at_stop when kicks are due (:func:`kicks_due`).
+
+    The kicks due at t (each releases a contact on the DOF it moves), then settle. The caller
+    then recomputes f0 from the right, as at every breakpoint.
+
+    Returns (kick_i, rec, heap, status), status ST_KICK_VIOLATION or ST_SUCCESS.
+    """
+    kick_t, kick_dof, kick_dx, kick_dv = kicks
+    stop_dof, stop_pos, stop_side, _ = stops
+    imp, impn, ev, evn, pc, grounded = rec
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
+    n = y.shape[0] // 2
+    ns = stop_dof.shape[0]
+    while kick_i < kick_t.shape[0] and kick_t[kick_i] <= t * (1 + 1e-15):
+        kd = kick_dof[kick_i]
+        y[kd] += kick_dx[kick_i]
+        y[n + kd] += kick_dv[kick_i]
+        ev = _event(ev, evn, pc, t, EV_KICK, kd)
+        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+        for jj in range(ns):
+            grounded[jj] = False
+        if kick_dx[kick_i] != 0.0 or kick_dv[kick_i] != 0.0:  # unhold
+            slot = mode[0]
+            nc = CI[slot, 0]
+            for r in range(nc):
+                snap[r] = CI[slot, 1 + r]
+            for r in range(nc):
+                if stop_dof[snap[r]] == kd:
+                    _leave(mode, masks, snap[r])
+                    ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
+        kick_i += 1
+    for jj in range(ns):
+        if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
+            return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_KICK_VIOLATION
+    n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
+    ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
+    return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_SUCCESS
+
+
+@njit(cache=True, error_model="numpy")
+def _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim):
+    """The history store (t0, hs, Y0, FF, nhist, y_hist).
+
+    The tabulated initial history (an orbit, history.OrbitHistory) is stored ahead of the run's
+    own steps.
+    """
+    npre = pre_t0.shape[0]
+    cap = max(256, 2 * npre + 2)
+    t0 = np.empty(cap)
+    hs = np.empty(cap)
+    Y0 = np.empty((cap, dim))
+    FF = np.empty((cap, _NP, dim))
+    for i in range(npre):
+        t0[i] = pre_t0[i]
+        hs[i] = pre_h[i]
+        for c in range(dim):
+            Y0[i, c] = pre_Y0[i, c]
+            for r in range(_NP):
+                FF[i, r, c] = pre_FF[i, r, c]
+    nhist = np.zeros(2, np.int64)  # steps stored, segment of the last lookup
+    nhist[0] = npre
+    return (t0, hs, Y0, FF, nhist, y_hist)
+
+
+@njit(cache=True, error_model="numpy")
+def finish(status, reason, t, y, hist, npre, rec, cnt, n_stalled, last):
+    """_Integrator.finish: the pending 'chatter' event, and the run's own records trimmed."""
+    imp, impn, ev, evn, pc, grounded = rec
+    if status != ST_NEEDS_PYTHON:
+        ev = _flush(ev, evn, pc, t)
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    nh = nhist[0]
+    return (
+        status,
+        reason,
+        t,
+        y,
+        nh - npre,
+        t0[npre:nh].copy(),
+        hs[npre:nh].copy(),
+        Y0[npre:nh].copy(),
+        FF[npre:nh].copy(),
+        imp[: impn[0]].copy(),
+        ev[: evn[0]].copy(),
+        cnt[1],
+        cnt[0],
+        n_stalled,
+        last,
+    )
+
+
 @njit(cache=True, error_model="numpy")
 def run(
     t_start,
@@ -1276,6 +1593,17 @@ def run(
 ):
     """_Integrator.run without friction and supervisor: free flight and contact modes.
 
+    The step loop: ``next_stop``, one DOP853 step, then ``find_event`` on its interpolant and,
+    at an event, ``step_to_event`` and ``at_event``; ``at_stop`` at a breakpoint or kick;
+    ``finish``. The helpers carry the names of the Python twin's methods. The arguments stay
+    flat arrays and tuples (numba's cache keys on their types).
+
+    Why it is still about 200 lines (the limit elsewhere is 150): some 70 are its signature,
+    this docstring and the allocation of the work arrays, which stay locals of ``run`` and are
+    passed to the per-step helpers one by one; holding them in tuples made the kernel 17 to 25 %
+    slower (numba increfs every member a helper unpacks; docs/performance.md, "Kernel
+    structure"). The step loop itself is the Python twin's ``run``, line for line.
+
     ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
     OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
     (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
@@ -1303,71 +1631,48 @@ def run(
     ) = ctrl
     MD, omega, T, delayed = mdl0
     cm = CT.shape[1]
-    cw = np.zeros(2 * cm)
     mode = np.zeros(2, np.int64)  # slot in the tables, mask of the stops rested on
-    mdl = (MD, omega, T, delayed, CT, CI, cw, mode)
+    mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * cm), mode)
     dim = y_start.shape[0]
-    n = dim // 2
-    n_kicks = kick_t.shape[0]
-    ns = stop_dof.shape[0]
-    n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
-    max_stalled = 64 + 8 * ns
-    m_ev = th.shape[0] - 1
-
-    npre = pre_t0.shape[0]
-    cap = max(256, 2 * npre + 2)
-    t0 = np.empty(cap)
-    hs = np.empty(cap)
-    Y0 = np.empty((cap, dim))
-    FF = np.empty((cap, _NP, dim))
-    for i in range(npre):  # the tabulated initial history, ahead of the run's steps
-        t0[i] = pre_t0[i]
-        hs[i] = pre_h[i]
-        for c in range(dim):
-            Y0[i, c] = pre_Y0[i, c]
-            for r in range(_NP):
-                FF[i, r, c] = pre_FF[i, r, c]
-    nhist = np.zeros(2, np.int64)  # steps stored, segment of the last lookup
-    nhist[0] = npre
-    hist = (t0, hs, Y0, FF, nhist, y_hist)
-    right = np.int64(1)
-
-    imp = np.empty((64, 4))  # t, stop, v_minus, v_plus
+    P = tab[7]
+    stops = (stop_dof, stop_pos, stop_side, stop_R)
+    kicks = (kick_t, kick_dof, kick_dx, kick_dv)
+    max_stalled = 64 + 8 * stop_dof.shape[0]
+    hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim)
+    # event records: impacts (t, stop, v_minus, v_plus), events (t, kind EV_*, dof or stop),
+    # the pending 'chatter' event (pending, t_inf, stop, t_n), the stops a mass lies free on
+    # (helpers that may grow imp and ev get them as the tuple rec and return it)
+    imp = np.empty((64, 4))
     impn = np.zeros(1, np.int64)
-    ev = np.empty((16, 3))  # t, kind (EV_*), dof (kick) or stop
+    ev = np.empty((16, 3))
     evn = np.zeros(1, np.int64)
-    pc = np.zeros(4)  # the pending 'chatter' event: pending, t_inf, stop, t_n
-    grounded = np.zeros(ns, np.bool_)
-    snap = np.empty(cm, np.int64)
-
-    heap = np.empty(max(16, 4 * depth))
-    nb = np.int64(0)
-
-    cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
+    pc = np.zeros(4)
+    grounded = np.zeros(stop_dof.shape[0], np.bool_)
     K = np.empty((_NX, dim))
+    F = np.empty((_NP, dim))
+    y_new = np.empty(dim)
     ys = np.empty(dim)
     yd = np.empty(dim)
-    y = y_start.copy()
-    y_new = np.empty(dim)
-    f0 = np.empty(dim)
-    F = np.empty((_NP, dim))
-    yr = np.empty(dim)
     ybuf = np.empty(dim)
     abuf = np.empty(dim)
-    gs = np.empty(m_ev + 1)
+    gs = np.empty(th.shape[0])
+    # the scratch arrays of the helpers that are not inlined
+    bufs = (K, ys, yd, y_new, F, np.empty(dim), ybuf, abuf, gs, np.empty(cm, np.int64))
+    heap = np.empty(max(16, 4 * depth))
+    nbh = np.zeros(1, np.int64)  # breakpoints scheduled
+    cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
+    y = y_start.copy()
+    f0 = np.empty(dim)
 
     t = t_start
     h_max = min(max_step, T if delayed else np.inf)
     h_max = min(h_max, t_end - t)
-    h_rest = min(h_max, (2.0 * math.pi / mdl[1]) / 32.0)  # _Integrator.h_rest
+    h_rest = min(h_max, (2.0 * math.pi / omega) / 32.0)  # _Integrator.h_rest
     for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
-        heap = _heap_push(heap, nb, pre_breaks[i])
-        nb += 1
-    if delayed:
-        for jj in range(1, depth + 1):
-            heap = _heap_push(heap, nb, t + jj * T)
-            nb += 1
-    rhs(f0, t, y, right, mdl, hist, yd, cnt)
+        heap = _heap_push(heap, nbh[0], pre_breaks[i])
+        nbh[0] += 1
+    heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
     h = initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt)
     status = ST_SUCCESS
     reason = R_NONE
@@ -1378,184 +1683,63 @@ def run(
     kick_i = np.int64(0)
     n_stalled = np.int64(0)
     last = EVN_NONE
+    t_prev = t
     while t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
             break
-        # next_stop
-        eps = 4e-15 * max(1.0, abs(t))
-        while nb > 0 and heap[0] <= t + eps:
-            _heap_pop(heap, nb)
-            nb -= 1
-        t_stop = t_end
-        if nb > 0:
-            t_stop = min(t_stop, heap[0])
-        if kick_i < n_kicks:
-            t_stop = min(t_stop, kick_t[kick_i])
-        if mode[0] > 0:
-            h = min(h, h_rest)
-        else:
-            h = min(h, h_max)
+        t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
+        h = min(h, h_rest if mode[0] > 0 else h_max)
         h_proposed = h
         hit_stop = False
         if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
             h = t_stop - t
             hit_stop = True
-        at_stop = False
+        at_a_stop = False
         if h < t_min:
             if not hit_stop:
                 status = ST_UNDERFLOW
                 break
             t = t_stop
-            at_stop = True
+            at_a_stop = True
             h = h_proposed  # as the Python engine: the clipped length is not the next proposal
         else:
             err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
             if not err <= 1.0:
-                if math.isfinite(err):
-                    factor = max(min_factor, safety * err**err_exp)
-                else:
-                    factor = 0.1
-                h *= factor
+                h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
                 cnt[1] += 1
                 continue
             dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
-            # find_event: the earliest impact (touchdown on a stop a mass lies on), then the
-            # release functions of the contacts, sampled on th, Brent's method on a sign change
-            theta, j, flag = first_impact(
-                y, F, stop_dof, stop_pos, stop_side, tab[7], shortcut, mode[1], grounded
-            )
+            e_kind, e_th, e_idx, flag = find_event(
+                t, h, y, F, stop_dof, stop_pos, stop_side, shortcut, P, th, gs, ybuf, abuf, yd,
+                mdl, hist, grounded,
+            )  # fmt: skip
+            if flag == R_NONE and e_kind != EVN_NONE:
+                hh, hist, stepped, flag = step_to_event(
+                    t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt
+                )
+                if flag == R_NONE:
+                    if stepped:
+                        n_steps += 1
+                    t_prev = t
+                    t = t + hh
+                    rec = (imp, impn, ev, evn, pc, grounded)
+                    rec, heap, flag = at_event(
+                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl,
+                        hist, cnt,
+                    )  # fmt: skip
+                    imp, ev = rec[0], rec[2]
             if flag != R_NONE:
                 status = ST_NEEDS_PYTHON
                 reason = flag
                 break
-            e_kind = EVN_NONE
-            e_th = 0.0
-            e_idx = np.int64(-1)
-            if j >= 0:
-                e_kind = EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT
-                e_th = theta
-                e_idx = j
-            if mode[0] > 0:
-                e_kind, e_th, e_idx, flag = _first_release(
-                    t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
-                )
-                if flag != R_NONE:
-                    status = ST_NEEDS_PYTHON
-                    reason = flag
-                    break
             if e_kind != EVN_NONE:
-                if e_kind == EVN_IMPACT:
-                    hh, flag = refine_impact(
-                        t,
-                        y,
-                        f0,
-                        e_th * h,
-                        stop_dof[e_idx],
-                        stop_side[e_idx],
-                        stop_pos[e_idx],
-                        h,
-                        K,
-                        ys,
-                        y_new,
-                        tab,
-                        rtol,
-                        atol,
-                        mdl,
-                        hist,
-                        yd,
-                        cnt,
-                    )
-                    if flag != R_NONE:
-                        status = ST_NEEDS_PYTHON
-                        reason = flag
-                        break
-                else:
-                    hh = e_th * h
-                    if hh > 0:
-                        rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
-                if hh > 0:
-                    dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
-                    hist = _append(hist, t, hh, y, F)
-                    n_steps += 1
-                    for c in range(dim):
-                        y[c] = y_new[c]
-                t_prev = t
-                t = t + hh
-                if pc[0] != 0.0 and t >= pc[1]:
-                    ev = _flush(ev, evn, pc, t)
-                _lift(y, grounded, stop_dof, stop_pos, stop_side)
-                # apply_event
-                if e_kind == EVN_RELEASE:
-                    _leave(mode, masks, e_idx)
-                    ev = _event(ev, evn, pc, t, EV_RELEASE, e_idx)
-                    grounded[e_idx] = True
-                else:
-                    imp, ev, flag = _impact(
-                        t,
-                        y,
-                        e_idx,
-                        e_kind == EVN_TOUCHDOWN,
-                        yr,
-                        abuf,
-                        mdl,
-                        hist,
-                        yd,
-                        stop_dof,
-                        stop_pos,
-                        stop_side,
-                        stop_R,
-                        masks,
-                        CI,
-                        grounded,
-                        imp,
-                        impn,
-                        ev,
-                        evn,
-                        pc,
-                        chatter_v,
-                        accumulation,
-                        rtol,
-                        atol,
-                    )
-                    if flag != R_NONE:
-                        status = ST_NEEDS_PYTHON
-                        reason = flag
-                        break
-                    if delayed:  # add_jump
-                        for jj in range(1, depth + 1):
-                            heap = _heap_push(heap, nb, t + jj * T)
-                            nb += 1
-                ev = _settle(
-                    t,
-                    y,
-                    n_settle,
-                    mdl,
-                    hist,
-                    yd,
-                    abuf,
-                    stop_side,
-                    masks,
-                    CI,
-                    grounded,
-                    ev,
-                    evn,
-                    pc,
-                )
-                rhs(f0, t, y, right, mdl, hist, yd, cnt)
-                if t == t_prev:
-                    n_stalled += 1
-                else:
-                    n_stalled = 0
+                n_stalled = n_stalled + 1 if t == t_prev else 0
                 if n_stalled > max_stalled:
                     status = ST_STALLED
                     last = e_kind
                     break
-                if err == 0:
-                    factor = max_factor
-                else:
-                    factor = min(max_factor, safety * err**err_exp)
-                h = h * factor
+                h = h * _step_factor(err, safety, max_factor, err_exp)
                 continue
             hist = _append(hist, t, h, y, F)
             n_steps += 1
@@ -1567,86 +1751,21 @@ def run(
             if pc[0] != 0.0 and t >= pc[1]:
                 ev = _flush(ev, evn, pc, t)
             _lift(y, grounded, stop_dof, stop_pos, stop_side)
-            if err == 0:
-                factor = max_factor
-            else:
-                factor = min(max_factor, safety * err**err_exp)
-            h_next = h * factor
+            h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
-                at_stop = True
+                at_a_stop = True
                 h_next = max(h_next, h)
             h = h_next
-        if at_stop:
-            # _Integrator.at_stop: kicks due now (each releases a contact on the DOF it moves),
-            # settle, then the first stage from the right
-            changed = False
-            while kick_i < n_kicks and kick_t[kick_i] <= t * (1 + 1e-15):
-                kd = kick_dof[kick_i]
-                y[kd] += kick_dx[kick_i]
-                y[n + kd] += kick_dv[kick_i]
-                ev = _event(ev, evn, pc, t, EV_KICK, kd)
-                if delayed:
-                    for jj in range(1, depth + 1):
-                        heap = _heap_push(heap, nb, t + jj * T)
-                        nb += 1
-                for jj in range(ns):
-                    grounded[jj] = False
-                if kick_dx[kick_i] != 0.0 or kick_dv[kick_i] != 0.0:  # unhold
-                    slot = mode[0]
-                    nc = CI[slot, 0]
-                    for r in range(nc):
-                        snap[r] = CI[slot, 1 + r]
-                    for r in range(nc):
-                        if stop_dof[snap[r]] == kd:
-                            _leave(mode, masks, snap[r])
-                            ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
-                kick_i += 1
-                changed = True
-            if changed:
-                bad = False
-                for jj in range(ns):
-                    if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
-                        bad = True
-                if bad:
-                    status = ST_KICK_VIOLATION
-                    break
-                ev = _settle(
-                    t,
-                    y,
-                    n_settle,
-                    mdl,
-                    hist,
-                    yd,
-                    abuf,
-                    stop_side,
-                    masks,
-                    CI,
-                    grounded,
-                    ev,
-                    evn,
-                    pc,
+        if at_a_stop:
+            if kicks_due(t, kick_t, kick_i):
+                rec = (imp, impn, ev, evn, pc, grounded)
+                kick_i, rec, heap, st = at_stop(
+                    t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
                 )
-            rhs(f0, t, y, right, mdl, hist, yd, cnt)
-    if status != ST_NEEDS_PYTHON:
-        ev = _flush(ev, evn, pc, t)  # finish
-    t0, hs, Y0, FF, nhist, y_hist = hist
-    nh = nhist[0]
-    ni = impn[0]
-    ne = evn[0]
-    return (
-        status,
-        reason,
-        t,
-        y,
-        nh - npre,
-        t0[npre:nh].copy(),
-        hs[npre:nh].copy(),
-        Y0[npre:nh].copy(),
-        FF[npre:nh].copy(),
-        imp[:ni].copy(),
-        ev[:ne].copy(),
-        cnt[1],
-        cnt[0],
-        n_stalled,
-        last,
-    )
+                imp, ev = rec[0], rec[2]
+                if st != ST_SUCCESS:
+                    status = st
+                    break
+            rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
+    rec = (imp, impn, ev, evn, pc, grounded)
+    return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)

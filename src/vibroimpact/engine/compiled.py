@@ -1,171 +1,69 @@
 """The numba-compiled twin of the engine's hot path, behind the same API as :func:`integrate`.
 
-The kernels (:mod:`vibroimpact.engine._kernels`) run the same algorithm as the Python engine
-(:mod:`vibroimpact.engine.integrator`), which stays the reference twin and the test oracle:
-DOP853 steps with scipy's tableau, the same error norm and step-size control, the same initial
-step, breakpoints t_jump + j T, stage sides for the history lookups, impact detection from the
-interpolant's critical points, Newton on the length of a real RK step (Brent's method as the
-fallback, transcribed from scipy's C source) and Newton's law at the impacts. Every sum of
-products is done in one fixed order, left to right, in both engines (:mod:`.arith`; no BLAS),
-so the runs are identical to the bit (same steps, counters, impacts; checked by
-``tests/unit/test_compiled_engine.py`` and fuzzed by ``tests/property/test_compiled_fuzz.py``)
-on any machine, whatever BLAS it has. The eigenvalues of the impact search come from LAPACK's
-dgeev on the same companion matrix as ``np.roots``.
+The kernels (:mod:`vibroimpact.engine._kernels`) run the Python engine's algorithm
+(:mod:`vibroimpact.engine.integrator`, the reference twin and test oracle) with the same
+operations in the same order (:mod:`.arith`), so a run is identical to the bit: same steps,
+counters, impacts and events (``tests/unit/test_compiled_engine.py``,
+``tests/property/test_compiled_fuzz.py``). One shortcut skips work without changing a bit: the
+impact search skips the eigenvalues on steps where the triangle inequality already shows the gap
+polynomial positive or monotone. The first call compiles the kernels (about 40 s; numba caches
+them on disk, later processes load them in about 0.3 s).
 
-One shortcut skips work without changing a bit of the result: the impact search skips the
-eigenvalues (np.roots) on steps where the triangle inequality already shows that the gap
-polynomial stays positive or is monotone. The first call compiles the kernels (about 40 s; numba
-caches them on disk, later processes load them in about 0.3 s).
-
-What is compiled: :class:`LinearSystem` with any number of DOFs and stops (either side), no
-friction elements, ``loop_mode`` 'on' or 'off', kicks, a constant initial history or a periodic
-orbit as one (its tabulated past, :class:`~.history.OrbitHistory`, stored ahead of the run's
-steps), and the contact mode: a mass comes to
-rest on a stop at the end of a chatter sequence (an impact slower than
-``options.chatter_velocity``, or the accumulation jump of :mod:`vibroimpact.engine.chatter`
-when ``options.accumulation`` is on, the 'chatter' event dated at the accumulation point), at a
-plastic impact (R = 0) or at a touchdown, if the trial constraint force presses it there; it
-moves with the constrained acceleration (lambda from (G M^-1 G^T) lambda = -G a_free, the
-Python engine's own matrices, tabulated by :func:`_contact_tables`), is released where the
-contact force changes sign (the same event function on the same samples, Brent's method) or by
-a kick, and then lies free on the stop (the ``ground_tol`` depth, touchdowns); the events
-('contact', 'chatter', 'release', 'kick') come back in the Python engine's order, and the
-STALLED guard is the same. Everything else falls back:
+What is compiled: :class:`LinearSystem` with any number of DOFs and stops, no friction elements,
+``loop_mode`` 'on' or 'off', kicks, a constant or tabulated (:class:`~.history.OrbitHistory`)
+initial history, and the contact modes (masses resting on stops after a chatter sequence, a
+plastic impact or a touchdown, released where the contact force changes sign or by a kick),
+with the Python engine's matrices (:func:`.dynamics.contact_tables`). Everything else falls back
+to the Python engine:
 
 * statically (before the run): friction elements, ``loop_mode='supervised'`` or a supervisor,
   numba not installed;
-* during the run: masses resting on more than ``_MAX_CONTACTS`` (3) stops at once (fewer for
-  systems with over 29 stops), on two stops of one DOF, or on a stop past the 62nd (contact
-  modes that are not tabulated), and the rare failures on which the Python engine raises
-  (impact bracket without a sign change, Brent's method not converging, a non-finite
-  interpolant or event function, LAPACK failing); the Python engine then raises its own error,
-  or runs if it does not fail.
+* during the run: masses resting on more than ``codes.MAX_CONTACTS`` (3) stops at once (fewer
+  with over 29 stops), on two stops of one DOF, or on a stop past the 62nd, and the rare
+  numerical failures on which the Python engine raises (``codes.REASONS``).
 
-:func:`integrate_compiled` raises :class:`_NeedsPythonEngine` in those cases;
+:func:`integrate_compiled` raises :class:`~.codes.NeedsPythonEngine` in those cases;
 :func:`integrate_auto` catches it and runs the Python engine from the start instead, recording
-``info['engine']`` ('compiled' or 'python') and ``info['fallback']`` (the reason) on the result.
+``info['engine']`` ('compiled' or 'python') and ``info['fallback']`` (the reason).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
+from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError, SimulationError
+from ..errors import SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
+from . import codes
 from . import tableau as tb
+from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
+from .dynamics import Dynamics, contact_tables, pack_model
 from .history import POWER_MATRIX, initial_breakpoints
-from .integrator import (
-    _ERR_EXP,
-    _MAX_FACTOR,
-    _MIN_FACTOR,
-    _SAFETY,
-    _SIDE,
-    _Dynamics,
-    _Mode,
-    integrate,
-)
-from .options import Kick, SolverOptions, Supervisor
+from .integrator import integrate
+from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
-__all__ = ["integrate_compiled", "integrate_auto", "compiled_unsupported_reason"]
-
-
-class _NeedsPythonEngine(Exception):
-    """This run needs the Python engine (see the module docstring for when).
-
-    ``reason`` says why; ``t`` is the time the compiled run reached and ``n_steps`` the steps it
-    had taken (None: it did not start).
-    """
-
-    def __init__(self, reason: str, t: float | None = None, n_steps: int | None = None):
-        self.reason = reason
-        self.t = t
-        self.n_steps = n_steps
-        where = "" if t is None else f" (at t = {t:.17g})"
-        super().__init__(f"the compiled engine does not handle this run: {reason}{where}")
-
-
-#: the most stops the compiled engine lets masses rest on at once (all such contact modes are
-#: tabulated before the run: 1 + ns + ns (ns - 1) / 2 + ... of them)
-_MAX_CONTACTS = 3
-#: and at most this many modes (a system with more than 29 stops gets fewer stops at once)
-_MAX_MODES = 4096
-
-_REASONS = {
-    3: "an impact bracket on real steps without a sign change",
-    4: "Brent's method did not converge",
-    5: "a non-finite interpolant or event function",
-    6: "the eigenvalue solver failed",
-    7: (
-        f"masses would rest on more than {_MAX_CONTACTS} stops at once (fewer with over 29 "
-        "stops), on two stops of one DOF, or on a stop beyond the 62nd (contact modes the "
-        "compiled engine does not tabulate)"
-    ),
-}
-
-_EVENT_KINDS = ("kick", "contact", "chatter", "release")
-_EVENT_NAMES = {1: "impact", 2: "touchdown", 3: "release"}
-
-
-def _contact_tables(system, dyn: _Dynamics):
-    """The contact modes the kernel may enter, and their constraint matrices.
-
-    Every set of at most ``_MAX_CONTACTS`` stops on distinct DOFs (stops 0 .. 61 only: a mode
-    is a bit mask; the sets of one more stop only while there are at most ``_MAX_MODES`` in
-    all), with the matrices of the Python engine's own ``_Dynamics.constraints`` (the same
-    call, so the same bits): ``masks`` (sorted; 0, the free mode, first), ``CT[slot, r]`` =
-    [G row r | MGt column r | -Sinv row r] and ``CI[slot]`` = [nc, stops (ascending), their
-    DOFs] (:func:`._kernels._constrain`). A mode outside the table hands the run back.
-    """
-    stops = system.stops
-    ns = len(stops)
-    n = system.n_dof
-    cm = max(1, min(_MAX_CONTACTS, ns))
-    modes = [(0, (), None)]
-    if ns <= 62:
-        total = 0
-        for size in range(1, min(_MAX_CONTACTS, ns) + 1):
-            total += math.comb(ns, size)
-            if total > _MAX_MODES:
-                break  # many stops: fewer stops at once (62 stops: at most 2)
-            for sub in itertools.combinations(range(ns), size):
-                if len({stops[j].dof for j in sub}) < size:
-                    continue  # S singular: the Python engine raises there
-                try:
-                    con = dyn.constraints(_Mode(frozenset(sub), frozenset(), ()))
-                except np.linalg.LinAlgError:  # pragma: no cover - distinct DOFs: S = M^-1 block
-                    continue
-                modes.append((sum(1 << j for j in sub), sub, con))
-    modes.sort(key=lambda m: m[0])
-    masks = np.array([m[0] for m in modes], dtype=np.int64)
-    CT = np.zeros((len(modes), cm, 2 * n + cm))
-    CI = np.zeros((len(modes), 1 + 2 * cm), dtype=np.int64)
-    for slot, (_, sub, con) in enumerate(modes):
-        if con is None:
-            continue
-        G, MGt, Sinv, fixed = con
-        nc = len(sub)
-        CI[slot, 0] = nc
-        CI[slot, 1 : 1 + nc] = sorted(sub)
-        CI[slot, 1 + cm : 1 + cm + nc] = fixed
-        CT[slot, :nc, :n] = G
-        CT[slot, :nc, n : 2 * n] = MGt.T
-        CT[slot, :nc, 2 * n : 2 * n + nc] = -Sinv
-    return masks, CT, CI
+__all__ = [
+    "integrate_compiled",
+    "integrate_auto",
+    "compiled_unsupported_reason",
+    "NeedsPythonEngine",
+]
 
 
 def _kernels():
     try:
         from . import _kernels as k
     except ImportError as exc:  # numba missing or broken
-        raise _NeedsPythonEngine(f"numba is not available ({exc})") from exc
+        raise NeedsPythonEngine(f"numba is not available ({exc})") from exc
     return k
 
 
-def compiled_unsupported_reason(system, loop_mode: str, supervisor=None) -> str | None:
+def compiled_unsupported_reason(
+    system: Any, loop_mode: str, supervisor: Supervisor | None = None
+) -> str | None:
     """Why the compiled engine cannot run this case, or None if it can (before the run)."""
     if system.friction:
         return "friction elements"
@@ -176,17 +74,8 @@ def compiled_unsupported_reason(system, loop_mode: str, supervisor=None) -> str 
     return None
 
 
-def _check_arguments(system, loop_mode, kicks) -> None:
-    # the same validation as integrate()
-    if loop_mode not in ("on", "off", "supervised"):
-        raise ParameterError("loop", loop_mode, "must be 'on', 'off' or 'supervised'")
-    for kick in kicks:
-        if kick.dof >= system.n_dof:
-            raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {system.n_dof}")
-
-
 def integrate_compiled(
-    system,
+    system: Any,
     t_end: float,
     *,
     x0: np.ndarray,
@@ -197,46 +86,67 @@ def integrate_compiled(
     loop_mode: str = "on",
     kicks: tuple[Kick, ...] = (),
     supervisor: Supervisor | None = None,
-    initial=None,
+    initial: Any = None,
     _shortcut: bool = True,
 ) -> Trajectory:
     """:func:`~vibroimpact.engine.integrator.integrate` run by the compiled kernels.
 
     Same arguments and the same :class:`Trajectory` (with ``info['engine'] = 'compiled'``).
-    Raises :class:`_NeedsPythonEngine` for what only the Python engine handles (module
+    Raises :class:`NeedsPythonEngine` for what only the Python engine handles (module
     docstring). ``_shortcut=False`` makes the impact search call np.roots on every step, as the
     Python engine does, instead of only where the outcome is not known without it (tests check
     that both give the same run).
 
     The first call compiles the kernels (cached on disk by numba: later processes load them).
     """
-    _check_arguments(system, loop_mode, kicks)
+    check_run_arguments(loop_mode, kicks=kicks, n_dof=system.n_dof)
     why = compiled_unsupported_reason(system, loop_mode, supervisor)
     if why is not None:
-        raise _NeedsPythonEngine(why)
+        raise NeedsPythonEngine(why)
     k = _kernels()
-    n = system.n_dof
-    opt = options
-    dyn = _Dynamics(system)
-    delayed = bool(system.has_loop and loop_mode != "off")
-    MD = np.hstack([dyn.MC, dyn.MK, dyn.MGx, dyn.MGv, dyn.fc[:, None], dyn.fs[:, None]])
-    mdl = (
-        np.ascontiguousarray(MD, dtype=float),
-        float(system.omega),
-        float(system.delay),
-        delayed,
+    args = _kernel_arguments(
+        system, t_end, x0, v0, y_hist, float(t_start), options, loop_mode, kicks, initial
     )
+    try:
+        out = k.run(*args[:15], bool(_shortcut), *args[15:])
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
+    return _trajectory(out, system, float(t_start), args[3], options, loop_mode, initial)
+
+
+def _kernel_arguments(
+    system: Any,
+    t_end: float,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    y_hist: np.ndarray,
+    t_start: float,
+    opt: SolverOptions,
+    loop_mode: str,
+    kicks: tuple[Kick, ...],
+    initial: Any,
+) -> tuple:
+    """The arguments of ``_kernels.run`` (all but ``shortcut``, which follows the 15th)."""
+    n = system.n_dof
+    dyn = Dynamics(system)
+    delayed = bool(system.has_loop and loop_mode != "off")
+    mdl = (pack_model(dyn), float(system.omega), float(system.delay), delayed)
     stops = system.stops
-    stop_dof = np.array([st.dof for st in stops], dtype=np.int64)
-    stop_pos = np.array([st.position for st in stops], dtype=float)
-    stop_side = np.array([st.side for st in stops], dtype=float)
-    stop_R = np.array([st.R for st in stops], dtype=float)
+    stop_arrays = (
+        np.array([st.dof for st in stops], dtype=np.int64),
+        np.array([st.position for st in stops], dtype=float),
+        np.array([st.side for st in stops], dtype=float),
+        np.array([st.R for st in stops], dtype=float),
+    )
     ks = sorted(kicks, key=lambda kk: kk.t)
-    kick_t = np.array([kk.t for kk in ks], dtype=float)
-    kick_dof = np.array([kk.dof for kk in ks], dtype=np.int64)
-    kick_dx = np.array([kk.dx for kk in ks], dtype=float)
-    kick_dv = np.array([kk.dv for kk in ks], dtype=float)
-    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, np.asarray(_SIDE, dtype=np.int64), POWER_MATRIX)
+    kick_arrays = (
+        np.array([kk.t for kk in ks], dtype=float),
+        np.array([kk.dof for kk in ks], dtype=np.int64),
+        np.array([kk.dx for kk in ks], dtype=float),
+        np.array([kk.dv for kk in ks], dtype=float),
+    )
+    side = np.asarray(tb.STAGE_SIDE, dtype=np.int64)
+    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, side, POWER_MATRIX)
     ctrl = (
         float(opt.rtol),
         float(opt.atol),
@@ -245,16 +155,15 @@ def integrate_compiled(
         int(opt.max_steps),
         int(opt.breakpoint_depth),
         float(opt.chatter_velocity),
-        _SAFETY,
-        _MIN_FACTOR,
-        _MAX_FACTOR,
-        _ERR_EXP,
+        tb.SAFETY,
+        tb.MIN_FACTOR,
+        tb.MAX_FACTOR,
+        tb.ERR_EXP,
         int(tb.ORDER),
         bool(opt.accumulation),
     )
-    masks, CT, CI = _contact_tables(system, dyn)
+    masks, CT, CI = contact_tables(system, dyn)
     th = np.linspace(0.0, 1.0, opt.event_samples + 1)
-    t_start = float(t_start)
     y_start = np.concatenate([x0, v0]).astype(float)
     hist0 = np.array(y_hist, dtype=float)
     dim = 2 * n
@@ -266,74 +175,54 @@ def integrate_compiled(
             for a in (initial.t0, initial.h, initial.y0, initial.F)
         )
     else:
-        raise _NeedsPythonEngine("an initial history that is not tabulated")
-    # the breakpoints the initial history's jumps cause, as in _Integrator.run
+        raise NeedsPythonEngine("an initial history that is not tabulated")
+    # the breakpoints the initial history's jumps cause, as in _Integrator.start
     pre_breaks = np.array(
         initial_breakpoints(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed),
         dtype=float,
     )
-    try:
-        out = k.run(
-            t_start,
-            float(t_end),
-            y_start,
-            hist0,
-            mdl,
-            stop_dof,
-            stop_pos,
-            stop_side,
-            stop_R,
-            kick_t,
-            kick_dof,
-            kick_dx,
-            kick_dv,
-            tab,
-            ctrl,
-            bool(_shortcut),
-            masks,
-            CT,
-            CI,
-            th,
-            *pre,
-            pre_breaks,
-        )
-    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
-        raise _NeedsPythonEngine(f"the kernel failed ({exc})") from exc
-    (
-        status,
-        reason,
-        t,
-        y,
-        nh,
-        t0,
-        hs,
-        Y0,
-        FF,
-        imp,
-        ev,
-        n_rejected,
-        n_fev,
-        n_stalled,
-        last,
-    ) = out
-    if status == k.ST_KICK_VIOLATION:
+    return (
+        (t_start, float(t_end), y_start, hist0, mdl)
+        + stop_arrays
+        + kick_arrays
+        + (tab, ctrl)
+        + (masks, CT, CI, th)
+        + pre
+        + (pre_breaks,)
+    )
+
+
+def _trajectory(
+    out: tuple,
+    system: Any,
+    t_start: float,
+    hist0: np.ndarray,
+    opt: SolverOptions,
+    loop_mode: str,
+    initial: Any,
+) -> Trajectory:
+    """The Trajectory of the kernel's result (or the error the Python engine would raise)."""
+    n = system.n_dof
+    stops = system.stops
+    (status, reason, t, y, nh, t0, hs, Y0, FF, imp, ev, n_rejected, n_fev, n_stalled, last) = out
+    if status == codes.ST_KICK_VIOLATION:
         system.check_state(y[:n], tol=1e-12)  # raises the Python engine's ParameterError
         raise SimulationError("a kick violated a stop")  # pragma: no cover - check_state raised
-    if status == k.ST_NEEDS_PYTHON:
-        raise _NeedsPythonEngine(_REASONS.get(int(reason), f"reason {reason}"), float(t), int(nh))
+    if status == codes.ST_NEEDS_PYTHON:
+        raise NeedsPythonEngine(REASONS.get(int(reason), f"reason {reason}"), float(t), int(nh))
     t = float(t)
-    if status == k.ST_MAX_STEPS:
+    if status == codes.ST_MAX_STEPS:
         st, message = (
             Status.MAX_STEPS,
             f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps",
         )
-    elif status == k.ST_UNDERFLOW:
+    elif status == codes.ST_UNDERFLOW:
         st, message = Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
-    elif status == k.ST_STALLED:
+    elif status == codes.ST_STALLED:
         st, message = (
             Status.STALLED,
             f"stalled at t = {t:.17g}: {int(n_stalled)} events without time advancing "
-            f"(last: {_EVENT_NAMES[int(last)]})",
+            f"(last: {STEP_EVENTS[int(last)]})",
         )
     else:
         st, message = Status.SUCCESS, "reached t_end"
@@ -343,8 +232,8 @@ def integrate_compiled(
     events = tuple(
         Event(
             float(e[0]),
-            _EVENT_KINDS[int(e[1])],
-            f"{'dof' if int(e[1]) == 0 else 'stop'} {int(e[2])}",
+            RECORDED_EVENTS[int(e[1])],
+            f"{'dof' if int(e[1]) == codes.EV_KICK else 'stop'} {int(e[2])}",
         )
         for e in ev
     )
@@ -375,7 +264,7 @@ def integrate_compiled(
 
 
 def integrate_auto(
-    system,
+    system: Any,
     t_end: float,
     *,
     x0: np.ndarray,
@@ -386,10 +275,11 @@ def integrate_auto(
     loop_mode: str = "on",
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
-    initial=None,
+    initial: Any = None,
 ) -> Trajectory:
-    """The compiled engine where it applies, else the Python engine (same arguments as
-    :func:`~vibroimpact.engine.integrator.integrate`).
+    """The compiled engine where it applies, else the Python engine.
+
+    Same arguments as :func:`~vibroimpact.engine.integrator.integrate`.
 
     A fallback reruns the whole case in Python; ``info['engine']`` says which engine produced
     the result and ``info['fallback']`` why the compiled one was not used.
@@ -406,7 +296,7 @@ def integrate_auto(
     )
     try:
         return integrate_compiled(system, t_end, supervisor=supervisor, **kw)
-    except _NeedsPythonEngine as exc:
+    except NeedsPythonEngine as exc:
         reason = exc.reason
     traj = integrate(system, t_end, supervisor=supervisor, **kw)
     info = dict(traj.info, engine="python", fallback=reason)

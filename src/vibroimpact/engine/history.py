@@ -8,6 +8,7 @@ names the side it wants, and ``x'(t - T)`` just before and just after a past imp
 from __future__ import annotations
 
 from bisect import bisect_left, bisect_right
+from typing import Any
 
 import numpy as np
 
@@ -45,6 +46,7 @@ class OrbitHistory:
         self.t0, self.h, self.y0, self.F = tabulate_orbit(orbit, t_start - T, t_start)
 
     def evaluate(self, t: float, side: int) -> np.ndarray:
+        """The state at t before t_start (``side`` +1: right limit, -1: left limit)."""
         t0 = self.t0
         eps = 4e-15 * max(1.0, abs(t))
         if side > 0:
@@ -59,9 +61,14 @@ class OrbitHistory:
         return dense_eval(th, self.y0[k], self.F[k])
 
 
-def initial_breakpoints(initial, t_start: float, T: float, depth: int, delayed: bool) -> list:
-    """The breakpoints tj + j T (j = 1 .. depth, after t_start) that the jumps tj of an initial
-    history cause; empty without a delay loop or without jumps. Both engines use this list."""
+def initial_breakpoints(
+    initial: Any, t_start: float, T: float, depth: int, delayed: bool
+) -> list[float]:
+    """The breakpoints tj + j T that the jumps tj of an initial history cause.
+
+    j = 1 .. depth, after t_start; empty without a delay loop or without jumps. Both engines use
+    this list.
+    """
     if not delayed:
         return []
     eps = 4e-15 * max(1.0, abs(t_start))
@@ -77,7 +84,9 @@ def initial_breakpoints(initial, t_start: float, T: float, depth: int, delayed: 
 _NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(DENSE_POWER + 1) / DENSE_POWER))
 
 
-def tabulate_orbit(orbit, t_from: float, t_to: float, steps_per_period: int = 64):
+def tabulate_orbit(
+    orbit: Any, t_from: float, t_to: float, steps_per_period: int = 64
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The orbit's exact flow on [t_from, t_to] as dense-output steps ``(t0, h, y0, F)``.
 
     Step boundaries: every impact of the orbit in (t_from, t_to), and at most
@@ -127,19 +136,35 @@ def tabulate_orbit(orbit, t_from: float, t_to: float, steps_per_period: int = 64
     return t0, h, y0, F
 
 
-def dense_eval(theta, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Evaluate the DOP853 interpolant at ``theta`` in [0, 1] (scalar or (m,)).
+def dense_eval(theta: float | np.ndarray, y0: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """Evaluate the DOP853 interpolant of one step, or of one step per point.
 
-    ``F`` has shape (7, dim); returns (dim,) or (m, dim).
+    The nested form ``y0 + th (F0 + (1 - th) (F1 + th (F2 + ...)))``, evaluated from the inside
+    out; the one Python evaluation (the kernels' ``dense_eval`` is its numba twin, the same
+    operations in the same order).
+
+    Parameters
+    ----------
+    theta : float or ndarray, shape (m,)
+        Position in the step, in [0, 1].
+    y0 : ndarray, shape (dim,) or (m, dim)
+        The state at the step's start (one row per point for ``F`` of shape (m, 7, dim)).
+    F : ndarray, shape (7, dim) or (m, 7, dim)
+        The dense-output coefficients.
+
+    Returns
+    -------
+    ndarray, shape (dim,) or (m, dim)
+        The state at ``theta``.
     """
     th = np.asarray(theta, dtype=float)
     if th.ndim == 0:
         y = np.zeros_like(y0)
     else:
         th = th[:, None]
-        y = np.zeros((th.shape[0], y0.shape[0]))
+        y = np.zeros((th.shape[0], y0.shape[-1]))
     for i in range(DENSE_POWER - 1, -1, -1):
-        y = y + F[i]
+        y = y + F[..., i, :]
         if (DENSE_POWER - 1 - i) % 2 == 0:
             y = y * th
         else:
@@ -175,6 +200,7 @@ class History:
         self.F = np.empty((capacity, DENSE_POWER, dim))
 
     def append(self, t0: float, h: float, y0: np.ndarray, F: np.ndarray) -> None:
+        """Store the step [t0, t0 + h] with its interpolant (y0, F)."""
         if self.n == self._cap:
             self._cap *= 2
             self.h = np.resize(self.h, self._cap)
@@ -188,10 +214,12 @@ class History:
 
     @property
     def t0(self) -> np.ndarray:
+        """The steps' start times."""
         return np.asarray(self._t0)
 
     @property
     def t_last(self) -> float:
+        """The end of the last step stored (t_start before the first)."""
         if self.n == 0:
             return self.t_start
         return self._t0[-1] + self.h[self.n - 1]

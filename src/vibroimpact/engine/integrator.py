@@ -28,130 +28,55 @@ all, with ``options.accumulation`` off) end at the first impact slower than
 Near a vanishing contact force the decisions "rest" and "leave" are taken on rounding noise. A
 mass released from a stop (or refused rest there) lies free on it with v = 0; for such a stop a
 crossing counts only once the interpolant is deeper than ``ground_tol`` (1e-14 max(1, |s|)),
-and then as a touchdown (a plastic re-contact), not as an impact. Without that, noise-level dips
-of the gap right after a release were taken as impacts with v_minus ~ 0 (or < 0), each
-followed by a rest and a release at the same instant: runs with the stop below the static
-equilibrium looped without advancing time. An impact with v_minus <= 0 is no impact (the mass
-moves away) and is not recorded. As a last guard, a run of events that leaves t unchanged ends
-the run with status ``STALLED``. The compiled twin transcribes all of this for systems
-without friction (see :mod:`.compiled`).
+and then as a touchdown (a plastic re-contact), not as an impact: noise-level dips of the gap
+right after a release would otherwise be impacts with v_minus ~ 0, each followed by a rest and
+a release at the same instant, without time advancing. An impact with v_minus <= 0 is no impact
+(the mass moves away) and is not recorded. As a last guard, a run of events that leaves t
+unchanged ends the run with status ``STALLED``. The compiled twin transcribes all of this for
+systems without friction (see :mod:`.compiled`).
 """
 
 from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import ParameterError, SimulationError
+from ..errors import SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
-from .arith import lincomb, lincomb_rows, matvec, sumsq
+from .arith import lincomb, lincomb_rows, sumsq
 from .chatter import accumulation_limit
+from .codes import EventKind
+from .dynamics import Dynamics, Mode
 from .history import History, dense_eval, initial_breakpoints, power_coefficients
-from .options import Kick, SolverOptions, Supervisor
+from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
 __all__ = ["integrate"]
 
-_SAFETY = 0.9
-_MIN_FACTOR = 0.2
-_MAX_FACTOR = 10.0
-_ERR_EXP = -1.0 / (tb.ERROR_ORDER + 1)
 _A = tb.A
 _B = tb.B
 _C = tb.C
+_D = tb.D
 _E3 = tb.E3
 _E5 = tb.E5
-_D = tb.D
 _NS = tb.N_STAGES
 _NX = tb.N_STAGES_EXTENDED
-# side of the history lookup for each stage: the first stage (c = 0) takes the right limit at a
-# step boundary, the stages at c = 1 the left one; interior stages never sit on a boundary.
-_SIDE = np.where(_C >= 1.0, -1, 1)
-
-
-@dataclass(frozen=True)
-class _Mode:
-    contact: frozenset[int]  # stops the mass rests on
-    stuck: frozenset[int]  # friction elements sticking
-    slip: tuple[int, ...]  # slip direction of each friction element (+1 / -1; ignored if stuck)
-
-
-class _Dynamics:
-    """The right-hand side in mass-normalised form, with its constraint solves cached by mode."""
-
-    def __init__(self, system) -> None:
-        n = system.n_dof
-        self.n = n
-        Minv = np.linalg.inv(system.M)
-        self.Minv = Minv
-        self.MC = Minv @ system.C
-        self.MK = Minv @ system.K
-        self.fc = Minv @ system.f_cos
-        self.fs = Minv @ system.f_sin
-        self.MGx = Minv @ system.G_x
-        self.MGv = Minv @ system.G_v
-        self.omega = system.omega
-        self.T = system.delay
-        self.stops = system.stops
-        self.fric = system.friction
-        self.W = np.array([el.direction(n) for el in self.fric]).reshape(len(self.fric), n)
-        self.f = np.array([el.f for el in self.fric])
-        self.MW = (Minv @ self.W.T).T if len(self.fric) else np.zeros((0, n))
-        self._cache: dict = {}
-
-    def constraints(self, mode: _Mode):
-        key = (mode.contact, mode.stuck)
-        hit = self._cache.get(key)
-        if hit is not None:
-            return hit
-        rows = []
-        for j in sorted(mode.contact):
-            g = np.zeros(self.n)
-            g[self.stops[j].dof] = 1.0
-            rows.append(g)
-        for e in sorted(mode.stuck):
-            rows.append(self.W[e])
-        if not rows:
-            out = None
-        else:
-            G = np.array(rows)
-            MGt = self.Minv @ G.T
-            S = G @ MGt
-            fixed = [self.stops[j].dof for j in sorted(mode.contact)]
-            out = (G, MGt, np.linalg.inv(S), fixed)
-        self._cache[key] = out
-        return out
-
-    def accel(self, t, x, v, xd, vd, loop: bool, mode: _Mode):
-        """Acceleration and constraint forces (lambda: contacts first, then stuck elements)."""
-        wt = self.omega * t
-        a = self.fc * math.cos(wt) + self.fs * math.sin(wt)
-        a = a - matvec(self.MC, v) - matvec(self.MK, x)
-        if loop:
-            a = a + matvec(self.MGx, x - xd) + matvec(self.MGv, v - vd)
-        for e in range(len(self.fric)):
-            if e not in mode.stuck:
-                a = a - (self.f[e] * mode.slip[e]) * self.MW[e]
-        con = self.constraints(mode)
-        if con is None:
-            return a, None
-        G, MGt, Sinv, fixed = con
-        lam = matvec(-Sinv, matvec(G, a))
-        a = a + matvec(MGt, lam)
-        for d in fixed:
-            a[d] = 0.0
-        return a, lam
+_SIDE = tb.STAGE_SIDE
+_SAFETY = tb.SAFETY
+_MIN_FACTOR = tb.MIN_FACTOR
+_MAX_FACTOR = tb.MAX_FACTOR
+_ERR_EXP = tb.ERR_EXP
 
 
 class _Integrator:
     def __init__(self, system, options: SolverOptions, loop_mode, supervisor, kicks, t_start):
         self.sys = system
         self.opt = options
-        self.dyn = _Dynamics(system)
+        self.dyn = Dynamics(system)
         self.n = system.n_dof
         self.T = system.delay
         self.loop_mode = loop_mode
@@ -196,7 +121,7 @@ class _Integrator:
             out[self.sys.stops[j].dof] = 0.0
         return out
 
-    def lam(self, t: float, y: np.ndarray, mode: _Mode | None = None, side: int = 1):
+    def lam(self, t: float, y: np.ndarray, mode: Mode | None = None, side: int = 1):
         mode = self.mode if mode is None else mode
         n = self.n
         yd = self.delayed_state(t, side)
@@ -443,24 +368,29 @@ class _Integrator:
         self.off_at = None if self.below_since is None else self.below_since + sup.hold * self.T
 
     # --- event actions ----------------------------------------------------------------------
-    def event(self, t: float, kind: str, detail: str = "") -> None:
+    def event(self, t: float, kind: EventKind, detail: str = "") -> None:
         """Record a mode event (or a kick) at t, after a pending 'chatter' event."""
         self.flush_chatter(t)
         self.events.append(Event(t, kind, detail))
 
     def flush_chatter(self, t: float) -> None:
-        """Record the pending 'chatter' event at min(t, t_inf): at its accumulation point once
-        the run has got there, or earlier at an event (or the end of the run) before it, so the
-        events stay sorted and ``Trajectory.regimes`` contiguous."""
+        """Record the pending 'chatter' event at min(t, t_inf).
+
+        at its accumulation point once the run has got there, or earlier at an event (or the
+        end of the run) before it, so the events stay sorted and ``Trajectory.regimes``
+        contiguous.
+        """
         if self.pending_chatter is None:
             return
         t_inf, j, _ = self.pending_chatter
         self.pending_chatter = None
-        self.events.append(Event(min(t, t_inf), "chatter", f"stop {j}"))
+        self.events.append(Event(min(t, t_inf), EventKind.CHATTER, f"stop {j}"))
 
     def accumulation_point(self, t: float, j: int) -> float:
-        """t_inf of the chatter sequence whose latest impact (at t, stop j, just recorded) may
-        be its last resolved one, else NaN (:func:`.chatter.accumulation_limit`).
+        """The accumulation point t_inf of the chatter sequence at stop j, else NaN.
+
+        NaN unless the latest impact (at t, stop j, just recorded) may be the sequence's last
+        resolved one (:func:`.chatter.accumulation_limit`).
 
         The two impacts before it must be at stop j too, Newton impacts (not touchdowns), with
         no event (kick, mode change, loop switch) since the first of them. The compiled twin
@@ -488,17 +418,19 @@ class _Integrator:
         self.loop = on
         if on:
             self.loop_intervals.append([t, math.nan])
-            self.event(t, "loop_on")
+            self.event(t, EventKind.LOOP_ON)
         else:
             self.loop_intervals[-1][1] = t
-            self.event(t, "loop_off")
+            self.event(t, EventKind.LOOP_OFF)
         self.below_since = None
         self.off_at = None
         self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
 
     def impact(self, t: float, y: np.ndarray, j: int, touchdown: bool = False) -> np.ndarray:
-        """Newton's law at stop j; the end of a chatter sequence, a plastic impact, or a mass
-        lying on the stop that touches down (``touchdown``) rests on the stop if pressed there.
+        """Newton's law at stop j.
+
+        the end of a chatter sequence, a plastic impact, or a mass lying on the stop that
+        touches down (``touchdown``) rests on the stop if pressed there.
 
         The end of a chatter sequence: an impact at which the sequence is geometric and the
         bounces left are below the tolerance (:func:`.chatter.accumulation_limit`; the
@@ -533,7 +465,7 @@ class _Integrator:
             # end of a chatter sequence or a plastic impact: rest on the stop if pressed there
             rest = y.copy()
             rest[n + d] = 0.0
-            trial = _Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
+            trial = Mode(self.mode.contact | {j}, self.mode.stuck, self.mode.slip)
             _, lam = self.lam(t, rest, trial)
             pos_j = sorted(trial.contact).index(j)
             if -st.side * lam[pos_j] >= 0.0:
@@ -548,7 +480,7 @@ class _Integrator:
                     # 'chatter': a sequence of impacts ends; 'contact': a plastic impact, a mass
                     # that touches down or one that starts on the stop
                     chatter = slow and vm > 0.0 and st.R > 0 and not touchdown
-                    self.event(t, "chatter" if chatter else "contact", f"stop {j}")
+                    self.event(t, EventKind.CHATTER if chatter else EventKind.CONTACT, f"stop {j}")
             elif accumulates:
                 self.grounded.discard(j)  # not pressed there: the impact stands
             else:
@@ -565,7 +497,7 @@ class _Integrator:
         w, mw = self.dyn.W[e], self.dyn.MW[e]
         y = y.copy()
         v = y[n:]
-        trial = _Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
+        trial = Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
         if self.mode.contact or self.mode.stuck:
             # the projection must keep the other constraints: a DOF resting on a stop stays
             # at zero velocity, other sticking elements stay stuck
@@ -580,13 +512,13 @@ class _Integrator:
         if abs(le) <= self.dyn.f[e]:
             self.mode = trial
             self.unstuck.discard(e)
-            self.event(t, "stick", f"friction {e}")
+            self.event(t, EventKind.STICK, f"friction {e}")
         else:
             slip = list(self.mode.slip)
             slip[e] = -int(np.sign(le))
-            self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+            self.mode = Mode(self.mode.contact, self.mode.stuck, tuple(slip))
             self.unstuck.add(e)
-            self.event(t, "slip", f"friction {e} reverses")
+            self.event(t, EventKind.SLIP, f"friction {e} reverses")
         return y
 
     def unstick(self, t: float, y: np.ndarray, e: int) -> None:
@@ -594,9 +526,9 @@ class _Integrator:
         le = lam[len(self.mode.contact) + self._stuck_pos(e)]
         slip = list(self.mode.slip)
         slip[e] = -int(np.sign(le)) or 1
-        self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+        self.mode = Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
         self.unstuck.add(e)
-        self.event(t, "slip", f"friction {e}")
+        self.event(t, EventKind.SLIP, f"friction {e}")
 
     def settle(self, t: float, y: np.ndarray) -> np.ndarray:
         """Resolve conditions that hold already at the current instant (no step needed)."""
@@ -613,8 +545,8 @@ class _Integrator:
                 nc = len(self.mode.contact)
                 for i, j in enumerate(sorted(self.mode.contact)):
                     if -self.sys.stops[j].side * lam[i] < 0.0:
-                        self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
-                        self.event(t, "release", f"stop {j}")
+                        self.mode = Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
+                        self.event(t, EventKind.RELEASE, f"stop {j}")
                         self.grounded.add(j)
                         changed = True
                         break
@@ -633,7 +565,7 @@ class _Integrator:
                 if rel != 0.0 and int(np.sign(rel)) != self.mode.slip[e]:
                     slip = list(self.mode.slip)
                     slip[e] = int(np.sign(rel))
-                    self.mode = _Mode(self.mode.contact, self.mode.stuck, tuple(slip))
+                    self.mode = Mode(self.mode.contact, self.mode.stuck, tuple(slip))
                     changed = True
             if not changed:
                 return y
@@ -686,9 +618,18 @@ class _Integrator:
         hh = brentq(lambda q: gap(q)[0], lo, hi, xtol=1e-16 * max(1.0, t), rtol=1e-15)
         return hh, gap(hh)[2]
 
-    def run(
-        self, t_end: float, x0: np.ndarray, v0: np.ndarray, y_hist: np.ndarray, initial=None
-    ) -> Trajectory:
+    def start(
+        self,
+        t_end: float,
+        x0: np.ndarray,
+        v0: np.ndarray,
+        y_hist: np.ndarray,
+        initial: Any = None,
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """Set up the run at t_start: history, breakpoints, mode, loop, step caps.
+
+        Returns the start state y, f0 = f(t_start, y) and the first step length.
+        """
         opt = self.opt
         n = self.n
         t = self.t_start
@@ -696,7 +637,7 @@ class _Integrator:
         self.hist = History(2 * n, t, y_hist, initial=initial)
         for tb_ in initial_breakpoints(initial, t, self.T, opt.breakpoint_depth, self.delayed):
             heapq.heappush(self.breakpoints, tb_)
-        self.mode = _Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
+        self.mode = Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
         self.kick_i = 0
         self.below_since = None
         self.off_at = None
@@ -711,7 +652,7 @@ class _Integrator:
         # period/256 apart: a release whose window (where the contact force pulls) is shorter
         # than that can be missed, and the motion it would start stays within ~1e-12 m for
         # the paper's systems (pulling force ~ |f| w^2 w^2 / 8 over a window w: excursion
-        # ~ |f| w^2 w^4 / 240 / m). Longer steps missed whole release windows.
+        # ~ |f| w^2 w^4 / 240 / m); longer steps would skip whole release windows.
         self.h_rest = min(self.h_max, (2.0 * math.pi / self.sys.omega) / 32.0)
         self.add_jump(t)
         # friction elements start slipping in the direction of the relative velocity, or, at
@@ -722,12 +663,63 @@ class _Integrator:
         y = self.settle(t, y)
         f0 = self.f(t, y)
         h = self.initial_step(t, y, f0)
-        status, message = Status.SUCCESS, "reached t_end"
         t_min = 1e-14 * max(1.0, abs(t_end))
         if self.opt.first_step is None and h < t_min:
             # the estimate (0.01 |y| / |y'|) collapses for a start a few atol from zero at rest:
             # never start below the underflow limit (the error control corrects a long step)
             h = min(100.0 * t_min, self.h_max)
+        return y, f0, h
+
+    def step_to_event(
+        self, t: float, y: np.ndarray, f0: np.ndarray, h: float, theta: float, name: str, idx: int
+    ) -> tuple[float, np.ndarray]:
+        """The real step from (t, y) that ends at the event, stored in the history.
+
+        The event is at ``theta`` of the step of length h (Newton on the length for an impact).
+
+        Returns its length (0: the event is at t) and its end state.
+        """
+        if name == "impact":
+            hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
+        else:
+            hh = theta * h
+            if hh > 0:
+                y_new, K, _ = self.rk_step(t, y, f0, hh)
+        if not hh > 0:
+            return hh, y
+        F = self.dense(t, y, y_new, K, hh)
+        self.hist.append(t, hh, y, F)
+        self.update_supervisor(t, hh, y, F)
+        return hh, y_new
+
+    def passed(self, t: float, y: np.ndarray) -> None:
+        """Bookkeeping once the run has reached t: the pending 'chatter' event if due, lift."""
+        if self.pending_chatter is not None and t >= self.pending_chatter[0]:
+            self.flush_chatter(t)
+        if self.grounded or self.unstuck:
+            self.lift(y)
+
+    def at_event(self, t: float, y: np.ndarray, name: str, idx: int):
+        """The event a step ended at: bookkeeping, the event's action, settle; (y, f(t, y))."""
+        self.passed(t, y)
+        y = self.apply_event(t, y, name, idx)
+        y = self.settle(t, y)
+        return y, self.f(t, y)
+
+    def run(
+        self,
+        t_end: float,
+        x0: np.ndarray,
+        v0: np.ndarray,
+        y_hist: np.ndarray,
+        initial: Any = None,
+    ) -> Trajectory:
+        """Integrate to t_end: steps between the scheduled stops, cut at the events."""
+        opt = self.opt
+        t = self.t_start
+        y, f0, h = self.start(t_end, x0, v0, y_hist, initial)
+        status, message = Status.SUCCESS, "reached t_end"
+        t_min = 1e-14 * max(1.0, abs(t_end))
         n_steps = 0
         # events that leave t unchanged: a few in a row are normal (an impact that ends a
         # chatter sequence, then a release); an unbounded run of them is a Zeno point
@@ -762,31 +754,14 @@ class _Integrator:
                 continue
             F = self.dense(t, y, y_new, K, h)
             ev = self.find_event(t, h, y, F)
+            factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             if ev is not None:
                 theta, name, idx = ev
-                if name == "impact":
-                    hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
-                else:
-                    hh = theta * h
-                    if hh > 0:
-                        y_new, K, _ = self.rk_step(t, y, f0, hh)
-                if hh > 0:
-                    F = self.dense(t, y, y_new, K, hh)
-                    self.hist.append(t, hh, y, F)
-                    self.update_supervisor(t, hh, y, F)
-                    n_steps += 1
-                else:
-                    y_new = y
+                hh, y = self.step_to_event(t, y, f0, h, theta, name, idx)
+                n_steps += hh > 0
                 t_prev = t
                 t = t + hh
-                y = y_new
-                if self.pending_chatter is not None and t >= self.pending_chatter[0]:
-                    self.flush_chatter(t)
-                if self.grounded or self.unstuck:
-                    self.lift(y)
-                y = self.apply_event(t, y, name, idx)
-                y = self.settle(t, y)
-                f0 = self.f(t, y)
+                y, f0 = self.at_event(t, y, name, idx)
                 n_stalled = n_stalled + 1 if t == t_prev else 0
                 if n_stalled > max_stalled:
                     status = Status.STALLED
@@ -795,21 +770,15 @@ class _Integrator:
                         f"(last: {name})"
                     )
                     break
-                factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
                 h = h * factor
                 continue
             self.hist.append(t, h, y, F)
             self.update_supervisor(t, h, y, F)
             n_steps += 1
-            t_new = t_stop if hit_stop else t + h
-            t, y = t_new, y_new
+            t, y = (t_stop if hit_stop else t + h), y_new
             n_stalled = 0
-            if self.pending_chatter is not None and t >= self.pending_chatter[0]:
-                self.flush_chatter(t)
-            if self.grounded or self.unstuck:
-                self.lift(y)
+            self.passed(t, y)
             f0 = K[_NS]
-            factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             h_next = h * factor
             if hit_stop:
                 # the last stage saw the delayed state from the left of the breakpoint; the next
@@ -820,29 +789,37 @@ class _Integrator:
         return self.finish(t, status, message)
 
     def unhold(self, t: float, y: np.ndarray, dof: int) -> None:
-        """A kick has moved ``dof``: a contact on it and friction elements it has set slipping
-        no longer hold (what follows is decided by the new state: an impact, a flight, ...)."""
+        """A kick has moved ``dof``.
+
+        a contact on it and friction elements it has set slipping no longer hold (what
+        follows is decided by the new state: an impact, a flight, ...).
+        """
         for j in sorted(self.mode.contact):
             if self.sys.stops[j].dof == dof:
-                self.mode = _Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
-                self.event(t, "release", f"stop {j}")
+                self.mode = Mode(self.mode.contact - {j}, self.mode.stuck, self.mode.slip)
+                self.event(t, EventKind.RELEASE, f"stop {j}")
         self.slip_jumped(t, y)
 
     def slip_jumped(self, t: float, y: np.ndarray) -> None:
-        """Sticking elements whose relative velocity a jump (impact, kick) has made nonzero slip:
-        a Coulomb element carries a bounded force, so it cannot pass on an impulse."""
+        """Sticking elements whose relative velocity a jump (impact, kick) has made nonzero slip.
+
+        a Coulomb element carries a bounded force, so it cannot pass on an impulse.
+        """
         for e in sorted(self.mode.stuck):
             rel = float(self.dyn.W[e] @ y[self.n :])
             if rel != 0.0:
                 slip = list(self.mode.slip)
                 slip[e] = 1 if rel > 0.0 else -1
-                self.mode = _Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
-                self.event(t, "slip", f"friction {e}")
+                self.mode = Mode(self.mode.contact, self.mode.stuck - {e}, tuple(slip))
+                self.event(t, EventKind.SLIP, f"friction {e}")
 
     def lift(self, y: np.ndarray) -> None:
-        """A mass lying on a stop that has moved clear of it by more than the tolerance is no
+        """Forget the masses and friction elements that have left their rest by the tolerance.
+
+        A mass lying on a stop that has moved clear of it by more than the tolerance is no
         longer lying there; a friction element whose relative velocity has left zero by more
-        than the tolerance no longer slips from zero."""
+        than the tolerance no longer slips from zero.
+        """
         for j in tuple(self.grounded):
             st = self.sys.stops[j]
             if st.side * (st.position - y[st.dof]) > self.ground_tol(j):
@@ -859,7 +836,7 @@ class _Integrator:
             y = y.copy()
             y[kick.dof] += kick.dx
             y[self.n + kick.dof] += kick.dv
-            self.event(t, "kick", f"dof {kick.dof}")
+            self.event(t, EventKind.KICK, f"dof {kick.dof}")
             self.add_jump(t)
             self.kick_i += 1
             self.grounded.clear()
@@ -886,8 +863,8 @@ class _Integrator:
         if name == "touchdown":
             return self.impact(t, y, idx, touchdown=True)
         if name == "release":
-            self.mode = _Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
-            self.event(t, "release", f"stop {idx}")
+            self.mode = Mode(self.mode.contact - {idx}, self.mode.stuck, self.mode.slip)
+            self.event(t, EventKind.RELEASE, f"stop {idx}")
             self.grounded.add(idx)
             return y
         if name == "loop_on":
@@ -925,7 +902,7 @@ class _Integrator:
 
 
 def integrate(
-    system,
+    system: Any,
     t_end: float,
     *,
     x0: np.ndarray,
@@ -936,18 +913,14 @@ def integrate(
     loop_mode: str = "on",
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
-    initial=None,
+    initial: Any = None,
 ) -> Trajectory:
     """Integrate ``system`` from ``t_start`` to ``t_end`` (see :func:`vibroimpact.simulate`).
 
     ``initial``, if given, replaces the constant history ``y_hist`` for t < t_start: an object
     with ``evaluate(t, side)`` and ``jumps`` (e.g. :class:`~.history.OrbitHistory`).
     """
-    if loop_mode not in ("on", "off", "supervised"):
-        raise ParameterError("loop", loop_mode, "must be 'on', 'off' or 'supervised'")
-    for kick in kicks:
-        if kick.dof >= system.n_dof:
-            raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {system.n_dof}")
+    check_run_arguments(loop_mode, kicks=kicks, n_dof=system.n_dof)
     sim = _Integrator(system, options, loop_mode, supervisor, kicks, t_start)
     try:
         return sim.run(t_end, x0, v0, y_hist, initial)
