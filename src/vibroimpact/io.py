@@ -35,7 +35,6 @@ import math
 import os
 import re
 import secrets
-import signal
 import threading
 import time
 from collections.abc import Iterator
@@ -46,6 +45,7 @@ import numpy as np
 
 from .errors import ParameterError, check_int
 from .serialize import dumps, model_parameters, provenance, rebuild_model
+from .signals import signals_deferred
 
 __all__ = [
     "save",
@@ -169,42 +169,6 @@ def _temp_sibling(path: Path) -> Path:
         os.close(fd)
         return tmp
     raise FileExistsError(f"could not create a temporary file next to {path}")
-
-
-@contextlib.contextmanager
-def signals_deferred() -> Iterator[None]:
-    """Hold SIGINT and SIGTERM back while the body runs; deliver them once it is done.
-
-    In the main thread only (elsewhere Python delivers no signals anyway). A signal whose
-    handler is "ignore" stays ignored; one that arrived is re-raised after the body, to the
-    handler that was in place before (so Ctrl-C still raises KeyboardInterrupt, just later).
-
-    Examples
-    --------
-    >>> with signals_deferred():
-    ...     pass
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    pending: list[int] = []
-
-    def hold(signum: int, frame: Any) -> None:
-        if signum not in pending:
-            pending.append(signum)
-
-    previous = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        handler = signal.getsignal(sig)
-        if handler not in (signal.SIG_IGN, None):
-            previous[sig] = signal.signal(sig, hold)
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        for signum in pending:
-            signal.raise_signal(signum)
 
 
 @contextlib.contextmanager

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SimulationError
+from ..signals import signals_deferred
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import codes
 from . import tableau as tb
@@ -108,7 +109,8 @@ def integrate_compiled(
         system, t_end, x0, v0, y_hist, float(t_start), options, loop_mode, kicks, initial
     )
     try:
-        out = k.run(*args[:15], bool(_shortcut), *args[15:])
+        with signals_deferred():  # see vibroimpact.signals: never inside numba's compiler
+            out = k.run(*args[:15], bool(_shortcut), *args[15:])
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
     return _trajectory(out, system, float(t_start), args[3], options, loop_mode, initial)
