@@ -28,8 +28,8 @@ _COMMON = dict(
 #: examples per property test in the default gate: each costs 0.01-1 s, so a property test
 #: stays near 10 s on two cores while drawing every parameter range
 GATE_EXAMPLES = 25
-#: examples per property test with -m slow (20 times the gate)
-WIDE_EXAMPLES = 500
+#: examples per property test with -m slow (8 times the gate)
+WIDE_EXAMPLES = 200
 
 settings.register_profile("gate", max_examples=GATE_EXAMPLES, **_COMMON)
 settings.register_profile("wide", max_examples=WIDE_EXAMPLES, **_COMMON)

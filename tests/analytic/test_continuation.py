@@ -82,6 +82,7 @@ def test_paper_branch_ends_and_special_points(paper):
     assert np.all(down.stable)
 
 
+@pytest.mark.slow
 def test_paper_branch_multipliers_match_fixed_parameter_shooting(paper):
     model, down, up = paper
     checked = 0

@@ -66,6 +66,7 @@ from vibroimpact.report import (
 )
 from vibroimpact.report.verdicts import CORRECTION_CHECKS, GAMMA_KEYS, SETTLING_KEYS
 
+# every test here runs (or shares the module fixture that runs) the reproduction: out of the gate
 pytestmark = pytest.mark.slow
 
 PNG = b"\x89PNG\r\n\x1a\n"

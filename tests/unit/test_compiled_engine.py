@@ -238,7 +238,9 @@ def _kinds(traj):
     return {e.kind for e in traj.events}
 
 
-@pytest.mark.parametrize(("loop", "periods"), [("on", 30), ("off", 50)])
+@pytest.mark.parametrize(
+    ("loop", "periods"), [pytest.param("on", 30, marks=pytest.mark.slow), ("off", 50)]
+)
 def test_stop_below_equilibrium_rests_and_releases_every_period(loop, periods):
     # s = -0.001: each period the mass chatters down onto the stop (the accumulation jump),
     # rests while the spring presses it there and is released when the contact force changes

@@ -291,6 +291,7 @@ def test_resume_with_processes(model, reference, tmp_path):
     xr.testing.assert_identical(ds, reference)
 
 
+@pytest.mark.slow
 def test_resume_after_kill(model, reference, tmp_path, monkeypatch):
     """A hard kill (SIGKILL, no clean-up) after some points; the re-run finishes the rest."""
     if not hasattr(os, "kill") or sys.platform == "win32":
