@@ -14,12 +14,14 @@ import vibroimpact as vi
 
 @pytest.fixture(scope="module")
 def case():
+    """The paper's 1-DOF model with a loop, and its run at rtol = 1e-13 (the oracle)."""
     model = vi.preset("paper-1dof", q=-0.01, p=0.2)
     ref = vi.simulate(model, 20.0, rtol=1e-13, atol=1e-16)
     return model, ref
 
 
 def errors(tr, ref):
+    """Largest errors of the impact times and of v_minus of ``tr`` against ``ref``."""
     n = len(ref.impacts)
     assert len(tr.impacts) == n
     return (
@@ -29,6 +31,7 @@ def errors(tr, ref):
 
 
 def test_fixed_step_error_falls_at_eighth_order(case):
+    """Fixed step error falls at eighth order."""
     # tolerances so loose that the controller never shortens a step: every step is max_step
     # (except where an event cuts it), so the error is C h^8 and halving h divides it by 256
     model, ref = case
@@ -44,6 +47,7 @@ def test_fixed_step_error_falls_at_eighth_order(case):
 
 
 def test_error_follows_the_tolerance(case):
+    """Error follows the tolerance."""
     model, ref = case
     rtols = (1e-6, 1e-9)
     errs = [errors(vi.simulate(model, 20.0, rtol=r, atol=r * 1e-3), ref)[0] for r in rtols]

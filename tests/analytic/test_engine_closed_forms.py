@@ -38,6 +38,7 @@ def linear_exact(M, C, K, f, omega, y0, t, G_extra=None, const=None):
 
 
 def test_free_flight_1dof_matches_exact_linear_solution():
+    """Free flight 1-DOF matches exact linear solution."""
     # the stop is out of reach, so the run is a forced damped linear oscillator
     model = vi.preset("paper-1dof", s=1.0)
     rtol = 1e-11
@@ -52,6 +53,7 @@ def test_free_flight_1dof_matches_exact_linear_solution():
 
 
 def test_free_flight_2dof_matches_exact_linear_solution():
+    """Free flight 2-DOF matches exact linear solution."""
     model = vi.preset("paper-2dof", s=10.0)
     rtol = 1e-11
     tr = vi.simulate(model, 60.0, x0=[0.05, -0.02], v0=[0.0, 0.1], loop="off", rtol=rtol)
@@ -76,6 +78,7 @@ def bouncing_system(a=1.0, R=0.5, s=0.0):
 
 
 def test_bouncing_ball_geometric_series():
+    """Bouncing ball geometric series."""
     a, R, d = 2.0, 0.5, 0.1
     tr = vi.simulate(bouncing_system(a, R), 0.9465, x0=[-d], rtol=1e-12, atol=1e-14)
     t1 = math.sqrt(2 * d / a)
@@ -93,6 +96,7 @@ def test_bouncing_ball_geometric_series():
 
 
 def test_chatter_accumulates_at_the_geometric_limit_and_the_mass_rests():
+    """Chatter accumulates at the geometric limit and the mass rests."""
     a, R, d = 1.0, 0.5, 0.05
     tr = vi.simulate(bouncing_system(a, R), 3.0, x0=[-d], rtol=1e-12, atol=1e-15)
     t1 = math.sqrt(2 * d / a)
@@ -110,6 +114,7 @@ def test_chatter_accumulates_at_the_geometric_limit_and_the_mass_rests():
 
 
 def test_plastic_impact_sticks_while_pressed():
+    """Plastic impact sticks while pressed."""
     tr = vi.simulate(bouncing_system(1.0, R=0.0), 2.0, x0=[-0.02], rtol=1e-12)
     assert len(tr.impacts) == 1
     assert tr.impacts.v_plus[0] == 0.0
@@ -118,6 +123,7 @@ def test_plastic_impact_sticks_while_pressed():
 
 
 def test_first_delay_interval_is_an_ode_with_the_constant_history():
+    """First delay interval is an ode with the constant history."""
     # for 0 <= t < T the delayed state is the constant initial history (x_h, v_h), so
     # M x'' + C x' + K x = f cos + Gx (x - x_h) + Gv (v - v_h) is a linear ODE with a constant
     # extra force: exact by the matrix exponential
@@ -142,6 +148,7 @@ def test_first_delay_interval_is_an_ode_with_the_constant_history():
 
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_state_at_an_impact_has_both_limits(side):
+    """State at an impact has both limits."""
     model = vi.preset("paper-1dof")
     tr = vi.simulate(model, 10.0)
     ti = tr.impacts.t[2]

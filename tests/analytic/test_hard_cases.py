@@ -1,5 +1,7 @@
-"""The hard cases against closed forms: grazing, near grazing, resting, release, kicks on a
-resting mass, sticking, and the stop below the static equilibrium.
+"""The hard cases against closed forms.
+
+Grazing, near grazing, resting, release, kicks on a resting mass, sticking, and the stop below
+the static equilibrium.
 
 Provenance: exact solutions of a mass under a constant or harmonic force (parabolas and
 sinusoids), the bouncing ball's geometric series, and the Coulomb oscillator.
@@ -46,6 +48,7 @@ def assert_resting_where_labelled(tr, n=7):
 @pytest.mark.parametrize("engine", ["auto", "python"])
 @pytest.mark.parametrize("delta", [1e-6, 1e-9, 1e-13])
 def test_grazing_impact_is_found_with_its_closed_form(engine, delta):
+    """Grazing impact is found with its closed form."""
     # thrown up against a unit force from x = 0, the apex s + delta lies just beyond the stop:
     # the impact comes at t = (v0 - sqrt(2 delta)) / a with v_minus = sqrt(2 delta)
     a, s = 1.0, 0.5
@@ -70,6 +73,7 @@ def test_grazing_impact_is_found_with_its_closed_form(engine, delta):
 
 
 def test_grazing_threshold_is_an_option_that_changes_no_numerics():
+    """Grazing threshold is an option that changes no numerics."""
     sysm = mass_under(-1.0, s=0.5)
     v0 = math.sqrt(2 * (0.5 + 1e-9))
     base = vi.simulate(sysm, 2.0, v0=[v0])
@@ -85,6 +89,7 @@ def test_grazing_threshold_is_an_option_that_changes_no_numerics():
 
 @pytest.mark.parametrize("engine", ["auto", "python"])
 def test_near_grazing_flight_is_reported_at_its_closest_approach(engine):
+    """Near grazing flight is reported at its closest approach."""
     # the apex s - delta stays short of the stop: no impact, closest approach at t = v0 / a
     a, s, delta = 1.0, 0.5, 1e-11
     v0 = math.sqrt(2 * a * (s - delta))
@@ -99,6 +104,7 @@ def test_near_grazing_flight_is_reported_at_its_closest_approach(engine):
 
 
 def test_find_grazing_validates_its_arguments():
+    """Find grazing validates its arguments."""
     tr = vi.simulate(mass_under(-1.0, s=0.5), 1.0)
     for kw, name in (({"tol": -1.0}, "tol"), ({"velocity": float("nan")}, "velocity")):
         with pytest.raises(vi.ParameterError) as err:
@@ -108,6 +114,7 @@ def test_find_grazing_validates_its_arguments():
 
 # --- resting, release, chatter -------------------------------------------------------------------
 def test_mass_pressed_by_a_harmonic_force_rests_then_leaves_on_the_closed_form():
+    """Mass pressed by a harmonic force rests then leaves on the closed form."""
     # x'' = a cos(w t) + contact force, starting at rest on the stop x = 0: it is pressed there
     # until cos changes sign at t_r = pi / (2 w), then x(t) = -(a/w^2) cos(w t) - (a/w)(t - t_r)
     a, w = 1.0, 1.0
@@ -130,6 +137,7 @@ def test_mass_pressed_by_a_harmonic_force_rests_then_leaves_on_the_closed_form()
 
 
 def test_plastic_impact_rests_until_the_force_reverses():
+    """Plastic impact rests until the force reverses."""
     # from x = -d at rest: x(t) = -d + (a/w^2)(1 - cos w t) reaches 0 at cos(w t_i) = 1 - d w^2/a
     # with v_minus = (a/w) sin(w t_i); R = 0 holds it there until t_r = pi / (2 w)
     a, w, d = 1.0, 1.0, 0.2
@@ -147,6 +155,7 @@ def test_plastic_impact_rests_until_the_force_reverses():
 
 
 def test_chatter_regimes_follow_the_geometric_limit():
+    """Chatter regimes follow the geometric limit."""
     a, R, d = 1.0, 0.5, 0.05
     tr = vi.simulate(mass_under(a, R=R), 3.0, x0=[-d], rtol=1e-12, atol=1e-15)
     t1 = math.sqrt(2 * d / a)
@@ -163,11 +172,12 @@ def test_chatter_regimes_follow_the_geometric_limit():
 
 # --- the jump to the accumulation point (options.accumulation) -----------------------------------
 def thrown_ball(g, R, d, u):
-    """Closed form of a unit mass under the constant force g towards the stop x <= 0, thrown from
-    x = -d away from it with speed u: impact k (k = 1, 2, ...) at t_k with v_minus v_k.
+    """Closed form of a unit mass thrown away from a stop under a constant force towards it.
 
-    The first impact comes at t_1 = (u + v_1) / g with v_1 = sqrt(u^2 + 2 g d); then
-    v_{k+1} = R v_k, t_{k+1} = t_k + 2 R v_k / g, accumulating at t_1 + 2 R v_1 / (g (1 - R)).
+    The force g pushes towards the stop x <= 0; the mass is thrown from x = -d away from it with
+    speed u: impact k (k = 1, 2, ...) at t_k with v_minus v_k. The first impact comes at
+    t_1 = (u + v_1) / g with v_1 = sqrt(u^2 + 2 g d); then v_{k+1} = R v_k,
+    t_{k+1} = t_k + 2 R v_k / g, accumulating at t_1 + 2 R v_1 / (g (1 - R)).
     """
     v1 = math.sqrt(u * u + 2 * g * d)
     t1 = (v1 + u) / g
@@ -180,6 +190,7 @@ def thrown_ball(g, R, d, u):
 
 
 def first_index(pred, start=1):
+    """The first k >= start with pred(k)."""
     k = start
     while not pred(k):
         k += 1
@@ -188,6 +199,7 @@ def first_index(pred, start=1):
 
 @pytest.mark.parametrize("R", [0.5, 0.8, 0.95])
 def test_chatter_jumps_to_the_closed_form_accumulation_point(R):
+    """Chatter jumps to the closed form accumulation point."""
     g, d, u = 2.0, 0.05, 0.3
     t_inf, speed = thrown_ball(g, R, d, u)
     sysm = mass_under(g, R=R)
@@ -229,6 +241,7 @@ def test_chatter_jumps_to_the_closed_form_accumulation_point(R):
 
 
 def test_chatter_jump_agrees_with_resolving_the_sequence_under_harmonic_forcing():
+    """Chatter jump agrees with resolving the sequence under harmonic forcing."""
     # the stop below the static equilibrium, the loop on: each period the mass chatters down
     # onto the stop, rests, and is pulled off when the contact force (the delayed terms
     # included) changes sign. The second method is the same run without the jump (sequences
@@ -269,6 +282,7 @@ def test_chatter_jump_agrees_with_resolving_the_sequence_under_harmonic_forcing(
 
 @pytest.mark.parametrize("accumulation", [True, False])
 def test_compiled_engine_runs_the_chatter_jump_like_the_python_engine(accumulation):
+    """Compiled engine runs the chatter jump like the python engine."""
     # the compiled twin has the contact mode: the jump (or the cut at chatter_velocity), the
     # rest and the release give the Python engine's run to the bit
     opts = vi.SolverOptions(accumulation=accumulation)
@@ -290,6 +304,7 @@ def test_compiled_engine_runs_the_chatter_jump_like_the_python_engine(accumulati
 
 
 def test_kick_on_a_resting_mass_releases_it_on_the_closed_form():
+    """Kick on a resting mass releases it on the closed form."""
     # resting on the stop (plastic impact), kicked away with speed u at t_k: the parabola
     # x = -u (t - t_k) + a (t - t_k)^2 / 2 brings it back at t_k + 2 u / a with v_minus = u
     a, u, t_k = 1.0, 0.3, 2.0
@@ -313,6 +328,7 @@ def test_kick_on_a_resting_mass_releases_it_on_the_closed_form():
 
 
 def test_kick_on_a_sticking_friction_element_sets_it_slipping():
+    """Kick on a sticking friction element sets it slipping."""
     # a mass stuck by ground friction f > |k x| is kicked: it slips at once, then sticks again
     sysm = vi.LinearSystem(
         M=[[1.0]],
@@ -335,6 +351,7 @@ def test_kick_on_a_sticking_friction_element_sets_it_slipping():
 
 
 def test_coulomb_oscillator_regimes():
+    """Coulomb oscillator regimes."""
     m, k, f, x0 = 1.0, 4.0, 0.3, 1.0
     sysm = vi.LinearSystem(
         M=[[m]],
@@ -357,6 +374,7 @@ def test_coulomb_oscillator_regimes():
 
 # --- the stop below the static equilibrium (runs that used to stall) ---------------------------
 def test_1dof_stop_below_equilibrium_with_the_loop_finishes():
+    """1-DOF stop below equilibrium with the loop finishes."""
     # s < 0: the spring presses the mass on the stop for part of each period; it rests, leaves
     # when the contact force changes sign, and chatters back. This run used to loop forever at a
     # release (rest and release alternating at one instant); now it takes ~5e3 steps.
@@ -378,6 +396,7 @@ def test_1dof_stop_below_equilibrium_with_the_loop_finishes():
 
 
 def test_2dof_starting_on_the_stop_without_force_finishes():
+    """2-DOF starting on the stop without force finishes."""
     # x1 = x2 = s: no force on mass 2 at t = 0, but mass 1 pulls it into the stop at once. The
     # contact force starts at zero; the run used to repeat a zero-length impact at t = 0.
     model = vi.preset("paper-2dof", omega=0.4, s=-0.1)
@@ -392,6 +411,7 @@ def test_2dof_starting_on_the_stop_without_force_finishes():
 
 
 def test_regimes_cover_the_run_without_gaps():
+    """Regimes cover the run without gaps."""
     tr = vi.simulate(vi.preset("paper-2dof", f=0.02), 60.0)
     reg = tr.regimes()
     assert reg[0][0] == tr.t_start and reg[-1][1] == tr.t_end
@@ -405,6 +425,7 @@ def test_regimes_cover_the_run_without_gaps():
 
 @pytest.mark.parametrize("engine", ["python", "compiled"])
 def test_a_resting_mass_is_released_every_period_where_the_force_pulls(engine):
+    """A resting mass is released every period where the force pulls."""
     # closed form: resting on the stop x = s (loop off, so nothing delayed), the paper's 1-DOF
     # mass feels K(-s) + f cos(w t) towards the stop; for s just above s* = -f / K it pulls
     # only in a short window per period, starting at cos(w t) = K s / f. The release must come

@@ -40,6 +40,7 @@ def forced(m, c, k, w, F, G, P, x0, v0, t):
 
 
 def one_dof(m, c, k, w, F, G=0.0, stop=FAR, gx=0.0, gv=0.0, T=1.0):
+    """A 1-DOF LinearSystem m x'' + c x' + k x = F cos + G sin + loop, with one stop."""
     return LinearSystem(
         M=[[m]], C=[[c]], K=[[k]], f_cos=[F], f_sin=[G], omega=w, stops=(stop,),
         G_x=[[gx]], G_v=[[gv]], delay=T,
@@ -50,6 +51,7 @@ def one_dof(m, c, k, w, F, G=0.0, stop=FAR, gx=0.0, gv=0.0, T=1.0):
 
 
 def test_free_flight_matches_closed_form():
+    """Free flight matches closed form."""
     m, c, k, w, F, G = 2.0, 0.3, 5.0, 1.3, 1.2, -0.4
     x0, v0 = 0.3, -0.7
     sys_ = one_dof(m, c, k, w, F, G)
@@ -71,6 +73,7 @@ def test_free_flight_matches_closed_form():
 
 @pytest.mark.parametrize("side", [1, -1])
 def test_bouncing_ball_geometric_series(side):
+    """Bouncing ball geometric series."""
     a, d, R, s = 1.0, 0.5, 0.5, 0.2  # acceleration toward the stop, start distance, restitution
     stop = Stop(dof=0, position=s, side=side, R=R)
     # omega tiny: cos(omega t) = 1 to 1e-16 over the run, so the force is the constant side * a
@@ -145,6 +148,7 @@ def rk4_method_of_steps(m, c, k, w, F, gx, gv, T, x0, v0, N, n_periods):
 
 
 def test_delay_loop_exact_first_interval_and_rk4_after():
+    """Delay loop exact first interval and RK4 after."""
     m, c, k, w, F = 1.0, 0.1, 4.0, 1.7, 1.0
     gx, gv, T = 0.5, -0.3, 1.3
     x0, v0 = 0.2, -0.1
@@ -186,6 +190,7 @@ def test_delay_loop_exact_first_interval_and_rk4_after():
 
 @pytest.mark.parametrize("q", [0.0, -0.01])
 def test_paper_one_dof_case(q):
+    """Paper one dof case."""
     model = OneDOF(omega_ratio=0.99, q=q)
     sys_ = model.system()
     r = reference_simulate(sys_, 60.0)
@@ -237,6 +242,7 @@ def test_paper_case_satisfies_the_dde_across_delayed_impacts():
 
 
 def test_bad_input_raises():
+    """Bad input raises."""
     sys_ = OneDOF(omega_ratio=0.99).system()
     for bad in (0.0, -1.0, math.inf, math.nan):
         with pytest.raises(ParameterError):

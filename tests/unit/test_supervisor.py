@@ -10,12 +10,14 @@ import vibroimpact as vi
 
 @pytest.fixture(scope="module")
 def kicked():
+    """The paper's 1-DOF model under the supervised loop, kicked at t = 100 s, over 200 s."""
     model = vi.preset("paper-1dof", q=-0.01)
     tr = vi.simulate(model, 200.0, loop="supervised", kicks=[vi.Kick(t=100.0, dv=0.005)])
     return model, tr
 
 
 def test_loop_switches_on_at_start_and_at_the_kick_and_off_in_between(kicked):
+    """Loop switches on at start and at the kick and off in between."""
     model, tr = kicked
     li = tr.loop_intervals
     assert li.shape == (2, 2)
@@ -25,6 +27,7 @@ def test_loop_switches_on_at_start_and_at_the_kick_and_off_in_between(kicked):
 
 
 def test_loop_goes_off_only_after_a_full_delay_below_mu(kicked):
+    """Loop goes off only after a full delay below mu."""
     model, tr = kicked
     for off in tr.loop_intervals[:, 1]:
         t = np.linspace(off - model.T, off, 400)
@@ -36,6 +39,7 @@ def test_loop_goes_off_only_after_a_full_delay_below_mu(kicked):
 
 
 def test_supervised_run_equals_always_on_run_until_the_loop_goes_off(kicked):
+    """Supervised run equals always on run until the loop goes off."""
     model, _ = kicked
     sup = vi.Supervisor(on_threshold=10 * model.mu, off_threshold=model.mu, start_on=True)
     tr = vi.simulate(model, 30.0, loop=sup)
@@ -47,6 +51,7 @@ def test_supervised_run_equals_always_on_run_until_the_loop_goes_off(kicked):
 
 
 def test_kick_changes_velocity_by_dv():
+    """Kick changes velocity by dv."""
     model = vi.preset("paper-1dof")
     tr = vi.simulate(model, 20.0, loop="off", kicks=[vi.Kick(t=10.3, dv=0.01)])
     jump = tr.v(10.3, side="right")[0] - tr.v(10.3, side="left")[0]
