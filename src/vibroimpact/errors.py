@@ -126,6 +126,15 @@ def check_state_vector(name: str, value: Any, n: int) -> np.ndarray:
     """
     if value is None:
         return np.zeros(n)
+    if isinstance(value, np.ndarray):
+        ok = value.dtype.kind in "fiu"
+    else:  # strings and booleans are refused, not coerced ("1.0" -> 1.0, True -> 1.0)
+        ok = all(
+            isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_))
+            for v in np.asarray(value, dtype=object).reshape(-1)
+        )
+    if not ok:
+        raise ParameterError(name, value, f"must be {n} real numbers (not strings or booleans)")
     try:
         a = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as exc:

@@ -17,6 +17,11 @@ from .trajectory import Trajectory
 __all__ = ["simulate"]
 
 
+#: the latest time a run may reach, in periods of the excitation: at |t| = 1e8 periods the
+#: shortest step (1e-14 |t|) is 1e-6 period and t itself is resolved to 2e-8 period
+MAX_PERIODS = 1e8
+
+
 def simulate(
     model: Any,
     t_end: float,
@@ -39,7 +44,8 @@ def simulate(
     model : OneDOF, TwoDOF or LinearSystem
         Anything with a ``system()`` method returning a :class:`LinearSystem`.
     t_end : float
-        End of the run, > t_start.
+        End of the run, > t_start. Both times lie within +-1e8 excitation periods
+        (``MAX_PERIODS``): further out t is too coarse for the steps.
     x0, v0 : array_like, shape (n_dof,), optional
         Start state at ``t_start`` (default: at rest at x = 0).
     history : array_like, shape (2 n_dof,), or PeriodicOrbit, optional
@@ -79,8 +85,9 @@ def simulate(
         )
     system = model.system()
     n = system.n_dof
-    t_start = check_real("t_start", t_start)
-    t_end = check_real("t_end", t_end, gt=t_start)
+    t_max = MAX_PERIODS * system.period
+    t_start = check_real("t_start", t_start, ge=-t_max, le=t_max)
+    t_end = check_real("t_end", t_end, gt=t_start, le=t_max)
     opts = options if options is not None else SolverOptions()
     if not isinstance(opts, SolverOptions):
         raise ParameterError("options", opts, "must be a SolverOptions")

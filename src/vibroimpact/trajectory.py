@@ -25,14 +25,18 @@ class Status(enum.Enum):
     """How a run ended.
 
     ``SUCCESS``: reached t_end. ``MAX_STEPS``: stopped after ``options.max_steps`` accepted
-    steps. ``STEP_UNDERFLOW``: the step size fell below rounding. ``STALLED``: events kept
-    following each other without time advancing (a Zeno point the engine could not pass).
+    steps (or as many rejected ones). ``STEP_UNDERFLOW``: the step size fell below rounding, or
+    no step was accepted in 1000 tries. ``STALLED``: events kept following each other without
+    time advancing (a Zeno point the engine could not pass). ``DIVERGED``: the state left the
+    floating-point range (an unstable loop, gains or forces too large); the trajectory ends at
+    the last finite step.
     """
 
     SUCCESS = "success"
     MAX_STEPS = "max_steps"
     STEP_UNDERFLOW = "step_underflow"
     STALLED = "stalled"
+    DIVERGED = "diverged"
 
     @property
     def ok(self) -> bool:
@@ -211,6 +215,19 @@ class Trajectory:
             k = np.searchsorted(self.t0, tt + eps, side="right") - 1
         else:
             k = np.searchsorted(self.t0, tt - eps, side="left") - 1
+        if self.t0.size:
+            # a time exactly on a step boundary (an impact time from ``impacts.t``) is
+            # unambiguous: the step starting there (right) or the one ending there (left),
+            # whatever other boundaries lie within the tolerance, which is for times computed
+            # near a boundary (t_jump + T - T)
+            last = self.t0.size - 1
+            if side == "right":  # the last step starting at tt
+                j = np.searchsorted(self.t0, tt, side="right") - 1
+                k = np.where((j >= 0) & (self.t0[np.maximum(j, 0)] == tt), j, k)
+            else:  # the step before the first one starting at tt
+                j = np.searchsorted(self.t0, tt, side="left")
+                on = (j >= 1) & (self.t0[np.minimum(j, last)] == tt)
+                k = np.where(on, j - 1, k)
         width = len(range(*cols.indices(self.y0.shape[1])))
         out = np.empty((tt.size, width))
         before = k < 0

@@ -45,13 +45,17 @@ from .codes import (
     EVN_TOUCHDOWN,
     R_BRACKET,
     R_CONTACTS,
+    R_DIVERGED,
     R_EIG,
     R_NOCONV,
     R_NONE,
     R_NONFINITE,
+    ST_DIVERGED,
     ST_KICK_VIOLATION,
+    ST_MAX_REJECTED,
     ST_MAX_STEPS,
     ST_NEEDS_PYTHON,
+    ST_REJECTED,
     ST_STALLED,
     ST_SUCCESS,
     ST_UNDERFLOW,
@@ -64,7 +68,7 @@ from .codes import (
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
 DEPENDENCIES = ("chatter.py", "codes.py")
-DEPENDENCY_HASH = "073aeeac391a54cf085a4380e7e42311d5b8b42eb8679e329adf6d2c691c9330"
+DEPENDENCY_HASH = "6bf53aca44ea72b46eb2e3c23c9a466005ac9fd196bb52790600fa9838d5dd5d"
 
 
 def dependency_hash() -> str:
@@ -169,7 +173,9 @@ def _segment(t0, nh, x, side, hint):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _hist_eval(out, t, side, t0, hs, Y0, FF, nhist, y_hist):
-    """History.segment + History.evaluate (same 4e-15 max(1, |t|) boundary tolerance).
+    """History.segment + History.evaluate, with the same boundary tolerance.
+
+    4e-15 max(1, |t|), none for ``side`` 0 (a step's interior stages).
 
     The history's arrays come one by one, not as the ``hist`` tuple: taking an array out of a
     tuple costs a reference-count round trip, which at ~16 calls per step was a third of the
@@ -177,10 +183,12 @@ def _hist_eval(out, t, side, t0, hs, Y0, FF, nhist, y_hist):
     """
     nh = nhist[0]
     eps = 4e-15 * max(1.0, abs(t))
+    if side == 0:
+        eps = 0.0
     if nh == 0:
         k = -1
-    elif side > 0:
-        k = _segment(t0, nh, t + eps, side, nhist[1])
+    elif side >= 0:
+        k = _segment(t0, nh, t + eps, side + 1, nhist[1])
     else:
         k = _segment(t0, nh, t - eps, side, nhist[1])
     if k < 0:
@@ -910,7 +918,7 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, ground
 
 @njit(cache=True, error_model="numpy")
 def refine_impact(
-    t, y, f0, h_guess, d, sd, pos, h_full, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt
+    t, y, f0, h_guess, d, sd, pos, h_full, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt, nt
 ):
     """_Integrator.refine_impact: (h, flag); K and y_new hold the step of length h on return."""
     n = y.shape[0] // 2
@@ -933,8 +941,17 @@ def refine_impact(
     if g_hi > 0.0:
         rk_step(t, y, f0, h_guess, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
         return h_guess, R_NONE
+    # _Integrator.bracket_start: a step that starts on the stop brackets from clear of it
+    lo = 0.0
+    if not sd * (pos - y[d]) > 0.0:
+        q = h_guess
+        for _ in range(nt):
+            q *= 0.5
+            if _gap(q, t, y, f0, d, sd, pos, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt) > 0:
+                lo = q
+                break
     hh, flag = brentq_gap(
-        0.0,
+        lo,
         h_full,
         1e-16 * max(1.0, t),
         1e-15,
@@ -1229,6 +1246,18 @@ def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, ab
 
 
 # --- the main loop ------------------------------------------------------------------------------
+@njit(cache=True, error_model="numpy")
+def _finite(y, F):
+    """integrator._finite: y (dim,) and F (7, dim) all finite."""
+    for c in range(y.shape[0]):
+        if not math.isfinite(y[c]):
+            return False
+        for r in range(F.shape[0]):
+            if not math.isfinite(F[r, c]):
+                return False
+    return True
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _sumsq(u):
     """arith.sumsq."""
@@ -1361,7 +1390,8 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
     stored in the history; y becomes its end state.
 
     Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
-    was stored, and R_NONE or why the Python engine is needed.
+    was stored, and R_NONE, R_DIVERGED (a non-finite step, not stored) or why the Python engine
+    is needed.
     """
     stop_dof, stop_pos, stop_side, _ = stops
     K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
@@ -1387,6 +1417,7 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
             hist,
             yd,
             cnt,
+            ctrl[14],
         )
         if flag != R_NONE:
             return hh, hist, False, flag
@@ -1394,8 +1425,10 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
         hh = e_th * h
         if hh > 0:
             rk_step(t, y, f0, hh, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
-    if hh > 0:
+    if t + hh > t:  # as the Python engine: a step lost in the rounding of t is none
         dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
+        if not _finite(y_new, F):
+            return hh, hist, False, R_DIVERGED
         hist = _append(hist, t, hh, y, F)
         for c in range(y.shape[0]):
             y[c] = y_new[c]
@@ -1609,10 +1642,10 @@ def run(
     (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
 
     ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
-    safety, min_factor, max_factor, err_exp, order, accumulation)`` (max_step = inf,
-    first_step = -1: unset). ``masks``, ``CT``, ``CI``: the contact modes, a bit per stop
-    (sorted, masks[0] = 0: free), and their constraint matrices (:func:`_constrain`); ``th``:
-    the event sample points np.linspace(0, 1, event_samples + 1).
+    safety, min_factor, max_factor, err_exp, order, accumulation, max_rejected_row,
+    bracket_tries)`` (max_step = inf, first_step = -1: unset). ``masks``, ``CT``, ``CI``: the
+    contact modes, a bit per stop (sorted, masks[0] = 0: free), and their constraint matrices
+    (:func:`_constrain`); ``th``: the event sample points np.linspace(0, 1, event_samples + 1).
     """
     (
         rtol,
@@ -1628,6 +1661,8 @@ def run(
         err_exp,
         order,
         accumulation,
+        max_rejected_row,
+        _,
     ) = ctrl
     MD, omega, T, delayed = mdl0
     cm = CT.shape[1]
@@ -1665,8 +1700,8 @@ def run(
     f0 = np.empty(dim)
 
     t = t_start
-    h_max = min(max_step, T if delayed else np.inf)
-    h_max = min(h_max, t_end - t)
+    h_max = min(max_step, T if delayed else np.inf)  # not t_end: a run is a prefix of a longer one
+    h_max = min(h_max, (2.0 * math.pi / omega) / 4.0)  # _Integrator.h_max
     h_rest = min(h_max, (2.0 * math.pi / omega) / 32.0)  # _Integrator.h_rest
     for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
         heap = _heap_push(heap, nbh[0], pre_breaks[i])
@@ -1676,7 +1711,7 @@ def run(
     h = initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt)
     status = ST_SUCCESS
     reason = R_NONE
-    t_min = 1e-14 * max(1.0, abs(t_end))
+    t_min = 1e-14 * max(1.0, abs(t))  # integrator._t_min
     if first_step <= 0.0 and h < t_min:  # as the Python engine: never start below t_min
         h = min(100.0 * t_min, h_max)
     n_steps = np.int64(0)
@@ -1684,32 +1719,48 @@ def run(
     n_stalled = np.int64(0)
     last = EVN_NONE
     t_prev = t
+    n_rejected_row = np.int64(0)
+    h_rejected = np.inf
     while t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
             break
+        if cnt[1] >= max_steps:
+            status = ST_MAX_REJECTED
+            break
+        if n_rejected_row >= max_rejected_row:
+            status = ST_REJECTED
+            break
+        t_min = 1e-14 * max(1.0, abs(t))
         t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
         h = min(h, h_rest if mode[0] > 0 else h_max)
         h_proposed = h
         hit_stop = False
-        if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
+        if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)) and t_stop - t < h_rejected:
             h = t_stop - t
             hit_stop = True
         at_a_stop = False
-        if h < t_min:
-            if not hit_stop:
-                status = ST_UNDERFLOW
-                break
-            t = t_stop
+        tiny = hit_stop and h < t_min
+        if h < t_min and not hit_stop:
+            status = ST_UNDERFLOW
+            break
+        if hit_stop and h <= 0.0:
             at_a_stop = True
-            h = h_proposed  # as the Python engine: the clipped length is not the next proposal
+            h = h_proposed
         else:
             err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
             if not err <= 1.0:
+                h_rejected = h
                 h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
                 cnt[1] += 1
+                n_rejected_row += 1
                 continue
+            n_rejected_row = 0
+            h_rejected = np.inf
             dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
+            if not _finite(y_new, F):
+                status = ST_DIVERGED
+                break
             e_kind, e_th, e_idx, flag = find_event(
                 t, h, y, F, stop_dof, stop_pos, stop_side, shortcut, P, th, gs, ybuf, abuf, yd,
                 mdl, hist, grounded,
@@ -1729,6 +1780,9 @@ def run(
                         hist, cnt,
                     )  # fmt: skip
                     imp, ev = rec[0], rec[2]
+            if flag == R_DIVERGED:
+                status = ST_DIVERGED
+                break
             if flag != R_NONE:
                 status = ST_NEEDS_PYTHON
                 reason = flag
@@ -1739,7 +1793,10 @@ def run(
                     status = ST_STALLED
                     last = e_kind
                     break
-                h = h * _step_factor(err, safety, max_factor, err_exp)
+                if tiny:
+                    h = h_proposed
+                else:
+                    h = h * _step_factor(err, safety, max_factor, err_exp)
                 continue
             hist = _append(hist, t, h, y, F)
             n_steps += 1
@@ -1754,7 +1811,10 @@ def run(
             h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
                 at_a_stop = True
-                h_next = max(h_next, h)
+                if tiny:
+                    h_next = h_proposed
+                else:
+                    h_next = max(h_next, h)
             h = h_next
         if at_a_stop:
             if kicks_due(t, kick_t, kick_i):

@@ -70,6 +70,9 @@ ST_UNDERFLOW = 2
 ST_KICK_VIOLATION = 3  # a kick pushed the mass through a stop: the wrapper raises like Python
 ST_NEEDS_PYTHON = 4  # the run needs what only the Python engine does (see REASONS)
 ST_STALLED = 5  # a run of events without time advancing (the Python engine's guard)
+ST_REJECTED = 6  # too many rejected steps in a row (the Python engine's STEP_UNDERFLOW)
+ST_MAX_REJECTED = 7  # max_steps rejected steps in all (the Python engine's MAX_STEPS)
+ST_DIVERGED = 8  # a non-finite state or interpolant after a step (integrator._finite)
 
 # --- why the Python engine is needed (codes 1 and 2 are unused) --------------------------------
 R_NONE = 0
@@ -78,6 +81,7 @@ R_NOCONV = 4  # Brent's method did not converge in 100 iterations (Python raises
 R_NONFINITE = 5  # non-finite interpolant or event function (Python raises an error)
 R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
 R_CONTACTS = 7  # a contact mode the wrapper did not tabulate (compiled.contact_tables)
+R_DIVERGED = 8  # not a hand-back: an event step overflowed (the run ends with ST_DIVERGED)
 
 #: the most stops the compiled engine lets masses rest on at once (all such contact modes are
 #: tabulated before the run: 1 + ns + ns (ns - 1) / 2 + ... of them)

@@ -46,15 +46,15 @@ class OrbitHistory:
         self.t0, self.h, self.y0, self.F = tabulate_orbit(orbit, t_start - T, t_start)
 
     def evaluate(self, t: float, side: int) -> np.ndarray:
-        """The state at t before t_start (``side`` +1: right limit, -1: left limit)."""
+        """The state at t before t_start, as :meth:`History.evaluate` (``side`` +1, -1 or 0)."""
         t0 = self.t0
-        eps = 4e-15 * max(1.0, abs(t))
-        if side > 0:
+        eps = 4e-15 * max(1.0, abs(t)) if side != 0 else 0.0
+        if side >= 0:
             k = bisect_right(t0, t + eps) - 1
         else:
             k = bisect_left(t0, t - eps) - 1
         if k < 0:
-            return self.orbit.state(t, side="right" if side > 0 else "left")[0]
+            return self.orbit.state(t, side="right" if side >= 0 else "left")[0]
         th = (t - t0[k]) / self.h[k]
         if th > 1.0:
             th = 1.0
@@ -229,11 +229,12 @@ class History:
 
         ``side`` = +1 asks for the right limit at a step boundary, -1 for the left one. Times that
         lie within a few ulps of a boundary count as on it, so ``t_jump + T - T`` still finds the
-        intended side of the jump.
+        intended side of the jump. ``side`` = 0 (a step's interior stages, which lie strictly
+        inside the step) takes the step that holds ``t`` itself, with no tolerance.
         """
         t0 = self._t0
-        eps = 4e-15 * max(1.0, abs(t))
-        if side > 0:
+        eps = 4e-15 * max(1.0, abs(t)) if side != 0 else 0.0
+        if side >= 0:
             k = bisect_right(t0, t + eps) - 1
         else:
             k = bisect_left(t0, t - eps) - 1

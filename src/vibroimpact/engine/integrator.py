@@ -70,6 +70,29 @@ _SAFETY = tb.SAFETY
 _MIN_FACTOR = tb.MIN_FACTOR
 _MAX_FACTOR = tb.MAX_FACTOR
 _ERR_EXP = tb.ERR_EXP
+#: most rejected steps in a row before a run gives up (each shrinks the step at least by
+#: _SAFETY, so a step from T down to 1e-14 |t| takes ~330 at most)
+MAX_REJECTED_IN_A_ROW = 1000
+#: halvings of the impact guess tried for a bracket start clear of the stop (refine_impact)
+_BRACKET_TRIES = 16
+
+
+def _t_min(t: float) -> float:
+    """The shortest step at time t: below it a step is lost in the rounding of t (45 ulps)."""
+    return 1e-14 * max(1.0, abs(t))
+
+
+def _finite(y: np.ndarray, F: np.ndarray) -> bool:
+    """Whether a step's end state and interpolant are finite.
+
+    An accepted step may have overflowed: with an infinite state the error scale is infinite
+    and the error estimate zero.
+    """
+    return bool(np.all(np.isfinite(y)) and np.all(np.isfinite(F)))
+
+
+def _diverged(t: float) -> str:
+    return f"the state overflowed after t = {t:.17g} (diverging motion)"
 
 
 class _Integrator:
@@ -615,8 +638,27 @@ class _Integrator:
         g_hi = gap(hi)[0]
         if g_hi > 0.0:  # the real step does not reach the stop: take the interpolant's root
             return h_guess, gap(h_guess)[2]
+        lo = self.bracket_start(gap, sd * (st.position - y[d]), h_guess)
         hh = brentq(lambda q: gap(q)[0], lo, hi, xtol=1e-16 * max(1.0, t), rtol=1e-15)
         return hh, gap(hh)[2]
+
+    @staticmethod
+    def bracket_start(gap, g0: float, h_guess: float) -> float:
+        """Low end of the impact bracket on real steps of length q (``gap(q)[0]``).
+
+        0, or for a step that starts on the stop (gap g0 = 0, right after an impact) the first
+        of h_guess / 2, / 4, ... clear of it, so that Brent's method does not return the
+        step's start (an impact of zero length, with the mass moving away: it would be put at
+        rest there).
+        """
+        if g0 > 0.0:
+            return 0.0
+        q = h_guess
+        for _ in range(_BRACKET_TRIES):
+            q *= 0.5
+            if gap(q)[0] > 0.0:
+                return q
+        return 0.0
 
     def start(
         self,
@@ -645,15 +687,20 @@ class _Integrator:
         self.loop = self.loop_mode == "on" or (sup is not None and sup.start_on)
         if self.loop:
             self.loop_intervals.append([t, math.nan])
+        # nothing here depends on t_end: a run is a prefix of any longer run. A quarter of the
+        # excitation period at most: where the tolerances are looser than the motion itself the
+        # error estimate no longer limits the step, and interpolants over longer steps dipped
+        # into a stop the mass lies on, touching down every microsecond without advancing
+        period = 2.0 * math.pi / self.sys.omega
         self.h_max = min(opt.max_step or math.inf, self.T if self.delayed else math.inf)
-        self.h_max = min(self.h_max, t_end - t)
+        self.h_max = min(self.h_max, period / 4.0)
         # while a mass rests on a stop (or a friction element sticks) the steps are at most
         # 1/32 period long, so the event samples (``event_samples`` per step) are at most
         # period/256 apart: a release whose window (where the contact force pulls) is shorter
         # than that can be missed, and the motion it would start stays within ~1e-12 m for
         # the paper's systems (pulling force ~ |f| w^2 w^2 / 8 over a window w: excursion
         # ~ |f| w^2 w^4 / 240 / m); longer steps would skip whole release windows.
-        self.h_rest = min(self.h_max, (2.0 * math.pi / self.sys.omega) / 32.0)
+        self.h_rest = min(self.h_max, period / 32.0)
         self.add_jump(t)
         # friction elements start slipping in the direction of the relative velocity, or, at
         # zero relative velocity, stuck if the friction can hold
@@ -663,7 +710,7 @@ class _Integrator:
         y = self.settle(t, y)
         f0 = self.f(t, y)
         h = self.initial_step(t, y, f0)
-        t_min = 1e-14 * max(1.0, abs(t_end))
+        t_min = _t_min(t)
         if self.opt.first_step is None and h < t_min:
             # the estimate (0.01 |y| / |y'|) collapses for a start a few atol from zero at rest:
             # never start below the underflow limit (the error control corrects a long step)
@@ -677,7 +724,8 @@ class _Integrator:
 
         The event is at ``theta`` of the step of length h (Newton on the length for an impact).
 
-        Returns its length (0: the event is at t) and its end state.
+        Returns its length (0: the event is at t, or the step is lost in the rounding of t) and
+        its end state; None for the state if the step overflowed (nothing is stored).
         """
         if name == "impact":
             hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
@@ -685,9 +733,11 @@ class _Integrator:
             hh = theta * h
             if hh > 0:
                 y_new, K, _ = self.rk_step(t, y, f0, hh)
-        if not hh > 0:
+        if not t + hh > t:  # a step lost in the rounding of t is no step
             return hh, y
         F = self.dense(t, y, y_new, K, hh)
+        if not _finite(y_new, F):
+            return hh, None
         self.hist.append(t, hh, y, F)
         self.update_supervisor(t, hh, y, F)
         return hh, y_new
@@ -719,46 +769,72 @@ class _Integrator:
         t = self.t_start
         y, f0, h = self.start(t_end, x0, v0, y_hist, initial)
         status, message = Status.SUCCESS, "reached t_end"
-        t_min = 1e-14 * max(1.0, abs(t_end))
         n_steps = 0
         # events that leave t unchanged: a few in a row are normal (an impact that ends a
         # chatter sequence, then a release); an unbounded run of them is a Zeno point
         n_stalled = 0
         max_stalled = 64 + 8 * (len(self.sys.stops) + len(self.sys.friction))
+        # rejected steps: in a row (each shrinks the step, so the run gives up or underflows)
+        # and in all (at most max_steps); h_rejected is the last rejected length at this t
+        n_rejected_row = 0
+        h_rejected = math.inf
         while t < t_end:
             if n_steps >= opt.max_steps:
                 status = Status.MAX_STEPS
                 message = f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps"
                 break
+            if self.n_rejected >= opt.max_steps:
+                status = Status.MAX_STEPS
+                message = f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} rejected steps"
+                break
+            if n_rejected_row >= MAX_REJECTED_IN_A_ROW:
+                status = Status.STEP_UNDERFLOW
+                message = f"no acceptable step at t = {t:.17g}: {n_rejected_row} rejected in a row"
+                break
+            t_min = _t_min(t)
             t_stop = self.next_stop(t, t_end)
             h = min(h, self.h_rest if self.mode.contact or self.mode.stuck else self.h_max)
             h_proposed = h
             hit_stop = False
-            if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)):
+            # snap to a scheduled time just ahead, but never back to a length just rejected
+            if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)) and t_stop - t < h_rejected:
                 h = t_stop - t
                 hit_stop = True
-            if h < t_min:
-                if hit_stop:  # a stop closer than rounding: take it as reached
-                    t = t_stop
-                    y, f0 = self.at_stop(t, y)
-                    h = h_proposed  # the clipped length must not become the next proposal
-                    continue
+            if hit_stop and h <= 0.0:  # a scheduled time already passed: act on it now
+                y, f0 = self.at_stop(t, y)
+                h = h_proposed
+                continue
+            # a stop closer than t_min is reached by a real (short) step, so the steps stay
+            # contiguous: a gap at an impact would hand its right limit to the step before
+            tiny = hit_stop and h < t_min
+            if h < t_min and not hit_stop:
                 status = Status.STEP_UNDERFLOW
                 message = f"step size underflow at t = {t:.17g}"
                 break
             y_new, K, err = self.rk_step(t, y, f0, h)
             if not err <= 1.0:
                 factor = max(_MIN_FACTOR, _SAFETY * err**_ERR_EXP) if math.isfinite(err) else 0.1
+                h_rejected = h
                 h *= factor
                 self.n_rejected += 1
+                n_rejected_row += 1
                 continue
+            n_rejected_row = 0
+            h_rejected = math.inf
             F = self.dense(t, y, y_new, K, h)
+            if not _finite(y_new, F):
+                status, message = Status.DIVERGED, _diverged(t)
+                break
             ev = self.find_event(t, h, y, F)
             factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             if ev is not None:
                 theta, name, idx = ev
-                hh, y = self.step_to_event(t, y, f0, h, theta, name, idx)
-                n_steps += hh > 0
+                hh, y_ev = self.step_to_event(t, y, f0, h, theta, name, idx)
+                if y_ev is None:
+                    status, message = Status.DIVERGED, _diverged(t)
+                    break
+                y = y_ev
+                n_steps += t + hh > t
                 t_prev = t
                 t = t + hh
                 y, f0 = self.at_event(t, y, name, idx)
@@ -770,7 +846,7 @@ class _Integrator:
                         f"(last: {name})"
                     )
                     break
-                h = h * factor
+                h = h_proposed if tiny else h * factor
                 continue
             self.hist.append(t, h, y, F)
             self.update_supervisor(t, h, y, F)
@@ -784,7 +860,8 @@ class _Integrator:
                 # the last stage saw the delayed state from the left of the breakpoint; the next
                 # step needs it from the right, so the first-same-as-last stage is recomputed
                 y, f0 = self.at_stop(t, y)
-                h_next = max(h_next, h)
+                # a clipped step's length is no measure of the next one
+                h_next = h_proposed if tiny else max(h_next, h)
             h = h_next
         return self.finish(t, status, message)
 
@@ -923,6 +1000,9 @@ def integrate(
     check_run_arguments(loop_mode, kicks=kicks, n_dof=system.n_dof)
     sim = _Integrator(system, options, loop_mode, supervisor, kicks, t_start)
     try:
-        return sim.run(t_end, x0, v0, y_hist, initial)
+        # an overflowing state is detected and ends the run (Status.DIVERGED); numpy's
+        # warnings on the way there say nothing more
+        with np.errstate(over="ignore", invalid="ignore"):
+            return sim.run(t_end, x0, v0, y_hist, initial)
     except (FloatingPointError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
         raise SimulationError(f"integration failed: {exc}") from exc

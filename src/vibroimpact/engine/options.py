@@ -205,7 +205,12 @@ def check_run_arguments(
         loop_mode = loop
     else:
         raise ParameterError("loop", loop, "must be 'on', 'off', 'supervised' or a Supervisor")
-    kicks = tuple(kicks)
+    if isinstance(kicks, Kick):
+        kicks = (kicks,)
+    try:
+        kicks = tuple(kicks)
+    except TypeError as exc:
+        raise ParameterError("kicks", kicks, "must be a sequence of Kick instances") from exc
     for kick in kicks:
         if not isinstance(kick, Kick):
             raise ParameterError("kicks", kick, "must be Kick instances")

@@ -46,8 +46,11 @@ for _a in (A, B, C, E3, E5, D):
     _a.setflags(write=False)
 
 #: side of the history lookup for each stage: the first stage (c = 0) takes the right limit at a
-#: step boundary, the stages at c = 1 the left one; interior stages never sit on a boundary
-STAGE_SIDE = np.where(C >= 1.0, -1, 1)
+#: step boundary, the stages at c = 1 the left one. Interior stages (side 0) look up their own
+#: time with no boundary tolerance: on a step only a few times longer than the tolerance
+#: (4e-15 |t|, 1e-9 s at t = 3e5) the tolerance would carry them across the jump at the step's
+#: end, and the error estimate of a tiny step would stay above 1 however short it got.
+STAGE_SIDE = np.where(C >= 1.0, -1, np.where(C > 0.0, 0, 1))
 STAGE_SIDE.setflags(write=False)
 
 #: step-size control: h_new = h * clip(SAFETY * err ** ERR_EXP, MIN_FACTOR, MAX_FACTOR)

@@ -7,7 +7,22 @@ from typing import Any
 
 from ..errors import ParameterError
 
-__all__ = ["ModelBase"]
+__all__ = ["ModelBase", "LIMIT", "bounded"]
+
+#: the largest magnitude of a physical parameter: states scale with forces over stiffnesses and
+#: the engine's error norm squares them, so values near the float range (1e308) overflow into a
+#: "successful" run with x ~ 1e300; 1e100 leaves room for both
+LIMIT = 1e100
+
+
+def bounded(kw: dict[str, float]) -> dict[str, float]:
+    """The ``check_real`` range ``kw`` with the magnitude limit +-LIMIT on the open sides."""
+    out = dict(kw)
+    if "le" not in kw and "lt" not in kw:
+        out["le"] = LIMIT
+    if "ge" not in kw and "gt" not in kw:
+        out["ge"] = -LIMIT
+    return out
 
 
 class ModelBase:

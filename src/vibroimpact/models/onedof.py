@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError, check_int, check_real
-from ._base import ModelBase
+from ._base import LIMIT, ModelBase, bounded
 from .system import LinearSystem, Stop
 
 __all__ = ["OneDOF"]
@@ -48,7 +48,7 @@ class OneDOF(ModelBase):
     mu: float = 1e-6
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0))
+        object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0, le=LIMIT))
         for name, kw in (
             ("m", {"gt": 0.0}),
             ("c1", {"ge": 0.0}),
@@ -60,7 +60,7 @@ class OneDOF(ModelBase):
             ("p", {}),
             ("q", {}),
         ):
-            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **bounded(kw)))
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
         if self.omega_ratio is None:
             if self.omega is None:
@@ -69,9 +69,9 @@ class OneDOF(ModelBase):
                     (self.omega, self.omega_ratio),
                     "give exactly one of omega (> 0) and omega_ratio = omega/alpha (> 0)",
                 )
-            object.__setattr__(self, "omega", check_real("omega", self.omega, gt=0.0))
+            object.__setattr__(self, "omega", check_real("omega", self.omega, gt=0.0, le=LIMIT))
             return
-        ratio = check_real("omega_ratio", self.omega_ratio, gt=0.0)
+        ratio = check_real("omega_ratio", self.omega_ratio, gt=0.0, le=LIMIT)
         object.__setattr__(self, "omega_ratio", ratio)
         omega = ratio * self.alpha
         if self.omega is not None and self.omega != omega:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import check_int, check_real
-from ._base import ModelBase
+from ._base import LIMIT, ModelBase, bounded
 from .system import Friction, LinearSystem, Stop
 
 __all__ = ["TwoDOF"]
@@ -47,7 +47,7 @@ class TwoDOF(ModelBase):
     mu: float = 1e-3
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0))
+        object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0, le=LIMIT))
         for name, kw in (
             ("m1", {"gt": 0.0}),
             ("m2", {"gt": 0.0}),
@@ -65,7 +65,7 @@ class TwoDOF(ModelBase):
             ("p1", {}),
             ("q1", {}),
         ):
-            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **bounded(kw)))
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
 
     @property
