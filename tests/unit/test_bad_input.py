@@ -284,6 +284,51 @@ def test_wrong_types_of_run_arguments_are_named(capsys):
     cli_names(capsys, "set", *simulate_1dof("--set", "q"))
 
 
+def test_run_arguments_of_issue_14_are_refused(capsys):
+    """Each of these ran (or failed deep inside) before: a TypeError from ``tuple(0.0)``, a
+    'step size underflow at t = 0' for t_end = 1e300, 2M steps without advancing from
+    t_start = -1e300, "1.0" and True silently taken as 1.0."""
+    model = vi.preset("paper-1dof")
+    err = api_error("kicks", vi.simulate, model, 20.0, kicks=0.0)
+    assert "Kick" in err.valid
+    err = api_error("t_end", vi.simulate, model, 1e300)
+    assert "<=" in err.valid
+    err = api_error("t_start", vi.simulate, model, 20.0, t_start=-1e300)
+    assert ">=" in err.valid
+    api_error("t_start", vi.simulate, model, 2e300, t_start=1e300)
+    api_error("v0", vi.simulate, model, 20.0, v0="1.0")
+    api_error("v0", vi.simulate, model, 20.0, v0=True)
+    api_error("x0", vi.simulate, model, 20.0, x0=[np.True_])
+    api_error("x0", vi.simulate, model, 20.0, x0=np.array([False]))
+    api_error("history", vi.simulate, model, 20.0, history=["0", "0"])
+    # a long run is allowed, and so are numpy scalars and integers as a state
+    vi.simulate(model, 1e6 + 1.0, t_start=1e6, x0=np.float64(0.0), v0=0)
+    line = cli_names(capsys, "t_end", "simulate", "--preset", "paper-1dof", "--t-end", "1e300")
+    assert "1e+300" in line
+
+
+@pytest.mark.parametrize(
+    ("preset", "name", "value"),
+    [
+        ("paper-2dof", "P0", -1e300),
+        ("paper-1dof", "y0", 1e300),
+        ("paper-1dof", "p", 1e300),
+        ("paper-1dof", "q", -1e300),
+        ("paper-2dof", "p1", 1e300),
+        ("paper-2dof", "q1", 1e300),
+        ("paper-1dof", "s", 1e200),
+        ("paper-1dof", "k2", 1e300),
+        ("paper-1dof", "omega_ratio", 1e300),
+    ],
+)
+def test_model_parameters_near_the_float_range_are_refused(capsys, preset, name, value):
+    """P0 = -1e300 gave a 'successful' run with x1 = 2e300: every physical parameter is
+    bounded by 1e100 in magnitude (the error norm squares states that scale with them)."""
+    err = api_error(name, vi.preset, preset, **{name: value})
+    assert "1e+100" in err.valid
+    cli_names(capsys, name, "simulate", "--preset", preset, "--set", f"{name}={value}")
+
+
 # --- singular closed forms: NoOrbitError, never NaN -----------------------------------------------
 @pytest.mark.parametrize(
     ("overrides", "match"),
