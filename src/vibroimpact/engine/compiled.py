@@ -43,7 +43,7 @@ from . import tableau as tb
 from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
 from .dynamics import Dynamics, contact_tables, pack_model
 from .history import POWER_MATRIX, initial_breakpoints
-from .integrator import _BRACKET_TRIES, MAX_REJECTED_IN_A_ROW, _diverged, integrate
+from .integrator import BRACKET_TRIES, MAX_REJECTED_IN_A_ROW, diverged_message, integrate
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
 __all__ = [
@@ -164,7 +164,7 @@ def _kernel_arguments(
         int(tb.ORDER),
         bool(opt.accumulation),
         int(MAX_REJECTED_IN_A_ROW),
-        int(_BRACKET_TRIES),
+        int(BRACKET_TRIES),
     )
     masks, CT, CI = contact_tables(system, dyn)
     th = np.linspace(0.0, 1.0, opt.event_samples + 1)
@@ -223,7 +223,7 @@ def _trajectory(
     elif status == codes.ST_UNDERFLOW:
         st, message = Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
     elif status == codes.ST_DIVERGED:
-        st, message = Status.DIVERGED, _diverged(t)
+        st, message = Status.DIVERGED, diverged_message(t)
     elif status == codes.ST_REJECTED:
         st = Status.STEP_UNDERFLOW
         message = f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row"

@@ -74,7 +74,7 @@ _ERR_EXP = tb.ERR_EXP
 #: _SAFETY, so a step from T down to 1e-14 |t| takes ~330 at most)
 MAX_REJECTED_IN_A_ROW = 1000
 #: halvings of the impact guess tried for a bracket start clear of the stop (refine_impact)
-_BRACKET_TRIES = 16
+BRACKET_TRIES = 16
 
 
 def _t_min(t: float) -> float:
@@ -91,7 +91,8 @@ def _finite(y: np.ndarray, F: np.ndarray) -> bool:
     return bool(np.all(np.isfinite(y)) and np.all(np.isfinite(F)))
 
 
-def _diverged(t: float) -> str:
+def diverged_message(t: float) -> str:
+    """The message of a run that ends with Status.DIVERGED at time t (both twins)."""
     return f"the state overflowed after t = {t:.17g} (diverging motion)"
 
 
@@ -654,7 +655,7 @@ class _Integrator:
         if g0 > 0.0:
             return 0.0
         q = h_guess
-        for _ in range(_BRACKET_TRIES):
+        for _ in range(BRACKET_TRIES):
             q *= 0.5
             if gap(q)[0] > 0.0:
                 return q
@@ -823,7 +824,7 @@ class _Integrator:
             h_rejected = math.inf
             F = self.dense(t, y, y_new, K, h)
             if not _finite(y_new, F):
-                status, message = Status.DIVERGED, _diverged(t)
+                status, message = Status.DIVERGED, diverged_message(t)
                 break
             ev = self.find_event(t, h, y, F)
             factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
@@ -831,7 +832,7 @@ class _Integrator:
                 theta, name, idx = ev
                 hh, y_ev = self.step_to_event(t, y, f0, h, theta, name, idx)
                 if y_ev is None:
-                    status, message = Status.DIVERGED, _diverged(t)
+                    status, message = Status.DIVERGED, diverged_message(t)
                     break
                 y = y_ev
                 n_steps += t + hh > t
