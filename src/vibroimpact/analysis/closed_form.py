@@ -243,7 +243,7 @@ def periodic_orbit_from_coefficients(
     """Both branches of the k-periodic one-impact orbit for plain coefficients, eqs. (3)-(6).
 
     Eq. (5) of the paper, corrected: see docs/corrections.md. With beta = pi k / omega,
-    phi = 2 beta lambda1, Delta = 2 cos phi - exp(beta c) - exp(-beta c):
+    phi = 2 beta lambda1, Delta = 2 cos phi - exp(beta c) - exp(-beta c)::
 
         L = [-c (1+R) sin phi / 2 + lambda1 ((R-1) cos phi + exp(beta c) - R exp(-beta c))]
             / (lambda1 F1 omega Delta),

@@ -300,9 +300,11 @@ def paper_loop_coefficients(
 ) -> dict[str, float]:
     """The (p, q) that the equivalent linearisation (eq. 8) recommends for a target h_e.
 
-    Eq. (8) is linear in (S, Q):
+    Eq. (8) is linear in (S, Q)::
+
         h_e     = -(1/2) [S/alpha sin(alpha T) - c + Q (1 - cos(alpha T))]
         alpha_e = alpha + (1/2) [S/alpha (cos(alpha T) - 1) + Q sin(alpha T)]
+
     With ``alpha_e`` (default: alpha, the frequency kept) it is solved for S, Q, and
     p = S m / k2, q = Q m / k2 (eq. 1). A larger h_e means a faster decay in the paper's
     approximation (stabilisation), a smaller one destabilisation. The paper's prediction of
