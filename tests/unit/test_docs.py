@@ -159,6 +159,33 @@ def test_readme_snippet_runs_and_prints_its_numbers() -> None:
     assert claims >= 3, "the README's snippet claims fewer numbers than it did"
 
 
+# --- the map of the packages in docs/design-notes.md ------------------------------------
+
+
+def test_design_notes_map_every_module() -> None:
+    """docs/design-notes.md's map names every module and package, and nothing that is gone.
+
+    Each ``.py`` file under src/vibroimpact/ (``__init__.py`` by its package's path, ``models/``)
+    must appear as a backquoted path in the map's table; each path there must exist.
+    """
+    text = (ROOT / "docs" / "design-notes.md").read_text(encoding="utf-8")
+    section = text.split("## Where each concept lives", 1)[1].split("\n## ", 1)[0]
+    listed = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.M))
+    present = set()
+    for path in PACKAGE_DIR.rglob("*.py"):
+        rel = path.relative_to(PACKAGE_DIR).as_posix()
+        if rel == "__init__.py":
+            present.add(rel)
+        elif path.name == "__init__.py":
+            present.add(rel[: -len("__init__.py")])
+        else:
+            present.add(rel)
+    assert not present - listed, (
+        f"add to the map in docs/design-notes.md: {sorted(present - listed)}"
+    )
+    assert not listed - present, f"gone, remove from the map: {sorted(listed - present)}"
+
+
 # --- the API reference ---------------------------------------------------------------------
 
 
@@ -214,3 +241,4 @@ def test_ruff_check_is_clean() -> None:
         [_ruff(), "check", "--no-cache", *LINTED], cwd=ROOT, capture_output=True, text=True
     )
     assert done.returncode == 0, done.stdout + done.stderr
+
