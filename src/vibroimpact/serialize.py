@@ -22,11 +22,14 @@ import json
 import math
 import os
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ._version import __version__
+
+if TYPE_CHECKING:
+    from .models import LinearSystem, Model
 
 __all__ = ["to_json", "dumps", "model_parameters", "provenance", "rebuild_model"]
 
@@ -76,7 +79,7 @@ def dumps(value: Any, **kwargs: Any) -> str:
     return json.dumps(to_json(value), allow_nan=False, **kwargs)
 
 
-def model_parameters(model: Any) -> dict[str, Any]:
+def model_parameters(model: Model | LinearSystem | None) -> dict[str, Any]:
     """Return the physical parameters of ``model`` as a plain dict ({} for None)."""
     if model is None:
         return {}
@@ -87,7 +90,9 @@ def model_parameters(model: Any) -> dict[str, Any]:
     return {}
 
 
-def provenance(format: str, format_version: int, model: Any = None) -> dict[str, Any]:
+def provenance(
+    format: str, format_version: int, model: Model | LinearSystem | None = None
+) -> dict[str, Any]:
     """Return the attributes that every file written by the package carries.
 
     Parameters
@@ -116,7 +121,7 @@ def provenance(format: str, format_version: int, model: Any = None) -> dict[str,
     }
 
 
-def rebuild_model(attrs: dict[str, Any]) -> Any:
+def rebuild_model(attrs: dict[str, Any]) -> Model | None:
     """Return the model recorded by :func:`provenance` in ``attrs`` (None if there is none).
 
     Only classes of this package are rebuilt (a file never names code to import from
