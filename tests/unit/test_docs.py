@@ -242,3 +242,12 @@ def test_ruff_check_is_clean() -> None:
     )
     assert done.returncode == 0, done.stdout + done.stderr
 
+
+def test_mypy_passes_on_the_public_api() -> None:
+    """mypy, configured in pyproject.toml (``[tool.mypy]``: files and strictness), passes."""
+    if importlib.util.find_spec("mypy") is None:
+        pytest.skip("mypy is not installed (pip install -e '.[test]')")
+    done = subprocess.run(
+        [sys.executable, "-m", "mypy"], cwd=ROOT, capture_output=True, text=True, timeout=900
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
