@@ -16,6 +16,8 @@ import importlib
 import pkgutil
 import re
 import sys
+import types
+import typing
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -184,7 +186,32 @@ def escape_bars(app, what, name, obj, options, lines: list[str]) -> None:
             literal_indent = indent
 
 
+def skip_type_aliases(app, what, name, obj, skip, options) -> bool | None:
+    """Leave out module-level type aliases such as ``tuple[np.ndarray, ...]``.
+
+    autodoc takes a parametrised generic for a class and fails on its signature.
+
+    Parameters
+    ----------
+    app, what, name, options
+        As passed by autodoc's ``autodoc-skip-member`` event; unused.
+    obj : object
+        The member.
+    skip : bool
+        autodoc's own decision.
+
+    Returns
+    -------
+    bool or None
+        True to skip a type alias, else None (autodoc decides).
+    """
+    if isinstance(obj, types.GenericAlias | typing._GenericAlias):  # type: ignore[attr-defined]
+        return True
+    return None
+
+
 def setup(app):  # noqa: D103 - Sphinx's extension hook
     app.connect("builder-inited", write_api_pages)
     app.connect("autodoc-process-docstring", escape_bars, priority=400)
+    app.connect("autodoc-skip-member", skip_type_aliases)
     return {"parallel_read_safe": True}
