@@ -172,9 +172,9 @@ def continue_orbit(
     """Follow a periodic impact orbit as ``parameter`` goes from its model value to ``to``.
 
     Pseudo-arclength continuation of the shooting equations of
-    :func:`~vibroimpact.analysis.find_periodic_orbit` (see :mod:`.continuation`). The period
-    P = 2 pi k / omega follows omega; for OneDOF and TwoDOF the delay T = 2 pi k / omega follows
-    through ``model.replace``.
+    :func:`~vibroimpact.analysis.find_periodic_orbit` (see
+    :mod:`vibroimpact.analysis.continuation`). The period P = 2 pi k / omega follows omega; for
+    OneDOF and TwoDOF the delay T = 2 pi k / omega follows through ``model.replace``.
 
     Parameters
     ----------
