@@ -261,7 +261,7 @@ def _next_impact(co: OscillatorCoefficients, t0: float, v0: float, max_time: flo
     first = True
     while start < max_time:
         taus = start + dt * np.arange(1, 513)
-        x, v = _flight(co, t0, v0, taus)
+        x, v = _flight(co, t0, v0, taus)  # type: ignore[arg-type]
         gs = x - co.s
         if first and gs[0] >= 0.0:
             raise SimulationError(
@@ -367,7 +367,7 @@ def impact_map_jacobian(
     tau_a = np.asarray(tau, dtype=float)
     phi = _fundamental(co, tau_a)
     x1, v1 = _flight(co, t0, v_plus, tau_a)
-    x1, v1 = float(x1), float(v1)
+    x1, v1 = float(x1), float(v1)  # type: ignore[assignment]
     if v1 == 0.0:
         # (v1 < 0, an inadmissible orbit reaching x = s from above, still gives the formal map)
         raise NoOrbitError("x'(tau*) = 0: grazing impact, the impact map is not differentiable")

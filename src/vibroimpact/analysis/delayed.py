@@ -237,7 +237,7 @@ def delayed_spectrum(
 
 def linearised_response(
     orbit: PeriodicOrbit, kick: ArrayLike, n_periods: int, N: int = 24
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """Predicted deviations of the impacts after a small kick just after the orbit's first impact.
 
     The run starts on the orbit (history = the orbit) and ``kick`` (2n,) is added to the state

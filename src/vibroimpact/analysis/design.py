@@ -14,7 +14,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import minimize
@@ -24,6 +24,9 @@ from ..serialize import provenance, rebuild_model
 from .delayed import delayed_spectrum
 from .orbit_io import orbit_variables, orbits_from_dataset
 from .orbits import PeriodicOrbit, find_periodic_orbit
+
+if TYPE_CHECKING:
+    from ..models import Model, OneDOF
 
 __all__ = [
     "StabilityChart",
@@ -47,7 +50,7 @@ def _orbit_with_gains(model, orbit: PeriodicOrbit, p: float, q: float) -> Period
 
 
 def contraction_rate(
-    model: Any,
+    model: Model,
     p: float,
     q: float,
     orbit: PeriodicOrbit | None = None,
@@ -90,7 +93,7 @@ class StabilityChart:
     radius_A: np.ndarray
     radius_B: np.ndarray
     orbit: PeriodicOrbit
-    model: Any
+    model: Model | None
 
     def best(self) -> tuple[float, float, float]:
         """(p, q, rate) of the grid point with the smallest rate."""
@@ -180,7 +183,7 @@ def load_chart(path: str | os.PathLike) -> StabilityChart:
             "path", str(path), f"format version {a['format_version']} is newer than this reader"
         )
     model = rebuild_model(a)
-    (orbit,) = orbits_from_dataset(ds, "orbit_", [model.system()])
+    (orbit,) = orbits_from_dataset(ds, "orbit_", [model.system()])  # type: ignore[union-attr]
     return StabilityChart(
         p=np.array(ds["p"].values, float),
         q=np.array(ds["q"].values, float),
@@ -193,9 +196,9 @@ def load_chart(path: str | os.PathLike) -> StabilityChart:
 
 
 def stability_chart(
-    model: Any,
-    p_values: Sequence[float],
-    q_values: Sequence[float],
+    model: Model,
+    p_values: Sequence[float] | np.ndarray,
+    q_values: Sequence[float] | np.ndarray,
     *,
     N: int = 12,
     n_iter: int = 800,
@@ -255,7 +258,7 @@ class LoopDesign:
 
 
 def optimal_loop(
-    model: Any,
+    model: Model,
     chart: StabilityChart | None = None,
     *,
     p_range: tuple[float, float] = (-1.0, 1.0),
@@ -296,7 +299,7 @@ def optimal_loop(
 
 
 def paper_loop_coefficients(
-    model: Any, h_e: float, alpha_e: float | None = None
+    model: OneDOF, h_e: float, alpha_e: float | None = None
 ) -> dict[str, float]:
     """The (p, q) that the equivalent linearisation (eq. 8) recommends for a target h_e.
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -25,6 +25,9 @@ from scipy.optimize import minimize_scalar
 from ..errors import NoOrbitError, ParameterError, check_int
 from .flow import LinearFlow
 from .shooting import reset_matrix, shooting_residual, sorted_multipliers, split_unknowns
+
+if TYPE_CHECKING:
+    from ..models import LinearSystem, Model
 
 __all__ = [
     "PeriodicOrbit",
@@ -145,7 +148,7 @@ def _guess_from_simulation(model, seq_len: int, period: float, transient_periods
 
 
 def find_periodic_orbit(
-    model: Any,
+    model: Model | LinearSystem,
     *,
     k: int | None = None,
     n_impacts: int = 1,

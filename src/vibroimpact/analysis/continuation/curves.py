@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -18,6 +18,9 @@ from .family import FastFlow, OrbitFamily, check_parameter, frozen, model_values
 from .one_parameter import continue_orbit
 from .options import ContinuationOptions
 from .results import BranchStatus, SpecialCurve, SpecialPoint
+
+if TYPE_CHECKING:
+    from ...models import Model
 
 __all__ = ["continue_special_point", "SpecialProblem"]
 
@@ -237,7 +240,7 @@ def _build_curve(prob, model, kind, param1, param2, rows, status, message, detai
 
 
 def continue_special_point(
-    model: Any,
+    model: Model,
     kind: str,
     param1: str,
     param2: str,

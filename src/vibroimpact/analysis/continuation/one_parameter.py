@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -16,6 +16,9 @@ from .detection import Node, events
 from .family import OrbitFamily, OrbitProblem, check_parameter, model_values, state_scale, z_of
 from .options import ContinuationOptions
 from .results import Branch, BranchStatus, SpecialPoint, build_branch
+
+if TYPE_CHECKING:
+    from ...models import Model
 
 __all__ = ["continue_orbit", "continue_period_doubled", "march"]
 
@@ -160,7 +163,7 @@ def march(
 
 
 def continue_orbit(
-    model: Any,
+    model: Model,
     parameter: str,
     to: float,
     *,
