@@ -194,6 +194,20 @@ def delayed_spectrum(
         How many dominant multipliers of each piece to return.
     rng : numpy.random.Generator, optional
         For the start vector of the iteration (default: a fixed seed, for reproducibility).
+
+    Returns
+    -------
+    DelayedSpectrum
+        ``rate``: the asymptotic contraction per period (< 1: stable under the loop).
+
+    Examples
+    --------
+    >>> import vibroimpact as vi
+    >>> from vibroimpact import analysis as an
+    >>> orbit = an.find_periodic_orbit(vi.preset("paper-1dof", q=-0.01))
+    >>> spectrum = an.delayed_spectrum(orbit)
+    >>> round(spectrum.rate, 4), spectrum.stable
+    (0.6175, True)
     """
     N = check_int("N", N, ge=2)
     lin = _Linearised(orbit, N)

@@ -180,6 +180,16 @@ def find_periodic_orbit(
     ------
     NoOrbitError
         If Newton does not converge or no guess can be found.
+
+    Examples
+    --------
+    The paper's 1-DOF orbit: one impact per excitation period, on stop 0:
+
+    >>> import vibroimpact as vi
+    >>> from vibroimpact import analysis as an
+    >>> orbit = an.find_periodic_orbit(vi.preset("paper-1dof"))
+    >>> orbit.stops, orbit.admissible, round(float(orbit.v_minus[0]), 6)
+    ((0,), True, 0.006765)
     """
     system = model.system()
     if k is None:
@@ -392,7 +402,19 @@ def monodromy(orbit: PeriodicOrbit, flow: LinearFlow | None = None) -> np.ndarra
 
 
 def floquet_multipliers(orbit: PeriodicOrbit) -> np.ndarray:
-    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus."""
+    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus.
+
+    Without the delay loop these decide the orbit's stability; with it, see
+    :func:`delayed_spectrum`.
+
+    Examples
+    --------
+    >>> import numpy as np, vibroimpact as vi
+    >>> from vibroimpact import analysis as an
+    >>> orbit = an.find_periodic_orbit(vi.preset("paper-1dof"))
+    >>> np.round(np.abs(an.floquet_multipliers(orbit)), 4)
+    array([0.6356, 0.6356])
+    """
     return sorted_multipliers(monodromy(orbit))
 
 

@@ -65,6 +65,20 @@ def settling_time(
     mu : float, optional
         The threshold (default: the model's ``mu``: 1e-6 for the paper's 1-DOF case, 1e-3 for
         its 2-DOF case).
+
+    Returns
+    -------
+    SettlingTime
+        ``per_dof``: one time per DOF, None for a DOF that never settles within the run.
+
+    Examples
+    --------
+    The paper's 1-DOF case under the loop q = -0.01 (section 3.2):
+
+    >>> import vibroimpact as vi
+    >>> traj = vi.simulate(vi.preset("paper-1dof", q=-0.01), t_end=150.0)
+    >>> [round(t, 1) for t in vi.settling_time(traj).per_dof]
+    [37.9]
     """
     if mu is None:
         mu = getattr(trajectory.model, "mu", None)

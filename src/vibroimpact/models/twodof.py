@@ -26,6 +26,14 @@ class TwoDOF(ModelBase):
 
     The paper prints the unit of P0 as [m] and defines P = P0/m1; with m1 = 1 kg both readings
     give the same equations. Here P0 is a force.
+
+    Examples
+    --------
+    >>> model = TwoDOF(q=-0.05)
+    >>> model.system().n_dof, round(model.T, 4)
+    (2, 7.854)
+    >>> model.replace(omega=0.9).omega
+    0.9
     """
 
     m1: float = 1.0
