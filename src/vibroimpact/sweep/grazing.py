@@ -24,7 +24,7 @@ sweep marks (:func:`grazing_transitions`):
     |p_c - p_f| of f: ``delta = g(f) |p_f - p_o| / (g(o) - g(f)) <= 2 |p_c - p_f|``;
     ``grazing_parameter`` is then p_f + delta towards c, the estimated p*;
   - if not (the end of the sweep, another pattern beyond f, irregular motion), f is grazing
-    when ``g(f) <= ``:data:`GRAZING_MEASURE` (0.01; no estimate).
+    when g(f) <= :data:`GRAZING_MEASURE` (0.01; no estimate).
 
   The transition is grazing when a side is (the first in the order g_F, g_M gives the
   estimate).

@@ -13,13 +13,16 @@ import contextlib
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..engine.options import SolverOptions
 from ..errors import ParameterError, check_int
 from . import backends
+
+if TYPE_CHECKING:
+    from ..models import Model
 from .dataset import assemble, write_netcdf
 from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS
 from .point import CHATTER_IMPACTS_PER_PERIOD
@@ -228,7 +231,7 @@ def _collect(
 
 
 def sweep(
-    model: Any,
+    model: Model,
     parameter: str,
     values: Sequence[float] | np.ndarray,
     *,
@@ -304,7 +307,7 @@ def sweep(
 
 
 def sweep2d(
-    model: Any,
+    model: Model,
     parameter: str,
     values: Sequence[float] | np.ndarray,
     parameter2: str,
