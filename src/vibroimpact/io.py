@@ -536,8 +536,9 @@ def load_trajectory(path: str | os.PathLike) -> Any:
         v_plus=_frozen(arr("impact_v_plus")),
     )
     n_events = ds.sizes.get("event", 0)
+    # Event converts each str kind to its EventKind
     events = tuple(
-        Event(float(t), k, d)
+        Event(float(t), k, d)  # type: ignore[arg-type]
         for t, k, d in zip(
             arr("event_t").reshape(n_events),
             _strings(ds["event_kind"].values) if n_events else [],

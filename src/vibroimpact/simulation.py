@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -14,16 +14,20 @@ from .engine.options import Kick, SolverOptions, Supervisor, check_run_arguments
 from .errors import ParameterError, check_real, check_state_vector
 from .trajectory import Trajectory
 
+if TYPE_CHECKING:
+    from .analysis.orbits import PeriodicOrbit
+    from .models import LinearSystem, Model
+
 __all__ = ["simulate"]
 
 
 def simulate(
-    model: Any,
+    model: Model | LinearSystem,
     t_end: float,
     *,
     x0: Sequence[float] | float | None = None,
     v0: Sequence[float] | float | None = None,
-    history: Sequence[float] | None = None,
+    history: Sequence[float] | PeriodicOrbit | None = None,
     t_start: float = 0.0,
     rtol: float | None = None,
     atol: float | None = None,
@@ -36,8 +40,9 @@ def simulate(
 
     Parameters
     ----------
-    model : OneDOF, TwoDOF or LinearSystem
-        Anything with a ``system()`` method returning a :class:`LinearSystem`.
+    model : Model or LinearSystem
+        A :class:`~vibroimpact.models.Model` (OneDOF, TwoDOF, ...) or a bare
+        :class:`LinearSystem`.
     t_end : float
         End of the run, > t_start.
     x0, v0 : array_like, shape (n_dof,), optional
@@ -84,7 +89,7 @@ def simulate(
     opts = options if options is not None else SolverOptions()
     if not isinstance(opts, SolverOptions):
         raise ParameterError("options", opts, "must be a SolverOptions")
-    changes = {}
+    changes: dict[str, Any] = {}
     if rtol is not None:
         changes["rtol"] = rtol
     if atol is not None:
@@ -95,7 +100,7 @@ def simulate(
     if history is not None and hasattr(history, "period") and hasattr(history, "y_plus"):
         from .engine.history import OrbitHistory
 
-        y_orbit = history.state(t_start)[0]
+        y_orbit = history.state(t_start)[0]  # type: ignore[union-attr]
         x0 = y_orbit[:n] if x0 is None else x0
         v0 = y_orbit[n:] if v0 is None else v0
         initial = OrbitHistory(history, t_start, opts.breakpoint_depth, system.delay)
@@ -116,7 +121,7 @@ def simulate(
         t_end=t_end,
         mu=float(getattr(model, "mu", 1e-6)) if isinstance(loop, str) else 1e-6,
     )
-    kw = dict(
+    kw: dict[str, Any] = dict(
         x0=x,
         v0=v,
         y_hist=y_hist,
@@ -142,4 +147,5 @@ def simulate(
         from .engine.compiled import integrate_auto
 
         traj = integrate_auto(system, t_end, initial=initial, **kw)
-    return dataclasses.replace(traj, model=model if model is not system else None)
+    # a bare LinearSystem is its own system(): the Trajectory then records no model
+    return dataclasses.replace(traj, model=model if model is not system else None)  # type: ignore[arg-type]

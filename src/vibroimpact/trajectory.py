@@ -10,13 +10,18 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .engine.codes import EventKind
 from .engine.history import dense_eval
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from .models import LinearSystem, Model
 
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
@@ -127,8 +132,9 @@ class Trajectory:
     ----------
     system : LinearSystem
         What was integrated.
-    model : object or None
-        The physical-parameter model it came from (OneDOF, TwoDOF, ...).
+    model : Model or None
+        The physical-parameter model it came from (OneDOF, TwoDOF, ...); None for a bare
+        LinearSystem.
     t0, h : ndarray, shape (N,)
         Start and length of each accepted step.
     y0 : ndarray, shape (N, 2 n_dof)
@@ -147,8 +153,8 @@ class Trajectory:
     message : str
     """
 
-    system: Any
-    model: Any
+    system: LinearSystem
+    model: Model | None
     t_start: float
     t_end: float
     t0: np.ndarray
@@ -321,6 +327,7 @@ class Trajectory:
         """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (:mod:`vibroimpact.plot`)."""
         from . import plot
 
+        funcs: dict[str, Callable[..., Any]]
         funcs = {"time": plot.time_history, "phase": plot.phase_plane, "transient": plot.transient}
         if kind not in funcs:
             raise ValueError(f"kind must be one of {sorted(funcs)}, got {kind!r}")

@@ -261,11 +261,12 @@ def find_grazing(
     events: list[Event] = []
     imp = trajectory.impacts
     slow = (imp.v_minus > 0.0) & (imp.v_minus < velocity) & (imp.t >= t_lo) & (imp.t <= t_hi)
+    # Event converts a str kind to its EventKind
     for i in np.nonzero(slow)[0]:
-        events.append(Event(float(imp.t[i]), "grazing", f"stop {int(imp.stop[i])}"))
+        events.append(Event(float(imp.t[i]), "grazing", f"stop {int(imp.stop[i])}"))  # type: ignore[arg-type]
     for j, st in enumerate(trajectory.system.stops):
         tol_j = atol + rtol * abs(st.position) if tol is None else tol
         for t in _near_grazing_times(trajectory, j, tol_j, t_lo, t_hi):
-            events.append(Event(t, "near-grazing", f"stop {j}"))
+            events.append(Event(t, "near-grazing", f"stop {j}"))  # type: ignore[arg-type]
     events.sort(key=lambda e: e.t)
     return tuple(events)

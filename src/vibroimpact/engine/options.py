@@ -215,4 +215,5 @@ def check_run_arguments(
             raise ParameterError("kick.dof", kick.dof, f"must be < n_dof = {n_dof}")
     if engine not in ENGINES:
         raise ParameterError("engine", engine, "must be 'auto', 'compiled' or 'python'")
-    return loop_mode, supervisor, kicks
+    # loop_mode is one of LoopMode here: mypy does not narrow a str by ``in``
+    return loop_mode, supervisor, kicks  # type: ignore[return-value]

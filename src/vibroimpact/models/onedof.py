@@ -38,7 +38,8 @@ class OneDOF(ModelBase):
     k1: float = 7.0
     k2: float = 1.0
     y0: float = 0.01
-    omega: float | None = None
+    # None on input means "from omega_ratio": __post_init__ sets it, so it is a float afterwards
+    omega: float = None  # type: ignore[assignment]
     omega_ratio: float | None = None
     R: float = 0.65
     s: float = 0.0005
