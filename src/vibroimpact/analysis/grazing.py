@@ -242,10 +242,10 @@ def find_grazing(
     >>> sysm = vi.LinearSystem(M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[-1.0], f_sin=[0.0],
     ...                        omega=1e-12, stops=(vi.Stop(0, 0.5, 1, 0.8),))
     >>> tr = vi.simulate(sysm, 1.5, v0=[1.0 + 1e-9])  # apex 1e-9 beyond the stop: v- = 4.5e-5
-    >>> [(e.kind, e.detail, round(e.t, 4)) for e in find_grazing(tr, velocity=1e-4)]
+    >>> [(str(e.kind), e.detail, round(e.t, 4)) for e in find_grazing(tr, velocity=1e-4)]
     [('grazing', 'stop 0', 1.0)]
     >>> tr = vi.simulate(sysm, 1.5, v0=[1.0 - 1e-9])  # apex 1e-9 short of the stop, at t = 1
-    >>> [(e.kind, round(e.t, 6)) for e in find_grazing(tr, tol=1e-8)]
+    >>> [(str(e.kind), round(e.t, 6)) for e in find_grazing(tr, tol=1e-8)]
     [('near-grazing', 1.0)]
     """
     opts = trajectory.options
