@@ -242,10 +242,10 @@ def find_grazing(
     >>> sysm = vi.LinearSystem(M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[-1.0], f_sin=[0.0],
     ...                        omega=1e-12, stops=(vi.Stop(0, 0.5, 1, 0.8),))
     >>> tr = vi.simulate(sysm, 1.5, v0=[1.0 + 1e-9])  # apex 1e-9 beyond the stop: v- = 4.5e-5
-    >>> [(e.kind, e.detail, round(e.t, 4)) for e in find_grazing(tr, velocity=1e-4)]
+    >>> [(str(e.kind), e.detail, round(e.t, 4)) for e in find_grazing(tr, velocity=1e-4)]
     [('grazing', 'stop 0', 1.0)]
     >>> tr = vi.simulate(sysm, 1.5, v0=[1.0 - 1e-9])  # apex 1e-9 short of the stop, at t = 1
-    >>> [(e.kind, round(e.t, 6)) for e in find_grazing(tr, tol=1e-8)]
+    >>> [(str(e.kind), round(e.t, 6)) for e in find_grazing(tr, tol=1e-8)]
     [('near-grazing', 1.0)]
     """
     opts = trajectory.options
@@ -261,11 +261,12 @@ def find_grazing(
     events: list[Event] = []
     imp = trajectory.impacts
     slow = (imp.v_minus > 0.0) & (imp.v_minus < velocity) & (imp.t >= t_lo) & (imp.t <= t_hi)
+    # Event converts a str kind to its EventKind
     for i in np.nonzero(slow)[0]:
-        events.append(Event(float(imp.t[i]), "grazing", f"stop {int(imp.stop[i])}"))
+        events.append(Event(float(imp.t[i]), "grazing", f"stop {int(imp.stop[i])}"))  # type: ignore[arg-type]
     for j, st in enumerate(trajectory.system.stops):
         tol_j = atol + rtol * abs(st.position) if tol is None else tol
         for t in _near_grazing_times(trajectory, j, tol_j, t_lo, t_hi):
-            events.append(Event(t, "near-grazing", f"stop {j}"))
+            events.append(Event(t, "near-grazing", f"stop {j}"))  # type: ignore[arg-type]
     events.sort(key=lambda e: e.t)
     return tuple(events)

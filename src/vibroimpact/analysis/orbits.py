@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -25,6 +25,9 @@ from scipy.optimize import minimize_scalar
 from ..errors import NoOrbitError, ParameterError, check_int
 from .flow import LinearFlow
 from .shooting import reset_matrix, shooting_residual, sorted_multipliers, split_unknowns
+
+if TYPE_CHECKING:
+    from ..models import LinearSystem, Model
 
 __all__ = [
     "PeriodicOrbit",
@@ -145,7 +148,7 @@ def _guess_from_simulation(model, seq_len: int, period: float, transient_periods
 
 
 def find_periodic_orbit(
-    model: Any,
+    model: Model | LinearSystem,
     *,
     k: int | None = None,
     n_impacts: int = 1,
@@ -177,6 +180,16 @@ def find_periodic_orbit(
     ------
     NoOrbitError
         If Newton does not converge or no guess can be found.
+
+    Examples
+    --------
+    The paper's 1-DOF orbit: one impact per excitation period, on stop 0:
+
+    >>> import vibroimpact as vi
+    >>> from vibroimpact import analysis as an
+    >>> orbit = an.find_periodic_orbit(vi.preset("paper-1dof"))
+    >>> orbit.stops, orbit.admissible, round(float(orbit.v_minus[0]), 6)
+    ((0,), True, 0.006765)
     """
     system = model.system()
     if k is None:
@@ -389,7 +402,19 @@ def monodromy(orbit: PeriodicOrbit, flow: LinearFlow | None = None) -> np.ndarra
 
 
 def floquet_multipliers(orbit: PeriodicOrbit) -> np.ndarray:
-    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus."""
+    """Eigenvalues of the monodromy matrix, sorted by decreasing modulus.
+
+    Without the delay loop these decide the orbit's stability; with it, see
+    :func:`delayed_spectrum`.
+
+    Examples
+    --------
+    >>> import numpy as np, vibroimpact as vi
+    >>> from vibroimpact import analysis as an
+    >>> orbit = an.find_periodic_orbit(vi.preset("paper-1dof"))
+    >>> np.round(np.abs(an.floquet_multipliers(orbit)), 4)
+    array([0.6356, 0.6356])
+    """
     return sorted_multipliers(monodromy(orbit))
 
 
