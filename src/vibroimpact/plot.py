@@ -253,7 +253,7 @@ def save_figure(fig: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
     from matplotlib.backend_bases import FigureCanvasBase
 
     from .errors import ParameterError
-    from .io import atomic_path
+    from .files import atomic_path
 
     path = Path(path)
     fmt = kwargs.pop("format", None) or path.suffix[1:].lower()

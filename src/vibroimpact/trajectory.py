@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 
 from .engine.codes import EventKind
 from .engine.history import dense_eval
+from .events import Event
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -99,33 +100,6 @@ class ImpactTable:
             }
             for i in idx
         ]
-
-
-@dataclass(frozen=True)
-class Event:
-    """A discrete event of a run.
-
-    ``kind`` is an :class:`~vibroimpact.engine.codes.EventKind` (a ``str`` enum, so
-    ``ev.kind == "contact"`` holds): IMPACT, KICK, LOOP_ON, LOOP_OFF, STICK, SLIP, CONTACT,
-    RELEASE, CHATTER (recorded by the engine) or GRAZING, NEAR_GRAZING (found after the run by
-    :func:`vibroimpact.analysis.find_grazing`); a string naming one of them is converted.
-    ``detail`` says which element ('stop 0', 'friction 1', 'dof 0', ...).
-
-    The engine's mode events: 'contact' (a plastic impact, or a mass lying on a stop that
-    touches down, comes to rest on stop j), 'chatter' (a chatter sequence ends: the mass rests
-    on stop j; dated at the sequence's accumulation point, see :mod:`vibroimpact.engine.chatter`),
-    'release' (it leaves stop j: the contact force changes sign, or a kick moves it),
-    'stick' (friction element e sticks), 'slip' (it slips again; 'friction e reverses': it did
-    not stick, its slip direction reversed).
-    """
-
-    t: float
-    kind: EventKind
-    detail: str = ""
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.kind, EventKind):
-            object.__setattr__(self, "kind", EventKind(self.kind))
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import vibroimpact as vi
-from vibroimpact import io
+from vibroimpact import files, io
 
 linux_only = pytest.mark.skipif(
     not Path("/proc/self/status").exists(), reason="reads signal masks from /proc"
@@ -210,7 +210,7 @@ def _dead_pid() -> int:
 def test_stale_temporaries_are_removed_by_the_next_write(tmp_path):
     """Only our own stale names go: writer gone and older than this process."""
     dead, alive = _dead_pid(), os.getppid()
-    old = io._STARTED - 3600.0
+    old = files._STARTED - 3600.0
     names = {
         f".run.nc.{dead}.0badc0de.tmp.nc": False,  # killed writer: removed
         ".run.nc.0badc0de.tmp.nc": False,  # an older release's naming: removed

@@ -135,7 +135,7 @@ class StabilityChart:
         Path
             The file written.
         """
-        from ..io import atomic_path
+        from ..files import atomic_path
 
         path = Path(path)
         if path.suffix.lower() != ".nc":

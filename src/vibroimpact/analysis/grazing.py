@@ -23,12 +23,16 @@ in the impact table, and this module only labels them.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
-from ..trajectory import Event, Trajectory
+from ..events import Event
+
+if TYPE_CHECKING:
+    from ..trajectory import Trajectory
 
 __all__ = ["find_grazing", "closest_approach", "Approach"]
 

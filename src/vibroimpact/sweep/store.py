@@ -122,7 +122,7 @@ class PartialStore:
 
     def _remove_stale_temps(self) -> None:
         """Remove temporary files that interrupted writes left in the store and beside out."""
-        from ..io import remove_stale_temporaries
+        from ..files import remove_stale_temporaries
 
         remove_stale_temporaries(self.directory)
         remove_stale_temporaries(self.out.absolute().parent)
@@ -218,7 +218,7 @@ class PartialStore:
 
     @staticmethod
     def _write(path: Path, obj: Any) -> None:
-        from ..io import atomic_path
+        from ..files import atomic_path
 
         with atomic_path(path) as tmp:
             tmp.write_text(dumps(obj), encoding="utf-8")

@@ -97,7 +97,7 @@ def _orbit_at(model: Any, k: int, stops: tuple[int, ...], t, y_minus) -> Periodi
 
 
 def _write(ds: Any, path: str | os.PathLike) -> Path:
-    from ...io import atomic_path
+    from ...files import atomic_path
 
     path = Path(path)
     if path.suffix.lower() != ".nc":

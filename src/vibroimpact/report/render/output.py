@@ -116,7 +116,7 @@ def _new_sibling_dir(out: Path, tag: str) -> Path:
 def _write_files(
     rep: Reproduction, tmp: Path, t0: float, progress: Callable[[str], Any] | None
 ) -> list[str]:
-    from ...io import atomic_path
+    from ...files import atomic_path
     from ...plot import save_figure
 
     figs = build_figures(rep)
