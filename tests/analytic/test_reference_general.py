@@ -142,3 +142,15 @@ def test_a_mode_switch_with_a_non_reversing_jump_and_a_delayed_term():
             assert (before_mode, after_mode) == ("down", "up") and after[1] == -0.8 * before[1]
     for first, second in zip(ref.events[0::2], ref.events[1::2], strict=False):
         assert second[0] - first[0] == pytest.approx(math.sqrt(2 * first[4][0]), abs=1e-9)
+
+
+def test_paper_2dof_as_a_general_model_gives_the_built_in_impacts():
+    """examples/paper_2dof.toml vs the built-in compiled engine (rtol 1e-12), 100 s: 1e-8 s."""
+    general = load_general_model(EXAMPLES / "paper_2dof.toml")
+    ref = reference_simulate_general(general, 100.0)
+    built_in = vi.simulate(vi.preset("paper-2dof", q=-0.05), 100.0, rtol=1e-12, atol=1e-14)
+    t = np.array([e[0] for e in ref.events])
+    assert len(t) == len(built_in.impacts.t) > 5
+    assert np.max(np.abs(t - built_in.impacts.t)) < 1e-8
+    v_plus = np.array([e[5][3] for e in ref.events])
+    assert np.max(np.abs(v_plus - built_in.impacts.v_plus)) < 1e-8
