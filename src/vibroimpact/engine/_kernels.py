@@ -68,7 +68,7 @@ from .codes import (
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
 DEPENDENCIES = ("chatter.py", "codes.py")
-DEPENDENCY_HASH = "6bf53aca44ea72b46eb2e3c23c9a466005ac9fd196bb52790600fa9838d5dd5d"
+DEPENDENCY_HASH = "b51f4c6f388a3eb12963737d521917260e51a68571469d405f9b6f0cb7fb8031"
 
 
 def dependency_hash() -> str:

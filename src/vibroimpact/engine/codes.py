@@ -26,7 +26,8 @@ class EventKind(enum.StrEnum):
 
     The engine records IMPACT (as rows of the impact table), KICK, LOOP_ON, LOOP_OFF, STICK,
     SLIP, CONTACT, RELEASE and CHATTER; :func:`vibroimpact.analysis.find_grazing` adds GRAZING
-    and NEAR_GRAZING after the run.
+    and NEAR_GRAZING after the run. USER is an event surface of a general model
+    (:class:`~vibroimpact.models.general.GeneralModel`) that fired.
     """
 
     IMPACT = "impact"
@@ -40,6 +41,7 @@ class EventKind(enum.StrEnum):
     CHATTER = "chatter"
     GRAZING = "grazing"
     NEAR_GRAZING = "near-grazing"
+    USER = "event"
 
 
 class NeedsPythonEngine(Exception):
