@@ -1,0 +1,523 @@
+"""The driver of the general-model engine: a user's model in, a :class:`Trajectory` out.
+
+:func:`simulate_general` (what :func:`vibroimpact.simulate` calls for a
+:class:`~vibroimpact.models.general.GeneralModel`) compiles the model's functions
+(:func:`.usercode.compile_model`, cached on disk), packs its parameters per mode, its delays
+and slots, its events and its declared rigid stops into arrays, runs the kernel
+(:mod:`._general_kernels`, compiled once for all models) and builds the Trajectory.
+
+Engines: 'compiled' runs the numba kernel with the model's cfuncs; 'python' runs the same
+kernel source as plain Python with the model's plain-Python functions (the twins agree to the
+bit by construction: docs/design-notes.md); 'auto' is 'compiled' unless numba cannot compile
+(then 'python', with ``info['engine_reason']``).
+
+Step caps: a general model has no excitation period, so the step is at most a quarter of the
+shortest delay (the built-in engine's cap is a quarter of the excitation period, which is the
+delay of the paper's loop), and ``options.max_step``; while a state rests on a declared stop,
+an eighth of that (the built-in engine's period / 32). Without delays only ``max_step`` caps
+the step: give it when a release or an event may hide inside a long step.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import importlib.util
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import sympy as sp
+
+from ..errors import ParameterError, SimulationError, check_real
+from ..events import Event
+from ..models.general import GeneralModel
+from ..signals import signals_deferred
+from ..trajectory import ImpactTable, Status, Trajectory
+from . import codes
+from . import tableau as tb
+from .history import POWER_MATRIX, dense_eval
+from .integrator import BRACKET_TRIES, MAX_REJECTED_IN_A_ROW, diverged_message
+from .options import SolverOptions
+
+__all__ = ["simulate_general", "GeneralHistory", "python_kernels", "compiled_kernels"]
+
+ENGINES = ("auto", "compiled", "python")
+
+#: steps of the tabulated history per shortest delay to start with (doubled until the
+#: interpolation error is below HISTORY_TOL relative, at most HISTORY_MAX_STEPS)
+HISTORY_STEPS = 64
+HISTORY_TOL = 1e-13
+HISTORY_MAX_STEPS = 1 << 14
+
+
+@functools.cache
+def compiled_kernels() -> Any:
+    """The compiled twin: :mod:`._general_kernels` as imported (numba, cached on disk)."""
+    from . import _general_kernels
+
+    return _general_kernels
+
+
+@functools.cache
+def python_kernels() -> Any:
+    """The Python twin: the same source loaded again with ``PYTHON_TWIN = True``."""
+    path = Path(__file__).with_name("_general_kernels.py")
+    spec = importlib.util.spec_from_file_location(f"{__package__}._general_kernels_py", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    module.PYTHON_TWIN = True  # type: ignore[attr-defined]
+    spec.loader.exec_module(module)
+    return module
+
+
+@dataclasses.dataclass(frozen=True)
+class GeneralHistory:
+    """The state before a general run's start, as dense-output steps (both-sided at jumps).
+
+    Attributes
+    ----------
+    t0, h : ndarray, shape (N,)
+        The steps (sorted, ending at or after the run's start).
+    y0 : ndarray, shape (N, n_states)
+    F : ndarray, shape (N, 7, n_states)
+        The interpolants, in :func:`~.history.dense_eval`'s form.
+    y_hist : ndarray, shape (n_states,)
+        The state before the first step.
+    jumps : tuple of float
+        Times of jumps in it (for the breakpoints t_j + m tau after the start).
+    """
+
+    t0: np.ndarray
+    h: np.ndarray
+    y0: np.ndarray
+    F: np.ndarray
+    y_hist: np.ndarray
+    jumps: tuple[float, ...] = ()
+
+    def evaluate(self, t: float, side: int) -> np.ndarray:
+        """The state at ``t`` (``side`` +1: the right limit at a step boundary, -1 the left)."""
+        eps = 4e-15 * max(1.0, abs(t))
+        if side >= 0:
+            k = int(np.searchsorted(self.t0, t + eps, side="right")) - 1
+        else:
+            k = int(np.searchsorted(self.t0, t - eps, side="left")) - 1
+        if k < 0:
+            return self.y_hist.copy()
+        th = min((t - self.t0[k]) / self.h[k], 1.0)
+        return dense_eval(th, self.y0[k], self.F[k])
+
+
+_NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(tb.DENSE_POWER + 1) / tb.DENSE_POWER))
+
+
+def _tabulate(fun, a: float, b: float, m: int, dim: int):
+    """Tabulate fun (vectorised, (k,) -> (k, dim)) on [a, b] as m interpolants of degree 7."""
+    bounds = a + (b - a) * np.arange(m + 1) / m
+    bounds[-1] = b
+    t0, h = bounds[:-1], np.diff(bounds)
+    V = np.vander(_NODES[1:], tb.DENSE_POWER + 1, increasing=True)[:, 1:]
+    P1 = POWER_MATRIX[1:, 1:]
+    tt = t0[:, None] + h[:, None] * _NODES[None, :]  # (m, 8)
+    Y = fun(tt.ravel()).reshape(m, _NODES.size, dim)
+    y0 = Y[:, 0, :].copy()
+    F = np.empty((m, tb.DENSE_POWER, dim))
+    for i in range(m):
+        coef = np.linalg.solve(V, Y[i, 1:] - Y[i, 0])
+        F[i] = np.linalg.solve(P1, coef)
+    return t0, h, y0, F
+
+
+def _expression_history(model: GeneralModel, t_start: float, span: float) -> GeneralHistory:
+    """The model's [initial] history expressions tabulated on [t_start - span, t_start]."""
+    t = sp.Symbol("t", real=True)
+    subs = {sp.Symbol(k, real=True): v for k, v in model.parameters().items()}
+    exprs = [sp.sympify(e.expr).xreplace(subs) for e in model.history or ()]
+    fns = [sp.lambdify(t, e, modules="numpy") for e in exprs]
+
+    def fun(tt: np.ndarray) -> np.ndarray:
+        return np.stack([np.broadcast_to(np.asarray(f(tt), dtype=float), tt.shape) for f in fns], 1)
+
+    a = t_start - span
+    m = max(1, HISTORY_STEPS)
+    while True:
+        t0, h, y0, F = _tabulate(fun, a, t_start, m, model.n_states)
+        mid = t0 + 0.37 * h
+        exact = fun(mid)
+        approx = dense_eval(np.full(mid.size, 0.37), y0, F)
+        scale = 1.0 + np.max(np.abs(exact))
+        if np.max(np.abs(exact - approx)) <= HISTORY_TOL * scale or m >= HISTORY_MAX_STEPS:
+            break
+        m *= 2
+    if not np.all(np.isfinite(y0)) or not np.all(np.isfinite(F)):
+        raise ParameterError("history", "initial.history", "must be finite before the start")
+    return GeneralHistory(t0, h, y0, F, fun(np.array([a]))[0])
+
+
+def _trajectory_history(prev: Trajectory, model: GeneralModel, t_start: float, span: float):
+    """A previous run of the same model as the history: its steps (and its own history)."""
+    if not isinstance(prev.model, GeneralModel) or prev.model.states != model.states:
+        raise ParameterError(
+            "history", type(prev.model).__name__, "must be a Trajectory of a run of this model"
+        )
+    if not prev.t_start <= t_start <= prev.t_end * (1 + 1e-15) + 1e-300:
+        raise ParameterError(
+            "t_start", t_start, f"must lie in the history run's [{prev.t_start}, {prev.t_end}]"
+        )
+    lo = t_start - span * (1 + 1e-9) - 1e-12
+    parts = []
+    before = prev.history
+    if isinstance(before, GeneralHistory):
+        keep = (before.t0 + before.h >= lo) & (before.t0 < prev.t_start)
+        parts.append((before.t0[keep], before.h[keep], before.y0[keep], before.F[keep]))
+        y_hist = before.y_hist
+    else:
+        y_hist = np.asarray(prev.y_hist, dtype=float)
+    keep = (prev.t0 + prev.h >= lo) & (prev.t0 < t_start)
+    parts.append((prev.t0[keep], prev.h[keep], prev.y0[keep], prev.F[keep]))
+    t0, h, y0, F = (np.concatenate([p[i] for p in parts]) for i in range(4))
+    jumps = [float(prev.t_start), *map(float, prev.impacts.t)]
+    jumps += [float(e.t) for e in prev.events if e.kind == codes.EventKind.USER]
+    if isinstance(before, GeneralHistory):
+        jumps += list(before.jumps)
+    return GeneralHistory(t0, h, y0, F, y_hist, tuple(sorted(set(jumps))))
+
+
+def _start_state(model: GeneralModel, y0: Any, default: np.ndarray) -> np.ndarray:
+    if y0 is None:
+        return default.astype(float)
+    if isinstance(y0, Mapping):
+        out = default.astype(float).copy()
+        for name, value in y0.items():
+            if name not in model.states:
+                raise ParameterError(
+                    "y0", name, "names a state of the model: one of " + ", ".join(model.states)
+                )
+            out[model.states.index(name)] = check_real(f"y0[{name!r}]", value)
+        return out
+    arr = np.asarray(y0, dtype=float).reshape(-1) if np.ndim(y0) <= 1 else None
+    if arr is None or arr.size != model.n_states:
+        raise ParameterError(
+            "y0", y0, f"must be {model.n_states} numbers (states {', '.join(model.states)})"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError("y0", y0, "must be finite")
+    return arr
+
+
+def _value(expr: Any, values: Mapping[str, float], field: str) -> float:
+    subs = {sp.Symbol(k, real=True): v for k, v in values.items()}
+    v = float(sp.sympify(expr).xreplace(subs))
+    if not math.isfinite(v):
+        raise ParameterError(field, v, "must be finite")
+    return v
+
+
+def _model_arrays(model: GeneralModel, code: Any) -> tuple:
+    """The kernel's P, delays, evt and imp arguments."""
+    P = np.ascontiguousarray(code.parameter_table(model), dtype=float)
+    if P.shape[1] == 0:
+        P = np.zeros((P.shape[0], 1))
+    tau = np.asarray(code.delay_values(model), dtype=float)
+    if np.any(~(tau > 0.0)):
+        raise ParameterError("delays", tuple(tau), "must all be > 0")
+    slot_state = np.array([i for i, _ in code.delayed], dtype=np.int64)
+    slot_delay = np.array([d for _, d in code.delayed], dtype=np.int64)
+    names = model.mode_names
+    n_ev = len(model.events)
+    ev_dir = np.array([ev.direction for ev in model.events], dtype=np.int64)
+    active = np.zeros((len(names), n_ev), dtype=np.bool_)
+    for k, ev in enumerate(model.events):
+        for m, name in enumerate(names):
+            active[m, k] = not ev.modes or name in ev.modes
+    declared = [k for k, ev in enumerate(model.events) if ev.impact is not None]
+    ev_impact = np.full(n_ev, -1, dtype=np.int64)
+    for j, k in enumerate(declared):
+        ev_impact[k] = j
+    ev_mode = np.array(
+        [-1 if ev.mode is None else names.index(ev.mode) for ev in model.events], dtype=np.int64
+    )
+    ev_jump = np.array([bool(ev.jump) for ev in model.events], dtype=np.bool_)
+    ev_term = np.array([ev.terminal for ev in model.events], dtype=np.bool_)
+    evt = (ev_dir, active, ev_impact, ev_mode, ev_jump, ev_term)
+    base = model.parameters()
+    n_imp = len(declared)
+    s = np.zeros((len(names), n_imp))
+    R = np.zeros((len(names), n_imp))
+    for m, md in enumerate(model.modes):
+        values = {**base, **dict(md.parameters)}
+        for j, k in enumerate(declared):
+            spec = model.events[k].impact
+            assert spec is not None
+            s[m, j] = _value(spec.stop.expr, values, f"model.events.{model.events[k].name}.stop")
+            R[m, j] = _value(spec.restitution.expr, values, "R")
+            if not 0.0 <= R[m, j] <= 1.0:
+                raise ParameterError(
+                    f"restitution of event {model.events[k].name!r} in mode {md.name!r}",
+                    R[m, j],
+                    "must be in [0, 1]",
+                )
+    imp = (
+        np.array([model.events[k].impact.position for k in declared], dtype=np.int64),  # type: ignore[union-attr]
+        s,
+        np.array([model.events[k].impact.side for k in declared], dtype=float),  # type: ignore[union-attr]
+        np.array(declared, dtype=np.int64),
+        np.ascontiguousarray(POWER_MATRIX),
+        np.array([model.events[k].impact.velocity for k in declared], dtype=np.int64),  # type: ignore[union-attr]
+        R,
+    )
+    return P, (tau, slot_state, slot_delay), evt, imp
+
+
+def _options(options: Any, rtol: Any, atol: Any) -> SolverOptions:
+    opts = options if options is not None else SolverOptions()
+    if not isinstance(opts, SolverOptions):
+        raise ParameterError("options", opts, "must be a SolverOptions")
+    changes = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
+    return dataclasses.replace(opts, **changes) if changes else opts
+
+
+def _ctrl(opts: SolverOptions, tau: np.ndarray) -> np.ndarray:
+    h_max = float(opts.max_step) if opts.max_step is not None else math.inf
+    if tau.size:
+        h_max = min(h_max, float(np.min(tau)) / 4.0)
+    return np.array(
+        [
+            opts.rtol,
+            opts.atol,
+            h_max,
+            float(opts.first_step) if opts.first_step is not None else -1.0,
+            opts.max_steps,
+            opts.breakpoint_depth,
+            opts.chatter_velocity,
+            tb.SAFETY,
+            tb.MIN_FACTOR,
+            tb.MAX_FACTOR,
+            tb.ERR_EXP,
+            tb.ORDER,
+            1.0 if opts.accumulation else 0.0,
+            MAX_REJECTED_IN_A_ROW,
+            BRACKET_TRIES,
+            h_max,
+            h_max / 8.0,
+        ],
+        dtype=float,
+    )
+
+
+def simulate_general(
+    model: GeneralModel,
+    t_end: float,
+    *,
+    t_start: float = 0.0,
+    y0: Sequence[float] | Mapping[str, float] | None = None,
+    history: Trajectory | None = None,
+    options: SolverOptions | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    engine: str = "auto",
+) -> Trajectory:
+    """Integrate a general model from ``t_start`` to ``t_end`` (see :func:`vibroimpact.simulate`).
+
+    Parameters
+    ----------
+    model : GeneralModel
+    t_end : float
+        > t_start.
+    t_start : float
+    y0 : array_like (n_states,) or mapping of state name to value, optional
+        The start state (default: the model's ``[initial] state``, or the history run's state
+        at t_start; a mapping changes only the states it names).
+    history : Trajectory, optional
+        An earlier run of the same model: the state before ``t_start`` (default: the model's
+        ``[initial] history``, constant or expressions in t).
+    options : SolverOptions, optional
+    rtol, atol : float, optional
+        Shortcuts for ``options.rtol``, ``options.atol``.
+    engine : {'auto', 'compiled', 'python'}
+
+    Returns
+    -------
+    Trajectory
+        With ``system`` None, ``states`` the state names, ``events`` the user events (kind
+        'event') and the declared stops' mode events, ``impacts`` the declared stops' impacts,
+        ``info['terminal']`` the terminal event that ended the run (or None),
+        ``info['engine']``, ``info['mode']`` the mode at the end.
+    """
+    if not isinstance(model, GeneralModel):
+        raise ParameterError("model", model, "must be a GeneralModel")
+    if engine not in ENGINES:
+        raise ParameterError("engine", engine, "must be one of " + ", ".join(ENGINES))
+    t_start = check_real("t_start", t_start)
+    t_end = check_real("t_end", t_end, gt=t_start)
+    opts = _options(options, rtol, atol)
+    from .usercode import compile_model
+
+    code = compile_model(model)
+    P, delays, evt, imp = _model_arrays(model, code)
+    tau = delays[0]
+    span = float(np.max(tau)) if tau.size else 0.0
+    mode0 = 0
+    n = model.n_states
+    if history is not None:
+        if not isinstance(history, Trajectory):
+            raise ParameterError("history", history, "must be a Trajectory of this model or None")
+        hist = _trajectory_history(history, model, t_start, span)
+        default = history.state(t_start, side="left" if t_start < history.t_end else "right")
+        mode0 = model.mode_names.index(history.info.get("mode", model.mode_names[0]))
+    elif model.history is not None and span > 0.0:
+        hist = _expression_history(model, t_start, span)
+        default = np.array(model.initial_state, dtype=float)
+    else:
+        hist = None
+        default = np.array(model.initial_state, dtype=float)
+    y_start = _start_state(model, y0, default)
+    if hist is None:
+        pre = (np.empty(0), np.empty(0), np.empty((0, n)), np.empty((0, tb.DENSE_POWER, n)))
+        y_hist = y_start.copy()
+        pre_breaks = np.empty(0)
+    else:
+        pre = tuple(
+            np.ascontiguousarray(a, dtype=float) for a in (hist.t0, hist.h, hist.y0, hist.F)
+        )
+        y_hist = np.asarray(hist.y_hist, dtype=float)
+        eps = 4e-15 * max(1.0, abs(t_start))
+        pre_breaks = np.array(
+            [
+                tj + j * d
+                for tj in hist.jumps
+                for d in tau
+                for j in range(1, opts.breakpoint_depth + 1)
+                if tj + j * d > t_start + eps
+            ],
+            dtype=float,
+        )
+    side = np.asarray(tb.STAGE_SIDE, dtype=np.int64)
+    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, side, np.ascontiguousarray(POWER_MATRIX))
+    ctrl = _ctrl(opts, tau)
+    th = np.linspace(0.0, 1.0, opts.event_samples + 1)
+    args = (float(t_start), float(t_end), y_start, y_hist, np.int64(mode0))
+    rest = (P, delays, evt, imp, tab, ctrl, th, *pre, pre_breaks)
+    used, reason = engine, None
+    out = None
+    if engine in ("auto", "compiled"):
+        try:
+            k = compiled_kernels()
+            callbacks = (code.rhs, code.surfaces, code.jump)
+            with signals_deferred(), warnings.catch_warnings():
+                # numba calls first-class function types experimental; the kernels' tests
+                # pin what they do
+                warnings.filterwarnings("ignore", message="First-class function type")
+                out = k.run(*args, callbacks, *rest)
+            used = "compiled"
+        except ImportError as exc:  # numba missing or broken
+            if engine == "compiled":
+                raise ParameterError("engine", engine, f"numba is not available ({exc})") from exc
+            reason = f"numba is not available ({exc})"
+    if out is None:
+        k = python_kernels()
+        callbacks = (code.py_rhs, code.py_surfaces, code.py_jump)
+        with np.errstate(all="ignore"):
+            out = k.run(*args, callbacks, *rest)
+        used = "python"
+    return _trajectory(out, model, float(t_start), y_hist, hist, opts, used, reason)
+
+
+def _status(status: int, reason: int, t: float, opts: SolverOptions) -> tuple[Status, str]:
+    if status == codes.ST_NEEDS_PYTHON:
+        raise SimulationError(
+            f"the general engine failed at t = {t:.17g}: "
+            + codes.REASONS.get(int(reason), f"reason {reason}")
+        )
+    if status == codes.ST_MAX_STEPS:
+        return Status.MAX_STEPS, f"stopped at t = {t:.6g} after max_steps = {opts.max_steps} steps"
+    if status == codes.ST_UNDERFLOW:
+        return Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
+    if status == codes.ST_DIVERGED:
+        return Status.DIVERGED, diverged_message(t)
+    if status == codes.ST_REJECTED:
+        return (
+            Status.STEP_UNDERFLOW,
+            f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row",
+        )
+    if status == codes.ST_MAX_REJECTED:
+        return (
+            Status.MAX_STEPS,
+            f"stopped at t = {t:.6g} after max_steps = {opts.max_steps} rejected steps",
+        )
+    if status == codes.ST_STALLED:
+        return Status.STALLED, f"stalled at t = {t:.17g}: events without time advancing"
+    return Status.SUCCESS, "reached t_end"
+
+
+def _trajectory(out, model, t_start, y_hist, hist, opts, used, reason) -> Trajectory:
+    """The Trajectory of the kernel's result."""
+    (status, why, t, y, mode, t0, hs, Y0, FF, rimp, ev, uev, terminal, n_fev, n_rej) = out
+    t = float(t)
+    st, message = _status(int(status), int(why), t, opts)
+    names = model.mode_names
+    n = model.n_states
+    rows = [(float(r[0]), int(r[1]), int(r[2]), float(r[3]), float(r[4])) for r in rimp]
+    # user events first at one instant (an impact, then the rest it ends in), except a
+    # 'chatter' event, dated at or before the event that flushed it
+    keyed = []
+    for i, e in enumerate(ev):
+        kind = codes.RECORDED_EVENTS[int(e[1])]
+        order = 0 if kind == codes.EventKind.CHATTER else 2
+        keyed.append(((float(e[0]), order, i), Event(float(e[0]), kind, f"stop {int(e[2])}")))
+    for i, u in enumerate(uev):
+        ev_def = model.events[int(u[1])]
+        keyed.append(
+            (
+                (float(u[0]), 1, i),
+                Event(
+                    float(u[0]),
+                    codes.EventKind.USER,
+                    ev_def.name,
+                    name=ev_def.name,
+                    mode_before=names[int(u[2])],
+                    mode_after=names[int(u[3])],
+                    y_before=tuple(u[4 : 4 + n]),
+                    y_after=tuple(u[4 + n : 4 + 2 * n]),
+                ),
+            )
+        )
+    keyed.sort(key=lambda kv: kv[0])
+    events = tuple(e for _, e in keyed)
+    term = None if int(terminal) < 0 else model.events[int(terminal)].name
+    if term is not None:
+        message = f"terminal event {term!r} at t = {t:.17g}"
+    for a in (t0, hs, Y0, FF):
+        a.setflags(write=False)
+    info: dict[str, Any] = {
+        "n_rejected": int(n_rej),
+        "n_fev": int(n_fev),
+        "engine": used,
+        "terminal": term,
+        "mode": names[int(mode)],
+    }
+    if reason is not None:
+        info["engine_reason"] = reason
+    return Trajectory(
+        system=None,
+        model=model,
+        t_start=t_start,
+        t_end=t,
+        t0=t0,
+        h=hs,
+        y0=Y0,
+        F=FF,
+        y_hist=np.asarray(y_hist, dtype=float),
+        history=hist,
+        impacts=ImpactTable.from_rows(rows),
+        loop_intervals=np.empty((0, 2)),
+        events=events,
+        status=st,
+        message=message,
+        options=opts,
+        loop_mode="off",
+        info=info,
+    )
