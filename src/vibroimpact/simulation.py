@@ -17,6 +17,7 @@ from .trajectory import Trajectory
 if TYPE_CHECKING:
     from .analysis.orbits import PeriodicOrbit
     from .models import LinearSystem, Model
+    from .models.general import GeneralModel
 
 __all__ = ["simulate"]
 
@@ -27,12 +28,13 @@ MAX_PERIODS = 1e8
 
 
 def simulate(
-    model: Model | LinearSystem,
+    model: Model | LinearSystem | GeneralModel,
     t_end: float,
     *,
     x0: Sequence[float] | float | None = None,
     v0: Sequence[float] | float | None = None,
-    history: Sequence[float] | PeriodicOrbit | None = None,
+    y0: Sequence[float] | dict[str, float] | None = None,
+    history: Sequence[float] | PeriodicOrbit | Trajectory | None = None,
     t_start: float = 0.0,
     rtol: float | None = None,
     atol: float | None = None,
@@ -45,18 +47,25 @@ def simulate(
 
     Parameters
     ----------
-    model : Model or LinearSystem
-        A :class:`~vibroimpact.models.Model` (OneDOF, TwoDOF, ...) or a bare
-        :class:`LinearSystem`.
+    model : Model, LinearSystem or GeneralModel
+        A :class:`~vibroimpact.models.Model` (OneDOF, TwoDOF, ...), a bare
+        :class:`LinearSystem`, or a user's own
+        :class:`~vibroimpact.models.general.GeneralModel` (run by
+        :func:`vibroimpact.engine.general.simulate_general`: it takes ``y0``, ``history``,
+        ``t_start``, ``options``, ``rtol``, ``atol`` and ``engine``; ``x0``, ``v0``, ``loop``
+        and ``kicks`` are for the built-in models).
     t_end : float
         End of the run, > t_start. Both times lie within +-1e8 excitation periods
         (``MAX_PERIODS``): further out t is too coarse for the steps.
     x0, v0 : array_like, shape (n_dof,), optional
         Start state at ``t_start`` (default: at rest at x = 0).
+    y0 : array_like, shape (n_states,), or mapping of state name to value, optional
+        A general model's start state (default: its ``[initial] state``).
     history : array_like, shape (2 n_dof,), or PeriodicOrbit, optional
         The constant state (x, x') for t < t_start (default: the start state), or a periodic
         orbit: the run then starts on the orbit's past, and x0, v0 default to the orbit's state
-        at t_start (give them to start near it).
+        at t_start (give them to start near it). For a general model: None (its ``[initial]
+        history``) or a Trajectory of an earlier run of the same model.
     rtol, atol : float, optional
         Shortcuts for ``options.rtol``/``options.atol`` (defaults 1e-10, 1e-12).
     options : SolverOptions, optional
@@ -84,6 +93,14 @@ def simulate(
     >>> traj.status.ok, len(traj.impacts) > 0
     (True, True)
     """
+    from .models.general import GeneralModel
+
+    if isinstance(model, GeneralModel):
+        return _simulate_general(
+            model, t_end, x0, v0, y0, history, t_start, rtol, atol, options, loop, kicks, engine
+        )
+    if y0 is not None:
+        raise ParameterError("y0", y0, "is for general models; give x0 and v0")
     if not callable(getattr(model, "system", None)):
         raise ParameterError(
             "model", model, "must be a model (OneDOF, TwoDOF, ...) or a LinearSystem"
@@ -156,3 +173,45 @@ def simulate(
         traj = integrate_auto(system, t_end, initial=initial, **kw)
     # a bare LinearSystem is its own system(): the Trajectory then records no model
     return dataclasses.replace(traj, model=model if model is not system else None)  # type: ignore[arg-type]
+
+
+def _simulate_general(
+    model: Any,
+    t_end: float,
+    x0: Any,
+    v0: Any,
+    y0: Any,
+    history: Any,
+    t_start: float,
+    rtol: float | None,
+    atol: float | None,
+    options: SolverOptions | None,
+    loop: Any,
+    kicks: Sequence[Kick],
+    engine: str,
+) -> Trajectory:
+    """The general-model branch of :func:`simulate` (the built-in-only arguments refused)."""
+    from .engine.general import simulate_general
+
+    for name, value in (("x0", x0), ("v0", v0), ("loop", None if loop == "on" else loop)):
+        if value is not None:
+            raise ParameterError(
+                name, value, "is for the built-in models; a general model takes y0 (and no loop)"
+            )
+    if len(kicks):
+        raise ParameterError("kicks", kicks, "are for the built-in models (use an event instead)")
+    if history is not None and not isinstance(history, Trajectory):
+        raise ParameterError(
+            "history", history, "must be None or a Trajectory of an earlier run of this model"
+        )
+    return simulate_general(
+        model,
+        t_end,
+        t_start=t_start,
+        y0=y0,
+        history=history,
+        options=options,
+        rtol=rtol,
+        atol=atol,
+        engine=engine,
+    )

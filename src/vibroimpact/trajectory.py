@@ -4,10 +4,16 @@ A :class:`Trajectory` holds the step interpolants (so x and x' can be evaluated 
 either side of an impact), the table of impacts, the loop's on/off intervals, the regime events,
 a status with a message, and the model it came from. It computes nothing new; analyses and plots
 take it as input.
+
+A run of a user's :class:`~vibroimpact.models.general.GeneralModel` is a Trajectory too, with
+``system`` None: its state is the model's states (``states``, ``state(t)``), its impacts those
+of the events declared as rigid stops (``stops``), and what needs displacements and velocities
+of degrees of freedom (``x``, ``v``, ``n_dof``) raises a ValueError that says so.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -22,7 +28,7 @@ from .events import Event
 if TYPE_CHECKING:
     from collections.abc import Callable
 
-    from .models import LinearSystem, Model
+    from .models import LinearSystem, Model, Stop
 
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
 
@@ -108,17 +114,18 @@ class Trajectory:
 
     Attributes
     ----------
-    system : LinearSystem
-        What was integrated.
-    model : Model or None
+    system : LinearSystem or None
+        What was integrated; None for a run of a general model.
+    model : Model, GeneralModel or None
         The physical-parameter model it came from (OneDOF, TwoDOF, ...); None for a bare
         LinearSystem.
     t0, h : ndarray, shape (N,)
         Start and length of each accepted step.
     y0 : ndarray, shape (N, 2 n_dof)
-        State (x, x') at the start of each step (the right limit at an impact).
+        State (x, x') at the start of each step (the right limit at an impact); for a general
+        model, shape (N, n_states), the states in the order of :attr:`states`.
     F : ndarray, shape (N, 7, 2 n_dof)
-        Interpolant coefficients of each step.
+        Interpolant coefficients of each step ((N, 7, n_states) for a general model).
     y_hist : ndarray, shape (2 n_dof,)
         The constant initial history for t < t_start.
     history : object or None
@@ -131,8 +138,8 @@ class Trajectory:
     message : str
     """
 
-    system: LinearSystem
-    model: Model | None
+    system: LinearSystem | None
+    model: Model | Any
     t_start: float
     t_end: float
     t0: np.ndarray
@@ -152,13 +159,73 @@ class Trajectory:
 
     # --- shape ------------------------------------------------------------------------------
     @property
+    def is_general(self) -> bool:
+        """Whether this is a run of a general model (``system`` None, named states)."""
+        return self.system is None
+
+    def _built_in_only(self, what: str) -> ValueError:
+        return ValueError(
+            f"{what} needs a built-in model's degrees of freedom; this is a run of a general "
+            f"model with states {self.states}: use traj.state(t) (columns in that order)"
+        )
+
+    @property
     def n_dof(self) -> int:
-        """The number of degrees of freedom."""
+        """The number of degrees of freedom (a general model's run: ValueError)."""
+        if self.system is None:
+            raise self._built_in_only("n_dof")
         return self.y0.shape[1] // 2
 
     @property
+    def states(self) -> tuple[str, ...]:
+        """The names of the state's components, in order.
+
+        A general model's own state names; for a built-in model ('x', 'v') with one DOF, else
+        ('x1', .., 'xn', 'v1', .., 'vn').
+        """
+        if self.system is None:
+            return tuple(self.model.states)
+        n = self.y0.shape[1] // 2
+        if n == 1:
+            return ("x", "v")
+        return tuple(f"x{i + 1}" for i in range(n)) + tuple(f"v{i + 1}" for i in range(n))
+
+    @property
+    def stops(self) -> tuple[Stop, ...]:
+        """The rigid stops: the system's, or a general model's declared impacts.
+
+        For a general model, stop K is the K-th event declared with ``impact = {...}``, its
+        ``dof`` the index of the position state (a column of :meth:`state`), its position and
+        restitution those of the first mode.
+        """
+        if self.system is not None:
+            return tuple(self.system.stops)
+        from .models.system import Stop
+
+        values = self.model.parameters()
+        values.update(dict(self.model.modes[0].parameters))
+        out = []
+        for ev in self.model.events:
+            spec = ev.impact
+            if spec is None:
+                continue
+            subs = {_symbol(k): v for k, v in values.items()}
+            s = float(spec.stop.expr.xreplace(subs))
+            R = float(spec.restitution.expr.xreplace(subs))
+            out.append(Stop(spec.position, s, spec.side, R))
+        return tuple(out)
+
+    @property
     def T(self) -> float:
-        """The delay T of the system (the period used for x(t) - x(t - T))."""
+        """The delay T of the system (the period used for x(t) - x(t - T)).
+
+        For a general model, its first declared delay (ValueError if it has none).
+        """
+        if self.system is None:
+            delays = self.model.delay_values()
+            if not delays:
+                raise ValueError("this general model declares no delay: T is undefined")
+            return float(next(iter(delays.values())))
         return float(self.system.delay)
 
     @property
@@ -228,11 +295,15 @@ class Trajectory:
         """Displacements at ``t``: (n,) or (m, n)."""
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        if self.system is None:
+            raise self._built_in_only("x()")
         out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof))
         return out[0] if np.ndim(t) == 0 else out
 
     def v(self, t: ArrayLike, side: str = "right") -> np.ndarray:
         """Velocities at ``t``: (n,) or (m, n)."""
+        if self.system is None:
+            raise self._built_in_only("v()")
         return self.state(t, side)[..., self.n_dof :]
 
     def delay_difference(self, t: ArrayLike) -> np.ndarray:
@@ -241,9 +312,13 @@ class Trajectory:
         return self.x(t) - self.x(t - self.T)
 
     def sample(self, n_per_period: int = 200, t_from: float | None = None) -> np.ndarray:
-        """A uniform time grid over the run, ``n_per_period`` points per excitation period."""
+        """A uniform time grid over the run, ``n_per_period`` points per excitation period.
+
+        For a general model, per its first delay (ValueError without one).
+        """
         t_from = self.t_start if t_from is None else t_from
-        dt = self.system.period / n_per_period
+        period = self.T if self.system is None else self.system.period
+        dt = period / n_per_period
         n = int(np.floor((self.t_end - t_from) / dt)) + 1
         return t_from + dt * np.arange(n)
 
@@ -306,6 +381,10 @@ class Trajectory:
         """See :func:`vibroimpact.analysis.find_grazing`."""
         from .analysis.grazing import find_grazing
 
+        if self.system is None:
+            # find_grazing reads the stops from trajectory.system.stops
+            view = dataclasses.replace(self, system=_StopsOnly(self.stops))
+            return find_grazing(view, tol=tol, velocity=velocity)
         return find_grazing(self, tol=tol, velocity=velocity)
 
     def settling_time(self, mu: float | None = None) -> Any:
@@ -323,3 +402,16 @@ class Trajectory:
         if kind not in funcs:
             raise ValueError(f"kind must be one of {sorted(funcs)}, got {kind!r}")
         return funcs[kind](self, ax=ax, **kwargs)
+
+
+@dataclass(frozen=True)
+class _StopsOnly:
+    """The stops of a general model's run where an analysis reads ``trajectory.system.stops``."""
+
+    stops: tuple[Any, ...]
+
+
+def _symbol(name: str) -> Any:
+    import sympy as sp
+
+    return sp.Symbol(name, real=True)

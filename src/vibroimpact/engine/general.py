@@ -54,6 +54,14 @@ HISTORY_TOL = 1e-13
 HISTORY_MAX_STEPS = 1 << 14
 
 
+@functools.lru_cache(maxsize=64)
+def _user_code(model: GeneralModel) -> Any:
+    """Return compile_model(model), remembered per model (printing costs ~10 ms a call)."""
+    from .usercode import compile_model
+
+    return compile_model(model)
+
+
 @functools.cache
 def compiled_kernels() -> Any:
     """The compiled twin: :mod:`._general_kernels` as imported (numba, cached on disk)."""
@@ -354,9 +362,7 @@ def simulate_general(
     t_start = check_real("t_start", t_start)
     t_end = check_real("t_end", t_end, gt=t_start)
     opts = _options(options, rtol, atol)
-    from .usercode import compile_model
-
-    code = compile_model(model)
+    code = _user_code(model)
     P, delays, evt, imp = _model_arrays(model, code)
     tau = delays[0]
     span = float(np.max(tau)) if tau.size else 0.0
