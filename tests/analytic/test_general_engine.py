@@ -175,7 +175,7 @@ def test_mode_switching_with_a_non_reversing_jump_and_a_delay_against_the_oracle
     ref = reference_simulate_general(m, 60.0, rtol=rtol, atol=atol)
     fired = [e for e in traj.events if e.kind == EventKind.USER]
     assert len(fired) == len(ref.events) > 20
-    for e, (t, name, mb, ma, yb, ya) in zip(fired, ref.events, strict=True):
+    for e, (t, name, mb, ma, _yb, ya) in zip(fired, ref.events, strict=True):
         assert (e.name, e.mode_before, e.mode_after) == (name, mb, ma)
         assert e.t == pytest.approx(t, abs=2000 * rtol)
         np.testing.assert_allclose(e.y_after, ya, rtol=0, atol=1e-7)
