@@ -72,7 +72,8 @@ FLIGHT = {
     "initial": {"state": {"x": 0.0, "v": 10.0}},
 }
 
-#: a Duffing impact oscillator with a delayed loop, a soft-contact mode and a non-impact event
+#: a Duffing impact oscillator with two delays (a loop over the period, a term at t - 0.5), a
+#: rigid stop and a non-impact event that scales the velocity
 DUFFING = {
     "model": {
         "type": "general",
@@ -92,7 +93,7 @@ DUFFING = {
         "delays": {"T": "2*pi/w"},
         "rhs": {
             "x": "v",
-            "v": "-c*v - a*x - b*x*x*x + P0*cos(w*t) + Q*(v - v(t - T)) + K*x(t - 0.5)*0.0",
+            "v": "-c*v - a*x - b*x**3 + P0*cos(w*t) + Q*(v - v(t - T)) + K*(x(t - 0.5) - x)",
         },
         "events": [
             {
