@@ -165,26 +165,31 @@ def _expression_history(model: GeneralModel, t_start: float, span: float) -> Gen
     return GeneralHistory(t0, h, y0, F, fun(np.array([a]))[0])
 
 
-def _trajectory_history(prev: Trajectory, model: GeneralModel, t_start: float, span: float):
+def _trajectory_history(prev: Trajectory, model: GeneralModel, t_start: float) -> GeneralHistory:
     """A previous run of the same model as the history: its steps (and its own history)."""
-    if not isinstance(prev.model, GeneralModel) or prev.model.states != model.states:
+
+    def shape(m: GeneralModel) -> tuple:
+        return m.states, m.mode_names, tuple(ev.name for ev in m.events)
+
+    if not isinstance(prev.model, GeneralModel) or shape(prev.model) != shape(model):
         raise ParameterError(
-            "history", type(prev.model).__name__, "must be a Trajectory of a run of this model"
+            "history",
+            type(prev.model).__name__,
+            "must be a Trajectory of a run of this model (same states, modes and events)",
         )
     if not prev.t_start <= t_start <= prev.t_end * (1 + 1e-15) + 1e-300:
         raise ParameterError(
             "t_start", t_start, f"must lie in the history run's [{prev.t_start}, {prev.t_end}]"
         )
-    lo = t_start - span * (1 + 1e-9) - 1e-12
     parts = []
     before = prev.history
     if isinstance(before, GeneralHistory):
-        keep = (before.t0 + before.h >= lo) & (before.t0 < prev.t_start)
+        keep = before.t0 < prev.t_start
         parts.append((before.t0[keep], before.h[keep], before.y0[keep], before.F[keep]))
         y_hist = before.y_hist
     else:
         y_hist = np.asarray(prev.y_hist, dtype=float)
-    keep = (prev.t0 + prev.h >= lo) & (prev.t0 < t_start)
+    keep = prev.t0 < t_start
     parts.append((prev.t0[keep], prev.h[keep], prev.y0[keep], prev.F[keep]))
     t0, h, y0, F = (np.concatenate([p[i] for p in parts]) for i in range(4))
     jumps = [float(prev.t_start), *map(float, prev.impacts.t)]
@@ -371,7 +376,7 @@ def simulate_general(
     if history is not None:
         if not isinstance(history, Trajectory):
             raise ParameterError("history", history, "must be a Trajectory of this model or None")
-        hist = _trajectory_history(history, model, t_start, span)
+        hist = _trajectory_history(history, model, t_start)
         default = history.state(t_start, side="left" if t_start < history.t_end else "right")
         mode0 = model.mode_names.index(history.info.get("mode", model.mode_names[0]))
     elif model.history is not None and span > 0.0:
@@ -386,8 +391,10 @@ def simulate_general(
         y_hist = y_start.copy()
         pre_breaks = np.empty(0)
     else:
+        # the kernel needs the steps the delays reach back to only
+        window = hist.t0 + hist.h >= t_start - span * (1 + 1e-9) - 1e-12
         pre = tuple(
-            np.ascontiguousarray(a, dtype=float) for a in (hist.t0, hist.h, hist.y0, hist.F)
+            np.ascontiguousarray(a[window], dtype=float) for a in (hist.t0, hist.h, hist.y0, hist.F)
         )
         y_hist = np.asarray(hist.y_hist, dtype=float)
         eps = 4e-15 * max(1.0, abs(t_start))
