@@ -393,9 +393,7 @@ def simulate_general(
     else:
         # the kernel needs the steps the delays reach back to only
         window = hist.t0 + hist.h >= t_start - span * (1 + 1e-9) - 1e-12
-        pre = tuple(
-            np.ascontiguousarray(a[window], dtype=float) for a in (hist.t0, hist.h, hist.y0, hist.F)
-        )
+        pre = tuple(np.array(a[window], dtype=float) for a in (hist.t0, hist.h, hist.y0, hist.F))
         y_hist = np.asarray(hist.y_hist, dtype=float)
         eps = 4e-15 * max(1.0, abs(t_start))
         pre_breaks = np.array(
@@ -412,7 +410,9 @@ def simulate_general(
     tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, side, np.ascontiguousarray(POWER_MATRIX))
     ctrl = _ctrl(opts, tau)
     th = np.linspace(0.0, 1.0, opts.event_samples + 1)
-    args = (float(t_start), float(t_end), y_start, y_hist, np.int64(mode0))
+    # fresh, writable, C-contiguous arrays: numba's types include layout and writability, and
+    # another type would compile another specialisation of the kernel
+    args = (float(t_start), float(t_end), np.array(y_start), np.array(y_hist), np.int64(mode0))
     rest = (P, delays, evt, imp, tab, ctrl, th, *pre, pre_breaks)
     used, reason = engine, None
     out = None
