@@ -186,3 +186,46 @@ def test_mode_switching_with_a_non_reversing_jump_and_a_delay_against_the_oracle
     np.testing.assert_allclose(
         traj.state(ts), np.array([ref.state(t) for t in ts]), rtol=0, atol=1e-7
     )
+
+
+LOB = {
+    "model": {
+        "type": "general",
+        "states": ["x", "v"],
+        "parameters": {"s": 0.5, "R": 0.8},
+        "rhs": {"x": "v", "v": "-1"},
+        "events": [
+            {
+                "name": "stop",
+                "surface": "x - s",
+                "direction": 1,
+                "jump": {"v": "-R*v"},
+                "impact": {"position": "x", "velocity": "v", "stop": "s"},
+            }
+        ],
+    },
+    "initial": {"state": {"x": 0.0, "v": 1.0}},
+}
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_grazing_marks_of_a_general_run_are_the_closed_form_ones(engine):
+    """x'' = -1 from (0, v0) under a stop at s = 0.5: the apex v0^2 / 2 at t = v0.
+
+    v0 = 1 + 1e-9: the apex lies 1e-9 beyond the stop, the impact speed is sqrt(2e-9) =
+    4.5e-5 (a grazing impact below velocity 1e-4); v0 = 1 - 1e-9: the flight turns 1e-9 short
+    of it at t = v0 (a near-grazing flight within tol 1e-8). Times to 1e-6 s: the grazing
+    impact is at v0 - sqrt(2e-9) (4.5e-5 from the apex), the near graze at the apex itself (the
+    flight is a parabola, exact in the interpolant). The same calls as for a built-in run
+    (analysis.find_grazing through traj.grazing(), the stops declared by the model).
+    """
+    m = model(LOB)
+    hit = vi.simulate(m, 1.5, y0=[0.0, 1.0 + 1e-9], engine=engine)
+    (ev,) = hit.grazing(velocity=1e-4)
+    assert (str(ev.kind), ev.detail) == ("grazing", "stop 0")
+    assert ev.t == pytest.approx(1.0 + 1e-9 - math.sqrt(2e-9), abs=1e-6)
+    assert hit.impacts.v_minus[0] == pytest.approx(math.sqrt(2e-9 + 1e-18), rel=1e-5)
+    miss = vi.simulate(m, 1.5, y0=[0.0, 1.0 - 1e-9], engine=engine)
+    assert len(miss.impacts) == 0
+    (near,) = miss.grazing(tol=1e-8)
+    assert str(near.kind) == "near-grazing" and near.t == pytest.approx(1.0 - 1e-9, abs=1e-6)
