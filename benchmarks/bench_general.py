@@ -41,7 +41,8 @@ m = GeneralModel.from_dict({
     "model": {"type": "general", "states": ["x", "v"],
               "parameters": {f"c{tag}": 0.02, f"k{tag}": 8.0, "s": 0.01, "R": 0.65},
               "delays": {"T": "2.2"},
-              "rhs": {"x": "v", "v": f"-c{tag}*v - k{tag}*x + 0.01*cos(2.8*t) - 0.01*(v - v(t - T))"},
+              "rhs": {"x": "v",
+                      "v": f"-c{tag}*v - k{tag}*x + 0.01*cos(2.8*t) - 0.01*(v - v(t - T))"},
               "events": [{"name": "hit", "surface": "x - s", "direction": 1,
                           "jump": {"v": "-R*v"},
                           "impact": {"position": "x", "velocity": "v", "stop": "s"}}]},
@@ -141,7 +142,8 @@ def main() -> None:
     print("| case | general (TOML) | built-in | ratio | impacts | max impact-time difference |")
     print("|---|---|---|---|---|---|")
     for label, tg, tb, n, err in runs:
-        print(f"| {label} | {tg * 1e3:.1f} ms | {tb * 1e3:.1f} ms | {tg / tb:.2f}x | {n} | {err:.1e} s |")  # fmt: skip
+        row = f"{tg * 1e3:.1f} ms | {tb * 1e3:.1f} ms | {tg / tb:.2f}x | {n} | {err:.1e} s"
+        print(f"| {label} | {row} |")
     print(f"\n(medians of {args.repeat} interleaved runs each, same process; compiled engines)")
 
 
