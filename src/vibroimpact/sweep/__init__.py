@@ -15,11 +15,15 @@ that point: the period changes when omega does), then summarised from its *kept 
   periods (same stop, phase within ``tol`` rad, v_minus within ``tol`` times the largest
   v_minus of the window); 0 when there is no impact in the window, -1 when no repetition with
   n <= periods_kept // 2 is found or the run failed;
-* ``classification``, checked in this order: ``'failed'`` (the run raised or ended early without
-  a chatter diagnosis), ``'contact'`` (no impact in the window, and a mass rests on a stop in it:
-  pressed there by the net force), ``'no impact'``, ``'chatter'`` (the engine reports chatter,
-  contact or sticking in the window or in its stop message, or at least
-  :data:`CHATTER_IMPACTS_PER_PERIOD` impacts per period), ``'period-n'``, ``'irregular'``;
+* ``classification``, checked in this order (:data:`CLASS_DESCRIPTIONS`; docs/sweeps.md):
+  ``'failed'`` (the run raised or ended early without a chatter or sticking diagnosis),
+  ``'contact'`` (no impact in the window, and a mass rests on a stop in it: pressed there by
+  the net force), ``'chatter'`` (the engine reports chatter or a rest on a stop in the window
+  or in its stop message, or at least :data:`CHATTER_IMPACTS_PER_PERIOD` impacts per period),
+  ``'stick-slip'`` (a friction element sticks in the window), ``'no impact'``, ``'period-n'``,
+  ``'irregular'``;
+* ``stick_fraction``: the fraction of the window during which a friction element sticks
+  (:func:`~vibroimpact.sweep.point.stick_fraction`; 0 without friction);
 * how close the window comes to grazing: ``min_v_minus``, the incoming velocity of its slowest
   impact (NaN without impacts); ``min_gap``, the smallest interior minimum of the gap to any stop
   over its flights, i.e. the closest approach of a flight that turns back before the stop
@@ -57,7 +61,12 @@ from __future__ import annotations
 from .backends import SchedulerLostError, SweepInterruptedError, WorkerLostError
 from .dataset import load_sweep
 from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS, grazing_transitions
-from .point import CHATTER_IMPACTS_PER_PERIOD, CLASSIFICATIONS, classify_impacts
+from .point import (
+    CHATTER_IMPACTS_PER_PERIOD,
+    CLASS_DESCRIPTIONS,
+    CLASSIFICATIONS,
+    classify_impacts,
+)
 from .run import Progress, sweep, sweep2d
 from .settings import DEFAULT_OPTIONS, FORMAT_NAME, FORMAT_VERSION, SweepSettings
 from .store import SweepStoreWarning
@@ -71,6 +80,7 @@ __all__ = [
     "classify_impacts",
     "grazing_transitions",
     "CLASSIFICATIONS",
+    "CLASS_DESCRIPTIONS",
     "CHATTER_IMPACTS_PER_PERIOD",
     "GRAZING_SPACINGS",
     "GRAZING_MEASURE",

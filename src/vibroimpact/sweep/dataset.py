@@ -50,6 +50,10 @@ _PER_POINT: tuple[tuple[str, Any, dict[str, str]], ...] = (
         "units": "m/s",
         "long_name": "largest speed of the DOFs with a stop in the window",
     }),
+    ("stick_fraction", float, {
+        "long_name": "fraction of the kept window during which a friction element sticks "
+        "(0: no friction or it never sticks)",
+    }),
     ("grazing", bool, {
         "long_name": "a grazing impact or near-grazing flight in the kept window at the "
         "run's tolerances (find_grazing)",
@@ -57,7 +61,12 @@ _PER_POINT: tuple[tuple[str, Any, dict[str, str]], ...] = (
 )  # fmt: skip
 
 _STRINGS: tuple[tuple[str, dict[str, str]], ...] = (
-    ("classification", {"long_name": "no impact, period-n, chatter, irregular or failed"}),
+    (
+        "classification",
+        {
+            "long_name": "no impact, contact, period-n, chatter, stick-slip, irregular or failed",
+        },
+    ),
     ("status", {"long_name": "status of the run ('error': it raised)"}),
     ("message", {}),
     ("engine", {"long_name": "engine that ran the point"}),
@@ -123,7 +132,8 @@ def _point_variables(
     """The per-point variables: counts, settling times, period, classification, closeness."""
 
     def per_point(key: str, dtype: Any) -> np.ndarray:
-        return np.array([r[key] for r in results], dtype=dtype).reshape(shape)
+        # a point stored by an older version lacks the newer fields: NaN there
+        return np.array([r.get(key, np.nan) for r in results], dtype=dtype).reshape(shape)
 
     st = np.full((len(results), n_names), np.nan)
     for p, r in enumerate(results):

@@ -15,7 +15,14 @@ from ..engine.options import SolverOptions
 from ..errors import VibroimpactError
 from .settings import SweepSettings
 
-__all__ = ["classify_impacts", "compute_point", "CLASSIFICATIONS", "CHATTER_IMPACTS_PER_PERIOD"]
+__all__ = [
+    "classify_impacts",
+    "compute_point",
+    "stick_fraction",
+    "CLASSIFICATIONS",
+    "CLASS_DESCRIPTIONS",
+    "CHATTER_IMPACTS_PER_PERIOD",
+]
 
 #: The values the ``classification`` variable takes ('period-n' stands for 'period-1', ...).
 CLASSIFICATIONS: tuple[str, ...] = (
@@ -23,9 +30,26 @@ CLASSIFICATIONS: tuple[str, ...] = (
     "contact",
     "period-n",
     "chatter",
+    "stick-slip",
     "irregular",
     "failed",
 )
+
+#: What each class means, in the order the classification checks them (the README and
+#: docs/sweeps.md print this table).
+CLASS_DESCRIPTIONS: dict[str, str] = {
+    "failed": "the run raised, or ended early without a chatter or sticking diagnosis",
+    "contact": "no impact in the kept window and a mass rests on a stop in it (pressed there "
+    "by the net force)",
+    "chatter": "the engine reports a chatter sequence or a mass coming to rest on a stop in "
+    "the window (or in its stop message), or at least CHATTER_IMPACTS_PER_PERIOD impacts per "
+    "period",
+    "stick-slip": "a friction element sticks during the window (stick_fraction > 0): it "
+    "alternates sticking and slipping, or stays stuck",
+    "no impact": "no impact in the window, nothing rests on a stop and no friction sticks",
+    "period-n": "the window's impacts repeat after n excitation periods (period-1, period-2, ...)",
+    "irregular": "impacts that do not repeat within periods_kept // 2 periods",
+}
 
 #: A window with at least this many impacts per excitation period is classified 'chatter'.
 CHATTER_IMPACTS_PER_PERIOD: int = 20
@@ -39,9 +63,10 @@ FLOAT_FIELDS = (
     "min_gap",
     "amplitude",
     "peak_speed",
+    "stick_fraction",
 )
 
-_CHATTER_EVENTS = ("chatter", "contact", "stick")
+_CHATTER_EVENTS = ("chatter", "contact")
 _SAMPLES_PER_PERIOD = 64
 
 
@@ -94,6 +119,50 @@ def classify_impacts(
         if np.all(d_phase <= tol) and np.all(d_v <= v_tol) and np.all(stop[m:] == stop[:-m]):
             return n
     return -1
+
+
+def stick_fraction(traj: Any, t_from: float) -> float:
+    """Fraction of ``[t_from, t_end]`` during which at least one friction element sticks.
+
+    An element sticks from its 'stick' event to its next 'slip' event (a 'slip' whose detail
+    ends in 'reverses' is a reversal of the slip direction, not an end of sticking), as in
+    :meth:`vibroimpact.Trajectory.regimes`, but counted whether or not a mass also rests on a
+    stop. 0 for a system without friction; NaN for an empty window.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A finished run.
+    t_from : float
+        Start of the window.
+
+    Returns
+    -------
+    float
+        In [0, 1].
+    """
+    t_end = float(traj.t_end)
+    if not t_end > t_from:
+        return math.nan
+    stuck: set[str] = set()
+    since = 0.0
+    total = 0.0
+    for ev in traj.events:
+        if ev.kind not in ("stick", "slip"):
+            continue
+        was = bool(stuck)
+        if ev.kind == "stick":
+            stuck.add(ev.detail)
+        elif not ev.detail.endswith("reverses"):
+            stuck.discard(ev.detail)
+        t = min(max(float(ev.t), t_from), t_end)
+        if was and not stuck:
+            total += t - since
+        elif stuck and not was:
+            since = t
+    if stuck:
+        total += t_end - since
+    return min(1.0, total / (t_end - t_from))
 
 
 def settling_times(traj: Any, mu: float) -> list[float]:
@@ -175,6 +244,7 @@ def compute_point(
         "amplitude": math.nan,
         "peak_speed": math.nan,
         "grazing": False,
+        "stick_fraction": math.nan,
     }
     try:
         traj = simulate(
@@ -202,25 +272,37 @@ def compute_point(
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
     result.update(_closeness(traj, system, t_window))
+    result["stick_fraction"] = stick_fraction(traj, t_window)
+    result["classification"], result["period_n"] = _classify(traj, sel, s, period, t_window)
+    return result
+
+
+def _classify(
+    traj: Any, sel: np.ndarray, s: SweepSettings, period: float, t_window: float
+) -> tuple[str, int]:
+    """Return (classification, period_n) of a run's kept window (order: CLASS_DESCRIPTIONS)."""
     chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
+    sticks = stick_fraction(traj, t_window) > 0.0
     if not traj.status.ok:
         said = str(traj.message).lower()
         if chatter or any(word in said for word in _CHATTER_EVENTS):
-            result["classification"] = "chatter"
-        return result
+            return "chatter", -1
+        if sticks or "stick" in said:
+            return "stick-slip", -1
+        return "failed", -1
+    imp = traj.impacts
     if sel.size == 0:
-        result["period_n"] = 0
         resting = any(
             label == "contact" and b > t_window for a, b, label in traj.regimes() if b > a
         )
-        result["classification"] = "contact" if resting else "no impact"
-        return result
+        if resting:
+            return "contact", 0
+        return ("stick-slip" if sticks else "no impact"), 0
     n = classify_impacts(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
-    result["period_n"] = int(n)
     if chatter or sel.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
-        result["classification"] = "chatter"
-    elif n > 0:
-        result["classification"] = f"period-{n}"
-    else:
-        result["classification"] = "irregular"
-    return result
+        return "chatter", int(n)
+    if sticks:
+        return "stick-slip", int(n)
+    if n > 0:
+        return f"period-{n}", int(n)
+    return "irregular", int(n)
