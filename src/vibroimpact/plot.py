@@ -8,6 +8,12 @@ with any backend, including Agg; no style is changed.
 The curves are sampled on a uniform grid (``n_per_period`` points per excitation period) plus
 every step boundary, and at each impact on both sides (the left and the right limit), so the
 velocity's jumps are drawn as sharp vertical corners, not smeared over a sample spacing.
+
+One style across the package's figures (the report's are the model): each figure says which
+model it shows and what varies in its title, its axes carry the symbol and the unit
+(:func:`parameter_label`), the sweep classes have one fixed colour each in every figure
+(:data:`CLASS_COLOURS`, :func:`class_colour`), and the tick labels are thinned so that they do
+not overlap.
 """
 
 from __future__ import annotations
@@ -19,7 +25,135 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["time_history", "phase_plane", "transient", "overview", "save_figure"]
+__all__ = [
+    "shade_regimes",
+    "mark_settling",
+    "model_title",
+    "tidy_ticks",
+    "time_history",
+    "phase_plane",
+    "transient",
+    "overview",
+    "save_figure",
+    "impact_map",
+    "parameter_label",
+    "class_colour",
+    "CLASS_COLOURS",
+    "PARAMETER_LABELS",
+]
+
+#: Axis labels of the models' parameters: the paper's symbol (mathtext) and the unit.
+PARAMETER_LABELS: dict[str, str] = {
+    "omega_ratio": r"$\omega/\alpha$ [-]",
+    "omega": r"$\omega$ [rad/s]",
+    "p": "p [N/m]",
+    "q": "q [Ns/m]",
+    "p1": r"$p_1$ [N/m]",
+    "q1": r"$q_1$ [Ns/m]",
+    "R": "R [-]",
+    "s": "s [m]",
+    "m": "m [kg]",
+    "m1": r"$m_1$ [kg]",
+    "m2": r"$m_2$ [kg]",
+    "c1": r"$c_1$ [Ns/m]",
+    "c2": r"$c_2$ [Ns/m]",
+    "k1": r"$k_1$ [N/m]",
+    "k2": r"$k_2$ [N/m]",
+    "y0": r"$y_0$ [m]",
+    "P0": r"$P_0$ [N]",
+    "f": "f [N]",
+    "k": "k [-]",
+    "mu": r"$\mu$ [m]",
+}
+
+#: One colour per sweep class, the same in every figure ('period-n' beyond the table cycles
+#: through :data:`_PERIOD_COLOURS`).
+CLASS_COLOURS: dict[str, str] = {
+    "no impact": "0.88",
+    "contact": "0.55",
+    "period-1": "tab:blue",
+    "period-2": "tab:orange",
+    "period-3": "tab:green",
+    "period-4": "tab:purple",
+    "chatter": "tab:pink",
+    "stick-slip": "gold",
+    "irregular": "0.15",
+    "failed": "white",
+}
+_PERIOD_COLOURS = ("tab:brown", "tab:olive", "tab:cyan", "navy", "darkred", "teal")
+
+
+def parameter_label(name: str) -> str:
+    """The axis label of parameter ``name``: its symbol and unit (the name itself if unknown).
+
+    Examples
+    --------
+    >>> parameter_label("q")
+    'q [Ns/m]'
+    >>> parameter_label("custom")
+    'custom'
+    """
+    return PARAMETER_LABELS.get(str(name), str(name))
+
+
+def class_colour(name: str) -> str:
+    """The fixed colour of sweep class ``name`` ('period-7' and beyond cycle a palette).
+
+    Examples
+    --------
+    >>> class_colour("chatter"), class_colour("period-1")
+    ('tab:pink', 'tab:blue')
+    """
+    name = str(name)
+    if name in CLASS_COLOURS:
+        return CLASS_COLOURS[name]
+    if name.startswith("period-") and name[7:].isdigit():
+        return _PERIOD_COLOURS[(int(name[7:]) - 5) % len(_PERIOD_COLOURS)]
+    return "tab:gray"
+
+
+def _class_order(name: str) -> tuple[int, int, str]:
+    """Sort key of class names: the order of :data:`CLASS_COLOURS`, period-n by n."""
+    keys = list(CLASS_COLOURS)
+    if name.startswith("period-") and name[7:].isdigit():
+        return (keys.index("period-1"), int(name[7:]), name)
+    return (keys.index(name) if name in keys else len(keys), 0, name)
+
+
+def _symbol(name: str) -> str:
+    """The parameter's symbol without its unit."""
+    return parameter_label(name).split(" [")[0]
+
+
+def model_title(model: Any) -> str:
+    """A short name of a model for titles: '1-DOF (p = 0, q = -0.01)', '2-DOF (...)', ...
+
+    Examples
+    --------
+    >>> import vibroimpact as vi
+    >>> model_title(vi.preset("paper-1dof", q=-0.01))
+    '1-DOF (p = 0, q = -0.01)'
+    """
+    if model is None:
+        return "system"
+    name = {"OneDOF": "1-DOF", "TwoDOF": "2-DOF"}.get(type(model).__name__, type(model).__name__)
+    gains = [f"{g} = {getattr(model, g):.3g}" for g in ("p", "q") if hasattr(model, g)]
+    return f"{name} ({', '.join(gains)})" if gains else name
+
+
+def _dataset_model(ds: Any) -> str:
+    """The model's short name from a sweep's provenance attributes."""
+    cls = str(ds.attrs.get("model_class", ""))
+    return {"OneDOF": "1-DOF", "TwoDOF": "2-DOF"}.get(cls, cls or "system")
+
+
+def tidy_ticks(ax: Any, nbins: int = 5) -> None:
+    """Thin the major ticks to at most ``nbins`` intervals on linear axes (no overlapping)."""
+    from matplotlib.ticker import MaxNLocator
+
+    for axis, scale in ((ax.xaxis, ax.get_xscale()), (ax.yaxis, ax.get_yscale())):
+        if scale == "linear":
+            axis.set_major_locator(MaxNLocator(nbins=nbins, steps=[1, 2, 2.5, 5, 10]))
 
 
 def _new_axes(ax: Any) -> Any:
@@ -127,15 +261,21 @@ def time_history(
     for d in dofs:
         (line,) = ax.plot(t, y[:, d], label=names[d])
         drawn.append(line)
+    stop_label = "stop"
     for d, line in zip(dofs, list(drawn), strict=True):
         for s in _stop_positions(traj, d):
             drawn.append(
-                ax.axhline(s, linestyle="--", linewidth=0.8, color=line.get_color(), label=None)
+                ax.axhline(
+                    s, linestyle="--", linewidth=0.8, color=line.get_color(), label=stop_label
+                )
             )
+            stop_label = "_nolegend_"
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("x [m]")
-    if len(dofs) > 1:
-        ax.legend(handles=drawn[: len(dofs)])
+    ax.set_ylabel("x [m]" if len(dofs) > 1 else f"{names[dofs[0]]} [m]")
+    if not ax.get_title():
+        ax.set_title(f"{model_title(traj.model)}: displacement")
+    tidy_ticks(ax)
+    ax.legend(handles=drawn[: len(dofs) + (len(drawn) > len(dofs))], fontsize="small")
     return drawn
 
 
@@ -164,9 +304,21 @@ def phase_plane(
     (line,) = ax.plot(y[:, d], y[:, n + d], label=name)
     drawn = [line]
     for s in _stop_positions(traj, d):
-        drawn.append(ax.axvline(s, linestyle="--", linewidth=0.8, color="0.4"))
+        drawn.append(
+            ax.axvline(
+                s,
+                linestyle="--",
+                linewidth=0.8,
+                color="0.4",
+                label="stop" if len(drawn) == 1 else "_nolegend_",
+            )
+        )
     ax.set_xlabel(f"{name} [m]")
     ax.set_ylabel(f"{name}' [m/s]")
+    if not ax.get_title():
+        ax.set_title(f"{model_title(traj.model)}: phase plane of {name}")
+    # positions near a stop have long tick labels: four intervals keep them apart
+    tidy_ticks(ax, nbins=4)
     return drawn
 
 
@@ -214,7 +366,11 @@ def transient(
             ax.axhline(float(mu), color="k", linestyle=":", linewidth=1.0, label=f"mu = {mu:g}")
         )
     label = "loop on"
-    for lo, hi in np.asarray(traj.loop_intervals, dtype=float).reshape(-1, 2):
+    sysm = traj.system
+    # a loop with zero gains does nothing: its on-intervals are not shaded
+    has_gains = bool(np.any(np.asarray(sysm.G_x)) or np.any(np.asarray(sysm.G_v)))
+    intervals = traj.loop_intervals if has_gains else ()
+    for lo, hi in np.asarray(intervals, dtype=float).reshape(-1, 2):
         lo, hi = max(lo, a), min(hi, b)
         if hi > lo:
             span = ax.axvspan(lo, hi, color="tab:green", alpha=0.12, linewidth=0, label=label)
@@ -222,29 +378,91 @@ def transient(
             label = "_nolegend_"
     ax.set_xlabel("t [s]")
     ax.set_ylabel("|x(t) - x(t-T)| [m]")
-    ax.legend(handles=[h for h in drawn if h.get_label() and not h.get_label().startswith("_")])
+    if not ax.get_title():
+        ax.set_title(f"{model_title(traj.model)}: distance from T-periodic")
+    ax.legend(
+        handles=[h for h in drawn if h.get_label() and not h.get_label().startswith("_")],
+        fontsize="small",
+    )
+    return drawn
+
+
+def shade_regimes(traj: Any, ax: Any, t_range: Sequence[float] | None = None) -> list[Any]:
+    """Shade the run's contact (grey) and stick (gold) intervals on ``ax``; return the spans.
+
+    The intervals are :meth:`vibroimpact.Trajectory.regimes`; each kind is labelled once.
+    """
+    a, b = _window(traj, t_range)
+    colours = {"contact": CLASS_COLOURS["contact"], "stick": CLASS_COLOURS["stick-slip"]}
+    labels = {"contact": "resting on a stop", "stick": "friction sticks"}
+    drawn: list[Any] = []
+    seen: set[str] = set()
+    for lo, hi, kind in traj.regimes():
+        lo, hi = max(lo, a), min(hi, b)
+        if kind not in colours or not hi > lo:
+            continue
+        label = labels[kind] if kind not in seen else "_nolegend_"
+        seen.add(kind)
+        drawn.append(ax.axvspan(lo, hi, color=colours[kind], alpha=0.3, linewidth=0, label=label))
+    return drawn
+
+
+def mark_settling(traj: Any, ax: Any, mu: float | None = None) -> list[Any]:
+    """Vertical dashed lines at the settling time of each DOF that settles; return them."""
+    from .analysis.settling import settling_time
+
+    if mu is None:
+        mu = getattr(traj.model, "mu", None)
+    if mu is None:
+        return []
+    names = traj.system.names
+    drawn = []
+    for d, ts in enumerate(settling_time(traj, float(mu)).per_dof):
+        if ts is not None:
+            drawn.append(
+                ax.axvline(
+                    float(ts),
+                    color=f"C{d}",
+                    linestyle="--",
+                    linewidth=0.9,
+                    label=f"{names[d]} settled: {float(ts):.1f} s",
+                )
+            )
     return drawn
 
 
 def overview(traj: Any, fig: Any = None, n_per_period: int = 200) -> Any:
-    """A 3-panel figure: time history, phase plane (of the DOF with a stop), transient.
+    """The run at a glance: time history, the phase plane of every DOF, the transient.
+
+    The time history and the transient shade the contact and stick intervals
+    (:func:`shade_regimes`) and mark the settling time of each DOF (:func:`mark_settling`).
+    A 1-DOF run has three panels, an n-DOF run n + 2.
 
     Returns
     -------
     matplotlib.figure.Figure
     """
+    n = traj.n_dof
     if fig is None:
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(12, 3.8), layout="constrained")
-    ax1, ax2, ax3 = fig.subplots(1, 3)
-    time_history(traj, ax=ax1, n_per_period=n_per_period)
-    stop_dofs = [s.dof for s in traj.system.stops]
-    phase_plane(traj, ax=ax2, dof=stop_dofs[0] if stop_dofs else 0, n_per_period=n_per_period)
-    transient(traj, ax=ax3, n_per_period=n_per_period)
-    ax1.set_title("time history")
-    ax2.set_title("phase plane")
-    ax3.set_title("distance from T-periodic")
+        fig = Figure(figsize=(4.2 * (n + 2), 4.0), layout="constrained")
+    axs = fig.subplots(1, n + 2)
+    time_history(traj, ax=axs[0], n_per_period=n_per_period)
+    for d in range(n):
+        phase_plane(traj, ax=axs[1 + d], dof=d, n_per_period=n_per_period)
+        axs[1 + d].set_title(f"phase plane of {traj.system.names[d]}")
+    transient(traj, ax=axs[-1], n_per_period=n_per_period)
+    for ax in (axs[0], axs[-1]):
+        shade_regimes(traj, ax)
+        mark_settling(traj, ax)
+        # below the panel: the curves fill the axes, a legend inside would hide them
+        ax.legend(
+            fontsize="small", loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False
+        )
+    axs[0].set_title("displacement")
+    axs[-1].set_title("distance from T-periodic")
+    fig.suptitle(f"{model_title(traj.model)}, from t = {traj.t_start:g} s to {traj.t_end:g} s")
     return fig
 
 
@@ -270,7 +488,10 @@ def save_figure(fig: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
 
 
 # --- sweeps (:func:`vibroimpact.sweep`, :func:`vibroimpact.sweep2d`) -------------------------
-_SWEEP_LABELS = {"v_minus": "v- [m/s]", "phase": "impact phase [rad]"}
+_SWEEP_LABELS = {
+    "v_minus": r"$v_-$ [m/s]",
+    "phase": r"impact phase $\omega t$ mod $2\pi$ [rad]",
+}
 
 
 def _sweep_dims(ds, var: str, n_dims: int, per_impact: bool) -> list[str]:
@@ -300,7 +521,8 @@ def bifurcation_diagram(
     var : str
         A per-impact variable: 'v_minus' (default) or 'phase'.
     mark : float, optional
-        A parameter value drawn as a vertical dashed line (e.g. the paper's operating point).
+        A parameter value drawn as a vertical dashed line (e.g. the paper's operating point),
+        labelled with its value in the legend.
 
     The sweep's grazing transitions (``grazing_transition``, see
     :func:`vibroimpact.sweep.grazing_transitions`) are drawn as red dashed vertical lines
@@ -318,7 +540,9 @@ def bifurcation_diagram(
     y = np.asarray(ds[var].transpose(name, "impact").values, dtype=float)
     x = np.broadcast_to(np.asarray(ds[name].values, dtype=float)[:, None], y.shape)
     ok = np.isfinite(y)
-    drawn: list[Any] = [ax.scatter(x[ok], y[ok], s=4, c="C0", linewidths=0, label=var)]
+    drawn: list[Any] = [
+        ax.scatter(x[ok], y[ok], s=4, c="C0", linewidths=0, label="kept impacts of each point")
+    ]
     if mark is not None:
         drawn.append(
             ax.axvline(
@@ -326,7 +550,7 @@ def bifurcation_diagram(
                 color="k",
                 linestyle="--",
                 linewidth=0.8,
-                label=f"{name} = {float(mark):g}",
+                label=f"model's value {_symbol(name)} = {float(mark):g}",
             )
         )
     midpoints = _grazing_midpoints(ds, name)
@@ -340,10 +564,13 @@ def bifurcation_diagram(
                 label="grazing transition" if k == 0 else "_nolegend_",
             )
         )
-    if midpoints:
+    if midpoints or mark is not None:
         ax.legend(loc="best", fontsize="small")
-    ax.set_xlabel(name)
+    ax.set_xlabel(parameter_label(name))
     ax.set_ylabel(_SWEEP_LABELS.get(var, var))
+    if not ax.get_title():
+        ax.set_title(f"{_dataset_model(ds)}: bifurcation diagram in {_symbol(name)}")
+    tidy_ticks(ax)
     return drawn
 
 
@@ -368,13 +595,16 @@ def _grazing_midpoints(ds, name: str) -> list[float]:
     return [0.5 * (x[i] + x[nxt[i]]) for i in hit]
 
 
-def sweep_map(ds: Any, ax: Any = None, var: str = "period_n") -> list[Any]:
-    """A 2-D map of a sweep's ``period_n`` (default) or ``classification``, one cell per point.
+def sweep_map(ds: Any, ax: Any = None, var: str = "classification") -> list[Any]:
+    """A 2-D map of a sweep's ``classification`` (default) or ``period_n``, one cell per point.
 
-    The first swept parameter is on the x axis, the second on the y axis; each distinct value
-    gets its own colour, named on the colour bar (period_n: 'no impact' for 0, 'none' for -1).
-    The sweep's grazing transitions are drawn as red edges between the two cells (midway
-    between the points, across the cell), points flagged ``grazing`` with a red 'x'.
+    The first swept parameter is on the x axis, the second on the y axis. Each cell is drawn in
+    the fixed colour of its class (:func:`class_colour`, the same in every figure): 'chatter',
+    'stick-slip', 'irregular', ... each keep their own. With ``var='period_n'`` the value n is
+    drawn as 'period-n', 0 as 'no impact' and -1 as 'no repeat' (the irregular colour). The
+    colour bar names the classes present (it is the legend). The sweep's grazing transitions
+    are drawn as red edges between the two cells (midway between the points, across the cell),
+    points flagged ``grazing`` with a red 'x', both in a legend below the map.
 
     Returns
     -------
@@ -384,39 +614,32 @@ def sweep_map(ds: Any, ax: Any = None, var: str = "period_n") -> list[Any]:
     """
     from matplotlib.colors import BoundaryNorm, ListedColormap
 
+    from .errors import ParameterError
+
+    if var not in ("classification", "period_n"):
+        raise ParameterError("var", var, "must be 'classification' or 'period_n'")
     ax = _new_axes(ax)
     name1, name2 = _sweep_dims(ds, var, 2, per_impact=False)
     data = ds[var].transpose(name1, name2).values
     if var == "period_n":
-        values = sorted({int(v) for v in data.ravel()})
-        names = {-1: "none", 0: "no impact"}
-        labels = [names.get(v, f"period-{v}") for v in values]
-        codes = np.vectorize(values.index, otypes=[int])(data.astype(int))
+        names = {-1: "no repeat", 0: "no impact"}
+        items = [names.get(int(v), f"period-{int(v)}") for v in data.ravel()]
+        colour = {"no repeat": class_colour("irregular")}
     else:
         items = [str(v) for v in data.ravel()]
-        labels = sorted(set(items))
-        codes = np.array([labels.index(v) for v in items], dtype=int).reshape(data.shape)
-    palette = [
-        "0.85",
-        "tab:blue",
-        "tab:orange",
-        "tab:green",
-        "tab:red",
-        "tab:purple",
-        "tab:brown",
-        "tab:pink",
-        "tab:olive",
-        "tab:cyan",
-        "0.4",
-    ]
-    colors = [palette[i % len(palette)] for i in range(len(labels))]
+        colour = {}
+    labels = sorted(set(items), key=_class_order)
+    codes = np.array([labels.index(v) for v in items], dtype=int).reshape(data.shape)
+    colors = [colour.get(lab) or class_colour(lab) for lab in labels]
     cmap = ListedColormap(colors)
     norm = BoundaryNorm(np.arange(len(labels) + 1) - 0.5, len(labels))
     x = np.asarray(ds[name1].values, dtype=float)
     y = np.asarray(ds[name2].values, dtype=float)
-    mesh = ax.pcolormesh(x, y, codes.T, cmap=cmap, norm=norm, shading="nearest")
+    mesh = ax.pcolormesh(x, y, codes.T, cmap=cmap, norm=norm, shading="nearest", edgecolors="face")
     cbar = ax.figure.colorbar(mesh, ax=ax, ticks=np.arange(len(labels)))
     cbar.ax.set_yticklabels(labels)
+    cbar.ax.tick_params(length=0)
+    cbar.outline.set_linewidth(0.5)
     drawn: list[Any] = [mesh, cbar]
     segments = _grazing_edges(ds, name1, name2, x, y)
     if segments:
@@ -434,8 +657,21 @@ def sweep_map(ds: Any, ax: Any = None, var: str = "period_n") -> list[Any]:
         i, j = np.nonzero(g)
         if i.size:
             drawn.append(ax.scatter(x[i], y[j], marker="x", c="tab:red", s=16, label="grazing"))
-    ax.set_xlabel(name1)
-    ax.set_ylabel(name2)
+    if len(drawn) > 2:
+        ax.legend(
+            handles=drawn[2:],
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.14),
+            ncol=2,
+            fontsize="small",
+            frameon=False,
+        )
+    ax.set_xlabel(parameter_label(name1))
+    ax.set_ylabel(parameter_label(name2))
+    if not ax.get_title():
+        what = "sweep classes" if var == "classification" else "period of the impacts"
+        ax.set_title(f"{_dataset_model(ds)}: {what} over ({_symbol(name1)}, {_symbol(name2)})")
+    tidy_ticks(ax)
     return drawn
 
 
@@ -473,7 +709,23 @@ def _grazing_edges(ds, name1: str, name2: str, x: np.ndarray, y: np.ndarray) -> 
     return segments
 
 
-__all__ += ["bifurcation_diagram", "sweep_map", "stability_map"]
+__all__ += ["bifurcation_diagram", "sweep_map", "stability_map", "paper_point"]
+
+
+def paper_point(model: Any) -> tuple[float, float] | None:
+    """The paper's loop gains (p, q) when ``model`` is one of the paper's cases, else None.
+
+    The paper's 1-DOF case (section 3.2) takes q = -0.01 Ns/m, its 2-DOF case (section 4)
+    q = -0.05 Ns/m, both with p = 0; a model is the paper's case when it equals the preset
+    up to its gains.
+    """
+    from .paper import PUBLISHED, preset
+
+    for name, key in (("paper-1dof", "1dof.q_loop"), ("paper-2dof", "2dof.q_loop")):
+        base = preset(name)
+        if type(model) is type(base) and model.replace(p=base.p, q=base.q) == base:
+            return float(base.p), float(PUBLISHED[key]["value"])
+    return None
 
 
 def stability_map(
@@ -481,12 +733,16 @@ def stability_map(
     ax: Any = None,
     mark: Sequence[float] | None = None,
     optimum: Sequence[float] | None = None,
+    paper: bool = True,
 ) -> list[Any]:
     """Draw a stability chart: filled contours of the exact contraction per period over (p, q).
 
     ``chart`` is computed by :func:`vibroimpact.analysis.design.stability_chart`; this only
-    draws it. The stable region (rate < 1) is outlined; ``mark`` (p, q) marks a chosen point
-    (e.g. the paper's), ``optimum`` (p, q) the optimum. Returns what it drew.
+    draws it, q on the x axis and p on the y axis. The stable region (rate < 1) is outlined;
+    ``mark`` (p, q) marks the model's own gains, ``optimum`` (p, q) the optimum (each a
+    Line2D, in that order, labelled with its value). With ``paper`` (default) and a chart of
+    one of the paper's cases, the paper's (p, q) (:func:`paper_point`: q = -0.01 for the 1-DOF
+    case) is marked too, as a red circle (a PathCollection). Returns what it drew.
     """
     ax = _new_axes(ax)
     Q, P = np.meshgrid(chart.q, chart.p)
@@ -494,21 +750,65 @@ def stability_map(
     levels = np.linspace(float(np.nanmin(chart.rate)), float(np.nanmax(chart.rate)), 21)
     cs = ax.contourf(Q, P, chart.rate, levels=levels, cmap="viridis")
     drawn.append(cs)
-    drawn.append(ax.figure.colorbar(cs, ax=ax, label="contraction per period"))
+    drawn.append(ax.figure.colorbar(cs, ax=ax, label="contraction per period (exact rate)"))
     if np.nanmin(chart.rate) < 1.0 < np.nanmax(chart.rate):
         drawn.append(ax.contour(Q, P, chart.rate, levels=[1.0], colors="w", linewidths=2))
+        ax.plot([], [], color="w", linewidth=2, label="rate = 1 (stable: rate < 1)")
     if mark is not None:
-        drawn += ax.plot(mark[1], mark[0], "o", color="tab:red", label="paper (p, q)")
+        drawn += ax.plot(
+            mark[1],
+            mark[0],
+            "x",
+            color="k",
+            ms=9,
+            mew=2,
+            label=f"model (p, q) = ({mark[0]:.3g}, {mark[1]:.3g})",
+        )
     if optimum is not None:
-        drawn += ax.plot(optimum[1], optimum[0], "*", color="tab:orange", ms=14, label="optimum")
-    ax.set_xlabel("q [Ns/m]")
-    ax.set_ylabel("p [N/m]")
-    if mark is not None or optimum is not None:
-        ax.legend(loc="best")
+        drawn += ax.plot(
+            optimum[1],
+            optimum[0],
+            "*",
+            color="tab:orange",
+            markeredgecolor="k",
+            ms=14,
+            clip_on=False,
+            label=f"optimum (p, q) = ({optimum[0]:.3g}, {optimum[1]:.3g})",
+        )
+    at = paper_point(chart.model) if paper and chart.model is not None else None
+    if at is not None:
+        drawn.append(
+            ax.scatter(
+                [at[1]],
+                [at[0]],
+                s=60,
+                facecolors="none",
+                edgecolors="tab:red",
+                linewidths=2,
+                zorder=3,
+                label=f"paper (p, q) = ({at[0]:.3g}, {at[1]:.3g})",
+            )
+        )
+    ax.set_xlabel(parameter_label("q"))
+    ax.set_ylabel(parameter_label("p"))
+    if not ax.get_title():
+        ax.set_title(f"{model_title(chart.model).split(' (')[0]}: exact rate over (p, q)")
+    tidy_ticks(ax)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best", fontsize="small", framealpha=0.9)
     return drawn
 
 
 # --- continuation (:func:`vibroimpact.analysis.continue_orbit`) ------------------------------
+_BRANCH_LABELS = {
+    "v_minus": r"$v_-$ [m/s]",
+    "impact_phase": "impact phase [rad]",
+    "t": "impact time in the period [s]",
+    "margin": "gap margin [m]",
+    "max_abs_multiplier": r"max |multiplier| [-]",
+    "rate": "contraction per period [-]",
+}
+
 _BRANCH_MARKERS = {
     "fold": "s",
     "branch_point": "^",
@@ -593,10 +893,100 @@ def branch(
         )
         drawn.append(mk)
     if not ax.get_xlabel():
-        ax.set_xlabel(br.parameter)
+        ax.set_xlabel(parameter_label(br.parameter))
     if not ax.get_ylabel():
-        ax.set_ylabel(_SWEEP_LABELS.get(var, var))
+        ax.set_ylabel(_BRANCH_LABELS.get(var, var))
+    if not ax.get_title():
+        model = getattr(br, "model", None)
+        who = model_title(model).split(" (")[0] if model is not None else "orbit"
+        ax.set_title(f"{who}: branch continued in {_symbol(br.parameter)}")
+    tidy_ticks(ax)
+    ax.legend(loc="best", fontsize="small")
     return drawn
 
 
 __all__ += ["branch"]
+
+
+# --- the impact map (Poincare section at the impacts) -----------------------------------------
+def _phase_axis(ax: Any) -> None:
+    """Ticks of an impact-phase axis at multiples of pi/2 on [0, 2 pi]."""
+    ax.set_xlim(0.0, 2.0 * np.pi)
+    ax.set_xticks(np.arange(5) * np.pi / 2)
+    ax.set_xticklabels(["0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$"])
+
+
+def impact_map(
+    source: Any,
+    ax: Any = None,
+    t_from: float | None = None,
+    stop: int | None = None,
+) -> list[Any]:
+    """The impact map: each impact's phase omega t mod 2 pi against its v_minus.
+
+    The Poincare section at the impacts, as the field draws it: a period-1 orbit is one
+    point, a period-n orbit n points, a chaotic motion a curve-like cloud.
+
+    Parameters
+    ----------
+    source : Trajectory or xarray.Dataset
+        A run (its impacts, coloured by time: the transient light, the settled motion dark)
+        or a sweep from :func:`vibroimpact.sweep` / :func:`vibroimpact.sweep2d` (its kept
+        impacts, coloured by the first swept parameter).
+    ax : matplotlib Axes, optional
+    t_from : float, optional
+        For a run: only the impacts at t >= t_from (default all).
+    stop : int, optional
+        Only the impacts at this stop (default all stops).
+
+    Returns
+    -------
+    list
+        The scatter (PathCollection), then its colour bar.
+    """
+    from .errors import ParameterError
+
+    ax = _new_axes(ax)
+    if hasattr(source, "impacts"):
+        imp = source.impacts
+        keep = np.ones(imp.t.size, dtype=bool)
+        if t_from is not None:
+            keep &= imp.t >= float(t_from)
+        if stop is not None:
+            keep &= imp.stop == int(stop)
+        omega = float(source.system.omega)
+        phase = np.mod(omega * imp.t[keep], 2.0 * np.pi)
+        vm = np.asarray(imp.v_minus[keep], dtype=float)
+        colour = np.asarray(imp.t[keep], dtype=float)
+        clabel = "impact time t [s]"
+        title = f"{model_title(source.model)}: impact map of the run"
+        cmap = "viridis_r"
+    elif hasattr(source, "data_vars") and "phase" in source.data_vars:
+        dims = [d for d in source["phase"].dims if d != "impact"]
+        name = dims[0]
+        ph = source["phase"].transpose(*dims, "impact").values
+        v = source["v_minus"].transpose(*dims, "impact").values
+        par = np.broadcast_to(
+            np.asarray(source[name].values, dtype=float).reshape((-1,) + (1,) * (ph.ndim - 1)),
+            ph.shape,
+        )
+        ok = np.isfinite(ph) & np.isfinite(v)
+        if stop is not None:
+            ok &= source["impact_stop"].transpose(*dims, "impact").values == int(stop)
+        phase, vm, colour = ph[ok], v[ok], par[ok]
+        clabel = parameter_label(name)
+        title = f"{_dataset_model(source)}: impact map of the sweep in {_symbol(name)}"
+        cmap = "plasma"
+    else:
+        raise ParameterError(
+            "source", type(source).__name__, "must be a Trajectory or a sweep's Dataset"
+        )
+    size = 12 if hasattr(source, "impacts") else 6
+    sc = ax.scatter(phase, vm, c=colour, s=size, cmap=cmap, linewidths=0, label="impacts")
+    cbar = ax.figure.colorbar(sc, ax=ax, label=clabel)
+    _phase_axis(ax)
+    ax.set_xlabel(_SWEEP_LABELS["phase"])
+    ax.set_ylabel(_SWEEP_LABELS["v_minus"])
+    if not ax.get_title():
+        ax.set_title(title)
+    return [sc, cbar]

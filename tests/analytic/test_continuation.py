@@ -428,7 +428,7 @@ def test_plot_branch_over_a_bifurcation_diagram(doubling):
     assert styles == {"-", "--"}
     assert len(drawn) - len(single.special) >= 3  # stable, unstable, stable again
     more = plot.branch(doubled, ax=ax, color="C2")
-    assert more[0].axes is ax and ax.get_xlabel() == "omega_ratio"
+    assert more[0].axes is ax and ax.get_xlabel() == plot.parameter_label("omega_ratio")
     n_lines = sum(1 for ln in more if ln.get_marker() in ("None", None, ""))
     assert n_lines >= 2  # one curve per impact of the doubled orbit
     with pytest.raises(ParameterError):

@@ -466,7 +466,7 @@ def test_bifurcation_diagram(reference):
     assert drawn[0].get_offsets().shape == (int(np.isfinite(reference.v_minus).sum()), 2)
     assert list(drawn[1].get_xdata()) == [0.99, 0.99]
     drawn = plot.bifurcation_diagram(reference, var="phase")
-    assert len(drawn) == 1 and drawn[0].axes.get_xlabel() == "omega_ratio"
+    assert len(drawn) == 1 and drawn[0].axes.get_xlabel() == plot.parameter_label("omega_ratio")
     with pytest.raises(ParameterError):
         plot.bifurcation_diagram(reference, var="period_n")
     with pytest.raises(ParameterError):

@@ -203,14 +203,14 @@ def supervisor(rep: Reproduction) -> Any:
 
 def bifurcation(rep: Reproduction) -> Any:
     """Return the bifurcation diagram of the uncontrolled 1-DOF system."""
-    from ...plot import bifurcation_diagram
+    from ...plot import bifurcation_diagram, parameter_label
 
     ds = rep.bifurcation
     fig = _figure(10, 5.5)
     ax = fig.subplots()
     bifurcation_diagram(ds, ax=ax, var="v_minus", mark=rep.value("bifurcation.mark"))
-    ax.set_xlabel("omega / alpha")
-    ax.set_ylabel("v- of the last impacts [m/s]")
+    ax.set_xlabel(parameter_label("omega_ratio"))
+    ax.set_ylabel(r"$v_-$ of the last impacts [m/s]")
     ax.set_title(
         f"1-DOF without the loop: {ds['v_minus'].sizes['impact']} last impacts after "
         f"{rep.settings.bifurcation_transient_periods} periods, "
