@@ -151,3 +151,49 @@ def test_chart_file_round_trip(paper_design, tmp_path):
     np.testing.assert_array_equal(again.rate, chart.rate)
     with pytest.raises(vi.ParameterError):
         chart.save(tmp_path / "chart.csv")
+
+
+# --- the true optimum (design_loop) ----------------------------------------------------------
+from vibroimpact.analysis import design_loop, rate_with_error  # noqa: E402
+
+
+def test_design_loop_leaves_the_default_range_when_the_best_is_on_its_edge():
+    # the paper's 1-DOF loop: the best of the default q range -0.1..0.1 is its edge q = -0.1
+    model = vi.preset("paper-1dof")
+    loud = design_loop(model, n=5, extend=False, n_starts=1, settling=False, n_iter=800)
+    assert loud.on_edge == "q_min" and loud.q == pytest.approx(-0.1)
+    found = design_loop(model, n=5, n_starts=2, settling=False, n_iter=800)
+    assert "q_min" in found.extended and found.on_edge == ""
+    assert found.q_range[0] < found.q < -0.1
+    # inside the wider range the loop does better than at the old edge (0.4456 there)
+    assert found.rate < loud.rate - 0.1
+    assert found.rate_error < 1e-3 and found.digits >= 3
+
+
+@pytest.mark.slow
+def test_design_loop_optimum_against_a_brute_force_fine_grid():
+    """The optimum of the paper's 1-DOF loop against a brute-force grid.
+
+    Grid: p in [-0.5, 0.5] step 0.025, q in [-0.4, 0.0] step 0.01 (41 x 41), then a 21 x 21
+    grid at a tenth of that spacing around its best node. Tolerance: design_loop's rate must
+    not exceed the fine grid's best by more than the two rates' stated errors (the fine grid's
+    best is within one fine spacing of the true minimum; design_loop refines further), and its
+    gains must lie within two coarse spacings of the grid's best node.
+    """
+    model = vi.preset("paper-1dof")
+    opt = design_loop(model, settling=False)
+    orbit = opt.chart.orbit
+    P, Q = np.arange(-0.5, 0.5001, 0.025), np.arange(-0.4, 0.0001, 0.01)
+    coarse = min(
+        (contraction_rate(model, p, q, orbit, N=12, n_iter=800), p, q) for p in P for q in Q
+    )
+    _, p0, q0 = coarse
+    fine = min(
+        rate_err
+        for p in p0 + 0.0025 * np.arange(-10, 11)
+        for q in q0 + 0.001 * np.arange(-10, 11)
+        for rate_err in [rate_with_error(model, p, q, orbit, n_iter=800) + (p, q)]
+    )
+    assert opt.rate <= fine[0] + fine[1] + opt.rate_error
+    assert abs(opt.p - p0) <= 2 * 0.025 and abs(opt.q - q0) <= 2 * 0.01
+    assert opt.on_edge == ""

@@ -35,11 +35,14 @@ from .continuation import (
 from .delayed import DelayedSpectrum, delayed_spectrum, linearised_response
 from .design import (
     LoopDesign,
+    LoopOptimum,
     StabilityChart,
     contraction_rate,
+    design_loop,
     load_chart,
     optimal_loop,
     paper_loop_coefficients,
+    rate_with_error,
     stability_chart,
 )
 from .flow import LinearFlow
@@ -81,6 +84,9 @@ __all__ = [
     "optimal_loop",
     "paper_loop_coefficients",
     "contraction_rate",
+    "rate_with_error",
+    "design_loop",
+    "LoopOptimum",
     "SettlingTime",
     "settling_time",
     "LinearFlow",

@@ -74,6 +74,11 @@ class DelayedSpectrum:
         last iterations.
     N : int
         Chebyshev degree per flight.
+    rate_error : float
+        Estimated error of ``rate``: the iteration's (two equal windows of the weighted
+        average compared) plus the discretisation's (the dominant radii at N and N + 4
+        compared). When the two pieces coincide (no velocity gain, e.g. p = q = 0) the map is
+        linear and ``rate`` is its spectral radius, to rounding.
     """
 
     multipliers: dict
@@ -81,6 +86,7 @@ class DelayedSpectrum:
     rate: float
     pattern: str
     N: int
+    rate_error: float = math.nan
 
     @property
     def stable(self) -> bool:
@@ -218,6 +224,12 @@ def delayed_spectrum(
         ev = ev[np.argsort(-np.abs(ev))]
         mults[c] = ev[:n_show]
         radius[c] = float(np.abs(ev[0]))
+    disc = _discretisation_error(orbit, N, radius)
+    if all(not np.any(sg["PA"]) for sg in lin.seg):
+        # no delayed-jump impulse: both pieces are the same linear map, whose asymptotic
+        # contraction is its spectral radius (error: the collocation's, and rounding)
+        rate = radius["A"]
+        return DelayedSpectrum(mults, radius, rate, "A", N, disc + 1e-12 * max(rate, 1e-300))
     rng = rng or np.random.default_rng(12345)
     u = rng.standard_normal(lin.size)
     u /= np.linalg.norm(u)
@@ -235,18 +247,58 @@ def delayed_spectrum(
         u, pat = step(u)
         nu = np.linalg.norm(u)
         if nu == 0.0:
-            return DelayedSpectrum(mults, radius, 0.0, pat, N)
+            return DelayedSpectrum(mults, radius, 0.0, pat, N, 0.0)
         logs.append(math.log(nu))
         pats.append(pat)
         u /= nu
-    # the norm of a complex mode oscillates from period to period: take the slope of the
-    # cumulative log-norm over the second half, whose error falls like 1/n_iter
-    cum = np.cumsum(logs)[n_iter // 2 :]
-    slope = np.polyfit(np.arange(cum.size), cum, 1)[0]
-    rate = math.exp(float(slope))
+    rate, err = _growth_rate(np.asarray(logs))
     last = "".join(pats[-8:])
     pattern = last[0] if len(set(last)) == 1 else last
-    return DelayedSpectrum(mults, radius, rate, pattern, N)
+    return DelayedSpectrum(mults, radius, rate, pattern, N, err + disc)
+
+
+def _bump_average(x: np.ndarray) -> float:
+    """Weighted Birkhoff average of ``x`` with the bump exp(-1 / (t (1 - t))) on (0, 1).
+
+    For a quasi-periodic sequence (the log-growth of a rotating complex mode) this converges
+    faster than any power of 1 / len(x), where the plain mean converges like 1 / len(x)
+    (Das and Yorke, "Super convergence of ergodic averages for quasiperiodic orbits", 2018).
+    """
+    t = (np.arange(x.size) + 0.5) / x.size
+    w = np.exp(-1.0 / (t * (1.0 - t)))
+    return float(w @ x / w.sum())
+
+
+def _growth_rate(logs: np.ndarray) -> tuple[float, float]:
+    """The asymptotic rate from the per-period log-growth ``logs``, and its estimated error.
+
+    The rate is the weighted average over the second half (the transient of the start vector
+    left out); its error is estimated by the same average over the window half as long one
+    quarter earlier, which differs from the truth by more (the average's error shrinks with
+    the window), so the difference bounds the error of the longer window.
+    """
+    n = logs.size
+    if n < 8:
+        return math.exp(float(np.mean(logs[n // 2 :]))), math.inf
+    late = _bump_average(logs[n // 2 :])
+    early = _bump_average(logs[n // 4 : n // 2 + n // 4])
+    rate = math.exp(late)
+    return rate, rate * abs(math.expm1(early - late))
+
+
+def _discretisation_error(orbit: PeriodicOrbit, N: int, radius: dict) -> float:
+    """Twice |dominant radius at N - at N + 4| over both pieces: the collocation's error at N.
+
+    The collocation (of the flights too, so even without gains) converges spectrally: each 4
+    more nodes gain more than a decade on the paper's cases, so the difference is the error at
+    N to within 10 %; the factor 2 keeps the estimate above it.
+    """
+    finer = _Linearised(orbit, N + 4)
+    err = 0.0
+    for c in ("A", "B"):
+        ev = np.linalg.eigvals(finer.matrix(c))
+        err = max(err, abs(float(np.max(np.abs(ev))) - radius[c]))
+    return 2.0 * err
 
 
 def linearised_response(

@@ -35,6 +35,9 @@ __all__ = [
     "optimal_loop",
     "paper_loop_coefficients",
     "contraction_rate",
+    "rate_with_error",
+    "design_loop",
+    "LoopOptimum",
     "load_chart",
     "CHART_FORMAT",
 ]
@@ -60,6 +63,25 @@ def contraction_rate(
     """Exact asymptotic contraction per period of the orbit under the loop (p, q)."""
     orbit = orbit or find_periodic_orbit(model)
     return delayed_spectrum(_orbit_with_gains(model, orbit, p, q), N=N, n_iter=n_iter).rate
+
+
+def rate_with_error(
+    model: Model,
+    p: float,
+    q: float,
+    orbit: PeriodicOrbit | None = None,
+    N: int = 12,
+    n_iter: int = 800,
+) -> tuple[float, float]:
+    """:func:`contraction_rate` and its estimated error (``DelayedSpectrum.rate_error``).
+
+    Returns
+    -------
+    rate, rate_error : float
+    """
+    orbit = orbit or find_periodic_orbit(model)
+    ds = delayed_spectrum(_orbit_with_gains(model, orbit, p, q), N=N, n_iter=n_iter)
+    return ds.rate, ds.rate_error
 
 
 @dataclass(frozen=True)
@@ -339,3 +361,281 @@ def paper_loop_coefficients(
         "Q": float(Q),
         "condition": cond,
     }
+
+
+@dataclass(frozen=True)
+class LoopOptimum:
+    """The optimum of the loop found by :func:`design_loop` (all plain values: JSON-ready).
+
+    Attributes
+    ----------
+    p, q : float
+        The optimal gains [N/m], [Ns/m].
+    rate, rate_error : float
+        The contraction per period there and its estimated error.
+    digits : int
+        Decimals of ``rate`` its error supports (``summary`` prints that many).
+    p_range, q_range : (float, float)
+        The ranges finally searched (wider than asked when the best point was on an edge).
+    extended : tuple of str
+        The edges moved, in order ('q_min', 'p_max', ...); empty if none was needed.
+    on_edge : str
+        '' when the optimum is inside the searched ranges; else which edge it lies on after
+        the allowed extensions: it is then the optimum of the range, not of the loop.
+    best_grid : dict
+        p, q, rate of the best point of the final chart.
+    rate_without_loop, rate_without_loop_error : float
+        At p = q = 0.
+    model_point : dict
+        p, q, rate, rate_error at the model's own gains.
+    paper_point : dict or None
+        The same at the paper's gains (:func:`vibroimpact.plot.paper_point`), for its cases.
+    settling_time : dict or None
+        From rest, per DOF (None: not settled by ``t_end``): 'optimum', 'model', 'paper'
+        (when a paper point exists), with 'mu' and 't_end'.
+    chart : StabilityChart
+        The final chart.
+    """
+
+    p: float
+    q: float
+    rate: float
+    rate_error: float
+    digits: int
+    p_range: tuple[float, float]
+    q_range: tuple[float, float]
+    extended: tuple[str, ...]
+    on_edge: str
+    best_grid: dict
+    rate_without_loop: float
+    rate_without_loop_error: float
+    model_point: dict
+    paper_point: dict | None
+    settling_time: dict | None
+    chart: StabilityChart
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields but the chart, as plain JSON values."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out.pop("chart")
+        out["p_range"], out["q_range"] = list(self.p_range), list(self.q_range)
+        out["extended"] = list(self.extended)
+        return out
+
+    def summary(self) -> str:
+        """One line: the optimum with the digits its error supports, and where it lies."""
+        d = self.digits
+        where = f"; ON THE EDGE {self.on_edge} of the searched range" if self.on_edge else ""
+        return (
+            f"optimum p = {self.p:.4g} N/m, q = {self.q:.4g} Ns/m: rate {self.rate:.{d}f} "
+            f"+- {self.rate_error:.1g} per period{where}"
+        )
+
+
+def _digits(err: float) -> int:
+    """Decimals that an absolute error ``err`` supports (at least 1, at most 12)."""
+    if not math.isfinite(err) or err <= 0.0:
+        return 12
+    return int(min(12, max(1, math.floor(-math.log10(2.0 * err)))))
+
+
+def _edges(chart: StabilityChart, i: int, j: int) -> list[str]:
+    out = []
+    if chart.p.size > 1 and i == 0:
+        out.append("p_min")
+    if chart.p.size > 1 and i == chart.p.size - 1:
+        out.append("p_max")
+    if chart.q.size > 1 and j == 0:
+        out.append("q_min")
+    if chart.q.size > 1 and j == chart.q.size - 1:
+        out.append("q_max")
+    return out
+
+
+def _extend(lo: float, hi: float, n: int, side: str) -> tuple[float, float, int]:
+    """Move one edge out by half the span, keeping the grid spacing."""
+    span = hi - lo
+    step = span / max(n - 1, 1)
+    add = max(1, int(round(0.5 * span / step)))
+    if side == "min":
+        return lo - add * step, hi, n + add
+    return lo, hi + add * step, n + add
+
+
+def _refine(
+    model: Model, chart: StabilityChart, N: int, n_iter: int, n_starts: int
+) -> tuple[float, float, float]:
+    """Fine local grids around the best ``n_starts`` cells, then Nelder-Mead from each best."""
+    p_lo, p_hi = float(chart.p.min()), float(chart.p.max())
+    q_lo, q_hi = float(chart.q.min()), float(chart.q.max())
+    dp = (p_hi - p_lo) / max(chart.p.size - 1, 1)
+    dq = (q_hi - q_lo) / max(chart.q.size - 1, 1)
+
+    def f(z):
+        pz, qz = float(np.clip(z[0], p_lo, p_hi)), float(np.clip(z[1], q_lo, q_hi))
+        return contraction_rate(model, pz, qz, chart.orbit, N=N, n_iter=n_iter)
+
+    order = np.argsort(chart.rate, axis=None)[:n_starts]
+    best = (math.inf, 0.0, 0.0)
+    for flat in order:
+        i, j = np.unravel_index(flat, chart.rate.shape)
+        # a 5 x 5 grid over the cell's neighbourhood: the kinks move the minimum off the node
+        ps = np.clip(chart.p[i] + dp * np.linspace(-1, 1, 5), p_lo, p_hi)
+        qs = np.clip(chart.q[j] + dq * np.linspace(-1, 1, 5), q_lo, q_hi)
+        local = min((f([a, b]), a, b) for a in np.unique(ps) for b in np.unique(qs))
+        simplex = np.array(
+            [[local[1], local[2]], [local[1] + dp / 4, local[2]], [local[1], local[2] + dq / 4]]
+        )
+        res = minimize(
+            f,
+            [local[1], local[2]],
+            method="Nelder-Mead",
+            options={
+                "initial_simplex": simplex,
+                "xatol": 1e-6 * max(dp, dq, 1e-12),
+                "fatol": 1e-9,
+                "maxiter": 300,
+            },
+        )
+        cand = (
+            float(res.fun),
+            float(np.clip(res.x[0], p_lo, p_hi)),
+            float(np.clip(res.x[1], q_lo, q_hi)),
+        )
+        best = min(best, local, cand)
+    return best[1], best[2], best[0]
+
+
+def _settling_from_rest(model: Model, points: dict, t_end: float) -> dict:
+    from ..simulation import simulate
+
+    out: dict[str, Any] = {"mu": float(model.mu), "t_end": float(t_end)}
+    for key, (p, q) in points.items():
+        tr = simulate(model.replace(p=float(p), q=float(q)), t_end)
+        out[key] = [None if v is None else float(v) for v in tr.settling_time().per_dof]
+    return out
+
+
+def design_loop(
+    model: Model,
+    p_range: tuple[float, float] = (-1.0, 1.0),
+    q_range: tuple[float, float] = (-0.1, 0.1),
+    n: int | tuple[int, int] = 15,
+    *,
+    extend: bool = True,
+    max_extensions: int = 8,
+    n_starts: int = 4,
+    N: int = 12,
+    n_iter: int = 1500,
+    settling: bool = True,
+    t_end: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> LoopOptimum:
+    """The optimum of the loop, not of the grid: extend the range while the best is on an edge.
+
+    A stability chart over ``p_range`` x ``q_range`` (``n`` points per axis); while its best
+    point lies on an edge of the range (and ``extend``), that edge moves out by half the span
+    at the same spacing (at most ``max_extensions`` times; ``on_edge`` says so when the best
+    is still there). The rate over (p, q) is kinked (the two pieces of the delayed map switch)
+    and has local minima, so the best ``n_starts`` cells are each refined by a 5 x 5 local grid
+    over the cell's neighbourhood and Nelder-Mead from its best node; the best result wins.
+
+    Parameters
+    ----------
+    model : OneDOF or TwoDOF
+    p_range, q_range : (float, float)
+        The starting ranges [N/m], [Ns/m].
+    n : int or (int, int)
+        Grid points per axis of the starting chart.
+    extend : bool
+        Move an edge out when the best point is on it.
+    max_extensions : int
+    n_starts : int
+        Cells refined.
+    N, n_iter : int
+        Chebyshev degree and iterations of each rate (see :func:`delayed_spectrum`).
+    settling : bool
+        Also simulate from rest at the optimum, the model's and the paper's gains.
+    t_end : float, optional
+        End of those runs (default 60 delays).
+    progress : callable(done, total), optional
+        Called per chart point.
+
+    Returns
+    -------
+    LoopOptimum
+    """
+    from ..plot import paper_point
+
+    n_p, n_q = (n, n) if np.ndim(n) == 0 else (int(n[0]), int(n[1]))
+    if n_p < 2 or n_q < 2:
+        raise ParameterError("n", n, "must be at least 2 points per axis")
+    p_lo, p_hi = (float(v) for v in p_range)
+    q_lo, q_hi = (float(v) for v in q_range)
+    if not (p_lo < p_hi and q_lo < q_hi):
+        raise ParameterError("p_range/q_range", (p_range, q_range), "must be (low, high) pairs")
+    extended: list[str] = []
+    while True:
+        chart = stability_chart(
+            model,
+            np.linspace(p_lo, p_hi, n_p),
+            np.linspace(q_lo, q_hi, n_q),
+            N=N,
+            progress=progress,
+        )
+        i, j = np.unravel_index(np.argmin(chart.rate), chart.rate.shape)
+        edges = _edges(chart, int(i), int(j))
+        if not edges or not extend or len(extended) >= max_extensions:
+            break
+        for e in edges:
+            if e.startswith("p"):
+                p_lo, p_hi, n_p = _extend(p_lo, p_hi, n_p, e[2:])
+            else:
+                q_lo, q_hi, n_q = _extend(q_lo, q_hi, n_q, e[2:])
+            extended.append(e)
+    p_opt, q_opt, _ = _refine(model, chart, N, n_iter, n_starts)
+    rate, err = rate_with_error(model, p_opt, q_opt, chart.orbit, N=N, n_iter=n_iter)
+    tol_p = 1e-9 * max(1.0, p_hi - p_lo)
+    tol_q = 1e-9 * max(1.0, q_hi - q_lo)
+    on_edge = [
+        name
+        for name, hit in (
+            ("p_min", abs(p_opt - p_lo) < tol_p),
+            ("p_max", abs(p_opt - p_hi) < tol_p),
+            ("q_min", abs(q_opt - q_lo) < tol_q),
+            ("q_max", abs(q_opt - q_hi) < tol_q),
+        )
+        if hit
+    ]
+    r0, e0 = rate_with_error(model, 0.0, 0.0, chart.orbit, N=N, n_iter=n_iter)
+    rm, em = rate_with_error(model, model.p, model.q, chart.orbit, N=N, n_iter=n_iter)
+    at = paper_point(model)
+    paper = None
+    if at is not None:
+        rp, ep = rate_with_error(model, at[0], at[1], chart.orbit, N=N, n_iter=n_iter)
+        paper = {"p": at[0], "q": at[1], "rate": rp, "rate_error": ep}
+    st = None
+    if settling:
+        pts = {"optimum": (p_opt, q_opt), "model": (model.p, model.q)}
+        if at is not None:
+            pts["paper"] = at
+        st = _settling_from_rest(model, pts, 60 * model.T if t_end is None else float(t_end))
+    bp, bq, br = chart.best()
+    return LoopOptimum(
+        p=p_opt,
+        q=q_opt,
+        rate=rate,
+        rate_error=err,
+        digits=_digits(err),
+        p_range=(p_lo, p_hi),
+        q_range=(q_lo, q_hi),
+        extended=tuple(extended),
+        on_edge=",".join(on_edge),
+        best_grid={"p": bp, "q": bq, "rate": br},
+        rate_without_loop=r0,
+        rate_without_loop_error=e0,
+        model_point={"p": float(model.p), "q": float(model.q), "rate": rm, "rate_error": em},
+        paper_point=paper,
+        settling_time=st,
+        chart=chart,
+    )

@@ -1,0 +1,56 @@
+"""Every rate carries its estimator's accuracy, and two rates of the same point agree within it.
+
+Without gains the delayed map is the impact map, whose exact contraction is the spectral radius
+of the exact (saltation) monodromy (:func:`floquet_multipliers`, = eq. 15 corrected: 0.635577);
+with gains the reference is the same estimator run 25x longer at a finer collocation (N = 16).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import vibroimpact as vi
+from vibroimpact.analysis import (
+    delayed_spectrum,
+    find_periodic_orbit,
+    floquet_multipliers,
+    rate_with_error,
+)
+
+
+@pytest.fixture(scope="module")
+def model_orbit():
+    model = vi.preset("paper-1dof")
+    return model, find_periodic_orbit(model)
+
+
+def test_rate_without_loop_is_the_exact_radius_within_its_error(model_orbit):
+    model, orbit = model_orbit
+    exact = float(np.max(np.abs(floquet_multipliers(orbit))))
+    # the numbers `design` printed for the same point (n_iter 1500 and 800) differed by 5e-5
+    r1500, e1500 = rate_with_error(model, 0.0, 0.0, orbit, n_iter=1500)
+    r800, e800 = rate_with_error(model, 0.0, 0.0, orbit, n_iter=800)
+    assert abs(r1500 - exact) <= e1500 and abs(r800 - exact) <= e800
+    assert abs(r1500 - r800) <= max(e1500, e800)
+    assert e800 < 1e-6  # the error is small enough to print 0.63558 (and it is stated)
+
+
+@pytest.mark.parametrize(("p", "q"), [(0.0, -0.01), (0.0, -0.05), (0.3, -0.02), (0.04, -0.1)])
+def test_rate_error_bounds_the_true_error(model_orbit, p, q):
+    model, orbit = model_orbit
+    ref, ref_err = rate_with_error(model, p, q, orbit, N=16, n_iter=20_000)
+    for n_iter in (800, 1500):
+        rate, err = rate_with_error(model, p, q, orbit, n_iter=n_iter)
+        assert abs(rate - ref) <= err + ref_err, (n_iter, rate, ref, err)
+        assert err < 1e-4  # and it is useful: better than the old estimator's 6e-5 at 800
+    # the two estimates of one point agree within their stated errors
+    a = delayed_spectrum(orbit_with(model, orbit, p, q), N=12, n_iter=800)
+    b = delayed_spectrum(orbit_with(model, orbit, p, q), N=12, n_iter=1500)
+    assert abs(a.rate - b.rate) <= a.rate_error + b.rate_error
+
+
+def orbit_with(model, orbit, p, q):
+    import dataclasses
+
+    return dataclasses.replace(orbit, system=model.replace(p=p, q=q).system())
