@@ -78,7 +78,7 @@ class DelayedSpectrum:
         Estimated error of ``rate``: the iteration's (two equal windows of the weighted
         average compared) plus the discretisation's (the dominant radii at N and N + 4
         compared). When the two pieces coincide (no velocity gain, e.g. p = q = 0) the map is
-        linear and ``rate`` is its spectral radius, to rounding.
+        linear and ``rate`` is its spectral radius; the error is then the collocation's.
     """
 
     multipliers: dict
@@ -185,6 +185,7 @@ def delayed_spectrum(
     n_iter: int = 3000,
     n_show: int = 6,
     rng: np.random.Generator | None = None,
+    estimate_error: bool = True,
 ) -> DelayedSpectrum:
     """Dominant spectrum of the monodromy operator of the orbit under its system's delay loop.
 
@@ -200,6 +201,9 @@ def delayed_spectrum(
         How many dominant multipliers of each piece to return.
     rng : numpy.random.Generator, optional
         For the start vector of the iteration (default: a fixed seed, for reproducibility).
+    estimate_error : bool
+        Estimate ``rate_error`` (default); without, it is only the iteration's part (the
+        collocation at N + 4 is not built: half the cost, for searches).
 
     Returns
     -------
@@ -224,7 +228,7 @@ def delayed_spectrum(
         ev = ev[np.argsort(-np.abs(ev))]
         mults[c] = ev[:n_show]
         radius[c] = float(np.abs(ev[0]))
-    disc = _discretisation_error(orbit, N, radius)
+    disc = _discretisation_error(orbit, N, radius) if estimate_error else 0.0
     if all(not np.any(sg["PA"]) for sg in lin.seg):
         # no delayed-jump impulse: both pieces are the same linear map, whose asymptotic
         # contraction is its spectral radius (error: the collocation's, and rounding)
@@ -273,17 +277,26 @@ def _growth_rate(logs: np.ndarray) -> tuple[float, float]:
     """The asymptotic rate from the per-period log-growth ``logs``, and its estimated error.
 
     The rate is the weighted average over the second half (the transient of the start vector
-    left out); its error is estimated by the same average over the window half as long one
-    quarter earlier, which differs from the truth by more (the average's error shrinks with
-    the window), so the difference bounds the error of the longer window.
+    left out). Its error is estimated two ways and the larger kept. (1) The same average over
+    four equally long windows that start earlier (by 1/16 to 1/4 of the run): when the
+    switching of the pieces is quasi-periodic the averages differ by about their (tiny) error.
+    (2) The spread of the averages over four blocks of the second half, twice the standard
+    error of their mean: when the switching is irregular the averages converge like a random
+    mean, as 1 / sqrt(length), and (1) can be small by chance. (2) overestimates the error of
+    a quasi-periodic case (short blocks converge less), which keeps the estimate safe. The
+    test suite checks it against runs 25 times longer at a finer collocation.
     """
     n = logs.size
-    if n < 8:
+    if n < 16:
         return math.exp(float(np.mean(logs[n // 2 :]))), math.inf
-    late = _bump_average(logs[n // 2 :])
-    early = _bump_average(logs[n // 4 : n // 2 + n // 4])
+    length = n - n // 2
+    late = _bump_average(logs[n - length :])
+    starts = (n // 4 + k * n // 16 for k in range(4))
+    shifted = max(abs(_bump_average(logs[a : a + length]) - late) for a in starts)
+    blocks = [_bump_average(b) for b in np.array_split(logs[n - length :], 4)]
+    spread = float(np.std(blocks, ddof=1))
     rate = math.exp(late)
-    return rate, rate * abs(math.expm1(early - late))
+    return rate, rate * math.expm1(max(shifted, spread))
 
 
 def _discretisation_error(orbit: PeriodicOrbit, N: int, radius: dict) -> float:

@@ -236,7 +236,8 @@ def stability_chart(
         Chebyshev degree per flight of the delayed spectrum (12 converges the dominant
         multipliers of the paper's cases to ~1e-8).
     n_iter : int
-        Periods of the piecewise-linear iteration for the rate (error ~1e-4 at 800).
+        Periods of the piecewise-linear iteration for the rate (its error, typically 1e-7 to
+        1e-5 at 800, is ``DelayedSpectrum.rate_error``; :func:`rate_with_error` returns it).
     progress : callable(done, total), optional
     """
     p = np.asarray(p_values, dtype=float).ravel()
@@ -462,47 +463,81 @@ def _extend(lo: float, hi: float, n: int, side: str) -> tuple[float, float, int]
     return lo, hi + add * step, n + add
 
 
+def _zoom(f, here, hp, hq, bounds, until):
+    """Pattern search from ``here`` = (rate, p, q) on shrinking 5 x 5 grids.
+
+    The grid is halved when its best node moves, quartered when the centre stays best, until
+    its half-width is ``until`` of the start.
+    """
+    p_lo, p_hi, q_lo, q_hi = bounds
+    steps = np.linspace(-1.0, 1.0, 5)
+    stop = until * hp
+    while hp > stop:
+        ps = np.unique(np.clip(here[1] + hp * steps, p_lo, p_hi))
+        qs = np.unique(np.clip(here[2] + hq * steps, q_lo, q_hi))
+        nxt = min([here] + [(f(a, b), float(a), float(b)) for a in ps for b in qs])
+        shrink = 0.25 if nxt[1:] == here[1:] else 0.5
+        here, hp, hq = nxt, hp * shrink, hq * shrink
+    return here
+
+
 def _refine(
     model: Model, chart: StabilityChart, N: int, n_iter: int, n_starts: int
 ) -> tuple[float, float, float]:
-    """Fine local grids around the best ``n_starts`` cells, then Nelder-Mead from each best."""
+    """Fine local grids around the best cells, a pattern search from the best few, Nelder-Mead.
+
+    The rate has narrow kinked valleys (where the switching of the two pieces of the delayed
+    map locks into a pattern; ~0.002 N/m wide on the paper's case) and local minima, where
+    Nelder-Mead alone stalls. So: a 21 x 21 grid a tenth of a cell apart over each of the
+    ``n_starts`` best cells' neighbourhoods (+-1 cell), a shrinking 5 x 5 pattern search from
+    the 3 best distinct nodes of those grids, and Nelder-Mead to polish the best. This finds a
+    local optimum at the fine grid's resolution: a valley narrower than the fine spacing can
+    hold a lower rate (on the paper's case one 0.002 N/m wide holds 0.2608 against the 0.2624
+    found; see docs/stability.md).
+    """
     p_lo, p_hi = float(chart.p.min()), float(chart.p.max())
     q_lo, q_hi = float(chart.q.min()), float(chart.q.max())
+    bounds = (p_lo, p_hi, q_lo, q_hi)
     dp = (p_hi - p_lo) / max(chart.p.size - 1, 1)
     dq = (q_hi - q_lo) / max(chart.q.size - 1, 1)
 
-    def f(z):
-        pz, qz = float(np.clip(z[0], p_lo, p_hi)), float(np.clip(z[1], q_lo, q_hi))
-        return contraction_rate(model, pz, qz, chart.orbit, N=N, n_iter=n_iter)
+    def f(pz: float, qz: float) -> float:
+        pz, qz = float(np.clip(pz, p_lo, p_hi)), float(np.clip(qz, q_lo, q_hi))
+        orb = _orbit_with_gains(model, chart.orbit, pz, qz)
+        return delayed_spectrum(orb, N=N, n_iter=n_iter, estimate_error=False).rate
 
-    order = np.argsort(chart.rate, axis=None)[:n_starts]
-    best = (math.inf, 0.0, 0.0)
-    for flat in order:
+    fine = np.linspace(-1.0, 1.0, 21)
+    nodes: dict[tuple[float, float], float] = {}
+    for flat in np.argsort(chart.rate, axis=None)[:n_starts]:
         i, j = np.unravel_index(flat, chart.rate.shape)
-        # a 5 x 5 grid over the cell's neighbourhood: the kinks move the minimum off the node
-        ps = np.clip(chart.p[i] + dp * np.linspace(-1, 1, 5), p_lo, p_hi)
-        qs = np.clip(chart.q[j] + dq * np.linspace(-1, 1, 5), q_lo, q_hi)
-        local = min((f([a, b]), a, b) for a in np.unique(ps) for b in np.unique(qs))
-        simplex = np.array(
-            [[local[1], local[2]], [local[1] + dp / 4, local[2]], [local[1], local[2] + dq / 4]]
-        )
-        res = minimize(
-            f,
-            [local[1], local[2]],
-            method="Nelder-Mead",
-            options={
-                "initial_simplex": simplex,
-                "xatol": 1e-6 * max(dp, dq, 1e-12),
-                "fatol": 1e-9,
-                "maxiter": 300,
-            },
-        )
-        cand = (
-            float(res.fun),
-            float(np.clip(res.x[0], p_lo, p_hi)),
-            float(np.clip(res.x[1], q_lo, q_hi)),
-        )
-        best = min(best, local, cand)
+        for a in np.unique(np.clip(chart.p[i] + dp * fine, p_lo, p_hi)):
+            for b in np.unique(np.clip(chart.q[j] + dq * fine, q_lo, q_hi)):
+                key = (float(a), float(b))
+                if key not in nodes:
+                    nodes[key] = f(*key)
+    ranked = sorted((r, a, b) for (a, b), r in nodes.items())
+    starts: list[tuple[float, float, float]] = []
+    for cand in ranked:
+        if all(abs(cand[1] - s[1]) > dp / 2 or abs(cand[2] - s[2]) > dq / 2 for s in starts):
+            starts.append(cand)
+        if len(starts) == 3:
+            break
+    best = min(_zoom(f, s, dp / 10, dq / 10, bounds, 1e-4) for s in starts)
+    simplex = np.array(
+        [[best[1], best[2]], [best[1] + 1e-4 * dp, best[2]], [best[1], best[2] + 1e-4 * dq]]
+    )
+    res = minimize(
+        lambda z: f(z[0], z[1]),
+        [best[1], best[2]],
+        method="Nelder-Mead",
+        options={"initial_simplex": simplex, "xatol": 1e-8 * dp, "fatol": 1e-10, "maxiter": 200},
+    )
+    polished = (
+        float(res.fun),
+        float(np.clip(res.x[0], p_lo, p_hi)),
+        float(np.clip(res.x[1], q_lo, q_hi)),
+    )
+    best = min(best, polished)
     return best[1], best[2], best[0]
 
 
@@ -524,7 +559,7 @@ def design_loop(
     *,
     extend: bool = True,
     max_extensions: int = 8,
-    n_starts: int = 4,
+    n_starts: int = 3,
     N: int = 12,
     n_iter: int = 1500,
     settling: bool = True,
@@ -537,8 +572,9 @@ def design_loop(
     point lies on an edge of the range (and ``extend``), that edge moves out by half the span
     at the same spacing (at most ``max_extensions`` times; ``on_edge`` says so when the best
     is still there). The rate over (p, q) is kinked (the two pieces of the delayed map switch)
-    and has local minima, so the best ``n_starts`` cells are each refined by a 5 x 5 local grid
-    over the cell's neighbourhood and Nelder-Mead from its best node; the best result wins.
+    and has local minima, so the neighbourhoods of the best ``n_starts`` cells are searched by
+    fine local grids, the best few nodes refined by a shrinking-grid pattern search and the best
+    result polished by Nelder-Mead.
 
     Parameters
     ----------

@@ -214,7 +214,8 @@ def bifurcation(rep: Reproduction) -> Any:
     ax.set_title(
         f"1-DOF without the loop: {ds['v_minus'].sizes['impact']} last impacts after "
         f"{rep.settings.bifurcation_transient_periods} periods, "
-        f"{int(ds['omega_ratio'].size)} values of omega/alpha"
+        f"{int(ds['omega_ratio'].size)} values of "
+        r"$\omega/\alpha$"
     )
     ax.legend(fontsize=8)
     return fig
