@@ -975,7 +975,8 @@ def impact_map(
             ok &= source["impact_stop"].transpose(*dims, "impact").values == int(stop)
         phase, vm, colour = ph[ok], v[ok], par[ok]
         clabel = parameter_label(name)
-        title = f"{_dataset_model(source)}: impact map of the sweep in {_symbol(name)}"
+        swept = ", ".join(_symbol(d) for d in dims)
+        title = f"{_dataset_model(source)}: impact map of the sweep in {swept}"
         cmap = "plasma"
     else:
         raise ParameterError(
