@@ -26,7 +26,7 @@ from .orbit_io import orbit_variables, orbits_from_dataset
 from .orbits import PeriodicOrbit, find_periodic_orbit
 
 if TYPE_CHECKING:
-    from ..models import Model, OneDOF
+    from ..models import Model, OneDOF, TwoDOF
 
 __all__ = [
     "StabilityChart",
@@ -541,7 +541,7 @@ def _refine(
     return best[1], best[2], best[0]
 
 
-def _settling_from_rest(model: Model, points: dict, t_end: float) -> dict:
+def _settling_from_rest(model: Any, points: dict, t_end: float) -> dict:
     from ..simulation import simulate
 
     out: dict[str, Any] = {"mu": float(model.mu), "t_end": float(t_end)}
@@ -552,7 +552,7 @@ def _settling_from_rest(model: Model, points: dict, t_end: float) -> dict:
 
 
 def design_loop(
-    model: Model,
+    model: OneDOF | TwoDOF,
     p_range: tuple[float, float] = (-1.0, 1.0),
     q_range: tuple[float, float] = (-0.1, 0.1),
     n: int | tuple[int, int] = 15,
@@ -603,7 +603,7 @@ def design_loop(
     """
     from ..plot import paper_point
 
-    n_p, n_q = (n, n) if np.ndim(n) == 0 else (int(n[0]), int(n[1]))
+    n_p, n_q = (int(n[0]), int(n[1])) if isinstance(n, tuple) else (int(n), int(n))
     if n_p < 2 or n_q < 2:
         raise ParameterError("n", n, "must be at least 2 points per axis")
     p_lo, p_hi = (float(v) for v in p_range)
