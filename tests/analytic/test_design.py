@@ -162,6 +162,8 @@ def test_design_loop_leaves_the_default_range_when_the_best_is_on_its_edge():
     model = vi.preset("paper-1dof")
     loud = design_loop(model, n=5, extend=False, n_starts=1, settling=False, n_iter=800)
     assert loud.on_edge == "q_min" and loud.q == pytest.approx(-0.1)
+    # optimal_loop, kept inside its chart, says so too
+    assert optimal_loop(model, loud.chart).on_edge == "q_min"
     found = design_loop(model, n=5, n_starts=2, settling=False, n_iter=800)
     assert "q_min" in found.extended and found.on_edge == ""
     assert found.q_range[0] < found.q < -0.1

@@ -272,12 +272,20 @@ class LoopDesign:
         The contraction per period there.
     rate_without_loop : float
         The contraction per period with p = q = 0.
+    on_edge : str
+        '' when (p, q) is inside the searched ranges, else the edges it lies on ('q_min',
+        ...): then it is the optimum of the range, not of the loop (:func:`design_loop`
+        extends the range).
+    rate_error : float
+        The estimated error of ``rate`` (``DelayedSpectrum.rate_error``).
     """
 
     p: float
     q: float
     rate: float
     rate_without_loop: float
+    on_edge: str = ""
+    rate_error: float = math.nan
 
 
 def optimal_loop(
@@ -290,7 +298,8 @@ def optimal_loop(
 ) -> LoopDesign:
     """Minimise the exact contraction per period over (p, q), from the chart's best point.
 
-    The search is kept inside the chart's (or the given) ranges.
+    The search is kept inside the chart's (or the given) ranges; ``on_edge`` says when the
+    result lies on their edge (use :func:`design_loop` to extend them).
     """
     if chart is None:
         chart = stability_chart(model, np.linspace(*p_range, 9), np.linspace(*q_range, 9), N=N)
@@ -313,12 +322,29 @@ def optimal_loop(
     )
     p_opt = float(np.clip(res.x[0], p_lo, p_hi))
     q_opt = float(np.clip(res.x[1], q_lo, q_hi))
+    rate, err = rate_with_error(model, p_opt, q_opt, orbit, N=N, n_iter=1500)
     return LoopDesign(
         p=p_opt,
         q=q_opt,
-        rate=float(f([p_opt, q_opt])),
+        rate=rate,
         rate_without_loop=contraction_rate(model, 0.0, 0.0, orbit, N=N, n_iter=1500),
+        on_edge=_on_edge(p_opt, q_opt, (p_lo, p_hi), (q_lo, q_hi)),
+        rate_error=err,
     )
+
+
+def _on_edge(p: float, q: float, p_range: tuple, q_range: tuple) -> str:
+    """The edges of the ranges that (p, q) lies on, comma-separated ('' if inside)."""
+    (p_lo, p_hi), (q_lo, q_hi) = p_range, q_range
+    tol_p = 1e-9 * max(1.0, p_hi - p_lo)
+    tol_q = 1e-9 * max(1.0, q_hi - q_lo)
+    hits = (
+        ("p_min", p_hi > p_lo and abs(p - p_lo) < tol_p),
+        ("p_max", p_hi > p_lo and abs(p - p_hi) < tol_p),
+        ("q_min", q_hi > q_lo and abs(q - q_lo) < tol_q),
+        ("q_max", q_hi > q_lo and abs(q - q_hi) < tol_q),
+    )
+    return ",".join(name for name, hit in hits if hit)
 
 
 def paper_loop_coefficients(
@@ -631,18 +657,7 @@ def design_loop(
             extended.append(e)
     p_opt, q_opt, _ = _refine(model, chart, N, n_iter, n_starts)
     rate, err = rate_with_error(model, p_opt, q_opt, chart.orbit, N=N, n_iter=n_iter)
-    tol_p = 1e-9 * max(1.0, p_hi - p_lo)
-    tol_q = 1e-9 * max(1.0, q_hi - q_lo)
-    on_edge = [
-        name
-        for name, hit in (
-            ("p_min", abs(p_opt - p_lo) < tol_p),
-            ("p_max", abs(p_opt - p_hi) < tol_p),
-            ("q_min", abs(q_opt - q_lo) < tol_q),
-            ("q_max", abs(q_opt - q_hi) < tol_q),
-        )
-        if hit
-    ]
+    on_edge = _on_edge(p_opt, q_opt, (p_lo, p_hi), (q_lo, q_hi))
     r0, e0 = rate_with_error(model, 0.0, 0.0, chart.orbit, N=N, n_iter=n_iter)
     rm, em = rate_with_error(model, model.p, model.q, chart.orbit, N=N, n_iter=n_iter)
     at = paper_point(model)
@@ -666,7 +681,7 @@ def design_loop(
         p_range=(p_lo, p_hi),
         q_range=(q_lo, q_hi),
         extended=tuple(extended),
-        on_edge=",".join(on_edge),
+        on_edge=on_edge,
         best_grid={"p": bp, "q": bq, "rate": br},
         rate_without_loop=r0,
         rate_without_loop_error=e0,
