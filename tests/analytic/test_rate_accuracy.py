@@ -54,3 +54,30 @@ def orbit_with(model, orbit, p, q):
     import dataclasses
 
     return dataclasses.replace(orbit, system=model.replace(p=p, q=q).system())
+
+
+@pytest.mark.parametrize("gains", [{}, {"q": -0.01}, {"q": -0.05}, {"p": 0.3, "q": -0.02}])
+def test_measured_rate_error_bounds_its_distance_to_the_exact_rate(model_orbit, gains):
+    """A run started 1e-6 m/s off the orbit (rtol 1e-13): the rate its impacts show, with the
+    spread of its two interleaved fits as the error, against the delayed spectrum (N = 16,
+    whose own error is below 2e-6 here)."""
+    from vibroimpact.analysis import measured_rate
+
+    model0, orbit0 = model_orbit
+    model = model0.replace(**gains)
+    orb = find_periodic_orbit(model, guess=orbit0)
+    t0 = orb.t[0] + 5 * orb.period
+    tr = vi.simulate(
+        model,
+        t0 + 50 * orb.period,
+        t_start=t0,
+        history=orb,
+        x0=[model.s],
+        v0=[orb.y_plus[0][1] + 1e-6],
+        rtol=1e-13,
+        atol=1e-16,
+    )
+    rate, err = measured_rate(tr, orb, stride=2)
+    exact = delayed_spectrum(orb, N=16)
+    assert abs(rate - exact.rate) <= err + exact.rate_error
+    assert err < 2e-3  # below the loop's effect (0.02 at q = -0.01)

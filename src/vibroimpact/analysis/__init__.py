@@ -53,7 +53,7 @@ from .linearisation import (
     equivalent_linearisation,
     periodic_orbit_linearised,
 )
-from .measure import measured_contraction, measured_multipliers
+from .measure import measured_contraction, measured_multipliers, measured_rate
 from .orbits import (
     PeriodicOrbit,
     find_periodic_orbit,
@@ -106,6 +106,7 @@ __all__ = [
     "linearised_response",
     "measured_contraction",
     "measured_multipliers",
+    "measured_rate",
     "ClosedFormOrbit",
     "OscillatorCoefficients",
     "periodic_orbit_closed_form",

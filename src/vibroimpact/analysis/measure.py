@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from ..trajectory import Trajectory
     from .orbits import PeriodicOrbit
 
-__all__ = ["measured_multipliers", "measured_contraction"]
+__all__ = ["measured_multipliers", "measured_contraction", "measured_rate"]
 
 
 def _deviations(trajectory, orbit, lo, hi):
@@ -54,14 +54,43 @@ def measured_contraction(
     fit on each of the ``stride`` interleaved subsequences gives its dominant root lambda, and
     the rate is |lambda|^(1/stride), averaged over the subsequences.
     """
+    return measured_rate(trajectory, orbit, stride=stride, lo=lo, hi=hi)[0]
+
+
+def _sub_rates(d: np.ndarray, stride: int) -> list[float]:
+    return [float(np.abs(_prony(d[k::stride], 2)[0]) ** (1.0 / stride)) for k in range(stride)]
+
+
+def measured_rate(
+    trajectory: Trajectory,
+    orbit: PeriodicOrbit,
+    *,
+    stride: int = 2,
+    lo: float = 1e-12,
+    hi: float = 1e-5,
+) -> tuple[float, float]:
+    """:func:`measured_contraction` and its estimated error.
+
+    The error is the spread (max - min) of the ``stride`` interleaved subsequences' rates:
+    each sees the same linear map, so they differ by the fit's error (truncation of the
+    linear regime, the run's own error). On the paper's 1-DOF case it bounds the distance to
+    the exact rate (:func:`~vibroimpact.analysis.delayed_spectrum`) at four gain sets, by a
+    factor ~2 (``tests/analytic/test_rate_accuracy.py``). With ``stride`` = 1 there is one
+    subsequence and the error is NaN (unknown).
+
+    Returns
+    -------
+    rate, error : float
+    """
     stride = check_int("stride", stride, ge=1)
     d = _deviations(trajectory, orbit, lo, hi)
     if d.size < stride * 8:
         raise NoOrbitError(
             f"only {d.size} impacts deviate from the orbit by {lo:g}..{hi:g}; run longer"
         )
-    rates = [np.abs(_prony(d[k::stride], 2)[0]) ** (1.0 / stride) for k in range(stride)]
-    return float(np.mean(rates))
+    rates = _sub_rates(d, stride)
+    err = float(np.ptp(rates)) if stride > 1 else float("nan")
+    return float(np.mean(rates)), err
 
 
 def measured_multipliers(
