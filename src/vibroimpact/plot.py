@@ -76,7 +76,7 @@ CLASS_COLOURS: dict[str, str] = {
     "period-3": "tab:green",
     "period-4": "tab:purple",
     "chatter": "tab:pink",
-    "stick-slip": "gold",
+    "stick-slip": "#e6ab02",
     "irregular": "0.15",
     "failed": "white",
 }
@@ -524,7 +524,9 @@ def bifurcation_diagram(
         A parameter value drawn as a vertical dashed line (e.g. the paper's operating point),
         labelled with its value in the legend.
 
-    The sweep's grazing transitions (``grazing_transition``, see
+    Each point's impacts are drawn in the colour of its class (:func:`class_colour`, as in
+    :func:`sweep_map`), the classes named in the legend. The sweep's grazing transitions
+    (``grazing_transition``, see
     :func:`vibroimpact.sweep.grazing_transitions`) are drawn as red dashed vertical lines
     midway between the two neighbouring points, labelled once ('grazing transition'), with a
     legend.
@@ -540,8 +542,16 @@ def bifurcation_diagram(
     y = np.asarray(ds[var].transpose(name, "impact").values, dtype=float)
     x = np.broadcast_to(np.asarray(ds[name].values, dtype=float)[:, None], y.shape)
     ok = np.isfinite(y)
+    present: list[str] = []
+    colours: Any = "C0"
+    if "classification" in ds.data_vars:
+        # each point's impacts in its class's colour, as in sweep_map
+        cls = np.asarray(ds["classification"].transpose(name).values).astype(str)
+        per_impact = np.broadcast_to(cls[:, None], y.shape)[ok]
+        colours = [class_colour(c) for c in per_impact]
+        present = sorted(set(per_impact.tolist()), key=_class_order)
     drawn: list[Any] = [
-        ax.scatter(x[ok], y[ok], s=4, c="C0", linewidths=0, label="kept impacts of each point")
+        ax.scatter(x[ok], y[ok], s=4, c=colours, linewidths=0, label="kept impacts of each point")
     ]
     if mark is not None:
         drawn.append(
@@ -564,7 +574,16 @@ def bifurcation_diagram(
                 label="grazing transition" if k == 0 else "_nolegend_",
             )
         )
-    if midpoints or mark is not None:
+    if present:
+        from matplotlib.lines import Line2D
+
+        proxies = [
+            Line2D([], [], marker="o", linestyle="none", color=class_colour(c), label=c)
+            for c in present
+        ]
+        others = [a for a in drawn[1:] if not a.get_label().startswith("_")]
+        ax.legend(handles=proxies + others, loc="best", fontsize="small")
+    elif midpoints or mark is not None:
         ax.legend(loc="best", fontsize="small")
     ax.set_xlabel(parameter_label(name))
     ax.set_ylabel(_SWEEP_LABELS.get(var, var))

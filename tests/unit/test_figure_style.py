@@ -198,3 +198,21 @@ def test_impact_map_of_a_sweep_draws_every_kept_impact():
     assert cbar.ax.get_ylabel() == "q [Ns/m]"
     with pytest.raises(vi.ParameterError):
         plot.impact_map(object())
+
+
+def test_bifurcation_diagram_colours_each_point_by_its_class():
+    ds = xr.Dataset(
+        {
+            "v_minus": (("f", "impact"), [[1.0, np.nan], [2.0, 2.5], [3.0, np.nan]]),
+            "classification": ("f", np.array(["period-1", "stick-slip", "chatter"], object)),
+        },
+        coords={"f": [0.0, 0.05, 0.1]},
+    )
+    ax = Figure().add_subplot()
+    (sc,) = plot.bifurcation_diagram(ds, ax=ax)
+    want = [to_rgba(plot.class_colour(c)) for c in ("period-1", "stick-slip", "stick-slip")]
+    want.append(to_rgba(plot.class_colour("chatter")))
+    np.testing.assert_allclose(sc.get_facecolors(), want)
+    texts = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert texts == ["period-1", "chatter", "stick-slip"]
+    assert ax.get_xlabel() == "f [N]"
