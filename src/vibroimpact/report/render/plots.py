@@ -190,7 +190,9 @@ def supervisor(rep: Reproduction) -> Any:
         ax.axvline(
             kick_t, color="tab:red", linewidth=1.0, label=f"kick dv = {rep.settings.kick_dv:g} m/s"
         )
-    ax1.legend(fontsize=8, loc="upper right")
+    ax1.set_xlabel("")  # the time axis is shared: its label is on the lower panel
+    ax1.legend(fontsize=8, loc="lower right", framealpha=0.9)
+    ax2.set_title("distance from T-periodic, |x(t) - x(t-T)|")
     h, lab = ax2.get_legend_handles_labels()
     ax2.legend(h, lab, fontsize=8, loc="upper right")
     ax1.set_title(
