@@ -8,13 +8,15 @@ by :func:`vibroimpact.cli.main` as one line on stderr (see :func:`error_line`).
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
-from ..config import load_config, parse_set
+from ..config import RunConfig, load_run_config, parse_set
 from ..errors import ParameterError
 from ..paper import PRESETS, preset
 from ..serialize import dumps
@@ -23,14 +25,21 @@ __all__ = [
     "PROG",
     "Command",
     "UsageError",
+    "CommandError",
     "Parser",
     "add_model_arguments",
+    "config_from_args",
     "model_from_args",
+    "is_general",
+    "require_analysable",
+    "start_hint",
     "model_source",
     "add_start_arguments",
     "parse_vector",
     "check_outputs",
     "check_netcdf_out",
+    "check_writable",
+    "check_not_finished",
     "print_json",
     "error_line",
     "warning_line",
@@ -52,6 +61,10 @@ class Command:
 
 class UsageError(Exception):
     """A command line that argparse rejects (reported as one line, exit code 2)."""
+
+
+class CommandError(Exception):
+    """A command that cannot do what was asked (reported as one line, exit code 2)."""
 
 
 class Parser(argparse.ArgumentParser):
@@ -86,6 +99,28 @@ def add_model_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def config_from_args(args: argparse.Namespace) -> RunConfig:
+    """Return the run config of ``--preset``/``--config``, its model with ``--set`` applied.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed options of a parser configured by :func:`add_model_arguments`.
+
+    Returns
+    -------
+    RunConfig
+        For ``--preset``, without run or output settings.
+    """
+    overrides = parse_set(args.set)
+    if args.config is None:
+        return RunConfig(model=preset(args.preset, **overrides), source=args.preset)
+    cfg = load_run_config(args.config)
+    if overrides:
+        cfg = RunConfig(cfg.model.replace(**overrides), cfg.run, cfg.output, cfg.source)
+    return cfg
+
+
 def model_from_args(args: argparse.Namespace) -> Any:
     """Return the model named by ``--preset``/``--config``, with the ``--set`` overrides applied.
 
@@ -96,13 +131,75 @@ def model_from_args(args: argparse.Namespace) -> Any:
 
     Returns
     -------
-    OneDOF or TwoDOF
+    OneDOF, TwoDOF or GeneralModel
     """
-    overrides = parse_set(args.set)
-    if args.config is not None:
-        model = load_config(args.config)
-        return model.replace(**overrides) if overrides else model
-    return preset(args.preset, **overrides)
+    return config_from_args(args).model
+
+
+def is_general(model: Any) -> bool:
+    """Whether ``model`` is a user's own model (:class:`~vibroimpact.models.general.GeneralModel`)."""
+    from ..models.general import GeneralModel
+
+    return isinstance(model, GeneralModel)
+
+
+def require_analysable(model: Any, command: str) -> None:
+    """Refuse, in one line, a model that ``command`` (orbit, design, continue) cannot analyse.
+
+    The orbit analyses (exact flow, shooting, delayed spectrum) cover the built-in linear
+    models without friction elements.
+
+    Parameters
+    ----------
+    model : object
+        The model.
+    command : str
+        The subcommand, for the message.
+    """
+    if is_general(model):
+        raise CommandError(
+            f"{command} analyses the built-in models (OneDOF, TwoDOF) only: the general model "
+            f"of {model.source or 'the config'} can be run with 'vibroimpact simulate' and "
+            "'vibroimpact sweep'"
+        )
+    friction = model.system().friction
+    if friction:
+        values = getattr(model, "f", None)
+        what = f"f = {values:g}" if isinstance(values, (int, float)) else f"{len(friction)}"
+        raise CommandError(
+            f"{command} cannot analyse a model with friction elements ({what}): its orbits, "
+            "multipliers and stability cover frictionless systems only; use --set f=0, or "
+            "'vibroimpact simulate' / 'vibroimpact sweep', which run friction"
+        )
+
+
+def start_hint(model: Any, exc: ParameterError) -> ParameterError:
+    """Return ``exc`` (the default start at rest violates a stop) with the fix: ``--x0``.
+
+    Parameters
+    ----------
+    model : OneDOF or TwoDOF
+        The model whose stop the start violates.
+    exc : ParameterError
+        The error about ``x0``.
+
+    Returns
+    -------
+    ParameterError
+        The same parameter and value, the message extended with an admissible ``--x0``.
+    """
+    system = model.system()
+    x = [0.0] * system.n_dof
+    for st in system.stops:
+        if float(st.gap(x)) < 0.0:
+            x[st.dof] = float(st.position)
+    example = ",".join(repr(v) for v in x)
+    return ParameterError(
+        exc.name,
+        exc.value,
+        f"the default start (at rest at x = 0) {exc.valid}; give an admissible start, e.g. "
+        f"--x0={example} (on the stop; write --x0=... when the value is negative)",
+    )
 
 
 def model_source(args: argparse.Namespace) -> str:
@@ -176,9 +273,60 @@ def check_outputs(out: str | None, plot: str | None) -> None:
             raise ParameterError(
                 "plot", plot, "unsupported figure type; use one of: " + ", ".join(sorted(supported))
             )
-    for name in (out, plot):
-        if name is not None and not Path(name).absolute().parent.is_dir():
-            raise FileNotFoundError(2, "No such directory", str(Path(name).absolute().parent))
+    check_writable(out, option="out")
+    check_writable(plot, option="plot")
+
+
+def check_writable(*paths: str | None, option: str = "out") -> None:
+    """Refuse, before a run, an output path that cannot be written (no directory, read-only).
+
+    Creates and removes a temporary file beside each path: that is the only check that also
+    holds on read-only file systems and under access-control lists.
+
+    Parameters
+    ----------
+    *paths : str or None
+        The output files (None: not asked for).
+    option : str
+        The option's name, for the error.
+    """
+    for name in paths:
+        if name is None:
+            continue
+        path = Path(name)
+        parent = path.absolute().parent
+        if not parent.is_dir():
+            raise FileNotFoundError(2, "No such directory", str(parent))
+        if path.is_dir():
+            raise ParameterError(option, name, "cannot be written: it is a directory")
+        if path.exists() and not os.access(path, os.W_OK):
+            raise ParameterError(option, name, "cannot be written: the file is read-only")
+        try:
+            with tempfile.NamedTemporaryFile(dir=parent, prefix=".vibroimpact-probe-"):
+                pass
+        except OSError as exc:
+            raise ParameterError(
+                option, name, f"cannot be written: {exc.strerror} in {parent}"
+            ) from None
+
+
+def check_not_finished(out: str | None, force: bool, option: str = "out") -> None:
+    """Refuse to overwrite a finished output file unless ``--force`` is given.
+
+    Parameters
+    ----------
+    out : str or None
+        The output file.
+    force : bool
+        Whether ``--force`` was given.
+    option : str
+        The option's name, for the error.
+    """
+    if out is not None and not force and Path(out).exists():
+        raise CommandError(
+            f"{out} exists (a finished result); pass --force to compute it again and "
+            "overwrite it, or choose another --" + option.replace("_", "-")
+        )
 
 
 def check_netcdf_out(out: str | None) -> None:

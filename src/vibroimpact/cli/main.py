@@ -27,7 +27,7 @@ from typing import Any
 from .._version import __version__
 from ..errors import VibroimpactError
 from . import continuation, design, orbit, reproduce, simulate, sweep
-from .common import PROG, Command, Parser, UsageError, error_line, warning_line
+from .common import PROG, Command, CommandError, Parser, UsageError, error_line, warning_line
 
 __all__ = ["COMMANDS", "Terminated", "build_parser", "main", "EXIT_SIGINT", "EXIT_SIGTERM"]
 
@@ -112,8 +112,10 @@ def _run(args: argparse.Namespace) -> int:
     """Run the chosen subcommand and turn its errors into one line and an exit code."""
     try:
         return int(args._run(args))
-    except VibroimpactError as exc:
+    except (VibroimpactError, CommandError) as exc:
         return error_line(str(exc))
+    except NotImplementedError as exc:  # an analysis that does not cover this model
+        return error_line(f"{args.command}: {exc}")
     except tomllib.TOMLDecodeError as exc:
         where = getattr(args, "config", None)
         return error_line(f"invalid TOML in {where}: {exc}" if where else f"invalid TOML: {exc}")

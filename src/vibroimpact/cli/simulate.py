@@ -1,13 +1,16 @@
 """``vibroimpact simulate``: integrate a model from a start state and summarise the run.
 
 ``vibroimpact simulate (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
-[--x0 X,...] [--v0 V,...] [--t-end T] [--loop on|off|supervised] [--rtol R] [--atol A]
-[--out FILE.nc|FILE.csv] [--plot FILE.png] [--json]``
+[--x0 X,...] [--v0 V,...] [--state NAME=VALUE ...] [--t-end T] [--loop on|off|supervised]
+[--kick T:DOF:DV[:DX] ...] [--rtol R] [--atol A] [--engine auto|compiled|python]
+[--out FILE.nc|FILE.csv] [--force] [--plot FILE.png] [--json]``
 
-``--t-end`` defaults to 150 s for 1-DOF models and 200 s for 2-DOF (and larger) ones: the
-paper's figures 3 and 8 settle within these spans. ``--json`` prints exactly one JSON object
-(see :func:`simulate_summary`). Exit code 1 if the run ended early (status not 'success'; the
-outputs are still written).
+A config file may hold all of these (``[run]`` and ``[output]`` tables, see ``docs/cli.md``);
+options on the command line override it. ``--t-end`` defaults to 150 s for 1-DOF models and
+200 s for 2-DOF (and larger) ones: the paper's figures 3 and 8 settle within these spans; a
+general model has no default. ``--json`` prints exactly one JSON object (see
+:func:`simulate_summary`). Exit code 1 if the run ended early (status not 'success'; the outputs
+are still written).
 """
 
 from __future__ import annotations
@@ -16,18 +19,23 @@ import argparse
 from typing import Any
 
 from .._version import __version__
+from ..errors import ParameterError
 from .common import (
     Command,
+    CommandError,
     add_model_arguments,
     add_start_arguments,
+    check_not_finished,
     check_outputs,
-    model_from_args,
+    config_from_args,
+    is_general,
     model_source,
     parse_vector,
     print_json,
+    start_hint,
 )
 
-__all__ = ["COMMAND", "simulate_summary", "default_t_end"]
+__all__ = ["COMMAND", "simulate_summary", "default_t_end", "parse_kick"]
 
 
 def default_t_end(model: Any) -> float:
@@ -44,10 +52,53 @@ def default_t_end(model: Any) -> float:
     return 150.0 if model.system().n_dof == 1 else 200.0
 
 
+def parse_kick(text: str) -> Any:
+    """Parse ``T:DOF:DV`` or ``T:DOF:DV:DX`` into a :class:`~vibroimpact.Kick`.
+
+    At time T the velocity of DOF jumps by DV [m/s] and its displacement by DX [m] (default 0).
+
+    Parameters
+    ----------
+    text : str
+        The value of one ``--kick``.
+
+    Returns
+    -------
+    Kick
+
+    Examples
+    --------
+    >>> parse_kick("100:0:0.005")
+    Kick(t=100.0, dof=0, dv=0.005, dx=0.0)
+    >>> parse_kick("50:1:0:-0.01").dx
+    -0.01
+    """
+    from ..engine.options import Kick
+
+    valid = "must be T:DOF:DV or T:DOF:DV:DX, e.g. 100:0:0.005 (DOF an integer from 0)"
+    parts = text.split(":")
+    if len(parts) not in (3, 4):
+        raise ParameterError("kick", text, valid)
+    try:
+        t, dv = float(parts[0]), float(parts[2])
+        dof = int(parts[1])
+        dx = float(parts[3]) if len(parts) == 4 else 0.0
+    except ValueError:
+        raise ParameterError("kick", text, valid) from None
+    return Kick(t=t, dof=dof, dv=dv, dx=dx)
+
+
 def configure(p: argparse.ArgumentParser) -> None:
     """Add the options of ``vibroimpact simulate`` to ``p``."""
     add_model_arguments(p)
     add_start_arguments(p)
+    p.add_argument(
+        "--state",
+        metavar="NAME=VALUE",
+        action="append",
+        default=[],
+        help="start value of a general model's state (repeatable; default: its [initial])",
+    )
     p.add_argument(
         "--t-end",
         type=float,
@@ -58,19 +109,95 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--loop",
         choices=("on", "off", "supervised"),
-        default="on",
+        default=None,
         help="the delay loop: always on (default), off, or switched by the supervisor",
+    )
+    p.add_argument(
+        "--kick",
+        metavar="T:DOF:DV[:DX]",
+        action="append",
+        default=[],
+        help="a disturbance at time T: v[DOF] += DV, x[DOF] += DX (repeatable)",
     )
     p.add_argument("--rtol", type=float, metavar="R", default=None, help="relative tolerance")
     p.add_argument("--atol", type=float, metavar="A", default=None, help="absolute tolerance")
     p.add_argument(
+        "--engine",
+        choices=("auto", "compiled", "python"),
+        default=None,
+        help="the engine (default auto: compiled where it applies, else Python)",
+    )
+    p.add_argument(
         "--out", metavar="FILE", default=None, help="save the run: .nc (complete) or .csv"
     )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="write the overview figure")
     p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
 
 
-def simulate_summary(traj: Any, settling: Any = None, n_last: int = 5) -> dict[str, Any]:
+def _states(model: Any, values: Any) -> dict[str, float] | None:
+    """``values`` (a state vector) as ``{state name: value}`` for a general model, else a list."""
+    row = [float(v) for v in values]
+    return dict(zip(model.states, row, strict=True)) if is_general(model) else None
+
+
+def _event_row(ev: Any, traj: Any) -> dict[str, Any]:
+    """One event as plain data: time, kind, the DOF and stop (or friction element), detail."""
+    row: dict[str, Any] = {
+        "t": float(ev.t),
+        "kind": ev.kind.value,
+        "detail": ev.detail,
+        "dof": None,
+        "stop": None,
+    }
+    word, _, rest = ev.detail.partition(" ")
+    index = int(rest.split()[0]) if rest.split() and rest.split()[0].isdigit() else None
+    if word == "stop" and index is not None:
+        row["stop"] = index
+        if traj.system is not None:
+            row["dof"] = int(traj.system.stops[index].dof)
+        else:
+            impacts = [e.impact for e in traj.model.events if e.impact is not None]
+            if index < len(impacts):
+                row["dof"] = int(impacts[index].position)
+    elif word == "dof" and index is not None:
+        row["dof"] = index
+    elif word == "friction" and index is not None:
+        row["friction"] = index
+    if ev.kind.value == "event":
+        row["name"] = getattr(ev, "name", "") or ev.detail
+        row["mode_before"] = getattr(ev, "mode_before", "")
+        row["mode_after"] = getattr(ev, "mode_after", "")
+        for side in ("y_before", "y_after"):
+            y = getattr(ev, side, ())
+            row[side] = _states(traj.model, y) if len(y) else None
+    return row
+
+
+def _start(traj: Any) -> dict[str, Any]:
+    """The start state of the run (the right limit at t_start)."""
+    y = traj.state(traj.t_start, side="right")
+    if is_general(traj.model):
+        return {"t": float(traj.t_start), "state": _states(traj.model, y)}
+    n = traj.n_dof
+    return {
+        "t": float(traj.t_start),
+        "x0": [float(v) for v in y[:n]],
+        "v0": [float(v) for v in y[n:]],
+    }
+
+
+def _settling(traj: Any, settling: Any) -> dict[str, Any] | None:
+    if settling is None and traj.system is None:
+        return None  # general models: no settling threshold mu
+    if settling is None:
+        settling = traj.settling_time()
+    return {"mu": float(settling.mu), "per_dof": list(settling.per_dof)}
+
+
+def simulate_summary(
+    traj: Any, settling: Any = None, n_last: int = 5, kicks: Any = ()
+) -> dict[str, Any]:
     """Return the JSON summary of a run printed by ``vibroimpact simulate --json``.
 
     Parameters
@@ -78,29 +205,42 @@ def simulate_summary(traj: Any, settling: Any = None, n_last: int = 5) -> dict[s
     traj : Trajectory
         The run.
     settling : SettlingTime, optional
-        Its settling time (default: ``traj.settling_time()``).
+        Its settling time (default: ``traj.settling_time()``; none for a general model).
     n_last : int
         How many of the last impacts to list.
+    kicks : sequence of Kick
+        The disturbances the run was given (echoed).
 
     Returns
     -------
     dict
-        ``{"status": str, "message": str, "t_end": float, "model": str (the model's class
-        name), "impacts": {"count": int, "last": [{"t", "dof", "v_minus", "v_plus"}, ...]},
-        "settling_time": {"mu": float, "per_dof": [float | null, ...]},
-        "loop_intervals": [[float, float], ...], "parameters": {name: value},
-        "version": str}``. ``impacts.last`` holds at most ``n_last`` rows, oldest first; a
-        ``per_dof`` entry is null where the run has not settled.
+        The schema is in ``docs/cli.md``: ``status``, ``message``, ``t_start``, ``t_end``,
+        ``model``, ``parameters``, ``start``, ``loop``, ``kicks``, ``impacts`` (count and the
+        last ``n_last`` rows), ``events`` (every event: ``t``, ``kind``, ``dof``, ``stop``,
+        ``detail``; a general model's events also ``name``, ``mode_before``, ``mode_after``,
+        ``y_before``, ``y_after``), ``event_counts``, ``regimes``, ``grazing``, ``engine``,
+        ``steps``, ``tolerances``, ``settling_time``, ``loop_intervals``, ``terminal``,
+        ``version``.
     """
-    if settling is None:
-        settling = traj.settling_time()
     model = traj.model
+    general = is_general(model)
     params = model.parameters() if hasattr(model, "parameters") else {}
-    return {
+    events = [_event_row(ev, traj) for ev in traj.events]
+    counts: dict[str, int] = {}
+    for row in events:
+        counts[row["kind"]] = counts.get(row["kind"], 0) + 1
+    opts = traj.options
+    info = traj.info
+    out: dict[str, Any] = {
         "status": traj.status.value,
         "message": traj.message,
+        "t_start": float(traj.t_start),
         "t_end": float(traj.t_end),
         "model": type(model).__name__ if model is not None else "LinearSystem",
+        "parameters": params,
+        "start": _start(traj),
+        "loop": traj.loop_mode,
+        "kicks": [{"t": k.t, "dof": k.dof, "dv": k.dv, "dx": k.dx} for k in kicks],
         "impacts": {
             "count": len(traj.impacts),
             "last": [
@@ -108,21 +248,47 @@ def simulate_summary(traj: Any, settling: Any = None, n_last: int = 5) -> dict[s
                 for r in traj.impacts.rows(last=n_last)
             ],
         },
-        "settling_time": {"mu": float(settling.mu), "per_dof": list(settling.per_dof)},
+        "events": events,
+        "event_counts": counts,
+        "regimes": [
+            {"t_start": float(a), "t_end": float(b), "regime": label}
+            for a, b, label in traj.regimes()
+        ],
+        "grazing": [_event_row(ev, traj) for ev in traj.grazing()],
+        "engine": {
+            "name": info.get("engine"),
+            "reason": info.get("engine_reason", info.get("fallback")),
+        },
+        "steps": {
+            "accepted": traj.n_steps,
+            "rejected": info.get("n_rejected"),
+            "function_evaluations": info.get("n_fev"),
+        },
+        "tolerances": {
+            "rtol": getattr(opts, "rtol", None),
+            "atol": getattr(opts, "atol", None),
+        },
+        "settling_time": _settling(traj, settling),
         "loop_intervals": [[float(a), float(b)] for a, b in traj.loop_intervals],
-        "parameters": params,
+        "terminal": info.get("terminal"),
         "version": __version__,
     }
+    if general:
+        out["states"] = list(model.states)
+        out["source"] = model.source
+    return out
 
 
 def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
     """Return the text ``vibroimpact simulate`` prints without ``--json``."""
     imp = summary["impacts"]
     st = summary["settling_time"]
-    names = traj.system.names
+    names = traj.system.names if traj.system is not None else traj.model.states
+    eng = summary["engine"]
+    engine = f"{eng['name']} engine" + (f" ({eng['reason']})" if eng["reason"] else "")
     lines = [
         f"{source} ({summary['model']}): {summary['status']} ({summary['message']}), "
-        f"t = {traj.t_start:g} .. {summary['t_end']:g} s, {traj.n_steps} steps",
+        f"t = {traj.t_start:g} .. {summary['t_end']:g} s, {traj.n_steps} steps, {engine}",
         f"impacts: {imp['count']}",
     ]
     if imp["last"]:
@@ -131,45 +297,143 @@ def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
             f", last at t = {r['t']:.6g} s on {names[r['dof']]} "
             f"(v- = {r['v_minus']:.6g}, v+ = {r['v_plus']:.6g} m/s)"
         )
-    per = ", ".join(
-        f"{n} {'not settled' if v is None else f'{v:.6g} s'}"
-        for n, v in zip(names, st["per_dof"], strict=True)
-    )
-    lines.append(f"settling time (mu = {st['mu']:g}): {per}")
+    if summary["event_counts"]:
+        lines.append(
+            "events: " + ", ".join(f"{k} {n}" for k, n in sorted(summary["event_counts"].items()))
+        )
+    other = [r for r in summary["regimes"] if r["regime"] != "free"]
+    if other:
+        total = {}
+        for r in other:
+            total[r["regime"]] = total.get(r["regime"], 0.0) + r["t_end"] - r["t_start"]
+        lines.append(
+            "regimes: " + ", ".join(f"{k} {v:.6g} s in all" for k, v in sorted(total.items()))
+        )
+    if summary["grazing"]:
+        lines.append(f"grazing: {len(summary['grazing'])} events")
+    if summary["terminal"]:
+        lines.append(f"ended by the terminal event {summary['terminal']!r}")
+    if st is not None:
+        per = ", ".join(
+            f"{n} {'not settled' if v is None else f'{v:.6g} s'}"
+            for n, v in zip(names, st["per_dof"], strict=True)
+        )
+        lines.append(f"settling time (mu = {st['mu']:g}): {per}")
     if summary["loop_intervals"]:
         spans = ", ".join(f"[{a:g}, {b:g}]" for a, b in summary["loop_intervals"])
         lines.append(f"loop on: {spans}")
-    else:
+    elif not is_general(traj.model):
         lines.append("loop on: never")
     return "\n".join(lines)
+
+
+def _setting(args: argparse.Namespace, run: dict[str, Any], name: str, default: Any) -> Any:
+    """The command line's value of ``name`` if given, else the config's, else ``default``."""
+    value = getattr(args, name)
+    if value is not None:
+        return value
+    return run.get(name, default)
+
+
+def _resolve(args: argparse.Namespace) -> dict[str, Any]:
+    """The run's model and settings: the command line over the config file over defaults."""
+    from ..config import parse_set
+
+    cfg = config_from_args(args)
+    model, run, output = cfg.model, cfg.run, cfg.output
+    general = is_general(model)
+    t_end = _setting(args, run, "t_end", None)
+    if t_end is None:
+        if general:
+            raise CommandError(
+                f"{model.source or 'the model'}: a general model has no default end time; "
+                "give --t-end T (or t_end in the config's [run] table)"
+            )
+        t_end = default_t_end(model)
+    if general:
+        for opt in ("x0", "v0"):
+            if getattr(args, opt) is not None:
+                raise ParameterError(
+                    opt,
+                    getattr(args, opt),
+                    "a general model's start is given by --state NAME=VALUE",
+                )
+        if args.kick or run.get("kicks") or (args.loop or run.get("loop")):
+            raise CommandError(
+                "--kick and --loop are for the built-in models; a general model writes its "
+                "disturbances and loop as events and terms of its equations"
+            )
+    elif args.state:
+        raise ParameterError("state", args.state, "is for general models; use --x0 and --v0")
+    state = parse_set(args.state) if args.state else run.get("state")
+    if state is not None and general:
+        unknown = [k for k in state if k not in model.states]
+        if unknown:
+            raise ParameterError(
+                "state",
+                unknown[0],
+                "unknown state; the model's states are: " + ", ".join(model.states),
+            )
+        start = dict(zip(model.states, model.initial_state, strict=True))
+        state = {**start, **{k: float(v) for k, v in state.items()}}
+    x0 = parse_vector(args.x0, "x0")
+    v0 = parse_vector(args.v0, "v0")
+    return {
+        "model": model,
+        "t_end": t_end,
+        "x0": x0 if x0 is not None else run.get("x0"),
+        "v0": v0 if v0 is not None else run.get("v0"),
+        "x0_given": x0 is not None or "x0" in run,
+        "state": state,
+        "loop": _setting(args, run, "loop", "on"),
+        "kicks": tuple(parse_kick(k) for k in args.kick) if args.kick else run.get("kicks", ()),
+        "rtol": _setting(args, run, "rtol", None),
+        "atol": _setting(args, run, "atol", None),
+        "engine": _setting(args, run, "engine", "auto"),
+        "out": args.out if args.out is not None else output.get("out"),
+        "plot": args.plot if args.plot is not None else output.get("plot"),
+        "json": args.json or output.get("json", False),
+        "force": args.force or output.get("force", False),
+    }
+
+
+def _simulate(r: dict[str, Any]) -> Any:
+    """Run the simulation the resolved settings ``r`` describe."""
+    from ..simulation import simulate
+    from .progress import compile_notice, working
+
+    model = r["model"]
+    kw: dict[str, Any] = dict(rtol=r["rtol"], atol=r["atol"], engine=r["engine"])
+    if is_general(model):
+        kw["y0"] = r["state"]
+    else:
+        kw.update(x0=r["x0"], v0=r["v0"], loop=r["loop"], kicks=r["kicks"])
+        if not r["x0_given"]:
+            try:
+                model.system().check_state([0.0] * model.system().n_dof)
+            except ParameterError as exc:
+                raise start_hint(model, exc) from None
+    with compile_notice(r["engine"]), working("simulate"):
+        return simulate(model, r["t_end"], **kw)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact simulate``; return 0, or 1 if the run ended early."""
     from ..io import save
-    from ..simulation import simulate
 
-    model = model_from_args(args)
-    t_end = default_t_end(model) if args.t_end is None else args.t_end
-    check_outputs(args.out, args.plot)
-    traj = simulate(
-        model,
-        t_end,
-        x0=parse_vector(args.x0, "x0"),
-        v0=parse_vector(args.v0, "v0"),
-        loop=args.loop,
-        rtol=args.rtol,
-        atol=args.atol,
-    )
-    summary = simulate_summary(traj)
+    r = _resolve(args)
+    check_outputs(r["out"], r["plot"])
+    check_not_finished(r["out"], r["force"])
+    traj = _simulate(r)
+    summary = simulate_summary(traj, kicks=r["kicks"])
     written = []
-    if args.out is not None:
-        written.append(str(save(traj, args.out)))
-    if args.plot is not None:
+    if r["out"] is not None:
+        written.append(str(save(traj, r["out"])))
+    if r["plot"] is not None:
         from ..plot import overview, save_figure
 
-        written.append(str(save_figure(overview(traj), args.plot, dpi=120)))
-    if args.json:
+        written.append(str(save_figure(overview(traj), r["plot"], dpi=120)))
+    if r["json"]:
         print_json(summary)
     else:
         print(human_summary(traj, summary, model_source(args)))

@@ -1,0 +1,139 @@
+"""What the command line shows on a terminal while it works: a compile notice, progress bars.
+
+Only when stderr is a terminal: piped or captured output stays exactly the result (and the
+library itself prints nothing; it reports progress through callbacks).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import sys
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+from .common import PROG
+
+__all__ = ["on_terminal", "kernels_cached", "compile_notice", "progress_bar", "working"]
+
+
+def on_terminal() -> bool:
+    """Whether stderr is a terminal (notices and bars are shown only then)."""
+    isatty = getattr(sys.stderr, "isatty", None)
+    return bool(isatty and isatty())
+
+
+def kernels_cached() -> bool | None:
+    """Whether numba has the compiled engine's kernels in its on-disk cache.
+
+    Asks numba's own cache of the engine's entry kernel (so ``NUMBA_CACHE_DIR`` and wherever
+    the engine puts its cache are respected): True if its index lists a compiled version for
+    the current source, False if not, None if that cannot be told (numba missing, or a numba
+    whose cache objects look different).
+
+    Returns
+    -------
+    bool or None
+    """
+    try:
+        kernels = importlib.import_module("vibroimpact.engine._kernels")
+        index = kernels.run._cache._cache_file._load_index()
+    except Exception:  # any failure only means: unknown, show no notice
+        return None
+    return bool(index)
+
+
+@contextlib.contextmanager
+def compile_notice(engine: str = "auto") -> Iterator[None]:
+    """Print one line on a terminal while the body compiles the engine for the first time.
+
+    Parameters
+    ----------
+    engine : {'auto', 'compiled', 'python'}
+        The engine asked for: 'python' compiles nothing.
+    """
+    show = engine != "python" and on_terminal() and kernels_cached() is False
+    if show:
+        sys.stderr.write(
+            f"{PROG}: compiling the engine (first run only, about a minute; cached for later "
+            "runs) ...\n"
+        )
+        sys.stderr.flush()
+    t0 = time.perf_counter()
+    yield
+    if show:
+        sys.stderr.write(
+            f"{PROG}: engine compiled and cached in {time.perf_counter() - t0:.0f} s\n"
+        )
+        sys.stderr.flush()
+
+
+@contextlib.contextmanager
+def progress_bar(desc: str, unit: str = "point") -> Iterator[Callable[[int, int], Any] | None]:
+    """Yield a ``progress(done, total)`` callback drawing a tqdm bar on a terminal, else None.
+
+    Parameters
+    ----------
+    desc : str
+        The bar's label.
+    unit : str
+        What is counted.
+    """
+    if not on_terminal():
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar: dict[str, Any] = {}
+
+    def update(done: int, total: int) -> None:
+        if "bar" not in bar:
+            bar["bar"] = tqdm(total=total, initial=done, file=sys.stderr, desc=desc, unit=unit)
+        else:
+            bar["bar"].update(done - bar["bar"].n)
+
+    try:
+        yield update
+    finally:
+        if "bar" in bar:
+            bar["bar"].close()
+
+
+@contextlib.contextmanager
+def working(desc: str, after: float = 3.0) -> Iterator[None]:
+    """On a terminal, show the elapsed time of a body that runs longer than ``after`` seconds.
+
+    For calls that report no progress of their own (a simulation): a tqdm counter of seconds,
+    drawn from a background thread, so a long run never looks frozen.
+
+    Parameters
+    ----------
+    desc : str
+        The label.
+    after : float
+        Seconds before the counter appears.
+    """
+    if not on_terminal():
+        yield
+        return
+    import threading
+
+    from tqdm import tqdm
+
+    stop = threading.Event()
+
+    def tick() -> None:
+        if stop.wait(after):
+            return
+        with tqdm(desc=desc, file=sys.stderr, unit="s", bar_format="{desc}: {elapsed}") as bar:
+            while not stop.wait(0.5):
+                bar.refresh()
+
+    thread = threading.Thread(target=tick, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        stop.set()
+        thread.join()
