@@ -137,7 +137,7 @@ def model_from_args(args: argparse.Namespace) -> Any:
 
 
 def is_general(model: Any) -> bool:
-    """Whether ``model`` is a user's own model (:class:`~vibroimpact.models.general.GeneralModel`)."""
+    """Whether ``model`` is a general model (:class:`~vibroimpact.models.general.GeneralModel`)."""
     from ..models.general import GeneralModel
 
     return isinstance(model, GeneralModel)

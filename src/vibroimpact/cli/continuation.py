@@ -1,14 +1,17 @@
 """``vibroimpact continue``: continue a periodic impact orbit in one parameter.
 
 ``vibroimpact continue (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
---param NAME --to VALUE [--ds DS] [--max-steps N] [--no-delayed] [--out FILE.nc]
-[--plot FILE.png] [--json]``
+--param NAME --to VALUE [--ds DS] [--max-steps N] [--no-delayed] [--out FILE.nc|FILE.csv]
+[--force] [--plot FILE.png] [--json]``
 
-JSON summary: ``{"parameter": str, "start": float, "to": float, "status": str,
-"message": str, "points": int, "stable_points": int, "special": [{"kind", "parameter",
-"index", "v_minus": [...], "multipliers": [[re, im], ...], "info"}], "out": str | null,
-"plot": str | null, "version": str}``. Exit code 1 if the continuation stopped early (max
-steps, no convergence).
+JSON summary (the schema is in ``docs/cli.md``): ``{"parameter": str, "start": float,
+"to": float, "status": str, "message": str, "points": int, "stable_points": int,
+"branch": {"values", "v_minus", "impact_phase", "t_impact", "multipliers",
+"max_abs_multiplier", "rate", "stable", "margin"}, "special": [{"kind", "parameter", "index",
+"v_minus": [...], "multipliers": [[re, im], ...], "info"}], "out": str | null,
+"plot": str | null, "version": str}``. ``start`` and ``to`` echo the values as given (the
+model's parameter and ``--to``), not the branch's arithmetic. Exit code 1 if the continuation
+stopped early (max steps, no convergence).
 """
 
 from __future__ import annotations
@@ -17,14 +20,16 @@ import argparse
 from typing import Any
 
 from .._version import __version__
+from ..errors import ParameterError
 from .common import (
     Command,
     add_model_arguments,
-    check_netcdf_out,
+    check_not_finished,
     check_outputs,
     model_from_args,
     model_source,
     print_json,
+    require_analysable,
 )
 
 __all__ = ["COMMAND"]
@@ -65,7 +70,13 @@ def configure(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="skip the delayed spectrum (rate, radii) along a branch with a loop",
     )
-    p.add_argument("--out", metavar="FILE.nc", default=None, help="save the branch (NetCDF)")
+    p.add_argument(
+        "--out",
+        metavar="FILE.nc|FILE.csv",
+        default=None,
+        help="save the branch: .nc (complete) or .csv (one row per point)",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="draw the branch (v-)")
     p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
 
@@ -84,13 +95,58 @@ def _special_points(br: Any) -> list[dict[str, Any]]:
     ]
 
 
+def _complex(values: Any) -> list[list[float]]:
+    return [[float(v.real), float(v.imag)] for v in values]
+
+
+def branch_data(br: Any) -> dict[str, Any]:
+    """Return the branch itself as plain data: one entry per point in every list.
+
+    Parameters
+    ----------
+    br : Branch
+        A continued branch.
+
+    Returns
+    -------
+    dict
+        ``values`` (the parameter), ``t_impact``, ``v_minus`` and ``impact_phase`` (one list
+        per point, one value per impact), ``multipliers`` (per point, ``[re, im]`` pairs by
+        decreasing modulus, without the loop), ``max_abs_multiplier``, ``rate`` (the delayed
+        contraction per period, null where not computed), ``stable`` and ``margin`` (null:
+        no interior minimum of a gap).
+    """
+    return {
+        "values": br.values.tolist(),
+        "t_impact": br.t.tolist(),
+        "v_minus": br.v_minus.tolist(),
+        "impact_phase": br.impact_phase.tolist(),
+        "multipliers": [_complex(row) for row in br.multipliers],
+        "max_abs_multiplier": br.max_abs_multiplier.tolist(),
+        "rate": br.rate.tolist(),
+        "stable": [bool(s) for s in br.stable],
+        "margin": br.margin.tolist(),
+    }
+
+
+def _start_value(model: Any, name: str, br: Any) -> float:
+    """The continued parameter's value as the user gave it (the model's), else the branch's."""
+    value = getattr(model, name, None)
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    return float(br.values[0])
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact continue``; return 0, or 1 if the continuation stopped early."""
     from ..analysis import ContinuationOptions, continue_orbit
 
     model = model_from_args(args)
-    check_netcdf_out(args.out)
+    require_analysable(model, "continue")
+    if args.out is not None and not args.out.lower().endswith((".nc", ".csv")):
+        raise ParameterError("out", args.out, "unsupported file type: must end in .nc or .csv")
     check_outputs(args.out, args.plot)
+    check_not_finished(args.out, args.force)
     br = continue_orbit(
         model,
         args.param,
@@ -98,7 +154,11 @@ def run(args: argparse.Namespace) -> int:
         options=ContinuationOptions(ds=args.ds, max_steps=args.max_steps),
         delayed=not args.no_delayed,
     )
-    if args.out is not None:
+    if args.out is not None and args.out.lower().endswith(".csv"):
+        from .tables import write_dataset_csv
+
+        write_dataset_csv(br.to_dataset(), args.out, ("point",))
+    elif args.out is not None:
         br.save(args.out)
     if args.plot is not None:
         from ..plot import branch, save_figure
@@ -107,12 +167,13 @@ def run(args: argparse.Namespace) -> int:
     special = _special_points(br)
     summary = {
         "parameter": args.param,
-        "start": float(br.values[0]),
+        "start": _start_value(model, args.param, br),
         "to": float(args.to),
         "status": br.status.value,
         "message": br.message,
         "points": len(br),
         "stable_points": int(br.stable.sum()),
+        "branch": branch_data(br),
         "special": special,
         "out": args.out,
         "plot": args.plot,
@@ -122,7 +183,7 @@ def run(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         print(
-            f"{model_source(args)}: continued {args.param} from {br.values[0]:.12g}: "
+            f"{model_source(args)}: continued {args.param} from {summary['start']!r}: "
             f"{len(br)} points, {br.status.value} ({br.message})"
         )
         for sp in special:

@@ -1,9 +1,10 @@
 """``vibroimpact design``: the exact stability chart over the loop gains (p, q) and its optimum.
 
 ``vibroimpact design (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
-[--p-range START:STOP:NUM] [--q-range START:STOP:NUM] [--chart FILE.png] [--no-settling]
-[--json]``: the exact stability chart over (p, q), its optimum and the settling time it gives
-beside the model's own (p, q).
+[--p-range START:STOP:NUM] [--q-range START:STOP:NUM] [--chart FILE.png]
+[--chart-data FILE.nc|FILE.csv] [--force] [--no-settling] [--json]``: the exact stability chart
+over (p, q), its optimum and the settling time it gives beside the model's own (p, q). On a
+terminal, a progress bar counts the chart's grid points.
 """
 
 from __future__ import annotations
@@ -14,7 +15,15 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from .common import Command, add_model_arguments, model_from_args, print_json
+from .common import (
+    Command,
+    add_model_arguments,
+    check_not_finished,
+    check_writable,
+    model_from_args,
+    print_json,
+    require_analysable,
+)
 
 __all__ = ["COMMAND", "parse_grid"]
 
@@ -57,6 +66,14 @@ def configure(p: argparse.ArgumentParser) -> None:
         help="START:STOP:NUM for q [Ns/m]; write --q-range=-0.1:0.1:15 when START < 0",
     )
     p.add_argument("--chart", default=None, help="write the stability chart PNG here")
+    p.add_argument(
+        "--chart-data",
+        metavar="FILE.nc|FILE.csv",
+        default=None,
+        help="write the chart's numbers: .nc (reloadable with load_chart) or .csv (one row per"
+        " grid point)",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --chart-data")
     p.add_argument("--no-settling", action="store_true", help="skip the settling-time runs")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -77,13 +94,28 @@ def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact design``; return 0."""
     from ..analysis import design
     from ..simulation import simulate
+    from .progress import progress_bar
 
     model = model_from_args(args)
+    require_analysable(model, "design")
     pv = parse_grid(args.p_range, "--p-range")
     qv = parse_grid(args.q_range, "--q-range")
     if args.chart is not None and not args.chart.lower().endswith(".png"):
         raise ParameterError("chart", args.chart, "must be a .png file")
-    chart = design.stability_chart(model, pv, qv)
+    data = args.chart_data
+    if data is not None and not data.lower().endswith((".nc", ".csv")):
+        raise ParameterError("chart_data", data, "must be a .nc or a .csv file")
+    check_writable(args.chart, option="chart")
+    check_writable(data, option="chart_data")
+    check_not_finished(data, args.force, option="chart_data")
+    with progress_bar("stability chart", unit="point") as bar:
+        chart = design.stability_chart(model, pv, qv, progress=bar)
+    if data is not None and data.lower().endswith(".csv"):
+        from .tables import write_dataset_csv
+
+        write_dataset_csv(chart.to_dataset(), data, ("p", "q"))
+    elif data is not None:
+        chart.save(data)
     opt = design.optimal_loop(model, chart)
     rate_model = design.contraction_rate(model, model.p, model.q, chart.orbit)
     out: dict[str, Any] = {
@@ -99,8 +131,11 @@ def run(args: argparse.Namespace) -> int:
     }
     if not args.no_settling:
         t_end = 60 * model.T if hasattr(model, "T") else 150.0
-        st_opt = simulate(model.replace(p=opt.p, q=opt.q), t_end).settling_time().per_dof
-        st_mod = simulate(model, t_end).settling_time().per_dof
+        from .progress import working
+
+        with working("settling-time runs"):
+            st_opt = simulate(model.replace(p=opt.p, q=opt.q), t_end).settling_time().per_dof
+            st_mod = simulate(model, t_end).settling_time().per_dof
         out["settling_time"] = {
             "optimum": list(st_opt),
             "model": list(st_mod),
@@ -110,6 +145,8 @@ def run(args: argparse.Namespace) -> int:
     if args.chart:
         _draw_chart(chart, model, opt, args.chart)
         out["chart"] = args.chart
+    if data is not None:
+        out["chart_data"] = data
     if args.json:
         print_json(out)
     else:

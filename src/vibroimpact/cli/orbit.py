@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import NoOrbitError
-from .common import Command, add_model_arguments, model_from_args, print_json
+from .common import Command, add_model_arguments, model_from_args, print_json, require_analysable
 
 __all__ = ["COMMAND", "orbit_summary"]
 
@@ -129,6 +129,7 @@ def orbit_summary(model: Any, N: int = 24) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact orbit``; return 0."""
     model = model_from_args(args)
+    require_analysable(model, "orbit")
     out = orbit_summary(model, N=args.N)
     if args.json:
         print_json(out)

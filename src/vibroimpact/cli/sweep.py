@@ -3,35 +3,42 @@
 ``vibroimpact sweep (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
 --param NAME=START:STOP:NUM [--param2 NAME=START:STOP:NUM] [--x0 X,...] [--v0 V,...]
 [--transient-periods N] [--keep N] [--periods-kept N] [--loop on|off|supervised]
-[--workers N | --scheduler ADDRESS] [--out FILE.nc] [--plot FILE.png] [--json]``
+[--workers N | --scheduler ADDRESS] [--out FILE.nc|FILE.csv] [--force] [--plot FILE.png]
+[--json]``
 
-JSON summary: ``{"parameters": {name: {"start", "stop", "num"}}, "points": int,
-"counts": {classification: int}, "transitions": int, "grazing_transitions": int,
-"grazing_points": int, "out": str | null, "plot": str | null, "version": str}``
-(transitions counted between neighbours along every axis). Exit code 1 if any point failed.
+JSON summary (the schema is in ``docs/cli.md``): the grid, the counts of each class, the
+transitions between neighbours along every axis (their number and, in ``transition_list``, where
+each is: the two points, their classes, whether a grazing explains it and the grazing's
+estimated parameter value), the grazing points, the outputs and the version. A finished
+``--out FILE.nc`` of the same sweep is read, not computed again (``--force`` recomputes it); an
+interrupted one is resumed. Exit code 1 if any point failed.
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
+import json
 from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from .._version import __version__
 from ..errors import ParameterError
+from ..serialize import to_json
 from .common import (
+    PROG,
     Command,
+    CommandError,
     add_model_arguments,
     add_start_arguments,
-    check_netcdf_out,
     check_outputs,
     model_from_args,
     model_source,
     parse_vector,
     print_json,
+    start_hint,
 )
 
 __all__ = ["COMMAND", "parse_range"]
@@ -120,10 +127,12 @@ def configure(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--out",
-        metavar="FILE.nc",
+        metavar="FILE.nc|FILE.csv",
         default=None,
-        help="write the sweep (resumable: re-run the same command after a stop)",
+        help="write the sweep: .nc (resumable: re-run the same command after a stop; a finished"
+        " one is read back) or .csv (one row per point)",
     )
+    p.add_argument("--force", action="store_true", help="recompute and overwrite a finished --out")
     p.add_argument(
         "--plot",
         metavar="FILE.png",
@@ -145,6 +154,104 @@ def _draw(ds: Any, model: Any, axes: list[tuple[str, np.ndarray]], path: str) ->
     save_figure(drawn[0].figure, path, dpi=120)
 
 
+def _point(ds: Any, dims: list[str], index: tuple[int, ...]) -> dict[str, float]:
+    return {d: float(ds[d].values[i]) for d, i in zip(dims, index, strict=True)}
+
+
+def transition_list(ds: Any) -> list[dict[str, Any]]:
+    """Return where the sweep's transitions are, along every axis, in C order of the grid.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep (:func:`vibroimpact.sweep.sweep` or :func:`~vibroimpact.sweep.sweep2d`).
+
+    Returns
+    -------
+    list of dict
+        ``{"axis", "from": {name: value}, "to": {name: value}, "classification": [from, to],
+        "grazing": bool, "grazing_parameter": float | None}``: the transition lies between the
+        two neighbouring points ``from`` and ``to`` (the next larger value along ``axis``);
+        ``grazing_parameter`` is the estimated value of ``axis`` where the grazing happens.
+    """
+    cls = ds["classification"]
+    dims = list(cls.dims)
+    out = []
+    for axis in ds["axis"].values:
+        trans = ds["transition"].sel(axis=axis).transpose(*dims).values
+        graz = ds["grazing_transition"].sel(axis=axis).transpose(*dims).values
+        gpar = ds["grazing_parameter"].sel(axis=axis).transpose(*dims).values
+        d = dims.index(str(axis))
+        for index in zip(*np.nonzero(trans), strict=True):
+            index = tuple(int(i) for i in index)
+            nxt = tuple(i + 1 if k == d else i for k, i in enumerate(index))
+            out.append(
+                {
+                    "axis": str(axis),
+                    "from": _point(ds, dims, index),
+                    "to": _point(ds, dims, nxt),
+                    "classification": [str(cls.values[index]), str(cls.values[nxt])],
+                    "grazing": bool(graz[index]),
+                    "grazing_parameter": float(gpar[index]),
+                }
+            )
+    return out
+
+
+def grazing_point_list(ds: Any) -> list[dict[str, float]]:
+    """Return the points whose kept window grazes, as ``{name: value}``, in C order."""
+    dims = list(ds["classification"].dims)
+    graz = ds["grazing"].transpose(*dims).values
+    return [
+        _point(ds, dims, tuple(int(i) for i in ix)) for ix in zip(*np.nonzero(graz), strict=True)
+    ]
+
+
+def _finished(
+    out: str | None, force: bool, model: Any, axes: list[tuple[str, np.ndarray]], settings: Any
+) -> Any:
+    """A finished ``--out`` of this very sweep, read back; None if there is none to read.
+
+    Raises CommandError if the file holds another sweep (``--force`` overwrites it).
+    """
+    if out is None or force or not Path(out).exists():
+        return None
+    if Path(out).suffix.lower() == ".csv":
+        raise CommandError(
+            f"{out} exists; pass --force to compute the sweep again and overwrite it"
+        )
+    if Path(str(out) + ".partial").exists():
+        return None  # an interrupted sweep: resumed by the run
+    from ..sweep import load_sweep
+
+    ds = load_sweep(out)
+    a = ds.attrs
+    as_json = {
+        "model_parameters": model.parameters(),
+        "parameters": [n for n, _ in axes],
+        "x0": settings.x0,
+        "v0": settings.v0,
+    }
+    plain = {
+        "model_class": type(model).__name__,
+        "transient_periods": settings.transient_periods,
+        "periods_kept": settings.window,
+        "keep": settings.keep,
+        "loop": settings.loop,
+    }
+    same = (
+        all(k in a and json.loads(str(a[k])) == to_json(v) for k, v in as_json.items())
+        and all(k in a and a[k] == v for k, v in plain.items())
+        and all(n in ds.coords and np.array_equal(ds[n].values, v) for n, v in axes)
+    )
+    if not same:
+        raise CommandError(
+            f"{out} holds another sweep (other model, parameters or settings); pass --force to "
+            "overwrite it, or choose another --out"
+        )
+    return ds
+
+
 def _print_human(summary: dict[str, Any], axes: list[tuple[str, np.ndarray]], source: str) -> None:
     grid = " x ".join(f"{n} ({v.size} values)" for n, v in axes)
     print(f"{source}: swept {grid}, {summary['points']} points")
@@ -154,21 +261,61 @@ def _print_human(summary: dict[str, Any], axes: list[tuple[str, np.ndarray]], so
         f"  transitions between neighbours: {summary['transitions']}, grazing transitions: "
         f"{summary['grazing_transitions']}, grazing points: {summary['grazing_points']}"
     )
-    for w in (summary["out"], summary["plot"]):
-        if w is not None:
-            print(f"wrote {w}")
+    for t in summary["transition_list"]:
+        a = t["axis"]
+        where = f"{a} {t['from'][a]:.12g} -> {t['to'][a]:.12g}"
+        others = ", ".join(f"{k} = {v:.12g}" for k, v in t["from"].items() if k != a)
+        graz = ""
+        if t["grazing"]:
+            gp = t["grazing_parameter"]
+            graz = " (grazing" + (f" at {a} = {gp:.6g})" if gp == gp else ")")
+        print(
+            f"    {where}{' at ' + others if others else ''}: "
+            f"{t['classification'][0]} -> {t['classification'][1]}{graz}"
+        )
+    if summary["out"] is not None:
+        print(f"{'read' if summary['out_reused'] else 'wrote'} {summary['out']}")
+    if summary["plot"] is not None:
+        print(f"wrote {summary['plot']}")
+
+
+def _compute(args: argparse.Namespace, model: Any, axes: list, settings: Any) -> Any:
+    """Run the sweep (into ``--out`` if it is a .nc file: resumable)."""
+    from ..sweep import sweep, sweep2d
+    from .progress import compile_notice, on_terminal
+
+    nc = args.out if args.out is not None and Path(args.out).suffix.lower() == ".nc" else None
+    if nc is not None and args.force and Path(nc).exists():
+        Path(nc).unlink()
+    kw = dict(
+        settings=settings,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        out=nc,
+        progress=on_terminal(),
+    )
+    with compile_notice():
+        if len(axes) == 1:
+            return sweep(model, axes[0][0], axes[0][1], **kw)
+        return sweep2d(model, axes[0][0], axes[0][1], axes[1][0], axes[1][1], **kw)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact sweep``; return 0, or 1 if any point failed."""
-    from ..sweep import SweepSettings, sweep, sweep2d
+    import sys
+
+    from ..sweep import SweepSettings
 
     model = model_from_args(args)
     axes = [parse_range(args.param, "param")]
     if args.param2 is not None:
         axes.append(parse_range(args.param2, "param2"))
-    check_netcdf_out(args.out)
     check_outputs(args.out, args.plot)
+    if args.x0 is None and hasattr(model, "system"):
+        try:
+            model.system().check_state([0.0] * model.system().n_dof)
+        except ParameterError as exc:
+            raise start_hint(model, exc) from None
     settings = SweepSettings(
         transient_periods=args.transient_periods,
         keep=args.keep,
@@ -177,17 +324,18 @@ def run(args: argparse.Namespace) -> int:
         x0=parse_vector(args.x0, "x0"),
         v0=parse_vector(args.v0, "v0"),
     )
-    kw = dict(
-        settings=settings,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        out=args.out,
-        progress=sys.stderr.isatty(),
-    )
-    if len(axes) == 1:
-        ds = sweep(model, axes[0][0], axes[0][1], **kw)
+    ds = _finished(args.out, args.force, model, axes, settings)
+    reused = ds is not None
+    if reused:
+        sys.stderr.write(
+            f"{PROG}: {args.out} is complete: read, not computed again (--force recomputes it)\n"
+        )
     else:
-        ds = sweep2d(model, axes[0][0], axes[0][1], axes[1][0], axes[1][1], **kw)
+        ds = _compute(args, model, axes, settings)
+        if args.out is not None and Path(args.out).suffix.lower() == ".csv":
+            from .tables import write_dataset_csv
+
+            write_dataset_csv(ds, args.out, tuple(ds["classification"].dims))
     counts = Counter(str(c) for c in ds["classification"].values.ravel())
     if args.plot is not None:
         _draw(ds, model, axes, args.plot)
@@ -201,7 +349,10 @@ def run(args: argparse.Namespace) -> int:
         "transitions": int(ds["transition"].values.sum()),
         "grazing_transitions": int(ds["grazing_transition"].values.sum()),
         "grazing_points": int(ds["grazing"].values.sum()),
+        "transition_list": transition_list(ds),
+        "grazing_point_list": grazing_point_list(ds),
         "out": args.out,
+        "out_reused": reused,
         "plot": args.plot,
         "version": __version__,
     }

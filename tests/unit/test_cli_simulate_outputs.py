@@ -1,0 +1,282 @@
+"""``vibroimpact simulate``: the JSON carries the run (events, regimes, grazing, engine, steps,
+tolerances, start, kicks), kicks from the shell are the API's Kick, errors point at the fix."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
+import pytest
+
+import vibroimpact as vi
+from vibroimpact.cli import main
+from vibroimpact.errors import ParameterError
+
+#: A 1-DOF case that chatters, rests on the stop and is released again within 60 s.
+CHATTER = {"omega_ratio": 0.5, "R": 0.5, "s": 0.0}
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def one_error_line(err: str) -> str:
+    lines = err.strip("\n").splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("vibroimpact: error: ")
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def sets(params):
+    out = []
+    for k, v in params.items():
+        out += ["--set", f"{k}={v!r}"]
+    return out
+
+
+@pytest.fixture(scope="module")
+def chatter_run():
+    """The API's run of the chattering case."""
+    model = vi.preset("paper-1dof", **CHATTER)
+    return model, vi.simulate(model, 60.0), None
+
+
+def _chatter_json(capsys):
+    rc, out, _ = run(
+        capsys, "simulate", "--preset", "paper-1dof", *sets(CHATTER), "--t-end", "60", "--json"
+    )
+    assert rc == 0
+    return json.loads(out)
+
+
+def test_simulate_json_events_are_the_runs(chatter_run, capsys):
+    """Every event of the run, in order, with its kind, stop and the DOF of that stop."""
+    model, tr, _ = chatter_run
+    got = _chatter_json(capsys)
+    kinds = {e["kind"] for e in got["events"]}
+    assert {"chatter", "release"} <= kinds  # the case does what it is chosen for
+    assert len(got["events"]) == len(tr.events)
+    for row, ev in zip(got["events"], tr.events, strict=True):
+        assert row["t"] == ev.t and row["kind"] == ev.kind.value and row["detail"] == ev.detail
+        j = int(ev.detail.split()[1])
+        assert row["stop"] == j and row["dof"] == model.system().stops[j].dof
+    assert got["event_counts"] == {k: sum(e.kind.value == k for e in tr.events) for k in kinds}
+
+
+def test_simulate_json_regimes_rest_on_the_stop(chatter_run, capsys):
+    """Regimes are ``Trajectory.regimes()``; independently, in each 'contact' interval the mass
+    lies on the stop x = s and does not move (to 1e-12 m and 1e-12 m/s: the contact mode holds
+    x = s, v = 0 exactly up to the dense output's rounding)."""
+    model, tr, _ = chatter_run
+    got = _chatter_json(capsys)
+    assert got["regimes"] == [
+        {"t_start": a, "t_end": b, "regime": label} for a, b, label in tr.regimes()
+    ]
+    contact = [r for r in got["regimes"] if r["regime"] == "contact"]
+    assert len(contact) >= 5
+    for r in contact:
+        t = np.linspace(r["t_start"], r["t_end"], 7)[1:-1]
+        assert np.all(np.abs(tr.x(t)[:, 0] - model.s) < 1e-12)
+        assert np.all(np.abs(tr.v(t)[:, 0]) < 1e-12)
+    free = [r for r in got["regimes"] if r["regime"] == "free"]
+    mid = np.array([0.5 * (r["t_start"] + r["t_end"]) for r in free if r["t_end"] > r["t_start"]])
+    assert np.any(tr.x(mid)[:, 0] < model.s - 1e-6)  # free flight leaves the stop
+
+
+def test_simulate_json_grazing_engine_steps_tolerances_start(chatter_run, capsys):
+    """Grazing events are ``traj.grazing()``, and each is an impact slower than the run's
+    grazing velocity (checked on the impact table, not through find_grazing); engine, steps,
+    tolerances and start are the run's."""
+    model, tr, _ = chatter_run
+    got = _chatter_json(capsys)
+    graz = tr.grazing()
+    assert len(got["grazing"]) == len(graz) > 0
+    for row, ev in zip(got["grazing"], graz, strict=True):
+        assert (row["t"], row["kind"], row["detail"]) == (ev.t, ev.kind.value, ev.detail)
+        if row["kind"] == "grazing":
+            i = int(np.argmin(np.abs(tr.impacts.t - row["t"])))
+            assert tr.impacts.t[i] == row["t"]
+            assert 0 < tr.impacts.v_minus[i] < tr.options.grazing_velocity
+    assert got["engine"] == {"name": "compiled", "reason": None}
+    assert got["steps"] == {
+        "accepted": len(tr.t0),
+        "rejected": tr.info["n_rejected"],
+        "function_evaluations": tr.info["n_fev"],
+    }
+    assert got["tolerances"] == {"rtol": 1e-10, "atol": 1e-12}  # SolverOptions' documented defaults
+    assert got["start"] == {"t": 0.0, "x0": [0.0], "v0": [0.0]}
+    assert got["loop"] == "on" and got["kicks"] == [] and got["terminal"] is None
+
+
+def test_simulate_json_python_engine_says_why(capsys):
+    """A supervised loop runs in the Python engine, and the JSON says so and why; independently,
+    the compiled engine asked for explicitly refuses that case."""
+    rc, out, _ = run(
+        capsys,
+        "simulate",
+        "--preset",
+        "paper-1dof",
+        "--t-end",
+        "5",
+        "--loop",
+        "supervised",
+        "--rtol",
+        "1e-9",
+        "--x0=-0.001",
+        "--json",
+    )
+    got = json.loads(out)
+    assert rc == 0
+    assert got["engine"]["name"] == "python" and "supervis" in got["engine"]["reason"]
+    assert got["tolerances"]["rtol"] == 1e-9 and got["start"]["x0"] == [-0.001]
+    with pytest.raises(ParameterError):
+        vi.simulate(vi.preset("paper-1dof"), 5.0, loop="supervised", engine="compiled")
+
+
+# --- kicks --------------------------------------------------------------------------------------
+def test_cli_kicks_are_the_apis_kick(capsys, tmp_path):
+    """The paper's supervisor scenario from the shell: the saved run is bitwise the API's run
+    with Kick(t=100, dv=0.005); independently, the velocity jumps by dv at t = 100 (to 1e-15
+    m/s, one rounding of the sum) and the loop switches on right after the kick."""
+    path = tmp_path / "kick.nc"
+    rc, out, _ = run(
+        capsys,
+        "simulate",
+        "--preset",
+        "paper-1dof",
+        "--set",
+        "q=-0.01",
+        "--loop",
+        "supervised",
+        "--kick",
+        "100:0:0.005",
+        "--t-end",
+        "200",
+        "--out",
+        str(path),
+        "--json",
+    )
+    assert rc == 0
+    got = json.loads(out)
+    want = vi.simulate(
+        vi.preset("paper-1dof", q=-0.01),
+        200.0,
+        loop="supervised",
+        kicks=[vi.Kick(t=100.0, dv=0.005)],
+    )
+    back = vi.load(path)
+    assert np.array_equal(back.t0, want.t0) and np.array_equal(back.impacts.t, want.impacts.t)
+    assert got["loop_intervals"] == want.loop_intervals.tolist()
+    assert got["kicks"] == [{"t": 100.0, "dof": 0, "dv": 0.005, "dx": 0.0}]
+    assert [e["kind"] for e in got["events"]].count("kick") == 1
+    jump = back.v(100.0, side="right")[0] - back.v(100.0, side="left")[0]
+    assert abs(jump - 0.005) < 1e-15
+    on = [a for a, _ in got["loop_intervals"] if a >= 100.0]
+    assert on and on[0] < 100.1
+
+
+def test_cli_position_kick(capsys, tmp_path):
+    """``T:DOF:DV:DX`` moves the mass by DX at T (independently: the left and right limits of
+    x differ by DX to 1e-15 m), and the run is the API's run with Kick(dx=DX)."""
+    path = tmp_path / "dx.nc"
+    rc, _, _ = run(
+        capsys,
+        "simulate",
+        "--preset",
+        "paper-1dof",
+        "--loop",
+        "off",
+        "--kick",
+        "10:0:0:-0.002",
+        "--t-end",
+        "20",
+        "--out",
+        str(path),
+    )
+    assert rc == 0
+    back = vi.load(path)
+    want = vi.simulate(
+        vi.preset("paper-1dof"), 20.0, loop="off", kicks=[vi.Kick(t=10.0, dx=-0.002)]
+    )
+    assert np.array_equal(back.t0, want.t0)
+    jump = back.x(10.0, side="right")[0] - back.x(10.0, side="left")[0]
+    assert abs(jump + 0.002) < 1e-15
+
+
+@pytest.mark.parametrize(
+    ("kick", "name"),
+    [
+        ("1:0", "kick"),
+        ("a:0:1", "kick"),
+        ("1:0.5:1", "kick"),
+        ("1:3:0.1", "kick"),
+        ("99:0:1", "kick"),
+    ],
+)
+def test_bad_kicks_are_one_line(capsys, kick, name):
+    rc, out, err = run(capsys, "simulate", "--preset", "paper-1dof", "--t-end", "5", "--kick", kick)
+    assert rc == 2 and out == ""
+    assert name in one_error_line(err)
+
+
+# --- errors that point at the fix ---------------------------------------------------------------
+def test_default_start_beyond_the_stop_suggests_x0(capsys):
+    """With the stop at s = -0.05 the default start x = 0 is beyond it: the error names --x0
+    with an admissible value, and that value runs."""
+    rc, out, err = run(capsys, "simulate", "--preset", "paper-1dof", "--set", "s=-0.05")
+    assert rc == 2 and out == ""
+    line = one_error_line(err)
+    assert "--x0=-0.05" in line and "stop 0" in line
+    rc, _, _ = run(
+        capsys, "simulate", "--preset", "paper-1dof", "--set", "s=-0.05", "--x0=-0.05",
+        "--t-end", "2",
+    )  # fmt: skip
+    assert rc == 0
+
+
+def test_unwritable_out_is_refused_before_the_run(capsys, monkeypatch):
+    """/sys refuses new files even to root: the error says so, and no simulation starts."""
+
+    def no_run(*a, **k):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr("vibroimpact.simulation.simulate", no_run)
+    for option in ("--out", "--plot"):
+        name = "/sys/run.nc" if option == "--out" else "/sys/run.png"
+        rc, out, err = run(capsys, "simulate", "--preset", "paper-1dof", option, name)
+        assert rc == 2 and out == ""
+        assert "cannot be written" in one_error_line(err)
+
+
+def test_finished_out_is_not_overwritten_without_force(capsys, tmp_path):
+    """An existing --out is refused (one line naming --force); with --force it is rewritten."""
+    path = tmp_path / "r.csv"
+    path.write_text("finished\n")
+    t0 = time.perf_counter()
+    rc, _, err = run(capsys, "simulate", "--preset", "paper-1dof", "--out", str(path))
+    assert rc == 2 and "--force" in one_error_line(err)
+    assert time.perf_counter() - t0 < 5 and path.read_text() == "finished\n"
+    rc, _, _ = run(
+        capsys, "simulate", "--preset", "paper-1dof", "--t-end", "3", "--out", str(path), "--force"
+    )
+    assert rc == 0 and path.read_text() != "finished\n"
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["orbit"],
+        ["design", "--no-settling", "--p-range=0:0:1", "--q-range=0:0:1"],
+        ["continue", "--param", "q", "--to", "-0.02", "--max-steps", "3"],
+    ],
+)
+def test_analyses_refuse_friction_in_one_line(capsys, argv):
+    """The orbit analyses do not cover friction: one line naming it and the fix, exit 2."""
+    rc, out, err = run(capsys, *argv, "--preset", "paper-2dof", "--set", "f=0.1")
+    assert rc == 2 and out == ""
+    line = one_error_line(err)
+    assert "friction" in line and "--set f=0" in line
