@@ -1,9 +1,16 @@
 """``vibroimpact orbit``: the periodic impact orbit, its branches and its multipliers.
 
 ``vibroimpact orbit (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...] [--N N]
-[--json]``: the periodic impact orbit, its closed-form branches (1-DOF), and its multipliers
-three ways: the paper's characteristic equation (15)-(16) (1-DOF), the exact impact map
-(saltation monodromy), and the delayed spectrum when the loop is on.
+[--guess T:V|T:X1,..,V1,..[:STOP] ...] [--json]``: the periodic impact orbit, its closed-form
+branches (1-DOF), and its multipliers three ways: the paper's characteristic equation
+(15)-(16) (1-DOF), the exact impact map (saltation monodromy), and the delayed spectrum when
+the loop is on.
+
+The Newton shooting starts from the admissible closed-form branch (1-DOF), else from the last
+impacts of a simulation from rest, else from ``--guess`` (one per impact of the period: the
+impact time T in [0, P), and the velocity V just before it, or the whole state before it).
+When no orbit is found the error says why (the closed form's reason, e.g. the forced
+amplitude below the stop) and how to give a guess.
 """
 
 from __future__ import annotations
@@ -14,16 +21,24 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import NoOrbitError
+from ..errors import NoOrbitError, ParameterError
 from .common import Command, add_model_arguments, model_from_args, print_json, require_analysable
 
-__all__ = ["COMMAND", "orbit_summary"]
+__all__ = ["COMMAND", "orbit_summary", "parse_guess"]
 
 
 def configure(p: argparse.ArgumentParser) -> None:
     """Add the options of ``vibroimpact orbit`` to ``p``."""
     add_model_arguments(p)
     p.add_argument("--N", type=int, default=24, help="Chebyshev degree of the delayed spectrum")
+    p.add_argument(
+        "--guess",
+        metavar="T:V|T:X1,..,V1,..[:STOP]",
+        action="append",
+        default=[],
+        help="start the shooting here: an impact at time T [s] in [0, P) with velocity V "
+        "[m/s] just before it (1-DOF), or the whole state before it; repeat once per impact",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -68,7 +83,78 @@ def _closed_form(model: Any, out: dict[str, Any]) -> Any:
     return guess
 
 
-def orbit_summary(model: Any, N: int = 24) -> dict[str, Any]:
+def parse_guess(items: list[str], model: Any) -> Any:
+    """Parse ``--guess`` values into the ``(t, y_minus, stops)`` guess of the shooting.
+
+    Parameters
+    ----------
+    items : list of str
+        ``T:V`` (1-DOF: the mass is on the stop, so the state is (s, V)) or
+        ``T:X1,..,Xn,V1,..,Vn``, each optionally ``:STOP`` (the stop's index, default 0).
+    model : OneDOF or TwoDOF
+
+    Returns
+    -------
+    tuple or None
+        None when ``items`` is empty.
+    """
+    if not items:
+        return None
+    system = model.system()
+    n = system.n_dof
+    valid = "must be T:V (1-DOF) or T:X1,..,V1,.. with 2 n_dof state values, optionally :STOP"
+    tt, ys, stops = [], [], []
+    for item in items:
+        parts = item.split(":")
+        if len(parts) not in (2, 3):
+            raise ParameterError("guess", item, valid)
+        try:
+            t = float(parts[0])
+            y = [float(v) for v in parts[1].split(",")]
+            stop = int(parts[2]) if len(parts) == 3 else 0
+        except ValueError:
+            raise ParameterError("guess", item, valid) from None
+        if not 0 <= stop < len(system.stops):
+            raise ParameterError("guess", item, f"STOP must be 0 .. {len(system.stops) - 1}")
+        if len(y) == 1 and n == 1:
+            y = [float(system.stops[stop].position), y[0]]
+        if len(y) != 2 * n:
+            raise ParameterError("guess", item, valid)
+        tt.append(t)
+        ys.append(y)
+        stops.append(stop)
+    return tt, ys, tuple(stops)
+
+
+def _no_orbit(exc: NoOrbitError, out: dict[str, Any], model: Any) -> NoOrbitError:
+    """The shooting's failure, with the closed form's reason and how to give a guess."""
+    from .. import analysis as an
+    from ..models import OneDOF
+
+    why = [f"no periodic impact orbit found: {exc}"]
+    if isinstance(model, OneDOF):
+        co = an.OscillatorCoefficients.from_model(model)
+        F1 = abs(co.forced_response)
+        if F1 < abs(co.s):
+            why.append(
+                f"the forced response without impacts has amplitude F1 = P0 / |alpha^2 - "
+                f"omega^2 + i c omega| = {F1:.6g} m, below the stop at s = {co.s:g} m: the "
+                "motion from rest does not reach the stop"
+            )
+    if "closed_form_error" in out:
+        why.append(f"closed form (eq. 5): {out['closed_form_error']}")
+    elif out["branches"] and not any(b["admissible"] for b in out["branches"]):
+        why.append("the closed-form orbits are not admissible (their flights cross the stop)")
+    period = 2 * math.pi * int(getattr(model, "k", 1)) / model.system().omega
+    why.append(
+        f"to start the shooting elsewhere give --guess T:V (impact time T in [0, {period:.6g}) s "
+        "and the velocity V just before it; e.g. from the last impacts of 'vibroimpact "
+        "simulate --json'), or change the parameters so that the motion reaches the stop"
+    )
+    return NoOrbitError("; ".join(why))
+
+
+def orbit_summary(model: Any, N: int = 24, guess: Any = None) -> dict[str, Any]:
     """Return everything ``vibroimpact orbit`` reports, as plain data.
 
     Parameters
@@ -76,6 +162,9 @@ def orbit_summary(model: Any, N: int = 24) -> dict[str, Any]:
     model : OneDOF or TwoDOF
     N : int
         Chebyshev degree of the delayed spectrum.
+    guess : tuple, optional
+        ``(t, y_minus, stops)`` to start the shooting (default: the closed form, else a
+        simulation from rest).
 
     Returns
     -------
@@ -96,8 +185,14 @@ def orbit_summary(model: Any, N: int = 24) -> dict[str, Any]:
         "multipliers": {"paper_formula": None, "impact_map": None},
         "delayed": None,
     }
-    guess = _closed_form(model, out) if isinstance(model, OneDOF) else None
-    orbit = an.find_periodic_orbit(model, guess=guess)
+    closed = _closed_form(model, out) if isinstance(model, OneDOF) else None
+    try:
+        if guess is not None:
+            orbit = an.find_periodic_orbit(model, guess=guess)
+        else:
+            orbit = an.find_periodic_orbit(model, guess=closed)
+    except NoOrbitError as exc:
+        raise _no_orbit(exc, out, model) from None
     mu = an.floquet_multipliers(orbit)
     out["period"] = orbit.period
     out["orbit"] = {
@@ -130,7 +225,7 @@ def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact orbit``; return 0."""
     model = model_from_args(args)
     require_analysable(model, "orbit")
-    out = orbit_summary(model, N=args.N)
+    out = orbit_summary(model, N=args.N, guess=parse_guess(args.guess, model))
     if args.json:
         print_json(out)
         return 0
