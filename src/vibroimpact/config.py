@@ -250,11 +250,15 @@ def _run_table(run: Any, source: str, general: bool) -> dict[str, Any]:
             out[key] = _kicks(value, source)
         elif key == "loop":
             if value not in _LOOPS:
-                raise ParameterError("run.loop", value, "must be one of: " + ", ".join(_LOOPS))
+                raise ParameterError(
+                    "run.loop", value, f"in {source}: must be one of: " + ", ".join(_LOOPS)
+                )
             out[key] = value
         else:  # engine
             if value not in _ENGINES:
-                raise ParameterError("run.engine", value, "must be one of: " + ", ".join(_ENGINES))
+                raise ParameterError(
+                    "run.engine", value, f"in {source}: must be one of: " + ", ".join(_ENGINES)
+                )
             out[key] = value
     return out
 
