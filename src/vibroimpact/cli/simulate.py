@@ -303,7 +303,7 @@ def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
         )
     other = [r for r in summary["regimes"] if r["regime"] != "free"]
     if other:
-        total = {}
+        total: dict[str, float] = {}
         for r in other:
             total[r["regime"]] = total.get(r["regime"], 0.0) + r["t_end"] - r["t_start"]
         lines.append(
