@@ -147,13 +147,16 @@ def run(args: argparse.Namespace) -> int:
         raise ParameterError("out", args.out, "unsupported file type: must end in .nc or .csv")
     check_outputs(args.out, args.plot)
     check_not_finished(args.out, args.force)
-    br = continue_orbit(
-        model,
-        args.param,
-        args.to,
-        options=ContinuationOptions(ds=args.ds, max_steps=args.max_steps),
-        delayed=not args.no_delayed,
-    )
+    from .progress import compile_notice, working
+
+    with compile_notice(), working("continuation"):
+        br = continue_orbit(
+            model,
+            args.param,
+            args.to,
+            options=ContinuationOptions(ds=args.ds, max_steps=args.max_steps),
+            delayed=not args.no_delayed,
+        )
     if args.out is not None and args.out.lower().endswith(".csv"):
         from .tables import write_dataset_csv
 

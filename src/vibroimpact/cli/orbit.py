@@ -225,7 +225,11 @@ def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact orbit``; return 0."""
     model = model_from_args(args)
     require_analysable(model, "orbit")
-    out = orbit_summary(model, N=args.N, guess=parse_guess(args.guess, model))
+    from .progress import compile_notice, working
+
+    guess = parse_guess(args.guess, model)
+    with compile_notice(), working("orbit"):
+        out = orbit_summary(model, N=args.N, guess=guess)
     if args.json:
         print_json(out)
         return 0
