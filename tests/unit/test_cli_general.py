@@ -124,19 +124,21 @@ def test_set_takes_the_models_own_names(capsys, tmp_path):
 
 
 @pytest.mark.parametrize(
-    ("argv", "word"),
+    ("argv", "words"),
     [
-        ([], "--t-end"),  # a general model has no default end time
-        (["--t-end", "1", "--kick", "0.5:0:1"], "--kick"),
-        (["--t-end", "1", "--loop", "off"], "--loop"),
-        (["--t-end", "1", "--x0", "1"], "--state"),
-        (["--t-end", "1", "--state", "y=1"], "'y'"),
+        ([], ("--t-end", "general model")),  # a general model has no default end time
+        (["--t-end", "1", "--kick", "0.5:0:1"], ("--kick", "general model")),
+        (["--t-end", "1", "--loop", "off"], ("--loop", "general model")),
+        (["--t-end", "1", "--x0", "1"], ("--state", "general model")),
+        (["--t-end", "1", "--state", "y=1"], ("'y'", "states are: x, v")),
     ],
 )
-def test_built_in_options_are_refused_in_one_line(capsys, tmp_path, argv, word):
+def test_built_in_options_are_refused_in_one_line(capsys, tmp_path, argv, words):
+    """Options of the built-in models are refused with the general model's way to say it."""
     rc, out, err = run(capsys, "simulate", "--config", str(write(tmp_path, DROP)), *argv)
     assert rc == 2 and out == ""
-    assert word in one_error_line(err)
+    line = one_error_line(err)
+    assert all(w in line for w in words)
 
 
 @pytest.mark.parametrize(

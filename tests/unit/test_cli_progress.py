@@ -87,3 +87,17 @@ def test_working_counter_appears_only_after_the_delay(monkeypatch):
     with progress.working("slow", after=0.05):
         time.sleep(0.8)
     assert "slow" in term.getvalue()
+
+
+def test_sweep_bar_on_a_terminal(monkeypatch, capsys):
+    """The sweep's bar is the command line's (the library only calls back): it counts to the
+    number of points on a terminal stderr, and stdout stays one JSON object."""
+    term = Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    rc = main(
+        ["sweep", "--preset", "paper-1dof", "--param", "omega_ratio=0.9:1.0:3",
+         "--transient-periods", "5", "--keep", "2", "--workers", "1", "--json"]
+    )  # fmt: skip
+    assert rc == 0
+    assert json.loads(capsys.readouterr().out)["points"] == 3
+    assert "sweep" in term.getvalue() and "3/3" in term.getvalue()

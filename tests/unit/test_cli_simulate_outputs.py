@@ -213,14 +213,15 @@ def test_cli_position_kick(capsys, tmp_path):
         ("1:0", "kick"),
         ("a:0:1", "kick"),
         ("1:0.5:1", "kick"),
-        ("1:3:0.1", "kick"),
-        ("99:0:1", "kick"),
+        ("1:3:0.1", "kick.dof"),  # a 1-DOF model has DOF 0 only
+        ("99:0:1", "kick.t"),  # after t_end
     ],
 )
 def test_bad_kicks_are_one_line(capsys, kick, name):
+    """Each bad --kick is the ParameterError naming the kick's field."""
     rc, out, err = run(capsys, "simulate", "--preset", "paper-1dof", "--t-end", "5", "--kick", kick)
     assert rc == 2 and out == ""
-    assert name in one_error_line(err)
+    assert f"parameter '{name}'" in one_error_line(err)
 
 
 # --- errors that point at the fix ---------------------------------------------------------------

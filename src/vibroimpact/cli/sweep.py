@@ -282,19 +282,19 @@ def _print_human(summary: dict[str, Any], axes: list[tuple[str, np.ndarray]], so
 def _compute(args: argparse.Namespace, model: Any, axes: list, settings: Any) -> Any:
     """Run the sweep (into ``--out`` if it is a .nc file: resumable)."""
     from ..sweep import sweep, sweep2d
-    from .progress import compile_notice, on_terminal
+    from .progress import compile_notice, progress_bar
 
     nc = args.out if args.out is not None and Path(args.out).suffix.lower() == ".nc" else None
     if nc is not None and args.force and Path(nc).exists():
         Path(nc).unlink()
-    kw = dict(
-        settings=settings,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        out=nc,
-        progress=on_terminal(),
-    )
-    with compile_notice():
+    with compile_notice(), progress_bar("sweep") as bar:
+        kw = dict(
+            settings=settings,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            out=nc,
+            progress=bar if bar is not None else False,
+        )
         if len(axes) == 1:
             return sweep(model, axes[0][0], axes[0][1], **kw)
         return sweep2d(model, axes[0][0], axes[0][1], axes[1][0], axes[1][1], **kw)
