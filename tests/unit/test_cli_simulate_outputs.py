@@ -281,3 +281,29 @@ def test_analyses_refuse_friction_in_one_line(capsys, argv):
     assert rc == 2 and out == ""
     line = one_error_line(err)
     assert "friction" in line and "--set f=0" in line
+
+
+def test_friction_run_stick_regimes_and_engine_reason(capsys):
+    """A friction run says the Python engine ran because of the friction elements; its 'stick'
+    regimes are ``Trajectory.regimes()`` and, independently, in each the two masses move
+    together (|v1 - v2| < 1e-9 m/s at interior points: the stuck pair's relative velocity is
+    held at zero, up to the dense output's error at rtol 1e-10)."""
+    rc, out, _ = run(
+        capsys, "simulate", "--preset", "paper-2dof", "--set", "f=0.1", "--t-end", "40", "--json"
+    )
+    assert rc == 0
+    got = json.loads(out)
+    tr = vi.simulate(vi.preset("paper-2dof", f=0.1), 40.0)
+    assert got["engine"] == {"name": "python", "reason": tr.info["fallback"]}
+    assert "friction" in got["engine"]["reason"]
+    assert got["regimes"] == [
+        {"t_start": a, "t_end": b, "regime": label} for a, b, label in tr.regimes()
+    ]
+    stick = [r for r in got["regimes"] if r["regime"] == "stick"]
+    assert stick
+    for r in stick:
+        t = np.linspace(r["t_start"], r["t_end"], 6)[1:-1]
+        v = tr.v(t)
+        assert np.all(np.abs(v[:, 0] - v[:, 1]) < 1e-9)
+    rows = [e for e in got["events"] if e["kind"] in ("stick", "slip")]
+    assert rows and all(e["friction"] == 0 and e["dof"] is None for e in rows)
