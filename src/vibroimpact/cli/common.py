@@ -159,8 +159,7 @@ def require_analysable(model: Any, command: str) -> None:
     if is_general(model):
         raise CommandError(
             f"{command} analyses the built-in models (OneDOF, TwoDOF) only: the general model "
-            f"of {model.source or 'the config'} can be run with 'vibroimpact simulate' and "
-            "'vibroimpact sweep'"
+            f"of {model.source or 'the config'} runs with 'vibroimpact simulate'"
         )
     friction = model.system().friction
     if friction:
