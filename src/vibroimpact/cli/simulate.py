@@ -298,9 +298,11 @@ def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
             f"(v- = {r['v_minus']:.6g}, v+ = {r['v_plus']:.6g} m/s)"
         )
     if summary["event_counts"]:
-        lines.append(
-            "events: " + ", ".join(f"{k} {n}" for k, n in sorted(summary["event_counts"].items()))
-        )
+        counts: dict[str, int] = {}
+        for e in summary["events"]:  # a general model's own events by their names
+            key = f"'{e['name']}'" if e["kind"] == "event" else e["kind"]
+            counts[key] = counts.get(key, 0) + 1
+        lines.append("events: " + ", ".join(f"{k} {n}" for k, n in sorted(counts.items())))
     other = [r for r in summary["regimes"] if r["regime"] != "free"]
     if other:
         total: dict[str, float] = {}
