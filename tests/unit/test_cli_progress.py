@@ -38,7 +38,7 @@ def test_kernels_cached_asks_numbas_cache(tmp_path):
 def test_compile_notice_on_a_terminal_only(monkeypatch, capsys):
     """One line before the first compile and one after, on a terminal; none on a pipe, none
     when the cache holds the kernels, none for the Python engine."""
-    monkeypatch.setattr(progress, "kernels_cached", lambda: False)
+    monkeypatch.setattr(progress, "kernels_cached", lambda general=False: False)
     term = Terminal()
     monkeypatch.setattr(sys, "stderr", term)
     with progress.compile_notice("auto"):
@@ -47,14 +47,14 @@ def test_compile_notice_on_a_terminal_only(monkeypatch, capsys):
     assert len(lines) == 3 and "compiling the engine" in lines[0] and lines[1] == "body"
     assert "compiled and cached" in lines[2]
     for engine, cached in (("python", False), ("auto", True)):
-        monkeypatch.setattr(progress, "kernels_cached", lambda c=cached: c)
+        monkeypatch.setattr(progress, "kernels_cached", lambda general=False, c=cached: c)
         term = Terminal()
         monkeypatch.setattr(sys, "stderr", term)
         with progress.compile_notice(engine):
             pass
         assert term.getvalue() == ""
     monkeypatch.undo()
-    monkeypatch.setattr(progress, "kernels_cached", lambda: False)
+    monkeypatch.setattr(progress, "kernels_cached", lambda general=False: False)
     with progress.compile_notice("auto"):
         pass
     assert capsys.readouterr().err == ""  # captured stderr is no terminal

@@ -24,20 +24,30 @@ def on_terminal() -> bool:
     return bool(isatty and isatty())
 
 
-def kernels_cached() -> bool | None:
+#: The engines' kernel modules whose numba cache the compile notice asks: built-in models and
+#: general models (each module's entry kernel is ``run``).
+KERNELS = {False: "vibroimpact.engine._kernels", True: "vibroimpact.engine._general_kernels"}
+
+
+def kernels_cached(general: bool = False) -> bool | None:
     """Whether numba has the compiled engine's kernels in its on-disk cache.
 
     Asks numba's own cache of the engine's entry kernel (so ``NUMBA_CACHE_DIR`` and wherever
     the engine puts its cache are respected): True if its index lists a compiled version for
-    the current source, False if not, None if that cannot be told (numba missing, or a numba
-    whose cache objects look different).
+    the current source, False if not, None if that cannot be told (numba missing, an engine
+    without that kernel module, or a numba whose cache objects look different).
+
+    Parameters
+    ----------
+    general : bool
+        Ask about the general models' engine instead of the built-in models' one.
 
     Returns
     -------
     bool or None
     """
     try:
-        kernels = importlib.import_module("vibroimpact.engine._kernels")
+        kernels = importlib.import_module(KERNELS[bool(general)])
         index = kernels.run._cache._cache_file._load_index()
     except Exception:  # any failure only means: unknown, show no notice
         return None
@@ -45,15 +55,17 @@ def kernels_cached() -> bool | None:
 
 
 @contextlib.contextmanager
-def compile_notice(engine: str = "auto") -> Iterator[None]:
+def compile_notice(engine: str = "auto", general: bool = False) -> Iterator[None]:
     """Print one line on a terminal while the body compiles the engine for the first time.
 
     Parameters
     ----------
     engine : {'auto', 'compiled', 'python'}
         The engine asked for: 'python' compiles nothing.
+    general : bool
+        Whether the body runs a general model (another engine's kernels).
     """
-    show = engine != "python" and on_terminal() and kernels_cached() is False
+    show = engine != "python" and on_terminal() and kernels_cached(general) is False
     if show:
         sys.stderr.write(
             f"{PROG}: compiling the engine (first run only, about a minute; cached for later "

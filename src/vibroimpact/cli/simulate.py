@@ -415,7 +415,7 @@ def _simulate(r: dict[str, Any]) -> Any:
                 model.system().check_state([0.0] * model.system().n_dof)
             except ParameterError as exc:
                 raise start_hint(model, exc) from None
-    with compile_notice(r["engine"]), working("simulate"):
+    with compile_notice(r["engine"], general=is_general(model)), working("simulate"):
         return simulate(model, r["t_end"], **kw)
 
 
