@@ -131,6 +131,7 @@ def test_set_takes_the_models_own_names(capsys, tmp_path):
         (["--t-end", "1", "--loop", "off"], ("--loop", "general model")),
         (["--t-end", "1", "--x0", "1"], ("--state", "general model")),
         (["--t-end", "1", "--state", "y=1"], ("'y'", "states are: x, v")),
+        (["--t-end", "1", "--state", "x=abc"], ("'state x'", "real number")),
     ],
 )
 def test_built_in_options_are_refused_in_one_line(capsys, tmp_path, argv, words):

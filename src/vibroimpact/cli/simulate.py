@@ -376,6 +376,9 @@ def _resolve(args: argparse.Namespace) -> dict[str, Any]:
                 unknown[0],
                 "unknown state; the model's states are: " + ", ".join(model.states),
             )
+        for k, v in state.items():
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ParameterError(f"state {k}", v, "must be a real number, e.g. --state x=0.01")
         start = dict(zip(model.states, model.initial_state, strict=True))
         state = {**start, **{k: float(v) for k, v in state.items()}}
     x0 = parse_vector(args.x0, "x0")
