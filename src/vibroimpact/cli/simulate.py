@@ -422,15 +422,10 @@ def _simulate(r: dict[str, Any]) -> Any:
         return simulate(model, r["t_end"], **kw)
 
 
-def run(args: argparse.Namespace) -> int:
-    """Run ``vibroimpact simulate``; return 0, or 1 if the run ended early."""
+def _write(traj: Any, r: dict[str, Any]) -> list[str]:
+    """Write ``--out`` and ``--plot``; return what was written."""
     from ..io import save
 
-    r = _resolve(args)
-    check_outputs(r["out"], r["plot"])
-    check_not_finished(r["out"], r["force"])
-    traj = _simulate(r)
-    summary = simulate_summary(traj, kicks=r["kicks"])
     written = []
     if r["out"] is not None:
         written.append(str(save(traj, r["out"])))
@@ -438,12 +433,39 @@ def run(args: argparse.Namespace) -> int:
         from ..plot import overview, save_figure
 
         written.append(str(save_figure(overview(traj), r["plot"], dpi=120)))
+    return written
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``vibroimpact simulate``; return 0, or 1 if the run ended early."""
+    r = _resolve(args)
+    check_outputs(r["out"], r["plot"])
+    check_not_finished(r["out"], r["force"])
+    traj = _simulate(r)
+    summary = simulate_summary(traj, kicks=r["kicks"])
+    general = is_general(traj.model)
+    try:
+        written = _write(traj, r)
+    except (AttributeError, ValueError, TypeError, NotImplementedError) as exc:
+        if not general:
+            raise
+        # files and figures of general runs come with their own engine support; until the
+        # installed version has it, the run's summary is still printed
+        written = []
+        failed: Exception | None = exc
+    else:
+        failed = None
     if r["json"]:
         print_json(summary)
     else:
         print(human_summary(traj, summary, model_source(args)))
         for w in written:
             print(f"wrote {w}")
+    if failed is not None:
+        raise CommandError(
+            f"the run is done (summary above), but this version cannot write --out/--plot for "
+            f"a general model's run: {failed}"
+        )
     return 0 if traj.status.ok else 1
 
 
