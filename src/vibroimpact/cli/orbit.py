@@ -134,7 +134,10 @@ def _no_orbit(exc: NoOrbitError, out: dict[str, Any], model: Any) -> NoOrbitErro
     why = [f"no periodic impact orbit found: {exc}"]
     if isinstance(model, OneDOF):
         co = an.OscillatorCoefficients.from_model(model)
-        F1 = abs(co.forced_response)
+        try:
+            F1 = abs(co.forced_response)
+        except NoOrbitError:  # resonance without damping: no finite amplitude to compare
+            F1 = math.inf
         if F1 < abs(co.s):
             why.append(
                 f"the forced response without impacts has amplitude F1 = P0 / |alpha^2 - "
