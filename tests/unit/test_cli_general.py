@@ -1,8 +1,7 @@
 """General models from the shell: ``vibroimpact simulate --config MODEL.toml --set NAME=VALUE``.
 
 Errors in the file or the options are one line naming the file, the field and the problem
-(exit 2). The run path needs the general engine (issue 12, helper genengine): those tests are
-marked xfail(strict=False) until ``vi.simulate`` runs a GeneralModel.
+(exit 2). The run's JSON lists every event that fired and the terminal event that ended it.
 """
 
 from __future__ import annotations
@@ -16,7 +15,7 @@ import pytest
 
 import vibroimpact as vi
 from vibroimpact.cli import main
-from vibroimpact.models.general import GeneralModel, load_general_model
+from vibroimpact.models.general import load_general_model
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -40,28 +39,6 @@ terminal = true
 [initial]
 state = { x = 2.0, v = 0.0 }
 """
-
-
-def _engine_runs_general() -> bool:
-    try:
-        model = GeneralModel.from_dict(
-            {
-                "model": {"type": "general", "states": ["x"], "rhs": {"x": "-x"}},
-                "initial": {"state": {"x": 1.0}},
-            }
-        )
-        vi.simulate(model, 0.1)
-    except Exception:
-        return False
-    return True
-
-
-needs_engine = pytest.mark.xfail(
-    not _engine_runs_general(),
-    reason="the general engine (issue 12, helper genengine) has not landed: vi.simulate does "
-    "not run a GeneralModel yet",
-    strict=False,
-)
 
 
 def run(capsys, *argv):
@@ -162,7 +139,6 @@ def test_analyses_refuse_a_general_model_in_one_line(capsys, tmp_path, command):
 
 
 # --- the run path (needs the general engine) ---------------------------------------------------
-@needs_engine
 def test_terminal_event_ends_the_run_at_the_closed_form_time(capsys, tmp_path):
     """The drop ends at the ground at t = sqrt(2 h / g) (closed form; to 1e-9 s, the event
     location's tolerance); the JSON names the terminal event, and its row carries the mode and
@@ -183,7 +159,6 @@ def test_terminal_event_ends_the_run_at_the_closed_form_time(capsys, tmp_path):
     assert got["states"] == ["x", "v"] and got["start"]["state"] == {"x": 2.0, "v": 0.0}
 
 
-@needs_engine
 def test_every_event_is_the_apis_and_the_jump_map_holds(capsys):
     """The paper's 1-DOF system written as a general model: the JSON's events are the API's
     for the same run, each impact's state after is the jump map v -> -R v of the state before
