@@ -183,3 +183,57 @@ def test_every_event_is_the_apis_and_the_jump_map_holds(capsys):
     assert got["impacts"]["count"] == len(built_in.impacts)
     t_cli = np.array([r["t"] for r in got["impacts"]["last"]])
     np.testing.assert_allclose(t_cli, built_in.impacts.t[-len(t_cli) :], rtol=0, atol=1e-10)
+
+
+#: x'' = -x from x = 0, v = 1 (x = sin t): the mode flips at each turning point of x.
+SWING = """
+[model]
+type = "general"
+states = ["x", "v"]
+parameters = { w = 1.0 }
+
+[model.modes]
+up = {}
+down = {}
+
+[model.rhs]
+x = "v"
+v = "-w*w*x"
+
+[[model.events]]
+name = "top"
+surface = "v"
+direction = -1
+modes = ["up"]
+mode = "down"
+
+[[model.events]]
+name = "bottom"
+surface = "v"
+direction = 1
+modes = ["down"]
+mode = "up"
+
+[initial]
+state = { x = 0.0, v = 1.0 }
+"""
+
+
+def test_mode_switches_are_listed_with_modes_and_states(capsys, tmp_path):
+    """x = sin t: 'top' at t = pi/2 + 2 pi n with x = 1 (up -> down), 'bottom' at
+    3 pi/2 + 2 pi n with x = -1 (down -> up), to 1e-8 (event location and rtol 1e-10 over a few
+    periods); no terminal event."""
+    path = write(tmp_path, SWING)
+    rc, out, _ = run(capsys, "simulate", "--config", str(path), "--t-end", "14", "--json")
+    assert rc == 0
+    got = json.loads(out)
+    user = [e for e in got["events"] if e["kind"] == "event"]
+    assert [e["name"] for e in user] == ["top", "bottom", "top", "bottom"]
+    for k, e in enumerate(user):
+        t_want = math.pi / 2 + k * math.pi
+        x_want = 1.0 if e["name"] == "top" else -1.0
+        assert abs(e["t"] - t_want) < 1e-8
+        assert abs(e["y_before"]["x"] - x_want) < 1e-8 and e["y_after"] == e["y_before"]
+        modes = ("up", "down") if e["name"] == "top" else ("down", "up")
+        assert (e["mode_before"], e["mode_after"]) == modes
+    assert got["terminal"] is None and got["status"] == "success"
