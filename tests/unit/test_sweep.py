@@ -560,7 +560,7 @@ def test_cli_sweep_2d_human(tmp_path, capsys):
         ["--param", "omega_ratio=0.9:1.1:x"],
         ["--param", "omega_ratio=0.9:1.1:0"],
         ["--param", "nope=0.9:1.1:3"],
-        ["--param", "omega_ratio=0.9:1.1:3", "--out", "s.csv"],
+        ["--param", "omega_ratio=0.9:1.1:3", "--out", "s.txt"],  # .csv is a table now
         ["--param", "omega_ratio=0.9:1.1:3", "--workers", "2", "--scheduler", "tcp://x:1"],
     ],
 )
