@@ -285,8 +285,12 @@ def _compute(args: argparse.Namespace, model: Any, axes: list, settings: Any) ->
     from .progress import compile_notice, progress_bar
 
     nc = args.out if args.out is not None and Path(args.out).suffix.lower() == ".nc" else None
-    if nc is not None and args.force and Path(nc).exists():
-        Path(nc).unlink()
+    if nc is not None and args.force:
+        import shutil
+
+        # --force computes every point again: neither the file nor a stopped run's store stays
+        Path(nc).unlink(missing_ok=True)
+        shutil.rmtree(str(nc) + ".partial", ignore_errors=True)
     with compile_notice(), progress_bar("sweep") as bar:
         kw = dict(
             settings=settings,
