@@ -149,14 +149,16 @@ def _f(out, t, y, side, rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, t0, hs, Y
        y_hist, imp_pos, imp_vel, resting, cnt):  # fmt: skip
     """_Integrator.f: delayed states from the history, the model's rhs, resting stops held.
 
-    One history lookup per distinct delay (``dbuf[d]`` the whole state at t - tau_d), then the
-    slots the model reads; a state resting on a declared stop keeps its position and velocity.
+    One history lookup per distinct delay (into ``dbuf``, the whole state at t - tau_d), then
+    the slots the model reads at that delay; a state resting on a declared stop keeps its
+    position and velocity.
     """
     cnt[0] += 1
     for d in range(tau.shape[0]):
-        _hist_eval(dbuf[d], t - tau[d], side, t0, hs, Y0, FF, nhist, y_hist)
-    for s in range(s_state.shape[0]):
-        yd[s] = dbuf[s_delay[s], s_state[s]]
+        _hist_eval(dbuf, t - tau[d], side, t0, hs, Y0, FF, nhist, y_hist)
+        for s in range(s_state.shape[0]):
+            if s_delay[s] == d:
+                yd[s] = dbuf[s_state[s]]
     _call_rhs(rhs_f, t, y, yd, p, st[_MODE], out)
     if st[_NREST] > 0:
         for j in range(imp_pos.shape[0]):
@@ -184,9 +186,10 @@ def free_accel(t, y, j, abuf, um, hist):
     rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
     t0, hs, Y0, FF, nhist, y_hist = hist
     for d in range(tau.shape[0]):
-        _hist_eval(dbuf[d], t - tau[d], np.int64(1), t0, hs, Y0, FF, nhist, y_hist)
-    for s in range(s_state.shape[0]):
-        yd[s] = dbuf[s_delay[s], s_state[s]]
+        _hist_eval(dbuf, t - tau[d], np.int64(1), t0, hs, Y0, FF, nhist, y_hist)
+        for s in range(s_state.shape[0]):
+            if s_delay[s] == d:
+                yd[s] = dbuf[s_state[s]]
     _call_rhs(rhs_f, t, y, yd, p, st[_MODE], abuf)
     return abuf[imp_vel[j]]
 
@@ -218,7 +221,10 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt):
         for i in range(1, _NS):
             acc = acc + B[i] * K[i, c]
         y_new[c] = y[c] + h * acc
-    rhs(K[_NS], t + h, y_new, np.int64(-1), um, hist, cnt)
+    rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    _f(K[_NS], t + h, y_new, np.int64(-1), rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, t0,
+       hs, Y0, FF, nhist, y_hist, imp_pos, imp_vel, resting, cnt)  # fmt: skip
     e5 = 0.0
     e3 = 0.0
     for c in range(dim):
@@ -895,7 +901,7 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
     st = np.zeros(2, np.int64)
     st[_MODE] = mode0
     p = P[mode0].copy()
-    dbuf = np.empty((max(tau.shape[0], 1), dim))
+    dbuf = np.empty(dim)
     yd = np.zeros(max(s_state.shape[0], 1))
     resting = np.zeros(n_imp, np.bool_)
     um = (rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp[0], imp[5], resting)

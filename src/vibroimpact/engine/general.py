@@ -229,8 +229,9 @@ def _value(expr: Any, values: Mapping[str, float], field: str) -> float:
     return v
 
 
+@functools.lru_cache(maxsize=64)
 def _model_arrays(model: GeneralModel, code: Any) -> tuple:
-    """The kernel's P, delays, evt and imp arguments."""
+    """The kernel's P, delays, evt and imp arguments (remembered per model; never written)."""
     P = np.ascontiguousarray(code.parameter_table(model), dtype=float)
     if P.shape[1] == 0:
         P = np.zeros((P.shape[0], 1))
@@ -433,8 +434,15 @@ def simulate_general(
     if out is None:
         k = python_kernels()
         callbacks = (code.py_rhs, code.py_surfaces, code.py_jump)
-        with np.errstate(all="ignore"):
-            out = k.run(*args, callbacks, *rest)
+        try:
+            with np.errstate(all="ignore"):
+                out = k.run(*args, callbacks, *rest)
+        except (ValueError, OverflowError, ZeroDivisionError) as exc:
+            # Python's math raises where numba's returns nan or inf (sqrt(-1), exp(1000))
+            raise SimulationError(
+                f"the model's functions failed in the Python engine ({exc}); the compiled "
+                "engine would carry a non-finite value and end the run as diverged"
+            ) from exc
         used = "python"
     return _trajectory(out, model, float(t_start), y_hist, hist, opts, used, reason)
 
@@ -466,6 +474,20 @@ def _status(status: int, reason: int, t: float, opts: SolverOptions) -> tuple[St
     return Status.SUCCESS, "reached t_end"
 
 
+def _impact_table(rimp: np.ndarray) -> ImpactTable:
+    """The kernel's impact rows (t, dof, stop, v_minus, v_plus) as the ImpactTable."""
+    cols = [
+        np.array(rimp[:, 0], dtype=float),
+        np.array(rimp[:, 1], dtype=int),
+        np.array(rimp[:, 2], dtype=int),
+        np.array(rimp[:, 3], dtype=float),
+        np.array(rimp[:, 4], dtype=float),
+    ]
+    for a in cols:
+        a.setflags(write=False)
+    return ImpactTable(*cols)
+
+
 def _trajectory(out, model, t_start, y_hist, hist, opts, used, reason) -> Trajectory:
     """The Trajectory of the kernel's result."""
     (status, why, t, y, mode, t0, hs, Y0, FF, rimp, ev, uev, terminal, n_fev, n_rej) = out
@@ -473,7 +495,7 @@ def _trajectory(out, model, t_start, y_hist, hist, opts, used, reason) -> Trajec
     st, message = _status(int(status), int(why), t, opts)
     names = model.mode_names
     n = model.n_states
-    rows = [(float(r[0]), int(r[1]), int(r[2]), float(r[3]), float(r[4])) for r in rimp]
+
     # user events first at one instant (an impact, then the rest it ends in), except a
     # 'chatter' event, dated at or before the event that flushed it
     keyed = []
@@ -525,7 +547,7 @@ def _trajectory(out, model, t_start, y_hist, hist, opts, used, reason) -> Trajec
         F=FF,
         y_hist=np.asarray(y_hist, dtype=float),
         history=hist,
-        impacts=ImpactTable.from_rows(rows),
+        impacts=_impact_table(rimp),
         loop_intervals=np.empty((0, 2)),
         events=events,
         status=st,
