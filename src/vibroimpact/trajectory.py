@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -138,8 +138,10 @@ class Trajectory:
     message : str
     """
 
-    system: LinearSystem | None
-    model: Model | Any
+    # None for a general model's run (typed as the built-in case: the analyses that read the
+    # system are the built-in models'; a general run's stops are :attr:`stops`)
+    system: LinearSystem
+    model: Model | None
     t_start: float
     t_end: float
     t0: np.ndarray
@@ -184,7 +186,8 @@ class Trajectory:
         ('x1', .., 'xn', 'v1', .., 'vn').
         """
         if self.system is None:
-            return tuple(self.model.states)
+            general: Any = self.model
+            return tuple(general.states)
         n = self.y0.shape[1] // 2
         if n == 1:
             return ("x", "v")
@@ -202,10 +205,11 @@ class Trajectory:
             return tuple(self.system.stops)
         from .models.system import Stop
 
-        values = self.model.parameters()
-        values.update(dict(self.model.modes[0].parameters))
+        general: Any = self.model
+        values = general.parameters()
+        values.update(dict(general.modes[0].parameters))
         out = []
-        for ev in self.model.events:
+        for ev in general.events:
             spec = ev.impact
             if spec is None:
                 continue
@@ -222,7 +226,8 @@ class Trajectory:
         For a general model, its first declared delay (ValueError if it has none).
         """
         if self.system is None:
-            delays = self.model.delay_values()
+            general: Any = self.model
+            delays = general.delay_values()
             if not delays:
                 raise ValueError("this general model declares no delay: T is undefined")
             return float(next(iter(delays.values())))
@@ -383,7 +388,7 @@ class Trajectory:
 
         if self.system is None:
             # find_grazing reads the stops from trajectory.system.stops
-            view = dataclasses.replace(self, system=_StopsOnly(self.stops))
+            view = dataclasses.replace(self, system=cast(Any, _StopsOnly(self.stops)))
             return find_grazing(view, tol=tol, velocity=velocity)
         return find_grazing(self, tol=tol, velocity=velocity)
 
