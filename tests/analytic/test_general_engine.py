@@ -229,3 +229,32 @@ def test_grazing_marks_of_a_general_run_are_the_closed_form_ones(engine):
     assert len(miss.impacts) == 0
     (near,) = miss.grazing(tol=1e-8)
     assert str(near.kind) == "near-grazing" and near.t == pytest.approx(1.0 - 1e-9, abs=1e-6)
+
+
+@pytest.mark.parametrize("direction, first", [(0, 0), (1, 1), (-1, 0)])
+def test_event_directions_on_a_harmonic_oscillator(direction, first):
+    """x'' = -4 x from (1, 0): x = cos 2t crosses zero at t_j = pi/4 + j pi/2, downwards at even j.
+
+    direction 0 fires at every t_j, +1 at the odd ones, -1 at the even ones. The event is refined
+    on the real step, so its time carries the solution's error: |x error| / |x'| ~ 1e-10 / 2
+    over 10 s at rtol 1e-10; 1e-9 s leaves a margin of ten. A wrong direction test fires at the
+    other half of the t_j (pi/2 away).
+    """
+    m = vi.models.general.GeneralModel.from_dict(
+        {
+            "model": {
+                "type": "general",
+                "states": ["x", "v"],
+                "parameters": {"k": 4.0},
+                "rhs": {"x": "v", "v": "-k*x"},
+                "events": [{"name": "zero", "surface": "x", "direction": direction}],
+            },
+            "initial": {"state": {"x": 1.0, "v": 0.0}},
+        }
+    )
+    traj = vi.simulate(m, 10.0, options=vi.SolverOptions(max_step=0.5))
+    step = 1 if direction == 0 else 2
+    want = [math.pi / 4 + j * math.pi / 2 for j in range(first, 7, step)]  # all t_j < 10
+    got = [e.t for e in traj.events]
+    assert len(got) == len(want)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
