@@ -254,7 +254,7 @@ def test_event_directions_on_a_harmonic_oscillator(direction, first):
     )
     traj = vi.simulate(m, 10.0, options=vi.SolverOptions(max_step=0.5))
     step = 1 if direction == 0 else 2
-    want = [math.pi / 4 + j * math.pi / 2 for j in range(first, 7, step)]  # all t_j < 10
+    want = [math.pi / 4 + j * math.pi / 2 for j in range(first, 6, step)]  # the t_j < 10
     got = [e.t for e in traj.events]
     assert len(got) == len(want)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
