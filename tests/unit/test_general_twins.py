@@ -5,8 +5,8 @@ the Python twin is the same file run as plain Python with the model's plain-Pyth
 (docs/design-notes.md, "The general engine's twins"). Both perform the same IEEE operations in
 the same order (no FMA contraction, libm for the elementary functions), so every array of the
 run must be equal, not close: a difference means a branch or an operation that differs between
-numba and Python (e.g. an integer power evaluated by repeated multiplication in one and by pow in
-the other). That they compute the right thing is the oracle's and the closed forms' business
+numba and Python (an integer power, for instance, which the printer writes out as products
+for that reason). That they compute the right thing is the oracle's and the closed forms' business
 (tests/analytic/test_general_engine.py).
 """
 
@@ -88,21 +88,13 @@ def test_twins_agree_bitwise_over_random_parameters():
         assert_same_run(*both(m, 2.0, y0=[float(rng.uniform(0.1, 2.0)), 0.0]))
 
 
-def test_an_integer_power_is_the_one_difference_the_twins_allow():
-    """The Duffing model (x**3, two delays, a stop, a velocity-scaling event): to 1e-8 s.
+def test_integer_powers_are_bitwise_too():
+    """The Duffing model (x**3, two delays, a stop, a velocity-scaling event): bitwise.
 
-    The generated code prints x**3 as a power: numba evaluates an integer power by repeated
-    multiplication, Python by libm's pow, which differ in the last bit for a quarter of the
-    arguments. That rounding difference is carried by the run like any other: 1.4e-14 s in the
-    event times over 20 s here, 1e-9 s at other parameters where it flipped a step-size
-    decision; 1e-8 s bounds it, and a real difference between the
-    twins' algorithms (another step, another event) is 1e-3 s and more. The same model with
-    x*x*x printed as products would be bitwise; the printer is models/expressions.py's.
+    numba evaluates ``x**3`` by repeated multiplication and CPython by libm's pow, which differ
+    in the last bit for a quarter of the arguments; the printer
+    (``models.expressions._ScalarPrinter._print_Pow``) therefore writes integer powers out as
+    products, which both twins evaluate alike. Printed as a power, this run's event times
+    differed by 1.4e-14 s, so the equality below fails if the printer goes back to ``**``.
     """
-    a, b = both(model(DUFFING), 20.0)
-    assert len(a.impacts) == len(b.impacts) > 3
-    np.testing.assert_allclose(a.impacts.t, b.impacts.t, rtol=0, atol=1e-8)
-    ua = [e.t for e in a.events if e.kind == "event"]
-    ub = [e.t for e in b.events if e.kind == "event"]
-    assert len(ua) == len(ub) > len(a.impacts)
-    np.testing.assert_allclose(ua, ub, rtol=0, atol=1e-8)
+    assert_same_run(*both(model(DUFFING), 20.0))

@@ -43,7 +43,7 @@ from ..models.general import GeneralModel
 __all__ = ["UserCode", "compile_model", "cache_directory"]
 
 #: Bump when the generated source's layout changes (it is part of every module's hash).
-CODEGEN_VERSION = 1
+CODEGEN_VERSION = 2
 
 
 def cache_directory() -> Path:

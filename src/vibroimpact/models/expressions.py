@@ -27,6 +27,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import sympy as sp
+from sympy.printing.precedence import PRECEDENCE
 from sympy.printing.pycode import PythonCodePrinter
 
 from ..errors import VibroimpactError
@@ -322,6 +323,10 @@ def parse_expression(text: object, names: Names, *, field: str, source: str = ""
 
 
 # --- code generation --------------------------------------------------------------------------
+#: integer powers up to this one are printed as products (see ``_ScalarPrinter._print_Pow``)
+MAX_EXPANDED_POWER = 16
+
+
 class _ScalarPrinter(PythonCodePrinter):
     """Scalar Python over the math module, for numba: sign, min/max and where written out."""
 
@@ -346,6 +351,17 @@ class _ScalarPrinter(PythonCodePrinter):
 
     def _print_Abs(self, e: sp.Expr) -> str:
         return f"abs({self._print(e.args[0])})"
+
+    def _print_Pow(self, e: sp.Expr, rational: bool = False) -> str:
+        # An integer power as written-out products: numba would expand x**3 into
+        # multiplications and CPython call pow, which differ in the last bit; the same
+        # products in both twins keep them bitwise equal.
+        base, n = e.args
+        if n.is_Integer and 2 <= abs(int(n)) <= MAX_EXPANDED_POWER:
+            b = self.parenthesize(base, PRECEDENCE["Mul"] + 1)
+            prod = "*".join([b] * abs(int(n)))
+            return f"({prod})" if n > 0 else f"(1.0/({prod}))"
+        return super()._print_Pow(e, rational=rational)
 
 
 def to_python(expr: sp.Expr, symbols: Mapping[sp.Symbol, str]) -> str:
