@@ -13,10 +13,9 @@ of degrees of freedom (``x``, ``v``, ``n_dof``) raises a ValueError that says so
 
 from __future__ import annotations
 
-import dataclasses
 import enum
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -386,10 +385,6 @@ class Trajectory:
         """See :func:`vibroimpact.analysis.find_grazing`."""
         from .analysis.grazing import find_grazing
 
-        if self.system is None:
-            # find_grazing reads the stops from trajectory.system.stops
-            view = dataclasses.replace(self, system=cast(Any, _StopsOnly(self.stops)))
-            return find_grazing(view, tol=tol, velocity=velocity)
         return find_grazing(self, tol=tol, velocity=velocity)
 
     def settling_time(self, mu: float | None = None) -> Any:
@@ -407,13 +402,6 @@ class Trajectory:
         if kind not in funcs:
             raise ValueError(f"kind must be one of {sorted(funcs)}, got {kind!r}")
         return funcs[kind](self, ax=ax, **kwargs)
-
-
-@dataclass(frozen=True)
-class _StopsOnly:
-    """The stops of a general model's run where an analysis reads ``trajectory.system.stops``."""
-
-    stops: tuple[Any, ...]
 
 
 def _symbol(name: str) -> Any:

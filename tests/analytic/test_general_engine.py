@@ -229,6 +229,8 @@ def test_grazing_marks_of_a_general_run_are_the_closed_form_ones(engine):
     assert len(miss.impacts) == 0
     (near,) = miss.grazing(tol=1e-8)
     assert str(near.kind) == "near-grazing" and near.t == pytest.approx(1.0 - 1e-9, abs=1e-6)
+    # the analysis reads the stops from the trajectory, so a direct call sees the same
+    assert vi.analysis.find_grazing(miss, tol=1e-8) == (near,)
 
 
 @pytest.mark.parametrize("direction, first", [(0, 0), (1, 1), (-1, 0)])

@@ -61,7 +61,7 @@ def _gap_coefficients(traj: Trajectory, j: int, rows: np.ndarray | None = None) 
 
     Only the steps ``rows`` when given.
     """
-    st = traj.system.stops[j]
+    st = traj.stops[j]
     d = st.dof
     y0 = traj.y0[:, d] if rows is None else traj.y0[rows, d]
     F = traj.F[:, :, d] if rows is None else traj.F[rows, :, d]
@@ -155,7 +155,7 @@ class Approach:
     t : float
         Its time [s].
     stop : int
-        The stop's index in ``system.stops``.
+        The stop's index in ``trajectory.stops``.
     """
 
     gap: float
@@ -200,7 +200,7 @@ def closest_approach(
     if trajectory.n_steps == 0:
         return None
     best: Approach | None = None
-    for j in range(len(trajectory.system.stops)):
+    for j in range(len(trajectory.stops)):
         steps, g, lower, released = _candidate_steps(trajectory, j, t_lo, t_hi)
         for k in np.argsort(lower, kind="stable"):
             if best is not None and lower[k] > best.gap:
@@ -268,7 +268,7 @@ def find_grazing(
     # Event converts a str kind to its EventKind
     for i in np.nonzero(slow)[0]:
         events.append(Event(float(imp.t[i]), "grazing", f"stop {int(imp.stop[i])}"))  # type: ignore[arg-type]
-    for j, st in enumerate(trajectory.system.stops):
+    for j, st in enumerate(trajectory.stops):
         tol_j = atol + rtol * abs(st.position) if tol is None else tol
         for t in _near_grazing_times(trajectory, j, tol_j, t_lo, t_hi):
             events.append(Event(t, "near-grazing", f"stop {j}"))  # type: ignore[arg-type]
