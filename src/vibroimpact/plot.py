@@ -136,6 +136,9 @@ def model_title(model: Any) -> str:
     """
     if model is None:
         return "system"
+    if type(model).__name__ == "GeneralModel":
+        src = str(getattr(model, "source", "") or "")
+        return f"model {Path(src).stem}" if src else "general model"
     name = {"OneDOF": "1-DOF", "TwoDOF": "2-DOF"}.get(type(model).__name__, type(model).__name__)
     gains = [f"{g} = {getattr(model, g):.3g}" for g in ("p", "q") if hasattr(model, g)]
     return f"{name} ({', '.join(gains)})" if gains else name
@@ -184,15 +187,23 @@ def _window(traj, t_range: Sequence[float] | None) -> tuple[float, float]:
 def dense_samples(
     traj: Any, t_range: Sequence[float] | None = None, n_per_period: int = 200
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Times and states for drawing: shapes (m,) and (m, 2 n_dof).
+    """Times and states for drawing: shapes (m,) and (m, n_states) (2 n_dof for a built-in model).
 
-    The uniform grid of ``traj.sample(n_per_period)`` and the step boundaries within
-    ``t_range``, with each impact time twice: first its left limit, then its right limit.
+    The uniform grid of ``traj.sample(n_per_period)`` (for a general model without a delay,
+    ``n_per_period`` points per tenth of the run) and the step boundaries within ``t_range``,
+    with each jump time twice: first its left limit, then its right limit. The jumps are the
+    impacts, and for a general model also its events whose jump map changed the state.
     """
     a, b = _window(traj, t_range)
-    grid = traj.sample(n_per_period)
+    if traj.system is None and not traj.model.delays:
+        grid = np.linspace(traj.t_start, traj.t_end, 10 * n_per_period + 1)
+    else:
+        grid = traj.sample(n_per_period)
     bounds = traj.t
     imp = np.asarray(traj.impacts.t, dtype=float)
+    if traj.system is None:
+        jumps = [e.t for e in traj.events if e.kind == "event" and e.y_before != e.y_after]
+        imp = np.concatenate([imp, np.asarray(jumps, dtype=float)])
     imp = imp[(imp >= a) & (imp <= b)]
     t = np.concatenate([grid, bounds, [a, b]])
     t = t[(t >= a) & (t <= b)]
@@ -200,7 +211,7 @@ def dense_samples(
     # drop the points that coincide with an impact; they come back as left/right pairs
     if imp.size:
         t = t[~np.isin(t, imp)]
-    n2 = 2 * traj.n_dof
+    n2 = int(traj.y0.shape[1])
     y = np.atleast_2d(traj.state(t)).reshape(-1, n2) if t.size else np.empty((0, n2))
     if not imp.size:
         return t, y
@@ -236,8 +247,11 @@ def time_history(
     dof: int | Sequence[int] | None = None,
     t_range: Sequence[float] | None = None,
     n_per_period: int = 200,
+    states: Sequence[str] | str | None = None,
 ) -> list[Any]:
     """Displacements x_i(t) against t, with the stop positions as dashed lines.
+
+    For a general model's run, the states named by ``states`` (default all) against t.
 
     Parameters
     ----------
@@ -253,6 +267,8 @@ def time_history(
     list of Line2D
         The curves, then the stop lines.
     """
+    if traj.system is None:
+        return _general_time_history(traj, ax, states, t_range, n_per_period)
     ax = _new_axes(ax)
     dofs = _dofs(traj, dof)
     t, y = dense_samples(traj, t_range, n_per_period)
@@ -285,8 +301,12 @@ def phase_plane(
     dof: int = 0,
     t_range: Sequence[float] | None = None,
     n_per_period: int = 200,
+    states: Sequence[str] | None = None,
 ) -> list[Any]:
     """The velocity x_i'(t) against x_i(t) for one DOF, with the stop as a dashed line.
+
+    For a general model's run, the pair of states named by ``states``, else pair ``dof`` of
+    its declared stops' (position, velocity) pairs (the first two states if it declares none).
 
     At each impact the velocity jumps from v- to v+ at the stop: the jump is drawn as a straight
     vertical segment.
@@ -296,6 +316,10 @@ def phase_plane(
     list of Line2D
         The curve, then the stop lines.
     """
+    if traj.system is None:
+        return _general_phase_plane(
+            traj, ax, dof if states is None else states, t_range, n_per_period
+        )
     ax = _new_axes(ax)
     (d,) = _dofs(traj, dof)
     n = traj.n_dof
@@ -442,6 +466,8 @@ def overview(traj: Any, fig: Any = None, n_per_period: int = 200) -> Any:
     -------
     matplotlib.figure.Figure
     """
+    if traj.system is None:
+        return _general_overview(traj, fig, n_per_period)
     n = traj.n_dof
     if fig is None:
         from matplotlib.figure import Figure
@@ -463,6 +489,120 @@ def overview(traj: Any, fig: Any = None, n_per_period: int = 200) -> Any:
     axs[0].set_title("displacement")
     axs[-1].set_title("distance from T-periodic")
     fig.suptitle(f"{model_title(traj.model)}, from t = {traj.t_start:g} s to {traj.t_end:g} s")
+    return fig
+
+
+def _general_states(traj: Any, states: Any) -> list[int]:
+    from .errors import ParameterError
+
+    names = list(traj.states)
+    chosen = names if states is None else ([states] if isinstance(states, str) else list(states))
+    out = []
+    for name in chosen:
+        if name not in names:
+            raise ParameterError("states", states, f"must name states of the model: {names}")
+        out.append(names.index(name))
+    return out
+
+
+def _general_pairs(traj: Any) -> list[tuple[int, int]]:
+    """The (position, velocity) pairs of a general run: its declared stops', else the first two."""
+    pairs: list[tuple[int, int]] = []
+    for ev in traj.model.events:
+        if ev.impact is not None and (ev.impact.position, ev.impact.velocity) not in pairs:
+            pairs.append((ev.impact.position, ev.impact.velocity))
+    if not pairs and len(traj.states) >= 2:
+        pairs.append((0, 1))
+    return pairs
+
+
+def _general_time_history(traj, ax, states, t_range, n_per_period) -> list[Any]:
+    ax = _new_axes(ax)
+    idx = _general_states(traj, states)
+    t, y = dense_samples(traj, t_range, n_per_period)
+    drawn = []
+    for i in idx:
+        (line,) = ax.plot(t, y[:, i], label=traj.states[i])
+        drawn.append(line)
+    stop_label = "stop"
+    for line, i in zip(list(drawn), idx, strict=True):
+        for st in traj.stops:
+            if st.dof == i:
+                drawn.append(
+                    ax.axhline(
+                        st.position,
+                        linestyle="--",
+                        linewidth=0.8,
+                        color=line.get_color(),
+                        label=stop_label,
+                    )
+                )
+                stop_label = "_nolegend_"
+    ax.set_xlabel("t")
+    ax.set_ylabel(", ".join(traj.states[i] for i in idx))
+    if not ax.get_title():
+        ax.set_title(f"{model_title(traj.model)}: states")
+    tidy_ticks(ax)
+    ax.legend(fontsize="small")
+    return drawn
+
+
+def _general_phase_plane(traj, ax, pair, t_range, n_per_period) -> list[Any]:
+    from .errors import ParameterError
+
+    ax = _new_axes(ax)
+    if pair is None or isinstance(pair, (int, np.integer)):
+        pairs = _general_pairs(traj)
+        k = 0 if pair is None else int(pair)
+        if not 0 <= k < len(pairs):
+            raise ParameterError(
+                "dof", pair, f"must be a pair of state names or 0 .. {len(pairs) - 1}"
+            )
+        i, j = pairs[k]
+    else:
+        i, j = _general_states(traj, pair)
+    _, y = dense_samples(traj, t_range, n_per_period)
+    xname, vname = traj.states[i], traj.states[j]
+    (line,) = ax.plot(y[:, i], y[:, j], label=f"({xname}, {vname})")
+    drawn = [line]
+    for st in traj.stops:
+        if st.dof == i:
+            drawn.append(
+                ax.axvline(
+                    st.position,
+                    linestyle="--",
+                    linewidth=0.8,
+                    color="0.4",
+                    label="stop" if len(drawn) == 1 else "_nolegend_",
+                )
+            )
+    ax.set_xlabel(xname)
+    ax.set_ylabel(vname)
+    if not ax.get_title():
+        ax.set_title(f"{model_title(traj.model)}: phase plane ({xname}, {vname})")
+    tidy_ticks(ax, nbins=4)
+    return drawn
+
+
+def _general_overview(traj: Any, fig: Any, n_per_period: int) -> Any:
+    pairs = _general_pairs(traj)
+    if fig is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(4.2 * (1 + len(pairs)), 4.0), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(1, 1 + len(pairs)))
+    # positions only when the model pairs them with velocities: a shared axis for both would
+    # squeeze one of them flat
+    shown = [traj.states[i] for i, _ in pairs] if pairs else None
+    _general_time_history(traj, axs[0], shown, None, n_per_period)
+    shade_regimes(traj, axs[0])
+    axs[0].set_title("states")
+    for k in range(len(pairs)):
+        _general_phase_plane(traj, axs[1 + k], k, None, n_per_period)
+        axs[1 + k].set_title(
+            f"phase plane ({traj.states[pairs[k][0]]}, {traj.states[pairs[k][1]]})"
+        )
+    fig.suptitle(f"{model_title(traj.model)}, from t = {traj.t_start:g} to {traj.t_end:g}")
     return fig
 
 
