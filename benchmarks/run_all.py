@@ -47,6 +47,9 @@ from vibroimpact.engine.options import SolverOptions  # noqa: E402
 from vibroimpact.engine.reference import reference_simulate  # noqa: E402
 
 TARGET_ERR = 1e-9
+#: the "Kernel structure" section of docs/performance.md: hand-measured A/B comparisons of kernel
+#: versions, appended to the page as written (a rerun of this script keeps it)
+KERNEL_STRUCTURE = HERE / "kernel_structure.md"
 ATOL_FACTOR = 1e-3  # atol = 1e-3 rtol for every tool (displacements are ~1e-3 .. 1e-1)
 REF_RTOL, REF_ATOL = 1e-13, 1e-16
 CROSS_RTOL, CROSS_ATOL = 1e-12, 1e-15
@@ -112,7 +115,7 @@ def run_scipy(prob, t_end, rtol, method):
         x_end=r["y_end"][:n],
         ok=True,
         note="",
-        extra=dict(n_fev=r["n_fev"], n_calls=r["n_calls"]),
+        extra=dict(n_fev=r["n_fev"], n_calls=r["n_calls"], n_steps=r["n_steps"]),
     )
 
 
@@ -857,6 +860,17 @@ def write_doc(path, cases, machine, compile_info, command, total_seconds, png_na
                 f"{at['how']} |"
             )
         A("")
+        A(
+            f"Cost per step and per right-hand side at matched accuracy: each tool's cheapest "
+            f"measured setting with max impact-time error <= {TARGET_ERR:g} s (steps: accepted "
+            "steps; solve_ivp's counted over all its restarted calls):"
+        )
+        A("")
+        A("| tool | rtol | wall time | steps | fev | us per step | us per fev |")
+        A("|---|---|---|---|---|---|---|")
+        for r in case["results"].values():
+            A(cost_row(r))
+        A("")
         A("Speed-up of our compiled engine at impact-time error 1e-9:")
         A("")
         A("| ours | against | ratio (interpolated) | ratio (cheapest settings) | basis |")
@@ -883,6 +897,23 @@ def write_doc(path, cases, machine, compile_info, command, total_seconds, png_na
     Path(path).write_text("\n".join(L) + "\n")
 
 
+def cost_row(r):
+    """The cost table's row of one tool: its cheapest setting reaching the target."""
+    ok = [row for row in r["rows"] if row["ok"] and row["time"] and row["err_impact"] is not None]
+    ok = [row for row in ok if math.isfinite(row["err_impact"]) and row["err_impact"] <= TARGET_ERR]
+    if not ok:
+        return f"| {r['label']} | - | not reached | - | - | - | - |"
+    row = min(ok, key=lambda x: x["time"])
+    ex = row["extra"] or {}
+    steps, fev = ex.get("n_steps"), ex.get("n_fev")
+    per = [f"{row['time'] / n * 1e6:.3g}" if n else "-" for n in (steps, fev)]
+    return (
+        f"| {r['label']} | {row['rtol']:.0e} | {fmt_t(row['time'])} | "
+        f"{steps if steps is not None else '-'} | {fev if fev is not None else '-'} | "
+        f"{per[0]} | {per[1]} |"
+    )
+
+
 def _best_ours(case):
     """The compiled series used for the verdict: the default options if they reach the target,
     else the breakpoint_depth=0 workaround."""
@@ -896,16 +927,20 @@ def verdict_lines(cases):
     L = ["## Targets", ""]
     A = L.append
     A(
-        'Targets (issue "Speed"): at max impact-time error <= 1e-9 s our compiled engine is at '
-        "least **100x** faster than `solve_ivp` DOP853 and at least **30x** faster than JiTCDDE."
+        'Targets (issue "Speed II"): at max impact-time error <= 1e-9 s our compiled engine is '
+        "at least **300x** faster than `solve_ivp` LSODA (the best library peer) on both cases. "
+        "DOP853 and JiTCDDE beside it (the earlier targets: 100x and 30x)."
     )
     A("")
-    A("| case | series used | vs solve_ivp DOP853 (target >= 100x) | vs JiTCDDE (target >= 30x) |")
-    A("|---|---|---|---|")
+    A(
+        "| case | series used | vs solve_ivp LSODA (target >= 300x) | vs solve_ivp DOP853 "
+        "(>= 100x) | vs JiTCDDE (>= 30x) |"
+    )
+    A("|---|---|---|---|---|")
     for case in cases:
         ours = _best_ours(case)
         cells = []
-        for other, target in (("scipy_dop853", 100.0), ("jitcdde", 30.0)):
+        for other, target in (("scipy_lsoda", 300.0), ("scipy_dop853", 100.0), ("jitcdde", 30.0)):
             v = case["ratios"].get(f"{ours}/{other}")
             if v is None or v["ratio"] is None:
                 cells.append("not measured" if v is None else f"not measurable ({v['kind']})")
@@ -913,7 +948,7 @@ def verdict_lines(cases):
             met = "met" if v["ratio"] >= target else "**not met**"
             bound = " (lower bound)" if "lower bound" in v["kind"] else ""
             cells.append(f"{v['ratio']:.3g}x{bound}: {met}")
-        A(f"| {case['case']} | {case['results'][ours]['label']} | {cells[0]} | {cells[1]} |")
+        A(f"| {case['case']} | {case['results'][ours]['label']} | " + " | ".join(cells) + " |")
     A("")
     A(
         "The ratios are quotients of medians measured in the same run, but on a shared machine "
@@ -1220,6 +1255,8 @@ def main(argv=None):
     write_doc(doc_path, cases, machine, compile_info, command, total, png_path.name)
     with open(doc_path, "a", encoding="utf-8") as fh:
         fh.write("\n".join(sweep_section(sweep_row, quick=args.quick)) + "\n")
+        # measured by hand (A/B of kernel versions), not by this script: kept in its own file
+        fh.write("\n" + KERNEL_STRUCTURE.read_text(encoding="utf-8"))
     print(f"wrote {doc_path}, {png_path}, {res_dir}/*.json in {total:.0f} s")
     for case in cases:
         for k, v in case["ratios"].items():

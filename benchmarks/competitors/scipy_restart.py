@@ -50,7 +50,7 @@ def simulate_scipy(
         stops : list of (dof, position, side, R); side = +1 means x[dof] <= position
         y0 : (2n,) start state (default zeros)
 
-    Returns a dict: impact_times, impact_dof, y_end, n_calls, n_fev.
+    Returns a dict: impact_times, impact_dof, y_end, n_calls, n_fev, n_steps.
     """
     MC, MK = np.asarray(prob["MC"], float), np.asarray(prob["MK"], float)
     MGx, MGv = np.asarray(prob["MGx"], float), np.asarray(prob["MGv"], float)
@@ -104,7 +104,7 @@ def simulate_scipy(
 
     breakpoints = []  # t_impact + T
     impact_t, impact_dof = [], []
-    t, n_calls, n_fev = 0.0, 0, 0
+    t, n_calls, n_fev, n_steps = 0.0, 0, 0, 0
     while t < t_end:
         while breakpoints and breakpoints[0] <= t + 1e-12 * max(1.0, t):
             heapq.heappop(breakpoints)
@@ -122,6 +122,7 @@ def simulate_scipy(
         )
         n_calls += 1
         n_fev += sol.nfev
+        n_steps += len(sol.t) - 1  # accepted steps (t_eval unset: every step is in sol.t)
         if sol.status == -1:
             raise RuntimeError(f"solve_ivp failed at t = {t}: {sol.message}")
         hit = [(te[0], j) for j, te in enumerate(sol.t_events) if len(te)]
@@ -148,4 +149,5 @@ def simulate_scipy(
         "y_end": y,
         "n_calls": n_calls,
         "n_fev": n_fev,
+        "n_steps": n_steps,
     }

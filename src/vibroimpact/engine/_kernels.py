@@ -32,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit
+from numba.core.caching import FunctionCache as _FunctionCache
+from numba.core.dispatcher import Dispatcher as _Dispatcher
 
 from .chatter import accumulation_limit
 from .codes import (
@@ -60,6 +62,14 @@ from .codes import (
     ST_SUCCESS,
     ST_UNDERFLOW,
 )
+from .compiled import numba_cache_directory
+
+try:  # numba >= 0.61 names these classes without the underscore
+    from numba.core.caching import CompileResultCacheImpl as _ResultCacheImpl
+    from numba.core.caching import UserProvidedCacheLocator as _ProvidedLocator
+except ImportError:  # pragma: no cover - older numba
+    from numba.core.caching import _CacheImpl as _ResultCacheImpl
+    from numba.core.caching import _UserProvidedCacheLocator as _ProvidedLocator
 
 #: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
 #: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
@@ -1334,52 +1344,15 @@ def _step_factor(err, safety, max_factor, err_exp):
     return min(max_factor, safety * err**err_exp)
 
 
-@njit(cache=True, error_model="numpy")
-def find_event(
-    t,
-    h,
-    y,
-    F,
-    stop_dof,
-    stop_pos,
-    stop_side,
-    shortcut,
-    P,
-    th,
-    gs,
-    ybuf,
-    abuf,
-    yd,
-    mdl,
-    hist,
-    grounded,
-):
-    """_Integrator.find_event without friction and supervisor.
+@njit(cache=True, error_model="numpy", inline="always")
+def _impact_event(theta, j, flag, grounded):
+    """The event of first_impact's crossing (theta, j): (EVN_TOUCHDOWN or EVN_IMPACT, theta, j).
 
-    the earliest impact (touchdown on a stop a mass lies on), then the contacts' release
-    functions sampled on ``th``.
-
-    Returns (kind EVN_*, theta, index, flag): flag R_NONE or why the Python engine is needed.
-    Its arrays are passed one by one (no tuples to unpack): it runs on every step.
+    (EVN_NONE, 0.0, -1) if there is none or first_impact failed (``flag`` not R_NONE).
     """
-    mode = mdl[7]
-    theta, j, flag = first_impact(
-        y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded
-    )
-    e_kind = EVN_NONE
-    e_th = 0.0
-    e_idx = np.int64(-1)
-    if flag != R_NONE:
-        return e_kind, e_th, e_idx, flag
-    if j >= 0:
-        e_kind = EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT
-        e_th = theta
-        e_idx = j
-    if mode[0] > 0:
-        return _first_release(
-            t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
-        )
-    return e_kind, e_th, e_idx, R_NONE
+    if flag != R_NONE or j < 0:
+        return EVN_NONE, 0.0, np.int64(-1)
+    return (EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT), theta, np.int64(j)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1626,16 +1599,19 @@ def run(
 ):
     """_Integrator.run without friction and supervisor: free flight and contact modes.
 
-    The step loop: ``next_stop``, one DOP853 step, then ``find_event`` on its interpolant and,
-    at an event, ``step_to_event`` and ``at_event``; ``at_stop`` at a breakpoint or kick;
-    ``finish``. The helpers carry the names of the Python twin's methods. The arguments stay
-    flat arrays and tuples (numba's cache keys on their types).
+    The step loop: ``next_stop``, one DOP853 step, then the twin's ``find_event`` on its
+    interpolant (``first_impact``, ``_first_release`` in a contact mode) and, at an event,
+    ``step_to_event`` and ``at_event``; ``at_stop`` at a breakpoint or kick; ``finish``. The
+    helpers carry the names of the Python twin's methods. The arguments stay flat arrays and
+    tuples (numba's cache keys on their types).
 
     Why it is still about 200 lines (the limit elsewhere is 150): some 70 are its signature,
-    this docstring and the allocation of the work arrays, which stay locals of ``run`` and are
-    passed to the per-step helpers one by one; holding them in tuples made the kernel 17 to 25 %
-    slower (numba increfs every member a helper unpacks; docs/performance.md, "Kernel
-    structure"). The step loop itself is the Python twin's ``run``, line for line.
+    this docstring and the allocation of the work arrays, which stay locals of ``run``. What
+    runs on every step calls its helpers with the few arrays they need: numba increfs and
+    decrefs every array a function receives (an inlined one too), and a ``find_event`` helper
+    taking the step's arrays and the model and history tuples cost about 6 % of the kernel
+    (docs/performance.md, "Kernel structure"). The step loop itself is the Python twin's
+    ``run``, line for line.
 
     ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
     OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
@@ -1761,10 +1737,16 @@ def run(
             if not _finite(y_new, F):
                 status = ST_DIVERGED
                 break
-            e_kind, e_th, e_idx, flag = find_event(
-                t, h, y, F, stop_dof, stop_pos, stop_side, shortcut, P, th, gs, ybuf, abuf, yd,
-                mdl, hist, grounded,
-            )  # fmt: skip
+            # _Integrator.find_event: first_impact, then the releases in a contact mode (in
+            # the loop's body: a helper taking the step's arrays costs ~6 %, Kernel structure)
+            theta, j, flag = first_impact(
+                y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded
+            )
+            e_kind, e_th, e_idx = _impact_event(theta, j, flag, grounded)
+            if flag == R_NONE and mode[0] > 0:
+                e_kind, e_th, e_idx, flag = _first_release(
+                    t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
+                )
             if flag == R_NONE and e_kind != EVN_NONE:
                 hh, hist, stepped, flag = step_to_event(
                     t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt
@@ -1829,3 +1811,66 @@ def run(
             rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
     rec = (imp, impn, ev, evn, pc, grounded)
     return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)
+
+
+# --- numba's on-disk cache in the user's cache directory -----------------------------------------
+
+
+class _UserCacheLocator(_ProvidedLocator):
+    """numba's cache locator for :func:`.compiled.numba_cache_directory` (as NUMBA_CACHE_DIR)."""
+
+    def __init__(self, py_func, py_file):
+        super().__init__(py_func, py_file)
+        subpath = self.get_suitable_cache_subpath(py_file)
+        self._cache_path = str(numba_cache_directory() / subpath)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        """The locator, or None if the directory cannot be created or written."""
+        if not Path(py_file).exists():
+            return None
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None
+        return self
+
+
+class _UserCacheImpl(_ResultCacheImpl):
+    # NUMBA_CACHE_DIR first, then the user's cache directory, then numba's own choices
+    _locator_classes = [
+        _ProvidedLocator,
+        _UserCacheLocator,
+        *(c for c in _ResultCacheImpl._locator_classes if c is not _ProvidedLocator),
+    ]
+
+
+class _UserFunctionCache(_FunctionCache):
+    _impl_class = _UserCacheImpl
+
+
+def use_user_cache(namespace: dict) -> None:
+    """Route the cache of every cached numba function in ``namespace`` to the user's cache.
+
+    Call at the end of a kernel module, before anything is compiled or loaded (the general-model
+    kernels can use it too). The directory is :func:`.compiled.numba_cache_directory`.
+    """
+    for obj in list(namespace.values()):
+        if isinstance(obj, _Dispatcher) and isinstance(obj._cache, _FunctionCache):
+            obj._cache = _UserFunctionCache(obj.py_func)
+
+
+def kernels_cached() -> bool:
+    """Whether :func:`run` has a cache entry this process can load (for this numba and CPU)."""
+    try:
+        from numba.core.registry import cpu_target
+
+        magic = cpu_target.target_context.codegen().magic_tuple()
+        index = run._cache._cache_file._load_index()  # numba's index: {key: data file}
+    except Exception:  # pragma: no cover - another numba's cache layout
+        return False
+    return any(key[1] == magic for key in index)
+
+
+use_user_cache(globals())

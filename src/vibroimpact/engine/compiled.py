@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -51,7 +53,51 @@ __all__ = [
     "integrate_auto",
     "compiled_unsupported_reason",
     "NeedsPythonEngine",
+    "cache_directory",
+    "numba_cache_directory",
+    "kernels_cached",
 ]
+
+
+def cache_directory() -> Path:
+    """Return where vibroimpact keeps what it compiles (``VIBROIMPACT_CACHE_DIR`` wins when set).
+
+    The default is the user's cache directory (``platformdirs.user_cache_dir``), so that a
+    read-only installation still compiles once: the generated code of general models
+    (:mod:`.usercode`) and numba's cache of the kernels (:func:`numba_cache_directory`).
+    """
+    env = os.environ.get("VIBROIMPACT_CACHE_DIR")
+    if env:
+        return Path(env)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("vibroimpact", appauthor=False))
+
+
+def numba_cache_directory() -> Path:
+    """Return where numba caches the compiled kernels.
+
+    ``NUMBA_CACHE_DIR`` when set (numba's own setting wins), else ``cache_directory() /
+    "numba"``; numba adds a subdirectory per source directory. Where neither is writable,
+    numba's own choice applies (next to the sources, else its user-wide cache).
+    """
+    env = os.environ.get("NUMBA_CACHE_DIR")
+    if env:
+        return Path(env)
+    return cache_directory() / "numba"
+
+
+def kernels_cached() -> bool:
+    """Whether the compiled engine's kernels are in numba's on-disk cache.
+
+    False means the next compiled run compiles them first (tens of seconds, once per machine and
+    installation: a caller may print a notice). Imports numba (about 0.4 s), compiles nothing.
+    """
+    try:
+        k = _kernels()
+    except NeedsPythonEngine:
+        return False
+    return k.kernels_cached()
 
 
 def _kernels():

@@ -39,25 +39,12 @@ import sympy as sp
 
 from ..models.expressions import Expression, to_python
 from ..models.general import GeneralModel
+from .compiled import cache_directory  # one cache directory for all compiled code
 
 __all__ = ["UserCode", "compile_model", "cache_directory"]
 
 #: Bump when the generated source's layout changes (it is part of every module's hash).
 CODEGEN_VERSION = 2
-
-
-def cache_directory() -> Path:
-    """Return where generated model code is kept (``VIBROIMPACT_CACHE_DIR`` wins when set).
-
-    The default is the user's cache directory (``platformdirs.user_cache_dir``), so that a
-    read-only installation still compiles each model once.
-    """
-    env = os.environ.get("VIBROIMPACT_CACHE_DIR")
-    if env:
-        return Path(env)
-    import platformdirs
-
-    return Path(platformdirs.user_cache_dir("vibroimpact", appauthor=False))
 
 
 @dataclass(frozen=True)
