@@ -20,8 +20,8 @@ Argument groups (tuples, unpacked inside the kernels):
 * ``stops``, ``kicks``: their arrays; ``rec = (imp, impn, ev, evn, pc, grounded)``: the event
   records (imp and ev grow, so the helpers that record return rec).
 
-Counters and sides passed to other kernels are never integer literals (numba would compile one
-specialisation per literal value).
+Counters, sides and event codes passed to other kernels are never integer literals (numba would
+compile one specialisation per literal value: ``np.int64(EV_RELEASE)``, not ``EV_RELEASE``).
 """
 
 from __future__ import annotations
@@ -1074,7 +1074,7 @@ def _settle(t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, e
                 j = CI[slot, 1 + i]
                 if -stop_side[j] * cw[cm + i] < 0.0:
                     _leave(mode, masks, j)
-                    ev = _event(ev, evn, pc, t, EV_RELEASE, j)
+                    ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), j)
                     grounded[j] = True
                     changed = True
                     break
@@ -1430,7 +1430,7 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
     _lift(y, grounded, stop_dof, stop_pos, stop_side)
     if e_kind == EVN_RELEASE:
         _leave(mode, masks, e_idx)
-        ev = _event(ev, evn, pc, t, EV_RELEASE, e_idx)
+        ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), e_idx)
         grounded[e_idx] = True
     else:
         imp, ev, flag = _impact(
@@ -1495,7 +1495,7 @@ def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl,
         kd = kick_dof[kick_i]
         y[kd] += kick_dx[kick_i]
         y[n + kd] += kick_dv[kick_i]
-        ev = _event(ev, evn, pc, t, EV_KICK, kd)
+        ev = _event(ev, evn, pc, t, np.int64(EV_KICK), kd)
         heap = _add_jump(heap, nbh, t, T, depth, delayed)
         for jj in range(ns):
             grounded[jj] = False
@@ -1507,7 +1507,7 @@ def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl,
             for r in range(nc):
                 if stop_dof[snap[r]] == kd:
                     _leave(mode, masks, snap[r])
-                    ev = _event(ev, evn, pc, t, EV_RELEASE, snap[r])
+                    ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), snap[r])
         kick_i += 1
     for jj in range(ns):
         if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:

@@ -6,8 +6,10 @@ operations in the same order (:mod:`.arith`), so a run is identical to the bit: 
 counters, impacts and events (``tests/unit/test_compiled_engine.py``,
 ``tests/property/test_compiled_fuzz.py``). One shortcut skips work without changing a bit: the
 impact search skips the eigenvalues on steps where the triangle inequality already shows the gap
-polynomial positive or monotone. The first call compiles the kernels (about 40 s; numba caches
-them on disk, later processes load them in about 0.3 s).
+polynomial positive or monotone. The first call compiles the kernels (about 35 s on a 2-core
+machine); numba caches them in the user's cache directory (:func:`numba_cache_directory`), and
+later processes load them in about 0.4 s. :func:`kernels_cached` tells whether the next run
+compiles.
 
 What is compiled: :class:`LinearSystem` with any number of DOFs and stops, no friction elements,
 ``loop_mode`` 'on' or 'off', kicks, a constant or tabulated (:class:`~.history.OrbitHistory`)
