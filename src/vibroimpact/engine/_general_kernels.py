@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "d9070d78de882e26867a10fdf3b43577a1f891af4b6f57ab0413e1385cdf3bf9"
+DEPENDENCY_HASH = "ca57def7c3a2edecaa14c93dda56d0ea4e951afa6e101bc7ff02e43a40681cc8"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
