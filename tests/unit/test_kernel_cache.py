@@ -130,3 +130,31 @@ def test_numba_cache_directory_follows_the_settings(monkeypatch, tmp_path):
 
     expected = Path(platformdirs.user_cache_dir("vibroimpact", appauthor=False)) / "numba"
     assert compiled.numba_cache_directory() == expected
+
+
+def test_the_kernel_sees_one_signature_with_or_without_an_orbit_history():
+    """numba compiles ``run`` once per argument types: a run started on a periodic orbit (its
+    tabulated, read-only past) passes the same types as a run from the constant history, so
+    the kernels are compiled (and cached) once. Compares numba.typeof of every argument;
+    fails when a read-only array reaches the kernel."""
+    numba = pytest.importorskip("numba")
+    import numpy as np
+
+    import vibroimpact as vi
+    from vibroimpact.analysis.orbits import find_periodic_orbit
+    from vibroimpact.engine import compiled
+    from vibroimpact.engine.history import OrbitHistory
+    from vibroimpact.engine.options import SolverOptions
+
+    model = vi.preset("paper-1dof", q=-0.01)
+    system, opt = model.system(), SolverOptions()
+    orbit = find_periodic_orbit(model)
+    initial = OrbitHistory(orbit, 0.0, opt.breakpoint_depth, system.delay)
+    y = orbit.state(0.0)[0]
+    n = system.n_dof
+    plain = compiled._kernel_arguments(system, 10.0, y[:n], y[n:], y, 0.0, opt, "on", (), None)
+    on_orbit = compiled._kernel_arguments(
+        system, 10.0, y[:n], y[n:], y, 0.0, opt, "on", (vi.Kick(t=1.0, dv=0.01),), initial
+    )
+    assert [numba.typeof(a) for a in plain] == [numba.typeof(a) for a in on_orbit]
+    assert np.asarray(on_orbit[-2]).shape[0] > 0  # the orbit's past did reach the arguments

@@ -222,8 +222,10 @@ def _kernel_arguments(
     if initial is None:
         pre = (np.empty(0), np.empty(0), np.empty((0, dim)), np.empty((0, tb.DENSE_POWER, dim)))
     elif all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
+        # fresh writable C arrays: a read-only one (the tabulated orbit's) is another numba type,
+        # and would compile the kernels a second time
         pre = tuple(
-            np.ascontiguousarray(a, dtype=float)
+            np.array(a, dtype=float, order="C")
             for a in (initial.t0, initial.h, initial.y0, initial.F)
         )
     else:
