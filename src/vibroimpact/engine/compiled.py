@@ -6,8 +6,10 @@ operations in the same order (:mod:`.arith`), so a run is identical to the bit: 
 counters, impacts and events (``tests/unit/test_compiled_engine.py``,
 ``tests/property/test_compiled_fuzz.py``). One shortcut skips work without changing a bit: the
 impact search skips the eigenvalues on steps where the triangle inequality already shows the gap
-polynomial positive or monotone. The first call compiles the kernels (about 40 s; numba caches
-them on disk, later processes load them in about 0.3 s).
+polynomial positive or monotone. The first call compiles the kernels (about 35 s on a 2-core
+machine); numba caches them in the user's cache directory (:func:`numba_cache_directory`), and
+later processes load them in about 0.4 s. :func:`kernels_cached` tells whether the next run
+compiles.
 
 What is compiled: :class:`LinearSystem` with any number of DOFs and stops, no friction elements,
 ``loop_mode`` 'on' or 'off', kicks, a constant or tabulated (:class:`~.history.OrbitHistory`)
@@ -31,6 +33,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -51,7 +55,51 @@ __all__ = [
     "integrate_auto",
     "compiled_unsupported_reason",
     "NeedsPythonEngine",
+    "cache_directory",
+    "numba_cache_directory",
+    "kernels_cached",
 ]
+
+
+def cache_directory() -> Path:
+    """Return where vibroimpact keeps what it compiles (``VIBROIMPACT_CACHE_DIR`` wins when set).
+
+    The default is the user's cache directory (``platformdirs.user_cache_dir``), so that a
+    read-only installation still compiles once: the generated code of general models
+    (:mod:`.usercode`) and numba's cache of the kernels (:func:`numba_cache_directory`).
+    """
+    env = os.environ.get("VIBROIMPACT_CACHE_DIR")
+    if env:
+        return Path(env)
+    import platformdirs
+
+    return Path(platformdirs.user_cache_dir("vibroimpact", appauthor=False))
+
+
+def numba_cache_directory() -> Path:
+    """Return where numba caches the compiled kernels.
+
+    ``NUMBA_CACHE_DIR`` when set (numba's own setting wins), else ``cache_directory() /
+    "numba"``; numba adds a subdirectory per source directory. Where neither is writable,
+    numba's own choice applies (next to the sources, else its user-wide cache).
+    """
+    env = os.environ.get("NUMBA_CACHE_DIR")
+    if env:
+        return Path(env)
+    return cache_directory() / "numba"
+
+
+def kernels_cached() -> bool:
+    """Whether the compiled engine's kernels are in numba's on-disk cache.
+
+    False means the next compiled run compiles them first (tens of seconds, once per machine and
+    installation: a caller may print a notice). Imports numba (about 0.4 s), compiles nothing.
+    """
+    try:
+        k = _kernels()
+    except NeedsPythonEngine:
+        return False
+    return k.kernels_cached()
 
 
 def _kernels():
@@ -174,8 +222,10 @@ def _kernel_arguments(
     if initial is None:
         pre = (np.empty(0), np.empty(0), np.empty((0, dim)), np.empty((0, tb.DENSE_POWER, dim)))
     elif all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
+        # fresh writable C arrays: a read-only one (the tabulated orbit's) is another numba type,
+        # and would compile the kernels a second time
         pre = tuple(
-            np.ascontiguousarray(a, dtype=float)
+            np.array(a, dtype=float, order="C")
             for a in (initial.t0, initial.h, initial.y0, initial.F)
         )
     else:
