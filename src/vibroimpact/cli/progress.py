@@ -7,7 +7,6 @@ library itself prints nothing; it reports progress through callbacks).
 from __future__ import annotations
 
 import contextlib
-import importlib
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -24,34 +23,23 @@ def on_terminal() -> bool:
     return bool(isatty and isatty())
 
 
-#: The engines' kernel modules whose numba cache the compile notice asks: built-in models and
-#: general models (each module's entry kernel is ``run``).
-KERNELS = {False: "vibroimpact.engine._kernels", True: "vibroimpact.engine._general_kernels"}
-
-
 def kernels_cached(general: bool = False) -> bool | None:
-    """Whether numba has the compiled engine's kernels in its on-disk cache.
+    """Whether the compiled engine's kernels are cached (None: that cannot be told).
 
-    Asks numba's own cache of the engine's entry kernel (so ``NUMBA_CACHE_DIR`` and wherever
-    the engine puts its cache are respected): True if its index lists a compiled version for
-    the current source, False if not, None if that cannot be told (numba missing, an engine
-    without that kernel module, or a numba whose cache objects look different).
+    The engine's own answer (:func:`vibroimpact.engine.compiled.kernels_cached`, which respects
+    ``NUMBA_CACHE_DIR`` and the user cache directory); any failure only means no notice.
 
     Parameters
     ----------
     general : bool
         Ask about the general models' engine instead of the built-in models' one.
-
-    Returns
-    -------
-    bool or None
     """
     try:
-        kernels = importlib.import_module(KERNELS[bool(general)])
-        index = kernels.run._cache._cache_file._load_index()
-    except Exception:  # any failure only means: unknown, show no notice
+        from ..engine.compiled import kernels_cached as engine_cached
+
+        return engine_cached(general)
+    except Exception:  # unknown: show no notice
         return None
-    return bool(index)
 
 
 @contextlib.contextmanager
@@ -68,8 +56,8 @@ def compile_notice(engine: str = "auto", general: bool = False) -> Iterator[None
     show = engine != "python" and on_terminal() and kernels_cached(general) is False
     if show:
         sys.stderr.write(
-            f"{PROG}: compiling the engine (first run only, about a minute; cached for later "
-            "runs) ...\n"
+            f"{PROG}: compiling the engine (first run only, under a minute on 2 cores; cached "
+            "for later runs) ...\n"
         )
         sys.stderr.flush()
     t0 = time.perf_counter()

@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "ca57def7c3a2edecaa14c93dda56d0ea4e951afa6e101bc7ff02e43a40681cc8"
+DEPENDENCY_HASH = "23917a5237684edb6219ad290a4c2191c66a696d92e75c85ca2cae8b9f3aba19"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -1080,3 +1080,8 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
     return (status, reason, t, y, st[_MODE], t0[npre:nh].copy(), hs[npre:nh].copy(),
             Y0[npre:nh].copy(), FF[npre:nh].copy(), rimp[: nimp[0]].copy(), ev[: evn[0]].copy(),
             uev[: nuev[0]].copy(), terminal, cnt[0], cnt[1])  # fmt: skip
+
+
+if not PYTHON_TWIN:
+    # the general kernels share the built-in ones' cache directory (the user's cache)
+    _k.use_user_cache(globals())

@@ -1861,13 +1861,18 @@ def use_user_cache(namespace: dict) -> None:
             obj._cache = _UserFunctionCache(obj.py_func)
 
 
-def kernels_cached() -> bool:
-    """Whether :func:`run` has a cache entry this process can load (for this numba and CPU)."""
+def kernels_cached(kernel=None) -> bool:
+    """Whether ``kernel`` (default :func:`run`) has a cache entry this process can load.
+
+    For this numba and CPU; another module's cached kernel (the general engine's ``run``) can
+    be asked the same way.
+    """
     try:
         from numba.core.registry import cpu_target
 
         magic = cpu_target.target_context.codegen().magic_tuple()
-        index = run._cache._cache_file._load_index()  # numba's index: {key: data file}
+        entry = run if kernel is None else kernel
+        index = entry._cache._cache_file._load_index()  # numba's index: {key: data file}
     except Exception:  # pragma: no cover - another numba's cache layout
         return False
     return any(key[1] == magic for key in index)

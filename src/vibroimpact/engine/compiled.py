@@ -89,17 +89,21 @@ def numba_cache_directory() -> Path:
     return cache_directory() / "numba"
 
 
-def kernels_cached() -> bool:
+def kernels_cached(general: bool = False) -> bool:
     """Whether the compiled engine's kernels are in numba's on-disk cache.
 
     False means the next compiled run compiles them first (tens of seconds, once per machine and
     installation: a caller may print a notice). Imports numba (about 0.4 s), compiles nothing.
+    ``general``: ask about the general models' kernels (:mod:`._general_kernels`) instead.
     """
     try:
         k = _kernels()
-    except NeedsPythonEngine:
+        if not general:
+            return bool(k.kernels_cached())
+        from . import _general_kernels as g
+    except (NeedsPythonEngine, ImportError):
         return False
-    return k.kernels_cached()
+    return bool(k.kernels_cached(g.run))
 
 
 def _kernels():
