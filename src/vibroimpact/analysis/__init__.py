@@ -46,6 +46,7 @@ from .design import (
     stability_chart,
 )
 from .flow import LinearFlow
+from .general import GeneralOrbit, find_general_orbit, general_monodromy
 from .grazing import Approach, closest_approach, find_grazing
 from .linearisation import (
     EquivalentLinear,
@@ -90,6 +91,9 @@ __all__ = [
     "SettlingTime",
     "settling_time",
     "LinearFlow",
+    "GeneralOrbit",
+    "find_general_orbit",
+    "general_monodromy",
     "find_grazing",
     "closest_approach",
     "Approach",
