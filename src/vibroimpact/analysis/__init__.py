@@ -46,7 +46,14 @@ from .design import (
     stability_chart,
 )
 from .flow import LinearFlow
-from .general import GeneralOrbit, find_general_orbit, general_monodromy
+from .general import (
+    GeneralBranch,
+    GeneralOrbit,
+    GeneralSpecialPoint,
+    continue_general_orbit,
+    find_general_orbit,
+    general_monodromy,
+)
 from .grazing import Approach, closest_approach, find_grazing
 from .linearisation import (
     EquivalentLinear,
@@ -94,6 +101,9 @@ __all__ = [
     "GeneralOrbit",
     "find_general_orbit",
     "general_monodromy",
+    "GeneralBranch",
+    "GeneralSpecialPoint",
+    "continue_general_orbit",
     "find_grazing",
     "closest_approach",
     "Approach",

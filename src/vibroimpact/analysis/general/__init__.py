@@ -1,5 +1,28 @@
-"""Periodic orbits, Floquet multipliers, continuation and delayed stability of general models."""
+"""Periodic orbits, Floquet multipliers, continuation and delayed stability of general models.
 
+The analysis of a :class:`~vibroimpact.models.general.GeneralModel` (issue 12), standing on
+its own (it does not run the engines): the model's equations are differentiated with sympy
+(:mod:`.equations`), the flow between events is integrated with its variational equations by
+DOP853 with saltation matrices at the events (:mod:`.flow`), orbits are found by Newton
+multiple shooting over the event sequence (:mod:`.orbits`), followed in any parameter with
+fold / period-doubling / Neimark-Sacker / grazing detection (:mod:`.continuation`), and their
+stability under the delays is the spectrum of the linearised delayed hybrid system by
+Chebyshev collocation (:mod:`.delayed`). See docs/general-analysis.md.
+"""
+
+from .continuation import GeneralBranch, GeneralSpecialPoint, continue_general_orbit
+from .equations import ModelEquations
+from .flow import GeneralFlow
 from .orbits import GeneralOrbit, GeneralShooting, find_general_orbit, general_monodromy
 
-__all__ = ["GeneralOrbit", "GeneralShooting", "find_general_orbit", "general_monodromy"]
+__all__ = [
+    "ModelEquations",
+    "GeneralFlow",
+    "GeneralOrbit",
+    "GeneralShooting",
+    "find_general_orbit",
+    "general_monodromy",
+    "GeneralBranch",
+    "GeneralSpecialPoint",
+    "continue_general_orbit",
+]

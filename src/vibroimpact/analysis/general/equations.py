@@ -104,7 +104,21 @@ class ModelEquations:
         on_orbit = {s.symbol: ys[s.state] for s in self.slots}
         sub = [[e.xreplace(on_orbit) for e in r] for r in rhs]
         self._f0 = [_matrix_function(a3, [[e] for e in r]) for r in sub]
-        self._A0 = [_matrix_function(a3, [[sp.diff(e, y) for y in ys] for e in r]) for r in sub]
+        jac0 = [[[sp.diff(e, y) for y in ys] for e in r] for r in sub]
+        self._A0 = [_matrix_function(a3, J) for J in jac0]
+        # the flow and the flow with its variational equations as one flat function each
+        # (one call per solver stage: the integration's cost is these calls)
+        n = len(ys)
+        phi = [sp.Symbol(f"_phi{i}", real=True) for i in range(n * n)]
+        self._flat = [_lambdify((_T, ys, ps), list(r)) for r in sub]
+        self._var = []
+        for r, J in zip(sub, jac0, strict=True):
+            prod = [
+                sum((J[i][q] * phi[q * n + j] for q in range(n)), sp.Integer(0))
+                for i in range(n)
+                for j in range(n)
+            ]
+            self._var.append(_lambdify((_T, [*ys, *phi], ps), [*r, *prod]))
         self._g, self._dg, self._gt, self._h, self._Jh, self._ht = [], [], [], [], [], []
         for ev in model.events:
             g = ev.surface.expr
@@ -148,6 +162,11 @@ class ModelEquations:
     def f_orbit(self, mode, t, y, p) -> np.ndarray:
         """Return f with every delayed slot replaced by the current state, shape (n,)."""
         return self._f0[mode](t, y, p)[:, 0]
+
+    def flow_rhs(self, mode: int, variational: bool):
+        """Return u -> u' for the flow (u = y) or with its variational equations (y, Phi)."""
+        fn = (self._var if variational else self._flat)[mode]
+        return lambda t, u, p: np.array(fn(t, u, p), dtype=float)
 
     def A_orbit(self, mode, t, y, p) -> np.ndarray:
         """Return the Jacobian of :meth:`f_orbit`, shape (n, n)."""

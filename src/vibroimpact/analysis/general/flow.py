@@ -66,7 +66,7 @@ class GeneralFlow:
         """Return the vector field f(t, y, y) in ``mode``, shape (n,)."""
         return self.eqs.f_orbit(mode, t, list(y), self.p[mode])
 
-    def propagate(self, mode: int, t0: float, y0, t1: float, variational: bool = True):
+    def propagate(self, mode, t0, y0, t1, variational=True, dense=True):
         """Integrate from (t0, y0) to t1 in ``mode``.
 
         Returns
@@ -74,36 +74,28 @@ class GeneralFlow:
         y1 : ndarray, shape (n,)
         Phi : ndarray, shape (n, n) or None
             d y1 / d y0 (None when ``variational`` is False).
-        sol : OdeSolution
-            The dense output of the state (and of Phi).
+        sol : OdeSolution or None
+            The dense output of the state (and of Phi), when ``dense``.
         """
-        n, p, eqs = self.n, self.p[mode], self.eqs
+        n, p = self.n, self.p[mode]
         y0 = np.asarray(y0, dtype=float)
-        if variational:
+        fn = self.eqs.flow_rhs(mode, variational)
 
-            def rhs(t, u):
-                y = u[:n]
-                A = eqs.A_orbit(mode, t, list(y), p)
-                return np.concatenate([eqs.f_orbit(mode, t, list(y), p), (A @ u[n:].reshape(n, n)).ravel()])
+        def rhs(t, u):
+            return fn(t, u, p)
 
-            u0 = np.concatenate([y0, np.eye(n).ravel()])
-        else:
-
-            def rhs(t, u):
-                return eqs.f_orbit(mode, t, list(u), p)
-
-            u0 = y0
+        u0 = np.concatenate([y0, np.eye(n).ravel()]) if variational else y0
         if t1 == t0:
             return y0.copy(), (np.eye(n) if variational else None), None
         atol = np.full(u0.size, self.atol)
         sol = solve_ivp(
-            rhs, (t0, t1), u0, method="DOP853", rtol=self.rtol, atol=atol, dense_output=True
+            rhs, (t0, t1), u0, method="DOP853", rtol=self.rtol, atol=atol, dense_output=dense
         )
         if not sol.success:
             raise SimulationError(f"solve_ivp failed between t = {t0} and {t1}: {sol.message}")
         u1 = sol.y[:, -1]
         Phi = u1[n:].reshape(n, n) if variational else None
-        return u1[:n].copy(), Phi, sol
+        return u1[:n].copy(), Phi, (sol.sol if dense else None)
 
     # --- events ---------------------------------------------------------------------------
     def active(self, mode: int) -> list[int]:
@@ -158,7 +150,7 @@ class GeneralFlow:
         """
         best = None
         grid = _grid(sol, t0, t1, samples)
-        ys = sol.sol(grid)[: self.n]
+        ys = sol(grid)[: self.n]
         eps = 1e-12 * max(1.0, abs(t1 - t0))
         for k in self.active(mode):
             d = self.eqs.model.events[k].direction
@@ -169,7 +161,7 @@ class GeneralFlow:
                 if not crosses or (k in skip_start and grid[i] - t0 < eps):
                     continue
                 te = grid[i + 1] if b == 0.0 else brentq(
-                    lambda s, k=k: self.g(k, s, sol.sol(s)[: self.n], mode), grid[i], grid[i + 1],
+                    lambda s, k=k: self.g(k, s, sol(s)[: self.n], mode), grid[i], grid[i + 1],
                     xtol=1e-15 * max(1.0, abs(grid[i])), rtol=4 * np.finfo(float).eps,
                 )  # fmt: skip
                 if best is None or te < best[1]:
@@ -186,14 +178,14 @@ class GeneralFlow:
         """
         best = (math.inf, -1, math.nan)
         grid = _grid(sol, t0, t1, samples)
-        ys = sol.sol(grid)[: self.n]
+        ys = sol(grid)[: self.n]
         for k in self.active(mode):
             d = self.eqs.model.events[k].direction
             g = np.array([self.g(k, tt, ys[:, i], mode) for i, tt in enumerate(grid)])
             sgn = -float(d) if d != 0 else 1.0
 
             def dist(s, k=k, sgn=sgn, d=d):
-                v = self.g(k, s, sol.sol(s)[: self.n], mode)
+                v = self.g(k, s, sol(s)[: self.n], mode)
                 return sgn * v if d != 0 else abs(v)
 
             q = sgn * g if d != 0 else np.abs(g)
@@ -231,10 +223,10 @@ class GeneralFlow:
             _, _, sol = self.propagate(mode, t, y, t1, variational=False)
             hit = self.first_event(mode, sol, t, t1, skip_start=skip)
             if hit is None:
-                t, y, skip = t1, sol.sol(t1)[: self.n], ()
+                t, y, skip = t1, sol(t1)[: self.n], ()
                 continue
             k, te = hit
-            ym = sol.sol(te)[: self.n]
+            ym = sol(te)[: self.n]
             ev = model.events[k]
             after = mode if ev.mode is None else model.mode_names.index(ev.mode)
             rows.append((te, k, mode, after, ym))
@@ -247,7 +239,7 @@ class GeneralFlow:
 
 
 def _grid(sol, t0: float, t1: float, samples: int) -> np.ndarray:
-    ts = np.asarray(sol.t, dtype=float)
+    ts = np.asarray(sol.ts, dtype=float)
     ts = ts[(ts >= t0) & (ts <= t1)]
     ts = np.unique(np.concatenate([[t0, t1], ts]))
     return np.unique(

@@ -169,16 +169,17 @@ class GeneralShooting:
         self.multiples = delay_multiples(self.eqs, self.values, self.period)
         self.flow = GeneralFlow(self.eqs, self.values, rtol, atol)
 
-    def residual(self, z, seq, start_mode=0):
+    def residual(self, z, seq, start_mode=0, jacobian=True):
         """Return F(z) and dF/dz for the event sequence ``seq`` ((event, mode after) pairs).
 
-        For an empty sequence z is the state at t = 0 (mode ``start_mode``).
+        For an empty sequence z is the state at t = 0 (mode ``start_mode``). Without
+        ``jacobian`` the variational equations are not integrated and dF/dz is None.
         """
         n, P, fl = self.eqs.n, self.period, self.flow
         m = len(seq)
         if m == 0:
-            y1, Phi, _ = fl.propagate(start_mode, 0.0, z, P)
-            return y1 - z, Phi - np.eye(n)
+            y1, Phi, _ = fl.propagate(start_mode, 0.0, z, P, jacobian, dense=False)
+            return y1 - z, (Phi - np.eye(n) if jacobian else None)
         t, ym = z[:m], z[m:].reshape(m, n)
         N = m * (1 + n)
         F, J = np.empty(N), np.zeros((N, N))
@@ -195,14 +196,16 @@ class GeneralShooting:
                 raise NoOrbitError("the events of the orbit are not in time order")
             pb = fl.p[before]
             y0 = self.eqs.h(ev, t0, list(ym[j]), pb)
-            y1, Phi, _ = fl.propagate(mode, t0, y0, t1)
+            y1, Phi, _ = fl.propagate(mode, t0, y0, t1, jacobian, dense=False)
             rows = slice(m + j * n, m + (j + 1) * n)
             F[rows] = y1 - ym[jn]
+            if not jacobian:
+                continue
             J[rows, jn] += fl.field(mode, t1, y1)
             J[rows, j] += Phi @ (self.eqs.h_t(ev, t0, list(ym[j]), pb) - fl.field(mode, t0, y0))
             J[rows, m + j * n : m + (j + 1) * n] += Phi @ self.eqs.Jh(ev, t0, list(ym[j]), pb)
             J[rows, m + jn * n : m + (jn + 1) * n] -= np.eye(n)
-        return F, J
+        return F, (J if jacobian else None)
 
     def solve(self, z, seq, start_mode=0, tol=1e-11, max_iter=30):
         """Newton's method on :meth:`residual`; return (z, iterations)."""
@@ -218,16 +221,20 @@ class GeneralShooting:
                 raise NoOrbitError(f"non-finite Newton update at iteration {it}")
             z = z + dz
             ysc = max(1e-300, float(np.max(np.abs(z[m:]))))
-            scale = np.concatenate([np.full(m, self.period), np.full(m * n, ysc)])
+            scale = np.concatenate([np.full(m, self.period), np.full(z.size - m, ysc)])
             if np.max(np.abs(dz) / scale) < tol:
                 return z, it
         raise NoOrbitError(f"Newton shooting did not converge in {max_iter} iterations")
 
-    def orbit(self, z, seq, start_mode=0, info=None) -> GeneralOrbit:
-        """Return the :class:`GeneralOrbit` of a solution ``z`` (monodromy, margin, speeds)."""
+    def orbit(self, z, seq, start_mode=0, info=None, strict=True) -> GeneralOrbit:
+        """Return the :class:`GeneralOrbit` of a solution ``z`` (monodromy, margin, speeds).
+
+        With ``strict`` False an event that is not transversal gives a NaN monodromy instead
+        of :class:`~vibroimpact.errors.NoOrbitError`.
+        """
         n, P, fl, model = self.eqs.n, self.period, self.flow, self.model
         m = len(seq)
-        F, _ = self.residual(z, seq, start_mode)
+        F, _ = self.residual(z, seq, start_mode, jacobian=False)
         events = model.events
         if m == 0:
             y0 = np.asarray(z, dtype=float)
@@ -265,11 +272,19 @@ class GeneralShooting:
                 res = fl.closest_approach(mode, sol, t[i], t1, exclude=ex)
                 if res[0] < margin:
                     margin, kk, tm = res
-                S = fl.saltation(seq[j][0], mode, seq[j][1], t1, ym[j])
+                try:
+                    S = fl.saltation(seq[j][0], mode, seq[j][1], t1, ym[j])
+                except NoOrbitError:
+                    if strict:
+                        raise
+                    S = np.full((n, n), np.nan)
                 Mono = S @ (Phi @ Mono)
             start = (float(t[0]), yp[0].copy(), int(seq[0][1]))
-        mu = np.linalg.eigvals(Mono)
-        mu = mu[np.argsort(-np.abs(mu))]
+        if np.all(np.isfinite(Mono)):
+            mu = np.linalg.eigvals(Mono)
+            mu = mu[np.argsort(-np.abs(mu))]
+        else:
+            mu = np.full(n, np.nan + 0j)
         info = dict(info or {})
         info.update({
             "closest": (events[kk].name if kk >= 0 else None, tm),
@@ -392,7 +407,7 @@ def find_general_orbit(
     sh = GeneralShooting(model, period, k, values, rtol=rtol, atol=atol)
     z, seq, start_mode = _parse_guess(model, sh, guess, transient_periods)
     z, it = sh.solve(z, seq, start_mode, tol=tol, max_iter=max_iter)
-    return sh.orbit(z, seq, start_mode, info={"iterations": it})
+    return sh.orbit(z, seq, start_mode, info={"iterations": it, "period": period})
 
 
 def _guess_from_simulation(model, sh, transient_periods):

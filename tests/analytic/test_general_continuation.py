@@ -1,0 +1,106 @@
+"""Continuation of a Duffing impact oscillator's orbits in the forcing amplitude, to a grazing.
+
+The grazing is located twice, by two formulations that share only the flow: on the
+non-impacting orbit (one shooting node at t = 0) where the interior minimum of the gap
+s - x reaches 0, and on the impacting orbit (a node at the impact) where the impact velocity
+reaches 0. At the located amplitude the oracle reference_simulate_general, started on the
+orbit, confirms that the orbit touches the stop.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.optimize import minimize_scalar
+
+from vibroimpact import analysis as an
+from vibroimpact.engine.reference_general import reference_simulate_general
+from vibroimpact.models.general import GeneralModel
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_general_orbits import duffing  # noqa: E402
+
+S = 0.4  # the stop of the Duffing model
+
+
+def max_x_one_period(model: GeneralModel, y0: np.ndarray, P: float) -> tuple[float, int]:
+    """max x(t) over [0, P] of the oracle run started at t = 0 from y0 (dense output, refined),
+    and the number of impacts in the run."""
+    d = model.definition()
+    d["initial"] = {"state": {"x": float(y0[0]), "v": float(y0[1])}}
+    run = reference_simulate_general(GeneralModel.from_dict(d), P, rtol=1e-12, atol=1e-14)
+    best = -np.inf
+    for t0, t1, _, fun in run.pieces:
+        ts = np.linspace(t0, t1, 400)
+        xs = fun(ts)[0]
+        i = int(np.argmax(xs))
+        lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
+        res = minimize_scalar(lambda t: -fun(t)[0], bounds=(lo, hi), method="bounded",
+                              options={"xatol": 1e-13})  # fmt: skip
+        best = max(best, -float(res.fun), float(xs[i]))
+    return best, len(run.events)
+
+
+def non_impacting_branch():
+    start = an.find_general_orbit(duffing(A=0.1))
+    assert start.events == () and start.margin > 0
+    return an.continue_general_orbit(start, "A", 0.2, step=0.05)
+
+
+def test_non_impacting_orbit_grazes_where_the_simulation_touches_the_stop():
+    """The grazing amplitude A_g by the interior gap minimum, checked by the oracle.
+
+    At A_g the orbit's maximum of x equals the stop: the oracle started on the orbit (rtol
+    1e-12) gives max x - s to ~1e-12; 1e-9 is asserted. The gap's slope in A, measured with
+    the oracle on the orbits at A_g - 1e-4 and A_g - 2e-4, is ~3.5 (asserted > 1), so
+    |gap| < 1e-9 at A_g puts A_g within 1e-9 of the amplitude where the simulated orbit
+    touches the stop: inside the required 1e-8. Just beyond A_g the continued orbit would
+    cross the stop: the simulation started on it impacts.
+    """
+    br = non_impacting_branch()
+    assert br.status == "grazing"
+    graze = br.special[-1]
+    assert graze.kind == "grazing" and graze.info["type"] == "interior"
+    Ag = graze.value
+    orbit = graze.orbit
+    assert abs(orbit.margin) < 1e-11
+    xmax, _ = max_x_one_period(duffing(A=Ag), orbit.state(0.0), orbit.period)
+    gap = S - xmax
+    assert abs(gap) < 1e-9
+    gaps = []
+    for dA in (-2e-4, -1e-4, 1e-4):
+        model = duffing(A=Ag + dA)
+        o = an.find_general_orbit(model, guess={"y": orbit.state(0.0)})
+        xmax, impacts = max_x_one_period(model, o.state(0.0), o.period)
+        gaps.append((S - xmax, impacts))
+    slope = (gaps[1][0] - gaps[0][0]) / 1e-4
+    assert gaps[0][0] > gaps[1][0] > 0 and gaps[0][1] == gaps[1][1] == 0
+    assert gaps[2][1] > 0
+    assert abs(slope) > 1.0
+    assert abs(gap / slope) < 1e-8
+
+
+@pytest.mark.slow
+def test_impacting_branch_through_a_fold_grazes_at_the_same_amplitude():
+    """The impacting orbit followed down in A turns at a fold and grazes (v_minus -> 0).
+
+    Its grazing amplitude, located by a different test function (the impact speed) on a
+    different shooting system, equals the non-impacting branch's to 1e-10 (both are located
+    to ~1e-13 of the parameter; the measured difference is ~1e-13). The fold is a turning
+    point: no point of the branch lies below its amplitude, and a multiplier is 1 there.
+    """
+    start = an.find_general_orbit(duffing(A=0.2))
+    assert start.events == ("impact",)
+    br = an.continue_general_orbit(start, "A", 0.0, step=0.05)
+    assert br.status == "grazing"
+    kinds = [sp.kind for sp in br.special]
+    assert kinds == ["fold", "grazing"]
+    fold, graze = br.special
+    assert np.min(np.abs(fold.orbit.multipliers - 1.0)) < 1e-6
+    assert np.min(br.values) >= fold.value - 1e-9
+    assert graze.info["type"] == "event" and abs(graze.orbit.speeds[0]) < 1e-10
+    other = non_impacting_branch().special[-1]
+    assert graze.value == pytest.approx(other.value, abs=1e-10)
