@@ -52,6 +52,7 @@ from .general import (
     GeneralSpecialPoint,
     continue_general_orbit,
     find_general_orbit,
+    general_delayed_spectrum,
     general_monodromy,
 )
 from .grazing import Approach, closest_approach, find_grazing
@@ -104,6 +105,7 @@ __all__ = [
     "GeneralBranch",
     "GeneralSpecialPoint",
     "continue_general_orbit",
+    "general_delayed_spectrum",
     "find_grazing",
     "closest_approach",
     "Approach",

@@ -11,6 +11,7 @@ Chebyshev collocation (:mod:`.delayed`). See docs/general-analysis.md.
 """
 
 from .continuation import GeneralBranch, GeneralSpecialPoint, continue_general_orbit
+from .delayed import general_delayed_spectrum
 from .equations import ModelEquations
 from .flow import GeneralFlow
 from .orbits import GeneralOrbit, GeneralShooting, find_general_orbit, general_monodromy
@@ -25,4 +26,5 @@ __all__ = [
     "GeneralBranch",
     "GeneralSpecialPoint",
     "continue_general_orbit",
+    "general_delayed_spectrum",
 ]
