@@ -1,7 +1,8 @@
 """The delayed spectrum of a general model's orbit (vibroimpact.analysis.general).
 
 Against the built-in delayed_spectrum of the same system: the paper's 1-DOF model with its
-loop, written as a general model (examples/paper_1dof.toml). The built-in builds the
+loop, written as a general model (examples/paper_1dof.toml); and for a nonlinear model with
+delays P and 2P against the contraction of the oracle's delay simulation. The built-in builds the
 linearisation by hand (constant A_c and B_d from the gains, the two-case impulse from
 G_v (v^- - v^+)); the general one differentiates the model's expressions with sympy and
 evaluates the jump impulses from the field at the mixed delayed states.
@@ -17,9 +18,11 @@ import pytest
 
 import vibroimpact as vi
 from vibroimpact import analysis as an
+from vibroimpact.engine.reference_general import reference_simulate_general
+from vibroimpact.models.general import GeneralModel
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_general_orbits import paper_general  # noqa: E402
+from test_general_orbits import DUFFING, paper_general  # noqa: E402
 
 LOOPS = [{"q": -0.01}, {"p": 0.004, "q": -0.01}, {"q": 0.02}, {"p": -0.01, "q": 0.0}]
 
@@ -42,3 +45,41 @@ def test_paper_1dof_delayed_spectrum_matches_builtin(overrides):
         assert spec.radius[case] == pytest.approx(ref.radius[case], abs=1e-11)
     assert spec.rate == pytest.approx(ref.rate, abs=1e-10)
     assert spec.stable == ref.stable
+
+
+def delayed_duffing(Q: float, k: int) -> GeneralModel:
+    """The Duffing impact oscillator with a delayed velocity loop Q (v - v(t - k P))."""
+    model = {
+        **DUFFING["model"],
+        "parameters": {**DUFFING["model"]["parameters"], "Q": Q},
+        "delays": {"T": f"2*pi*{k}/w"},
+        "rhs": {"x": "v", "v": "-c*v - k*x - b*x**3 + A*cos(w*t) + Q*(v - v(t - T))"},
+    }
+    return GeneralModel.from_dict({"model": model, "initial": DUFFING["initial"]})
+
+
+@pytest.mark.parametrize(("Q", "k"), [(-0.05, 1), (0.05, 1), (-0.15, 2)])
+def test_duffing_delayed_rate_matches_the_simulated_contraction(Q, k):
+    """The rate of the piecewise-linear delayed map against the oracle's DDE simulation.
+
+    The oracle (method of steps, both limits of the delayed jumps kept) starts on the orbit
+    with a constant history (a perturbation of ~0.05) and runs 24 periods; the contraction per
+    period over the last 6 (deviations ~1e-6 .. 1e-8, linear regime) is compared with the
+    rate. The simulated rate still drifts by ~0.5% per 6 periods as the subdominant modes
+    decay (measured differences 0.5-0.7%): 2% is asserted. That separates the rate from the
+    frozen-delay multipliers (|mu| = 0.616, 16-25% away) and, for Q = -0.05 and the delay
+    2P, from each linear piece alone (5-13% away). (Longer runs hit an IndexError in the
+    oracle's delayed lookup once the impacts fall within 1e-12 of the breakpoints t_j + T.)
+    """
+    model = delayed_duffing(Q, k)
+    orbit = an.find_general_orbit(model)
+    assert orbit.delay_multiples == (k,)
+    spec = an.general_delayed_spectrum(orbit)
+    y0, P = orbit.state(0.0), orbit.period
+    d = model.definition()
+    d["initial"] = {"state": {"x": float(y0[0]), "v": float(y0[1])}}
+    run = reference_simulate_general(GeneralModel.from_dict(d), 24 * P, rtol=1e-11, atol=1e-13)
+    dev = [np.linalg.norm(run.state(n * P, side="left") - y0) for n in (18, 24)]
+    measured = (dev[1] / dev[0]) ** (1 / 6)
+    assert measured == pytest.approx(spec.rate, rel=0.02)
+    assert spec.stable
