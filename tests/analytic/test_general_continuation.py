@@ -38,8 +38,10 @@ def max_x_one_period(model: GeneralModel, y0: np.ndarray, P: float) -> tuple[flo
         xs = fun(ts)[0]
         i = int(np.argmax(xs))
         lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, ts.size - 1)]
-        res = minimize_scalar(lambda t: -fun(t)[0], bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-13})  # fmt: skip
+        res = minimize_scalar(
+            lambda t, fun=fun: -fun(t)[0], bounds=(lo, hi), method="bounded",
+            options={"xatol": 1e-13},
+        )  # fmt: skip
         best = max(best, -float(res.fun), float(xs[i]))
     return best, len(run.events)
 

@@ -33,9 +33,7 @@ DUFFING = {
         "states": ["x", "v"],
         "parameters": {"c": 0.1, "k": 1.0, "b": 0.5, "A": 0.3, "w": 1.2, "s": 0.4, "R": 0.8},
         "rhs": {"x": "v", "v": "-c*v - k*x - b*x**3 + A*cos(w*t)"},
-        "events": [
-            {"name": "impact", "surface": "x - s", "direction": 1, "jump": {"v": "-R*v"}}
-        ],
+        "events": [{"name": "impact", "surface": "x - s", "direction": 1, "jump": {"v": "-R*v"}}],
     },
     "initial": {"state": {"x": 0.0, "v": 0.0}},
 }
@@ -126,8 +124,9 @@ def test_duffing_multipliers_match_finite_differences_of_the_simulated_map(A):
     the same multipliers. Central differences with h = 1e-5 of a map simulated at rtol 1e-12
     (event times by brentq to 1e-14): truncation ~h^2 ~ 1e-10, the oracle's error ~1e-12 / h
     = 1e-7 at worst, relative to the Jacobian's entries (~1): 1e-7 absolute on the
-    multipliers (the difference measured on this machine is ~2e-11). The multipliers are a complex pair of modulus ~0.6 whose argument depends on the
-    cubic term and on the saltation matrix, so an error in either shows by far more.
+    multipliers (the difference measured on this machine is ~2e-11). The multipliers are a
+    complex pair of modulus ~0.6 whose argument depends on the cubic term and on the
+    saltation matrix, so an error in either shows by far more.
     """
     model = duffing(A=A)
     orbit = an.find_general_orbit(model)

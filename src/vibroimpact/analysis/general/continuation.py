@@ -108,7 +108,7 @@ class _Problem(ArclengthProblem):
             (names.index(e), modes.index(m)) for e, m in zip(orbit.events, orbit.modes, strict=True)
         )
         self.start_mode = int(orbit.start[2])
-        m, n = len(self.seq), self.model.n_states
+        m = len(self.seq)
         if m:
             z = np.concatenate([orbit.t, orbit.y_minus.ravel()])
         else:
@@ -302,8 +302,11 @@ def continue_general_orbit(
             message = f"grazing at {parameter} = {graze.value:.15g} ({graze.info['type']})"
             break
         if xn[-1] >= 1.0:
-            sig = brentq(lambda s: prob.on_frame(x, T, s, x + s * T)[0][-1] - 1.0, 0.0, h,
-                         xtol=1e-14 * h)  # fmt: skip
+
+            def beyond(s, x=x, T=T):
+                return prob.on_frame(x, T, s, x + s * T)[0][-1] - 1.0
+
+            sig = brentq(beyond, 0.0, h, xtol=1e-14 * h)
             xe = prob.on_frame(x, T, sig, x + sig * T)[0]
             values.append(prob.mu(xe))
             orbits.append(prob.orbit(xe))

@@ -113,7 +113,7 @@ class _Linearised:
         self.size = self.K * (self.block + m)
 
     def _event(self, orbit, sh, j) -> _Event:
-        eqs, fl, n = sh.eqs, sh.flow, self.n
+        eqs, fl = sh.eqs, sh.flow
         modes = orbit.model.mode_names
         k = orbit.event_index[j]
         before = modes.index(orbit.modes[j - 1])

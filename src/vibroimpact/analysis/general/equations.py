@@ -44,7 +44,7 @@ def _lambdify(args, expr):
 
 
 def _matrix_function(args, rows):
-    """Return a function of ``args`` giving ``rows`` (a list of lists of expressions) as an array."""
+    """Return a function of ``args`` giving ``rows`` (lists of expressions) as an array."""
     flat = [e for row in rows for e in row]
     shape = (len(rows), len(rows[0]) if rows else 0)
     fn = _lambdify(args, flat)
@@ -131,9 +131,9 @@ class ModelEquations:
             self._h.append(_matrix_function(a3, [[e] for e in new]))
             self._Jh.append(_matrix_function(a3, [[sp.diff(e, y) for y in ys] for e in new]))
             self._ht.append(_matrix_function(a3, [[sp.diff(e, _T)] for e in new]))
-        self.autonomous = not any(
-            _T in e.free_symbols for r in rhs for e in r
-        ) and not any(_T in ev.surface.expr.free_symbols for ev in model.events)
+        self.autonomous = not any(_T in e.free_symbols for r in rhs for e in r) and not any(
+            _T in ev.surface.expr.free_symbols for ev in model.events
+        )
 
     # --- values ---------------------------------------------------------------------------
     def parameter_vector(self, mode: int, values: Mapping[str, float] | None = None) -> list:

@@ -111,7 +111,9 @@ class GeneralFlow:
         """Return d/dt g_k along the flow at (t, y_minus) in ``mode``."""
         p = self.p[mode]
         f = self.field(mode, t, y_minus)
-        return float(self.eqs.grad_g(k, t, list(y_minus), p) @ f + self.eqs.g_t(k, t, list(y_minus), p))
+        return float(
+            self.eqs.grad_g(k, t, list(y_minus), p) @ f + self.eqs.g_t(k, t, list(y_minus), p)
+        )
 
     def jump(self, k: int, mode: int, t: float, y_minus) -> np.ndarray:
         """Return the state after event k's jump map, shape (n,)."""
@@ -170,9 +172,10 @@ class GeneralFlow:
         return best
 
     def closest_approach(self, mode, sol, t0, t1, exclude=(), samples: int = 16):
-        """Return (value, event, time) of the smallest interior local minimum of any active
-        surface's distance to firing, -direction * g (for direction 0: |g|).
+        """Return (value, event, time) of the closest approach to any active surface.
 
+        The distance to firing is -direction * g (for direction 0: |g|); its smallest
+        interior local minimum (and its values at the segment's ends) is returned.
         ``exclude`` lists (event, end) pairs not counted at a segment end ('start' or 'end'),
         the events the segment begins and ends with. Negative: the segment crosses a surface.
         """
@@ -202,7 +205,6 @@ class GeneralFlow:
             if (k, "end") not in exclude and q[-1] < best[0]:
                 best = (float(q[-1]), k, float(grid[-1]))
         return best
-
 
     def simulate(self, mode, t0, y0, t_end, chunk=math.inf, max_events=100_000):
         """Run the frozen-delay model from (t0, y0) to ``t_end`` with its events.
@@ -243,5 +245,7 @@ def _grid(sol, t0: float, t1: float, samples: int) -> np.ndarray:
     ts = ts[(ts >= t0) & (ts <= t1)]
     ts = np.unique(np.concatenate([[t0, t1], ts]))
     return np.unique(
-        np.concatenate([np.linspace(a, b, samples + 1) for a, b in zip(ts[:-1], ts[1:], strict=True)])
+        np.concatenate(
+            [np.linspace(a, b, samples + 1) for a, b in zip(ts[:-1], ts[1:], strict=True)]
+        )
     )

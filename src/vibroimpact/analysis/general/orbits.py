@@ -209,7 +209,7 @@ class GeneralShooting:
 
     def solve(self, z, seq, start_mode=0, tol=1e-11, max_iter=30):
         """Newton's method on :meth:`residual`; return (z, iterations)."""
-        m, n = len(seq), self.eqs.n
+        m = len(seq)
         z = np.asarray(z, dtype=float).copy()
         for it in range(1, max_iter + 1):
             F, J = self.residual(z, seq, start_mode)
@@ -256,7 +256,7 @@ class GeneralShooting:
             speeds = np.empty(m)
             Mono = np.eye(n)
             margin, kk, tm = math.inf, -1, math.nan
-            for j, (ev, mode) in enumerate(seq):
+            for j, (ev, _) in enumerate(seq):
                 before = seq[j - 1][1]
                 yp[j] = fl.jump(ev, before, t[j], ym[j])
                 d = events[ev].direction
@@ -442,7 +442,8 @@ def _parse_guess(model, sh, guess, transient_periods):
         return _guess_from_simulation(model, sh, transient_periods)
     if isinstance(guess, GeneralOrbit):
         seq = tuple(
-            (names.index(e), modes.index(md)) for e, md in zip(guess.events, guess.modes, strict=True)
+            (names.index(e), modes.index(md))
+            for e, md in zip(guess.events, guess.modes, strict=True)
         )
         if not seq:
             return np.asarray(guess.start[1], dtype=float), (), int(guess.start[2])
