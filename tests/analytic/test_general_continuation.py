@@ -4,7 +4,9 @@ The grazing is located twice, by two formulations that share only the flow: on t
 non-impacting orbit (one shooting node at t = 0) where the interior minimum of the gap
 s - x reaches 0, and on the impacting orbit (a node at the impact) where the impact velocity
 reaches 0. At the located amplitude the oracle reference_simulate_general, started on the
-orbit, confirms that the orbit touches the stop.
+orbit, confirms that the orbit touches the stop. And the paper's 1-DOF orbit, written as a
+general model, is followed to the same period doubling and grazing as the built-in
+continuation finds.
 """
 
 from __future__ import annotations
@@ -16,12 +18,13 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
+import vibroimpact as vi
 from vibroimpact import analysis as an
 from vibroimpact.engine.reference_general import reference_simulate_general
 from vibroimpact.models.general import GeneralModel
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_general_orbits import duffing  # noqa: E402
+from test_general_orbits import duffing, paper_general  # noqa: E402
 
 S = 0.4  # the stop of the Duffing model
 
@@ -106,3 +109,22 @@ def test_impacting_branch_through_a_fold_grazes_at_the_same_amplitude():
     assert graze.info["type"] == "event" and abs(graze.orbit.speeds[0]) < 1e-10
     other = non_impacting_branch().special[-1]
     assert graze.value == pytest.approx(other.value, abs=1e-10)
+
+
+@pytest.mark.slow
+def test_paper_1dof_branch_matches_the_builtin_continuation():
+    """The paper's 1-DOF orbit followed down in the forcing amplitude, both ways.
+
+    The built-in continue_orbit (exact linear flow, analytic Jacobian) in y0 and the general
+    one in P0 (= k2 y0 / m = y0 here) find the same period doubling and the same grazing
+    (zero impact velocity). Both locate their special points to ~1e-13 of the parameter; the
+    orbits differ by ~1e-12 relative: 1e-9 relative is asserted (measured: 6e-12 and 7e-12).
+    """
+    builtin = vi.preset("paper-1dof")
+    ref = an.continue_orbit(builtin, "y0", 0.0, delayed=False)
+    ref_points = [(sp.kind, sp.parameter) for sp in ref.special_points()]
+    orbit = an.find_general_orbit(paper_general(builtin), period="T")
+    br = an.continue_general_orbit(orbit, "P0", 0.0)
+    assert br.status == "grazing" and [sp.kind for sp in br.special] == [k for k, _ in ref_points]
+    for sp, (_, value) in zip(br.special, ref_points, strict=True):
+        assert sp.value == pytest.approx(value, rel=1e-9)
