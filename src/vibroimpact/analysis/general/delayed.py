@@ -91,7 +91,8 @@ class _Linearised:
             tau = dur * (1.0 - xc) / 2.0  # ascending from 0 to dur
             _, _, sol = fl.propagate(mode, t0, y0, t0 + dur, variational=False)
             p = fl.p[mode]
-            A_blocks, B_blocks = [], [[] for _ in self.groups]
+            A_blocks: list[np.ndarray] = []
+            B_blocks: list[list[np.ndarray]] = [[] for _ in self.groups]
             for q in tau[1:]:
                 y = sol(t0 + q)[: self.n]
                 yd = eqs.delayed_slots_on_orbit(y)

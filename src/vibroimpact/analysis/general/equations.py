@@ -265,7 +265,7 @@ def model_period(model: GeneralModel, period: float | str | None) -> sp.Expr:
         )
     values = {sp.Symbol(k, real=True): v for k, v in model.parameters().items()}
     num = {f: float(f.xreplace(values)) for f in freqs}
-    base = min(num, key=num.get)
+    base = min(num, key=lambda f: num[f])
     for f, v in num.items():
         ratio = v / num[base]
         if abs(ratio - round(ratio)) > 1e-9:

@@ -219,7 +219,8 @@ class GeneralFlow:
         mode_end : int
         """
         model = self.eqs.model
-        t, y, rows, skip = float(t0), np.asarray(y0, dtype=float), [], ()
+        t, y, rows = float(t0), np.asarray(y0, dtype=float), []
+        skip: tuple[int, ...] = ()
         while t < t_end:
             t1 = min(t_end, t + chunk)
             _, _, sol = self.propagate(mode, t, y, t1, variational=False)

@@ -402,6 +402,22 @@ def find_general_orbit(
         No period can be read, the model is autonomous, or a delay is not a multiple of P.
     NoOrbitError
         Newton does not converge, the run has not settled, or an event is not transversal.
+
+    Examples
+    --------
+    A Duffing impact oscillator; the period is read from cos(w*t):
+
+    >>> import numpy as np
+    >>> from vibroimpact.models.general import GeneralModel
+    >>> model = GeneralModel.from_dict({"model": {
+    ...     "type": "general", "states": ["x", "v"],
+    ...     "parameters": {"c": 0.1, "b": 0.5, "A": 0.3, "w": 1.2, "s": 0.4, "R": 0.8},
+    ...     "rhs": {"x": "v", "v": "-c*v - x - b*x**3 + A*cos(w*t)"},
+    ...     "events": [{"name": "impact", "surface": "x - s", "direction": 1,
+    ...                 "jump": {"v": "-R*v"}}]}})
+    >>> orbit = find_general_orbit(model)
+    >>> orbit.events, round(float(orbit.speeds[0]), 6), np.round(np.abs(orbit.multipliers), 4)
+    (('impact',), 0.603662, array([0.6157, 0.6157]))
     """
     k = check_int("k", k, ge=1)
     sh = GeneralShooting(model, period, k, values, rtol=rtol, atol=atol)
