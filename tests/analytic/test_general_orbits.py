@@ -143,3 +143,70 @@ def test_duffing_multipliers_match_finite_differences_of_the_simulated_map(A):
         J[:, i] = (_strobe(model, y0 + e, P) - _strobe(model, y0 - e, P)) / (2 * h)
     mu_fd = np.sort_complex(np.linalg.eigvals(J))
     np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_fd, atol=1e-7)
+
+
+SOFT_STOP = {
+    "model": {
+        "type": "general",
+        "states": ["x", "v"],
+        "parameters": {
+            "c": 0.1,
+            "b": 0.5,
+            "A": 0.3,
+            "w": 1.2,
+            "s": 0.4,
+            "kc": 20.0,
+            "cc": 0.5,
+            "phi": -1.2,
+        },  # fmt: skip
+        "modes": {"free": {}, "contact": {}},
+        "rhs": {
+            "x": "v",
+            "v": "-c*v - x - b*x**3 + A*cos(w*t + phi)",
+            "contact": {"v": "-c*v - x - b*x**3 + A*cos(w*t + phi) - kc*(x - s) - cc*v"},
+        },
+        "events": [
+            {
+                "name": "enter",
+                "surface": "x - s",
+                "direction": 1,
+                "modes": ["free"],
+                "mode": "contact",
+            },
+            {
+                "name": "leave",
+                "surface": "x - s",
+                "direction": -1,
+                "modes": ["contact"],
+                "mode": "free",
+            },
+        ],  # fmt: skip
+    },
+    "initial": {"state": {"x": 0.0, "v": 0.0}},
+}
+
+
+def test_soft_stop_with_modes_multipliers_match_finite_differences_of_the_simulated_map():
+    """A Duffing oscillator with a damped soft stop: two modes, events in both directions.
+
+    The contact damping makes the field jump by -cc v at the surface, so the saltation
+    matrices are not the identity (S = I -+ cc e_v e_x^T at entry and exit): the test checks
+    the mode-dependent fields on both sides of each event. Same finite-difference check and
+    tolerance as for the rigid stop (measured difference ~5e-12); the forcing phase puts t = 0
+    in free flight, where the oracle starts (in the first mode).
+    """
+    model = GeneralModel.from_dict(SOFT_STOP)
+    orbit = an.find_general_orbit(model)
+    assert orbit.events == ("enter", "leave") and orbit.modes == ("contact", "free")
+    assert orbit.admissible
+    P = orbit.period
+    y0 = orbit.state(0.0)
+    np.testing.assert_allclose(_strobe(model, y0, P), y0, atol=1e-9)
+    h = 1e-5
+    J = np.empty((2, 2))
+    for i in range(2):
+        e = np.zeros(2)
+        e[i] = h
+        J[:, i] = (_strobe(model, y0 + e, P) - _strobe(model, y0 - e, P)) / (2 * h)
+    mu_fd = np.sort_complex(np.linalg.eigvals(J))
+    np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_fd, atol=1e-7)

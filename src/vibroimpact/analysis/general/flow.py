@@ -175,7 +175,8 @@ class GeneralFlow:
         """Return (value, event, time) of the closest approach to any active surface.
 
         The distance to firing is -direction * g (for direction 0: |g|); its smallest
-        interior local minimum (and its values at the segment's ends) is returned.
+        interior local minimum (and its values at the segment's ends, unless zero there: a
+        surface through the event that ends or starts the segment) is returned.
         ``exclude`` lists (event, end) pairs not counted at a segment end ('start' or 'end'),
         the events the segment begins and ends with. Negative: the segment crosses a surface.
         """
@@ -200,9 +201,11 @@ class GeneralFlow:
                     )  # fmt: skip
                     if res.fun < best[0]:
                         best = (float(res.fun), k, float(res.x))
-            if (k, "start") not in exclude and q[0] < best[0]:
+            # at an end, a surface through the event's point (a zero there) is that event's
+            zero = 1e-12 * max(1.0, float(np.max(np.abs(ys))))
+            if (k, "start") not in exclude and abs(q[0]) > zero and q[0] < best[0]:
                 best = (float(q[0]), k, float(grid[0]))
-            if (k, "end") not in exclude and q[-1] < best[0]:
+            if (k, "end") not in exclude and abs(q[-1]) > zero and q[-1] < best[0]:
                 best = (float(q[-1]), k, float(grid[-1]))
         return best
 
