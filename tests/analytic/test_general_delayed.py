@@ -47,31 +47,40 @@ def test_paper_1dof_delayed_spectrum_matches_builtin(overrides):
     assert spec.stable == ref.stable
 
 
-def delayed_duffing(Q: float, k: int) -> GeneralModel:
-    """The Duffing impact oscillator with a delayed velocity loop Q (v - v(t - k P))."""
+def delayed_duffing(Q: float, k: int, e: float = 0.0) -> GeneralModel:
+    """The Duffing impact oscillator with delayed loops Q (v - v(t - k P)) on the velocity's
+    equation and e (v - v(t - k P)) on the position's."""
     model = {
         **DUFFING["model"],
-        "parameters": {**DUFFING["model"]["parameters"], "Q": Q},
+        "parameters": {**DUFFING["model"]["parameters"], "Q": Q, "e": e},
         "delays": {"T": f"2*pi*{k}/w"},
-        "rhs": {"x": "v", "v": "-c*v - k*x - b*x**3 + A*cos(w*t) + Q*(v - v(t - T))"},
+        "rhs": {
+            "x": "v + e*(v - v(t - T))",
+            "v": "-c*v - k*x - b*x**3 + A*cos(w*t) + Q*(v - v(t - T))",
+        },
     }
     return GeneralModel.from_dict({"model": model, "initial": DUFFING["initial"]})
 
 
-@pytest.mark.parametrize(("Q", "k"), [(-0.05, 1), (0.05, 1), (-0.15, 2)])
-def test_duffing_delayed_rate_matches_the_simulated_contraction(Q, k):
+@pytest.mark.parametrize(
+    ("Q", "k", "e"), [(-0.05, 1, 0.0), (0.05, 1, 0.0), (-0.15, 2, 0.0), (0.0, 1, 0.05)]
+)
+def test_duffing_delayed_rate_matches_the_simulated_contraction(Q, k, e):
     """The rate of the piecewise-linear delayed map against the oracle's DDE simulation.
 
     The oracle (method of steps, both limits of the delayed jumps kept) starts on the orbit
     with a constant history (a perturbation of ~0.05) and runs 24 periods; the contraction per
     period over the last 6 (deviations ~1e-6 .. 1e-8, linear regime) is compared with the
     rate. The simulated rate still drifts by ~0.5% per 6 periods as the subdominant modes
-    decay (measured differences 0.5-0.7%): 2% is asserted. That separates the rate from the
-    frozen-delay multipliers (|mu| = 0.616, 16-25% away) and, for Q = -0.05 and the delay
-    2P, from each linear piece alone (5-13% away). (Longer runs hit an IndexError in the
-    oracle's delayed lookup once the impacts fall within 1e-12 of the breakpoints t_j + T.)
+    decay (measured differences 0.3-0.7%): 2% is asserted. That separates the rate from the
+    frozen-delay multipliers (|mu| = 0.616, 11-25% away) and, for Q = -0.05, the delay 2P and
+    the position loop e, from each linear piece alone (5-14% away). The position loop's
+    impulse at the impact is along the surface's normal (dx), so it moves the impact time:
+    the implicit dt_now of the general treatment, which the built-in never needs. (Longer
+    runs hit an IndexError in the oracle's delayed lookup once the impacts fall within 1e-12
+    of the breakpoints t_j + T.)
     """
-    model = delayed_duffing(Q, k)
+    model = delayed_duffing(Q, k, e)
     orbit = an.find_general_orbit(model)
     assert orbit.delay_multiples == (k,)
     spec = an.general_delayed_spectrum(orbit)
