@@ -67,7 +67,7 @@ class _Linearised:
     """The linearised delayed map over one period, on Chebyshev nodes."""
 
     def __init__(self, orbit: GeneralOrbit, N: int):
-        sh = GeneralShooting(orbit.model, orbit.info.get("period"), orbit.k)
+        sh = orbit.shooting or GeneralShooting(orbit.model, orbit.info.get("period"), orbit.k)
         eqs, fl = sh.eqs, sh.flow
         self.n, self.N = eqs.n, N
         if not eqs.slots:

@@ -79,6 +79,8 @@ class GeneralOrbit:
         Max norm of the shooting equations at the solution.
     info : dict
         Newton iterations, tolerances, the closest approach's (event, time).
+    shooting : GeneralShooting
+        The shooting equations it solves (its flow evaluates :meth:`state`).
     """
 
     model: GeneralModel
@@ -99,6 +101,7 @@ class GeneralOrbit:
     start: tuple
     residual: float
     info: dict = field(default_factory=dict)
+    shooting: Any = field(default=None, repr=False, compare=False)
 
     @property
     def n_events(self) -> int:
@@ -120,7 +123,7 @@ class GeneralOrbit:
 
         At an event time ``side`` picks the limit ('left': before the jump).
         """
-        sh = GeneralShooting(self.model, period=self.period, k=1)
+        sh = self.shooting or GeneralShooting(self.model, period=self.period, k=1)
         t0, y0, mode = self.start
         P = self.period
         tau = (t - t0) % P
@@ -309,6 +312,7 @@ class GeneralShooting:
             start=start,
             residual=float(np.max(np.abs(F))) if F.size else 0.0,
             info=info,
+            shooting=self,
         )
 
 
