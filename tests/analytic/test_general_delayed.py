@@ -19,10 +19,10 @@ import pytest
 import vibroimpact as vi
 from vibroimpact import analysis as an
 from vibroimpact.engine.reference_general import reference_simulate_general
-from vibroimpact.models.general import GeneralModel
+from vibroimpact.models.general import GeneralModel, load_general_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_general_orbits import DUFFING, paper_general  # noqa: E402
+from test_general_orbits import DUFFING, ROOT, paper_general  # noqa: E402
 
 LOOPS = [{"q": -0.01}, {"p": 0.004, "q": -0.01}, {"q": 0.02}, {"p": -0.01, "q": 0.0}]
 
@@ -92,3 +92,21 @@ def test_duffing_delayed_rate_matches_the_simulated_contraction(Q, k, e):
     measured = (dev[1] / dev[0]) ** (1 / 6)
     assert measured == pytest.approx(spec.rate, rel=0.02)
     assert spec.stable
+
+
+@pytest.mark.parametrize("p", [0.0, 0.02])
+def test_paper_2dof_delayed_spectrum_matches_builtin(p):
+    """The 2-DOF system's delayed spectrum (the loop on mass 2) against the built-in.
+
+    The pieces' multipliers agree to ~7e-14 (asserted 1e-11). The states are ordered
+    differently (x1, v1, x2, v2 against x1, x2, v1, v2), so the iterations start from
+    different vectors: the rates, each an estimate accurate to ~1e-4 (docs/stability.md),
+    agree to ~3e-6; 1e-4 is asserted.
+    """
+    builtin = vi.preset("paper-2dof", q=-0.05, p=p)
+    ref = an.delayed_spectrum(an.find_periodic_orbit(builtin))
+    model = load_general_model(ROOT / "examples" / "paper_2dof.toml").replace(q=-0.05, p=p)
+    spec = an.general_delayed_spectrum(an.find_general_orbit(model, period="T"))
+    for case in ("A", "B"):
+        np.testing.assert_allclose(spec.multipliers[case], ref.multipliers[case], atol=1e-11)
+    assert spec.rate == pytest.approx(ref.rate, abs=1e-4)

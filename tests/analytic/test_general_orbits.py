@@ -210,3 +210,22 @@ def test_soft_stop_with_modes_multipliers_match_finite_differences_of_the_simula
         J[:, i] = (_strobe(model, y0 + e, P) - _strobe(model, y0 - e, P)) / (2 * h)
     mu_fd = np.sort_complex(np.linalg.eigvals(J))
     np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_fd, atol=1e-7)
+
+
+@pytest.mark.parametrize("p", [0.0, 0.02])
+def test_paper_2dof_orbit_and_multipliers_match_builtin(p):
+    """examples/paper_2dof.toml (states x1, v1, x2, v2) against the built-in 2-DOF analysis.
+
+    Four states, two complex pairs of multipliers (|mu| = 0.6336, 0.4886). Same tolerances
+    and reasons as for the 1-DOF system (measured: 4e-14 on the states, 2e-13 on the
+    multipliers). The built-in orders the state (x1, x2, v1, v2).
+    """
+    builtin = vi.preset("paper-2dof", q=-0.05, p=p)
+    ref = an.find_periodic_orbit(builtin)
+    model = load_general_model(ROOT / "examples" / "paper_2dof.toml").replace(q=-0.05, p=p)
+    orbit = an.find_general_orbit(model, period="T")
+    assert orbit.events == ("impact",)
+    assert orbit.t[0] == pytest.approx(ref.t[0], rel=1e-10)
+    np.testing.assert_allclose(orbit.y_minus[:, [0, 2, 1, 3]], ref.y_minus, rtol=1e-10)
+    mu_ref = np.sort_complex(an.floquet_multipliers(ref))
+    np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_ref, atol=1e-9)
