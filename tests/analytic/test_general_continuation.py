@@ -21,10 +21,10 @@ from scipy.optimize import minimize_scalar
 import vibroimpact as vi
 from vibroimpact import analysis as an
 from vibroimpact.engine.reference_general import reference_simulate_general
-from vibroimpact.models.general import GeneralModel
+from vibroimpact.models.general import GeneralModel, load_general_model
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_general_orbits import duffing, paper_general  # noqa: E402
+from test_general_orbits import ROOT, duffing, paper_general  # noqa: E402
 
 S = 0.4  # the stop of the Duffing model
 
@@ -128,3 +128,22 @@ def test_paper_1dof_branch_matches_the_builtin_continuation():
     assert br.status == "grazing" and [sp.kind for sp in br.special] == [k for k, _ in ref_points]
     for sp, (_, value) in zip(br.special, ref_points, strict=True):
         assert sp.value == pytest.approx(value, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_paper_2dof_neimark_sacker_points_match_the_builtin_continuation():
+    """The 2-DOF system (s = 0.2) followed in w: a complex pair leaves and re-enters the unit
+    circle. The general continuation (the delay T = 2 pi / w follows w) finds the built-in
+    continue_orbit's two Neimark-Sacker points; both are located to ~1e-12, the orbits agree
+    to ~1e-12: 1e-8 is asserted, and |mu| = 1 for the pair there."""
+    builtin = vi.preset("paper-2dof", s=0.2)
+    ref = an.continue_orbit(builtin, "omega", 1.25, delayed=False)
+    model = load_general_model(ROOT / "examples" / "paper_2dof.toml").replace(s=0.2)
+    br = an.continue_general_orbit(an.find_general_orbit(model, period="T"), "w", 1.25)
+    assert br.status == "reached"
+    assert [sp.kind for sp in br.special] == [sp.kind for sp in ref.special_points()]
+    assert [sp.kind for sp in br.special] == ["neimark_sacker", "neimark_sacker"]
+    for sp, rp in zip(br.special, ref.special_points(), strict=True):
+        assert sp.value == pytest.approx(rp.parameter, abs=1e-8)
+        pair = sp.orbit.multipliers[np.abs(sp.orbit.multipliers.imag) > 1e-6]
+        assert np.min(np.abs(np.abs(pair) - 1.0)) < 1e-9
