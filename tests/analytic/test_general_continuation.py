@@ -147,3 +147,28 @@ def test_paper_2dof_neimark_sacker_points_match_the_builtin_continuation():
         assert sp.value == pytest.approx(rp.parameter, abs=1e-8)
         pair = sp.orbit.multipliers[np.abs(sp.orbit.multipliers.imag) > 1e-6]
         assert np.min(np.abs(np.abs(pair) - 1.0)) < 1e-9
+
+
+@pytest.mark.slow
+def test_delayed_stability_changes_along_a_branch_are_where_the_builtin_rate_is_one():
+    """A destabilising loop (q = 0.04) on the paper's 1-DOF system, followed in w.
+
+    The delayed rate crosses 1 twice near resonance while the frozen-delay multipliers stay
+    inside the unit circle. At each located w the built-in delayed_spectrum (same N = 16, same
+    start vector) gives a rate of 1 to ~1e-10 (measured); the location's own tolerance
+    (Brent to 1e-6 of the step, rate slope ~0.4 per unit of w) bounds it by ~1e-7: 1e-6 is
+    asserted. Between the two points the branch is unstable, outside stable.
+    """
+    builtin = vi.preset("paper-1dof", q=0.04)
+    orbit = an.find_general_orbit(paper_general(builtin), period="T")
+    br = an.continue_general_orbit(orbit, "w", 1.2 * builtin.alpha, delayed=True, N=16)
+    assert br.status == "reached"
+    pts = [sp for sp in br.special if sp.kind == "delayed_stability"]
+    assert len(pts) == 2 and len(br.special) == 2
+    assert all(np.max(np.abs(o.multipliers)) < 1 for o in br.orbits)
+    for sp in pts:
+        at = vi.preset("paper-1dof", q=0.04, omega_ratio=sp.value / builtin.alpha)
+        rate = an.delayed_spectrum(an.find_periodic_orbit(at), N=16).rate
+        assert rate == pytest.approx(1.0, abs=1e-6)
+    inside = (br.values > pts[0].value) & (br.values < pts[1].value)
+    assert np.any(inside) and not np.any(br.stable[inside]) and np.all(br.stable[~inside])

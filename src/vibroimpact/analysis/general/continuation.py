@@ -17,7 +17,9 @@ surface is touched inside a flight: min of -direction * g = 0). A sign change be
 points is located by Brent's method on the arclength within the step (each trial point
 corrected onto the branch), to 1e-14 of the step: the parameter of a grazing is located to
 the accuracy of its test function (~1e-12 here), far inside 1e-8. The branch stops at a
-grazing (the event sequence changes there), at ``to``, or after ``max_steps``.
+grazing (the event sequence changes there), at ``to``, or after ``max_steps``. With
+``delayed=True`` the delayed rate is computed at every point and its crossings of 1 are
+located ('delayed_stability').
 """
 
 from __future__ import annotations
@@ -48,7 +50,7 @@ class GeneralSpecialPoint:
     Attributes
     ----------
     kind : str
-        'fold', 'period_doubling', 'neimark_sacker' or 'grazing'.
+        'fold', 'period_doubling', 'neimark_sacker', 'grazing' or 'delayed_stability'.
     value : float
         The parameter there.
     orbit : GeneralOrbit
@@ -81,6 +83,8 @@ class GeneralBranch:
     status : str
         Why the branch ended: 'reached', 'grazing', 'max_steps' or 'failed'.
     message : str
+    rates : ndarray, shape (n_points,)
+        The delayed rate at each point (NaN unless asked for with ``delayed=True``).
     """
 
     parameter: str
@@ -89,11 +93,20 @@ class GeneralBranch:
     special: tuple[GeneralSpecialPoint, ...]
     status: str
     message: str = ""
+    rates: np.ndarray | None = None
 
     @property
     def stable(self) -> np.ndarray:
-        """Whether each point's orbit is stable (frozen delays), shape (n_points,)."""
-        return np.array([o.stable for o in self.orbits])
+        """Whether each point's orbit is stable, shape (n_points,).
+
+        The delayed rate < 1 where computed, else every frozen-delay multiplier inside the
+        unit circle.
+        """
+        frozen = np.array([o.stable for o in self.orbits])
+        if self.rates is None:
+            return frozen
+        rates = np.asarray(self.rates)
+        return np.where(np.isfinite(rates), rates < 1.0, frozen)
 
 
 class _Problem(ArclengthProblem):
@@ -233,6 +246,8 @@ def continue_general_orbit(
     max_step: float = 0.1,
     min_step: float = 1e-6,
     max_steps: int = 500,
+    delayed: bool = False,
+    N: int = 16,
 ) -> GeneralBranch:
     """Follow ``orbit`` as ``parameter`` goes towards ``to``, detecting special points.
 
@@ -248,6 +263,12 @@ def continue_general_orbit(
         Arclength steps, as fractions of |to - start| (scaled unknowns).
     max_steps : int
         Most accepted steps.
+    delayed : bool
+        Also compute the delayed rate (:func:`general_delayed_spectrum`) at every point, and
+        report where it crosses 1 ('delayed_stability' points, located by Brent's method on
+        the rate, itself an iterated estimate accurate to ~1e-4).
+    N : int
+        Chebyshev degree of the delayed spectrum.
 
     Returns
     -------
@@ -271,7 +292,7 @@ def continue_general_orbit(
     T = bordered_tangent(J, np.append(np.zeros(prob.N - 1), 1.0))
     cur = prob.orbit(x)
     tests = _tests(cur, T)
-    values, orbits, special = [mu0], [cur], []
+    values, orbits, special, frames = [mu0], [cur], [], []
     h = step
     status, message = "max_steps", ""
     for _ in range(max_steps):
@@ -290,6 +311,14 @@ def continue_general_orbit(
             continue
         tn = _tests(on, Tn)
         found = _special(prob, x, T, tests, xn, tn, h)
+        end = None
+        if xn[-1] >= 1.0:
+
+            def beyond(s, x=x, T=T):
+                return prob.on_frame(x, T, s, x + s * T)[0][-1] - 1.0
+
+            end = brentq(beyond, 0.0, h, xtol=1e-14 * h)
+            found = [(sig, sp) for sig, sp in found if sig <= end]
         graze = next((sp for _, sp in found if sp.kind == "grazing"), None)
         for _, sp in found:
             special.append(sp)
@@ -301,20 +330,52 @@ def continue_general_orbit(
             status = "grazing"
             message = f"grazing at {parameter} = {graze.value:.15g} ({graze.info['type']})"
             break
-        if xn[-1] >= 1.0:
-
-            def beyond(s, x=x, T=T):
-                return prob.on_frame(x, T, s, x + s * T)[0][-1] - 1.0
-
-            sig = brentq(beyond, 0.0, h, xtol=1e-14 * h)
-            xe = prob.on_frame(x, T, sig, x + sig * T)[0]
+        if end is not None:
+            xe = prob.on_frame(x, T, end, x + end * T)[0]
             values.append(prob.mu(xe))
             orbits.append(prob.orbit(xe))
+            frames.append((x, T, end))
             status = "reached"
             break
+        frames.append((x, T, h))
         x, T, tests = xn, Tn, tn
         values.append(prob.mu(x))
         orbits.append(on)
         h = next_step(h, its, max_step)
+    rates = np.full(len(orbits), np.nan)
+    if delayed:
+        rates, more = _delayed_along(prob, orbits, frames, N)
+        special = sorted(special + more, key=lambda sp: abs(sp.value - mu0))
     return GeneralBranch(parameter, np.array(values), tuple(orbits), tuple(special), status,
-                         message)  # fmt: skip
+                         message, rates)  # fmt: skip
+
+
+def _delayed_along(prob, orbits, frames, N):
+    """The delayed rate at every point, and where it crosses 1 (Brent on the arclength)."""
+    from .delayed import general_delayed_spectrum
+
+    rates = np.array([general_delayed_spectrum(o, N=N).rate for o in orbits])
+    found = []
+    for i in range(min(len(frames), len(orbits) - 1)):
+        ra, rb = rates[i] - 1.0, rates[i + 1] - 1.0
+        if not (np.isfinite(ra) and np.isfinite(rb) and ra * rb < 0):
+            continue
+        xa, Ta, h = frames[i]
+
+        def point(sig, xa=xa, Ta=Ta):
+            return prob.on_frame(xa, Ta, sig, xa + sig * Ta)[0]
+
+        def excess(sig, ra=ra, rb=rb, h=h):
+            if sig <= 0.0 or sig >= h:
+                return ra if sig <= 0.0 else rb
+            return general_delayed_spectrum(prob.orbit(point(sig)), N=N).rate - 1.0
+
+        try:
+            # the rate is an iterated estimate (~1e-4): no use locating it finer than 1e-6 h
+            sig = brentq(excess, 0.0, h, xtol=1e-6 * h)
+            x = point(sig)
+            orbit = prob.orbit(x, strict=False)
+        except (NoConvergence, NoOrbitError, ValueError):
+            continue
+        found.append(GeneralSpecialPoint("delayed_stability", prob.mu(x), orbit))
+    return rates, found
