@@ -95,3 +95,26 @@ def test_a_bad_guess_is_named():
         an.find_general_orbit(model, guess={"t": [1.0], "y_minus": [[0.0005, 0.01]],
                                             "events": ["bounce"]})  # fmt: skip
     assert "'guess'" in one_line(exc) and "impact" in one_line(exc)
+
+
+def test_a_bad_simulator_is_named():
+    with pytest.raises(ParameterError) as exc:
+        an.find_general_orbit(load_general_model(PAPER_1DOF), simulator="jitcdde")
+    assert "'simulator'" in one_line(exc) and "'frozen'" in one_line(exc)
+
+
+def test_a_run_that_chatters_is_not_taken_as_a_guess():
+    """A bouncing ball under gravity comes to rest on the floor: no orbit of isolated events."""
+    ball = GeneralModel.from_dict({
+        "model": {
+            "type": "general", "states": ["x", "v"],
+            "parameters": {"g": 9.81, "R": 0.5, "A": 0.1, "w": 1.0},
+            "rhs": {"x": "v", "v": "-g + A*cos(w*t)"},
+            "events": [{"name": "floor", "surface": "-x", "direction": 1, "jump": {"v": "-R*v"},
+                        "impact": {"position": "x", "velocity": "v", "stop": "0"}}],
+        },
+        "initial": {"state": {"x": 1.0, "v": 0.0}},
+    })  # fmt: skip
+    with pytest.raises(NoOrbitError) as exc:
+        an.find_general_orbit(ball, simulator="engine", transient_periods=5)
+    one_line(exc)

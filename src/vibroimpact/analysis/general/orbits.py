@@ -322,9 +322,11 @@ def _event_rows(result) -> list[tuple[float, str, str, str, np.ndarray]]:
     for e in result.events:
         if isinstance(e, tuple):
             rows.append((float(e[0]), e[1], e[2], e[3], np.asarray(e[4], dtype=float)))
-        else:  # a vibroimpact.Event of a general-model Trajectory
+        elif e.kind == "event":  # EventKind.USER, a StrEnum
             rows.append((float(e.t), e.name or e.detail, e.mode_before, e.mode_after,
                          np.asarray(e.y_before, dtype=float)))  # fmt: skip
+        else:  # chatter, resting on a stop, release: not an orbit of isolated events
+            rows.append((float(e.t), f"({e.kind}: {e.detail})", "", "", np.empty(0)))
     return rows
 
 
@@ -340,8 +342,14 @@ def _guess_from_run(model, result, P, t_end):
             "the last; give guess=, more transient_periods, or another k"
         )
     names, modes = [ev.name for ev in model.events], model.mode_names
+    odd = [r for r in rows if r[1] not in names]
+    if odd and (odd[-1][0] >= t_end - 2 * P or rows[-1][1] not in names):
+        raise NoOrbitError(
+            f"the run ends with {odd[-1][1]} at t = {odd[-1][0]:.6g}, not on an orbit of "
+            "isolated events: give guess="
+        )
     if not last:
-        y = np.asarray(result.state(t_end - P), dtype=float)
+        y = np.asarray(result.state(t_end - P), dtype=float).reshape(-1)
         mode = 0
         before = [r for r in rows if r[0] < t_end - P]
         if before:
@@ -359,6 +367,7 @@ def find_general_orbit(
     k: int = 1,
     guess: Any = None,
     transient_periods: int = 100,
+    simulator: str = "auto",
     values: Mapping[str, float] | None = None,
     tol: float = 1e-11,
     max_iter: int = 30,
@@ -383,10 +392,16 @@ def find_general_orbit(
         unknown: pass ``{"run": result, "t_end": t_end}``; or
         ``{"t": times, "y_minus": states, "events": names, "modes": modes}``;
         or ``{"y": state}`` for an orbit without events (the state at t = 0).
-        Default: the oracle run from the model's initial state for ``transient_periods``
-        periods.
+        Default: a run from the model's initial state for ``transient_periods`` periods
+        (see ``simulator``), whose last period is taken.
     transient_periods : int
         Periods simulated for the default guess.
+    simulator : {'auto', 'engine', 'frozen'}
+        Who runs the default guess: 'engine' :func:`vibroimpact.simulate` (the delayed
+        system, compiled); 'frozen' this package's integration of the model with each delayed
+        state replaced by the current one (the same orbit; it converges when the orbit is
+        stable with the delays frozen, whatever the delays do); 'auto' the engine, then the
+        frozen model if the engine's run fails or has not settled.
     values : mapping, optional
         Parameter values overriding the model's.
     tol : float
@@ -425,14 +440,32 @@ def find_general_orbit(
     """
     k = check_int("k", k, ge=1)
     sh = GeneralShooting(model, period, k, values, rtol=rtol, atol=atol)
-    z, seq, start_mode = _parse_guess(model, sh, guess, transient_periods)
+    z, seq, start_mode = _parse_guess(model, sh, guess, transient_periods, simulator)
     z, it = sh.solve(z, seq, start_mode, tol=tol, max_iter=max_iter)
     return sh.orbit(z, seq, start_mode, info={"iterations": it, "period": period})
 
 
-def _guess_from_simulation(model, sh, transient_periods):
-    """The last period of a run of the frozen-delay model from its initial state."""
+def _guess_from_simulation(model, sh, transient_periods, simulator):
+    """The last period of a run from the model's initial state.
+
+    'engine': :func:`vibroimpact.simulate` (the delayed system, compiled); 'frozen': this
+    package's integration of the frozen-delay model; 'auto': the engine, and the frozen model
+    when the engine's run fails or has not settled into a P-periodic orbit.
+    """
     P = sh.period
+    if simulator in ("auto", "engine"):
+        from ...errors import VibroimpactError
+        from ...simulation import simulate
+
+        run_model = model if sh.values == model.parameters() else model.replace(**sh.values)
+        try:
+            traj = simulate(run_model, transient_periods * P, rtol=1e-10)
+            if not traj.status.ok:
+                raise NoOrbitError(f"the run ended early: {traj.message}")
+            return _guess_from_run(model, traj, P, transient_periods * P)
+        except VibroimpactError:
+            if simulator == "engine":
+                raise
     y0 = np.array(model.initial_state, dtype=float)
     fl = GeneralFlow(sh.eqs, sh.values, rtol=1e-10, atol=1e-13)
     t1 = (transient_periods - 2) * P
@@ -454,12 +487,14 @@ def _guess_from_simulation(model, sh, transient_periods):
     return _guess_from_run(model, _Run, P, transient_periods * P)
 
 
-def _parse_guess(model, sh, guess, transient_periods):
+def _parse_guess(model, sh, guess, transient_periods, simulator="auto"):
     names, modes = [ev.name for ev in model.events], model.mode_names
     P = sh.period
     if guess is None:
         transient_periods = check_int("transient_periods", transient_periods, ge=2)
-        return _guess_from_simulation(model, sh, transient_periods)
+        if simulator not in ("auto", "engine", "frozen"):
+            raise ParameterError("simulator", simulator, "'auto', 'engine' or 'frozen'")
+        return _guess_from_simulation(model, sh, transient_periods, simulator)
     if isinstance(guess, GeneralOrbit):
         seq = tuple(
             (names.index(e), modes.index(md))
