@@ -110,3 +110,27 @@ def test_paper_2dof_delayed_spectrum_matches_builtin(p):
     for case in ("A", "B"):
         np.testing.assert_allclose(spec.multipliers[case], ref.multipliers[case], atol=1e-11)
     assert spec.rate == pytest.approx(ref.rate, abs=1e-4)
+
+
+@pytest.mark.parametrize("Q", [-0.05, 0.05])
+def test_smooth_orbit_delayed_radius_matches_the_simulated_contraction(Q):
+    """An orbit without events (A = 0.1: the Duffing oscillator stays off its stop).
+
+    One flight of one period, no saltation: the collocated linear delay equation with a
+    time-dependent A(t) (the cubic term). Both pieces are the same matrix; its spectral radius
+    against the oracle's contraction over periods 12-24 (measured differences 0.1-0.3%; the
+    frozen-delay multipliers, 0.770, are 2-6% away): 1% is asserted.
+    """
+    model = delayed_duffing(Q, 1).replace(A=0.1)
+    orbit = an.find_general_orbit(model)
+    assert orbit.events == ()
+    spec = an.general_delayed_spectrum(orbit)
+    assert spec.radius["A"] == pytest.approx(spec.radius["B"], rel=1e-12)
+    y0, P = orbit.state(0.0), orbit.period
+    d = model.definition()
+    d["initial"] = {"state": {"x": float(y0[0]), "v": float(y0[1])}}
+    run = reference_simulate_general(GeneralModel.from_dict(d), 24 * P, rtol=1e-11, atol=1e-13)
+    dev = [np.linalg.norm(run.state(n * P, side="left") - y0) for n in (12, 24)]
+    measured = (dev[1] / dev[0]) ** (1 / 12)
+    assert measured == pytest.approx(spec.radius["A"], rel=0.01)
+    assert spec.rate == pytest.approx(spec.radius["A"], rel=1e-3)
