@@ -95,7 +95,9 @@ def test_impacting_branch_through_a_fold_grazes_at_the_same_amplitude():
     Its grazing amplitude, located by a different test function (the impact speed) on a
     different shooting system, equals the non-impacting branch's to 1e-10 (both are located
     to ~1e-13 of the parameter; the measured difference is ~1e-13). The fold is a turning
-    point: no point of the branch lies below its amplitude, and a multiplier is 1 there.
+    point: no point of the branch lies below its amplitude, and a multiplier is 1 there. The
+    oracle started on the grazing orbit touches the stop: max x - s below 1e-9, as in the
+    test above.
     """
     start = an.find_general_orbit(duffing(A=0.2))
     assert start.events == ("impact",)
@@ -107,6 +109,8 @@ def test_impacting_branch_through_a_fold_grazes_at_the_same_amplitude():
     assert np.min(np.abs(fold.orbit.multipliers - 1.0)) < 1e-6
     assert np.min(br.values) >= fold.value - 1e-9
     assert graze.info["type"] == "event" and abs(graze.orbit.speeds[0]) < 1e-10
+    xmax, _ = max_x_one_period(duffing(A=graze.value), graze.orbit.state(0.0), graze.orbit.period)
+    assert abs(S - xmax) < 1e-9
     other = non_impacting_branch().special[-1]
     assert graze.value == pytest.approx(other.value, abs=1e-10)
 
