@@ -2,8 +2,11 @@
 
 Closed-form orbits (eqs. 3-6), equivalent linearisation (eq. 8), stability (eqs. 15-16, the
 exact impact map, the delayed spectrum), numerical orbits by shooting, continuation, grazing,
-settling times and loop design.
+settling times and loop design; and of a user's own model (:mod:`.general`: orbits,
+multipliers, continuation and delayed stability of a GeneralModel, loaded on first use).
 """
+
+from typing import TYPE_CHECKING, Any
 
 from .characteristic import (
     ImpactMapStability,
@@ -46,15 +49,6 @@ from .design import (
     stability_chart,
 )
 from .flow import LinearFlow
-from .general import (
-    GeneralBranch,
-    GeneralOrbit,
-    GeneralSpecialPoint,
-    continue_general_orbit,
-    find_general_orbit,
-    general_delayed_spectrum,
-    general_monodromy,
-)
 from .grazing import Approach, closest_approach, find_grazing
 from .linearisation import (
     EquivalentLinear,
@@ -74,6 +68,37 @@ from .orbits import (
     section_map_jacobian,
 )
 from .settling import SettlingTime, settling_time
+
+if TYPE_CHECKING:
+    from .general import (
+        GeneralBranch,
+        GeneralOrbit,
+        GeneralSpecialPoint,
+        continue_general_orbit,
+        find_general_orbit,
+        general_delayed_spectrum,
+        general_monodromy,
+    )
+
+#: Names of analysis.general, imported on first use: it needs sympy, which the rest does not.
+_GENERAL = (
+    "GeneralOrbit",
+    "find_general_orbit",
+    "general_monodromy",
+    "GeneralBranch",
+    "GeneralSpecialPoint",
+    "continue_general_orbit",
+    "general_delayed_spectrum",
+)
+
+
+def __getattr__(name: str) -> Any:
+    if name in _GENERAL:
+        from . import general
+
+        return getattr(general, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "Branch",
