@@ -55,7 +55,12 @@ def non_impacting_branch():
     return an.continue_general_orbit(start, "A", 0.2, step=0.05)
 
 
-def test_non_impacting_orbit_grazes_where_the_simulation_touches_the_stop():
+@pytest.fixture(scope="module")
+def non_impacting():
+    return non_impacting_branch()
+
+
+def test_non_impacting_orbit_grazes_where_the_simulation_touches_the_stop(non_impacting):
     """The grazing amplitude A_g by the interior gap minimum, checked by the oracle.
 
     At A_g the orbit's maximum of x equals the stop: the oracle started on the orbit (rtol
@@ -65,7 +70,7 @@ def test_non_impacting_orbit_grazes_where_the_simulation_touches_the_stop():
     touches the stop: inside the required 1e-8. Just beyond A_g the continued orbit would
     cross the stop: the simulation started on it impacts.
     """
-    br = non_impacting_branch()
+    br = non_impacting
     assert br.status == "grazing"
     graze = br.special[-1]
     assert graze.kind == "grazing" and graze.info["type"] == "interior"
@@ -86,6 +91,29 @@ def test_non_impacting_orbit_grazes_where_the_simulation_touches_the_stop():
     assert gaps[2][1] > 0
     assert abs(slope) > 1.0
     assert abs(gap / slope) < 1e-8
+
+
+def test_impacting_orbit_grazes_at_the_same_amplitude(non_impacting):
+    """The unstable impacting orbit just below the grazing, followed up in A until its impact
+    velocity vanishes: the grazing amplitude by the event-speed test function, on the
+    impacting orbit's shooting system, equals the non-impacting branch's (interior gap test,
+    the other shooting system) to 1e-10 (measured: 1.3e-13), and the oracle started on this
+    grazing orbit touches the stop (max x - s below 1e-9).
+
+    The start is a guess at A = 0.157 (an impact at t = 2.36 with v = 0.05); the orbit there
+    has a multiplier ~190: no simulation would find it.
+    """
+    guess = {"t": [2.36], "y_minus": [[S, 0.05]], "events": ["impact"]}
+    start = an.find_general_orbit(duffing(A=0.157), guess=guess)
+    assert start.events == ("impact",) and start.speeds[0] > 0
+    assert np.max(np.abs(start.multipliers)) > 1
+    br = an.continue_general_orbit(start, "A", 0.17, step=0.1)
+    assert br.status == "grazing" and [sp.kind for sp in br.special] == ["grazing"]
+    graze = br.special[0]
+    assert graze.info["type"] == "event" and abs(graze.orbit.speeds[0]) < 1e-10
+    assert graze.value == pytest.approx(non_impacting.special[-1].value, abs=1e-10)
+    xmax, _ = max_x_one_period(duffing(A=graze.value), graze.orbit.state(0.0), graze.orbit.period)
+    assert abs(S - xmax) < 1e-9
 
 
 @pytest.mark.slow
