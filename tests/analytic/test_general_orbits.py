@@ -229,3 +229,53 @@ def test_paper_2dof_orbit_and_multipliers_match_builtin(p):
     np.testing.assert_allclose(orbit.y_minus[:, [0, 2, 1, 3]], ref.y_minus, rtol=1e-10)
     mu_ref = np.sort_complex(an.floquet_multipliers(ref))
     np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_ref, atol=1e-9)
+
+
+def vibrating_table(A: float = 0.5, R: float = 0.5) -> GeneralModel:
+    """A ball bouncing on a table moving as A sin(w t), w = 2 pi: Newton's law relative to it."""
+    return GeneralModel.from_dict({
+        "model": {
+            "type": "general", "states": ["x", "v"],
+            "parameters": {"g": 9.81, "R": R, "A": A, "w": 2 * np.pi},
+            "rhs": {"x": "v", "v": "-g"},
+            "events": [{"name": "bounce", "surface": "x - A*sin(w*t)", "direction": -1,
+                        "jump": {"v": "(1 + R)*A*w*cos(w*t) - R*v"}}],
+        },
+        "initial": {"state": {"x": 1.0, "v": 0.0}},
+    })  # fmt: skip
+
+
+@pytest.mark.parametrize("branch", [1, -1])
+def test_ball_on_a_vibrating_table_against_closed_forms_and_the_oracle(branch):
+    """A moving surface (dg/dt != 0) and a jump map that depends on t (dh/dt != 0).
+
+    The period-1 orbit (period T = 1) in closed form: the ball leaves at v+ = g T / 2 and
+    lands at v- = -g T / 2 where cos(w t) = g T (1 - R) / (2 (1 + R) A w), two roots. The
+    flight x'' = -g preserves area and Mueller's saltation matrix has det S = -R
+    (v+ - s') / (v- - s') = R^2 (the matrix determinant lemma and the jump law), so
+    det M = R^2 exactly. Shooting solves the same equations to 1e-12: 1e-10 asserted. The
+    multipliers (-2.52 and -0.099; 5.07 and 0.049: both orbits unstable) against central
+    differences of the oracle's map, as for the Duffing oscillator (1e-7); a saltation matrix
+    without the dg/dt or dh/dt terms would be off by O(1).
+    """
+    model = vibrating_table()
+    p = model.parameters()
+    g, R, A, w = p["g"], p["R"], p["A"], p["w"]
+    T = 2 * np.pi / w
+    t_i = (branch * np.arccos(g * T * (1 - R) / (2 * (1 + R) * A * w)) / w) % T
+    guess = {"t": [t_i + 0.01], "y_minus": [[A * np.sin(w * t_i), -4.0]], "events": ["bounce"]}
+    orbit = an.find_general_orbit(model, period=T, guess=guess)
+    assert orbit.t[0] == pytest.approx(t_i, abs=1e-10)
+    assert orbit.y_minus[0, 1] == pytest.approx(-g * T / 2, rel=1e-10)
+    assert orbit.y_plus[0, 1] == pytest.approx(g * T / 2, rel=1e-10)
+    assert np.linalg.det(orbit.monodromy) == pytest.approx(R**2, rel=1e-10)
+    y0 = orbit.state(0.0)
+    np.testing.assert_allclose(_strobe(model, y0, T), y0, atol=1e-9)
+    h = 1e-5
+    J = np.empty((2, 2))
+    for i in range(2):
+        e = np.zeros(2)
+        e[i] = h
+        J[:, i] = (_strobe(model, y0 + e, T) - _strobe(model, y0 - e, T)) / (2 * h)
+    mu_fd = np.sort_complex(np.linalg.eigvals(J))
+    np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_fd, atol=1e-7)
