@@ -279,3 +279,57 @@ def test_ball_on_a_vibrating_table_against_closed_forms_and_the_oracle(branch):
         J[:, i] = (_strobe(model, y0 + e, T) - _strobe(model, y0 - e, T)) / (2 * h)
     mu_fd = np.sort_complex(np.linalg.eigvals(J))
     np.testing.assert_allclose(np.sort_complex(orbit.multipliers), mu_fd, atol=1e-7)
+
+
+def van_der_pol_with_walls(two: bool) -> GeneralModel:
+    """A van der Pol oscillator (autonomous: a limit cycle) hitting a wall, or two."""
+    events = [{"name": "right", "surface": "x - s", "direction": 1, "jump": {"v": "-R*v"}}]
+    if two:
+        events.append({"name": "left", "surface": "x + s2", "direction": -1, "jump": {"v": "-R*v"}})
+    return GeneralModel.from_dict({
+        "model": {
+            "type": "general", "states": ["x", "v"],
+            "parameters": {"mu": 1.0, "s": 1.5, "s2": 1.2, "R": 0.8},
+            "rhs": {"x": "v", "v": "mu*(1 - x**2)*v - x"}, "events": events,
+        },
+        "initial": {"state": {"x": 0.5, "v": 0.0}},
+    })  # fmt: skip
+
+
+@pytest.mark.parametrize("two", [False, True])
+def test_autonomous_orbit_period_and_multiplier_against_the_oracle(two):
+    """The phase condition t_1 = 0 with the period an unknown (period= is only an estimate).
+
+    The oracle, started just after the orbit's first impact (x = s, v = the orbit's v+),
+    returns to it after one period (its event times by brentq to 1e-14; the period found by
+    shooting agrees to ~1e-14: 1e-10 asserted) and its impact-to-impact map u -> u' (u the
+    velocity just after the impact at x = s) has, by central differences with h = 1e-5, the
+    derivative of the orbit's nontrivial multiplier (measured difference ~1e-12; 1e-8
+    asserted). The monodromy's other multiplier is the trivial 1 of an autonomous orbit.
+    """
+    model = van_der_pol_with_walls(two)
+    orbit = an.find_general_orbit(model, period=5.0)
+    assert orbit.autonomous and orbit.events == (("right", "left") if two else ("right",))
+    assert orbit.t[0] == 0.0
+    assert np.min(np.abs(orbit.multipliers - 1.0)) < 1e-9
+    (mu,) = orbit.nontrivial_multipliers
+    m = orbit.n_events
+
+    def next_impact(u):
+        d = model.definition()
+        d["initial"] = {"state": {"x": model.parameters()["s"], "v": float(u)}}
+        run = reference_simulate_general(
+            GeneralModel.from_dict(d), 1.5 * orbit.period, rtol=1e-12, atol=1e-14
+        )
+        t, name, _, _, _, y_after = run.events[m - 1]
+        assert name == "right"
+        return t, y_after[1]
+
+    u0 = orbit.y_plus[0, 1]
+    t1, u1 = next_impact(u0)
+    assert t1 == pytest.approx(orbit.period, rel=1e-10)
+    assert u1 == pytest.approx(u0, rel=1e-9)
+    h = 1e-5
+    derivative = (next_impact(u0 + h)[1] - next_impact(u0 - h)[1]) / (2 * h)
+    assert mu.real == pytest.approx(derivative, abs=1e-8) and abs(mu.imag) < 1e-12
+    assert orbit.stable

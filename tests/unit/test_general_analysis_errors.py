@@ -41,10 +41,21 @@ def test_a_delay_that_is_not_a_multiple_of_the_period_is_named():
     assert "v(t - 3/w)" in text and "not an integer multiple" in text and "2.5" in text
 
 
-def test_an_autonomous_model_says_a_phase_condition_is_missing():
+def test_what_an_autonomous_model_cannot_do_is_named():
+    """Its orbits need events (the phase condition is t_1 = 0) and an estimate of the period
+    for a simulated guess; no delays (they cannot be multiples of an unknown period); no
+    continuation, no stroboscopic orbit."""
+    model = oscillator("-c*v - x + A")
     with pytest.raises(ParameterError) as exc:
-        an.find_general_orbit(oscillator("-c*v - x + A"))
-    assert "autonomous" in one_line(exc) and "phase condition" in one_line(exc)
+        an.find_general_orbit(model)
+    assert "'period'" in one_line(exc) and "estimate" in one_line(exc)
+    with pytest.raises(ParameterError) as exc:
+        an.find_general_orbit(model, guess={"y": [0.0, 0.0]})
+    assert "Poincare section" in one_line(exc)
+    delayed = oscillator("-c*v - x + A + 0.01*(v - v(t - D))", delays={"D": "2.0"})
+    with pytest.raises(ParameterError) as exc:
+        an.find_general_orbit(delayed, period=5.0)
+    assert "autonomous model with delays" in one_line(exc)
 
 
 def test_no_harmonic_forcing_asks_for_the_period():
@@ -118,3 +129,20 @@ def test_a_run_that_chatters_is_not_taken_as_a_guess():
     with pytest.raises(NoOrbitError) as exc:
         an.find_general_orbit(ball, simulator="engine", transient_periods=5)
     one_line(exc)
+
+
+def test_continuation_of_an_autonomous_orbit_is_refused():
+    model = GeneralModel.from_dict({
+        "model": {
+            "type": "general", "states": ["x", "v"],
+            "parameters": {"mu": 1.0, "s": 1.5, "R": 0.8},
+            "rhs": {"x": "v", "v": "mu*(1 - x**2)*v - x"},
+            "events": [{"name": "wall", "surface": "x - s", "direction": 1,
+                        "jump": {"v": "-R*v"}}],
+        },
+        "initial": {"state": {"x": 0.5, "v": 0.0}},
+    })  # fmt: skip
+    orbit = an.find_general_orbit(model, period=5.0)
+    with pytest.raises(ParameterError) as exc:
+        an.continue_general_orbit(orbit, "mu", 2.0)
+    assert "autonomous" in one_line(exc)

@@ -276,6 +276,11 @@ def continue_general_orbit(
         Its special points: folds, period doublings, Neimark-Sacker points and the grazing
         that ends it (see the module doc).
     """
+    if orbit.autonomous:
+        raise ParameterError(
+            "orbit", "(autonomous)",
+            "continuation of an autonomous model's orbit (unknown period) is not implemented",
+        )  # fmt: skip
     params = orbit.model.parameters()
     if parameter not in params:
         raise ParameterError(

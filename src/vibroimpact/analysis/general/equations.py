@@ -25,7 +25,7 @@ from ...errors import ParameterError
 from ...models.expressions import ModelDefinitionError, Names, parse_expression
 from ...models.general import GeneralModel
 
-__all__ = ["ModelEquations", "Slot", "model_period", "delay_multiples"]
+__all__ = ["ModelEquations", "Slot", "is_autonomous", "model_period", "delay_multiples"]
 
 _T = sp.Symbol("t", real=True)
 
@@ -201,7 +201,17 @@ class ModelEquations:
         return [float(y[s.state]) for s in self.slots]
 
 
-def model_period(model: GeneralModel, period: float | str | None) -> sp.Expr:
+def is_autonomous(model: GeneralModel) -> bool:
+    """Return whether ``t`` appears nowhere in the model's right-hand sides, surfaces and jumps."""
+    exprs = [e.expr for e in model.rhs] + [e.expr for md in model.modes for _, e in md.rhs]
+    exprs += [ev.surface.expr for ev in model.events]
+    exprs += [e.expr for ev in model.events for _, e in ev.jump]
+    return not any(_T in e.free_symbols for e in exprs)
+
+
+def model_period(
+    model: GeneralModel, period: float | str | None, autonomous_ok: bool = False
+) -> sp.Expr | None:
     """Return the forcing period as an expression of the parameters.
 
     Parameters
@@ -213,25 +223,31 @@ def model_period(model: GeneralModel, period: float | str | None) -> sp.Expr:
         or None: the period of the harmonic terms sin(a t + b), cos(a t + b) of the
         right-hand sides (the largest of the a's must divide the others' periods).
 
+    autonomous_ok : bool
+        For an autonomous model (no ``t`` in it) return ``period`` as the estimate of the
+        unknown period (None when not given) instead of raising.
+
     Returns
     -------
-    sympy.Expr
+    sympy.Expr or None
 
     Raises
     ------
     ParameterError
-        When the model is autonomous (no phase condition is implemented) or no period can be
-        read from it.
+        When the model is autonomous (and not ``autonomous_ok``) or no period can be read.
     """
     exprs = [e.expr for e in model.rhs] + [e.expr for md in model.modes for _, e in md.rhs]
     exprs += [ev.surface.expr for ev in model.events]
-    if not any(_T in e.free_symbols for e in exprs):
+    autonomous = is_autonomous(model)
+    if autonomous and not autonomous_ok:
         raise ParameterError(
             "model",
             model.source or "(general model)",
-            "the model is autonomous (no t in its equations): periodic orbits of autonomous "
-            "models need a phase condition, which is not implemented yet",
+            "the model is autonomous (no t in its equations): this analysis needs a forcing "
+            "period (find_general_orbit handles autonomous orbits with events)",
         )
+    if autonomous and period is None:
+        return None
     pnames = tuple(model.parameters())
     if period is not None:
         if isinstance(period, (int, float)) and not isinstance(period, bool):

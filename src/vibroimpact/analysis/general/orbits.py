@@ -30,7 +30,7 @@ import sympy as sp
 
 from ...errors import NoOrbitError, ParameterError, check_int
 from ...models.general import GeneralModel
-from .equations import ModelEquations, delay_multiples, model_period
+from .equations import ModelEquations, delay_multiples, is_autonomous, model_period
 from .flow import ATOL, RTOL, GeneralFlow
 
 __all__ = ["GeneralOrbit", "find_general_orbit", "general_monodromy", "GeneralShooting"]
@@ -81,6 +81,9 @@ class GeneralOrbit:
         Newton iterations, tolerances, the closest approach's (event, time).
     shooting : GeneralShooting
         The shooting equations it solves (its flow evaluates :meth:`state`).
+    autonomous : bool
+        True for an orbit of an autonomous model: its period was an unknown (phase condition
+        t_1 = 0) and one multiplier is 1 (the flow's direction), left out of :attr:`stable`.
     """
 
     model: GeneralModel
@@ -102,6 +105,7 @@ class GeneralOrbit:
     residual: float
     info: dict = field(default_factory=dict)
     shooting: Any = field(default=None, repr=False, compare=False)
+    autonomous: bool = False
 
     @property
     def n_events(self) -> int:
@@ -114,9 +118,17 @@ class GeneralOrbit:
         return bool(self.margin > 0 and np.all(self.speeds > 0))
 
     @property
+    def nontrivial_multipliers(self) -> np.ndarray:
+        """The multipliers without the trivial 1 of an autonomous orbit, shape (n or n-1,)."""
+        mu = self.multipliers
+        if not self.autonomous or not np.all(np.isfinite(mu)):
+            return mu
+        return np.delete(mu, int(np.argmin(np.abs(mu - 1.0))))
+
+    @property
     def stable(self) -> bool:
-        """True when every Floquet multiplier is inside the unit circle (delays frozen)."""
-        return bool(np.max(np.abs(self.multipliers)) < 1.0)
+        """True when every (nontrivial) multiplier is inside the unit circle (delays frozen)."""
+        return bool(np.max(np.abs(self.nontrivial_multipliers)) < 1.0)
 
     def state(self, t: float, side: str = "right") -> np.ndarray:
         """Return the orbit's state at time ``t`` (any real t), shape (n,).
@@ -159,18 +171,62 @@ class GeneralShooting:
         The flow's tolerances.
     """
 
-    def __init__(self, model, period=None, k=1, values=None, eqs=None, rtol=RTOL, atol=ATOL):
+    def __init__(
+        self, model, period=None, k=1, values=None, eqs=None, rtol=RTOL, atol=ATOL,
+        autonomous_ok=False,
+    ):  # fmt: skip
         self.model = model
         self.eqs = eqs if eqs is not None else ModelEquations(model)
         self.values = dict(model.parameters() if values is None else values)
-        self.period_expr = model_period(model, period)
+        self.autonomous = is_autonomous(model)
+        self.period_expr = model_period(model, period, autonomous_ok)
+        self.k = k
+        self.flow = GeneralFlow(self.eqs, self.values, rtol, atol)
+        if self.autonomous:
+            if self.eqs.slots:
+                raise ParameterError(
+                    "model", model.source or "(general model)",
+                    "an autonomous model with delays: the orbit's period is unknown, so the "
+                    "delays cannot be multiples of it; not supported",
+                )  # fmt: skip
+            # the period is an unknown: this is only the estimate (NaN when not given)
+            self.period = math.nan
+            self.multiples: list[int] = []
+        if self.period_expr is None:  # autonomous, no estimate given
+            return
         subs = {sp.Symbol(kk, real=True): v for kk, v in self.values.items()}
         self.period = float(self.period_expr.xreplace(subs)) * k
         if not (math.isfinite(self.period) and self.period > 0):
             raise ParameterError("period", self.period, "a finite number > 0")
-        self.k = k
-        self.multiples = delay_multiples(self.eqs, self.values, self.period)
-        self.flow = GeneralFlow(self.eqs, self.values, rtol, atol)
+        if not self.autonomous:
+            self.multiples = delay_multiples(self.eqs, self.values, self.period)
+
+    def times(self, z, m):
+        """Return the event times and the period held in ``z``.
+
+        Forced: z = (t_1..t_m, y...), P fixed. Autonomous (the phase condition t_1 = 0):
+        z = (P, t_2..t_m, y...).
+        """
+        if self.autonomous:
+            return np.concatenate([[0.0], z[1:m]]), float(z[0])
+        return z[:m], self.period
+
+    def to_unknowns(self, z, m, period):
+        """Return the standard unknowns (t_1..t_m, y...) as this system's unknowns."""
+        z = np.asarray(z, dtype=float)
+        if not self.autonomous:
+            return z
+        if m == 0:
+            raise ParameterError(
+                "guess", "(no events)",
+                "an autonomous orbit without events needs a Poincare section: not supported",
+            )  # fmt: skip
+        if not (math.isfinite(period) and period > 0):
+            raise ParameterError(
+                "period", period, "an estimate of the autonomous orbit's period (> 0)"
+            )
+        t = z[:m]
+        return np.concatenate([[period], t[1:] - t[0], z[m:]])
 
     def residual(self, z, seq, start_mode=0, jacobian=True):
         """Return F(z) and dF/dz for the event sequence ``seq`` ((event, mode after) pairs).
@@ -178,18 +234,21 @@ class GeneralShooting:
         For an empty sequence z is the state at t = 0 (mode ``start_mode``). Without
         ``jacobian`` the variational equations are not integrated and dF/dz is None.
         """
-        n, P, fl = self.eqs.n, self.period, self.flow
+        n, fl = self.eqs.n, self.flow
         m = len(seq)
         if m == 0:
+            P = self.period
             y1, Phi, _ = fl.propagate(start_mode, 0.0, z, P, jacobian, dense=False)
             return y1 - z, (Phi - np.eye(n) if jacobian else None)
-        t, ym = z[:m], z[m:].reshape(m, n)
+        t, P = self.times(z, m)
+        ym = z[m:].reshape(m, n)
         N = m * (1 + n)
         F, J = np.empty(N), np.zeros((N, N))
         for j, (ev, _) in enumerate(seq):
             p0 = fl.p[seq[j - 1][1]]
             F[j] = self.eqs.g(ev, t[j], list(ym[j]), p0)
-            J[j, j] = self.eqs.g_t(ev, t[j], list(ym[j]), p0)
+            if not (self.autonomous and j == 0):  # autonomous: dg/dt = 0 anyway
+                J[j, j] = self.eqs.g_t(ev, t[j], list(ym[j]), p0)
             J[j, m + j * n : m + (j + 1) * n] = self.eqs.grad_g(ev, t[j], list(ym[j]), p0)
         for j, (ev, mode) in enumerate(seq):
             jn = (j + 1) % m
@@ -204,8 +263,10 @@ class GeneralShooting:
             F[rows] = y1 - ym[jn]
             if not jacobian:
                 continue
+            # column 0 is t_1, or P when autonomous (t_1 = 0 fixed: the last flight ends at P)
             J[rows, jn] += fl.field(mode, t1, y1)
-            J[rows, j] += Phi @ (self.eqs.h_t(ev, t0, list(ym[j]), pb) - fl.field(mode, t0, y0))
+            if not (self.autonomous and j == 0):
+                J[rows, j] += Phi @ (self.eqs.h_t(ev, t0, list(ym[j]), pb) - fl.field(mode, t0, y0))
             J[rows, m + j * n : m + (j + 1) * n] += Phi @ self.eqs.Jh(ev, t0, list(ym[j]), pb)
             J[rows, m + jn * n : m + (jn + 1) * n] -= np.eye(n)
         return F, (J if jacobian else None)
@@ -224,7 +285,8 @@ class GeneralShooting:
                 raise NoOrbitError(f"non-finite Newton update at iteration {it}")
             z = z + dz
             ysc = max(1e-300, float(np.max(np.abs(z[m:]))))
-            scale = np.concatenate([np.full(m, self.period), np.full(z.size - m, ysc)])
+            tsc = self.times(z, m)[1] if m else 1.0
+            scale = np.concatenate([np.full(m, abs(tsc)), np.full(z.size - m, ysc)])
             if np.max(np.abs(dz) / scale) < tol:
                 return z, it
         raise NoOrbitError(f"Newton shooting did not converge in {max_iter} iterations")
@@ -235,8 +297,9 @@ class GeneralShooting:
         With ``strict`` False an event that is not transversal gives a NaN monodromy instead
         of :class:`~vibroimpact.errors.NoOrbitError`.
         """
-        n, P, fl, model = self.eqs.n, self.period, self.flow, self.model
+        n, fl, model = self.eqs.n, self.flow, self.model
         m = len(seq)
+        P = self.times(z, m)[1] if m else self.period
         F, _ = self.residual(z, seq, start_mode, jacobian=False)
         events = model.events
         if m == 0:
@@ -250,7 +313,7 @@ class GeneralShooting:
             dur = speeds = np.empty(0)
             start = (0.0, y0, start_mode)
         else:
-            t = np.array(z[:m], dtype=float)
+            t = np.array(self.times(z, m)[0], dtype=float)
             shift = P * math.floor(t[0] / P)
             t = t - shift
             ym = np.array(z[m:], dtype=float).reshape(m, n)
@@ -310,6 +373,7 @@ class GeneralShooting:
             multipliers=mu,
             delay_multiples=tuple(self.multiples),
             start=start,
+            autonomous=self.autonomous,
             residual=float(np.max(np.abs(F))) if F.size else 0.0,
             info=info,
             shooting=self,
@@ -330,9 +394,15 @@ def _event_rows(result) -> list[tuple[float, str, str, str, np.ndarray]]:
     return rows
 
 
-def _guess_from_run(model, result, P, t_end):
-    """The last period of a run as (z, seq, start_mode); checks the period before matches."""
+def _guess_from_run(model, result, P, t_end, autonomous=False):
+    """The last period of a run as (z, seq, start_mode, period); checks the one before matches.
+
+    Autonomous: ``P`` is an estimate; the events of the last estimated period give the
+    sequence, and the period is the time since the same event one sequence earlier.
+    """
     rows = _event_rows(result)
+    if autonomous:
+        return _autonomous_guess(model, rows, P, t_end)
     last = [r for r in rows if t_end - P - 1e-9 * P <= r[0] < t_end - 1e-9 * P]
     prev = [r for r in rows if t_end - 2 * P - 1e-9 * P <= r[0] < t_end - P - 1e-9 * P]
     if [r[1] for r in last] != [r[1] for r in prev]:
@@ -354,10 +424,35 @@ def _guess_from_run(model, result, P, t_end):
         before = [r for r in rows if r[0] < t_end - P]
         if before:
             mode = modes.index(before[-1][3])
-        return y, (), mode
+        return y, (), mode, P
     seq = tuple((names.index(r[1]), modes.index(r[3])) for r in last)
     z = np.concatenate([[r[0] for r in last], np.concatenate([r[4] for r in last])])
-    return z, seq, 0
+    return z, seq, 0, P
+
+
+def _autonomous_guess(model, rows, P_est, t_end):
+    names, modes = [ev.name for ev in model.events], model.mode_names
+    m = sum(1 for r in rows if r[0] >= t_end - P_est)
+    if m == 0 or len(rows) < 2 * m or any(r[1] not in names for r in rows[-2 * m :]):
+        raise NoOrbitError(
+            f"the run's last {P_est:.6g} (the period's estimate) holds {m} events, not the "
+            "cycle of an orbit with events: give guess= or another period="
+        )
+    # the shortest cycle of events (at most those of the estimated period) that repeats
+    scale = max(1e-300, max(float(np.max(np.abs(r[4]))) for r in rows[-2 * m :]))
+    for c in range(1, m + 1):
+        last, prev = rows[-c:], rows[-2 * c : -c]
+        same = [r[1] for r in last] == [r[1] for r in prev]
+        if same and np.max(np.abs(last[-1][4] - prev[-1][4])) < 1e-4 * scale:
+            break
+    else:
+        raise NoOrbitError(
+            f"the run has not settled: no cycle of events repeats in its last {P_est:.6g}; "
+            "give guess= or more transient_periods"
+        )
+    seq = tuple((names.index(r[1]), modes.index(r[3])) for r in last)
+    z = np.concatenate([[r[0] for r in last], np.concatenate([r[4] for r in last])])
+    return z, seq, 0, float(last[0][0] - prev[0][0])
 
 
 def find_general_orbit(
@@ -439,8 +534,9 @@ def find_general_orbit(
     (('impact',), 0.603662, array([0.6157, 0.6157]))
     """
     k = check_int("k", k, ge=1)
-    sh = GeneralShooting(model, period, k, values, rtol=rtol, atol=atol)
-    z, seq, start_mode = _parse_guess(model, sh, guess, transient_periods, simulator)
+    sh = GeneralShooting(model, period, k, values, rtol=rtol, atol=atol, autonomous_ok=True)
+    z, seq, start_mode, P_guess = _parse_guess(model, sh, guess, transient_periods, simulator)
+    z = sh.to_unknowns(z, len(seq), P_guess)
     z, it = sh.solve(z, seq, start_mode, tol=tol, max_iter=max_iter)
     return sh.orbit(z, seq, start_mode, info={"iterations": it, "period": period})
 
@@ -462,7 +558,7 @@ def _guess_from_simulation(model, sh, transient_periods, simulator):
             traj = simulate(run_model, transient_periods * P, rtol=1e-10)
             if not traj.status.ok:
                 raise NoOrbitError(f"the run ended early: {traj.message}")
-            return _guess_from_run(model, traj, P, transient_periods * P)
+            return _guess_from_run(model, traj, P, transient_periods * P, sh.autonomous)
         except VibroimpactError:
             if simulator == "engine":
                 raise
@@ -481,10 +577,10 @@ def _guess_from_simulation(model, sh, transient_periods, simulator):
         def state(t):
             return fl.simulate(mode_end, t1, y_end, t, chunk=0.5 * P)[1]
 
-    if not more:
+    if not more and not sh.autonomous:
         y = fl.simulate(mode_end, t1, y_end, t1 + P, chunk=0.5 * P)[1]
-        return y, (), mode_end
-    return _guess_from_run(model, _Run, P, transient_periods * P)
+        return y, (), mode_end, P
+    return _guess_from_run(model, _Run, P, transient_periods * P, sh.autonomous)
 
 
 def _parse_guess(model, sh, guess, transient_periods, simulator="auto"):
@@ -494,6 +590,11 @@ def _parse_guess(model, sh, guess, transient_periods, simulator="auto"):
         transient_periods = check_int("transient_periods", transient_periods, ge=2)
         if simulator not in ("auto", "engine", "frozen"):
             raise ParameterError("simulator", simulator, "'auto', 'engine' or 'frozen'")
+        if not P > 0:  # NaN: an autonomous model without an estimate
+            raise ParameterError(
+                "period", None,
+                "an estimate of the autonomous orbit's period, to run the model for a guess",
+            )  # fmt: skip
         return _guess_from_simulation(model, sh, transient_periods, simulator)
     if isinstance(guess, GeneralOrbit):
         seq = tuple(
@@ -501,13 +602,13 @@ def _parse_guess(model, sh, guess, transient_periods, simulator="auto"):
             for e, md in zip(guess.events, guess.modes, strict=True)
         )
         if not seq:
-            return np.asarray(guess.start[1], dtype=float), (), int(guess.start[2])
-        return np.concatenate([guess.t, guess.y_minus.ravel()]), seq, 0
+            return np.asarray(guess.start[1], dtype=float), (), int(guess.start[2]), P
+        return np.concatenate([guess.t, guess.y_minus.ravel()]), seq, 0, guess.period
     if isinstance(guess, Mapping) and "run" in guess:
-        return _guess_from_run(model, guess["run"], P, float(guess["t_end"]))
+        return _guess_from_run(model, guess["run"], P, float(guess["t_end"]), sh.autonomous)
     if isinstance(guess, Mapping) and "y" in guess:
         mode = modes.index(guess.get("mode", modes[0]))
-        return np.asarray(guess["y"], dtype=float), (), mode
+        return np.asarray(guess["y"], dtype=float), (), mode, P
     if isinstance(guess, Mapping) and "t" in guess:
         tt = np.atleast_1d(np.asarray(guess["t"], dtype=float))
         ym = np.atleast_2d(np.asarray(guess["y_minus"], dtype=float))
@@ -517,7 +618,7 @@ def _parse_guess(model, sh, guess, transient_periods, simulator="auto"):
             if e not in names:
                 raise ParameterError("guess", e, f"event names are {names}")
         seq = tuple((names.index(e), modes.index(x)) for e, x in zip(evs, md, strict=True))
-        return np.concatenate([tt, ym.ravel()]), seq, 0
+        return np.concatenate([tt, ym.ravel()]), seq, 0, float(guess.get("period", P))
     raise ParameterError(
         "guess", type(guess).__name__,
         'a GeneralOrbit, {"run": result, "t_end": t}, {"t", "y_minus", "events"} or {"y"}',
