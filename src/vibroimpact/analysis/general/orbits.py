@@ -10,7 +10,9 @@ with t_{m+1} = t_1 + P, y_{m+1}^- = y_1^- and phi_j the flow in the mode after e
 (:class:`~vibroimpact.analysis.general.flow.GeneralFlow`). The Jacobian is built from the
 variational equations: d phi / d y0 = Phi, d phi / d t1 = f(t1, y1),
 d phi / d t0 = -Phi f(t0, y0), and the jump map's derivatives. An orbit without events
-(m = 0) is a fixed point of the stroboscopic map y(t0) -> y(t0 + P), t0 = 0.
+(m = 0) is a fixed point of the stroboscopic map y(t0) -> y(t0 + P), t0 = 0. For an
+autonomous model the period is an unknown instead of t_1, which the phase condition fixes at 0
+(z = (P, t_2..t_m, y_1^-..y_m^-)); its monodromy has the trivial multiplier 1.
 
 The monodromy matrix, from just after the first event over one period, is the product of
 the flights' Phi and the events' saltation matrices; its eigenvalues are the Floquet
