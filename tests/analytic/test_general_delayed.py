@@ -33,8 +33,8 @@ def test_paper_1dof_delayed_spectrum_matches_builtin(overrides):
 
     Same discretisation (N = 24 Chebyshev points per flight), same start vector of the
     iteration, orbits equal to ~1e-12: the matrices agree to ~1e-13, so the dominant
-    multipliers to 1e-11 (measured ~3e-14) and the rate, an average of 3000 log-norms of the
-    same iteration, to 1e-10 (measured ~2e-15).
+    multipliers to 1e-11 (measured ~3e-14) and the rate, the same weighted average of 3000
+    log-norms of the same iteration, to 1e-10 (measured ~1e-15); the error estimates too.
     """
     builtin = vi.preset("paper-1dof", **overrides)
     ref = an.delayed_spectrum(an.find_periodic_orbit(builtin))
@@ -44,6 +44,7 @@ def test_paper_1dof_delayed_spectrum_matches_builtin(overrides):
         np.testing.assert_allclose(spec.multipliers[case], ref.multipliers[case], atol=1e-11)
         assert spec.radius[case] == pytest.approx(ref.radius[case], abs=1e-11)
     assert spec.rate == pytest.approx(ref.rate, abs=1e-10)
+    assert spec.rate_error == pytest.approx(ref.rate_error, rel=1e-3)
     assert spec.stable == ref.stable
 
 
@@ -100,8 +101,8 @@ def test_paper_2dof_delayed_spectrum_matches_builtin(p):
 
     The pieces' multipliers agree to ~7e-14 (asserted 1e-11). The states are ordered
     differently (x1, v1, x2, v2 against x1, x2, v1, v2), so the iterations start from
-    different vectors: the rates, each an estimate accurate to ~1e-4 (docs/stability.md),
-    agree to ~3e-6; 1e-4 is asserted.
+    different vectors: the rates, each an estimate with its rate_error (~2e-5 here), agree
+    within the sum of the two errors (measured ~1e-6).
     """
     builtin = vi.preset("paper-2dof", q=-0.05, p=p)
     ref = an.delayed_spectrum(an.find_periodic_orbit(builtin))
@@ -109,7 +110,7 @@ def test_paper_2dof_delayed_spectrum_matches_builtin(p):
     spec = an.general_delayed_spectrum(an.find_general_orbit(model, period="T"))
     for case in ("A", "B"):
         np.testing.assert_allclose(spec.multipliers[case], ref.multipliers[case], atol=1e-11)
-    assert spec.rate == pytest.approx(ref.rate, abs=1e-4)
+    assert abs(spec.rate - ref.rate) < spec.rate_error + ref.rate_error
 
 
 @pytest.mark.parametrize("Q", [-0.05, 0.05])
@@ -119,7 +120,8 @@ def test_smooth_orbit_delayed_radius_matches_the_simulated_contraction(Q):
     One flight of one period, no saltation: the collocated linear delay equation with a
     time-dependent A(t) (the cubic term). Both pieces are the same matrix; its spectral radius
     against the oracle's contraction over periods 12-24 (measured differences 0.1-0.3%; the
-    frozen-delay multipliers, 0.770, are 2-6% away): 1% is asserted.
+    frozen-delay multipliers, 0.770, are 2-6% away): 1% is asserted. Without a delayed
+    jump the map is linear: the rate is the spectral radius.
     """
     model = delayed_duffing(Q, 1).replace(A=0.1)
     orbit = an.find_general_orbit(model)
@@ -133,4 +135,4 @@ def test_smooth_orbit_delayed_radius_matches_the_simulated_contraction(Q):
     dev = [np.linalg.norm(run.state(n * P, side="left") - y0) for n in (12, 24)]
     measured = (dev[1] / dev[0]) ** (1 / 12)
     assert measured == pytest.approx(spec.radius["A"], rel=0.01)
-    assert spec.rate == pytest.approx(spec.radius["A"], rel=1e-3)
+    assert spec.rate == spec.radius["A"]

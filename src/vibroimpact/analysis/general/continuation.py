@@ -359,7 +359,7 @@ def _delayed_along(prob, orbits, frames, N):
     """The delayed rate at every point, and where it crosses 1 (Brent on the arclength)."""
     from .delayed import general_delayed_spectrum
 
-    rates = np.array([general_delayed_spectrum(o, N=N).rate for o in orbits])
+    rates = np.array([general_delayed_spectrum(o, N=N, estimate_error=False).rate for o in orbits])
     found = []
     for i in range(min(len(frames), len(orbits) - 1)):
         ra, rb = rates[i] - 1.0, rates[i + 1] - 1.0
@@ -373,7 +373,8 @@ def _delayed_along(prob, orbits, frames, N):
         def excess(sig, ra=ra, rb=rb, h=h):
             if sig <= 0.0 or sig >= h:
                 return ra if sig <= 0.0 else rb
-            return general_delayed_spectrum(prob.orbit(point(sig)), N=N).rate - 1.0
+            spec = general_delayed_spectrum(prob.orbit(point(sig)), N=N, estimate_error=False)
+            return spec.rate - 1.0
 
         try:
             # the rate is an iterated estimate (~1e-4): no use locating it finer than 1e-6 h

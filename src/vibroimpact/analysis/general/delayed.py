@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ParameterError, check_int
-from ..delayed import DelayedSpectrum
+from ..delayed import DelayedSpectrum, _growth_rate
 from .orbits import GeneralOrbit, GeneralShooting
 
 __all__ = ["general_delayed_spectrum"]
@@ -232,6 +232,7 @@ def general_delayed_spectrum(
     n_iter: int = 3000,
     n_show: int = 6,
     rng: np.random.Generator | None = None,
+    estimate_error: bool = True,
 ) -> DelayedSpectrum:
     """Dominant spectrum of the linearised delayed hybrid map of a general model's orbit.
 
@@ -248,12 +249,19 @@ def general_delayed_spectrum(
         How many dominant multipliers of each piece to return.
     rng : numpy.random.Generator, optional
         For the iteration's start vector (default: a fixed seed).
+    estimate_error : bool
+        Estimate ``rate_error`` with the collocation at N + 4 too (default); without, it is
+        only the iteration's part.
 
     Returns
     -------
     DelayedSpectrum
         As :func:`vibroimpact.analysis.delayed_spectrum`: 'A' and 'B' multipliers and radii,
-        ``rate`` (< 1: stable under the delays) and the ordering ``pattern``.
+        ``rate`` (< 1: stable under the delays), the ordering ``pattern`` and ``rate_error``.
+        Without delayed-jump impulses (no event, or no delayed state that jumps) the map is
+        linear and ``rate`` is its spectral radius; otherwise the rate of the iterated
+        piecewise map, averaged as the built-in does (its weighted Birkhoff average and
+        error estimate, :func:`vibroimpact.analysis.delayed._growth_rate`).
     """
     N = check_int("N", N, ge=2)
     lin = _Linearised(orbit, N)
@@ -263,6 +271,16 @@ def general_delayed_spectrum(
         ev = ev[np.argsort(-np.abs(ev))]
         mults[c] = ev[:n_show]
         radius[c] = float(np.abs(ev[0]))
+    disc = 0.0
+    if estimate_error:
+        finer = _Linearised(orbit, N + 4)
+        for c in ("A", "B"):
+            top = float(np.max(np.abs(np.linalg.eigvals(finer.matrix(c)))))
+            disc = max(disc, 2.0 * abs(top - radius[c]))
+    impulses = [np.any(p) for ev in lin.events for p in (*ev.pre, *ev.post)]
+    if not any(impulses):
+        rate = radius["A"]
+        return DelayedSpectrum(mults, radius, rate, "A", N, disc + 1e-12 * max(rate, 1e-300))
     rng = rng or np.random.default_rng(12345)
     u = rng.standard_normal(lin.size)
     u /= np.linalg.norm(u)
@@ -271,13 +289,11 @@ def general_delayed_spectrum(
         u, pat = lin.step(u)
         nu = np.linalg.norm(u)
         if nu == 0.0:
-            return DelayedSpectrum(mults, radius, 0.0, pat, N)
+            return DelayedSpectrum(mults, radius, 0.0, pat, N, 0.0)
         logs.append(math.log(nu))
         pats.append(pat)
         u /= nu
-    # the cumulative log-norm's slope over the second half (a complex mode's norm oscillates)
-    cum = np.cumsum(logs)[n_iter // 2 :]
-    rate = math.exp(float(np.polyfit(np.arange(cum.size), cum, 1)[0]))
+    rate, err = _growth_rate(np.asarray(logs))
     last = "".join(pats[-8:])
-    pattern = (last[0] if last else "") if len(set(last)) <= 1 else last
-    return DelayedSpectrum(mults, radius, rate, pattern, N)
+    pattern = last[0] if len(set(last)) == 1 else last
+    return DelayedSpectrum(mults, radius, rate, pattern, N, err + disc)
