@@ -154,3 +154,20 @@ def test_paper_2dof_as_a_general_model_gives_the_built_in_impacts():
     assert np.max(np.abs(t - built_in.impacts.t)) < 1e-8
     v_plus = np.array([e[5][3] for e in ref.events])
     assert np.max(np.abs(v_plus - built_in.impacts.v_plus)) < 1e-8
+
+
+def test_the_oracle_passes_impacts_within_round_off_of_a_breakpoint():
+    """100 periods of the paper's orbit (T = P): impacts fall within 1e-11 s of t_j + T.
+
+    The piece between such a breakpoint and the impact is shorter than the delayed lookup's
+    round-off window; the oracle raised IndexError at t ~ 92 s here before it read the piece
+    after the past jump. Against the built-in engine at rtol 1e-10 as in the test above (the
+    default tolerances of both: 1e-8 s over 100 impacts).
+    """
+    general = load_general_model(EXAMPLES / "paper_1dof.toml")
+    T = general.delay_values()["T"]
+    ref = reference_simulate_general(general, 100 * T, rtol=1e-10, atol=1e-12)
+    built_in = vi.simulate(vi.preset("paper-1dof", q=-0.01), 100 * T, rtol=1e-12, atol=1e-14)
+    t = np.array([e[0] for e in ref.events])
+    assert ref.t_end == 100 * T and len(t) == len(built_in.impacts.t) > 90
+    assert np.max(np.abs(t - built_in.impacts.t)) < 1e-8

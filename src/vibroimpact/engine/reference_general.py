@@ -169,6 +169,12 @@ def reference_simulate_general(
         lo, hi = a - d, b - d
         tol = 1e-12 * max(1.0, abs(a))
         use = [pc for pc in pieces if min(pc[1], hi) - max(pc[0], lo) > tol]
+        if not use:
+            # a window shorter than round-off (a piece squeezed between a breakpoint and an
+            # event within 1e-12 |t| of it) sits at a past jump: it reads the piece after it,
+            # as the window's start would
+            mid = 0.5 * (lo + hi)
+            use = [pc for pc in pieces if pc[0] - tol <= mid <= pc[1] + tol][-1:]
 
         def at(s: float) -> np.ndarray:
             if s <= 0.0 and (not use or s < use[0][0]):
