@@ -387,11 +387,11 @@ class Trajectory:
 
         return find_grazing(self, tol=tol, velocity=velocity)
 
-    def settling_time(self, mu: float | None = None) -> Any:
+    def settling_time(self, mu: float | None = None, period: float | None = None) -> Any:
         """See :func:`vibroimpact.analysis.settling_time`."""
         from .analysis.settling import settling_time
 
-        return settling_time(self, mu)
+        return settling_time(self, mu, period=period)
 
     def plot(self, kind: str = "transient", ax: Any = None, **kwargs: Any) -> Any:
         """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (:mod:`vibroimpact.plot`)."""

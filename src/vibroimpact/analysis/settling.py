@@ -33,38 +33,60 @@ class SettlingTime:
         return self.per_dof[i]
 
 
-def _step_samples(trajectory, theta: np.ndarray) -> np.ndarray:
-    """Return the displacements at t0_k + theta_j h_k for every step k and theta_j in [0, 1).
+def _columns(trajectory) -> tuple[list[int], tuple[str, ...]]:
+    """The state columns whose settling is measured, and their names.
+
+    A built-in model's displacements; a general model's declared stops' position states, or
+    every state if it declares no stop.
+    """
+    if trajectory.system is not None:
+        return list(range(trajectory.n_dof)), tuple(trajectory.system.names)
+    cols = sorted({int(st.dof) for st in trajectory.stops}) or list(range(len(trajectory.states)))
+    return cols, tuple(trajectory.states[i] for i in cols)
+
+
+def _step_samples(trajectory, theta: np.ndarray, cols: list[int]) -> np.ndarray:
+    """Return the columns ``cols`` at t0_k + theta_j h_k for every step k and theta_j in [0, 1).
 
     In the order (k, j): the dense output's nested form at fixed theta, vectorised over the
     steps (no lookup).
     """
-    n = trajectory.n_dof
-    F = trajectory.F[:, :, :n]
+    n = len(cols)
+    F = trajectory.F[:, :, cols]
     out = np.empty((F.shape[0], theta.size, n))
     for j, th in enumerate(theta):
         y = np.zeros((F.shape[0], n))
         for i in range(F.shape[1] - 1, -1, -1):
             y = y + F[:, i]
             y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
-        out[:, j] = y + trajectory.y0[:, :n]
+        out[:, j] = y + trajectory.y0[:, cols]
     return out.reshape(-1, n)
 
 
 def settling_time(
-    trajectory: Trajectory, mu: float | None = None, samples_per_step: int = 8
+    trajectory: Trajectory,
+    mu: float | None = None,
+    samples_per_step: int = 8,
+    period: float | None = None,
 ) -> SettlingTime:
     """The time after which |x_i(t) - x_i(t - T)| < mu for good, for each DOF i.
 
     The difference is sampled on every step of the run (``samples_per_step`` points each) and the
     last upward crossing of mu is located by root finding on the dense output.
 
+    For a general model's run, x_i are the position states of its declared stops (every state
+    if it declares none) and T its first delay, or ``period``.
+
     Parameters
     ----------
     trajectory : Trajectory
     mu : float, optional
         The threshold (default: the model's ``mu``: 1e-6 for the paper's 1-DOF case, 1e-3 for
-        its 2-DOF case).
+        its 2-DOF case; for a general model, its parameter named ``mu`` if it has one).
+    samples_per_step : int
+        Samples of the difference per step.
+    period : float, optional
+        The T of x(t) - x(t - T) (default: the trajectory's ``T``).
 
     Returns
     -------
@@ -82,19 +104,26 @@ def settling_time(
     """
     if mu is None:
         mu = getattr(trajectory.model, "mu", None)
+        if mu is None and trajectory.system is None:
+            mu = trajectory.model.parameters().get("mu")
         if mu is None:
             raise ValueError("mu is required: the trajectory's model carries no default mu")
     mu = check_real("mu", mu, gt=0.0)
-    T = trajectory.T
+    T = trajectory.T if period is None else check_real("period", period, gt=0.0)
+    cols, names = _columns(trajectory)
     theta = np.linspace(0.0, 1.0, samples_per_step + 1)[:-1]
     t = (trajectory.t0[:, None] + trajectory.h[:, None] * theta[None, :]).ravel()
     t = np.append(t, trajectory.t_end)
-    x_now = np.concatenate([_step_samples(trajectory, theta), trajectory.x(t[-1:])])
+
+    def part(tt):
+        return np.atleast_2d(trajectory.state(tt)).reshape(-1, trajectory.y0.shape[1])[:, cols]
+
+    x_now = np.concatenate([_step_samples(trajectory, theta, cols), part(t[-1:])])
     keep = t >= trajectory.t_start
     t = t[keep]
-    e = np.abs(x_now[keep] - trajectory.x(t - T))
+    e = np.abs(x_now[keep] - part(t - T))
     out: list[float | None] = []
-    for i in range(trajectory.n_dof):
+    for i in range(len(cols)):
         above = np.nonzero(e[:, i] >= mu)[0]
         if above.size == 0:
             out.append(float(trajectory.t_start))
@@ -105,10 +134,11 @@ def settling_time(
             continue
 
         def g(tt, i=i):
-            return float(abs(trajectory.delay_difference(tt)[i]) - mu)
+            d = part(np.array([tt])) - part(np.array([tt - T]))
+            return float(abs(d[0, i]) - mu)
 
         try:
             out.append(float(brentq(g, t[k], t[k + 1], xtol=1e-12)))
         except ValueError:  # the sign change is a jump (e.g. at an impact): take the sample time
             out.append(float(t[k + 1]))
-    return SettlingTime(mu=mu, per_dof=tuple(out), names=tuple(trajectory.system.names))
+    return SettlingTime(mu=mu, per_dof=tuple(out), names=names)
