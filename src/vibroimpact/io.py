@@ -9,12 +9,21 @@ impact table, the loop's intervals, the events, the status, the system it integr
 :func:`load_trajectory` rebuilds a Trajectory that evaluates exactly as the one saved (all
 floats are stored as float64, unrounded).
 
+A general model's run (:class:`~vibroimpact.models.general.GeneralModel`, layout 3) has no
+LinearSystem: its file holds the same steps and impacts, every event with its user fields
+(name, modes before and after, states before and after), the tabulated history of the run
+(when it is not constant) and, in the provenance attributes, the model's equations
+(``model_definition``, see :mod:`vibroimpact.serialize`), from which :func:`load_trajectory`
+rebuilds the model: loaded, it equals the model that was saved.
+
 :func:`load` reads any result file the package writes: it dispatches on the file's ``format``
 attribute to the loader of that kind of result (a trajectory, a continuation branch, ...).
 
 The CSV export is for people and other tools: a time history sampled ``n_per_period`` times per
 excitation period, with the parameters in a ``#`` comment header, and the impacts in a second
-file ``<stem>_impacts.csv``. It cannot be loaded back.
+file ``<stem>_impacts.csv``. It cannot be loaded back. For a general model the columns are the
+model's states and its mode, the user events go to ``<stem>_events.csv``, and the header holds
+the model's definition, from which :func:`model_from_csv` rebuilds the model.
 
 Every write is atomic (:func:`atomic_path`): the data go to a hidden temporary file
 ``.NAME.PID.XXXXXXXX.tmp.SUFFIX`` in the target's directory that replaces the target only once
@@ -52,6 +61,8 @@ __all__ = [
     "signals_deferred",
     "remove_stale_temporaries",
     "impacts_csv_path",
+    "events_csv_path",
+    "model_from_csv",
     "write_netcdf",
     "open_result",
     "LOADERS",
@@ -59,7 +70,11 @@ __all__ = [
 ]
 
 FORMAT_NAME = "vibroimpact.trajectory"
-FORMAT_VERSION = 2
+#: The newest layout this version reads and writes: 3 is a general model's run (no
+#: LinearSystem; the model's equations, the user events and a tabulated history inside).
+FORMAT_VERSION = 3
+#: A built-in model's run keeps layout 2 (unchanged, so earlier versions still read it).
+_LINEAR_VERSION = 2
 
 
 def _system_variables(system: Any, prefix: str = "") -> tuple[dict[str, Any], dict[str, Any]]:
@@ -179,6 +194,8 @@ def _history_from(ds: Any, t_start: float, delay: float) -> Any:
 
 
 def _dataset(trajectory: Any) -> Any:
+    if trajectory.system is None:
+        return _general_dataset(trajectory)
     import xarray as xr
 
     tr = trajectory
@@ -207,7 +224,7 @@ def _dataset(trajectory: Any) -> Any:
     system_vars, system_attrs = _system_variables(tr.system)
     history_vars, history_attrs = _history_variables(tr)
     attrs = {
-        **provenance(FORMAT_NAME, FORMAT_VERSION, tr.model),
+        **provenance(FORMAT_NAME, _LINEAR_VERSION, tr.model),
         "t_start": float(tr.t_start),
         "t_end": float(tr.t_end),
         "status": tr.status.value,
@@ -220,6 +237,200 @@ def _dataset(trajectory: Any) -> Any:
         **history_attrs,
     }
     return xr.Dataset({**variables, **system_vars, **history_vars}, attrs=attrs)
+
+
+# --- a general model's run -------------------------------------------------------------------
+#: The tabulated history of a general model's run (GeneralHistory), stored with this prefix.
+_GENERAL_HISTORY = "history_"
+
+
+def _step_variables(tr: Any, n: int) -> dict[str, Any]:
+    """The steps, impacts and loop intervals (shared by both layouts)."""
+    imp = tr.impacts
+    return {
+        "t0": (("step",), np.asarray(tr.t0, float)),
+        "h": (("step",), np.asarray(tr.h, float)),
+        "y0": (("step", "state"), np.asarray(tr.y0, float).reshape(-1, n)),
+        "F": (("step", "stage", "state"), np.asarray(tr.F, float).reshape(-1, 7, n)),
+        "y_hist": (("state",), np.asarray(tr.y_hist, float)),
+        "impact_t": (("impact",), np.asarray(imp.t, float)),
+        "impact_dof": (("impact",), np.asarray(imp.dof, np.int64)),
+        "impact_stop": (("impact",), np.asarray(imp.stop, np.int64)),
+        "impact_v_minus": (("impact",), np.asarray(imp.v_minus, float)),
+        "impact_v_plus": (("impact",), np.asarray(imp.v_plus, float)),
+        "loop_intervals": (
+            ("interval", "bound"),
+            np.asarray(tr.loop_intervals, float).reshape(-1, 2),
+        ),
+    }
+
+
+def _general_event_variables(events: Any, n: int) -> dict[str, Any]:
+    """Every event with the fields of a user event (states NaN where an event has none)."""
+
+    def states(which: str) -> np.ndarray:
+        out = np.full((len(events), n), np.nan)
+        for i, e in enumerate(events):
+            if getattr(e, which):
+                out[i] = getattr(e, which)
+        return out
+
+    def strings(which: str) -> np.ndarray:
+        return np.array([str(getattr(e, which)) for e in events], dtype=object)
+
+    return {
+        "event_t": (("event",), np.array([float(e.t) for e in events], dtype=float)),
+        "event_kind": (("event",), np.array([str(e.kind.value) for e in events], dtype=object)),
+        "event_detail": (("event",), strings("detail")),
+        "event_name": (("event",), strings("name")),
+        "event_mode_before": (("event",), strings("mode_before")),
+        "event_mode_after": (("event",), strings("mode_after")),
+        "event_y_before": (("event", "state"), states("y_before")),
+        "event_y_after": (("event", "state"), states("y_after")),
+    }
+
+
+def _general_history_variables(tr: Any, n: int) -> tuple[dict[str, Any], dict[str, Any]]:
+    """A general run's history: nothing when constant, else its tabulated steps and jumps."""
+    hist = tr.history
+    if hist is None:
+        return {}, {"history": "constant"}
+    if type(hist).__name__ != "GeneralHistory":
+        raise ParameterError(
+            "trajectory",
+            type(hist).__name__,
+            "has an initial history that cannot be saved: only a constant state or the "
+            "tabulated history of a general model's run can",
+        )
+    g, dims = _GENERAL_HISTORY, (f"{_GENERAL_HISTORY}step",)
+    variables = {
+        f"{g}t0": (dims, np.asarray(hist.t0, float)),
+        f"{g}h": (dims, np.asarray(hist.h, float)),
+        f"{g}y0": ((*dims, "state"), np.asarray(hist.y0, float).reshape(-1, n)),
+        f"{g}F": ((*dims, "stage", "state"), np.asarray(hist.F, float).reshape(-1, 7, n)),
+        f"{g}y_hist": (("state",), np.asarray(hist.y_hist, float)),
+        f"{g}jumps": ((f"{g}jump",), np.asarray(hist.jumps, float)),
+    }
+    return variables, {"history": "general"}
+
+
+def _general_dataset(tr: Any) -> Any:
+    """The dataset of a general model's run (layout 3): see :func:`save_netcdf`."""
+    import xarray as xr
+
+    model = tr.model
+    n = len(model.states)
+    history_vars, history_attrs = _general_history_variables(tr, n)
+    attrs = {
+        **provenance(FORMAT_NAME, FORMAT_VERSION, model),
+        "layout": "general",
+        "states": json.dumps(list(model.states)),
+        "t_start": float(tr.t_start),
+        "t_end": float(tr.t_end),
+        "status": tr.status.value,
+        "message": str(tr.message),
+        "loop_mode": str(tr.loop_mode),
+        "options_class": "" if tr.options is None else type(tr.options).__name__,
+        "options": dumps(tr.options),
+        "info": dumps(tr.info),
+        **history_attrs,
+    }
+    variables = {**_step_variables(tr, n), **_general_event_variables(tr.events, n)}
+    return xr.Dataset({**variables, **history_vars}, attrs=attrs)
+
+
+def _general_history_from(ds: Any) -> Any:
+    if ds.attrs.get("history", "constant") == "constant":
+        return None
+    from .engine.general import GeneralHistory
+
+    g = _GENERAL_HISTORY
+    n = ds.sizes["state"]
+
+    def arr(name: str) -> np.ndarray:
+        return np.asarray(ds[g + name].values, dtype=float)
+
+    return GeneralHistory(
+        t0=_frozen(arr("t0")),
+        h=_frozen(arr("h")),
+        y0=_frozen(arr("y0").reshape(-1, n)),
+        F=_frozen(arr("F").reshape(-1, 7, n)),
+        y_hist=arr("y_hist").copy(),
+        jumps=tuple(float(t) for t in arr("jumps")),
+    )
+
+
+def _general_events_from(ds: Any) -> tuple[Any, ...]:
+    from .events import Event
+
+    n_events = ds.sizes.get("event", 0)
+    if not n_events:
+        return ()
+    cols = {
+        k: _strings(ds[f"event_{k}"].values)
+        for k in ("kind", "detail", "name", "mode_before", "mode_after")
+    }
+    before = np.asarray(ds["event_y_before"].values, float).reshape(n_events, -1)
+    after = np.asarray(ds["event_y_after"].values, float).reshape(n_events, -1)
+    t = np.asarray(ds["event_t"].values, float).reshape(n_events)
+
+    def state(row: np.ndarray) -> tuple[float, ...]:
+        return () if np.all(np.isnan(row)) else tuple(float(v) for v in row)
+
+    return tuple(
+        Event(  # type: ignore[call-arg]
+            float(t[i]),
+            cols["kind"][i],  # type: ignore[arg-type]
+            cols["detail"][i],
+            name=cols["name"][i],
+            mode_before=cols["mode_before"][i],
+            mode_after=cols["mode_after"][i],
+            y_before=state(before[i]),
+            y_after=state(after[i]),
+        )
+        for i in range(n_events)
+    )
+
+
+def _general_trajectory(ds: Any, path: Path) -> Any:
+    """The Trajectory of a general model's run stored by :func:`_general_dataset`."""
+    from .trajectory import ImpactTable, Status, Trajectory
+
+    a = ds.attrs
+    model = rebuild_model(a)
+    if model is None or list(model.states) != json.loads(a["states"]):
+        raise ParameterError("path", str(path), "its model's equations cannot be rebuilt")
+
+    def arr(name: str, dtype: Any = float) -> np.ndarray:
+        return np.asarray(ds[name].values, dtype=dtype)
+
+    n = ds.sizes["state"]
+    return Trajectory(
+        system=None,  # type: ignore[arg-type]
+        model=model,
+        t_start=float(a["t_start"]),
+        t_end=float(a["t_end"]),
+        t0=_frozen(arr("t0")),
+        h=_frozen(arr("h")),
+        y0=_frozen(arr("y0").reshape(-1, n)),
+        F=_frozen(arr("F").reshape(-1, 7, n)),
+        y_hist=arr("y_hist").copy(),
+        impacts=ImpactTable(
+            t=_frozen(arr("impact_t")),
+            dof=_frozen(arr("impact_dof", int)),
+            stop=_frozen(arr("impact_stop", int)),
+            v_minus=_frozen(arr("impact_v_minus")),
+            v_plus=_frozen(arr("impact_v_plus")),
+        ),
+        loop_intervals=_frozen(arr("loop_intervals").reshape(-1, 2)),
+        events=_general_events_from(ds),
+        status=Status(a["status"]),
+        message=str(a["message"]),
+        options=_options_from(a),
+        loop_mode=str(a.get("loop_mode", "off")),
+        history=_general_history_from(ds),
+        info=json.loads(a.get("info", "{}")),
+    )
 
 
 def write_netcdf(ds: Any, path: str | os.PathLike) -> Path:
@@ -362,6 +573,8 @@ def load_trajectory(path: str | os.PathLike) -> Any:
     path = Path(path)
     ds = open_result(path, "trajectory")
     _check_format(ds, path, FORMAT_NAME, FORMAT_VERSION, "trajectory")
+    if ds.attrs.get("layout") == "general":
+        return _general_trajectory(ds, path)
     a = ds.attrs
 
     def arr(name: str, dtype: Any = float) -> np.ndarray:
@@ -536,11 +749,30 @@ def _fmt(x: float) -> str:
     return repr(float(x)) if math.isfinite(x) else ("nan" if math.isnan(x) else str(float(x)))
 
 
+def events_csv_path(path: str | os.PathLike) -> Path:
+    """Return the events file written beside a general model's CSV: ``<stem>_events.csv``."""
+    path = Path(path)
+    return path.with_name(f"{path.stem}_events.csv")
+
+
 def _header(trajectory: Any, what: str) -> list[str]:
     from ._version import __version__
 
     tr = trajectory
     model = tr.model
+    if tr.system is None:
+        return [
+            f"# vibroimpact {__version__}: {what}",
+            f"# model: {type(model).__name__}",
+            f"# parameters: {dumps(model_parameters(model))}",
+            f"# definition: {dumps(model.definition())}",
+            f"# source: {dumps(str(model.source))}",
+            f"# t_start: {_fmt(tr.t_start)}",
+            f"# t_end: {_fmt(tr.t_end)}",
+            f"# status: {tr.status.value}",
+            f"# terminal: {tr.info.get('terminal') or ''}",
+            f"# message: {' '.join(str(tr.message).split())}",
+        ]
     return [
         f"# vibroimpact {__version__}: {what}",
         f"# model: {'LinearSystem' if model is None else type(model).__name__}",
@@ -565,6 +797,13 @@ def _write_lines(path: Path, lines: list[str]) -> None:
 def save_csv(trajectory: Any, path: str | os.PathLike, n_per_period: int = 200) -> Path:
     """Export a sampled time history to CSV, and the impacts to ``<stem>_impacts.csv``.
 
+    For a general model's run: columns ``t``, the model's states by name and ``mode`` (the
+    mode in force, right limit), one row per ``1 / n_per_period`` units of time (such a model
+    declares no excitation period); the impacts of its declared stops as below; its user events
+    in ``<stem>_events.csv`` (``t``, ``name``, ``mode_before``, ``mode_after``, then each
+    state before and after); the header adds the model's definition as JSON
+    (:func:`model_from_csv`). Otherwise:
+
     Columns of the time history: ``t``, ``x1 .. xn``, ``v1 .. vn``, ``dx1 .. dxn``
     (dx_i = x_i(t) - x_i(t - T), the signal the loop feeds back) and ``loop_on`` (0/1), one row
     per point of ``trajectory.sample(n_per_period)``. Columns of the impacts: ``t``, ``dof``,
@@ -588,6 +827,8 @@ def save_csv(trajectory: Any, path: str | os.PathLike, n_per_period: int = 200) 
     n_per_period = check_int("n_per_period", n_per_period, ge=1)
     path = Path(path)
     tr = trajectory
+    if tr.system is None:
+        return _save_general_csv(tr, path, n_per_period)
     n = tr.n_dof
     t = tr.sample(n_per_period)
     y = np.atleast_2d(tr.state(t)) if t.size else np.empty((0, 2 * n))
@@ -622,6 +863,87 @@ def save_csv(trajectory: Any, path: str | os.PathLike, n_per_period: int = 200) 
         _write_lines(tmp, lines)
         _write_lines(itmp, ilines)
     return path
+
+
+def _modes_at(tr: Any, t: np.ndarray) -> list[str]:
+    """The mode in force at each time (right limits), from the user events' mode changes."""
+    user = [e for e in tr.events if e.mode_after]
+    first = user[0].mode_before if user else tr.info.get("mode", tr.model.mode_names[0])
+    times = np.array([float(e.t) for e in user])
+    names = [first, *(e.mode_after for e in user)]
+    return [names[int(k)] for k in np.searchsorted(times, t, side="right")]
+
+
+def _save_general_csv(tr: Any, path: Path, n: int) -> Path:
+    """:func:`save_csv` for a general model's run (see there)."""
+    model = tr.model
+    dt = 1.0 / n
+    t = tr.t_start + dt * np.arange(int(np.floor((tr.t_end - tr.t_start) / dt)) + 1)
+    y = np.atleast_2d(tr.state(t)) if t.size else np.empty((0, len(model.states)))
+    lines = _header(tr, "time history")
+    lines.append(",".join(["t", *model.states, "mode"]))
+    for k, mode in enumerate(_modes_at(tr, t)):
+        lines.append(",".join([_fmt(t[k]), *(_fmt(v) for v in y[k]), mode]))
+
+    ilines = _header(tr, "impacts")
+    ilines.append("# v_minus, v_plus: velocity towards the stop just before / after the impact")
+    ilines.append("t,dof,stop,v_minus,v_plus")
+    imp = tr.impacts
+    for k in range(len(imp)):
+        ilines.append(
+            f"{_fmt(imp.t[k])},{int(imp.dof[k])},{int(imp.stop[k])},"
+            f"{_fmt(imp.v_minus[k])},{_fmt(imp.v_plus[k])}"
+        )
+
+    elines = _header(tr, "events")
+    before = [f"{s}_before" for s in model.states]
+    after = [f"{s}_after" for s in model.states]
+    elines.append(",".join(["t", "name", "mode_before", "mode_after", *before, *after]))
+    for e in tr.events:
+        if e.name:
+            cells = [_fmt(e.t), e.name, e.mode_before, e.mode_after]
+            elines.append(",".join(cells + [_fmt(v) for v in (*e.y_before, *e.y_after)]))
+
+    targets = [path, impacts_csv_path(path), events_csv_path(path)]
+    with atomic_paths(targets) as (tmp, itmp, etmp):
+        _write_lines(tmp, lines)
+        _write_lines(itmp, ilines)
+        _write_lines(etmp, elines)
+    return path
+
+
+def model_from_csv(path: str | os.PathLike) -> Any:
+    """Rebuild the general model whose run a CSV export holds (its ``# definition:`` line).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A time history, impacts or events file written by :func:`save_csv` for a general model.
+
+    Returns
+    -------
+    GeneralModel
+        Equal to the model that was saved.
+
+    Raises
+    ------
+    ParameterError
+        If the file has no definition line (not a general model's export).
+    """
+    from .models.general import GeneralModel
+
+    path = Path(path)
+    header: dict[str, Any] = {}
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if not line.startswith("# "):
+                break
+            key, sep, value = line[2:].partition(": ")
+            if sep and key in ("definition", "source"):
+                header[key] = json.loads(value)
+    if "definition" in header:
+        return GeneralModel.from_dict(header["definition"], source=header.get("source", ""))
+    raise ParameterError("path", str(path), "holds no model definition (not a general model's CSV)")
 
 
 # --- dispatch by suffix ---------------------------------------------------------------------

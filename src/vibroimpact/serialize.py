@@ -9,7 +9,11 @@ Provenance (:func:`provenance`): the attributes every file the package writes ca
 it is (``format``, ``format_version``), who wrote it (``vibroimpact_version``) and the model
 it belongs to (``model_class``, ``model_module``, ``model_parameters`` as JSON), so that
 :func:`vibroimpact.load` can dispatch on ``format`` and rebuild the model with
-:func:`rebuild_model`.
+:func:`rebuild_model`. A user's own model (:class:`~vibroimpact.models.general.GeneralModel`)
+is not a class with parameters but a set of equations: its record adds ``model_definition``
+(its :meth:`~vibroimpact.models.general.GeneralModel.definition`, the tables of its TOML file
+with the current parameter values, as JSON) and ``model_source`` (the file it was read from),
+from which :func:`rebuild_model` parses it again (parsed, never evaluated as code).
 """
 
 from __future__ import annotations
@@ -111,7 +115,7 @@ def provenance(
     ['format', 'format_version', 'model_class', 'model_module', 'model_parameters',
      'vibroimpact_version']
     """
-    return {
+    record = {
         "format": str(format),
         "format_version": int(format_version),
         "vibroimpact_version": __version__,
@@ -119,18 +123,42 @@ def provenance(
         "model_module": "" if model is None else type(model).__module__,
         "model_parameters": dumps(model_parameters(model)),
     }
+    if _is_general(model):
+        record["model_definition"] = dumps(model.definition())  # type: ignore[union-attr]
+        record["model_source"] = str(getattr(model, "source", ""))
+    return record
+
+
+def _is_general(model: object) -> bool:
+    """Whether ``model`` is defined by its equations (a GeneralModel; no sympy import here)."""
+    return callable(getattr(model, "definition", None))
 
 
 def rebuild_model(attrs: dict[str, Any]) -> Model | None:
     """Return the model recorded by :func:`provenance` in ``attrs`` (None if there is none).
 
     Only classes of this package are rebuilt (a file never names code to import from
-    elsewhere); an unknown class gives a warning and None.
+    elsewhere); an unknown class gives a warning and None. A general model is parsed again
+    from its ``model_definition`` (see the module docstring): the same equations, parameters,
+    start state and history, so it equals the model that was saved.
+
+    Examples
+    --------
+    >>> from vibroimpact.models.general import GeneralModel
+    >>> m = GeneralModel.from_dict({"model": {"type": "general", "states": ["x"],
+    ...     "parameters": {"a": 0.5}, "rhs": {"x": "-a*x"}}})
+    >>> rebuild_model(provenance("vibroimpact.example", 1, m)) == m
+    True
     """
     cls_name = str(attrs.get("model_class", ""))
     module = str(attrs.get("model_module", ""))
     if not cls_name:
         return None
+    if attrs.get("model_definition"):
+        from .models.general import GeneralModel
+
+        definition = json.loads(str(attrs["model_definition"]))
+        return GeneralModel.from_dict(definition, source=str(attrs.get("model_source", "")))
     params = json.loads(str(attrs.get("model_parameters", "{}")))
     cls = None
     if module.split(".")[0] == "vibroimpact":

@@ -345,13 +345,13 @@ def test_the_rocking_block_overturns_when_the_energy_integral_says():
 
 # --- the same examples through vi.simulate (the compiled engine) against the oracle ----------
 #: Event times of vi.simulate (rtol 1e-12, atol 1e-14) against the oracle (rtol 1e-11) [s]:
-#: each carries ~1e-11 s per event, growing to ~1e-10 s over these runs' tens of events (as in
-#: test_reference_general's comparison of the paper's models); 1e-8 leaves a factor 100, and a
-#: wrong jump, mode or delay moves the events by >= 1e-4 s.
-ENGINE_EVENT_TIME = 1e-8
+#: each carries ~1e-11 s per event over these runs' tens of events (measured with the engine's
+#: first version: 7e-12 s at most, on the soft stop); 1e-9 leaves a factor 100, and a wrong
+#: jump, mode or delay moves the events by >= 1e-4 s.
+ENGINE_EVENT_TIME = 1e-9
 #: States just before / after each event, absolute (amplitudes <= 1.5): the event-time error
-#: times the largest rate (|acceleration| <= 10 in these runs).
-ENGINE_EVENT_STATE = 1e-7
+#: times the largest rate (|acceleration| <= 10 in these runs); measured 1.7e-11.
+ENGINE_EVENT_STATE = 1e-8
 
 _ENGINE_CASES = [(DUFFING, 60.0), (SOFT, 30.0), (ROCKING, 6.0)]
 _NEEDS_ENGINE = pytest.mark.xfail(
