@@ -280,6 +280,10 @@ class GeneralModel:
         """Return the parameter values by name."""
         return dict(self.parameter_values)
 
+    def parameter_names(self) -> tuple[str, ...]:
+        """Return the names :meth:`replace` accepts (what a sweep may vary), in declared order."""
+        return tuple(name for name, _ in self.parameter_values)
+
     def definition(self) -> dict[str, Any]:
         """Return the definition as given (with the current parameter values): TOML-able."""
         return {**self.raw, "model": {**self.raw["model"], "parameters": self.parameters()}}

@@ -34,6 +34,12 @@ that point: the period changes when omega does), then summarised from its *kept 
   tolerances, as :func:`vibroimpact.analysis.find_grazing` decides (v_minus <
   ``grazing_velocity`` = 1e-6 m/s, or a gap minimum within ``atol + rtol |s|`` of the stop).
 
+A general model (:class:`~vibroimpact.models.general.GeneralModel`) is swept over any of its
+parameters in the same way, with ``SweepSettings(period=...)`` giving its excitation period (a
+number or an expression of its parameters); its points are summarised by
+:mod:`vibroimpact.sweep.general` (the declared impacts, or without them the user events, take
+the place of the impacts).
+
 Between neighbouring points along each swept axis the sweep marks ``transition`` (the impact
 pattern changes) and ``grazing_transition`` (a grazing explains it): the rule is in
 :mod:`vibroimpact.sweep.grazing`.
@@ -49,6 +55,7 @@ Modules
 -------
 ``settings``  :class:`SweepSettings`, the default solver options, the checks of the arguments
 ``point``     one point: simulate, summarise the window, classify (:func:`classify_impacts`)
+``general``   one point of a general model (issue 12): its period, impacts or user events
 ``store``     the resumable partial store (manifest, checksummed points)
 ``backends``  in-process, local processes, Dask; lost workers / scheduler, SIGTERM
 ``dataset``   the dataset's assembly, its NetCDF file, :func:`load_sweep`

@@ -18,6 +18,7 @@ import numpy as np
 from ..engine.options import SolverOptions
 from ..errors import ParameterError
 from ..serialize import dumps, provenance, to_json
+from .general import is_general
 from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS, grazing_transitions
 from .point import CHATTER_IMPACTS_PER_PERIOD
 from .settings import FORMAT_NAME, FORMAT_VERSION, SweepSettings
@@ -168,7 +169,9 @@ def _attributes(
     model: Any, axes: list[tuple[str, np.ndarray]], s: SweepSettings, options: SolverOptions
 ) -> dict[str, Any]:
     """Provenance, the swept names, the settings and the options (JSON where not scalar)."""
+    period = {} if s.period is None else {"period": dumps(s.period)}  # a general model's
     return {
+        **period,
         **provenance(FORMAT_NAME, FORMAT_VERSION, model),
         "parameters": dumps([name for name, _ in axes]),
         "transient_periods": s.transient_periods,
@@ -221,7 +224,7 @@ def assemble(
 
     shape = tuple(len(v) for _, v in axes)
     dims = tuple(name for name, _ in axes)
-    names = tuple(model.system().names)
+    names = tuple(model.states if is_general(model) else model.system().names)
     variables = {
         **_impact_variables(dims, shape, s.keep, results),
         **_point_variables(dims, shape, s, len(names), results),

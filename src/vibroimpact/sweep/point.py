@@ -220,7 +220,10 @@ def compute_point(
         impacts, counts, settling times, period, classification, status and grazing measures.
     """
     from ..simulation import simulate
+    from .general import compute_general_point, is_general
 
+    if is_general(model):  # issue 12: summarised by the general model's own rules
+        return compute_general_point(index, model, s, options)
     system = model.system()
     n_dof = system.n_dof
     period = system.period

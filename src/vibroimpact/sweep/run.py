@@ -24,6 +24,7 @@ from . import backends
 if TYPE_CHECKING:
     from ..models import Model
 from .dataset import assemble, write_netcdf
+from .general import is_general, point_period
 from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS
 from .point import CHATTER_IMPACTS_PER_PERIOD
 from .settings import (
@@ -97,15 +98,37 @@ class _Progress:
 
 
 def _point_models(
-    model: Any, axes: list[tuple[str, np.ndarray]], x0: tuple[float, ...] | None
+    model: Any,
+    axes: list[tuple[str, np.ndarray]],
+    x0: tuple[float, ...] | None,
+    period: float | str | None = None,
 ) -> list[Any]:
-    """Return the model of every point, in C order of the grid (each value checked up front)."""
+    """Return the model of every point, in C order of the grid (each value checked up front).
+
+    For a general model each point's definition and ``period`` are checked.
+    """
     grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
     flat = [g.ravel() for g in grids]
     models = []
     start = "at rest" if x0 is None else f"x0 = {list(x0)}"
+    general = is_general(model)
+    if general:
+        from ..models.expressions import ModelDefinitionError
     for p in range(flat[0].size):
         overrides = {name: flat[a][p].item() for a, (name, _) in enumerate(axes)}
+        if general:  # its own start; the definition is checked again at every point
+            try:
+                pm = model.replace(**overrides)
+                if period is not None:
+                    point_period(pm, period)
+            except ModelDefinitionError as exc:
+                name, value = next(iter(overrides.items()))
+                raise ParameterError(name, value, f"gives an invalid model: {exc}") from None
+            except ParameterError as exc:
+                name, value = next(iter(overrides.items()))
+                raise ParameterError(name, value, f"gives an invalid period: {exc}") from None
+            models.append(pm)
+            continue
         pm = model.replace(**overrides)
         system = pm.system()
         try:
@@ -172,7 +195,7 @@ def _run(
     check_start(model, settings)
     workers = _check_execution(workers, scheduler, progress)
     out_path = check_out(out)
-    models = _point_models(model, axes, settings.x0)
+    models = _point_models(model, axes, settings.x0, settings.period)
     grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
     point_values = [[g.ravel()[p].item() for g in grids] for p in range(len(models))]
     record = settings_record(model, axes, settings, options, _CONSTANTS)

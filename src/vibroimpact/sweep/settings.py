@@ -100,6 +100,11 @@ class SweepSettings:
         state as the history before it). Where attractors coexist, this picks the one followed.
     mu : float, optional
         Settling threshold of the settling time, > 0 (default: each point's model's ``mu``).
+    period : float or str, optional
+        The excitation period of a general model's sweep (required for one, None for the
+        built-in models, whose period is their system's): a number > 0 or an expression of
+        the model's parameters, e.g. ``"2*pi/w"``, evaluated at each point
+        (:mod:`vibroimpact.sweep.general`).
 
     Examples
     --------
@@ -120,6 +125,7 @@ class SweepSettings:
     x0: tuple[float, ...] | None = None
     v0: tuple[float, ...] | None = None
     mu: float | None = None
+    period: float | str | None = None
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -138,6 +144,8 @@ class SweepSettings:
         put("v0", _start("v0", self.v0))
         if self.mu is not None:
             put("mu", check_real("mu", self.mu, gt=0.0))
+        if self.period is not None and not (isinstance(self.period, str) and self.period.strip()):
+            put("period", check_real("period", self.period, gt=0.0))
 
     @property
     def window(self) -> int:
@@ -184,7 +192,7 @@ def check_model(model: Any) -> None:
         raise ParameterError(
             "model",
             type(model).__name__,
-            "must be a model with replace() and parameter_names() (OneDOF, TwoDOF)",
+            "must be a model with replace() and parameter_names() (OneDOF, TwoDOF, GeneralModel)",
         )
 
 
@@ -227,9 +235,19 @@ def check_parameter(model: Any, what: str, name: Any) -> str:
 
 
 def check_start(model: Any, settings: SweepSettings) -> None:
-    """``x0`` / ``v0`` of ``settings``: one value per DOF of ``model``."""
+    """``x0`` / ``v0``: one value per DOF of ``model``; a general model's own checks."""
     from ..errors import check_state_vector
+    from .general import check_general, is_general
 
+    if is_general(model):
+        check_general(model, settings)
+        return
+    if settings.period is not None:
+        raise ParameterError(
+            "period",
+            settings.period,
+            "is for general models only (this model's period is its system's)",
+        )
     n_dof = model.system().n_dof
     for name in ("x0", "v0"):
         value = getattr(settings, name)
@@ -282,6 +300,11 @@ def settings_record(
 
     fields = to_json(settings)
     fields["periods_kept"] = settings.window
+    if settings.period is None:  # a built-in model's record stays as before (resumable)
+        del fields["period"]
+    definition = getattr(model, "definition", None)
+    if callable(definition):  # a general model: its equations define the results too
+        fields["model_definition"] = definition()
     return to_json(
         {
             "model_class": type(model).__name__,

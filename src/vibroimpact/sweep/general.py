@@ -1,0 +1,299 @@
+"""One point of a sweep over a general model's parameters (issue 12).
+
+A :class:`~vibroimpact.models.general.GeneralModel` declares no excitation period, no DOFs and
+no delay loop, so its points are summarised here, with the same result fields as
+:func:`vibroimpact.sweep.point.compute_point`:
+
+* the window is ``transient_periods`` and ``periods_kept`` periods of
+  :attr:`SweepSettings.period <vibroimpact.sweep.SweepSettings>` (a number or an expression of
+  the model's parameters such as ``"2*pi/w"``, evaluated at each point), and each point starts
+  from the model's ``[initial]`` state and history;
+* with declared impacts (``impact = {...}`` events) the kept "impacts" are the rows of
+  ``traj.impacts`` (``v_minus``, the phase ``2 pi t / period mod 2 pi``, the position state's
+  index as ``impact_dof``, the stop index) and ``period_n`` is their repetition, exactly as for
+  the built-in models (:func:`~vibroimpact.sweep.classify_impacts`);
+* without declared impacts the user events take their place: each fired event in the window is
+  a row (``impact_stop`` = the event's index in ``model.events``, ``impact_dof`` = -1,
+  ``v_minus`` NaN) and ``period_n`` is the smallest n such that the sequence of events repeats
+  after n periods: the same events in the same order, each ``n * period`` later to ``tol`` in
+  phase, with every state just before it within ``tol`` times that state's largest magnitude
+  over the window's events (:func:`classify_events`);
+* the classification follows the built-in order ('failed', 'contact', 'no impact', 'chatter',
+  'period-n', 'irregular'); ``amplitude`` and ``peak_speed`` are those of the declared
+  impacts' position and velocity states (NaN without declared impacts), ``min_v_minus`` that
+  of the declared impacts. Not computed for a general model: the settling time (NaN per
+  state), ``min_gap`` (NaN) and ``grazing`` (False).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..engine.options import SolverOptions
+from ..errors import ParameterError, VibroimpactError
+from .settings import SweepSettings
+
+__all__ = ["is_general", "point_period", "classify_events", "compute_general_point"]
+
+_CHATTER_EVENTS = ("chatter", "contact", "stick")
+_SAMPLES_PER_PERIOD = 64
+
+
+def is_general(model: Any) -> bool:
+    """Whether ``model`` is a general model (defined by its equations, not a LinearSystem)."""
+    return callable(getattr(model, "definition", None)) and not hasattr(model, "system")
+
+
+def point_period(model: Any, period: float | str | None) -> float:
+    """The excitation period of a general model's sweep point: > 0 and finite.
+
+    Parameters
+    ----------
+    model : GeneralModel
+    period : float or str
+        A number, or an expression of the model's parameters (e.g. ``"2*pi/w"``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ParameterError
+        If ``period`` is missing, does not parse, or is not a finite positive number here.
+
+    Examples
+    --------
+    >>> from vibroimpact.models.general import GeneralModel
+    >>> m = GeneralModel.from_dict({"model": {"type": "general", "states": ["x"],
+    ...     "parameters": {"w": 2.0}, "rhs": {"x": "-x"}}})
+    >>> round(point_period(m, "2*pi/w"), 12)
+    3.14159265359
+    """
+    from ..models.expressions import ModelDefinitionError, Names, parse_expression
+    from ..models.general import _evaluate
+
+    valid = (
+        "must be the excitation period of the general model's sweep: a number > 0 or an "
+        "expression of its parameters, e.g. SweepSettings(period='2*pi/w')"
+    )
+    if period is None:
+        raise ParameterError("period", period, valid)
+    try:
+        names = Names(parameters=tuple(model.parameters()), time=False, delayed=False)
+        e = parse_expression(period, names, field="period", source=model.source)
+        value = _evaluate(e.expr, model.parameters(), source=model.source, field="period")
+    except ModelDefinitionError as exc:
+        raise ParameterError("period", period, f"{valid} ({exc.problem})") from None
+    if not value > 0.0:
+        raise ParameterError("period", period, f"{valid} (it is {value!r} here)")
+    return value
+
+
+def classify_events(
+    t: np.ndarray,
+    values: np.ndarray,
+    kind: np.ndarray,
+    period: float,
+    n_max: int,
+    tol: float,
+) -> int:
+    """The smallest n <= n_max such that an event sequence repeats after n periods, or -1.
+
+    As :func:`~vibroimpact.sweep.classify_impacts`, with a vector per event: the sequence
+    ``(t, values, kind)`` (time order; ``values`` shape (k, m), ``kind`` the event's identity)
+    repeats after n periods when some r >= 1 events make up n periods: event i + r comes
+    ``n * period`` after event i (to ``tol`` in phase), is of the same kind, and each column
+    of its values lies within ``tol`` times that column's largest magnitude, for every i, and
+    the sequence holds at least two copies (2 r events).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(8.0) / 2  # two events per period of 1.0, alternating
+    >>> kind = np.tile([0, 1], 4)
+    >>> values = np.column_stack([np.tile([1.0, -1.0], 4), np.ones(8)])
+    >>> classify_events(t, values, kind, 1.0, 4, 1e-6)
+    1
+    >>> values[:, 0] = np.tile([1.0, -1.0, 2.0, -2.0], 2)  # the first state alternates
+    >>> classify_events(t, values, kind, 1.0, 4, 1e-6)
+    2
+    """
+    t = np.asarray(t, dtype=float)
+    values = np.asarray(values, dtype=float).reshape(t.size, -1)
+    kind = np.asarray(kind)
+    k = t.size
+    if k < 2:
+        return -1
+    omega = 2.0 * math.pi / period
+    scale = np.maximum(np.max(np.abs(values), axis=0), np.finfo(float).tiny)
+    for n in range(1, n_max + 1):
+        target = t[-1] - n * period
+        j = int(np.searchsorted(t, target))
+        cands = [c for c in (j - 1, j) if 0 <= c < k - 1]
+        if not cands:
+            continue
+        j = min(cands, key=lambda c: abs(t[c] - target))
+        if omega * abs(t[j] - target) > tol:
+            continue
+        r = k - 1 - j
+        if k < 2 * r:
+            continue
+        d_phase = np.abs(omega * (t[r:] - t[:-r]) - 2.0 * math.pi * n)
+        d_values = np.abs(values[r:] - values[:-r])
+        if (
+            np.all(d_phase <= tol)
+            and np.all(d_values <= tol * scale)
+            and np.all(kind[r:] == kind[:-r])
+        ):
+            return n
+    return -1
+
+
+def _empty_result(index: int, n_states: int) -> dict[str, Any]:
+    return {
+        "index": int(index),
+        "v_minus": [],
+        "phase": [],
+        "impact_dof": [],
+        "impact_stop": [],
+        "n_impacts": 0,
+        "settling_time": [math.nan] * n_states,
+        "period_n": -1,
+        "classification": "failed",
+        "status": "error",
+        "message": "",
+        "engine": "",
+        "min_v_minus": math.nan,
+        "min_gap": math.nan,
+        "amplitude": math.nan,
+        "peak_speed": math.nan,
+        "grazing": False,
+    }
+
+
+def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[float, float]:
+    """Peak-to-peak position and largest speed of the declared impacts' states in the window."""
+    pairs = sorted({(ev.impact.position, ev.impact.velocity) for ev in model.events if ev.impact})
+    if not pairs or not traj.n_steps or traj.t_end <= t_window:
+        return math.nan, math.nan
+    dt = period / _SAMPLES_PER_PERIOD
+    ts = t_window + dt * np.arange(int(np.floor((traj.t_end - t_window) / dt)) + 1)
+    y = np.vstack([traj.state(ts[ts <= traj.t_end]), traj.y0[traj.t0 >= t_window]])
+    x = y[:, [p for p, _ in pairs]]
+    v = np.abs(y[:, [q for _, q in pairs]])
+    imp = traj.impacts
+    vm = imp.v_minus[imp.t >= t_window]
+    amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
+    return amplitude, float(max(np.max(v), np.max(vm, initial=0.0)))
+
+
+def compute_general_point(
+    index: int, model: Any, s: SweepSettings, options: SolverOptions
+) -> dict[str, Any]:
+    """Simulate one point of a general model's sweep and summarise its kept window.
+
+    Parameters
+    ----------
+    index : int
+        The point's index in the sweep (C order of the grid); returned in the result.
+    model : GeneralModel
+        The point's model.
+    s : SweepSettings
+        The sweep's settings (``period`` given).
+    options : SolverOptions
+        The integrator's options.
+
+    Returns
+    -------
+    dict
+        The fields of :func:`vibroimpact.sweep.point.compute_point`'s result (see the module
+        docstring for what they hold for a general model).
+    """
+    from ..simulation import simulate
+
+    result = _empty_result(index, model.n_states)
+    try:
+        period = point_period(model, s.period)
+        t_window = s.transient_periods * period
+        traj = simulate(model, (s.transient_periods + s.window) * period, options=options,
+                        engine=s.engine)  # fmt: skip
+    except VibroimpactError as exc:
+        result["message"] = " ".join(str(exc).split())
+        return result
+    result["status"] = traj.status.value
+    result["message"] = str(traj.message)
+    result["engine"] = str(traj.info.get("engine", ""))
+    declared = any(ev.impact is not None for ev in model.events)
+    if declared:
+        imp = traj.impacts
+        sel = np.nonzero(imp.t >= t_window)[0]
+        t, vm, kind = imp.t[sel], imp.v_minus[sel], imp.stop[sel]
+        dof = imp.dof[sel]
+    else:
+        user = [e for e in traj.events if e.kind == "event" and e.t >= t_window]
+        names = [ev.name for ev in model.events]
+        t = np.array([e.t for e in user], dtype=float)
+        # the states just before each event: what the repetition test compares
+        kind = np.array([names.index(e.name) for e in user], dtype=np.int64)
+        values = np.array([e.y_before for e in user], dtype=float).reshape(
+            len(user), model.n_states
+        )
+        vm = np.full(t.size, np.nan)
+        dof = np.full(t.size, -1, dtype=np.int64)
+    last = slice(max(0, t.size - s.keep), t.size)
+    result["v_minus"] = [float(v) for v in vm[last]]
+    result["phase"] = [float(p) for p in np.mod(2.0 * math.pi / period * t[last], 2.0 * math.pi)]
+    result["impact_dof"] = [int(d) for d in dof[last]]
+    result["impact_stop"] = [int(j) for j in kind[last]]
+    result["n_impacts"] = int(t.size)
+    if declared and t.size:
+        result["min_v_minus"] = float(np.min(vm))
+    result["amplitude"], result["peak_speed"] = _scales(traj, model, period, t_window)
+    chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
+    if not traj.status.ok:
+        said = str(traj.message).lower()
+        if chatter or any(word in said for word in _CHATTER_EVENTS):
+            result["classification"] = "chatter"
+        return result
+    if t.size == 0:
+        result["period_n"] = 0
+        resting = any(
+            label == "contact" and b > t_window for a, b, label in traj.regimes() if b > a
+        )
+        result["classification"] = "contact" if resting else "no impact"
+        return result
+    from .point import CHATTER_IMPACTS_PER_PERIOD, classify_impacts
+
+    if declared:  # exactly the built-in models' test
+        n = classify_impacts(t, vm, kind, period, s.window // 2, s.tol)
+    else:
+        n = classify_events(t, values, kind, period, s.window // 2, s.tol)
+    result["period_n"] = int(n)
+    if chatter or t.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
+        result["classification"] = "chatter"
+    elif n > 0:
+        result["classification"] = f"period-{n}"
+    else:
+        result["classification"] = "irregular"
+    return result
+
+
+def check_general(model: Any, settings: SweepSettings) -> None:
+    """The settings a general model's sweep needs: a period, no x0 / v0, the loop left 'on'."""
+    point_period(model, settings.period)
+    for name in ("x0", "v0"):
+        if getattr(settings, name) is not None:
+            raise ParameterError(
+                name,
+                getattr(settings, name),
+                "must be None for a general model: its points start from the model's "
+                "[initial] state and history",
+            )
+    if settings.loop != "on":
+        raise ParameterError(
+            "loop", settings.loop, "must be 'on' for a general model (it has no loop to switch)"
+        )
