@@ -342,8 +342,8 @@ def _general_dataset(tr: Any) -> Any:
 def _general_history_from(ds: Any) -> Any:
     if ds.attrs.get("history", "constant") == "constant":
         return None
-    from .engine.general import GeneralHistory
-
+    # the engine of general models, imported only when a file holds its history
+    GeneralHistory = importlib.import_module(".engine.general", __package__).GeneralHistory
     g = _GENERAL_HISTORY
     n = ds.sizes["state"]
 
@@ -394,11 +394,13 @@ def _general_events_from(ds: Any) -> tuple[Any, ...]:
 
 def _general_trajectory(ds: Any, path: Path) -> Any:
     """The Trajectory of a general model's run stored by :func:`_general_dataset`."""
+    from .models.general import GeneralModel
     from .trajectory import ImpactTable, Status, Trajectory
 
     a = ds.attrs
-    model = rebuild_model(a)
-    if model is None or list(model.states) != json.loads(a["states"]):
+    model: Any = rebuild_model(a)
+    rebuilt = isinstance(model, GeneralModel) and list(model.states) == json.loads(a["states"])
+    if not rebuilt:
         raise ParameterError("path", str(path), "its model's equations cannot be rebuilt")
 
     def arr(name: str, dtype: Any = float) -> np.ndarray:

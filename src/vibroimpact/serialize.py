@@ -137,6 +137,9 @@ def _is_general(model: object) -> bool:
 def rebuild_model(attrs: dict[str, Any]) -> Model | None:
     """Return the model recorded by :func:`provenance` in ``attrs`` (None if there is none).
 
+    The result is a built-in model (a :class:`~vibroimpact.models.protocol.Model`), a
+    :class:`~vibroimpact.models.general.GeneralModel`, or None.
+
     Only classes of this package are rebuilt (a file never names code to import from
     elsewhere); an unknown class gives a warning and None. A general model is parsed again
     from its ``model_definition`` (see the module docstring): the same equations, parameters,
@@ -158,7 +161,9 @@ def rebuild_model(attrs: dict[str, Any]) -> Model | None:
         from .models.general import GeneralModel
 
         definition = json.loads(str(attrs["model_definition"]))
-        return GeneralModel.from_dict(definition, source=str(attrs.get("model_source", "")))
+        source = str(attrs.get("model_source", ""))
+        # a GeneralModel has no system(), so it is not a Model for the type checker
+        return GeneralModel.from_dict(definition, source=source)  # type: ignore[return-value]
     params = json.loads(str(attrs.get("model_parameters", "{}")))
     cls = None
     if module.split(".")[0] == "vibroimpact":
