@@ -78,6 +78,8 @@ def test_the_period_is_evaluated_at_each_point(duffing):
     """'2*pi/w' follows w; a number stays."""
     assert point_period(duffing.replace(w=2.0), "2*pi/w") == pytest.approx(math.pi, rel=1e-15)
     assert point_period(duffing, 3.5) == 3.5
+    paper = load_general_model(EXAMPLES / "paper_1dof.toml")  # its delay T = 2*pi/w, by name
+    assert point_period(paper.replace(w=2.0), "T") == point_period(paper.replace(w=2.0), "2*pi/w")
 
 
 def test_classify_events_against_hand_made_sequences():

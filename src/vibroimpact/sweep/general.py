@@ -54,7 +54,8 @@ def point_period(model: Any, period: float | str | None) -> float:
     ----------
     model : GeneralModel
     period : float or str
-        A number, or an expression of the model's parameters (e.g. ``"2*pi/w"``).
+        A number, or an expression of the model's parameters and named delays (e.g.
+        ``"2*pi/w"``, or ``"T"`` where the model declares ``delays = { T = "2*pi/w" }``).
 
     Returns
     -------
@@ -72,6 +73,8 @@ def point_period(model: Any, period: float | str | None) -> float:
     ...     "parameters": {"w": 2.0}, "rhs": {"x": "-x"}}})
     >>> round(point_period(m, "2*pi/w"), 12)
     3.14159265359
+    >>> point_period(m.replace(w=4.0), "pi/w") == point_period(m, "pi/w") / 2
+    True
     """
     from ..models.expressions import ModelDefinitionError, Names, parse_expression
     from ..models.general import _evaluate
@@ -83,7 +86,10 @@ def point_period(model: Any, period: float | str | None) -> float:
     if period is None:
         raise ParameterError("period", period, valid)
     try:
-        names = Names(parameters=tuple(model.parameters()), time=False, delayed=False)
+        delays = {name: e.expr for name, e in model.delays}
+        names = Names(
+            parameters=tuple(model.parameters()), delays=delays, time=False, delayed=False
+        )
         e = parse_expression(period, names, field="period", source=model.source)
         value = _evaluate(e.expr, model.parameters(), source=model.source, field="period")
     except ModelDefinitionError as exc:

@@ -103,7 +103,7 @@ class SweepSettings:
     period : float or str, optional
         The excitation period of a general model's sweep (required for one, None for the
         built-in models, whose period is their system's): a number > 0 or an expression of
-        the model's parameters, e.g. ``"2*pi/w"``, evaluated at each point
+        the model's parameters and named delays, e.g. ``"2*pi/w"``, evaluated at each point
         (:mod:`vibroimpact.sweep.general`).
 
     Examples
