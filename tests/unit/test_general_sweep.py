@@ -177,6 +177,7 @@ def test_a_general_sweep_resumes_from_its_store_and_keeps_its_equations(duffing,
 
     ws = [0.8, 1.5, 2.5]
     reference = vi.sweep(duffing, "w", ws, workers=1, **FAST)
+    assert "failed" not in [str(c) for c in reference.classification.values]
     out = tmp_path / "s.nc"
     with pytest.raises(Stop):
         vi.sweep(duffing, "w", ws, workers=1, out=out, settings=SETTINGS, progress=stop_after(1))
@@ -193,6 +194,7 @@ def test_a_general_sweep_resumes_from_its_store_and_keeps_its_equations(duffing,
 @_NEEDS_ENGINE
 @pytest.mark.slow  # two worker processes, each compiling the model's functions (or its cache)
 def test_a_general_sweep_gives_the_same_dataset_on_two_processes(duffing):
+    """Local processes give the in-process dataset (each point's result depends on it only)."""
     ws = [0.8, 1.5, 2.5]
     xr.testing.assert_identical(
         vi.sweep(duffing, "w", ws, workers=2, **FAST), vi.sweep(duffing, "w", ws, workers=1, **FAST)
@@ -202,6 +204,7 @@ def test_a_general_sweep_gives_the_same_dataset_on_two_processes(duffing):
 @_NEEDS_ENGINE
 @pytest.mark.slow  # a cluster of two worker processes: ~10 s to start
 def test_a_general_sweep_gives_the_same_dataset_on_dask(duffing):
+    """A Dask cluster of two worker processes gives the in-process dataset."""
     distributed = pytest.importorskip("distributed")
     cluster = distributed.LocalCluster(
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
