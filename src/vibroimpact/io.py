@@ -342,8 +342,8 @@ def _general_dataset(tr: Any) -> Any:
 def _general_history_from(ds: Any) -> Any:
     if ds.attrs.get("history", "constant") == "constant":
         return None
-    # the engine of general models, imported only when a file holds its history
-    GeneralHistory = importlib.import_module(".engine.general", __package__).GeneralHistory
+    from .engine.general import GeneralHistory
+
     g = _GENERAL_HISTORY
     n = ds.sizes["state"]
 
@@ -378,7 +378,7 @@ def _general_events_from(ds: Any) -> tuple[Any, ...]:
         return () if np.all(np.isnan(row)) else tuple(float(v) for v in row)
 
     return tuple(
-        Event(  # type: ignore[call-arg]
+        Event(
             float(t[i]),
             cols["kind"][i],  # type: ignore[arg-type]
             cols["detail"][i],
@@ -408,7 +408,7 @@ def _general_trajectory(ds: Any, path: Path) -> Any:
 
     n = ds.sizes["state"]
     return Trajectory(
-        system=None,  # type: ignore[arg-type]
+        system=None,
         model=model,
         t_start=float(a["t_start"]),
         t_end=float(a["t_end"]),

@@ -354,12 +354,8 @@ ENGINE_EVENT_TIME = 1e-9
 ENGINE_EVENT_STATE = 1e-8
 
 _ENGINE_CASES = [(DUFFING, 60.0), (SOFT, 30.0), (ROCKING, 6.0)]
-_NEEDS_ENGINE = pytest.mark.xfail(
-    strict=False, reason="vi.simulate(GeneralModel) (the helper genengine) is not on main yet"
-)
 
 
-@_NEEDS_ENGINE
 @pytest.mark.parametrize(("path", "t_end"), _ENGINE_CASES, ids=["duffing", "soft", "rocking"])
 def test_the_examples_through_simulate_give_the_oracles_events(path, t_end):
     """vi.simulate(GeneralModel) reproduces the oracle's events: names, modes, times to
@@ -381,7 +377,6 @@ def test_the_examples_through_simulate_give_the_oracles_events(path, t_end):
         assert np.max(np.abs(traj.impacts.t - want)) < ENGINE_EVENT_TIME
 
 
-@_NEEDS_ENGINE
 def test_the_rocking_block_overturn_ends_simulate_where_the_oracle_ends():
     """The terminal event ends vi.simulate's run at the oracle's time (ENGINE_EVENT_TIME)."""
     base = load_general_model(ROCKING).replace(A=0.0, kd=0.0)

@@ -23,10 +23,6 @@ from vibroimpact.trajectory import ImpactTable, Status, Trajectory
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 NAMES = ("duffing_impact_delay", "soft_stop", "rocking_block", "paper_1dof", "paper_2dof")
 
-_NEEDS_ENGINE = pytest.mark.xfail(
-    strict=False, reason="vi.simulate(GeneralModel) (the helper genengine) is not on main yet"
-)
-
 
 @pytest.mark.parametrize("name", NAMES)
 def test_the_provenance_of_a_general_model_rebuilds_it(name):
@@ -57,7 +53,7 @@ def _constructed(model) -> Trajectory:
     t0 = np.array([0.0, 0.3, 0.8])
     h = np.array([0.3, 0.5, 0.7])
     return Trajectory(
-        system=None,  # type: ignore[arg-type]
+        system=None,
         model=model,
         t_start=0.0,
         t_end=1.5,
@@ -119,7 +115,6 @@ def _events_equal(a, b) -> None:
         assert x.y_before == y.y_before and x.y_after == y.y_after
 
 
-@_NEEDS_ENGINE
 @pytest.mark.parametrize(
     ("name", "t_end"), [("duffing_impact_delay", 30.0), ("rocking_block", 6.0)]
 )
@@ -141,7 +136,6 @@ def test_a_simulated_general_trajectory_round_trips_through_netcdf(tmp_path, nam
         assert np.array_equal(back.state(t, side=side), tr.state(t, side=side))
 
 
-@_NEEDS_ENGINE
 def test_a_run_continued_from_a_loaded_run_is_the_run_continued_from_the_original(tmp_path):
     """history=<a loaded Trajectory> gives bitwise the run that history=<the original> gives."""
     model = load_general_model(EXAMPLES / "duffing_impact_delay.toml")
@@ -154,7 +148,6 @@ def test_a_run_continued_from_a_loaded_run_is_the_run_continued_from_the_origina
     assert np.array_equal(a.state(t), b.state(t))
 
 
-@_NEEDS_ENGINE
 def test_a_general_trajectory_exports_to_csv_with_its_equations(tmp_path):
     """The CSV's rows are the trajectory's states at the sample times (floats written by repr,
     so exactly), its mode column follows the events, the events file lists every user event,

@@ -28,10 +28,6 @@ EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SETTINGS = SweepSettings(transient_periods=60, periods_kept=8, keep=16, period="2*pi/w")
 FAST = dict(settings=SETTINGS, progress=False)
 
-_NEEDS_ENGINE = pytest.mark.xfail(
-    strict=False, reason="vi.simulate(GeneralModel) (the helper genengine) is not on main yet"
-)
-
 
 @pytest.fixture(scope="module")
 def duffing():
@@ -117,7 +113,6 @@ def _repeats_every_period(t, y, period):
     )
 
 
-@_NEEDS_ENGINE
 def test_a_duffing_sweep_over_w_matches_direct_simulations(duffing):
     """w over several regimes (from two impacts per forcing period to none at F = 0.8): each
     point's kept impacts are the direct run's last ones, its impacts per period and its
@@ -139,11 +134,14 @@ def test_a_duffing_sweep_over_w_matches_direct_simulations(duffing):
             periodic = _repeats_every_period(imp.t[sel], imp.v_minus[sel][:, None], period)
             assert periodic and str(ds.classification[i].values) == "period-1"
             assert np.all(ds.impact_dof[i, : kept.size].values == 0)
-        else:
+        else:  # the closest approach: s - max x over the window (sampled every 1e-4 s)
             assert str(ds.classification[i].values) == "no impact"
+            t = np.arange(t_window, traj.t_end, 1e-4)
+            gap = duffing.parameters()["s"] - np.max(traj.state(t)[:, 0])
+            assert float(ds.min_gap[i]) == pytest.approx(gap, abs=1e-7)
+            assert not bool(ds.grazing[i])
 
 
-@_NEEDS_ENGINE
 def test_a_soft_stop_sweep_is_classified_by_its_user_events(soft):
     """No declared impact: the kept rows are the user events (touch = 0, leave = 1), the
     classification their repetition; F = 0.05 never reaches the barrier."""
@@ -164,7 +162,6 @@ def test_a_soft_stop_sweep_is_classified_by_its_user_events(soft):
         assert np.all(np.isnan(ds.v_minus[i].values))
 
 
-@_NEEDS_ENGINE
 def test_a_general_sweep_resumes_from_its_store_and_keeps_its_equations(duffing, tmp_path):
     """Interrupted after one point, resumed: identical to an uninterrupted run; the file's
     provenance rebuilds the model; a store of other equations is refused."""
@@ -191,7 +188,6 @@ def test_a_general_sweep_resumes_from_its_store_and_keeps_its_equations(duffing,
     assert rebuild_model(vi.load(out).attrs) == duffing
 
 
-@_NEEDS_ENGINE
 @pytest.mark.slow  # two worker processes, each compiling the model's functions (or its cache)
 def test_a_general_sweep_gives_the_same_dataset_on_two_processes(duffing):
     """Local processes give the in-process dataset (each point's result depends on it only)."""
@@ -201,7 +197,6 @@ def test_a_general_sweep_gives_the_same_dataset_on_two_processes(duffing):
     )
 
 
-@_NEEDS_ENGINE
 @pytest.mark.slow  # a cluster of two worker processes: ~10 s to start
 def test_a_general_sweep_gives_the_same_dataset_on_dask(duffing):
     """A Dask cluster of two worker processes gives the in-process dataset."""

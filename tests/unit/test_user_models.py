@@ -140,9 +140,6 @@ def _python_block() -> str:
     return blocks[0]
 
 
-@pytest.mark.xfail(
-    strict=False, reason="vi.simulate(GeneralModel) (the helper genengine) is not on main yet"
-)
 def test_the_pages_python_session_runs(monkeypatch, capsys):
     """The page's session runs from the repository root and prints the rocking block's events."""
     monkeypatch.chdir(ROOT)

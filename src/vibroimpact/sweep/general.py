@@ -20,14 +20,19 @@ no delay loop, so its points are summarised here, with the same result fields as
   over the window's events (:func:`classify_events`);
 * the classification follows the built-in order ('failed', 'contact', 'no impact', 'chatter',
   'period-n', 'irregular'); ``amplitude`` and ``peak_speed`` are those of the declared
-  impacts' position and velocity states (NaN without declared impacts), ``min_v_minus`` that
-  of the declared impacts. Not computed for a general model: the settling time (NaN per
-  state), ``min_gap`` (NaN) and ``grazing`` (False).
+  impacts' position and velocity states, ``min_v_minus`` that of the declared impacts, and
+  ``min_gap`` and ``grazing`` come from :func:`~vibroimpact.analysis.closest_approach` and
+  :func:`~vibroimpact.analysis.find_grazing` on the declared stops
+  (:attr:`Trajectory.stops <vibroimpact.Trajectory.stops>`), as for the built-in models; all
+  NaN (``grazing`` False) without declared impacts. Not computed for a general model: the
+  settling time (NaN per state).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -181,6 +186,23 @@ def _empty_result(index: int, n_states: int) -> dict[str, Any]:
     }
 
 
+@dataclass(frozen=True)
+class _Stops:
+    """A general run's declared stops where the grazing analysis reads ``system.stops``."""
+
+    stops: tuple[Any, ...]
+
+
+def _grazing(traj: Any, t_window: float) -> tuple[float, bool]:
+    """``min_gap`` and ``grazing`` of the window, on the declared stops."""
+    from ..analysis.grazing import closest_approach, find_grazing
+
+    view = dataclasses.replace(traj, system=_Stops(tuple(traj.stops)))
+    approach = closest_approach(view, t_from=t_window)
+    gap = math.nan if approach is None else float(approach.gap)
+    return gap, bool(find_grazing(view, t_from=t_window))
+
+
 def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[float, float]:
     """Peak-to-peak position and largest speed of the declared impacts' states in the window."""
     pairs = sorted({(ev.impact.position, ev.impact.velocity) for ev in model.events if ev.impact})
@@ -259,6 +281,8 @@ def compute_general_point(
     if declared and t.size:
         result["min_v_minus"] = float(np.min(vm))
     result["amplitude"], result["peak_speed"] = _scales(traj, model, period, t_window)
+    if declared:
+        result["min_gap"], result["grazing"] = _grazing(traj, t_window)
     chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
     if not traj.status.ok:
         said = str(traj.message).lower()
