@@ -265,8 +265,8 @@ def compute_general_point(
         user = [e for e in traj.events if e.kind == "event" and e.t >= t_window]
         names = [ev.name for ev in model.events]
         t = np.array([e.t for e in user], dtype=float)
-        # the states just before each event: what the repetition test compares
         kind = np.array([names.index(e.name) for e in user], dtype=np.int64)
+        # the states just before each event: what the repetition test compares
         values = np.array([e.y_before for e in user], dtype=float).reshape(
             len(user), model.n_states
         )
