@@ -65,9 +65,16 @@ def test_a_general_sweep_checks_its_names_and_start(duffing):
 
 
 def test_a_parameter_value_that_breaks_the_model_is_named_before_any_point_runs(duffing):
-    """R = 1.5 is not a restitution: the sweep names the value, nothing is simulated."""
-    with pytest.raises(ParameterError, match=r"parameter 'R' = 1.5 .*0 <= R <= 1"):
-        vi.sweep(duffing, "R", [0.5, 1.5], **FAST)
+    """td = -1 makes the delay negative: the sweep names the value, nothing is simulated."""
+    with pytest.raises(ParameterError, match=r"parameter 'td' = -1.0 .*delays.tau: must be > 0"):
+        vi.sweep(duffing, "td", [0.4, -1.0], **FAST)
+
+
+def test_a_point_the_engine_refuses_is_failed_with_the_reason(duffing):
+    """R = 1.5 parses but does not run: that point is 'failed', its message names it."""
+    ds = vi.sweep(duffing, "R", [0.8, 1.5], workers=1, **FAST)
+    assert [str(c) for c in ds.classification.values] == ["period-1", "failed"]
+    assert "restitution" in str(ds.message[1].values)
 
 
 def test_the_period_is_evaluated_at_each_point(duffing):

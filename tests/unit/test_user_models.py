@@ -88,10 +88,6 @@ _ERRORS = [
         lambda d: d["model"]["events"][0].update(mode="contact"),
         "model.events.impact.mode: 'contact' is not a mode (default)",
     ),
-    (
-        lambda d: d["model"]["events"][0].update(jump={"v": "0.5*v"}),
-        "model.events.impact.jump.v: a rigid-stop impact's jump is -R*v with 0 <= R <= 1",
-    ),
     (lambda d: d["model"]["parameters"].update(k="1"), "model.parameters.k: must be a number"),
     (lambda d: d["initial"].update(mode="free"), "initial.mode: unknown key"),
 ]
@@ -112,26 +108,23 @@ def test_the_error_lines_the_page_shows_are_the_ones_raised(change, line):
     ), f"the page does not show {message!r}"
 
 
-@pytest.mark.parametrize("R", [-0.5, 1.5])
-def test_a_rigid_stop_impact_needs_a_restitution_between_0_and_1(R):
-    """A declared impact whose jump is not -R v with 0 <= R <= 1 is an error naming the jump:
-    the stop's treatment (chatter, resting) assumes Newton's law with such an R. (Before this
-    check a non-reversing jump such as 0.5*v, R = -0.5, was accepted as an impact.)"""
-    model = load_general_model(_BASE)
-    with pytest.raises(ModelDefinitionError, match=r"jump\.v: a rigid-stop impact's jump"):
-        model.replace(R=R)
-    assert model.replace(R=0.0).parameters()["R"] == 0.0
-    assert model.replace(R=1.0).parameters()["R"] == 1.0
+@pytest.mark.parametrize("jump", ["-R*v", "0.5*v"])
+def test_a_rigid_stop_impact_runs_only_with_a_restitution_between_0_and_1(jump):
+    """What the page says of an impact's jump: vi.simulate refuses R outside [0, 1] (here
+    R = 1.5, and the non-reversing 0.5*v, R = -0.5) with a ParameterError naming it; the
+    stop's treatment (chatter, resting) assumes Newton's law with such an R."""
+    import vibroimpact as vi
 
-
-def test_a_mode_that_sets_the_restitution_is_checked_in_that_mode():
-    """R set by a mode in which the impact is active is checked with the mode's value."""
     config = copy.deepcopy(tomllib.loads(_BASE.read_text()))
-    config["model"]["modes"] = {"soft": {}, "hard": {"R": 2.0}}
-    with pytest.raises(ModelDefinitionError, match="in mode 'hard'"):
-        GeneralModel.from_dict(config, source="my_model.toml")
-    config["model"]["events"][0]["modes"] = ["soft"]  # not active in 'hard': no check there
-    assert GeneralModel.from_dict(config).mode_names == ("soft", "hard")
+    config["model"]["events"][0]["jump"] = {"v": jump}
+    model = GeneralModel.from_dict(config, source="my_model.toml").replace(R=1.5)
+    with pytest.raises(vi.ParameterError, match="restitution"):
+        vi.simulate(model, 1.0)
+    if jump == "-R*v":
+        assert vi.simulate(model.replace(R=1.0), 1.0).status.ok
+    else:  # 0.5*v never gives a valid R
+        with pytest.raises(vi.ParameterError, match="restitution"):
+            vi.simulate(model.replace(R=1.0), 1.0)
 
 
 def _python_block() -> str:

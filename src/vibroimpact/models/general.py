@@ -350,7 +350,7 @@ class _Parser:
         names = Names(states=states, parameters=pnames, delays={k: e.expr for k, e in delays})
         modes = self.modes(m, states, names, values)
         rhs = self.rhs(m, states, names, modes)
-        events = self.events(m, states, pnames, modes, values)
+        events = self.events(m, states, pnames, modes)
         init, history = self.initial(initial, states, pnames)
         model = GeneralModel(
             states=states,
@@ -440,7 +440,7 @@ class _Parser:
             )
         return tuple(out)
 
-    def events(self, m, states, pnames, modes, values) -> tuple[EventDef, ...]:
+    def events(self, m, states, pnames, modes) -> tuple[EventDef, ...]:
         items = m.get("events", [])
         if not isinstance(items, list):
             raise self.fail("model.events", "must be a list of tables ([[model.events]])")
@@ -491,8 +491,6 @@ class _Parser:
                 impact = self.impact(
                     ev["impact"], fld, states, pnames, surface, int(direction), jump
                 )
-                in_force = [md for md in modes if not active or md.name in active]
-                self.check_restitution(impact, fld, states, values, in_force, dict(jump))
             out.append(
                 EventDef(
                     name, surface, int(direction), tuple(active), jump, after, terminal, impact
@@ -546,22 +544,6 @@ class _Parser:
             )
         restitution = Expression(str(R), R)
         return ImpactDef(ip, iv, stop, restitution, side)
-
-    def check_restitution(self, impact, fld, states, values, modes, jump) -> None:
-        """R of a rigid-stop impact lies in [0, 1] (Newton's law), in every mode it acts in."""
-        v = states[impact.velocity]
-        for md in modes:
-            vals = {**values, **dict(md.parameters)}
-            R = _evaluate(
-                impact.restitution.expr, vals, source=self.source, field=f"{fld}.jump.{v}"
-            )
-            if not 0.0 <= R <= 1.0:
-                where = f" in mode {md.name!r}" if len(modes) > 1 else ""
-                raise self.fail(
-                    f"{fld}.jump.{v}",
-                    f"a rigid-stop impact's jump is -R*{v} with 0 <= R <= 1 (Newton's "
-                    f"restitution); {jump[impact.velocity].text!r} gives R = {R!r}{where}",
-                )
 
     def initial(
         self, initial, states, pnames
