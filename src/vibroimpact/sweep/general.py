@@ -165,7 +165,9 @@ def classify_events(
 
 
 def _empty_result(index: int, n_states: int) -> dict[str, Any]:
-    return {
+    from .point import FLOAT_FIELDS
+
+    result = {
         "index": int(index),
         "v_minus": [],
         "phase": [],
@@ -184,6 +186,9 @@ def _empty_result(index: int, n_states: int) -> dict[str, Any]:
         "peak_speed": math.nan,
         "grazing": False,
     }
+    for key in FLOAT_FIELDS:  # any measure of the built-in points not defined here: NaN
+        result.setdefault(key, math.nan)
+    return result
 
 
 @dataclass(frozen=True)
