@@ -221,3 +221,14 @@ def test_a_general_sweep_gives_the_same_dataset_on_dask(duffing):
     finally:
         client.close()
         cluster.close()
+
+
+def test_a_general_sweep2d_is_the_1d_sweeps_side_by_side(duffing):
+    """sweep2d over (w, F): each row is the 1-D sweep over F at that w (same points)."""
+    ws, Fs = [0.8, 1.5], [0.4, 0.8]
+    ds2 = vi.sweep2d(duffing, "w", ws, "F", Fs, workers=1, **FAST)
+    assert ds2.classification.shape == (2, 2)
+    for i, w in enumerate(ws):
+        row = vi.sweep(duffing.replace(w=w), "F", Fs, workers=1, **FAST)
+        for name in ("v_minus", "phase", "n_impacts", "period_n", "min_gap"):
+            assert np.array_equal(ds2[name][i].values, row[name].values, equal_nan=True), name
