@@ -24,8 +24,9 @@ no delay loop, so its points are summarised here, with the same result fields as
   ``min_gap`` and ``grazing`` come from :func:`~vibroimpact.analysis.closest_approach` and
   :func:`~vibroimpact.analysis.find_grazing` on the declared stops
   (:attr:`Trajectory.stops <vibroimpact.Trajectory.stops>`), as for the built-in models; all
-  NaN (``grazing`` False) without declared impacts. Not computed for a general model: the
-  settling time (NaN per state).
+  NaN (``grazing`` False) without declared impacts; ``stick_fraction`` is 0 (a general model
+  has no friction element). Not computed for a general model: the settling time (NaN per
+  state).
 """
 
 from __future__ import annotations
@@ -285,6 +286,9 @@ def compute_general_point(
     result["n_impacts"] = int(t.size)
     if declared and t.size:
         result["min_v_minus"] = float(np.min(vm))
+    from .point import stick_fraction
+
+    result["stick_fraction"] = stick_fraction(traj, t_window)  # 0: no friction element
     result["amplitude"], result["peak_speed"] = _scales(traj, model, period, t_window)
     if declared:
         result["min_gap"], result["grazing"] = _grazing(traj, t_window)
