@@ -408,7 +408,7 @@ def _general_trajectory(ds: Any, path: Path) -> Any:
 
     n = ds.sizes["state"]
     return Trajectory(
-        system=None,
+        system=None,  # type: ignore[arg-type]  # a general run: no LinearSystem
         model=model,
         t_start=float(a["t_start"]),
         t_end=float(a["t_end"]),

@@ -31,9 +31,7 @@ no delay loop, so its points are summarised here, with the same result fields as
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -192,21 +190,13 @@ def _empty_result(index: int, n_states: int) -> dict[str, Any]:
     return result
 
 
-@dataclass(frozen=True)
-class _Stops:
-    """A general run's declared stops where the grazing analysis reads ``system.stops``."""
-
-    stops: tuple[Any, ...]
-
-
 def _grazing(traj: Any, t_window: float) -> tuple[float, bool]:
     """``min_gap`` and ``grazing`` of the window, on the declared stops."""
     from ..analysis.grazing import closest_approach, find_grazing
 
-    view = dataclasses.replace(traj, system=_Stops(tuple(traj.stops)))
-    approach = closest_approach(view, t_from=t_window)
+    approach = closest_approach(traj, t_from=t_window)
     gap = math.nan if approach is None else float(approach.gap)
-    return gap, bool(find_grazing(view, t_from=t_window))
+    return gap, bool(find_grazing(traj, t_from=t_window))
 
 
 def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[float, float]:
