@@ -20,7 +20,7 @@ import xarray as xr
 
 import vibroimpact as vi
 from vibroimpact.errors import ParameterError
-from vibroimpact.models.general import load_general_model
+from vibroimpact.models.general import GeneralModel, load_general_model
 from vibroimpact.sweep import DEFAULT_OPTIONS, SweepSettings
 from vibroimpact.sweep.general import classify_events, point_period
 
@@ -41,9 +41,15 @@ def soft():
 
 # --- the checks before any point runs -------------------------------------------------------
 def test_a_general_sweep_needs_its_period(duffing):
-    """No period, a bad one, or one not positive at some point: ParameterError naming it."""
-    with pytest.raises(ParameterError, match="'period' = None"):
-        vi.sweep(duffing, "w", [1.0], settings=SweepSettings(), progress=False)
+    """No period and no harmonic forcing to read it from, a bad one, or one not positive at
+    some point: ParameterError naming it."""
+    free = GeneralModel.from_dict(
+        {"model": {"type": "general", "states": ["x", "v"], "parameters": {"k": 1.0},
+                   "rhs": {"x": "v", "v": "-k*x"}},
+         "initial": {"state": {"x": 1.0}}}
+    )  # fmt: skip
+    with pytest.raises(ParameterError, match="'period' = None .*autonomous"):
+        vi.sweep(free, "k", [1.0], settings=SweepSettings(), progress=False)
     with pytest.raises(ParameterError, match="unknown name 'omega'"):
         vi.sweep(duffing, "w", [1.0], settings=SETTINGS.replace(period="2*pi/omega"))
     with pytest.raises(ParameterError, match="parameter 'w' = -1.0"):
@@ -75,6 +81,19 @@ def test_a_point_the_engine_refuses_is_failed_with_the_reason(duffing):
     ds = vi.sweep(duffing, "R", [0.8, 1.5], workers=1, **FAST)
     assert [str(c) for c in ds.classification.values] == ["period-1", "failed"]
     assert "restitution" in str(ds.message[1].values)
+
+
+def test_without_a_period_the_forcing_period_is_read_from_the_equations(duffing):
+    """SweepSettings() sweeps the Duffing example over w with period 2 pi / w, from its
+    cos(w*t): the same points as period='2*pi/w'."""
+    ws = [0.8, 1.5]
+    plain = vi.sweep(duffing, "w", ws, workers=1, settings=SETTINGS.replace(period=None))
+    given = vi.sweep(duffing, "w", ws, workers=1, **FAST)
+    for name in ("v_minus", "phase", "n_impacts", "classification", "period_n", "min_gap"):
+        xr.testing.assert_equal(plain[name], given[name])
+    assert point_period(duffing.replace(w=2.0), None) == point_period(
+        duffing.replace(w=2.0), "2*pi/w"
+    )
 
 
 def test_the_period_is_evaluated_at_each_point(duffing):

@@ -6,8 +6,9 @@ no delay loop, so its points are summarised here, with the same result fields as
 
 * the window is ``transient_periods`` and ``periods_kept`` periods of
   :attr:`SweepSettings.period <vibroimpact.sweep.SweepSettings>` (a number or an expression of
-  the model's parameters such as ``"2*pi/w"``, evaluated at each point), and each point starts
-  from the model's ``[initial]`` state and history;
+  the model's parameters such as ``"2*pi/w"``, evaluated at each point; by default the period
+  of the harmonic forcing in its equations, :func:`point_period`), and each point starts from
+  the model's ``[initial]`` state and history;
 * with declared impacts (``impact = {...}`` events) the kept "impacts" are the rows of
   ``traj.impacts`` (``v_minus``, the phase ``2 pi t / period mod 2 pi``, the position state's
   index as ``impact_dof``, the stop index) and ``period_n`` is their repetition, exactly as for
@@ -57,9 +58,11 @@ def point_period(model: Any, period: float | str | None) -> float:
     Parameters
     ----------
     model : GeneralModel
-    period : float or str
+    period : float, str or None
         A number, or an expression of the model's parameters and named delays (e.g.
-        ``"2*pi/w"``, or ``"T"`` where the model declares ``delays = { T = "2*pi/w" }``).
+        ``"2*pi/w"``, or ``"T"`` where the model declares ``delays = { T = "2*pi/w" }``);
+        None: the period of the harmonic forcing ``sin(a*t)``, ``cos(a*t)`` of its equations,
+        as the analysis reads it (:func:`vibroimpact.analysis.general.equations.model_period`).
 
     Returns
     -------
@@ -79,6 +82,10 @@ def point_period(model: Any, period: float | str | None) -> float:
     3.14159265359
     >>> point_period(m.replace(w=4.0), "pi/w") == point_period(m, "pi/w") / 2
     True
+    >>> forced = GeneralModel.from_dict({"model": {"type": "general", "states": ["x"],
+    ...     "parameters": {"w": 2.0}, "rhs": {"x": "-x + cos(w*t)"}}})
+    >>> point_period(forced, None) == point_period(forced, "2*pi/w")
+    True
     """
     from ..models.expressions import ModelDefinitionError, Names, parse_expression
     from ..models.general import _evaluate
@@ -88,7 +95,13 @@ def point_period(model: Any, period: float | str | None) -> float:
         "expression of its parameters, e.g. SweepSettings(period='2*pi/w')"
     )
     if period is None:
-        raise ParameterError("period", period, valid)
+        from ..analysis.general.equations import model_period
+
+        try:
+            forcing = model_period(model, None)
+        except ParameterError as exc:
+            raise ParameterError("period", period, f"{valid} ({exc.valid})") from None
+        return _evaluate(forcing, model.parameters(), source=model.source, field="period")
     try:
         delays = {name: e.expr for name, e in model.delays}
         names = Names(
@@ -312,7 +325,7 @@ def compute_general_point(
 
 
 def check_general(model: Any, settings: SweepSettings) -> None:
-    """The settings a general model's sweep needs: a period, no x0 / v0, the loop left 'on'."""
+    """Check what a general model's sweep needs: a period, no x0 / v0, the loop left 'on'."""
     point_period(model, settings.period)
     for name in ("x0", "v0"):
         if getattr(settings, name) is not None:

@@ -119,8 +119,7 @@ def _point_models(
         if general:  # its own start; the definition is checked again at every point
             try:
                 pm = model.replace(**overrides)
-                if period is not None:
-                    point_period(pm, period)
+                point_period(pm, period)
             except ModelDefinitionError as exc:
                 name, value = next(iter(overrides.items()))
                 raise ParameterError(name, value, f"gives an invalid model: {exc}") from None

@@ -101,10 +101,10 @@ class SweepSettings:
     mu : float, optional
         Settling threshold of the settling time, > 0 (default: each point's model's ``mu``).
     period : float or str, optional
-        The excitation period of a general model's sweep (required for one, None for the
-        built-in models, whose period is their system's): a number > 0 or an expression of
-        the model's parameters and named delays, e.g. ``"2*pi/w"``, evaluated at each point
-        (:mod:`vibroimpact.sweep.general`).
+        The excitation period of a general model's sweep (None for the built-in models, whose
+        period is their system's): a number > 0 or an expression of the model's parameters
+        and named delays, e.g. ``"2*pi/w"``, evaluated at each point; None: read from the
+        model's harmonic forcing (:mod:`vibroimpact.sweep.general`).
 
     Examples
     --------
