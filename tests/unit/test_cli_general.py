@@ -237,3 +237,25 @@ def test_mode_switches_are_listed_with_modes_and_states(capsys, tmp_path):
         modes = ("up", "down") if e["name"] == "top" else ("down", "up")
         assert (e["mode_before"], e["mode_after"]) == modes
     assert got["terminal"] is None and got["status"] == "success"
+
+
+def test_a_general_run_is_written_and_drawn_from_the_shell(capsys, tmp_path):
+    """--out NetCDF rebuilds the model and the run; --plot writes the overview figure.
+
+    The loaded run evaluates the states the API's own run of the same model gives (bitwise:
+    the same compiled engine, the same arguments) and its model has the file's definition.
+    """
+    path = EXAMPLES / "soft_stop.toml"
+    nc, png = tmp_path / "run.nc", tmp_path / "run.png"
+    rc, out, err = run(
+        capsys, "simulate", "--config", str(path), "--t-end", "10", "--out", str(nc),
+        "--plot", str(png),
+    )  # fmt: skip
+    assert rc == 0, err
+    assert f"wrote {nc}" in out and f"wrote {png}" in out and png.stat().st_size > 0
+    back = vi.load(nc)
+    model = load_general_model(path)
+    assert back.model.definition() == model.definition()
+    ref = vi.simulate(model, 10.0)
+    t = np.linspace(0.0, 10.0, 101)
+    np.testing.assert_array_equal(back.state(t), ref.state(t))

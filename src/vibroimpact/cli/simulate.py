@@ -443,29 +443,13 @@ def run(args: argparse.Namespace) -> int:
     check_not_finished(r["out"], r["force"])
     traj = _simulate(r)
     summary = simulate_summary(traj, kicks=r["kicks"])
-    general = is_general(traj.model)
-    try:
-        written = _write(traj, r)
-    except (AttributeError, ValueError, TypeError, NotImplementedError) as exc:
-        if not general:
-            raise
-        # files and figures of general runs come with their own engine support; until the
-        # installed version has it, the run's summary is still printed
-        written = []
-        failed: Exception | None = exc
-    else:
-        failed = None
+    written = _write(traj, r)
     if r["json"]:
         print_json(summary)
     else:
         print(human_summary(traj, summary, model_source(args)))
         for w in written:
             print(f"wrote {w}")
-    if failed is not None:
-        raise CommandError(
-            f"the run is done (summary above), but this version cannot write --out/--plot for "
-            f"a general model's run: {failed}"
-        )
     return 0 if traj.status.ok else 1
 
 
