@@ -27,6 +27,7 @@ import numpy as np
 
 __all__ = [
     "shade_regimes",
+    "shade_modes",
     "mark_settling",
     "model_title",
     "tidy_ticks",
@@ -431,6 +432,34 @@ def shade_regimes(traj: Any, ax: Any, t_range: Sequence[float] | None = None) ->
     return drawn
 
 
+def shade_modes(traj: Any, ax: Any, t_range: Sequence[float] | None = None) -> list[Any]:
+    """Shade a general model's run by mode (the starting mode unshaded); return the spans.
+
+    The intervals are :meth:`vibroimpact.Trajectory.modes`; each mode has one colour and is
+    labelled once.
+    """
+    a, b = _window(traj, t_range)
+    intervals = traj.modes()
+    names: list[str] = []
+    for _, _, mode in intervals:
+        if mode not in names:
+            names.append(mode)
+    palette = ["#9ecae1", "#fdae6b", "#a1d99b", "#bcbddc", "#fc9272", "#d9d9d9"]
+    drawn: list[Any] = []
+    seen: set[str] = set()
+    for lo, hi, mode in intervals:
+        lo, hi = max(lo, a), min(hi, b)
+        if mode == names[0] or not hi > lo:
+            continue
+        colour = palette[(names.index(mode) - 1) % len(palette)]
+        label = f"mode {mode}" if mode not in seen else "_nolegend_"
+        seen.add(mode)
+        drawn.append(ax.axvspan(lo, hi, color=colour, alpha=0.35, linewidth=0, label=label))
+    if drawn:
+        ax.legend(fontsize="small")
+    return drawn
+
+
 def mark_settling(traj: Any, ax: Any, mu: float | None = None) -> list[Any]:
     """Vertical dashed lines at the settling time of each DOF that settles; return them."""
     from .analysis.settling import settling_time
@@ -596,6 +625,7 @@ def _general_overview(traj: Any, fig: Any, n_per_period: int) -> Any:
     shown = [traj.states[i] for i, _ in pairs] if pairs else None
     _general_time_history(traj, axs[0], shown, None, n_per_period)
     shade_regimes(traj, axs[0])
+    shade_modes(traj, axs[0])
     axs[0].set_title("states")
     for k in range(len(pairs)):
         _general_phase_plane(traj, axs[1 + k], k, None, n_per_period)

@@ -380,6 +380,35 @@ class Trajectory:
                 out.append((a, max(a, b), label))
         return tuple(out)
 
+    def modes(self) -> tuple[tuple[float, float, str], ...]:
+        """A general model's run split into intervals ``(t_start, t_end, mode)`` by its modes.
+
+        The mode changes are the user events whose ``mode_after`` differs from ``mode_before``;
+        the first interval is in the run's starting mode. Contiguous, covering
+        [t_start, t_end]. A built-in model's run has no named modes: one interval, 'free'
+        (its stop and friction states are :meth:`regimes`).
+
+        Returns
+        -------
+        tuple of (float, float, str)
+        """
+        if self.system is not None:
+            return ((float(self.t_start), float(self.t_end), "free"),)
+        first = next(
+            (e.mode_before for e in self.events if e.kind == EventKind.USER and e.mode_before),
+            self.info.get("mode") or self.model.mode_names[0],
+        )
+        out: list[tuple[float, float, str]] = []
+        a, mode = float(self.t_start), first
+        for ev in self.events:
+            if ev.kind != EventKind.USER or not ev.mode_after or ev.mode_after == mode:
+                continue
+            if ev.t > a:
+                out.append((a, float(ev.t), mode))
+            a, mode = float(ev.t), ev.mode_after
+        out.append((a, max(a, float(self.t_end)), mode))
+        return tuple(out)
+
     # --- conveniences that delegate ---------------------------------------------------------
     def grazing(self, tol: float | None = None, velocity: float | None = None) -> Any:
         """See :func:`vibroimpact.analysis.find_grazing`."""

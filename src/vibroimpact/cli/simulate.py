@@ -254,6 +254,9 @@ def simulate_summary(
             {"t_start": float(a), "t_end": float(b), "regime": label}
             for a, b, label in traj.regimes()
         ],
+        "modes": [
+            {"t_start": float(a), "t_end": float(b), "mode": mode} for a, b, mode in traj.modes()
+        ],
         "grazing": [_event_row(ev, traj) for ev in traj.grazing()],
         "engine": {
             "name": info.get("engine"),
