@@ -189,10 +189,16 @@ def _start(traj: Any) -> dict[str, Any]:
 
 def _settling(traj: Any, settling: Any) -> dict[str, Any] | None:
     if settling is None and traj.system is None:
-        return None  # general models: no settling threshold mu
+        # a general model: by the paper's definition when it has a delay and a parameter mu
+        if not traj.model.delays or "mu" not in traj.model.parameters():
+            return None
     if settling is None:
         settling = traj.settling_time()
-    return {"mu": float(settling.mu), "per_dof": list(settling.per_dof)}
+    return {
+        "mu": float(settling.mu),
+        "per_dof": list(settling.per_dof),
+        "names": list(settling.names),
+    }
 
 
 def simulate_summary(
@@ -205,7 +211,8 @@ def simulate_summary(
     traj : Trajectory
         The run.
     settling : SettlingTime, optional
-        Its settling time (default: ``traj.settling_time()``; none for a general model).
+        Its settling time (default: ``traj.settling_time()``; for a general model only when it
+        declares a delay and a parameter ``mu``).
     n_last : int
         How many of the last impacts to list.
     kicks : sequence of Kick
