@@ -132,7 +132,7 @@ def test_json_matches_api(capsys):
     got = json.loads(out)
     assert KEYS <= set(got)
     assert set(got["impacts"]) == {"count", "last"}
-    assert set(got["settling_time"]) == {"mu", "per_dof"}
+    assert set(got["settling_time"]) == {"mu", "per_dof", "names"}
 
     model = vi.preset("paper-1dof", q=-0.01)
     tr = vi.simulate(model, 20.0)
@@ -147,7 +147,11 @@ def test_json_matches_api(capsys):
         {k: r[k] for k in ("t", "dof", "v_minus", "v_plus")} for r in tr.impacts.rows(last=5)
     ]
     st = tr.settling_time()
-    assert got["settling_time"] == {"mu": st.mu, "per_dof": list(st.per_dof)}
+    assert got["settling_time"] == {
+        "mu": st.mu,
+        "per_dof": list(st.per_dof),
+        "names": list(st.names),
+    }
     assert got["loop_intervals"] == tr.loop_intervals.tolist()
     assert got == json.loads(json.dumps(simulate_summary(tr)))
 
