@@ -423,11 +423,19 @@ class Trajectory:
         return settling_time(self, mu, period=period)
 
     def plot(self, kind: str = "transient", ax: Any = None, **kwargs: Any) -> Any:
-        """Draw the run: ``kind`` is 'time', 'phase' or 'transient' (:mod:`vibroimpact.plot`)."""
+        """Draw the run: ``kind`` is 'time', 'phase', 'transient' or 'impact_map'.
+
+        See :mod:`vibroimpact.plot` (``impact_map``: each impact's phase mod the forcing
+        period against its v_minus).
+        """
         from . import plot
 
-        funcs: dict[str, Callable[..., Any]]
-        funcs = {"time": plot.time_history, "phase": plot.phase_plane, "transient": plot.transient}
+        funcs: dict[str, Callable[..., Any]] = {
+            "time": plot.time_history,
+            "phase": plot.phase_plane,
+            "transient": plot.transient,
+            "impact_map": plot.impact_map,
+        }
         if kind not in funcs:
             raise ValueError(f"kind must be one of {sorted(funcs)}, got {kind!r}")
         return funcs[kind](self, ax=ax, **kwargs)

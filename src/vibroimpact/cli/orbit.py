@@ -213,6 +213,7 @@ def orbit_summary(model: Any, N: int = 24, guess: Any = None) -> dict[str, Any]:
         ds = an.delayed_spectrum(orbit, N=N)
         out["delayed"] = {
             "rate": ds.rate,
+            "rate_error": ds.rate_error,
             "radius_A": ds.radius["A"],
             "radius_B": ds.radius["B"],
             "pattern": ds.pattern,

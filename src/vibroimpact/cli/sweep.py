@@ -340,7 +340,12 @@ def run(args: argparse.Namespace) -> int:
             from .tables import write_dataset_csv
 
             write_dataset_csv(ds, args.out, tuple(ds["classification"].dims))
+    from ..sweep import CLASSIFICATIONS
+
     counts = Counter(str(c) for c in ds["classification"].values.ravel())
+    for c in CLASSIFICATIONS:  # every fixed class, 0 when absent ('period-n' is a pattern)
+        if c != "period-n":
+            counts.setdefault(c, 0)
     if args.plot is not None:
         _draw(ds, model, axes, args.plot)
     summary = {
