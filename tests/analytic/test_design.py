@@ -177,12 +177,12 @@ def test_design_loop_optimum_against_a_brute_force_fine_grid():
     """The optimum of the paper's 1-DOF loop against a brute-force grid.
 
     Grid: p in [-0.5, 0.5] step 0.025 N/m, q in [-0.4, 0.0] step 0.01 Ns/m (41 x 41), then a
-    21 x 21 grid at a tenth of that spacing (0.0025, 0.001) around its best node. Tolerance,
-    the grid's resolution: design_loop's gains lie within two coarse spacings of the grid's
-    best node; its rate is not above the coarse grid's best (design_loop searches finer), and
-    not above the fine grid's best by more than the rate's variation between that node and its
-    grid neighbours (what the fine grid resolves: the surface has valleys ~0.002 N/m wide,
-    where one fine node can fall luckily low), plus both rates' stated errors.
+    21 x 21 grid at a tenth of that spacing (0.0025, 0.001) around its best node. design_loop
+    must find the loop's optimum, not a local one: its rate is not above the fine grid's best
+    (0.2608 at p = 0.0075, q = -0.15) by more than both rates' stated errors (the surface has
+    kinked valleys ~0.002 N/m wide with a rough floor, and a search that stops in the first
+    valley it meets stays above it: a local refinement found 0.2624). Its gains lie within
+    two coarse spacings of the grid's best node, inside the searched range.
     """
     model = vi.preset("paper-1dof")
     opt = design_loop(model, settling=False)
@@ -197,10 +197,8 @@ def test_design_loop_optimum_against_a_brute_force_fine_grid():
     fp, fq = p0 + 0.0025 * np.arange(-10, 11), q0 + 0.001 * np.arange(-10, 11)
     R = np.array([[rate(p, q)[0] for q in fq] for p in fp])
     i, j = np.unravel_index(np.argmin(R), R.shape)
-    around = R[max(i - 1, 0) : i + 2, max(j - 1, 0) : j + 2]
-    resolution = float(np.max(around) - R[i, j])
     err = rate(fp[i], fq[j])[1]
     assert opt.rate <= coarse[0] + coarse[1] + opt.rate_error
-    assert opt.rate <= R[i, j] + resolution + err + opt.rate_error
+    assert opt.rate <= R[i, j] + err + opt.rate_error
     assert abs(opt.p - p0) <= 2 * 0.025 and abs(opt.q - q0) <= 2 * 0.01
     assert opt.on_edge == ""

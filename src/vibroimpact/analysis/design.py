@@ -422,6 +422,8 @@ class LoopOptimum:
         (when a paper point exists), with 'mu' and 't_end'.
     chart : StabilityChart
         The final chart.
+    evaluations : int
+        Rates evaluated by the refinement (the chart's points not counted).
     """
 
     p: float
@@ -440,6 +442,7 @@ class LoopOptimum:
     paper_point: dict | None
     settling_time: dict | None
     chart: StabilityChart
+    evaluations: int = 0
 
     def to_dict(self) -> dict[str, Any]:
         """All fields but the chart, as plain JSON values."""
@@ -489,82 +492,88 @@ def _extend(lo: float, hi: float, n: int, side: str) -> tuple[float, float, int]
     return lo, hi + add * step, n + add
 
 
-def _zoom(f, here, hp, hq, bounds, until):
-    """Pattern search from ``here`` = (rate, p, q) on shrinking 5 x 5 grids.
-
-    The grid is halved when its best node moves, quartered when the centre stays best, until
-    its half-width is ``until`` of the start.
-    """
-    p_lo, p_hi, q_lo, q_hi = bounds
-    steps = np.linspace(-1.0, 1.0, 5)
-    stop = until * hp
-    while hp > stop:
-        ps = np.unique(np.clip(here[1] + hp * steps, p_lo, p_hi))
-        qs = np.unique(np.clip(here[2] + hq * steps, q_lo, q_hi))
-        nxt = min([here] + [(f(a, b), float(a), float(b)) for a in ps for b in qs])
-        shrink = 0.25 if nxt[1:] == here[1:] else 0.5
-        here, hp, hq = nxt, hp * shrink, hq * shrink
-    return here
+def _search_box(chart: StabilityChart, n_starts: int) -> tuple[float, float, float, float]:
+    """The bounding box of the best ``n_starts`` cells of ``chart``, one cell out, in range."""
+    dp = (chart.p.max() - chart.p.min()) / max(chart.p.size - 1, 1)
+    dq = (chart.q.max() - chart.q.min()) / max(chart.q.size - 1, 1)
+    flat = np.argsort(chart.rate, axis=None)[:n_starts]
+    ii, jj = np.unravel_index(flat, chart.rate.shape)
+    ps, qs = chart.p[ii], chart.q[jj]
+    return (
+        float(max(ps.min() - dp, chart.p.min())),
+        float(min(ps.max() + dp, chart.p.max())),
+        float(max(qs.min() - dq, chart.q.min())),
+        float(min(qs.max() + dq, chart.q.max())),
+    )
 
 
 def _refine(
-    model: Model, chart: StabilityChart, N: int, n_iter: int, n_starts: int
-) -> tuple[float, float, float]:
-    """Fine local grids around the best cells, a pattern search from the best few, Nelder-Mead.
+    model: Model,
+    chart: StabilityChart,
+    N: int,
+    n_iter: int,
+    n_starts: int,
+    seed: int,
+) -> tuple[float, float, float, int]:
+    """Differential evolution over the best cells' neighbourhood, then Nelder-Mead.
 
     The rate has narrow kinked valleys (where the switching of the two pieces of the delayed
-    map locks into a pattern; ~0.002 N/m wide on the paper's case) and local minima, where
-    Nelder-Mead alone stalls. So: a 21 x 21 grid a tenth of a cell apart over each of the
-    ``n_starts`` best cells' neighbourhoods (+-1 cell), a shrinking 5 x 5 pattern search from
-    the 3 best distinct nodes of those grids, and Nelder-Mead to polish the best. This finds a
-    local optimum at the fine grid's resolution: a valley narrower than the fine spacing can
-    hold a lower rate (on the paper's case one 0.002 N/m wide holds 0.2608 against the 0.2624
-    found; see docs/stability.md).
+    map locks into a pattern; ~0.002 N/m wide on the paper's case) with a rough floor of
+    local minima, where grid refinement and local searches stall on the first valley they
+    meet. Differential evolution (a population of 30 over the bounding box of the best
+    ``n_starts`` cells, one cell out, seeded with the best grid node) crosses them with no
+    gradient, to an absolute spread of 1e-4 of the objective, and Nelder-Mead polishes its
+    result. The objective is the rate the estimator vouches for, ``rate + rate_error`` (the
+    iteration's part of the error, free with the rate): where the iteration has not converged
+    (an error ~1e-2 in places of the paper's case) a low estimate must not win. Returns (p, q,
+    rate, evaluations).
     """
-    p_lo, p_hi = float(chart.p.min()), float(chart.p.max())
-    q_lo, q_hi = float(chart.q.min()), float(chart.q.max())
-    bounds = (p_lo, p_hi, q_lo, q_hi)
-    dp = (p_hi - p_lo) / max(chart.p.size - 1, 1)
-    dq = (q_hi - q_lo) / max(chart.q.size - 1, 1)
+    from scipy.optimize import differential_evolution
 
-    def f(pz: float, qz: float) -> float:
-        pz, qz = float(np.clip(pz, p_lo, p_hi)), float(np.clip(qz, q_lo, q_hi))
+    box = _search_box(chart, n_starts)
+    p_lo, p_hi, q_lo, q_hi = box
+    calls = [0]
+
+    def rate(z):
+        calls[0] += 1
+        pz, qz = float(np.clip(z[0], p_lo, p_hi)), float(np.clip(z[1], q_lo, q_hi))
         orb = _orbit_with_gains(model, chart.orbit, pz, qz)
-        return delayed_spectrum(orb, N=N, n_iter=n_iter, estimate_error=False).rate
+        ds = delayed_spectrum(orb, N=N, n_iter=n_iter, estimate_error=False)
+        return ds.rate + ds.rate_error
 
-    fine = np.linspace(-1.0, 1.0, 21)
-    nodes: dict[tuple[float, float], float] = {}
-    for flat in np.argsort(chart.rate, axis=None)[:n_starts]:
-        i, j = np.unravel_index(flat, chart.rate.shape)
-        for a in np.unique(np.clip(chart.p[i] + dp * fine, p_lo, p_hi)):
-            for b in np.unique(np.clip(chart.q[j] + dq * fine, q_lo, q_hi)):
-                key = (float(a), float(b))
-                if key not in nodes:
-                    nodes[key] = f(*key)
-    ranked = sorted((r, a, b) for (a, b), r in nodes.items())
-    starts: list[tuple[float, float, float]] = []
-    for cand in ranked:
-        if all(abs(cand[1] - s[1]) > dp / 2 or abs(cand[2] - s[2]) > dq / 2 for s in starts):
-            starts.append(cand)
-        if len(starts) == 3:
-            break
-    best = min(_zoom(f, s, dp / 10, dq / 10, bounds, 1e-4) for s in starts)
-    simplex = np.array(
-        [[best[1], best[2]], [best[1] + 1e-4 * dp, best[2]], [best[1], best[2] + 1e-4 * dq]]
+    bp, bq, _ = chart.best()
+    found = differential_evolution(
+        rate,
+        [(p_lo, p_hi), (q_lo, q_hi)],
+        x0=[bp, bq],
+        popsize=15,
+        maxiter=200,
+        tol=0.0,
+        atol=1e-4,
+        init="sobol",
+        seed=seed,
+        polish=False,
     )
+    x = np.clip(found.x, [p_lo, q_lo], [p_hi, q_hi])
+    h = np.array([1e-3 * (p_hi - p_lo), 1e-3 * (q_hi - q_lo)])
     res = minimize(
-        lambda z: f(z[0], z[1]),
-        [best[1], best[2]],
+        rate,
+        x,
         method="Nelder-Mead",
-        options={"initial_simplex": simplex, "xatol": 1e-8 * dp, "fatol": 1e-10, "maxiter": 200},
+        options={
+            "initial_simplex": np.array([x, x + [h[0], 0.0], x + [0.0, h[1]]]),
+            "xatol": 1e-6 * h.min(),
+            "fatol": 1e-7,
+            "maxiter": 300,
+        },
     )
-    polished = (
-        float(res.fun),
-        float(np.clip(res.x[0], p_lo, p_hi)),
-        float(np.clip(res.x[1], q_lo, q_hi)),
-    )
-    best = min(best, polished)
-    return best[1], best[2], best[0]
+    candidates = [
+        (float(res.fun), *np.clip(res.x, [p_lo, q_lo], [p_hi, q_hi]).tolist()),
+        (rate(x), float(x[0]), float(x[1])),
+        (rate((bp, bq)), bp, bq),
+    ]
+    best = min(candidates)
+    return best[1], best[2], best[0], calls[0]
 
 
 def _settling_from_rest(model: Any, points: dict, t_end: float) -> dict:
@@ -586,6 +595,7 @@ def design_loop(
     extend: bool = True,
     max_extensions: int = 8,
     n_starts: int = 3,
+    seed: int = 0,
     N: int = 12,
     n_iter: int = 1500,
     settling: bool = True,
@@ -598,9 +608,9 @@ def design_loop(
     point lies on an edge of the range (and ``extend``), that edge moves out by half the span
     at the same spacing (at most ``max_extensions`` times; ``on_edge`` says so when the best
     is still there). The rate over (p, q) is kinked (the two pieces of the delayed map switch)
-    and has local minima, so the neighbourhoods of the best ``n_starts`` cells are searched by
-    fine local grids, the best few nodes refined by a shrinking-grid pattern search and the best
-    result polished by Nelder-Mead.
+    with narrow valleys whose floor holds many local minima, so the neighbourhood of the best
+    ``n_starts`` cells is searched globally by differential evolution and its result polished
+    by Nelder-Mead (on the paper's 1-DOF case: ~2000 rate evaluations, ~20 s on one core).
 
     Parameters
     ----------
@@ -613,7 +623,10 @@ def design_loop(
         Move an edge out when the best point is on it.
     max_extensions : int
     n_starts : int
-        Cells refined.
+        The best cells of the (final) chart whose bounding box, one cell out, the global
+        search covers.
+    seed : int
+        Of the differential evolution (the result is reproducible for a given seed).
     N, n_iter : int
         Chebyshev degree and iterations of each rate (see :func:`delayed_spectrum`).
     settling : bool
@@ -655,7 +668,7 @@ def design_loop(
             else:
                 q_lo, q_hi, n_q = _extend(q_lo, q_hi, n_q, e[2:])
             extended.append(e)
-    p_opt, q_opt, _ = _refine(model, chart, N, n_iter, n_starts)
+    p_opt, q_opt, _, evaluations = _refine(model, chart, N, n_iter, n_starts, seed)
     rate, err = rate_with_error(model, p_opt, q_opt, chart.orbit, N=N, n_iter=n_iter)
     on_edge = _on_edge(p_opt, q_opt, (p_lo, p_hi), (q_lo, q_hi))
     r0, e0 = rate_with_error(model, 0.0, 0.0, chart.orbit, N=N, n_iter=n_iter)
@@ -689,4 +702,5 @@ def design_loop(
         paper_point=paper,
         settling_time=st,
         chart=chart,
+        evaluations=evaluations,
     )
