@@ -157,6 +157,7 @@ def test_chart_file_round_trip(paper_design, tmp_path):
 from vibroimpact.analysis import design_loop, rate_with_error  # noqa: E402
 
 
+@pytest.mark.slow  # the optimum search: ~2000 rate evaluations
 def test_design_loop_leaves_the_default_range_when_the_best_is_on_its_edge():
     # the paper's 1-DOF loop: the best of the default q range -0.1..0.1 is its edge q = -0.1
     model = vi.preset("paper-1dof")

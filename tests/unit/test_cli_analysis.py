@@ -37,6 +37,7 @@ def test_orbit_two_dof_without_closed_form(capsys):
     assert out["orbit"]["v_minus"][0] == pytest.approx(orb.v_minus[0], rel=1e-10)
 
 
+@pytest.mark.slow  # the optimum search: ~2000 rate evaluations
 def test_design_json_and_chart(capsys, tmp_path):
     chart = tmp_path / "chart.png"
     out = run_json(
@@ -47,6 +48,7 @@ def test_design_json_and_chart(capsys, tmp_path):
             "paper-1dof",
             "--p-range=-0.2:0.2:3",
             "--q-range=-0.05:0.0:3",
+            "--no-extend",
             "--no-settling",
             "--chart",
             str(chart),
@@ -96,3 +98,42 @@ def test_design_bad_range_is_one_line_error(capsys):
     assert main(["design", "--preset", "paper-1dof", "--p-range=1:2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--p-range" in err[0]
+
+
+@pytest.mark.slow
+def test_design_reports_the_api_loop_optimum_and_its_extension(capsys):
+    """``design --json`` carries design_loop's LoopOptimum.to_dict() for the same arguments.
+
+    The starting q range -0.05..0 holds the best point on its edge q_min: the CLI must extend
+    it as the API does (``extended``, ``on_edge``, ``q_range``, the final grid) and report the
+    same optimum (the search is seeded: equal to the last bit). The text output prints the
+    rate with the digits its error supports and the settling-time line.
+    """
+    argv = ["design", "--preset", "paper-1dof", "--p-range=-0.2:0.2:3", "--q-range=-0.05:0:3"]
+    out = run_json(capsys, [*argv, "--no-settling", "--json"])
+    model = vi.preset("paper-1dof")
+    api = design.design_loop(model, (-0.2, 0.2), (-0.05, 0.0), (3, 3), settling=False)
+    want = json.loads(json.dumps(api.to_dict()))
+    assert {k: out[k] for k in want} == want
+    assert out["extended"] and out["extended"][0] == "q_min" and out["q_range"][0] < -0.05
+    assert out["final_grid"]["q"][:2] == [float(api.chart.q[0]), float(api.chart.q[-1])]
+    assert out["optimum"] == {k: want[k] for k in ("p", "q", "rate", "rate_error")}
+    # the grid point the loop starts from is beaten, and the paper's q = -0.01 by far
+    assert out["rate"] <= out["best_grid"]["rate"] + out["rate_error"]
+    assert out["rate"] < out["paper_point"]["rate"] - 0.1
+
+
+@pytest.mark.slow  # the optimum search: ~2000 rate evaluations
+def test_design_text_summary_has_digits_and_settling_lines():
+    """The text lines from a LoopOptimum: its summary, rates with its digits, settling times."""
+    from vibroimpact.cli.design import _summary_lines
+
+    model = vi.preset("paper-1dof")
+    opt = design.design_loop(
+        model, (-0.2, 0.2), (-0.05, 0.0), (3, 3), extend=False, settling=True, t_end=5.0
+    )
+    lines = _summary_lines(opt)
+    assert lines[0] == opt.summary()
+    assert f"{opt.rate_without_loop:.{opt.digits}f}" in lines[1]
+    assert "paper's" in lines[1] and lines[-1].startswith("settling time from rest")
+    assert "paper's choice" in lines[-1]

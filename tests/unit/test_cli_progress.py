@@ -9,6 +9,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 import vibroimpact as vi
 from vibroimpact.cli import main, progress
 
@@ -60,6 +62,7 @@ def test_compile_notice_on_a_terminal_only(monkeypatch, capsys):
     assert capsys.readouterr().err == ""  # captured stderr is no terminal
 
 
+@pytest.mark.slow  # the optimum search: ~2000 rate evaluations
 def test_design_draws_a_bar_on_a_terminal_and_keeps_stdout_clean(monkeypatch, capsys):
     """On a terminal the design's chart shows a tqdm bar on stderr that reaches the number of
     grid points; stdout is still exactly one JSON object."""
@@ -67,7 +70,7 @@ def test_design_draws_a_bar_on_a_terminal_and_keeps_stdout_clean(monkeypatch, ca
     monkeypatch.setattr(sys, "stderr", term)
     rc = main(
         ["design", "--preset", "paper-1dof", "--p-range=0:0.5:2", "--q-range=-0.02:0:3",
-         "--no-settling", "--json"]
+         "--no-extend", "--no-settling", "--json"]
     )  # fmt: skip
     assert rc == 0
     out = capsys.readouterr().out

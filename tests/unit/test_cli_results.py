@@ -170,9 +170,11 @@ def test_sweep_finished_out_is_read_not_recomputed(capsys, tmp_path, monkeypatch
 
 
 # --- design ------------------------------------------------------------------------------------
+@pytest.mark.slow  # the optimum search: ~2000 rate evaluations
 def test_design_chart_data_csv_and_nc(capsys, tmp_path):
     """The chart's numbers in CSV are the API's chart; the .nc reloads to the same chart."""
-    grid = ["--p-range=-0.5:0.5:3", "--q-range=-0.05:0.0:2", "--no-settling", "--json"]
+    grid = ["--p-range=-0.5:0.5:3", "--q-range=-0.05:0.0:2", "--no-extend", "--no-settling"]
+    grid.append("--json")
     rc, out, _ = run(
         capsys, "design", "--preset", "paper-1dof", *grid, "--chart-data", str(tmp_path / "c.csv")
     )

@@ -2,9 +2,13 @@
 
 ``vibroimpact design (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
 [--p-range START:STOP:NUM] [--q-range START:STOP:NUM] [--chart FILE.png]
-[--chart-data FILE.nc|FILE.csv] [--force] [--no-settling] [--json]``: the exact stability chart
-over (p, q), its optimum and the settling time it gives beside the model's own (p, q). On a
-terminal, a progress bar counts the chart's grid points.
+[--chart-data FILE.nc|FILE.csv] [--force] [--no-extend] [--no-settling] [--json]``: the
+optimum of the delay loop by :func:`~vibroimpact.analysis.design_loop` (the stability chart over
+(p, q), extended while its best point is on an edge, then a global search), printed with the
+digits its estimator supports and the settling time from rest it buys beside the paper's and
+the model's (p, q). ``--json`` carries ``LoopOptimum.to_dict()`` (``extended``, ``on_edge``,
+``evaluations``, ...) and ``--chart-data`` the final chart. On a terminal, a progress bar counts
+the charts' grid points.
 """
 
 from __future__ import annotations
@@ -74,6 +78,12 @@ def configure(p: argparse.ArgumentParser) -> None:
         " grid point)",
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing --chart-data")
+    p.add_argument(
+        "--no-extend",
+        action="store_true",
+        help="keep to the given ranges even when the best point is on their edge (then"
+        " 'on_edge' says so)",
+    )
     p.add_argument("--no-settling", action="store_true", help="skip the settling-time runs")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -90,16 +100,63 @@ def _draw_chart(chart: Any, model: Any, opt: Any, path: str) -> None:
     save_figure(fig, path)
 
 
+def _cumulative(bar: Any) -> Any:
+    """A chart-point callback that keeps counting across the charts of the range extensions."""
+    if bar is None:
+        return None
+    state = {"offset": 0, "last": 0}
+
+    def update(done: int, total: int) -> None:
+        if done < state["last"]:  # a new chart: the range was extended
+            state["offset"] += state["last"]
+        state["last"] = done
+        bar(state["offset"] + done, state["offset"] + total)
+
+    return update
+
+
+def _summary_lines(opt: Any) -> list[str]:
+    """The optimum (digits its error supports), the rates beside it, the settling times."""
+    d = opt.digits
+    lines = [opt.summary()]
+    rates = [f"without loop {opt.rate_without_loop:.{d}f}"]
+    if opt.paper_point is not None:
+        pp = opt.paper_point
+        rates.append(f"at the paper's p = {pp['p']:.4g}, q = {pp['q']:.4g}: {pp['rate']:.{d}f}")
+    mp = opt.model_point
+    rates.append(f"at the model's p = {mp['p']:.4g}, q = {mp['q']:.4g}: {mp['rate']:.{d}f}")
+    lines.append("rate " + "; ".join(rates))
+    if opt.extended:
+        lines.append(
+            f"range extended ({', '.join(opt.extended)}): p {opt.p_range[0]:.4g}.."
+            f"{opt.p_range[1]:.4g}, q {opt.q_range[0]:.4g}..{opt.q_range[1]:.4g}"
+        )
+    st = opt.settling_time
+    if st is not None:
+
+        def fmt(v: list) -> str:
+            return ", ".join("not settled" if x is None else f"{x:.1f} s" for x in v)
+
+        parts = [f"optimum {fmt(st['optimum'])}"]
+        if "paper" in st:
+            parts.append(f"paper's choice {fmt(st['paper'])}")
+        parts.append(f"model's (p, q) {fmt(st['model'])}")
+        lines.append(f"settling time from rest (t_end {st['t_end']:.4g} s): " + "; ".join(parts))
+    return lines
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact design``; return 0."""
     from ..analysis import design
-    from ..simulation import simulate
-    from .progress import progress_bar
+    from .progress import progress_bar, working
 
     model = model_from_args(args)
     require_analysable(model, "design")
     pv = parse_grid(args.p_range, "--p-range")
     qv = parse_grid(args.q_range, "--q-range")
+    for name, v in (("--p-range", pv), ("--q-range", qv)):
+        if v.size < 2 or not v[0] < v[-1]:
+            raise ParameterError(name, v.tolist(), "needs START < STOP and NUM >= 2")
     if args.chart is not None and not args.chart.lower().endswith(".png"):
         raise ParameterError("chart", args.chart, "must be a .png file")
     data = args.chart_data
@@ -108,40 +165,36 @@ def run(args: argparse.Namespace) -> int:
     check_writable(args.chart, option="chart")
     check_writable(data, option="chart_data")
     check_not_finished(data, args.force, option="chart_data")
-    with progress_bar("stability chart", unit="point") as bar:
-        chart = design.stability_chart(model, pv, qv, progress=bar)
+    with progress_bar("stability chart", unit="point") as bar, working("optimum search"):
+        opt = design.design_loop(
+            model,
+            (float(pv[0]), float(pv[-1])),
+            (float(qv[0]), float(qv[-1])),
+            (int(pv.size), int(qv.size)),
+            extend=not args.no_extend,
+            settling=not args.no_settling,
+            progress=_cumulative(bar),
+        )
+    chart = opt.chart
     if data is not None and data.lower().endswith(".csv"):
         from .tables import write_dataset_csv
 
         write_dataset_csv(chart.to_dataset(), data, ("p", "q"))
     elif data is not None:
         chart.save(data)
-    opt = design.optimal_loop(model, chart)
-    rate_model = design.contraction_rate(model, model.p, model.q, chart.orbit)
     out: dict[str, Any] = {
         "grid": {
             "p": [float(pv[0]), float(pv[-1]), int(pv.size)],
             "q": [float(qv[0]), float(qv[-1]), int(qv.size)],
         },
-        "best_grid": dict(zip(("p", "q", "rate"), chart.best(), strict=True)),
-        "optimum": {"p": opt.p, "q": opt.q, "rate": opt.rate},
-        "rate_without_loop": opt.rate_without_loop,
-        "model_point": {"p": model.p, "q": model.q, "rate": rate_model},
+        "final_grid": {
+            "p": [float(chart.p[0]), float(chart.p[-1]), int(chart.p.size)],
+            "q": [float(chart.q[0]), float(chart.q[-1]), int(chart.q.size)],
+        },
+        "optimum": {"p": opt.p, "q": opt.q, "rate": opt.rate, "rate_error": opt.rate_error},
+        **opt.to_dict(),
         "stable_fraction": float(np.mean(chart.rate < 1.0)),
     }
-    if not args.no_settling:
-        t_end = 60 * model.T if hasattr(model, "T") else 150.0
-        from .progress import working
-
-        with working("settling-time runs"):
-            st_opt = simulate(model.replace(p=opt.p, q=opt.q), t_end).settling_time().per_dof
-            st_mod = simulate(model, t_end).settling_time().per_dof
-        out["settling_time"] = {
-            "optimum": list(st_opt),
-            "model": list(st_mod),
-            "mu": model.mu,
-            "t_end": t_end,
-        }
     if args.chart:
         _draw_chart(chart, model, opt, args.chart)
         out["chart"] = args.chart
@@ -150,15 +203,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print_json(out)
     else:
-        print(
-            f"optimum p = {opt.p:.6g}, q = {opt.q:.6g}: rate {opt.rate:.6g} per period "
-            f"(without loop {opt.rate_without_loop:.6g}; at the model's (p, q) {rate_model:.6g})"
-        )
-        if "settling_time" in out:
-            print(
-                f"settling time: optimum {out['settling_time']['optimum']}, model "
-                f"{out['settling_time']['model']}"
-            )
+        print("\n".join(_summary_lines(opt)))
     return 0
 
 

@@ -91,6 +91,8 @@ def progress_bar(desc: str, unit: str = "point") -> Iterator[Callable[[int, int]
         if "bar" not in bar:
             bar["bar"] = tqdm(total=total, initial=done, file=sys.stderr, desc=desc, unit=unit)
         else:
+            if total != bar["bar"].total:  # the work grew (a design's range was extended)
+                bar["bar"].total = total
             bar["bar"].update(done - bar["bar"].n)
 
     try:
