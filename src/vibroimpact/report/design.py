@@ -1,4 +1,4 @@
-"""Section 6, beyond the paper: the (p, q) stability chart, the optimal loop, the supervisor."""
+"""Section 6, beyond the paper: the (p, q) stability chart, the loop's optimum, the supervisor."""
 
 from __future__ import annotations
 
@@ -24,7 +24,6 @@ __all__ = ["compute"]
 def _chart_entries(
     m1: Any, s: ReportSettings, chart: Any, design: Any, rate_paper: float
 ) -> list[Entry]:
-    q_vals = np.linspace(*s.chart_q[:2], s.chart_q[2])
     cp = {
         "preset": "paper-1dof",
         "p_range": list(s.chart_p),
@@ -32,16 +31,18 @@ def _chart_entries(
         "N": s.chart_N,
     }
     bp, bq, _ = chart.best()
-    on_boundary = design.q in (q_vals.min(), q_vals.max())
+    search = {**cp, "method": "design_loop", "final_p_range": list(design.p_range)}
+    search["final_q_range"] = list(design.q_range)
+    edge = f"on the edge {design.on_edge} of the searched range" if design.on_edge else ""
     E = Entry
     return [
         E(
             "design.chart.points",
-            "grid points of the stability chart",
+            "grid points of the (final) stability chart",
             None,
-            s.chart_p[2] * s.chart_q[2],
-            "stability_chart (delayed_spectrum per point)",
-            cp,
+            int(chart.p.size * chart.q.size),
+            "stability_chart (delayed_spectrum per point), extended by design_loop",
+            search,
         ),
         E(
             "design.chart.stable_fraction",
@@ -86,31 +87,56 @@ def _chart_entries(
             "Ns/m",
         ),
         E(
+            "design.range_extended",
+            "edges of the range moved out by design_loop",
+            None,
+            list(design.extended),
+            "design_loop (an edge moves out while the best grid point lies on it)",
+            search,
+        ),
+        E(
             "design.optimum.p",
             "optimal p",
             None,
             design.p,
-            "optimal_loop (Nelder-Mead on the exact rate, kept inside the chart's ranges)",
-            cp,
+            "design_loop (differential evolution on the exact rate, Nelder-Mead polish)",
+            search,
             "N/m",
+            edge,
         ),
         E(
             "design.optimum.q",
             "optimal q",
             None,
             design.q,
-            "optimal_loop",
-            cp,
+            "design_loop",
+            search,
             "Ns/m",
-            "on the boundary of the searched range" if on_boundary else "",
+            edge,
         ),
         E(
             "design.optimum.rate",
             "contraction per period at the optimum",
             None,
             design.rate,
-            "contraction_rate (delayed_spectrum, n_iter 1500)",
-            cp,
+            "design_loop (delayed_spectrum, n_iter 1500)",
+            search,
+        ),
+        E(
+            "design.optimum.rate_error",
+            "estimated error of the optimum's rate",
+            None,
+            design.rate_error,
+            "DelayedSpectrum.rate_error",
+            search,
+        ),
+        E(
+            "design.optimum.evaluations",
+            "rates evaluated by the optimum search",
+            None,
+            int(design.evaluations),
+            "design_loop (besides the chart's points)",
+            search,
         ),
         E(
             "design.no_loop.rate",
@@ -243,24 +269,32 @@ def _supervisor_entries(
 def compute(models: dict[str, Any], s: ReportSettings, clock: Clock) -> Section:
     """Return section 6: the chart, the optimal loop, and the runs that compare them.
 
-    ``data`` holds ``chart`` (a StabilityChart) and ``design`` (the optimal loop); ``runs``
+    ``data`` holds ``chart`` (design_loop's final StabilityChart, over the range extended
+    while its best point lay on an edge) and ``design`` (the LoopOptimum); ``runs``
     the runs from rest at the paper's and the optimal loop (``design.paper``,
     ``design.optimum``) and the supervised run with a kick and its loop-off twin
     (``supervisor``, ``supervisor.off``).
     """
     from .. import Kick, simulate
-    from ..analysis.design import contraction_rate, optimal_loop, stability_chart
+    from ..analysis.design import contraction_rate, design_loop
 
     m1 = models["1dof"]
-    p_vals = np.linspace(*s.chart_p[:2], s.chart_p[2])
-    q_vals = np.linspace(*s.chart_q[:2], s.chart_q[2])
 
     def tick(done: int, total: int) -> None:
         clock.tell("stability chart", done, total)
+        if done == total:
+            clock.tell("optimum search (range extension, differential evolution)")
 
-    chart = stability_chart(m1, p_vals, q_vals, N=s.chart_N, progress=tick)
-    clock.tell("optimal loop (Nelder-Mead from the best grid point)")
-    design = optimal_loop(m1, chart, N=s.chart_N)
+    design = design_loop(
+        m1,
+        s.chart_p[:2],
+        s.chart_q[:2],
+        (s.chart_p[2], s.chart_q[2]),
+        N=s.chart_N,
+        settling=False,
+        progress=tick,
+    )
+    chart = design.chart
     q1 = published("1dof.q_loop")
     rate_paper = contraction_rate(m1, m1.p, q1, chart.orbit, N=s.chart_N, n_iter=1500)
     clock.tell("runs: paper's choice, optimum, supervisor")

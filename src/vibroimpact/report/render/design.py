@@ -1,4 +1,4 @@
-"""Section 6 of the document: the stability chart, the optimal loop and the supervisor."""
+"""Section 6 of the document: the stability chart, the loop's optimum and the supervisor."""
 
 from __future__ import annotations
 
@@ -14,16 +14,30 @@ def _chart(rep: Reproduction) -> str:
     s = rep.settings
     d = rep.design
     opt_note = rep.entry("design.optimum.q").note
+    search = rep.entry("design.optimum.q").parameters
+    moved = v("design.range_extended")
+    (p0, p1), (q0, q1) = search["final_p_range"], search["final_q_range"]
+    extended = (
+        f"Its best point lay on the edge ({', '.join(moved)}), so `design_loop` moved the "
+        f"edge out to p in [{fmt(p0)}, {fmt(p1)}] N/m, q in [{fmt(q0)}, {fmt(q1)}] Ns/m "
+        f"({v('design.chart.points')} grid points). "
+        if moved
+        else ""
+    )
+    err = v("design.optimum.rate_error")
     return (
         f"The exact contraction per period of the 1-DOF orbit (`stability_chart`, "
         f"{s.chart_p[2]} x {s.chart_q[2]} grid, p in [{fmt(s.chart_p[0])}, "
         f"{fmt(s.chart_p[1])}] N/m, q in [{fmt(s.chart_q[0])}, {fmt(s.chart_q[1])}] "
-        f"Ns/m). The orbit is stable (rate < 1) on "
+        f"Ns/m). {extended}The orbit is stable (rate < 1) on "
         f"{fmt(100 * v('design.chart.stable_fraction'), 3)} % of the grid (rates "
         f"{fmt(v('design.chart.rate_min'), 4)} to {fmt(v('design.chart.rate_max'), 4)}"
-        f"). `optimal_loop` refines the best grid point: p = {fmt(d.p, 4)} N/m, q = "
-        f"{fmt(d.q, 4)} Ns/m{' (' + opt_note + ')' if opt_note else ''}, rate "
-        f"{fmt(d.rate, 4)}, against {fmt(v('design.paper_choice.rate'), 4)} at the "
+        f"). The rate is kinked, with narrow valleys, so `design_loop` searches the best "
+        f"cells' neighbourhood by differential evolution and polishes by Nelder-Mead "
+        f"({v('design.optimum.evaluations')} rate evaluations): the optimum of the loop is "
+        f"p = {fmt(d.p, 4)} N/m, q = {fmt(d.q, 4)} Ns/m"
+        f"{' (' + opt_note + ')' if opt_note else ''}, rate {fmt(d.rate, 4)} +- "
+        f"{err:.1g} per period, against {fmt(v('design.paper_choice.rate'), 4)} at the "
         f"paper's (p, q) and {fmt(d.rate_without_loop, 4)} without the loop."
     )
 
