@@ -610,7 +610,7 @@ def design_loop(
     is still there). The rate over (p, q) is kinked (the two pieces of the delayed map switch)
     with narrow valleys whose floor holds many local minima, so the neighbourhood of the best
     ``n_starts`` cells is searched globally by differential evolution and its result polished
-    by Nelder-Mead (on the paper's 1-DOF case: ~2000 rate evaluations, ~20 s on one core).
+    by Nelder-Mead (on the paper's 1-DOF case: ~2200 rate evaluations, ~34 s of CPU time).
 
     Parameters
     ----------
