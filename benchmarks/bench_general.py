@@ -1,8 +1,10 @@
 """The general-model engine's compile and run times (issue 12), run by hand.
 
-    PYTHONPATH=src python benchmarks/bench_general.py [--repeat N]
+    PYTHONPATH=src python benchmarks/bench_general.py [--repeat N] [--json PATH]
+    PYTHONPATH=src python benchmarks/bench_general.py --markdown PATH   (the block of a JSON)
 
-prints a Markdown block with
+prints a Markdown block (:func:`general_section`; benchmarks/run_all.py appends it to
+docs/performance.md as the section "General models") with
 
 * the compile time of a new model's functions from an empty cache (engine/usercode.py: the
   generated module's three cfuncs), in a fresh process each time (target <= 10 s),
@@ -13,7 +15,7 @@ prints a Markdown block with
   over the benchmark cases of benchmarks/run_all.py (1-DOF q = -0.01 over 150 s, 2-DOF
   q = -0.05 over 200 s).
 
-Nothing is written; copy the block into docs/general-engine-performance.md.
+``--json PATH`` also writes the measurements (what :func:`general_section` reads).
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ print(json.dumps({"seconds": time.perf_counter() - t}))
 """
 
 KERNEL_COMPILE = """
-import json, time
+import json, sys, time
 import vibroimpact as vi
 from vibroimpact.models.general import load_general_model
 from vibroimpact.engine.general import _user_code
@@ -122,29 +124,87 @@ def run_times(repeat: int) -> list[tuple[str, float, float, int]]:
     return out
 
 
+def measure(repeat: int, compiles: int, kernel: bool = True) -> dict:
+    """All the measurements, as a JSON-able dict (``kernel`` False: no kernel compile)."""
+    load_start = os.getloadavg()
+    mc = model_compile_times(compiles)
+    kc = kernel_compile_time() if kernel else None
+    runs = run_times(repeat)
+    return {
+        "model_compile_s": mc,
+        "kernel_compile_s": kc,
+        "repeat": repeat,
+        "runs": [
+            {"case": c, "general_s": g, "builtin_s": b, "ratio": g / b, "impacts": n, "max_dt_s": e}
+            for c, g, b, n, e in runs
+        ],  # fmt: skip
+        "load_average": [list(load_start), list(os.getloadavg())],
+        "cpus": os.cpu_count(),
+        "python": sys.version.split()[0],
+        "command": "python benchmarks/bench_general.py",
+    }
+
+
+def general_section(data: dict) -> list[str]:
+    """The Markdown lines of the measurements ``data`` (:func:`measure`)."""
+    mc = data["model_compile_s"]
+    kc = data["kernel_compile_s"]
+    la = data["load_average"]
+    L = ["", "## General models", ""]
+    A = L.append
+    A(
+        f"`{data['command']}` (run by this command; the full account: "
+        "docs/general-engine-performance.md): a user's model (`vibroimpact.GeneralModel`, "
+        "issue 12) compiles its own functions once (three numba cfuncs, cached in the user's "
+        "cache directory) and runs in the general kernel, compiled once for all models. The "
+        "paper's two models written as general models (`examples/paper_1dof.toml`, "
+        "`examples/paper_2dof.toml`) against the built-in models, same process, interleaved, "
+        f"medians of {data['repeat']} runs each, `vi.simulate` end to end; load average "
+        f"{la[0][0]:.1f} at the start, {la[1][0]:.1f} at the end ({data['cpus']} cores)."
+    )
+    A("")
+    A("| what | time | target |")
+    A("|---|---|---|")
+    A(
+        f"| a new model's functions from an empty cache (median of {len(mc)} fresh processes) "
+        f"| {np.median(mc):.2f} s (min {min(mc):.2f}, max {max(mc):.2f}) | <= 10 s: "
+        f"{'met' if np.median(mc) <= 10 else '**not met**'} |"
+    )
+    if kc is not None:
+        A(
+            "| the general kernel's own compile (empty numba cache; once per machine, for all "
+            f"models) | {kc:.0f} s | once |"
+        )
+    A("")
+    A("| case | general model (TOML) | built-in model | ratio | impacts | max impact-time "
+      "difference |")  # fmt: skip
+    A("|---|---|---|---|---|---|")
+    for r in data["runs"]:
+        A(
+            f"| {r['case']} | {r['general_s'] * 1e3:.1f} ms | {r['builtin_s'] * 1e3:.1f} ms | "
+            f"{r['ratio']:.2f}x | {r['impacts']} | {r['max_dt_s']:.1e} s |"
+        )
+    A("")
+    A("Target (issue 12): within 1.5x of the built-in models, impacts to 1e-10 s.")
+    return L
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15, help="timed runs per case")
     parser.add_argument("--compiles", type=int, default=3, help="fresh processes per compile")
+    parser.add_argument("--no-kernel", action="store_true", help="skip the kernel's compile")
+    parser.add_argument("--json", type=Path, default=None, help="write the measurements here")
+    parser.add_argument("--markdown", type=Path, default=None,
+                        help="print the block of an earlier --json file and exit")  # fmt: skip
     args = parser.parse_args()
-    mc = model_compile_times(args.compiles)
-    kc = kernel_compile_time()
-    runs = run_times(args.repeat)
-    print("| what | time | target |")
-    print("|---|---|---|")
-    print(
-        f"| a new model's functions from an empty cache (median of {len(mc)} processes) "
-        f"| {np.median(mc):.2f} s (min {min(mc):.2f}, max {max(mc):.2f}) | <= 10 s |"
-    )
-    print(f"| the general kernel's own compile (empty numba cache, once for all models) "
-          f"| {kc:.1f} s | once |")  # fmt: skip
-    print()
-    print("| case | general (TOML) | built-in | ratio | impacts | max impact-time difference |")
-    print("|---|---|---|---|---|---|")
-    for label, tg, tb, n, err in runs:
-        row = f"{tg * 1e3:.1f} ms | {tb * 1e3:.1f} ms | {tg / tb:.2f}x | {n} | {err:.1e} s"
-        print(f"| {label} | {row} |")
-    print(f"\n(medians of {args.repeat} interleaved runs each, same process; compiled engines)")
+    if args.markdown is not None:
+        data = json.loads(args.markdown.read_text())
+    else:
+        data = measure(args.repeat, args.compiles, kernel=not args.no_kernel)
+        if args.json is not None:
+            args.json.write_text(json.dumps(data, indent=2))
+    print("\n".join(general_section(data)))
 
 
 if __name__ == "__main__":

@@ -144,31 +144,13 @@ _NREST = 1  # how many declared stops a state rests on
 
 
 # --- the right-hand side and one RK step ---------------------------------------------------------
-@_inline
-def _f(out, t, y, side, rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist,
-       y_hist, imp_pos, imp_vel, resting, cnt):  # fmt: skip
-    """_Integrator.f: delayed states from the history, the model's rhs, resting stops held.
-
-    One history lookup per distinct delay (into ``dbuf``, the whole state at t - tau_d), then
-    the slots the model reads at that delay; a state resting on a declared stop keeps its
-    position and velocity. One delay (the common case) is looked up inline; the loop over
-    several is :func:`_delayed`, out of line (inlined in this loop, the lookup took twice as
-    long: 290 against 120 ns per call, measured).
-    """
-    cnt[0] += 1
-    nd = tau.shape[0]
-    if nd == 1:
-        _hist_eval(dbuf, t - tau[0], side, t0, hs, Y0, FF, nhist, y_hist)
-        for s in range(s_state.shape[0]):
-            yd[s] = dbuf[s_state[s]]
-    elif nd > 1:
-        _delayed(t, side, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
-    _call_rhs(rhs_f, t, y, yd, p, st[_MODE], out)
-    if st[_NREST] > 0:
-        for j in range(imp_pos.shape[0]):
-            if resting[j]:
-                out[imp_pos[j]] = 0.0
-                out[imp_vel[j]] = 0.0
+@_jit
+def _hold(K, s, imp_pos, imp_vel, resting):
+    """Row s of K with the states resting on a declared stop held (position and velocity)."""
+    for j in range(imp_pos.shape[0]):
+        if resting[j]:
+            K[s, imp_pos[j]] = 0.0
+            K[s, imp_vel[j]] = 0.0
 
 
 @_jit
@@ -183,11 +165,26 @@ def _delayed(t, side, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_
 
 @_jit
 def rhs(out, t, y, side, um, hist, cnt):
-    """:func:`_f` with the work arrays and the history as tuples (calls outside a step)."""
+    """_Integrator.f outside a step: delayed slots from the history, the model's rhs, holds.
+
+    The same operations as one stage of :func:`_stages` (see there), into ``out``.
+    """
     rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
     t0, hs, Y0, FF, nhist, y_hist = hist
-    _f(out, t, y, side, rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist,
-       y_hist, imp_pos, imp_vel, resting, cnt)  # fmt: skip
+    cnt[0] += 1
+    nd = tau.shape[0]
+    if nd == 1:
+        _hist_eval(dbuf, t - tau[0], side, t0, hs, Y0, FF, nhist, y_hist)
+        for q in range(s_state.shape[0]):
+            yd[q] = dbuf[s_state[q]]
+    elif nd > 1:
+        _delayed(t, side, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
+    _call_rhs(rhs_f, t, y, yd, p, st[_MODE], out)
+    if st[_NREST] > 0:
+        for j in range(imp_pos.shape[0]):
+            if resting[j]:
+                out[imp_pos[j]] = 0.0
+                out[imp_vel[j]] = 0.0
 
 
 @_jit
@@ -206,16 +203,37 @@ def free_accel(t, y, j, abuf, um, hist):
 
 @_inline
 def _stages(lo, hi, t, y, h, K, ys, A, C, SIDE, um, hist, cnt):
-    """_Integrator.stages: the stages lo .. hi - 1 of the step into K."""
+    """_Integrator.stages: the stages lo .. hi - 1 of the step into K (_Integrator.f each).
+
+    Per stage: the delayed slots ``yd`` from the history (one lookup per distinct delay into
+    ``dbuf``, the whole state at t - tau_d; one delay inline, several out of line in
+    :func:`_delayed`), the model's rhs, the states resting on a declared stop held. Written
+    out here rather than in an inlined helper: each array argument of an inlined function is a
+    reference-count round trip per call (an atomic increment and decrement that LLVM's pruning
+    does not remove across the loop's branches), and with the ~20 arrays of a general model
+    those were most of the kernel's time (perf: NRT_incref/NRT_decref, docs/
+    general-engine-performance.md).
+    """
     rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
+    nd = tau.shape[0]
+    n_slots = s_state.shape[0]
     for s in range(lo, hi):
         _lincomb(ys, A, s, K, s, dim)
         for c in range(dim):
             ys[c] = y[c] + h * ys[c]
-        _f(K[s], t + C[s] * h, ys, SIDE[s], rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, t0,
-           hs, Y0, FF, nhist, y_hist, imp_pos, imp_vel, resting, cnt)  # fmt: skip
+        ts = t + C[s] * h
+        cnt[0] += 1
+        if nd == 1:
+            _hist_eval(dbuf, ts - tau[0], SIDE[s], t0, hs, Y0, FF, nhist, y_hist)
+            for q in range(n_slots):
+                yd[q] = dbuf[s_state[q]]
+        elif nd > 1:
+            _delayed(ts, SIDE[s], tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
+        _call_rhs(rhs_f, ts, ys, yd, p, st[_MODE], K[s])
+        if st[_NREST] > 0:
+            _hold(K, s, imp_pos, imp_vel, resting)
 
 
 @_jit
@@ -233,8 +251,18 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt):
         y_new[c] = y[c] + h * acc
     rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
     t0, hs, Y0, FF, nhist, y_hist = hist
-    _f(K[_NS], t + h, y_new, np.int64(-1), rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, t0,
-       hs, Y0, FF, nhist, y_hist, imp_pos, imp_vel, resting, cnt)  # fmt: skip
+    te = t + h  # the last stage, as in _stages, at the step's end from the left
+    cnt[0] += 1
+    nd = tau.shape[0]
+    if nd == 1:
+        _hist_eval(dbuf, te - tau[0], np.int64(-1), t0, hs, Y0, FF, nhist, y_hist)
+        for q in range(s_state.shape[0]):
+            yd[q] = dbuf[s_state[q]]
+    elif nd > 1:
+        _delayed(te, np.int64(-1), tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
+    _call_rhs(rhs_f, te, y_new, yd, p, st[_MODE], K[_NS])
+    if st[_NREST] > 0:
+        _hold(K, np.int64(_NS), imp_pos, imp_vel, resting)
     e5 = 0.0
     e3 = 0.0
     for c in range(dim):
