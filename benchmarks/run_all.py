@@ -6,6 +6,7 @@ writes
 
 * ``benchmarks/results/<case>.json``  every measured point of every tool,
 * ``benchmarks/results/machine.json`` the machine and the versions,
+* ``benchmarks/results/general.json`` general models: compile time and speed (bench_general.py),
 * ``docs/performance_work_precision.png``  wall time vs max impact-time error (log-log),
 * ``docs/performance.md``  the tables, the ratios at impact-time error 1e-9 and the discussion.
 
@@ -41,6 +42,9 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE / "competitors"))
 
 from scipy_restart import simulate_scipy  # noqa: E402
+
+sys.path.insert(0, str(HERE))
+from bench_general import general_section  # noqa: E402
 
 import vibroimpact as vi  # noqa: E402
 from vibroimpact.engine.options import SolverOptions  # noqa: E402
@@ -1206,6 +1210,17 @@ def sweep_section(rows: list[dict], quick: bool) -> list[str]:
     return L
 
 
+def run_general_benchmark(res_dir: Path, quick: bool) -> dict:
+    """benchmarks/bench_general.py in a fresh process: a new general model's compile time and
+    the paper's models written as general models against the built-in ones (issue 12)."""
+    out = res_dir / "general.json"
+    extra = ["--repeat", "3", "--compiles", "1", "--no-kernel"] if quick else []
+    cmd = [sys.executable, str(HERE / "bench_general.py"), *extra, "--json", str(out)]
+    print("general:", " ".join(cmd[1:]))
+    subprocess.run(cmd, check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+    return json.loads(out.read_text())
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -1246,6 +1261,7 @@ def main(argv=None):
         cases.append(case)
     plot(cases, png_path)
     sweep_row = run_sweep_benchmark(res_dir, quick=args.quick)
+    general = run_general_benchmark(res_dir, quick=args.quick)
     total = time.perf_counter() - t_start
     try:
         machine["load_average_end"] = os.getloadavg()
@@ -1255,6 +1271,7 @@ def main(argv=None):
     write_doc(doc_path, cases, machine, compile_info, command, total, png_path.name)
     with open(doc_path, "a", encoding="utf-8") as fh:
         fh.write("\n".join(sweep_section(sweep_row, quick=args.quick)) + "\n")
+        fh.write("\n".join(general_section(general)) + "\n")
         # measured by hand (A/B of kernel versions), not by this script: kept in its own file
         fh.write("\n" + KERNEL_STRUCTURE.read_text(encoding="utf-8"))
     print(f"wrote {doc_path}, {png_path}, {res_dir}/*.json in {total:.0f} s")

@@ -85,6 +85,9 @@ if PYTHON_TWIN:
     def _call_rhs(f, t, y, yd, p, mode, out):
         f(t, y, yd, p, mode, out)
 
+    def _call_rhs_row(f, t, y, yd, p, mode, K, s):
+        f(t, y, yd, p, mode, K[s])
+
     def _call_surfaces(f, t, y, p, mode, out):
         f(t, y, p, mode, out)
 
@@ -97,20 +100,57 @@ else:
     _jit = njit(cache=True, error_model="numpy")
     _inline = njit(cache=True, error_model="numpy", inline="always")
 
+    from numba import types
+    from numba.extending import intrinsic
+
     def _prim(d):
         return d
 
+    @intrinsic
+    def _ptr(typingctx, arr):
+        """The data pointer of a float64 array (for the model's cfuncs).
+
+        ``arr.ctypes`` would do, but it holds a reference to the array: an NRT incref/decref
+        pair per use that LLVM does not prune here, four per rhs call (measured). The caller's
+        variables keep the arrays alive during the call.
+        """
+        if not (isinstance(arr, types.Array) and arr.dtype == types.float64):
+            return None
+
+        def codegen(context, builder, signature, args):
+            return context.make_array(signature.args[0])(context, builder, args[0]).data
+
+        return types.CPointer(types.float64)(arr), codegen
+
+    @intrinsic
+    def _row_ptr(typingctx, arr, i):
+        """The data pointer of row i of a C-contiguous 2-d float64 array, without a view."""
+        if not (isinstance(arr, types.Array) and arr.ndim == 2 and arr.layout == "C"):
+            return None
+
+        def codegen(context, builder, signature, args):
+            ary = context.make_array(signature.args[0])(context, builder, args[0])
+            ncol = builder.extract_value(ary.shape, 1)
+            i = context.cast(builder, args[1], signature.args[1], types.intp)
+            return builder.gep(ary.data, [builder.mul(i, ncol)])
+
+        return types.CPointer(types.float64)(arr, i), codegen
+
     @_inline
     def _call_rhs(f, t, y, yd, p, mode, out):
-        f(t, y.ctypes, yd.ctypes, p.ctypes, mode, out.ctypes)
+        f(t, _ptr(y), _ptr(yd), _ptr(p), mode, _ptr(out))
+
+    @_inline
+    def _call_rhs_row(f, t, y, yd, p, mode, K, s):
+        f(t, _ptr(y), _ptr(yd), _ptr(p), mode, _row_ptr(K, s))
 
     @_inline
     def _call_surfaces(f, t, y, p, mode, out):
-        f(t, y.ctypes, p.ctypes, mode, out.ctypes)
+        f(t, _ptr(y), _ptr(p), mode, _ptr(out))
 
     @_inline
     def _call_jump(f, k, t, y, p, out):
-        f(k, t, y.ctypes, p.ctypes, out.ctypes)
+        f(k, t, _ptr(y), _ptr(p), _ptr(out))
 
 
 _hist_eval = _prim(_k._hist_eval)
@@ -231,7 +271,7 @@ def _stages(lo, hi, t, y, h, K, ys, A, C, SIDE, um, hist, cnt):
                 yd[q] = dbuf[s_state[q]]
         elif nd > 1:
             _delayed(ts, SIDE[s], tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
-        _call_rhs(rhs_f, ts, ys, yd, p, st[_MODE], K[s])
+        _call_rhs_row(rhs_f, ts, ys, yd, p, st[_MODE], K, s)
         if st[_NREST] > 0:
             _hold(K, s, imp_pos, imp_vel, resting)
 
@@ -260,7 +300,7 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt):
             yd[q] = dbuf[s_state[q]]
     elif nd > 1:
         _delayed(te, np.int64(-1), tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
-    _call_rhs(rhs_f, te, y_new, yd, p, st[_MODE], K[_NS])
+    _call_rhs_row(rhs_f, te, y_new, yd, p, st[_MODE], K, np.int64(_NS))
     if st[_NREST] > 0:
         _hold(K, np.int64(_NS), imp_pos, imp_vel, resting)
     e5 = 0.0
