@@ -1,4 +1,4 @@
-"""The general-model engine's compile and run times (issue 12), run by hand.
+"""The general-model engine's compile and run times (issue 12), by hand or from run_all.py.
 
     PYTHONPATH=src python benchmarks/bench_general.py [--repeat N] [--json PATH]
     PYTHONPATH=src python benchmarks/bench_general.py --markdown PATH   (the block of a JSON)
