@@ -7,10 +7,19 @@ DOP853 with saltation matrices at the events (:mod:`.flow`), orbits are found by
 multiple shooting over the event sequence (:mod:`.orbits`), followed in any parameter with
 fold / period-doubling / Neimark-Sacker / grazing detection (:mod:`.continuation`), and their
 stability under the delays is the spectrum of the linearised delayed hybrid system by
-Chebyshev collocation (:mod:`.delayed`). See docs/general-analysis.md.
+Chebyshev collocation (:mod:`.delayed`); orbits and multipliers for delays that are not
+multiples of the period by piecewise collocation of the delay equation (:mod:`.dde_orbit`).
+See docs/general-analysis.md.
 """
 
 from .continuation import GeneralBranch, GeneralSpecialPoint, continue_general_orbit
+from .dde_orbit import (
+    DDEOrbit,
+    DDESpectrum,
+    dde_orbit_spectrum,
+    find_dde_orbit,
+    refine_dde_orbit,
+)
 from .delayed import general_delayed_spectrum
 from .equations import ModelEquations
 from .flow import GeneralFlow
@@ -27,4 +36,9 @@ __all__ = [
     "GeneralSpecialPoint",
     "continue_general_orbit",
     "general_delayed_spectrum",
+    "DDEOrbit",
+    "DDESpectrum",
+    "find_dde_orbit",
+    "dde_orbit_spectrum",
+    "refine_dde_orbit",
 ]

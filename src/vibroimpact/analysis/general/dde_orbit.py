@@ -5,9 +5,9 @@ y(t - tau) is the orbit itself read tau earlier (its periodic extension), so the
 periodic solution of the delay equation, not of an ODE. It is found by piecewise collocation:
 
 * the mesh over one period: the event times t_j (unknowns) and the breakpoints
-  t_j + l tau_i (mod P), l = 1..L, where the delayed argument crosses an event (l = 1: the
-  delayed state jumps, so y' jumps) and where that kink propagates (l >= 2: y^(l) jumps);
-  the mesh moves with the unknown event times;
+  t_j + sum_i l_i tau_i (mod P), 1 <= sum_i l_i <= L: where the delayed argument crosses an
+  event (sum 1: the delayed state jumps, so y' jumps) and where that kink propagates (sum
+  l: y^(l) jumps); the mesh moves with the unknown event times;
 * on each piece, the state's values at N + 1 Chebyshev-Lobatto points (a polynomial of degree
   N), collocated at the N Gauss-Legendre points: y' = f(t, y, y(t - tau_i)), the delayed
   values interpolated on the pieces of the orbit itself;
@@ -30,6 +30,7 @@ a current event with a nonzero impulse (tau_i a multiple of P) is refused here:
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 
@@ -41,17 +42,31 @@ from .delayed import _cheb
 from .equations import ModelEquations, model_period
 from .orbits import _event_rows
 
-__all__ = ["DDEOrbit", "find_dde_orbit", "dde_orbit_spectrum", "DDESpectrum"]
+__all__ = ["DDEOrbit", "DDESpectrum", "dde_orbit_spectrum", "find_dde_orbit", "refine_dde_orbit"]
 
 
 @dataclass(frozen=True)
 class _Item:
-    """A mesh point: event ``j`` (``l == 0``) or breakpoint t_j + l tau - w P."""
+    """A mesh point: event ``j`` (``level == 0``) or breakpoint t_j + tau - w P.
+
+    ``tau`` = sum_i l_i tau_i with ``level`` = sum_i l_i (level 1: a delayed jump arrives).
+    """
 
     j: int
-    l: int
+    level: int
     tau: float
     w: int
+
+
+def _shifts(taus, L):
+    """Every sum of the delays with 1 <= total multiplicity <= L, shortest first, once each."""
+    out = {}
+    for counts in itertools.product(range(L + 1), repeat=len(taus)):
+        lv = sum(counts)
+        if 1 <= lv <= L:
+            shift = sum(c * t for c, t in zip(counts, taus, strict=True))
+            out.setdefault(round(shift, 12), (shift, lv))
+    return sorted(out.values(), key=lambda v: (v[1], v[0]))
 
 
 def _nodes(N: int):
@@ -126,7 +141,7 @@ class _Problem:
     """The collocation equations of one event sequence on a fixed mesh structure."""
 
     def __init__(self, model, P, seq, t_guess, N, L):
-        self.model, self.P, self.seq, self.N = model, P, seq, N
+        self.model, self.P, self.seq, self.N, self.L = model, P, seq, N, L
         self.eqs = eqs = ModelEquations(model)
         self.values = dict(model.parameters())
         self.n, self.m = eqs.n, len(seq)
@@ -136,27 +151,26 @@ class _Problem:
         self.x, self.w, self.D, self.xg, self.E, self.DE = _nodes(N)
         t0 = t_guess[0]
         items = [(_Item(j, 0, 0.0, 0), t_guess[j]) for j in range(self.m)]
-        for tau in sorted(set(self.delays)):
+        for shift, lv in _shifts(sorted(set(self.delays)), L):
             for j in range(self.m):
-                for lv in range(1, L + 1):
-                    s = t_guess[j] + lv * tau
-                    w = math.floor((s - t0) / P)
-                    tt = s - w * P
-                    near = [abs((tt - u + P / 2) % P - P / 2) for _, u in items]
-                    if min(near) > 1e-7 * P:
-                        items.append((_Item(j, lv, tau, w), tt))
+                s = t_guess[j] + shift
+                w = math.floor((s - t0) / P)
+                tt = s - w * P
+                near = [abs((tt - u + P / 2) % P - P / 2) for _, u in items]
+                if min(near) > 1e-7 * P:
+                    items.append((_Item(j, lv, shift, w), tt))
         items.sort(key=lambda it: it[1])
         self.items = [it for it, _ in items]
         self.n_pieces = len(self.items)
         mode, self.piece_mode = seq[-1][1], []
         for it in self.items:
-            if it.l == 0:
+            if it.level == 0:
                 mode = seq[it.j][1]
             self.piece_mode.append(mode)
         self.size = self.m + self.n_pieces * (N + 1) * self.n
 
     def bounds(self, t):
-        b = [t[it.j] + it.l * it.tau - it.w * self.P for it in self.items]
+        b = [t[it.j] + it.tau - it.w * self.P for it in self.items]
         b.append(t[0] + self.P)
         b = np.asarray(b)
         if np.any(np.diff(b) <= 0.0):
@@ -181,7 +195,10 @@ class _Problem:
         return row @ V[q]
 
     def delayed(self, bounds, V, s):
-        return [float(self.evaluate(bounds, V, s - d)[k]) for d, k in zip(self.delays, self.slot_state)]
+        return [
+            float(self.evaluate(bounds, V, s - d)[k])
+            for d, k in zip(self.delays, self.slot_state, strict=True)
+        ]
 
     def residual(self, z):
         t, V = self.split(z)
@@ -197,7 +214,7 @@ class _Problem:
             nxt = (q + 1) % self.n_pieces
             end = V[q, -1]
             it = self.items[nxt]
-            if it.l == 0:
+            if it.level == 0:
                 k = self.seq[it.j][0]
                 te = b[q + 1]
                 p = self.p[mode]
@@ -247,7 +264,7 @@ def find_dde_orbit(
     model,
     period: float | str | None = None,
     *,
-    N: int = 16,
+    N: int = 20,
     levels: int = 3,
     guess=None,
     transient_periods: int = 200,
@@ -263,7 +280,7 @@ def find_dde_orbit(
     N : int
         Polynomial degree per piece (N Gauss collocation points).
     levels : int
-        Breakpoints t_j + l tau_i for l = 1..levels enter the mesh.
+        Breakpoints t_j + sum_i l_i tau_i with 1 <= sum_i l_i <= levels enter the mesh.
     guess : Trajectory, optional
         A run of the model settled on the orbit (its last period is taken); by default
         :func:`vibroimpact.simulate` over ``transient_periods`` periods (compiled engine).
@@ -290,13 +307,19 @@ def find_dde_orbit(
         )
     seq = tuple((names.index(r[1]), modes.index(r[3])) for r in rows)
     t_guess = np.array([r[0] for r in rows])
+    return _collocate(model, P, seq, t_guess, N, levels, traj.state, shift=P)
+
+
+def _collocate(model, P, seq, t_guess, N, levels, state, shift) -> DDEOrbit:
+    """Solve the collocation from ``state(t, side)`` (read at t - ``shift``) as the guess."""
+    names, modes = [ev.name for ev in model.events], model.mode_names
     prob = _Problem(model, P, seq, t_guess, N, levels)
     b = prob.bounds(t_guess)
     V = np.empty((prob.n_pieces, N + 1, prob.n))
     for q in range(prob.n_pieces):
-        s = b[q] + (b[q + 1] - b[q]) * (prob.x + 1.0) / 2.0 - P  # the settled period before
-        V[q, :-1] = np.asarray(traj.state(s[:-1], side="right"))
-        V[q, -1] = np.asarray(traj.state(s[-1], side="left"))
+        s = b[q] + (b[q + 1] - b[q]) * (prob.x + 1.0) / 2.0 - shift
+        V[q, :-1] = np.asarray(state(s[:-1], side="right"))
+        V[q, -1] = np.asarray(state(s[-1], side="left"))
     z, res, its = prob.solve(np.concatenate([t_guess, V.ravel()]))
     t, V = prob.split(z)
     b = prob.bounds(t)
@@ -309,6 +332,29 @@ def find_dde_orbit(
         model, P, t.copy(), np.array(ym), np.array(yp), tuple(names[k] for k, _ in seq),
         tuple(modes[md] for _, md in seq), N, b, V, res, its, prob,
     )  # fmt: skip
+
+
+def refine_dde_orbit(orbit: DDEOrbit, N: int) -> DDEOrbit:
+    """Return the orbit collocated with degree ``N`` per piece, started from ``orbit``.
+
+    Parameters
+    ----------
+    orbit : DDEOrbit
+        A collocated orbit.
+    N : int
+        The new degree.
+
+    Returns
+    -------
+    DDEOrbit
+    """
+    pr = orbit.problem
+
+    def state(s, side="right"):
+        return np.array([orbit.state(v, side) for v in np.atleast_1d(s)])
+
+    N = check_int("N", N, ge=2)
+    return _collocate(orbit.model, orbit.period, pr.seq, orbit.t, N, pr.L, state, shift=0.0)
 
 
 @dataclass
@@ -354,7 +400,9 @@ class _Linear:
             rows, Ablk, Bs = [], np.zeros((pr.N * n, pr.N * n)), []
             for i, s in enumerate(tg):
                 yd = pr.delayed(b, V, s)
-                Ablk[i * n : (i + 1) * n, i * n : (i + 1) * n] = eqs.A(mode, s, list(Yg[i]), yd, pr.p[mode])
+                Ablk[i * n : (i + 1) * n, i * n : (i + 1) * n] = eqs.A(
+                    mode, s, list(Yg[i]), yd, pr.p[mode]
+                )
                 Bs.append(eqs.B(mode, s, list(Yg[i]), yd, pr.p[mode]))
                 rows.append([pr.locate(b, s - d) for d in pr.delays])
             C = np.kron(pr.DE * (2.0 / h), np.eye(n)) - Ablk @ np.kron(pr.E, np.eye(n))
@@ -371,7 +419,7 @@ class _Linear:
         before, after = pr.piece_mode[prev], pr.piece_mode[q]
         ym, yp = V[prev, -1], V[q, 0]
         yd = pr.delayed(b, V, te)
-        if it.l == 0:
+        if it.level == 0:
             k = pr.seq[it.j][0]
             fm = eqs.f(before, te, list(ym), yd, pr.p[before])
             fp = eqs.f(after, te, list(yp), yd, pr.p[after])
@@ -381,22 +429,24 @@ class _Linear:
             S = Jh + np.outer(fp - Jh @ fm - ht, nvec)
             self._check_simultaneous(te, q)
             return {"event": it.j, "S": S, "n": nvec}
-        if it.l != 1:
+        if it.level != 1:
             return {}
         # the delayed jump of event j arrives: the slots with this delay switch y^- -> y^+
         lo, hi = list(yd), list(yd)
         ev_m, ev_p = orb.y_minus[it.j], orb.y_plus[it.j]
-        for s, (d, k) in enumerate(zip(pr.delays, pr.slot_state)):
+        for s, (d, k) in enumerate(zip(pr.delays, pr.slot_state, strict=True)):
             if d == it.tau:
                 lo[s], hi[s] = float(ev_m[k]), float(ev_p[k])
-        df = eqs.f(after, te, list(ym), hi, pr.p[after]) - eqs.f(after, te, list(ym), lo, pr.p[after])
+        df = eqs.f(after, te, list(ym), hi, pr.p[after]) - eqs.f(
+            after, te, list(ym), lo, pr.p[after]
+        )
         return {"impulse": -df, "source": it.j, "back": it.w}
 
     def _check_simultaneous(self, te, q):
         """Refuse a delayed jump that arrives exactly at a current event with an impulse."""
         pr, orb = self.pr, self.orbit
         for j in range(pr.m):
-            for s, (d, k) in enumerate(zip(pr.delays, pr.slot_state)):
+            for s, (d, k) in enumerate(zip(pr.delays, pr.slot_state, strict=True)):
                 u = (orb.t[j] + d - te) / orb.period
                 if abs(u - round(u)) < 1e-7 and orb.y_plus[j][k] != orb.y_minus[j][k]:
                     yd = pr.delayed(orb.bounds, orb.values, te)
@@ -406,7 +456,9 @@ class _Linear:
                     lo[s] = float(orb.y_minus[j][k])
                     md = pr.piece_mode[q]
                     ym = orb.values[(q - 1) % pr.n_pieces, -1]
-                    df = pr.eqs.f(md, te, list(ym), hi, pr.p[md]) - pr.eqs.f(md, te, list(ym), lo, pr.p[md])
+                    df = pr.eqs.f(md, te, list(ym), hi, pr.p[md]) - pr.eqs.f(
+                        md, te, list(ym), lo, pr.p[md]
+                    )
                     if np.any(np.abs(df) > 0.0):
                         raise ParameterError(
                             "delay", d,
@@ -480,3 +532,17 @@ def dde_orbit_spectrum(orbit: DDEOrbit, n_show: int = 6) -> DDESpectrum:
     ev = np.linalg.eigvals(M)
     ev = ev[np.argsort(-np.abs(ev))]
     return DDESpectrum(ev[:n_show], float(abs(ev[0])), orbit.N)
+
+
+def _as_delayed_spectrum(orbit: DDEOrbit, n_show: int, estimate_error: bool):
+    """The spectrum as a :class:`vibroimpact.analysis.delayed.DelayedSpectrum` (one piece)."""
+    from ..delayed import DelayedSpectrum
+
+    spec = dde_orbit_spectrum(orbit, n_show)
+    err = 1e-12 * spec.radius
+    if estimate_error:
+        finer = dde_orbit_spectrum(refine_dde_orbit(orbit, orbit.N + 4), n_show)
+        err += 2.0 * abs(finer.radius - spec.radius)
+    mults = {"A": spec.multipliers, "B": spec.multipliers}
+    radius = {"A": spec.radius, "B": spec.radius}
+    return DelayedSpectrum(mults, radius, spec.radius, "A", orbit.N, err)

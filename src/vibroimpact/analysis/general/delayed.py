@@ -238,9 +238,13 @@ def general_delayed_spectrum(
 
     Parameters
     ----------
-    orbit : GeneralOrbit
-        From :func:`~vibroimpact.analysis.general.find_general_orbit`; the model must have
-        delayed states (each delay a multiple of the period, as the orbit requires).
+    orbit : GeneralOrbit or DDEOrbit
+        From :func:`~vibroimpact.analysis.general.find_general_orbit` (each delay a multiple
+        of the period), or from :func:`~vibroimpact.analysis.general.find_dde_orbit` (any
+        delays; then :func:`~vibroimpact.analysis.general.dde_orbit_spectrum` on the orbit's
+        own mesh and degree, ``N``, ``n_iter`` and ``rng`` unused, both pieces the same
+        linear map and ``rate`` its spectral radius, ``rate_error`` from the orbit
+        recollocated at N + 4). The model must have delayed states.
     N : int
         Chebyshev degree per flight (spectral convergence; check with 2N).
     n_iter : int
@@ -264,6 +268,10 @@ def general_delayed_spectrum(
         error estimate, :func:`vibroimpact.analysis.delayed._growth_rate`).
     """
     N = check_int("N", N, ge=2)
+    from .dde_orbit import DDEOrbit, _as_delayed_spectrum
+
+    if isinstance(orbit, DDEOrbit):  # delays not tied to the period: N is the orbit's own
+        return _as_delayed_spectrum(orbit, n_show, estimate_error)
     lin = _Linearised(orbit, N)
     mults, radius = {}, {}
     for c in ("A", "B"):

@@ -311,7 +311,8 @@ def delay_multiples(eqs: ModelEquations, values: Mapping[str, float], period: fl
                 d,
                 f"the delay of {name} is {d:.12g}, not an integer multiple of the orbit's "
                 f"period {period:.12g} (ratio {k:.9g}): only then is the delayed state the "
-                "current one on the orbit; orbits of other delays are not supported",
+                "current one on the orbit; for other delays use find_dde_orbit (the "
+                "collocated orbit of the delay equation)",
             )
         out.append(int(round(k)))
     return out
