@@ -11,6 +11,10 @@ and the multipliers against the oracle's measured contraction.
 
 from __future__ import annotations
 
+import copy
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -22,8 +26,11 @@ from vibroimpact.analysis.general import (
     general_delayed_spectrum,
 )
 from vibroimpact.engine.reference_general import reference_simulate_general
-from vibroimpact.errors import ParameterError
+from vibroimpact.errors import NoOrbitError, ParameterError
 from vibroimpact.models.general import GeneralModel
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_general_orbits import SOFT_STOP  # noqa: E402
 
 GOLDEN = (5**0.5 - 1) / 2
 
@@ -51,11 +58,23 @@ def two_delays() -> GeneralModel:
     return GeneralModel.from_dict(d)
 
 
+def soft_stop() -> GeneralModel:
+    """The soft stop of test_general_orbits.py (modes free / contact, events 'enter' and
+    'leave', a damping cc v only in contact) with the loop Q (v - v(t - 0.3 P)) in both."""
+    d = copy.deepcopy(SOFT_STOP)
+    d["model"]["parameters"]["Q"] = -0.05
+    d["model"]["delays"] = {"T": "0.3*2*pi/w"}
+    d["model"]["rhs"]["v"] += " + Q*(v - v(t - T))"
+    d["model"]["rhs"]["contact"]["v"] += " + Q*(v - v(t - T))"
+    return GeneralModel.from_dict(d)
+
+
 CASES = {
     "0.3P": lambda: loop_duffing(0.3, Q=-0.05),
     "goldenP": lambda: loop_duffing(GOLDEN, Q=-0.05),
     "1.3P": lambda: loop_duffing(1.3, Q=-0.05),
     "0.3P+0.55P": two_delays,
+    "soft stop": soft_stop,
 }
 
 
@@ -85,18 +104,23 @@ def test_collocated_orbit_matches_the_settled_simulation(case):
     (checked too), a thousand times what the test resolves. Cases: tau = 0.3 P, the golden
     fraction of P, 1.3 P (a history longer than a period), and two delays (0.3 P on v,
     0.55 P on x: the mesh needs the mixed breakpoints t_j + T + T2; without them the orbit
-    is 2e-8 off, measured).
+    is 2e-8 off, measured), and the soft stop (two modes, two events a period, a field that
+    jumps at the surface: the mode-dependent pieces).
     """
     model = CASES[case]()
     orbit = find_dde_orbit(model, N=16)
-    assert orbit.events == ("impact",) and orbit.residual < 1e-10
+    assert orbit.residual < 1e-10
     P = orbit.period
     run = vi.simulate(model, 300 * P, rtol=1e-12, atol=1e-14)
-    last = [e for e in run.events if e.kind == "event"][-3:]
+    last = [e for e in run.events if e.kind == "event"][-2 * orbit.n_events :]
+    assert sorted(e.name for e in last) == sorted(2 * orbit.events)
     for ev in last:
-        assert phase_error(ev.t, orbit.t[0], P) < 1e-9
-        np.testing.assert_allclose(ev.y_before, orbit.y_minus[0], atol=1e-9)
-        np.testing.assert_allclose(ev.y_after, orbit.y_plus[0], atol=1e-9)
+        j = orbit.events.index(ev.name)
+        assert phase_error(ev.t, orbit.t[j], P) < 1e-9
+        np.testing.assert_allclose(ev.y_before, orbit.y_minus[j], atol=1e-9)
+        np.testing.assert_allclose(ev.y_after, orbit.y_plus[j], atol=1e-9)
+    if case == "soft stop":
+        return
     plain = an.find_general_orbit(loop_duffing(1, Q=0.0))
     assert np.abs(plain.y_minus[0] - orbit.y_minus[0]).max() > 1e-4
 
@@ -157,8 +181,9 @@ def test_dominant_multiplier_matches_the_simulated_contraction(case):
     the orbit's state with a constant history (a perturbation ~1e-3) and runs 24 periods;
     the log of the distance to the orbit at t = n P, n = 6..24 (1e-4 .. 1e-9), is fitted by
     a line: measured within 0.2% of the radius (0.3P: 0.4949, 0.3P with Q = +0.05: 0.7613,
-    golden: 0.5950, 1.3P: 0.5658, two delays: 0.4795). Dropping the delayed-jump impulse at
-    t_j + tau moves the radius by 2-7% (0.528, 0.720, 0.583 for the first three): 0.5% is
+    golden: 0.5950, 1.3P: 0.5658, two delays: 0.4795, soft stop: 0.5136). Dropping the
+    delayed-jump impulse at t_j + tau moves the radius by 2-7% (0.528, 0.720, 0.583 for the
+    first three; the soft stop has no impulse, v is continuous there): 0.5% is
     asserted. general_delayed_spectrum on the DDEOrbit gives the same radius as its rate.
     """
     model = loop_duffing(0.3, Q=0.05) if case == "0.3P,Q=+0.05" else CASES[case]()
@@ -176,3 +201,14 @@ def test_dominant_multiplier_matches_the_simulated_contraction(case):
     measured = float(np.exp(np.polyfit(ns, np.log(dev), 1)[0]))
     assert measured == pytest.approx(spec.rate, rel=0.005)
     assert spec.stable
+
+
+def test_what_is_refused_is_said():
+    """Bad degree, an orbit without events, and the shooting's pointer to find_dde_orbit."""
+    model = loop_duffing(0.3, Q=-0.05)
+    with pytest.raises(ParameterError, match="'N'"):
+        find_dde_orbit(model, N=1)
+    with pytest.raises(NoOrbitError, match="no isolated events"):
+        find_dde_orbit(model.replace(A=0.1), transient_periods=40)
+    with pytest.raises(ParameterError, match="find_dde_orbit"):
+        an.find_general_orbit(model)

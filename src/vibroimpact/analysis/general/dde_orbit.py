@@ -132,6 +132,11 @@ class DDEOrbit:
     iterations: int
     problem: object = field(repr=False, default=None)
 
+    @property
+    def n_events(self) -> int:
+        """Events per period."""
+        return len(self.events)
+
     def state(self, t, side: str = "right") -> np.ndarray:
         """Return the orbit's state at time ``t`` (periodic extension; ``side`` at a jump)."""
         return self.problem.evaluate(self.bounds, self.values, float(t), side)
