@@ -156,14 +156,19 @@ class _Problem:
         self.x, self.w, self.D, self.xg, self.E, self.DE = _nodes(N)
         t0 = t_guess[0]
         items = [(_Item(j, 0, 0.0, 0), t_guess[j]) for j in range(self.m)]
+        self.arrivals: dict = {}  # breakpoint -> the delayed jumps (j, tau, w) arriving there
         for shift, lv in _shifts(sorted(set(self.delays)), L):
             for j in range(self.m):
                 s = t_guess[j] + shift
                 w = math.floor((s - t0) / P)
                 tt = s - w * P
                 near = [abs((tt - u + P / 2) % P - P / 2) for _, u in items]
-                if min(near) > 1e-7 * P:
+                i = int(np.argmin(near))
+                if near[i] > 1e-7 * P:
                     items.append((_Item(j, lv, shift, w), tt))
+                    i = len(items) - 1
+                if lv == 1 and items[i][0].level > 0:  # a delayed jump arrives here
+                    self.arrivals.setdefault(items[i][0], []).append((j, shift, w))
         items.sort(key=lambda it: it[1])
         self.items = [it for it, _ in items]
         self.n_pieces = len(self.items)
@@ -434,18 +439,20 @@ class _Linear:
             S = Jh + np.outer(fp - Jh @ fm - ht, nvec)
             self._check_simultaneous(te, q)
             return {"event": it.j, "S": S, "n": nvec}
-        if it.level != 1:
+        arrivals = pr.arrivals.get(it, [])
+        if not arrivals:
             return {}
-        # the delayed jump of event j arrives: the slots with this delay switch y^- -> y^+
-        lo, hi = list(yd), list(yd)
-        ev_m, ev_p = orb.y_minus[it.j], orb.y_plus[it.j]
-        for s, (d, k) in enumerate(zip(pr.delays, pr.slot_state, strict=True)):
-            if d == it.tau:
-                lo[s], hi[s] = float(ev_m[k]), float(ev_p[k])
-        df = eqs.f(after, te, list(ym), hi, pr.p[after]) - eqs.f(
-            after, te, list(ym), lo, pr.p[after]
-        )
-        return {"impulse": -df, "source": it.j, "back": it.w}
+        # each delayed jump of event j arriving here switches its delay's slots y^- -> y^+
+        # (with several at once, each from the common state: exact where f is affine in them)
+        out = []
+        for j, tau, w in arrivals:
+            lo, hi = list(yd), list(yd)
+            for s, (d, k) in enumerate(zip(pr.delays, pr.slot_state, strict=True)):
+                if d == tau:
+                    lo[s], hi[s] = float(orb.y_minus[j][k]), float(orb.y_plus[j][k])
+            fhi = eqs.f(after, te, list(ym), hi, pr.p[after])
+            out.append((-(fhi - eqs.f(after, te, list(ym), lo, pr.p[after])), j, w))
+        return {"impulses": out}
 
     def _check_simultaneous(self, te, q):
         """Refuse a delayed jump that arrives exactly at a current event with an impulse."""
@@ -487,9 +494,10 @@ class _Linear:
             if "S" in jn:
                 ndt[jn["event"]] = -(jn["n"] @ pre)
                 d0 = jn["S"] @ pre
-            elif "impulse" in jn:
-                dt_src = ndt[jn["source"]] if jn["back"] == 0 else dts[jn["back"] - 1, jn["source"]]
-                d0 = pre + jn["impulse"] * dt_src
+            elif "impulses" in jn:
+                d0 = pre.copy()
+                for imp, j, w in jn["impulses"]:
+                    d0 = d0 + imp * (ndt[j] if w == 0 else dts[w - 1, j])
             else:
                 d0 = pre
             pc = self.pieces[q]
