@@ -212,3 +212,13 @@ def test_what_is_refused_is_said():
         find_dde_orbit(model.replace(A=0.1), transient_periods=40)
     with pytest.raises(ParameterError, match="find_dde_orbit"):
         an.find_general_orbit(model)
+
+
+def test_a_run_given_as_guess_gives_the_same_orbit():
+    """guess= a run of 150 periods (the default is 200): the same orbit to rounding (~4e-14)."""
+    model = loop_duffing(0.3, Q=-0.05)
+    P = 2 * np.pi / 1.2
+    run = vi.simulate(model, 150 * P, rtol=1e-11)
+    a, b = find_dde_orbit(model, guess=run, N=12), find_dde_orbit(model, N=12)
+    assert phase_error(a.t[0], b.t[0], P) < 1e-11
+    np.testing.assert_allclose(a.y_minus, b.y_minus, atol=1e-11)

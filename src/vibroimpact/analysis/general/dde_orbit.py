@@ -307,7 +307,7 @@ def find_dde_orbit(
     if guess is None:
         traj, t_end = _guess_run(model, P, check_int("transient_periods", transient_periods, ge=3))
     else:
-        traj, t_end = guess, float(guess.t[-1])
+        traj, t_end = guess, float(guess.t_end)
     rows = [r for r in _event_rows(traj) if t_end - P <= r[0] < t_end]
     names, modes = [ev.name for ev in model.events], model.mode_names
     if not rows or any(r[1] not in names for r in rows):
