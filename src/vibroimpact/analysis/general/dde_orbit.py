@@ -33,6 +33,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import sympy as sp
@@ -60,7 +61,7 @@ class _Item:
 
 def _shifts(taus, L):
     """Every sum of the delays with 1 <= total multiplicity <= L, shortest first, once each."""
-    out = {}
+    out: dict = {}
     for counts in itertools.product(range(L + 1), repeat=len(taus)):
         lv = sum(counts)
         if 1 <= lv <= L:
@@ -118,7 +119,7 @@ class DDEOrbit:
         Newton iterations.
     """
 
-    model: object
+    model: Any
     period: float
     t: np.ndarray
     y_minus: np.ndarray
@@ -130,7 +131,7 @@ class DDEOrbit:
     values: np.ndarray
     residual: float
     iterations: int
-    problem: object = field(repr=False, default=None)
+    problem: Any = field(repr=False, default=None)
 
     @property
     def n_events(self) -> int:
@@ -180,9 +181,7 @@ class _Problem:
         self.size = self.m + self.n_pieces * (N + 1) * self.n
 
     def bounds(self, t):
-        b = [t[it.j] + it.tau - it.w * self.P for it in self.items]
-        b.append(t[0] + self.P)
-        b = np.asarray(b)
+        b = np.asarray([*(t[it.j] + it.tau - it.w * self.P for it in self.items), t[0] + self.P])
         if np.any(np.diff(b) <= 0.0):
             raise NoOrbitError("the events and delay breakpoints of the orbit left their order")
         return b
@@ -256,6 +255,8 @@ class _Problem:
 
 def _period(model, period) -> float:
     expr = model_period(model, period)
+    if expr is None:  # model_period raises for an autonomous model; kept for the types
+        raise ParameterError("period", period, "a forcing period (the model is autonomous)")
     subs = {sp.Symbol(k, real=True): float(v) for k, v in model.parameters().items()}
     return float(expr.xreplace(subs))
 
