@@ -55,7 +55,9 @@ def _run(env: dict, cwd: Path) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_a_second_process_reuses_the_model_and_kernel_caches(tmp_path):
+    """Slow: the first process compiles the general kernels into an empty cache (40-110 s)."""
     env = dict(os.environ, VIBROIMPACT_CACHE_DIR=str(tmp_path / "cache"))
     first = _run(env, tmp_path)
     second = _run(env, tmp_path)

@@ -89,6 +89,10 @@ _GENERAL = (
     "GeneralSpecialPoint",
     "continue_general_orbit",
     "general_delayed_spectrum",
+    "DDEOrbit",
+    "find_dde_orbit",
+    "refine_dde_orbit",
+    "dde_orbit_spectrum",
 )
 
 
