@@ -168,7 +168,7 @@ def optimum_vs_paper(rep: Reproduction) -> Any:
         axs[row, 1].set_title(
             f"{name}: |x(t) - x(t-T)|, rate {rep.value(f'design.{ekey}.rate'):.4f} per period"
         )
-    fig.suptitle("1-DOF from rest: the paper's loop against the optimal loop of the chart")
+    fig.suptitle("1-DOF from rest: the paper's loop against the optimal loop")
     return fig
 
 
