@@ -65,7 +65,8 @@ def simulate(
         The constant state (x, x') for t < t_start (default: the start state), or a periodic
         orbit: the run then starts on the orbit's past, and x0, v0 default to the orbit's state
         at t_start (give them to start near it). For a general model: None (its ``[initial]
-        history``) or a Trajectory of an earlier run of the same model.
+        history``), a Trajectory of an earlier run of the same model, or one of its periodic
+        orbits (``GeneralOrbit``, ``DDEOrbit``: the run starts on it, its past the orbit's).
     rtol, atol : float, optional
         Shortcuts for ``options.rtol``/``options.atol`` (defaults 1e-10, 1e-12).
     options : SolverOptions, optional
@@ -200,9 +201,13 @@ def _simulate_general(
             )
     if len(kicks):
         raise ParameterError("kicks", kicks, "are for the built-in models (use an event instead)")
-    if history is not None and not isinstance(history, Trajectory):
+    orbit = hasattr(history, "period") and hasattr(history, "y_plus")
+    if history is not None and not isinstance(history, Trajectory) and not orbit:
         raise ParameterError(
-            "history", history, "must be None or a Trajectory of an earlier run of this model"
+            "history",
+            type(history).__name__,
+            "must be None, a Trajectory of an earlier run of this model or one of its periodic "
+            "orbits (GeneralOrbit, DDEOrbit)",
         )
     return simulate_general(
         model,

@@ -199,6 +199,74 @@ def _trajectory_history(prev: Trajectory, model: GeneralModel, t_start: float) -
     return GeneralHistory(t0, h, y0, F, y_hist, tuple(sorted(set(jumps))))
 
 
+def _orbit_history(
+    orbit: Any, model: GeneralModel, t_start: float, span: float, depth_span: float
+) -> tuple[GeneralHistory, np.ndarray, int]:
+    """A periodic orbit (``GeneralOrbit``, ``DDEOrbit``) as the history before ``t_start``.
+
+    Its states on [t_start - span, t_start] tabulated piece by piece between its events
+    (each piece to :data:`HISTORY_TOL`, both limits kept at the events), its event times back
+    to ``t_start - depth_span`` as the jumps whose breakpoints fall after the start, and the
+    state and mode it has at ``t_start``.
+    """
+    om = orbit.model
+    if not isinstance(om, GeneralModel) or (om.states, om.mode_names) != (
+        model.states,
+        model.mode_names,
+    ):
+        raise ParameterError(
+            "history", type(orbit).__name__, "must be an orbit of this model (same states, modes)"
+        )
+    P = float(orbit.period)
+    tj = np.asarray(orbit.t, dtype=float)
+    a = t_start - span
+    lo_m = int(np.floor((t_start - depth_span - P - tj.max(initial=0.0)) / P)) if tj.size else 0
+    hi_m = int(np.ceil((t_start - tj.min(initial=0.0)) / P)) + 1 if tj.size else 0
+    eps = 4e-15 * max(1.0, abs(t_start))
+    jumps = sorted(
+        float(t + m * P)
+        for t in tj
+        for m in range(lo_m, hi_m + 1)
+        if t_start - depth_span - eps <= t + m * P < t_start - eps
+    )
+    bounds = [a, *(t for t in jumps if t > a + eps), t_start]
+    parts = []
+    for lo, hi in zip(bounds[:-1], bounds[1:], strict=True):
+        if hi - lo <= eps:
+            continue
+
+        def fun(tt: np.ndarray, hi: float = hi) -> np.ndarray:
+            # a node at the piece's end reads the limit before the orbit's jump there
+            return np.array(
+                [orbit.state(float(x), side="left" if x >= hi else "right") for x in tt]
+            )
+
+        m = 1
+        while True:
+            t0, h, y0, F = _tabulate(fun, lo, hi, m, model.n_states)
+            mid = t0 + 0.37 * h
+            exact = fun(mid)
+            approx = dense_eval(np.full(mid.size, 0.37), y0, F)
+            if np.max(np.abs(exact - approx)) <= HISTORY_TOL * (1.0 + np.max(np.abs(exact))):
+                break
+            if m >= HISTORY_MAX_STEPS:
+                break
+            m *= 2
+        parts.append((t0, h, y0, F))
+    t0, h, y0, F = (np.concatenate([p[i] for p in parts]) for i in range(4))
+    hist = GeneralHistory(t0, h, y0, F, np.asarray(orbit.state(a, side="left")), tuple(jumps))
+    y_start = np.asarray(orbit.state(t_start, side="right"), dtype=float)
+    # the mode in force just after t_start: the one after the last event at or before it
+    modes = tuple(getattr(orbit, "modes", ()))
+    mode = model.mode_names[0]
+    if tj.size and len(modes) == tj.size:
+        mode = modes[int(np.argmin((t_start + eps - tj) % P))]
+    elif getattr(orbit, "start", None) is not None:  # an orbit without events
+        m0 = orbit.start[2]
+        mode = m0 if isinstance(m0, str) else model.mode_names[int(m0)]
+    return hist, y_start, model.mode_names.index(mode)
+
+
 def _start_state(model: GeneralModel, y0: Any, default: np.ndarray) -> np.ndarray:
     if y0 is None:
         return default.astype(float)
@@ -328,7 +396,7 @@ def simulate_general(
     *,
     t_start: float = 0.0,
     y0: Sequence[float] | Mapping[str, float] | None = None,
-    history: Trajectory | None = None,
+    history: Any = None,
     options: SolverOptions | None = None,
     rtol: float | None = None,
     atol: float | None = None,
@@ -345,9 +413,10 @@ def simulate_general(
     y0 : array_like (n_states,) or mapping of state name to value, optional
         The start state (default: the model's ``[initial] state``, or the history run's state
         at t_start; a mapping changes only the states it names).
-    history : Trajectory, optional
-        An earlier run of the same model: the state before ``t_start`` (default: the model's
-        ``[initial] history``, constant or expressions in t).
+    history : Trajectory, GeneralOrbit or DDEOrbit, optional
+        An earlier run of the same model, or one of its periodic orbits: the state before
+        ``t_start`` (default: the model's ``[initial] history``, constant or expressions in t).
+        On an orbit, ``y0`` and the starting mode default to the orbit's at ``t_start``.
     options : SolverOptions, optional
     rtol, atol : float, optional
         Shortcuts for ``options.rtol``, ``options.atol``.
@@ -374,9 +443,15 @@ def simulate_general(
     span = float(np.max(tau)) if tau.size else 0.0
     mode0 = 0
     n = model.n_states
-    if history is not None:
+    if history is not None and not isinstance(history, Trajectory) and hasattr(history, "period"):
+        hist, default, mode0 = _orbit_history(
+            history, model, t_start, span, span * opts.breakpoint_depth
+        )
+    elif history is not None:
         if not isinstance(history, Trajectory):
-            raise ParameterError("history", history, "must be a Trajectory of this model or None")
+            raise ParameterError(
+                "history", history, "must be a Trajectory or a periodic orbit of this model"
+            )
         hist = _trajectory_history(history, model, t_start)
         default = history.state(t_start, side="left" if t_start < history.t_end else "right")
         mode0 = model.mode_names.index(history.info.get("mode", model.mode_names[0]))
