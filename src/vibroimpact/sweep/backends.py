@@ -191,11 +191,20 @@ def _take(it: Iterator, n: int) -> list:
     return out
 
 
-def _terminate_pool(ex: ProcessPoolExecutor) -> None:
-    """Stop a pool at once: cancel what waits, terminate the workers, then join them."""
-    # the executor's table of its worker processes: Python < 3.14 has no public way to stop
-    # them (3.14 adds terminate_workers), and shutdown() would wait for the running points
-    processes = list((getattr(ex, "_processes", None) or {}).values())
+def _pool_processes(ex: ProcessPoolExecutor) -> list[Any]:
+    """The executor's worker processes (its private table: Python < 3.14 has no public one)."""
+    return list((getattr(ex, "_processes", None) or {}).values())
+
+
+def _terminate_pool(ex: ProcessPoolExecutor, seen: Iterable[Any] = ()) -> None:
+    """Stop a pool at once: cancel what waits, terminate the workers, then join them.
+
+    ``seen``: worker processes recorded while the pool ran; a broken pool's management thread
+    may already have emptied the executor's own table while a worker is still alive.
+    """
+    # Python < 3.14 has no public way to stop the workers (3.14 adds terminate_workers), and
+    # shutdown() would wait for the running points
+    processes = list({id(p): p for p in [*seen, *_pool_processes(ex)]}.values())
     ex.shutdown(wait=False, cancel_futures=True)
     for proc in processes:
         with contextlib.suppress(OSError, ValueError, AttributeError):
@@ -242,9 +251,14 @@ def run_processes(
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
     running: set[Future] = set()
     clean = False
+    seen: list[Any] = []
+    # children alive before the pool: any other one alive when the pool is stopped is its own
+    # (a broken pool's table can miss a worker its management thread is still tearing down)
+    before = {p.pid for p in multiprocessing.active_children()}
     try:
         for task in _take(pending, 4 * workers):
             running.add(ex.submit(remote_point, *task))
+        seen = _pool_processes(ex)
         while running:
             finished, running = wait(running, return_when=FIRST_COMPLETED)
             lost = [f for f in finished if isinstance(f.exception(), BrokenProcessPool)]
@@ -256,6 +270,7 @@ def run_processes(
                 )
             for task in _take(pending, len(finished)):
                 running.add(ex.submit(remote_point, *task))
+            seen += [p for p in _pool_processes(ex) if p not in seen]
             for fut in finished:
                 yield fut.result()
         clean = True
@@ -263,7 +278,8 @@ def run_processes(
         if clean:
             ex.shutdown(wait=True)
         else:
-            _terminate_pool(ex)
+            mine = [p for p in multiprocessing.active_children() if p.pid not in before]
+            _terminate_pool(ex, [*seen, *mine])
 
 
 def _salvage(futures: Iterable[Future]) -> Iterator[dict[str, Any]]:
