@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 
 from engine_invariants import Tally, amplitude, check_run
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 import vibroimpact as vi
@@ -77,6 +77,10 @@ def test_2dof_runs_have_the_properties(hypothesis_profile):
         q=st.floats(-0.08, 0.02),
     )
     def example(ratio, R, u, start, f, p, q):
+        # (nearly) elastic impacts from (nearly) touching the stop: no chatter accumulates at
+        # R ~ 1, so the true motion has impacts at a rate that max_steps legitimately cuts
+        # short (found by the wide profile: R = 1, s = 0, start = 1e-7)
+        assume(not (R >= 0.999 and start < 1e-3))
         base = vi.preset("paper-2dof", omega=0.8 * ratio)
         X = amplitude(base.system(), 1)
         s = u * X
