@@ -84,6 +84,14 @@ def test_the_kernels_stage_counts_are_the_tableau():
     assert (k._NS, k._NX, k._NP) == (tb.N_STAGES, tb.N_STAGES_EXTENDED, tb.DENSE_POWER)
 
 
+def test_the_kernels_last_stage_is_the_first_same_as_last_stage_of_the_tableau():
+    """The kernel's rk_step runs the last stage as stage 12 of _stages: its input y + h
+    lincomb(A[12, :12], K) is y_new = y + h lincomb(B, K) to the bit only if A[12, :12] is B,
+    at t + C[12] h = t + h from the left (SIDE[12] = -1), as the Python twin evaluates it."""
+    assert np.array_equal(tb.A[tb.N_STAGES, : tb.N_STAGES], tb.B)
+    assert tb.C[tb.N_STAGES] == 1.0 and tb.STAGE_SIDE[tb.N_STAGES] == -1
+
+
 def test_event_kinds_are_one_enum_that_compares_as_strings():
     assert EventKind.CONTACT == "contact" and f"{EventKind.NEAR_GRAZING}" == "near-grazing"
     ev = vi.Event(1.0, "release", "stop 0")

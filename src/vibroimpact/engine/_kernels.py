@@ -367,7 +367,10 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
     call, even when unused).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
-    :func:`_hist_eval` for why the arrays are not passed as tuples).
+    :func:`_hist_eval` for why the arrays are not passed as tuples). For the calls outside a
+    step (:func:`rhs`, :func:`lam_at`); the step's stages write the same operations out
+    (:func:`_stages`), and a change here is made there too (the twin identity tests compare
+    both with the Python engine).
     """
     n = MD.shape[0]
     cnt[0] += 1
@@ -474,74 +477,106 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _stages(lo, hi, t, y, h, K, ys, tab, mdl, hist, yd, cnt):
-    """_Integrator.stages: the stages lo .. hi - 1 of the step into K."""
-    A, B, C, E3, E5, D, SIDE, P = tab
-    MD, omega, T, delayed, CT, CI, cw, mode = mdl
-    slot = mode[0]
+    """_Integrator.stages: the stages lo .. hi - 1 of the step into K (_Integrator.f each).
+
+    The right-hand side is :func:`_rhs` with its history lookup :func:`_hist_eval`, written out
+    here on the arrays unpacked once per call, the same operations in the same order: each
+    array argument of an inlined helper is a reference-count round trip per call (an atomic
+    increment and decrement that LLVM's pruning does not remove across the stage loop's
+    branches), 11 for ``_rhs`` and 9 for ``_hist_eval`` at each of the 16 stages of a step
+    (benchmarks/kernel_structure.md). K's rows are written in place (``K[s]`` would make a
+    view, another round trip); only a contact mode calls out (:func:`_contact`).
+    """
+    A = tab[0]
+    C = tab[2]
+    SIDE = tab[6]
+    MD = mdl[0]
+    omega = mdl[1]
+    T = mdl[2]
+    delayed = mdl[3]
+    slot = mdl[7][0]
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
+    n = MD.shape[0]
     for s in range(lo, hi):
-        _lincomb(ys, A, s, K, s, dim)
-        for c in range(dim):
-            ys[c] = y[c] + h * ys[c]
-        _rhs(
-            K[s],
-            t + C[s] * h,
-            ys,
-            SIDE[s],
-            MD,
-            omega,
-            T,
-            delayed,
-            t0,
-            hs,
-            Y0,
-            FF,
-            nhist,
-            y_hist,
-            yd,
-            cnt,
-        )
+        for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
+            acc = A[s, 0] * K[0, c]
+            for i in range(1, s):
+                acc = acc + A[s, i] * K[i, c]
+            ys[c] = y[c] + h * acc
+        ts = t + C[s] * h
+        cnt[0] += 1
+        if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
+            x = ts - T
+            side = SIDE[s]
+            nh = nhist[0]
+            eps = 4e-15 * max(1.0, abs(x))
+            if side == 0:
+                eps = 0.0
+            if nh == 0:
+                k = -1
+            elif side >= 0:
+                k = _segment(t0, nh, x + eps, side + 1, nhist[1])
+            else:
+                k = _segment(t0, nh, x - eps, side, nhist[1])
+            if k < 0:
+                for c in range(dim):
+                    yd[c] = y_hist[c]
+            else:
+                nhist[1] = k
+                th = (x - t0[k]) / hs[k]
+                if th > 1.0:
+                    th = 1.0
+                for c in range(dim):
+                    acc = 0.0
+                    for i in range(_NP - 1, -1, -1):
+                        acc = acc + FF[k, i, c]
+                        if (_NP - 1 - i) % 2 == 0:
+                            acc = acc * th
+                        else:
+                            acc = acc * (1.0 - th)
+                    yd[c] = acc + Y0[k, c]
+            for i in range(n):
+                yd[i] = ys[i] - yd[i]
+                yd[n + i] = ys[n + i] - yd[n + i]
+        wt = omega * ts
+        cw_ = math.cos(wt)
+        sw_ = math.sin(wt)
+        for i in range(n):
+            a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
+            mcv = MD[i, 0] * ys[n]
+            mkx = MD[i, n] * ys[0]
+            for k2 in range(1, n):
+                mcv = mcv + MD[i, k2] * ys[n + k2]
+                mkx = mkx + MD[i, n + k2] * ys[k2]
+            a = a - mcv - mkx
+            if delayed:
+                gx = MD[i, 2 * n] * yd[0]
+                gv = MD[i, 3 * n] * yd[n]
+                for k2 in range(1, n):
+                    gx = gx + MD[i, 2 * n + k2] * yd[k2]
+                    gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
+                a = a + gx + gv
+            K[s, n + i] = a
+        for i in range(n):
+            K[s, i] = ys[n + i]
         if slot > 0:
-            _contact(K[s], slot, CT, CI, cw)
+            _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
 
 
 @njit(cache=True, error_model="numpy")
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
-    A, B, C, E3, E5, D, SIDE, P = tab
-    MD, omega, T, delayed, CT, CI, cw, mode = mdl
-    slot = mode[0]
-    t0, hs, Y0, FF, nhist, y_hist = hist
+    E3 = tab[3]
+    E5 = tab[4]
     dim = y.shape[0]
     for c in range(dim):
         K[0, c] = f0[c]
-    _stages(np.int64(1), np.int64(_NS), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
+    # stages 1 .. 12: the last one is f(t + h, y_new) from the left (DOP853's A[12, :12] = B,
+    # C[12] = 1, SIDE[12] = -1), so it leaves y_new = y + h lincomb(B, K[:12]) in ys
+    _stages(np.int64(1), np.int64(_NS + 1), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
     for c in range(dim):
-        acc = B[0] * K[0, c]
-        for i in range(1, _NS):
-            acc = acc + B[i] * K[i, c]
-        y_new[c] = y[c] + h * acc
-    _rhs(
-        K[_NS],
-        t + h,
-        y_new,
-        np.int64(-1),
-        MD,
-        omega,
-        T,
-        delayed,
-        t0,
-        hs,
-        Y0,
-        FF,
-        nhist,
-        y_hist,
-        yd,
-        cnt,
-    )
-    if slot > 0:
-        _contact(K[_NS], slot, CT, CI, cw)
+        y_new[c] = ys[c]
     e5 = 0.0
     e3 = 0.0
     for c in range(dim):
