@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -259,6 +259,95 @@ class GeneralModel:
         _unknown_keys(model, _MODEL_KEYS, source=source, field="model")
         return _Parser(source).model(
             model, _table(top.get("initial"), source=source, field="initial"), top
+        )
+
+    @classmethod
+    def from_functions(
+        cls,
+        rhs: Callable[..., Any],
+        *,
+        states: Sequence[str],
+        parameters: Mapping[str, float] | None = None,
+        delays: Mapping[str, Any] | None = None,
+        modes: Mapping[str, Mapping[str, float]] | None = None,
+        mode_rhs: Mapping[str, Callable[..., Any]] | None = None,
+        events: Sequence[Mapping[str, Any]] = (),
+        initial: Mapping[str, float] | Sequence[float] | None = None,
+        history: Any = "constant",
+        method: str = "trace",
+        source: str = "",
+    ) -> GeneralModel:
+        """Build a model whose equations are Python functions (see :mod:`.functions`).
+
+        Parameters
+        ----------
+        rhs : callable
+            ``rhs(t, y, yd, p)``: the derivatives, a tuple or list in the order of ``states``
+            or a dict by state name. ``y.x`` (or ``y[0]``) is the state ``x``, ``yd.T.x`` the
+            state ``x`` at ``t - T`` for a declared delay ``T``, ``p.c`` the parameter ``c``.
+        states : sequence of str
+            The state vector, in order.
+        parameters : mapping, optional
+            ``name: value``.
+        delays : mapping, optional
+            ``name: value``: a number, an expression string of the parameters (``"2*pi/w"``)
+            or a function ``delay(p)``.
+        modes : mapping, optional
+            ``mode: {parameter: value}`` as the TOML table ``[model.modes]`` (the first is the
+            initial mode).
+        mode_rhs : mapping, optional
+            ``mode: rhs function`` replacing the right-hand sides in that mode (a dict
+            return may list only the states it replaces).
+        events : sequence of mapping, optional
+            Each with the keys of a TOML ``[[model.events]]`` table; ``surface`` may be a
+            function ``surface(t, y, p)`` and ``jump`` a function ``jump(t, y, p)``
+            returning the new values (a dict of the states that change, or the whole state).
+        initial : mapping or sequence, optional
+            The state at t = 0 (0 for the states not given).
+        history : "constant", mapping or callable, optional
+            The state before t = 0: constant, expression strings by state, or a function
+            ``history(t, p)`` returning the states (a dict may list some only).
+        method : {"trace", "numba"}
+            ``"trace"``: the functions are traced with sympy into the model's expressions
+            (the model is then the same as written with strings; :meth:`definition` gives
+            them as text). ``"numba"``: the right-hand side is compiled as it is (for code
+            that cannot be traced, such as an ``if`` on a state); events must still trace.
+        source : str, optional
+            Where the model comes from, for messages.
+
+        Raises
+        ------
+        FunctionModelError
+            (a :class:`ModelDefinitionError` and a :class:`~vibroimpact.errors.ParameterError`)
+            naming the function and the problem: a wrong signature, wrong keys or number of
+            values returned, an undeclared name, a value that is not finite at the start, or
+            a function that cannot be traced (and why).
+
+        Examples
+        --------
+        >>> from vibroimpact.models.functions import cos
+        >>> def rhs(t, y, yd, p):
+        ...     return (y.v, -p.c*y.v - p.k*y.x + p.F*cos(p.w*t) + p.q*(y.v - yd.T.v))
+        >>> m = GeneralModel.from_functions(
+        ...     rhs, states=["x", "v"], delays={"T": "2*pi/w"},
+        ...     parameters={"c": 0.1, "k": 1.0, "F": 0.5, "w": 1.3, "q": -0.05})
+        >>> m.definition()["model"]["rhs"]["v"]
+        'F*cos(t*w) - c*v - k*x + q*(-v(t - T) + v)'
+        """
+        from .functions import build_from_functions
+
+        return build_from_functions(
+            rhs,
+            states=states,
+            parameters=parameters,
+            delays=delays,
+            modes=modes,
+            mode_rhs=mode_rhs,
+            events=events,
+            initial=initial,
+            history=history,
+            method=method,
+            source=source,
         )
 
     def replace(self, **params: float) -> GeneralModel:

@@ -1,0 +1,750 @@
+"""A general model's equations as Python functions (issue 12).
+
+:meth:`GeneralModel.from_functions <vibroimpact.models.general.GeneralModel.from_functions>`
+takes the right-hand side as a Python function of the time, the state, the delayed states and
+the parameters, in the order of scipy's ``fun(t, y)`` with MATLAB dde23's ``Z`` (the states
+at the declared lags) and DelayDiffEq.jl's ``p``::
+
+    def rhs(t, y, yd, p):
+        return (y.v, -p.c*y.v - p.k*y.x + p.F*cos(p.w*t) + p.q*(y.v - yd.T.v))
+
+* ``y`` is the state: ``y.x`` by name, ``y[0]`` by index, or unpacked (``x, v = y``).
+* ``yd`` holds the delayed states, one per declared delay: ``yd.T`` is the state at
+  ``t - T`` (so ``yd.T.v`` is ``v(t - T)``), also ``yd[0]`` in the order the delays are
+  declared.
+* ``p`` holds the parameters by name (``p.c``).
+* It returns the derivatives: a tuple or list in the order of the states, or a dict by name.
+
+Event surfaces are functions ``surface(t, y, p)`` returning g, jump maps ``jump(t, y, p)``
+returning the new values (a dict of the states that change, or the whole state).
+
+There are two ways to run such a function:
+
+* ``method="trace"`` (the default): the function is called once with sympy symbols in place
+  of the numbers, and the expression it builds is printed in the text form of
+  :mod:`vibroimpact.models.expressions`. The model is then exactly the model written with
+  those strings: compiled, Python twin, solve_ivp oracle, symbolic Jacobians for the orbit
+  analysis, files that store and rebuild it. The math functions must accept symbols: use
+  this module's (``from vibroimpact.models.functions import cos, where, ...``), or ``math``
+  and ``numpy`` (their functions are swapped for sympy's while tracing), or sympy's. A Python
+  ``if`` on a state cannot be traced (use :func:`where`); the error says so.
+* ``method="numba"``: the function is compiled as it is by ``numba.njit`` and called by the
+  engines (see :mod:`vibroimpact.engine.usercode`). ``if``, loops and any numba-compilable
+  code work; the orbit analysis then differentiates it by finite differences, and a file
+  cannot store the model (saving one raises).
+"""
+
+from __future__ import annotations
+
+import builtins
+import inspect
+import math
+import types
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import sympy as sp
+from sympy.printing.str import StrPrinter
+
+from ..errors import ParameterError
+from .expressions import ModelDefinitionError
+
+__all__ = [
+    "FunctionModelError",
+    "sin",
+    "cos",
+    "tan",
+    "asin",
+    "acos",
+    "atan",
+    "atan2",
+    "sinh",
+    "cosh",
+    "tanh",
+    "exp",
+    "log",
+    "sqrt",
+    "abs",
+    "sign",
+    "minimum",
+    "maximum",
+    "where",
+    "pi",
+]
+
+pi = math.pi
+
+
+class FunctionModelError(ModelDefinitionError, ParameterError):
+    """A user function cannot define the model: names the function and the problem.
+
+    Both a :class:`~vibroimpact.models.expressions.ModelDefinitionError` (as every error of a
+    model's definition) and a :class:`~vibroimpact.errors.ParameterError` (the function is
+    the parameter).
+    """
+
+    def __init__(self, source: str, field: str, problem: str):
+        self.source, self.field, self.problem = source, field, problem
+        self.name, self.value, self.valid = field, None, problem
+        where = f"{source}: {field}" if source else field
+        Exception.__init__(self, f"{where}: {problem}")
+
+
+# --- the math functions: sympy while traced, math on numbers, numba when compiled -----------
+def _is_symbolic(args: tuple) -> bool:
+    return any(isinstance(a, sp.Basic) for a in args)
+
+
+def _sign_number(x: float) -> float:
+    return float(x > 0.0) - float(x < 0.0)
+
+
+def _where_number(condition: Any, a: float, b: float) -> float:
+    return a if condition else b
+
+
+def _where_symbolic(condition: Any, a: Any, b: Any) -> sp.Expr:
+    if not isinstance(condition, sp.core.relational.Relational) or isinstance(
+        condition, (sp.Eq, sp.Ne)
+    ):
+        raise TypeError(
+            "where(condition, a, b) needs one comparison <, <=, > or >= of traced values as "
+            f"its condition, got {condition!r}"
+        )
+    return sp.Piecewise((sp.sympify(a), condition), (sp.sympify(b), True))
+
+
+def _sym_min(*args: Any) -> sp.Expr:
+    return sp.Min(*args)
+
+
+def _sym_max(*args: Any) -> sp.Expr:
+    return sp.Max(*args)
+
+
+#: name: (sympy function, function on numbers, numpy's name)
+_TABLE: dict[str, tuple[Callable, Callable, str | None]] = {
+    "sin": (sp.sin, math.sin, "sin"),
+    "cos": (sp.cos, math.cos, "cos"),
+    "tan": (sp.tan, math.tan, "tan"),
+    "asin": (sp.asin, math.asin, "arcsin"),
+    "acos": (sp.acos, math.acos, "arccos"),
+    "atan": (sp.atan, math.atan, "arctan"),
+    "atan2": (sp.atan2, math.atan2, "arctan2"),
+    "sinh": (sp.sinh, math.sinh, "sinh"),
+    "cosh": (sp.cosh, math.cosh, "cosh"),
+    "tanh": (sp.tanh, math.tanh, "tanh"),
+    "exp": (sp.exp, math.exp, "exp"),
+    "log": (sp.log, math.log, "log"),
+    "sqrt": (sp.sqrt, math.sqrt, "sqrt"),
+    "abs": (sp.Abs, builtins.abs, "abs"),
+    "sign": (sp.sign, _sign_number, "sign"),
+    "minimum": (_sym_min, builtins.min, "minimum"),
+    "maximum": (_sym_max, builtins.max, "maximum"),
+    "where": (_where_symbolic, _where_number, "where"),
+}
+
+
+def _dispatcher(name: str, symbolic: Callable, numeric: Callable) -> Callable:
+    def function(*args: Any) -> Any:
+        return symbolic(*args) if _is_symbolic(args) else numeric(*args)
+
+    function.__name__ = function.__qualname__ = name
+    function.__doc__ = (
+        f"``{name}`` for a model's Python function: sympy's when traced, else on numbers "
+        "(numba compiles it too)."
+    )
+    return function
+
+
+sin = _dispatcher("sin", *_TABLE["sin"][:2])
+cos = _dispatcher("cos", *_TABLE["cos"][:2])
+tan = _dispatcher("tan", *_TABLE["tan"][:2])
+asin = _dispatcher("asin", *_TABLE["asin"][:2])
+acos = _dispatcher("acos", *_TABLE["acos"][:2])
+atan = _dispatcher("atan", *_TABLE["atan"][:2])
+atan2 = _dispatcher("atan2", *_TABLE["atan2"][:2])
+sinh = _dispatcher("sinh", *_TABLE["sinh"][:2])
+cosh = _dispatcher("cosh", *_TABLE["cosh"][:2])
+tanh = _dispatcher("tanh", *_TABLE["tanh"][:2])
+exp = _dispatcher("exp", *_TABLE["exp"][:2])
+log = _dispatcher("log", *_TABLE["log"][:2])
+sqrt = _dispatcher("sqrt", *_TABLE["sqrt"][:2])
+abs = _dispatcher("abs", *_TABLE["abs"][:2])  # noqa: A001 (the name users write)
+sign = _dispatcher("sign", *_TABLE["sign"][:2])
+minimum = _dispatcher("minimum", *_TABLE["minimum"][:2])
+maximum = _dispatcher("maximum", *_TABLE["maximum"][:2])
+where = _dispatcher("where", *_TABLE["where"][:2])
+
+#: this module's functions by name (what numba is taught to compile)
+DISPATCHERS: dict[str, Callable] = {name: globals()[name] for name in _TABLE}
+
+
+# --- tracing -----------------------------------------------------------------------------------
+class _Namespace:
+    """A module seen through the trace: its math functions replaced by sympy's."""
+
+    def __init__(self, module: types.ModuleType, replaced: Mapping[str, Any]):
+        self._module = module
+        self._replaced = dict(replaced)
+
+    def __getattr__(self, name: str) -> Any:
+        if name in self._replaced:
+            return self._replaced[name]
+        return getattr(self._module, name)
+
+
+def _symbolic_tables() -> tuple[dict[int, Any], _Namespace, _Namespace]:
+    by_id: dict[int, Any] = {}
+    for_math: dict[str, Any] = {}
+    for_numpy: dict[str, Any] = {}
+    for name, (symbolic, _, np_name) in _TABLE.items():
+        by_id[id(DISPATCHERS[name])] = DISPATCHERS[name]
+        if hasattr(math, name) and name not in ("abs",):
+            for_math[name] = symbolic
+            by_id[id(getattr(math, name))] = symbolic
+        if np_name is not None and hasattr(np, np_name):
+            for_numpy[np_name] = symbolic
+            by_id[id(getattr(np, np_name))] = symbolic
+    for_numpy["absolute"] = sp.Abs
+    by_id[id(np.absolute)] = sp.Abs
+    for_math["fabs"] = sp.Abs
+    by_id[id(math.fabs)] = sp.Abs
+    return by_id, _Namespace(math, for_math), _Namespace(np, for_numpy)
+
+
+def _builtin(name: str, symbolic: Callable) -> Callable:
+    plain = getattr(builtins, name)
+
+    def function(*args: Any, **kwargs: Any) -> Any:
+        if not kwargs and _is_symbolic(args):
+            return symbolic(*args)
+        return plain(*args, **kwargs)
+
+    return function
+
+
+def _traceable(fn: Callable) -> Callable:
+    """``fn`` with the math and numpy functions it reaches (globals, closure) made symbolic."""
+    by_id, math_ns, numpy_ns = _symbolic_tables()
+
+    def swap(value: Any) -> Any:
+        if value is math:
+            return math_ns
+        if value is np:
+            return numpy_ns
+        return by_id.get(id(value), value)
+
+    code = getattr(fn, "__code__", None)
+    if code is None:  # a callable object: trace it as it is
+        return fn
+    g = {k: swap(v) for k, v in fn.__globals__.items()}
+    g["__builtins__"] = {
+        **builtins.__dict__,
+        "min": _builtin("min", sp.Min),
+        "max": _builtin("max", sp.Max),
+    }
+    closure = None
+    if fn.__closure__:
+        closure = tuple(types.CellType(swap(c.cell_contents)) for c in fn.__closure__)
+    new = types.FunctionType(code, g, fn.__name__, fn.__defaults__, closure)
+    new.__kwdefaults__ = fn.__kwdefaults__
+    return new
+
+
+class _Record:
+    """Named values read by attribute, index or unpacking (a namedtuple that names its errors)."""
+
+    __slots__ = ("_names", "_values", "_what", "_fail")
+
+    def __init__(self, names: Sequence[str], values: Sequence[Any], what: str, fail: Callable):
+        object.__setattr__(self, "_names", tuple(names))
+        object.__setattr__(self, "_values", tuple(values))
+        object.__setattr__(self, "_what", what)
+        object.__setattr__(self, "_fail", fail)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("__"):
+            raise AttributeError(name)
+        if name in self._names:
+            return self._values[self._names.index(name)]
+        listed = ", ".join(self._names) or "none"
+        raise self._fail(f"uses {self._what}.{name}, which is not declared ({listed})")
+
+    def __getitem__(self, index: Any) -> Any:
+        if isinstance(index, str):
+            return self.__getattr__(index)
+        try:
+            return self._values[index]
+        except (IndexError, TypeError):
+            raise self._fail(
+                f"uses {self._what}[{index!r}]; it has {len(self._values)} entries"
+            ) from None
+
+    def __iter__(self):
+        return iter(self._values)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise self._fail(f"assigns {self._what}.{name}; the arguments are read-only")
+
+
+def _sym(name: str) -> sp.Symbol:
+    return sp.Symbol(name, real=True)
+
+
+def _delayed_symbol(delay: str, state: str) -> sp.Symbol:
+    return sp.Symbol(f"_yd_{delay}_{state}", real=True)
+
+
+class Signature:
+    """What one kind of user function takes and returns.
+
+    Parameters
+    ----------
+    kind : str
+        ``"rhs"``, ``"surface"``, ``"jump"``, ``"delay"`` or ``"history"``.
+    """
+
+    ARGS = {
+        "rhs": ("t", "y", "yd", "p"),
+        "surface": ("t", "y", "p"),
+        "jump": ("t", "y", "p"),
+        "delay": ("p",),
+        "history": ("t", "p"),
+    }
+
+    def __init__(self, kind: str):
+        self.kind = kind
+        self.args = self.ARGS[kind]
+
+
+def describe(fn: Any) -> str:
+    """Return the name a message uses for ``fn`` (its qualified name)."""
+    name = getattr(fn, "__qualname__", None) or getattr(fn, "__name__", None)
+    return repr(name) if name else repr(fn)
+
+
+def check_signature(fn: Any, kind: str, *, source: str, field: str) -> None:
+    """Raise :class:`FunctionModelError` unless ``fn`` can be called with ``kind``'s arguments."""
+    args = Signature.ARGS[kind]
+    if not callable(fn):
+        raise FunctionModelError(source, field, f"must be a function {kind}({', '.join(args)})")
+    try:
+        sig = inspect.signature(fn)
+    except (TypeError, ValueError):
+        return  # a builtin or extension callable: calling it will tell
+    try:
+        sig.bind(*args)
+    except TypeError:
+        raise FunctionModelError(
+            source,
+            field,
+            f"must take the {len(args)} arguments ({', '.join(args)}); its signature is {sig}",
+        ) from None
+
+
+class Tracer:
+    """Calls user functions with sympy symbols and prints what they return as model text.
+
+    Parameters
+    ----------
+    states, parameters, delays : sequence of str
+        The declared names (delays: the declared delay names, in order).
+    source : str
+        Where the model comes from, for messages.
+    """
+
+    def __init__(
+        self,
+        states: Sequence[str],
+        parameters: Sequence[str],
+        delays: Sequence[str],
+        *,
+        source: str = "",
+    ):
+        self.states = tuple(states)
+        self.parameters = tuple(parameters)
+        self.delays = tuple(delays)
+        self.source = source
+        self.t = _sym("t")
+        self.printer = _TextPrinter(self.states, self.parameters, self.delays)
+
+    def fail(self, field: str, problem: str) -> FunctionModelError:
+        return FunctionModelError(self.source, field, problem)
+
+    def arguments(self, kind: str, field: str) -> tuple:
+        def fail(problem: str) -> FunctionModelError:
+            return self.fail(field, problem)
+
+        y = _Record(self.states, [_sym(s) for s in self.states], "y", fail)
+        p = _Record(self.parameters, [_sym(s) for s in self.parameters], "p", fail)
+        yd = _Record(
+            self.delays,
+            [
+                _Record(self.states, [_delayed_symbol(d, s) for s in self.states], f"yd.{d}", fail)
+                for d in self.delays
+            ],
+            "yd",
+            fail,
+        )
+        table = {"t": self.t, "y": y, "yd": yd, "p": p}
+        return tuple(table[a] for a in Signature.ARGS[kind])
+
+    def call(self, fn: Callable, kind: str, field: str) -> Any:
+        """Call ``fn`` on symbols; raise a :class:`FunctionModelError` if it cannot be traced."""
+        check_signature(fn, kind, source=self.source, field=field)
+        try:
+            with np.errstate(all="ignore"):
+                return _traceable(fn)(*self.arguments(kind, field))
+        except FunctionModelError:
+            raise
+        except Exception as exc:  # noqa: BLE001 (any failure on symbols: untraceable)
+            hint = ""
+            if kind == "rhs":
+                hint = (
+                    "; or build the model with method='numba' to compile the function as it "
+                    "is (no symbolic Jacobians; files cannot store it)"
+                )
+            reason = untraceable_reason(exc)
+            raise self.fail(field, f"cannot be traced: {reason}{hint}") from exc
+
+    def value(self, value: Any, field: str, *, allow_delayed: bool) -> str:
+        """Print one returned value as model text (after checking it is an expression)."""
+        if isinstance(value, (bool, np.bool_)) or value is None:
+            raise self.fail(field, f"returns {value!r}, not a number or an expression")
+        try:
+            expr = sp.sympify(value, strict=True)
+        except (sp.SympifyError, TypeError):
+            raise self.fail(
+                field, f"returns {value!r} ({type(value).__name__}), not a number or an expression"
+            ) from None
+        if isinstance(expr, sp.core.relational.Relational) or not isinstance(expr, sp.Expr):
+            raise self.fail(field, f"returns {expr}, not a number or an expression")
+        if not allow_delayed and any(str(s).startswith("_yd_") for s in expr.free_symbols):
+            raise self.fail(field, "uses a delayed state, which is not allowed here")
+        try:
+            return self.printer.doprint(expr)
+        except _Unprintable as exc:
+            raise self.fail(field, str(exc)) from None
+
+    def values(
+        self,
+        result: Any,
+        field: str,
+        *,
+        partial: bool,
+        allow_delayed: bool,
+        skip_identity: bool = False,
+    ) -> dict[str, str]:
+        """Print a returned state (a sequence in the states' order or a dict by name)."""
+        states = self.states
+        if isinstance(result, Mapping):
+            unknown = [k for k in result if k not in states]
+            if unknown:
+                raise self.fail(
+                    field,
+                    f"returns the key {unknown[0]!r}, which is not a state "
+                    f"(states: {', '.join(states)})",
+                )
+            missing = [s for s in states if s not in result]
+            if missing and not partial:
+                raise self.fail(
+                    field,
+                    f"returns no value for {', '.join(missing)} (it must return one per "
+                    f"state: {', '.join(states)})",
+                )
+            items = [(s, result[s]) for s in states if s in result]
+        elif isinstance(result, (Sequence, np.ndarray)) and not isinstance(result, str):
+            if len(result) != len(states):
+                raise self.fail(
+                    field,
+                    f"returns {len(result)} values; it must return {len(states)}, one per "
+                    f"state ({', '.join(states)}), or a dict by state name",
+                )
+            items = list(zip(states, result, strict=True))
+        else:
+            raise self.fail(
+                field,
+                f"returns {result!r}; it must return one value per state "
+                f"({', '.join(states)}): a tuple, a list or a dict by state name",
+            )
+        out = {}
+        for name, v in items:
+            if skip_identity and isinstance(v, sp.Symbol) and v == _sym(name):
+                continue
+            out[name] = self.value(v, f"{field} (value of {name})", allow_delayed=allow_delayed)
+        return out
+
+
+def untraceable_reason(exc: BaseException) -> str:
+    """Say in words why calling a function on symbols failed."""
+    text = str(exc)
+    if "truth value of Relational" in text:
+        return (
+            "it compares a state, a parameter or t in a Python `if`, `while`, `and`/`or` or "
+            "min/max of a comparison (write where(condition, a, b) instead)"
+        )
+    if "convert expression to float" in text or "Cannot convert" in text:
+        return (
+            "it converts a traced value to a number (float(), a C math function, or a "
+            "library that needs numbers)"
+        )
+    return f"calling it on symbols raised {type(exc).__name__}: {text}"
+
+
+class _Unprintable(Exception):
+    pass
+
+
+class _TextPrinter(StrPrinter):
+    """Prints a traced sympy expression in the text form the expression parser reads."""
+
+    _FUNCTIONS = {
+        "sin",
+        "cos",
+        "tan",
+        "asin",
+        "acos",
+        "atan",
+        "atan2",
+        "sinh",
+        "cosh",
+        "tanh",
+        "exp",
+        "log",
+    }
+
+    def __init__(self, states, parameters, delays):
+        super().__init__({"full_prec": True})
+        self.names = {*states, *parameters, "t"}
+        self.parameters = set(parameters)
+        self.delayed = {str(_delayed_symbol(d, s)): f"{s}(t - {d})" for d in delays for s in states}
+
+    def _print_Symbol(self, e: sp.Symbol) -> str:
+        if e.name in self.delayed:
+            return self.delayed[e.name]
+        if e.name in self.names:
+            return e.name
+        raise _Unprintable(f"uses the symbol {e.name!r}, which is not a state or a parameter")
+
+    def _print_Float(self, e: sp.Float) -> str:
+        v = float(e)
+        if not math.isfinite(v):
+            raise _Unprintable(f"holds the non-finite number {v!r}")
+        if sp.Float(v, precision=53) != e:
+            raise _Unprintable(f"holds a number finer than a float ({e})")
+        return repr(v)
+
+    def _print_Exp1(self, e: Any) -> str:
+        return "exp(1)"
+
+    def _print_Pi(self, e: Any) -> str:
+        return "acos(-1)" if "pi" in self.parameters else "pi"
+
+    def _print_Abs(self, e: sp.Expr) -> str:
+        return f"abs({self._print(e.args[0])})"
+
+    def _print_sign(self, e: sp.Expr) -> str:
+        return f"sign({self._print(e.args[0])})"
+
+    def _print_Min(self, e: sp.Expr) -> str:
+        return "min(" + ", ".join(self._print(a) for a in e.args) + ")"
+
+    def _print_Max(self, e: sp.Expr) -> str:
+        return "max(" + ", ".join(self._print(a) for a in e.args) + ")"
+
+    def _print_Piecewise(self, e: sp.Expr) -> str:
+        *pieces, (last, last_cond) = e.args
+        if last_cond is not sp.true:
+            raise _Unprintable("holds a piecewise expression without an 'otherwise' value")
+        text = self._print(last)
+        for value, cond in reversed(pieces):
+            if not isinstance(cond, sp.core.relational.Relational) or isinstance(
+                cond, (sp.Eq, sp.Ne)
+            ):
+                raise _Unprintable(f"holds the condition {cond}; a condition is one <, <=, > or >=")
+            text = f"where({self._print(cond)}, {self._print(value)}, {text})"
+        return text
+
+    def _print_Function(self, e: sp.Expr) -> str:
+        name = e.func.__name__
+        if name not in self._FUNCTIONS:
+            raise _Unprintable(
+                f"calls {name}, which a model's expressions cannot write (they know "
+                "sin, cos, tan, asin, acos, atan, atan2, sinh, cosh, tanh, exp, log, sqrt, "
+                "abs, sign, min, max and where)"
+            )
+        return f"{name}(" + ", ".join(self._print(a) for a in e.args) + ")"
+
+    def emptyPrinter(self, e: Any) -> str:  # noqa: N802 (sympy's name)
+        raise _Unprintable(f"holds {e!r} ({type(e).__name__}), which is not a real expression")
+
+    def _print_ImaginaryUnit(self, e: Any) -> str:
+        raise _Unprintable("is complex (holds I)")
+
+    def _print_NaN(self, e: Any) -> str:
+        raise _Unprintable("holds nan")
+
+    def _print_Infinity(self, e: Any) -> str:
+        raise _Unprintable("holds an infinity")
+
+    _print_NegativeInfinity = _print_Infinity
+    _print_ComplexInfinity = _print_Infinity
+
+
+# --- the model's definition from functions -----------------------------------------------------
+def _label(kind: str, fn: Any, extra: str = "") -> str:
+    return f"{kind} function {describe(fn)}{extra}"
+
+
+class _Assembler:
+    """Turns the functions of :meth:`GeneralModel.from_functions` into its definition tables."""
+
+    def __init__(self, states, parameters, delays, source):
+        self.source = source
+        self.tracer = Tracer(states, parameters, delays, source=source)
+        self.labels: dict[str, str] = {}  # definition field -> the function that wrote it
+
+    def rhs(self, fn: Callable, label: str, *, partial: bool) -> dict[str, str]:
+        result = self.tracer.call(fn, "rhs", label)
+        return self.tracer.values(result, label, partial=partial, allow_delayed=True)
+
+    def scalar(self, fn: Callable, kind: str, label: str, *, allow_delayed=False) -> str:
+        result = self.tracer.call(fn, kind, label)
+        return self.tracer.value(result, label, allow_delayed=allow_delayed)
+
+    def event(self, i: int, ev: Any) -> dict[str, Any]:
+        if not isinstance(ev, Mapping):
+            raise FunctionModelError(
+                self.source, f"events[{i}]", f"must be a dict of the event's keys, got {ev!r}"
+            )
+        out = dict(ev)
+        name = out.get("name", f"event{i}")
+        surface = out.get("surface")
+        if callable(surface):
+            label = _label("surface", surface, f" of event {name!r}")
+            out["surface"] = self.scalar(surface, "surface", label)
+            self.labels[f"model.events.{name}.surface"] = label
+        jump = out.get("jump")
+        if callable(jump):
+            label = _label("jump", jump, f" of event {name!r}")
+            result = self.tracer.call(jump, "jump", label)
+            out["jump"] = self.tracer.values(
+                result, label, partial=True, allow_delayed=False, skip_identity=True
+            )
+            self.labels[f"model.events.{name}.jump"] = label
+        return out
+
+
+def definition_from_functions(
+    rhs: Callable,
+    *,
+    states: Sequence[str],
+    parameters: Mapping[str, float] | None = None,
+    delays: Mapping[str, Any] | None = None,
+    modes: Mapping[str, Mapping[str, float]] | None = None,
+    mode_rhs: Mapping[str, Callable] | None = None,
+    events: Sequence[Mapping[str, Any]] = (),
+    initial: Mapping[str, float] | Sequence[float] | None = None,
+    history: Any = "constant",
+    source: str = "",
+) -> tuple[dict[str, Any], dict[str, str]]:
+    """Trace the functions into the definition tables :meth:`GeneralModel.from_dict` reads.
+
+    Returns
+    -------
+    config : dict
+        ``{"model": {...}, "initial": {...}}`` with every function replaced by its text.
+    labels : dict
+        For each field of ``config`` a function wrote, the function's name (for messages).
+
+    Raises
+    ------
+    FunctionModelError
+        A function has the wrong signature, returns the wrong keys or values, uses an
+        undeclared name, or cannot be traced (the message says why).
+    """
+    if isinstance(states, str) or not isinstance(states, Sequence) or not states:
+        raise FunctionModelError(source, "states", f"must be a list of names, got {states!r}")
+    params = dict(parameters or {})
+    delay_table = dict(delays or {})
+    asm = _Assembler(list(states), list(params), list(delay_table), source)
+    label = _label("rhs", rhs)
+    table: dict[str, Any] = asm.rhs(rhs, label, partial=False)
+    for s in states:
+        asm.labels[f"model.rhs.{s}"] = label
+    for mode, fn in (mode_rhs or {}).items():
+        mlabel = _label("rhs", fn, f" of mode {mode!r}")
+        table[mode] = asm.rhs(fn, mlabel, partial=True)
+        asm.labels[f"model.rhs.{mode}"] = mlabel
+    model: dict[str, Any] = {"type": "general", "states": list(states), "parameters": params}
+    if delay_table:
+        model["delays"] = {}
+        for name, d in delay_table.items():
+            if callable(d):
+                dlabel = _label("delay", d, f" {name!r}")
+                d = asm.scalar(d, "delay", dlabel)
+                asm.labels[f"model.delays.{name}"] = dlabel
+            model["delays"][name] = d
+    if modes:
+        model["modes"] = {k: dict(v) for k, v in modes.items()}
+    model["rhs"] = table
+    model["events"] = [asm.event(i, ev) for i, ev in enumerate(events)]
+    init: dict[str, Any] = {}
+    if initial is not None:
+        if isinstance(initial, Mapping):
+            init["state"] = dict(initial)
+        else:
+            values = list(initial)
+            if len(values) != len(states):
+                raise FunctionModelError(
+                    source,
+                    "initial",
+                    f"has {len(values)} values; it must have {len(states)}, one per state",
+                )
+            init["state"] = dict(zip(states, values, strict=True))
+    if callable(history):
+        hlabel = _label("history", history)
+        result = asm.tracer.call(history, "history", hlabel)
+        init["history"] = asm.tracer.values(result, hlabel, partial=True, allow_delayed=False)
+        asm.labels["initial.history"] = hlabel
+    elif history is not None:
+        init["history"] = history
+    return {"model": model, "initial": init}, asm.labels
+
+
+def relabel(exc: ModelDefinitionError, labels: Mapping[str, str]) -> ModelDefinitionError:
+    """Return ``exc`` naming the user function that wrote its field (or ``exc`` itself)."""
+    best = ""
+    for fld in labels:
+        if (
+            exc.field == fld or exc.field.startswith(fld + ".") or exc.field.startswith(fld + " ")
+        ) and len(fld) > len(best):
+            best = fld
+    if not best:
+        return exc
+    return FunctionModelError(exc.source, labels[best], f"{exc.field}: {exc.problem}")
+
+
+def build_from_functions(rhs: Callable, *, method: str = "trace", source: str = "", **kw: Any):
+    """Build the GeneralModel of :meth:`GeneralModel.from_functions` (which documents it)."""
+    from .general import GeneralModel
+
+    if method not in ("trace", "numba"):
+        raise FunctionModelError(source, "method", f"must be 'trace' or 'numba', got {method!r}")
+    if method == "numba":
+        return numba_model(rhs, source=source, **kw)
+    config, labels = definition_from_functions(rhs, source=source, **kw)
+    try:
+        return GeneralModel.from_dict(config, source=source)
+    except ModelDefinitionError as exc:
+        raise relabel(exc, labels) from None
+
+
+def numba_model(rhs: Callable, *, source: str = "", **kw: Any):
+    """Build a GeneralModel whose right-hand side is ``rhs`` compiled by numba as it is."""
+    raise FunctionModelError(source, "method", "'numba' is not available yet")
