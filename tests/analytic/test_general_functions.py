@@ -13,6 +13,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 import sympy as sp
 
 import vibroimpact as vi
@@ -210,3 +211,115 @@ def test_a_mode_switching_function_model_with_numpy_and_where_is_the_string_mode
     ref = reference_simulate_general(strings, 60.0, rtol=1e-11, atol=1e-13)
     assert [n for _, n, _ in ua] == [e[1] for e in ref.events]
     assert np.max(np.abs(np.array([t for t, _, _ in ua]) - [e[0] for e in ref.events])) < 2e-8
+
+
+# --- method="numba": functions that cannot be traced, compiled as they are ---------------------
+SOFT = {"c": 0.05, "k": 1.0, "kc": 24.0, "s": 0.2, "F": 0.3, "w": 1.4, "u": -0.1}
+
+
+def soft_stop_if(t, y, yd, p):
+    """A soft stop beyond x = s with a delayed feedback, the contact force behind a Python if:
+    sympy cannot trace it (the comparison of a symbol has no truth value)."""
+    x, v = y
+    force = -p.c * v - p.k * x + p.F * math.cos(p.w * t) + p.u * yd.tau.x
+    if x > p.s:
+        force -= p.kc * (x - p.s)
+    return (v, force)
+
+
+def soft_stop_where(t, y, yd, p):
+    """The same law written with where(): traceable."""
+    contact = where(y.x > p.s, p.kc * (y.x - p.s), 0.0)
+    return (y.v, -p.c * y.v - p.k * y.x + p.F * cos(p.w * t) + p.u * yd.tau.x - contact)
+
+
+_SOFT_EVENTS = [{"name": "touch", "surface": "x - s", "direction": 1}]
+
+
+def _soft(fn, method):
+    return GeneralModel.from_functions(
+        fn, states=["x", "v"], parameters=SOFT, delays={"tau": 0.7}, events=_SOFT_EVENTS,
+        method=method,
+    )  # fmt: skip
+
+
+def test_an_untraceable_function_is_refused_by_the_trace_and_runs_compiled_by_numba():
+    """The soft stop with a Python if: method="trace" refuses it, method="numba" runs it.
+
+    Against the oracle (solve_ivp DOP853 on the same Python function, rtol 1e-12, atol 1e-14)
+    and against the where() version traced into expressions (another input path, run by the
+    same compiled engine), 40 s, rtol 1e-12: the contact force is a kink of the right-hand
+    side that neither integrator locates, which costs accuracy at each crossing: the oracle's
+    own event times move by 8e-9 s between rtol 1e-11 and 1e-12, the compiled run and the
+    oracle at 1e-12 agree to 5e-11 s (measured): 1e-9 s leaves a factor 20. The where()
+    version steps elsewhere (other arithmetic, other step sizes), so it meets the kinks at
+    other points of its steps: it agrees with the oracle to 1.5e-9 s (measured), within the
+    oracle's own spread; 2e-8 s is that spread's bound (8e-9) with a factor 2.5. The contact
+    force left out or applied on the wrong side moves the events by 1e-2 s. The Python twin
+    calls the plain function: it agrees with the compiled run to 1e-12 s (measured: bitwise).
+    """
+    with pytest.raises(vi.ParameterError, match="cannot be traced.*method='numba'"):
+        _soft(soft_stop_if, "trace")
+    m = _soft(soft_stop_if, "numba")
+    rtol, atol = 1e-12, 1e-14
+    ref = reference_simulate_general(m, 40.0, rtol=rtol, atol=atol)
+    a = vi.simulate(m, 40.0, rtol=rtol, atol=atol, engine="compiled")
+    b = vi.simulate(m, 40.0, rtol=rtol, atol=atol, engine="python")
+    c = vi.simulate(_soft(soft_stop_where, "trace"), 40.0, rtol=rtol, atol=atol)
+    assert a.info["engine"] == "compiled" and b.info["engine"] == "python"
+
+    def times(traj):
+        return np.array([e.t for e in traj.events if e.kind == EventKind.USER])
+
+    want = np.array([e[0] for e in ref.events])
+    assert len(want) > 5 and len(times(a)) == len(times(b)) == len(times(c)) == len(want)
+    assert np.max(np.abs(times(a) - want)) < 1e-9
+    assert np.max(np.abs(times(c) - want)) < 2e-8
+    assert np.max(np.abs(times(a) - times(b))) < 1e-12
+    ts = np.linspace(0.0, 40.0, 81)
+    np.testing.assert_allclose(a.state(ts), c.state(ts), rtol=0, atol=1e-8)
+
+
+def test_a_compiled_paper_model_gives_the_string_models_impacts_orbit_and_multipliers():
+    """The paper model's function compiled by numba (a dict return) against the string model.
+
+    Impacts over 150 s: 1e-10 s and m/s (the compiled function rounds as numba does, the
+    string model as its printed expression: the rounding is carried by a contracting orbit,
+    as in the built-in comparison). The period-1 orbit found by shooting and its Floquet
+    multipliers: the analysis differentiates the compiled function by central differences
+    (step 6e-6 relative: truncation ~4e-11, rounding ~4e-11 relative), so the multipliers
+    agree to 1e-8 where the string model's are symbolic.
+    """
+    import vibroimpact.analysis as an
+
+    strings = load_general_model(EXAMPLES / "paper_1dof.toml")
+    m = GeneralModel.from_functions(
+        paper_rhs,
+        states=["x", "v"],
+        parameters=strings.parameters(),
+        delays={"T": "2*pi/w"},
+        events=strings.definition()["model"]["events"],
+        method="numba",
+    )
+    a = vi.simulate(m, 150.0, engine="compiled")
+    b = vi.simulate(strings, 150.0, engine="compiled")
+    assert len(a.impacts) == len(b.impacts) > 10
+    np.testing.assert_allclose(a.impacts.t, b.impacts.t, rtol=0, atol=PAPER_IMPACT_TIME)
+    np.testing.assert_allclose(a.impacts.v_minus, b.impacts.v_minus, rtol=0, atol=1e-10)
+    orbit = an.find_general_orbit(m, period="T")
+    want = an.find_general_orbit(strings, period="T")
+    assert orbit.t[0] == pytest.approx(want.t[0], abs=1e-10)
+    np.testing.assert_allclose(
+        np.sort_complex(orbit.multipliers), np.sort_complex(want.multipliers), atol=1e-8
+    )
+    assert m.replace(R=0.5).parameters()["R"] == 0.5
+
+
+def test_a_compiled_model_cannot_be_saved_and_says_so(tmp_path):
+    """No file can rebuild a compiled function: definition() and vi.save raise, naming it."""
+    m = _soft(soft_stop_if, "numba")
+    with pytest.raises(vi.ParameterError, match="'soft_stop_if'.*no file can store"):
+        m.definition()
+    traj = vi.simulate(m, 2.0)
+    with pytest.raises(vi.ParameterError, match="no file can store"):
+        vi.save(traj, tmp_path / "run.nc")

@@ -118,3 +118,41 @@ def test_a_bad_event_function_names_the_event():
 def test_an_unknown_method_is_refused():
     with pytest.raises(FunctionModelError, match="method: must be 'trace' or 'numba'"):
         _build(oscillator, method="jit")
+
+
+def returns_three(t, y, yd, p):
+    return (y.v, -p.k * y.x, 0.0)
+
+
+def divides_by_zero_at_start(t, y, yd, p):
+    if y.x >= 0.0:
+        return (y.v, math.inf)
+    return (y.v, -p.k * y.x)
+
+
+def unknown_state_compiled(t, y, yd, p):
+    if y.x > 0.0:
+        return (y.v, -p.k * y.z)
+    return (y.v, -p.k * y.x)
+
+
+@pytest.mark.parametrize(
+    ("rhs", "words"),
+    [
+        (returns_three, ["'returns_three'", "returns 3 values; it must return 2"]),
+        (divides_by_zero_at_start, ["'divides_by_zero_at_start'", "dv/dt is not finite"]),
+        (unknown_state_compiled, ["'unknown_state_compiled'", "numba cannot compile", "z"]),
+        (two_arguments, ["'two_arguments'", "must take the 4 arguments"]),
+    ],
+    ids=lambda v: v.__name__ if callable(v) else None,
+)
+def test_a_bad_compiled_function_is_one_clear_parameter_error(rhs, words):
+    """method="numba": the function is compiled and called at the start when the model is
+    built, so a wrong return, a non-finite value or code numba cannot compile is reported
+    then, naming the function."""
+    with pytest.raises(FunctionModelError) as info:
+        _build(rhs, method="numba")
+    message = str(info.value)
+    assert "\n" not in message
+    for w in words:
+        assert w in message, f"{w!r} not in {message!r}"

@@ -652,6 +652,7 @@ def definition_from_functions(
     initial: Mapping[str, float] | Sequence[float] | None = None,
     history: Any = "constant",
     source: str = "",
+    trace_rhs: bool = True,
 ) -> tuple[dict[str, Any], dict[str, str]]:
     """Trace the functions into the definition tables :meth:`GeneralModel.from_dict` reads.
 
@@ -674,10 +675,13 @@ def definition_from_functions(
     delay_table = dict(delays or {})
     asm = _Assembler(list(states), list(params), list(delay_table), source)
     label = _label("rhs", rhs)
-    table: dict[str, Any] = asm.rhs(rhs, label, partial=False)
+    if not trace_rhs:  # placeholders: the compiled functions replace them
+        table: dict[str, Any] = {s: "0" for s in states}
+    else:
+        table = asm.rhs(rhs, label, partial=False)
     for s in states:
         asm.labels[f"model.rhs.{s}"] = label
-    for mode, fn in (mode_rhs or {}).items():
+    for mode, fn in (mode_rhs or {}).items() if trace_rhs else ():
         mlabel = _label("rhs", fn, f" of mode {mode!r}")
         table[mode] = asm.rhs(fn, mlabel, partial=True)
         asm.labels[f"model.rhs.{mode}"] = mlabel
@@ -745,6 +749,332 @@ def build_from_functions(rhs: Callable, *, method: str = "trace", source: str = 
         raise relabel(exc, labels) from None
 
 
-def numba_model(rhs: Callable, *, source: str = "", **kw: Any):
-    """Build a GeneralModel whose right-hand side is ``rhs`` compiled by numba as it is."""
-    raise FunctionModelError(source, "method", "'numba' is not available yet")
+# --- the numba route: functions compiled as they are ------------------------------------------
+#: numba-compiled user functions, by the function (compiled once per process)
+_JITTED: dict[int, tuple[Callable, Any]] = {}
+#: the sympy function classes that stand for a compiled function's components
+_CLASSES: dict[tuple, type] = {}
+
+
+def _jit(fn: Callable) -> Any:
+    """``numba.njit(fn)``, once per function (this module's functions taught to numba)."""
+    hit = _JITTED.get(id(fn))
+    if hit is not None and hit[0] is fn:
+        return hit[1]
+    import numba
+
+    _teach_numba()
+    jitted = numba.njit(fn)
+    _JITTED[id(fn)] = (fn, jitted)
+    return jitted
+
+
+_TAUGHT = False
+
+
+def _teach_numba() -> None:
+    """Register numba implementations of this module's functions (once)."""
+    global _TAUGHT
+    if _TAUGHT:
+        return
+    from numba.extending import overload
+
+    def unary(math_fn):
+        return lambda x: lambda x: math_fn(x)
+
+    for name in ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh"):
+        overload(DISPATCHERS[name])(unary(getattr(math, name)))
+    for name in ("exp", "log", "sqrt"):
+        overload(DISPATCHERS[name])(unary(getattr(math, name)))
+    overload(DISPATCHERS["atan2"])(lambda a, b: lambda a, b: math.atan2(a, b))
+    overload(DISPATCHERS["abs"])(lambda x: lambda x: builtins.abs(x))
+    overload(DISPATCHERS["sign"])(lambda x: lambda x: float(x > 0.0) - float(x < 0.0))
+    overload(DISPATCHERS["minimum"])(lambda a, b: lambda a, b: builtins.min(a, b))
+    overload(DISPATCHERS["maximum"])(lambda a, b: lambda a, b: builtins.max(a, b))
+    overload(DISPATCHERS["where"])(lambda c, a, b: lambda c, a, b: a if c else b)
+    _TAUGHT = True
+
+
+class CompiledFunctions:
+    """The Python functions of a model built with ``method="numba"`` and how they are called.
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, y, yd, p)``, in every mode without its own.
+    mode_rhs : mapping of str to callable
+        Right-hand sides of some modes.
+    states, parameters, delays : tuple of str
+        The names (delays in declared order).
+    arguments : dict
+        The keyword arguments of :meth:`GeneralModel.from_functions` (for ``replace``).
+
+    Notes
+    -----
+    The functions get ``y`` as a namedtuple of the states, ``yd`` a namedtuple (by delay) of
+    such namedtuples, ``p`` a namedtuple of the parameters (an empty tuple for none); numba
+    compiles attribute access, indexing and unpacking of namedtuples.
+    """
+
+    def __init__(self, rhs, mode_rhs, states, parameters, delays, arguments):
+        from collections import namedtuple
+
+        self.rhs = rhs
+        self.mode_rhs = dict(mode_rhs or {})
+        self.states, self.parameters, self.delays = states, parameters, delays
+        self.arguments = arguments
+        #: whether each function (by id) returns a dict by state name
+        self.returns_dict: dict[int, bool] = {}
+        self.Y = namedtuple("Y", states)
+        self.YD = namedtuple("YD", delays) if delays else None
+        self.P = namedtuple("P", parameters) if parameters else None
+
+    def function(self, mode: str) -> Callable:
+        """The function in force in ``mode``."""
+        return self.mode_rhs.get(mode, self.rhs)
+
+    def pack(self, t: float, flat: Sequence[float]) -> tuple:
+        """``(t, y, yd, p)`` from the flat argument list of :meth:`flat_symbols`' order."""
+        n, nd, npar = len(self.states), len(self.delays), len(self.parameters)
+        flat = [float(v) for v in flat]
+        y = self.Y(*flat[:n])
+        yd: Any = ()
+        if nd:
+            yd = self.YD(*(self.Y(*flat[n + k * n : n + (k + 1) * n]) for k in range(nd)))
+        ps = flat[n + nd * n : n + nd * n + npar]
+        p: Any = self.P(*ps) if npar else ()
+        return float(t), y, yd, p
+
+    def flat_symbols(self) -> list[sp.Symbol]:
+        """The symbols the components are functions of, after t: y, yd by delay, p."""
+        out = [_sym(s) for s in self.states]
+        out += [_delayed_symbol(d, s) for d in self.delays for s in self.states]
+        out += [_sym(s) for s in self.parameters]
+        return out
+
+    def component(self, mode: str, i: int) -> type:
+        """The sympy function class standing for component ``i`` in ``mode``."""
+        fn = self.function(mode)
+        key = (id(fn), self.states, self.parameters, self.delays, i)
+        cls = _CLASSES.get(key)
+        if cls is None or cls._fn is not fn:
+            cls = _component_class(self, fn, i, f"{describe(fn).strip(chr(39))}")
+            _CLASSES[key] = cls
+        return cls
+
+
+def _component_class(funcs: CompiledFunctions, fn: Callable, i: int, name: str) -> type:
+    """A sympy function f_i(t, y..., yd..., p...) evaluated by calling ``fn`` (numerically)."""
+    last: dict[str, Any] = {}
+
+    def evaluate(*args: float) -> float:
+        key = tuple(float(a) for a in args)
+        if last.get("key") != key:
+            result = fn(*funcs.pack(key[0], key[1:]))
+            if isinstance(result, Mapping):
+                result = [result[s] for s in funcs.states]
+            last["key"], last["value"] = key, tuple(float(v) for v in result)
+        return last["value"][i]
+
+    def fdiff(self, argindex=1):
+        return _difference_class(type(self), argindex - 1)(*self.args)
+
+    safe = "".join(c if c.isalnum() else "_" for c in name)
+    return type(
+        f"_py_{safe}_{id(fn):x}_{i}",
+        (sp.Function,),
+        {
+            "nargs": 1 + len(funcs.flat_symbols()),
+            "_n": 1 + len(funcs.flat_symbols()),
+            "_imp_": staticmethod(evaluate),
+            "fdiff": fdiff,
+            "_fn": fn,
+        },
+    )
+
+
+def _difference_class(base: type, j: int) -> type:
+    """Return the function class of d base / d(argument j) by a central difference.
+
+    The step is eps**(1/3) relative (errors ~1e-10 relative for smooth functions): the orbit
+    analysis' Jacobians of compiled functions.
+    """
+    key = ("diff", base, j)
+    cls = _CLASSES.get(key)
+    if cls is not None:
+        return cls
+
+    def evaluate(*args: float) -> float:
+        a = [float(v) for v in args]
+        h = 6.0e-6 * max(1.0, builtins.abs(a[j]))
+        up, down = list(a), list(a)
+        up[j] += h
+        down[j] -= h
+        return (base._imp_(*up) - base._imp_(*down)) / (up[j] - down[j])
+
+    def fdiff(self, argindex=1):
+        raise FunctionModelError(
+            "", base.__name__, "second derivatives of a compiled function are not available"
+        )
+
+    cls = type(
+        f"{base.__name__}_d{j}",
+        (sp.Function,),
+        {"nargs": base._n, "_n": base._n, "_imp_": staticmethod(evaluate), "fdiff": fdiff},
+    )
+    _CLASSES[key] = cls
+    return cls
+
+
+def numba_model(
+    rhs: Callable,
+    *,
+    states: Sequence[str],
+    parameters: Mapping[str, float] | None = None,
+    delays: Mapping[str, Any] | None = None,
+    modes: Mapping[str, Mapping[str, float]] | None = None,
+    mode_rhs: Mapping[str, Callable] | None = None,
+    events: Sequence[Mapping[str, Any]] = (),
+    initial: Mapping[str, float] | Sequence[float] | None = None,
+    history: Any = "constant",
+    source: str = "",
+):
+    """Build a GeneralModel whose right-hand sides are Python functions compiled by numba.
+
+    Everything but the right-hand sides is traced as for ``method="trace"``; each right-hand
+    side is compiled by ``numba.njit`` and called at the start state to check it (it must
+    return one finite value per state). See :meth:`GeneralModel.from_functions`.
+    """
+    import dataclasses
+
+    from .expressions import Delayed, Expression
+    from .general import GeneralModel
+
+    arguments = dict(
+        states=states, parameters=parameters, delays=delays, modes=modes, mode_rhs=mode_rhs,
+        events=events, initial=initial, history=history, source=source,
+    )  # fmt: skip
+    config, labels = definition_from_functions(
+        rhs,
+        states=states,
+        parameters=parameters,
+        delays=delays,
+        modes=modes,
+        events=events,
+        initial=initial,
+        history=history,
+        source=source,
+        trace_rhs=False,
+    )
+    try:
+        base = GeneralModel.from_dict(config, source=source)
+    except ModelDefinitionError as exc:
+        raise relabel(exc, labels) from None
+    fns = {"": rhs, **dict(mode_rhs or {})}
+    for mode, fn in fns.items():
+        label = _label("rhs", fn, f" of mode {mode!r}" if mode else "")
+        check_signature(fn, "rhs", source=source, field=label)
+        if mode and mode not in base.mode_names:
+            raise FunctionModelError(
+                source, label, f"{mode!r} is not a mode ({', '.join(base.mode_names)})"
+            )
+    funcs = CompiledFunctions(
+        rhs, mode_rhs, base.states, base.parameter_names(), tuple(n for n, _ in base.delays),
+        arguments,
+    )  # fmt: skip
+    for mode in base.mode_names:
+        _check_compiled(funcs, base, mode, source)
+    t = _sym("t")
+    args = [t, *funcs.flat_symbols()]
+    delay_exprs = dict(base.delays)
+    delayed = tuple(
+        Delayed(s, delay_exprs[d].expr, _delayed_symbol(d, s))
+        for d in funcs.delays
+        for s in funcs.states
+    )
+
+    def expressions(mode: str) -> tuple:
+        fn = funcs.function(mode)
+        return tuple(
+            Expression(
+                f"<component {i} of the compiled function {describe(fn)}>",
+                funcs.component(mode, i)(*args),
+                delayed,
+            )
+            for i in range(len(funcs.states))
+        )
+
+    first = base.modes[0].name
+    modes_out = tuple(
+        dataclasses.replace(
+            md,
+            rhs=()
+            if funcs.function(md.name) is funcs.function(first)
+            else tuple(enumerate(expressions(md.name))),
+        )
+        for md in base.modes
+    )
+    return dataclasses.replace(base, rhs=expressions(first), modes=modes_out, functions=funcs)
+
+
+def _check_compiled(funcs: CompiledFunctions, model: Any, mode: str, source: str) -> None:
+    """Compile the function in force in ``mode`` and check it at the start.
+
+    It is called at t = 0 with the delayed states equal to the start state and the mode's
+    parameters, and must return one finite value per state.
+    """
+    fn = funcs.function(mode)
+    label = _label("rhs", fn, f" of mode {mode!r}" if fn is not funcs.rhs else "")
+    values = {
+        **model.parameters(),
+        **dict(next(m for m in model.modes if m.name == mode).parameters),
+    }
+    flat = list(model.initial_state) * (1 + len(funcs.delays))
+    flat += [values[p] for p in funcs.parameters]
+    packed = funcs.pack(0.0, flat)
+    try:
+        result = _jit(fn)(*packed)
+    except Exception as exc:  # noqa: BLE001 (numba's typing errors: report them as one line)
+        skip = ("Failed in", "During:", "File ", "<source", "^", "- ", "Resolution")
+        lines = [ln.strip() for ln in str(exc).splitlines()]
+        first = next((ln for ln in lines if ln and not ln.startswith(skip)), type(exc).__name__)
+        raise FunctionModelError(
+            source, label, f"numba cannot compile or run it: {first.strip()}"
+        ) from exc
+    returns_dict = hasattr(result, "keys")
+    if returns_dict:  # a dict by state name (numba makes it a typed dict)
+        keys = set(result.keys())
+        unknown = sorted(keys - set(funcs.states))
+        missing = [s for s in funcs.states if s not in keys]
+        if unknown or missing:
+            problem = (
+                f"returns the key {unknown[0]!r}, which is not a state"
+                if unknown
+                else f"returns no value for {', '.join(missing)}"
+            )
+            raise FunctionModelError(
+                source, label, f"{problem} (states: {', '.join(funcs.states)})"
+            )
+        result = [result[s] for s in funcs.states]
+    funcs.returns_dict[id(fn)] = returns_dict
+    try:
+        out = [float(v) for v in result]
+    except (TypeError, ValueError):
+        raise FunctionModelError(
+            source,
+            label,
+            f"returns {result!r}; compiled, it must return a tuple, list or array of "
+            f"{len(funcs.states)} numbers in the order of the states ({', '.join(funcs.states)})",
+        ) from None
+    if len(out) != len(funcs.states):
+        raise FunctionModelError(
+            source,
+            label,
+            f"returns {len(out)} values; it must return {len(funcs.states)}, one per state "
+            f"({', '.join(funcs.states)})",
+        )
+    bad = [s for s, v in zip(funcs.states, out, strict=True) if not math.isfinite(v)]
+    if bad:
+        raise FunctionModelError(
+            source, label, f"d{bad[0]}/dt is not finite at the start state (t = 0)"
+        )

@@ -237,6 +237,7 @@ class GeneralModel:
     history: tuple[Expression, ...] | None
     source: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    functions: Any = field(default=None, repr=False, compare=False)
 
     # --- construction -------------------------------------------------------------------
     @classmethod
@@ -353,6 +354,17 @@ class GeneralModel:
     def replace(self, **params: float) -> GeneralModel:
         """Return the model with some parameter values changed (names as declared)."""
         values = dict(self.parameter_values)
+        if self.functions is not None:  # compiled functions: build it again, new values
+            for name in params:
+                if name not in values:
+                    raise ModelDefinitionError(
+                        self.source,
+                        f"parameter {name!r}",
+                        "unknown parameter; the model's parameters are: " + ", ".join(values),
+                    )
+            kw = dict(self.functions.arguments)
+            kw["parameters"] = {**values, **params}
+            return GeneralModel.from_functions(self.functions.rhs, method="numba", **kw)
         for name, value in params.items():
             if name not in values:
                 raise ModelDefinitionError(
@@ -374,7 +386,25 @@ class GeneralModel:
         return tuple(name for name, _ in self.parameter_values)
 
     def definition(self) -> dict[str, Any]:
-        """Return the definition as given (with the current parameter values): TOML-able."""
+        """Return the definition as given (with the current parameter values): TOML-able.
+
+        Raises
+        ------
+        ModelDefinitionError
+            For a model whose right-hand side is a compiled Python function
+            (``from_functions(..., method="numba")``): it has no text form, so no file can
+            store it.
+        """
+        if self.functions is not None:
+            from .functions import FunctionModelError
+
+            raise FunctionModelError(
+                self.source,
+                f"rhs function {self.functions.rhs.__qualname__!r}",
+                "is compiled as Python code (method='numba'), which no file can store; build "
+                "the model with method='trace' (an if on a state written with where()) to "
+                "save it",
+            )
         return {**self.raw, "model": {**self.raw["model"], "parameters": self.parameters()}}
 
     def delay_values(self) -> dict[str, float]:
