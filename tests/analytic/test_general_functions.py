@@ -85,10 +85,12 @@ def test_the_paper_model_as_a_function_is_the_string_model_and_the_built_in_one(
     """The linear impact oscillator as a Python function against examples/paper_1dof.toml
     and against the built-in model vi.preset("paper-1dof", q=-0.01), 150 s compiled.
 
-    The traced expressions are the string model's (the same sympy trees; the delayed slots
-    may be numbered in another order), so the generated code computes the same numbers and
-    the impacts are bitwise the same. Against the built-in model: 1e-10 s and 1e-10 m/s,
-    the tolerance (and the reasoning) of the string model's own test.
+    The traced expressions are the string model's (the same sympy trees up to the names of
+    the delayed slots, which set sympy's order of the terms of a sum). For this model the
+    generated code then adds the terms in the same order too, so the impacts are bitwise the
+    same (in general they agree to rounding: see test_user_functions_docs.py). Against the
+    built-in model: 1e-10 s and 1e-10 m/s, the tolerance (and the reasoning) of the string
+    model's own test.
     """
     func = _paper_from_functions()
     strings = load_general_model(EXAMPLES / "paper_1dof.toml")
