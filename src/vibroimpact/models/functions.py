@@ -48,7 +48,7 @@ import sympy as sp
 from sympy.printing.str import StrPrinter
 
 from ..errors import ParameterError
-from .expressions import ModelDefinitionError
+from .expressions import ModelDefinitionError, Names, parse_expression
 
 __all__ = [
     "FunctionModelError",
@@ -207,6 +207,8 @@ def _symbolic_tables() -> tuple[dict[int, Any], _Namespace, _Namespace]:
         if np_name is not None and hasattr(np, np_name):
             for_numpy[np_name] = symbolic
             by_id[id(getattr(np, np_name))] = symbolic
+    for ns in (for_math, for_numpy):  # printed as pi and exp(1), not as their digits
+        ns["pi"], ns["e"] = sp.pi, sp.E
     for_numpy["absolute"] = sp.Abs
     by_id[id(np.absolute)] = sp.Abs
     for_math["fabs"] = sp.Abs
@@ -427,9 +429,41 @@ class Tracer:
         if not allow_delayed and any(str(s).startswith("_yd_") for s in expr.free_symbols):
             raise self.fail(field, "uses a delayed state, which is not allowed here")
         try:
-            return self.printer.doprint(expr)
+            text = self.printer.doprint(expr)
         except _Unprintable as exc:
             raise self.fail(field, str(exc)) from None
+        self.check_reads_back(expr, text, field)
+        return text
+
+    def check_reads_back(self, expr: sp.Expr, text: str, field: str) -> None:
+        """Parse the printed ``text`` as the model will, and insist it is ``expr`` again.
+
+        The delays stand for themselves here (a symbol per name), so a delayed state
+        ``x(t - T)`` reads back as the traced symbol of ``yd.T.x``.
+        """
+        names = Names(
+            states=self.states,
+            parameters=self.parameters,
+            delays={d: sp.Symbol(f"_delay_{d}", real=True) for d in self.delays},
+        )
+        try:
+            parsed = parse_expression(text, names, field=field, source=self.source)
+        except ModelDefinitionError as exc:
+            raise self.fail(
+                field, f"prints as {text!r}, which a model cannot read: {exc.problem}"
+            ) from None
+        back = parsed.expr.xreplace(
+            {
+                d.symbol: _delayed_symbol(str(d.delay)[len("_delay_") :], d.state)
+                for d in parsed.delayed
+            }
+        )
+        if back != expr:
+            raise self.fail(
+                field,
+                f"returns {expr}, which prints as {text!r} and reads back as {back}: not the "
+                "same expression (a bug of vibroimpact's printer: please report it)",
+            )
 
     def values(
         self,
@@ -788,7 +822,10 @@ def _teach_numba() -> None:
         overload(DISPATCHERS[name])(unary(getattr(math, name)))
     overload(DISPATCHERS["atan2"])(lambda a, b: lambda a, b: math.atan2(a, b))
     overload(DISPATCHERS["abs"])(lambda x: lambda x: builtins.abs(x))
-    overload(DISPATCHERS["sign"])(lambda x: lambda x: float(x > 0.0) - float(x < 0.0))
+    # numba has no float(bool): the branches give the same values (0.0 for nan, as Python)
+    overload(DISPATCHERS["sign"])(
+        lambda x: lambda x: 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
+    )
     overload(DISPATCHERS["minimum"])(lambda a, b: lambda a, b: builtins.min(a, b))
     overload(DISPATCHERS["maximum"])(lambda a, b: lambda a, b: builtins.max(a, b))
     overload(DISPATCHERS["where"])(lambda c, a, b: lambda c, a, b: a if c else b)
