@@ -302,26 +302,14 @@ def _delayed_symbol(delay: str, state: str) -> sp.Symbol:
     return sp.Symbol(f"_yd_{delay}_{state}", real=True)
 
 
-class Signature:
-    """What one kind of user function takes and returns.
-
-    Parameters
-    ----------
-    kind : str
-        ``"rhs"``, ``"surface"``, ``"jump"``, ``"delay"`` or ``"history"``.
-    """
-
-    ARGS = {
-        "rhs": ("t", "y", "yd", "p"),
-        "surface": ("t", "y", "p"),
-        "jump": ("t", "y", "p"),
-        "delay": ("p",),
-        "history": ("t", "p"),
-    }
-
-    def __init__(self, kind: str):
-        self.kind = kind
-        self.args = self.ARGS[kind]
+#: the arguments each kind of user function takes, in order
+ARGUMENTS: dict[str, tuple[str, ...]] = {
+    "rhs": ("t", "y", "yd", "p"),
+    "surface": ("t", "y", "p"),
+    "jump": ("t", "y", "p"),
+    "delay": ("p",),
+    "history": ("t", "p"),
+}
 
 
 def describe(fn: Any) -> str:
@@ -332,7 +320,7 @@ def describe(fn: Any) -> str:
 
 def check_signature(fn: Any, kind: str, *, source: str, field: str) -> None:
     """Raise :class:`FunctionModelError` unless ``fn`` can be called with ``kind``'s arguments."""
-    args = Signature.ARGS[kind]
+    args = ARGUMENTS[kind]
     if not callable(fn):
         raise FunctionModelError(source, field, f"must be a function {kind}({', '.join(args)})")
     try:
@@ -394,7 +382,7 @@ class Tracer:
             fail,
         )
         table = {"t": self.t, "y": y, "yd": yd, "p": p}
-        return tuple(table[a] for a in Signature.ARGS[kind])
+        return tuple(table[a] for a in ARGUMENTS[kind])
 
     def call(self, fn: Callable, kind: str, field: str) -> Any:
         """Call ``fn`` on symbols; raise a :class:`FunctionModelError` if it cannot be traced."""
