@@ -282,39 +282,65 @@ def test_an_untraceable_function_is_refused_by_the_trace_and_runs_compiled_by_nu
     np.testing.assert_allclose(a.state(ts), c.state(ts), rtol=0, atol=1e-8)
 
 
-def test_a_compiled_paper_model_gives_the_string_models_impacts_orbit_and_multipliers():
-    """The paper model's function compiled by numba (a dict return) against the string model.
+def paper_rhs_tuple(t, y, yd, p):
+    """paper_rhs returning a tuple (numba compiles it in ~1 s, the dict return in ~8 s)."""
+    x, v = y
+    loop = p.S * (x - yd.T.x) + p.Q * (v - yd.T.v)
+    return (v, -p.c * v - p.a2 * x + p.P0 * cos(p.w * t) + loop)
 
-    Impacts over 150 s: 1e-10 s and m/s (the compiled function rounds as numba does, the
-    string model as its printed expression: the rounding is carried by a contracting orbit,
-    as in the built-in comparison). The period-1 orbit found by shooting and its Floquet
-    multipliers: the analysis differentiates the compiled function by central differences
-    (step 6e-6 relative: truncation ~4e-11, rounding ~4e-11 relative), so the multipliers
-    agree to 1e-8 where the string model's are symbolic.
-    """
-    import vibroimpact.analysis as an
 
+def _compiled_paper(rhs=paper_rhs_tuple) -> tuple[GeneralModel, GeneralModel]:
     strings = load_general_model(EXAMPLES / "paper_1dof.toml")
     m = GeneralModel.from_functions(
-        paper_rhs,
+        rhs,
         states=["x", "v"],
         parameters=strings.parameters(),
         delays={"T": "2*pi/w"},
         events=strings.definition()["model"]["events"],
         method="numba",
     )
+    return m, strings
+
+
+def test_a_compiled_paper_model_gives_the_string_models_impacts():
+    """The paper model's function compiled by numba against the string model, impacts over
+    150 s: 1e-10 s and m/s (the compiled function rounds as numba does, the string model as
+    its printed expression: the rounding is carried by a contracting orbit, as in the
+    built-in comparison; measured 6.5e-13 s)."""
+    m, strings = _compiled_paper()
     a = vi.simulate(m, 150.0, engine="compiled")
     b = vi.simulate(strings, 150.0, engine="compiled")
+    assert a.info["engine"] == "compiled"
     assert len(a.impacts) == len(b.impacts) > 10
     np.testing.assert_allclose(a.impacts.t, b.impacts.t, rtol=0, atol=PAPER_IMPACT_TIME)
     np.testing.assert_allclose(a.impacts.v_minus, b.impacts.v_minus, rtol=0, atol=1e-10)
+    changed = m.replace(R=0.5)
+    assert changed.parameters()["R"] == 0.5 and changed.functions.rhs is paper_rhs_tuple
+
+
+@pytest.mark.slow
+def test_a_compiled_paper_model_gives_the_string_models_orbit_multipliers_and_spectrum():
+    """The compiled paper model (its function returning a dict by state name) against the
+    string model. The period-1 orbit found by shooting and its Floquet multipliers: the analysis
+    differentiates the compiled function by central differences (step 6e-6 relative:
+    truncation ~4e-11, rounding ~4e-11 relative), so the multipliers agree to 1e-8 with the
+    string model's, which are symbolic. The delayed spectrum's rate (it needs the derivatives
+    by the delayed states too, by the same differences, N = 16): measured 8e-14 from the
+    string model's, 1e-9 allowed. (~20 s: numba compiles the dict, and the differences call
+    the Python function.)"""
+    import vibroimpact.analysis as an
+
+    m, strings = _compiled_paper(paper_rhs)
     orbit = an.find_general_orbit(m, period="T")
     want = an.find_general_orbit(strings, period="T")
     assert orbit.t[0] == pytest.approx(want.t[0], abs=1e-10)
     np.testing.assert_allclose(
         np.sort_complex(orbit.multipliers), np.sort_complex(want.multipliers), atol=1e-8
     )
-    assert m.replace(R=0.5).parameters()["R"] == 0.5
+    rate = an.general_delayed_spectrum(orbit, N=16, estimate_error=False).rate
+    assert rate == pytest.approx(
+        an.general_delayed_spectrum(want, N=16, estimate_error=False).rate, abs=1e-9
+    )
 
 
 def test_a_compiled_model_cannot_be_saved_and_says_so(tmp_path):
