@@ -18,6 +18,7 @@ import vibroimpact as vi
 from general_models import BALL, FLIGHT, MODE_SWITCH, model
 from vibroimpact.engine.codes import EventKind
 from vibroimpact.engine.reference_general import reference_simulate_general
+from vibroimpact.models.general import GeneralModel as GeneralModelCls
 from vibroimpact.models.general import load_general_model
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -260,3 +261,37 @@ def test_event_directions_on_a_harmonic_oscillator(direction, first):
     got = [e.t for e in traj.events]
     assert len(got) == len(want)
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+
+
+def test_a_sign_model_compiles_and_gives_the_coulomb_closed_form():
+    """``sign`` in a string model, compiled: x'' + x + mu sign(x') = 0 from (1, 0).
+
+    The closed form of dry friction on a unit oscillator: each half-cycle lasts pi and the turning
+    points lose 2 mu of amplitude, x(pi) = -(1 - 2 mu), x(2 pi) = 1 - 4 mu (while the amplitude
+    exceeds mu, no sticking). The right-hand side jumps where v crosses zero (at the turning
+    points), which an error-controlled step passes with O(tol) local error: 1e-7 at rtol 1e-10 is
+    three orders above what the kink costs and four below the friction's effect. The compiled
+    and Python twins agree to the bit (the same printed expression; a sign printed as
+    ``float(bool)`` did not compile at all).
+    """
+    mu = 0.1
+    m = GeneralModelCls.from_dict(
+        {
+            "model": {
+                "type": "general",
+                "states": ["x", "v"],
+                "parameters": {"mu": mu},
+                "rhs": {"x": "v", "v": "-x - mu*sign(v)"},
+            },
+            "initial": {"state": {"x": 1.0, "v": 0.0}},
+        },
+        source="test",
+    )
+    t_end = 2 * math.pi
+    a = vi.simulate(m, t_end, engine="compiled", rtol=1e-10, atol=1e-12)
+    b = vi.simulate(m, t_end, engine="python", rtol=1e-10, atol=1e-12)
+    assert a.info["engine"] == "compiled"
+    x = a.state(np.array([math.pi, t_end]))[:, 0]
+    np.testing.assert_allclose(x, [-(1 - 2 * mu), 1 - 4 * mu], rtol=0, atol=1e-7)
+    ts = np.linspace(0.0, t_end, 31)
+    assert np.array_equal(a.state(ts), b.state(ts))

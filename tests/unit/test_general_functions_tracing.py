@@ -96,12 +96,6 @@ def f_sign(t, y, yd, p):
     return (y.v, -y.x - 0.2 * vf.sign(y.x))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="models/expressions.py prints sign(a) as float(a > 0.0) - float(a < 0.0), which "
-    "numba cannot compile (no float(bool)): any model using sign, as a string too, fails to "
-    "compile; the fix belongs to expressions.py (reported)",
-)
 def test_a_traced_sign_compiles():
     test_a_traced_function_computes_what_the_function_computes(f_sign)
 

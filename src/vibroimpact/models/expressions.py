@@ -340,8 +340,9 @@ class _ScalarPrinter(PythonCodePrinter):
         return self.symbols[e.name]
 
     def _print_sign(self, e: sp.Expr) -> str:
+        # a conditional expression, not float(bool): numba has no float(bool); sign(nan) = 0
         a = self._print(e.args[0])
-        return f"(float(({a}) > 0.0) - float(({a}) < 0.0))"
+        return f"(1.0 if ({a}) > 0.0 else (-1.0 if ({a}) < 0.0 else 0.0))"
 
     def _print_Min(self, e: sp.Expr) -> str:
         return "min(" + ", ".join(self._print(a) for a in e.args) + ")"
@@ -371,7 +372,7 @@ def to_python(expr: sp.Expr, symbols: Mapping[sp.Symbol, str]) -> str:
     --------
     >>> x, c = sp.symbols("x c", real=True)
     >>> to_python(-c * sp.sign(x), {x: "y[0]", c: "p[1]"})
-    '-p[1]*(float((y[0]) > 0.0) - float((y[0]) < 0.0))'
+    '-p[1]*(1.0 if (y[0]) > 0.0 else (-1.0 if (y[0]) < 0.0 else 0.0))'
     """
     return _ScalarPrinter(symbols).doprint(sp.sympify(expr))
 
