@@ -10,9 +10,10 @@ import numpy as np
 
 from .engine.codes import NeedsPythonEngine
 from .engine.integrator import integrate
+from .engine.longrun import KeepEvents, resolve_keep
 from .engine.options import Kick, SolverOptions, Supervisor, check_run_arguments
 from .errors import ParameterError, check_real, check_state_vector
-from .trajectory import Trajectory
+from .trajectory import DecimatedTrajectory, Trajectory
 
 if TYPE_CHECKING:
     from .analysis.orbits import PeriodicOrbit
@@ -42,7 +43,8 @@ def simulate(
     loop: str | Supervisor = "on",
     kicks: Sequence[Kick] = (),
     engine: str = "auto",
-) -> Trajectory:
+    keep: str | KeepEvents = "all",
+) -> Trajectory | DecimatedTrajectory:
     """Integrate a vibro-impact model with delayed feedback from ``t_start`` to ``t_end``.
 
     Parameters
@@ -82,10 +84,17 @@ def simulate(
         algorithm and bitwise the same result where it applies (no friction elements, no
         supervisor, at most 3 stops rested on at once), an error elsewhere; 'auto' (default):
         compiled where it applies, else Python. ``traj.info['engine']`` says which ran.
+    keep : {'all', 'events'} or KeepEvents
+        'all' (default): the full dense record, a :class:`Trajectory`. 'events' or a
+        :class:`~vibroimpact.engine.longrun.KeepEvents`: a long run in bounded memory, run in
+        segments that restart exactly from each other, keeping the impacts, events, a trace
+        every ``sample_dt``, the settling time and the dense record of the last delay: a
+        :class:`~vibroimpact.trajectory.DecimatedTrajectory` (the same impacts, to the bit).
+        Not for friction elements, a supervised loop or a general model.
 
     Returns
     -------
-    Trajectory
+    Trajectory or DecimatedTrajectory
 
     Examples
     --------
@@ -96,7 +105,10 @@ def simulate(
     """
     from .models.general import GeneralModel
 
+    kept = resolve_keep(keep)
     if isinstance(model, GeneralModel):
+        if kept is not None:
+            raise ParameterError("keep", keep, "a general model's run keeps 'all' only")
         return _simulate_general(
             model, t_end, x0, v0, y0, history, t_start, rtol, atol, options, loop, kicks, engine
         )
@@ -156,7 +168,9 @@ def simulate(
         supervisor=supervisor,
         kicks=kicks,
     )
-    if engine == "python":
+    if kept is not None:
+        traj = _simulate_kept(model, system, t_end, initial, kept, engine, kw)
+    elif engine == "python":
         traj = integrate(system, t_end, initial=initial, **kw)
         traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
     elif engine == "compiled":
@@ -174,6 +188,40 @@ def simulate(
         traj = integrate_auto(system, t_end, initial=initial, **kw)
     # a bare LinearSystem is its own system(): the Trajectory then records no model
     return dataclasses.replace(traj, model=model if model is not system else None)  # type: ignore[arg-type]
+
+
+def _simulate_kept(
+    model: Any,
+    system: Any,
+    t_end: float,
+    initial: Any,
+    kept: KeepEvents,
+    engine: str,
+    kw: dict[str, Any],
+) -> DecimatedTrajectory:
+    """The ``keep='events'`` branch of :func:`simulate`: a segmented run of the chosen engine."""
+    from .engine.longrun import check_segmentable, integrate_kept
+
+    check_segmentable(system, kw["loop_mode"], kw["supervisor"])
+    if engine == "python":
+        run: Any = integrate
+    elif engine == "compiled":
+        from .engine.compiled import integrate_compiled
+
+        def run(*args: Any, **kwargs: Any) -> Trajectory:
+            try:
+                return integrate_compiled(*args, **kwargs)
+            except NeedsPythonEngine as exc:
+                raise ParameterError(
+                    "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
+                ) from exc
+    else:
+        from .engine.compiled import integrate_auto as run
+    mu = getattr(model, "mu", None) if model is not system else None
+    traj = integrate_kept(run, system, t_end, initial=initial, keep=kept, mu=mu, **kw)
+    if engine == "python":
+        traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
+    return traj
 
 
 def _simulate_general(

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
 
     from .models import LinearSystem, Model, Stop
 
-__all__ = ["Status", "ImpactTable", "Event", "Trajectory"]
+__all__ = ["Status", "ImpactTable", "Event", "Trajectory", "DecimatedTrajectory"]
 
 
 class Status(enum.Enum):
@@ -445,3 +445,203 @@ def _symbol(name: str) -> Any:
     import sympy as sp
 
     return sp.Symbol(name, real=True)
+
+
+@dataclass(frozen=True)
+class DecimatedTrajectory:
+    """A long run that kept its impacts, events and a decimated trace, not its dense record.
+
+    What ``simulate(..., keep="events")`` returns (see :mod:`vibroimpact.engine.longrun`):
+    the same impacts, events, regimes, loop intervals, status and counters as the run with the
+    full record, the state every ``sample_dt`` (``sample_t``, ``sample_y``: right limits), the
+    dense record of the run's last delay (``tail``, a :class:`Trajectory`: ``state(t)`` there on
+    either side of an impact) and the settling time computed during the run. ``state(t)``
+    raises a ValueError outside what was kept; so does every attribute of the dense record
+    (``t0``, ``h``, ``y0``, ``F``) with an AttributeError.
+
+    Attributes
+    ----------
+    sample_dt : float
+        Interval of the trace.
+    sample_t : ndarray, shape (m,)
+        ``t_start + k sample_dt``, k = 0 .. m - 1, up to ``t_end``.
+    sample_y : ndarray, shape (m, 2 n_dof)
+        The state at ``sample_t``, as :meth:`Trajectory.state` of the full run gives it.
+    tail : Trajectory
+        The dense record from one step before ``t_end - T`` to ``t_end``.
+    settling : SettlingTime or None
+        :func:`vibroimpact.analysis.settling_time` of the full run, for the mu it was computed
+        with (``settling.mu``); None for a run without one (a bare LinearSystem).
+    info : dict
+        As a Trajectory's, and: ``n_steps`` (accepted steps of the run), ``segments``,
+        ``recomputed_steps`` (the overlaps), ``restart_mismatches`` (segment starts whose
+        overlap did not repeat the previous segment to the bit; empty when every restart
+        was exact), ``inexact_restarts``, ``sample_dt``, ``segment``.
+    """
+
+    system: LinearSystem
+    model: Model | None
+    t_start: float
+    t_end: float
+    y_hist: np.ndarray
+    impacts: ImpactTable
+    loop_intervals: np.ndarray
+    events: tuple[Event, ...]
+    status: Status
+    message: str
+    options: Any
+    loop_mode: str
+    history: Any
+    info: dict[str, Any]
+    sample_dt: float
+    sample_t: np.ndarray
+    sample_y: np.ndarray
+    tail: Trajectory
+    settling: Any = None
+
+    def _not_kept(self, what: str) -> AttributeError:
+        return AttributeError(
+            f"{what}: this run kept only impacts, events, the state every sample_dt = "
+            f"{self.sample_dt:g} s and the dense record of [{self.tail.t_start:.6g}, "
+            f"{self.t_end:.6g}] s (simulate(..., keep='events')); rerun with keep='all' for the "
+            "full dense record"
+        )
+
+    @property
+    def t0(self) -> np.ndarray:
+        """Not kept (AttributeError); see :attr:`tail`."""
+        raise self._not_kept("t0")
+
+    @property
+    def h(self) -> np.ndarray:
+        """Not kept (AttributeError); see :attr:`tail`."""
+        raise self._not_kept("h")
+
+    @property
+    def y0(self) -> np.ndarray:
+        """Not kept (AttributeError); see :attr:`tail`."""
+        raise self._not_kept("y0")
+
+    @property
+    def F(self) -> np.ndarray:
+        """Not kept (AttributeError); see :attr:`tail`."""
+        raise self._not_kept("F")
+
+    @property
+    def t(self) -> np.ndarray:
+        """Not kept (AttributeError): the step boundaries; see :attr:`sample_t`."""
+        raise self._not_kept("t (the step boundaries)")
+
+    @property
+    def is_general(self) -> bool:
+        """False: only built-in models' runs are kept this way."""
+        return False
+
+    @property
+    def n_dof(self) -> int:
+        """The number of degrees of freedom."""
+        return int(self.sample_y.shape[1] // 2)
+
+    @property
+    def n_steps(self) -> int:
+        """The number of accepted steps of the run (not kept: counted)."""
+        return int(self.info.get("n_steps", 0))
+
+    @property
+    def states(self) -> tuple[str, ...]:
+        """The names of the state's components, in order (as :attr:`Trajectory.states`)."""
+        n = self.n_dof
+        if n == 1:
+            return ("x", "v")
+        return tuple(f"x{i + 1}" for i in range(n)) + tuple(f"v{i + 1}" for i in range(n))
+
+    @property
+    def stops(self) -> tuple[Stop, ...]:
+        """The system's rigid stops."""
+        return tuple(self.system.stops)
+
+    @property
+    def T(self) -> float:
+        """The delay T of the system."""
+        return float(self.system.delay)
+
+    def state(self, t: ArrayLike, side: str = "right") -> np.ndarray:
+        """The state at ``t`` where it was kept: shape (2 n,) for a scalar, (m, 2 n) for an array.
+
+        In the :attr:`tail` on either side (as :meth:`Trajectory.state`); at the sample times
+        ``sample_t`` (exactly those floats) the right limit. Anywhere else a ValueError.
+        """
+        if side not in ("left", "right"):
+            raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        scalar = np.ndim(t) == 0
+        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        if np.any(tt > self.t_end + 1e-12 * max(1.0, abs(self.t_end))):
+            raise ValueError(f"t = {tt.max()!r} is after the end of the run ({self.t_end!r})")
+        out = np.empty((tt.size, self.sample_y.shape[1]))
+        in_tail = tt >= self.tail.t_start
+        if np.any(in_tail):
+            out[in_tail] = self.tail.state(tt[in_tail], side)
+        rest = ~in_tail
+        if np.any(rest):
+            k = np.clip(np.searchsorted(self.sample_t, tt[rest]), 0, max(0, self.sample_t.size - 1))
+            hit = self.sample_t.size > 0 and side == "right"
+            found = hit & (self.sample_t[k] == tt[rest]) if hit else np.zeros(k.size, bool)
+            if not np.all(found):
+                bad = tt[rest][~found][0]
+                raise ValueError(
+                    f"t = {bad!r} was not kept: this run (keep='events') kept the state at "
+                    f"t_start + k sample_dt (sample_dt = {self.sample_dt:g} s, right limits) "
+                    f"and on [{self.tail.t_start:.6g}, {self.t_end:.6g}] s; rerun with "
+                    "keep='all' for the state at any time"
+                )
+            out[rest] = self.sample_y[k]
+        return out[0] if scalar else out
+
+    def x(self, t: ArrayLike, side: str = "right") -> np.ndarray:
+        """Displacements at ``t`` where kept (see :meth:`state`): (n,) or (m, n)."""
+        return self.state(t, side)[..., : self.n_dof]
+
+    def v(self, t: ArrayLike, side: str = "right") -> np.ndarray:
+        """Velocities at ``t`` where kept (see :meth:`state`): (n,) or (m, n)."""
+        return self.state(t, side)[..., self.n_dof :]
+
+    def delay_difference(self, t: ArrayLike) -> np.ndarray:
+        """x(t) - x(t - T) where both were kept (see :meth:`state`)."""
+        t = np.asarray(t, dtype=float)
+        return self.x(t) - self.x(t - self.T)
+
+    def loop_on(self, t: ArrayLike) -> np.ndarray:
+        """Whether the loop was on at times ``t`` (bool array)."""
+        return Trajectory.loop_on(self, t)  # type: ignore[arg-type]
+
+    def regimes(self) -> tuple[tuple[float, float, str], ...]:
+        """The run split into free, contact and stick intervals, as :meth:`Trajectory.regimes`."""
+        return Trajectory.regimes(self)  # type: ignore[arg-type]
+
+    def modes(self) -> tuple[tuple[float, float, str], ...]:
+        """One interval, 'free': a built-in model's run has no named modes."""
+        return ((float(self.t_start), float(self.t_end), "free"),)
+
+    def settling_time(self, mu: float | None = None, period: float | None = None) -> Any:
+        """The settling time computed during the run (:func:`vibroimpact.analysis.settling_time`).
+
+        Only for the mu it was computed with (``KeepEvents(mu=...)``, default the model's) and
+        the delay T; anything else needs the dense record (a ValueError says so).
+        """
+        st = self.settling
+        if st is None:
+            raise ValueError(
+                "this run computed no settling time (no mu: give KeepEvents(mu=...)) and kept "
+                "no dense record to compute one from"
+            )
+        if (mu is not None and float(mu) != st.mu) or (period is not None and period != self.T):
+            raise ValueError(
+                f"this run's settling time was computed during the run for mu = {st.mu:g} and "
+                f"T = {self.T:g}; for mu = {mu!r}, period = {period!r} run again with "
+                "KeepEvents(mu=...) or keep='all'"
+            )
+        return st
+
+    def grazing(self, tol: float | None = None, velocity: float | None = None) -> Any:
+        """Not available: :func:`vibroimpact.analysis.find_grazing` reads the dense record."""
+        raise self._not_kept("grazing() (find_grazing scans the dense record)")
