@@ -168,6 +168,7 @@ def simulate(
         supervisor=supervisor,
         kicks=kicks,
     )
+    traj: Trajectory | DecimatedTrajectory
     if kept is not None:
         traj = _simulate_kept(model, system, t_end, initial, kept, engine, kw)
     elif engine == "python":

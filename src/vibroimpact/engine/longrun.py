@@ -96,9 +96,15 @@ class KeepEvents:
     Examples
     --------
     >>> import vibroimpact as vi
-    >>> run = vi.simulate(vi.preset("paper-1dof"), t_end=100.0, keep=KeepEvents(segment=60.0))
-    >>> run.info["segments"] > 1, len(run.impacts) > 0
-    (True, True)
+    >>> model = vi.preset("paper-1dof", q=-0.01)
+    >>> run = vi.simulate(model, t_end=300.0, keep=KeepEvents(segment=100.0))
+    >>> run.info["segments"], run.info["restart_mismatches"]
+    (4, [])
+    >>> full = vi.simulate(model, t_end=300.0)
+    >>> bool((run.impacts.t == full.impacts.t).all())
+    True
+    >>> [round(t, 1) for t in run.settling_time().per_dof]
+    [37.9]
     """
 
     sample_dt: float | None = None
@@ -191,7 +197,7 @@ def _settings(system: Any, options: SolverOptions, keep: KeepEvents, loop_mode: 
             f"must be >= {shortest:.6g} s: 4 (breakpoint_depth + 2) delays or periods "
             "(each segment overlaps the next by breakpoint_depth + 2 of them)",
         )
-    return dict(P=P, T=T, delayed=delayed, W=W, sample_dt=sample_dt, segment=segment)
+    return dict(P=P, T=T, span=span, delayed=delayed, W=W, sample_dt=sample_dt, segment=segment)
 
 
 def check_segmentable(system: Any, loop_mode: str, supervisor: Any) -> None:
@@ -304,7 +310,7 @@ def integrate_kept(
         if np.any(sel):
             sample_y[sel] = local.state(sample_t[sel])
         if settle is not None:
-            settle.update(local, a, b, None if last else b_idx, seg.t_end if last else None)
+            settle.update(local, a, b, seg.t_end if last else None)
         acc.keep(seg, b, last)
         if last:
             return acc.result(
@@ -357,13 +363,17 @@ def _boundary(local, seg, a, e, cfg, options, acc) -> tuple[int, float] | None:
     ok = (ti >= a + T + P) & (ti <= e - W - P)
     ok &= (imp.v_plus != 0.0) & (imp.v_minus > options.chatter_velocity)
     ok &= np.concatenate([[True], np.diff(ti) > 0]) & np.concatenate([np.diff(ti) > 0, [True]])
+    X = cfg["span"]
     ev_t = np.sort(np.array(acc.recent_events + [float(ev.t) for ev in seg.events]))
     if ev_t.size:
-        ok &= ~_near(ev_t, ti - W, ti + W)
+        ok &= ~_near(ev_t, ti - X, ti + X)
     bad = (imp.v_plus == 0.0) | (imp.v_minus <= options.chatter_velocity)
     bad_t = np.sort(np.concatenate([np.array(acc.recent_bad), ti[bad]]))
     if bad_t.size:
-        ok &= ~_near(bad_t, ti - W, ti)
+        ok &= ~_near(bad_t, ti - X, ti)
+    for lo, hi, label in seg.regimes():  # a mass resting on another stop at the impact
+        if label != "free":
+            ok &= (ti < lo) | (ti > hi)
     marks = np.sort(np.concatenate([ti, ev_t]))
     for k in np.nonzero(ok)[0][::-1]:
         i = int(np.searchsorted(local.t0, ti[k]))
@@ -406,7 +416,8 @@ def _plain_boundary(local, a, e, cfg, acc) -> tuple[int, float] | None:
             continue
         if b < a + T + P:
             return None
-        if ev_t.size and _near(ev_t, np.array([b - W]), np.array([b + W]))[0]:
+        X = cfg["span"]
+        if ev_t.size and _near(ev_t, np.array([b - X]), np.array([b + X]))[0]:
             continue
         fs = _first_step(local, i, marks)
         if fs is not None:
@@ -589,6 +600,9 @@ class _Settling:
     segment has one.
     """
 
+    #: steps per block of samples
+    CHUNK = 256
+
     def __init__(self, mu: float, T: float, names: tuple[str, ...], t_start: float):
         n = len(names)
         self.names = tuple(names)
@@ -603,13 +617,8 @@ class _Settling:
     def _part(self, traj: Trajectory, tt: np.ndarray) -> np.ndarray:
         return np.atleast_2d(traj.state(tt)).reshape(-1, traj.y0.shape[1])[:, self.cols]
 
-    def update(self, local, a: float, b: float, b_idx: int | None, t_end: float | None) -> None:
-        """Samples of the steps of ``local`` in [a, b) (and t_end, for the last segment)."""
-        from scipy.optimize import brentq
-
-        rows = np.nonzero((local.t0 >= a) & (local.t0 < b))[0] if t_end is None else None
-        if rows is None:
-            rows = np.nonzero(local.t0 >= a)[0]
+    def _samples(self, local, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The sample times of the steps ``rows`` and the state columns there (settling's)."""
         t0, h = local.t0[rows], local.h[rows]
         t = (t0[:, None] + h[:, None] * self.theta[None, :]).ravel()
         y0 = local.y0[rows][:, self.cols]
@@ -617,33 +626,57 @@ class _Settling:
         x_now = np.empty((rows.size, self.theta.size, len(self.cols)))
         for j, th in enumerate(self.theta):
             x_now[:, j] = dense_eval(th, y0, F)
-        x_now = x_now.reshape(-1, len(self.cols))
-        if t_end is not None:
-            t = np.append(t, t_end)
-            x_now = np.concatenate([x_now, self._part(local, np.array([t_end]))])
-        if t.size == 0:
-            return
-        e = np.abs(x_now - self._part(local, t - self.T))
-        t_after = b if t_end is None else math.nan  # the next sample: the step at b, theta 0
-        for i in range(len(self.cols)):
-            above = np.nonzero(e[:, i] >= self.mu)[0]
-            if above.size == 0:
+        return t, x_now.reshape(-1, len(self.cols))
+
+    def update(self, local, a: float, b: float, t_end: float | None) -> None:
+        """Samples of the steps of ``local`` in [a, b) (to t_end, and t_end, for the last).
+
+        In blocks of ``CHUNK`` steps, so that the lookups' temporaries stay small.
+        """
+        from scipy.optimize import brentq
+
+        if t_end is None:
+            rows = np.nonzero((local.t0 >= a) & (local.t0 < b))[0]
+        else:
+            rows = np.nonzero(local.t0 >= a)[0]
+        found: list[tuple[float, float, bool] | None] = [None] * len(self.cols)
+        starts = list(range(0, rows.size, self.CHUNK)) or [0]
+        for c0 in starts:
+            r = rows[c0 : c0 + self.CHUNK]
+            more = c0 + self.CHUNK < rows.size
+            t, x_now = self._samples(local, r)
+            if t_end is not None and not more:
+                t = np.append(t, t_end)
+                x_now = np.concatenate([x_now, self._part(local, np.array([t_end]))])
+            if t.size == 0:
                 continue
-            k = int(above[-1])
-            if t_end is not None and k == t.size - 1:
-                self.last[i] = (float(t[k]), math.nan, True)
+            e = np.abs(x_now - self._part(local, t - self.T))
+            # the sample after the block: the next step's start (theta 0), b for the last
+            t_after = float(local.t0[rows[c0 + self.CHUNK]]) if more else b
+            for i in range(len(self.cols)):
+                above = np.nonzero(e[:, i] >= self.mu)[0]
+                if above.size:
+                    k = int(above[-1])
+                    at_end = t_end is not None and not more and k == t.size - 1
+                    t_next = float(t[k + 1]) if k + 1 < t.size else t_after
+                    found[i] = (float(t[k]), t_next, at_end)
+        for i, rec in enumerate(found):
+            if rec is None:
                 continue
-            t_next = float(t[k + 1]) if k + 1 < t.size else t_after
+            t_k, t_next, at_end = rec
+            if at_end:
+                self.last[i] = (t_k, math.nan, True)
+                continue
 
             def g(tt, i=i):
                 d = self._part(local, np.array([tt])) - self._part(local, np.array([tt - self.T]))
                 return float(abs(d[0, i]) - self.mu)
 
             try:
-                c = float(brentq(g, t[k], t_next, xtol=1e-12))
+                c = float(brentq(g, t_k, t_next, xtol=1e-12))
             except ValueError:  # a jump: the sample time, as settling_time takes it
                 c = t_next
-            self.last[i] = (float(t[k]), c, False)
+            self.last[i] = (t_k, c, False)
 
     def result(self, t_end: float) -> Any:
         """The :class:`~vibroimpact.analysis.SettlingTime` of the whole run."""
