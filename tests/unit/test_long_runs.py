@@ -113,6 +113,41 @@ def test_settling_time_is_the_full_runs(pair):
     assert kept.settling_time().mu == full.model.mu
 
 
+def test_the_overlap_check_sees_a_restart_without_its_pending_breakpoints(monkeypatch):
+    """A restart whose history forgets the jumps (their breakpoints) is flagged, not hidden.
+
+    Without the breakpoints t_j + j T still pending at the boundary, the steps after it are
+    no longer the continuous run's: the overlap check lists those boundaries and the impacts
+    differ from the continuous run's (so the bitwise tests above would fail too).
+    """
+    from vibroimpact.engine import longrun
+
+    init = longrun.SegmentHistory.__init__
+
+    def forgetful(self, t0, h, y0, F, jumps, y_hist):
+        init(self, t0, h, y0, F, (), y_hist)
+
+    monkeypatch.setattr(longrun.SegmentHistory, "__init__", forgetful)
+    model = vi.preset("paper-1dof", q=-0.01)
+    kept = vi.simulate(model, t_end=600.0, keep=KeepEvents(segment=100.0))
+    full = vi.simulate(model, t_end=600.0)
+    assert kept.info["restart_mismatches"]
+    assert not _same_impacts(full, kept)
+
+
+def test_settling_off_and_no_mu():
+    """KeepEvents(settling=False), or a bare LinearSystem: no settling time, a clear error."""
+    model = vi.preset("paper-1dof", q=-0.01)
+    kept = vi.simulate(model, t_end=200.0, keep=KeepEvents(segment=100.0, settling=False))
+    bare = vi.simulate(model.system(), t_end=200.0, keep=KeepEvents(segment=100.0))
+    for run in (kept, bare):
+        assert run.settling is None
+        with pytest.raises(ValueError, match="computed no settling time"):
+            run.settling_time()
+    with pytest.raises(ParameterError, match="'settling'"):
+        KeepEvents(settling=1)  # type: ignore[arg-type]
+
+
 def test_state_outside_what_was_kept_is_a_clear_error():
     """Between samples, or as a left limit at a sample, before the tail: a ValueError."""
     model = vi.preset("paper-1dof", q=-0.01)

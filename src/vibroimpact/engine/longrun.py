@@ -22,12 +22,13 @@ engine's own state there:
   length the continuous run went on with, whether or not it was reached after rejections.
 
 What a continuous run carries and a tabulated restart cannot is kept away from b: a mass
-resting on a stop or lying on it after a release (contact, chatter, release, kick events and
-slow or plastic impacts within ``(breakpoint_depth + 1)`` delays of b), a step after b cut
-short by an event, two impacts at one time. The two predecessors that the chatter criterion
-reads at the next two impacts are not carried either: a criterion that would have fired there
-shows as a mode event near b, which the choice of b excludes. Friction elements and the
-supervised loop (whose state is more than the dense record) are refused.
+resting on a stop (b in a 'contact' regime), lying on it after a release or about to rest at
+the end of a chatter sequence (a contact, chatter, release or kick event, or a slow or
+plastic impact, within one delay or period of b), a step after b cut short by an event, two
+impacts at one time. The two predecessors that the chatter criterion reads at the next two
+impacts are not carried either: a criterion that would have fired there shows as a chatter
+event right after b, which the choice of b excludes. Friction elements and the supervised
+loop (whose state is more than the dense record) are refused.
 
 **The restart is checked.** Each segment runs past its boundary by at least
 ``(breakpoint_depth + 1)`` delays plus a period, and the next segment recomputes that overlap:
@@ -92,6 +93,10 @@ class KeepEvents:
     mu : float or None
         The threshold of the settling time computed on the way (default: the model's ``mu``;
         none is computed for a bare LinearSystem without one), > 0.
+    settling : bool
+        Compute the settling time on the way (default True). It samples every step 8 times,
+        as :func:`~vibroimpact.analysis.settling_time` does: about half the integration's cost
+        again on the paper's 1-DOF run.
 
     Examples
     --------
@@ -110,8 +115,11 @@ class KeepEvents:
     sample_dt: float | None = None
     segment: float | None = None
     mu: float | None = None
+    settling: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.settling, bool):
+            raise ParameterError("settling", self.settling, "must be True or False")
         for name in ("sample_dt", "segment", "mu"):
             value = getattr(self, name)
             if value is not None:
@@ -197,7 +205,12 @@ def _settings(system: Any, options: SolverOptions, keep: KeepEvents, loop_mode: 
             f"must be >= {shortest:.6g} s: 4 (breakpoint_depth + 2) delays or periods "
             "(each segment overlaps the next by breakpoint_depth + 2 of them)",
         )
-    return dict(P=P, T=T, span=span, delayed=delayed, W=W, sample_dt=sample_dt, segment=segment)
+    # the engine's longest step (_Integrator.h_max): the last trial step that can reach the end
+    h_max = min(options.max_step or math.inf, T if delayed else math.inf, P / 4.0)
+    return dict(
+        P=P, T=T, span=span, delayed=delayed, W=W, sample_dt=sample_dt, segment=segment,
+        h_max=h_max,
+    )  # fmt: skip
 
 
 def check_segmentable(system: Any, loop_mode: str, supervisor: Any) -> None:
@@ -261,7 +274,9 @@ def integrate_kept(
     n_samples = int(np.floor((t_end - t_start) / cfg["sample_dt"])) + 1
     sample_t = t_start + cfg["sample_dt"] * np.arange(n_samples)
     sample_y = np.empty((n_samples, dim))
-    settle = _Settling(mu, cfg["T"], tuple(system.names), t_start) if mu is not None else None
+    settle = None
+    if mu is not None and keep.settling:
+        settle = _Settling(mu, cfg["T"], tuple(system.names), t_start)
     acc = _Kept(initial, t_start, cfg["W"])
     start = _Segment(t_start, np.concatenate([x0, v0]).astype(float), initial, options.first_step)
     length = cfg["segment"]
@@ -305,10 +320,12 @@ def integrate_kept(
                 )
         b_idx = None if found is None else found[0]
         b = float(local.t0[b_idx]) if b_idx is not None else float(seg.t_end)
-        sel = (sample_t >= a) & (sample_t < b) if not last else (sample_t >= a)
-        sel &= sample_t <= seg.t_end
-        if np.any(sel):
-            sample_y[sel] = local.state(sample_t[sel])
+        lo = int(np.searchsorted(sample_t, a, side="left"))
+        hi = int(
+            np.searchsorted(sample_t, seg.t_end if last else b, side="right" if last else "left")
+        )
+        if hi > lo:
+            sample_y[lo:hi] = local.state(sample_t[lo:hi])
         if settle is not None:
             settle.update(local, a, b, seg.t_end if last else None)
         acc.keep(seg, b, last)
@@ -323,8 +340,8 @@ def integrate_kept(
                 options,
                 loop_mode,
                 cfg,
-                sample_t[sample_t <= seg.t_end],
-                sample_y[sample_t <= seg.t_end],
+                sample_t[:hi],  # views: the trace is the run's largest array
+                sample_y[:hi],
                 settle,
             )
         start = acc.next_start(local, found[0], found[1], cfg, y_hist)
@@ -500,7 +517,10 @@ class _Kept:
         hist = SegmentHistory(
             local.t0[w0:i], local.h[w0:i], local.y0[w0:i], local.F[w0:i], jumps, y_hist
         )
-        stop = local.t0.size - 1  # the last step is cut at the segment's end: not compared
+        # a trial step cut at the segment's end (and an event step refined from it) is not the
+        # continuous run's: compare the steps that start more than the longest step before it
+        e = float(local.t_end)
+        stop = int(np.searchsorted(local.t0, e - cfg["h_max"] - 1e-14 * max(1.0, abs(e))))
         check = tuple(np.array(x[i:stop]) for x in (local.t0, local.h, local.y0, local.F))
         return _Segment(b, np.array(local.y0[i]), hist, first_step, check)
 
