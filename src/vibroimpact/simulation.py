@@ -222,7 +222,8 @@ def _simulate_kept(
     traj = integrate_kept(run, system, t_end, initial=initial, keep=kept, mu=mu, **kw)
     if engine == "python":
         traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
-    return traj
+    tail = dataclasses.replace(traj.tail, model=model if model is not system else None)
+    return dataclasses.replace(traj, tail=tail)
 
 
 def _simulate_general(
