@@ -148,6 +148,19 @@ def test_settling_off_and_no_mu():
         KeepEvents(settling=1)  # type: ignore[arg-type]
 
 
+def test_max_steps_ends_the_kept_run_where_it_ends_the_continuous_one():
+    """max_steps counts the whole run's accepted steps: the same end, impacts and message."""
+    model = vi.preset("paper-1dof", q=-0.01)
+    opts = vi.SolverOptions(max_steps=3000)
+    full = vi.simulate(model, t_end=600.0, options=opts)
+    kept = vi.simulate(model, t_end=600.0, options=opts, keep=KeepEvents(segment=100.0))
+    assert full.status is vi.Status.MAX_STEPS and kept.info["segments"] >= 3
+    assert (kept.status, kept.t_end, kept.message) == (full.status, full.t_end, full.message)
+    assert kept.n_steps == full.n_steps == 3000
+    assert _same_impacts(full, kept)
+    assert np.array_equal(kept.sample_y, full.state(kept.sample_t))
+
+
 def test_state_outside_what_was_kept_is_a_clear_error():
     """Between samples, or as a left limit at a sample, before the tail: a ValueError."""
     model = vi.preset("paper-1dof", q=-0.01)

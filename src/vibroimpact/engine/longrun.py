@@ -588,6 +588,10 @@ class _Kept:
         }
         if self.fallbacks:
             info["fallback"] = self.fallbacks[0]
+        # a segment's max_steps is what the run had left: the message names the run's
+        message = seg.message.replace(
+            f"max_steps = {seg.options.max_steps} ", f"max_steps = {options.max_steps} "
+        )
         return DecimatedTrajectory(
             system=system,
             model=None,
@@ -598,7 +602,7 @@ class _Kept:
             loop_intervals=li,
             events=tuple(self.events),
             status=seg.status,
-            message=seg.message,
+            message=message,
             options=options,
             loop_mode=loop_mode,
             history=initial,
