@@ -504,7 +504,7 @@ class DecimatedTrajectory:
             f"{what}: this run kept only impacts, events, the state every sample_dt = "
             f"{self.sample_dt:g} s and the dense record of [{self.tail.t_start:.6g}, "
             f"{self.t_end:.6g}] s (simulate(..., keep='events')); rerun with keep='all' for the "
-            "full dense record"
+            "full dense record (a file of what was kept: vibroimpact.engine.longrun.save_kept)"
         )
 
     @property
@@ -645,3 +645,19 @@ class DecimatedTrajectory:
     def grazing(self, tol: float | None = None, velocity: float | None = None) -> Any:
         """Not available: :func:`vibroimpact.analysis.find_grazing` reads the dense record."""
         raise self._not_kept("grazing() (find_grazing scans the dense record)")
+
+    def plot(self, kind: str = "impact_map", ax: Any = None, **kwargs: Any) -> Any:
+        """Draw the run's impact map (:func:`vibroimpact.plot.impact_map`: impacts only).
+
+        The figures that sample the dense record ('time', 'phase', 'transient') raise a
+        ValueError: draw ``run.tail.plot(kind)`` (the last delay) or the trace.
+        """
+        if kind != "impact_map":
+            raise ValueError(
+                f"kind {kind!r} samples the dense record, which this run (keep='events') did "
+                "not keep: draw run.tail.plot(kind) (its last delay) or the trace "
+                "(run.sample_t, run.sample_y); kind='impact_map' draws the kept impacts"
+            )
+        from .plot import impact_map
+
+        return impact_map(self, ax=ax, **kwargs)

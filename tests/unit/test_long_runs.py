@@ -175,6 +175,10 @@ def test_state_outside_what_was_kept_is_a_clear_error():
         kept.settling_time(mu=1e-3)
     with pytest.raises(ValueError, match="after the end"):
         kept.state(301.0)
+    with pytest.raises(ValueError, match="run.tail.plot"):
+        kept.plot("time")
+    with pytest.raises(AttributeError, match="grazing.*keep='all'"):
+        kept.grazing()
 
 
 def test_python_engine_segmented_equals_the_compiled_continuous_run():
