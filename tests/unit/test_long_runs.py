@@ -30,6 +30,14 @@ CASES = {
     "2dof": (lambda: vi.preset("paper-2dof"), 3000.0, 400.0, {}),
     # the stop below the equilibrium: chatter, resting on the stop and release every period
     "chatter": (lambda: vi.preset("paper-1dof", s=-0.001), 400.0, 150.0, {"x0": -0.002}),
+    # settled into chatter: a chatter event, rest and release in every period, no period
+    # without them (a restart needs an impact between a release and the next sequence's end)
+    "chatter-settled": (
+        lambda: vi.preset("paper-1dof", s=-0.001),
+        2000.0,
+        300.0,
+        {"x0": -0.002},
+    ),
     "kick": (
         lambda: vi.preset("paper-1dof", q=-0.01),
         600.0,

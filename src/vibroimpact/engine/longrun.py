@@ -22,13 +22,15 @@ engine's own state there:
   length the continuous run went on with, whether or not it was reached after rejections.
 
 What a continuous run carries and a tabulated restart cannot is kept away from b: a mass
-resting on a stop (b in a 'contact' regime), lying on it after a release or about to rest at
-the end of a chatter sequence (a contact, chatter, release or kick event, or a slow or
-plastic impact, within one delay or period of b), a step after b cut short by an event, two
-impacts at one time. The two predecessors that the chatter criterion reads at the next two
-impacts are not carried either: a criterion that would have fired there shows as a chatter
-event right after b, which the choice of b excludes. Friction elements and the supervised
-loop (whose state is more than the dense record) are refused.
+resting on a stop (b in a 'contact' regime, no kick or contact event within one delay or
+period of b), one that may still lie on another stop after a release or a slow or plastic
+impact there (within a delay or period before b), a chatter sequence about to end (a chatter
+event between b and the third impact after it: the mass held from an impact while its
+'chatter' event is still pending, or the criterion firing at one of the next two impacts,
+which reads the two impacts before each and so b and the one before it, not carried), a step
+after b cut short by an event, two impacts at one time, a slow or plastic impact at b.
+Friction elements and the supervised loop (whose state is more than the dense record) are
+refused.
 
 **The restart is checked.** Each segment runs past its boundary by at least
 ``(breakpoint_depth + 1)`` delays plus a period, and the next segment recomputes that overlap:
@@ -368,29 +370,42 @@ def _near(times: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 def _boundary(local, seg, a, e, cfg, options, acc) -> tuple[int, float] | None:
     """The step of ``local`` starting at the latest usable impact and the first step, or None.
 
-    Usable: in free flight, far from mode events and slow or plastic impacts, at least a delay
-    and a period after ``a`` and an overlap before ``e``, alone at its time, and followed by a
-    step not cut short by an event (see the module docstring).
+    Usable (see the module docstring): at least a delay and a period after ``a`` and an overlap
+    before ``e``; alone at its time, neither slow nor plastic; in a 'free' regime; no kick or
+    contact event, nor a release of, or a slow or plastic impact at, another stop (a mass that
+    may still lie there) within one delay or period before it; no chatter event from it to the
+    third impact after it (a sequence ending there, or a criterion that reads the impacts
+    before it); followed by a step not cut short by an event.
     """
-    W, P, T = cfg["W"], cfg["P"], cfg["T"]
+    W, P, T, X = cfg["W"], cfg["P"], cfg["T"], cfg["span"]
     imp = seg.impacts
     if len(imp) == 0:
         return None
-    ti = imp.t
+    ti, stop = imp.t, imp.stop
     ok = (ti >= a + T + P) & (ti <= e - W - P)
     ok &= (imp.v_plus != 0.0) & (imp.v_minus > options.chatter_velocity)
     ok &= np.concatenate([[True], np.diff(ti) > 0]) & np.concatenate([np.diff(ti) > 0, [True]])
-    X = cfg["span"]
-    ev_t = np.sort(np.array(acc.recent_events + [float(ev.t) for ev in seg.events]))
-    if ev_t.size:
-        ok &= ~_near(ev_t, ti - X, ti + X)
-    bad = (imp.v_plus == 0.0) | (imp.v_minus <= options.chatter_velocity)
-    bad_t = np.sort(np.concatenate([np.array(acc.recent_bad), ti[bad]]))
-    if bad_t.size:
-        ok &= ~_near(bad_t, ti - X, ti)
-    for lo, hi, label in seg.regimes():  # a mass resting on another stop at the impact
+    for lo, hi, label in seg.regimes():  # a mass resting on a stop
         if label != "free":
             ok &= (ti < lo) | (ti > hi)
+    kinds = np.array([str(ev.kind) for ev in seg.events], dtype=object)
+    ev_t = np.array([float(ev.t) for ev in seg.events])
+    ev_stop = np.array(
+        [int(ev.detail.split()[-1]) if ev.detail.startswith("stop") else -1 for ev in seg.events]
+    )
+    sharp = (kinds == EventKind.KICK) | (kinds == EventKind.CONTACT)
+    if np.any(sharp):
+        ok &= ~_near(np.sort(ev_t[sharp]), ti - X, ti + X)
+    slow = (imp.v_plus == 0.0) | (imp.v_minus <= options.chatter_velocity)
+    lying_t = np.concatenate([ev_t[kinds == EventKind.RELEASE], ti[slow]])
+    lying_stop = np.concatenate([ev_stop[kinds == EventKind.RELEASE], stop[slow]])
+    for j in np.unique(lying_stop):
+        near = _near(np.sort(lying_t[lying_stop == j]), ti - X, ti)
+        ok &= ~(near & (stop != j))
+    chatter_t = np.sort(ev_t[kinds == EventKind.CHATTER])
+    if chatter_t.size:
+        third = np.concatenate([ti[3:], np.full(min(3, ti.size), e)])
+        ok &= ~_near(chatter_t, ti, third)
     marks = np.sort(np.concatenate([ti, ev_t]))
     for k in np.nonzero(ok)[0][::-1]:
         i = int(np.searchsorted(local.t0, ti[k]))
