@@ -97,8 +97,8 @@ class KeepEvents:
         none is computed for a bare LinearSystem without one), > 0.
     settling : bool
         Compute the settling time on the way (default True). It samples every step 8 times,
-        as :func:`~vibroimpact.analysis.settling_time` does: about half the integration's cost
-        again on the paper's 1-DOF run.
+        as :func:`~vibroimpact.analysis.settling_time` does: about 80 % of the integration's
+        cost again on the paper's 1-DOF run (docs/engine.md, "Long runs").
 
     Examples
     --------
