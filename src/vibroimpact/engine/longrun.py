@@ -97,7 +97,7 @@ class KeepEvents:
         none is computed for a bare LinearSystem without one), > 0.
     settling : bool
         Compute the settling time on the way (default True). It samples every step 8 times,
-        as :func:`~vibroimpact.analysis.settling_time` does: about 80 % of the integration's
+        as :func:`~vibroimpact.analysis.settling_time` does: about 60 % of the integration's
         cost again on the paper's 1-DOF run (docs/engine.md, "Long runs").
 
     Examples
@@ -654,7 +654,9 @@ class _Settling:
         self.last: list[tuple[float, float, bool] | None] = [None] * n
 
     def _part(self, traj: Trajectory, tt: np.ndarray) -> np.ndarray:
-        return np.atleast_2d(traj.state(tt)).reshape(-1, traj.y0.shape[1])[:, self.cols]
+        # settling_time's part(): state(tt)[:, cols], evaluated for the displacements only
+        # (the same operations on each column, so the same bits)
+        return traj._dense(np.atleast_1d(tt), "right", slice(0, len(self.cols)))
 
     def _samples(self, local, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The sample times of the steps ``rows`` and the state columns there (settling's)."""
