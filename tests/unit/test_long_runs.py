@@ -45,6 +45,19 @@ CASES = {
         {"kicks": [vi.Kick(200.0, 0, 0.005)]},
     ),
     "loop-off": (lambda: vi.preset("paper-1dof"), 600.0, 100.0, {"loop": "off"}),
+    # loose tolerances, two breakpoints per jump, a late start away from rest
+    "options": (
+        lambda: vi.preset("paper-1dof", q=-0.01),
+        3000.0,
+        100.0,
+        {
+            "options": vi.SolverOptions(rtol=1e-6, atol=1e-9, breakpoint_depth=2),
+            "t_start": 57.3,
+            "x0": -0.001,
+        },
+    ),
+    # plastic impacts: the mass rests on the stop after every impact, released every period
+    "plastic": (lambda: vi.preset("paper-1dof", s=-0.001, R=0.0), 1500.0, 200.0, {"x0": -0.002}),
 }
 
 
