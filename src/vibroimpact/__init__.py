@@ -8,6 +8,7 @@
 
 from ._version import __version__
 from .analysis.settling import SettlingTime, settling_time
+from .engine.longrun import KeepEvents
 from .engine.options import Kick, SolverOptions, Supervisor
 from .errors import NoOrbitError, ParameterError, SimulationError, VibroimpactError
 from .io import load, save, save_csv
@@ -16,7 +17,7 @@ from .paper import PRESETS, PUBLISHED, preset
 from .report import reproduce
 from .simulation import simulate
 from .sweep import sweep, sweep2d
-from .trajectory import Event, ImpactTable, Status, Trajectory
+from .trajectory import DecimatedTrajectory, Event, ImpactTable, Status, Trajectory
 
 __all__ = [
     "__version__",
@@ -33,6 +34,8 @@ __all__ = [
     "Supervisor",
     "Kick",
     "Trajectory",
+    "DecimatedTrajectory",
+    "KeepEvents",
     "ImpactTable",
     "Event",
     "Status",

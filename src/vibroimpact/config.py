@@ -75,6 +75,8 @@ RUN_KEYS: tuple[str, ...] = (
     "rtol",
     "atol",
     "engine",
+    "keep",
+    "sample_dt",
 )
 
 #: The valid keys of the ``[output]`` table.
@@ -85,6 +87,7 @@ KICK_KEYS: tuple[str, ...] = ("t", "dof", "dv", "dx")
 
 _LOOPS = ("on", "off", "supervised")
 _ENGINES = ("auto", "compiled", "python")
+_KEEPS = ("all", "events")
 
 
 @dataclass(frozen=True)
@@ -98,7 +101,8 @@ class RunConfig:
     run : dict
         The ``[run]`` table, checked: ``t_end`` (float), ``loop`` (str), ``x0``/``v0`` (tuple of
         float), ``state`` (dict of float, general models), ``kicks`` (tuple of
-        :class:`~vibroimpact.Kick`), ``rtol``/``atol`` (float), ``engine`` (str); only the keys
+        :class:`~vibroimpact.Kick`), ``rtol``/``atol`` (float), ``engine`` (str), ``keep`` (str),
+        ``sample_dt`` (float); only the keys
         the file gives.
     output : dict
         The ``[output]`` table, checked: ``out``/``plot`` (str), ``json``/``force`` (bool).
@@ -229,7 +233,7 @@ def _run_table(run: Any, source: str, general: bool) -> dict[str, Any]:
     _unknown(run, RUN_KEYS, "run", source)
     out: dict[str, Any] = {}
     for key, value in run.items():
-        if key in ("t_end", "rtol", "atol"):
+        if key in ("t_end", "rtol", "atol", "sample_dt"):
             out[key] = _real(f"run.{key}", value, source)
         elif key in ("x0", "v0"):
             if general:
@@ -252,6 +256,12 @@ def _run_table(run: Any, source: str, general: bool) -> dict[str, Any]:
             if value not in _LOOPS:
                 raise ParameterError(
                     "run.loop", value, f"in {source}: must be one of: " + ", ".join(_LOOPS)
+                )
+            out[key] = value
+        elif key == "keep":
+            if value not in _KEEPS:
+                raise ParameterError(
+                    "run.keep", value, f"in {source}: must be one of: " + ", ".join(_KEEPS)
                 )
             out[key] = value
         else:  # engine

@@ -102,6 +102,8 @@ def settling_time(
     >>> [round(t, 1) for t in vi.settling_time(traj).per_dof]
     [37.9]
     """
+    if hasattr(trajectory, "sample_t"):  # a long run's DecimatedTrajectory: computed as it ran
+        return trajectory.settling_time(mu, period=period)
     if mu is None:
         mu = getattr(trajectory.model, "mu", None)
         if mu is None and trajectory.system is None:

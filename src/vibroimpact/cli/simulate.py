@@ -128,6 +128,21 @@ def configure(p: argparse.ArgumentParser) -> None:
         help="the engine (default auto: compiled where it applies, else Python)",
     )
     p.add_argument(
+        "--keep",
+        choices=("all", "events"),
+        default=None,
+        help="what the run keeps: the full dense record (all, default) or, in bounded memory "
+        "for long runs, the impacts, events, settling time and a trace every --sample-dt",
+    )
+    p.add_argument(
+        "--sample-dt",
+        type=float,
+        metavar="DT",
+        default=None,
+        help="with --keep events: the trace's sampling interval [s] (default: a 16th of the "
+        "forcing period)",
+    )
+    p.add_argument(
         "--out", metavar="FILE", default=None, help="save the run: .nc (complete) or .csv"
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
@@ -231,6 +246,7 @@ def simulate_summary(
     """
     model = traj.model
     general = is_general(model)
+    kept = hasattr(traj, "sample_t")
     params = model.parameters() if hasattr(model, "parameters") else {}
     events = [_event_row(ev, traj) for ev in traj.events]
     counts: dict[str, int] = {}
@@ -264,7 +280,8 @@ def simulate_summary(
         "modes": [
             {"t_start": float(a), "t_end": float(b), "mode": mode} for a, b, mode in traj.modes()
         ],
-        "grazing": [_event_row(ev, traj) for ev in traj.grazing()],
+        # a kept run (keep='events') has no dense record to search for grazing
+        "grazing": None if kept else [_event_row(ev, traj) for ev in traj.grazing()],
         "engine": {
             "name": info.get("engine"),
             "reason": info.get("engine_reason", info.get("fallback")),
@@ -286,6 +303,13 @@ def simulate_summary(
     if general:
         out["states"] = list(model.states)
         out["source"] = model.source
+    if kept:
+        out["kept"] = {
+            "what": "events",
+            "sample_dt": float(traj.sample_dt),
+            "samples": int(len(traj.sample_t)),
+            "tail": [float(traj.tail.t_start), float(traj.tail.t_end)],
+        }
     return out
 
 
@@ -409,6 +433,8 @@ def _resolve(args: argparse.Namespace) -> dict[str, Any]:
         "plot": args.plot if args.plot is not None else output.get("plot"),
         "json": args.json or output.get("json", False),
         "force": args.force or output.get("force", False),
+        "keep": _setting(args, run, "keep", "all"),
+        "sample_dt": _setting(args, run, "sample_dt", None),
     }
 
 
@@ -419,6 +445,12 @@ def _simulate(r: dict[str, Any]) -> Any:
 
     model = r["model"]
     kw: dict[str, Any] = dict(rtol=r["rtol"], atol=r["atol"], engine=r["engine"])
+    if r["keep"] == "events":
+        from ..engine.longrun import KeepEvents
+
+        kw["keep"] = KeepEvents(sample_dt=r["sample_dt"])
+    elif r["sample_dt"] is not None:
+        raise ParameterError("sample-dt", r["sample_dt"], "is for --keep events")
     if is_general(model):
         kw["y0"] = r["state"]
     else:
@@ -437,12 +469,21 @@ def _write(traj: Any, r: dict[str, Any]) -> list[str]:
     from ..io import save
 
     written = []
+    kept = hasattr(traj, "sample_t")
     if r["out"] is not None:
         written.append(str(save(traj, r["out"])))
     if r["plot"] is not None:
-        from ..plot import overview, save_figure
+        from ..plot import impact_map, overview, save_figure
 
-        written.append(str(save_figure(overview(traj), r["plot"], dpi=120)))
+        if kept:  # no dense record for the overview: the impact map of what was kept
+            import matplotlib.pyplot as plt
+
+            fig, ax = plt.subplots(figsize=(6.4, 4.8))
+            impact_map(traj, ax=ax)
+            written.append(str(save_figure(fig, r["plot"], dpi=120)))
+            plt.close(fig)
+        else:
+            written.append(str(save_figure(overview(traj), r["plot"], dpi=120)))
     return written
 
 
