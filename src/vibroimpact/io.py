@@ -65,6 +65,9 @@ __all__ = [
     "model_from_csv",
     "write_netcdf",
     "open_result",
+    "check_format",
+    "general_attrs",
+    "general_model_from",
     "LOADERS",
     "loader",
 ]
@@ -199,24 +202,9 @@ def _dataset(trajectory: Any) -> Any:
     import xarray as xr
 
     tr = trajectory
-    n2 = tr.y0.shape[1]
-    imp = tr.impacts
     ev = tr.events
     variables = {
-        "t0": (("step",), np.asarray(tr.t0, float)),
-        "h": (("step",), np.asarray(tr.h, float)),
-        "y0": (("step", "state"), np.asarray(tr.y0, float).reshape(-1, n2)),
-        "F": (("step", "stage", "state"), np.asarray(tr.F, float)),
-        "y_hist": (("state",), np.asarray(tr.y_hist, float)),
-        "impact_t": (("impact",), np.asarray(imp.t, float)),
-        "impact_dof": (("impact",), np.asarray(imp.dof, np.int64)),
-        "impact_stop": (("impact",), np.asarray(imp.stop, np.int64)),
-        "impact_v_minus": (("impact",), np.asarray(imp.v_minus, float)),
-        "impact_v_plus": (("impact",), np.asarray(imp.v_plus, float)),
-        "loop_intervals": (
-            ("interval", "bound"),
-            np.asarray(tr.loop_intervals, float).reshape(-1, 2),
-        ),
+        **_step_variables(tr, tr.y0.shape[1]),
         "event_t": (("event",), np.array([float(e.t) for e in ev], dtype=float)),
         "event_kind": (("event",), np.array([e.kind for e in ev], dtype=object)),
         "event_detail": (("event",), np.array([e.detail for e in ev], dtype=object)),
@@ -245,7 +233,7 @@ _GENERAL_HISTORY = "history_"
 
 
 def _step_variables(tr: Any, n: int) -> dict[str, Any]:
-    """The steps, impacts and loop intervals (shared by both layouts)."""
+    """The steps, impacts and loop intervals of a run (both layouts; see :func:`_steps_from`)."""
     imp = tr.impacts
     return {
         "t0": (("step",), np.asarray(tr.t0, float)),
@@ -263,6 +251,92 @@ def _step_variables(tr: Any, n: int) -> dict[str, Any]:
             np.asarray(tr.loop_intervals, float).reshape(-1, 2),
         ),
     }
+
+
+def _steps_from(ds: Any) -> dict[str, Any]:
+    """The Trajectory fields stored by :func:`_step_variables` (both layouts)."""
+    from .trajectory import ImpactTable
+
+    def arr(name: str, dtype: Any = float) -> np.ndarray:
+        return np.asarray(ds[name].values, dtype=dtype)
+
+    n = ds.sizes["state"]
+    return {
+        "t0": _frozen(arr("t0")),
+        "h": _frozen(arr("h")),
+        "y0": _frozen(arr("y0").reshape(-1, n)),
+        "F": _frozen(arr("F").reshape(-1, 7, n)),
+        "y_hist": arr("y_hist").copy(),
+        "impacts": ImpactTable(
+            t=_frozen(arr("impact_t")),
+            dof=_frozen(arr("impact_dof", int)),
+            stop=_frozen(arr("impact_stop", int)),
+            v_minus=_frozen(arr("impact_v_minus")),
+            v_plus=_frozen(arr("impact_v_plus")),
+        ),
+        "loop_intervals": _frozen(arr("loop_intervals").reshape(-1, 2)),
+    }
+
+
+def general_attrs(fmt: str, version: int, model: Any) -> dict[str, Any]:
+    """Return the attributes of a general model's file (layout 3): provenance and the states.
+
+    The one record of every file that holds a result of a
+    :class:`~vibroimpact.models.general.GeneralModel` (a run, an orbit, a branch):
+    :func:`vibroimpact.serialize.provenance` (with the model's equations) and the ``layout``
+    and ``states`` that :func:`general_model_from` checks.
+
+    Parameters
+    ----------
+    fmt : str
+        The file's ``format``.
+    version : int
+        Its ``format_version``.
+    model : GeneralModel
+        The model the result belongs to.
+
+    Returns
+    -------
+    dict
+    """
+    return {
+        **provenance(fmt, version, model),
+        "layout": "general",
+        "states": json.dumps(list(model.states)),
+    }
+
+
+def general_model_from(ds: Any, path: str | os.PathLike) -> Any:
+    """Return the general model stored by :func:`general_attrs` in ``ds`` (parsed again).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A loaded file.
+    path : str or path-like
+        Its name, for the error.
+
+    Returns
+    -------
+    GeneralModel
+        Equal to the model that was saved.
+
+    Raises
+    ------
+    ParameterError
+        If the file holds no general model, or one whose states are not the file's.
+    """
+    from .models.general import GeneralModel
+
+    a = ds.attrs
+    model: Any = rebuild_model(a)
+    try:
+        states = json.loads(a["states"])
+    except (KeyError, TypeError, ValueError):
+        states = None
+    if not (isinstance(model, GeneralModel) and list(model.states) == states):
+        raise ParameterError("path", str(path), "its model's equations cannot be rebuilt")
+    return model
 
 
 def _general_event_variables(events: Any, n: int) -> dict[str, Any]:
@@ -322,9 +396,7 @@ def _general_dataset(tr: Any) -> Any:
     n = len(model.states)
     history_vars, history_attrs = _general_history_variables(tr, n)
     attrs = {
-        **provenance(FORMAT_NAME, FORMAT_VERSION, model),
-        "layout": "general",
-        "states": json.dumps(list(model.states)),
+        **general_attrs(FORMAT_NAME, FORMAT_VERSION, model),
         "t_start": float(tr.t_start),
         "t_end": float(tr.t_end),
         "status": tr.status.value,
@@ -394,37 +466,15 @@ def _general_events_from(ds: Any) -> tuple[Any, ...]:
 
 def _general_trajectory(ds: Any, path: Path) -> Any:
     """The Trajectory of a general model's run stored by :func:`_general_dataset`."""
-    from .models.general import GeneralModel
-    from .trajectory import ImpactTable, Status, Trajectory
+    from .trajectory import Status, Trajectory
 
     a = ds.attrs
-    model: Any = rebuild_model(a)
-    rebuilt = isinstance(model, GeneralModel) and list(model.states) == json.loads(a["states"])
-    if not rebuilt:
-        raise ParameterError("path", str(path), "its model's equations cannot be rebuilt")
-
-    def arr(name: str, dtype: Any = float) -> np.ndarray:
-        return np.asarray(ds[name].values, dtype=dtype)
-
-    n = ds.sizes["state"]
     return Trajectory(
         system=None,  # type: ignore[arg-type]  # a general run: no LinearSystem
-        model=model,
+        model=general_model_from(ds, path),
         t_start=float(a["t_start"]),
         t_end=float(a["t_end"]),
-        t0=_frozen(arr("t0")),
-        h=_frozen(arr("h")),
-        y0=_frozen(arr("y0").reshape(-1, n)),
-        F=_frozen(arr("F").reshape(-1, 7, n)),
-        y_hist=arr("y_hist").copy(),
-        impacts=ImpactTable(
-            t=_frozen(arr("impact_t")),
-            dof=_frozen(arr("impact_dof", int)),
-            stop=_frozen(arr("impact_stop", int)),
-            v_minus=_frozen(arr("impact_v_minus")),
-            v_plus=_frozen(arr("impact_v_plus")),
-        ),
-        loop_intervals=_frozen(arr("loop_intervals").reshape(-1, 2)),
+        **_steps_from(ds),
         events=_general_events_from(ds),
         status=Status(a["status"]),
         message=str(a["message"]),
@@ -522,10 +572,34 @@ def open_result(path: str | os.PathLike, what: str = "result") -> Any:
         raise ParameterError("path", str(path), f"not a readable NetCDF file ({exc})") from exc
 
 
-def _check_format(ds: Any, path: Path, name: str, version: int, what: str) -> None:
+def check_format(ds: Any, path: str | os.PathLike, name: str, version: int, what: str) -> None:
+    """Refuse a file whose ``format`` is not ``name`` or whose layout is newer than ``version``.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The loaded file.
+    path : str or path-like
+        Its name, for the error.
+    name : str
+        The format expected.
+    version : int
+        The newest ``format_version`` this version reads.
+    what : str
+        What the file should hold, for the error.
+
+    Raises
+    ------
+    ParameterError
+        Naming the file and what its ``format`` attribute says.
+    """
     a = ds.attrs
     if a.get("format") != name:
-        raise ParameterError("path", str(path), f"not a vibroimpact {what} file")
+        found = a.get("format")
+        said = f"its format attribute is {found!r}" if found else "it has no format attribute"
+        raise ParameterError(
+            "path", str(path), f"not a vibroimpact {what} file ({said}, not {name!r})"
+        )
     if int(a.get("format_version", 0)) > version:
         raise ParameterError(
             "path",
@@ -570,11 +644,11 @@ def load_trajectory(path: str | os.PathLike) -> Any:
     >>> bool(np.array_equal(back.state(3.0), tr.state(3.0)))
     True
     """
-    from .trajectory import Event, ImpactTable, Status, Trajectory
+    from .trajectory import Event, Status, Trajectory
 
     path = Path(path)
     ds = open_result(path, "trajectory")
-    _check_format(ds, path, FORMAT_NAME, FORMAT_VERSION, "trajectory")
+    check_format(ds, path, FORMAT_NAME, FORMAT_VERSION, "trajectory")
     if ds.attrs.get("layout") == "general":
         return _general_trajectory(ds, path)
     a = ds.attrs
@@ -582,13 +656,6 @@ def load_trajectory(path: str | os.PathLike) -> Any:
     def arr(name: str, dtype: Any = float) -> np.ndarray:
         return np.asarray(ds[name].values, dtype=dtype)
 
-    impacts = ImpactTable(
-        t=_frozen(arr("impact_t")),
-        dof=_frozen(arr("impact_dof", int)),
-        stop=_frozen(arr("impact_stop", int)),
-        v_minus=_frozen(arr("impact_v_minus")),
-        v_plus=_frozen(arr("impact_v_plus")),
-    )
     n_events = ds.sizes.get("event", 0)
     # Event converts each str kind to its EventKind
     events = tuple(
@@ -602,19 +669,12 @@ def load_trajectory(path: str | os.PathLike) -> Any:
     )
     system = _system_from(ds)
     t_start = float(a["t_start"])
-    n2 = ds.sizes["state"]
     return Trajectory(
         system=system,
         model=rebuild_model(a),
         t_start=t_start,
         t_end=float(a["t_end"]),
-        t0=_frozen(arr("t0")),
-        h=_frozen(arr("h")),
-        y0=_frozen(arr("y0").reshape(-1, n2)),
-        F=_frozen(arr("F")),
-        y_hist=arr("y_hist").copy(),
-        impacts=impacts,
-        loop_intervals=_frozen(arr("loop_intervals").reshape(-1, 2)),
+        **_steps_from(ds),
         events=events,
         status=Status(a["status"]),
         message=str(a["message"]),
