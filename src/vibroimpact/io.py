@@ -696,6 +696,9 @@ LOADERS: dict[str, str] = {
     "vibroimpact-special-curve": "vibroimpact.analysis:load_curve",
     "vibroimpact.chart": "vibroimpact.analysis:load_chart",
     "vibroimpact.sweep": "vibroimpact.sweep:load_sweep",
+    "vibroimpact.general_orbit": "vibroimpact.analysis.general:load_general_orbit",
+    "vibroimpact.general_branch": "vibroimpact.analysis.general:load_general_branch",
+    "vibroimpact.dde_orbit": "vibroimpact.analysis.general:load_dde_orbit",
     "vibroimpact-sweep": "vibroimpact.sweep:load_sweep",
 }
 
@@ -762,7 +765,9 @@ def load(path: str | os.PathLike) -> Any:
     The file's ``format`` attribute picks the loader (:data:`LOADERS`, imported only when
     needed): a trajectory (:func:`load_trajectory`), a continuation branch or special curve
     (:func:`vibroimpact.analysis.load_branch`, ``load_curve``), a stability chart
-    (``vibroimpact.analysis.load_chart``), a sweep (``vibroimpact.sweep.load_sweep``).
+    (``vibroimpact.analysis.load_chart``), a sweep (``vibroimpact.sweep.load_sweep``), a
+    general model's orbit, branch or collocated delay orbit
+    (:mod:`vibroimpact.analysis.general.files`: the model is parsed again from the file).
     SIGINT and SIGTERM arriving while the file is read take effect once it is read.
 
     Parameters
@@ -772,8 +777,9 @@ def load(path: str | os.PathLike) -> Any:
 
     Returns
     -------
-    Trajectory, Branch, SpecialCurve, StabilityChart or xarray.Dataset
-        What was saved, evaluating exactly as it did.
+    object
+        What was saved (a Trajectory, Branch, SpecialCurve, StabilityChart, xarray.Dataset,
+        GeneralOrbit, GeneralBranch or DDEOrbit), evaluating exactly as it did.
 
     Raises
     ------
@@ -980,7 +986,8 @@ def model_from_csv(path: str | os.PathLike) -> Any:
     Parameters
     ----------
     path : str or path-like
-        A time history, impacts or events file written by :func:`save_csv` for a general model.
+        A time history, impacts or events file written by :func:`save_csv` for a general model,
+        or a table of a general model's result (a branch) with its provenance in ``#`` lines.
 
     Returns
     -------
@@ -1003,6 +1010,9 @@ def model_from_csv(path: str | os.PathLike) -> Any:
             key, sep, value = line[2:].partition(": ")
             if sep and key in ("definition", "source"):
                 header[key] = json.loads(value)
+            elif sep and key in ("model_definition", "model_source"):  # a result's provenance
+                text = value.rstrip("\n")
+                header[key[6:]] = json.loads(text) if key == "model_definition" else text
     if "definition" in header:
         return GeneralModel.from_dict(header["definition"], source=header.get("source", ""))
     raise ParameterError("path", str(path), "holds no model definition (not a general model's CSV)")
@@ -1016,11 +1026,12 @@ def save(trajectory: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
     """Save ``trajectory`` to ``.nc`` (complete, reloadable) or ``.csv`` (a sampled export).
 
     ``.nc`` goes to :func:`save_netcdf` (read back with :func:`load`), ``.csv`` to
-    :func:`save_csv` (``kwargs`` go to it).
+    :func:`save_csv` (``kwargs`` go to it). Any other result with a ``save`` method (a branch,
+    a general model's orbit, branch or collocated orbit) is written by it.
 
     Parameters
     ----------
-    trajectory : Trajectory
+    trajectory : Trajectory or a result with a ``save(path)`` method
     path : str or path-like
     **kwargs
         Options of :func:`save_csv`.
@@ -1041,6 +1052,10 @@ def save(trajectory: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
         raise ParameterError(
             "out", str(path), "unsupported file type: the name must end in .nc or .csv"
         )
+    if not hasattr(trajectory, "t0") and callable(getattr(trajectory, "save", None)):
+        if kwargs:
+            raise ParameterError("out", str(path), f"this result's file takes no options {kwargs}")
+        return trajectory.save(path)
     if kind == "netcdf":
         if kwargs:
             raise ParameterError("out", str(path), f"NetCDF output takes no options {kwargs}")

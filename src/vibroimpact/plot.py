@@ -1180,3 +1180,333 @@ def impact_map(
     if not ax.get_title():
         ax.set_title(title)
     return [sc, cbar]
+
+
+# --- a general model's orbits and branches (:mod:`vibroimpact.analysis.general`) ------------
+_GREEK = (
+    "alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta", "theta", "iota", "kappa",
+    "lambda", "mu", "nu", "xi", "pi", "rho", "sigma", "tau", "upsilon", "phi", "chi", "psi",
+    "omega", "Gamma", "Delta", "Theta", "Lambda", "Xi", "Pi", "Sigma", "Phi", "Psi", "Omega",
+)  # fmt: skip
+
+
+def general_symbol(name: str) -> str:
+    r"""The mathtext symbol of a general model's parameter or state: its own name, typeset.
+
+    A Greek letter's name becomes the letter, a trailing number or an underscore part a
+    subscript; a general model declares no units, so none is added.
+
+    Examples
+    --------
+    >>> general_symbol("omega"), general_symbol("P0"), general_symbol("k_d"), general_symbol("A")
+    ('$\\omega$', '$P_{0}$', '$k_{d}$', '$A$')
+    """
+    import re
+
+    name = str(name)
+    base, sub = name, ""
+    if "_" in name:
+        base, sub = name.split("_", 1)
+    else:
+        m = re.fullmatch(r"([A-Za-z]+?)(\d+)", name)
+        if m:
+            base, sub = m.group(1), m.group(2)
+
+    def typeset(part: str) -> str:
+        if part in _GREEK:
+            return "\\" + part
+        return part if len(part) == 1 else r"\mathrm{" + part + "}"
+
+    if not re.fullmatch(r"[A-Za-z]+", base) or (sub and not re.fullmatch(r"\w+", sub)):
+        return name
+    return (
+        f"${typeset(base)}"
+        + (f"_{{{typeset(sub) if sub.isalpha() else sub}}}" if sub else "")
+        + "$"
+    )
+
+
+def _orbit_positions(model: Any) -> list[tuple[int, int | None, float | None]]:
+    """(position, velocity, stop position) of each declared stop, else the first state."""
+    values = model.parameters()
+    out: list[tuple[int, int | None, float | None]] = []
+    for ev in model.events:
+        imp = ev.impact
+        if imp is None or any(imp.position == o[0] for o in out):
+            continue
+        expr = imp.stop.expr
+        stop = float(expr.xreplace({s: values[s.name] for s in expr.free_symbols}))
+        out.append((imp.position, imp.velocity, stop))
+    if not out:
+        out.append((0, 1 if len(model.states) > 1 else None, None))
+    return out
+
+
+def _orbit_flights(orbit: Any, n: int) -> list[tuple[np.ndarray, np.ndarray, str]]:
+    """Times and states of each flight of one period, ``n`` samples per period in all.
+
+    A flight runs from just after an event (right limit) to just before the next (left limit);
+    each comes with the mode it flies in.
+    """
+    P = float(orbit.period)
+    if orbit.n_events == 0:
+        t0 = float(orbit.start[0])
+        bounds = [(t0, t0 + P, None)]
+    else:
+        t = np.asarray(orbit.t, dtype=float)
+        ends = np.append(t[1:], t[0] + P)
+        bounds = [(float(a), float(b), j) for j, (a, b) in enumerate(zip(t, ends, strict=True))]
+    flights = []
+    dense = getattr(orbit, "shooting", None) is not None and hasattr(orbit, "monodromy")
+    for a, b, j in bounds:
+        k = max(8, int(np.ceil(n * (b - a) / P)))
+        ts = np.linspace(a, b, k)
+        if dense:
+            fl = orbit.shooting.flow
+            if j is None:
+                mode, y0 = int(orbit.start[2]), orbit.start[1]
+            else:
+                mode, y0 = orbit.model.mode_names.index(orbit.modes[j]), orbit.y_plus[j]
+            _, _, sol = fl.propagate(mode, a, y0, b, variational=False)
+            ys = np.array([y0, *sol(ts[1:]).T[:, : len(y0)]]) if sol is not None else None
+            if ys is None:
+                ys = np.array([orbit.state(s) for s in ts])
+        else:
+            sides = ["right"] + ["right"] * (k - 2) + ["left"]
+            ys = np.array([orbit.state(s, side) for s, side in zip(ts, sides, strict=True)])
+        mode = orbit.model.mode_names[int(orbit.start[2])] if j is None else orbit.modes[j]
+        flights.append((ts, ys, mode))
+    return flights
+
+
+def _event_markers() -> list[str]:
+    return ["o", "s", "^", "D", "v", "P", "X", "*"]
+
+
+def general_orbit(orbit: Any, fig: Any = None, n: int = 400, spectrum: Any = None) -> Any:
+    """A general model's periodic orbit: its positions over one period and its phase plane.
+
+    Left: the time history over one period, from the first event, of each declared stop's
+    position (else the first state), the stop as a dashed line, each event marked (one marker
+    per event name). Right, for each (position, velocity) pair: the closed orbit in the phase
+    plane, every event marked before (filled) and after (open) it, a jump drawn as a dotted
+    line between the two. Time runs from the first event, t - t_1. The title gives the period
+    and the stability: the delayed ``spectrum``'s rate when given, else the Floquet
+    multipliers (with the delays frozen, if the model has any).
+
+    Parameters
+    ----------
+    orbit : GeneralOrbit or DDEOrbit
+        From :func:`~vibroimpact.analysis.general.find_general_orbit` or
+        :func:`~vibroimpact.analysis.general.find_dde_orbit`.
+    fig : matplotlib Figure, optional
+    n : int
+        Samples per period.
+    spectrum : DelayedSpectrum, optional
+        The orbit's stability under its delays
+        (:func:`~vibroimpact.analysis.general.general_delayed_spectrum`), for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    model = orbit.model
+    pos = _orbit_positions(model)
+    pairs = [(i, j, s) for i, j, s in pos if j is not None]
+    if fig is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(4.6 * (1 + len(pairs)), 4.0), layout="constrained")
+    axs = np.atleast_1d(fig.subplots(1, 1 + len(pairs)))
+    flights = _orbit_flights(orbit, n)
+    t1 = flights[0][0][0]
+    # one position and several modes: a colour per mode (the contact of a soft stop shows)
+    by_mode = len(pos) == 1 and len(model.mode_names) > 1
+    mode_colour = {md: f"C{k}" for k, md in enumerate(model.mode_names)}
+    names = list(dict.fromkeys(orbit.events))
+    marker = dict(zip(names, _event_markers() * 4, strict=False))
+    ax = axs[0]
+    for c, (i, _, stop) in enumerate(pos):
+        colour = f"C{c}"
+        labelled: set[str] = set()
+        for ts, ys, mode in flights:
+            key = mode if by_mode else ""
+            lab = None
+            if key not in labelled:
+                lab = general_symbol(model.states[i]) + (f" (mode {mode})" if by_mode else "")
+                labelled.add(key)
+            ax.plot(ts - t1, ys[:, i], color=mode_colour[mode] if by_mode else colour, lw=1.3,
+                    label=lab)  # fmt: skip
+        if stop is not None:
+            ax.axhline(stop, ls="--", lw=0.8, color="0.4", label="stop" if c == 0 else None)
+    seen: set[str] = set()
+    for j, name in enumerate(orbit.events):
+        for i, _, _ in pos:
+            lab = name.replace("_", " ") if name not in seen else None
+            ax.plot(orbit.t[j] - t1, orbit.y_minus[j][i], marker=marker[name], ls="none", color="k",
+                    ms=6, label=lab)  # fmt: skip
+            seen.add(name)
+    ax.set_xlabel(f"$t - t_1$ ($t_1$ = {t1:.6g})" if orbit.n_events else "t")
+    ax.set_ylabel(", ".join(general_symbol(model.states[i]) for i, _, _ in pos))
+    ax.set_title("one period from the first event" if orbit.n_events else "one period")
+    tidy_ticks(ax)
+    ax.legend(fontsize="small", loc="best")
+    for k, (i, v, stop) in enumerate(pairs):
+        ax = axs[1 + k]
+        for _, ys, mode in flights:
+            ax.plot(ys[:, i], ys[:, v], color=mode_colour[mode] if by_mode else "C0", lw=1.3)
+        if stop is not None:
+            ax.axvline(stop, ls="--", lw=0.8, color="0.4", label="stop")
+        seen = set()
+        for j, name in enumerate(orbit.events):
+            a, b = orbit.y_minus[j], orbit.y_plus[j]
+            lab = name.replace("_", " ") if name not in seen else None
+            seen.add(name)
+            if np.any(a != b):
+                ax.plot([a[i], b[i]], [a[v], b[v]], ls=":", lw=0.9, color="0.3")
+            ax.plot(a[i], a[v], marker=marker[name], color="k", ls="none", ms=6, label=lab)
+            if np.any(a != b):  # no jump: before and after are the same point
+                ax.plot(b[i], b[v], marker=marker[name], mfc="white", mec="k", ls="none", ms=6)
+        ax.set_xlabel(general_symbol(model.states[i]))
+        ax.set_ylabel(general_symbol(model.states[v]))
+        ax.set_title(
+            f"phase plane ({general_symbol(model.states[i])}, {general_symbol(model.states[v])})"
+        )
+        tidy_ticks(ax, nbins=4)
+        jumps = any(np.any(a != b) for a, b in zip(orbit.y_minus, orbit.y_plus, strict=True))
+        if orbit.n_events and not jumps:
+            ax.legend(fontsize="small", loc="best")
+        elif orbit.n_events:
+            ax.legend(fontsize="small", loc="best", title="filled: before, open: after",
+                      title_fontsize="x-small")  # fmt: skip
+    fig.suptitle(f"{model_title(model)}: periodic orbit, {_orbit_verdict(orbit, spectrum)}")
+    return fig
+
+
+def _orbit_verdict(orbit: Any, spectrum: Any = None) -> str:
+    """'P = ..., max |multiplier| = ... (stable)' or the delayed rate, for the title."""
+    P = f"P = {float(orbit.period):.6g}"
+    if spectrum is not None:
+        verdict = "stable" if spectrum.stable else "unstable"
+        return f"{P}, contraction per period under the delays {spectrum.rate:.4g} ({verdict})"
+    mu = getattr(orbit, "multipliers", None)
+    if mu is None or not np.all(np.isfinite(mu)):
+        return P
+    delays = " with the delays frozen" if getattr(orbit, "delay_multiples", ()) else ""
+    verdict = "stable" if orbit.stable else "unstable"
+    mu_max = float(np.max(np.abs(orbit.nontrivial_multipliers)))
+    return f"{P}, max |multiplier| = {mu_max:.4g} ({verdict}{delays})"
+
+
+def _general_branch_values(br: Any, var: str) -> tuple[np.ndarray, str]:
+    """The (n_points, columns) values of ``var`` along a general branch and its axis label."""
+    from .errors import ParameterError
+
+    orbits = br.orbits
+    model = orbits[0].model
+    imp = [ev for ev in model.events if ev.impact is not None]
+    if var == "speed":
+        y = np.array([o.speeds for o in orbits], dtype=float)
+        if imp and set(orbits[0].events) <= {ev.name for ev in imp}:
+            v = general_symbol(model.states[imp[0].impact.velocity]).strip("$")
+            return y, f"impact velocity ${v}_-$ (speed into the stop)"
+        return y, "event speed dg/dt"
+    if var == "t":
+        return np.array([o.t for o in orbits], dtype=float), "event time t"
+    if var == "margin":
+        return np.array([o.margin for o in orbits], dtype=float)[
+            :, None
+        ], "margin (closest approach)"
+    if var == "max_abs_multiplier":
+        mu = np.array([np.max(np.abs(o.multipliers)) for o in orbits], dtype=float)
+        return mu[:, None], "max |multiplier| (delays frozen)"
+    if var == "rate":
+        return np.asarray(br.rates, dtype=float)[:, None], "contraction per period [-]"
+    if var in model.states:
+        i = model.states.index(var)
+        return np.array(
+            [o.y_minus[:, i] for o in orbits], dtype=float
+        ), f"{general_symbol(var)} before each event"
+    raise ParameterError(
+        "var", var, "must be speed, t, margin, max_abs_multiplier, rate or a state's name"
+    )
+
+
+def general_branch(br: Any, ax: Any = None, var: str = "speed") -> list[Any]:
+    """A general model's continued branch: stable parts solid, unstable dashed, special points.
+
+    One curve per event of the orbit's sequence (a colour each, labelled with the event's
+    name when the sequence has several), against the continued parameter named with its
+    symbol (:func:`general_symbol`). The special points (folds, period doublings,
+    Neimark-Sacker points, grazings, changes of the delayed stability) are marked with the
+    markers of :func:`branch` at their located parameter values.
+
+    Parameters
+    ----------
+    br : GeneralBranch
+        From :func:`~vibroimpact.analysis.general.continue_general_orbit`.
+    ax : matplotlib Axes, optional
+    var : str
+        'speed' (default: each event's crossing speed dg/dt, for a rigid stop the impact
+        velocity), 't' (event times), a state's name (its value before each event), or
+        'margin', 'max_abs_multiplier', 'rate' (one curve).
+
+    Returns
+    -------
+    list of Line2D
+        The curve segments, then one marker set per special point.
+    """
+    ax = _new_axes(ax)
+    x = np.asarray(br.values, dtype=float)
+    y, ylabel = _general_branch_values(br, var)
+    y = y.reshape(x.size, -1)
+    stable = np.asarray(br.stable, dtype=bool)
+    events = br.orbits[0].events
+    several = y.shape[1] > 1 and var in ("speed", "t") or var in br.orbits[0].model.states
+    cuts = [0] + [i for i in range(1, x.size) if stable[i] != stable[i - 1]] + [x.size]
+    drawn: list[Any] = []
+    seen: set[tuple[int, bool]] = set()
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        st = bool(stable[a])
+        hi = min(b + 1, x.size)
+        for col in range(y.shape[1]):
+            colour = f"C{col % 10}" if several else "C3"
+            lab = None
+            if (col if several else 0, st) not in seen and (several or col == 0):
+                who = events[col].replace("_", " ") if several and col < len(events) else "branch"
+                lab = f"{who} ({'stable' if st else 'unstable'})"
+                seen.add((col if several else 0, st))
+            (line,) = ax.plot(x[a:hi], y[a:hi, col], color=colour,
+                              linestyle="-" if st else "--", lw=1.2, label=lab)  # fmt: skip
+            drawn.append(line)
+    kinds_seen: set[str] = set()
+    for sp in br.special:
+        fake = type("One", (), {"orbits": (sp.orbit,), "rates": np.array([np.nan])})()
+        try:
+            yy = _general_branch_values(fake, var)[0].ravel()
+        except Exception:  # noqa: BLE001 - a special orbit without the quantity: no marker
+            continue
+        lab = (
+            None
+            if sp.kind in kinds_seen
+            else f"{sp.kind.replace('_', ' ')} at {general_symbol(br.parameter)} = {sp.value:.6g}"
+        )
+        kinds_seen.add(sp.kind)
+        (mk,) = ax.plot(np.full(yy.size, float(sp.value)), yy,
+                        marker=_BRANCH_MARKERS.get(sp.kind, "*"), linestyle="none",
+                        color="k", markersize=7, label=lab)  # fmt: skip
+        drawn.append(mk)
+    if not ax.get_xlabel():
+        ax.set_xlabel(general_symbol(br.parameter))
+    if not ax.get_ylabel():
+        ax.set_ylabel(ylabel)
+    if not ax.get_title():
+        ax.set_title(
+            f"{model_title(br.orbits[0].model)}: branch continued in {general_symbol(br.parameter)}"
+        )
+    tidy_ticks(ax)
+    ax.legend(loc="best", fontsize="small")
+    return drawn
+
+
+__all__ += ["general_orbit", "general_branch", "general_symbol"]

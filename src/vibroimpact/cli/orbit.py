@@ -11,6 +11,10 @@ impacts of a simulation from rest, else from ``--guess`` (one per impact of the 
 impact time T in [0, P), and the velocity V just before it, or the whole state before it).
 When no orbit is found the error says why (the closed form's reason, e.g. the forced
 amplitude below the stop) and how to give a guess.
+
+A general model (``--config`` with a ``[model]`` table of type "general") goes to
+:mod:`vibroimpact.cli.orbit_general`, which also takes ``[--period P|EXPR] [--k K]
+[--transient-periods N] [--out FILE.nc] [--force] [--plot FILE.png]``.
 """
 
 from __future__ import annotations
@@ -22,9 +26,16 @@ from typing import Any
 import numpy as np
 
 from ..errors import NoOrbitError, ParameterError
-from .common import Command, add_model_arguments, model_from_args, print_json, require_analysable
+from .common import (
+    Command,
+    add_model_arguments,
+    is_general,
+    model_from_args,
+    print_json,
+    require_analysable,
+)
 
-__all__ = ["COMMAND", "orbit_summary", "parse_guess"]
+__all__ = ["COMMAND", "orbit_summary", "parse_guess", "general_arguments"]
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -39,7 +50,39 @@ def configure(p: argparse.ArgumentParser) -> None:
         help="start the shooting here: an impact at time T [s] in [0, P) with velocity V "
         "[m/s] just before it (1-DOF), or the whole state before it; repeat once per impact",
     )
+    general_arguments(p)
+    p.add_argument(
+        "--out",
+        metavar="FILE.nc",
+        default=None,
+        help="save a general model's orbit (vi.load reads it back, the model included)",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    p.add_argument("--plot", metavar="FILE.png", default=None, help="draw a general model's orbit")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def general_arguments(p: argparse.ArgumentParser) -> None:
+    """Add the options of ``orbit`` and ``continue`` that only general models take."""
+    p.add_argument(
+        "--period",
+        metavar="P|EXPR",
+        default=None,
+        help="a general model's forcing period: a number or an expression of its parameters "
+        "and delays, e.g. 2*pi/w (default: read from its harmonic terms; for an autonomous "
+        "model the estimate of the unknown period)",
+    )
+    p.add_argument(
+        "--k", type=int, default=None, metavar="K", help="forcing periods per orbit period"
+    )
+    p.add_argument(
+        "--transient-periods",
+        type=int,
+        default=None,
+        metavar="N",
+        help="periods a general model is run for the shooting's guess (default 100; 200 "
+        "for delays that are not multiples of the period)",
+    )
 
 
 def _complex_list(values: Any) -> list[list[float]]:
@@ -228,6 +271,14 @@ def orbit_summary(model: Any, N: int = 24, guess: Any = None) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact orbit``; return 0."""
     model = model_from_args(args)
+    if is_general(model):
+        from .orbit_general import run_general_orbit
+
+        return run_general_orbit(args, model)
+    from .orbit_general import refuse_general_only_options
+
+    extra = (("out", "--out"), ("plot", "--plot"), ("force", "--force"))
+    refuse_general_only_options(args, "orbit", extra)
     require_analysable(model, "orbit")
     from .progress import compile_notice, working
 

@@ -8,7 +8,8 @@ multiple shooting over the event sequence (:mod:`.orbits`), followed in any para
 fold / period-doubling / Neimark-Sacker / grazing detection (:mod:`.continuation`), and their
 stability under the delays is the spectrum of the linearised delayed hybrid system by
 Chebyshev collocation (:mod:`.delayed`); orbits and multipliers for delays that are not
-multiples of the period by piecewise collocation of the delay equation (:mod:`.dde_orbit`).
+multiples of the period by piecewise collocation of the delay equation (:mod:`.dde_orbit`);
+their files, with the model's equations inside, in :mod:`.files` (read by ``vi.load``).
 See docs/general-analysis.md.
 """
 
@@ -22,6 +23,12 @@ from .dde_orbit import (
 )
 from .delayed import general_delayed_spectrum
 from .equations import ModelEquations
+from .files import (
+    load_dde_orbit,
+    load_general_branch,
+    load_general_orbit,
+    save_general_branch_csv,
+)
 from .flow import GeneralFlow
 from .orbits import GeneralOrbit, GeneralShooting, find_general_orbit, general_monodromy
 
@@ -41,4 +48,8 @@ __all__ = [
     "find_dde_orbit",
     "dde_orbit_spectrum",
     "refine_dde_orbit",
+    "load_general_orbit",
+    "load_general_branch",
+    "load_dde_orbit",
+    "save_general_branch_csv",
 ]

@@ -25,7 +25,10 @@ located ('delayed_stability').
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -94,6 +97,21 @@ class GeneralBranch:
     status: str
     message: str = ""
     rates: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return int(np.size(self.values))
+
+    def to_dataset(self) -> Any:
+        """Return the branch as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        from .files import general_branch_dataset
+
+        return general_branch_dataset(self)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the branch to ``.nc`` (complete; ``vi.load`` reads it) or ``.csv`` (a table)."""
+        from .files import save_general_branch
+
+        return save_general_branch(self, path)
 
     @property
     def stable(self) -> np.ndarray:

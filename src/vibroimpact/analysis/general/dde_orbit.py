@@ -32,7 +32,9 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -137,6 +139,18 @@ class DDEOrbit:
     def n_events(self) -> int:
         """Events per period."""
         return len(self.events)
+
+    def to_dataset(self) -> Any:
+        """Return the orbit as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        from .files import dde_orbit_dataset
+
+        return dde_orbit_dataset(self)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the orbit to a NetCDF file (``.nc``), model included; ``vi.load`` reads it."""
+        from .files import save_dde_orbit
+
+        return save_dde_orbit(self, path)
 
     def state(self, t, side: str = "right") -> np.ndarray:
         """Return the orbit's state at time ``t`` (periodic extension; ``side`` at a jump)."""

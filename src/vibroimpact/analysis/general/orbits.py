@@ -23,8 +23,10 @@ see :func:`~vibroimpact.analysis.general.general_delayed_spectrum` for the delay
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -131,6 +133,18 @@ class GeneralOrbit:
     def stable(self) -> bool:
         """True when every (nontrivial) multiplier is inside the unit circle (delays frozen)."""
         return bool(np.max(np.abs(self.nontrivial_multipliers)) < 1.0)
+
+    def to_dataset(self) -> Any:
+        """Return the orbit as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        from .files import general_orbit_dataset
+
+        return general_orbit_dataset(self)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the orbit to a NetCDF file (``.nc``), model included; ``vi.load`` reads it."""
+        from .files import save_general_orbit
+
+        return save_general_orbit(self, path)
 
     def state(self, t: float, side: str = "right") -> np.ndarray:
         """Return the orbit's state at time ``t`` (any real t), shape (n,).

@@ -1,0 +1,389 @@
+"""``vibroimpact orbit --config MODEL.toml``: the periodic orbit of a general model.
+
+The orbit of the model's own equations (:mod:`vibroimpact.analysis.general`): when every
+delay is a multiple of the period (or there is none), Newton shooting over the event sequence
+(:func:`~vibroimpact.analysis.general.find_general_orbit`), its Floquet multipliers with the
+delays frozen and, when the model has delays, the delayed spectrum
+(:func:`~vibroimpact.analysis.general.general_delayed_spectrum`); otherwise the collocated
+orbit of the delay equation (:func:`~vibroimpact.analysis.general.find_dde_orbit`) and its
+multipliers under the delays. ``--out FILE.nc`` writes the orbit (``vi.load`` reads it, the
+model included), ``--plot FILE.png`` draws it (:func:`vibroimpact.plot.general_orbit`).
+
+JSON: ``{"model", "source", "states", "parameters", "method": "shooting" | "collocation",
+"period", "k", "autonomous", "orbit": {"t", "events": [{"t", "t_in_period", "name", "mode_before",
+"mode_after", "y_before", "y_after", "speed", "duration"}], "admissible", "margin",
+"closest", "residual", "iterations"}, "multipliers": {"paper_formula": null, "impact_map",
+"impact_map_abs_max", "nontrivial"}, "stable_without_loop", "delay_multiples", "delayed":
+null | {"rate", "rate_error", "radius_A", "radius_B", "pattern", "multipliers_A",
+"multipliers_B", "N", "stable"}, "stable", "collocation": null | {"N", "levels", "pieces",
+"residual", "iterations"}, "out", "plot", "version"}`` (schema in ``docs/cli.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+import numpy as np
+
+from .._version import __version__
+from ..errors import ParameterError, VibroimpactError
+from .common import CommandError, check_not_finished, check_outputs, print_json
+
+__all__ = [
+    "general_orbit",
+    "general_orbit_summary",
+    "run_general_orbit",
+    "period_argument",
+    "refuse_general_only_options",
+    "analysis_error",
+]
+
+#: Options of ``orbit`` and ``continue`` that only general models take (dest, flag).
+GENERAL_ONLY = (
+    ("period", "--period"),
+    ("k", "--k"),
+    ("transient_periods", "--transient-periods"),
+)
+
+
+def period_argument(text: str | None) -> float | str | None:
+    """Return ``--period`` as a number when it is one, else the expression (None stays None).
+
+    Parameters
+    ----------
+    text : str or None
+        The option's value: a number or an expression of the model's parameters and delays.
+
+    Returns
+    -------
+    float, str or None
+    """
+    if text is None:
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def refuse_general_only_options(args: argparse.Namespace, command: str, extra=()) -> None:
+    """Refuse, for a built-in model, the options only general models take.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+    command : str
+        The subcommand, for the message.
+    extra : sequence of (dest, flag)
+        More such options of this subcommand.
+    """
+    given = [flag for dest, flag in (*GENERAL_ONLY, *extra) if getattr(args, dest, None)]
+    if given:
+        raise CommandError(
+            f"{command}: {', '.join(given)} {'is' if len(given) == 1 else 'are'} for general "
+            'models (--config with a [model] table of type "general"); the built-in models '
+            "know their period"
+        )
+
+
+def analysis_error(model: Any, command: str, exc: Exception) -> CommandError:
+    """Return the one-line error of an analysis that failed on a general model.
+
+    The line names the file (the model's source), says that it is the general model's
+    analysis, and gives the analysis' own reason (which names the field: an event, a delay,
+    a parameter).
+
+    Parameters
+    ----------
+    model : GeneralModel
+    command : str
+        The subcommand.
+    exc : Exception
+        The analysis' error.
+
+    Returns
+    -------
+    CommandError
+    """
+    where = model.source or "the config"
+    return CommandError(f"{where}: {command} of the general model: {exc}")
+
+
+def _delays_are_multiples(exc: ParameterError) -> bool:
+    """Whether ``exc`` is the shooting's refusal of a delay that is not a multiple of P."""
+    return exc.name == "delay" and "find_dde_orbit" in str(exc.valid)
+
+
+def general_orbit(
+    model: Any,
+    period: float | str | None = None,
+    k: int = 1,
+    transient_periods: int | None = None,
+) -> Any:
+    """Return the model's orbit: a GeneralOrbit by shooting, else a DDEOrbit by collocation.
+
+    Shooting when every delay is a multiple of the period (or there is none); collocation of
+    the delay equation otherwise (``k`` must then be 1: the period is the forcing's).
+
+    Parameters
+    ----------
+    model : GeneralModel
+    period : float, str or None
+        The forcing period (or its expression), by default read from the equations.
+    k : int
+        Forcing periods per orbit period.
+    transient_periods : int, optional
+        Periods simulated for the guess (the analyses' defaults: 100, 200 for collocation).
+
+    Returns
+    -------
+    GeneralOrbit or DDEOrbit
+    """
+    from ..analysis.general import find_dde_orbit, find_general_orbit
+
+    kw = {} if transient_periods is None else {"transient_periods": transient_periods}
+    try:
+        return find_general_orbit(model, period=period, k=k, **kw)
+    except ParameterError as exc:
+        if not _delays_are_multiples(exc):
+            raise
+        if k != 1:
+            raise ParameterError(
+                "k", k, f"1 for a delay that is not a multiple of the period ({exc.valid})"
+            ) from None
+    return find_dde_orbit(model, period, **kw)
+
+
+def _complex_list(values: Any) -> list[list[float]]:
+    return [[float(np.real(v)), float(np.imag(v))] for v in values]
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def _named(model: Any, y: Any) -> dict[str, float]:
+    return {s: float(v) for s, v in zip(model.states, y, strict=True)}
+
+
+def _event_rows(orbit: Any, speeds: Any, durations: Any) -> list[dict[str, Any]]:
+    m = orbit.n_events
+    P = float(orbit.period)
+    return [
+        {
+            "t": float(orbit.t[j]),
+            "t_in_period": float(orbit.t[j] % P),
+            "name": orbit.events[j],
+            "mode_before": orbit.modes[j - 1],
+            "mode_after": orbit.modes[j],
+            "y_before": _named(orbit.model, orbit.y_minus[j]),
+            "y_after": _named(orbit.model, orbit.y_plus[j]),
+            "speed": None if speeds is None else float(speeds[j]),
+            "duration": float(durations[j]),
+        }
+        for j in range(m)
+    ]
+
+
+def _delayed_data(ds: Any) -> dict[str, Any]:
+    return {
+        "rate": ds.rate,
+        "rate_error": ds.rate_error,
+        "radius_A": ds.radius["A"],
+        "radius_B": ds.radius["B"],
+        "pattern": ds.pattern,
+        "multipliers_A": _complex_list(ds.multipliers["A"][:4]),
+        "multipliers_B": _complex_list(ds.multipliers["B"][:4]),
+        "N": ds.N,
+        "stable": ds.stable,
+    }
+
+
+def _spectrum(orbit: Any, N: int) -> Any:
+    """The orbit's delayed spectrum (None for a shooting orbit of a model without delays)."""
+    from ..analysis.general import general_delayed_spectrum
+
+    if hasattr(orbit, "monodromy"):
+        return general_delayed_spectrum(orbit, N=N) if orbit.delay_multiples else None
+    return general_delayed_spectrum(orbit)
+
+
+def _shooting_summary(orbit: Any, spec: Any) -> dict[str, Any]:
+    mu = orbit.multipliers
+    finite = bool(np.all(np.isfinite(mu)))
+    name, tm = orbit.info.get("closest", (None, math.nan))
+    out: dict[str, Any] = {
+        "method": "shooting",
+        "period": orbit.period,
+        "k": orbit.k,
+        "autonomous": orbit.autonomous,
+        "orbit": {
+            "t": orbit.t.tolist(),
+            "events": _event_rows(orbit, orbit.speeds, orbit.durations),
+            "admissible": orbit.admissible,
+            "margin": _finite(orbit.margin),
+            "closest": {"event": name, "t": _finite(tm) if tm is not None else None},
+            "residual": orbit.residual,
+            "iterations": orbit.info.get("iterations"),
+        },
+        "multipliers": {
+            "paper_formula": None,
+            "impact_map": _complex_list(mu),
+            "impact_map_abs_max": float(np.abs(mu).max()) if finite else None,
+            "nontrivial": _complex_list(orbit.nontrivial_multipliers),
+        },
+        "stable_without_loop": orbit.stable if finite else None,
+        "delay_multiples": list(orbit.delay_multiples),
+        "delayed": None,
+        "collocation": None,
+    }
+    if spec is not None:
+        out["delayed"] = _delayed_data(spec)
+    verdict = out["delayed"]["stable"] if out["delayed"] else out["stable_without_loop"]
+    out["stable"] = verdict
+    return out
+
+
+def _collocation_summary(orbit: Any, spec: Any) -> dict[str, Any]:
+    P = orbit.period
+    ends = np.append(orbit.t[1:], orbit.t[0] + P)
+    return {
+        "method": "collocation",
+        "period": P,
+        "k": 1,
+        "autonomous": False,
+        "orbit": {
+            "t": orbit.t.tolist(),
+            "events": _event_rows(orbit, None, ends - orbit.t),
+            "admissible": None,
+            "margin": None,
+            "closest": None,
+            "residual": orbit.residual,
+            "iterations": orbit.iterations,
+        },
+        "multipliers": {
+            "paper_formula": None,
+            "impact_map": None,
+            "impact_map_abs_max": None,
+            "nontrivial": None,
+        },
+        "stable_without_loop": None,
+        "delay_multiples": None,
+        "delayed": _delayed_data(spec),
+        "stable": spec.stable,
+        "collocation": {
+            "N": orbit.N,
+            "levels": orbit.problem.L,
+            "pieces": int(orbit.values.shape[0]),
+            "residual": orbit.residual,
+            "iterations": orbit.iterations,
+        },
+    }
+
+
+def general_orbit_summary(orbit: Any, N: int = 24, spectrum: Any = None) -> dict[str, Any]:
+    """Return everything ``vibroimpact orbit`` reports on a general model's orbit, as data.
+
+    Parameters
+    ----------
+    orbit : GeneralOrbit or DDEOrbit
+    N : int
+        Chebyshev degree of the delayed spectrum of a shooting orbit.
+    spectrum : DelayedSpectrum, optional
+        The orbit's delayed spectrum, if already computed.
+
+    Returns
+    -------
+    dict
+        The JSON of the module doc without ``out``, ``plot`` and ``version``.
+    """
+    model = orbit.model
+    head = {
+        "model": type(model).__name__,
+        "source": str(model.source),
+        "states": list(model.states),
+        "parameters": model.parameters(),
+    }
+    spec = spectrum if spectrum is not None else _spectrum(orbit, N)
+    if hasattr(orbit, "monodromy"):
+        return {**head, **_shooting_summary(orbit, spec)}
+    return {**head, **_collocation_summary(orbit, spec)}
+
+
+def _print_summary(out: dict[str, Any]) -> None:
+    o = out["orbit"]
+    print(
+        f"{out['source'] or out['model']}: {out['method']} orbit, period P = "
+        f"{out['period']:.10g}, {len(o['events'])} events per period"
+    )
+    for e in o["events"]:
+        speed = "" if e["speed"] is None else f", speed {e['speed']:.6g}"
+        print(
+            f"  {e['name']} at t = {e['t']:.10g} ({e['mode_before']} -> {e['mode_after']}{speed})"
+        )
+    mu = out["multipliers"]
+    if mu["impact_map"] is not None and mu["impact_map_abs_max"] is not None:
+        frozen = " (delays frozen)" if out["delay_multiples"] else ""
+        print(f"  Floquet multipliers{frozen}: |mu|max = {mu['impact_map_abs_max']:.6g}")
+    if out["delayed"]:
+        d = out["delayed"]
+        print(f"  delayed spectrum: rate per period {d['rate']:.6g}")
+    print(f"  stable: {out['stable']}")
+    for key in ("out", "plot"):
+        if out[key] is not None:
+            print(f"wrote {out[key]}")
+
+
+def run_general_orbit(args: argparse.Namespace, model: Any) -> int:
+    """Run ``vibroimpact orbit`` on a general model; return 0.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of ``orbit``.
+    model : GeneralModel
+        The model (``--set`` applied).
+
+    Returns
+    -------
+    int
+    """
+    from .progress import compile_notice, working
+
+    if args.guess:
+        raise CommandError(
+            "orbit: --guess is for the built-in models; a general model's orbit starts from "
+            "a run of the model (--transient-periods N periods)"
+        )
+    if args.out is not None and not args.out.lower().endswith(".nc"):
+        raise ParameterError("out", args.out, "unsupported file type: must end in .nc")
+    check_outputs(args.out, args.plot)
+    check_not_finished(args.out, args.force)
+    try:
+        with compile_notice(general=True), working("orbit"):
+            orbit = general_orbit(
+                model,
+                period_argument(args.period),
+                1 if args.k is None else args.k,
+                args.transient_periods,
+            )
+            spec = _spectrum(orbit, args.N)
+            out = general_orbit_summary(orbit, spectrum=spec)
+    except VibroimpactError as exc:  # no orbit, a refused model, a guess run that failed
+        raise analysis_error(model, "orbit", exc) from None
+    if args.out is not None:
+        orbit.save(args.out)
+    if args.plot is not None:
+        from ..plot import general_orbit as draw
+        from ..plot import save_figure
+
+        save_figure(draw(orbit, spectrum=spec), args.plot, dpi=120)
+    out.update({"out": args.out, "plot": args.plot, "version": __version__})
+    if args.json:
+        print_json(out)
+    else:
+        _print_summary(out)
+    return 0
