@@ -1409,7 +1409,7 @@ def _general_branch_values(br: Any, var: str) -> tuple[np.ndarray, str]:
         y = np.array([o.speeds for o in orbits], dtype=float)
         if imp and set(orbits[0].events) <= {ev.name for ev in imp}:
             v = general_symbol(model.states[imp[0].impact.velocity]).strip("$")
-            return y, f"impact velocity ${v}_-$ (speed into the stop)"
+            return y, f"impact velocity ${v}_-$ (into the stop)"
         return y, "event speed dg/dt"
     if var == "t":
         return np.array([o.t for o in orbits], dtype=float), "event time t"
@@ -1419,9 +1419,10 @@ def _general_branch_values(br: Any, var: str) -> tuple[np.ndarray, str]:
         ], "margin (closest approach)"
     if var == "max_abs_multiplier":
         mu = np.array([np.max(np.abs(o.multipliers)) for o in orbits], dtype=float)
-        return mu[:, None], "max |multiplier| (delays frozen)"
+        frozen = " (delays frozen)" if model.delays else ""
+        return mu[:, None], f"max |multiplier|{frozen}"
     if var == "rate":
-        return np.asarray(br.rates, dtype=float)[:, None], "contraction per period [-]"
+        return np.asarray(br.rates, dtype=float)[:, None], "contraction per period (delays)"
     if var in model.states:
         i = model.states.index(var)
         return np.array(
@@ -1432,7 +1433,7 @@ def _general_branch_values(br: Any, var: str) -> tuple[np.ndarray, str]:
     )
 
 
-def general_branch(br: Any, ax: Any = None, var: str = "speed") -> list[Any]:
+def general_branch(br: Any, ax: Any = None, var: str = "speed", special: bool = True) -> list[Any]:
     """A general model's continued branch: stable parts solid, unstable dashed, special points.
 
     One curve per event of the orbit's sequence (a colour each, labelled with the event's
@@ -1450,6 +1451,8 @@ def general_branch(br: Any, ax: Any = None, var: str = "speed") -> list[Any]:
         'speed' (default: each event's crossing speed dg/dt, for a rigid stop the impact
         velocity), 't' (event times), a state's name (its value before each event), or
         'margin', 'max_abs_multiplier', 'rate' (one curve).
+    special : bool
+        Mark the special points.
 
     Returns
     -------
@@ -1480,7 +1483,7 @@ def general_branch(br: Any, ax: Any = None, var: str = "speed") -> list[Any]:
                               linestyle="-" if st else "--", lw=1.2, label=lab)  # fmt: skip
             drawn.append(line)
     kinds_seen: set[str] = set()
-    for sp in br.special:
+    for sp in br.special if special else ():
         fake = type("One", (), {"orbits": (sp.orbit,), "rates": np.array([np.nan])})()
         try:
             yy = _general_branch_values(fake, var)[0].ravel()
@@ -1509,4 +1512,46 @@ def general_branch(br: Any, ax: Any = None, var: str = "speed") -> list[Any]:
     return drawn
 
 
-__all__ += ["general_orbit", "general_branch", "general_symbol"]
+def general_branch_figure(br: Any, var: str = "speed", fig: Any = None) -> Any:
+    """A general branch and its stability: :func:`general_branch` above, the stability below.
+
+    The lower panel shares the parameter axis: the delayed rate (the contraction per period
+    under the delays) where the branch computed it, else the largest Floquet multiplier's
+    modulus, with the stability boundary 1 and the special points' parameter values as
+    dotted lines.
+
+    Parameters
+    ----------
+    br : GeneralBranch
+    var : str
+        The upper panel's quantity (see :func:`general_branch`).
+    fig : matplotlib Figure, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if fig is None:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(6.4, 6.4), layout="constrained")
+    top, bottom = fig.subplots(2, 1, sharex=True, height_ratios=[3, 2])
+    general_branch(br, ax=top, var=var)
+    rates = None if br.rates is None else np.asarray(br.rates, dtype=float)
+    which = "rate" if rates is not None and np.any(np.isfinite(rates)) else "max_abs_multiplier"
+    general_branch(br, ax=bottom, var=which, special=False)
+    y = _general_branch_values(br, which)[0]
+    y = y[np.isfinite(y) & (y > 0)]
+    # near a grazing the multipliers grow without bound (the saltation's 1 / speed): log scale
+    if y.size and np.max(y) > 20.0 * np.min(y):
+        bottom.set_yscale("log")
+    bottom.axhline(1.0, color="0.3", lw=0.8, label="stability boundary")
+    for sp in br.special:
+        bottom.axvline(float(sp.value), color="0.5", ls=":", lw=0.9)
+    bottom.set_title("")
+    bottom.legend(loc="best", fontsize="small")
+    top.set_xlabel("")
+    return fig
+
+
+__all__ += ["general_orbit", "general_branch", "general_branch_figure", "general_symbol"]

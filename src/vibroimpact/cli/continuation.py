@@ -12,6 +12,10 @@ JSON summary (the schema is in ``docs/cli.md``): ``{"parameter": str, "start": f
 "plot": str | null, "version": str}``. ``start`` and ``to`` echo the values as given (the
 model's parameter and ``--to``), not the branch's arithmetic. Exit code 1 if the continuation
 stopped early (max steps, no convergence).
+
+A general model (``--config`` with a ``[model]`` table of type "general") goes to
+:mod:`vibroimpact.cli.continue_general`, which also takes ``[--period P|EXPR] [--k K]
+[--transient-periods N] [--N N]``.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from .common import (
     add_model_arguments,
     check_not_finished,
     check_outputs,
+    is_general,
     model_from_args,
     model_source,
     print_json,
@@ -79,6 +84,16 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--plot", metavar="FILE.png", default=None, help="draw the branch (v-)")
     p.add_argument("--json", action="store_true", help="print one JSON object to stdout")
+    from .orbit import general_arguments
+
+    general_arguments(p)
+    p.add_argument(
+        "--N",
+        type=int,
+        default=None,
+        metavar="N",
+        help="a general model's Chebyshev degree of the delayed spectrum (default 16)",
+    )
 
 
 def _special_points(br: Any) -> list[dict[str, Any]]:
@@ -142,6 +157,13 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis import ContinuationOptions, continue_orbit
 
     model = model_from_args(args)
+    if is_general(model):
+        from .continue_general import run_general_continue
+
+        return run_general_continue(args, model)
+    from .orbit_general import refuse_general_only_options
+
+    refuse_general_only_options(args, "continue", (("N", "--N"),))
     require_analysable(model, "continue")
     if args.out is not None and not args.out.lower().endswith((".nc", ".csv")):
         raise ParameterError("out", args.out, "unsupported file type: must end in .nc or .csv")

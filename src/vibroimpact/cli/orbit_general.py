@@ -84,8 +84,7 @@ def refuse_general_only_options(args: argparse.Namespace, command: str, extra=()
     if given:
         raise CommandError(
             f"{command}: {', '.join(given)} {'is' if len(given) == 1 else 'are'} for general "
-            'models (--config with a [model] table of type "general"); the built-in models '
-            "know their period"
+            'models only (--config with a [model] table of type "general")'
         )
 
 

@@ -377,7 +377,13 @@ def _delayed_along(prob, orbits, frames, N):
     """The delayed rate at every point, and where it crosses 1 (Brent on the arclength)."""
     from .delayed import general_delayed_spectrum
 
-    rates = np.array([general_delayed_spectrum(o, N=N, estimate_error=False).rate for o in orbits])
+    def rate(orbit):
+        try:
+            return general_delayed_spectrum(orbit, N=N, estimate_error=False).rate
+        except NoOrbitError:  # a grazing end: a tangential event has no saltation matrix
+            return math.nan
+
+    rates = np.array([rate(o) for o in orbits])
     found = []
     for i in range(min(len(frames), len(orbits) - 1)):
         ra, rb = rates[i] - 1.0, rates[i + 1] - 1.0
