@@ -329,11 +329,13 @@ def general_model_from(ds: Any, path: str | os.PathLike) -> Any:
     from .models.general import GeneralModel
 
     a = ds.attrs
-    model: Any = rebuild_model(a)
     try:
+        model: Any = rebuild_model(a)
         states = json.loads(a["states"])
-    except (KeyError, TypeError, ValueError):
-        states = None
+    except (KeyError, TypeError, ValueError) as exc:  # a definition that does not parse
+        raise ParameterError(
+            "path", str(path), f"its model's equations cannot be rebuilt ({exc})"
+        ) from None
     if not (isinstance(model, GeneralModel) and list(model.states) == states):
         raise ParameterError("path", str(path), "its model's equations cannot be rebuilt")
     return model

@@ -27,7 +27,7 @@ import numpy as np
 from .._version import __version__
 from ..errors import ParameterError, VibroimpactError
 from .common import CommandError, check_not_finished, check_outputs, print_json
-from .orbit_general import analysis_error, general_orbit, period_argument
+from .orbit_general import ANALYSIS_ERRORS, analysis_error, general_orbit, period_argument
 
 __all__ = ["run_general_continue", "general_branch_data", "general_special_points"]
 
@@ -165,7 +165,7 @@ def run_general_continue(args: argparse.Namespace, model: Any) -> int:
     try:
         with compile_notice(general=True), working("continuation"):
             orbit, br = _continue(args, model)
-    except VibroimpactError as exc:  # no orbit, a refused model or delay, a failed guess run
+    except ANALYSIS_ERRORS as exc:  # no orbit, a refused model or delay, a failed guess run
         raise analysis_error(model, "continue", exc) from None
     if args.out is not None:
         br.save(args.out)

@@ -38,7 +38,13 @@ __all__ = [
     "period_argument",
     "refuse_general_only_options",
     "analysis_error",
+    "ANALYSIS_ERRORS",
 ]
+
+#: What an analysis of a general model raises when it cannot analyse it: the package's errors,
+#: and a numerical failure inside scipy (a root finder that does not converge, a singular
+#: matrix), which becomes one line too.
+ANALYSIS_ERRORS = (VibroimpactError, RuntimeError, ArithmeticError, np.linalg.LinAlgError)
 
 #: Options of ``orbit`` and ``continue`` that only general models take (dest, flag).
 GENERAL_ONLY = (
@@ -108,7 +114,10 @@ def analysis_error(model: Any, command: str, exc: Exception) -> CommandError:
     CommandError
     """
     where = model.source or "the config"
-    return CommandError(f"{where}: {command} of the general model: {exc}")
+    why = str(exc) if isinstance(exc, VibroimpactError) else f"{type(exc).__name__}: {exc}"
+    if not isinstance(exc, VibroimpactError):
+        why = f"the numerical analysis failed ({why})"
+    return CommandError(f"{where}: {command} of the general model: {why}")
 
 
 def _delays_are_multiples(exc: ParameterError) -> bool:
@@ -371,7 +380,7 @@ def run_general_orbit(args: argparse.Namespace, model: Any) -> int:
             )
             spec = _spectrum(orbit, args.N)
             out = general_orbit_summary(orbit, spectrum=spec)
-    except VibroimpactError as exc:  # no orbit, a refused model, a guess run that failed
+    except ANALYSIS_ERRORS as exc:  # no orbit, a refused model, a guess run that failed
         raise analysis_error(model, "orbit", exc) from None
     if args.out is not None:
         orbit.save(args.out)
