@@ -115,7 +115,9 @@ def test_orbit_of_a_delay_not_a_multiple_of_the_period_is_collocated(capsys, tmp
     restitution v+ = -R v- (collocation solves these joins to its residual, < 1e-11)."""
     path = EXAMPLES / "duffing_impact_delay.toml"
     nc = tmp_path / "dde.nc"
-    rc, out, err = run(capsys, "orbit", "--config", path, "--json", "--out", nc)
+    rc, out, err = run(
+        capsys, "orbit", "--config", path, "--json", "--out", nc, "--transient-periods", "80"
+    )
     assert rc == 0, err
     d = json.loads(out)
     model = load_general_model(path)
