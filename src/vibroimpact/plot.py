@@ -1398,11 +1398,10 @@ def _orbit_verdict(orbit: Any, spectrum: Any = None) -> str:
     return f"{P}, max |multiplier| = {mu_max:.4g} ({verdict}{delays})"
 
 
-def _general_branch_values(br: Any, var: str) -> tuple[np.ndarray, str]:
-    """The (n_points, columns) values of ``var`` along a general branch and its axis label."""
+def _general_branch_values(orbits: Any, rates: Any, var: str) -> tuple[np.ndarray, str]:
+    """The (n_points, columns) values of ``var`` on a branch's orbits and its axis label."""
     from .errors import ParameterError
 
-    orbits = br.orbits
     model = orbits[0].model
     imp = [ev for ev in model.events if ev.impact is not None]
     if var == "speed":
@@ -1422,7 +1421,8 @@ def _general_branch_values(br: Any, var: str) -> tuple[np.ndarray, str]:
         frozen = " (delays frozen)" if model.delays else ""
         return mu[:, None], f"max |multiplier|{frozen}"
     if var == "rate":
-        return np.asarray(br.rates, dtype=float)[:, None], "contraction per period (delays)"
+        rates = np.full(len(orbits), np.nan) if rates is None else rates
+        return np.asarray(rates, dtype=float)[:, None], "contraction per period (delays)"
     if var in model.states:
         i = model.states.index(var)
         return np.array(
@@ -1461,7 +1461,7 @@ def general_branch(br: Any, ax: Any = None, var: str = "speed", special: bool = 
     """
     ax = _new_axes(ax)
     x = np.asarray(br.values, dtype=float)
-    y, ylabel = _general_branch_values(br, var)
+    y, ylabel = _general_branch_values(br.orbits, br.rates, var)
     y = y.reshape(x.size, -1)
     stable = np.asarray(br.stable, dtype=bool)
     events = br.orbits[0].events
@@ -1482,19 +1482,17 @@ def general_branch(br: Any, ax: Any = None, var: str = "speed", special: bool = 
             (line,) = ax.plot(x[a:hi], y[a:hi, col], color=colour,
                               linestyle="-" if st else "--", lw=1.2, label=lab)  # fmt: skip
             drawn.append(line)
-    kinds_seen: set[str] = set()
+    values: dict[str, list[str]] = {}
     for sp in br.special if special else ():
-        fake = type("One", (), {"orbits": (sp.orbit,), "rates": np.array([np.nan])})()
-        try:
-            yy = _general_branch_values(fake, var)[0].ravel()
-        except Exception:  # noqa: BLE001 - a special orbit without the quantity: no marker
-            continue
-        lab = (
-            None
-            if sp.kind in kinds_seen
-            else f"{sp.kind.replace('_', ' ')} at {general_symbol(br.parameter)} = {sp.value:.6g}"
-        )
-        kinds_seen.add(sp.kind)
+        values.setdefault(sp.kind, []).append(f"{sp.value:.6g}")
+    for sp in br.special if special else ():
+        yy = _general_branch_values((sp.orbit,), None, var)[0].ravel()
+        lab = None
+        if sp.kind in values:  # the first of its kind names every value of its kind
+            shown = values.pop(sp.kind)
+            more = ", ..." if len(shown) > 3 else ""
+            lab = (f"{sp.kind.replace('_', ' ')} at {general_symbol(br.parameter)} = "
+                   f"{', '.join(shown[:3])}{more}")  # fmt: skip
         (mk,) = ax.plot(np.full(yy.size, float(sp.value)), yy,
                         marker=_BRANCH_MARKERS.get(sp.kind, "*"), linestyle="none",
                         color="k", markersize=7, label=lab)  # fmt: skip
@@ -1540,7 +1538,7 @@ def general_branch_figure(br: Any, var: str = "speed", fig: Any = None) -> Any:
     rates = None if br.rates is None else np.asarray(br.rates, dtype=float)
     which = "rate" if rates is not None and np.any(np.isfinite(rates)) else "max_abs_multiplier"
     general_branch(br, ax=bottom, var=which, special=False)
-    y = _general_branch_values(br, which)[0]
+    y = _general_branch_values(br.orbits, br.rates, which)[0]
     y = y[np.isfinite(y) & (y > 0)]
     # near a grazing the multipliers grow without bound (the saltation's 1 / speed): log scale
     if y.size and np.max(y) > 20.0 * np.min(y):
