@@ -1249,6 +1249,7 @@ def _orbit_flights(orbit: Any, n: int) -> list[tuple[np.ndarray, np.ndarray, str
     each comes with the mode it flies in.
     """
     P = float(orbit.period)
+    bounds: list[tuple[float, float, int | None]]
     if orbit.n_events == 0:
         t0 = float(orbit.start[0])
         bounds = [(t0, t0 + P, None)]
@@ -1379,7 +1380,8 @@ def general_orbit(orbit: Any, fig: Any = None, n: int = 400, spectrum: Any = Non
         elif orbit.n_events:
             ax.legend(fontsize="small", loc="best", title="filled: before, open: after",
                       title_fontsize="x-small")  # fmt: skip
-    fig.suptitle(f"{model_title(model)}: periodic orbit, {_orbit_verdict(orbit, spectrum)}")
+    # two lines: the verdict alone is as wide as a two-panel figure
+    fig.suptitle(f"{model_title(model)}: periodic orbit\n{_orbit_verdict(orbit, spectrum)}")
     return fig
 
 

@@ -152,7 +152,9 @@ def general_orbit(
     """
     from ..analysis.general import find_dde_orbit, find_general_orbit
 
-    kw = {} if transient_periods is None else {"transient_periods": transient_periods}
+    kw: dict[str, Any] = (
+        {} if transient_periods is None else {"transient_periods": transient_periods}
+    )
     try:
         return find_general_orbit(model, period=period, k=k, **kw)
     except ParameterError as exc:

@@ -343,7 +343,7 @@ def save_general_branch_csv(br: Any, path: str | os.PathLike) -> Path:
     }  # fmt: skip
     values = full[name].values
     name = name if name not in keep and not name.startswith("y_minus_") else f"{name}_value"
-    data = {name: (("point",), values)}  # the first column
+    data: dict[str, tuple[tuple[str, ...], Any]] = {name: (("point",), values)}  # first column
     data.update({
         new: (("point", *[d for d in full[old].dims if d != "point"]), full[old].values)
         for new, old in keep.items()
