@@ -25,7 +25,10 @@ located ('delayed_stability').
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -94,6 +97,21 @@ class GeneralBranch:
     status: str
     message: str = ""
     rates: np.ndarray | None = None
+
+    def __len__(self) -> int:
+        return int(np.size(self.values))
+
+    def to_dataset(self) -> Any:
+        """Return the branch as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        from .files import general_branch_dataset
+
+        return general_branch_dataset(self)
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the branch to ``.nc`` (complete; ``vi.load`` reads it) or ``.csv`` (a table)."""
+        from .files import save_general_branch
+
+        return save_general_branch(self, path)
 
     @property
     def stable(self) -> np.ndarray:
@@ -359,7 +377,13 @@ def _delayed_along(prob, orbits, frames, N):
     """The delayed rate at every point, and where it crosses 1 (Brent on the arclength)."""
     from .delayed import general_delayed_spectrum
 
-    rates = np.array([general_delayed_spectrum(o, N=N, estimate_error=False).rate for o in orbits])
+    def rate(orbit):
+        try:
+            return general_delayed_spectrum(orbit, N=N, estimate_error=False).rate
+        except NoOrbitError:  # a grazing end: a tangential event has no saltation matrix
+            return math.nan
+
+    rates = np.array([rate(o) for o in orbits])
     found = []
     for i in range(min(len(frames), len(orbits) - 1)):
         ra, rb = rates[i] - 1.0, rates[i + 1] - 1.0
