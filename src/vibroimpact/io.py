@@ -113,7 +113,7 @@ def _system_variables(system: Any, prefix: str = "") -> tuple[dict[str, Any], di
     return variables, attrs
 
 
-def _system_from(ds: Any, prefix: str = "") -> Any:
+def system_from_dataset(ds: Any, prefix: str = "") -> Any:
     """The LinearSystem stored by :func:`_system_variables`."""
     from .models import Friction, LinearSystem, Stop
 
@@ -192,11 +192,12 @@ def _history_from(ds: Any, t_start: float, delay: float) -> Any:
     from .analysis.orbit_io import orbits_from_dataset
     from .engine.history import OrbitHistory
 
-    (orbit,) = orbits_from_dataset(ds, _ORBIT, [_system_from(ds, _ORBIT)])
+    (orbit,) = orbits_from_dataset(ds, _ORBIT, [system_from_dataset(ds, _ORBIT)])
     return OrbitHistory(orbit, t_start, int(a["history_depth"]), delay)
 
 
-def _dataset(trajectory: Any) -> Any:
+def trajectory_dataset(trajectory: Any) -> Any:
+    """The xarray Dataset :func:`save_netcdf` writes for ``trajectory`` (layout 2 or 3)."""
     if trajectory.system is None:
         return _general_dataset(trajectory)
     import xarray as xr
@@ -441,7 +442,7 @@ def _general_events_from(ds: Any) -> tuple[Any, ...]:
     if not n_events:
         return ()
     cols = {
-        k: _strings(ds[f"event_{k}"].values)
+        k: decode_strings(ds[f"event_{k}"].values)
         for k in ("kind", "detail", "name", "mode_before", "mode_after")
     }
     before = np.asarray(ds["event_y_before"].values, float).reshape(n_events, -1)
@@ -480,7 +481,7 @@ def _general_trajectory(ds: Any, path: Path) -> Any:
         events=_general_events_from(ds),
         status=Status(a["status"]),
         message=str(a["message"]),
-        options=_options_from(a),
+        options=options_from_attrs(a),
         loop_mode=str(a.get("loop_mode", "off")),
         history=_general_history_from(ds),
         info=json.loads(a.get("info", "{}")),
@@ -522,7 +523,7 @@ def save_netcdf(trajectory: Any, path: str | os.PathLike) -> Path:
     -------
     Path
     """
-    return write_netcdf(_dataset(trajectory), path)
+    return write_netcdf(trajectory_dataset(trajectory), path)
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -531,7 +532,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def _strings(values: Any) -> list[str]:
+def decode_strings(values: Any) -> list[str]:
     """Return the str entries of a string variable read from NetCDF (bytes decoded)."""
     return [v.decode() if isinstance(v, bytes) else str(v) for v in np.asarray(values).tolist()]
 
@@ -611,7 +612,8 @@ def check_format(ds: Any, path: str | os.PathLike, name: str, version: int, what
         )
 
 
-def _options_from(attrs: dict[str, Any]) -> Any:
+def options_from_attrs(attrs: dict[str, Any]) -> Any:
+    """The SolverOptions stored in a file's ``options`` attribute (None if absent)."""
     from .engine.options import SolverOptions
 
     options_dict = json.loads(attrs.get("options", "null"))
@@ -664,12 +666,12 @@ def load_trajectory(path: str | os.PathLike) -> Any:
         Event(float(t), k, d)  # type: ignore[arg-type]
         for t, k, d in zip(
             arr("event_t").reshape(n_events),
-            _strings(ds["event_kind"].values) if n_events else [],
-            _strings(ds["event_detail"].values) if n_events else [],
+            decode_strings(ds["event_kind"].values) if n_events else [],
+            decode_strings(ds["event_detail"].values) if n_events else [],
             strict=True,
         )
     )
-    system = _system_from(ds)
+    system = system_from_dataset(ds)
     t_start = float(a["t_start"])
     return Trajectory(
         system=system,
@@ -680,7 +682,7 @@ def load_trajectory(path: str | os.PathLike) -> Any:
         events=events,
         status=Status(a["status"]),
         message=str(a["message"]),
-        options=_options_from(a),
+        options=options_from_attrs(a),
         loop_mode=str(a.get("loop_mode", "on")),
         history=_history_from(ds, t_start, system.delay),
         info=json.loads(a.get("info", "{}")),
@@ -701,6 +703,7 @@ LOADERS: dict[str, str] = {
     "vibroimpact.general_orbit": "vibroimpact.analysis.general:load_general_orbit",
     "vibroimpact.general_branch": "vibroimpact.analysis.general:load_general_branch",
     "vibroimpact.dde_orbit": "vibroimpact.analysis.general:load_dde_orbit",
+    "vibroimpact.kept_run": "vibroimpact.engine.longrun:load_kept",
     "vibroimpact-sweep": "vibroimpact.sweep:load_sweep",
 }
 
@@ -1054,6 +1057,14 @@ def save(trajectory: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
         raise ParameterError(
             "out", str(path), "unsupported file type: the name must end in .nc or .csv"
         )
+    if hasattr(trajectory, "sample_t"):  # a long run that kept only events and a trace
+        from .engine.longrun import save_kept
+
+        if kind != "netcdf" or kwargs:
+            raise ParameterError(
+                "out", str(path), "a kept run (keep='events') is written to .nc, with no options"
+            )
+        return save_kept(trajectory, path)
     if not hasattr(trajectory, "t0") and callable(getattr(trajectory, "save", None)):
         if kwargs:
             raise ParameterError("out", str(path), f"this result's file takes no options {kwargs}")

@@ -84,3 +84,28 @@ def test_a_run_config_keeps_events(capsys, tmp_path):
     rc, out, err = run(capsys, "simulate", "--config", str(cfg))
     assert rc == 2
     assert "run.keep" in err and str(cfg) in err and "all, events" in err
+
+
+def test_a_kept_run_is_saved_and_loaded_through_vi_save_and_vi_load(capsys, tmp_path):
+    """``--out FILE.nc`` with --keep events writes the kept run; ``vi.load`` dispatches on its
+    format and gives back the full run's impacts and settling time (the file stores what was
+    kept, exactly); a .csv is refused before the run."""
+    model = vi.preset("paper-1dof", q=-0.01)
+    full = vi.simulate(model, 200.0)
+    nc = tmp_path / "kept.nc"
+    rc, out, err = run(
+        capsys,
+        "simulate", "--preset", "paper-1dof", "--set", "q=-0.01", "--t-end", "200",
+        "--keep", "events", "--out", str(nc),
+    )  # fmt: skip
+    assert rc == 0, err
+    back = vi.load(nc)
+    assert type(back).__name__ == "DecimatedTrajectory"
+    assert list(back.impacts.t) == list(full.impacts.t)
+    assert back.settling_time().per_dof == vi.settling_time(full).per_dof
+    rc, out, err = run(
+        capsys, "simulate", "--preset", "paper-1dof", "--keep", "events", "--out",
+        str(tmp_path / "kept.csv"),
+    )  # fmt: skip
+    assert rc == 2 and "--keep events is written to .nc" in err
+    assert not (tmp_path / "kept.csv").exists()

@@ -491,6 +491,8 @@ def run(args: argparse.Namespace) -> int:
     """Run ``vibroimpact simulate``; return 0, or 1 if the run ended early."""
     r = _resolve(args)
     check_outputs(r["out"], r["plot"])
+    if r["keep"] == "events" and r["out"] is not None and not r["out"].lower().endswith(".nc"):
+        raise ParameterError("out", r["out"], "a run with --keep events is written to .nc")
     check_not_finished(r["out"], r["force"])
     traj = _simulate(r)
     summary = simulate_summary(traj, kicks=r["kicks"])

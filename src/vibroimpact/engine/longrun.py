@@ -771,7 +771,7 @@ def save_kept(run: DecimatedTrajectory, path: str | os.PathLike) -> Path:
     tail = run.tail
     n2 = run.sample_y.shape[1]
     # the tail as a dense trajectory gives the system's variables and attributes
-    full = io._dataset(tail)
+    full = io.trajectory_dataset(tail)
     skip = ("t0", "h", "y0", "F")
     variables: dict[str, Any] = {
         name: full[name]
@@ -840,7 +840,7 @@ def load_kept(path: str | os.PathLike) -> DecimatedTrajectory:
 
     path = Path(path)
     ds = io.open_result(path, "kept run")
-    io._check_format(ds, path, KEPT_FORMAT, KEPT_VERSION, "kept run")
+    io.check_format(ds, path, KEPT_FORMAT, KEPT_VERSION, "kept run")
     a = ds.attrs
 
     def arr(name: str, dtype: Any = float) -> np.ndarray:
@@ -848,19 +848,19 @@ def load_kept(path: str | os.PathLike) -> DecimatedTrajectory:
         out.setflags(write=False)
         return out
 
-    system = io._system_from(ds)
+    system = io.system_from_dataset(ds)
     n2 = ds.sizes["state"]
     n_events = ds.sizes.get("event", 0)
     events = tuple(
         Event(float(t), k, d)  # type: ignore[arg-type]
         for t, k, d in zip(
             arr("event_t").reshape(n_events),
-            io._strings(ds["event_kind"].values) if n_events else [],
-            io._strings(ds["event_detail"].values) if n_events else [],
+            io.decode_strings(ds["event_kind"].values) if n_events else [],
+            io.decode_strings(ds["event_detail"].values) if n_events else [],
             strict=True,
         )
     )
-    options = io._options_from(a)
+    options = io.options_from_attrs(a)
     status = Status(a["status"])
     model = rebuild_model(a)
     tail = Trajectory(
