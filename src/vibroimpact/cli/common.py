@@ -159,7 +159,8 @@ def require_analysable(model: Any, command: str) -> None:
     if is_general(model):
         raise CommandError(
             f"{command} analyses the built-in models (OneDOF, TwoDOF) only: the general model "
-            f"of {model.source or 'the config'} runs with 'vibroimpact simulate'"
+            f"of {model.source or 'the config'} runs with 'vibroimpact simulate', and its "
+            "orbits with 'vibroimpact orbit' and 'vibroimpact continue'"
         )
     friction = model.system().friction
     if friction:
