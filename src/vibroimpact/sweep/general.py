@@ -26,8 +26,14 @@ no delay loop, so its points are summarised here, with the same result fields as
   :func:`~vibroimpact.analysis.find_grazing` on the declared stops
   (:attr:`Trajectory.stops <vibroimpact.Trajectory.stops>`), as for the built-in models; all
   NaN (``grazing`` False) without declared impacts; ``stick_fraction`` is 0 (a general model
-  has no friction element). Not computed for a general model: the settling time (NaN per
-  state).
+  has no friction element);
+* the settling time by the paper's definition, as :func:`vibroimpact.settling_time` gives it
+  for a general run (:func:`settling_period`): for the position state of each declared stop
+  (every state if none is declared), the time after which ``|x(t) - x(t - T)| < mu`` for good,
+  with T the model's first delay (the period of its loop) or, for a model without a delay, the
+  sweep's period, and mu the sweep's ``mu`` or else the model's parameter named ``mu``; NaN
+  where the run has not settled, at the other states, and for every state when neither mu is
+  given.
 """
 
 from __future__ import annotations
@@ -41,7 +47,13 @@ from ..engine.options import SolverOptions
 from ..errors import ParameterError, VibroimpactError
 from .settings import SweepSettings
 
-__all__ = ["is_general", "point_period", "classify_events", "compute_general_point"]
+__all__ = [
+    "is_general",
+    "point_period",
+    "settling_period",
+    "classify_events",
+    "compute_general_point",
+]
 
 _CHATTER_EVENTS = ("chatter", "contact", "stick")
 _SAMPLES_PER_PERIOD = 64
@@ -114,6 +126,49 @@ def point_period(model: Any, period: float | str | None) -> float:
     if not value > 0.0:
         raise ParameterError("period", period, f"{valid} (it is {value!r} here)")
     return value
+
+
+def settling_period(model: Any, period: float) -> float:
+    """The T of a general point's settling time ``|x(t) - x(t - T)| < mu``.
+
+    Parameters
+    ----------
+    model : GeneralModel
+        The point's model.
+    period : float
+        The point's excitation period (:func:`point_period`).
+
+    Returns
+    -------
+    float
+        The model's first delay (the period of its loop), or ``period`` if it declares no
+        delay.
+
+    Examples
+    --------
+    >>> from vibroimpact.models.general import GeneralModel
+    >>> m = GeneralModel.from_dict({"model": {"type": "general", "states": ["x"],
+    ...     "parameters": {"w": 2.0}, "delays": {"T": "4*pi/w"}, "rhs": {"x": "-x(t - T)"}}})
+    >>> round(settling_period(m, 3.14), 12)  # the delay, 2 pi, not the given period
+    6.28318530718
+    """
+    delays = model.delay_values()
+    return float(next(iter(delays.values()))) if delays else float(period)
+
+
+def _settling(traj: Any, model: Any, mu: float | None, period: float) -> list[float]:
+    """Settling time per state of ``model`` (NaN where not settled or not measured)."""
+    from ..analysis.settling import settling_time
+
+    out = [math.nan] * model.n_states
+    if mu is None:
+        mu = model.parameters().get("mu")
+    if mu is None:
+        return out
+    res = settling_time(traj, float(mu), period=settling_period(model, period))
+    for name, v in zip(res.names, res.per_dof, strict=True):
+        out[model.states.index(name)] = math.nan if v is None else float(v)
+    return out
 
 
 def classify_events(
@@ -292,6 +347,7 @@ def compute_general_point(
     from .point import stick_fraction
 
     result["stick_fraction"] = stick_fraction(traj, t_window)  # 0: no friction element
+    result["settling_time"] = _settling(traj, model, s.mu, period)
     result["amplitude"], result["peak_speed"] = _scales(traj, model, period, t_window)
     if declared:
         result["min_gap"], result["grazing"] = _grazing(traj, t_window)
