@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from scipy.optimize import minimize
 
-from ..errors import ParameterError, check_real
+from ..errors import ParameterError, check_int, check_real
 from ..serialize import provenance, rebuild_model
 from .delayed import delayed_spectrum
 from .orbit_io import orbit_variables, orbits_from_dataset
@@ -40,6 +40,7 @@ __all__ = [
     "LoopOptimum",
     "load_chart",
     "CHART_FORMAT",
+    "MIN_BUDGET",
 ]
 
 #: The ``format`` attribute of stability-chart files.
@@ -507,6 +508,14 @@ def _search_box(chart: StabilityChart, n_starts: int) -> tuple[float, float, flo
     )
 
 
+#: The differential evolution's population (popsize 15 per parameter, two parameters), the
+#: final comparisons of the search's results, and the smallest evaluation budget: one
+#: generation and a Nelder-Mead simplex.
+_POPULATION = 30
+_FINAL = 2
+MIN_BUDGET = _POPULATION + 3 + _FINAL
+
+
 def _refine(
     model: Model,
     chart: StabilityChart,
@@ -514,6 +523,7 @@ def _refine(
     n_iter: int,
     n_starts: int,
     seed: int,
+    budget: int | None = None,
 ) -> tuple[float, float, float, int]:
     """Differential evolution over the best cells' neighbourhood, then Nelder-Mead.
 
@@ -527,6 +537,10 @@ def _refine(
     iteration's part of the error, free with the rate): where the iteration has not converged
     (an error ~1e-2 in places of the paper's case) a low estimate must not win. Returns (p, q,
     rate, evaluations).
+
+    ``budget`` (>= :data:`MIN_BUDGET`) caps the evaluations of the rate: the differential
+    evolution runs the generations of its population of 30 that fit in it (after its first
+    one), Nelder-Mead gets what they leave, less the two final comparisons.
     """
     from scipy.optimize import differential_evolution
 
@@ -542,12 +556,13 @@ def _refine(
         return ds.rate + ds.rate_error
 
     bp, bq, _ = chart.best()
+    maxiter = 200 if budget is None else min(200, (budget - _FINAL) // _POPULATION - 1)
     found = differential_evolution(
         rate,
         [(p_lo, p_hi), (q_lo, q_hi)],
         x0=[bp, bq],
-        popsize=15,
-        maxiter=200,
+        popsize=_POPULATION // 2,
+        maxiter=maxiter,
         tol=0.0,
         atol=1e-4,
         init="sobol",
@@ -565,6 +580,7 @@ def _refine(
             "xatol": 1e-6 * h.min(),
             "fatol": 1e-7,
             "maxiter": 300,
+            **({} if budget is None else {"maxfev": budget - _FINAL - calls[0]}),
         },
     )
     candidates = [
@@ -601,6 +617,7 @@ def design_loop(
     settling: bool = True,
     t_end: float | None = None,
     progress: Callable[[int, int], None] | None = None,
+    budget: int | None = None,
 ) -> LoopOptimum:
     """The optimum of the loop, not of the grid: extend the range while the best is on an edge.
 
@@ -635,6 +652,11 @@ def design_loop(
         End of those runs (default 60 delays).
     progress : callable(done, total), optional
         Called per chart point.
+    budget : int, optional
+        The most rate evaluations of the global search and its polish (``evaluations``),
+        >= :data:`MIN_BUDGET` (35); default: the differential evolution's 200 generations and
+        Nelder-Mead's 300 iterations, unless they converge before (~2200 on the paper's case).
+        A small budget gives a rougher optimum, quickly (e.g. for a first look or a test).
 
     Returns
     -------
@@ -642,6 +664,8 @@ def design_loop(
     """
     from ..plot import paper_point
 
+    if budget is not None:
+        budget = check_int("budget", budget, ge=MIN_BUDGET)
     n_p, n_q = (int(n[0]), int(n[1])) if isinstance(n, tuple) else (int(n), int(n))
     if n_p < 2 or n_q < 2:
         raise ParameterError("n", n, "must be at least 2 points per axis")
@@ -668,7 +692,7 @@ def design_loop(
             else:
                 q_lo, q_hi, n_q = _extend(q_lo, q_hi, n_q, e[2:])
             extended.append(e)
-    p_opt, q_opt, _, evaluations = _refine(model, chart, N, n_iter, n_starts, seed)
+    p_opt, q_opt, _, evaluations = _refine(model, chart, N, n_iter, n_starts, seed, budget)
     rate, err = rate_with_error(model, p_opt, q_opt, chart.orbit, N=N, n_iter=n_iter)
     on_edge = _on_edge(p_opt, q_opt, (p_lo, p_hi), (q_lo, q_hi))
     r0, e0 = rate_with_error(model, 0.0, 0.0, chart.orbit, N=N, n_iter=n_iter)

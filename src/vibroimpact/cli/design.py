@@ -2,13 +2,15 @@
 
 ``vibroimpact design (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
 [--p-range START:STOP:NUM] [--q-range START:STOP:NUM] [--chart FILE.png]
-[--chart-data FILE.nc|FILE.csv] [--force] [--no-extend] [--no-settling] [--json]``: the
+[--chart-data FILE.nc|FILE.csv] [--force] [--no-extend] [--no-settling] [--budget N]
+[--json]``: the
 optimum of the delay loop by :func:`~vibroimpact.analysis.design_loop` (the stability chart over
 (p, q), extended while its best point is on an edge, then a global search), printed with the
 digits its estimator supports and the settling time from rest it buys beside the paper's and
 the model's (p, q). ``--json`` carries ``LoopOptimum.to_dict()`` (``extended``, ``on_edge``,
 ``evaluations``, ...) and ``--chart-data`` the final chart. On a terminal, a progress bar counts
-the charts' grid points.
+the charts' grid points. ``--budget N`` caps the rate evaluations of the optimum search
+(``design_loop(budget=N)``, N >= 35): a rougher optimum in a second instead of ~30 s.
 """
 
 from __future__ import annotations
@@ -85,6 +87,14 @@ def configure(p: argparse.ArgumentParser) -> None:
         " 'on_edge' says so)",
     )
     p.add_argument("--no-settling", action="store_true", help="skip the settling-time runs")
+    p.add_argument(
+        "--budget",
+        type=int,
+        default=None,
+        metavar="N",
+        help="at most N rate evaluations in the optimum search (N >= 35; default: until it"
+        " converges, ~2200 on the paper's case)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -174,6 +184,7 @@ def run(args: argparse.Namespace) -> int:
             extend=not args.no_extend,
             settling=not args.no_settling,
             progress=_cumulative(bar),
+            budget=args.budget,
         )
     chart = opt.chart
     if data is not None and data.lower().endswith(".csv"):
