@@ -158,7 +158,7 @@ def settling_period(model: Any, period: float) -> float:
 
 def _settling(traj: Any, model: Any, mu: float | None, period: float) -> list[float]:
     """Settling time per state of ``model`` (NaN where not settled or not measured)."""
-    from ..analysis.settling import settling_time
+    from .summary import settling_time
 
     out = [math.nan] * model.n_states
     if mu is None:
@@ -260,11 +260,9 @@ def _empty_result(index: int, n_states: int) -> dict[str, Any]:
 
 def _grazing(traj: Any, t_window: float) -> tuple[float, bool]:
     """``min_gap`` and ``grazing`` of the window, on the declared stops."""
-    from ..analysis.grazing import closest_approach, find_grazing
+    from .summary import closeness
 
-    approach = closest_approach(traj, t_from=t_window)
-    gap = math.nan if approach is None else float(approach.gap)
-    return gap, bool(find_grazing(traj, t_from=t_window))
+    return closeness(traj, t_window)
 
 
 def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[float, float]:
@@ -274,9 +272,12 @@ def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[floa
         return math.nan, math.nan
     dt = period / _SAMPLES_PER_PERIOD
     ts = t_window + dt * np.arange(int(np.floor((traj.t_end - t_window) / dt)) + 1)
-    y = np.vstack([traj.state(ts[ts <= traj.t_end]), traj.y0[traj.t0 >= t_window]])
-    x = y[:, [p for p, _ in pairs]]
-    v = np.abs(y[:, [q for _, q in pairs]])
+    from .summary import states
+
+    cols = [*(p for p, _ in pairs), *(q for _, q in pairs)]
+    y = np.vstack([states(traj, ts[ts <= traj.t_end], cols), traj.y0[traj.t0 >= t_window][:, cols]])
+    x = y[:, : len(pairs)]
+    v = np.abs(y[:, len(pairs) :])
     imp = traj.impacts
     vm = imp.v_minus[imp.t >= t_window]
     amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))

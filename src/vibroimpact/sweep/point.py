@@ -18,6 +18,7 @@ from .settings import SweepSettings
 __all__ = [
     "classify_impacts",
     "compute_point",
+    "summarise",
     "stick_fraction",
     "CLASSIFICATIONS",
     "CLASS_DESCRIPTIONS",
@@ -166,34 +167,44 @@ def stick_fraction(traj: Any, t_from: float) -> float:
 
 
 def settling_times(traj: Any, mu: float) -> list[float]:
-    """Return :func:`vibroimpact.settling_time` per DOF of ``traj``, None (not settled) as NaN."""
-    from ..analysis.settling import settling_time
+    """Return :func:`vibroimpact.settling_time` per DOF of ``traj``, None (not settled) as NaN.
+
+    Computed by :func:`vibroimpact.sweep.summary.settling_time` (the same numbers, faster).
+    """
+    from .summary import settling_time
 
     return [np.nan if v is None else float(v) for v in settling_time(traj, mu).per_dof]
 
 
 def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
-    """Return min_v_minus, min_gap, amplitude, peak_speed and grazing of ``t >= t_window``."""
-    from ..analysis.grazing import closest_approach, find_grazing
+    """Return min_v_minus, min_gap, amplitude, peak_speed and grazing of ``t >= t_window``.
+
+    By :mod:`vibroimpact.sweep.summary`: ``closest_approach``'s gap, ``find_grazing``'s verdict
+    and ``Trajectory.state``'s samples, the same numbers faster.
+    """
+    from .summary import closeness, states
 
     imp = traj.impacts
     vm = imp.v_minus[imp.t >= t_window]
-    approach = closest_approach(traj, t_from=t_window)
+    min_gap, grazing = closeness(traj, t_window)
     dofs = sorted({st.dof for st in system.stops})
     amplitude = peak_speed = math.nan
     if dofs and traj.n_steps and traj.t_end > t_window:
         ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
-        y = np.vstack([traj.state(ts[ts <= traj.t_end]), traj.y0[traj.t0 >= t_window]])
-        x = y[:, dofs]
+        cols = [*dofs, *(system.n_dof + d for d in dofs)]
+        y = np.vstack(
+            [states(traj, ts[ts <= traj.t_end], cols), traj.y0[traj.t0 >= t_window][:, cols]]
+        )
+        x = y[:, : len(dofs)]
         amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
-        speed = np.abs(y[:, [system.n_dof + d for d in dofs]])
+        speed = np.abs(y[:, len(dofs) :])
         peak_speed = float(max(np.max(speed), np.max(vm, initial=0.0)))
     return {
         "min_v_minus": float(np.min(vm)) if vm.size else math.nan,
-        "min_gap": math.nan if approach is None else float(approach.gap),
+        "min_gap": min_gap,
         "amplitude": amplitude,
         "peak_speed": peak_speed,
-        "grazing": bool(find_grazing(traj, t_from=t_window)),
+        "grazing": grazing,
     }
 
 
@@ -226,9 +237,7 @@ def compute_point(
         return compute_general_point(index, model, s, options)
     system = model.system()
     n_dof = system.n_dof
-    period = system.period
-    t_window = s.transient_periods * period
-    t_end = (s.transient_periods + s.window) * period
+    t_end = (s.transient_periods + s.window) * system.period
     result: dict[str, Any] = {
         "index": int(index),
         "v_minus": [],
@@ -262,6 +271,35 @@ def compute_point(
     except VibroimpactError as exc:
         result["message"] = " ".join(str(exc).split())
         return result
+    return summarise(result, traj, model, s, system)
+
+
+def summarise(
+    result: dict[str, Any], traj: Any, model: Any, s: SweepSettings, system: Any = None
+) -> dict[str, Any]:
+    """Fill ``result`` (:func:`compute_point`'s) from the point's finished run ``traj``.
+
+    Parameters
+    ----------
+    result : dict
+        The point's result so far (its index, the NaN defaults); updated and returned.
+    traj : Trajectory
+        The point's run, ``transient_periods + periods_kept`` periods long.
+    model : OneDOF or TwoDOF
+        The point's model.
+    s : SweepSettings
+        The sweep's settings.
+    system : LinearSystem, optional
+        ``model.system()``, if the caller has it.
+
+    Returns
+    -------
+    dict
+        ``result``.
+    """
+    system = model.system() if system is None else system
+    period = system.period
+    t_window = s.transient_periods * period
     result["status"] = traj.status.value
     result["message"] = str(traj.message)
     result["engine"] = str(traj.info.get("engine", ""))
@@ -275,17 +313,20 @@ def compute_point(
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
     result.update(_closeness(traj, system, t_window))
-    result["stick_fraction"] = stick_fraction(traj, t_window)
-    result["classification"], result["period_n"] = _classify(traj, sel, s, period, t_window)
+    result["stick_fraction"] = stick = stick_fraction(traj, t_window)
+    result["classification"], result["period_n"] = _classify(traj, sel, s, period, t_window, stick)
     return result
 
 
 def _classify(
-    traj: Any, sel: np.ndarray, s: SweepSettings, period: float, t_window: float
+    traj: Any, sel: np.ndarray, s: SweepSettings, period: float, t_window: float, stick: float
 ) -> tuple[str, int]:
-    """Return (classification, period_n) of a run's kept window (order: CLASS_DESCRIPTIONS)."""
+    """Return (classification, period_n) of a run's kept window (order: CLASS_DESCRIPTIONS).
+
+    ``stick``: the window's :func:`stick_fraction`.
+    """
     chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
-    sticks = stick_fraction(traj, t_window) > 0.0
+    sticks = stick > 0.0
     if not traj.status.ok:
         said = str(traj.message).lower()
         if chatter or any(word in said for word in _CHATTER_EVENTS):

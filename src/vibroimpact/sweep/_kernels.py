@@ -1,0 +1,211 @@
+"""numba kernels of a sweep point's summary: the dense output sampled as the analysis samples it.
+
+Each function repeats, operation for operation, a numpy evaluation of
+:class:`~vibroimpact.Trajectory` (so its values are the same to the last bit; the tests of
+:mod:`vibroimpact.sweep.summary` compare them):
+
+* :func:`locate` is the step that ``Trajectory.state(t)`` (side 'right') evaluates at ``t``:
+  the last step starting at or before ``t + 4e-15 max(1, |t|)``, or the last one starting
+  exactly at ``t``;
+* :func:`dense_value` is :func:`vibroimpact.engine.history.dense_eval` of that step (the nested
+  form ``y0 + th (F0 + (1 - th) (F1 + ...))`` from the inside out, ``th`` clipped to [0, 1]);
+* :func:`settling_scan` finds the last sample of the signal ``|x(t) - x(t - T)|`` that
+  :func:`vibroimpact.settling_time` samples at or above mu: ``x(t)`` at ``t0_k + theta_j h_k``
+  by the nested form at the fixed ``theta_j`` of every step, ``x(t - T)`` as
+  :func:`dense_value`.
+
+A time before the first step (the initial history) is flagged, not evaluated: the caller takes
+it from ``Trajectory.state``, which knows the history.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def _bisect(t0, q):
+    """The number of ``t0`` values <= ``q`` (``t0`` sorted), by bisection."""
+    lo, hi = 0, t0.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if t0[mid] <= q:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
+
+
+@njit(cache=True, error_model="numpy")
+def locate(t0, tt, p):
+    """The step ``Trajectory.state(tt)`` evaluates (-1: before the first), and the walk's hint.
+
+    ``p``: the hint returned for the previous time (0 to start): the number of ``t0`` values
+    <= ``tt + eps`` is found by walking forward from it (a time before the previous one, and a
+    step starting within eps after ``tt``, are rare: bisection, out of line).
+    """
+    q = tt + 4e-15 * max(1.0, abs(tt))
+    n = t0.shape[0]
+    if p > 0 and t0[p - 1] > q:
+        p = _bisect(t0, q)
+    while p < n and t0[p] <= q:
+        p += 1
+    k = p - 1
+    if k >= 0 and t0[k] > tt:  # a step starts within eps after tt: unless one starts at tt
+        j = _bisect(t0, tt) - 1
+        if j >= 0 and t0[j] == tt:
+            k = j
+    return k, p
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _nested(y0, F, k, col, th):
+    """The nested form of step ``k``'s interpolant at ``th`` for the state ``col``."""
+    y = 0.0
+    times_th = True  # th for the innermost coefficient, then (1 - th) and th by turns
+    for i in range(F.shape[1] - 1, -1, -1):
+        y = y + F[k, i, col]
+        if times_th:
+            y = y * th
+        else:
+            y = y * (1.0 - th)
+        times_th = not times_th
+    return y + y0[k, col]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _theta(t0, h, k, tt):
+    th = (tt - t0[k]) / h[k]
+    if th < 0.0:
+        th = 0.0
+    elif th > 1.0:
+        th = 1.0
+    return th
+
+
+@njit(cache=True, error_model="numpy")
+def dense_value(t0, h, y0, F, col, tt):
+    """State ``col`` at ``tt`` as ``Trajectory.state`` gives it; (False, nan) before the steps."""
+    k, _ = locate(t0, tt, _bisect(t0, tt))  # any hint gives the same step
+    if k < 0:
+        return False, np.nan
+    return True, _nested(y0, F, k, col, _theta(t0, h, k, tt))
+
+
+@njit(cache=True, error_model="numpy")
+def dense_values(t0, h, y0, F, cols, tt):
+    """States ``cols`` at the times ``tt`` (any order); rows before the steps flagged."""
+    out = np.empty((tt.shape[0], cols.shape[0]))
+    before = np.zeros(tt.shape[0], dtype=np.bool_)
+    n = t0.shape[0]
+    p = 0
+    for m in range(tt.shape[0]):
+        # locate(t0, tt[m], p), written out: numba calls a function, and the loop is 3x slower
+        q = tt[m] + 4e-15 * max(1.0, abs(tt[m]))
+        if p > 0 and t0[p - 1] > q:
+            p = _bisect(t0, q)
+        while p < n and t0[p] <= q:
+            p += 1
+        k = p - 1
+        if k >= 0 and t0[k] > tt[m]:
+            j = _bisect(t0, tt[m]) - 1
+            if j >= 0 and t0[j] == tt[m]:
+                k = j
+        if k < 0:
+            before[m] = True
+            for c in range(cols.shape[0]):
+                out[m, c] = np.nan
+            continue
+        th = _theta(t0, h, k, tt[m])
+        for c in range(cols.shape[0]):
+            out[m, c] = _nested(y0, F, k, cols[c], th)
+    return out, before
+
+
+@njit(cache=True, error_model="numpy")
+def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constant):
+    """The last sample of ``|x(t) - x(t - T)| >= mu`` of :func:`vibroimpact.settling_time`.
+
+    The samples: every step at ``theta`` (``t0_k + h_k theta_j``, sample ``k * len(theta) +
+    j``), then ``t_end`` (``x_end``); ``x(t)`` by the nested form at the fixed ``theta_j``,
+    ``x(t - T)`` as ``Trajectory.state`` gives it. Where ``t - T`` is before the steps, ``x(t -
+    T)`` is ``x_hist`` if the history is ``constant``; otherwise the sample is left to the
+    caller. Returns ``(last, left)``: the index of the last sample at or above ``mu`` among the
+    others (-1: none), and the indices of the samples left to the caller.
+    """
+    n = t0.shape[0]
+    s = theta.shape[0]
+    n_pow = F.shape[1]
+    left = np.empty(0 if constant else n * s + 1, dtype=np.int64)
+    n_left = 0
+    last = -1
+    p = 0
+    # _nested, _theta and locate written out, the steps and samples as two loops: a flat
+    # loop calling them is 1.4x slower
+    for k in range(n):
+        for jj in range(s):
+            th = theta[jj]
+            tt = (t0[k] + h[k] * th) - T
+            y = 0.0
+            times_th = True
+            for i in range(n_pow - 1, -1, -1):
+                y = y + F[k, i, col]
+                if times_th:
+                    y = y * th
+                else:
+                    y = y * (1.0 - th)
+                times_th = not times_th
+            x = y + y0[k, col]
+            q = tt + 4e-15 * max(1.0, abs(tt))
+            if p > 0 and t0[p - 1] > q:
+                p = _bisect(t0, q)
+            while p < n and t0[p] <= q:
+                p += 1
+            kd = p - 1
+            if kd >= 0 and t0[kd] > tt:
+                j = _bisect(t0, tt) - 1
+                if j >= 0 and t0[j] == tt:
+                    kd = j
+            if kd >= 0:
+                td = (tt - t0[kd]) / h[kd]
+                if td < 0.0:
+                    td = 0.0
+                elif td > 1.0:
+                    td = 1.0
+                y = 0.0
+                times_th = True
+                for i in range(n_pow - 1, -1, -1):
+                    y = y + F[kd, i, col]
+                    if times_th:
+                        y = y * td
+                    else:
+                        y = y * (1.0 - td)
+                    times_th = not times_th
+                e = abs(x - (y + y0[kd, col]))
+            elif constant:
+                e = abs(x - x_hist)
+            else:
+                left[n_left] = k * s + jj
+                n_left += 1
+                continue
+            if e >= mu:
+                last = k * s + jj
+    ok, xd = dense_value(t0, h, y0, F, col, t_end - T)  # the last sample, at t_end
+    if ok or constant:
+        if abs(x_end - (xd if ok else x_hist)) >= mu:
+            last = n * s
+    else:
+        left[n_left] = n * s
+        n_left += 1
+    return last, left[:n_left]
+
+
+def _user_cache() -> None:
+    """Put numba's cache of these kernels in the user's cache directory, as the engine's."""
+    from ..engine._kernels import use_user_cache
+
+    use_user_cache(globals())
+
+
+_user_cache()

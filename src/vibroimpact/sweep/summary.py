@@ -1,0 +1,325 @@
+"""The measures of a sweep point's summary, fast and equal to the analysis functions' to the bit.
+
+A sweep point's summary (settling time, closest approach, grazing, amplitude and peak speed)
+costs more than its simulation when it goes through the general analysis functions: they
+evaluate the dense output through :meth:`Trajectory.state <vibroimpact.Trajectory.state>`
+(~0.5 us a sample for ~40,000 samples a point) and find the gap's minima one step at a time.
+This module gives the same numbers, computed the same way, at a fraction of the cost:
+
+* :func:`settling_time` is :func:`vibroimpact.settling_time`: the same samples, evaluated by the
+  numba kernels of :mod:`vibroimpact.sweep._kernels` (the same operations in the same order),
+  the same last crossing of mu and the same root search on the same interpolant;
+* :func:`states` is ``Trajectory.state(t)[:, cols]``, by the same kernels;
+* :func:`closeness` is ``closest_approach(traj, t_from=t).gap`` and ``bool(find_grazing(traj,
+  t_from=t))`` (:mod:`vibroimpact.analysis.grazing`) at once: the same candidate steps, whose
+  critical points are the roots of the gap's derivative from one stacked eigenvalue call (the
+  companion matrices ``numpy.roots`` builds, so the same LAPACK routine on the same input), the
+  same tests of each, and the same pruned search for the smallest.
+
+Without numba, :func:`settling_time` and :func:`states` call the analysis functions themselves.
+``tests/unit/test_sweep_summary.py`` checks the equality on runs of every kind (built-in 1-DOF
+and 2-DOF, chatter, contact, general models with and without declared stops).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..engine.history import POWER_MATRIX
+from ..errors import check_real
+
+__all__ = ["settling_time", "states", "closeness"]
+
+_DEFAULT_GRAZING_VELOCITY = 1e-6
+
+
+def _kernels() -> Any:
+    """The numba kernels, or None where numba is not available."""
+    try:
+        from . import _kernels as k
+    except ImportError:  # numba missing or broken: the analysis functions instead
+        return None
+    return k
+
+
+def _columns(traj: Any) -> tuple[list[int], tuple[str, ...]]:
+    """The state columns :func:`vibroimpact.settling_time` measures, and their names."""
+    if traj.system is not None:
+        return list(range(traj.n_dof)), tuple(traj.system.names)
+    cols = sorted({int(st.dof) for st in traj.stops}) or list(range(len(traj.states)))
+    return cols, tuple(traj.states[i] for i in cols)
+
+
+def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
+    """:func:`vibroimpact.settling_time` ``(traj, mu, period=period)``, the same numbers faster.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A finished run.
+    mu : float
+        The threshold, > 0.
+    period : float, optional
+        The T of ``x(t) - x(t - T)`` (default: the trajectory's ``T``).
+
+    Returns
+    -------
+    SettlingTime
+    """
+    from ..analysis.settling import SettlingTime
+    from ..analysis.settling import settling_time as reference
+
+    k = _kernels()
+    if k is None or traj.n_steps == 0 or not traj.t0[0] >= traj.t_start:
+        return reference(traj, mu, period=period)
+    mu = check_real("mu", mu, gt=0.0)
+    T = traj.T if period is None else check_real("period", period, gt=0.0)
+    cols, names = _columns(traj)
+    theta = np.linspace(0.0, 1.0, 9)[:-1]  # settling_time's 8 samples per step
+    t_end = float(traj.t_end)
+    end = states(traj, np.array([t_end]), cols)[0]
+    constant = traj.history is None  # then Trajectory.state gives y_hist before the steps
+    hist = np.asarray(traj.y_hist, dtype=float)
+    out: list[float | None] = []
+    for i, col in enumerate(cols):
+        last, left = k.settling_scan(
+            traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end[i], t_end, hist[col],
+            constant,
+        )  # fmt: skip
+        if left.size:  # t - T in a history that is not constant: Trajectory.state knows it
+            t = _sample_times(traj, theta, left)
+            x = _step_samples(traj, theta, left, col)
+            e = np.abs(x - traj.state(t - T)[:, col])
+            if np.any(e >= mu):
+                last = max(last, int(left[np.nonzero(e >= mu)[0][-1]]))
+        out.append(_last_crossing(traj, k, col, theta, last, mu, T))
+    return SettlingTime(mu=mu, per_dof=tuple(out), names=names)
+
+
+def _sample_times(traj: Any, theta: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Times of settling_time's samples ``m``: ``t0_k + h_k theta_j``, the last ``t_end``."""
+    k, j = np.divmod(m, theta.size)
+    inside = k < traj.n_steps
+    kk = np.minimum(k, traj.n_steps - 1)
+    return np.where(inside, traj.t0[kk] + traj.h[kk] * theta[j], traj.t_end)
+
+
+def _step_samples(traj: Any, theta: np.ndarray, m: np.ndarray, col: int) -> np.ndarray:
+    """``x(t)`` at settling_time's samples ``m`` (the nested form at the fixed theta)."""
+    k, j = np.divmod(m, theta.size)
+    inside = k < traj.n_steps
+    kk = np.minimum(k, traj.n_steps - 1)
+    th = theta[j][:, None]
+    y = np.zeros((m.size, 1))
+    F = traj.F[kk][:, :, [col]]
+    for i in range(F.shape[1] - 1, -1, -1):
+        y = y + F[:, i]
+        y = y * th if (F.shape[1] - 1 - i) % 2 == 0 else y * (1.0 - th)
+    x = (y + traj.y0[kk][:, [col]])[:, 0]
+    end = traj.state(np.array([traj.t_end]))[0, col]
+    return np.where(inside, x, end)
+
+
+def _last_crossing(
+    traj: Any, k: Any, col: int, theta: np.ndarray, last: int, mu: float, T: float
+) -> float | None:
+    """settling_time's time from the last sample ``last`` at or above mu (-1: none)."""
+    if last < 0:
+        return float(traj.t_start)
+    n_samples = traj.n_steps * theta.size + 1
+    t = _sample_times(traj, theta, np.array([last, min(last + 1, n_samples - 1)]))
+    if last == n_samples - 1 or t[0] > traj.t_end - T:
+        return None
+
+    def value(tt: float) -> float:
+        ok, v = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, col, tt)
+        return v if ok else float(traj.state(np.array([tt]))[0, col])
+
+    def g(tt: float) -> float:
+        return float(abs(value(tt) - value(tt - T)) - mu)
+
+    try:
+        return float(brentq(g, t[0], t[1], xtol=1e-12))
+    except ValueError:  # the sign change is a jump (e.g. at an impact): take the sample time
+        return float(t[1])
+
+
+def states(traj: Any, t: np.ndarray, cols: list[int]) -> np.ndarray:
+    """``traj.state(t)[:, cols]`` (side 'right'), the same numbers faster.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A finished run.
+    t : ndarray, shape (m,)
+        Times up to the end of the run.
+    cols : list of int
+        State columns.
+
+    Returns
+    -------
+    ndarray, shape (m, len(cols))
+    """
+    t = np.asarray(t, dtype=float)
+    k = _kernels()
+    if k is None or traj.n_steps == 0 or t.size == 0:
+        return traj.state(t).reshape(t.size, -1)[:, cols]
+    if np.any(t > traj.t_end + 1e-12 * max(1.0, abs(traj.t_end))):
+        raise ValueError(f"t = {t.max()!r} is after the end of the run ({traj.t_end!r})")
+    out, before = k.dense_values(
+        traj.t0, traj.h, traj.y0, traj.F, np.asarray(cols, dtype=np.int64), t
+    )
+    if before.any():
+        out[before] = traj.state(t[before]).reshape(-1, traj.y0.shape[1])[:, cols]
+    return out
+
+
+# --- the closest approach and grazing (analysis.grazing's search, its roots stacked) ----------
+def _bernstein(n: int) -> np.ndarray:
+    """B with ``b = B @ a``: the Bernstein coefficients on [0, 1] of ascending powers ``a``."""
+    from math import comb
+
+    B = np.zeros((n + 1, n + 1))
+    for k in range(n + 1):
+        for i in range(k + 1):
+            B[k, i] = comb(k, i) / comb(n, i)
+    return B
+
+
+_BERNSTEIN_7 = _bernstein(7)
+_BERNSTEIN_6 = _bernstein(6)
+
+
+def _candidates(traj: Any, j: int, t_from: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The steps from ``t_from`` on that may hold a minimum of the gap to stop j.
+
+    :func:`vibroimpact.analysis.grazing` leaves out the same steps (a constant gap, or a
+    derivative whose Bernstein coefficients all have one sign): their indices, their gap's
+    ascending power coefficients in theta and a lower bound of the gap on each.
+    """
+    st = traj.stops[j]
+    d = st.dof
+    rows = np.nonzero((traj.t0 + traj.h >= t_from) & (traj.t0 <= np.inf))[0]
+    y0 = traj.y0[rows, d]
+    stacked = np.concatenate([y0[:, None], traj.F[rows, :, d]], axis=1)
+    g = -st.side * (stacked @ POWER_MATRIX.T)
+    g[:, 0] = st.side * (st.position - y0)
+    bern = g @ _BERNSTEIN_7.T
+    size = np.max(np.abs(bern), axis=1)
+    lower = np.maximum(
+        g[:, 0] - np.sum(np.abs(g[:, 1:]), axis=1), np.min(bern, axis=1) - 1e-14 * size
+    )
+    dg = g[:, 1:] * np.arange(1, g.shape[1])
+    dbern = dg @ _BERNSTEIN_6.T
+    margin = 1e-9 * np.max(np.abs(dbern), axis=1, keepdims=True)
+    monotone = np.all(dbern > margin, axis=1) | np.all(dbern < -margin, axis=1)
+    moving = np.any(g[:, 1:] != 0.0, axis=1)
+    keep = moving & ~monotone
+    return rows[keep], g[keep], lower[keep]
+
+
+def _roots(dc: np.ndarray) -> np.ndarray:
+    """``numpy.roots`` of each row's polynomial (ascending coefficients), stacked by shape.
+
+    As ``np.roots(dc[: nz[-1] + 1][::-1])`` for a row whose highest nonzero coefficient is
+    ``nz[-1]``: the eigenvalues of the companion matrix of the coefficients between the highest
+    and the lowest nonzero one, and a zero root per vanishing low coefficient. Row i of the
+    result holds row i's roots, padded with NaN (a row of zeros has none).
+    """
+    n_rows, width = dc.shape
+    out = np.full((n_rows, width - 1), np.nan, dtype=complex)
+    nonzero = dc != 0.0
+    hi = np.where(nonzero.any(axis=1), width - 1 - np.argmax(nonzero[:, ::-1], axis=1), -1)
+    lo = np.argmax(nonzero, axis=1)
+    for top, low in {(int(a), int(b)) for a, b in zip(hi, lo, strict=True) if a >= 0}:
+        rows = np.nonzero((hi == top) & (lo == low))[0]
+        p = dc[rows][:, low : top + 1][:, ::-1]  # descending, no leading or trailing zeros
+        n = p.shape[1]
+        if n > 1:
+            A = np.zeros((rows.size, n - 1, n - 1))
+            A[:, np.arange(1, n - 1), np.arange(n - 2)] = 1.0
+            A[:, 0, :] = -p[:, 1:] / p[:, :1]
+            out[rows, : n - 1] = np.linalg.eigvals(A)
+        out[rows, n - 1 : top] = 0.0
+    return out
+
+
+def _polyval(x: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """``numpy.polynomial.polynomial.polyval(x[i], c[i])`` for every i (Horner, the same order)."""
+    c0 = c[:, -1] + x * 0
+    for i in range(2, c.shape[1] + 1):
+        c0 = c[:, -i] + c0 * x
+    return c0
+
+
+def _minima(
+    traj: Any, g: np.ndarray, steps: np.ndarray, released: set[float]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The interior local minima, gap >= 0, of the candidate steps' gaps: (row, t, gap).
+
+    analysis.grazing's tests of each critical point (a real root of the derivative in [0, 1),
+    not within 1e-3 of a release from the stop, a gap >= 0 and a positive curvature), on all
+    of them at once.
+    """
+    dc = g[:, 1:] * np.arange(1, g.shape[1])  # numpy.polynomial's polyder, row by row
+    ddc = dc[:, 1:] * np.arange(1, dc.shape[1])
+    crit = _roots(dc)
+    real = (np.abs(crit.imag) < 1e-10) & (crit.real >= -1e-12) & (crit.real < 1.0)
+    row, col = np.nonzero(real)
+    th = np.clip(crit.real[row, col], 0.0, 1.0)
+    t0, h = traj.t0[steps[row]], traj.h[steps[row]]
+    if released:
+        after = np.isin(t0, np.array(sorted(released)))
+        keep = ~(after & (th < 1e-3))
+        row, th, t0, h = row[keep], th[keep], t0[keep], h[keep]
+    gm = _polyval(th, g[row])
+    ok = ~(gm < 0.0) & ~(_polyval(th, ddc[row]) <= 0.0)
+    return row[ok], (t0 + th * h)[ok], gm[ok]
+
+
+def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
+    """The closest approach's gap and whether the window grazes, from ``t_from`` on.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A finished run.
+    t_from : float
+        Start of the window.
+
+    Returns
+    -------
+    (float, bool)
+        ``closest_approach(traj, t_from=t_from).gap`` (NaN for None) and
+        ``bool(find_grazing(traj, t_from=t_from))``.
+    """
+    opts = traj.options
+    velocity = float(getattr(opts, "grazing_velocity", _DEFAULT_GRAZING_VELOCITY))
+    atol = float(getattr(opts, "atol", 1e-12))
+    rtol = float(getattr(opts, "rtol", 1e-10))
+    imp = traj.impacts
+    grazing = bool(np.any((imp.v_minus > 0.0) & (imp.v_minus < velocity) & (imp.t >= t_from)))
+    if traj.n_steps == 0:
+        return math.nan, grazing
+    best = math.inf
+    for j, st in enumerate(traj.stops):
+        steps, g, lower = _candidates(traj, j, t_from)
+        detail = f"stop {j}"
+        released = {float(e.t) for e in traj.events if e.kind == "release" and e.detail == detail}
+        row, t, gm = _minima(traj, g, steps, released)
+        inside = t_from <= t
+        tol = atol + rtol * abs(st.position)
+        # find_grazing's near-grazing flights: a minimum within tol on a step whose bound allows
+        grazing = grazing or bool(np.any(inside & (gm <= tol) & (lower[row] <= tol)))
+        # closest_approach's search: steps by their lower bound, until one exceeds the best
+        per_step = np.full(steps.size, math.inf)
+        np.minimum.at(per_step, row[inside], gm[inside])
+        for k in np.argsort(lower, kind="stable"):
+            if best < math.inf and lower[k] > best:
+                break
+            best = min(best, per_step[k])
+    return (best if best < math.inf else math.nan), grazing

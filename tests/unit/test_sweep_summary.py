@@ -1,0 +1,156 @@
+"""The sweep's fast summary (vibroimpact.sweep.summary) against the analysis functions.
+
+The sweep computes each point's settling time, closest approach, grazing verdict and sampled
+states with :mod:`vibroimpact.sweep.summary` instead of :func:`vibroimpact.settling_time`,
+:func:`vibroimpact.analysis.closest_approach`, :func:`vibroimpact.analysis.find_grazing` and
+:meth:`vibroimpact.Trajectory.state`; it claims the same numbers to the last bit (the same
+operations in the same order), so every comparison here is exact equality, on runs of every
+kind the sweep meets: period-1 and period-n motion, chatter and rest on the stop, near-grazing
+flights, the 2-DOF model, a run started on a periodic orbit (a tabulated history), general
+models with declared impacts, with user events only, and with a history given by expressions.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import vibroimpact as vi
+from vibroimpact.analysis import closest_approach, find_grazing
+from vibroimpact.models.general import GeneralModel, load_general_model
+from vibroimpact.sweep import DEFAULT_OPTIONS, summary
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _builtin(name, periods, x0=None, **params):
+    model = vi.preset(name, **params)
+    period = model.system().period
+    traj = vi.simulate(model, periods * period, x0=x0, options=DEFAULT_OPTIONS)
+    return traj, model.mu, None, (periods - 16) * period
+
+
+def _on_orbit():
+    """The paper's 1-DOF run started on its periodic orbit, disturbed (a tabulated history)."""
+    model = vi.preset("paper-1dof")
+    orbit = vi.analysis.find_periodic_orbit(model)
+    t0 = orbit.t[0] + 2 * orbit.period
+    traj = vi.simulate(
+        model,
+        t0 + 30 * orbit.period,
+        t_start=t0,
+        history=orbit,
+        x0=[model.s],
+        v0=[orbit.y_plus[0][1] + 1e-4],
+        options=DEFAULT_OPTIONS,
+    )
+    assert traj.history is not None
+    return traj, 1e-9, None, t0 + 10 * orbit.period
+
+
+def _near_graze():
+    """A free flight under gravity whose apex stays 1e-10 m short of the stop (within the
+    run's tolerance 5e-10 m at the stop: a near-grazing flight for find_grazing)."""
+    sysm = vi.LinearSystem(
+        M=[[1.0]], C=[[0.0]], K=[[0.0]], f_cos=[-1.0], f_sin=[0.0], omega=1e-12,
+        stops=(vi.Stop(0, 0.5, 1, 0.8),),
+    )  # fmt: skip
+    traj = vi.simulate(sysm, 1.5, v0=[math.sqrt(1.0 - 2e-10)], options=DEFAULT_OPTIONS)
+    return traj, 1e-6, 0.5, 0.0
+
+
+def _general(path, periods, mu, edit=None, **params):
+    if edit is None:
+        model = load_general_model(EXAMPLES / path).replace(**params)
+    else:
+        data = tomllib.loads((EXAMPLES / path).read_text())
+        edit(data)
+        model = GeneralModel.from_dict(data).replace(**params)
+    period = 2 * math.pi / model.parameters()["w"]
+    traj = vi.simulate(model, periods * period, options=DEFAULT_OPTIONS)
+    return traj, mu, period, (periods - 8) * period
+
+
+def _swinging_history(data):
+    data["initial"]["history"] = {"x": "0.2*sin(t)", "v": "0.2*cos(t)"}
+
+
+RUNS = {
+    "1dof period-1": lambda: _builtin("paper-1dof", 120),
+    "1dof low omega": lambda: _builtin("paper-1dof", 120, omega_ratio=0.5),
+    "1dof grazing range": lambda: _builtin("paper-1dof", 120, omega_ratio=0.83),
+    "1dof chatter": lambda: _builtin("paper-1dof", 60, x0=[-0.002], s=-0.0015),
+    "1dof rest on the stop": lambda: _builtin("paper-1dof", 60, x0=[-0.002], s=-0.002),
+    "1dof with the loop": lambda: _builtin("paper-1dof", 80, q=-0.01),
+    "free flight, near graze": _near_graze,
+    "2dof": lambda: _builtin("paper-2dof", 60),
+    "2dof other omega": lambda: _builtin("paper-2dof", 60, omega=1.1),
+    "1dof on its orbit": _on_orbit,
+    "duffing": lambda: _general("duffing_impact_delay.toml", 40, 1e-6, F=0.8),
+    "duffing swinging history": lambda: _general(
+        "duffing_impact_delay.toml", 40, 1e-3, _swinging_history
+    ),
+    "soft stop": lambda: _general("soft_stop.toml", 40, 1e-3),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(RUNS))
+def run(request):
+    return RUNS[request.param]()
+
+
+def test_the_settling_time_is_vi_settling_time(run):
+    """Every per-column time (or None) and the names are vi.settling_time's, exactly."""
+    traj, mu, period, _ = run
+    want = vi.settling_time(traj, mu, period=period)
+    got = summary.settling_time(traj, mu, period=period)
+    assert got.per_dof == want.per_dof and got.names == want.names and got.mu == want.mu
+
+
+def test_the_closeness_is_closest_approach_and_find_grazing(run):
+    """min_gap is closest_approach's gap (NaN for None), grazing find_grazing's verdict."""
+    traj, _, _, t_window = run
+    for t_from in (t_window, traj.t_start):
+        approach = closest_approach(traj, t_from=t_from)
+        gap, grazing = summary.closeness(traj, t_from)
+        if approach is None:
+            assert math.isnan(gap)
+        else:
+            assert gap == approach.gap
+        assert grazing == bool(find_grazing(traj, t_from=t_from))
+
+
+def test_the_sampled_states_are_trajectory_state(run):
+    """On a grid through the history, every step boundary, times just before the boundaries
+    (inside and outside Trajectory.state's 4e-15 relative snap to the next step) and the end:
+    Trajectory.state's."""
+    traj, _, _, _ = run
+    t0 = traj.t0[traj.t0 != 0.0]
+    near = [np.nextafter(t0, -np.inf), t0 - 2e-15 * np.abs(t0), t0 - 1e-14 * np.abs(t0)]
+    grid = np.linspace(traj.t_start - 3.0, traj.t_end, 4001)
+    t = np.concatenate([grid, traj.t0, *near, [traj.t_end]])
+    cols = list(range(traj.y0.shape[1]))
+    assert np.array_equal(summary.states(traj, t, cols), traj.state(t)[:, cols])
+    assert np.array_equal(summary.states(traj, t[::-1], cols[::-1]), traj.state(t[::-1])[:, ::-1])
+
+
+def test_the_runs_cover_what_the_summary_distinguishes():
+    """Not vacuous: among the runs some settle and some do not, some have a closest approach,
+    some graze by a slow impact and some by a near-grazing flight, some rest on a stop, and
+    some start from a history that is not constant."""
+    kinds = set()
+    for make in RUNS.values():
+        traj, mu, period, t_window = make()
+        st = vi.settling_time(traj, mu, period=period).per_dof
+        kinds |= {"settled" if v is not None else "not settled" for v in st}
+        if closest_approach(traj, t_from=t_window) is not None:
+            kinds.add("approach")
+        kinds |= {str(e.kind) for e in find_grazing(traj, t_from=traj.t_start)}
+        kinds |= {"rest" for e in traj.events if e.kind == "contact"}
+        kinds |= {"history"} if traj.history is not None else set()
+    want = {"settled", "not settled", "approach", "grazing", "near-grazing", "rest", "history"}
+    assert want <= kinds
