@@ -13,10 +13,23 @@ the timed call includes everything a user waits for: starting the worker process
 the summaries (settling time, period detection) and assembling the dataset. The CPU time of
 this process and of its (joined) worker processes is reported as well: on a shared, loaded
 machine the wall time says little, while CPU / workers is what the sweep needs on idle cores.
-A second, serial pass over a sample of the points splits the CPU time per point into the
-simulation and the summary.
 
-Prints a markdown table header and one row.
+A second, serial pass over a sample of the points (``--sample``) splits the CPU time per point
+into the simulation (``simulate``) and the whole summary the sweep computes from it
+(``vibroimpact.sweep.point.summarise``: settling time, closest approach and grazing, amplitude,
+peak speed, stick fraction, period detection, classification); the summary's share of the
+simulation is the target of issue 15 (<= 10 %).
+
+The parallel efficiency (``--efficiency-n`` points, every (n / efficiency-n)-th value): the
+sum of the points' single-process times (``compute_point`` one after the other in this
+process, wall clock) over ``workers`` x the wall time of the same sweep on ``workers`` local
+processes (everything a user waits for: pool start, runs, dataset). On idle cores it is the
+fraction of the cores the sweep keeps busy (issue 15's target: >= 90 % on 2 workers). On a
+shared machine other processes take cores from the parallel sweep more than from the serial
+pass, so the figure is pessimistic: the 1-minute load average before and after each part is
+printed beside it. Rerun idle for the figure that counts.
+
+Prints a markdown table header and one row, then the efficiency line.
 """
 
 from __future__ import annotations
@@ -41,13 +54,17 @@ def main() -> None:
     parser.add_argument("--lo", type=float, default=0.5, help="first value")
     parser.add_argument("--hi", type=float, default=1.5, help="last value")
     parser.add_argument("--sample", type=int, default=50, help="points timed serially")
+    parser.add_argument(
+        "--efficiency-n",
+        type=int,
+        default=100,
+        help="points of the parallel-efficiency sweep (0: skip it)",
+    )
     parser.add_argument("--json", default=None, help="also write the row as JSON to this file")
     args = parser.parse_args()
 
     import vibroimpact as vi
-    from vibroimpact.simulation import simulate
-    from vibroimpact.sweep import DEFAULT_OPTIONS, SweepSettings
-    from vibroimpact.sweep.point import settling_times
+    from vibroimpact.sweep import SweepSettings
 
     model = vi.preset("paper-1dof")
     values = np.linspace(args.lo, args.hi, args.n)
@@ -67,22 +84,12 @@ def main() -> None:
     ds = vi.sweep(model, args.param, values, workers=args.workers, **kw)
     wall = time.perf_counter() - t0
     cpu_s = cpu() - c0
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    load = load_average()
 
-    # where the time goes, serially on a sample of the points
-    sample = values[:: max(1, args.n // args.sample)]
-    t_sim = t_sum = 0.0
-    for v in sample:
-        m = model.replace(**{args.param: float(v)})
-        t_end = 300 * m.system().period
-        a = time.process_time()
-        traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
-        b = time.process_time()
-        settling_times(traj, m.mu)
-        t_sim += b - a
-        t_sum += time.process_time() - b
-    per_sim = 1e3 * t_sim / sample.size
-    per_sum = 1e3 * t_sum / sample.size
+    per_sim, per_sum, worst = split_cpu(model, args.param, values, args.sample, settings, x0)
+    eff = None
+    if args.efficiency_n > 0:
+        eff = efficiency(model, args.param, values, args.efficiency_n, args.workers, settings)
 
     counts = collections.Counter(str(c) for c in ds.classification.values)
     engines = collections.Counter(str(e) for e in ds.engine.values)
@@ -103,6 +110,11 @@ def main() -> None:
             target_s=20.0,
             simulate_ms_per_point=per_sim,
             summary_ms_per_point=per_sum,
+            summary_share=per_sum / per_sim,
+            summary_share_worst=worst,
+            summary_share_target=0.10,
+            efficiency=eff,
+            machine=machine(),
             classes=dict(counts),
             engines=dict(engines),
             lo=args.lo,
@@ -120,8 +132,85 @@ def main() -> None:
     print(
         f"| {args.n} x 300 ({args.param} {args.lo:g}..{args.hi:g}) | {args.workers} | "
         f"{os.cpu_count()} | {load:.1f} | {wall:.1f} | {cpu_s:.1f} | {cpu_s / args.workers:.1f} "
-        f"| 20 | {per_sim:.1f} / {per_sum:.1f} | {cls} | {eng} | "
-        f"{platform.processor() or platform.machine()}, Python {platform.python_version()} |"
+        f"| 20 | {per_sim:.1f} / {per_sum:.1f} ({100 * per_sum / per_sim:.1f} %, worst point "
+        f"{100 * worst:.1f} %) | {cls} | {eng} | {machine()} |"
+    )
+    if eff is not None:
+        print(
+            f"\nparallel efficiency: {100 * eff['efficiency']:.1f} % on {eff['workers']} workers "
+            f"({eff['n']} points: single-process sum {eff['serial_sum_s']:.2f} s, sweep wall "
+            f"{eff['parallel_wall_s']:.2f} s; target >= 90 %); 1-min load {eff['load_before']:.1f} "
+            f"before, {eff['load_between']:.1f} between, {eff['load_after']:.1f} after, "
+            f"{os.cpu_count()} cores ({machine()})"
+        )
+
+
+def machine() -> str:
+    """The processor and Python of this run."""
+    return f"{platform.processor() or platform.machine()}, Python {platform.python_version()}"
+
+
+def load_average() -> float:
+    """The 1-minute load average (NaN where the platform has none)."""
+    return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+
+
+def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, float, float]:
+    """CPU ms per point of the simulation and of the sweep's summary of it, on a sample.
+
+    Returns (simulate ms, summary ms, the largest summary / simulate ratio of a point).
+    """
+    from vibroimpact.simulation import simulate
+    from vibroimpact.sweep import DEFAULT_OPTIONS
+    from vibroimpact.sweep.point import summarise
+
+    sample = values[:: max(1, values.size // n_sample)]
+    t_sim = t_sum = 0.0
+    worst = 0.0
+    for v in sample:
+        m = model.replace(**{param: float(v)})
+        a = time.process_time()  # as compute_point: the system, the run, then its summary
+        system = m.system()
+        t_end = (settings.transient_periods + settings.window) * system.period
+        traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
+        b = time.process_time()
+        summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
+        c = time.process_time()
+        t_sim += b - a
+        t_sum += c - b
+        worst = max(worst, (c - b) / max(b - a, 1e-9))
+    return 1e3 * t_sim / sample.size, 1e3 * t_sum / sample.size, worst
+
+
+def efficiency(model, param, values, n_points, workers, settings) -> dict:
+    """The sweep's parallel efficiency on ``workers`` local processes (module docstring)."""
+    import vibroimpact as vi
+    from vibroimpact.sweep import DEFAULT_OPTIONS
+    from vibroimpact.sweep.point import compute_point
+
+    chosen = values[:: max(1, values.size // n_points)]
+    load_before = load_average()
+    serial = 0.0
+    for i, v in enumerate(chosen):
+        m = model.replace(**{param: float(v)})
+        a = time.perf_counter()
+        compute_point(i, m, settings, DEFAULT_OPTIONS)
+        serial += time.perf_counter() - a
+    load_between = load_average()
+    a = time.perf_counter()
+    vi.sweep(model, param, chosen, workers=workers, settings=settings, progress=False)
+    wall = time.perf_counter() - a
+    return dict(
+        n=int(chosen.size),
+        workers=workers,
+        serial_sum_s=serial,
+        parallel_wall_s=wall,
+        efficiency=serial / (workers * wall),
+        target=0.90,
+        load_before=load_before,
+        load_between=load_between,
+        load_after=load_average(),
+        cores=os.cpu_count(),
     )
 
 
