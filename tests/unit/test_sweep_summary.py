@@ -138,6 +138,23 @@ def test_the_sampled_states_are_trajectory_state(run):
     assert np.array_equal(summary.states(traj, t[::-1], cols[::-1]), traj.state(t[::-1])[:, ::-1])
 
 
+def test_amplitude_and_speed_are_the_extremes_of_the_sampled_states(run):
+    """Peak-to-peak positions and the largest speed over the window's samples and step starts,
+    with the impacts' v_minus: numpy's max / min of Trajectory.state's values, exactly."""
+    traj, _, _, t_window = run
+    n = traj.y0.shape[1] // 2
+    xcols, vcols = list(range(n)), list(range(n, 2 * n))
+    t = np.linspace(t_window, traj.t_end, 2049)
+    vm = traj.impacts.v_minus[traj.impacts.t >= t_window]
+    y = np.vstack([traj.state(t), traj.y0[traj.t0 >= t_window]])
+    x = y[:, xcols]
+    want = (
+        float(np.max(np.max(x, axis=0) - np.min(x, axis=0))),
+        float(max(np.max(np.abs(y[:, vcols])), np.max(vm, initial=0.0))),
+    )
+    assert summary.amplitude_and_speed(traj, t, xcols, vcols, t_window, vm) == want
+
+
 def test_the_runs_cover_what_the_summary_distinguishes():
     """Not vacuous: among the runs some settle and some do not, some have a closest approach,
     some graze by a slow impact and some by a near-grazing flight, some rest on a stop, and

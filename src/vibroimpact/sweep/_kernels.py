@@ -124,39 +124,74 @@ def dense_values(t0, h, y0, F, cols, tt):
 
 
 @njit(cache=True, error_model="numpy")
-def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constant):
+def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
+    """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
+
+    The states as ``Trajectory.state`` gives them (:func:`dense_values`) and the rows of
+    ``y0`` with ``t0 >= t_from``. Returns ``(xmax, xmin, vmax, ok)``: the largest and smallest
+    value of each ``xcols`` state, the largest ``|v|`` over the ``vcols`` states, and False if a
+    time is before the steps or a value is NaN (then the caller computes them).
+    """
+    nx = xcols.shape[0]
+    cols = np.concatenate((xcols, vcols))
+    xmax = np.full(nx, -np.inf)
+    xmin = np.full(nx, np.inf)
+    vmax = -np.inf
+    out, before = dense_values(t0, h, y0, F, cols, tt)
+    n_t = tt.shape[0]
+    for m in range(n_t + t0.shape[0]):
+        if m < n_t and before[m]:
+            return xmax, xmin, vmax, False
+        if m >= n_t and not t0[m - n_t] >= t_from:
+            continue
+        for c in range(cols.shape[0]):
+            v = out[m, c] if m < n_t else y0[m - n_t, cols[c]]
+            if np.isnan(v):
+                return xmax, xmin, vmax, False
+            if c < nx:
+                xmax[c] = max(xmax[c], v)
+                xmin[c] = min(xmin[c], v)
+            else:
+                vmax = max(vmax, abs(v))
+    return xmax, xmin, vmax, True
+
+
+@njit(cache=True, error_model="numpy")
+def settling_scan(t0, h, y0c, Fc, theta, T, mu, x_end, t_end, x_hist, constant):
     """The last sample of ``|x(t) - x(t - T)| >= mu`` of :func:`vibroimpact.settling_time`.
 
-    The samples: every step at ``theta`` (``t0_k + h_k theta_j``, sample ``k * len(theta) +
-    j``), then ``t_end`` (``x_end``); ``x(t)`` by the nested form at the fixed ``theta_j``,
-    ``x(t - T)`` as ``Trajectory.state`` gives it. Where ``t - T`` is before the steps, ``x(t -
-    T)`` is ``x_hist`` if the history is ``constant``; otherwise the sample is left to the
-    caller. Returns ``(last, left)``: the index of the last sample at or above ``mu`` among the
-    others (-1: none), and the indices of the samples left to the caller.
+    For one state: ``y0c`` (N,) and ``Fc`` (N, 7) its column of ``y0`` and ``F`` (the dense
+    output's 7 coefficient vectors, contiguous). The samples: every step at ``theta``
+    (``t0_k + h_k theta_j``, sample ``k * len(theta) + j``), then ``t_end`` (``x_end``);
+    ``x(t)`` by the nested form at the fixed ``theta_j``, ``x(t - T)`` as ``Trajectory.state``
+    gives it. Where ``t - T`` is before the steps, ``x(t - T)`` is ``x_hist`` if the history is
+    ``constant``; otherwise the sample is left to the caller. Returns ``(last, left)``: the
+    index of the last sample at or above ``mu`` among the others (-1: none), and the indices
+    of the samples left to the caller.
     """
     n = t0.shape[0]
     s = theta.shape[0]
-    n_pow = F.shape[1]
     left = np.empty(0 if constant else n * s + 1, dtype=np.int64)
     n_left = 0
     last = -1
     p = 0
-    # _nested, _theta and locate written out, the steps and samples as two loops: a flat
-    # loop calling them is 1.4x slower
+    # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and locate written
+    # out, and the steps and samples as two loops: with calls the loop is 1.8x slower
     for k in range(n):
+        f0, f1, f2, f3 = Fc[k, 0], Fc[k, 1], Fc[k, 2], Fc[k, 3]
+        f4, f5, f6 = Fc[k, 4], Fc[k, 5], Fc[k, 6]
         for jj in range(s):
             th = theta[jj]
+            u = 1.0 - th
+            y = (0.0 + f6) * th
+            y = (y + f5) * u
+            y = (y + f4) * th
+            y = (y + f3) * u
+            y = (y + f2) * th
+            y = (y + f1) * u
+            y = (y + f0) * th
+            x = y + y0c[k]
             tt = (t0[k] + h[k] * th) - T
-            y = 0.0
-            times_th = True
-            for i in range(n_pow - 1, -1, -1):
-                y = y + F[k, i, col]
-                if times_th:
-                    y = y * th
-                else:
-                    y = y * (1.0 - th)
-                times_th = not times_th
-            x = y + y0[k, col]
             q = tt + 4e-15 * max(1.0, abs(tt))
             if p > 0 and t0[p - 1] > q:
                 p = _bisect(t0, q)
@@ -173,16 +208,15 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
                     td = 0.0
                 elif td > 1.0:
                     td = 1.0
-                y = 0.0
-                times_th = True
-                for i in range(n_pow - 1, -1, -1):
-                    y = y + F[kd, i, col]
-                    if times_th:
-                        y = y * td
-                    else:
-                        y = y * (1.0 - td)
-                    times_th = not times_th
-                e = abs(x - (y + y0[kd, col]))
+                ud = 1.0 - td
+                y = (0.0 + Fc[kd, 6]) * td
+                y = (y + Fc[kd, 5]) * ud
+                y = (y + Fc[kd, 4]) * td
+                y = (y + Fc[kd, 3]) * ud
+                y = (y + Fc[kd, 2]) * td
+                y = (y + Fc[kd, 1]) * ud
+                y = (y + Fc[kd, 0]) * td
+                e = abs(x - (y + y0c[kd]))
             elif constant:
                 e = abs(x - x_hist)
             else:
@@ -191,9 +225,21 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
                 continue
             if e >= mu:
                 last = k * s + jj
-    ok, xd = dense_value(t0, h, y0, F, col, t_end - T)  # the last sample, at t_end
-    if ok or constant:
-        if abs(x_end - (xd if ok else x_hist)) >= mu:
+    # the last sample, at t_end: x(t_end - T) as dense_value
+    tt = t_end - T
+    kd, _ = locate(t0, tt, _bisect(t0, tt))
+    if kd >= 0 or constant:
+        xd = x_hist
+        if kd >= 0:
+            td = _theta(t0, h, kd, tt)
+            y = 0.0
+            times_th = True
+            for i in range(Fc.shape[1] - 1, -1, -1):
+                y = y + Fc[kd, i]
+                y = y * td if times_th else y * (1.0 - td)
+                times_th = not times_th
+            xd = y + y0c[kd]
+        if abs(x_end - xd) >= mu:
             last = n * s
     else:
         left[n_left] = n * s

@@ -272,16 +272,12 @@ def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[floa
         return math.nan, math.nan
     dt = period / _SAMPLES_PER_PERIOD
     ts = t_window + dt * np.arange(int(np.floor((traj.t_end - t_window) / dt)) + 1)
-    from .summary import states
+    from .summary import amplitude_and_speed
 
-    cols = [*(p for p, _ in pairs), *(q for _, q in pairs)]
-    y = np.vstack([states(traj, ts[ts <= traj.t_end], cols), traj.y0[traj.t0 >= t_window][:, cols]])
-    x = y[:, : len(pairs)]
-    v = np.abs(y[:, len(pairs) :])
     imp = traj.impacts
     vm = imp.v_minus[imp.t >= t_window]
-    amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
-    return amplitude, float(max(np.max(v), np.max(vm, initial=0.0)))
+    xcols, vcols = [p for p, _ in pairs], [q for _, q in pairs]
+    return amplitude_and_speed(traj, ts[ts <= traj.t_end], xcols, vcols, t_window, vm)
 
 
 def compute_general_point(

@@ -180,9 +180,9 @@ def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
     """Return min_v_minus, min_gap, amplitude, peak_speed and grazing of ``t >= t_window``.
 
     By :mod:`vibroimpact.sweep.summary`: ``closest_approach``'s gap, ``find_grazing``'s verdict
-    and ``Trajectory.state``'s samples, the same numbers faster.
+    and the extremes of ``Trajectory.state``'s samples, the same numbers faster.
     """
-    from .summary import closeness, states
+    from .summary import amplitude_and_speed, closeness
 
     imp = traj.impacts
     vm = imp.v_minus[imp.t >= t_window]
@@ -191,14 +191,9 @@ def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
     amplitude = peak_speed = math.nan
     if dofs and traj.n_steps and traj.t_end > t_window:
         ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
-        cols = [*dofs, *(system.n_dof + d for d in dofs)]
-        y = np.vstack(
-            [states(traj, ts[ts <= traj.t_end], cols), traj.y0[traj.t0 >= t_window][:, cols]]
+        amplitude, peak_speed = amplitude_and_speed(
+            traj, ts[ts <= traj.t_end], dofs, [system.n_dof + d for d in dofs], t_window, vm
         )
-        x = y[:, : len(dofs)]
-        amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
-        speed = np.abs(y[:, len(dofs) :])
-        peak_speed = float(max(np.max(speed), np.max(vm, initial=0.0)))
     return {
         "min_v_minus": float(np.min(vm)) if vm.size else math.nan,
         "min_gap": min_gap,

@@ -32,7 +32,7 @@ from scipy.optimize import brentq
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
 
-__all__ = ["settling_time", "states", "closeness"]
+__all__ = ["settling_time", "states", "amplitude_and_speed", "closeness"]
 
 _DEFAULT_GRAZING_VELOCITY = 1e-6
 
@@ -74,7 +74,7 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     from ..analysis.settling import settling_time as reference
 
     k = _kernels()
-    if k is None or traj.n_steps == 0 or not traj.t0[0] >= traj.t_start:
+    if k is None or traj.n_steps == 0 or traj.F.shape[1] != 7 or not traj.t0[0] >= traj.t_start:
         return reference(traj, mu, period=period)
     mu = check_real("mu", mu, gt=0.0)
     T = traj.T if period is None else check_real("period", period, gt=0.0)
@@ -86,10 +86,11 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     hist = np.asarray(traj.y_hist, dtype=float)
     out: list[float | None] = []
     for i, col in enumerate(cols):
+        y0c = np.ascontiguousarray(traj.y0[:, col])
+        Fc = np.ascontiguousarray(traj.F[:, :, col])
         last, left = k.settling_scan(
-            traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end[i], t_end, hist[col],
-            constant,
-        )  # fmt: skip
+            traj.t0, traj.h, y0c, Fc, theta, T, mu, end[i], t_end, hist[col], constant
+        )
         if left.size:  # t - T in a history that is not constant: Trajectory.state knows it
             t = _sample_times(traj, theta, left)
             x = _step_samples(traj, theta, left, col)
@@ -178,6 +179,49 @@ def states(traj: Any, t: np.ndarray, cols: list[int]) -> np.ndarray:
     return out
 
 
+def amplitude_and_speed(
+    traj: Any, t: np.ndarray, xcols: list[int], vcols: list[int], t_from: float, v_minus: Any
+) -> tuple[float, float]:
+    """The sweep's ``amplitude`` and ``peak_speed`` from the states at ``t`` and the steps' starts.
+
+    With ``y = np.vstack([traj.state(t), traj.y0[traj.t0 >= t_from]])``: the largest
+    peak-to-peak ``y[:, xcols]`` (``max(max - min)`` over the columns) and the largest of
+    ``|y[:, vcols]|`` and ``v_minus`` (0 for none), the same numbers faster.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A finished run.
+    t : ndarray
+        Sample times up to the end of the run.
+    xcols, vcols : list of int
+        Position and velocity columns.
+    t_from : float
+        The steps starting at or after it count too.
+    v_minus : ndarray
+        The incoming velocities of the window's impacts.
+
+    Returns
+    -------
+    (float, float)
+    """
+    t = np.asarray(t, dtype=float)
+    vm_max = float(np.max(v_minus, initial=0.0))
+    k = _kernels()
+    if k is not None and traj.n_steps and not np.any(t > traj.t_end):
+        xmax, xmin, vmax, ok = k.extremes(
+            traj.t0, traj.h, traj.y0, traj.F, np.asarray(xcols, dtype=np.int64),
+            np.asarray(vcols, dtype=np.int64), t, float(t_from),
+        )  # fmt: skip
+        if ok:
+            return float(np.max(xmax - xmin)), float(max(vmax, vm_max))
+    cols = [*xcols, *vcols]
+    y = np.vstack([states(traj, t, cols), traj.y0[traj.t0 >= t_from][:, cols]])
+    x = y[:, : len(xcols)]
+    amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
+    return amplitude, float(max(np.max(np.abs(y[:, len(xcols) :])), vm_max))
+
+
 # --- the closest approach and grazing (analysis.grazing's search, its roots stacked) ----------
 def _bernstein(n: int) -> np.ndarray:
     """B with ``b = B @ a``: the Bernstein coefficients on [0, 1] of ascending powers ``a``."""
@@ -192,6 +236,7 @@ def _bernstein(n: int) -> np.ndarray:
 
 _BERNSTEIN_7 = _bernstein(7)
 _BERNSTEIN_6 = _bernstein(6)
+_BERNSTEIN_5 = _bernstein(5)
 
 
 def _candidates(traj: Any, j: int, t_from: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -267,7 +312,13 @@ def _minima(
     """
     dc = g[:, 1:] * np.arange(1, g.shape[1])  # numpy.polynomial's polyder, row by row
     ddc = dc[:, 1:] * np.arange(1, dc.shape[1])
-    crit = _roots(dc)
+    # a step whose gap is concave on [0, 1] has no minimum: its second derivative's Bernstein
+    # coefficients lie below -1e-12 of the sum of its |coefficients|, far beyond the rounding
+    # of those coefficients and of Horner's value at any root in [0, 1] (< 1e-14 of that sum),
+    # so the curvature test rejects every critical point there: no roots needed
+    concave = np.max(ddc @ _BERNSTEIN_5.T, axis=1) < -1e-12 * np.sum(np.abs(ddc), axis=1)
+    crit = np.full((g.shape[0], dc.shape[1] - 1), np.nan, dtype=complex)
+    crit[~concave] = _roots(dc[~concave])
     real = (np.abs(crit.imag) < 1e-10) & (crit.real >= -1e-12) & (crit.real < 1.0)
     row, col = np.nonzero(real)
     th = np.clip(crit.real[row, col], 0.0, 1.0)
