@@ -20,14 +20,18 @@ into the simulation (``simulate``) and the whole summary the sweep computes from
 peak speed, stick fraction, period detection, classification); the summary's share of the
 simulation is the target of issue 15 (<= 10 %).
 
-The parallel efficiency (``--efficiency-n`` points, every (n / efficiency-n)-th value): the
+The parallel efficiency (``--efficiency-n`` points (200), every (n / efficiency-n)-th value): the
 sum of the points' single-process times (``compute_point`` one after the other in this
 process, wall clock) over ``workers`` x the wall time of the same sweep on ``workers`` local
 processes (everything a user waits for: pool start, runs, dataset). On idle cores it is the
 fraction of the cores the sweep keeps busy (issue 15's target: >= 90 % on 2 workers). On a
 shared machine other processes take cores from the parallel sweep more than from the serial
 pass, so the figure is pessimistic: the 1-minute load average before and after each part is
-printed beside it. Rerun idle for the figure that counts.
+printed beside it. Rerun idle for the figure that counts. Printed beside it, and less
+sensitive to the load: the CPU time of the serial pass over the CPU time of the parallel sweep
+(this process and its joined workers), the part of the sweep's CPU spent on the points
+themselves; the wall-clock efficiency on idle cores cannot exceed it (nor the balance of the
+points over the workers).
 
 Prints a markdown table header and one row, then the efficiency line.
 """
@@ -57,7 +61,7 @@ def main() -> None:
     parser.add_argument(
         "--efficiency-n",
         type=int,
-        default=100,
+        default=200,
         help="points of the parallel-efficiency sweep (0: skip it)",
     )
     parser.add_argument("--json", default=None, help="also write the row as JSON to this file")
@@ -75,15 +79,10 @@ def main() -> None:
     # warm-up: compile (or load) the kernels in this process; not timed
     vi.sweep(model, args.param, values[:2], workers=1, **kw)
 
-    def cpu() -> float:
-        own = resource.getrusage(resource.RUSAGE_SELF)
-        kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-        return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
-
-    c0, t0 = cpu(), time.perf_counter()
+    c0, t0 = cpu_all(), time.perf_counter()
     ds = vi.sweep(model, args.param, values, workers=args.workers, **kw)
     wall = time.perf_counter() - t0
-    cpu_s = cpu() - c0
+    cpu_s = cpu_all() - c0
     load = load_average()
 
     per_sim, per_sum, worst = split_cpu(model, args.param, values, args.sample, settings, x0)
@@ -141,13 +140,22 @@ def main() -> None:
             f"({eff['n']} points: single-process sum {eff['serial_sum_s']:.2f} s, sweep wall "
             f"{eff['parallel_wall_s']:.2f} s; target >= 90 %); 1-min load {eff['load_before']:.1f} "
             f"before, {eff['load_between']:.1f} between, {eff['load_after']:.1f} after, "
-            f"{os.cpu_count()} cores ({machine()})"
+            f"{os.cpu_count()} cores ({machine()}); CPU: single-process "
+            f"{eff['serial_cpu_s']:.2f} s, sweep {eff['parallel_cpu_s']:.2f} s (pool, pickling, "
+            f"dataset included): {100 * eff['cpu_efficiency']:.1f} %"
         )
 
 
 def machine() -> str:
     """The processor and Python of this run."""
     return f"{platform.processor() or platform.machine()}, Python {platform.python_version()}"
+
+
+def cpu_all() -> float:
+    """CPU seconds of this process and of its joined children (the pool's workers)."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
 def load_average() -> float:
@@ -190,22 +198,28 @@ def efficiency(model, param, values, n_points, workers, settings) -> dict:
 
     chosen = values[:: max(1, values.size // n_points)]
     load_before = load_average()
-    serial = 0.0
+    serial = serial_cpu = 0.0
     for i, v in enumerate(chosen):
         m = model.replace(**{param: float(v)})
-        a = time.perf_counter()
+        a, c = time.perf_counter(), time.process_time()
         compute_point(i, m, settings, DEFAULT_OPTIONS)
         serial += time.perf_counter() - a
+        serial_cpu += time.process_time() - c
     load_between = load_average()
+    c = cpu_all()
     a = time.perf_counter()
     vi.sweep(model, param, chosen, workers=workers, settings=settings, progress=False)
     wall = time.perf_counter() - a
+    parallel_cpu = cpu_all() - c
     return dict(
         n=int(chosen.size),
         workers=workers,
         serial_sum_s=serial,
         parallel_wall_s=wall,
         efficiency=serial / (workers * wall),
+        serial_cpu_s=serial_cpu,
+        parallel_cpu_s=parallel_cpu,
+        cpu_efficiency=serial_cpu / parallel_cpu,
         target=0.90,
         load_before=load_before,
         load_between=load_between,
