@@ -157,11 +157,11 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
 
 
 @njit(cache=True, error_model="numpy")
-def settling_scan(t0, h, y0c, Fc, theta, T, mu, x_end, t_end, x_hist, constant):
+def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constant):
     """The last sample of ``|x(t) - x(t - T)| >= mu`` of :func:`vibroimpact.settling_time`.
 
-    For one state: ``y0c`` (N,) and ``Fc`` (N, 7) its column of ``y0`` and ``F`` (the dense
-    output's 7 coefficient vectors, contiguous). The samples: every step at ``theta``
+    For the state ``col`` of a run whose dense output has 7 coefficient vectors
+    (``F.shape[1] == 7``). The samples: every step at ``theta``
     (``t0_k + h_k theta_j``, sample ``k * len(theta) + j``), then ``t_end`` (``x_end``);
     ``x(t)`` by the nested form at the fixed ``theta_j``, ``x(t - T)`` as ``Trajectory.state``
     gives it. Where ``t - T`` is before the steps, ``x(t - T)`` is ``x_hist`` if the history is
@@ -178,8 +178,8 @@ def settling_scan(t0, h, y0c, Fc, theta, T, mu, x_end, t_end, x_hist, constant):
     # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and locate written
     # out, and the steps and samples as two loops: with calls the loop is 1.8x slower
     for k in range(n):
-        f0, f1, f2, f3 = Fc[k, 0], Fc[k, 1], Fc[k, 2], Fc[k, 3]
-        f4, f5, f6 = Fc[k, 4], Fc[k, 5], Fc[k, 6]
+        f0, f1, f2, f3 = F[k, 0, col], F[k, 1, col], F[k, 2, col], F[k, 3, col]
+        f4, f5, f6 = F[k, 4, col], F[k, 5, col], F[k, 6, col]
         for jj in range(s):
             th = theta[jj]
             u = 1.0 - th
@@ -190,7 +190,7 @@ def settling_scan(t0, h, y0c, Fc, theta, T, mu, x_end, t_end, x_hist, constant):
             y = (y + f2) * th
             y = (y + f1) * u
             y = (y + f0) * th
-            x = y + y0c[k]
+            x = y + y0[k, col]
             tt = (t0[k] + h[k] * th) - T
             q = tt + 4e-15 * max(1.0, abs(tt))
             if p > 0 and t0[p - 1] > q:
@@ -209,14 +209,14 @@ def settling_scan(t0, h, y0c, Fc, theta, T, mu, x_end, t_end, x_hist, constant):
                 elif td > 1.0:
                     td = 1.0
                 ud = 1.0 - td
-                y = (0.0 + Fc[kd, 6]) * td
-                y = (y + Fc[kd, 5]) * ud
-                y = (y + Fc[kd, 4]) * td
-                y = (y + Fc[kd, 3]) * ud
-                y = (y + Fc[kd, 2]) * td
-                y = (y + Fc[kd, 1]) * ud
-                y = (y + Fc[kd, 0]) * td
-                e = abs(x - (y + y0c[kd]))
+                y = (0.0 + F[kd, 6, col]) * td
+                y = (y + F[kd, 5, col]) * ud
+                y = (y + F[kd, 4, col]) * td
+                y = (y + F[kd, 3, col]) * ud
+                y = (y + F[kd, 2, col]) * td
+                y = (y + F[kd, 1, col]) * ud
+                y = (y + F[kd, 0, col]) * td
+                e = abs(x - (y + y0[kd, col]))
             elif constant:
                 e = abs(x - x_hist)
             else:
@@ -234,11 +234,11 @@ def settling_scan(t0, h, y0c, Fc, theta, T, mu, x_end, t_end, x_hist, constant):
             td = _theta(t0, h, kd, tt)
             y = 0.0
             times_th = True
-            for i in range(Fc.shape[1] - 1, -1, -1):
-                y = y + Fc[kd, i]
+            for i in range(F.shape[1] - 1, -1, -1):
+                y = y + F[kd, i, col]
                 y = y * td if times_th else y * (1.0 - td)
                 times_th = not times_th
-            xd = y + y0c[kd]
+            xd = y + y0[kd, col]
         if abs(x_end - xd) >= mu:
             last = n * s
     else:

@@ -86,11 +86,10 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     hist = np.asarray(traj.y_hist, dtype=float)
     out: list[float | None] = []
     for i, col in enumerate(cols):
-        y0c = np.ascontiguousarray(traj.y0[:, col])
-        Fc = np.ascontiguousarray(traj.F[:, :, col])
         last, left = k.settling_scan(
-            traj.t0, traj.h, y0c, Fc, theta, T, mu, end[i], t_end, hist[col], constant
-        )
+            traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end[i], t_end, hist[col],
+            constant,
+        )  # fmt: skip
         if left.size:  # t - T in a history that is not constant: Trajectory.state knows it
             t = _sample_times(traj, theta, left)
             x = _step_samples(traj, theta, left, col)
