@@ -56,6 +56,8 @@ Modules
 ``settings``  :class:`SweepSettings`, the default solver options, the checks of the arguments
 ``point``     one point: simulate, summarise the window, classify (:func:`classify_impacts`)
 ``general``   one point of a general model (issue 12): its period, impacts or user events
+``summary``   a point's settling time, closest approach, grazing, extremes (fast, same numbers)
+``_kernels``  the numba kernels of ``summary``
 ``store``     the resumable partial store (manifest, checksummed points)
 ``backends``  in-process, local processes, Dask; lost workers / scheduler, SIGTERM
 ``dataset``   the dataset's assembly, its NetCDF file, :func:`load_sweep`
