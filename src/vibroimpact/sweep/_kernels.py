@@ -124,6 +124,39 @@ def dense_values(t0, h, y0, F, cols, tt):
 
 
 @njit(cache=True, error_model="numpy")
+def candidate_rows(g, dbern):
+    """``moving & ~monotone`` of :mod:`vibroimpact.analysis.grazing`'s candidate steps.
+
+    Row by row, as its numpy expressions: a step moves when a coefficient of its gap after the
+    constant is nonzero; it is monotone when the Bernstein coefficients ``dbern`` of the gap's
+    derivative all exceed ``1e-9 max|dbern|``, or all lie below its negative (comparisons and a
+    maximum only: no rounding, the same booleans).
+    """
+    n = g.shape[0]
+    keep = np.zeros(n, dtype=np.bool_)
+    for r in range(n):
+        big = 0.0
+        for c in range(dbern.shape[1]):
+            a = abs(dbern[r, c])
+            if a > big or np.isnan(a):  # numpy's maximum propagates NaN
+                big = a
+        margin = 1e-9 * big
+        up = True
+        down = True
+        for c in range(dbern.shape[1]):
+            if not dbern[r, c] > margin:
+                up = False
+            if not dbern[r, c] < -margin:
+                down = False
+        moving = False
+        for c in range(1, g.shape[1]):
+            if g[r, c] != 0.0:
+                moving = True
+        keep[r] = moving and not (up or down)
+    return keep
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 

@@ -253,17 +253,23 @@ def _candidates(traj: Any, j: int, t_from: float) -> tuple[np.ndarray, np.ndarra
     g = -st.side * (stacked @ POWER_MATRIX.T)
     g[:, 0] = st.side * (st.position - y0)
     bern = g @ _BERNSTEIN_7.T
+    dg = g[:, 1:] * np.arange(1, g.shape[1])
+    dbern = dg @ _BERNSTEIN_6.T
+    k = _kernels()
+    if k is None:
+        margin = 1e-9 * np.max(np.abs(dbern), axis=1, keepdims=True)
+        monotone = np.all(dbern > margin, axis=1) | np.all(dbern < -margin, axis=1)
+        keep = np.any(g[:, 1:] != 0.0, axis=1) & ~monotone
+    else:
+        keep = k.candidate_rows(g, dbern)
+    # the lower bound of the kept steps only: row by row (a maximum, a minimum and a sum of
+    # seven terms in one order), the same numbers as over all the steps
+    g, bern = g[keep], bern[keep]
     size = np.max(np.abs(bern), axis=1)
     lower = np.maximum(
         g[:, 0] - np.sum(np.abs(g[:, 1:]), axis=1), np.min(bern, axis=1) - 1e-14 * size
     )
-    dg = g[:, 1:] * np.arange(1, g.shape[1])
-    dbern = dg @ _BERNSTEIN_6.T
-    margin = 1e-9 * np.max(np.abs(dbern), axis=1, keepdims=True)
-    monotone = np.all(dbern > margin, axis=1) | np.all(dbern < -margin, axis=1)
-    moving = np.any(g[:, 1:] != 0.0, axis=1)
-    keep = moving & ~monotone
-    return rows[keep], g[keep], lower[keep]
+    return rows[keep], g, lower
 
 
 def _roots(dc: np.ndarray) -> np.ndarray:
