@@ -58,6 +58,14 @@ class SolverOptions:
         Impacts with an incoming velocity below this [m/s] are reported as grazing by
         :func:`vibroimpact.analysis.find_grazing` (and ``Trajectory.grazing()``). Bookkeeping
         only: it does not change the integration.
+    adaptive_breakpoints : bool
+        Schedule the breakpoints t_i + j T of an impact at t_i only while the jump they mark can
+        matter: the jump in the j-th derivative there is bounded by |dy| (g h)^j e^(a h) / j!
+        (dy the impact's jump of the state, g and a the row-sum norms of the delayed and the
+        instantaneous coupling, h the largest step), and j is scheduled only while that bound
+        exceeds atol / 100 (at most ``breakpoint_depth``). False (the default): j = 1 ..
+        ``breakpoint_depth`` for every jump. The built-in models' engines (both twins) honour
+        it; the start, kicks and the loop switching keep the full depth.
     """
 
     rtol: float = 1e-10
@@ -70,6 +78,7 @@ class SolverOptions:
     chatter_velocity: float = 1e-9
     accumulation: bool = True
     grazing_velocity: float = 1e-6
+    adaptive_breakpoints: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rtol", check_real("rtol", self.rtol, ge=1e-14, lt=1.0))
@@ -101,6 +110,14 @@ class SolverOptions:
         object.__setattr__(
             self, "grazing_velocity", check_real("grazing_velocity", self.grazing_velocity, ge=0.0)
         )
+        if isinstance(self.adaptive_breakpoints, np.bool_):
+            object.__setattr__(self, "adaptive_breakpoints", bool(self.adaptive_breakpoints))
+        if not isinstance(self.adaptive_breakpoints, bool):
+            raise ParameterError(
+                "adaptive_breakpoints",
+                self.adaptive_breakpoints,
+                f"must be True or False (got type {type(self.adaptive_breakpoints).__name__})",
+            )
 
 
 @dataclass(frozen=True)
