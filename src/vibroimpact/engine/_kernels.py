@@ -304,6 +304,56 @@ def _heap_pop(heap, n):
         i = m
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _window_less(wh, i, k):
+    """Row i of the window heap before row k: (end, start) in lexicographic order, as heapq."""
+    return wh[i, 0] < wh[k, 0] or (wh[i, 0] == wh[k, 0] and wh[i, 1] < wh[k, 1])
+
+
+@njit(cache=True, error_model="numpy")
+def _window_push(wh, n, end, start):
+    """Push the window (end, start) of a breakpoint onto the heap wh[:n] (rows; grows it)."""
+    if n == wh.shape[0]:
+        wh = _grow2(wh)
+    i = n
+    wh[i, 0] = end
+    wh[i, 1] = start
+    while i > 0:
+        p = (i - 1) // 2
+        if not _window_less(wh, i, p):
+            break
+        for c in range(2):
+            tmp = wh[p, c]
+            wh[p, c] = wh[i, c]
+            wh[i, c] = tmp
+        i = p
+    return wh
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _window_pop(wh, n):
+    """Remove the first window of wh[:n] (the caller decrements n)."""
+    last = n - 1
+    wh[0, 0] = wh[last, 0]
+    wh[0, 1] = wh[last, 1]
+    i = 0
+    while True:
+        lft = 2 * i + 1
+        if lft >= last:
+            break
+        m = lft
+        r = lft + 1
+        if r < last and _window_less(wh, r, lft):
+            m = r
+        if not _window_less(wh, m, i):
+            break
+        for c in range(2):
+            tmp = wh[m, c]
+            wh[m, c] = wh[i, c]
+            wh[i, c] = tmp
+        i = m
+
+
 # --- right-hand side and one RK step -----------------------------------------------------------
 @njit(cache=True, error_model="numpy", inline="always")
 def _rowdot(M, i, v, off, m):
@@ -1348,17 +1398,53 @@ def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _add_jump(heap, nbh, t, T, depth, delayed):
-    """_Integrator.add_jump: the breakpoints t + j T, j = 1 .. depth (``nbh[0]`` scheduled)."""
+    """_Integrator.add_jump without widths: the windows (b, b), b = t + j T, j = 1 .. depth."""
     if delayed:
         for jj in range(1, depth + 1):
-            heap = _heap_push(heap, nbh[0], t + jj * T)
+            b = t + jj * T
+            heap = _window_push(heap, nbh[0], b, b)
+            nbh[0] += 1
+    return heap
+
+
+@njit(cache=True, error_model="numpy")
+def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
+    """_Integrator.add_jump for an impact's jump dy: the windows of integrator.window_width."""
+    if delayed:
+        for jj in range(1, depth + 1):
+            b = t + jj * T
+            w = 0.0
+            p = tables[1, jj - 1]
+            if jj > 1 and p != 0.0:
+                x = p / dy
+                w = x if jj == 2 else math.sqrt(min(x, 1.0))
+                w = min(w, 0.5 * h_max)
+            heap = _window_push(heap, nbh[0], b + w, b - w)
             nbh[0] += 1
     return heap
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def next_stop(t, t_end, heap, nbh, kick_t, kick_i):
-    """_Integrator.next_stop: drop the breakpoints passed, the next of t_end, breakpoint, kick."""
+    """_Integrator.next_stop: drop the windows reached, the next of t_end, window end, kick.
+
+    ``heap``: the breakpoints' windows (:func:`_window_push`).
+    """
+    eps = 4e-15 * max(1.0, abs(t))
+    while nbh[0] > 0 and heap[0, 1] <= t + eps:
+        _window_pop(heap, nbh[0])
+        nbh[0] -= 1
+    t_stop = t_end
+    if nbh[0] > 0:
+        t_stop = min(t_stop, heap[0, 0])
+    if kick_i < kick_t.shape[0]:
+        t_stop = min(t_stop, kick_t[kick_i])
+    return t_stop
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def next_stop_points(t, t_end, heap, nbh, kick_t, kick_i):
+    """next_stop on a heap of breakpoints (no windows: :func:`_heap_push`), the general kernel's."""
     eps = 4e-15 * max(1.0, abs(t))
     while nbh[0] > 0 and heap[0] <= t + eps:
         _heap_pop(heap, nbh[0])
@@ -1391,11 +1477,14 @@ def _impact_event(theta, j, flag, grounded):
 
 
 @njit(cache=True, error_model="numpy")
-def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt):
+def step_to_event(
+    t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl, hist, cnt
+):
     """_Integrator.step_to_event.
 
     the real step from (t, y) that ends at the event (Newton on its length for an impact),
-    stored in the history; y becomes its end state.
+    stored in the history; y becomes its end state. An impact less than t_min after the
+    scheduled time the run stopped at (``at_break``) is at that time: no step.
 
     Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
     was stored, and R_NONE, R_DIVERGED (a non-finite step, not stored) or why the Python engine
@@ -1429,6 +1518,8 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
         )
         if flag != R_NONE:
             return hh, hist, False, flag
+        if at_break and hh < 1e-14 * max(1.0, abs(t)):  # integrator._t_min
+            return 0.0, hist, False, R_NONE
     else:
         hh = e_th * h
         if hh > 0:
@@ -1445,7 +1536,9 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
 
 
 @njit(cache=True, error_model="numpy")
-def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl, hist, cnt):
+def at_event(
+    t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max, masks, mdl, hist, cnt
+):
     """The event a step ended at, as in _Integrator.run.
 
     the pending 'chatter' event if due, lift, apply_event (a release, or _impact and its
@@ -1458,7 +1551,7 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
     imp, impn, ev, evn, pc, grounded = rec
     K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
     rtol, atol = ctrl[0], ctrl[1]
-    depth, chatter_v, accumulation = ctrl[5], ctrl[6], ctrl[12]
+    chatter_v, accumulation = ctrl[6], ctrl[12]
     T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
     if pc[0] != 0.0 and t >= pc[1]:
         ev = _flush(ev, evn, pc, t)
@@ -1468,6 +1561,8 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
         ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), e_idx)
         grounded[e_idx] = True
     else:
+        for c in range(y.shape[0]):  # the state before the impact, for its jump
+            ybuf[c] = y[c]
         imp, ev, flag = _impact(
             t,
             y,
@@ -1497,7 +1592,17 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
         )
         if flag != R_NONE:
             return (imp, impn, ev, evn, pc, grounded), heap, flag
-        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+        # integrator.jump_size and jump_depth: the breakpoints the jump can matter at
+        dy = 0.0
+        for c in range(y.shape[0]):
+            v = abs(y[c] - ybuf[c])
+            if v > dy:
+                dy = v
+        tables = ctrl[15]
+        d = np.int64(0)
+        while d < tables.shape[1] and dy > tables[0, d]:
+            d += 1
+        heap = _add_impact_jump(heap, nbh, t, T, d, delayed, dy, tables, h_max)
     n_settle = 4 + 2 * stop_dof.shape[0]  # settle's passes (no friction elements)
     ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
@@ -1654,7 +1759,9 @@ def run(
 
     ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
     safety, min_factor, max_factor, err_exp, order, accumulation, max_rejected_row,
-    bracket_tries)`` (max_step = inf, first_step = -1: unset). ``masks``, ``CT``, ``CI``: the
+    bracket_tries, bp_tables)`` (max_step = inf, first_step = -1: unset; bp_tables:
+    integrator.breakpoint_tables). ``heap``: the breakpoints' windows (end, start), a heap
+    on the end (:func:`_window_push`). ``masks``, ``CT``, ``CI``: the
     contact modes, a bit per stop (sorted, masks[0] = 0: free), and their constraint matrices
     (:func:`_constrain`); ``th``: the event sample points np.linspace(0, 1, event_samples + 1).
     """
@@ -1673,6 +1780,7 @@ def run(
         order,
         accumulation,
         max_rejected_row,
+        _,
         _,
     ) = ctrl
     MD, omega, T, delayed = mdl0
@@ -1704,7 +1812,7 @@ def run(
     gs = np.empty(th.shape[0])
     # the scratch arrays of the helpers that are not inlined
     bufs = (K, ys, yd, y_new, F, np.empty(dim), ybuf, abuf, gs, np.empty(cm, np.int64))
-    heap = np.empty(max(16, 4 * depth))
+    heap = np.empty((max(16, 4 * depth), 2))
     nbh = np.zeros(1, np.int64)  # breakpoints scheduled
     cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
     y = y_start.copy()
@@ -1715,7 +1823,7 @@ def run(
     h_max = min(h_max, (2.0 * math.pi / omega) / 4.0)  # _Integrator.h_max
     h_rest = min(h_max, (2.0 * math.pi / omega) / 32.0)  # _Integrator.h_rest
     for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
-        heap = _heap_push(heap, nbh[0], pre_breaks[i])
+        heap = _window_push(heap, nbh[0], pre_breaks[i], pre_breaks[i])
         nbh[0] += 1
     heap = _add_jump(heap, nbh, t, T, depth, delayed)
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
@@ -1732,6 +1840,7 @@ def run(
     t_prev = t
     n_rejected_row = np.int64(0)
     h_rejected = np.inf
+    at_break = False  # t is a scheduled time the run has stopped at (next_stop)
     while t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
@@ -1758,6 +1867,7 @@ def run(
         if hit_stop and h <= 0.0:
             at_a_stop = True
             h = h_proposed
+            at_break = True
         else:
             err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
             if not err <= 1.0:
@@ -1784,8 +1894,10 @@ def run(
                 )
             if flag == R_NONE and e_kind != EVN_NONE:
                 hh, hist, stepped, flag = step_to_event(
-                    t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt
-                )
+                    t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
+                    hist, cnt,
+                )  # fmt: skip
+                at_break = False
                 if flag == R_NONE:
                     if stepped:
                         n_steps += 1
@@ -1793,8 +1905,8 @@ def run(
                     t = t + hh
                     rec = (imp, impn, ev, evn, pc, grounded)
                     rec, heap, flag = at_event(
-                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl,
-                        hist, cnt,
+                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max,
+                        masks, mdl, hist, cnt,
                     )  # fmt: skip
                     imp, ev = rec[0], rec[2]
             if flag == R_DIVERGED:
@@ -1822,6 +1934,7 @@ def run(
                 y[c] = y_new[c]
                 f0[c] = K[_NS, c]
             n_stalled = 0
+            at_break = hit_stop
             if pc[0] != 0.0 and t >= pc[1]:
                 ev = _flush(ev, evn, pc, t)
             _lift(y, grounded, stop_dof, stop_pos, stop_side)

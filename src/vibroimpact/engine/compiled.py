@@ -47,7 +47,14 @@ from . import tableau as tb
 from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
 from .dynamics import Dynamics, contact_tables, pack_model
 from .history import POWER_MATRIX, initial_breakpoints
-from .integrator import BRACKET_TRIES, MAX_REJECTED_IN_A_ROW, diverged_message, integrate
+from .integrator import (
+    BRACKET_TRIES,
+    MAX_REJECTED_IN_A_ROW,
+    breakpoint_tables,
+    diverged_message,
+    integrate,
+    largest_step,
+)
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
 __all__ = [
@@ -217,6 +224,7 @@ def _kernel_arguments(
         bool(opt.accumulation),
         int(MAX_REJECTED_IN_A_ROW),
         int(BRACKET_TRIES),
+        breakpoint_tables(mdl[0], largest_step(system, opt, delayed), opt),
     )
     masks, CT, CI = contact_tables(system, dyn)
     th = np.linspace(0.0, 1.0, opt.event_samples + 1)

@@ -51,7 +51,7 @@ from . import tableau as tb
 from .arith import lincomb, lincomb_rows, sumsq
 from .chatter import accumulation_limit
 from .codes import EventKind
-from .dynamics import Dynamics, Mode
+from .dynamics import Dynamics, Mode, pack_model
 from .history import History, dense_eval, initial_breakpoints, power_coefficients
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
@@ -91,6 +91,110 @@ def _finite(y: np.ndarray, F: np.ndarray) -> bool:
     return bool(np.all(np.isfinite(y)) and np.all(np.isfinite(F)))
 
 
+def largest_step(system: Any, options: SolverOptions, delayed: bool) -> float:
+    """The largest step of a run (both twins): max_step, the delay T, a quarter period.
+
+    Nothing depends on t_end: a run is a prefix of any longer run. A quarter of the excitation
+    period at most: where the tolerances are looser than the motion itself the error estimate
+    no longer limits the step, and interpolants over longer steps dipped into a stop the mass
+    lies on, touching down every microsecond without advancing.
+    """
+    period = 2.0 * math.pi / system.omega
+    h_max = min(options.max_step or math.inf, system.delay if delayed else math.inf)
+    return min(h_max, period / 4.0)
+
+
+#: a bound on the stage weights' sums of |coefficient| (B, E5, E3 and the rows of D): how much of
+#: a stage's error reaches the step's end state, its error estimate and its interpolant
+_WEIGHT_BOUND = float(
+    max(np.abs(tb.B).sum(), np.abs(tb.E5).sum(), np.abs(tb.E3).sum(), np.abs(tb.D).sum(1).max())
+)
+
+
+def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> np.ndarray:
+    """Which breakpoints t_i + j T an impact's jump dy schedules, and how far a step may miss them.
+
+    A jump dy of the state at t_i makes y^(j) jump at t_i + j T by G^j dy (G the delayed
+    coupling), the higher derivatives there by at most that times a^m (a the instantaneous
+    coupling); g and a are their row-sum norms (a >= 1 for x' = v), dy the max norm, h the
+    largest step ``h_max``, and E = e^(a h). Row 0, the thresholds ``tau[j - 1]``: j is
+    scheduled while dy > tau, i.e. while the error of a step of length h straddling the jump,
+    at most dy (g h)^j E / j!, exceeds atol / 100 (a skipped one adds at most 1 % of the
+    smallest error the step control allows, once per breakpoint). Row 1, ``P[j - 1]``: a step
+    boundary delta from a scheduled one (j >= 2) leaves y' a non-smooth part of at most
+    dy g^j E delta^(j - 1) / (j - 1)! inside the step, an error of at most h Lambda times that
+    (Lambda: :data:`_WEIGHT_BOUND`), below atol / 100 for delta^(j - 1) <= P / dy with P =
+    atol / 100 (j - 1)! / (h Lambda g^j E) (:func:`window_width`). j = 1 (a jump of y' there)
+    gets no width: a stage on the wrong side of it is an error of order h dy g whatever delta.
+
+    With ``options.adaptive_breakpoints`` off: tau = -inf and P = 0 (every j, exactly).
+
+    Parameters
+    ----------
+    MD : ndarray
+        The model matrix [MC | MK | MGx | MGv | fc | fs] (:func:`.dynamics.pack_model`).
+    h_max : float
+        The largest step (:func:`largest_step`).
+    options : SolverOptions
+        ``atol``, ``breakpoint_depth`` and ``adaptive_breakpoints``.
+
+    Returns
+    -------
+    ndarray
+        (2, breakpoint_depth): tau (nondecreasing) and P; the same array for both twins.
+    """
+    depth = options.breakpoint_depth
+    out = np.zeros((2, depth))
+    if not options.adaptive_breakpoints:
+        out[0] = -math.inf
+        return out
+    n = MD.shape[0]
+    g = max(float(np.sum(np.abs(MD[i, 2 * n : 4 * n]))) for i in range(n))
+    a = max(1.0, max(float(np.sum(np.abs(MD[i, : 2 * n]))) for i in range(n)))
+    e = math.exp(a * h_max)
+    tol = 0.01 * options.atol
+    bound = e
+    for j in range(1, depth + 1):
+        bound = bound * (g * h_max) / j  # (g h)^j E / j!
+        out[0, j - 1] = tol / bound if bound > 0.0 else math.inf
+        slope = h_max * _WEIGHT_BOUND * g**j * e / math.factorial(j - 1)
+        out[1, j - 1] = tol / slope if slope > 0.0 and j >= 2 else 0.0
+    return out
+
+
+def window_width(j: int, dy: float, tables: np.ndarray, h_max: float) -> float:
+    """How far from t_i + j T a step boundary may be for an impact's jump dy (both twins).
+
+    delta^(j - 1) <= P / dy (:func:`breakpoint_tables`): P / dy for j = 2, for j >= 3 the
+    square root of min(P / dy, 1) (a lower bound of the root, with correctly rounded
+    operations only, so both twins get the same bits), at most h_max / 2; 0 for j = 1 or P = 0.
+    """
+    p = tables[1, j - 1]
+    if j == 1 or p == 0.0:
+        return 0.0
+    x = p / dy
+    w = x if j == 2 else math.sqrt(min(x, 1.0))
+    return min(w, 0.5 * h_max)
+
+
+def jump_size(y_before: np.ndarray, y_after: np.ndarray) -> float:
+    """max_c |y_after[c] - y_before[c]|, in the kernel's order (a NaN component is skipped)."""
+    dy = 0.0
+    for c in range(y_before.shape[0]):
+        v = abs(float(y_after[c]) - float(y_before[c]))
+        if v > dy:
+            dy = v
+    return dy
+
+
+def jump_depth(dy: float, tau: np.ndarray) -> int:
+    """How many breakpoints t_i + j T a jump dy schedules (row 0 of :func:`breakpoint_tables`)."""
+    d = 0
+    while d < tau.shape[0] and dy > tau[d]:
+        d += 1
+    return d
+
+
 def diverged_message(t: float) -> str:
     """The message of a run that ends with Status.DIVERGED at time t (both twins)."""
     return f"the state overflowed after t = {t:.17g} (diverging motion)"
@@ -108,7 +212,10 @@ class _Integrator:
         self.delayed = system.has_loop and loop_mode != "off"
         self.kicks = sorted(kicks, key=lambda k: k.t)
         self.t_start = t_start
-        self.breakpoints: list[float] = []
+        # windows (end, start) around the breakpoints, a heap on the end: a step boundary anywhere
+        # in [start, end] serves the breakpoint (end = start = the breakpoint but for the
+        # widths of an impact's breakpoints j >= 2 with adaptive_breakpoints)
+        self.breakpoints: list[tuple[float, float]] = []
         self.impacts: list[tuple[float, int, int, float, float]] = []
         self.events: list[Event] = []
         self.loop_intervals: list[list[float]] = []
@@ -188,21 +295,26 @@ class _Integrator:
         return F
 
     # --- scheduling -------------------------------------------------------------------------
-    def add_jump(self, t: float, depth: int | None = None) -> None:
-        """Schedule the breakpoints that a jump of the state (or of its derivative) at t makes."""
+    def add_jump(self, t: float, depth: int | None = None, dy: float | None = None) -> None:
+        """Schedule the breakpoints that a jump of the state (or of its derivative) at t makes.
+
+        ``dy``: an impact's jump of the state, for the widths of its windows (:func:`window_width`).
+        """
         if not self.delayed:
             return
         depth = self.opt.breakpoint_depth if depth is None else depth
         for j in range(1, depth + 1):
-            heapq.heappush(self.breakpoints, t + j * self.T)
+            b = t + j * self.T
+            w = 0.0 if dy is None else window_width(j, dy, self.bp_tables, self.h_max)
+            heapq.heappush(self.breakpoints, (b + w, b - w))
 
     def next_stop(self, t: float, t_end: float) -> float:
         eps = 4e-15 * max(1.0, abs(t))
-        while self.breakpoints and self.breakpoints[0] <= t + eps:
+        while self.breakpoints and self.breakpoints[0][1] <= t + eps:
             heapq.heappop(self.breakpoints)
         nxt = t_end
         if self.breakpoints:
-            nxt = min(nxt, self.breakpoints[0])
+            nxt = min(nxt, self.breakpoints[0][0])
         if self.kick_i < len(self.kicks):
             nxt = min(nxt, self.kicks[self.kick_i].t)
         if self.off_at is not None:
@@ -465,6 +577,7 @@ class _Integrator:
         """
         st = self.sys.stops[j]
         n, d = self.n, st.dof
+        y_in = y
         y = y.copy()
         vm = st.side * y[n + d]
         y[d] = st.position
@@ -512,7 +625,8 @@ class _Integrator:
                 self.grounded.add(j)
         else:
             self.grounded.discard(j)
-        self.add_jump(t)
+        dy = jump_size(y_in, y)
+        self.add_jump(t, jump_depth(dy, self.bp_tables[0]), dy)
         return y
 
     def stick(self, t: float, y: np.ndarray, e: int) -> np.ndarray:
@@ -679,7 +793,7 @@ class _Integrator:
         y = np.concatenate([x0, v0]).astype(float)
         self.hist = History(2 * n, t, y_hist, initial=initial)
         for tb_ in initial_breakpoints(initial, t, self.T, opt.breakpoint_depth, self.delayed):
-            heapq.heappush(self.breakpoints, tb_)
+            heapq.heappush(self.breakpoints, (tb_, tb_))
         self.mode = Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
         self.kick_i = 0
         self.below_since = None
@@ -688,13 +802,9 @@ class _Integrator:
         self.loop = self.loop_mode == "on" or (sup is not None and sup.start_on)
         if self.loop:
             self.loop_intervals.append([t, math.nan])
-        # nothing here depends on t_end: a run is a prefix of any longer run. A quarter of the
-        # excitation period at most: where the tolerances are looser than the motion itself the
-        # error estimate no longer limits the step, and interpolants over longer steps dipped
-        # into a stop the mass lies on, touching down every microsecond without advancing
         period = 2.0 * math.pi / self.sys.omega
-        self.h_max = min(opt.max_step or math.inf, self.T if self.delayed else math.inf)
-        self.h_max = min(self.h_max, period / 4.0)
+        self.h_max = largest_step(self.sys, opt, self.delayed)
+        self.bp_tables = breakpoint_tables(pack_model(self.dyn), self.h_max, opt)
         # while a mass rests on a stop (or a friction element sticks) the steps are at most
         # 1/32 period long, so the event samples (``event_samples`` per step) are at most
         # period/256 apart: a release whose window (where the contact force pulls) is shorter
@@ -719,17 +829,31 @@ class _Integrator:
         return y, f0, h
 
     def step_to_event(
-        self, t: float, y: np.ndarray, f0: np.ndarray, h: float, theta: float, name: str, idx: int
+        self,
+        t: float,
+        y: np.ndarray,
+        f0: np.ndarray,
+        h: float,
+        theta: float,
+        name: str,
+        idx: int,
+        at_break: bool = False,
     ) -> tuple[float, np.ndarray]:
         """The real step from (t, y) that ends at the event, stored in the history.
 
         The event is at ``theta`` of the step of length h (Newton on the length for an impact).
+        An impact less than t_min after a scheduled time the run has just stopped at
+        (``at_break``: a breakpoint t_i + j T that falls within round-off of the impact) is at
+        that time: no step (the shortest step is lost in the rounding of t, and the breakpoint
+        is the impact's instant to that rounding).
 
         Returns its length (0: the event is at t, or the step is lost in the rounding of t) and
         its end state; None for the state if the step overflowed (nothing is stored).
         """
         if name == "impact":
             hh, (y_new, K, _) = self.refine_impact(t, y, f0, theta * h, idx, h)
+            if at_break and hh < _t_min(t):
+                return 0.0, y
         else:
             hh = theta * h
             if hh > 0:
@@ -779,6 +903,7 @@ class _Integrator:
         # and in all (at most max_steps); h_rejected is the last rejected length at this t
         n_rejected_row = 0
         h_rejected = math.inf
+        at_break = False  # t is a scheduled time the run has stopped at (next_stop)
         while t < t_end:
             if n_steps >= opt.max_steps:
                 status = Status.MAX_STEPS
@@ -804,6 +929,7 @@ class _Integrator:
             if hit_stop and h <= 0.0:  # a scheduled time already passed: act on it now
                 y, f0 = self.at_stop(t, y)
                 h = h_proposed
+                at_break = True
                 continue
             # a stop closer than t_min is reached by a real (short) step, so the steps stay
             # contiguous: a gap at an impact would hand its right limit to the step before
@@ -830,7 +956,8 @@ class _Integrator:
             factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             if ev is not None:
                 theta, name, idx = ev
-                hh, y_ev = self.step_to_event(t, y, f0, h, theta, name, idx)
+                hh, y_ev = self.step_to_event(t, y, f0, h, theta, name, idx, at_break)
+                at_break = False
                 if y_ev is None:
                     status, message = Status.DIVERGED, diverged_message(t)
                     break
@@ -854,6 +981,7 @@ class _Integrator:
             n_steps += 1
             t, y = (t_stop if hit_stop else t + h), y_new
             n_stalled = 0
+            at_break = hit_stop
             self.passed(t, y)
             f0 = K[_NS]
             h_next = h * factor

@@ -1,0 +1,150 @@
+"""Where the steps go at breakpoints: round-off merging and ``adaptive_breakpoints``.
+
+An impact at t_i schedules breakpoints t_i + j T; on the paper's settled T-periodic orbits they
+fall next to later impacts and next to each other (the orbit's drift from period to period:
+1e-14 .. 1e-9 s), and each one used to cost a step of its own, down to femtoseconds.
+
+* An impact less than t_min = 1e-14 max(1, |t|) after a breakpoint the run has stopped at is
+  at the breakpoint (always on): the breakpoint is the impact's instant to the rounding of t.
+* ``SolverOptions(adaptive_breakpoints=True)``: an impact schedules j only while the jump in
+  the j-th derivative it marks can exceed atol / 100 in a step, and a step boundary may miss a
+  breakpoint j >= 2 by the width where its non-smooth part stays below atol / 100
+  (``integrator.breakpoint_tables``).
+
+The checks are against the solve_ivp reference engine (an independent implementation with
+breakpoints of its own), with the tolerances of test_engine_vs_reference.py
+(``tests/tolerances.py``), and between the two twins of the engine, to the bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tolerances as tol
+import vibroimpact as vi
+from vibroimpact.engine.integrator import breakpoint_tables, largest_step, window_width
+from vibroimpact.engine.reference import reference_simulate
+
+RTOL, ATOL = tol.REFERENCE_RTOL, tol.REFERENCE_ATOL
+ADAPTIVE = vi.SolverOptions(adaptive_breakpoints=True)
+
+
+def _short_steps_to_impacts_off_breakpoints(tr, delay, depth) -> int:
+    """Steps shorter than t_min = 1e-14 max(1, |t|) that end at an impact that is not at a
+    breakpoint t_i + j T (computed as the engine does: the start or an impact, plus j T)."""
+    t0 = np.asarray(tr.t0)
+    h = np.asarray(tr.h)
+    ti = np.asarray(tr.impacts.t)
+    breaks = {float(t + j * delay) for t in [0.0, *ti.tolist()] for j in range(1, depth + 1)}
+    impacts = set(ti.tolist())
+    short = np.nonzero(h < 1e-14 * np.maximum(1.0, np.abs(t0)))[0]
+    return sum(1 for i in short if t0[i] + h[i] in impacts and t0[i] + h[i] not in breaks)
+
+
+def test_impacts_within_round_off_of_a_breakpoint_take_no_step_of_their_own():
+    """1-DOF paper runs, default options: an impact less than t_min after the breakpoint the
+    run stopped at is at the breakpoint, so no step shorter than t_min leads from a breakpoint
+    to an impact off it. Before: 10 such steps at q = -0.01, 18 at q = -0.05 (and 51 and 37
+    steps shorter than t_min in all, now 17 and 15: the breakpoints j T after such an impact
+    fall on those of the breakpoint)."""
+    for q in (-0.01, -0.05):
+        model = vi.preset("paper-1dof", q=q)
+        tr = vi.simulate(model, 150.0)
+        assert tr.status.ok and len(tr.impacts) > 50
+        depth = tr.options.breakpoint_depth
+        assert _short_steps_to_impacts_off_breakpoints(tr, model.system().delay, depth) == 0
+
+
+def test_adaptive_breakpoints_cut_the_steps_shorter_than_a_nanosecond():
+    """1-DOF paper run (q = -0.01, 150 s): 193 of 2026 steps were shorter than 1e-9 s with the
+    full depth; with adaptive_breakpoints far fewer (56 of 1733 measured), and fewer steps."""
+    model = vi.preset("paper-1dof", q=-0.01)
+    full = vi.simulate(model, 150.0)
+    adaptive = vi.simulate(model, 150.0, options=ADAPTIVE)
+    assert adaptive.status.ok
+    assert np.sum(np.asarray(adaptive.h) < 1e-9) < 0.5 * np.sum(np.asarray(full.h) < 1e-9)
+    assert adaptive.n_steps < 0.9 * full.n_steps
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides", "t_end"),
+    [
+        ("paper-1dof", {"q": -0.01}, 60.0),
+        ("paper-1dof", {"q": -0.05, "p": 0.3}, 60.0),
+        ("paper-2dof", {"q": -0.05}, 120.0),
+    ],
+)
+def test_adaptive_breakpoints_agree_with_the_reference(name, overrides, t_end):
+    """Impacts and dense states against the solve_ivp reference, the bounds of
+    test_engine_vs_reference.py (IMPACT_TIME rtol s, STATE_X rtol, STATE_V rtol): a skipped
+    breakpoint that mattered (a jump in y' or y'' at t_i + T, 2 T) moves the impact times by
+    1e-4 s or more."""
+    model = vi.preset(name, **overrides)
+    opts = vi.SolverOptions(rtol=RTOL, atol=ATOL, adaptive_breakpoints=True)
+    tr = vi.simulate(model, t_end, options=opts)
+    ref = reference_simulate(model.system(), t_end, rtol=RTOL, atol=ATOL)
+    assert len(tr.impacts) == ref.n_impacts
+    np.testing.assert_allclose(tr.impacts.t, ref.impact_times, rtol=0, atol=tol.IMPACT_TIME * RTOL)
+    t = np.linspace(0.0, t_end, 301)
+    x_ref, v_ref = ref.evaluate(t)
+    np.testing.assert_allclose(tr.x(t), x_ref, rtol=0, atol=tol.STATE_X * RTOL)
+    np.testing.assert_allclose(tr.v(t), v_ref, rtol=0, atol=tol.STATE_V * RTOL)
+
+
+@pytest.mark.parametrize(
+    ("name", "overrides", "t_end", "kicks", "x0"),
+    [
+        ("paper-1dof", {"q": -0.01}, 150.0, (), None),
+        ("paper-1dof", {"q": -0.05, "p": 0.3, "R": 0.8}, 60.0, (vi.Kick(t=20.0, dv=0.05),), None),
+        # chatter onto the stop, rest and release every period (the accumulation jump)
+        ("paper-1dof", {"q": -0.01, "s": -0.001}, 22.0, (), [-0.001]),
+        ("paper-2dof", {"q": -0.05}, 200.0, (), None),
+    ],
+)
+def test_both_twins_make_the_same_breakpoint_decisions(name, overrides, t_end, kicks, x0):
+    """The compiled engine and the Python engine with adaptive_breakpoints: the same steps,
+    impacts and interpolants, to the bit (the windows are built from the same tables with
+    correctly rounded operations only)."""
+    model = vi.preset(name, **overrides)
+    kw = dict(options=ADAPTIVE, kicks=kicks, x0=x0)
+    fast = vi.simulate(model, t_end, engine="compiled", **kw)
+    ref = vi.simulate(model, t_end, engine="python", **kw)
+    assert fast.info["engine"] == "compiled"
+    assert fast.n_steps == ref.n_steps and fast.info["n_fev"] == ref.info["n_fev"]
+    for attr in ("t0", "h", "y0", "F"):
+        np.testing.assert_array_equal(getattr(fast, attr), getattr(ref, attr))
+    np.testing.assert_array_equal(fast.impacts.t, ref.impacts.t)
+    assert fast.events == ref.events
+
+
+def test_the_tables_follow_the_error_bound():
+    """The thresholds against the bound they implement, for the 1-DOF paper system: j is
+    scheduled for a jump dy iff dy (g h)^j e^(a h) / j! > atol / 100, and a width w of j >= 2
+    keeps h Lambda dy g^j e^(a h) w^(j - 1) / (j - 1)! <= atol / 100. Off: every j, no width."""
+    import math
+
+    from vibroimpact.engine.dynamics import Dynamics, pack_model
+    from vibroimpact.engine.integrator import _WEIGHT_BOUND
+
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    MD = pack_model(Dynamics(system))
+    h = largest_step(system, ADAPTIVE, True)
+    tables = breakpoint_tables(MD, h, ADAPTIVE)
+    n = system.n_dof
+    g = max(np.abs(MD[i, 2 * n : 4 * n]).sum() for i in range(n))
+    a = max(1.0, max(np.abs(MD[i, : 2 * n]).sum() for i in range(n)))
+    tol_ = 0.01 * ADAPTIVE.atol
+    for dy in (1e-4, 1e-2, 1.0):
+        for j in range(1, ADAPTIVE.breakpoint_depth + 1):
+            bound = dy * (g * h) ** j * math.exp(a * h) / math.factorial(j)
+            if abs(bound / tol_ - 1.0) > 1e-9:  # not on the edge of the rounding
+                assert (dy > tables[0, j - 1]) == (bound > tol_)
+            w = window_width(j, dy, tables, h)
+            if j == 1:
+                assert w == 0.0
+            else:
+                err = h * _WEIGHT_BOUND * dy * g**j * math.exp(a * h) * w ** (j - 1)
+                assert err / math.factorial(j - 1) <= tol_ * (1 + 1e-9)
+    off = breakpoint_tables(MD, h, vi.SolverOptions())
+    assert np.all(off[0] == -np.inf) and np.all(off[1] == 0.0)
