@@ -419,7 +419,7 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples). For the calls outside a
     step (:func:`rhs`, :func:`lam_at`); the step's stages write the same operations out
-    (:func:`_stages`), and a change here is made there too (the twin identity tests compare
+    (:func:`rk_step_dense`), and a change here is made there too (the twin identity tests compare
     both with the Python engine).
     """
     n = MD.shape[0]
@@ -525,20 +525,29 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         _contact(a, slot, CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _stages(lo, hi, t, y, h, K, ys, tab, mdl, hist, yd, cnt):
-    """_Integrator.stages: the stages lo .. hi - 1 of the step into K (_Integrator.f each).
+@njit(cache=True, error_model="numpy")
+def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part):
+    """_Integrator.rk_step (``part`` 0), _Integrator.dense (1), or both (2); the error norm.
 
-    The right-hand side is :func:`_rhs` with its history lookup :func:`_hist_eval`, written out
-    here on the arrays unpacked once per call, the same operations in the same order: each
-    array argument of an inlined helper is a reference-count round trip per call (an atomic
-    increment and decrement that LLVM's pruning does not remove across the stage loop's
-    branches), 11 for ``_rhs`` and 9 for ``_hist_eval`` at each of the 16 stages of a step
-    (benchmarks/kernel_structure.md). K's rows are written in place (``K[s]`` would make a
-    view, another round trip); only a contact mode calls out (:func:`_contact`).
+    Part 2 runs the dense stages only if the step is accepted (err <= 1), as the twin's run
+    does. rk_step fills K[:13] and y_new, dense K[13:] and the interpolant F (7, dim).
+
+    The stages are _Integrator.stages with _Integrator.f written out (:func:`_rhs` and its
+    history lookup :func:`_hist_eval`, the same operations in the same order) in one loop of
+    this one function, on the arrays unpacked once per call: each array an inlined helper
+    takes is a reference-count round trip per call (an atomic increment and decrement that
+    LLVM's pruning does not remove across the stage loop's branches), so a helper per stage
+    (``_rhs``: 11 arrays, ``_hist_eval``: 9, the row view ``K[s]``) or per group of stages (a
+    ``_stages`` taking the three tuples: 24) costs more than the arithmetic
+    (benchmarks/kernel_structure.md). The step's last stage, f(t + h, y_new) from the left,
+    is its stage 12 (DOP853's A[12, :12] = B, C[12] = 1, SIDE[12] = -1: its input is y_new).
+    Only a contact mode calls out (:func:`_contact`).
     """
     A = tab[0]
     C = tab[2]
+    E3 = tab[3]
+    E5 = tab[4]
+    D = tab[5]
     SIDE = tab[6]
     MD = mdl[0]
     omega = mdl[1]
@@ -548,113 +557,110 @@ def _stages(lo, hi, t, y, h, K, ys, tab, mdl, hist, yd, cnt):
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     n = MD.shape[0]
-    for s in range(lo, hi):
-        for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
-            acc = A[s, 0] * K[0, c]
-            for i in range(1, s):
-                acc = acc + A[s, i] * K[i, c]
-            ys[c] = y[c] + h * acc
-        ts = t + C[s] * h
-        cnt[0] += 1
-        if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
-            x = ts - T
-            side = SIDE[s]
-            nh = nhist[0]
-            eps = 4e-15 * max(1.0, abs(x))
-            if side == 0:
-                eps = 0.0
-            if nh == 0:
-                k = -1
-            elif side >= 0:
-                k = _segment(t0, nh, x + eps, side + 1, nhist[1])
-            else:
-                k = _segment(t0, nh, x - eps, side, nhist[1])
-            if k < 0:
-                for c in range(dim):
-                    yd[c] = y_hist[c]
-            else:
-                nhist[1] = k
-                th = (x - t0[k]) / hs[k]
-                if th > 1.0:
-                    th = 1.0
-                for c in range(dim):
-                    acc = 0.0
-                    for i in range(_NP - 1, -1, -1):
-                        acc = acc + FF[k, i, c]
-                        if (_NP - 1 - i) % 2 == 0:
-                            acc = acc * th
-                        else:
-                            acc = acc * (1.0 - th)
-                    yd[c] = acc + Y0[k, c]
+    err = 0.0
+    if part == 1:
+        lo = _NS + 1
+        hi = _NX
+    else:
+        for c in range(dim):
+            K[0, c] = f0[c]
+        lo = 1
+        hi = _NS + 1
+    while True:
+        for s in range(lo, hi):
+            for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
+                acc = A[s, 0] * K[0, c]
+                for i in range(1, s):
+                    acc = acc + A[s, i] * K[i, c]
+                ys[c] = y[c] + h * acc
+            ts = t + C[s] * h
+            cnt[0] += 1
+            if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
+                x = ts - T
+                side = SIDE[s]
+                nh = nhist[0]
+                eps = 4e-15 * max(1.0, abs(x))
+                if side == 0:
+                    eps = 0.0
+                if nh == 0:
+                    k = -1
+                elif side >= 0:
+                    k = _segment(t0, nh, x + eps, side + 1, nhist[1])
+                else:
+                    k = _segment(t0, nh, x - eps, side, nhist[1])
+                if k < 0:
+                    for c in range(dim):
+                        yd[c] = y_hist[c]
+                else:
+                    nhist[1] = k
+                    th = (x - t0[k]) / hs[k]
+                    if th > 1.0:
+                        th = 1.0
+                    for c in range(dim):
+                        acc = 0.0
+                        for i in range(_NP - 1, -1, -1):
+                            acc = acc + FF[k, i, c]
+                            if (_NP - 1 - i) % 2 == 0:
+                                acc = acc * th
+                            else:
+                                acc = acc * (1.0 - th)
+                        yd[c] = acc + Y0[k, c]
+                for i in range(n):
+                    yd[i] = ys[i] - yd[i]
+                    yd[n + i] = ys[n + i] - yd[n + i]
+            wt = omega * ts
+            cw_ = math.cos(wt)
+            sw_ = math.sin(wt)
             for i in range(n):
-                yd[i] = ys[i] - yd[i]
-                yd[n + i] = ys[n + i] - yd[n + i]
-        wt = omega * ts
-        cw_ = math.cos(wt)
-        sw_ = math.sin(wt)
-        for i in range(n):
-            a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
-            mcv = MD[i, 0] * ys[n]
-            mkx = MD[i, n] * ys[0]
-            for k2 in range(1, n):
-                mcv = mcv + MD[i, k2] * ys[n + k2]
-                mkx = mkx + MD[i, n + k2] * ys[k2]
-            a = a - mcv - mkx
-            if delayed:
-                gx = MD[i, 2 * n] * yd[0]
-                gv = MD[i, 3 * n] * yd[n]
+                a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
+                mcv = MD[i, 0] * ys[n]
+                mkx = MD[i, n] * ys[0]
                 for k2 in range(1, n):
-                    gx = gx + MD[i, 2 * n + k2] * yd[k2]
-                    gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
-                a = a + gx + gv
-            K[s, n + i] = a
-        for i in range(n):
-            K[s, i] = ys[n + i]
-        if slot > 0:
-            _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
-
-
-@njit(cache=True, error_model="numpy")
-def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
-    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
-    E3 = tab[3]
-    E5 = tab[4]
-    dim = y.shape[0]
-    for c in range(dim):
-        K[0, c] = f0[c]
-    # stages 1 .. 12: the last one is f(t + h, y_new) from the left (DOP853's A[12, :12] = B,
-    # C[12] = 1, SIDE[12] = -1), so it leaves y_new = y + h lincomb(B, K[:12]) in ys
-    _stages(np.int64(1), np.int64(_NS + 1), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
-    for c in range(dim):
-        y_new[c] = ys[c]
-    e5 = 0.0
-    e3 = 0.0
-    for c in range(dim):
-        a5 = E5[0] * K[0, c]
-        a3 = E3[0] * K[0, c]
-        for i in range(1, _NS + 1):
-            a5 = a5 + E5[i] * K[i, c]
-            a3 = a3 + E3[i] * K[i, c]
-        sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
-        a5 = a5 / sc
-        a3 = a3 / sc
-        if c == 0:  # arith.sumsq: the first square, then the others added in order
-            e5 = a5 * a5
-            e3 = a3 * a3
+                    mcv = mcv + MD[i, k2] * ys[n + k2]
+                    mkx = mkx + MD[i, n + k2] * ys[k2]
+                a = a - mcv - mkx
+                if delayed:
+                    gx = MD[i, 2 * n] * yd[0]
+                    gv = MD[i, 3 * n] * yd[n]
+                    for k2 in range(1, n):
+                        gx = gx + MD[i, 2 * n + k2] * yd[k2]
+                        gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
+                    a = a + gx + gv
+                K[s, n + i] = a
+            for i in range(n):
+                K[s, i] = ys[n + i]
+            if slot > 0:
+                _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
+        if hi == _NX:
+            break
+        # the step's stages are done: ys holds the input of stage 12, y_new
+        for c in range(dim):
+            y_new[c] = ys[c]
+        e5 = 0.0
+        e3 = 0.0
+        for c in range(dim):
+            a5 = E5[0] * K[0, c]
+            a3 = E3[0] * K[0, c]
+            for i in range(1, _NS + 1):
+                a5 = a5 + E5[i] * K[i, c]
+                a3 = a3 + E3[i] * K[i, c]
+            sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
+            a5 = a5 / sc
+            a3 = a3 / sc
+            if c == 0:  # arith.sumsq: the first square, then the others added in order
+                e5 = a5 * a5
+                e3 = a3 * a3
+            else:
+                e5 = e5 + a5 * a5
+                e3 = e3 + a3 * a3
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
         else:
-            e5 = e5 + a5 * a5
-            e3 = e3 + a3 * a3
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
-
-
-@njit(cache=True, error_model="numpy")
-def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
-    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
-    D = tab[5]
-    dim = y.shape[0]
-    _stages(np.int64(_NS + 1), np.int64(_NX), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
+            err = abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
+        if part == 0 or not err <= 1.0:
+            return err
+        lo = _NS + 1
+        hi = _NX
     for c in range(dim):
         dy = y_new[c] - y[c]
         F[0, c] = dy
@@ -664,6 +670,27 @@ def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
         _lincomb(ys, D, r, K, _NX, dim)
         for c in range(dim):
             F[3 + r, c] = h * ys[c]
+    return err
+
+
+@njit(cache=True, error_model="numpy")
+def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
+    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
+
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch).
+    """
+    return rk_step_dense(
+        t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(0)
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
+    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
+
+    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read).
+    """
+    rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, mdl, hist, yd, cnt, np.int64(1))
 
 
 # --- root finding -------------------------------------------------------------------------------
@@ -1869,7 +1896,10 @@ def run(
             h = h_proposed
             at_break = True
         else:
-            err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+            # rk_step, then dense if the step is accepted (one call: each call binds ~26 arrays)
+            err = rk_step_dense(
+                t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(2)
+            )
             if not err <= 1.0:
                 h_rejected = h
                 h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
@@ -1878,7 +1908,6 @@ def run(
                 continue
             n_rejected_row = 0
             h_rejected = np.inf
-            dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
             if not _finite(y_new, F):
                 status = ST_DIVERGED
                 break
@@ -1937,7 +1966,10 @@ def run(
             at_break = hit_stop
             if pc[0] != 0.0 and t >= pc[1]:
                 ev = _flush(ev, evn, pc, t)
-            _lift(y, grounded, stop_dof, stop_pos, stop_side)
+            for jj in range(grounded.shape[0]):  # _lift only if a mass lies on a stop (as passed)
+                if grounded[jj]:
+                    _lift(y, grounded, stop_dof, stop_pos, stop_side)
+                    break
             h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
                 at_a_stop = True

@@ -1,0 +1,161 @@
+"""Where a step of the compiled kernel goes: stages, history lookups, event search, the rest.
+
+``budget(case)`` runs the kernel once on the paper case (``bench_kernel.CASES``) and then times,
+each in one compiled loop over the run's own accepted steps (their start states, lengths and
+interpolants, with the run's full history for the delayed lookups):
+
+* **stages**: ``rk_step_dense`` (rk_step, then dense) of every step, the 16 right-hand sides
+  with their history lookups (scaled to the run's evaluations per step: the event steps' Newton
+  iterations on the step length and the rejected steps are evaluations too),
+* **lookups**: the delayed-state lookups, part of the stages: the stages less the same stages
+  with the loop off in the model tuple (no lookup, no delayed terms: a variant of the kernel's
+  own code, as the lookups are written out in its stages),
+* **event search**: ``first_impact`` on every step's interpolant,
+* **kernel**: the whole ``run`` (least disturbed of several rounds); **bookkeeping** is the
+  kernel's time per step less the stages and the event search (the step loop, next_stop and
+  the breakpoint heap, storing the step, the events and their records),
+* **wrapper**: ``vi.simulate`` end to end less the kernel (arguments, the Trajectory).
+
+Usage: ``PYTHONPATH=src python benchmarks/step_budget.py [1dof|2dof]`` prints the budget; run_all
+prints it for both cases and writes it into docs/performance.md. Compiles its three loops on the
+first run (cached by numba next to this file).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_kernel import CASES, captured_arguments  # noqa: E402
+
+import vibroimpact as vi  # noqa: E402
+from vibroimpact.engine import _kernels as K  # noqa: E402
+
+
+@njit(cache=True, error_model="numpy")
+def _stages_loop(t0, hs, Y0, F0, K_, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt):
+    for i in range(t0.shape[0]):
+        K.rk_step_dense(
+            t0[i], Y0[i], F0[i], hs[i], K_, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, 2
+        )
+    return cnt[0]
+
+
+@njit(cache=True, error_model="numpy")
+def _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, shortcut, grounded):
+    found = 0
+    for i in range(Y0.shape[0]):
+        th, j, flag = K.first_impact(
+            Y0[i], FF[i], stop_dof, stop_pos, stop_side, P, shortcut, 0, grounded
+        )
+        if j >= 0:
+            found += 1
+    return found
+
+
+def _best(fn, rounds):
+    best = np.inf
+    for _ in range(rounds):
+        t = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t)
+    return best
+
+
+def budget(case: str, rounds: int = 7) -> dict:
+    """The per-step budget of ``case`` in microseconds (see the module docstring)."""
+    args = captured_arguments(case)
+    out = K.run(*args)
+    n_steps = int(out[4])
+    t0, hs, Y0, FF = out[5], out[6], out[7], out[8]
+    n_fev = int(out[12])
+    mdl0, tab = args[4], args[13]
+    MD, omega, T, delayed = mdl0
+    CT, CI = args[17], args[18]
+    mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * CT.shape[1]), np.zeros(2, np.int64))
+    dim = Y0.shape[1]
+    nhist = np.array([n_steps, 0], np.int64)
+    hist = (t0.copy(), hs.copy(), Y0.copy(), FF.copy(), nhist, args[3])
+    yd = np.empty(dim)
+    cnt = np.zeros(2, np.int64)
+    F0 = np.empty_like(Y0)
+    for i in range(n_steps):  # the first stage of each step, from the right
+        K.rhs(F0[i], t0[i], Y0[i], np.int64(1), mdl, hist, yd, cnt)
+    K_ = np.empty((K._NX, dim))
+    bufs = (np.empty(dim), np.empty(dim), np.empty((K._NP, dim)))
+    ctrl = args[14]
+    rtol, atol = ctrl[0], ctrl[1]
+    stop_dof, stop_pos, stop_side = args[5], args[6], args[7]
+    grounded = np.zeros(stop_dof.shape[0], np.bool_)
+    P = tab[7]
+
+    def stages():
+        _stages_loop(t0, hs, Y0, F0, K_, bufs[0], bufs[1], bufs[2], tab, rtol, atol, mdl, hist, yd,
+                     cnt)  # fmt: skip
+
+    mdl_free = (MD, omega, T, False, *mdl[4:])
+
+    def lookups():  # the stages without them
+        _stages_loop(t0, hs, Y0, F0, K_, bufs[0], bufs[1], bufs[2], tab, rtol, atol, mdl_free,
+                     hist, yd, cnt)  # fmt: skip
+
+    def events():
+        _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, True, grounded)
+
+    def kernel():
+        K.run(*args)
+
+    name, q, t_end = CASES[case]
+    model = vi.preset(name, q=q)
+
+    def whole():
+        vi.simulate(model, t_end)
+
+    for f in (stages, lookups, events, kernel, whole):  # compile or load, warm
+        f()
+    per = 1e6 / n_steps
+    fev_per_step = n_fev / n_steps
+    st = _best(stages, rounds) * per * fev_per_step / K._NX
+    lk = st - _best(lookups, rounds) * per * fev_per_step / K._NX
+    ev = _best(events, rounds) * per
+    kern = _best(kernel, rounds) * per
+    sim = _best(whole, rounds) * per
+    return dict(
+        case=case,
+        n_steps=n_steps,
+        n_fev=n_fev,
+        fev_per_step=fev_per_step,
+        kernel_us=kern,
+        stages_us=st,
+        lookups_us=lk,
+        rhs_us=(st - lk) / fev_per_step,
+        event_search_us=ev,
+        bookkeeping_us=kern - st - ev,
+        wrapper_us=sim - kern,
+        simulate_us=sim,
+        per_fev_all_told_us=sim / fev_per_step,
+    )
+
+
+def lines(b: dict) -> list[str]:
+    """The budget as printable lines (per step, microseconds)."""
+    k = b["kernel_us"]
+    return [
+        f"[{b['case']}] per step ({b['n_steps']} steps, {b['fev_per_step']:.1f} rhs a step): "
+        f"simulate {b['simulate_us']:.2f} us = kernel {k:.2f} + wrapper {b['wrapper_us']:.2f}",
+        f"[{b['case']}]   kernel: stages {b['stages_us']:.2f} ({100 * b['stages_us'] / k:.0f} %, "
+        f"of which history lookups {b['lookups_us']:.2f}; {b['rhs_us'] * 1e3:.0f} ns a rhs "
+        f"without its lookup), event search {b['event_search_us']:.2f} "
+        f"({100 * b['event_search_us'] / k:.0f} %), bookkeeping {b['bookkeeping_us']:.2f} "
+        f"({100 * b['bookkeeping_us'] / k:.0f} %)",
+    ]
+
+
+if __name__ == "__main__":
+    for c in sys.argv[1:] or ["1dof", "2dof"]:
+        print("\n".join(lines(budget(c))))
