@@ -45,6 +45,8 @@ from scipy_restart import simulate_scipy  # noqa: E402
 
 sys.path.insert(0, str(HERE))
 from bench_general import general_section  # noqa: E402
+from step_budget import budget as step_budget  # noqa: E402
+from step_budget import lines as step_budget_lines  # noqa: E402
 
 import vibroimpact as vi  # noqa: E402
 from vibroimpact.engine.options import SolverOptions  # noqa: E402
@@ -91,10 +93,12 @@ def plain_problem(model):
 
 # --------------------------------------------------------------------------------------------
 # one run of each tool: returns dict(impacts, x_end, ok, note, extra)
-def run_ours(model, t_end, rtol, engine, depth=None):
+def run_ours(model, t_end, rtol, engine, depth=None, adaptive=False):
     kw = dict(rtol=rtol, atol=rtol * ATOL_FACTOR)
     if depth is not None:
         kw["breakpoint_depth"] = depth
+    if adaptive:
+        kw["adaptive_breakpoints"] = True
     tr = vi.simulate(model, t_end, engine=engine, options=SolverOptions(**kw))
     ok = tr.status.ok
     return dict(
@@ -414,6 +418,15 @@ def run_case(key, spec, quick=False, log=print):
     )
     tools.append(
         (
+            "ours_compiled_adaptive",
+            "vibroimpact compiled (adaptive_breakpoints=True)",
+            "ours",
+            rtols_main,
+            lambda rt: run_ours(model, t_end, rt, "compiled", adaptive=True),
+        )
+    )
+    tools.append(
+        (
             "ours_compiled_bp0",
             "vibroimpact compiled (breakpoint_depth=0)",
             "ours",
@@ -605,7 +618,9 @@ def ratios(case):
     """Speed-up of our compiled engine at impact-time error 1e-9 against each competitor."""
     res = case["results"]
     out = {}
-    for ours in ("ours_compiled", "ours_compiled_bp0"):
+    for ours in ("ours_compiled", "ours_compiled_adaptive", "ours_compiled_bp0"):
+        if ours not in res:
+            continue
         t_ours = res[ours]["at_target"]["interpolated"]
         for other in (
             "scipy_dop853",
@@ -639,6 +654,7 @@ def plot(cases, path):
 
     styles = {
         "ours_compiled": dict(color="C0", marker="o", ls="-"),
+        "ours_compiled_adaptive": dict(color="C4", marker="o", ls="-."),
         "ours_compiled_bp0": dict(color="C0", marker="s", ls="--"),
         "ours_python": dict(color="C9", marker="o", ls="-"),
         "scipy_dop853": dict(color="C3", marker="^", ls="-"),
@@ -1138,6 +1154,39 @@ def discussion_lines(cases, compile_info):
 
 
 # --------------------------------------------------------------------------------------------
+def budget_section(budgets: list[dict]) -> list[str]:
+    """The per-step budget of the compiled kernel (benchmarks/step_budget.py), both cases."""
+    L = ["", "## Where a step's time goes (compiled engine, default options)", ""]
+    A = L.append
+    A(
+        "Measured by `benchmarks/step_budget.py` in this run (the method is in its docstring): "
+        "the run's own accepted steps replayed in compiled loops, each part alone; the kernel "
+        "and `simulate` timed whole (least disturbed of 7 rounds, CPU time). Microseconds per "
+        "accepted step; 'stages' are all the run's right-hand sides (the event steps' Newton "
+        "iterations and the rejected steps included) with their history lookups; "
+        "'bookkeeping' is the kernel's time less stages and event search (the step loop, the "
+        "breakpoint heap, storing the steps, the events and their records)."
+    )
+    A("")
+    A(
+        "| case | steps | rhs per step | simulate | kernel | stages | of which history "
+        "lookups | rhs without lookup [ns] | event search | bookkeeping | wrapper |"
+    )
+    A("|---|---|---|---|---|---|---|---|---|---|---|")
+    for b in budgets:
+        k = b["kernel_us"]
+        A(
+            f"| {b['case']} | {b['n_steps']} | {b['fev_per_step']:.1f} | "
+            f"{b['simulate_us']:.2f} | {k:.2f} | {b['stages_us']:.2f} "
+            f"({100 * b['stages_us'] / k:.0f} %) | {b['lookups_us']:.2f} | "
+            f"{b['rhs_us'] * 1e3:.0f} | {b['event_search_us']:.2f} "
+            f"({100 * b['event_search_us'] / k:.0f} %) | {b['bookkeeping_us']:.2f} "
+            f"({100 * b['bookkeeping_us'] / k:.0f} %) | {b['wrapper_us']:.2f} |"
+        )
+    A("")
+    return L
+
+
 def run_sweep_benchmark(res_dir: Path, quick: bool) -> list[dict]:
     """benchmarks/bench_sweep.py in fresh processes (own worker pools): the sweep target over
     omega/alpha, and a sweep across the stop position through chatter and contact."""
@@ -1260,6 +1309,12 @@ def main(argv=None):
         (res_dir / f"{key}.json").write_text(json.dumps(case, indent=2, default=float))
         cases.append(case)
     plot(cases, png_path)
+    budgets = []
+    for key in CASES:
+        b = step_budget(key)
+        print("\n".join(step_budget_lines(b)))
+        budgets.append(b)
+    (res_dir / "step_budget.json").write_text(json.dumps(budgets, indent=2))
     sweep_row = run_sweep_benchmark(res_dir, quick=args.quick)
     general = run_general_benchmark(res_dir, quick=args.quick)
     total = time.perf_counter() - t_start
@@ -1270,6 +1325,7 @@ def main(argv=None):
     (res_dir / "machine.json").write_text(json.dumps(machine, indent=2))
     write_doc(doc_path, cases, machine, compile_info, command, total, png_path.name)
     with open(doc_path, "a", encoding="utf-8") as fh:
+        fh.write("\n".join(budget_section(budgets)) + "\n")
         fh.write("\n".join(sweep_section(sweep_row, quick=args.quick)) + "\n")
         fh.write("\n".join(general_section(general)) + "\n")
         # measured by hand (A/B of kernel versions), not by this script: kept in its own file
