@@ -304,6 +304,56 @@ def _heap_pop(heap, n):
         i = m
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _window_less(wh, i, k):
+    """Row i of the window heap before row k: (end, start) in lexicographic order, as heapq."""
+    return wh[i, 0] < wh[k, 0] or (wh[i, 0] == wh[k, 0] and wh[i, 1] < wh[k, 1])
+
+
+@njit(cache=True, error_model="numpy")
+def _window_push(wh, n, end, start):
+    """Push the window (end, start) of a breakpoint onto the heap wh[:n] (rows; grows it)."""
+    if n == wh.shape[0]:
+        wh = _grow2(wh)
+    i = n
+    wh[i, 0] = end
+    wh[i, 1] = start
+    while i > 0:
+        p = (i - 1) // 2
+        if not _window_less(wh, i, p):
+            break
+        for c in range(2):
+            tmp = wh[p, c]
+            wh[p, c] = wh[i, c]
+            wh[i, c] = tmp
+        i = p
+    return wh
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _window_pop(wh, n):
+    """Remove the first window of wh[:n] (the caller decrements n)."""
+    last = n - 1
+    wh[0, 0] = wh[last, 0]
+    wh[0, 1] = wh[last, 1]
+    i = 0
+    while True:
+        lft = 2 * i + 1
+        if lft >= last:
+            break
+        m = lft
+        r = lft + 1
+        if r < last and _window_less(wh, r, lft):
+            m = r
+        if not _window_less(wh, m, i):
+            break
+        for c in range(2):
+            tmp = wh[m, c]
+            wh[m, c] = wh[i, c]
+            wh[i, c] = tmp
+        i = m
+
+
 # --- right-hand side and one RK step -----------------------------------------------------------
 @njit(cache=True, error_model="numpy", inline="always")
 def _rowdot(M, i, v, off, m):
@@ -369,7 +419,7 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples). For the calls outside a
     step (:func:`rhs`, :func:`lam_at`); the step's stages write the same operations out
-    (:func:`_stages`), and a change here is made there too (the twin identity tests compare
+    (:func:`rk_step_dense`), and a change here is made there too (the twin identity tests compare
     both with the Python engine).
     """
     n = MD.shape[0]
@@ -475,20 +525,29 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         _contact(a, slot, CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _stages(lo, hi, t, y, h, K, ys, tab, mdl, hist, yd, cnt):
-    """_Integrator.stages: the stages lo .. hi - 1 of the step into K (_Integrator.f each).
+@njit(cache=True, error_model="numpy")
+def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part):
+    """_Integrator.rk_step (``part`` 0), _Integrator.dense (1), or both (2); the error norm.
 
-    The right-hand side is :func:`_rhs` with its history lookup :func:`_hist_eval`, written out
-    here on the arrays unpacked once per call, the same operations in the same order: each
-    array argument of an inlined helper is a reference-count round trip per call (an atomic
-    increment and decrement that LLVM's pruning does not remove across the stage loop's
-    branches), 11 for ``_rhs`` and 9 for ``_hist_eval`` at each of the 16 stages of a step
-    (benchmarks/kernel_structure.md). K's rows are written in place (``K[s]`` would make a
-    view, another round trip); only a contact mode calls out (:func:`_contact`).
+    Part 2 runs the dense stages only if the step is accepted (err <= 1), as the twin's run
+    does. rk_step fills K[:13] and y_new, dense K[13:] and the interpolant F (7, dim).
+
+    The stages are _Integrator.stages with _Integrator.f written out (:func:`_rhs` and its
+    history lookup :func:`_hist_eval`, the same operations in the same order) in one loop of
+    this one function, on the arrays unpacked once per call: each array an inlined helper
+    takes is a reference-count round trip per call (an atomic increment and decrement that
+    LLVM's pruning does not remove across the stage loop's branches), so a helper per stage
+    (``_rhs``: 11 arrays, ``_hist_eval``: 9, the row view ``K[s]``) or per group of stages (a
+    ``_stages`` taking the three tuples: 24) costs more than the arithmetic
+    (benchmarks/kernel_structure.md). The step's last stage, f(t + h, y_new) from the left,
+    is its stage 12 (DOP853's A[12, :12] = B, C[12] = 1, SIDE[12] = -1: its input is y_new).
+    Only a contact mode calls out (:func:`_contact`).
     """
     A = tab[0]
     C = tab[2]
+    E3 = tab[3]
+    E5 = tab[4]
+    D = tab[5]
     SIDE = tab[6]
     MD = mdl[0]
     omega = mdl[1]
@@ -498,113 +557,110 @@ def _stages(lo, hi, t, y, h, K, ys, tab, mdl, hist, yd, cnt):
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     n = MD.shape[0]
-    for s in range(lo, hi):
-        for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
-            acc = A[s, 0] * K[0, c]
-            for i in range(1, s):
-                acc = acc + A[s, i] * K[i, c]
-            ys[c] = y[c] + h * acc
-        ts = t + C[s] * h
-        cnt[0] += 1
-        if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
-            x = ts - T
-            side = SIDE[s]
-            nh = nhist[0]
-            eps = 4e-15 * max(1.0, abs(x))
-            if side == 0:
-                eps = 0.0
-            if nh == 0:
-                k = -1
-            elif side >= 0:
-                k = _segment(t0, nh, x + eps, side + 1, nhist[1])
-            else:
-                k = _segment(t0, nh, x - eps, side, nhist[1])
-            if k < 0:
-                for c in range(dim):
-                    yd[c] = y_hist[c]
-            else:
-                nhist[1] = k
-                th = (x - t0[k]) / hs[k]
-                if th > 1.0:
-                    th = 1.0
-                for c in range(dim):
-                    acc = 0.0
-                    for i in range(_NP - 1, -1, -1):
-                        acc = acc + FF[k, i, c]
-                        if (_NP - 1 - i) % 2 == 0:
-                            acc = acc * th
-                        else:
-                            acc = acc * (1.0 - th)
-                    yd[c] = acc + Y0[k, c]
+    err = 0.0
+    if part == 1:
+        lo = _NS + 1
+        hi = _NX
+    else:
+        for c in range(dim):
+            K[0, c] = f0[c]
+        lo = 1
+        hi = _NS + 1
+    while True:
+        for s in range(lo, hi):
+            for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
+                acc = A[s, 0] * K[0, c]
+                for i in range(1, s):
+                    acc = acc + A[s, i] * K[i, c]
+                ys[c] = y[c] + h * acc
+            ts = t + C[s] * h
+            cnt[0] += 1
+            if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
+                x = ts - T
+                side = SIDE[s]
+                nh = nhist[0]
+                eps = 4e-15 * max(1.0, abs(x))
+                if side == 0:
+                    eps = 0.0
+                if nh == 0:
+                    k = -1
+                elif side >= 0:
+                    k = _segment(t0, nh, x + eps, side + 1, nhist[1])
+                else:
+                    k = _segment(t0, nh, x - eps, side, nhist[1])
+                if k < 0:
+                    for c in range(dim):
+                        yd[c] = y_hist[c]
+                else:
+                    nhist[1] = k
+                    th = (x - t0[k]) / hs[k]
+                    if th > 1.0:
+                        th = 1.0
+                    for c in range(dim):
+                        acc = 0.0
+                        for i in range(_NP - 1, -1, -1):
+                            acc = acc + FF[k, i, c]
+                            if (_NP - 1 - i) % 2 == 0:
+                                acc = acc * th
+                            else:
+                                acc = acc * (1.0 - th)
+                        yd[c] = acc + Y0[k, c]
+                for i in range(n):
+                    yd[i] = ys[i] - yd[i]
+                    yd[n + i] = ys[n + i] - yd[n + i]
+            wt = omega * ts
+            cw_ = math.cos(wt)
+            sw_ = math.sin(wt)
             for i in range(n):
-                yd[i] = ys[i] - yd[i]
-                yd[n + i] = ys[n + i] - yd[n + i]
-        wt = omega * ts
-        cw_ = math.cos(wt)
-        sw_ = math.sin(wt)
-        for i in range(n):
-            a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
-            mcv = MD[i, 0] * ys[n]
-            mkx = MD[i, n] * ys[0]
-            for k2 in range(1, n):
-                mcv = mcv + MD[i, k2] * ys[n + k2]
-                mkx = mkx + MD[i, n + k2] * ys[k2]
-            a = a - mcv - mkx
-            if delayed:
-                gx = MD[i, 2 * n] * yd[0]
-                gv = MD[i, 3 * n] * yd[n]
+                a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
+                mcv = MD[i, 0] * ys[n]
+                mkx = MD[i, n] * ys[0]
                 for k2 in range(1, n):
-                    gx = gx + MD[i, 2 * n + k2] * yd[k2]
-                    gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
-                a = a + gx + gv
-            K[s, n + i] = a
-        for i in range(n):
-            K[s, i] = ys[n + i]
-        if slot > 0:
-            _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
-
-
-@njit(cache=True, error_model="numpy")
-def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
-    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
-    E3 = tab[3]
-    E5 = tab[4]
-    dim = y.shape[0]
-    for c in range(dim):
-        K[0, c] = f0[c]
-    # stages 1 .. 12: the last one is f(t + h, y_new) from the left (DOP853's A[12, :12] = B,
-    # C[12] = 1, SIDE[12] = -1), so it leaves y_new = y + h lincomb(B, K[:12]) in ys
-    _stages(np.int64(1), np.int64(_NS + 1), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
-    for c in range(dim):
-        y_new[c] = ys[c]
-    e5 = 0.0
-    e3 = 0.0
-    for c in range(dim):
-        a5 = E5[0] * K[0, c]
-        a3 = E3[0] * K[0, c]
-        for i in range(1, _NS + 1):
-            a5 = a5 + E5[i] * K[i, c]
-            a3 = a3 + E3[i] * K[i, c]
-        sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
-        a5 = a5 / sc
-        a3 = a3 / sc
-        if c == 0:  # arith.sumsq: the first square, then the others added in order
-            e5 = a5 * a5
-            e3 = a3 * a3
+                    mcv = mcv + MD[i, k2] * ys[n + k2]
+                    mkx = mkx + MD[i, n + k2] * ys[k2]
+                a = a - mcv - mkx
+                if delayed:
+                    gx = MD[i, 2 * n] * yd[0]
+                    gv = MD[i, 3 * n] * yd[n]
+                    for k2 in range(1, n):
+                        gx = gx + MD[i, 2 * n + k2] * yd[k2]
+                        gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
+                    a = a + gx + gv
+                K[s, n + i] = a
+            for i in range(n):
+                K[s, i] = ys[n + i]
+            if slot > 0:
+                _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
+        if hi == _NX:
+            break
+        # the step's stages are done: ys holds the input of stage 12, y_new
+        for c in range(dim):
+            y_new[c] = ys[c]
+        e5 = 0.0
+        e3 = 0.0
+        for c in range(dim):
+            a5 = E5[0] * K[0, c]
+            a3 = E3[0] * K[0, c]
+            for i in range(1, _NS + 1):
+                a5 = a5 + E5[i] * K[i, c]
+                a3 = a3 + E3[i] * K[i, c]
+            sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
+            a5 = a5 / sc
+            a3 = a3 / sc
+            if c == 0:  # arith.sumsq: the first square, then the others added in order
+                e5 = a5 * a5
+                e3 = a3 * a3
+            else:
+                e5 = e5 + a5 * a5
+                e3 = e3 + a3 * a3
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
         else:
-            e5 = e5 + a5 * a5
-            e3 = e3 + a3 * a3
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
-
-
-@njit(cache=True, error_model="numpy")
-def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
-    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
-    D = tab[5]
-    dim = y.shape[0]
-    _stages(np.int64(_NS + 1), np.int64(_NX), t, y, h, K, ys, tab, mdl, hist, yd, cnt)
+            err = abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
+        if part == 0 or not err <= 1.0:
+            return err
+        lo = _NS + 1
+        hi = _NX
     for c in range(dim):
         dy = y_new[c] - y[c]
         F[0, c] = dy
@@ -614,6 +670,27 @@ def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
         _lincomb(ys, D, r, K, _NX, dim)
         for c in range(dim):
             F[3 + r, c] = h * ys[c]
+    return err
+
+
+@njit(cache=True, error_model="numpy")
+def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
+    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
+
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch).
+    """
+    return rk_step_dense(
+        t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(0)
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
+    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
+
+    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read).
+    """
+    rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, mdl, hist, yd, cnt, np.int64(1))
 
 
 # --- root finding -------------------------------------------------------------------------------
@@ -1348,17 +1425,53 @@ def initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _add_jump(heap, nbh, t, T, depth, delayed):
-    """_Integrator.add_jump: the breakpoints t + j T, j = 1 .. depth (``nbh[0]`` scheduled)."""
+    """_Integrator.add_jump without widths: the windows (b, b), b = t + j T, j = 1 .. depth."""
     if delayed:
         for jj in range(1, depth + 1):
-            heap = _heap_push(heap, nbh[0], t + jj * T)
+            b = t + jj * T
+            heap = _window_push(heap, nbh[0], b, b)
+            nbh[0] += 1
+    return heap
+
+
+@njit(cache=True, error_model="numpy")
+def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
+    """_Integrator.add_jump for an impact's jump dy: the windows of integrator.window_width."""
+    if delayed:
+        for jj in range(1, depth + 1):
+            b = t + jj * T
+            w = 0.0
+            p = tables[1, jj - 1]
+            if jj > 1 and p != 0.0:
+                x = p / dy
+                w = x if jj == 2 else math.sqrt(min(x, 1.0))
+                w = min(w, 0.5 * h_max)
+            heap = _window_push(heap, nbh[0], b + w, b - w)
             nbh[0] += 1
     return heap
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def next_stop(t, t_end, heap, nbh, kick_t, kick_i):
-    """_Integrator.next_stop: drop the breakpoints passed, the next of t_end, breakpoint, kick."""
+    """_Integrator.next_stop: drop the windows reached, the next of t_end, window end, kick.
+
+    ``heap``: the breakpoints' windows (:func:`_window_push`).
+    """
+    eps = 4e-15 * max(1.0, abs(t))
+    while nbh[0] > 0 and heap[0, 1] <= t + eps:
+        _window_pop(heap, nbh[0])
+        nbh[0] -= 1
+    t_stop = t_end
+    if nbh[0] > 0:
+        t_stop = min(t_stop, heap[0, 0])
+    if kick_i < kick_t.shape[0]:
+        t_stop = min(t_stop, kick_t[kick_i])
+    return t_stop
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def next_stop_points(t, t_end, heap, nbh, kick_t, kick_i):
+    """next_stop on a heap of breakpoints (no windows: :func:`_heap_push`), the general kernel's."""
     eps = 4e-15 * max(1.0, abs(t))
     while nbh[0] > 0 and heap[0] <= t + eps:
         _heap_pop(heap, nbh[0])
@@ -1391,11 +1504,14 @@ def _impact_event(theta, j, flag, grounded):
 
 
 @njit(cache=True, error_model="numpy")
-def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt):
+def step_to_event(
+    t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl, hist, cnt
+):
     """_Integrator.step_to_event.
 
     the real step from (t, y) that ends at the event (Newton on its length for an impact),
-    stored in the history; y becomes its end state.
+    stored in the history; y becomes its end state. An impact less than t_min after the
+    scheduled time the run stopped at (``at_break``) is at that time: no step.
 
     Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
     was stored, and R_NONE, R_DIVERGED (a non-finite step, not stored) or why the Python engine
@@ -1429,6 +1545,8 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
         )
         if flag != R_NONE:
             return hh, hist, False, flag
+        if at_break and hh < 1e-14 * max(1.0, abs(t)):  # integrator._t_min
+            return 0.0, hist, False, R_NONE
     else:
         hh = e_th * h
         if hh > 0:
@@ -1445,7 +1563,9 @@ def step_to_event(t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl,
 
 
 @njit(cache=True, error_model="numpy")
-def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl, hist, cnt):
+def at_event(
+    t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max, masks, mdl, hist, cnt
+):
     """The event a step ended at, as in _Integrator.run.
 
     the pending 'chatter' event if due, lift, apply_event (a release, or _impact and its
@@ -1458,7 +1578,7 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
     imp, impn, ev, evn, pc, grounded = rec
     K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
     rtol, atol = ctrl[0], ctrl[1]
-    depth, chatter_v, accumulation = ctrl[5], ctrl[6], ctrl[12]
+    chatter_v, accumulation = ctrl[6], ctrl[12]
     T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
     if pc[0] != 0.0 and t >= pc[1]:
         ev = _flush(ev, evn, pc, t)
@@ -1468,6 +1588,8 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
         ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), e_idx)
         grounded[e_idx] = True
     else:
+        for c in range(y.shape[0]):  # the state before the impact, for its jump
+            ybuf[c] = y[c]
         imp, ev, flag = _impact(
             t,
             y,
@@ -1497,7 +1619,17 @@ def at_event(t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, 
         )
         if flag != R_NONE:
             return (imp, impn, ev, evn, pc, grounded), heap, flag
-        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+        # integrator.jump_size and jump_depth: the breakpoints the jump can matter at
+        dy = 0.0
+        for c in range(y.shape[0]):
+            v = abs(y[c] - ybuf[c])
+            if v > dy:
+                dy = v
+        tables = ctrl[15]
+        d = np.int64(0)
+        while d < tables.shape[1] and dy > tables[0, d]:
+            d += 1
+        heap = _add_impact_jump(heap, nbh, t, T, d, delayed, dy, tables, h_max)
     n_settle = 4 + 2 * stop_dof.shape[0]  # settle's passes (no friction elements)
     ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
@@ -1654,7 +1786,9 @@ def run(
 
     ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
     safety, min_factor, max_factor, err_exp, order, accumulation, max_rejected_row,
-    bracket_tries)`` (max_step = inf, first_step = -1: unset). ``masks``, ``CT``, ``CI``: the
+    bracket_tries, bp_tables)`` (max_step = inf, first_step = -1: unset; bp_tables:
+    integrator.breakpoint_tables). ``heap``: the breakpoints' windows (end, start), a heap
+    on the end (:func:`_window_push`). ``masks``, ``CT``, ``CI``: the
     contact modes, a bit per stop (sorted, masks[0] = 0: free), and their constraint matrices
     (:func:`_constrain`); ``th``: the event sample points np.linspace(0, 1, event_samples + 1).
     """
@@ -1673,6 +1807,7 @@ def run(
         order,
         accumulation,
         max_rejected_row,
+        _,
         _,
     ) = ctrl
     MD, omega, T, delayed = mdl0
@@ -1704,7 +1839,7 @@ def run(
     gs = np.empty(th.shape[0])
     # the scratch arrays of the helpers that are not inlined
     bufs = (K, ys, yd, y_new, F, np.empty(dim), ybuf, abuf, gs, np.empty(cm, np.int64))
-    heap = np.empty(max(16, 4 * depth))
+    heap = np.empty((max(16, 4 * depth), 2))
     nbh = np.zeros(1, np.int64)  # breakpoints scheduled
     cnt = np.zeros(2, np.int64)  # n_fev, n_rejected
     y = y_start.copy()
@@ -1715,7 +1850,7 @@ def run(
     h_max = min(h_max, (2.0 * math.pi / omega) / 4.0)  # _Integrator.h_max
     h_rest = min(h_max, (2.0 * math.pi / omega) / 32.0)  # _Integrator.h_rest
     for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
-        heap = _heap_push(heap, nbh[0], pre_breaks[i])
+        heap = _window_push(heap, nbh[0], pre_breaks[i], pre_breaks[i])
         nbh[0] += 1
     heap = _add_jump(heap, nbh, t, T, depth, delayed)
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
@@ -1732,6 +1867,7 @@ def run(
     t_prev = t
     n_rejected_row = np.int64(0)
     h_rejected = np.inf
+    at_break = False  # t is a scheduled time the run has stopped at (next_stop)
     while t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
@@ -1758,8 +1894,12 @@ def run(
         if hit_stop and h <= 0.0:
             at_a_stop = True
             h = h_proposed
+            at_break = True
         else:
-            err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt)
+            # rk_step, then dense if the step is accepted (one call: each call binds ~26 arrays)
+            err = rk_step_dense(
+                t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(2)
+            )
             if not err <= 1.0:
                 h_rejected = h
                 h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
@@ -1768,7 +1908,6 @@ def run(
                 continue
             n_rejected_row = 0
             h_rejected = np.inf
-            dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt)
             if not _finite(y_new, F):
                 status = ST_DIVERGED
                 break
@@ -1784,8 +1923,10 @@ def run(
                 )
             if flag == R_NONE and e_kind != EVN_NONE:
                 hh, hist, stepped, flag = step_to_event(
-                    t, y, f0, h, e_kind, e_th, e_idx, stops, bufs, tab, ctrl, mdl, hist, cnt
-                )
+                    t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
+                    hist, cnt,
+                )  # fmt: skip
+                at_break = False
                 if flag == R_NONE:
                     if stepped:
                         n_steps += 1
@@ -1793,8 +1934,8 @@ def run(
                     t = t + hh
                     rec = (imp, impn, ev, evn, pc, grounded)
                     rec, heap, flag = at_event(
-                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, masks, mdl,
-                        hist, cnt,
+                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max,
+                        masks, mdl, hist, cnt,
                     )  # fmt: skip
                     imp, ev = rec[0], rec[2]
             if flag == R_DIVERGED:
@@ -1822,9 +1963,13 @@ def run(
                 y[c] = y_new[c]
                 f0[c] = K[_NS, c]
             n_stalled = 0
+            at_break = hit_stop
             if pc[0] != 0.0 and t >= pc[1]:
                 ev = _flush(ev, evn, pc, t)
-            _lift(y, grounded, stop_dof, stop_pos, stop_side)
+            for jj in range(grounded.shape[0]):  # _lift only if a mass lies on a stop (as passed)
+                if grounded[jj]:
+                    _lift(y, grounded, stop_dof, stop_pos, stop_side)
+                    break
             h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
                 at_a_stop = True
