@@ -315,7 +315,8 @@ def test_bad_keep_options_are_parameter_errors(kw, name):
 
 
 def test_cases_that_cannot_be_segmented_are_refused():
-    """keep='events' with friction, a supervised loop, a general model, a bad keep value."""
+    """keep='events' with friction, a supervised loop, adaptive breakpoints, a general model,
+    a bad keep value."""
     model = vi.preset("paper-1dof", q=-0.01)
     with pytest.raises(ParameterError, match="'keep'.*supervised loop.*keep='all'"):
         vi.simulate(model, t_end=100.0, keep="events", loop="supervised")
@@ -325,6 +326,11 @@ def test_cases_that_cannot_be_segmented_are_refused():
         vi.simulate(model, t_end=100.0, keep="dense")
     with pytest.raises(ParameterError, match="'segment' = 50.0.*>= 89.7"):
         vi.simulate(model, t_end=100.0, keep=KeepEvents(segment=50.0))
+    # the windows of adaptive breakpoints are not carried across a restart
+    with pytest.raises(ParameterError, match="'keep'.*adaptive_breakpoints=True"):
+        vi.simulate(
+            model, t_end=100.0, keep="events", options=vi.SolverOptions(adaptive_breakpoints=True)
+        )
     from vibroimpact.models.general import load_general_model
 
     general = load_general_model("examples/soft_stop.toml")

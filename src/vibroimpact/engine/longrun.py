@@ -268,6 +268,14 @@ def integrate_kept(
     DecimatedTrajectory
     """
     check_segmentable(system, loop_mode, supervisor)
+    if getattr(options, "adaptive_breakpoints", False):
+        raise ParameterError(
+            "keep",
+            "events",
+            "cannot run with SolverOptions(adaptive_breakpoints=True): a segment restarts "
+            "with the pending breakpoints at full depth, not the run's windows, so it would "
+            "not continue the run exactly; use the default breakpoints or keep='all'",
+        )
     cfg = _settings(system, options, keep, loop_mode)
     mu = keep.mu if keep.mu is not None else mu
     n = system.n_dof
