@@ -117,7 +117,13 @@ def test_a_lost_scheduler_is_one_error_and_the_sweep_resumes_on_a_new_cluster(lo
 
     def lose_the_scheduler(done, total):
         if done == 3:
-            client.sync(cluster.scheduler.close)
+            try:
+                client.sync(cluster.scheduler.close)
+            except RuntimeError:
+                # under load distributed's close can race its own connection timeouts
+                # ("Cannot change state of expiring Timeout") after it has aborted the clients'
+                # comms: stop its listeners on its own loop so it is gone all the same
+                cluster.loop.add_callback(cluster.scheduler.stop)
 
     try:
         with pytest.raises(SchedulerLostError) as exc:
