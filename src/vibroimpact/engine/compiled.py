@@ -118,6 +118,7 @@ def _kernels():
         from . import _kernels as k
     except ImportError as exc:  # numba missing or broken
         raise NeedsPythonEngine(f"numba is not available ({exc})") from exc
+    __import__("vibroimpact.engine.precompile", fromlist=["install"]).install(k)
     return k
 
 

@@ -1,0 +1,439 @@
+"""The first compile of the kernels on two cores: a child process compiles part of them.
+
+numba compiles :func:`._kernels.run` and its ~40 cached helpers one after another in one
+process, most of it LLVM. From an empty cache this module splits that work: when numba is
+about to compile ``run`` (a cache miss), a child process (the same interpreter, the same
+``sys.path`` and environment, so the same numba cache directory) compiles part of the helpers
+into numba's on-disk cache while this process compiles the others; each waits for a helper the
+other compiles to appear in the cache and loads it from there (numba's ``Dispatcher.compile``
+looks in the cache before it compiles), then this process compiles ``run`` itself. The machine
+code is numba's own, compiled for the same signatures, and a later process loads the cached
+kernels as before: what is cached and under which key does not change.
+
+Which helper goes where is planned from ``_compile_plan.py`` (the helpers' signatures, who
+calls whom, and what each cost to compile), recorded by ``python -m
+vibroimpact.engine.precompile --record`` from a compile in a fresh process; a test checks that
+the recorded signatures are still the kernels' own. A stale or missing plan, a child that
+fails, is killed or stalls only costs time: this process then compiles what is missing itself.
+The child's output goes nowhere (the library prints nothing). ``VIBROIMPACT_COMPILE_WORKERS=1``
+switches the split off (one process, numba's own order).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["install", "plan", "schedule", "workers", "record"]
+
+PLAN_FILE = Path(__file__).with_name("_compile_plan.py")
+
+#: How long a worker waits for a helper the other one compiles without any sign of progress
+#: (a new helper in the cache) before it compiles the helper itself (seconds).
+STALL = 120.0
+#: How often a waiting worker looks at the cache (seconds).
+POLL = 0.05
+
+_installed: set[int] = set()
+
+
+def workers() -> int:
+    """The processes a first compile uses: ``VIBROIMPACT_COMPILE_WORKERS``, else 1 or 2 by cores."""
+    env = os.environ.get("VIBROIMPACT_COMPILE_WORKERS", "").strip()
+    if env:
+        try:
+            return max(1, int(env))
+        except ValueError:
+            return 1
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return 2 if cores >= 2 else 1
+
+
+def plan() -> dict | None:
+    """The recorded compile plan (``{'functions': [...]}``), or None if it cannot be read."""
+    try:
+        from ._compile_plan import PLAN
+
+        data = json.loads(json.dumps(PLAN))  # a copy
+        funcs = data["functions"]
+        for f in funcs:
+            f["name"], f["signature"], f["callees"], f["seconds"]  # noqa: B018 - the keys
+    except (ImportError, ValueError, KeyError, TypeError):
+        return None
+    return data
+
+
+def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> list[list[str]]:
+    """Split the plan's compile tasks between ``n_workers`` processes (worker 0 is the caller).
+
+    A list schedule on the recorded costs (HEFT): the tasks by decreasing length of the chain
+    of costs from them up to the kernel ``run`` (the last task, left out here: worker 0
+    compiles it after all others), each on the worker where it would finish first, after its
+    callees. Returns each worker's task keys in order; a worker compiles its tasks in that
+    order, waiting for callees another worker compiles.
+
+    Parameters
+    ----------
+    functions : list of dict
+        The plan's tasks (``key``, ``callees``, ``seconds``), in an order where each task's
+        callees come before it (the plan's), ``run`` last.
+    n_workers : int
+        The processes.
+    start : float
+        When the other workers can start (seconds: a new process imports numba first).
+    """
+    cost = {f["key"]: max(float(f["seconds"]), 0.0) for f in functions[:-1]}
+    index = {k: i for i, k in enumerate(cost)}
+    callees = {
+        k: [c for c in f["callees"] if c in cost] for k, f in zip(cost, functions[:-1], strict=True)
+    }
+    callers: dict[str, list[str]] = {k: [] for k in cost}
+    for k, cs in callees.items():
+        for c in cs:
+            callers[c].append(k)
+    rank: dict[str, float] = {}
+    for k in reversed(list(cost)):
+        rank[k] = cost[k] + max((rank[c] for c in callers[k]), default=0.0)
+    free_at = [0.0] + [float(start)] * (n_workers - 1)
+    done_at: dict[str, float] = {}
+    order: list[list[str]] = [[] for _ in range(n_workers)]
+    for k in sorted(cost, key=lambda x: (-rank[x], index[x])):
+        ready = max((done_at[c] for c in callees[k]), default=0.0)
+        w = min(range(n_workers), key=lambda i: (max(free_at[i], ready), i))
+        done_at[k] = free_at[w] = max(free_at[w], ready) + cost[k]
+        order[w].append(k)
+    return order
+
+
+# --- the running side -----------------------------------------------------------------------------
+
+
+def install(kernels: Any) -> None:
+    """Make the first compile of ``kernels.run`` in this process use :func:`workers` processes.
+
+    Cheap and idempotent: wraps the ``compile`` method of the ``run`` dispatcher (numba calls
+    it on a call with no matching compiled version, before it looks in its cache); nothing is
+    compiled or started until then, and only when ``run`` is not in the cache.
+    """
+    disp = getattr(kernels, "run", None)
+    if disp is None or id(disp) in _installed or not hasattr(disp, "compile"):
+        return
+    _installed.add(id(disp))
+    original = disp.compile
+    state = {"tried": False}
+
+    def compile(sig):
+        if not state["tried"]:
+            state["tried"] = True
+            try:
+                split = workers() > 1 or helper_opt() is not None
+                if split and not kernels.kernels_cached():
+                    _compile_helpers(kernels, workers())
+            except Exception:  # the split only saves time: numba compiles what is missing
+                pass
+        return original(sig)
+
+    disp.compile = compile
+
+
+def _dispatchers(kernels: Any) -> dict:
+    from numba.core.dispatcher import Dispatcher
+
+    return {n: o for n, o in vars(kernels).items() if isinstance(o, Dispatcher)}
+
+
+def _signature(text: str):
+    """The numba argument types written by ``str`` of a dispatcher's signature."""
+    from numba.core import types
+
+    names = {
+        "Array": types.Array,
+        "Tuple": types.Tuple,
+        "UniTuple": types.UniTuple,
+        "float64": types.float64,
+        "int64": types.int64,
+        "bool": types.boolean,
+        "True": True,
+        "False": False,
+    }
+    sig = eval(text, {"__builtins__": {}}, names)  # noqa: S307 - our own plan file's types
+    return tuple(sig) if isinstance(sig, tuple) else (sig,)
+
+
+def _tasks(kernels: Any, data: dict | None) -> list[dict] | None:
+    """The plan's tasks with their dispatchers and signatures, or None if it does not fit."""
+    if data is None:
+        return None
+    disps = _dispatchers(kernels)
+    tasks = []
+    for f in data["functions"]:
+        if f["name"] not in disps:
+            return None
+        tasks.append(dict(f, disp=disps[f["name"]], sig=_signature(f["signature"])))
+    if not tasks or tasks[-1]["name"] != "run":
+        return None
+    return tasks
+
+
+def _cached(task: dict, magic: tuple) -> bool:
+    """Whether ``task``'s dispatcher has its signature in numba's cache index (for this CPU)."""
+    disp, sig = task["disp"], task["sig"]
+    if tuple(sig) in disp.overloads:
+        return True
+    try:
+        index = disp._cache._cache_file._load_index()
+    except Exception:
+        return False
+    return any(key[0] == sig and key[1] == magic for key in index)
+
+
+def _magic() -> tuple:
+    from numba.core.registry import cpu_target
+
+    return cpu_target.target_context.codegen().magic_tuple()
+
+
+def _work(tasks: dict, mine: list[str], alive) -> None:
+    """Compile ``mine`` in order; for a callee in another worker's list, wait for the cache.
+
+    ``alive()``: whether the other worker still runs (a dead or stalled one is not waited for:
+    the callee is then compiled here).
+    """
+    magic = _magic()
+    own = set(mine)
+    for key in mine:
+        for c in tasks[key]["callees"]:
+            if c in own or c not in tasks:
+                continue
+            _wait(tasks[c], magic, alive)
+        t = tasks[key]
+        t["disp"].compile(t["sig"])
+
+
+def _wait(task: dict, magic: tuple, alive) -> None:
+    since = time.monotonic()
+    while not _cached(task, magic):
+        if not alive() or time.monotonic() - since > STALL:
+            return
+        time.sleep(POLL)
+
+
+def helper_opt() -> int | None:
+    """The LLVM level the helpers are compiled at (``VIBROIMPACT_COMPILE_OPT``; None: numba's)."""
+    env = os.environ.get("VIBROIMPACT_COMPILE_OPT", "").strip()
+    return int(env) if env in ("0", "1", "2", "3") else None
+
+
+@contextlib.contextmanager
+def _opt_level(level: int | None):
+    """Set numba's LLVM optimisation level to ``level`` inside the block (None: unchanged).
+
+    numba reads ``config.OPT`` each time it builds a pass pipeline, so this applies to what
+    is compiled inside the block, in this process.
+    """
+    if level is None:
+        yield
+        return
+    from numba.core import config
+
+    saved = config.OPT
+    config.OPT = config._OptLevel(level)
+    try:
+        yield
+    finally:
+        config.OPT = saved
+
+
+def _compile_helpers(kernels: Any, n_workers: int) -> None:
+    """Compile the caller's part of a split first compile (``run``'s helpers, not ``run``)."""
+    data = plan()
+    tasks = _tasks(kernels, data)
+    if tasks is None:
+        return
+    by_key = {t["key"]: t for t in tasks}
+    order = schedule(tasks, min(n_workers, 2), float(data.get("child_start", 0.0)))
+    mine = order[0]
+    theirs = order[1] if len(order) > 1 else []
+    child = _start_child(kernels, theirs, mine) if theirs else None
+    if child is None:
+        with _opt_level(helper_opt()):
+            _work(by_key, [t["key"] for t in tasks[:-1]], lambda: False)
+        return
+    try:
+        with _opt_level(helper_opt()):
+            _work(by_key, mine, lambda: child.poll() is None)
+        for key in theirs:  # then run's compile loads them from the cache
+            _wait(by_key[key], _magic(), lambda: child.poll() is None)
+    finally:
+        if child.poll() is None:
+            child.kill()
+        child.wait()
+
+
+def _start_child(kernels: Any, theirs: list[str], mine: list[str]):
+    """The child process compiling ``theirs`` (None if it cannot be started)."""
+    if not sys.executable:
+        return None
+    payload = json.dumps(
+        {
+            "path": [p for p in sys.path if isinstance(p, str)],
+            "file": str(Path(kernels.__file__).resolve()),
+            "module": kernels.__name__,
+            "mine": theirs,
+            "parent": os.getpid(),
+        }
+    )
+    code = "import sys, json; a = json.loads(sys.argv[1]); sys.path[:0] = a['path']; " + (
+        "from vibroimpact.engine.precompile import _child; _child(a)"
+    )
+    try:
+        return subprocess.Popen(
+            [sys.executable, "-c", code, payload],
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            close_fds=True,
+            # its own session: a background worker, scheduled as its own group (Linux
+            # autogroups) so that it really runs beside this process on a busy desktop too
+            start_new_session=True,
+        )
+    except OSError:
+        return None
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child process
+    """On Linux, have the kernel kill this process when its parent dies (prctl PDEATHSIG)."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL), 0, 0, 0)
+    except Exception:
+        pass
+
+
+def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
+    """The child's side: compile its part into the cache, then exit (any failure: exit)."""
+    import importlib
+
+    _die_with_parent()
+    kernels = importlib.import_module(args["module"])
+    if str(Path(kernels.__file__).resolve()) != args["file"]:
+        sys.exit(3)  # another copy of the sources: its cache entries would not help
+    tasks = _tasks(kernels, plan())
+    if tasks is None:
+        sys.exit(4)
+    parent = int(args["parent"])
+    with _opt_level(helper_opt()):
+        _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
+
+
+# --- recording the plan ---------------------------------------------------------------------------
+
+
+def record(out: Path = PLAN_FILE) -> dict:
+    """Compile the kernels from an empty cache in this process and write the plan to ``out``.
+
+    Call in a fresh process (nothing compiled yet): ``python -m vibroimpact.engine.precompile
+    --record``, which points ``NUMBA_CACHE_DIR`` at an empty temporary directory first. The
+    plan holds, in the order numba finished them, each cached kernel function's signature (of
+    the paper's 1-DOF run), the functions it links (its callees) and the seconds its own
+    compile took (its callees' compiles subtracted), and how long a new process takes to import
+    the kernels (``child_start``).
+    """
+    import numba
+    from numba.core import event as ev
+
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-c", "import vibroimpact.engine._kernels"],
+        check=True,
+        env=dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p)),
+    )
+    child_start = time.perf_counter() - t0
+    import vibroimpact as vi
+
+    from . import _kernels as kernels
+
+    disps = _dispatchers(kernels)
+    ours = {id(d): n for n, d in disps.items()}
+    stack: list[list] = []
+    own: dict[tuple, float] = {}
+
+    class _Timer(ev.Listener):
+        def on_start(self, event):
+            if id(event.data["dispatcher"]) in ours:
+                stack.append(
+                    [event.data["dispatcher"], tuple(event.data["args"]), time.perf_counter(), 0.0]
+                )
+
+        def on_end(self, event):
+            if id(event.data["dispatcher"]) not in ours:
+                return
+            disp, args, start, inner = stack.pop()
+            took = time.perf_counter() - start
+            own[(ours[id(disp)], args)] = took - inner
+            if stack:
+                stack[-1][3] += took
+
+    with ev.install_listener("numba:compile", _Timer()):
+        vi.simulate(vi.preset("paper-1dof", q=-0.01), 150.0)
+    keys = {}
+    for name, args in own:
+        sigs = list(disps[name].overloads)
+        keys[(name, args)] = name if len(sigs) == 1 else f"{name}#{sigs.index(args)}"
+    lib_key = {id(disps[n].overloads[a].library): keys[(n, a)] for (n, a) in own}
+    functions = []
+    for (name, args), seconds in own.items():
+        lib = disps[name].overloads[args].library
+        linked = [lib_key[id(x)] for x in lib._linking_libraries if id(x) in lib_key]
+        functions.append(
+            {
+                "key": keys[(name, args)],
+                "name": name,
+                "signature": str(args),
+                "callees": sorted(set(linked)),
+                "seconds": round(seconds, 3),
+            }
+        )
+    data = {
+        "numba": numba.__version__,
+        "recorded_with": "python -m vibroimpact.engine.precompile --record",
+        "child_start": round(child_start, 3),
+        "functions": functions,
+    }
+    text = (
+        '"""The compile plan of :mod:`.precompile`: ``python -m vibroimpact.engine.precompile'
+        ' --record``."""\n\n'
+        "# ruff: noqa: E501\n"
+        "# fmt: off\n"
+        f"PLAN = {json.dumps(data, indent=1)}\n"
+    )
+    Path(out).write_text(text)
+    return data
+
+
+if __name__ == "__main__":  # pragma: no cover - the recording command
+    if sys.argv[1:2] == ["--record"] and "numba" not in sys.modules:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            os.environ["NUMBA_CACHE_DIR"] = tmp
+            os.environ["VIBROIMPACT_COMPILE_WORKERS"] = "1"
+            out = Path(sys.argv[2]) if len(sys.argv) > 2 else PLAN_FILE
+            d = record(out)
+            total = sum(f["seconds"] for f in d["functions"])
+            print(f"{out}: {len(d['functions'])} functions, {total:.1f} s")
+    else:
+        print("usage: python -m vibroimpact.engine.precompile --record [FILE]")

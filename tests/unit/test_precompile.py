@@ -1,0 +1,209 @@
+"""The split first compile (:mod:`vibroimpact.engine.precompile`).
+
+Two kinds of checks. Without numba's compiler (fast): the plan's schedule (every task once,
+never before its callees can be done, ``run`` left to the caller), the waiting rule (a worker
+stops waiting for a dead or stalled peer and compiles the callee itself), and that a signature
+written by numba reads back as the same types. With a cold start in a fresh process and an
+empty ``NUMBA_CACHE_DIR`` (slow, about 40 s on an idle 2-core machine): the split actually ran
+(the parent loaded helpers the child compiled), the cache then holds exactly the plan's
+signatures (a plan gone stale with the kernels fails here), and the run is the warm kernels'
+run and the Python engine's run to the bit.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from vibroimpact.engine import precompile as pc
+
+pytest.importorskip("numba")
+
+
+def _tasks(spec: dict[str, tuple[list[str], float]]) -> list[dict]:
+    return [{"key": k, "callees": c, "seconds": s} for k, (c, s) in spec.items()]
+
+
+def _check_schedule(functions: list[dict], order: list[list[str]]) -> None:
+    """Every task but the last once; in each worker's order its own callees come first."""
+    keys = [f["key"] for f in functions]
+    flat = [k for w in order for k in w]
+    assert sorted(flat) == sorted(keys[:-1])
+    callees = {f["key"]: f["callees"] for f in functions}
+    for w in order:
+        seen: set[str] = set()
+        for k in w:
+            mine = [c for c in callees[k] if c in w]
+            assert all(c in seen for c in mine), (k, mine, seen)
+            seen.add(k)
+
+
+def test_the_schedule_of_the_recorded_plan_is_complete_and_in_callee_order():
+    """The shipped plan splits into two lists, each in an order its own callees allow.
+
+    Also balanced to within the largest task: the recorded costs split so that neither worker
+    has more than half of the helpers' total plus the largest helper (a list schedule's
+    bound when the tasks are independent enough; a chain of helpers would break it).
+    """
+    data = pc.plan()
+    assert data is not None
+    funcs = data["functions"]
+    assert funcs[-1]["name"] == "run"
+    order = pc.schedule(funcs, 2, data["child_start"])
+    _check_schedule(funcs, order)
+    cost = {f["key"]: f["seconds"] for f in funcs}
+    total = sum(cost[k] for k in cost if k != "run")
+    biggest = max(cost[k] for k in cost if k != "run")
+    for w in order:
+        assert sum(cost[k] for k in w) <= total / 2 + biggest + data["child_start"]
+
+
+def test_a_chain_stays_on_one_worker_and_independent_tasks_spread():
+    """A chain a -> b -> c gains nothing from a second worker; two equal leaves do."""
+    chain = _tasks({"a": ([], 1.0), "b": (["a"], 1.0), "c": (["b"], 1.0), "run": (["c"], 1.0)})
+    order = pc.schedule(chain, 2)
+    _check_schedule(chain, order)
+    assert order[0] == ["a", "b", "c"] and order[1] == []
+    leaves = _tasks({"a": ([], 1.0), "b": ([], 1.0), "run": (["a", "b"], 1.0)})
+    order = pc.schedule(leaves, 2)
+    _check_schedule(leaves, order)
+    assert sorted(map(len, order)) == [1, 1]
+
+
+class _FakeDispatcher:
+    """Enough of numba's Dispatcher for :func:`precompile._work`: overloads and compile."""
+
+    def __init__(self, log):
+        self.overloads = {}
+        self.log = log
+
+    def compile(self, sig):
+        self.log.append(sig)
+        self.overloads[tuple(sig)] = object()
+
+
+def test_a_worker_does_not_wait_for_a_dead_peer():
+    """A callee the peer was to compile: when the peer's process is gone, no waiting.
+
+    The peer is a real process killed after 0.3 s; the callee never appears in the (fake)
+    cache, so the worker must return from the wait when the process dies (the stall limit,
+    120 s, would fail the time bound), and compile its own task.
+    """
+    log: list = []
+    d = _FakeDispatcher(log)
+
+    class _NoCache:
+        class _cache_file:
+            @staticmethod
+            def _load_index():
+                return {}
+
+    d._cache = _NoCache()
+    tasks = {
+        "theirs": {"disp": d, "sig": ("x",), "callees": []},
+        "mine": {"disp": d, "sig": ("y",), "callees": ["theirs"]},
+    }
+    peer = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    try:
+        t0 = time.monotonic()
+        killer = subprocess.Popen(
+            [sys.executable, "-c", f"import os, time; time.sleep(0.3); os.kill({peer.pid}, 9)"]
+        )
+        pc._magic = lambda: ()  # noqa: SLF001 - no numba target needed for the fakes
+        pc._work(tasks, ["mine"], lambda: peer.poll() is None)
+        waited = time.monotonic() - t0
+    finally:
+        peer.kill()
+        peer.wait()
+        killer.wait()
+        del pc._magic
+    assert log == [("y",)]
+    assert waited < 30.0
+
+
+def test_a_signature_reads_back_as_the_same_numba_types():
+    """str() of a signature with arrays, tuples and scalars, read back: equal types."""
+    from numba.core import types
+
+    arr = types.Array(types.float64, 2, "C")
+    ro = types.Array(types.int64, 1, "C", readonly=True)
+    sig = (
+        types.float64,
+        arr,
+        types.Tuple((ro, types.boolean, types.int64)),
+        types.UniTuple(arr, 3),
+    )
+    assert pc._signature(str(sig)) == sig
+
+
+def test_the_split_is_off_with_one_worker(monkeypatch):
+    """``VIBROIMPACT_COMPILE_WORKERS=1`` is one process; a bad value counts as 1."""
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_WORKERS", "1")
+    assert pc.workers() == 1
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_WORKERS", "two")
+    assert pc.workers() == 1
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_WORKERS", "2")
+    assert pc.workers() == 2
+
+
+COLD = """
+import glob, json, os, sys
+import numpy as np
+import vibroimpact as vi
+from vibroimpact.engine import _kernels as K, precompile as pc
+tr = vi.simulate(vi.preset("paper-1dof", q=-0.01), 60.0, engine="compiled")
+hits = {n: sum(d._cache_hits.values()) for n, d in pc._dispatchers(K).items()}
+cached = {}
+for n, d in pc._dispatchers(K).items():
+    cached[n] = sorted(str(key[0]) for key in d._cache._cache_file._load_index())
+np.savez(sys.argv[1], t0=tr.t0, h=tr.h, y0=tr.y0, F=tr.F, imp=tr.impacts.t)
+print(json.dumps({"hits": hits, "cached": cached, "engine": tr.info["engine"]}))
+"""
+
+
+@pytest.mark.slow
+def test_a_split_cold_start_gives_the_warm_run_to_the_bit(tmp_path):
+    """A cold start with the split: the run of warm kernels and of the Python engine, bitwise.
+
+    In a fresh process with an empty NUMBA_CACHE_DIR and two workers: the parent must have
+    loaded at least one helper from the cache (what the child compiled: a cold start without
+    the split has no cache hit at all), every cached signature must be one of the plan's and
+    every plan entry cached (the plan matches the kernels), and the 60 s paper run (steps,
+    dense output, impacts) must equal to the bit both this process's compiled run (warm
+    kernels) and the Python engine's (the twin, bit-identical by design).
+    """
+    import vibroimpact as vi
+
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(NUMBA_CACHE_DIR=str(tmp_path / "cache"), VIBROIMPACT_COMPILE_WORKERS="2")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+    out = tmp_path / "cold.npz"
+    res = subprocess.run(
+        [sys.executable, "-c", COLD, str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    info = json.loads(res.stdout.strip().splitlines()[-1])
+    assert info["engine"] == "compiled"
+    assert sum(info["hits"].values()) >= 1, info["hits"]
+    expected = {}
+    for f in pc.plan()["functions"]:
+        expected.setdefault(f["name"], []).append(f["signature"])
+    got = {n: s for n, s in info["cached"].items() if s}
+    assert got == {n: sorted(s) for n, s in expected.items()}
+    cold = np.load(out)
+    preset = vi.preset("paper-1dof", q=-0.01)
+    for engine in ("compiled", "python"):
+        tr = vi.simulate(preset, 60.0, engine=engine)
+        for name, a in (("t0", tr.t0), ("h", tr.h), ("y0", tr.y0), ("F", tr.F)):
+            np.testing.assert_array_equal(cold[name], a, err_msg=f"{engine} {name}")
+        np.testing.assert_array_equal(cold["imp"], tr.impacts.t, err_msg=engine)
