@@ -207,3 +207,32 @@ def test_a_split_cold_start_gives_the_warm_run_to_the_bit(tmp_path):
         for name, a in (("t0", tr.t0), ("h", tr.h), ("y0", tr.y0), ("F", tr.F)):
             np.testing.assert_array_equal(cold[name], a, err_msg=f"{engine} {name}")
         np.testing.assert_array_equal(cold["imp"], tr.impacts.t, err_msg=engine)
+
+
+def test_the_compile_levels_read_from_the_environment(monkeypatch):
+    """``H`` or ``H,R``; 3 is numba's default (None: left alone); garbage leaves numba alone."""
+    monkeypatch.delenv("NUMBA_OPT", raising=False)
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_OPT", "1")
+    assert pc.opt_levels() == (1, None)
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_OPT", "1,2")
+    assert pc.opt_levels() == (1, 2)
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_OPT", "3,3")
+    assert pc.opt_levels() == (None, None)
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_OPT", "fast")
+    assert pc.opt_levels() == (None, None)
+    monkeypatch.delenv("VIBROIMPACT_COMPILE_OPT")
+    monkeypatch.setenv("NUMBA_OPT", "2")
+    assert pc.opt_levels() == (None, None)
+
+
+def test_the_level_is_numbas_again_after_the_block():
+    """Inside the block numba's config.OPT is the level asked for; after it, what it was."""
+    from numba.core import config
+
+    before = int(config.OPT)
+    with pc._opt_level(1):
+        assert int(config.OPT) == 1
+    assert int(config.OPT) == before
+    with pytest.raises(RuntimeError), pc._opt_level(0):
+        raise RuntimeError
+    assert int(config.OPT) == before

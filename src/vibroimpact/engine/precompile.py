@@ -17,6 +17,13 @@ the recorded signatures are still the kernels' own. A stale or missing plan, a c
 fails, is killed or stalls only costs time: this process then compiles what is missing itself.
 The child's output goes nowhere (the library prints nothing). ``VIBROIMPACT_COMPILE_WORKERS=1``
 switches the split off (one process, numba's own order).
+
+Measured (``benchmarks/bench_compile.py``, 2 cores shared with other jobs, load 4-9): the
+process that runs compiles with about 0.6 of a one-process compile's CPU time (19.8-21.3 s
+against 32.2-36.5 s), its child with 12.4-14.6 s beside it; ``run``'s own compile (about a fifth
+of the total: its module holds the code of every helper, optimised again) stays on the caller.
+numba's LLVM level for the helpers or for ``run`` (``VIBROIMPACT_COMPILE_OPT``) changed the CPU
+time by at most 10 % and the kernels' speed not measurably, so :data:`OPT_LEVELS` is numba's.
 """
 
 from __future__ import annotations
@@ -129,17 +136,21 @@ def install(kernels: Any) -> None:
         return
     _installed.add(id(disp))
     original = disp.compile
-    state = {"tried": False}
+    state: dict[str, bool] = {"tried": False}
 
     def compile(sig):
         if not state["tried"]:
             state["tried"] = True
             try:
-                split = workers() > 1 or helper_opt() is not None
-                if split and not kernels.kernels_cached():
+                if not kernels.kernels_cached():
+                    state["cold"] = True
                     _compile_helpers(kernels, workers())
             except Exception:  # the split only saves time: numba compiles what is missing
                 pass
+        if state.get("cold"):
+            state["cold"] = False
+            with _opt_level(opt_levels()[1]):
+                return original(sig)
         return original(sig)
 
     disp.compile = compile
@@ -227,10 +238,32 @@ def _wait(task: dict, magic: tuple, alive) -> None:
         time.sleep(POLL)
 
 
-def helper_opt() -> int | None:
-    """The LLVM level the helpers are compiled at (``VIBROIMPACT_COMPILE_OPT``; None: numba's)."""
+#: The LLVM optimisation levels of a first compile: (the helpers, ``run``). ``run``'s module
+#: holds the code of every helper it calls (numba links their optimised IR in and optimises
+#: the whole again), so the helpers' own level hardly shows in the cached kernel.
+OPT_LEVELS = (3, 3)
+
+
+def opt_levels() -> tuple[int | None, int | None]:
+    """The LLVM levels (helpers, ``run``) of a first compile; None: numba's ``NUMBA_OPT``.
+
+    ``VIBROIMPACT_COMPILE_OPT`` = ``H`` or ``H,R`` (each 0-3) overrides :data:`OPT_LEVELS` (for
+    the benchmark); an explicit ``NUMBA_OPT`` leaves numba's level alone.
+    """
     env = os.environ.get("VIBROIMPACT_COMPILE_OPT", "").strip()
-    return int(env) if env in ("0", "1", "2", "3") else None
+    if env:
+        parts = [p.strip() for p in env.split(",")]
+        if 1 <= len(parts) <= 2 and all(p in ("0", "1", "2", "3") for p in parts):
+            levels = [int(p) for p in parts] + [3]
+            return _levels(levels[0], levels[1])
+        return None, None
+    if os.environ.get("NUMBA_OPT"):
+        return None, None
+    return _levels(*OPT_LEVELS)
+
+
+def _levels(helpers: int, run: int) -> tuple[int | None, int | None]:
+    return tuple(None if lv == 3 else lv for lv in (helpers, run))  # None: numba's 3
 
 
 @contextlib.contextmanager
@@ -255,6 +288,8 @@ def _opt_level(level: int | None):
 
 def _compile_helpers(kernels: Any, n_workers: int) -> None:
     """Compile the caller's part of a split first compile (``run``'s helpers, not ``run``)."""
+    if n_workers < 2 and opt_levels()[0] is None:
+        return  # nothing to change: numba compiles the helpers in its own order
     data = plan()
     tasks = _tasks(kernels, data)
     if tasks is None:
@@ -263,13 +298,13 @@ def _compile_helpers(kernels: Any, n_workers: int) -> None:
     order = schedule(tasks, min(n_workers, 2), float(data.get("child_start", 0.0)))
     mine = order[0]
     theirs = order[1] if len(order) > 1 else []
-    child = _start_child(kernels, theirs, mine) if theirs else None
+    child = _start_child(kernels, theirs, mine) if theirs and n_workers > 1 else None
     if child is None:
-        with _opt_level(helper_opt()):
+        with _opt_level(opt_levels()[0]):
             _work(by_key, [t["key"] for t in tasks[:-1]], lambda: False)
         return
     try:
-        with _opt_level(helper_opt()):
+        with _opt_level(opt_levels()[0]):
             _work(by_key, mine, lambda: child.poll() is None)
         for key in theirs:  # then run's compile loads them from the cache
             _wait(by_key[key], _magic(), lambda: child.poll() is None)
@@ -335,7 +370,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     if tasks is None:
         sys.exit(4)
     parent = int(args["parent"])
-    with _opt_level(helper_opt()):
+    with _opt_level(opt_levels()[0]):
         _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
 
 
