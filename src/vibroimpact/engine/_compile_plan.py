@@ -5,37 +5,37 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 2.616,
+ "child_start": 0.885,
  "functions": [
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 1.419
+   "seconds": 0.414
   },
   {
-   "key": "_grow1",
-   "name": "_grow1",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
+   "key": "_grow2",
+   "name": "_grow2",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.425
+   "seconds": 0.149
   },
   {
-   "key": "_heap_push",
-   "name": "_heap_push",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, float64)",
+   "key": "_window_push",
+   "name": "_window_push",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [
-    "_grow1"
+    "_grow2"
    ],
-   "seconds": 0.354
+   "seconds": 0.195
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.82
+   "seconds": 0.349
   },
   {
    "key": "_contact",
@@ -44,7 +44,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.675
+   "seconds": 0.207
   },
   {
    "key": "rhs",
@@ -53,7 +53,7 @@ PLAN = {
    "callees": [
     "_contact"
    ],
-   "seconds": 6.893
+   "seconds": 1.895
   },
   {
    "key": "initial_step",
@@ -62,46 +62,37 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 2.302
+   "seconds": 0.753
   },
   {
-   "key": "rk_step",
-   "name": "rk_step",
-   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
+   "key": "rk_step_dense",
+   "name": "rk_step_dense",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [
     "_contact"
    ],
-   "seconds": 7.871
-  },
-  {
-   "key": "dense",
-   "name": "dense",
-   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
-   "callees": [
-    "_contact"
-   ],
-   "seconds": 8.402
+   "seconds": 1.92
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.265
+   "seconds": 0.074
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 1.782
+   "seconds": 0.663
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 2.763
+   "seconds": 1.026
   },
   {
    "key": "first_impact",
@@ -111,7 +102,7 @@ PLAN = {
     "_eig_companion",
     "brentq_poly"
    ],
-   "seconds": 3.153
+   "seconds": 0.864
   },
   {
    "key": "lam_at",
@@ -120,7 +111,7 @@ PLAN = {
    "callees": [
     "_contact"
    ],
-   "seconds": 7.077
+   "seconds": 2.471
   },
   {
    "key": "_release_g",
@@ -129,7 +120,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 2.458
+   "seconds": 0.585
   },
   {
    "key": "brentq_release",
@@ -138,7 +129,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 2.763
+   "seconds": 0.865
   },
   {
    "key": "_first_release",
@@ -148,7 +139,16 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 2.127
+   "seconds": 0.724
+  },
+  {
+   "key": "rk_step",
+   "name": "rk_step",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "rk_step_dense"
+   ],
+   "seconds": 0.588
   },
   {
    "key": "brentq_gap",
@@ -157,7 +157,7 @@ PLAN = {
    "callees": [
     "rk_step"
    ],
-   "seconds": 2.958
+   "seconds": 1.129
   },
   {
    "key": "refine_impact",
@@ -167,14 +167,23 @@ PLAN = {
     "brentq_gap",
     "rk_step"
    ],
-   "seconds": 4.717
+   "seconds": 1.229
+  },
+  {
+   "key": "dense",
+   "name": "dense",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "rk_step_dense"
+   ],
+   "seconds": 0.773
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.872
+   "seconds": 0.546
   },
   {
    "key": "_append",
@@ -183,12 +192,12 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 1.651
+   "seconds": 0.619
   },
   {
-   "key": "step_to_event",
+   "key": "step_to_event#0",
    "name": "step_to_event",
-   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, float64, int64, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64)), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, float64, int64, Literal[bool](False), Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [
     "_append",
     "_finite",
@@ -196,14 +205,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 6.919
-  },
-  {
-   "key": "_grow2",
-   "name": "_grow2",
-   "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
-   "callees": [],
-   "seconds": 0.473
+   "seconds": 1.705
   },
   {
    "key": "_row_add",
@@ -212,7 +214,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.576
+   "seconds": 0.175
   },
   {
    "key": "_flush",
@@ -221,21 +223,21 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.654
+   "seconds": 0.202
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.438
+   "seconds": 0.128
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.252
+   "seconds": 0.076
   },
   {
    "key": "_leave",
@@ -244,7 +246,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.279
+   "seconds": 0.079
   },
   {
    "key": "_event",
@@ -254,14 +256,14 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.564
+   "seconds": 0.181
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.315
+   "seconds": 0.084
   },
   {
    "key": "_accumulation_point",
@@ -270,7 +272,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.659
+   "seconds": 0.151
   },
   {
    "key": "_impact",
@@ -283,7 +285,16 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 4.584
+   "seconds": 1.3
+  },
+  {
+   "key": "_add_impact_jump",
+   "name": "_add_impact_jump",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_window_push"
+   ],
+   "seconds": 0.268
   },
   {
    "key": "_settle",
@@ -294,35 +305,35 @@ PLAN = {
     "_leave",
     "lam_at"
    ],
-   "seconds": 2.297
+   "seconds": 0.632
   },
   {
    "key": "at_event",
    "name": "at_event",
-   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64)), Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), float64, Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [
+    "_add_impact_jump",
     "_event",
     "_flush",
-    "_heap_push",
     "_impact",
     "_leave",
     "_lift",
     "_settle",
     "rhs"
    ],
-   "seconds": 4.818
+   "seconds": 1.634
   },
   {
    "key": "at_stop",
    "name": "at_stop",
-   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), int64, Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))))",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), int64, Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))))",
    "callees": [
     "_event",
-    "_heap_push",
     "_leave",
-    "_settle"
+    "_settle",
+    "_window_push"
    ],
-   "seconds": 3.454
+   "seconds": 1.057
   },
   {
    "key": "finish",
@@ -331,31 +342,43 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 2.154
+   "seconds": 0.567
+  },
+  {
+   "key": "step_to_event#1",
+   "name": "step_to_event",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, float64, int64, bool, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_append",
+    "_finite",
+    "dense",
+    "refine_impact",
+    "rk_step"
+   ],
+   "seconds": 1.402
   },
   {
    "key": "run",
    "name": "run",
-   "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64)), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
+   "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
     "_append",
     "_finite",
     "_first_release",
     "_flush",
-    "_heap_push",
     "_lift",
     "_start_history",
+    "_window_push",
     "at_event",
     "at_stop",
-    "dense",
     "finish",
     "first_impact",
     "initial_step",
     "rhs",
-    "rk_step",
-    "step_to_event"
+    "rk_step_dense",
+    "step_to_event#1"
    ],
-   "seconds": 19.722
+   "seconds": 5.807
   }
  ]
 }
