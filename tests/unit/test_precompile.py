@@ -140,6 +140,8 @@ def test_a_signature_reads_back_as_the_same_numba_types():
         types.UniTuple(arr, 3),
     )
     assert pc._signature(str(sig)) == sig
+    lit = (types.literal(False), types.literal(3), arr)  # literal arguments, as numba writes them
+    assert pc._signature(str(lit)) == lit
 
 
 def test_the_split_is_off_with_one_worker(monkeypatch):

@@ -31,6 +31,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -176,6 +177,8 @@ def _signature(text: str):
         "True": True,
         "False": False,
     }
+    names["literal"] = types.literal
+    text = re.sub(r"Literal\[\w+\]\(([^()]*)\)", r"literal(\1)", text)  # a literal argument
     sig = eval(text, {"__builtins__": {}}, names)  # noqa: S307 - our own plan file's types
     return tuple(sig) if isinstance(sig, tuple) else (sig,)
 
