@@ -7,21 +7,26 @@ preallocated arrays. The tableau, the power-basis matrix, the dynamics tables
 compiled in from other files is guarded by :data:`DEPENDENCY_HASH`. Every sum of products is a
 loop in the order of :mod:`vibroimpact.engine.arith`, so the arithmetic is the Python engine's
 to the last bit (why: docs/design-notes.md, "A fixed summation order instead of BLAS"). The
-modes are the Python engine's without friction (free flight, masses resting on stops).
+modes are the Python engine's: free flight, masses resting on stops, friction elements stuck
+(the section "friction elements and the supervised loop" holds their functions and the
+supervisor's).
 
 Argument groups (tuples, unpacked inside the kernels):
 
 * ``mdl = (MD, omega, T, delayed, CT, CI, cw, mode)``: the mass-normalised system, MD = [MC |
   MK | MGx | MGv | fc | fs], the contact modes' matrices (CT, CI), a scratch for the constraint
-  forces (cw) and the current mode (``mode = [slot, mask]``); ``run`` builds it from the
-  wrapper's ``(MD, omega, T, delayed)``,
+  forces (cw) and the current mode (``mode = [slot, mask, live, fbit, slips ..]``: see the
+  friction section; ``delayed`` is whether the run has a loop at all, ``mode[2]`` whether its
+  delayed terms act now); ``run`` builds it from the wrapper's ``(MD, omega, T, delayed)``,
 * ``tab = (A, B, C, E3, E5, D, SIDE, P)``: DOP853 tableau, stage sides, power-basis matrix,
 * ``hist = (t0, hs, Y0, FF, nh, y_hist)``: the dense history, ``nh[0]`` steps stored,
 * ``stops``, ``kicks``: their arrays; ``rec = (imp, impn, ev, evn, pc, grounded)``: the event
-  records (imp and ev grow, so the helpers that record return rec).
+  records (imp and ev grow, so the helpers that record return rec); pc also holds the
+  supervisor's state and grounded the friction elements slipping from zero (friction section).
 
-Counters, sides and event codes passed to other kernels are never integer literals (numba would
-compile one specialisation per literal value: ``np.int64(EV_RELEASE)``, not ``EV_RELEASE``).
+Counters, sides, flags and event codes passed to other kernels are never integer or bool
+literals (numba would compile one specialisation per literal value: ``np.int64(EV_RELEASE)``,
+not ``EV_RELEASE``).
 """
 
 from __future__ import annotations
@@ -40,10 +45,18 @@ from .codes import (
     EV_CHATTER,
     EV_CONTACT,
     EV_KICK,
+    EV_LOOP_OFF,
+    EV_LOOP_ON,
     EV_RELEASE,
+    EV_REVERSE,
+    EV_SLIP,
+    EV_STICK,
     EVN_IMPACT,
+    EVN_LOOP_ON,
     EVN_NONE,
     EVN_RELEASE,
+    EVN_SLIP,
+    EVN_STICK,
     EVN_TOUCHDOWN,
     R_BRACKET,
     R_CONTACTS,
@@ -52,6 +65,7 @@ from .codes import (
     R_NOCONV,
     R_NONE,
     R_NONFINITE,
+    R_PROJECTION,
     ST_DIVERGED,
     ST_KICK_VIOLATION,
     ST_MAX_REJECTED,
@@ -78,7 +92,7 @@ except ImportError:  # pragma: no cover - older numba
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
 DEPENDENCIES = ("chatter.py", "codes.py")
-DEPENDENCY_HASH = "b51f4c6f388a3eb12963737d521917260e51a68571469d405f9b6f0cb7fb8031"
+DEPENDENCY_HASH = "6a59de70016c61dd9e8af867eaf0e3596a6187a03ea81bd72497976613b3aabb"
 
 
 def dependency_hash() -> str:
@@ -388,7 +402,7 @@ def _constrain(a, off, n, slot, CT, CI, cw):
     compile time.
     """
     cm = CT.shape[1]
-    nc = CI[slot, 0]
+    nc = CI[slot, CI.shape[1] - 1]  # constraint rows: the contacts, then the stuck elements
     for r in range(nc):
         acc = CT[slot, r, 0] * a[off]
         for k in range(1, n):
@@ -404,7 +418,7 @@ def _constrain(a, off, n, slot, CT, CI, cw):
         for r in range(1, nc):
             acc = acc + CT[slot, r, n + i] * cw[cm + r]
         a[off + i] = a[off + i] + acc
-    for r in range(nc):
+    for r in range(CI[slot, 0]):
         a[off + CI[slot, 1 + cm + r]] = 0.0
 
 
@@ -478,7 +492,7 @@ def rhs(out, t, y, side, mdl, hist, yd, cnt):
         MD,
         omega,
         T,
-        delayed,
+        mode[2] != 0,
         t0,
         hs,
         Y0,
@@ -488,6 +502,8 @@ def rhs(out, t, y, side, mdl, hist, yd, cnt):
         yd,
         cnt,
     )
+    if mode.shape[0] > 4:
+        _friction(out, MD.shape[0], MD, CI, mode[0], mode)
     if mode[0] > 0:
         _contact(out, mode[0], CT, CI, cw)
 
@@ -511,7 +527,7 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         MD,
         omega,
         T,
-        delayed,
+        mode[2] != 0,
         t0,
         hs,
         Y0,
@@ -521,6 +537,8 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         yd,
         scratch,
     )
+    if mode.shape[0] > 4:
+        _friction(a, MD.shape[0], MD, CI, slot, mode)
     if slot > 0:
         _contact(a, slot, CT, CI, cw)
 
@@ -552,7 +570,7 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     MD = mdl[0]
     omega = mdl[1]
     T = mdl[2]
-    delayed = mdl[3]
+    delayed = mdl[7][2] != 0  # the delayed terms act now (the supervisor may switch them)
     slot = mdl[7][0]
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
@@ -629,6 +647,8 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                 K[s, n + i] = a
             for i in range(n):
                 K[s, i] = ys[n + i]
+            if mdl[7].shape[0] > 4:
+                _friction(K[s], n, MD, mdl[5], slot, mdl[7])
             if slot > 0:
                 _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
         if hi == _NX:
@@ -1168,20 +1188,32 @@ def _leave(mode, masks, j):
 
 
 @njit(cache=True, error_model="numpy")
-def _settle(t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc):
-    """_Integrator.settle without friction or supervisor.
+def _settle(
+    t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap, nbh, depth
+):
+    """_Integrator.settle.
 
-    release the contacts whose force no longer presses the mass on the stop (one at a time, in
-    the order of the stops).
+    the supervisor's switch on, then release the contacts whose force no longer presses the
+    mass on the stop (one at a time, in the order of the stops), else unstick the first element
+    whose force exceeds f, then the slip directions (:func:`_settle_friction`).
+
+    Returns (ev, heap, flag).
     """
     cw = mdl[6]
     mode = mdl[7]
     cm = mdl[4].shape[1]
     for _ in range(n_iter):
         changed = False
+        if pc[_PC_SUP] != 0.0 and pc[_PC_LOOP] == 0.0:
+            if _sup_error(t, y, hist, mdl[2], np.int64(0), pc, abuf) > pc[_PC_ON]:
+                ev, heap = _set_loop(
+                    t, np.int64(1), pc, mode, ev, evn, heap, nbh, mdl[2], depth, mdl[3]
+                )
+                changed = True
         slot = mode[0]
         if slot > 0:
             lam_at(abuf, t, y, slot, mdl, hist, yd)
+            released = False
             for i in range(CI[slot, 0]):
                 j = CI[slot, 1 + i]
                 if -stop_side[j] * cw[cm + i] < 0.0:
@@ -1189,10 +1221,24 @@ def _settle(t, y, n_iter, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, e
                     ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), j)
                     grounded[j] = True
                     changed = True
+                    released = True
                     break
+            e = -1 if released else _first_slipping(mdl)
+            if e >= 0:
+                ev, flag = _stick_slip(
+                    t, y, e, np.int64(1), abuf, mdl, hist, yd, masks, grounded, ev, evn, pc
+                )
+                if flag != R_NONE:
+                    return ev, heap, flag
+                changed = True
+        if mode.shape[0] > _M_SLIP:
+            slipped, flag = _settle_friction(y, mdl, grounded)
+            if flag != R_NONE:
+                return ev, heap, flag
+            changed = changed or slipped
         if not changed:
-            return ev
-    return ev
+            return ev, heap, R_NONE
+    return ev, heap, R_NONE
 
 
 @njit(cache=True, error_model="numpy")
@@ -1265,6 +1311,8 @@ def _impact(
         vp = -Rj * vm
         imp = _row_add(imp, impn, t, float(j), vm, vp)
     y[n + d] = sd * vp
+    if CI[mdl[7][0], CI.shape[1] - 2] != 0:
+        ev = _slip_jumped(t, y, mdl, masks, ev, evn, pc)
     t_inf = math.nan
     if accumulation and not (slow or touchdown) and Rj > 0.0:
         t_inf = _accumulation_point(t, j, imp, impn[0], ev, evn[0], pc, stop_pos[j], Rj, rtol, atol)
@@ -1578,15 +1626,26 @@ def at_event(
     imp, impn, ev, evn, pc, grounded = rec
     K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
     rtol, atol = ctrl[0], ctrl[1]
-    chatter_v, accumulation = ctrl[6], ctrl[12]
+    chatter_v, accumulation, depth = ctrl[6], ctrl[12], ctrl[5]
     T, delayed, CI, mode = mdl[2], mdl[3], mdl[5], mdl[7]
+    flag = R_NONE
     if pc[0] != 0.0 and t >= pc[1]:
         ev = _flush(ev, evn, pc, t)
     _lift(y, grounded, stop_dof, stop_pos, stop_side)
+    _lift_unstuck(y, grounded, mdl)
     if e_kind == EVN_RELEASE:
         _leave(mode, masks, e_idx)
         ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), e_idx)
         grounded[e_idx] = True
+    elif e_kind == EVN_LOOP_ON:
+        ev, heap = _set_loop(t, np.int64(1), pc, mode, ev, evn, heap, nbh, T, depth, delayed)
+    elif e_kind == EVN_STICK or e_kind == EVN_SLIP:
+        unstick = np.int64(1) if e_kind == EVN_SLIP else np.int64(0)
+        ev, flag = _stick_slip(
+            t, y, e_idx, unstick, abuf, mdl, hist, yd, masks, grounded, ev, evn, pc
+        )
+        if flag != R_NONE:
+            return (imp, impn, ev, evn, pc, grounded), heap, flag
     else:
         for c in range(y.shape[0]):  # the state before the impact, for its jump
             ybuf[c] = y[c]
@@ -1630,10 +1689,13 @@ def at_event(
         while d < tables.shape[1] and dy > tables[0, d]:
             d += 1
         heap = _add_impact_jump(heap, nbh, t, T, d, delayed, dy, tables, h_max)
-    n_settle = 4 + 2 * stop_dof.shape[0]  # settle's passes (no friction elements)
-    ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
+    n_settle = 4 + 2 * grounded.shape[0]  # settle's passes: 4 + 2 (stops + friction elements)
+    ev, heap, flag = _settle(
+        t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap,
+        nbh, depth,
+    )  # fmt: skip
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
-    return (imp, impn, ev, evn, pc, grounded), heap, R_NONE
+    return (imp, impn, ev, evn, pc, grounded), heap, flag
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1644,12 +1706,14 @@ def kicks_due(t, kick_t, kick_i):
 
 @njit(cache=True, error_model="numpy")
 def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist):
-    """_Integrator.at_stop when kicks are due (:func:`kicks_due`).
+    """_Integrator.at_stop when kicks are due (:func:`kicks_due`) or the loop switches off.
 
-    The kicks due at t (each releases a contact on the DOF it moves), then settle. The caller
+    The kicks due at t (each releases a contact on the DOF it moves and sets the stuck elements
+    it moves slipping), the supervisor's switch off (:func:`_off_due`), then settle. The caller
     then recomputes f0 from the right, as at every breakpoint.
 
-    Returns (kick_i, rec, heap, status), status ST_KICK_VIOLATION or ST_SUCCESS.
+    Returns (kick_i, rec, heap, status), status ST_KICK_VIOLATION, ST_NEEDS_PYTHON (settle
+    met a NaN force) or ST_SUCCESS.
     """
     kick_t, kick_dof, kick_dx, kick_dv = kicks
     stop_dof, stop_pos, stop_side, _ = stops
@@ -1664,7 +1728,7 @@ def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl,
         y[n + kd] += kick_dv[kick_i]
         ev = _event(ev, evn, pc, t, np.int64(EV_KICK), kd)
         heap = _add_jump(heap, nbh, t, T, depth, delayed)
-        for jj in range(ns):
+        for jj in range(grounded.shape[0]):  # grounded, and the elements slipping from zero
             grounded[jj] = False
         if kick_dx[kick_i] != 0.0 or kick_dv[kick_i] != 0.0:  # unhold
             slot = mode[0]
@@ -1675,13 +1739,20 @@ def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl,
                 if stop_dof[snap[r]] == kd:
                     _leave(mode, masks, snap[r])
                     ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), snap[r])
+            ev = _slip_jumped(t, y, mdl, masks, ev, evn, pc)
         kick_i += 1
+    if _off_due(t, pc):
+        ev, heap = _set_loop(t, np.int64(0), pc, mode, ev, evn, heap, nbh, T, depth, delayed)
     for jj in range(ns):
         if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
             return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_KICK_VIOLATION
-    n_settle = 4 + 2 * ns  # settle's passes (no friction elements)
-    ev = _settle(t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc)
-    return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_SUCCESS
+    n_settle = 4 + 2 * grounded.shape[0]  # settle's passes: 4 + 2 (stops + friction elements)
+    ev, heap, flag = _settle(
+        t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap,
+        nbh, depth,
+    )  # fmt: skip
+    st = ST_SUCCESS if flag == R_NONE else ST_NEEDS_PYTHON  # (a NaN force: R_NONFINITE)
+    return kick_i, (imp, impn, ev, evn, pc, grounded), heap, st
 
 
 @njit(cache=True, error_model="numpy")
@@ -1763,8 +1834,9 @@ def run(
     pre_Y0,
     pre_FF,
     pre_breaks,
+    sup,
 ):
-    """_Integrator.run without friction and supervisor: free flight and contact modes.
+    """_Integrator.run: free flight, contact modes, friction elements, the supervised loop.
 
     The step loop: ``next_stop``, one DOP853 step, then the twin's ``find_event`` on its
     interpolant (``first_impact``, ``_first_release`` in a contact mode) and, at an event,
@@ -1772,8 +1844,10 @@ def run(
     helpers carry the names of the Python twin's methods. The arguments stay flat arrays and
     tuples (numba's cache keys on their types).
 
-    Why it is still about 200 lines (the limit elsewhere is 150): some 70 are its signature,
-    this docstring and the allocation of the work arrays, which stay locals of ``run``. What
+    Why it is still about 280 lines (the limit elsewhere is 150): some 80 are its signature,
+    this docstring and the allocation of the work arrays, which stay locals of ``run``, and the
+    start's sticking and settling are written here (a helper of their own compiled for ~5 s on
+    its own, numba linking and optimising its callees again). What
     runs on every step calls its helpers with the few arrays they need: numba increfs and
     decrefs every array a function receives (an inlined one too), and a ``find_event`` helper
     taking the step's arrays and the model and history tuples cost about 6 % of the kernel
@@ -1783,6 +1857,9 @@ def run(
     ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
     OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
     (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
+    ``sup = (supervised, loop on at the start, on_threshold, off_threshold, hold)``; the
+    friction elements are columns of MD (see the section "friction elements and the supervised
+    loop").
 
     ``ctrl = (rtol, atol, max_step, first_step, max_steps, depth, chatter_velocity,
     safety, min_factor, max_factor, err_exp, order, accumulation, max_rejected_row,
@@ -1812,23 +1889,25 @@ def run(
     ) = ctrl
     MD, omega, T, delayed = mdl0
     cm = CT.shape[1]
-    mode = np.zeros(2, np.int64)  # slot in the tables, mask of the stops rested on
+    # slot in the tables, mask of the stops rested on and elements stuck, ... (_fs_state); the
+    # pending 'chatter' event (pending, t_inf, stop, t_n) and the supervisor's state
+    mode, pc = _fs_state(MD, stop_dof.shape[0], delayed, sup, pre_t0.shape[0])
+    nf = mode.shape[0] - 4
     mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * cm), mode)
     dim = y_start.shape[0]
     P = tab[7]
     stops = (stop_dof, stop_pos, stop_side, stop_R)
     kicks = (kick_t, kick_dof, kick_dx, kick_dv)
-    max_stalled = 64 + 8 * stop_dof.shape[0]
+    max_stalled = 64 + 8 * (stop_dof.shape[0] + nf)
     hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim)
     # event records: impacts (t, stop, v_minus, v_plus), events (t, kind EV_*, dof or stop),
-    # the pending 'chatter' event (pending, t_inf, stop, t_n), the stops a mass lies free on
-    # (helpers that may grow imp and ev get them as the tuple rec and return it)
+    # the stops a mass lies free on and the elements slipping from zero (helpers that may grow
+    # imp and ev get them as the tuple rec and return it)
     imp = np.empty((64, 4))
     impn = np.zeros(1, np.int64)
     ev = np.empty((16, 3))
     evn = np.zeros(1, np.int64)
-    pc = np.zeros(4)
-    grounded = np.zeros(stop_dof.shape[0], np.bool_)
+    grounded = np.zeros(stop_dof.shape[0] + nf, np.bool_)
     K = np.empty((_NX, dim))
     F = np.empty((_NP, dim))
     y_new = np.empty(dim)
@@ -1853,6 +1932,17 @@ def run(
         heap = _window_push(heap, nbh[0], pre_breaks[i], pre_breaks[i])
         nbh[0] += 1
     heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    start_flag = R_NONE  # _Integrator.start: elements at zero relative velocity stick, settle
+    for e in range(nf):
+        if start_flag == R_NONE and _wdot(MD, e, y, dim // 2) == 0.0:
+            ev, start_flag = _stick_slip(
+                t, y, e, np.int64(0), abuf, mdl, hist, yd, masks, grounded, ev, evn, pc
+            )
+    if start_flag == R_NONE and (nf > 0 or sup[0] != 0.0):
+        ev, heap, start_flag = _settle(
+            t, y, 4 + 2 * grounded.shape[0], mdl, hist, yd, abuf, stop_side, masks, CI, grounded,
+            ev, evn, pc, heap, nbh, depth,
+        )  # fmt: skip
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
     h = initial_step(t, y, f0, h_max, first_step, rtol, atol, order, mdl, hist, yd, cnt)
     status = ST_SUCCESS
@@ -1868,7 +1958,10 @@ def run(
     n_rejected_row = np.int64(0)
     h_rejected = np.inf
     at_break = False  # t is a scheduled time the run has stopped at (next_stop)
-    while t < t_end:
+    if start_flag != R_NONE:
+        status = ST_NEEDS_PYTHON
+        reason = start_flag
+    while status == ST_SUCCESS and t < t_end:
         if n_steps >= max_steps:
             status = ST_MAX_STEPS
             break
@@ -1880,6 +1973,8 @@ def run(
             break
         t_min = 1e-14 * max(1.0, abs(t))
         t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
+        if pc[_PC_OFF] == pc[_PC_OFF]:  # the supervisor's switch off is due (None: NaN)
+            t_stop = min(t_stop, pc[_PC_OFF])
         h = min(h, h_rest if mode[0] > 0 else h_max)
         h_proposed = h
         hit_stop = False
@@ -1917,16 +2012,28 @@ def run(
                 y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded
             )
             e_kind, e_th, e_idx = _impact_event(theta, j, flag, grounded)
+            if flag == R_NONE and nf > 0:
+                e_kind, e_th, e_idx, flag = _scan(
+                    np.int64(0), t, h, y, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, grounded,
+                    e_kind, e_th, e_idx,
+                )  # fmt: skip
             if flag == R_NONE and mode[0] > 0:
                 e_kind, e_th, e_idx, flag = _first_release(
                     t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
                 )
+            if flag == R_NONE and sup[0] != 0.0 and pc[_PC_LOOP] == 0.0:
+                e_kind, e_th, e_idx, flag = _scan(
+                    np.int64(1), t, h, y, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, grounded,
+                    e_kind, e_th, e_idx,
+                )  # fmt: skip
             if flag == R_NONE and e_kind != EVN_NONE:
                 hh, hist, stepped, flag = step_to_event(
                     t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
                     hist, cnt,
                 )  # fmt: skip
                 at_break = False
+                if flag == R_NONE and stepped:
+                    flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
                 if flag == R_NONE:
                     if stepped:
                         n_steps += 1
@@ -1957,6 +2064,12 @@ def run(
                     h = h * _step_factor(err, safety, max_factor, err_exp)
                 continue
             hist = _append(hist, t, h, y, F)
+            if sup[0] != 0.0:
+                flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
+                if flag != R_NONE:
+                    status = ST_NEEDS_PYTHON
+                    reason = flag
+                    break
             n_steps += 1
             t = t_stop if hit_stop else t + h
             for c in range(dim):
@@ -1970,6 +2083,7 @@ def run(
                 if grounded[jj]:
                     _lift(y, grounded, stop_dof, stop_pos, stop_side)
                     break
+            _lift_unstuck(y, grounded, mdl)
             h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
                 at_a_stop = True
@@ -1979,7 +2093,7 @@ def run(
                     h_next = max(h_next, h)
             h = h_next
         if at_a_stop:
-            if kicks_due(t, kick_t, kick_i):
+            if kicks_due(t, kick_t, kick_i) or _off_due(t, pc):
                 rec = (imp, impn, ev, evn, pc, grounded)
                 kick_i, rec, heap, st = at_stop(
                     t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
@@ -1987,10 +2101,417 @@ def run(
                 imp, ev = rec[0], rec[2]
                 if st != ST_SUCCESS:
                     status = st
+                    reason = R_NONFINITE if st == ST_NEEDS_PYTHON else R_NONE
                     break
             rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
     rec = (imp, impn, ev, evn, pc, grounded)
     return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)
+
+
+# --- friction elements and the supervised loop ----------------------------------------------------
+# The state these helpers share, in arrays the other kernels already carry:
+#
+# * ``mode = [slot, mask, live, fbit, slip_0 .. slip_nf-1]``: the contact/stick mode (a stop j is
+#   bit j of mask, friction element e bit fbit + e, fbit = the number of stops), whether the
+#   delayed terms act now (_Integrator.delayed and _Integrator.loop), the slip directions,
+# * ``MD = [.. | MW^T | W^T | f]`` (n, 4 n + 2 + 3 nf): M^-1 w_e, w_e and f_e (row 0) per element,
+# * ``CI[slot, -2]``: the elements stuck in the mode (bit e), ``CI[slot, -1]``: its constraint rows,
+# * ``grounded[fbit + e]``: element e slips from zero relative velocity (_Integrator.unstuck),
+# * ``pc[4:]``: the supervisor: (present, loop on, below_since, off_at, on and off thresholds,
+#   hold, history steps before t_start); None is NaN.
+#
+# Every w_e has entries 0 and +-1 (Friction.direction), so the products with it are exact and
+# numpy's dot products of w_e (BLAS) give the same bits as the sums here in any order.
+_M_LIVE = 2
+_M_FBIT = 3
+_M_SLIP = 4
+_PC_SUP = 4
+_PC_LOOP = 5
+_PC_BELOW = 6
+_PC_OFF = 7
+_PC_ON = 8
+_PC_OFFTHR = 9
+_PC_HOLD = 10
+_PC_NPRE = 11
+_SLIP_TOL = 1e-14  # _Integrator.slip_tol
+_BRENTQ_RTOL = 8.881784197001252e-16  # scipy.optimize.brentq's default rtol (4 eps)
+
+
+@njit(cache=True, error_model="numpy")
+def _friction(out, off, MD, CI, slot, mode):
+    """Dynamics.accel's Coulomb forces: a - (f_e slip_e) M^-1 w_e for each element not stuck."""
+    n = MD.shape[0]
+    nf = mode.shape[0] - _M_SLIP
+    base = 4 * n + 2
+    stuck = CI[slot, CI.shape[1] - 2]
+    for e in range(nf):
+        if (stuck >> e) & 1:
+            continue
+        fe = MD[0, base + 2 * nf + e] * mode[_M_SLIP + e]
+        for i in range(n):
+            out[off + i] = out[off + i] - fe * MD[i, base + e]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _wdot(MD, e, v, off):
+    """w_e . v[off : off + n] (numpy's ``W[e] @ v``), left to right."""
+    n = MD.shape[0]
+    col = 4 * n + 2 + (MD.shape[1] - 4 * n - 2) // 3 + e
+    acc = MD[0, col] * v[off]
+    for k in range(1, n):
+        acc = acc + MD[k, col] * v[off + k]
+    return acc
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _stuck_lam(CI, slot, e, cw, cm):
+    """The constraint force of the stuck element e: lam[nc + its rank among the stuck]."""
+    below = CI[slot, CI.shape[1] - 2] & ((np.int64(1) << e) - 1)
+    r = CI[slot, 0]
+    while below:
+        r += below & 1
+        below >>= 1
+    return cw[cm + r]
+
+
+@njit(cache=True, error_model="numpy")
+def _first_slipping(mdl):
+    """The first stuck element whose force (lam_at's, in cw) exceeds f, else -1 (settle)."""
+    MD, CI, cw, mode = mdl[0], mdl[5], mdl[6], mdl[7]
+    nf = mode.shape[0] - _M_SLIP
+    slot = mode[0]
+    for e in range(nf):
+        if (CI[slot, CI.shape[1] - 2] >> e) & 1:
+            if abs(_stuck_lam(CI, slot, e, cw, mdl[4].shape[1])) > MD[0, MD.shape[1] - nf + e]:
+                return e
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_jumped(t, y, mdl, masks, ev, evn, pc):
+    """_Integrator.slip_jumped: stuck elements with a nonzero relative velocity slip."""
+    MD, CI, mode = mdl[0], mdl[5], mdl[7]
+    n = y.shape[0] // 2
+    nf = mode.shape[0] - _M_SLIP
+    for e in range(nf):
+        if (CI[mode[0], CI.shape[1] - 2] >> e) & 1:
+            rel = _wdot(MD, e, y, n)
+            if rel != 0.0:
+                mode[_M_SLIP + e] = 1 if rel > 0.0 else -1
+                _set_mask(mode, masks, mode[1] & ~(np.int64(1) << (mode[_M_FBIT] + e)))
+                ev = _event(ev, evn, pc, t, np.int64(EV_SLIP), e)
+    return ev
+
+
+@njit(cache=True, error_model="numpy")
+def _set_mask(mode, masks, mask):
+    """Enter the mode ``mask``; False (mode unchanged) if it is not tabulated."""
+    slot = _slot_of(masks, mask)
+    if slot < 0:
+        return False
+    mode[0] = slot
+    mode[1] = mask
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _stick_slip(t, y, e, unstick, abuf, mdl, hist, yd, masks, grounded, ev, evn, pc):
+    """_Integrator.stick (``unstick`` 0, y changed in place) or _Integrator.unstick (1).
+
+    stick: project the velocity onto the stuck mode and stick if the friction can hold the
+    force, else slip the other way; only from a mode where nothing else holds (the Python
+    engine's projection with other constraints is a BLAS product: R_PROJECTION hands the run
+    back). unstick: slip against the stuck element's force. Returns (ev, flag).
+    """
+    MD, CI, cw, mode = mdl[0], mdl[5], mdl[6], mdl[7]
+    n = y.shape[0] // 2
+    nf = mode.shape[0] - _M_SLIP
+    base = 4 * n + 2
+    bit = np.int64(1) << (mode[_M_FBIT] + e)
+    slot = mode[0]
+    if unstick == 0:
+        if mode[0] != 0:
+            return ev, R_PROJECTION
+        wv = _wdot(MD, e, y, n)
+        wmw = MD[0, base + nf + e] * MD[0, base + e]  # w_e . M^-1 w_e
+        for k in range(1, n):
+            wmw = wmw + MD[k, base + nf + e] * MD[k, base + e]
+        for i in range(n):
+            y[n + i] = y[n + i] - MD[i, base + e] * wv / wmw
+        slot = _slot_of(masks, mode[1] | bit)
+        if slot < 0:
+            return ev, R_CONTACTS
+    lam_at(abuf, t, y, slot, mdl, hist, yd)
+    le = _stuck_lam(CI, slot, e, cw, mdl[4].shape[1])
+    if unstick == 0 and abs(le) <= MD[0, base + 2 * nf + e]:
+        _set_mask(mode, masks, mode[1] | bit)
+        grounded[mode[_M_FBIT] + e] = False
+        return _event(ev, evn, pc, t, np.int64(EV_STICK), e), R_NONE
+    if le != le:
+        return ev, R_NONFINITE  # the Python engine raises on int(np.sign(nan))
+    mode[_M_SLIP + e] = -1 if le > 0.0 else 1  # -sign(le), or 1 at le = 0 (unstick)
+    grounded[mode[_M_FBIT] + e] = True
+    if unstick == 0:
+        return _event(ev, evn, pc, t, np.int64(EV_REVERSE), e), R_NONE
+    _set_mask(mode, masks, mode[1] & ~bit)
+    return _event(ev, evn, pc, t, np.int64(EV_SLIP), e), R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _set_loop(t, on, pc, mode, ev, evn, heap, nbh, T, depth, delayed):
+    """_Integrator.set_loop (``on`` 1 or 0: an int, not a literal bool); returns (ev, heap)."""
+    if (pc[_PC_LOOP] != 0.0) == (on != 0):
+        return ev, heap
+    pc[_PC_LOOP] = 1.0 if on != 0 else 0.0
+    mode[_M_LIVE] = 1 if delayed and on != 0 else 0
+    ev = _event(ev, evn, pc, t, np.int64(EV_LOOP_ON if on != 0 else EV_LOOP_OFF), np.int64(0))
+    pc[_PC_BELOW] = np.nan
+    pc[_PC_OFF] = np.nan
+    return ev, _add_jump(heap, nbh, t, T, max(depth - 1, 0), delayed)
+
+
+@njit(cache=True, error_model="numpy")
+def _sup_error(tq, y, hist, T, many, pc, out):
+    """_Integrator._sup_error at one time tq: max_i |x_i(tq) - x_i(tq - T)| (np.max: NaN wins).
+
+    The delayed state as History.evaluate_many (``many``: theta clipped to [0, 1] in the run's
+    own steps) or History.evaluate (clipped above only), from the right.
+    """
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    n = y.shape[0] // 2
+    x = tq - T
+    nh = nhist[0]
+    k = -1
+    if nh > 0:
+        k = _segment(t0, nh, x + 4e-15 * max(1.0, abs(x)), np.int64(2), nhist[1])
+    if k < 0:
+        for c in range(n):
+            out[c] = y_hist[c]
+    else:
+        nhist[1] = k
+        th = (x - t0[k]) / hs[k]
+        if th > 1.0:
+            th = 1.0
+        if many != 0 and k >= pc[_PC_NPRE] and th < 0.0:
+            th = 0.0
+        dense_eval(out, th, Y0[k], FF[k])
+    m = abs(y[0] - out[0])
+    for i in range(1, n):
+        d = abs(y[i] - out[i])
+        if m == m and (d != d or d > m):
+            m = d
+    return m
+
+
+@njit(cache=True, error_model="numpy")
+def _event_g(kind, e, theta, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, grounded):
+    """The event functions of _Integrator.event_functions and update_supervisor at theta.
+
+    EVN_SLIP (stuck e: f - |lam_e|), EVN_STICK (slipping e: slip_e w_e . v, + slip_tol if it
+    slips from zero), EVN_LOOP_ON (on_threshold - error), else the error - off_threshold.
+    """
+    MD, CI, cw, mode = mdl[0], mdl[5], mdl[6], mdl[7]
+    n = y0.shape[0] // 2
+    dense_eval(ybuf, theta, y0, F)
+    if kind == EVN_SLIP:
+        lam_at(abuf, t + theta * h, ybuf, mode[0], mdl, hist, yd)
+        nf = mode.shape[0] - _M_SLIP
+        return MD[0, 4 * n + 2 + 2 * nf + e] - abs(_stuck_lam(CI, mode[0], e, cw, mdl[4].shape[1]))
+    if kind == EVN_STICK:
+        g = mode[_M_SLIP + e] * _wdot(MD, e, ybuf, n)
+        if grounded[mode[_M_FBIT] + e]:
+            g = g + _SLIP_TOL
+        return g
+    err = _sup_error(t + theta * h, ybuf, hist, mdl[2], np.int64(1), pc, abuf)
+    if kind == EVN_LOOP_ON:
+        return pc[_PC_ON] - err
+    return err - pc[_PC_OFFTHR]
+
+
+@njit(cache=True, error_model="numpy")
+def brentq_event(kind, e, xa, xb, xtol, rtol, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, gr):
+    """brentq_poly's algorithm on :func:`_event_g`; returns (root, flag 0 ok / R_*)."""
+    xpre = xa
+    xcur = xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    fpre = _event_g(kind, e, xpre, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, gr)
+    if math.isnan(fpre):
+        return xpre, R_NONFINITE
+    fcur = _event_g(kind, e, xcur, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, gr)
+    if math.isnan(fcur):
+        return xcur, R_NONFINITE
+    if fpre == 0.0:
+        return xpre, R_NONE
+    if fcur == 0.0:
+        return xcur, R_NONE
+    if _signbit(fpre) == _signbit(fcur):
+        return 0.0, R_BRACKET
+    for _ in range(100):
+        done, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur = _brent_iteration(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
+            return xcur, R_NONE
+        fcur = _event_g(kind, e, xcur, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, gr)
+        if math.isnan(fcur):
+            return xcur, R_NONFINITE
+    return xcur, R_NOCONV
+
+
+@njit(cache=True, error_model="numpy")
+def _scan(loop_on, t, h, y0, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, gr, e_kind, e_th, e_idx):
+    """A part of _Integrator.find_event; returns (kind, theta, index, flag).
+
+    The friction elements' slip or stick functions in order (``loop_on`` 0), or the
+    supervisor's switch on (1). Each is sampled at ``th``, Brent's method on its first sign
+    change (0 if it starts at or below zero), taken if earlier than the event found so far (an
+    earlier one wins a tie).
+    """
+    CI, mode = mdl[5], mdl[7]
+    m = th.shape[0] - 1
+    for e in range(1 if loop_on != 0 else mode.shape[0] - _M_SLIP):
+        kind = EVN_LOOP_ON
+        if loop_on == 0:
+            kind = EVN_SLIP if (CI[mode[0], CI.shape[1] - 2] >> e) & 1 else EVN_STICK
+        for k in range(m + 1):
+            gs[k] = _event_g(kind, e, th[k], t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, gr)
+        found = False
+        root = 0.0
+        for k in range(1, m + 1):
+            if e_kind != EVN_NONE and th[k - 1] > e_th:
+                break
+            if gs[k] <= 0.0 and gs[k - 1] > 0.0:
+                root, flag = brentq_event(
+                    kind, e, th[k - 1], th[k], 1e-15, 1e-15, t, h, y0, F, ybuf, abuf, mdl, hist,
+                    yd, pc, gr,
+                )  # fmt: skip
+                if flag != R_NONE:
+                    return e_kind, e_th, e_idx, flag
+                found = True
+                break
+            if gs[k] <= 0.0 and gs[k - 1] <= 0.0 and k == 1:
+                found = True
+                break
+        if found and (e_kind == EVN_NONE or root < e_th):
+            e_kind = kind
+            e_th = root
+            e_idx = e
+    return e_kind, e_th, e_idx, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, gr):
+    """_Integrator.update_supervisor on the step just stored (the history's last); a flag."""
+    if pc[_PC_SUP] == 0.0 or pc[_PC_LOOP] == 0.0:
+        return R_NONE
+    t0, hs, Y0, FF, nhist, _ = hist
+    i = nhist[0] - 1
+    t = t0[i]
+    h = hs[i]
+    m = th.shape[0] - 1
+    above = -1
+    for k in range(m + 1):
+        dense_eval(ybuf, th[k], Y0[i], FF[i])
+        if (
+            _sup_error(t + th[k] * h, ybuf, hist, mdl[2], np.int64(1), pc, abuf) - pc[_PC_OFFTHR]
+            >= 0.0
+        ):
+            above = k
+    if above < 0:
+        if math.isnan(pc[_PC_BELOW]):
+            pc[_PC_BELOW] = t
+    elif above == m:
+        pc[_PC_BELOW] = np.nan
+    else:
+        root, flag = brentq_event(
+            np.int64(EVN_NONE),
+            np.int64(0),
+            th[above],
+            th[above + 1],
+            1e-15,
+            _BRENTQ_RTOL,
+            t,
+            h,
+            Y0[i],
+            FF[i],
+            ybuf,
+            abuf,
+            mdl,
+            hist,
+            yd,
+            pc,
+            gr,
+        )
+        if flag != R_NONE:
+            return flag
+        pc[_PC_BELOW] = t + h * root
+    pc[_PC_OFF] = pc[_PC_BELOW] + pc[_PC_HOLD] * mdl[2]  # NaN (None) stays NaN
+    return R_NONE
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _off_due(t, pc):
+    """Whether _Integrator.at_stop switches the loop off at t."""
+    return pc[_PC_OFF] == pc[_PC_OFF] and t >= pc[_PC_OFF] * (1 - 1e-15)
+
+
+@njit(cache=True, error_model="numpy")
+def _lift_unstuck(y, grounded, mdl):
+    """_Integrator.lift for the friction elements: slipping from zero no more once |w . v| > tol."""
+    mode = mdl[7]
+    n = y.shape[0] // 2
+    nf = mode.shape[0] - _M_SLIP
+    for e in range(nf):
+        if grounded[mode[_M_FBIT] + e] and abs(_wdot(mdl[0], e, y, n)) > _SLIP_TOL:
+            grounded[mode[_M_FBIT] + e] = False
+
+
+@njit(cache=True, error_model="numpy")
+def _settle_friction(y, mdl, grounded):
+    """The slip directions of _Integrator.settle; returns (changed, flag)."""
+    MD, CI, mode = mdl[0], mdl[5], mdl[7]
+    n = y.shape[0] // 2
+    nf = mode.shape[0] - _M_SLIP
+    changed = False
+    for e in range(nf):
+        if (CI[mode[0], CI.shape[1] - 2] >> e) & 1:
+            continue
+        rel = _wdot(MD, e, y, n)
+        if grounded[mode[_M_FBIT] + e] and abs(rel) <= _SLIP_TOL:
+            continue
+        if rel != rel:
+            return changed, R_NONFINITE  # int(np.sign(nan)) raises in the Python engine
+        if rel != 0.0:
+            sg = 1 if rel > 0.0 else -1
+            if sg != mode[_M_SLIP + e]:
+                mode[_M_SLIP + e] = sg
+                changed = True
+    return changed, R_NONE
+
+
+@njit(cache=True, error_model="numpy")
+def _fs_state(MD, ns, delayed, sup, npre):
+    """The mode array and the pending/supervisor record ``pc`` of a run at its start."""
+    n = MD.shape[0]
+    nf = (MD.shape[1] - 4 * n - 2) // 3
+    mode = np.zeros(_M_SLIP + nf, np.int64)
+    mode[_M_LIVE] = 1 if delayed and sup[1] != 0.0 else 0
+    mode[_M_FBIT] = ns
+    for e in range(nf):
+        mode[_M_SLIP + e] = 1
+    pc = np.zeros(12)
+    pc[_PC_SUP] = sup[0]
+    pc[_PC_LOOP] = sup[1]
+    pc[_PC_BELOW] = np.nan
+    pc[_PC_OFF] = np.nan
+    pc[_PC_ON] = sup[2]
+    pc[_PC_OFFTHR] = sup[3]
+    pc[_PC_HOLD] = sup[4]
+    pc[_PC_NPRE] = npre
+    return mode, pc
 
 
 # --- numba's on-disk cache in the user's cache directory -----------------------------------------

@@ -84,6 +84,7 @@ R_NONFINITE = 5  # non-finite interpolant or event function (Python raises an er
 R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
 R_CONTACTS = 7  # a contact mode the wrapper did not tabulate (compiled.contact_tables)
 R_DIVERGED = 8  # not a hand-back: an event step overflowed (the run ends with ST_DIVERGED)
+R_PROJECTION = 9  # a friction element sticks while other constraints hold (a BLAS projection)
 
 #: the most stops the compiled engine lets masses rest on at once (all such contact modes are
 #: tabulated before the run: 1 + ns + ns (ns - 1) / 2 + ... of them)
@@ -100,6 +101,11 @@ REASONS = {
         "stops), on two stops of one DOF, or on a stop beyond the 62nd (contact modes the "
         "compiled engine does not tabulate)"
     ),
+    R_PROJECTION: (
+        "a friction element would stick while a mass rests on a stop or another element sticks "
+        "(the Python engine projects the velocity there with numpy's BLAS products, whose "
+        "summation order the kernels do not reproduce)"
+    ),
 }
 
 # --- mode events as the kernels record them (RECORDED_EVENTS names them) -----------------------
@@ -107,15 +113,40 @@ EV_KICK = 0
 EV_CONTACT = 1
 EV_CHATTER = 2
 EV_RELEASE = 3
+EV_STICK = 4  # detail "friction e"
+EV_SLIP = 5  # detail "friction e"
+EV_REVERSE = 6  # a slip, detail "friction e reverses" (a stick refused: _Integrator.stick)
+EV_LOOP_ON = 7
+EV_LOOP_OFF = 8
 
 #: the EventKind of each EV_* code
-RECORDED_EVENTS = (EventKind.KICK, EventKind.CONTACT, EventKind.CHATTER, EventKind.RELEASE)
+RECORDED_EVENTS = (
+    EventKind.KICK,
+    EventKind.CONTACT,
+    EventKind.CHATTER,
+    EventKind.RELEASE,
+    EventKind.STICK,
+    EventKind.SLIP,
+    EventKind.SLIP,
+    EventKind.LOOP_ON,
+    EventKind.LOOP_OFF,
+)
 
 # --- the event a step ends at (find_event's name; STEP_EVENTS names them) ----------------------
 EVN_NONE = 0
 EVN_IMPACT = 1
 EVN_TOUCHDOWN = 2
 EVN_RELEASE = 3
+EVN_STICK = 4
+EVN_SLIP = 5
+EVN_LOOP_ON = 6
 
 #: the name of each EVN_* code, as the Python engine's find_event returns it
-STEP_EVENTS = {EVN_IMPACT: "impact", EVN_TOUCHDOWN: "touchdown", EVN_RELEASE: "release"}
+STEP_EVENTS = {
+    EVN_IMPACT: "impact",
+    EVN_TOUCHDOWN: "touchdown",
+    EVN_RELEASE: "release",
+    EVN_STICK: "stick",
+    EVN_SLIP: "slip",
+    EVN_LOOP_ON: "loop_on",
+}

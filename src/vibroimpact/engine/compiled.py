@@ -11,18 +11,24 @@ machine); numba caches them in the user's cache directory (:func:`numba_cache_di
 later processes load them in about 0.4 s. :func:`kernels_cached` tells whether the next run
 compiles.
 
-What is compiled: :class:`LinearSystem` with any number of DOFs and stops, no friction elements,
-``loop_mode`` 'on' or 'off', kicks, a constant or tabulated (:class:`~.history.OrbitHistory`)
-initial history, and the contact modes (masses resting on stops after a chatter sequence, a
-plastic impact or a touchdown, released where the contact force changes sign or by a kick),
-with the Python engine's matrices (:func:`.dynamics.contact_tables`). Everything else falls back
-to the Python engine:
+What is compiled: :class:`LinearSystem` with any number of DOFs and stops, up to
+``MAX_FRICTION`` (4) friction elements, ``loop_mode`` 'on', 'off' or 'supervised' with or
+without a :class:`~.options.Supervisor`, kicks, a constant or tabulated
+(:class:`~.history.OrbitHistory`) initial history, the contact modes (masses resting on stops
+after a chatter sequence, a plastic impact or a touchdown, released where the contact force
+changes sign or by a kick) and the stick modes of the friction elements (sticking where the
+relative velocity reaches zero and the friction can hold, slipping where the force exceeds f
+or an impact or kick moves the pair), with the Python engine's matrices
+(:func:`.dynamics.contact_tables`, ``Dynamics.constraints``). Everything else
+falls back to the Python engine:
 
-* statically (before the run): friction elements, ``loop_mode='supervised'`` or a supervisor,
-  numba not installed;
+* statically (before the run): more than ``MAX_FRICTION`` friction elements (or more than
+  62 stops and elements, or more than 4096 contact and stick modes), numba not installed;
 * during the run: masses resting on more than ``codes.MAX_CONTACTS`` (3) stops at once (fewer
-  with over 29 stops), on two stops of one DOF, or on a stop past the 62nd, and the rare
-  numerical failures on which the Python engine raises (``codes.REASONS``).
+  with over 29 stops), on two stops of one DOF, or on a stop past the 62nd; a friction element
+  that would stick while a mass rests on a stop or another element sticks (the Python engine
+  projects the velocity there with numpy's BLAS products, ``codes.R_PROJECTION``); and the
+  rare numerical failures on which the Python engine raises (``codes.REASONS``).
 
 :func:`integrate_compiled` raises :class:`~.codes.NeedsPythonEngine` in those cases;
 :func:`integrate_auto` catches it and runs the Python engine from the start instead, recording
@@ -45,7 +51,7 @@ from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import codes
 from . import tableau as tb
 from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
-from .dynamics import Dynamics, contact_tables, pack_model
+from .dynamics import MAX_MODES, Dynamics, Mode, contact_tables, pack_model
 from .history import POWER_MATRIX, initial_breakpoints
 from .integrator import (
     BRACKET_TRIES,
@@ -121,15 +127,20 @@ def _kernels():
     return k
 
 
+#: the most friction elements the compiled engine takes (each doubles the modes tabulated)
+MAX_FRICTION = 4
+
+
 def compiled_unsupported_reason(
     system: Any, loop_mode: str, supervisor: Supervisor | None = None
 ) -> str | None:
     """Why the compiled engine cannot run this case, or None if it can (before the run)."""
-    if system.friction:
-        return "friction elements"
-    if supervisor is not None or loop_mode == "supervised":
-        return "a supervised loop"
-    if loop_mode not in ("on", "off"):
+    nf = len(system.friction)
+    if nf > MAX_FRICTION:
+        return f"more than {MAX_FRICTION} friction elements ({nf})"
+    if nf and len(system.stops) + nf > 62:
+        return "more than 62 stops and friction elements (a mode is a bit mask)"
+    if loop_mode not in ("on", "off", "supervised"):
         return f"loop_mode {loop_mode!r}"
     return None
 
@@ -165,14 +176,24 @@ def integrate_compiled(
         raise NeedsPythonEngine(why)
     k = _kernels()
     args = _kernel_arguments(
-        system, t_end, x0, v0, y_hist, float(t_start), options, loop_mode, kicks, initial
+        system,
+        t_end,
+        x0,
+        v0,
+        y_hist,
+        float(t_start),
+        options,
+        loop_mode,
+        kicks,
+        initial,
+        supervisor,
     )
     try:
         with signals_deferred():  # see vibroimpact.signals: never inside numba's compiler
             out = k.run(*args[:15], bool(_shortcut), *args[15:])
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
-    return _trajectory(out, system, float(t_start), args[3], options, loop_mode, initial)
+    return _trajectory(out, system, float(t_start), args[3], options, loop_mode, initial, args[-1])
 
 
 def _kernel_arguments(
@@ -186,12 +207,13 @@ def _kernel_arguments(
     loop_mode: str,
     kicks: tuple[Kick, ...],
     initial: Any,
+    supervisor: Supervisor | None = None,
 ) -> tuple:
     """The arguments of ``_kernels.run`` (all but ``shortcut``, which follows the 15th)."""
     n = system.n_dof
     dyn = Dynamics(system)
     delayed = bool(system.has_loop and loop_mode != "off")
-    mdl = (pack_model(dyn), float(system.omega), float(system.delay), delayed)
+    mdl = (_packed_model(dyn), float(system.omega), float(system.delay), delayed)
     stops = system.stops
     stop_arrays = (
         np.array([st.dof for st in stops], dtype=np.int64),
@@ -226,7 +248,7 @@ def _kernel_arguments(
         int(BRACKET_TRIES),
         breakpoint_tables(mdl[0], largest_step(system, opt, delayed), opt),
     )
-    masks, CT, CI = contact_tables(system, dyn)
+    masks, CT, CI = _mode_tables(system, dyn)
     th = np.linspace(0.0, 1.0, opt.event_samples + 1)
     y_start = np.concatenate([x0, v0]).astype(float)
     hist0 = np.array(y_hist, dtype=float)
@@ -247,6 +269,14 @@ def _kernel_arguments(
         initial_breakpoints(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed),
         dtype=float,
     )
+    sup = supervisor
+    loop0 = loop_mode == "on" or (sup is not None and sup.start_on)
+    sup_arr = np.array(
+        [0.0, float(loop0), 0.0, 0.0, 0.0]
+        if sup is None
+        else [1.0, float(loop0), sup.on_threshold, sup.off_threshold, sup.hold],
+        dtype=float,
+    )
     return (
         (t_start, float(t_end), y_start, hist0, mdl)
         + stop_arrays
@@ -254,8 +284,70 @@ def _kernel_arguments(
         + (tab, ctrl)
         + (masks, CT, CI, th)
         + pre
-        + (pre_breaks,)
+        + (pre_breaks, sup_arr)
     )
+
+
+def _packed_model(dyn: Dynamics) -> np.ndarray:
+    """:func:`.dynamics.pack_model` with the friction elements' columns [M^-1 W^T | W^T | f].
+
+    ``f`` in row 0 (the other rows repeat it); see the friction section of ``_kernels``.
+    """
+    MD = pack_model(dyn)
+    nf = len(dyn.fric)
+    if not nf:
+        return MD
+    fr = np.repeat(dyn.f[None, :], dyn.n, axis=0)
+    return np.ascontiguousarray(np.hstack([MD, dyn.MW.T, dyn.W.T, fr]), dtype=float)
+
+
+def _mode_tables(system: Any, dyn: Dynamics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`.dynamics.contact_tables`, with every set of stuck friction elements added.
+
+    A friction element e is bit ``len(stops) + e`` of a mode's mask; its constraint row follows
+    the contacts' (as in :meth:`.Dynamics.constraints`, whose matrices these are). ``CI`` gets
+    two columns: the mode's stuck elements (a bit each) and its number of constraint rows.
+    """
+    masks, CT, CI = contact_tables(system, dyn)
+    nf = len(system.friction)
+    if not nf:
+        return masks, CT, np.hstack([CI, np.zeros_like(CI[:, :1]), CI[:, :1]])
+    if len(masks) << nf > MAX_MODES:
+        raise NeedsPythonEngine(f"more than {MAX_MODES} contact and stick modes")
+    ns, n = len(system.stops), system.n_dof
+    cmc = CT.shape[1]
+    cm = cmc + nf
+    modes = []
+    for slot in range(len(masks)):
+        contact = [int(j) for j in CI[slot, 1 : 1 + CI[slot, 0]]]
+        for bits in range(1 << nf):
+            stuck = [e for e in range(nf) if bits >> e & 1]
+            if not contact and not stuck:
+                modes.append((0, contact, stuck, None))
+                continue
+            try:
+                con = dyn.constraints(Mode(frozenset(contact), frozenset(stuck), ()))
+            except np.linalg.LinAlgError:  # S singular: the Python engine raises there
+                continue
+            modes.append((int(masks[slot]) | (bits << ns), contact, stuck, con))
+    modes.sort(key=lambda m: m[0])
+    masks = np.array([m[0] for m in modes], dtype=np.int64)
+    CT = np.zeros((len(modes), cm, 2 * n + cm))
+    CI = np.zeros((len(modes), 3 + 2 * cm), dtype=np.int64)
+    for slot, (_, contact, stuck, con) in enumerate(modes):
+        if con is None:
+            continue
+        G, MGt, Sinv, fixed = con
+        nc, nr = len(contact), len(contact) + len(stuck)
+        CI[slot, 0] = nc
+        CI[slot, 1 : 1 + nc] = contact
+        CI[slot, 1 + cm : 1 + cm + nc] = fixed
+        CI[slot, 1 + 2 * cm] = sum(1 << e for e in stuck)
+        CI[slot, 2 + 2 * cm] = nr
+        CT[slot, :nr, :n] = G
+        CT[slot, :nr, n : 2 * n] = MGt.T
+        CT[slot, :nr, 2 * n : 2 * n + nr] = -Sinv
+    return masks, CT, CI
 
 
 def _trajectory(
@@ -266,8 +358,12 @@ def _trajectory(
     opt: SolverOptions,
     loop_mode: str,
     initial: Any,
+    sup: np.ndarray,
 ) -> Trajectory:
-    """The Trajectory of the kernel's result (or the error the Python engine would raise)."""
+    """The Trajectory of the kernel's result (or the error the Python engine would raise).
+
+    ``sup``: the kernel's supervisor argument (its second entry: the loop is on at the start).
+    """
     n = system.n_dof
     stops = system.stops
     (status, reason, t, y, nh, t0, hs, Y0, FF, imp, ev, n_rejected, n_fev, n_stalled, last) = out
@@ -304,15 +400,19 @@ def _trajectory(
         (float(r[0]), int(stops[int(r[1])].dof), int(r[1]), float(r[2]), float(r[3])) for r in imp
     ]
     events = tuple(
-        Event(
-            float(e[0]),
-            RECORDED_EVENTS[int(e[1])],
-            f"{'dof' if int(e[1]) == codes.EV_KICK else 'stop'} {int(e[2])}",
-        )
-        for e in ev
+        Event(float(e[0]), RECORDED_EVENTS[int(e[1])], _detail(int(e[1]), int(e[2]))) for e in ev
     )
-    loop_on = loop_mode == "on"
-    li = np.array([[t_start, t]] if loop_on else [], dtype=float).reshape(-1, 2)
+    # _Integrator.loop_intervals: from the start if the loop is on then, and between the
+    # supervisor's switches (each one an event)
+    li_rows = [[t_start, math.nan]] if sup[1] != 0.0 else []
+    for e in events:
+        if e.kind is codes.EventKind.LOOP_ON:
+            li_rows.append([e.t, math.nan])
+        elif e.kind is codes.EventKind.LOOP_OFF:
+            li_rows[-1][1] = e.t
+    if li_rows and math.isnan(li_rows[-1][1]):
+        li_rows[-1][1] = t
+    li = np.array(li_rows, dtype=float).reshape(-1, 2)
     for a in (t0, hs, Y0, FF, li):
         a.setflags(write=False)
     return Trajectory(
@@ -335,6 +435,19 @@ def _trajectory(
         loop_mode=loop_mode,
         info={"n_rejected": int(n_rejected), "n_fev": int(n_fev), "engine": "compiled"},
     )
+
+
+def _detail(code: int, idx: int) -> str:
+    """The detail of a recorded event, as the Python engine writes it."""
+    if code == codes.EV_KICK:
+        return f"dof {idx}"
+    if code in (codes.EV_STICK, codes.EV_SLIP):
+        return f"friction {idx}"
+    if code == codes.EV_REVERSE:
+        return f"friction {idx} reverses"
+    if code in (codes.EV_LOOP_ON, codes.EV_LOOP_OFF):
+        return ""
+    return f"stop {idx}"
 
 
 def integrate_auto(
