@@ -113,28 +113,31 @@ def test_simulate_json_grazing_engine_steps_tolerances_start(chatter_run, capsys
 
 
 def test_simulate_json_python_engine_says_why(capsys):
-    """A supervised loop runs in the Python engine, and the JSON says so and why; independently,
-    the compiled engine asked for explicitly refuses that case."""
+    """A friction element that sticks while the mass rests on the stop (R = 0) runs in the
+    Python engine, and the JSON says so and why; independently, the compiled engine asked for
+    explicitly refuses that case."""
     rc, out, _ = run(
         capsys,
         "simulate",
         "--preset",
-        "paper-1dof",
+        "paper-2dof",
+        "--set",
+        "f=0.3",
+        "--set",
+        "R=0",
         "--t-end",
-        "5",
-        "--loop",
-        "supervised",
+        "100",
         "--rtol",
         "1e-9",
-        "--x0=-0.001",
+        "--x0=-0.001,0",
         "--json",
     )
     got = json.loads(out)
     assert rc == 0
-    assert got["engine"]["name"] == "python" and "supervis" in got["engine"]["reason"]
-    assert got["tolerances"]["rtol"] == 1e-9 and got["start"]["x0"] == [-0.001]
+    assert got["engine"]["name"] == "python" and "would stick" in got["engine"]["reason"]
+    assert got["tolerances"]["rtol"] == 1e-9 and got["start"]["x0"] == [-0.001, 0.0]
     with pytest.raises(ParameterError):
-        vi.simulate(vi.preset("paper-1dof"), 5.0, loop="supervised", engine="compiled")
+        vi.simulate(vi.preset("paper-2dof", f=0.3, R=0.0), 100.0, engine="compiled")
 
 
 # --- kicks --------------------------------------------------------------------------------------
@@ -284,8 +287,8 @@ def test_analyses_refuse_friction_in_one_line(capsys, argv):
 
 
 def test_friction_run_stick_regimes_and_engine_reason(capsys):
-    """A friction run says the Python engine ran because of the friction elements; its 'stick'
-    regimes are ``Trajectory.regimes()`` and, independently, in each the two masses move
+    """A friction run says the compiled engine ran it (issue 15; the Python engine before); its
+    'stick' regimes are ``Trajectory.regimes()`` and, independently, in each the two masses move
     together (|v1 - v2| < 1e-9 m/s at interior points: the stuck pair's relative velocity is
     held at zero, up to the dense output's error at rtol 1e-10)."""
     rc, out, _ = run(
@@ -294,8 +297,8 @@ def test_friction_run_stick_regimes_and_engine_reason(capsys):
     assert rc == 0
     got = json.loads(out)
     tr = vi.simulate(vi.preset("paper-2dof", f=0.1), 40.0)
-    assert got["engine"] == {"name": "python", "reason": tr.info["fallback"]}
-    assert "friction" in got["engine"]["reason"]
+    assert got["engine"] == {"name": "compiled", "reason": None}
+    assert tr.info["engine"] == "compiled"
     assert got["regimes"] == [
         {"t_start": a, "t_end": b, "regime": label} for a, b, label in tr.regimes()
     ]

@@ -407,21 +407,20 @@ def test_more_than_three_contacts_at_once_need_the_python_engine():
     assert [e.kind for e in auto.events] == ["contact"] * 4
 
 
-def test_friction_and_supervisor_are_left_to_the_python_engine():
+def test_friction_and_supervisor_run_compiled():
+    # issue 15: both ran in the Python engine before (test_friction_kernel.py and
+    # test_supervisor_kernel.py compare them with it to the bit)
     model = vi.preset("paper-2dof", q=-0.05, f=0.01)
     system = model.system()
     assert system.friction
     args = _arguments(system)
-    with pytest.raises(NeedsPythonEngine, match="friction"):
-        integrate_compiled(system, 10.0, **args)
-    assert integrate_auto(system, 10.0, **args).info["fallback"] == "friction elements"
+    auto = integrate_auto(system, 10.0, **args)
+    assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
     s1 = vi.preset("paper-1dof", q=-0.01).system()
     sup = vi.Supervisor(on_threshold=1e-5, off_threshold=1e-6)
     args = _arguments(s1, loop="supervised")
-    with pytest.raises(NeedsPythonEngine, match="supervised"):
-        integrate_compiled(s1, 10.0, supervisor=sup, **args)
     auto = integrate_auto(s1, 10.0, supervisor=sup, **args)
-    assert auto.info["engine"] == "python"
+    assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
 
 
 def test_the_compiled_path_is_used_where_it_applies():
