@@ -254,10 +254,10 @@ class Trajectory:
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         scalar = np.ndim(t) == 0
-        out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(None))
+        out = self.dense_columns(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(None))
         return out[0] if scalar else out
 
-    def _dense(self, tt: np.ndarray, side: str, cols: slice) -> np.ndarray:
+    def dense_columns(self, tt: np.ndarray, side: str, cols: slice) -> np.ndarray:
         """:meth:`state` at the times ``tt`` (1-D) for the state components ``cols`` only."""
         if np.any(tt > self.t_end + 1e-12 * max(1.0, abs(self.t_end))):
             raise ValueError(f"t = {tt.max()!r} is after the end of the run ({self.t_end!r})")
@@ -301,7 +301,9 @@ class Trajectory:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         if self.system is None:
             raise self._built_in_only("x()")
-        out = self._dense(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof))
+        out = self.dense_columns(
+            np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof)
+        )
         return out[0] if np.ndim(t) == 0 else out
 
     def v(self, t: ArrayLike, side: str = "right") -> np.ndarray:

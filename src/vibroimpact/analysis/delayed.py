@@ -255,7 +255,7 @@ def delayed_spectrum(
         logs.append(math.log(nu))
         pats.append(pat)
         u /= nu
-    rate, err = _growth_rate(np.asarray(logs))
+    rate, err = growth_rate(np.asarray(logs))
     last = "".join(pats[-8:])
     pattern = last[0] if len(set(last)) == 1 else last
     return DelayedSpectrum(mults, radius, rate, pattern, N, err + disc)
@@ -273,7 +273,7 @@ def _bump_average(x: np.ndarray) -> float:
     return float(w @ x / w.sum())
 
 
-def _growth_rate(logs: np.ndarray) -> tuple[float, float]:
+def growth_rate(logs: np.ndarray) -> tuple[float, float]:
     """The asymptotic rate from the per-period log-growth ``logs``, and its estimated error.
 
     The rate is the weighted average over the second half (the transient of the start vector

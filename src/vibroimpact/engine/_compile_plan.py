@@ -5,21 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 0.885,
+ "child_start": 0.798,
  "functions": [
+  {
+   "key": "_fs_state",
+   "name": "_fs_state",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
+   "callees": [],
+   "seconds": 0.396
+  },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.414
+   "seconds": 0.573
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.149
+   "seconds": 0.275
   },
   {
    "key": "_window_push",
@@ -28,14 +35,28 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.195
+   "seconds": 0.212
+  },
+  {
+   "key": "_slot_of",
+   "name": "_slot_of",
+   "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
+   "callees": [],
+   "seconds": 0.09
+  },
+  {
+   "key": "_friction",
+   "name": "_friction",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.122
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.349
+   "seconds": 0.235
   },
   {
    "key": "_contact",
@@ -44,16 +65,132 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.207
+   "seconds": 0.176
+  },
+  {
+   "key": "lam_at",
+   "name": "lam_at",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_contact",
+    "_friction"
+   ],
+   "seconds": 2.364
+  },
+  {
+   "key": "_set_mask",
+   "name": "_set_mask",
+   "signature": "(Array(int64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64)",
+   "callees": [
+    "_slot_of"
+   ],
+   "seconds": 0.076
+  },
+  {
+   "key": "_row_add",
+   "name": "_row_add",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
+   "callees": [
+    "_grow2"
+   ],
+   "seconds": 0.153
+  },
+  {
+   "key": "_flush",
+   "name": "_flush",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_row_add"
+   ],
+   "seconds": 0.176
+  },
+  {
+   "key": "_event",
+   "name": "_event",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, int64)",
+   "callees": [
+    "_flush",
+    "_row_add"
+   ],
+   "seconds": 0.339
+  },
+  {
+   "key": "_stick_slip",
+   "name": "_stick_slip",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, int64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_event",
+    "_set_mask",
+    "_slot_of",
+    "lam_at"
+   ],
+   "seconds": 0.874
+  },
+  {
+   "key": "_sup_error",
+   "name": "_sup_error",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.786
+  },
+  {
+   "key": "_set_loop",
+   "name": "_set_loop",
+   "signature": "(float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, int64, bool)",
+   "callees": [
+    "_event",
+    "_window_push"
+   ],
+   "seconds": 0.362
+  },
+  {
+   "key": "_leave",
+   "name": "_leave",
+   "signature": "(Array(int64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64)",
+   "callees": [
+    "_slot_of"
+   ],
+   "seconds": 0.075
+  },
+  {
+   "key": "_first_slipping",
+   "name": "_first_slipping",
+   "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
+   "callees": [],
+   "seconds": 0.209
+  },
+  {
+   "key": "_settle_friction",
+   "name": "_settle_friction",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.318
+  },
+  {
+   "key": "_settle",
+   "name": "_settle",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64)",
+   "callees": [
+    "_event",
+    "_first_slipping",
+    "_leave",
+    "_set_loop",
+    "_settle_friction",
+    "_stick_slip",
+    "_sup_error",
+    "lam_at"
+   ],
+   "seconds": 1.148
   },
   {
    "key": "rhs",
    "name": "rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [
-    "_contact"
+    "_contact",
+    "_friction"
    ],
-   "seconds": 1.895
+   "seconds": 2.137
   },
   {
    "key": "initial_step",
@@ -62,16 +199,17 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.753
+   "seconds": 0.732
   },
   {
    "key": "rk_step_dense",
    "name": "rk_step_dense",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [
-    "_contact"
+    "_contact",
+    "_friction"
    ],
-   "seconds": 1.92
+   "seconds": 2.106
   },
   {
    "key": "_finite",
@@ -85,14 +223,14 @@ PLAN = {
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.663
+   "seconds": 0.467
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 1.026
+   "seconds": 0.712
   },
   {
    "key": "first_impact",
@@ -102,16 +240,36 @@ PLAN = {
     "_eig_companion",
     "brentq_poly"
    ],
-   "seconds": 0.864
+   "seconds": 0.845
   },
   {
-   "key": "lam_at",
-   "name": "lam_at",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True))",
+   "key": "_event_g",
+   "name": "_event_g",
+   "signature": "(int64, int64, float64, float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [
-    "_contact"
+    "_sup_error",
+    "lam_at"
    ],
-   "seconds": 2.471
+   "seconds": 1.036
+  },
+  {
+   "key": "brentq_event",
+   "name": "brentq_event",
+   "signature": "(int64, int64, float64, float64, float64, float64, float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_event_g"
+   ],
+   "seconds": 0.989
+  },
+  {
+   "key": "_scan",
+   "name": "_scan",
+   "signature": "(int64, float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), int64, float64, int64)",
+   "callees": [
+    "_event_g",
+    "brentq_event"
+   ],
+   "seconds": 0.92
   },
   {
    "key": "_release_g",
@@ -120,7 +278,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.585
+   "seconds": 0.544
   },
   {
    "key": "brentq_release",
@@ -129,7 +287,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.865
+   "seconds": 0.932
   },
   {
    "key": "_first_release",
@@ -139,7 +297,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.724
+   "seconds": 0.875
   },
   {
    "key": "rk_step",
@@ -148,7 +306,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.588
+   "seconds": 0.669
   },
   {
    "key": "brentq_gap",
@@ -157,7 +315,7 @@ PLAN = {
    "callees": [
     "rk_step"
    ],
-   "seconds": 1.129
+   "seconds": 1.227
   },
   {
    "key": "refine_impact",
@@ -167,7 +325,7 @@ PLAN = {
     "brentq_gap",
     "rk_step"
    ],
-   "seconds": 1.229
+   "seconds": 1.323
   },
   {
    "key": "dense",
@@ -176,14 +334,14 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.773
+   "seconds": 0.715
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.546
+   "seconds": 0.275
   },
   {
    "key": "_append",
@@ -192,7 +350,7 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 0.619
+   "seconds": 0.685
   },
   {
    "key": "step_to_event#0",
@@ -205,65 +363,48 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 1.705
+   "seconds": 1.506
   },
   {
-   "key": "_row_add",
-   "name": "_row_add",
-   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
+   "key": "_update_supervisor",
+   "name": "_update_supervisor",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [
-    "_grow2"
+    "_sup_error",
+    "brentq_event"
    ],
-   "seconds": 0.175
-  },
-  {
-   "key": "_flush",
-   "name": "_flush",
-   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
-   "callees": [
-    "_row_add"
-   ],
-   "seconds": 0.202
+   "seconds": 0.755
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.128
+   "seconds": 0.139
   },
   {
-   "key": "_slot_of",
-   "name": "_slot_of",
-   "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
+   "key": "_lift_unstuck",
+   "name": "_lift_unstuck",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.076
+   "seconds": 0.338
   },
   {
-   "key": "_leave",
-   "name": "_leave",
-   "signature": "(Array(int64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64)",
+   "key": "_slip_jumped",
+   "name": "_slip_jumped",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
-    "_slot_of"
+    "_event",
+    "_set_mask"
    ],
-   "seconds": 0.079
-  },
-  {
-   "key": "_event",
-   "name": "_event",
-   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, int64)",
-   "callees": [
-    "_flush",
-    "_row_add"
-   ],
-   "seconds": 0.181
+   "seconds": 0.414
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.084
+   "seconds": 0.088
   },
   {
    "key": "_accumulation_point",
@@ -272,7 +413,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.151
+   "seconds": 0.157
   },
   {
    "key": "_impact",
@@ -282,10 +423,11 @@ PLAN = {
     "_accumulation_point",
     "_event",
     "_row_add",
+    "_slip_jumped",
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.3
+   "seconds": 1.452
   },
   {
    "key": "_add_impact_jump",
@@ -294,18 +436,7 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.268
-  },
-  {
-   "key": "_settle",
-   "name": "_settle",
-   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
-   "callees": [
-    "_event",
-    "_leave",
-    "lam_at"
-   ],
-   "seconds": 0.632
+   "seconds": 0.27
   },
   {
    "key": "at_event",
@@ -318,10 +449,13 @@ PLAN = {
     "_impact",
     "_leave",
     "_lift",
+    "_lift_unstuck",
+    "_set_loop",
     "_settle",
+    "_stick_slip",
     "rhs"
    ],
-   "seconds": 1.634
+   "seconds": 2.019
   },
   {
    "key": "at_stop",
@@ -330,10 +464,12 @@ PLAN = {
    "callees": [
     "_event",
     "_leave",
+    "_set_loop",
     "_settle",
+    "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.057
+   "seconds": 1.655
   },
   {
    "key": "finish",
@@ -342,7 +478,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.567
+   "seconds": 0.639
   },
   {
    "key": "step_to_event#1",
@@ -355,19 +491,25 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 1.402
+   "seconds": 1.464
   },
   {
    "key": "run",
    "name": "run",
-   "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
+   "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
     "_append",
     "_finite",
     "_first_release",
     "_flush",
+    "_fs_state",
     "_lift",
+    "_lift_unstuck",
+    "_scan",
+    "_settle",
     "_start_history",
+    "_stick_slip",
+    "_update_supervisor",
     "_window_push",
     "at_event",
     "at_stop",
@@ -378,7 +520,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event#1"
    ],
-   "seconds": 5.807
+   "seconds": 7.794
   }
  ]
 }

@@ -664,7 +664,7 @@ class _Settling:
     def _part(self, traj: Trajectory, tt: np.ndarray) -> np.ndarray:
         # settling_time's part(): state(tt)[:, cols], evaluated for the displacements only
         # (the same operations on each column, so the same bits)
-        return traj._dense(np.atleast_1d(tt), "right", slice(0, len(self.cols)))
+        return traj.dense_columns(np.atleast_1d(tt), "right", slice(0, len(self.cols)))
 
     def _samples(self, local, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The sample times of the steps ``rows`` and the state columns there (settling's)."""

@@ -342,7 +342,7 @@ def _compile_functions(model: GeneralModel, src: _Source, text: str) -> UserCode
     the plain one for the Python twin) and the namedtuple types as globals. It is kept in
     memory only: the functions are objects, not source a file could cache.
     """
-    from ..models.functions import _jit
+    from ..models.functions import compile_function
 
     funcs = model.functions
     key = (text, *(id(f) for f in src.functions))
@@ -354,7 +354,7 @@ def _compile_functions(model: GeneralModel, src: _Source, text: str) -> UserCode
         module = ModuleType(f"vibroimpact_usermodel_functions_{digest}")
         module.__dict__.update({"_StateT": funcs.Y, "_DelayedT": funcs.YD, "_ParamsT": funcs.P})
         for i, f in enumerate(src.functions):
-            module.__dict__[f"_jit{i}"] = _jit(f)
+            module.__dict__[f"_jit{i}"] = compile_function(f)
             module.__dict__[f"_py{i}"] = f
         exec(compile(text, f"<{module.__name__}>", "exec"), module.__dict__)
         _FUNCTION_MODULES[key] = module

@@ -778,7 +778,7 @@ _JITTED: dict[int, tuple[Callable, Any]] = {}
 _CLASSES: dict[tuple, type] = {}
 
 
-def _jit(fn: Callable) -> Any:
+def compile_function(fn: Callable) -> Any:
     """``numba.njit(fn)``, once per function (this module's functions taught to numba)."""
     hit = _JITTED.get(id(fn))
     if hit is not None and hit[0] is fn:
@@ -1058,7 +1058,7 @@ def _check_compiled(funcs: CompiledFunctions, model: Any, mode: str, source: str
     flat += [values[p] for p in funcs.parameters]
     packed = funcs.pack(0.0, flat)
     try:
-        result = _jit(fn)(*packed)
+        result = compile_function(fn)(*packed)
     except Exception as exc:  # noqa: BLE001 (numba's typing errors: report them as one line)
         skip = ("Failed in", "During:", "File ", "<source", "^", "- ", "Resolution")
         lines = [ln.strip() for ln in str(exc).splitlines()]

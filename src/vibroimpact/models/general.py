@@ -160,7 +160,9 @@ def _number(value: Any, *, source: str, field: str) -> float:
     return v
 
 
-def _evaluate(expr: sp.Expr, values: Mapping[str, float], *, source: str, field: str) -> float:
+def evaluate_expression(
+    expr: sp.Expr, values: Mapping[str, float], *, source: str, field: str
+) -> float:
     """Evaluate in double precision, as the engines will (sympy's evalf works in decimal)."""
     expr = sp.sympify(expr)
     symbols = sorted(expr.free_symbols, key=str)
@@ -411,7 +413,7 @@ class GeneralModel:
         """Return each named delay's value (all are > 0)."""
         p = self.parameters()
         return {
-            name: _evaluate(e.expr, p, source=self.source, field=f"model.delays.{name}")
+            name: evaluate_expression(e.expr, p, source=self.source, field=f"model.delays.{name}")
             for name, e in self.delays
         }
 
@@ -496,7 +498,7 @@ class _Parser:
             if name in taken:
                 raise self.fail(fld, f"'{name}' is also a state or a parameter")
             e = parse_expression(table[name], const, field=fld, source=self.source)
-            if not _evaluate(e.expr, values, source=self.source, field=fld) > 0.0:
+            if not evaluate_expression(e.expr, values, source=self.source, field=fld) > 0.0:
                 raise self.fail(fld, f"must be > 0 (it is {table[name]!r})")
             out.append((name, e))
         return tuple(out)
@@ -702,7 +704,9 @@ class _Parser:
             subs = dict(values)
             for d in e.delayed:
                 subs[str(d.symbol)] = values[d.state]  # constant history: the start state
-            _evaluate(e.expr, subs, source=self.source, field=f"{fld} (at the start state)")
+            evaluate_expression(
+                e.expr, subs, source=self.source, field=f"{fld} (at the start state)"
+            )
 
         for name, e in zip(model.states, model.rhs, strict=True):
             at_start(e, f"model.rhs.{name}")

@@ -100,7 +100,7 @@ def point_period(model: Any, period: float | str | None) -> float:
     True
     """
     from ..models.expressions import ModelDefinitionError, Names, parse_expression
-    from ..models.general import _evaluate
+    from ..models.general import evaluate_expression
 
     valid = (
         "must be the excitation period of the general model's sweep: a number > 0 or an "
@@ -113,14 +113,14 @@ def point_period(model: Any, period: float | str | None) -> float:
             forcing = model_period(model, None)
         except ParameterError as exc:
             raise ParameterError("period", period, f"{valid} ({exc.valid})") from None
-        return _evaluate(forcing, model.parameters(), source=model.source, field="period")
+        return evaluate_expression(forcing, model.parameters(), source=model.source, field="period")
     try:
         delays = {name: e.expr for name, e in model.delays}
         names = Names(
             parameters=tuple(model.parameters()), delays=delays, time=False, delayed=False
         )
         e = parse_expression(period, names, field="period", source=model.source)
-        value = _evaluate(e.expr, model.parameters(), source=model.source, field="period")
+        value = evaluate_expression(e.expr, model.parameters(), source=model.source, field="period")
     except ModelDefinitionError as exc:
         raise ParameterError("period", period, f"{valid} ({exc.problem})") from None
     if not value > 0.0:

@@ -41,9 +41,9 @@ import numpy as np
 import sympy as sp
 
 from ...errors import NoOrbitError, ParameterError, check_int
-from .delayed import _cheb
+from .delayed import chebyshev
 from .equations import ModelEquations, model_period
-from .orbits import _event_rows
+from .orbits import event_rows
 
 __all__ = ["DDEOrbit", "DDESpectrum", "dde_orbit_spectrum", "find_dde_orbit", "refine_dde_orbit"]
 
@@ -74,7 +74,7 @@ def _shifts(taus, L):
 
 def _nodes(N: int):
     """Ascending Chebyshev-Lobatto nodes, weights, differentiation; Gauss points and maps."""
-    D, x = _cheb(N)
+    D, x = chebyshev(N)
     x, D = x[::-1].copy(), D[::-1, ::-1].copy()
     w = (-1.0) ** np.arange(N + 1)
     w[0] *= 0.5
@@ -157,7 +157,7 @@ class DDEOrbit:
         return self.problem.evaluate(self.bounds, self.values, float(t), side)
 
 
-class _Problem:
+class CollocationProblem:
     """The collocation equations of one event sequence on a fixed mesh structure."""
 
     def __init__(self, model, P, seq, t_guess, N, L):
@@ -323,7 +323,7 @@ def find_dde_orbit(
         traj, t_end = _guess_run(model, P, check_int("transient_periods", transient_periods, ge=3))
     else:
         traj, t_end = guess, float(guess.t_end)
-    rows = [r for r in _event_rows(traj) if t_end - P <= r[0] < t_end]
+    rows = [r for r in event_rows(traj) if t_end - P <= r[0] < t_end]
     names, modes = [ev.name for ev in model.events], model.mode_names
     if not rows or any(r[1] not in names for r in rows):
         raise NoOrbitError(
@@ -338,7 +338,7 @@ def find_dde_orbit(
 def _collocate(model, P, seq, t_guess, N, levels, state, shift) -> DDEOrbit:
     """Solve the collocation from ``state(t, side)`` (read at t - ``shift``) as the guess."""
     names, modes = [ev.name for ev in model.events], model.mode_names
-    prob = _Problem(model, P, seq, t_guess, N, levels)
+    prob = CollocationProblem(model, P, seq, t_guess, N, levels)
     b = prob.bounds(t_guess)
     V = np.empty((prob.n_pieces, N + 1, prob.n))
     for q in range(prob.n_pieces):
@@ -562,7 +562,7 @@ def dde_orbit_spectrum(orbit: DDEOrbit, n_show: int = 6) -> DDESpectrum:
     return DDESpectrum(ev[:n_show], float(abs(ev[0])), orbit.N)
 
 
-def _as_delayed_spectrum(orbit: DDEOrbit, n_show: int, estimate_error: bool):
+def as_delayed_spectrum(orbit: DDEOrbit, n_show: int, estimate_error: bool):
     """The spectrum as a :class:`vibroimpact.analysis.delayed.DelayedSpectrum` (one piece)."""
     from ..delayed import DelayedSpectrum
 

@@ -35,13 +35,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import ParameterError, check_int
-from ..delayed import DelayedSpectrum, _growth_rate
+from ..delayed import DelayedSpectrum, growth_rate
 from .orbits import GeneralOrbit, GeneralShooting
 
 __all__ = ["general_delayed_spectrum"]
 
 
-def _cheb(N: int):
+def chebyshev(N: int):
     """Chebyshev points x_k = cos(pi k / N) and the differentiation matrix (Trefethen)."""
     x = np.cos(np.pi * np.arange(N + 1) / N)
     c = np.ones(N + 1)
@@ -78,7 +78,7 @@ class _Linearised:
         self.K = max(self.groups)
         m = orbit.n_events
         self.m = max(m, 1)
-        D, xc = _cheb(N)
+        D, xc = chebyshev(N)
         modes = orbit.model.mode_names
         self.seg = []
         for j in range(self.m):
@@ -265,13 +265,13 @@ def general_delayed_spectrum(
         Without delayed-jump impulses (no event, or no delayed state that jumps) the map is
         linear and ``rate`` is its spectral radius; otherwise the rate of the iterated
         piecewise map, averaged as the built-in does (its weighted Birkhoff average and
-        error estimate, :func:`vibroimpact.analysis.delayed._growth_rate`).
+        error estimate, :func:`vibroimpact.analysis.delayed.growth_rate`).
     """
     N = check_int("N", N, ge=2)
-    from .dde_orbit import DDEOrbit, _as_delayed_spectrum
+    from .dde_orbit import DDEOrbit, as_delayed_spectrum
 
     if isinstance(orbit, DDEOrbit):  # delays not tied to the period: N is the orbit's own
-        return _as_delayed_spectrum(orbit, n_show, estimate_error)
+        return as_delayed_spectrum(orbit, n_show, estimate_error)
     lin = _Linearised(orbit, N)
     mults, radius = {}, {}
     for c in ("A", "B"):
@@ -301,7 +301,7 @@ def general_delayed_spectrum(
         logs.append(math.log(nu))
         pats.append(pat)
         u /= nu
-    rate, err = _growth_rate(np.asarray(logs))
+    rate, err = growth_rate(np.asarray(logs))
     last = "".join(pats[-8:])
     pattern = last[0] if len(set(last)) == 1 else last
     return DelayedSpectrum(mults, radius, rate, pattern, N, err + disc)

@@ -491,7 +491,7 @@ def load_dde_orbit(path: str | os.PathLike) -> Any:
         not the file's.
     """
     from ...io import general_model_from
-    from .dde_orbit import DDEOrbit, _Problem
+    from .dde_orbit import CollocationProblem, DDEOrbit
 
     ds = _open(path, DDE_ORBIT_FORMAT, "DDE orbit")
     a = ds.attrs
@@ -499,7 +499,7 @@ def load_dde_orbit(path: str | os.PathLike) -> Any:
     seq = tuple((int(e), int(m)) for e, m in json.loads(a["sequence"]))
     t = np.array(ds["t"].values, float)
     N, P = int(a["N"]), float(a["period"])
-    prob = _Problem(model, P, seq, t, N, int(a["levels"]))
+    prob = CollocationProblem(model, P, seq, t, N, int(a["levels"]))
     if _items(prob) != json.loads(a["mesh"]):
         raise ParameterError(
             "path", str(path), "its collocation mesh differs from the one its model gives"

@@ -396,7 +396,7 @@ class GeneralShooting:
         )
 
 
-def _event_rows(result) -> list[tuple[float, str, str, str, np.ndarray]]:
+def event_rows(result) -> list[tuple[float, str, str, str, np.ndarray]]:
     """(t, name, mode_before, mode_after, y_before) of each event of an oracle or engine run."""
     rows = []
     for e in result.events:
@@ -416,7 +416,7 @@ def _guess_from_run(model, result, P, t_end, autonomous=False):
     Autonomous: ``P`` is an estimate; the events of the last estimated period give the
     sequence, and the period is the time since the same event one sequence earlier.
     """
-    rows = _event_rows(result)
+    rows = event_rows(result)
     if autonomous:
         return _autonomous_guess(model, rows, P, t_end)
     last = [r for r in rows if t_end - P - 1e-9 * P <= r[0] < t_end - 1e-9 * P]
