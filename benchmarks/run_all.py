@@ -44,6 +44,7 @@ sys.path.insert(0, str(HERE / "competitors"))
 from scipy_restart import simulate_scipy  # noqa: E402
 
 sys.path.insert(0, str(HERE))
+from bench_friction import friction_block  # noqa: E402
 from bench_general import general_section  # noqa: E402
 from step_budget import budget as step_budget  # noqa: E402
 from step_budget import lines as step_budget_lines  # noqa: E402
@@ -1328,6 +1329,7 @@ def main(argv=None):
         fh.write("\n".join(budget_section(budgets)) + "\n")
         fh.write("\n".join(sweep_section(sweep_row, quick=args.quick)) + "\n")
         fh.write("\n".join(general_section(general)) + "\n")
+        fh.write("\n".join(friction_block(args.quick)) + "\n")
         # measured by hand (A/B of kernel versions), not by this script: kept in its own file
         fh.write("\n" + KERNEL_STRUCTURE.read_text(encoding="utf-8"))
     print(f"wrote {doc_path}, {png_path}, {res_dir}/*.json in {total:.0f} s")

@@ -32,8 +32,8 @@ and then as a touchdown (a plastic re-contact), not as an impact: noise-level di
 right after a release would otherwise be impacts with v_minus ~ 0, each followed by a rest and
 a release at the same instant, without time advancing. An impact with v_minus <= 0 is no impact
 (the mass moves away) and is not recorded. As a last guard, a run of events that leaves t
-unchanged ends the run with status ``STALLED``. The compiled twin transcribes all of this for
-systems without friction (see :mod:`.compiled`).
+unchanged ends the run with status ``STALLED``. The compiled twin transcribes all of this,
+friction and the supervisor included (see :mod:`.compiled` for what still falls back).
 """
 
 from __future__ import annotations
