@@ -15,18 +15,17 @@ kernels:
 
 Checked: the two runs are the same to the bit (steps, interpolants, impacts, events, loop
 intervals, counters), or the compiled engine hands the run back for a reason in
-``codes.REASONS`` (and the Python run then has the invariants of every run). A friction element
-that would stick while the mass rests on the stop is such a documented reason (R_PROJECTION);
-it is counted apart and bounded at 60 % of the examples (observed: 103 of the wide profile's
-200, where the stop lies inside the motion and chatter sequences end in a rest), the others as
-in the existing fuzz (``tolerances.MAX_HANDBACK_FRACTION``), so the test cannot become
-vacuous. The gate draws 8 examples per test (each a Python run of 0.2-1 s); ``-m slow`` the
+``codes.REASONS`` (and the Python run then has the invariants of every run), bounded as in the
+existing fuzz (``tolerances.MAX_HANDBACK_FRACTION``), so the test cannot become vacuous. A
+friction element that sticks while the mass rests on the stop (103 of the wide profile's 200
+examples, where the stop lies inside the motion and chatter sequences end in a rest) runs
+compiled: a hand-back there is counted apart and fails the test. The gate draws 8 examples
+per test (each a Python run of 0.2-1 s); ``-m slow`` the
 wide profile.
 """
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 
 import numpy as np
@@ -36,7 +35,7 @@ from hypothesis import strategies as st
 from test_compiled_fuzz import _assert_same_run, _linear_start
 
 import vibroimpact as vi
-from vibroimpact.engine.codes import R_PROJECTION, REASONS, NeedsPythonEngine
+from vibroimpact.engine.codes import REASONS, NeedsPythonEngine
 from vibroimpact.engine.compiled import integrate_compiled
 from vibroimpact.engine.integrator import integrate
 
@@ -73,7 +72,7 @@ def _check(
     except NeedsPythonEngine as exc:
         assert exc.reason in _REMAINING, exc.reason
         event("handed back: " + exc.reason[:40])
-        if exc.reason == REASONS[R_PROJECTION]:
+        if "would stick" in exc.reason:  # a stick beside another constraint: compiled now
             projection.append(exc.t)
         else:
             tally.hand_back(exc.reason)
@@ -115,7 +114,7 @@ def test_friction_compiled_matches_python(hypothesis_profile):
 
     example()
     tally.check(profile.max_examples)
-    assert len(projection) <= math.floor(0.6 * tally.runs), (tally.runs, projection)
+    assert not projection, (tally.runs, projection)
     # compared runs that stuck and slipped (examples with f = 0 have no element)
     assert seen["stick"] >= 1 and seen["slip"] >= 1, seen
 

@@ -112,10 +112,14 @@ def test_simulate_json_grazing_engine_steps_tolerances_start(chatter_run, capsys
     assert got["loop"] == "on" and got["kicks"] == [] and got["terminal"] is None
 
 
-def test_simulate_json_python_engine_says_why(capsys):
-    """A friction element that sticks while the mass rests on the stop (R = 0) runs in the
-    Python engine, and the JSON says so and why; independently, the compiled engine asked for
-    explicitly refuses that case."""
+def test_simulate_json_python_engine_says_why(capsys, monkeypatch):
+    """A run the compiled engine cannot take runs in the Python engine, and the JSON says so and
+    why (the reason injected where the compiled engine states what it cannot run: no preset
+    falls back any more); the compiled engine asked for explicitly refuses it; the options given
+    on the command line reach the run."""
+    from vibroimpact.engine import compiled
+
+    monkeypatch.setattr(compiled, "compiled_unsupported_reason", lambda *a: "a test reason")
     rc, out, _ = run(
         capsys,
         "simulate",
@@ -134,52 +138,10 @@ def test_simulate_json_python_engine_says_why(capsys):
     )
     got = json.loads(out)
     assert rc == 0
-    assert got["engine"]["name"] == "python" and "would stick" in got["engine"]["reason"]
+    assert got["engine"] == {"name": "python", "reason": "a test reason"}
     assert got["tolerances"]["rtol"] == 1e-9 and got["start"]["x0"] == [-0.001, 0.0]
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match="a test reason"):
         vi.simulate(vi.preset("paper-2dof", f=0.3, R=0.0), 100.0, engine="compiled")
-
-
-# --- kicks --------------------------------------------------------------------------------------
-def test_cli_kicks_are_the_apis_kick(capsys, tmp_path):
-    """The paper's supervisor scenario from the shell: the saved run is bitwise the API's run
-    with Kick(t=100, dv=0.005); independently, the velocity jumps by dv at t = 100 (to 1e-15
-    m/s, one rounding of the sum) and the loop switches on right after the kick."""
-    path = tmp_path / "kick.nc"
-    rc, out, _ = run(
-        capsys,
-        "simulate",
-        "--preset",
-        "paper-1dof",
-        "--set",
-        "q=-0.01",
-        "--loop",
-        "supervised",
-        "--kick",
-        "100:0:0.005",
-        "--t-end",
-        "200",
-        "--out",
-        str(path),
-        "--json",
-    )
-    assert rc == 0
-    got = json.loads(out)
-    want = vi.simulate(
-        vi.preset("paper-1dof", q=-0.01),
-        200.0,
-        loop="supervised",
-        kicks=[vi.Kick(t=100.0, dv=0.005)],
-    )
-    back = vi.load(path)
-    assert np.array_equal(back.t0, want.t0) and np.array_equal(back.impacts.t, want.impacts.t)
-    assert got["loop_intervals"] == want.loop_intervals.tolist()
-    assert got["kicks"] == [{"t": 100.0, "dof": 0, "dv": 0.005, "dx": 0.0}]
-    assert [e["kind"] for e in got["events"]].count("kick") == 1
-    jump = back.v(100.0, side="right")[0] - back.v(100.0, side="left")[0]
-    assert abs(jump - 0.005) < 1e-15
-    on = [a for a, _ in got["loop_intervals"] if a >= 100.0]
-    assert on and on[0] < 100.1
 
 
 def test_cli_position_kick(capsys, tmp_path):

@@ -8,9 +8,8 @@ interpolants, impacts, events and counters. Before issue 15 every run with a fri
 went to the Python engine (``integrate_compiled`` raised ``NeedsPythonEngine``), so each test
 here failed there.
 
-What still goes to the Python engine is said in the run's info and in the CLI's JSON: a friction
-element that would stick while another constraint holds (a mass resting on a stop, another
-element stuck), where the Python engine projects the velocity with numpy's BLAS products.
+What still goes to the Python engine (too many elements, untabulated contact modes) is said in
+the run's info and in the CLI's JSON.
 """
 
 from __future__ import annotations
@@ -25,10 +24,8 @@ from test_compiled_engine import _arguments, _assert_same_run, _both
 
 import vibroimpact as vi
 from vibroimpact.cli import main as cli_main
-from vibroimpact.engine.codes import R_PROJECTION, REASONS, NeedsPythonEngine
 from vibroimpact.engine.compiled import MAX_FRICTION, integrate_auto, integrate_compiled
-
-PROJECTION = REASONS[R_PROJECTION]
+from vibroimpact.engine.integrator import integrate
 
 
 def _kinds(traj) -> Counter:
@@ -79,43 +76,46 @@ def test_two_friction_elements_against_the_ground_are_identical():
     _assert_same_run(ref, fast)
 
 
-# --- what still falls back says why -------------------------------------------------------------
-def test_a_stick_beside_another_constraint_falls_back_and_says_why():
+# --- a stick beside another constraint ----------------------------------------------------------
+def test_a_stick_beside_another_constraint_runs_compiled_and_bitwise():
     """R = 0: the mass rests on the stop after each impact, and the pair sticks while it rests.
 
-    The compiled engine hands the run back at that stick (R_PROJECTION); integrate_auto runs the
-    Python engine from the start and records the reason in info; simulate(engine='compiled')
-    refuses the case with it.
+    The velocity is projected onto all the constraints of the stuck mode (the rest on the stop
+    and the stuck element) by fixed-order sums in both twins (a BLAS product in the Python twin
+    did not match the kernels' sums in the last bit, so this case fell back before): the run is
+    compiled, it has contacts and sticks, and it is the Python run to the bit.
     """
     model = vi.preset("paper-2dof", R=0.0, f=0.3)
     system = model.system()
     args = _arguments(system)
-    with pytest.raises(NeedsPythonEngine) as info:
-        integrate_compiled(system, 100.0, **args)
-    assert info.value.reason == PROJECTION and info.value.t > 0.0
-    auto = integrate_auto(system, 100.0, **args)
-    assert auto.info["engine"] == "python" and auto.info["fallback"] == PROJECTION
-    kinds = _kinds(auto)
+    fast = integrate_compiled(system, 100.0, **args)
+    ref = integrate(system, 100.0, **args)
+    kinds = _kinds(ref)
     assert kinds["contact"] > 0 and kinds["stick"] > 0
-    traj = vi.simulate(model, 100.0)
-    assert traj.info["engine"] == "python" and traj.info["fallback"] == PROJECTION
-    with pytest.raises(vi.ParameterError, match="would stick while a mass rests"):
-        vi.simulate(model, 100.0, engine="compiled")
+    _assert_same_run(ref, fast)
+    assert vi.simulate(model, 100.0).info["engine"] == "compiled"
 
 
-def test_the_cli_says_which_engine_ran_and_why(capsys):
-    """``simulate --json``: 'compiled' for a friction run, 'python' and the reason for one that
-    falls back."""
-    for sets, name, reason in (
-        (["f=0.1"], "compiled", None),
-        (["f=0.3", "R=0"], "python", PROJECTION),
-    ):
-        argv = ["simulate", "--preset", "paper-2dof", "--t-end", "100", "--json"]
+def test_the_cli_says_which_engine_ran_and_why(capsys, monkeypatch):
+    """``simulate --json``: 'compiled' for friction runs (also R = 0, sticking while resting on
+    the stop), and 'python' with the reason for a run that falls back (a reason injected where
+    the compiled engine states what it cannot run, since no preset falls back any more)."""
+    from vibroimpact.engine import compiled
+
+    def argv(*sets):
+        out = ["simulate", "--preset", "paper-2dof", "--t-end", "100", "--json"]
         for s in sets:
-            argv += ["--set", s]
-        assert cli_main(argv) == 0
+            out += ["--set", s]
+        return out
+
+    for sets in (["f=0.1"], ["f=0.3", "R=0"]):
+        assert cli_main(argv(*sets)) == 0
         got = json.loads(capsys.readouterr().out)
-        assert got["engine"] == {"name": name, "reason": reason}
+        assert got["engine"] == {"name": "compiled", "reason": None}
+    monkeypatch.setattr(compiled, "compiled_unsupported_reason", lambda *a: "a test reason")
+    assert cli_main(argv("f=0.1")) == 0
+    got = json.loads(capsys.readouterr().out)
+    assert got["engine"] == {"name": "python", "reason": "a test reason"}
 
 
 def test_too_many_friction_elements_fall_back_before_the_run():

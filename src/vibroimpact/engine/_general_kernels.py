@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "781a7e17dbda0c4582d674f778caeecb796c43c1b4f53dffd94cb31d3f8406ad"
+DEPENDENCY_HASH = "a162afc77ee1137acca7095b278f3fa460888328e14e1c5d84e4012fe4b64c99"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -65,7 +65,6 @@ from .codes import (
     R_NOCONV,
     R_NONE,
     R_NONFINITE,
-    R_PROJECTION,
     ST_DIVERGED,
     ST_KICK_VIOLATION,
     ST_MAX_REJECTED,
@@ -92,7 +91,7 @@ except ImportError:  # pragma: no cover - older numba
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
 DEPENDENCIES = ("chatter.py", "codes.py")
-DEPENDENCY_HASH = "6a59de70016c61dd9e8af867eaf0e3596a6187a03ea81bd72497976613b3aabb"
+DEPENDENCY_HASH = "d6fda3f518904cf1a346d5e2b1f06d505da64290ba2bc2c6c6840d6a55d83281"
 
 
 def dependency_hash() -> str:
@@ -2218,10 +2217,10 @@ def _set_mask(mode, masks, mask):
 def _stick_slip(t, y, e, unstick, abuf, mdl, hist, yd, masks, grounded, ev, evn, pc):
     """_Integrator.stick (``unstick`` 0, y changed in place) or _Integrator.unstick (1).
 
-    stick: project the velocity onto the stuck mode and stick if the friction can hold the
-    force, else slip the other way; only from a mode where nothing else holds (the Python
-    engine's projection with other constraints is a BLAS product: R_PROJECTION hands the run
-    back). unstick: slip against the stuck element's force. Returns (ev, flag).
+    stick: project the velocity onto the stuck mode (with other constraints: onto all of
+    them, :func:`_constrain` on the velocities, as the twin's fixed-order matvecs) and stick if
+    the friction can hold the force, else slip the other way. unstick: slip against the stuck
+    element's force. Returns (ev, flag).
     """
     MD, CI, cw, mode = mdl[0], mdl[5], mdl[6], mdl[7]
     n = y.shape[0] // 2
@@ -2229,9 +2228,12 @@ def _stick_slip(t, y, e, unstick, abuf, mdl, hist, yd, masks, grounded, ev, evn,
     base = 4 * n + 2
     bit = np.int64(1) << (mode[_M_FBIT] + e)
     slot = mode[0]
-    if unstick == 0:
-        if mode[0] != 0:
-            return ev, R_PROJECTION
+    if unstick == 0 and mode[0] != 0:
+        slot = _slot_of(masks, mode[1] | bit)
+        if slot < 0:
+            return ev, R_CONTACTS
+        _constrain(y, n, n, slot, mdl[4], CI, cw)
+    elif unstick == 0:
         wv = _wdot(MD, e, y, n)
         wmw = MD[0, base + nf + e] * MD[0, base + e]  # w_e . M^-1 w_e
         for k in range(1, n):

@@ -84,7 +84,6 @@ R_NONFINITE = 5  # non-finite interpolant or event function (Python raises an er
 R_EIG = 6  # the eigenvalue solver failed (Python raises SimulationError)
 R_CONTACTS = 7  # a contact mode the wrapper did not tabulate (compiled.contact_tables)
 R_DIVERGED = 8  # not a hand-back: an event step overflowed (the run ends with ST_DIVERGED)
-R_PROJECTION = 9  # a friction element sticks while other constraints hold (a BLAS projection)
 
 #: the most stops the compiled engine lets masses rest on at once (all such contact modes are
 #: tabulated before the run: 1 + ns + ns (ns - 1) / 2 + ... of them)
@@ -100,11 +99,6 @@ REASONS = {
         f"masses would rest on more than {MAX_CONTACTS} stops at once (fewer with over 29 "
         "stops), on two stops of one DOF, or on a stop beyond the 62nd (contact modes the "
         "compiled engine does not tabulate)"
-    ),
-    R_PROJECTION: (
-        "a friction element would stick while a mass rests on a stop or another element sticks "
-        "(the Python engine projects the velocity there with numpy's BLAS products, whose "
-        "summation order the kernels do not reproduce)"
     ),
 }
 

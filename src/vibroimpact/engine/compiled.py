@@ -25,9 +25,7 @@ falls back to the Python engine:
 * statically (before the run): more than ``MAX_FRICTION`` friction elements (or more than
   62 stops and elements, or more than 4096 contact and stick modes), numba not installed;
 * during the run: masses resting on more than ``codes.MAX_CONTACTS`` (3) stops at once (fewer
-  with over 29 stops), on two stops of one DOF, or on a stop past the 62nd; a friction element
-  that would stick while a mass rests on a stop or another element sticks (the Python engine
-  projects the velocity there with numpy's BLAS products, ``codes.R_PROJECTION``); and the
+  with over 29 stops), on two stops of one DOF, or on a stop past the 62nd; and the
   rare numerical failures on which the Python engine raises (``codes.REASONS``).
 
 :func:`integrate_compiled` raises :class:`~.codes.NeedsPythonEngine` in those cases;

@@ -48,7 +48,7 @@ from scipy.optimize import brentq
 from ..errors import SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import tableau as tb
-from .arith import lincomb, lincomb_rows, sumsq
+from .arith import lincomb, lincomb_rows, matvec, sumsq
 from .chatter import accumulation_limit
 from .codes import EventKind
 from .dynamics import Dynamics, Mode, pack_model
@@ -638,9 +638,10 @@ class _Integrator:
         trial = Mode(self.mode.contact, self.mode.stuck | {e}, self.mode.slip)
         if self.mode.contact or self.mode.stuck:
             # the projection must keep the other constraints: a DOF resting on a stop stays
-            # at zero velocity, other sticking elements stay stuck
+            # at zero velocity, other sticking elements stay stuck; the sums in fixed order
+            # (arith.matvec, as Dynamics.accel's constraint part), not BLAS
             G, MGt, Sinv, fixed = self.dyn.constraints(trial)
-            y[n:] = v - MGt @ (Sinv @ (G @ v))
+            y[n:] = v + matvec(MGt, matvec(-Sinv, matvec(G, v)))
             for d in fixed:
                 y[n + d] = 0.0
         else:
