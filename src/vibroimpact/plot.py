@@ -1098,11 +1098,32 @@ __all__ += ["branch"]
 
 
 # --- the impact map (Poincare section at the impacts) -----------------------------------------
-def _phase_axis(ax: Any) -> None:
-    """Ticks of an impact-phase axis at multiples of pi/2 on [0, 2 pi]."""
-    ax.set_xlim(0.0, 2.0 * np.pi)
-    ax.set_xticks(np.arange(5) * np.pi / 2)
-    ax.set_xticklabels(["0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$"])
+_HALF_PI_LABELS = ("0", r"$\pi/2$", r"$\pi$", r"$3\pi/2$", r"$2\pi$", r"$5\pi/2$", r"$3\pi$",
+                   r"$7\pi/2$")  # fmt: skip
+
+
+def _phase_axis(ax: Any, origin: float = 0.0) -> None:
+    """Ticks of an impact-phase axis at multiples of pi/2 on [origin, origin + 2 pi]."""
+    k0 = int(round(origin / (np.pi / 2)))
+    ax.set_xlim(origin, origin + 2.0 * np.pi)
+    ax.set_xticks((k0 + np.arange(5)) * np.pi / 2)
+    ax.set_xticklabels([_HALF_PI_LABELS[k0 + k] for k in range(5)])
+
+
+def _phase_origin(phase: np.ndarray) -> float:
+    """Where the phase window [o, o + 2 pi) starts so that it cuts no cluster of ``phase``.
+
+    0 (the usual window) unless a phase lies within pi/8 of its edge; then the multiple of pi/2
+    farthest from every phase. A period-1 orbit whose impacts fall just below 2 pi is then one
+    point, not two half-clusters at the window's two edges.
+    """
+    if phase.size == 0:
+        return 0.0
+    origins = np.arange(4) * np.pi / 2
+    gap = np.abs(np.angle(np.exp(1j * (phase[None, :] - origins[:, None])))).min(axis=1)
+    if gap[0] >= np.pi / 8:
+        return 0.0
+    return float(origins[int(np.argmax(gap))])
 
 
 def impact_map(
@@ -1145,6 +1166,10 @@ def impact_map(
             keep &= imp.stop == int(stop)
         omega = float(source.system.omega)
         phase = np.mod(omega * imp.t[keep], 2.0 * np.pi)
+        # the window from the settled motion's phases (the run's second half)
+        t_mid = 0.5 * (float(source.t_start) + float(source.t_end))
+        origin = _phase_origin(phase[imp.t[keep] >= t_mid])
+        phase = origin + np.mod(phase - origin, 2.0 * np.pi)
         vm = np.asarray(imp.v_minus[keep], dtype=float)
         colour = np.asarray(imp.t[keep], dtype=float)
         clabel = "impact time t [s]"
@@ -1163,6 +1188,7 @@ def impact_map(
         if stop is not None:
             ok &= source["impact_stop"].transpose(*dims, "impact").values == int(stop)
         phase, vm, colour = ph[ok], v[ok], par[ok]
+        origin = 0.0
         clabel = parameter_label(name)
         swept = ", ".join(_symbol(d) for d in dims)
         title = f"{_dataset_model(source)}: impact map of the sweep in {swept}"
@@ -1174,8 +1200,11 @@ def impact_map(
     size = 12 if hasattr(source, "impacts") else 6
     sc = ax.scatter(phase, vm, c=colour, s=size, cmap=cmap, linewidths=0, label="impacts")
     cbar = ax.figure.colorbar(sc, ax=ax, label=clabel)
-    _phase_axis(ax)
-    ax.set_xlabel(_SWEEP_LABELS["phase"])
+    _phase_axis(ax, origin)
+    ax.set_xlabel(
+        _SWEEP_LABELS["phase"]
+        + ("" if origin == 0.0 else f", shown from {_HALF_PI_LABELS[round(origin / (np.pi / 2))]}")
+    )
     ax.set_ylabel(_SWEEP_LABELS["v_minus"])
     if not ax.get_title():
         ax.set_title(title)

@@ -56,13 +56,17 @@ def test_sweep_json_counts_stick_slip_and_every_class(capsys):
 
 
 def test_trajectory_plot_draws_the_impact_map():
-    """kind='impact_map': one point per impact at (omega t mod 2 pi, v_minus) of the run."""
+    """kind='impact_map': one point per impact at (omega t mod 2 pi, v_minus) of the run, the
+    phase in the figure's window of length 2 pi."""
     model = vi.preset("paper-1dof")
     tr = vi.simulate(model, 20 * model.T)
     art = tr.plot(kind="impact_map")
     xy = np.asarray(art[0].get_offsets())
     imp = tr.impacts
-    np.testing.assert_allclose(xy[:, 0], np.mod(model.omega * imp.t, 2 * np.pi), rtol=1e-12)
+    lo = art[0].axes.get_xlim()[0]  # the phase window [lo, lo + 2 pi) (plot._phase_origin)
+    np.testing.assert_allclose(
+        xy[:, 0], lo + np.mod(model.omega * imp.t - lo, 2 * np.pi), rtol=1e-12
+    )
     np.testing.assert_allclose(xy[:, 1], imp.v_minus, rtol=1e-12)
     with pytest.raises(ValueError, match="impact_map"):
         tr.plot(kind="poincare")

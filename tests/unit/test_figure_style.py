@@ -176,11 +176,19 @@ def test_impact_map_of_a_settled_run_is_the_orbits_fixed_point(runs):
     assert len(pts) == int(np.sum(one.impacts.t >= 40.0)) > 5
     # settled to 1e-6 m in x(t) - x(t-T) by t = 38 s (settling time): the impacts sit on the
     # orbit's (phase, v_minus) to well within 1e-3 rad and 1e-5 m/s
-    phase = math.fmod(one.system.omega * orbit.t[0], 2 * math.pi) % (2 * math.pi)
+    # the phase window [o, o + 2 pi) starts at a multiple of pi/2 away from the settled
+    # impacts (this orbit's phase is 0.08 rad below 2 pi: the window [0, 2 pi) would put the
+    # transient's impacts that converge to it at both edges)
+    ax = drawn[0].axes
+    lo, hi = ax.get_xlim()
+    assert hi - lo == pytest.approx(2 * math.pi) and (lo / (math.pi / 2)) == pytest.approx(
+        round(lo / (math.pi / 2))
+    )
+    phase = lo + (one.system.omega * orbit.t[0] - lo) % (2 * math.pi)
+    assert lo + math.pi / 8 < phase < hi - math.pi / 8
     np.testing.assert_allclose(pts[:, 0], phase, atol=1e-3)
     np.testing.assert_allclose(pts[:, 1], orbit.v_minus[0], atol=1e-5)
-    ax = drawn[0].axes
-    assert ax.get_xlim() == pytest.approx((0.0, 2 * math.pi)) and ax.get_title()
+    assert ax.get_title()
 
 
 def test_impact_map_of_a_sweep_draws_every_kept_impact():
