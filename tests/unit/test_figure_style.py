@@ -177,7 +177,7 @@ def test_impact_map_of_a_settled_run_is_the_orbits_fixed_point(runs):
     # settled to 1e-6 m in x(t) - x(t-T) by t = 38 s (settling time): the impacts sit on the
     # orbit's (phase, v_minus) to well within 1e-3 rad and 1e-5 m/s
     # the phase window [o, o + 2 pi) starts at a multiple of pi/2 away from the settled
-    # impacts (this orbit's phase is 0.08 rad below 2 pi: the window [0, 2 pi) would put the
+    # impacts (this orbit's phase is 0.006 rad below 2 pi: the window [0, 2 pi) would put the
     # transient's impacts that converge to it at both edges)
     ax = drawn[0].axes
     lo, hi = ax.get_xlim()
