@@ -154,6 +154,7 @@ else:
 
 
 _hist_eval = _prim(_k._hist_eval)
+_segment = _prim(_k._segment)
 _append = _prim(_k._append)
 _start_history = _prim(_k._start_history)
 _heap_push = _prim(_k._heap_push)
@@ -185,15 +186,6 @@ _NREST = 1  # how many declared stops a state rests on
 
 # --- the right-hand side and one RK step ---------------------------------------------------------
 @_jit
-def _hold(K, s, imp_pos, imp_vel, resting):
-    """Row s of K with the states resting on a declared stop held (position and velocity)."""
-    for j in range(imp_pos.shape[0]):
-        if resting[j]:
-            K[s, imp_pos[j]] = 0.0
-            K[s, imp_vel[j]] = 0.0
-
-
-@_jit
 def _delayed(t, side, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist):
     """The delayed slots ``yd`` at t for several delays (one history lookup per delay)."""
     for d in range(tau.shape[0]):
@@ -207,7 +199,7 @@ def _delayed(t, side, tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_
 def rhs(out, t, y, side, um, hist, cnt):
     """_Integrator.f outside a step: delayed slots from the history, the model's rhs, holds.
 
-    The same operations as one stage of :func:`_stages` (see there), into ``out``.
+    The same operations as one stage of :func:`rk_step_dense` (see there), into ``out``.
     """
     rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
     t0, hs, Y0, FF, nhist, y_hist = hist
@@ -241,96 +233,125 @@ def free_accel(t, y, j, abuf, um, hist):
     return abuf[imp_vel[j]]
 
 
-@_inline
-def _stages(lo, hi, t, y, h, K, ys, A, C, SIDE, um, hist, cnt):
-    """_Integrator.stages: the stages lo .. hi - 1 of the step into K (_Integrator.f each).
+@_jit
+def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, um, hist, cnt, part):
+    """_Integrator.rk_step (``part`` 0), _Integrator.dense (1), or both (2); the error norm.
 
-    Per stage: the delayed slots ``yd`` from the history (one lookup per distinct delay into
-    ``dbuf``, the whole state at t - tau_d; one delay inline, several out of line in
-    :func:`_delayed`), the model's rhs, the states resting on a declared stop held. Written
-    out here rather than in an inlined helper: each array argument of an inlined function is a
-    reference-count round trip per call (an atomic increment and decrement that LLVM's pruning
-    does not remove across the loop's branches), and with the ~20 arrays of a general model
-    those were most of the kernel's time (perf: NRT_incref/NRT_decref, docs/
-    general-engine-performance.md).
+    Part 2 runs the dense stages only if the step is accepted (err <= 1), as the twin's run
+    does. rk_step fills K[:13] and y_new, dense K[13:] and the interpolant F (7, dim).
+
+    The stages are _Integrator.stages with _Integrator.f written out (:func:`rhs`: the delayed
+    slots ``yd`` from the history, one lookup per distinct delay into ``dbuf``, the whole state
+    at t - tau_d, written out for one delay and out of line in :func:`_delayed` for several;
+    the model's rhs; the states resting on a declared stop held), the same operations in the
+    same order, in one loop of this one function on the arrays unpacked once per call: each
+    array an inlined helper takes is a reference-count round trip per call (an atomic
+    increment and decrement that LLVM's pruning does not remove across the stage loop's
+    branches), so a helper per stage (the history lookup: 9 arrays) or per group of stages
+    costs more than the arithmetic (benchmarks/kernel_structure.md, docs/
+    general-engine-performance.md). The step's last stage, f(t + h, y_new) from the left, is
+    its stage 12 (DOP853's A[12, :12] = B, C[12] = 1, SIDE[12] = -1: its input is y_new).
     """
+    A = tab[0]
+    C = tab[2]
+    E3 = tab[3]
+    E5 = tab[4]
+    D = tab[5]
+    SIDE = tab[6]
     rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     nd = tau.shape[0]
     n_slots = s_state.shape[0]
-    for s in range(lo, hi):
-        _lincomb(ys, A, s, K, s, dim)
+    err = 0.0
+    if part == 1:
+        lo = _NS + 1
+        hi = _NX
+    else:
         for c in range(dim):
-            ys[c] = y[c] + h * ys[c]
-        ts = t + C[s] * h
-        cnt[0] += 1
-        if nd == 1:
-            _hist_eval(dbuf, ts - tau[0], SIDE[s], t0, hs, Y0, FF, nhist, y_hist)
-            for q in range(n_slots):
-                yd[q] = dbuf[s_state[q]]
-        elif nd > 1:
-            _delayed(ts, SIDE[s], tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
-        _call_rhs_row(rhs_f, ts, ys, yd, p, st[_MODE], K, s)
-        if st[_NREST] > 0:
-            _hold(K, s, imp_pos, imp_vel, resting)
-
-
-@_jit
-def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt):
-    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm."""
-    A, B, C, E3, E5, D, SIDE, P = tab
-    dim = y.shape[0]
-    for c in range(dim):
-        K[0, c] = f0[c]
-    _stages(np.int64(1), np.int64(_NS), t, y, h, K, ys, A, C, SIDE, um, hist, cnt)
-    for c in range(dim):
-        acc = B[0] * K[0, c]
-        for i in range(1, _NS):
-            acc = acc + B[i] * K[i, c]
-        y_new[c] = y[c] + h * acc
-    rhs_f, p, st, tau, s_state, s_delay, dbuf, yd, imp_pos, imp_vel, resting = um
-    t0, hs, Y0, FF, nhist, y_hist = hist
-    te = t + h  # the last stage, as in _stages, at the step's end from the left
-    cnt[0] += 1
-    nd = tau.shape[0]
-    if nd == 1:
-        _hist_eval(dbuf, te - tau[0], np.int64(-1), t0, hs, Y0, FF, nhist, y_hist)
-        for q in range(s_state.shape[0]):
-            yd[q] = dbuf[s_state[q]]
-    elif nd > 1:
-        _delayed(te, np.int64(-1), tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist, y_hist)
-    _call_rhs_row(rhs_f, te, y_new, yd, p, st[_MODE], K, np.int64(_NS))
-    if st[_NREST] > 0:
-        _hold(K, np.int64(_NS), imp_pos, imp_vel, resting)
-    e5 = 0.0
-    e3 = 0.0
-    for c in range(dim):
-        a5 = E5[0] * K[0, c]
-        a3 = E3[0] * K[0, c]
-        for i in range(1, _NS + 1):
-            a5 = a5 + E5[i] * K[i, c]
-            a3 = a3 + E3[i] * K[i, c]
-        sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
-        a5 = a5 / sc
-        a3 = a3 / sc
-        if c == 0:  # arith.sumsq: the first square, then the others added in order
-            e5 = a5 * a5
-            e3 = a3 * a3
+            K[0, c] = f0[c]
+        lo = 1
+        hi = _NS + 1
+    while True:
+        for s in range(lo, hi):
+            for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
+                acc = A[s, 0] * K[0, c]
+                for i in range(1, s):
+                    acc = acc + A[s, i] * K[i, c]
+                ys[c] = y[c] + h * acc
+            ts = t + C[s] * h
+            cnt[0] += 1
+            if nd == 1:  # _hist_eval(dbuf, ts - tau[0], SIDE[s], ...), then the slots
+                x = ts - tau[0]
+                side = SIDE[s]
+                nh = nhist[0]
+                eps = 4e-15 * max(1.0, abs(x))
+                if side == 0:
+                    eps = 0.0
+                if nh == 0:
+                    k = -1
+                elif side >= 0:
+                    k = _segment(t0, nh, x + eps, side + 1, nhist[1])
+                else:
+                    k = _segment(t0, nh, x - eps, side, nhist[1])
+                if k < 0:
+                    for c in range(dim):
+                        dbuf[c] = y_hist[c]
+                else:
+                    nhist[1] = k
+                    th = (x - t0[k]) / hs[k]
+                    if th > 1.0:
+                        th = 1.0
+                    for c in range(dim):
+                        acc = 0.0
+                        for i in range(_NP - 1, -1, -1):
+                            acc = acc + FF[k, i, c]
+                            if (_NP - 1 - i) % 2 == 0:
+                                acc = acc * th
+                            else:
+                                acc = acc * (1.0 - th)
+                        dbuf[c] = acc + Y0[k, c]
+                for q in range(n_slots):
+                    yd[q] = dbuf[s_state[q]]
+            elif nd > 1:
+                _delayed(ts, SIDE[s], tau, s_state, s_delay, dbuf, yd, t0, hs, Y0, FF, nhist,
+                         y_hist)  # fmt: skip
+            _call_rhs_row(rhs_f, ts, ys, yd, p, st[_MODE], K, s)
+            if st[_NREST] > 0:
+                for j in range(imp_pos.shape[0]):  # the states resting on a stop held
+                    if resting[j]:
+                        K[s, imp_pos[j]] = 0.0
+                        K[s, imp_vel[j]] = 0.0
+        if hi == _NX:
+            break
+        # the step's stages are done: ys holds the input of stage 12, y_new
+        for c in range(dim):
+            y_new[c] = ys[c]
+        e5 = 0.0
+        e3 = 0.0
+        for c in range(dim):
+            a5 = E5[0] * K[0, c]
+            a3 = E3[0] * K[0, c]
+            for i in range(1, _NS + 1):
+                a5 = a5 + E5[i] * K[i, c]
+                a3 = a3 + E3[i] * K[i, c]
+            sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
+            a5 = a5 / sc
+            a3 = a3 / sc
+            if c == 0:  # arith.sumsq: the first square, then the others added in order
+                e5 = a5 * a5
+                e3 = a3 * a3
+            else:
+                e5 = e5 + a5 * a5
+                e3 = e3 + a3 * a3
+        if e5 == 0.0 and e3 == 0.0:
+            err = 0.0
         else:
-            e5 = e5 + a5 * a5
-            e3 = e3 + a3 * a3
-    if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
-
-
-@_jit
-def dense(t, y, y_new, K, h, F, ys, tab, um, hist, cnt):
-    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim)."""
-    A, B, C, E3, E5, D, SIDE, P = tab
-    dim = y.shape[0]
-    _stages(np.int64(_NS + 1), np.int64(_NX), t, y, h, K, ys, A, C, SIDE, um, hist, cnt)
+            err = abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * dim)
+        if part == 0 or not err <= 1.0:
+            return err
+        lo = _NS + 1
+        hi = _NX
     for c in range(dim):
         dy = y_new[c] - y[c]
         F[0, c] = dy
@@ -340,6 +361,26 @@ def dense(t, y, y_new, K, h, F, ys, tab, um, hist, cnt):
         _lincomb(ys, D, r, K, _NX, dim)
         for c in range(dim):
             F[3 + r, c] = h * ys[c]
+    return err
+
+
+@_jit
+def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt):
+    """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
+
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch).
+    """
+    return rk_step_dense(t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, um, hist, cnt,
+                         np.int64(0))  # fmt: skip
+
+
+@_jit
+def dense(t, y, y_new, K, h, F, ys, tab, um, hist, cnt):
+    """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
+
+    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read).
+    """
+    rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, um, hist, cnt, np.int64(1))
 
 
 @_jit
@@ -1057,7 +1098,9 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             h = h_proposed
             rhs(f0, t, y, np.int64(1), um, hist, cnt)
             continue
-        err = rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt)
+        # rk_step, then dense if the step is accepted (one call: each call binds ~25 arrays)
+        err = rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, um, hist, cnt,
+                            np.int64(2))  # fmt: skip
         if not err <= 1.0:
             h_rejected = h
             h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
@@ -1066,7 +1109,6 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             continue
         n_rejected_row = 0
         h_rejected = np.inf
-        dense(t, y, y_new, K, h, F, ys, tab, um, hist, cnt)
         if not _finite(y_new, F):
             status = ST_DIVERGED
             break
