@@ -102,7 +102,7 @@ class GeneralBranch:
         return int(np.size(self.values))
 
     def to_dataset(self) -> Any:
-        """Return the branch as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        """Return the branch as an :class:`xarray.Dataset` (layout: :mod:`~.general.files`)."""
         from .files import general_branch_dataset
 
         return general_branch_dataset(self)

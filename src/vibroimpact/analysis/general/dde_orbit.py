@@ -141,7 +141,7 @@ class DDEOrbit:
         return len(self.events)
 
     def to_dataset(self) -> Any:
-        """Return the orbit as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        """Return the orbit as an :class:`xarray.Dataset` (layout: :mod:`~.general.files`)."""
         from .files import dde_orbit_dataset
 
         return dde_orbit_dataset(self)

@@ -135,7 +135,7 @@ class GeneralOrbit:
         return bool(np.max(np.abs(self.nontrivial_multipliers)) < 1.0)
 
     def to_dataset(self) -> Any:
-        """Return the orbit as an :class:`xarray.Dataset` (see :mod:`.files`)."""
+        """Return the orbit as an :class:`xarray.Dataset` (layout: :mod:`~.general.files`)."""
         from .files import general_orbit_dataset
 
         return general_orbit_dataset(self)
