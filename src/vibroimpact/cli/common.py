@@ -371,3 +371,25 @@ def warning_line(
     A drop-in for :func:`warnings.showwarning`.
     """
     sys.stderr.write(f"{PROG}: warning: {' '.join(str(message).split())}\n")
+
+
+def complex_list(values: Any) -> list[list[float]]:
+    """Complex numbers as [real, imag] pairs, for JSON."""
+    import numpy as np
+
+    return [[float(np.real(v)), float(np.imag(v))] for v in values]
+
+
+def delayed_data(ds: Any) -> dict[str, Any]:
+    """The JSON of a :class:`~vibroimpact.analysis.delayed.DelayedSpectrum` (``orbit --json``)."""
+    return {
+        "rate": ds.rate,
+        "rate_error": ds.rate_error,
+        "radius_A": ds.radius["A"],
+        "radius_B": ds.radius["B"],
+        "pattern": ds.pattern,
+        "multipliers_A": complex_list(ds.multipliers["A"][:4]),
+        "multipliers_B": complex_list(ds.multipliers["B"][:4]),
+        "N": ds.N,
+        "stable": ds.stable,
+    }

@@ -29,6 +29,8 @@ from ..errors import NoOrbitError, ParameterError
 from .common import (
     Command,
     add_model_arguments,
+    complex_list,
+    delayed_data,
     is_general,
     model_from_args,
     print_json,
@@ -85,10 +87,6 @@ def general_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _complex_list(values: Any) -> list[list[float]]:
-    return [[float(np.real(v)), float(np.imag(v))] for v in values]
-
-
 def _closed_form(model: Any, out: dict[str, Any]) -> Any:
     """Fill ``out['branches']`` (and the paper's multipliers); return a guess for the shooting."""
     from .. import analysis as an
@@ -118,7 +116,7 @@ def _closed_form(model: Any, out: dict[str, Any]) -> Any:
         if b.admissible and guess is None:
             guess = ([b.t_impact], [[model.s, b.v_minus]], (0,))
             try:
-                out["multipliers"]["paper_formula"] = _complex_list(
+                out["multipliers"]["paper_formula"] = complex_list(
                     an.paper_characteristic(model, branch=b.branch).gamma
                 )
             except (NoOrbitError, AttributeError):
@@ -249,22 +247,12 @@ def orbit_summary(model: Any, N: int = 24, guess: Any = None) -> dict[str, Any]:
         "admissible": orbit.admissible,
         "margin": None if math.isinf(orbit.margin) else orbit.margin,
     }
-    out["multipliers"]["impact_map"] = _complex_list(mu)
+    out["multipliers"]["impact_map"] = complex_list(mu)
     out["multipliers"]["impact_map_abs_max"] = float(np.abs(mu).max())
     out["stable_without_loop"] = bool(np.abs(mu).max() < 1)
     if orbit.system.has_loop:
         ds = an.delayed_spectrum(orbit, N=N)
-        out["delayed"] = {
-            "rate": ds.rate,
-            "rate_error": ds.rate_error,
-            "radius_A": ds.radius["A"],
-            "radius_B": ds.radius["B"],
-            "pattern": ds.pattern,
-            "multipliers_A": _complex_list(ds.multipliers["A"][:4]),
-            "multipliers_B": _complex_list(ds.multipliers["B"][:4]),
-            "N": ds.N,
-            "stable": ds.stable,
-        }
+        out["delayed"] = delayed_data(ds)
     return out
 
 

@@ -29,7 +29,14 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import ParameterError, VibroimpactError
-from .common import CommandError, check_not_finished, check_outputs, print_json
+from .common import (
+    CommandError,
+    check_not_finished,
+    check_outputs,
+    complex_list,
+    delayed_data,
+    print_json,
+)
 
 __all__ = [
     "general_orbit",
@@ -167,10 +174,6 @@ def general_orbit(
     return find_dde_orbit(model, period, **kw)
 
 
-def _complex_list(values: Any) -> list[list[float]]:
-    return [[float(np.real(v)), float(np.imag(v))] for v in values]
-
-
 def _finite(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
@@ -196,20 +199,6 @@ def _event_rows(orbit: Any, speeds: Any, durations: Any) -> list[dict[str, Any]]
         }
         for j in range(m)
     ]
-
-
-def _delayed_data(ds: Any) -> dict[str, Any]:
-    return {
-        "rate": ds.rate,
-        "rate_error": ds.rate_error,
-        "radius_A": ds.radius["A"],
-        "radius_B": ds.radius["B"],
-        "pattern": ds.pattern,
-        "multipliers_A": _complex_list(ds.multipliers["A"][:4]),
-        "multipliers_B": _complex_list(ds.multipliers["B"][:4]),
-        "N": ds.N,
-        "stable": ds.stable,
-    }
 
 
 def _spectrum(orbit: Any, N: int) -> Any:
@@ -241,9 +230,9 @@ def _shooting_summary(orbit: Any, spec: Any) -> dict[str, Any]:
         },
         "multipliers": {
             "paper_formula": None,
-            "impact_map": _complex_list(mu),
+            "impact_map": complex_list(mu),
             "impact_map_abs_max": float(np.abs(mu).max()) if finite else None,
-            "nontrivial": _complex_list(orbit.nontrivial_multipliers),
+            "nontrivial": complex_list(orbit.nontrivial_multipliers),
         },
         "stable_without_loop": orbit.stable if finite else None,
         "delay_multiples": list(orbit.delay_multiples),
@@ -251,7 +240,7 @@ def _shooting_summary(orbit: Any, spec: Any) -> dict[str, Any]:
         "collocation": None,
     }
     if spec is not None:
-        out["delayed"] = _delayed_data(spec)
+        out["delayed"] = delayed_data(spec)
     verdict = out["delayed"]["stable"] if out["delayed"] else out["stable_without_loop"]
     out["stable"] = verdict
     return out
@@ -282,7 +271,7 @@ def _collocation_summary(orbit: Any, spec: Any) -> dict[str, Any]:
         },
         "stable_without_loop": None,
         "delay_multiples": None,
-        "delayed": _delayed_data(spec),
+        "delayed": delayed_data(spec),
         "stable": spec.stable,
         "collocation": {
             "N": orbit.N,
