@@ -39,6 +39,7 @@ from __future__ import annotations
 import builtins
 import inspect
 import math
+import sys
 import types
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -832,7 +833,8 @@ class CompiledFunctions:
     states, parameters, delays : tuple of str
         The names (delays in declared order).
     arguments : dict
-        The keyword arguments of :meth:`GeneralModel.from_functions` (for ``replace``).
+        The keyword arguments of :meth:`GeneralModel.from_functions` with the traced
+        functions as their text (:func:`_traced_arguments`): for ``replace`` and pickling.
 
     Notes
     -----
@@ -975,10 +977,6 @@ def numba_model(
     from .expressions import Delayed, Expression
     from .general import GeneralModel
 
-    arguments = dict(
-        states=states, parameters=parameters, delays=delays, modes=modes, mode_rhs=mode_rhs,
-        events=events, initial=initial, history=history, source=source,
-    )  # fmt: skip
     config, labels = definition_from_functions(
         rhs,
         states=states,
@@ -995,6 +993,7 @@ def numba_model(
         base = GeneralModel.from_dict(config, source=source)
     except ModelDefinitionError as exc:
         raise relabel(exc, labels) from None
+    arguments = _traced_arguments(config, modes, mode_rhs, source)
     fns = {"": rhs, **dict(mode_rhs or {})}
     for mode, fn in fns.items():
         label = _label("rhs", fn, f" of mode {mode!r}" if mode else "")
@@ -1040,6 +1039,84 @@ def numba_model(
         for md in base.modes
     )
     return dataclasses.replace(base, rhs=expressions(first), modes=modes_out, functions=funcs)
+
+
+def _traced_arguments(
+    config: Mapping[str, Any],
+    modes: Mapping[str, Mapping[str, float]] | None,
+    mode_rhs: Mapping[str, Callable] | None,
+    source: str,
+) -> dict[str, Any]:
+    """The keyword arguments of :func:`numba_model` with every traced function as its text.
+
+    ``config`` is the traced definition: its delays, events, start state and history are
+    the strings the functions printed, which :meth:`GeneralModel.from_functions` reads as
+    they are into the same model (the tracing is symbolic in the parameters, so the text
+    holds for any values). Only the right-hand sides stay functions: the arguments are then
+    plain data and the functions, which pickle by reference (:func:`rebuild_numba_model`).
+    """
+    model, init = config["model"], config.get("initial", {})
+    return dict(
+        states=list(model["states"]),
+        parameters=dict(model["parameters"]),
+        delays=dict(model["delays"]) if "delays" in model else None,
+        modes={k: dict(v) for k, v in modes.items()} if modes else None,
+        mode_rhs=dict(mode_rhs) if mode_rhs else None,
+        events=[dict(ev) for ev in model["events"]],
+        initial=dict(init["state"]) if "state" in init else None,
+        history=init.get("history"),
+        source=source,
+    )
+
+
+def importable(fn: Any) -> bool:
+    """Whether ``fn`` is found again by its module and qualified name (pickle by reference).
+
+    False for a lambda, a closure, a function defined inside another function, or one
+    replaced in its module after the model was built.
+    """
+    module = sys.modules.get(getattr(fn, "__module__", None) or "")
+    qualname = getattr(fn, "__qualname__", None)
+    if module is None or not qualname:
+        return False
+    obj: Any = module
+    for part in qualname.split("."):
+        obj = getattr(obj, part, None)
+    return obj is fn
+
+
+def rebuild_numba_model(rhs: Callable, arguments: Mapping[str, Any]):
+    """The model of ``GeneralModel.from_functions(rhs, method="numba", **arguments)``.
+
+    What a pickled model of compiled functions is rebuilt with (in a sweep's worker
+    process): the same right-hand sides, found by reference, and the traced text of the
+    rest (:func:`_traced_arguments`), so the same model and, compiled by numba from the
+    same functions, the same runs.
+    """
+    return numba_model(rhs, **arguments)
+
+
+def reduce_numba_model(funcs: CompiledFunctions, source: str) -> tuple:
+    """The ``__reduce__`` value of a model of compiled functions (see :func:`importable`).
+
+    Raises
+    ------
+    FunctionModelError
+        If a right-hand side cannot be pickled by reference, naming it and what to do.
+    """
+    for mode, fn in {"": funcs.rhs, **funcs.mode_rhs}.items():
+        if not importable(fn):
+            raise FunctionModelError(
+                source,
+                _label("rhs", fn, f" of mode {mode!r}" if mode else ""),
+                "the model (method='numba') cannot be pickled, so it cannot go to worker "
+                "processes (vi.sweep with workers > 1 or a Dask scheduler): its function is "
+                "not found by its module and name (a lambda, a closure or a function defined "
+                "inside another function). Define the function at module level (in a module "
+                "the workers can import, or at the top of the script), or build the model "
+                "with method='trace'",
+            )
+    return (rebuild_numba_model, (funcs.rhs, dict(funcs.arguments)))
 
 
 def _check_compiled(funcs: CompiledFunctions, model: Any, mode: str, source: str) -> None:

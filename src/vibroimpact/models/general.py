@@ -378,6 +378,21 @@ class GeneralModel:
         raw = {**self.raw, "model": {**self.raw["model"], "parameters": values}}
         return GeneralModel.from_dict(raw, source=self.source)
 
+    def __reduce_ex__(self, protocol: Any) -> Any:
+        """Pickle the model; one of compiled functions by reference to them.
+
+        A model built with ``from_functions(..., method="numba")`` is rebuilt from its
+        right-hand side functions (pickled by reference: module and name) and the text of
+        its other parts, so a sweep's worker process gets the same model (and the same
+        runs). A lambda or a closure cannot be found by reference: pickling raises a
+        :class:`~vibroimpact.models.functions.FunctionModelError` naming it.
+        """
+        if self.functions is None:
+            return super().__reduce_ex__(protocol)
+        from .functions import reduce_numba_model
+
+        return reduce_numba_model(self.functions, self.source)
+
     # --- what the model knows -----------------------------------------------------------
     def parameters(self) -> dict[str, float]:
         """Return the parameter values by name."""

@@ -1,0 +1,106 @@
+"""Models of compiled functions (``from_functions(..., method="numba")``) pickle by reference.
+
+A sweep sends each point's model to its worker processes by pickling it; a model of compiled
+functions pickles as its right-hand side functions (by module and name) and the traced text of
+the rest, and is rebuilt from them. The checks are exact: the rebuilt model is compiled by numba
+from the same functions, so its run is the original's bit for bit (any part of the model lost
+or changed on the way, a parameter, a delay, an event, a mode's function, the history, moves
+the run's steps). A function that cannot be found by reference (a lambda, a closure) cannot
+go: pickling says so, naming it.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import vibroimpact as vi
+from numba_models import soft_stop, soft_stop_if
+from vibroimpact.models.functions import FunctionModelError
+from vibroimpact.models.general import GeneralModel
+from vibroimpact.sweep import DEFAULT_OPTIONS, SweepSettings
+from vibroimpact.sweep.backends import run_inprocess, run_processes
+
+SETTINGS = SweepSettings(transient_periods=20, periods_kept=4, keep=8, period="2*pi/w")
+
+
+def _same_run(a, b) -> None:
+    """Bitwise: the steps, the dense output, the events."""
+    for name in ("t0", "h", "y0", "F"):
+        assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), name
+    assert [(e.t, e.name, tuple(e.y_after)) for e in a.events] == [
+        (e.t, e.name, tuple(e.y_after)) for e in b.events
+    ]
+
+
+def test_a_numba_model_round_trips_through_pickle_and_runs_the_same():
+    """The rebuilt model equals the original and runs bitwise the same (both modes' functions,
+    the traced event, delay and history); replace() on it works as on the original."""
+    m = soft_stop()
+    back = pickle.loads(pickle.dumps(m))
+    assert back == m
+    assert back.functions.rhs is soft_stop_if
+    a, b = vi.simulate(m, 40.0), vi.simulate(back, 40.0)
+    assert len([e for e in a.events if e.name == "touch"]) > 3  # both modes run
+    _same_run(a, b)
+    _same_run(vi.simulate(m.replace(F=0.5), 20.0), vi.simulate(back.replace(F=0.5), 20.0))
+
+
+def test_a_numba_model_of_a_closure_cannot_be_pickled_and_says_what_to_do():
+    """A closure is not found by its module and name: the error names it and the two ways out."""
+
+    def make():
+        def local_rhs(t, y, yd, p):
+            return (y.v, -p.k * y.x)
+
+        return local_rhs
+
+    m = GeneralModel.from_functions(
+        make(), states=["x", "v"], parameters={"k": 1.0}, initial=[1.0, 0.0], method="numba"
+    )
+    with pytest.raises(FunctionModelError, match="local_rhs") as err:
+        pickle.dumps(m)
+    assert "module level" in str(err.value) and "method='trace'" in str(err.value)
+    assert isinstance(err.value, vi.ParameterError)
+    traj = vi.simulate(m, 1.0)  # the model itself runs in this process
+    assert traj.state(1.0)[0] == pytest.approx(math.cos(1.0), abs=1e-8)
+
+
+def _same_points(got: list[dict], want: list[dict]) -> None:
+    got, want = sorted(got, key=lambda r: r["index"]), sorted(want, key=lambda r: r["index"])
+    assert [r["index"] for r in got] == [r["index"] for r in want]
+    for g, w in zip(got, want, strict=True):
+        assert g.keys() == w.keys()
+        for key in w:
+            np.testing.assert_array_equal(np.asarray(g[key]), np.asarray(w[key]), err_msg=key)
+
+
+def test_a_process_pool_gives_the_serial_points_of_a_numba_model():
+    """Two points of a numba model through the sweep's worker processes (the models pickled
+    to them and rebuilt there) give the in-process points exactly."""
+    m = soft_stop()
+    tasks = [(i, m.replace(F=F), SETTINGS, DEFAULT_OPTIONS) for i, F in enumerate([0.3, 0.6])]
+    serial = list(run_inprocess(tasks))
+    assert {str(r["classification"]) for r in serial} != {"failed"}
+    _same_points(list(run_processes(tasks, 2, lambda: "")), serial)
+
+
+@pytest.mark.xfail(
+    raises=FunctionModelError,
+    strict=True,
+    reason="vi.sweep records the model's definition (sweep/settings.py settings_record, "
+    "serialize.provenance), which a numba model has not: a change of sweep/ (see the report)",
+)
+def test_a_sweep_of_a_numba_model_runs_on_two_processes_as_serially():
+    """vi.sweep of a numba model: two worker processes give the serial dataset."""
+    import xarray as xr
+
+    m = soft_stop()
+    fs = [0.3, 0.6]
+    serial = vi.sweep(m, "F", fs, workers=1, settings=SETTINGS, progress=False)
+    xr.testing.assert_identical(
+        vi.sweep(m, "F", fs, workers=2, settings=SETTINGS, progress=False), serial
+    )
