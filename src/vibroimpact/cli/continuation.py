@@ -15,7 +15,7 @@ stopped early (max steps, no convergence).
 
 A general model (``--config`` with a ``[model]`` table of type "general") goes to
 :mod:`vibroimpact.cli.continue_general`, which also takes ``[--period P|EXPR] [--k K]
-[--transient-periods N] [--N N]``.
+[--transient-periods N] [--N N] [--guess T:Y1,..,Yn[:EVENT[:MODE]] ...]``.
 """
 
 from __future__ import annotations
@@ -87,6 +87,14 @@ def configure(p: argparse.ArgumentParser) -> None:
     from .orbit import general_arguments
 
     general_arguments(p)
+    p.add_argument(
+        "--guess",
+        metavar="T:Y1,..,Yn[:EVENT[:MODE]]",
+        action="append",
+        default=[],
+        help="a general model's start of the shooting (as for 'orbit'): an event at time T "
+        "with the whole state Y just before it; repeat once per event of the period",
+    )
     p.add_argument(
         "--N",
         type=int,
@@ -163,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         return run_general_continue(args, model)
     from .orbit_general import refuse_general_only_options
 
-    refuse_general_only_options(args, "continue", (("N", "--N"),))
+    refuse_general_only_options(args, "continue", (("N", "--N"), ("guess", "--guess")))
     require_analysable(model, "continue")
     if args.out is not None and not args.out.lower().endswith((".nc", ".csv")):
         raise ParameterError("out", args.out, "unsupported file type: must end in .nc or .csv")

@@ -1,6 +1,7 @@
 """``vibroimpact continue --config MODEL.toml --param NAME --to VALUE``: a general model's branch.
 
-The orbit of :mod:`vibroimpact.cli.orbit_general` (shooting; delays that are not multiples of
+The orbit of :mod:`vibroimpact.cli.orbit_general` (shooting, from a run of the model or from
+``--guess T:Y1,..,Yn[:EVENT[:MODE]] ...`` as for ``orbit``; delays that are not multiples of
 the period cannot be continued) followed in any of the model's parameters by
 :func:`~vibroimpact.analysis.general.continue_general_orbit`, with its fold, period-doubling,
 Neimark-Sacker and grazing detections and, when the model has delays, the delayed rate at
@@ -27,7 +28,13 @@ import numpy as np
 from .._version import __version__
 from ..errors import ParameterError, VibroimpactError
 from .common import CommandError, check_not_finished, check_outputs, print_json
-from .orbit_general import ANALYSIS_ERRORS, analysis_error, general_orbit, period_argument
+from .orbit_general import (
+    ANALYSIS_ERRORS,
+    analysis_error,
+    general_orbit,
+    parse_general_guess,
+    period_argument,
+)
 
 __all__ = ["run_general_continue", "general_branch_data", "general_special_points"]
 
@@ -113,10 +120,9 @@ def general_special_points(br: Any) -> list[dict[str, Any]]:
 def _continue(args: argparse.Namespace, model: Any) -> tuple[Any, Any]:
     from ..analysis.general import DDEOrbit, continue_general_orbit
 
-    orbit = general_orbit(
-        model, period_argument(args.period), 1 if args.k is None else args.k,
-        args.transient_periods,
-    )  # fmt: skip
+    period, k = period_argument(args.period), 1 if args.k is None else args.k
+    guess = parse_general_guess(getattr(args, "guess", None) or [], model, period, k)
+    orbit = general_orbit(model, period, k, args.transient_periods, guess)
     if isinstance(orbit, DDEOrbit):
         delays = ", ".join(f"{n} = {v:.6g}" for n, v in model.delay_values().items())
         raise VibroimpactError(

@@ -6,7 +6,10 @@ delay is a multiple of the period (or there is none), Newton shooting over the e
 delays frozen and, when the model has delays, the delayed spectrum
 (:func:`~vibroimpact.analysis.general.general_delayed_spectrum`); otherwise the collocated
 orbit of the delay equation (:func:`~vibroimpact.analysis.general.find_dde_orbit`) and its
-multipliers under the delays. ``--out FILE.nc`` writes the orbit (``vi.load`` reads it, the
+multipliers under the delays. The shooting starts from the last period of a run of the model
+(``--transient-periods N``) or from ``--guess T:Y1,..,Yn[:EVENT[:MODE]]``, once per event of the
+period (:func:`parse_general_guess`: the general form of the built-in models' ``--guess``).
+``--out FILE.nc`` writes the orbit (``vi.load`` reads it, the
 model included), ``--plot FILE.png`` draws it (:func:`vibroimpact.plot.general_orbit`).
 
 JSON: ``{"model", "source", "states", "parameters", "method": "shooting" | "collocation",
@@ -41,6 +44,7 @@ from .common import (
 __all__ = [
     "general_orbit",
     "general_orbit_summary",
+    "parse_general_guess",
     "run_general_orbit",
     "period_argument",
     "refuse_general_only_options",
@@ -132,11 +136,155 @@ def _delays_are_multiples(exc: ParameterError) -> bool:
     return exc.name == "delay" and "find_dde_orbit" in str(exc.valid)
 
 
+GUESS_FORM = "T:Y1,..,Yn[:EVENT[:MODE]]"
+
+
+def _guess_period(model: Any, period: float | str | None, k: int) -> tuple[float, bool]:
+    """The orbit's period k P at the model's values, and whether the model is autonomous.
+
+    For an autonomous model the period is ``period``'s estimate (NaN when not given).
+    """
+    from ..analysis.general import GeneralShooting
+
+    try:
+        sh = GeneralShooting(model, period, k, autonomous_ok=True)
+    except ParameterError as exc:
+        if _delays_are_multiples(exc):
+            raise _no_shooting_guess(exc) from None
+        raise
+    return float(sh.period), bool(sh.autonomous)
+
+
+def _no_shooting_guess(exc: ParameterError) -> ParameterError:
+    """The refusal of a guess for a model whose orbit is collocated, not shot."""
+    return ParameterError(
+        "guess", "(given)",
+        "--guess starts the shooting, which needs every delay to be a multiple of the "
+        f"period ({exc.valid}); this model's orbit is the collocated orbit of the delay "
+        "equation, found from a run of the model (--transient-periods N)",
+    )  # fmt: skip
+
+
+def parse_general_guess(
+    items: list[str], model: Any, period: float | str | None = None, k: int = 1
+) -> dict[str, Any] | None:
+    """Parse ``--guess`` values into the guess of :func:`find_general_orbit`'s shooting.
+
+    The general form of the built-in ``--guess T:X1,..,V1,..[:STOP]``: one item per event of
+    the orbit's period, in time order, each ``T:Y1,..,Yn[:EVENT[:MODE]]``: the event's time
+    T (the first in [0, k P), each next one after the one before, within one period of the
+    first), the whole state just before it (the n states in the model's order), the
+    event's name (default: the model's first event) and the mode after it (default: the
+    event's own mode switch, else the mode in force before it; the first event follows the
+    initial mode). A model without events takes one item ``Y1,..,Yn``: the orbit's state at
+    t = 0 (in the initial mode).
+
+    Parameters
+    ----------
+    items : list of str
+        The ``--guess`` values (empty: no guess).
+    model : GeneralModel
+    period : float, str or None
+        The forcing period (``--period``); for an autonomous model the estimate of its period,
+        which a guess needs.
+    k : int
+        Forcing periods per orbit period.
+
+    Returns
+    -------
+    dict or None
+        ``{"t", "y_minus", "events", "modes"}`` (with ``"period"`` for an autonomous model),
+        ``{"y"}`` for a model without events, or None when ``items`` is empty.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``guess``, the item and the valid form: the number of values, a time outside
+        [0, k P) or not after the one before, an unknown event or mode, an event not active in
+        the mode before it.
+    """
+    if not items:
+        return None
+    n, states = model.n_states, ", ".join(model.states)
+    names, modes = [ev.name for ev in model.events], list(model.mode_names)
+    if not names:
+        valid = (
+            f"must be --guess Y1,..,Yn with the {n} states ({states}) at t = 0: the model has "
+            "no events, so its orbit is one state"
+        )
+        if len(items) != 1:
+            raise ParameterError("guess", items, valid + " (give it once)")
+        try:
+            y = [float(v) for v in items[0].split(",")]
+        except ValueError:
+            raise ParameterError("guess", items[0], valid) from None
+        if len(y) != n or not all(math.isfinite(v) for v in y):
+            raise ParameterError("guess", items[0], valid)
+        return {"y": y}
+    P, autonomous = _guess_period(model, period, k)
+    if math.isnan(P):
+        raise ParameterError(
+            "guess", items,
+            "an autonomous model's guess needs --period, the estimate of its orbit's period",
+        )  # fmt: skip
+    valid = (
+        f"must be --guess {GUESS_FORM}: the time T (in [0, {P:.10g}) for the first) of an "
+        f"event of the orbit's period, the {n} states ({states}) just before it, optionally "
+        f"the event's name ({', '.join(names)}) and the mode after it ({', '.join(modes)}); "
+        "once per event, in time order"
+    )
+    tt: list[float] = []
+    ys, evs, after = [], [], []
+    current = modes[0]
+    for item in items:
+        parts = item.split(":")
+        if not 2 <= len(parts) <= 4:
+            raise ParameterError("guess", item, valid)
+        try:
+            t = float(parts[0])
+            y = [float(v) for v in parts[1].split(",")]
+        except ValueError:
+            raise ParameterError("guess", item, valid) from None
+        name = parts[2] if len(parts) > 2 else names[0]
+        if name not in names:
+            raise ParameterError("guess", item, f"EVENT must be one of {', '.join(names)}")
+        ev = model.events[names.index(name)]
+        mode = parts[3] if len(parts) > 3 else (ev.mode or current)
+        if mode not in modes:
+            raise ParameterError("guess", item, f"MODE must be one of {', '.join(modes)}")
+        if len(y) != n or not all(math.isfinite(v) for v in [t, *y]):
+            raise ParameterError("guess", item, valid)
+        if not (tt[-1] < t < tt[0] + P if tt else 0.0 <= t < P):
+            raise ParameterError(
+                "guess", item,
+                f"T must be in [0, {P:.10g}) for the first event, then after the one before "
+                "and less than one period after the first",
+            )  # fmt: skip
+        tt.append(t)
+        ys.append(y)
+        evs.append(name)
+        after.append(mode)
+        current = mode
+    for j, name in enumerate(evs):  # the mode before event j is the one after event j - 1
+        active = model.events[names.index(name)].modes
+        if active and after[j - 1] not in active:
+            raise ParameterError(
+                "guess", items[j],
+                f"the event {name!r} is active in the mode(s) {', '.join(active)}, and the "
+                f"mode before it is {after[j - 1]!r} here (give :MODE after the event before)",
+            )  # fmt: skip
+    guess: dict[str, Any] = {"t": tt, "y_minus": ys, "events": evs, "modes": after}
+    if autonomous:
+        guess["period"] = P
+    return guess
+
+
 def general_orbit(
     model: Any,
     period: float | str | None = None,
     k: int = 1,
     transient_periods: int | None = None,
+    guess: dict[str, Any] | None = None,
 ) -> Any:
     """Return the model's orbit: a GeneralOrbit by shooting, else a DDEOrbit by collocation.
 
@@ -152,6 +300,9 @@ def general_orbit(
         Forcing periods per orbit period.
     transient_periods : int, optional
         Periods simulated for the guess (the analyses' defaults: 100, 200 for collocation).
+    guess : dict, optional
+        The shooting's start (:func:`parse_general_guess`) instead of a run of the model;
+        refused when the orbit needs the collocation.
 
     Returns
     -------
@@ -162,11 +313,15 @@ def general_orbit(
     kw: dict[str, Any] = (
         {} if transient_periods is None else {"transient_periods": transient_periods}
     )
+    if guess is not None:
+        kw["guess"] = guess
     try:
         return find_general_orbit(model, period=period, k=k, **kw)
     except ParameterError as exc:
         if not _delays_are_multiples(exc):
             raise
+        if guess is not None:
+            raise _no_shooting_guess(exc) from None
         if k != 1:
             raise ParameterError(
                 "k", k, f"1 for a delay that is not a multiple of the period ({exc.valid})"
@@ -352,23 +507,15 @@ def run_general_orbit(args: argparse.Namespace, model: Any) -> int:
     """
     from .progress import compile_notice, working
 
-    if args.guess:
-        raise CommandError(
-            "orbit: --guess is for the built-in models; a general model's orbit starts from "
-            "a run of the model (--transient-periods N periods)"
-        )
     if args.out is not None and not args.out.lower().endswith(".nc"):
         raise ParameterError("out", args.out, "unsupported file type: must end in .nc")
     check_outputs(args.out, args.plot)
     check_not_finished(args.out, args.force)
     try:
         with compile_notice(general=True), working("orbit"):
-            orbit = general_orbit(
-                model,
-                period_argument(args.period),
-                1 if args.k is None else args.k,
-                args.transient_periods,
-            )
+            period, k = period_argument(args.period), 1 if args.k is None else args.k
+            guess = parse_general_guess(args.guess, model, period, k)
+            orbit = general_orbit(model, period, k, args.transient_periods, guess)
             spec = _spectrum(orbit, args.N)
             out = general_orbit_summary(orbit, spectrum=spec)
     except ANALYSIS_ERRORS as exc:  # no orbit, a refused model, a guess run that failed
