@@ -313,23 +313,47 @@ def simulate_summary(
     return out
 
 
+def _units(traj: Any, dof: int | None) -> tuple[str, str]:
+    """The time unit and the unit of the impact velocity on ``dof``, each with its space.
+
+    The built-in models are in SI units (s, m/s); a general model's equations carry no units,
+    so it prints only what its ``units`` table declares (nothing by default).
+    """
+    if traj.system is not None:
+        return " s", " m/s"
+    model = traj.model
+    velocity = ""
+    for ev in model.events if dof is not None else ():
+        if ev.impact is not None and ev.impact.position == dof:
+            velocity = model.unit(model.states[ev.impact.velocity])
+            break
+    t = model.unit("t")
+    return (f" {t}" if t else ""), (f" {velocity}" if velocity else "")
+
+
 def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
-    """Return the text ``vibroimpact simulate`` prints without ``--json``."""
+    """Return the text ``vibroimpact simulate`` prints without ``--json``.
+
+    Times and impact velocities carry the model's units: s and m/s for the built-in models,
+    the declared ``units`` of a general model (none if it declares none).
+    """
     imp = summary["impacts"]
     st = summary["settling_time"]
     names = traj.system.names if traj.system is not None else traj.model.states
     eng = summary["engine"]
     engine = f"{eng['name']} engine" + (f" ({eng['reason']})" if eng["reason"] else "")
+    tu, _ = _units(traj, None)
     lines = [
         f"{source} ({summary['model']}): {summary['status']} ({summary['message']}), "
-        f"t = {traj.t_start:g} .. {summary['t_end']:g} s, {traj.n_steps} steps, {engine}",
+        f"t = {traj.t_start:g} .. {summary['t_end']:g}{tu}, {traj.n_steps} steps, {engine}",
         f"impacts: {imp['count']}",
     ]
     if imp["last"]:
         r = imp["last"][-1]
+        vu = _units(traj, r["dof"])[1]
         lines[-1] += (
-            f", last at t = {r['t']:.6g} s on {names[r['dof']]} "
-            f"(v- = {r['v_minus']:.6g}, v+ = {r['v_plus']:.6g} m/s)"
+            f", last at t = {r['t']:.6g}{tu} on {names[r['dof']]} "
+            f"(v- = {r['v_minus']:.6g}, v+ = {r['v_plus']:.6g}{vu})"
         )
     if summary["event_counts"]:
         counts: dict[str, int] = {}
@@ -343,7 +367,7 @@ def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
         for r in other:
             total[r["regime"]] = total.get(r["regime"], 0.0) + r["t_end"] - r["t_start"]
         lines.append(
-            "regimes: " + ", ".join(f"{k} {v:.6g} s in all" for k, v in sorted(total.items()))
+            "regimes: " + ", ".join(f"{k} {v:.6g}{tu} in all" for k, v in sorted(total.items()))
         )
     if summary["grazing"]:
         lines.append(f"grazing: {len(summary['grazing'])} events")
@@ -351,8 +375,8 @@ def human_summary(traj: Any, summary: dict[str, Any], source: str) -> str:
         lines.append(f"ended by the terminal event {summary['terminal']!r}")
     if st is not None:
         per = ", ".join(
-            f"{n} {'not settled' if v is None else f'{v:.6g} s'}"
-            for n, v in zip(names, st["per_dof"], strict=True)
+            f"{n} {'not settled' if v is None else f'{v:.6g}{tu}'}"
+            for n, v in zip(st["names"], st["per_dof"], strict=True)
         )
         lines.append(f"settling time (mu = {st['mu']:g}): {per}")
     if summary["loop_intervals"]:

@@ -676,6 +676,7 @@ def definition_from_functions(
     history: Any = "constant",
     source: str = "",
     trace_rhs: bool = True,
+    units: Mapping[str, str] | None = None,
 ) -> tuple[dict[str, Any], dict[str, str]]:
     """Trace the functions into the definition tables :meth:`GeneralModel.from_dict` reads.
 
@@ -721,6 +722,8 @@ def definition_from_functions(
         model["modes"] = {k: dict(v) for k, v in modes.items()}
     model["rhs"] = table
     model["events"] = [asm.event(i, ev) for i, ev in enumerate(events)]
+    if units:
+        model["units"] = dict(units)
     init: dict[str, Any] = {}
     if initial is not None:
         if isinstance(initial, Mapping):
@@ -965,6 +968,7 @@ def numba_model(
     initial: Mapping[str, float] | Sequence[float] | None = None,
     history: Any = "constant",
     source: str = "",
+    units: Mapping[str, str] | None = None,
 ):
     """Build a GeneralModel whose right-hand sides are Python functions compiled by numba.
 
@@ -988,6 +992,7 @@ def numba_model(
         history=history,
         source=source,
         trace_rhs=False,
+        units=units,
     )
     try:
         base = GeneralModel.from_dict(config, source=source)
@@ -1066,6 +1071,7 @@ def _traced_arguments(
         initial=dict(init["state"]) if "state" in init else None,
         history=init.get("history"),
         source=source,
+        units=dict(model["units"]) if "units" in model else None,
     )
 
 

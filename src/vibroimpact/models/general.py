@@ -55,7 +55,7 @@ from .expressions import (
 
 __all__ = ["EventDef", "ImpactDef", "ModeDef", "GeneralModel", "load_general_model"]
 
-_MODEL_KEYS = ("type", "states", "parameters", "delays", "modes", "rhs", "events")
+_MODEL_KEYS = ("type", "states", "parameters", "delays", "modes", "rhs", "events", "units")
 _EVENT_KEYS = ("name", "surface", "direction", "modes", "jump", "mode", "terminal", "impact")
 _INITIAL_KEYS = ("state", "history")
 
@@ -218,6 +218,10 @@ class GeneralModel:
         The state before the start as expressions in t (None: constant, the initial state).
     source : str
         Where the definition came from (a file name), for messages.
+    units : tuple of (str, str)
+        Units declared for the time ``t`` and the states (``[model] units = { t = "s",
+        x = "m" }``), for printed output only: the equations are unit-free. Empty: none
+        declared (:meth:`unit` gives "").
 
     Examples
     --------
@@ -240,6 +244,7 @@ class GeneralModel:
     source: str = ""
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
     functions: Any = field(default=None, repr=False, compare=False)
+    units: tuple[tuple[str, str], ...] = ()
 
     # --- construction -------------------------------------------------------------------
     @classmethod
@@ -279,6 +284,7 @@ class GeneralModel:
         history: Any = "constant",
         method: str = "trace",
         source: str = "",
+        units: Mapping[str, str] | None = None,
     ) -> GeneralModel:
         """Build a model whose equations are Python functions (see :mod:`.functions`).
 
@@ -317,6 +323,9 @@ class GeneralModel:
             that cannot be traced, such as an ``if`` on a state); events must still trace.
         source : str, optional
             Where the model comes from, for messages.
+        units : mapping, optional
+            ``name: unit`` for ``"t"`` and states, as the TOML table ``units`` (printed
+            output only).
 
         Raises
         ------
@@ -351,6 +360,7 @@ class GeneralModel:
             history=history,
             method=method,
             source=source,
+            units=units,
         )
 
     def replace(self, **params: float) -> GeneralModel:
@@ -432,6 +442,10 @@ class GeneralModel:
             for name, e in self.delays
         }
 
+    def unit(self, name: str) -> str:
+        """Return the declared unit of the time ``"t"`` or of a state ("" if none declared)."""
+        return dict(self.units).get(name, "")
+
     @property
     def n_states(self) -> int:
         """The number of states."""
@@ -488,6 +502,7 @@ class _Parser:
         rhs = self.rhs(m, states, names, modes)
         events = self.events(m, states, pnames, modes)
         init, history = self.initial(initial, states, pnames)
+        units = self.units(m, states)
         model = GeneralModel(
             states=states,
             parameter_values=tuple(values.items()),
@@ -499,9 +514,29 @@ class _Parser:
             history=history,
             source=src,
             raw=dict(raw),
+            units=units,
         )
         self.check_start(model)
         return model
+
+    def units(self, m, states) -> tuple[tuple[str, str], ...]:
+        """The ``units`` table: a short text for ``t`` and for some states (printing only)."""
+        table = _table(m.get("units"), source=self.source, field="model.units")
+        out = []
+        for name, unit in table.items():
+            if name != "t" and name not in states:
+                raise self.fail(
+                    f"model.units.{name}",
+                    f"is not t or a state (states: {', '.join(states)})",
+                )
+            if not isinstance(unit, str) or not unit.isprintable() or len(unit) > 32:
+                raise self.fail(
+                    f"model.units.{name}",
+                    f'must be a short text such as "s" or "m/s" (up to 32 printable '
+                    f"characters), got {unit!r}",
+                )
+            out.append((name, unit))
+        return tuple(out)
 
     def delays(self, m, pnames, values, taken) -> tuple[tuple[str, Expression], ...]:
         table = _table(m.get("delays"), source=self.source, field="model.delays")
