@@ -64,6 +64,8 @@ __all__ = [
     "events_csv_path",
     "model_from_csv",
     "write_netcdf",
+    "save_kept_run",
+    "load_kept_run",
     "open_result",
     "check_format",
     "general_attrs",
@@ -703,7 +705,7 @@ LOADERS: dict[str, str] = {
     "vibroimpact.general_orbit": "vibroimpact.analysis.general:load_general_orbit",
     "vibroimpact.general_branch": "vibroimpact.analysis.general:load_general_branch",
     "vibroimpact.dde_orbit": "vibroimpact.analysis.general:load_dde_orbit",
-    "vibroimpact.kept_run": "vibroimpact.engine.longrun:load_kept",
+    "vibroimpact.kept_run": "vibroimpact.io:load_kept_run",
     "vibroimpact-sweep": "vibroimpact.sweep:load_sweep",
 }
 
@@ -1023,6 +1025,83 @@ def model_from_csv(path: str | os.PathLike) -> Any:
     raise ParameterError("path", str(path), "holds no model definition (not a general model's CSV)")
 
 
+# --- kept runs (keep="events") ------------------------------------------------------------
+def save_kept_run(run: Any, path: str | os.PathLike) -> Path:
+    """Write a kept run (``keep='events'``) to NetCDF, with the history it started on.
+
+    :func:`vibroimpact.engine.longrun.save_kept` writes what the run kept; a run started on a
+    periodic orbit (``simulate(..., history=orbit, keep="events")``, a tabulated history) also
+    gets that orbit, stored as a Trajectory's file stores it (:func:`_history_variables`), and
+    whether the kept tail starts on it (a run shorter than its last delay). The file is
+    written once, atomically: the kept run goes to the final file's temporary, which then
+    takes the history and replaces ``path``. :func:`load_kept_run` reads it back.
+
+    Parameters
+    ----------
+    run : DecimatedTrajectory
+    path : str or path-like
+        A ``.nc`` file.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ParameterError
+        If the run's initial history is neither constant nor a periodic orbit.
+    """
+    import dataclasses
+
+    from .engine.longrun import save_kept
+
+    path = Path(path)
+    if getattr(run, "history", None) is None:
+        return save_kept(run, path)
+    variables, attrs = _history_variables(run)  # refuses a history it cannot store
+    on_initial = run.tail.history is run.history
+    bare = dataclasses.replace(
+        run,
+        history=None,
+        tail=dataclasses.replace(run.tail, history=None) if on_initial else run.tail,
+    )
+    with atomic_path(path) as tmp:
+        save_kept(bare, tmp)
+        ds = open_result(tmp, "kept run")
+        ds = ds.assign(variables)
+        ds.attrs.update({**attrs, "tail_history": "initial" if on_initial else "none"})
+        write_netcdf(ds, tmp)
+    return path
+
+
+def load_kept_run(path: str | os.PathLike) -> Any:
+    """Read a kept run written by :func:`save_kept_run` (or :func:`~.engine.longrun.save_kept`).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    DecimatedTrajectory
+        Equal to the run saved: the same arrays to the bit, and the periodic orbit it started
+        on as its ``history`` (evaluating as the saved run's).
+    """
+    import dataclasses
+
+    from .engine.longrun import load_kept
+
+    run = load_kept(path)
+    ds = open_result(path, "kept run")
+    if ds.attrs.get("history", "constant") == "constant":
+        return run
+    history = _history_from(ds, float(run.t_start), float(run.system.delay))
+    tail = run.tail
+    if ds.attrs.get("tail_history") == "initial":
+        tail = dataclasses.replace(tail, history=history)
+    return dataclasses.replace(run, history=history, tail=tail)
+
+
 # --- dispatch by suffix ---------------------------------------------------------------------
 _WRITERS = {".nc": "netcdf", ".csv": "csv"}
 
@@ -1058,13 +1137,11 @@ def save(trajectory: Any, path: str | os.PathLike, **kwargs: Any) -> Path:
             "out", str(path), "unsupported file type: the name must end in .nc or .csv"
         )
     if hasattr(trajectory, "sample_t"):  # a long run that kept only events and a trace
-        from .engine.longrun import save_kept
-
         if kind != "netcdf" or kwargs:
             raise ParameterError(
                 "out", str(path), "a kept run (keep='events') is written to .nc, with no options"
             )
-        return save_kept(trajectory, path)
+        return save_kept_run(trajectory, path)
     if not hasattr(trajectory, "t0") and callable(getattr(trajectory, "save", None)):
         if kwargs:
             raise ParameterError("out", str(path), f"this result's file takes no options {kwargs}")
