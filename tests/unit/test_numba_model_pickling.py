@@ -104,3 +104,25 @@ def test_a_sweep_of_a_numba_model_runs_on_two_processes_as_serially():
     xr.testing.assert_identical(
         vi.sweep(m, "F", fs, workers=2, settings=SETTINGS, progress=False), serial
     )
+
+
+def _run_arrays(model) -> tuple:
+    traj = vi.simulate(model, 40.0)
+    return traj.t0, traj.h, traj.y0, traj.F, [(e.t, e.name, tuple(e.y_after)) for e in traj.events]
+
+
+@pytest.mark.slow  # a spawned interpreter: imports, loads the kernels, compiles the function
+def test_a_fresh_process_rebuilds_the_model_and_runs_it_bitwise():
+    """Spawned (nothing inherited: the function is imported and compiled there), the model
+    unpickled in a new interpreter runs bitwise as here."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    m = soft_stop()
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=1, mp_context=ctx) as ex:
+        there = ex.submit(_run_arrays, m).result(timeout=600)
+    here = _run_arrays(m)
+    for a, b in zip(there[:4], here[:4], strict=True):
+        assert a.tobytes() == b.tobytes()
+    assert there[4] == here[4]
