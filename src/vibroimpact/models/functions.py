@@ -31,7 +31,9 @@ There are two ways to run such a function:
 * ``method="numba"``: the function is compiled as it is by ``numba.njit`` and called by the
   engines (see :mod:`vibroimpact.engine.usercode`). ``if``, loops and any numba-compilable
   code work; the orbit analysis then differentiates it by finite differences, and a file
-  cannot store the model (saving one raises).
+  cannot store the model (saving one raises). The model pickles (to a sweep's worker
+  processes) by reference to its right-hand side functions and the traced text of the rest
+  (:func:`reduce_numba_model`): the functions must be defined at module level.
 """
 
 from __future__ import annotations
