@@ -1,0 +1,175 @@
+"""The fixed cost of one ``vi.simulate`` call: everything around the compiled kernel.
+
+For each case (the 1-DOF and 2-DOF paper presets, and the general model
+``examples/duffing_impact_delay.toml``) and each run length (0.5 s, 5 s and the full run:
+150 s, 200 s, 100 s), the kernel's arguments are captured from one ``vi.simulate`` call (as
+``benchmarks/bench_kernel.py`` does) and then, in interleaved rounds, the whole call and the
+kernel alone on those arguments are timed with ``time.process_time``; the medians over the
+rounds are printed, and **wrapper = simulate - kernel** (argument building, validation, the
+Trajectory).
+
+Two kinds of call are timed:
+
+* **same**: the same model object every call (a study that reruns one model: caches hit);
+* **new**: a model with another parameter value every call (a sweep's points: the model's
+  system and tables are built afresh), ``q`` (built-in) or ``u`` (general) scaled by
+  1 + 1e-12 k, so the runs are the same up to rounding.
+
+Usage: ``PYTHONPATH=src python benchmarks/bench_call.py [--rounds N] [--calls N]
+[--cases 1dof,2dof,general] [--profile]``. ``--profile`` adds cProfile's top entries (by own
+time) of 200 calls of each case's short run. Prints the load average: on a shared machine
+compare versions interleaved in one session, not across sessions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import os
+import pstats
+import statistics
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import vibroimpact as vi
+from vibroimpact.engine import _general_kernels as GK
+from vibroimpact.engine import _kernels as K
+from vibroimpact.engine.options import SolverOptions
+
+ROOT = Path(__file__).resolve().parent.parent
+OPTIONS = SolverOptions(rtol=1e-8, atol=1e-11)
+
+
+def _general_model(u: float | None = None):
+    from vibroimpact.models.general import load_general_model
+
+    model = load_general_model(ROOT / "examples" / "duffing_impact_delay.toml")
+    return model if u is None else model.replace(u=u)
+
+
+#: case -> (builder of the model with a scale factor on one parameter, full run's t_end)
+CASES = {
+    "1dof": (lambda f=1.0: vi.preset("paper-1dof", q=-0.01 * f), 150.0),
+    "2dof": (lambda f=1.0: vi.preset("paper-2dof", q=-0.05 * f), 200.0),
+    "general": (lambda f=1.0: _general_model(-0.1 * f), 100.0),
+}
+
+
+def _kernel_module(case: str):
+    return GK if case == "general" else K
+
+
+def captured_kernel(case: str, model, t_end: float):
+    """A function that runs the kernel alone with the arguments ``simulate`` passed it."""
+    mod = _kernel_module(case)
+    seen = []
+    original = mod.run
+
+    def capture(*args):
+        seen.append(args)
+        return original(*args)
+
+    mod.run = capture
+    try:
+        vi.simulate(model, t_end, options=OPTIONS)
+    finally:
+        mod.run = original
+    args = seen[0]
+
+    def kernel():
+        with warnings.catch_warnings():  # as simulate_general: numba's notice on cfuncs
+            warnings.filterwarnings("ignore", message="First-class function type")
+            return original(*args)
+
+    return kernel
+
+
+def _per_call(fn, calls: int) -> float:
+    t = time.process_time()
+    for _ in range(calls):
+        fn()
+    return (time.process_time() - t) / calls
+
+
+def measure(case: str, t_end: float, rounds: int, calls: int) -> dict:
+    """Medians (ms per call) of simulate (same and new model), the kernel and their differences."""
+    build, _ = CASES[case]
+    model = build()
+    kernel = captured_kernel(case, model, t_end)
+    fresh = iter([build(1.0 + 1e-12 * (i + 1)) for i in range(rounds * calls + calls)])
+
+    def same():
+        vi.simulate(model, t_end, options=OPTIONS)
+
+    def new():
+        vi.simulate(next(fresh), t_end, options=OPTIONS)
+
+    for f in (same, kernel, new):  # load, warm
+        f()
+    ts, tk, tn = [], [], []
+    for _ in range(rounds):  # interleaved, so a slow spell of the machine hits all three
+        ts.append(_per_call(same, calls))
+        tk.append(_per_call(kernel, calls))
+        tn.append(_per_call(new, calls))
+    sim, ker, sim_new = (1e3 * statistics.median(x) for x in (ts, tk, tn))
+    return dict(
+        case=case,
+        t_end=t_end,
+        simulate_ms=sim,
+        kernel_ms=ker,
+        wrapper_ms=sim - ker,
+        simulate_new_ms=sim_new,
+        wrapper_new_ms=sim_new - ker,
+    )
+
+
+def profile(case: str, t_end: float, calls: int = 200, top: int = 25) -> str:
+    """cProfile's top entries (own time) of ``calls`` calls of the case's run of ``t_end``."""
+    model = CASES[case][0]()
+    vi.simulate(model, t_end, options=OPTIONS)
+    pr = cProfile.Profile()
+    pr.enable()
+    for _ in range(calls):
+        vi.simulate(model, t_end, options=OPTIONS)
+    pr.disable()
+    s = io.StringIO()
+    pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
+    return s.getvalue()
+
+
+def main(argv: list[str]) -> None:
+    """Print the fixed cost of a call for the cases and run lengths asked for."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=15)
+    ap.add_argument("--calls", type=int, default=20, help="calls a round (short runs)")
+    ap.add_argument("--cases", default="1dof,2dof,general")
+    ap.add_argument("--lengths", default="0.5,5,full")
+    ap.add_argument("--profile", action="store_true")
+    a = ap.parse_args(argv)
+    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} (start)")
+    print(
+        f"{'case':8s} {'t_end':>6s} {'simulate':>9s} {'kernel':>9s} {'wrapper':>9s} "
+        f"{'sim(new)':>9s} {'wrap(new)':>9s}   [ms, medians of {a.rounds} rounds]"
+    )
+    for case in a.cases.split(","):
+        full = CASES[case][1]
+        for length in a.lengths.split(","):
+            t_end = full if length == "full" else float(length)
+            calls = max(1, a.calls if t_end <= 5 else a.calls // 10)
+            m = measure(case, t_end, a.rounds, calls)
+            print(
+                f"{case:8s} {t_end:6g} {m['simulate_ms']:9.4f} {m['kernel_ms']:9.4f} "
+                f"{m['wrapper_ms']:9.4f} {m['simulate_new_ms']:9.4f} {m['wrapper_new_ms']:9.4f}"
+            )
+    print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} (end)")
+    if a.profile:
+        for case in a.cases.split(","):
+            print(f"--- cProfile, 200 calls of {case}, t_end = 0.5 (own time) ---")
+            print(profile(case, 0.5))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
