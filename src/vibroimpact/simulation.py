@@ -118,12 +118,12 @@ def simulate(
         raise ParameterError(
             "model", model, "must be a model (OneDOF, TwoDOF, ...) or a LinearSystem"
         )
-    system = model.system()
+    system = _system_of(model)
     n = system.n_dof
     t_max = MAX_PERIODS * system.period
     t_start = check_real("t_start", t_start, ge=-t_max, le=t_max)
     t_end = check_real("t_end", t_end, gt=t_start, le=t_max)
-    opts = options if options is not None else SolverOptions()
+    opts = options if options is not None else _DEFAULT_OPTIONS
     if not isinstance(opts, SolverOptions):
         raise ParameterError("options", opts, "must be a SolverOptions")
     changes: dict[str, Any] = {}
@@ -169,16 +169,19 @@ def simulate(
         kicks=kicks,
     )
     traj: Trajectory | DecimatedTrajectory
+    # a bare LinearSystem is its own system(): the Trajectory then records no model
+    recorded = model if model is not system else None
     if kept is not None:
         traj = _simulate_kept(model, system, t_end, initial, kept, engine, kw)
+        traj = dataclasses.replace(traj, model=recorded)
     elif engine == "python":
         traj = integrate(system, t_end, initial=initial, **kw)
-        traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"))
+        traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"), model=recorded)
     elif engine == "compiled":
         from .engine.compiled import integrate_compiled
 
         try:
-            traj = integrate_compiled(system, t_end, initial=initial, **kw)
+            traj = integrate_compiled(system, t_end, initial=initial, model=recorded, **kw)
         except NeedsPythonEngine as exc:
             raise ParameterError(
                 "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
@@ -186,9 +189,77 @@ def simulate(
     else:
         from .engine.compiled import integrate_auto
 
-        traj = integrate_auto(system, t_end, initial=initial, **kw)
-    # a bare LinearSystem is its own system(): the Trajectory then records no model
-    return dataclasses.replace(traj, model=model if model is not system else None)  # type: ignore[arg-type]
+        traj = integrate_auto(system, t_end, initial=initial, model=recorded, **kw)
+    return traj
+
+
+#: the options of a run given none (frozen: one object serves every run, and the engines' tables
+#: kept per options object are found again)
+_DEFAULT_OPTIONS = SolverOptions()
+
+#: the built-in models whose ``system()`` is a function of their fields alone
+_PURE_MODELS: tuple[type, ...] = ()
+
+#: model key (:func:`_exact_key`) -> its LinearSystem, the most recent :data:`_SYSTEMS_KEPT`
+_SYSTEMS: dict[tuple, Any] = {}
+_SYSTEMS_KEPT = 32
+
+#: the field names of each dataclass type keyed by :func:`_exact_key`
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+#: the field types a key takes as they are (a float is keyed by its bits: 0.0 and -0.0 differ)
+_ATOMS = (int, bool, str, type(None))
+
+
+def _exact_key(obj: Any) -> tuple | None:
+    """A key equal for two models exactly when their fields are the same values, bit for bit.
+
+    ``obj`` is a dataclass of numbers, strings and None; None (no key) for anything else.
+    Floats are keyed by their bits (``==`` would take 0.0 for -0.0), every value by its type
+    (``==`` would take 1 for 1.0 and True).
+    """
+    cls = type(obj)
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in dataclasses.fields(obj))
+    parts: list[Any] = [cls]
+    for name in names:
+        v = getattr(obj, name)
+        t = type(v)
+        if t is float:
+            parts.append(v.hex())
+        elif t in _ATOMS:
+            parts.append((t, v))
+        else:
+            return None
+    return tuple(parts)
+
+
+def _system_of(model: Any) -> Any:
+    """``model.system()``, built once per model value for the built-in models.
+
+    Two models with the same fields (the same object, a copy, the same preset built twice)
+    share one :class:`LinearSystem`, and with it the engines' tables kept in its memo; a model
+    with one field changed gets its own. Other models (a user's, a bare LinearSystem) are asked
+    every time.
+    """
+    global _PURE_MODELS
+    if not _PURE_MODELS:
+        from .models import OneDOF, TwoDOF
+
+        _PURE_MODELS = (OneDOF, TwoDOF)
+    if type(model) not in _PURE_MODELS:
+        return model.system()
+    key = _exact_key(model)
+    if key is None:
+        return model.system()
+    system = _SYSTEMS.get(key)
+    if system is None:
+        system = model.system()
+        if len(_SYSTEMS) >= _SYSTEMS_KEPT:
+            _SYSTEMS.pop(next(iter(_SYSTEMS)), None)  # the oldest
+        _SYSTEMS[key] = system
+    return system
 
 
 def _simulate_kept(

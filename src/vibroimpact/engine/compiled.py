@@ -157,11 +157,13 @@ def integrate_compiled(
     kicks: tuple[Kick, ...] = (),
     supervisor: Supervisor | None = None,
     initial: Any = None,
+    model: Any = None,
     _shortcut: bool = True,
 ) -> Trajectory:
     """:func:`~vibroimpact.engine.integrator.integrate` run by the compiled kernels.
 
-    Same arguments and the same :class:`Trajectory` (with ``info['engine'] = 'compiled'``).
+    Same arguments and the same :class:`Trajectory` (with ``info['engine'] = 'compiled'``);
+    ``model``: what the Trajectory records as its model (``traj.model``; None by default).
     Raises :class:`NeedsPythonEngine` for what only the Python engine handles (module
     docstring). ``_shortcut=False`` makes the impact search call np.roots on every step, as the
     Python engine does, instead of only where the outcome is not known without it (tests check
@@ -192,7 +194,9 @@ def integrate_compiled(
             out = k.run(*args[:15], bool(_shortcut), *args[15:])
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
-    return _trajectory(out, system, float(t_start), args[3], options, loop_mode, initial, args[-1])
+    return _trajectory(
+        out, system, float(t_start), args[3], options, loop_mode, initial, args[-1], model
+    )
 
 
 def _kernel_arguments(
@@ -208,27 +212,159 @@ def _kernel_arguments(
     initial: Any,
     supervisor: Supervisor | None = None,
 ) -> tuple:
-    """The arguments of ``_kernels.run`` (all but ``shortcut``, which follows the 15th)."""
-    n = system.n_dof
-    dyn = Dynamics(system)
+    """The arguments of ``_kernels.run`` (all but ``shortcut``, which follows the 15th).
+
+    What depends on the system only is built once per system (:func:`_system_tables`), the
+    control tuple once per options object (:func:`_control`); the kernels only read these
+    arrays (``tests/unit/test_call_cache.py`` checks that they are unchanged after runs).
+    """
+    tables = _system_tables(system)
     delayed = bool(system.has_loop and loop_mode != "off")
-    mdl = (_packed_model(dyn), float(system.omega), float(system.delay), delayed)
+    mdl = tables.mdl[delayed]
+    if kicks:
+        ks = sorted(kicks, key=lambda kk: kk.t)
+        kick_arrays: tuple = (
+            np.array([kk.t for kk in ks], dtype=float),
+            np.array([kk.dof for kk in ks], dtype=np.int64),
+            np.array([kk.dx for kk in ks], dtype=float),
+            np.array([kk.dv for kk in ks], dtype=float),
+        )
+    else:
+        kick_arrays = _NO_KICKS
+    ctrl = _control(system, tables, opt, delayed)
+    th = _TH.get(opt.event_samples)
+    if th is None:
+        th = _TH[opt.event_samples] = np.linspace(0.0, 1.0, opt.event_samples + 1)
+    y_start = np.concatenate((x0, v0)).astype(float, copy=False)
+    hist0 = np.array(y_hist, dtype=float)
+    dim = 2 * system.n_dof
+    if initial is None:
+        pre = _no_history(dim)
+    elif all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
+        # fresh writable C arrays: a read-only one (the tabulated orbit's) is another numba type,
+        # and would compile the kernels a second time
+        pre = tuple(
+            np.array(a, dtype=float, order="C")
+            for a in (initial.t0, initial.h, initial.y0, initial.F)
+        )
+    else:
+        raise NeedsPythonEngine("an initial history that is not tabulated")
+    # the breakpoints the initial history's jumps cause, as in _Integrator.start
+    breaks = initial_breakpoints(
+        initial, t_start, float(system.delay), opt.breakpoint_depth, delayed
+    )
+    pre_breaks = np.array(breaks, dtype=float) if breaks else _EMPTY
+    sup = supervisor
+    loop0 = loop_mode == "on" or (sup is not None and sup.start_on)
+    if sup is None:
+        sup_arr = _NO_SUPERVISOR[loop0]
+    else:
+        sup_arr = np.array(
+            [1.0, float(loop0), sup.on_threshold, sup.off_threshold, sup.hold], dtype=float
+        )
+    return (
+        (t_start, float(t_end), y_start, hist0, mdl)
+        + tables.stops
+        + kick_arrays
+        + (_TAB, ctrl)
+        + tables.modes
+        + (th,)
+        + pre
+        + (pre_breaks, sup_arr)
+    )
+
+
+# Arrays the kernels only read, shared by every call and never handed to a caller; each keeps
+# the writability it had when built per call (another numba type would compile the kernels a
+# second time: tests/unit/test_kernel_cache.py).
+_EMPTY = np.empty(0)
+_NO_KICKS = (_EMPTY, np.empty(0, dtype=np.int64), _EMPTY, _EMPTY)
+#: the supervisor argument without a supervisor, by whether the loop is on at the start
+_NO_SUPERVISOR = {
+    on: np.array([0.0, float(on), 0.0, 0.0, 0.0], dtype=float) for on in (False, True)
+}
+#: the event sample points np.linspace(0, 1, event_samples + 1), by event_samples
+_TH: dict[int, np.ndarray] = {}
+_TAB = (
+    tb.A,
+    tb.B,
+    tb.C,
+    tb.E3,
+    tb.E5,
+    tb.D,
+    np.asarray(tb.STAGE_SIDE, dtype=np.int64),  # read-only, as the kernels were compiled for
+    POWER_MATRIX,
+)
+_NO_HISTORY: dict[int, tuple] = {}
+
+
+def _no_history(dim: int) -> tuple:
+    """The ``pre_*`` arguments of a run from the constant history: empty arrays."""
+    pre = _NO_HISTORY.get(dim)
+    if pre is None:
+        pre = _NO_HISTORY[dim] = (
+            _EMPTY,
+            _EMPTY,
+            np.empty((0, dim)),
+            np.empty((0, tb.DENSE_POWER, dim)),
+        )
+    return pre
+
+
+@dataclasses.dataclass(frozen=True)
+class _Tables:
+    """The kernel arguments that depend on the system only (see :func:`_system_tables`).
+
+    ``mdl[delayed]``: the model tuple (MD, omega, T, delayed); ``stops``: the stops' dof,
+    position, side and R; ``modes``: :func:`_mode_tables` (masks, CT, CI).
+    """
+
+    dyn: Dynamics
+    mdl: tuple[tuple, tuple]
+    stops: tuple[np.ndarray, ...]
+    modes: tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _system_tables(system: Any) -> _Tables:
+    """The kernel's tables of ``system``, built on its first run and kept in its memo.
+
+    A :class:`LinearSystem` is immutable, so its tables stay valid; another object (a copy
+    with one parameter changed) has its own memo. An object without a memo gets them anew.
+    """
+    memo = getattr(system, "_memo", None)
+    hit = memo.get("compiled") if memo is not None else None
+    if hit is not None:
+        return hit
+    dyn = Dynamics(system)
+    MD = _packed_model(dyn)
+    omega, T = float(system.omega), float(system.delay)
     stops = system.stops
-    stop_arrays = (
-        np.array([st.dof for st in stops], dtype=np.int64),
-        np.array([st.position for st in stops], dtype=float),
-        np.array([st.side for st in stops], dtype=float),
-        np.array([st.R for st in stops], dtype=float),
+    tables = _Tables(
+        dyn=dyn,
+        mdl=((MD, omega, T, False), (MD, omega, T, True)),
+        stops=(
+            np.array([st.dof for st in stops], dtype=np.int64),
+            np.array([st.position for st in stops], dtype=float),
+            np.array([st.side for st in stops], dtype=float),
+            np.array([st.R for st in stops], dtype=float),
+        ),
+        modes=_mode_tables(system, dyn),
     )
-    ks = sorted(kicks, key=lambda kk: kk.t)
-    kick_arrays = (
-        np.array([kk.t for kk in ks], dtype=float),
-        np.array([kk.dof for kk in ks], dtype=np.int64),
-        np.array([kk.dx for kk in ks], dtype=float),
-        np.array([kk.dv for kk in ks], dtype=float),
-    )
-    side = np.asarray(tb.STAGE_SIDE, dtype=np.int64)
-    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, side, POWER_MATRIX)
+    if memo is not None:
+        memo["compiled"] = tables
+    return tables
+
+
+def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) -> tuple:
+    """The kernel's ``ctrl`` tuple, kept in the system's memo for the last options object.
+
+    Keyed on the options object itself (frozen: its values cannot change) and ``delayed``.
+    """
+    memo = getattr(system, "_memo", None)
+    last = memo.get("ctrl") if memo is not None else None
+    if last is not None and last[0] is opt and last[1] is delayed:
+        return last[2]
+    MD = tables.mdl[delayed][0]
     ctrl = (
         float(opt.rtol),
         float(opt.atol),
@@ -245,46 +381,11 @@ def _kernel_arguments(
         bool(opt.accumulation),
         int(MAX_REJECTED_IN_A_ROW),
         int(BRACKET_TRIES),
-        breakpoint_tables(mdl[0], largest_step(system, opt, delayed), opt),
+        breakpoint_tables(MD, largest_step(system, opt, delayed), opt),
     )
-    masks, CT, CI = _mode_tables(system, dyn)
-    th = np.linspace(0.0, 1.0, opt.event_samples + 1)
-    y_start = np.concatenate([x0, v0]).astype(float)
-    hist0 = np.array(y_hist, dtype=float)
-    dim = 2 * n
-    if initial is None:
-        pre = (np.empty(0), np.empty(0), np.empty((0, dim)), np.empty((0, tb.DENSE_POWER, dim)))
-    elif all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
-        # fresh writable C arrays: a read-only one (the tabulated orbit's) is another numba type,
-        # and would compile the kernels a second time
-        pre = tuple(
-            np.array(a, dtype=float, order="C")
-            for a in (initial.t0, initial.h, initial.y0, initial.F)
-        )
-    else:
-        raise NeedsPythonEngine("an initial history that is not tabulated")
-    # the breakpoints the initial history's jumps cause, as in _Integrator.start
-    pre_breaks = np.array(
-        initial_breakpoints(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed),
-        dtype=float,
-    )
-    sup = supervisor
-    loop0 = loop_mode == "on" or (sup is not None and sup.start_on)
-    sup_arr = np.array(
-        [0.0, float(loop0), 0.0, 0.0, 0.0]
-        if sup is None
-        else [1.0, float(loop0), sup.on_threshold, sup.off_threshold, sup.hold],
-        dtype=float,
-    )
-    return (
-        (t_start, float(t_end), y_start, hist0, mdl)
-        + stop_arrays
-        + kick_arrays
-        + (tab, ctrl)
-        + (masks, CT, CI, th)
-        + pre
-        + (pre_breaks, sup_arr)
-    )
+    if memo is not None:
+        memo["ctrl"] = (opt, delayed, ctrl)
+    return ctrl
 
 
 def _packed_model(dyn: Dynamics) -> np.ndarray:
@@ -358,13 +459,13 @@ def _trajectory(
     loop_mode: str,
     initial: Any,
     sup: np.ndarray,
+    model: Any = None,
 ) -> Trajectory:
     """The Trajectory of the kernel's result (or the error the Python engine would raise).
 
     ``sup``: the kernel's supervisor argument (its second entry: the loop is on at the start).
     """
     n = system.n_dof
-    stops = system.stops
     (status, reason, t, y, nh, t0, hs, Y0, FF, imp, ev, n_rejected, n_fev, n_stalled, last) = out
     if status == codes.ST_KICK_VIOLATION:
         system.check_state(y[:n], tol=1e-12)  # raises the Python engine's ParameterError
@@ -395,9 +496,6 @@ def _trajectory(
         )
     else:
         st, message = Status.SUCCESS, "reached t_end"
-    rows = [
-        (float(r[0]), int(stops[int(r[1])].dof), int(r[1]), float(r[2]), float(r[3])) for r in imp
-    ]
     events = tuple(
         Event(float(e[0]), RECORDED_EVENTS[int(e[1])], _detail(int(e[1]), int(e[2]))) for e in ev
     )
@@ -416,7 +514,7 @@ def _trajectory(
         a.setflags(write=False)
     return Trajectory(
         system=system,
-        model=None,
+        model=model,
         t_start=t_start,
         t_end=t,
         t0=t0,
@@ -425,7 +523,7 @@ def _trajectory(
         F=FF,
         y_hist=hist0,
         history=initial,
-        impacts=ImpactTable.from_rows(rows),
+        impacts=_impact_table(imp, _system_tables(system).stops[0]),
         loop_intervals=li,
         events=events,
         status=st,
@@ -434,6 +532,26 @@ def _trajectory(
         loop_mode=loop_mode,
         info={"n_rejected": int(n_rejected), "n_fev": int(n_fev), "engine": "compiled"},
     )
+
+
+def _impact_table(imp: np.ndarray, stop_dof: np.ndarray) -> ImpactTable:
+    """The kernel's impact rows (t, stop, v_minus, v_plus) as an ImpactTable.
+
+    The same arrays as ``ImpactTable.from_rows`` of the rows (t, dof, stop, v_minus, v_plus)
+    the Python engine records: the same values and dtypes (float, and int for dof and stop),
+    read-only.
+    """
+    stop = imp[:, 1].astype(int)
+    cols = (
+        imp[:, 0].copy(),
+        stop_dof[stop].astype(int, copy=False),
+        stop,
+        imp[:, 2].copy(),
+        imp[:, 3].copy(),
+    )
+    for a in cols:
+        a.setflags(write=False)
+    return ImpactTable(*cols)
 
 
 def _detail(code: int, idx: int) -> str:
@@ -462,10 +580,12 @@ def integrate_auto(
     supervisor: Supervisor | None = None,
     kicks: tuple[Kick, ...] = (),
     initial: Any = None,
+    model: Any = None,
 ) -> Trajectory:
     """The compiled engine where it applies, else the Python engine.
 
-    Same arguments as :func:`~vibroimpact.engine.integrator.integrate`.
+    Same arguments as :func:`~vibroimpact.engine.integrator.integrate`, and ``model``: what the
+    Trajectory records as its model (``traj.model``; None by default).
 
     A fallback reruns the whole case in Python; ``info['engine']`` says which engine produced
     the result and ``info['fallback']`` why the compiled one was not used.
@@ -481,9 +601,9 @@ def integrate_auto(
         initial=initial,
     )
     try:
-        return integrate_compiled(system, t_end, supervisor=supervisor, **kw)
+        return integrate_compiled(system, t_end, supervisor=supervisor, model=model, **kw)
     except NeedsPythonEngine as exc:
         reason = exc.reason
     traj = integrate(system, t_end, supervisor=supervisor, **kw)
     info = dict(traj.info, engine="python", fallback=reason)
-    return dataclasses.replace(traj, info=info)
+    return dataclasses.replace(traj, info=info, model=model)

@@ -13,8 +13,10 @@ This module holds data only: no integration code.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -30,10 +32,30 @@ def _frozen_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
         raise ParameterError(name, value, f"must be a real array of shape {shape}") from exc
     if a.shape != shape:
         raise ParameterError(name, a.shape, f"must have shape {shape}")
-    if not np.all(np.isfinite(a)):
+    if not np.isfinite(a).all():
         raise ParameterError(name, value, "must contain finite numbers only")
     a.setflags(write=False)
     return a
+
+
+#: the range of max |M_ii| of a diagonal mass matrix in which LAPACK's eigvalsh does not scale
+#: it (its rmin ~1e-146, rmax ~1e146): its eigenvalues are then exactly the diagonal
+_UNSCALED = (1e-140, 1e140)
+
+
+def _positive_definite(M: np.ndarray) -> bool:
+    """``np.linalg.eigvalsh(M).min() > 0`` (M symmetric and finite), the same decision.
+
+    A diagonal M in :data:`_UNSCALED` (every built-in model's) is decided on its diagonal:
+    LAPACK's eigenvalues of a diagonal matrix it does not scale are its diagonal entries.
+    """
+    d = np.diagonal(M)
+    if M.shape[0] == 1 or (
+        np.count_nonzero(M) == np.count_nonzero(d)
+        and _UNSCALED[0] <= np.abs(d).max() <= _UNSCALED[1]
+    ):
+        return bool(d.min() > 0)
+    return bool(np.linalg.eigvalsh(M).min() > 0)
 
 
 @dataclass(frozen=True)
@@ -138,9 +160,10 @@ class LinearSystem:
         M = np.atleast_2d(np.array(self.M, dtype=float))
         n = M.shape[0]
         M = _frozen_array("M", M, (n, n))
-        if not np.allclose(M, M.T):
+        # an exactly symmetric M is close to its transpose: allclose only for the others
+        if not (M == M.T).all() and not np.allclose(M, M.T):
             raise ParameterError("M", M.tolist(), "must be symmetric")
-        if np.linalg.eigvalsh(M).min() <= 0:
+        if not _positive_definite(M):
             raise ParameterError("M", M.tolist(), "must be positive definite (masses > 0)")
         object.__setattr__(self, "M", M)
         object.__setattr__(self, "C", _frozen_array("C", np.atleast_2d(self.C), (n, n)))
@@ -180,7 +203,27 @@ class LinearSystem:
     @property
     def has_loop(self) -> bool:
         """True when the delay loop has a non-zero gain."""
-        return bool(np.any(self.G_x != 0) or np.any(self.G_v != 0))
+        memo = self._memo
+        loop = memo.get("has_loop")
+        if loop is None:
+            loop = memo["has_loop"] = bool(np.any(self.G_x != 0) or np.any(self.G_v != 0))
+        return loop
+
+    @functools.cached_property
+    def _memo(self) -> dict[str, Any]:
+        """What is derived from this system once and read by every run of it (the engines' tables).
+
+        The system is immutable (frozen, its arrays read-only), so what is computed from it
+        stays valid; a changed copy (``dataclasses.replace``) is another object with an empty
+        memo. Left out of pickles and copies (:meth:`__getstate__`): it is rebuilt on use.
+        """
+        return {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The fields only, without the memo (a pickle carries the data, not the tables)."""
+        state = dict(self.__dict__)
+        state.pop("_memo", None)
+        return state
 
     @property
     def period(self) -> float:
@@ -193,8 +236,11 @@ class LinearSystem:
 
     def check_state(self, x: np.ndarray, *, tol: float = 0.0) -> None:
         """Raise ParameterError if the displacement ``x`` violates a stop by more than ``tol``."""
+        xa = np.asarray(x)
+        exact = xa.ndim == 1 and xa.dtype == np.float64
         for j, st in enumerate(self.stops):
-            g = float(st.gap(x))
+            # Stop.gap's arithmetic on one double (the same IEEE operations)
+            g = st.side * (st.position - float(xa[st.dof])) if exact else float(st.gap(x))
             if g < -tol:
                 rel = "<=" if st.side == 1 else ">="
                 raise ParameterError(
