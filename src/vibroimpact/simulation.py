@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import marshal
+import operator
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -204,35 +206,32 @@ _PURE_MODELS: tuple[type, ...] = ()
 _SYSTEMS: dict[tuple, Any] = {}
 _SYSTEMS_KEPT = 32
 
-#: the field names of each dataclass type keyed by :func:`_exact_key`
-_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
-
-#: the field types a key takes as they are (a float is keyed by its bits: 0.0 and -0.0 differ)
-_ATOMS = (int, bool, str, type(None))
+#: the getter of the fields of each dataclass type keyed by :func:`_exact_key`
+_FIELDS: dict[type, Any] = {}
+#: the types of field values :func:`_exact_key` takes (exactly these: no subclasses)
+_ATOMS = frozenset((int, float, bool, str, type(None)))
 
 
 def _exact_key(obj: Any) -> tuple | None:
     """A key equal for two models exactly when their fields are the same values, bit for bit.
 
-    ``obj`` is a dataclass of numbers, strings and None; None (no key) for anything else.
-    Floats are keyed by their bits (``==`` would take 0.0 for -0.0), every value by its type
-    (``==`` would take 1 for 1.0 and True).
+    ``obj`` is a dataclass whose fields are ints, floats, bools, strings or None (exactly these
+    types, not subclasses such as numpy's scalars); None (no key) for anything else. The values
+    are serialised by :mod:`marshal` (version 2: no back-references), which writes each with
+    its type (1, 1.0 and True differ) and a float as its 8 bytes (0.0 and -0.0 differ, where
+    ``==`` would take them for one value).
     """
     cls = type(obj)
-    names = _FIELD_NAMES.get(cls)
-    if names is None:
-        names = _FIELD_NAMES[cls] = tuple(f.name for f in dataclasses.fields(obj))
-    parts: list[Any] = [cls]
-    for name in names:
-        v = getattr(obj, name)
-        t = type(v)
-        if t is float:
-            parts.append(v.hex())
-        elif t in _ATOMS:
-            parts.append((t, v))
-        else:
-            return None
-    return tuple(parts)
+    get = _FIELDS.get(cls)
+    if get is None:
+        names = [f.name for f in dataclasses.fields(obj)]
+        # the values as a tuple (attrgetter of one name returns the value itself)
+        get = operator.attrgetter(*names) if len(names) > 1 else lambda o: (getattr(o, names[0]),)
+        _FIELDS[cls] = get
+    values = get(obj)
+    if not _ATOMS.issuperset(map(type, values)):
+        return None
+    return cls, marshal.dumps(values, 2)
 
 
 def _system_of(model: Any) -> Any:

@@ -36,14 +36,17 @@ falls back to the Python engine:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
+import weakref
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import SimulationError
+from ..models import LinearSystem
 from ..signals import signals_deferred
 from ..trajectory import Event, ImpactTable, Status, Trajectory
 from . import codes
@@ -219,7 +222,7 @@ def _kernel_arguments(
     arrays (``tests/unit/test_call_cache.py`` checks that they are unchanged after runs).
     """
     tables = _system_tables(system)
-    delayed = bool(system.has_loop and loop_mode != "off")
+    delayed = tables.has_loop and loop_mode != "off"
     mdl = tables.mdl[delayed]
     if kicks:
         ks = sorted(kicks, key=lambda kk: kk.t)
@@ -311,36 +314,53 @@ def _no_history(dim: int) -> tuple:
     return pre
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class _Tables:
     """The kernel arguments that depend on the system only (see :func:`_system_tables`).
 
     ``mdl[delayed]``: the model tuple (MD, omega, T, delayed); ``stops``: the stops' dof,
-    position, side and R; ``modes``: :func:`_mode_tables` (masks, CT, CI).
+    position, side and R; ``modes``: :func:`_mode_tables` (masks, CT, CI); ``ctrl``: the
+    options object, ``delayed`` and the control tuple of the last run (:func:`_control`).
     """
 
     dyn: Dynamics
+    has_loop: bool
     mdl: tuple[tuple, tuple]
     stops: tuple[np.ndarray, ...]
     modes: tuple[np.ndarray, np.ndarray, np.ndarray]
+    ctrl: tuple | None = None
+
+
+#: id(system) -> (a weak reference to the system, its _Tables), for every LinearSystem alive
+#: that has run (the entry goes with the system)
+_TABLES: dict[int, tuple[weakref.ref, _Tables]] = {}
+
+
+def _forget(key: int, ref: weakref.ref) -> None:
+    """Drop the tables of a system that is gone (the weak reference's callback)."""
+    entry = _TABLES.get(key)
+    if entry is not None and entry[0] is ref:
+        del _TABLES[key]
 
 
 def _system_tables(system: Any) -> _Tables:
-    """The kernel's tables of ``system``, built on its first run and kept in its memo.
+    """The kernel's tables of ``system``, built on its first run and kept while it lives.
 
-    A :class:`LinearSystem` is immutable, so its tables stay valid; another object (a copy
-    with one parameter changed) has its own memo. An object without a memo gets them anew.
+    A :class:`LinearSystem` is immutable (frozen, its arrays read-only), so its tables stay
+    valid; another object (a copy with one parameter changed) has its own. Any other kind of
+    system gets them anew on every run.
     """
-    memo = getattr(system, "_memo", None)
-    hit = memo.get("compiled") if memo is not None else None
-    if hit is not None:
-        return hit
+    key = id(system)
+    entry = _TABLES.get(key)
+    if entry is not None and entry[0]() is system:
+        return entry[1]
     dyn = Dynamics(system)
     MD = _packed_model(dyn)
     omega, T = float(system.omega), float(system.delay)
     stops = system.stops
     tables = _Tables(
         dyn=dyn,
+        has_loop=bool(system.has_loop),
         mdl=((MD, omega, T, False), (MD, omega, T, True)),
         stops=(
             np.array([st.dof for st in stops], dtype=np.int64),
@@ -350,18 +370,17 @@ def _system_tables(system: Any) -> _Tables:
         ),
         modes=_mode_tables(system, dyn),
     )
-    if memo is not None:
-        memo["compiled"] = tables
+    if type(system) is LinearSystem:
+        _TABLES[key] = (weakref.ref(system, functools.partial(_forget, key)), tables)
     return tables
 
 
 def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) -> tuple:
-    """The kernel's ``ctrl`` tuple, kept in the system's memo for the last options object.
+    """The kernel's ``ctrl`` tuple, kept with the system's tables for the last options object.
 
     Keyed on the options object itself (frozen: its values cannot change) and ``delayed``.
     """
-    memo = getattr(system, "_memo", None)
-    last = memo.get("ctrl") if memo is not None else None
+    last = tables.ctrl
     if last is not None and last[0] is opt and last[1] is delayed:
         return last[2]
     MD = tables.mdl[delayed][0]
@@ -383,8 +402,7 @@ def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) ->
         int(BRACKET_TRIES),
         breakpoint_tables(MD, largest_step(system, opt, delayed), opt),
     )
-    if memo is not None:
-        memo["ctrl"] = (opt, delayed, ctrl)
+    tables.ctrl = (opt, delayed, ctrl)
     return ctrl
 
 

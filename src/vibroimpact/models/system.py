@@ -13,10 +13,8 @@ This module holds data only: no integration code.
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -203,27 +201,7 @@ class LinearSystem:
     @property
     def has_loop(self) -> bool:
         """True when the delay loop has a non-zero gain."""
-        memo = self._memo
-        loop = memo.get("has_loop")
-        if loop is None:
-            loop = memo["has_loop"] = bool(np.any(self.G_x != 0) or np.any(self.G_v != 0))
-        return loop
-
-    @functools.cached_property
-    def _memo(self) -> dict[str, Any]:
-        """What is derived from this system once and read by every run of it (the engines' tables).
-
-        The system is immutable (frozen, its arrays read-only), so what is computed from it
-        stays valid; a changed copy (``dataclasses.replace``) is another object with an empty
-        memo. Left out of pickles and copies (:meth:`__getstate__`): it is rebuilt on use.
-        """
-        return {}
-
-    def __getstate__(self) -> dict[str, Any]:
-        """The fields only, without the memo (a pickle carries the data, not the tables)."""
-        state = dict(self.__dict__)
-        state.pop("_memo", None)
-        return state
+        return bool(np.any(self.G_x != 0) or np.any(self.G_v != 0))
 
     @property
     def period(self) -> float:
