@@ -172,7 +172,7 @@ def simulate(
     )
     traj: Trajectory | DecimatedTrajectory
     # a bare LinearSystem is its own system(): the Trajectory then records no model
-    recorded = model if model is not system else None
+    recorded: Any = model if model is not system else None
     if kept is not None:
         traj = _simulate_kept(model, system, t_end, initial, kept, engine, kw)
         traj = dataclasses.replace(traj, model=recorded)
