@@ -123,7 +123,11 @@ _NODES = 0.5 * (1.0 - np.cos(np.pi * np.arange(tb.DENSE_POWER + 1) / tb.DENSE_PO
 
 
 def _tabulate(fun, a: float, b: float, m: int, dim: int):
-    """Tabulate fun (vectorised, (k,) -> (k, dim)) on [a, b] as m interpolants of degree 7."""
+    """Tabulate fun (vectorised, (k,) -> (k, dim)) on [a, b] as m interpolants of degree 7.
+
+    The m steps' solves are one batched call of each ``np.linalg.solve``: LAPACK's gesv on
+    each step's right-hand sides, as one call per step would make it (the same bits).
+    """
     bounds = a + (b - a) * np.arange(m + 1) / m
     bounds[-1] = b
     t0, h = bounds[:-1], np.diff(bounds)
@@ -132,15 +136,39 @@ def _tabulate(fun, a: float, b: float, m: int, dim: int):
     tt = t0[:, None] + h[:, None] * _NODES[None, :]  # (m, 8)
     Y = fun(tt.ravel()).reshape(m, _NODES.size, dim)
     y0 = Y[:, 0, :].copy()
-    F = np.empty((m, tb.DENSE_POWER, dim))
-    for i in range(m):
-        coef = np.linalg.solve(V, Y[i, 1:] - Y[i, 0])
-        F[i] = np.linalg.solve(P1, coef)
+    coef = np.linalg.solve(np.broadcast_to(V, (m, *V.shape)), Y[:, 1:] - Y[:, :1])
+    F = np.linalg.solve(np.broadcast_to(P1, (m, *P1.shape)), coef)
     return t0, h, y0, F
 
 
+#: (id(model), t_start, span) -> (the model, the tabulation of its [initial] history), the
+#: latest _HISTORIES_KEPT; by the model's identity (hashing a model walks its expressions: tens
+#: of microseconds) and the times' bits (-0.0 is not 0.0); the entry keeps its model alive
+_HISTORIES: dict[tuple, tuple[GeneralModel, GeneralHistory]] = {}
+_HISTORIES_KEPT = 64
+
+
 def _expression_history(model: GeneralModel, t_start: float, span: float) -> GeneralHistory:
-    """The model's [initial] history expressions tabulated on [t_start - span, t_start]."""
+    """The model's [initial] history expressions tabulated on [t_start - span, t_start].
+
+    Tabulated once per model and times (sympy's lambdify and the fit cost about a
+    millisecond); every run gets its own copy of the arrays, as it would of a new tabulation.
+    """
+    key = (id(model), float(t_start).hex(), float(span).hex())
+    entry = _HISTORIES.get(key)
+    if entry is not None and entry[0] is model:
+        hist = entry[1]
+    else:
+        hist = _tabulated_history(model, t_start, span)
+        if len(_HISTORIES) >= _HISTORIES_KEPT:
+            _HISTORIES.pop(next(iter(_HISTORIES)), None)  # the oldest
+        _HISTORIES[key] = (model, hist)
+    return GeneralHistory(hist.t0.copy(), hist.h.copy(), hist.y0.copy(), hist.F.copy(),
+                          hist.y_hist.copy())  # fmt: skip
+
+
+def _tabulated_history(model: GeneralModel, t_start: float, span: float) -> GeneralHistory:
+    """:func:`_expression_history` computed: lambdify the expressions, fit to HISTORY_TOL."""
     t = sp.Symbol("t", real=True)
     subs = {sp.Symbol(k, real=True): v for k, v in model.parameters().items()}
     exprs = [sp.sympify(e.expr).xreplace(subs) for e in model.history or ()]
@@ -354,6 +382,23 @@ def _model_arrays(model: GeneralModel, code: Any) -> tuple:
     return P, (tau, slot_state, slot_delay), evt, imp
 
 
+#: the last model run, its functions and its arrays (the same object run again skips hashing it
+#: for the caches of _user_code and _model_arrays)
+_LAST: tuple = (None, None)
+
+
+def _prepared(model: GeneralModel) -> tuple[Any, tuple]:
+    """``_user_code(model)`` and ``_model_arrays(model, code)``, the last model's kept."""
+    global _LAST
+    last = _LAST
+    if last[0] is model:
+        return last[1]
+    code = _user_code(model)
+    prepared = (code, _model_arrays(model, code))
+    _LAST = (model, prepared)
+    return prepared
+
+
 def _options(options: Any, rtol: Any, atol: Any) -> SolverOptions:
     opts = options if options is not None else SolverOptions()
     if not isinstance(opts, SolverOptions):
@@ -362,7 +407,39 @@ def _options(options: Any, rtol: Any, atol: Any) -> SolverOptions:
     return dataclasses.replace(opts, **changes) if changes else opts
 
 
+# What every run passes the kernel unchanged (it only reads them): the tableau, and the event
+# sample points np.linspace(0, 1, event_samples + 1) by event_samples
+_TAB = (
+    tb.A,
+    tb.B,
+    tb.C,
+    tb.E3,
+    tb.E5,
+    tb.D,
+    np.asarray(tb.STAGE_SIDE, dtype=np.int64),
+    np.ascontiguousarray(POWER_MATRIX),
+)
+_TH: dict[int, np.ndarray] = {}
+#: the last (options, delays, ctrl) of _ctrl: the same options object and model run again
+_LAST_CTRL: tuple = (None, None, None)
+
+
 def _ctrl(opts: SolverOptions, tau: np.ndarray) -> np.ndarray:
+    """The kernel's control array; the last one is kept.
+
+    Keyed on the frozen options object and the model's delays array (which _model_arrays keeps
+    and never writes).
+    """
+    global _LAST_CTRL
+    last = _LAST_CTRL
+    if last[0] is opts and last[1] is tau:
+        return last[2]
+    ctrl = _control_array(opts, tau)
+    _LAST_CTRL = (opts, tau, ctrl)
+    return ctrl
+
+
+def _control_array(opts: SolverOptions, tau: np.ndarray) -> np.ndarray:
     h_max = float(opts.max_step) if opts.max_step is not None else math.inf
     if tau.size:
         h_max = min(h_max, float(np.min(tau)) / 4.0)
@@ -437,8 +514,7 @@ def simulate_general(
     t_start = check_real("t_start", t_start)
     t_end = check_real("t_end", t_end, gt=t_start)
     opts = _options(options, rtol, atol)
-    code = _user_code(model)
-    P, delays, evt, imp = _model_arrays(model, code)
+    code, (P, delays, evt, imp) = _prepared(model)
     tau = delays[0]
     span = float(np.max(tau)) if tau.size else 0.0
     mode0 = 0
@@ -482,14 +558,14 @@ def simulate_general(
             ],
             dtype=float,
         )
-    side = np.asarray(tb.STAGE_SIDE, dtype=np.int64)
-    tab = (tb.A, tb.B, tb.C, tb.E3, tb.E5, tb.D, side, np.ascontiguousarray(POWER_MATRIX))
     ctrl = _ctrl(opts, tau)
-    th = np.linspace(0.0, 1.0, opts.event_samples + 1)
+    th = _TH.get(opts.event_samples)
+    if th is None:
+        th = _TH[opts.event_samples] = np.linspace(0.0, 1.0, opts.event_samples + 1)
     # fresh, writable, C-contiguous arrays: numba's types include layout and writability, and
     # another type would compile another specialisation of the kernel
     args = (float(t_start), float(t_end), np.array(y_start), np.array(y_hist), np.int64(mode0))
-    rest = (P, delays, evt, imp, tab, ctrl, th, *pre, pre_breaks)
+    rest = (P, delays, evt, imp, _TAB, ctrl, th, *pre, pre_breaks)
     used, reason = engine, None
     out = None
     if engine in ("auto", "compiled"):
