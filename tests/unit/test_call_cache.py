@@ -183,3 +183,51 @@ def test_the_kernel_leaves_the_tables_it_is_handed_as_they_were_built():
         compiled._control(fresh_system, built, kept.ctrl[0], kept.ctrl[1])
         assert _snapshot(kept) == _snapshot(built)
     assert _shared() == before
+
+
+def _general(amplitude: float):
+    from vibroimpact.models.general import GeneralModel
+
+    return GeneralModel.from_dict(
+        {
+            "model": {
+                "type": "general",
+                "states": ["x", "v"],
+                "parameters": {"k": 1.0, "c": 0.1, "g": -0.2, "A": amplitude},
+                "delays": {"tau": "0.7"},
+                "rhs": {"x": "v", "v": "-k*x - c*v + g*x(t - tau)"},
+            },
+            "initial": {"state": {"x": 0.0, "v": 0.0}, "history": {"x": "A*cos(t)", "v": "0"}},
+        }
+    )
+
+
+def test_a_general_models_history_is_its_own_and_each_run_gets_a_copy():
+    """The tabulated [initial] history kept per model and start time: a model with another
+    history amplitude, and the same model started later, each get the tabulation made anew
+    (``general._tabulated_history``, bitwise), and runs that differ; a run's history arrays
+    are its own (writing into one leaves the next run unchanged)."""
+    from vibroimpact.engine import general
+
+    a, b = _general(0.1), _general(0.2)
+    span = 0.7
+    runs = {}
+    for model, t0 in ((a, 0.0), (b, 0.0), (a, 1.0)):
+        run = vi.simulate(model, t0 + 5.0, t_start=t0)
+        fresh = general._tabulated_history(model, t0, span)
+        for name in ("t0", "h", "y0", "F", "y_hist"):
+            assert getattr(run.history, name).tobytes() == getattr(fresh, name).tobytes()
+        runs[(model.parameters()["A"], t0)] = run
+    assert not _same_general(runs[(0.1, 0.0)], runs[(0.2, 0.0)])
+    first = runs[(0.1, 0.0)]
+    first.history.y0[...] = 99.0  # written into by the caller
+    again = vi.simulate(a, 5.0)
+    assert _same_general(again, first)
+    assert again.history.y0.tobytes() == general._tabulated_history(a, 0.0, span).y0.tobytes()
+
+
+def _same_general(a, b) -> bool:
+    return all(
+        x.shape == y.shape and x.tobytes() == y.tobytes()
+        for x, y in ((a.t0, b.t0), (a.h, b.h), (a.y0, b.y0), (a.F, b.F))
+    )
