@@ -105,10 +105,8 @@ def simulate(
     >>> traj.status.ok, len(traj.impacts) > 0
     (True, True)
     """
-    from .models.general import GeneralModel
-
     kept = resolve_keep(keep)
-    if isinstance(model, GeneralModel):
+    if isinstance(model, _general_model_class()):
         if kept is not None:
             raise ParameterError("keep", keep, "a general model's run keeps 'all' only")
         return _simulate_general(
@@ -123,8 +121,11 @@ def simulate(
     system = _system_of(model)
     n = system.n_dof
     t_max = MAX_PERIODS * system.period
-    t_start = check_real("t_start", t_start, ge=-t_max, le=t_max)
-    t_end = check_real("t_end", t_end, gt=t_start, le=t_max)
+    # check_real's result without its message built for a float in range (the common case)
+    if not (type(t_start) is float and -t_max <= t_start <= t_max):
+        t_start = check_real("t_start", t_start, ge=-t_max, le=t_max)
+    if not (type(t_end) is float and t_start < t_end <= t_max):
+        t_end = check_real("t_end", t_end, gt=t_start, le=t_max)
     opts = options if options is not None else _DEFAULT_OPTIONS
     if not isinstance(opts, SolverOptions):
         raise ParameterError("options", opts, "must be a SolverOptions")
@@ -194,6 +195,18 @@ def simulate(
         traj = integrate_auto(system, t_end, initial=initial, model=recorded, **kw)
     return traj
 
+
+def _general_model_class() -> type:
+    """:class:`~vibroimpact.models.general.GeneralModel`, imported on the first call (sympy)."""
+    global _GENERAL
+    if _GENERAL is None:
+        from .models.general import GeneralModel
+
+        _GENERAL = GeneralModel
+    return _GENERAL
+
+
+_GENERAL: type | None = None
 
 #: the options of a run given none (frozen: one object serves every run, and the engines' tables
 #: kept per options object are found again)

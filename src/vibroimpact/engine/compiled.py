@@ -120,12 +120,21 @@ def kernels_cached(general: bool = False) -> bool:
     return bool(k.kernels_cached(g.run))
 
 
+#: the kernels' module once imported, and the ``run`` that precompile.install last saw
+_LOADED: dict[str, Any] = {}
+
+
 def _kernels():
-    try:
-        from . import _kernels as k
-    except ImportError as exc:  # numba missing or broken
-        raise NeedsPythonEngine(f"numba is not available ({exc})") from exc
-    __import__("vibroimpact.engine.precompile", fromlist=["install"]).install(k)
+    k = _LOADED.get("module")
+    if k is None:
+        try:
+            from . import _kernels as k
+        except ImportError as exc:  # numba missing or broken
+            raise NeedsPythonEngine(f"numba is not available ({exc})") from exc
+        _LOADED["module"] = k
+    if k.run is not _LOADED.get("run"):  # a new dispatcher (or the first call)
+        __import__("vibroimpact.engine.precompile", fromlist=["install"]).install(k)
+        _LOADED["run"] = k.run
     return k
 
 
