@@ -6,7 +6,9 @@ For each case (the 1-DOF and 2-DOF paper presets, and the general model
 ``benchmarks/bench_kernel.py`` does) and then, in interleaved rounds, the whole call and the
 kernel alone on those arguments are timed with ``time.process_time``; the medians over the
 rounds are printed, and **wrapper = simulate - kernel** (argument building, validation, the
-Trajectory).
+Trajectory). **alone**: the same call with the kernel replaced by a function returning its
+captured result, the wrapper measured directly (without the noise of a difference; the
+kernel's own allocation of its result is then not counted).
 
 Two kinds of call are timed:
 
@@ -63,7 +65,7 @@ def _kernel_module(case: str):
 
 
 def captured_kernel(case: str, model, t_end: float):
-    """A function that runs the kernel alone with the arguments ``simulate`` passed it."""
+    """The kernel alone on the arguments ``simulate`` passed it, and the result it returned."""
     mod = _kernel_module(case)
     seen = []
     original = mod.run
@@ -84,7 +86,18 @@ def captured_kernel(case: str, model, t_end: float):
             warnings.filterwarnings("ignore", message="First-class function type")
             return original(*args)
 
-    return kernel
+    return kernel, kernel()
+
+
+def stubbed(case: str, result, fn, calls: int) -> float:
+    """Seconds per call of ``fn`` with the kernel replaced by a function returning ``result``."""
+    mod = _kernel_module(case)
+    original = mod.run
+    mod.run = lambda *args: result
+    try:
+        return _per_call(fn, calls)
+    finally:
+        mod.run = original
 
 
 def _per_call(fn, calls: int) -> float:
@@ -98,7 +111,7 @@ def measure(case: str, t_end: float, rounds: int, calls: int) -> dict:
     """Medians (ms per call) of simulate (same and new model), the kernel and their differences."""
     build, _ = CASES[case]
     model = build()
-    kernel = captured_kernel(case, model, t_end)
+    kernel, result = captured_kernel(case, model, t_end)
     fresh = iter([build(1.0 + 1e-12 * (i + 1)) for i in range(rounds * calls + calls)])
 
     def same():
@@ -109,12 +122,13 @@ def measure(case: str, t_end: float, rounds: int, calls: int) -> dict:
 
     for f in (same, kernel, new):  # load, warm
         f()
-    ts, tk, tn = [], [], []
-    for _ in range(rounds):  # interleaved, so a slow spell of the machine hits all three
+    ts, tk, tn, tw = [], [], [], []
+    for _ in range(rounds):  # interleaved, so a slow spell of the machine hits all four
         ts.append(_per_call(same, calls))
         tk.append(_per_call(kernel, calls))
         tn.append(_per_call(new, calls))
-    sim, ker, sim_new = (1e3 * statistics.median(x) for x in (ts, tk, tn))
+        tw.append(stubbed(case, result, same, 10 * calls))
+    sim, ker, sim_new, alone = (1e3 * statistics.median(x) for x in (ts, tk, tn, tw))
     return dict(
         case=case,
         t_end=t_end,
@@ -123,6 +137,7 @@ def measure(case: str, t_end: float, rounds: int, calls: int) -> dict:
         wrapper_ms=sim - ker,
         simulate_new_ms=sim_new,
         wrapper_new_ms=sim_new - ker,
+        wrapper_alone_ms=alone,
     )
 
 
@@ -152,7 +167,7 @@ def main(argv: list[str]) -> None:
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} (start)")
     print(
         f"{'case':8s} {'t_end':>6s} {'simulate':>9s} {'kernel':>9s} {'wrapper':>9s} "
-        f"{'sim(new)':>9s} {'wrap(new)':>9s}   [ms, medians of {a.rounds} rounds]"
+        f"{'sim(new)':>9s} {'wrap(new)':>9s} {'alone':>9s}   [ms, medians of {a.rounds} rounds]"
     )
     for case in a.cases.split(","):
         full = CASES[case][1]
@@ -162,7 +177,8 @@ def main(argv: list[str]) -> None:
             m = measure(case, t_end, a.rounds, calls)
             print(
                 f"{case:8s} {t_end:6g} {m['simulate_ms']:9.4f} {m['kernel_ms']:9.4f} "
-                f"{m['wrapper_ms']:9.4f} {m['simulate_new_ms']:9.4f} {m['wrapper_new_ms']:9.4f}"
+                f"{m['wrapper_ms']:9.4f} {m['simulate_new_ms']:9.4f} {m['wrapper_new_ms']:9.4f} "
+                f"{m['wrapper_alone_ms']:9.4f}"
             )
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} (end)")
     if a.profile:
