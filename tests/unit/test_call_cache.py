@@ -13,6 +13,7 @@ kernel wrote into) makes it fail.
 
 from __future__ import annotations
 
+import copy as copying
 import dataclasses
 import pickle
 
@@ -20,8 +21,10 @@ import numpy as np
 import pytest
 
 import vibroimpact as vi
+from general_models import MODE_SWITCH
+from general_models import model as general_model
 from vibroimpact import simulation
-from vibroimpact.engine import compiled
+from vibroimpact.engine import compiled, general
 from vibroimpact.engine.integrator import integrate
 from vibroimpact.engine.options import SolverOptions
 
@@ -231,3 +234,35 @@ def _same_general(a, b) -> bool:
         x.shape == y.shape and x.tobytes() == y.tobytes()
         for x, y in ((a.t0, b.t0), (a.h, b.h), (a.y0, b.y0), (a.F, b.F))
     )
+
+
+def test_general_models_share_code_by_structure_and_never_anothers_equations():
+    """The general models' code is kept per structure (``general._user_code``).
+
+    A sweep's models differ in parameter values only and share one generated module; a model
+    whose equations differ must get its own. Checked to the bit against runs whose code was
+    generated from nothing (the cache emptied first): the replaced model (another value of F)
+    and a model with one more term in its right-hand side (another structure, same parameter
+    names and values). A key blind to the equations serves the second the first's code and
+    fails; a key holding the values never shares (checked by identity of the code object).
+    """
+    other = copying.deepcopy(MODE_SWITCH)
+    other["model"]["rhs"]["v"] += " - 0.3*c*x**3"
+    base, swept = general_model(MODE_SWITCH), general_model(MODE_SWITCH, F=0.7)
+    changed = general_model(other)
+
+    def runs():
+        return [vi.simulate(m, 20.0, engine="compiled") for m in (base, swept, changed)]
+
+    general._CODE_BY_STRUCTURE.clear()
+    general._user_code_of.cache_clear()
+    general._LAST = (None, None)
+    cached = runs()
+    assert general._user_code(base) is general._user_code(swept)
+    assert general._user_code(changed) is not general._user_code(base)
+    for m, run in zip((base, swept, changed), cached, strict=True):
+        general._CODE_BY_STRUCTURE.clear()
+        general._LAST = (None, None)
+        fresh = vi.simulate(m, 20.0, engine="compiled")
+        assert _same_general(run, fresh)
+    assert not _same_general(cached[0], cached[2])

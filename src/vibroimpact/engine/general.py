@@ -23,6 +23,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import importlib.util
+import json
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -54,9 +55,48 @@ HISTORY_TOL = 1e-13
 HISTORY_MAX_STEPS = 1 << 14
 
 
-@functools.lru_cache(maxsize=64)
 def _user_code(model: GeneralModel) -> Any:
-    """Return compile_model(model), remembered per model (printing costs ~10 ms a call)."""
+    """Return compile_model(model), remembered per model structure (printing costs ~2-10 ms).
+
+    The generated code depends on the equations, not on the parameter values (they are
+    arguments of the compiled functions), so the models of a sweep, which differ in their
+    values only, share one entry: the key is the model's definition without the values.
+    A model without a definition (built from compiled functions) is remembered by itself.
+    """
+    key = _structure_key(model)
+    if key is None:
+        return _user_code_of(model)
+    code = _CODE_BY_STRUCTURE.get(key)
+    if code is None:
+        from .usercode import compile_model
+
+        code = compile_model(model)
+        if len(_CODE_BY_STRUCTURE) >= 64:
+            _CODE_BY_STRUCTURE.pop(next(iter(_CODE_BY_STRUCTURE)))
+        _CODE_BY_STRUCTURE[key] = code
+    return code
+
+
+#: the user code of the last 64 model structures (:func:`_structure_key`)
+_CODE_BY_STRUCTURE: dict[str, Any] = {}
+
+
+def _structure_key(model: GeneralModel) -> str | None:
+    """The model's definition with its parameters' names but not their values (JSON)."""
+    raw = getattr(model, "raw", None)
+    if model.functions is not None or not raw or "model" not in raw:
+        return None
+    names = list(model.parameters())
+    skeleton = {**raw, "model": {**raw["model"], "parameters": names}}
+    try:
+        return json.dumps(skeleton, sort_keys=True)
+    except (TypeError, ValueError):  # not JSON-able: remembered per model
+        return None
+
+
+@functools.lru_cache(maxsize=64)
+def _user_code_of(model: GeneralModel) -> Any:
+    """compile_model(model) remembered per model (models without a definition)."""
     from .usercode import compile_model
 
     return compile_model(model)
