@@ -269,6 +269,29 @@ def _append(hist, t, h, y, F):
     return (t0, hs, Y0, FF, nhist, y_hist)
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _store(hist, t, h, y, F):
+    """History.append into the arrays as they are: False (nothing stored) if they are full.
+
+    :func:`_append` without its tuple: compiled without reference counting (``_nrt=False``:
+    it allocates nothing), as the step loop calls it once a step and each array it receives
+    otherwise costs an atomic increment and decrement; ``run`` calls :func:`_append` only
+    when this returns False.
+    """
+    t0, hs, Y0, FF, nhist, y_hist = hist
+    i = nhist[0]
+    if i == t0.shape[0]:
+        return False
+    t0[i] = t
+    hs[i] = h
+    for c in range(y.shape[0]):
+        Y0[i, c] = y[c]
+        for r in range(_NP):
+            FF[i, r, c] = F[r, c]
+    nhist[0] = i + 1
+    return True
+
+
 @njit(cache=True, error_model="numpy")
 def _grow1(a):
     b = np.empty(2 * a.shape[0], a.dtype)
@@ -387,7 +410,7 @@ def _lincomb(out, a, row, K, m, dim):
         out[c] = acc
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _constrain(a, off, n, slot, CT, CI, cw):
     """The constraint part of Dynamics.accel for the contact mode ``slot`` (nonempty).
 
@@ -465,7 +488,7 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
         out[i] = y[n + i]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _contact(out, slot, CT, CI, cw):
     """The contact mode ``slot`` (nonempty) applied to a free right-hand side ``out``.
 
@@ -542,7 +565,7 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         _contact(a, slot, CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part):
     """_Integrator.rk_step (``part`` 0), _Integrator.dense (1), or both (2); the error norm.
 
@@ -559,6 +582,12 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     (benchmarks/kernel_structure.md). The step's last stage, f(t + h, y_new) from the left,
     is its stage 12 (DOP853's A[12, :12] = B, C[12] = 1, SIDE[12] = -1: its input is y_new).
     Only a contact mode calls out (:func:`_contact`).
+
+    Compiled without reference counting (``_nrt=False``): it allocates nothing and its caller
+    holds every array, so the ~25 arrays of its arguments and tuples cost no atomic increment
+    and decrement per call (a third of the kernel's time with them). Its callees say
+    ``_nrt`` explicitly: a dispatcher without it inherits the flag of the caller it is first
+    compiled for.
     """
     A = tab[0]
     C = tab[2]
@@ -777,7 +806,7 @@ def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol)
     return False, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def brentq_poly(c, xa, xb, xtol, rtol, off):
     """Scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off.
 
@@ -956,6 +985,47 @@ def _eig_companion(p):
 def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, grounded):
     """_Integrator.first_impact: (theta, stop index, flag) of the earliest crossing, j = -1: none.
 
+    :func:`_first_impact_w` with its scratch array allocated here (the calls outside ``run``).
+    """
+    return _first_impact_w(
+        y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, grounded, np.empty(_FI_WORK)
+    )
+
+
+_FI_WORK = 31  # first_impact's scratch: c (8), dc (7), pts (8), gv (8)
+
+
+@njit(cache=True, error_model="numpy", _nrt=True)
+def _critical_points(dc, pts, npts):
+    """The real roots of g' in (0, 1) (np.roots of ``dc``) sorted into pts[:npts] (npts = 1).
+
+    Returns (npts, flag). Apart from :func:`_first_impact_w`, which needs no reference counts
+    without it: it allocates the eigenvalue arrays.
+    """
+    wr, wi, flag = _eig_companion(dc)
+    if flag != R_NONE:
+        return npts, flag
+    ncrit = 0
+    tmp = np.empty(wr.shape[0])
+    for k in range(wr.shape[0]):
+        if abs(wi[k]) < 1e-10 and wr[k] > 0.0 and wr[k] < 1.0:
+            tmp[ncrit] = wr[k]
+            ncrit += 1
+    for k in range(ncrit):  # np.sort by insertion (at most 6 values)
+        x = tmp[k]
+        m = npts
+        while m > 1 and pts[m - 1] > x:
+            pts[m] = pts[m - 1]
+            m -= 1
+        pts[m] = x
+        npts += 1
+    return npts, R_NONE
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _first_impact_w(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, grounded, w):
+    """:func:`first_impact` on the scratch array ``w`` (``_FI_WORK`` floats).
+
     The gap g(theta) = side (s - x(theta)) is a degree-7 polynomial; between consecutive real
     roots of g' (np.roots: eigenvalues of the companion matrix) it is monotone, so g at those
     points and the ends finds every crossing. Stops in the contact mode (bit j of ``mask``) are
@@ -965,22 +1035,19 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, ground
     ``shortcut`` skips the eigenvalues where their outcome is known without them (same result,
     less work): g > 0 on all of [0, 1] with a margin far above rounding (no crossing), or
     |g'| > 0 on all of [0, 1] by the triangle inequality (g monotone: no critical point inside).
+
+    The power coefficients (history.power_coefficients: P times the rows y0, F) are formed for
+    the stop's DOF only, the same operations as the twin's for that column. Compiled without
+    reference counting (``_nrt=False``: it allocates nothing, the caller holds the arrays): the
+    step loop calls it once a step, and each array argument otherwise costs an atomic
+    increment and decrement.
     """
     best_th = -1.0
     best_j = -1
-    dim = y0.shape[0]
-    Z = np.empty((_NP + 1, dim))
-    for c in range(dim):
-        Z[0, c] = y0[c]
-        for r in range(_NP):
-            Z[r + 1, c] = F[r, c]
-    coef = np.empty((8, dim))  # history.power_coefficients
-    for r in range(8):
-        _lincomb(coef[r], P, r, Z, _NP + 1, dim)
-    c = np.empty(8)
-    dc = np.empty(7)
-    pts = np.empty(8)
-    gv = np.empty(8)
+    c = w[0:8]
+    dc = w[8:15]
+    pts = w[15:23]
+    gv = w[23:31]
     for j in range(stop_dof.shape[0]):
         if j < 62 and (mask >> j) & 1:
             continue
@@ -989,8 +1056,11 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, ground
             thr = -(1e-14 * max(1.0, abs(stop_pos[j])))
         d = stop_dof[j]
         sd = stop_side[j]
-        for r in range(8):
-            c[r] = -sd * coef[r, d]
+        for r in range(1, 8):  # _lincomb(coef[r], P, r, Z, 8, dim), Z = [y0; F], column d
+            acc = P[r, 0] * y0[d]
+            for i in range(1, _NP + 1):
+                acc = acc + P[r, i] * F[i - 1, d]
+            c[r] = -sd * acc
         c[0] = sd * (stop_pos[j] - y0[d])
         for r in range(8):
             if not math.isfinite(c[r]):
@@ -1001,9 +1071,9 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, ground
         monotone = False
         if shortcut:
             # a bound on the rounding of c[1:] (P has entries up to 3, Z is summed 8-fold)
-            mag = 0.0
-            for q in range(_NP + 1):
-                mag += abs(Z[q, d])
+            mag = 0.0 + abs(y0[d])
+            for q in range(_NP):
+                mag += abs(F[q, d])
             s1 = 0.0
             for r in range(1, 8):
                 s1 += abs(c[r])
@@ -1017,23 +1087,9 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, ground
         if not monotone:
             for k in range(7):  # polyder(c)[::-1]: descending coefficients of g'
                 dc[6 - k] = (k + 1) * c[k + 1]
-            wr, wi, flag = _eig_companion(dc)
+            npts, flag = _critical_points(dc, pts, npts)
             if flag != R_NONE:
                 return -1.0, -1, flag
-            ncrit = 0
-            tmp = np.empty(wr.shape[0])
-            for k in range(wr.shape[0]):
-                if abs(wi[k]) < 1e-10 and wr[k] > 0.0 and wr[k] < 1.0:
-                    tmp[ncrit] = wr[k]
-                    ncrit += 1
-            for k in range(ncrit):  # np.sort by insertion (at most 6 values)
-                x = tmp[k]
-                m = npts
-                while m > 1 and pts[m - 1] > x:
-                    pts[m] = pts[m - 1]
-                    m -= 1
-                pts[m] = x
-                npts += 1
         pts[npts] = 1.0
         npts += 1
         for k in range(npts):
@@ -1415,9 +1471,9 @@ def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, ab
 
 
 # --- the main loop ------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _finite(y, F):
-    """integrator._finite: y (dim,) and F (7, dim) all finite."""
+    """integrator._finite: y (dim,) and F (7, dim) all finite (no reference counts: once a step)."""
     for c in range(y.shape[0]):
         if not math.isfinite(y[c]):
             return False
@@ -1915,6 +1971,7 @@ def run(
     ybuf = np.empty(dim)
     abuf = np.empty(dim)
     gs = np.empty(th.shape[0])
+    fiw = np.empty(_FI_WORK)
     # the scratch arrays of the helpers that are not inlined
     bufs = (K, ys, yd, y_new, F, np.empty(dim), ybuf, abuf, gs, np.empty(cm, np.int64))
     heap = np.empty((max(16, 4 * depth), 2))
@@ -2007,8 +2064,8 @@ def run(
                 break
             # _Integrator.find_event: first_impact, then the releases in a contact mode (in
             # the loop's body: a helper taking the step's arrays costs ~6 %, Kernel structure)
-            theta, j, flag = first_impact(
-                y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded
+            theta, j, flag = _first_impact_w(
+                y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded, fiw
             )
             e_kind, e_th, e_idx = _impact_event(theta, j, flag, grounded)
             if flag == R_NONE and nf > 0:
@@ -2062,7 +2119,8 @@ def run(
                 else:
                     h = h * _step_factor(err, safety, max_factor, err_exp)
                 continue
-            hist = _append(hist, t, h, y, F)
+            if not _store(hist, t, h, y, F):
+                hist = _append(hist, t, h, y, F)
             if sup[0] != 0.0:
                 flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
                 if flag != R_NONE:
@@ -2082,7 +2140,8 @@ def run(
                 if grounded[jj]:
                     _lift(y, grounded, stop_dof, stop_pos, stop_side)
                     break
-            _lift_unstuck(y, grounded, mdl)
+            if nf > 0:
+                _lift_unstuck(y, grounded, mdl)
             h_next = h * _step_factor(err, safety, max_factor, err_exp)
             if hit_stop:
                 at_a_stop = True
@@ -2136,7 +2195,7 @@ _SLIP_TOL = 1e-14  # _Integrator.slip_tol
 _BRENTQ_RTOL = 8.881784197001252e-16  # scipy.optimize.brentq's default rtol (4 eps)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _friction(out, off, MD, CI, slot, mode):
     """Dynamics.accel's Coulomb forces: a - (f_e slip_e) M^-1 w_e for each element not stuck."""
     n = MD.shape[0]
