@@ -9,8 +9,12 @@ interpolants, with the run's full history for the delayed lookups):
   iterations on the step length and the rejected steps are evaluations too),
 * **lookups**: the delayed-state lookups, part of the stages: the stages less the same stages
   with the loop off in the model tuple (no lookup, no delayed terms: a variant of the kernel's
-  own code, as the lookups are written out in its stages),
-* **event search**: ``first_impact`` on every step's interpolant,
+  own code, as the lookups are written out in its stages; the mode array's "delayed terms act"
+  entry off, which is what the stages read),
+* **event search**: ``first_impact`` on every step's interpolant (its core ``_first_impact_w``
+  on a scratch array, as ``run`` calls it),
+* **storing the step** (``_store``) and the **finiteness check** (``_finite``) of every step,
+  parts of the bookkeeping,
 * **kernel**: the whole ``run`` (least disturbed of several rounds); **bookkeeping** is the
   kernel's time per step less the stages and the event search (the step loop, next_stop and
   the breakpoint heap, storing the step, the events and their records),
@@ -47,15 +51,33 @@ def _stages_loop(t0, hs, Y0, F0, K_, ys, y_new, F, tab, rtol, atol, mdl, hist, y
 
 
 @njit(cache=True, error_model="numpy")
-def _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, shortcut, grounded):
+def _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, shortcut, grounded, w):
     found = 0
     for i in range(Y0.shape[0]):
-        th, j, flag = K.first_impact(
-            Y0[i], FF[i], stop_dof, stop_pos, stop_side, P, shortcut, 0, grounded
+        th, j, flag = K._first_impact_w(
+            Y0[i], FF[i], stop_dof, stop_pos, stop_side, P, shortcut, 0, grounded, w
         )
         if j >= 0:
             found += 1
     return found
+
+
+@njit(cache=True, error_model="numpy")
+def _store_loop(t0, hs, Y0, FF, hist):
+    """The run's steps stored again into the history (``_store``, as the step loop does)."""
+    hist[4][0] = 0
+    for i in range(t0.shape[0]):
+        K._store(hist, t0[i], hs[i], Y0[i], FF[i])
+    return hist[4][0]
+
+
+@njit(cache=True, error_model="numpy")
+def _finite_loop(Y0, FF):
+    n = 0
+    for i in range(Y0.shape[0]):
+        if K._finite(Y0[i], FF[i]):
+            n += 1
+    return n
 
 
 def _best(fn, rounds):
@@ -77,7 +99,11 @@ def budget(case: str, rounds: int = 7) -> dict:
     mdl0, tab = args[4], args[13]
     MD, omega, T, delayed = mdl0
     CT, CI = args[17], args[18]
-    mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * CT.shape[1]), np.zeros(2, np.int64))
+    # the mode array of a run without friction elements or supervisor (_kernels._fs_state):
+    # free flight, the delayed terms on (off: the stages without their lookups)
+    mode_on = np.array([0, 0, int(delayed), args[5].shape[0]], np.int64)
+    mode_off = np.array([0, 0, 0, args[5].shape[0]], np.int64)
+    mdl = (MD, omega, T, delayed, CT, CI, np.zeros(2 * CT.shape[1]), mode_on)
     dim = Y0.shape[1]
     nhist = np.array([n_steps, 0], np.int64)
     hist = (t0.copy(), hs.copy(), Y0.copy(), FF.copy(), nhist, args[3])
@@ -98,14 +124,25 @@ def budget(case: str, rounds: int = 7) -> dict:
         _stages_loop(t0, hs, Y0, F0, K_, bufs[0], bufs[1], bufs[2], tab, rtol, atol, mdl, hist, yd,
                      cnt)  # fmt: skip
 
-    mdl_free = (MD, omega, T, False, *mdl[4:])
+    mdl_free = (MD, omega, T, False, CT, CI, mdl[6], mode_off)
 
     def lookups():  # the stages without them
         _stages_loop(t0, hs, Y0, F0, K_, bufs[0], bufs[1], bufs[2], tab, rtol, atol, mdl_free,
                      hist, yd, cnt)  # fmt: skip
 
+    fiw = np.empty(K._FI_WORK)
+
     def events():
-        _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, True, grounded)
+        _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, True, grounded, fiw)
+
+    store_hist = (np.empty(n_steps), np.empty(n_steps), np.empty_like(Y0), np.empty_like(FF),
+                  np.zeros(2, np.int64), args[3])  # fmt: skip
+
+    def store():
+        _store_loop(t0, hs, Y0, FF, store_hist)
+
+    def finite():
+        _finite_loop(Y0, FF)
 
     def kernel():
         K.run(*args)
@@ -116,13 +153,15 @@ def budget(case: str, rounds: int = 7) -> dict:
     def whole():
         vi.simulate(model, t_end)
 
-    for f in (stages, lookups, events, kernel, whole):  # compile or load, warm
+    for f in (stages, lookups, events, store, finite, kernel, whole):  # compile or load, warm
         f()
     per = 1e6 / n_steps
     fev_per_step = n_fev / n_steps
     st = _best(stages, rounds) * per * fev_per_step / K._NX
     lk = st - _best(lookups, rounds) * per * fev_per_step / K._NX
     ev = _best(events, rounds) * per
+    sto = _best(store, rounds) * per
+    fin = _best(finite, rounds) * per
     kern = _best(kernel, rounds) * per
     sim = _best(whole, rounds) * per
     return dict(
@@ -136,6 +175,8 @@ def budget(case: str, rounds: int = 7) -> dict:
         rhs_us=(st - lk) / fev_per_step,
         event_search_us=ev,
         bookkeeping_us=kern - st - ev,
+        store_us=sto,
+        finite_us=fin,
         wrapper_us=sim - kern,
         simulate_us=sim,
         per_fev_all_told_us=sim / fev_per_step,
@@ -153,6 +194,9 @@ def lines(b: dict) -> list[str]:
         f"without its lookup), event search {b['event_search_us']:.2f} "
         f"({100 * b['event_search_us'] / k:.0f} %), bookkeeping {b['bookkeeping_us']:.2f} "
         f"({100 * b['bookkeeping_us'] / k:.0f} %)",
+        f"[{b['case']}]   bookkeeping: of which storing the step {b['store_us']:.2f}, the "
+        f"finiteness check {b['finite_us']:.2f}, the rest (step loop, next_stop, events) "
+        f"{b['bookkeeping_us'] - b['store_us'] - b['finite_us']:.2f}",
     ]
 
 
