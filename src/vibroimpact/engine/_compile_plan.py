@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 0.798,
+ "child_start": 1.371,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.396
+   "seconds": 0.471
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.573
+   "seconds": 0.727
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.275
+   "seconds": 0.267
   },
   {
    "key": "_window_push",
@@ -35,28 +35,28 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.212
+   "seconds": 0.355
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.09
-  },
-  {
-   "key": "_friction",
-   "name": "_friction",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
-   "callees": [],
-   "seconds": 0.122
+   "seconds": 0.157
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.235
+   "seconds": 0.578
+  },
+  {
+   "key": "_friction",
+   "name": "_friction",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.267
   },
   {
    "key": "_contact",
@@ -65,7 +65,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.176
+   "seconds": 0.394
   },
   {
    "key": "lam_at",
@@ -75,7 +75,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.364
+   "seconds": 6.021
   },
   {
    "key": "_set_mask",
@@ -84,7 +84,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.076
+   "seconds": 0.126
   },
   {
    "key": "_row_add",
@@ -93,7 +93,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.153
+   "seconds": 0.262
   },
   {
    "key": "_flush",
@@ -102,7 +102,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.176
+   "seconds": 0.295
   },
   {
    "key": "_event",
@@ -112,26 +112,27 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.339
+   "seconds": 0.305
   },
   {
    "key": "_stick_slip",
    "name": "_stick_slip",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, int64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
+    "_constrain",
     "_event",
     "_set_mask",
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.874
+   "seconds": 1.664
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.786
+   "seconds": 1.516
   },
   {
    "key": "_set_loop",
@@ -141,7 +142,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.362
+   "seconds": 0.828
   },
   {
    "key": "_leave",
@@ -150,21 +151,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.075
+   "seconds": 0.179
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.209
+   "seconds": 0.549
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.318
+   "seconds": 0.79
   },
   {
    "key": "_settle",
@@ -180,7 +181,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.148
+   "seconds": 2.785
   },
   {
    "key": "rhs",
@@ -190,7 +191,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.137
+   "seconds": 3.028
   },
   {
    "key": "initial_step",
@@ -199,7 +200,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.732
+   "seconds": 1.534
   },
   {
    "key": "rk_step_dense",
@@ -209,38 +210,47 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.106
+   "seconds": 4.491
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.074
+   "seconds": 0.113
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.467
+   "seconds": 0.73
+  },
+  {
+   "key": "_critical_points",
+   "name": "_critical_points",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
+   "callees": [
+    "_eig_companion"
+   ],
+   "seconds": 0.834
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.712
+   "seconds": 0.91
   },
   {
-   "key": "first_impact",
-   "name": "first_impact",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', True, aligned=True), bool, int64, Array(bool, 1, 'C', False, aligned=True))",
+   "key": "_first_impact_w",
+   "name": "_first_impact_w",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', True, aligned=True), bool, int64, Array(bool, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
-    "_eig_companion",
+    "_critical_points",
     "brentq_poly"
    ],
-   "seconds": 0.845
+   "seconds": 0.885
   },
   {
    "key": "_event_g",
@@ -250,7 +260,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.036
+   "seconds": 1.247
   },
   {
    "key": "brentq_event",
@@ -259,7 +269,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.989
+   "seconds": 1.203
   },
   {
    "key": "_scan",
@@ -269,7 +279,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.92
+   "seconds": 1.376
   },
   {
    "key": "_release_g",
@@ -278,7 +288,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.544
+   "seconds": 0.694
   },
   {
    "key": "brentq_release",
@@ -287,7 +297,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.932
+   "seconds": 1.114
   },
   {
    "key": "_first_release",
@@ -297,7 +307,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.875
+   "seconds": 0.937
   },
   {
    "key": "rk_step",
@@ -306,7 +316,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.669
+   "seconds": 0.802
   },
   {
    "key": "brentq_gap",
@@ -315,7 +325,7 @@ PLAN = {
    "callees": [
     "rk_step"
    ],
-   "seconds": 1.227
+   "seconds": 1.801
   },
   {
    "key": "refine_impact",
@@ -325,7 +335,7 @@ PLAN = {
     "brentq_gap",
     "rk_step"
    ],
-   "seconds": 1.323
+   "seconds": 1.342
   },
   {
    "key": "dense",
@@ -334,14 +344,14 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.715
+   "seconds": 0.773
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.275
+   "seconds": 0.283
   },
   {
    "key": "_append",
@@ -350,7 +360,7 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 0.685
+   "seconds": 0.874
   },
   {
    "key": "step_to_event#0",
@@ -363,7 +373,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 1.506
+   "seconds": 1.678
   },
   {
    "key": "_update_supervisor",
@@ -373,21 +383,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.755
+   "seconds": 0.982
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.139
+   "seconds": 0.126
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.338
+   "seconds": 0.302
   },
   {
    "key": "_slip_jumped",
@@ -397,14 +407,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.414
+   "seconds": 0.413
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.088
+   "seconds": 0.089
   },
   {
    "key": "_accumulation_point",
@@ -413,7 +423,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.157
+   "seconds": 0.166
   },
   {
    "key": "_impact",
@@ -427,7 +437,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.452
+   "seconds": 1.534
   },
   {
    "key": "_add_impact_jump",
@@ -436,7 +446,7 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.27
+   "seconds": 0.326
   },
   {
    "key": "at_event",
@@ -455,7 +465,14 @@ PLAN = {
     "_stick_slip",
     "rhs"
    ],
-   "seconds": 2.019
+   "seconds": 2.2
+  },
+  {
+   "key": "_store",
+   "name": "_store",
+   "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.237
   },
   {
    "key": "at_stop",
@@ -469,7 +486,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.655
+   "seconds": 2.706
   },
   {
    "key": "finish",
@@ -478,7 +495,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.639
+   "seconds": 1.144
   },
   {
    "key": "step_to_event#1",
@@ -491,7 +508,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 1.464
+   "seconds": 2.352
   },
   {
    "key": "run",
@@ -500,6 +517,7 @@ PLAN = {
    "callees": [
     "_append",
     "_finite",
+    "_first_impact_w",
     "_first_release",
     "_flush",
     "_fs_state",
@@ -509,18 +527,18 @@ PLAN = {
     "_settle",
     "_start_history",
     "_stick_slip",
+    "_store",
     "_update_supervisor",
     "_window_push",
     "at_event",
     "at_stop",
     "finish",
-    "first_impact",
     "initial_step",
     "rhs",
     "rk_step_dense",
     "step_to_event#1"
    ],
-   "seconds": 7.794
+   "seconds": 12.246
   }
  ]
 }
