@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "a162afc77ee1137acca7095b278f3fa460888328e14e1c5d84e4012fe4b64c99"
+DEPENDENCY_HASH = "5f18a3b7459f849f1504edb34f6ffcf0105ea83951f230fe8f39a165b7502d48"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
