@@ -148,3 +148,107 @@ def test_the_tables_follow_the_error_bound():
                 assert err / math.factorial(j - 1) <= tol_ * (1 + 1e-9)
     off = breakpoint_tables(MD, h, vi.SolverOptions())
     assert np.all(off[0] == -np.inf) and np.all(off[1] == 0.0)
+
+
+def _stops(tr, delay: float, depth: int) -> np.ndarray:
+    """The times a run must stop at: its impacts, the breakpoints t_i + j T of the start and
+    of the impacts (computed as the engine does), and t_end."""
+    ti = np.asarray(tr.impacts.t).tolist()
+    breaks = [t + j * delay for t in [0.0, *ti] for j in range(1, depth + 1)]
+    return np.unique(np.array(ti + breaks + [float(tr.t_end)]))
+
+
+def _short_steps_off_the_stops(tr, delay: float, depth: int) -> int:
+    """Accepted steps after the first impact shorter than 1e-3 of the median step that end
+    within 4e-15 max(1, |t|) (the engine's snapping tolerance) of no stop (:func:`_stops`)."""
+    t0, h = np.asarray(tr.t0), np.asarray(tr.h)
+    stops = _stops(tr, delay, depth)
+    end = t0 + h
+    k = np.clip(np.searchsorted(stops, end), 1, stops.size - 1)
+    near = np.minimum(np.abs(stops[k] - end), np.abs(stops[k - 1] - end))
+    short = (h < 1e-3 * np.median(h)) & (t0 >= tr.impacts.t[0])
+    return int(np.sum(short & (near > 4e-15 * np.maximum(1.0, np.abs(end)))))
+
+
+@pytest.mark.parametrize("engine", ["compiled", "python"])
+def test_no_ramp_of_short_steps_after_a_clipped_step(engine):
+    """1-DOF paper run (q = -0.01, 150 s, rtol 1e-8, atol 1e-11, every breakpoint exact).
+
+    On the settled orbit the breakpoints t_i + j T fall within ~1e-11 s of the next impact,
+    so steps are clipped to ~1e-11 s there. Between stops the solution is smooth, and a
+    DOP853 step's error scales as h^8: a step 1000 times shorter than the median has ~1e-24
+    of its error, so the controller never asks for one; a step that short must end at a stop
+    (an impact, a breakpoint, t_end) the run had to reach. A next step grown from the clipped
+    length by the maximum factor 10 (1e-10, 1e-9, .. s) ends at none: on the old code 206
+    such steps after the first impact (about 3 per impact); the controller's own proposal
+    after a clip (integrator.next_step) leaves none. Steps before the first impact are left
+    out: the start from rest takes a short first step by the initial-step estimate.
+    """
+    model = vi.preset("paper-1dof", q=-0.01)
+    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11)
+    tr = vi.simulate(model, 150.0, options=opts, engine=engine)
+    assert tr.status.ok and len(tr.impacts) > 60
+    assert _short_steps_off_the_stops(tr, model.system().delay, opts.breakpoint_depth) == 0
+
+
+def test_no_ramp_after_a_clipped_step_in_the_general_engine():
+    """The paper's 1-DOF model as a general model (examples/paper_1dof.toml, the same
+    system), both general twins: no step after the first impact shorter than 1e-3 of the
+    median ends at no stop (see test_no_ramp_of_short_steps_after_a_clipped_step; the
+    general engine schedules every breakpoint exactly). On the old code 211 such steps over
+    the 150 s."""
+    from pathlib import Path
+
+    from vibroimpact.models.general import load_general_model
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "paper_1dof.toml"
+    delay = vi.preset("paper-1dof", q=-0.01).system().delay
+    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11)
+    for engine in ("compiled", "python"):
+        tr = vi.simulate(load_general_model(path), 150.0, options=opts, engine=engine)
+        assert tr.status.ok and len(tr.impacts) > 60
+        assert _short_steps_off_the_stops(tr, delay, opts.breakpoint_depth) == 0
+
+
+@pytest.mark.parametrize("adaptive", [False, True])
+def test_steps_per_period_of_the_settled_orbit(adaptive):
+    """Steps per period of the settled 1-DOF paper orbit (q = -0.01, rtol 1e-8, atol 1e-11,
+    the last 20 periods of 150 s) against the same system without impacts (the stop at 10 m,
+    the same forcing and loop: breakpoints only from the start, all long gone): N_free = 11
+    steps per period, the smooth solution's cost at this tolerance.
+
+    The bound N_free + depth + 2: each period has one impact, which splits one step in two
+    (+1), and the breakpoints t_{k-j} + j T, j = 1 .. depth (8), that fall next to it, each a
+    step clipped to it at most (+8; fewer where they coincide within rounding or adaptive
+    windows serve several); +1 for the impacting orbit's larger higher derivatives (13 free
+    steps instead of 11 measured). Measured: 18.6 (exact) and 15.5 (adaptive); on the old
+    code, growing from each clipped step by the maximum factor: 29.3 and 23.4.
+    """
+    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11, adaptive_breakpoints=adaptive)
+    period = 2.0 * np.pi / vi.preset("paper-1dof").omega
+    t_end, n = 150.0, 20
+
+    def per_period(model):
+        tr = vi.simulate(model, t_end, options=opts)
+        assert tr.status.ok
+        return tr, np.sum(np.asarray(tr.t0) >= t_end - n * period) / n
+
+    free, n_free = per_period(vi.preset("paper-1dof", q=-0.01, s=10.0))
+    assert len(free.impacts) == 0
+    tr, n_imp = per_period(vi.preset("paper-1dof", q=-0.01))
+    assert len(tr.impacts) > 60
+    assert n_imp <= n_free + opts.breakpoint_depth + 2
+
+
+def test_the_general_engine_refuses_adaptive_breakpoints():
+    """The general-model engine schedules every breakpoint exactly: adaptive_breakpoints=True
+    is a clear error naming the option (not silently ignored), in both general twins."""
+    from pathlib import Path
+
+    from vibroimpact.errors import ParameterError
+    from vibroimpact.models.general import load_general_model
+
+    model = load_general_model(Path(__file__).resolve().parents[2] / "examples" / "paper_1dof.toml")
+    for engine in ("compiled", "python"):
+        with pytest.raises(ParameterError, match="adaptive_breakpoints.*general-model engine"):
+            vi.simulate(model, 10.0, options=ADAPTIVE, engine=engine)

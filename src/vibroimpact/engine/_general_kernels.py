@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "a162afc77ee1137acca7095b278f3fa460888328e14e1c5d84e4012fe4b64c99"
+DEPENDENCY_HASH = "5c23152a4e58a6e3d5bfd1f3ce704ed8f90ec38403093997f920ffcef6f2c44b"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -168,6 +168,7 @@ _accum = _prim(_k._accum)
 _finite = _prim(_k._finite)
 _sumsq = _prim(_k._sumsq)
 _step_factor = _prim(_k._step_factor)
+_next_step = _prim(_k.next_step)
 _row_add = _prim(_k._row_add)
 _flush = _prim(_k._flush)
 _event = _prim(_k._event)
@@ -1160,10 +1161,8 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             if n_stalled > max_stalled:
                 status = ST_STALLED
                 break
-            if tiny:
-                h = h_proposed
-            else:
-                h = h * _step_factor(err, safety, max_factor, err_exp)
+            f = _step_factor(err, safety, max_factor, err_exp)
+            h = _next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
             continue
         hist = _append(hist, t, h, y, F)
         n_steps += 1
@@ -1176,11 +1175,10 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
         if pc[0] != 0.0 and t >= pc[1]:
             rec = (rec[0], rec[1], _flush(rec[2], rec[3], pc, t), rec[3], pc, rec[5], rec[6])
         _lift(y, grounded, imp[0], imp[1][st[_MODE]], imp[2])
-        h_next = h * _step_factor(err, safety, max_factor, err_exp)
+        f = _step_factor(err, safety, max_factor, err_exp)
         if hit_stop:
-            h_next = h_proposed if tiny else max(h_next, h)
             rhs(f0, t, y, np.int64(1), um, hist, cnt)  # the first stage from the right
-        h = h_next
+        h = _next_step(h, f, hit_stop, tiny, h_proposed, max_factor)  # integrator.next_step
     rimp, nimp, ev, evn, pc, grounded, last_block = rec
     if status != ST_NEEDS_PYTHON:
         ev = _flush(ev, evn, pc, t)

@@ -1540,6 +1540,18 @@ def _step_factor(err, safety, max_factor, err_exp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def next_step(h, factor, hit_stop, tiny, h_proposed, max_factor):
+    """The length of the step after an accepted one of length h (integrator.next_step)."""
+    if not hit_stop:
+        return h * factor
+    if tiny:
+        return h_proposed
+    if factor == max_factor:
+        return max(h * factor, h_proposed)
+    return max(h * factor, h)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _impact_event(theta, j, flag, grounded):
     """The event of first_impact's crossing (theta, j): (EVN_TOUCHDOWN or EVN_IMPACT, theta, j).
 
@@ -2057,10 +2069,8 @@ def run(
                     status = ST_STALLED
                     last = e_kind
                     break
-                if tiny:
-                    h = h_proposed
-                else:
-                    h = h * _step_factor(err, safety, max_factor, err_exp)
+                f = _step_factor(err, safety, max_factor, err_exp)
+                h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
                 continue
             hist = _append(hist, t, h, y, F)
             if sup[0] != 0.0:
@@ -2083,14 +2093,9 @@ def run(
                     _lift(y, grounded, stop_dof, stop_pos, stop_side)
                     break
             _lift_unstuck(y, grounded, mdl)
-            h_next = h * _step_factor(err, safety, max_factor, err_exp)
-            if hit_stop:
-                at_a_stop = True
-                if tiny:
-                    h_next = h_proposed
-                else:
-                    h_next = max(h_next, h)
-            h = h_next
+            f = _step_factor(err, safety, max_factor, err_exp)
+            h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
+            at_a_stop = hit_stop
         if at_a_stop:
             if kicks_due(t, kick_t, kick_i) or _off_due(t, pc):
                 rec = (imp, impn, ev, evn, pc, grounded)

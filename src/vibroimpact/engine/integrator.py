@@ -195,6 +195,36 @@ def jump_depth(dy: float, tau: np.ndarray) -> int:
     return d
 
 
+def next_step(h: float, factor: float, hit_stop: bool, tiny: bool, h_proposed: float) -> float:
+    """The length of the step after an accepted step of length h (both twins).
+
+    ``factor``: the controller's growth factor from the step's error estimate (at most the
+    maximum factor); ``h_proposed``: the length the controller proposed for the step before it
+    was clipped to a scheduled stop (``hit_stop``). An unclipped step: h factor. A clipped
+    step's length measures the distance to the stop, not the solution: after the impacts of a
+    periodic orbit the breakpoints t_i + j T fall within round-off of the next impact, the
+    step to one of them is ~1e-11 long, and growing from it by the maximum factor costs ten
+    steps to get back to the length the controller had proposed. So
+
+    * a step clipped below t_min (``tiny``: its error estimate is rounding): ``h_proposed``;
+    * a clipped step too short for its error estimate to limit the next one (the factor is the
+      maximum): ``max(h factor, h_proposed)``: the proposal stands, it was made by an accepted
+      step at this place of the solution and is corrected by the next error estimate if the
+      jump at the stop made the solution harder (a rejection, not a ramp);
+    * a clipped step long enough for its estimate to say less than the maximum growth (the
+      solution was measured on a comparable length, and closer to the next step than the
+      proposal was): ``max(h factor, h)`` (following the proposal there instead rejects the
+      next step where the estimate says shrink).
+    """
+    if not hit_stop:
+        return h * factor
+    if tiny:
+        return h_proposed
+    if factor == _MAX_FACTOR:
+        return max(h * factor, h_proposed)
+    return max(h * factor, h)
+
+
 def diverged_message(t: float) -> str:
     """The message of a run that ends with Status.DIVERGED at time t (both twins)."""
     return f"the state overflowed after t = {t:.17g} (diverging motion)"
@@ -975,7 +1005,7 @@ class _Integrator:
                         f"(last: {name})"
                     )
                     break
-                h = h_proposed if tiny else h * factor
+                h = next_step(h, factor, hit_stop, tiny, h_proposed)
                 continue
             self.hist.append(t, h, y, F)
             self.update_supervisor(t, h, y, F)
@@ -985,14 +1015,11 @@ class _Integrator:
             at_break = hit_stop
             self.passed(t, y)
             f0 = K[_NS]
-            h_next = h * factor
             if hit_stop:
                 # the last stage saw the delayed state from the left of the breakpoint; the next
                 # step needs it from the right, so the first-same-as-last stage is recomputed
                 y, f0 = self.at_stop(t, y)
-                # a clipped step's length is no measure of the next one
-                h_next = h_proposed if tiny else max(h_next, h)
-            h = h_next
+            h = next_step(h, factor, hit_stop, tiny, h_proposed)
         return self.finish(t, status, message)
 
     def unhold(self, t: float, y: np.ndarray, dof: int) -> None:

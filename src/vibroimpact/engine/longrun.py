@@ -211,7 +211,7 @@ def _settings(system: Any, options: SolverOptions, keep: KeepEvents, loop_mode: 
     h_max = min(options.max_step or math.inf, T if delayed else math.inf, P / 4.0)
     return dict(
         P=P, T=T, span=span, delayed=delayed, W=W, sample_dt=sample_dt, segment=segment,
-        h_max=h_max,
+        h_max=h_max, depth=options.breakpoint_depth,
     )  # fmt: skip
 
 
@@ -415,32 +415,52 @@ def _boundary(local, seg, a, e, cfg, options, acc) -> tuple[int, float] | None:
         third = np.concatenate([ti[3:], np.full(min(3, ti.size), e)])
         ok &= ~_near(chatter_t, ti, third)
     marks = np.sort(np.concatenate([ti, ev_t]))
+    stops = _stops(acc.jumps + ti.tolist() + ev_t[kinds == EventKind.KICK].tolist(), cfg)
     for k in np.nonzero(ok)[0][::-1]:
         i = int(np.searchsorted(local.t0, ti[k]))
         if i + 3 >= local.t0.size or local.t0[i] != ti[k]:
             continue
-        fs = _first_step(local, i, marks)
+        fs = _first_step(local, i, marks, stops)
         if fs is not None:
             return i, fs
     return None
 
 
-def _first_step(local: Trajectory, i: int, marks: np.ndarray) -> float | None:
-    """The first step to restart with at ``local.t0[i]``: the length the run went on with.
+def _stops(jumps: list[float], cfg: dict) -> np.ndarray:
+    """The scheduled stops the jumps t_j (and kicks) make: t_j + j T, j = 1 .. depth, sorted.
 
-    The accepted length of the step from there: the proposal, or what the rejections made of
-    it, or its cut at a breakpoint, each of which a restart proposing it repeats. A cut below
-    the shortest step (a breakpoint within rounding of the impact) hands the proposal on to the
-    next step unchanged: then the next step's length. None where a step that matters ends at
-    an event (cut short by it: its length is not the proposal) or where two are that short.
+    Computed as the engine computes them (t_j + j T in floating point), so a step the engine
+    clipped to one ends exactly at an element; the kicks themselves are stops too.
     """
-    for j in (i, i + 1):
+    pts = [float(t) for t in jumps]
+    if cfg["delayed"]:
+        T = cfg["T"]
+        pts += [t + j * T for t in jumps for j in range(1, cfg["depth"] + 1)]
+    return np.unique(np.array(pts, dtype=float))
+
+
+def _first_step(local: Trajectory, i: int, marks: np.ndarray, stops: np.ndarray) -> float | None:
+    """The first step to restart with at ``local.t0[i]``: a proposal the run's steps repeat.
+
+    A step that ends at no scheduled stop: its accepted length (the proposal, or what the
+    rejections made of it, which a restart proposing it repeats). A step clipped to a stop (a
+    breakpoint t_j + j T, a kick: ``stops``): the run went on with a length that may be its
+    proposal (:func:`.integrator.next_step`: after a clip too short to measure the next step),
+    which the record does not hold; a restart proposing the length of the next step that
+    ends at no stop (at least the clipped lengths before it) clips to the same stops and hands
+    the same lengths on. None where a step that matters ends at an event (cut short by it: its
+    length is not the proposal) or no step within 8 ends away from a stop.
+    """
+    fs = 0.0
+    for j in range(i, min(i + 8, local.t0.size - 1)):
         end = local.t0[j] + local.h[j]
         m = int(np.searchsorted(marks, end))
         if m < marks.size and marks[m] == end:
             return None  # the step ends at an event
-        if local.h[j] >= 1e-14 * max(1.0, abs(float(local.t0[j]))):
-            return float(local.h[j])
+        fs = max(fs, float(local.h[j]))
+        k = int(np.searchsorted(stops, local.t0[j + 1]))
+        if not (k < stops.size and stops[k] == local.t0[j + 1]):
+            return fs
     return None
 
 
@@ -459,7 +479,7 @@ def _plain_boundary(local, a, e, cfg, acc) -> tuple[int, float] | None:
         X = cfg["span"]
         if ev_t.size and _near(ev_t, np.array([b - X]), np.array([b + X]))[0]:
             continue
-        fs = _first_step(local, i, marks)
+        fs = _first_step(local, i, marks, _stops(acc.jumps + local.impacts.t.tolist(), cfg))
         if fs is not None:
             acc.inexact.append(float(b))
             return i, fs

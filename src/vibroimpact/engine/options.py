@@ -65,7 +65,10 @@ class SolverOptions:
         instantaneous coupling, h the largest step), and j is scheduled only while that bound
         exceeds atol / 100 (at most ``breakpoint_depth``). False (the default): j = 1 ..
         ``breakpoint_depth`` for every jump. The built-in models' engines (both twins) honour
-        it; the start, kicks and the loop switching keep the full depth.
+        it; the start, kicks and the loop switching keep the full depth. The general-model
+        engine and long runs (``keep='events'``) refuse it (ParameterError): a general model's
+        right-hand side has no coupling norms to bound the windows by, and a segment's restart
+        schedules its start's breakpoints at full depth, not the restarting impact's windows.
     """
 
     rtol: float = 1e-10
