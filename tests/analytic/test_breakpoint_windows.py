@@ -252,3 +252,31 @@ def test_the_general_engine_refuses_adaptive_breakpoints():
     for engine in ("compiled", "python"):
         with pytest.raises(ParameterError, match="adaptive_breakpoints.*general-model engine"):
             vi.simulate(model, 10.0, options=ADAPTIVE, engine=engine)
+
+
+def test_stick_and_reversal_schedule_breakpoints_so_friction_runs_reject_few_steps():
+    """2-DOF paper model with friction (f = 0.05, q = -0.05, 200 s, rtol 1e-8, atol 1e-11).
+
+    A friction element that sticks or reverses its slip makes the friction force, so y',
+    jump; the delayed terms are then non-smooth at t_ev + j T. A step across such a point
+    that is not a stop is rejected until it is short: its error estimate falls only as h^3
+    there (~0.67 per rejection instead of 1/h^8). On the old code 1092 rejected steps for
+    1042 accepted (~14 per transition); with j = 1 .. depth - 1 scheduled at each stick or
+    reversal, 75 for 1081, the controller's ordinary rejections (error estimates 1.3 .. 3.3,
+    three per delay). Bound: 15 % of the accepted steps. Accuracy: the impact times agree
+    with a run at rtol 1e-12, atol 1e-15 to 1e-6 s (8e-8 measured; the old code's 1.6e-7),
+    and both twins take the same steps to the bit.
+    """
+    model = vi.preset("paper-2dof", q=-0.05, f=0.05)
+    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11)
+    tr = vi.simulate(model, 200.0, options=opts, engine="compiled")
+    assert tr.status.ok and tr.info["engine"] == "compiled"
+    assert any(str(ev.kind) == "slip" for ev in tr.events)
+    assert tr.info["n_rejected"] <= 0.15 * tr.n_steps
+    tight = vi.simulate(model, 200.0, options=vi.SolverOptions(rtol=1e-12, atol=1e-15))
+    assert len(tight.impacts) == len(tr.impacts) > 10
+    np.testing.assert_allclose(tr.impacts.t, tight.impacts.t, rtol=0, atol=1e-6)
+    py = vi.simulate(model, 200.0, options=opts, engine="python")
+    assert py.n_steps == tr.n_steps and py.info["n_rejected"] == tr.info["n_rejected"]
+    np.testing.assert_array_equal(py.h, tr.h)
+    np.testing.assert_array_equal(py.impacts.t, tr.impacts.t)

@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "5c23152a4e58a6e3d5bfd1f3ce704ed8f90ec38403093997f920ffcef6f2c44b"
+DEPENDENCY_HASH = "f046b8ab0b9c82a3db955b96a8aa6aa8854d2a38ad1e57484839bc61572c2a6d"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

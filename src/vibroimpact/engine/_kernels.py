@@ -1657,6 +1657,8 @@ def at_event(
         )
         if flag != R_NONE:
             return (imp, impn, ev, evn, pc, grounded), heap, flag
+        if unstick == 0:  # _Integrator.apply_event: a stick or a reversal makes y' jump
+            heap = _add_jump(heap, nbh, t, T, max(depth - 1, 0), delayed)
     else:
         for c in range(y.shape[0]):  # the state before the impact, for its jump
             ybuf[c] = y[c]

@@ -1090,7 +1090,12 @@ class _Integrator:
         if name == "impact":
             return self.impact(t, y, idx)
         if name == "stick":
-            return self.stick(t, y, idx)
+            y = self.stick(t, y, idx)
+            # the friction force jumps from -f slip to the force that holds the element, or to
+            # +f slip (a reversal): y' jumps, so the delayed terms are non-smooth at t + j T as
+            # after the loop switching (a jump of y^(j + 1) there)
+            self.add_jump(t, max(self.opt.breakpoint_depth - 1, 0))
+            return y
         if name == "slip":
             self.unstick(t, y, idx)
             return y

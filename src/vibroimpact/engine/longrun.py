@@ -19,7 +19,9 @@ engine's own state there:
 * the breakpoints still pending at b (the jumps of the last ``breakpoint_depth`` delays plus
   j T) are the history's ``jumps``;
 * its first step is the accepted length of the step that started at b (``first_step``): the
-  length the continuous run went on with, whether or not it was reached after rejections.
+  length the continuous run went on with, whether or not it was reached after rejections; if
+  that step was clipped to a breakpoint, the length of the first step after it that ends at no
+  scheduled stop (:func:`_first_step`).
 
 What a continuous run carries and a tabulated restart cannot is kept away from b: a mass
 resting on a stop (b in a 'contact' regime, no kick or contact event within one delay or
