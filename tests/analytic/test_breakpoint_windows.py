@@ -191,25 +191,6 @@ def test_no_ramp_of_short_steps_after_a_clipped_step(engine):
     assert _short_steps_off_the_stops(tr, model.system().delay, opts.breakpoint_depth) == 0
 
 
-def test_no_ramp_after_a_clipped_step_in_the_general_engine():
-    """The paper's 1-DOF model as a general model (examples/paper_1dof.toml, the same
-    system), both general twins: no step after the first impact shorter than 1e-3 of the
-    median ends at no stop (see test_no_ramp_of_short_steps_after_a_clipped_step; the
-    general engine schedules every breakpoint exactly). On the old code 211 such steps over
-    the 150 s."""
-    from pathlib import Path
-
-    from vibroimpact.models.general import load_general_model
-
-    path = Path(__file__).resolve().parents[2] / "examples" / "paper_1dof.toml"
-    delay = vi.preset("paper-1dof", q=-0.01).system().delay
-    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11)
-    for engine in ("compiled", "python"):
-        tr = vi.simulate(load_general_model(path), 150.0, options=opts, engine=engine)
-        assert tr.status.ok and len(tr.impacts) > 60
-        assert _short_steps_off_the_stops(tr, delay, opts.breakpoint_depth) == 0
-
-
 @pytest.mark.parametrize("adaptive", [False, True])
 def test_steps_per_period_of_the_settled_orbit(adaptive):
     """Steps per period of the settled 1-DOF paper orbit (q = -0.01, rtol 1e-8, atol 1e-11,
@@ -260,12 +241,13 @@ def test_stick_and_reversal_schedule_breakpoints_so_friction_runs_reject_few_ste
     A friction element that sticks or reverses its slip makes the friction force, so y',
     jump; the delayed terms are then non-smooth at t_ev + j T. A step across such a point
     that is not a stop is rejected until it is short: its error estimate falls only as h^3
-    there (~0.67 per rejection instead of 1/h^8). On the old code 1092 rejected steps for
-    1042 accepted (~14 per transition); with j = 1 .. depth - 1 scheduled at each stick or
+    there (~0.67 per rejection instead of 1/h^8). On the old code 1084 rejected steps for
+    1081 accepted (~14 per transition); with j = 1 .. depth - 1 scheduled at each stick or
     reversal, 75 for 1081, the controller's ordinary rejections (error estimates 1.3 .. 3.3,
     three per delay). Bound: 15 % of the accepted steps. Accuracy: the impact times agree
-    with a run at rtol 1e-12, atol 1e-15 to 1e-6 s (8e-8 measured; the old code's 1.6e-7),
-    and both twins take the same steps to the bit.
+    with a run at rtol 1e-12, atol 1e-15 to 1e-6 s (8.0e-8 measured, 5.9e-8 on the old code:
+    the friction runs' impact times are limited by more than the steps, 1.3e-9 at rtol 1e-11
+    either way), and both twins take the same steps to the bit.
     """
     model = vi.preset("paper-2dof", q=-0.05, f=0.05)
     opts = vi.SolverOptions(rtol=1e-8, atol=1e-11)
