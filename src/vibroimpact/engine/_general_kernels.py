@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "5f18a3b7459f849f1504edb34f6ffcf0105ea83951f230fe8f39a165b7502d48"
+DEPENDENCY_HASH = "802d17d9299bdf52a7a101270475267157690abe2163bd64deee3fcb3bb1a65e"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -1178,6 +1178,9 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
         _lift(y, grounded, imp[0], imp[1][st[_MODE]], imp[2])
         h_next = h * _step_factor(err, safety, max_factor, err_exp)
         if hit_stop:
+            # not integrator.next_step (the built-in engines' proposal after a clip): with it
+            # the soft-stop test of test_general_functions (an unlocated kink of the
+            # right-hand side, a bound of 1e-9 s against the oracle) misses by 1.4e-9 s
             h_next = h_proposed if tiny else max(h_next, h)
             rhs(f0, t, y, np.int64(1), um, hist, cnt)  # the first stage from the right
         h = h_next

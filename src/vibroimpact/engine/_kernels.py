@@ -1596,6 +1596,18 @@ def _step_factor(err, safety, max_factor, err_exp):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def next_step(h, factor, hit_stop, tiny, h_proposed, max_factor):
+    """The length of the step after an accepted one of length h (integrator.next_step)."""
+    if not hit_stop:
+        return h * factor
+    if tiny:
+        return h_proposed
+    if factor == max_factor:
+        return max(h * factor, h_proposed)
+    return max(h * factor, h)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _impact_event(theta, j, flag, grounded):
     """The event of first_impact's crossing (theta, j): (EVN_TOUCHDOWN or EVN_IMPACT, theta, j).
 
@@ -1701,6 +1713,8 @@ def at_event(
         )
         if flag != R_NONE:
             return (imp, impn, ev, evn, pc, grounded), heap, flag
+        if unstick == 0:  # _Integrator.apply_event: a stick or a reversal makes y' jump
+            heap = _add_jump(heap, nbh, t, T, max(depth - 1, 0), delayed)
     else:
         for c in range(y.shape[0]):  # the state before the impact, for its jump
             ybuf[c] = y[c]
@@ -2114,10 +2128,8 @@ def run(
                     status = ST_STALLED
                     last = e_kind
                     break
-                if tiny:
-                    h = h_proposed
-                else:
-                    h = h * _step_factor(err, safety, max_factor, err_exp)
+                f = _step_factor(err, safety, max_factor, err_exp)
+                h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
                 continue
             if not _store(hist, t, h, y, F):
                 hist = _append(hist, t, h, y, F)
@@ -2142,14 +2154,9 @@ def run(
                     break
             if nf > 0:
                 _lift_unstuck(y, grounded, mdl)
-            h_next = h * _step_factor(err, safety, max_factor, err_exp)
-            if hit_stop:
-                at_a_stop = True
-                if tiny:
-                    h_next = h_proposed
-                else:
-                    h_next = max(h_next, h)
-            h = h_next
+            f = _step_factor(err, safety, max_factor, err_exp)
+            h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
+            at_a_stop = hit_stop
         if at_a_stop:
             if kicks_due(t, kick_t, kick_i) or _off_due(t, pc):
                 rec = (imp, impn, ev, evn, pc, grounded)
