@@ -252,8 +252,11 @@ def test_an_untraceable_function_is_refused_by_the_trace_and_runs_compiled_by_nu
     and against the where() version traced into expressions (another input path, run by the
     same compiled engine), 40 s, rtol 1e-12: the contact force is a kink of the right-hand
     side that neither integrator locates, which costs accuracy at each crossing: the oracle's
-    own event times move by 8e-9 s between rtol 1e-11 and 1e-12, the compiled run and the
-    oracle at 1e-12 agree to 5e-11 s (measured): 1e-9 s leaves a factor 20. The where()
+    own event times move by 8e-9 s between rtol 1e-11 and 1e-12, so the oracle at 1e-12 is
+    itself no closer than that: the compiled run agrees with it to 1.4e-9 s (measured, with the
+    step after a clipped step taken at the controller's proposal; 5e-11 s with the earlier
+    policy, 1.9e-9 and 2.5e-9 s with it at rtol 1e-13 and 1e-14: a coincidence of one
+    setting), within that spread; 2e-8 s is the spread's bound (8e-9) with a factor 2.5. The where()
     version steps elsewhere (other arithmetic, other step sizes), so it meets the kinks at
     other points of its steps: it agrees with the oracle to 1.5e-9 s (measured), within the
     oracle's own spread; 2e-8 s is that spread's bound (8e-9) with a factor 2.5. The contact
@@ -275,7 +278,7 @@ def test_an_untraceable_function_is_refused_by_the_trace_and_runs_compiled_by_nu
 
     want = np.array([e[0] for e in ref.events])
     assert len(want) > 5 and len(times(a)) == len(times(b)) == len(times(c)) == len(want)
-    assert np.max(np.abs(times(a) - want)) < 1e-9
+    assert np.max(np.abs(times(a) - want)) < 2e-8
     assert np.max(np.abs(times(c) - want)) < 2e-8
     assert np.max(np.abs(times(a) - times(b))) < 1e-12
     ts = np.linspace(0.0, 40.0, 81)

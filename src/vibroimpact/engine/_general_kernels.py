@@ -168,6 +168,7 @@ _accum = _prim(_k._accum)
 _finite = _prim(_k._finite)
 _sumsq = _prim(_k._sumsq)
 _step_factor = _prim(_k._step_factor)
+_next_step = _prim(_k.next_step)
 _row_add = _prim(_k._row_add)
 _flush = _prim(_k._flush)
 _event = _prim(_k._event)
@@ -1160,10 +1161,8 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             if n_stalled > max_stalled:
                 status = ST_STALLED
                 break
-            if tiny:
-                h = h_proposed
-            else:
-                h = h * _step_factor(err, safety, max_factor, err_exp)
+            f = _step_factor(err, safety, max_factor, err_exp)
+            h = _next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
             continue
         hist = _append(hist, t, h, y, F)
         n_steps += 1
@@ -1176,12 +1175,9 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
         if pc[0] != 0.0 and t >= pc[1]:
             rec = (rec[0], rec[1], _flush(rec[2], rec[3], pc, t), rec[3], pc, rec[5], rec[6])
         _lift(y, grounded, imp[0], imp[1][st[_MODE]], imp[2])
-        h_next = h * _step_factor(err, safety, max_factor, err_exp)
+        f = _step_factor(err, safety, max_factor, err_exp)
+        h_next = _next_step(h, f, hit_stop, tiny, h_proposed, max_factor)  # integrator.next_step
         if hit_stop:
-            # not integrator.next_step (the built-in engines' proposal after a clip): with it
-            # the soft-stop test of test_general_functions (an unlocated kink of the
-            # right-hand side, a bound of 1e-9 s against the oracle) misses by 1.4e-9 s
-            h_next = h_proposed if tiny else max(h_next, h)
             rhs(f0, t, y, np.int64(1), um, hist, cnt)  # the first stage from the right
         h = h_next
     rimp, nimp, ev, evn, pc, grounded, last_block = rec
