@@ -12,7 +12,9 @@ Each function repeats, operation for operation, a numpy evaluation of
 * :func:`settling_scan` finds the last sample of the signal ``|x(t) - x(t - T)|`` that
   :func:`vibroimpact.settling_time` samples at or above mu: ``x(t)`` at ``t0_k + theta_j h_k``
   by the nested form at the fixed ``theta_j`` of every step, ``x(t - T)`` as
-  :func:`dense_value`.
+  :func:`dense_value`;
+* :func:`settling_root` is ``scipy.optimize.brentq`` on that signal minus mu (the last
+  crossing of mu), the same iteration in numba.
 
 A time before the first step (the initial history) is flagged, not evaluated: the caller takes
 it from ``Trajectory.state``, which knows the history.
@@ -208,11 +210,15 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     n_left = 0
     last = -1
     p = 0
+    xs = np.empty(s)
+    ts = np.empty(s)
     # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and locate written
-    # out, and the steps and samples as two loops: with calls the loop is 1.8x slower
+    # out, and the steps and samples as loops: with calls the loop is 1.8x slower; a step's
+    # samples of x(t) first, apart from the delayed lookups: 10 % faster
     for k in range(n):
         f0, f1, f2, f3 = F[k, 0, col], F[k, 1, col], F[k, 2, col], F[k, 3, col]
         f4, f5, f6 = F[k, 4, col], F[k, 5, col], F[k, 6, col]
+        yk, tk, hk = y0[k, col], t0[k], h[k]
         for jj in range(s):
             th = theta[jj]
             u = 1.0 - th
@@ -223,8 +229,10 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
             y = (y + f2) * th
             y = (y + f1) * u
             y = (y + f0) * th
-            x = y + y0[k, col]
-            tt = (t0[k] + h[k] * th) - T
+            xs[jj] = y + yk
+            ts[jj] = (tk + hk * th) - T
+        for jj in range(s):
+            tt = ts[jj]
             q = tt + 4e-15 * max(1.0, abs(tt))
             if p > 0 and t0[p - 1] > q:
                 p = _bisect(t0, q)
@@ -249,9 +257,9 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
                 y = (y + F[kd, 2, col]) * td
                 y = (y + F[kd, 1, col]) * ud
                 y = (y + F[kd, 0, col]) * td
-                e = abs(x - (y + y0[kd, col]))
+                e = abs(xs[jj] - (y + y0[kd, col]))
             elif constant:
-                e = abs(x - x_hist)
+                e = abs(xs[jj] - x_hist)
             else:
                 left[n_left] = k * s + jj
                 n_left += 1
@@ -278,6 +286,93 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
         left[n_left] = n * s
         n_left += 1
     return last, left[:n_left]
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_to_mu(t0, h, y0, F, col, T, mu, tt):
+    """``|x(tt) - x(tt - T)| - mu`` by :func:`dense_value`; (False, nan) before the steps."""
+    ok, a = dense_value(t0, h, y0, F, col, tt)
+    ok2, b = dense_value(t0, h, y0, F, col, tt - T)
+    return ok and ok2, abs(a - b) - mu
+
+
+@njit(cache=True, error_model="numpy")
+def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
+    """``scipy.optimize.brentq`` of ``|x(t) - x(t - T)| - mu`` on ``[xa, xb]``, in numba.
+
+    The same iteration as scipy's brentq (its C routine, operation for operation: the same
+    bracket updates, the same interpolation, extrapolation and bisection steps and the same
+    tolerance ``(xtol + rtol |x|) / 2``), so the same root to the last bit; the function as
+    :func:`settling_time`'s ``g``. Returns ``(status, x)``: status 0 converged (x the root),
+    1 the same sign, nonzero, at both ends (scipy: ValueError), 2 a NaN value (scipy: ValueError),
+    3 not converged in ``maxiter`` iterations (scipy: RuntimeError), 4 a time before the
+    steps (the caller evaluates those with ``Trajectory.state``).
+    """
+    xpre, xcur = xa, xb
+    xblk = 0.0
+    fblk = 0.0
+    spre = 0.0
+    scur = 0.0
+    ok, fpre = _gap_to_mu(t0, h, y0, F, col, T, mu, xpre)
+    if not ok:
+        return 4, np.nan
+    if np.isnan(fpre):
+        return 2, np.nan
+    ok, fcur = _gap_to_mu(t0, h, y0, F, col, T, mu, xcur)
+    if not ok:
+        return 4, np.nan
+    if np.isnan(fcur):
+        return 2, np.nan
+    if fpre != 0 and fcur != 0 and np.signbit(fpre) == np.signbit(fcur):
+        return 1, np.nan
+    if fpre == 0:
+        return 0, xpre
+    if fcur == 0:
+        return 0, xcur
+    for _ in range(maxiter):
+        if fpre != 0 and fcur != 0 and (np.signbit(fpre) != np.signbit(fcur)):
+            xblk = xpre
+            fblk = fpre
+            spre = scur = xcur - xpre
+        if abs(fblk) < abs(fcur):
+            xpre = xcur
+            xcur = xblk
+            xblk = xpre
+            fpre = fcur
+            fcur = fblk
+            fblk = fpre
+        delta = (xtol + rtol * abs(xcur)) / 2
+        sbis = (xblk - xcur) / 2
+        if fcur == 0 or abs(sbis) < delta:
+            return 0, xcur
+        if abs(spre) > delta and abs(fcur) < abs(fpre):
+            if xpre == xblk:  # interpolate
+                stry = -fcur * (xcur - xpre) / (fcur - fpre)
+            else:  # extrapolate
+                dpre = (fpre - fcur) / (xpre - xcur)
+                dblk = (fblk - fcur) / (xblk - xcur)
+                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
+            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
+                spre = scur
+                scur = stry
+            else:
+                spre = sbis
+                scur = sbis
+        else:
+            spre = sbis
+            scur = sbis
+        xpre = xcur
+        fpre = fcur
+        if abs(scur) > delta:
+            xcur += scur
+        else:
+            xcur += delta if sbis > 0 else -delta
+        ok, fcur = _gap_to_mu(t0, h, y0, F, col, T, mu, xcur)
+        if not ok:
+            return 4, np.nan
+        if np.isnan(fcur):
+            return 2, np.nan
+    return 3, xcur
 
 
 def _user_cache() -> None:

@@ -39,6 +39,7 @@ no delay loop, so its points are summarised here, with the same result fields as
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -53,10 +54,31 @@ __all__ = [
     "settling_period",
     "classify_events",
     "compute_general_point",
+    "GeneralPoint",
 ]
 
 _CHATTER_EVENTS = ("chatter", "contact", "stick")
 _SAMPLES_PER_PERIOD = 64
+
+
+@dataclass(frozen=True)
+class GeneralPoint:
+    """A general model's sweep point with its excitation period, as a sweep's task carries it.
+
+    The sweep checks every point's period before any point runs (:func:`point_period`, which
+    reads the forcing from the equations with sympy); the task carries that number, so the
+    worker that computes the point does not derive it again.
+
+    Attributes
+    ----------
+    model : GeneralModel
+        The point's model.
+    period : float
+        ``point_period(model, settings.period)``.
+    """
+
+    model: Any
+    period: float
 
 
 def is_general(model: Any) -> bool:
@@ -281,7 +303,7 @@ def _scales(traj: Any, model: Any, period: float, t_window: float) -> tuple[floa
 
 
 def compute_general_point(
-    index: int, model: Any, s: SweepSettings, options: SolverOptions
+    index: int, model: Any, s: SweepSettings, options: SolverOptions, period: float | None = None
 ) -> dict[str, Any]:
     """Simulate one point of a general model's sweep and summarise its kept window.
 
@@ -295,6 +317,8 @@ def compute_general_point(
         The sweep's settings (``period`` given).
     options : SolverOptions
         The integrator's options.
+    period : float, optional
+        The point's ``point_period(model, s.period)``, if the caller has it.
 
     Returns
     -------
@@ -306,7 +330,7 @@ def compute_general_point(
 
     result = _empty_result(index, model.n_states)
     try:
-        period = point_period(model, s.period)
+        period = point_period(model, s.period) if period is None else float(period)
         t_window = s.transient_periods * period
         traj = simulate(model, (s.transient_periods + s.window) * period, options=options,
                         engine=s.engine)  # fmt: skip

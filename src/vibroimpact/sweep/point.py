@@ -212,8 +212,8 @@ def compute_point(
     ----------
     index : int
         The point's index in the sweep (C order of the grid); returned in the result.
-    model : OneDOF or TwoDOF
-        The point's model.
+    model : OneDOF, TwoDOF, GeneralModel or GeneralPoint
+        The point's model (a general model's with its period: :class:`~.general.GeneralPoint`).
     s : SweepSettings
         The sweep's settings.
     options : SolverOptions
@@ -226,8 +226,10 @@ def compute_point(
         impacts, counts, settling times, period, classification, status and grazing measures.
     """
     from ..simulation import simulate
-    from .general import compute_general_point, is_general
+    from .general import GeneralPoint, compute_general_point, is_general
 
+    if isinstance(model, GeneralPoint):
+        return compute_general_point(index, model.model, s, options, period=model.period)
     if is_general(model):  # issue 12: summarised by the general model's own rules
         return compute_general_point(index, model, s, options)
     system = model.system()

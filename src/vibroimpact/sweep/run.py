@@ -24,7 +24,7 @@ from . import backends
 if TYPE_CHECKING:
     from ..models import Model
 from .dataset import assemble, write_netcdf
-from .general import is_general, point_period
+from .general import GeneralPoint, is_general, point_period
 from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS
 from .point import CHATTER_IMPACTS_PER_PERIOD
 from .settings import (
@@ -105,7 +105,8 @@ def _point_models(
 ) -> list[Any]:
     """Return the model of every point, in C order of the grid (each value checked up front).
 
-    For a general model each point's definition and ``period`` are checked.
+    For a general model each point's definition and ``period`` are checked, and the point is
+    returned as a :class:`~.general.GeneralPoint` (the model with its period).
     """
     grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
     flat = [g.ravel() for g in grids]
@@ -119,7 +120,7 @@ def _point_models(
         if general:  # its own start; the definition is checked again at every point
             try:
                 pm = model.replace(**overrides)
-                point_period(pm, period)
+                pm = GeneralPoint(pm, point_period(pm, period))
             except ModelDefinitionError as exc:
                 name, value = next(iter(overrides.items()))
                 raise ParameterError(name, value, f"gives an invalid model: {exc}") from None

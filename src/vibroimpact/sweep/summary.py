@@ -8,7 +8,8 @@ This module gives the same numbers, computed the same way, at a fraction of the 
 
 * :func:`settling_time` is :func:`vibroimpact.settling_time`: the same samples, evaluated by the
   numba kernels of :mod:`vibroimpact.sweep._kernels` (the same operations in the same order),
-  the same last crossing of mu and the same root search on the same interpolant;
+  the same last crossing of mu and the same root search on the same interpolant (scipy's
+  ``brentq`` iteration, operation for operation, in numba: :func:`._kernels.settling_root`);
 * :func:`states` is ``Trajectory.state(t)[:, cols]``, by the same kernels;
 * :func:`closeness` is ``closest_approach(traj, t_from=t).gap`` and ``bool(find_grazing(traj,
   t_from=t))`` (:mod:`vibroimpact.analysis.grazing`) at once: the same candidate steps, whose
@@ -35,6 +36,8 @@ from ..errors import check_real
 __all__ = ["settling_time", "states", "amplitude_and_speed", "closeness"]
 
 _DEFAULT_GRAZING_VELOCITY = 1e-6
+#: scipy.optimize.brentq's default rtol (4 machine epsilons).
+_BRENTQ_RTOL = 4 * float(np.finfo(float).eps)
 
 
 def _kernels() -> Any:
@@ -134,6 +137,15 @@ def _last_crossing(
     t = _sample_times(traj, theta, np.array([last, min(last + 1, n_samples - 1)]))
     if last == n_samples - 1 or t[0] > traj.t_end - T:
         return None
+
+    status, root = k.settling_root(
+        traj.t0, traj.h, traj.y0, traj.F, col, T, mu, t[0], t[1], 1e-12, _BRENTQ_RTOL, 100
+    )
+    if status == 0:
+        return float(root)
+    if status in (1, 2):  # brentq's ValueError: the sign change is a jump
+        return float(t[1])
+    # not converged (brentq raises) or a time before the steps: brentq itself
 
     def value(tt: float) -> float:
         ok, v = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, col, tt)
@@ -238,14 +250,13 @@ _BERNSTEIN_6 = _bernstein(6)
 _BERNSTEIN_5 = _bernstein(5)
 
 
-def _candidates(traj: Any, j: int, t_from: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The steps from ``t_from`` on that may hold a minimum of the gap to stop j.
+def _candidates(traj: Any, st: Any, t_from: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The steps from ``t_from`` on that may hold a minimum of the gap to the stop ``st``.
 
     :func:`vibroimpact.analysis.grazing` leaves out the same steps (a constant gap, or a
     derivative whose Bernstein coefficients all have one sign): their indices, their gap's
     ascending power coefficients in theta and a lower bound of the gap on each.
     """
-    st = traj.stops[j]
     d = st.dof
     rows = np.nonzero((traj.t0 + traj.h >= t_from) & (traj.t0 <= np.inf))[0]
     y0 = traj.y0[rows, d]
@@ -362,8 +373,9 @@ def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
     if traj.n_steps == 0:
         return math.nan, grazing
     best = math.inf
+    # a general run's stops are evaluated from its definition at every access: once here
     for j, st in enumerate(traj.stops):
-        steps, g, lower = _candidates(traj, j, t_from)
+        steps, g, lower = _candidates(traj, st, t_from)
         detail = f"stop {j}"
         released = {float(e.t) for e in traj.events if e.kind == "release" and e.detail == detail}
         row, t, gm = _minima(traj, g, steps, released)
