@@ -14,7 +14,9 @@ order; the caller stores and assembles them by index. Interruptions end with one
   Linux are killed when the parent dies, even by SIGKILL.
 
 Worker processes limit the BLAS and OpenMP thread pools to one thread (threadpoolctl): the
-parallelism is over points.
+parallelism is over points. Local workers forked by the pool inherit the limit from the parent,
+which holds it while it forks them; spawned ones, and Dask workers in other processes (under a
+nanny or not), set it at their first point.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ __all__ = [
     "run_inprocess",
     "run_processes",
     "run_dask",
+    "remote_points",
     "dask_client",
     "interruptible",
     "quiet_dask_client",
@@ -60,25 +63,65 @@ class SchedulerLostError(SweepInterruptedError):
     """The Dask scheduler of the sweep went away, or the sweep's tasks were cancelled."""
 
 
-# --- worker processes -----------------------------------------------------------------------
+# --- worker processes ---------------------------------------------------------------------
 _PINNED_PID: int | None = None
+#: Set in the parent while it forks a pool's workers with its own pools limited to one thread
+#: (:func:`_forked_pinned`): a worker forked then inherits the limit and this flag.
+_FORKING_PINNED = False
 
 
-def _pin_threads() -> None:
+def _pin_threads(origin: int | None = None) -> None:
     """Limit BLAS / OpenMP pools of this worker process to one thread (once per process).
 
-    Only in a child process (a local pool worker, a Dask worker under its nanny): a Dask
-    worker thread inside the user's own process leaves that process's pools alone.
+    Only in a worker process: a local pool worker (a child process), or a Dask worker in
+    another process than the one that submitted the point (``origin``, its pid), under a nanny
+    or not. A Dask worker thread inside the user's own process leaves that process's pools
+    alone. A pool worker forked while the parent held the limit (:func:`_forked_pinned`)
+    inherited it: nothing to do (threadpoolctl's library scan and the limit cost a new worker
+    ~35 ms of CPU, most of it in its first BLAS call after the change).
     """
     import multiprocessing
 
     global _PINNED_PID
-    if _PINNED_PID == os.getpid() or multiprocessing.parent_process() is None:
+    if _PINNED_PID == os.getpid():
+        return
+    if origin is None:
+        if multiprocessing.parent_process() is None:
+            return
+    elif origin == os.getpid():
+        return
+    if _FORKING_PINNED and origin is None:
+        _PINNED_PID = os.getpid()
         return
     from threadpoolctl import threadpool_limits
 
     threadpool_limits(limits=1)
     _PINNED_PID = os.getpid()
+
+
+@contextlib.contextmanager
+def _forked_pinned(ctx: Any) -> Iterator[None]:
+    """While the body forks workers, hold this process's BLAS / OpenMP pools at one thread.
+
+    The workers inherit the limit (the pools' thread counts are the libraries' globals) and a
+    flag saying so; the parent's own limits are restored afterwards. With the 'spawn' or
+    'forkserver' start methods nothing is inherited: each worker pins itself.
+    """
+    global _FORKING_PINNED
+    if ctx.get_start_method() != "fork":
+        yield
+        return
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        yield
+        return
+    with threadpool_limits(limits=1):
+        _FORKING_PINNED = True
+        try:
+            yield
+        finally:
+            _FORKING_PINNED = False
 
 
 def _init_worker() -> None:
@@ -104,7 +147,9 @@ def _die_with_parent() -> None:
             os._exit(1)
 
 
-def remote_point(index: int, model: Any, settings: Any, options: Any) -> dict[str, Any]:
+def remote_point(
+    index: int, model: Any, settings: Any, options: Any, origin: int | None = None
+) -> dict[str, Any]:
     """:func:`~vibroimpact.sweep.point.compute_point` in a worker, BLAS pinned to one thread.
 
     Parameters
@@ -117,14 +162,51 @@ def remote_point(index: int, model: Any, settings: Any, options: Any) -> dict[st
         The sweep's settings.
     options : SolverOptions
         The integrator's options.
+    origin : int, optional
+        The pid of the process that submitted the point (a Dask sweep's): a worker in another
+        process pins its pools, one in that process leaves them alone.
 
     Returns
     -------
     dict
         The point's result.
     """
-    _pin_threads()
+    _pin_threads(origin)
     return point.compute_point(index, model, settings, options)
+
+
+def remote_points(chunk: list[Task]) -> list[dict[str, Any]]:
+    """:func:`remote_point` for each task of ``chunk``: one round trip to the worker for all.
+
+    Parameters
+    ----------
+    chunk : list of (index, model, settings, options)
+        The points.
+
+    Returns
+    -------
+    list of dict
+        Their results, in order.
+    """
+    return [remote_point(*task) for task in chunk]
+
+
+#: The most points a local worker gets in one task (:func:`_chunks`).
+MAX_CHUNK = 8
+
+
+def _chunks(tasks: list[Task], workers: int) -> Iterator[list[Task]]:
+    """The tasks in chunks of a quarter of what remains per worker, at most MAX_CHUNK, >= 1.
+
+    A task costs the parent ~0.3 ms (pickling, the pool's queues, unpickling the result), on
+    the cores the workers use; a chunk pays it once. The chunks shrink to single points towards
+    the end, so that no worker is left with a long chunk while the others are idle.
+    """
+    i = 0
+    while i < len(tasks):
+        n = max(1, min(MAX_CHUNK, (len(tasks) - i) // (4 * workers)))
+        yield tasks[i : i + n]
+        i += n
 
 
 # --- interruption ---------------------------------------------------------------------------
@@ -234,7 +316,7 @@ def run_processes(
     Yields
     ------
     dict
-        Each point's result, as it finishes.
+        Each point's result, as its chunk (:func:`_chunks`) finishes.
 
     Raises
     ------
@@ -247,7 +329,7 @@ def run_processes(
     # Linux before Python 3.14, so unguarded scripts work; 'spawn' and 'forkserver' need the
     # caller's script to run the sweep under `if __name__ == "__main__":`
     ctx = multiprocessing.get_context()
-    pending = iter(tasks)
+    pending = _chunks(list(tasks), workers)
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
     running: set[Future] = set()
     clean = False
@@ -256,8 +338,9 @@ def run_processes(
     # (a broken pool's table can miss a worker its management thread is still tearing down)
     before = {p.pid for p in multiprocessing.active_children()}
     try:
-        for task in _take(pending, 4 * workers):
-            running.add(ex.submit(remote_point, *task))
+        with _forked_pinned(ctx):  # with 'fork' the first submit starts every worker
+            for chunk in _take(pending, 4 * workers):
+                running.add(ex.submit(remote_points, chunk))
         seen = _pool_processes(ex)
         while running:
             finished, running = wait(running, return_when=FIRST_COMPLETED)
@@ -268,11 +351,11 @@ def run_processes(
                     "a worker process of the sweep died abruptly (killed by a signal, e.g. "
                     f"SIGKILL from the out-of-memory killer); {resume()}"
                 )
-            for task in _take(pending, len(finished)):
-                running.add(ex.submit(remote_point, *task))
+            for chunk in _take(pending, len(finished)):
+                running.add(ex.submit(remote_points, chunk))
             seen += [p for p in _pool_processes(ex) if p not in seen]
             for fut in finished:
-                yield fut.result()
+                yield from fut.result()
         clean = True
     finally:
         if clean:
@@ -283,10 +366,10 @@ def run_processes(
 
 
 def _salvage(futures: Iterable[Future]) -> Iterator[dict[str, Any]]:
-    """The results of the futures that completed before the pool broke."""
+    """The results of the futures (chunks) that completed before the pool broke."""
     for fut in futures:
         if fut.done() and not fut.cancelled() and fut.exception() is None:
-            yield fut.result()
+            yield from fut.result()
 
 
 def dask_client(scheduler: Any) -> tuple[Any, bool]:
@@ -406,9 +489,10 @@ def run_dask(tasks: list[Task], client: Any, resume: Callable[[], str]) -> Itera
     if not tasks:
         return
     n_threads = sum(client.nthreads().values()) or 1
+    origin = os.getpid()  # a worker in another process pins its BLAS pools
     pending = iter(tasks)
     futures = [
-        client.submit(remote_point, *task, pure=False)
+        client.submit(remote_point, *task, origin, pure=False)
         for task in _take(pending, max(64, 4 * n_threads))
     ]
     seq = distributed.as_completed(futures, loop=client.loop, with_results=True)
@@ -426,7 +510,7 @@ def run_dask(tasks: list[Task], client: Any, resume: Callable[[], str]) -> Itera
             if isinstance(result, BaseException):
                 raise result  # a point raised: the error of the computation itself
             for task in _take(pending, 1):
-                nxt = client.submit(remote_point, *task, pure=False)
+                nxt = client.submit(remote_point, *task, origin, pure=False)
                 futures.append(nxt)
                 seq.add(nxt)
             yield result
