@@ -105,19 +105,22 @@ def _forked_pinned(ctx: Any) -> Iterator[None]:
 
     The workers inherit the limit (the pools' thread counts are the libraries' globals) and a
     flag saying so; the parent's own limits are restored afterwards. With the 'spawn' or
-    'forkserver' start methods nothing is inherited: each worker pins itself.
+    'forkserver' start methods nothing is inherited, and where the limit does not take here
+    (threadpoolctl lets only one thread of a process set OpenBLAS's pool): each worker pins
+    itself.
     """
     global _FORKING_PINNED
     if ctx.get_start_method() != "fork":
         yield
         return
     try:
-        from threadpoolctl import threadpool_limits
+        from threadpoolctl import ThreadpoolController
     except ImportError:
         yield
         return
-    with threadpool_limits(limits=1):
-        _FORKING_PINNED = True
+    controller = ThreadpoolController()
+    with controller.limit(limits=1):
+        _FORKING_PINNED = all(lib["num_threads"] == 1 for lib in controller.info())
         try:
             yield
         finally:
@@ -490,6 +493,11 @@ def run_dask(tasks: list[Task], client: Any, resume: Callable[[], str]) -> Itera
         return
     n_threads = sum(client.nthreads().values()) or 1
     origin = os.getpid()  # a worker in another process pins its BLAS pools
+    # on each worker's event-loop thread first: threadpoolctl lets only the first thread of a
+    # process that sets OpenBLAS's pool set it, and that is seldom a task thread; a worker that
+    # joins later pins itself at its first point
+    with contextlib.suppress(Exception):
+        client.run(_pin_threads, origin)
     pending = iter(tasks)
     futures = [
         client.submit(remote_point, *task, origin, pure=False)
