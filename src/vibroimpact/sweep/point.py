@@ -303,10 +303,11 @@ def summarise(
     imp = traj.impacts
     sel = np.nonzero(imp.t >= t_window)[0]
     last = sel[-s.keep :]
-    result["v_minus"] = [float(v) for v in imp.v_minus[last]]
-    result["phase"] = [float(p) for p in np.mod(system.omega * imp.t[last], 2.0 * math.pi)]
-    result["impact_dof"] = [int(d) for d in imp.dof[last]]
-    result["impact_stop"] = [int(j) for j in imp.stop[last]]
+    # tolist: the same Python floats and ints as float() and int() of each element, at once
+    result["v_minus"] = imp.v_minus[last].astype(float).tolist()
+    result["phase"] = np.mod(system.omega * imp.t[last], 2.0 * math.pi).astype(float).tolist()
+    result["impact_dof"] = imp.dof[last].astype(np.int64).tolist()
+    result["impact_stop"] = imp.stop[last].astype(np.int64).tolist()
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
     result.update(_closeness(traj, system, t_window))

@@ -38,6 +38,8 @@ __all__ = ["settling_time", "states", "amplitude_and_speed", "closeness"]
 _DEFAULT_GRAZING_VELOCITY = 1e-6
 #: scipy.optimize.brentq's default rtol (4 machine epsilons).
 _BRENTQ_RTOL = 4 * float(np.finfo(float).eps)
+#: settling_time's 8 samples per step, at these fractions of the step (not to be written to).
+_THETA = np.linspace(0.0, 1.0, 9)[:-1]
 
 
 def _kernels() -> Any:
@@ -82,7 +84,7 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     mu = check_real("mu", mu, gt=0.0)
     T = traj.T if period is None else check_real("period", period, gt=0.0)
     cols, names = _columns(traj)
-    theta = np.linspace(0.0, 1.0, 9)[:-1]  # settling_time's 8 samples per step
+    theta = _THETA
     t_end = float(traj.t_end)
     end = states(traj, np.array([t_end]), cols)[0]
     constant = traj.history is None  # then Trajectory.state gives y_hist before the steps
