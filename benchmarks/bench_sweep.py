@@ -4,6 +4,7 @@ Target: under 20 s on 2 cores. Run by hand (never in the test gate)::
 
     python benchmarks/bench_sweep.py [--n 1000] [--workers 2] [--lo 0.5] [--hi 1.5]
     python benchmarks/bench_sweep.py --param s --lo -0.002 --hi 0.0005 --n 200 --x0 -0.002
+    python benchmarks/bench_sweep.py --preset paper-2dof --param omega --lo 0.64 --hi 0.96 --n 200
 
 (the second: across the stop position, through chatter, resting on the stop and period-n
 motion, from a start below every stop.)
@@ -23,15 +24,20 @@ simulation is the target of issue 15 (<= 10 %).
 The parallel efficiency (``--efficiency-n`` points (200), every (n / efficiency-n)-th value): the
 sum of the points' single-process times (``compute_point`` one after the other in this
 process, wall clock) over ``workers`` x the wall time of the same sweep on ``workers`` local
-processes (everything a user waits for: pool start, runs, dataset). On idle cores it is the
-fraction of the cores the sweep keeps busy (issue 15's target: >= 90 % on 2 workers). On a
-shared machine other processes take cores from the parallel sweep more than from the serial
-pass, so the figure is pessimistic: the 1-minute load average before and after each part is
-printed beside it. Rerun idle for the figure that counts. Printed beside it, and less
+processes (everything a user waits for: pool start, the parent's checks of every point, runs,
+dataset). A warm-up parallel sweep (not timed) comes first; then ``--repeat`` (3) pairs of the
+serial pass and the parallel sweep, interleaved, and the median pair is printed. On idle cores
+it is the fraction of the cores the sweep keeps busy (issue 15's target: >= 90 % on 2
+workers). Printed beside it: the bound the point times and the backend's chunks allow (the
+pool's schedule of the measured single-process times, no overhead: the imbalance at the end),
+and, reported apart though inside the sweep's wall, the pool's start with each worker's first
+point (a sweep of one point per worker less its longest point) and the parent's checks of every
+point (``run._point_models``). On a shared machine other processes take cores from the parallel
+sweep more than from the serial pass, so the figure is pessimistic: the 1-minute load average
+is printed beside it. Rerun idle for the figure that counts. Printed as well, and less
 sensitive to the load: the CPU time of the serial pass over the CPU time of the parallel sweep
 (this process and its joined workers), the part of the sweep's CPU spent on the points
-themselves; the wall-clock efficiency on idle cores cannot exceed it (nor the balance of the
-points over the workers).
+themselves; the wall-clock efficiency on idle cores cannot exceed it.
 
 Prints a markdown table header and one row, then the efficiency line.
 """
@@ -64,13 +70,20 @@ def main() -> None:
         default=200,
         help="points of the parallel-efficiency sweep (0: skip it)",
     )
+    parser.add_argument(
+        "--repeat",
+        type=int,
+        default=3,
+        help="serial pass + parallel sweep pairs of the efficiency (interleaved; median)",
+    )
+    parser.add_argument("--preset", default="paper-1dof", help="the model (vi.preset name)")
     parser.add_argument("--json", default=None, help="also write the row as JSON to this file")
     args = parser.parse_args()
 
     import vibroimpact as vi
     from vibroimpact.sweep import SweepSettings
 
-    model = vi.preset("paper-1dof")
+    model = vi.preset(args.preset)
     values = np.linspace(args.lo, args.hi, args.n)
     x0 = None if args.x0 is None else [args.x0]
     settings = SweepSettings(transient_periods=268, periods_kept=32, keep=32, x0=x0)
@@ -88,7 +101,9 @@ def main() -> None:
     per_sim, per_sum, worst = split_cpu(model, args.param, values, args.sample, settings, x0)
     eff = None
     if args.efficiency_n > 0:
-        eff = efficiency(model, args.param, values, args.efficiency_n, args.workers, settings)
+        eff = efficiency(
+            model, args.param, values, args.efficiency_n, args.workers, settings, args.repeat
+        )
 
     counts = collections.Counter(str(c) for c in ds.classification.values)
     engines = collections.Counter(str(e) for e in ds.engine.values)
@@ -120,6 +135,7 @@ def main() -> None:
             hi=args.hi,
             param=args.param,
             x0=args.x0,
+            preset=args.preset,
         )
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(row, fh, indent=2)
@@ -137,12 +153,17 @@ def main() -> None:
     if eff is not None:
         print(
             f"\nparallel efficiency: {100 * eff['efficiency']:.1f} % on {eff['workers']} workers "
-            f"({eff['n']} points: single-process sum {eff['serial_sum_s']:.2f} s, sweep wall "
-            f"{eff['parallel_wall_s']:.2f} s; target >= 90 %); 1-min load {eff['load_before']:.1f} "
-            f"before, {eff['load_between']:.1f} between, {eff['load_after']:.1f} after, "
-            f"{os.cpu_count()} cores ({machine()}); CPU: single-process "
-            f"{eff['serial_cpu_s']:.2f} s, sweep {eff['parallel_cpu_s']:.2f} s (pool, pickling, "
-            f"dataset included): {100 * eff['cpu_efficiency']:.1f} %"
+            f"(median of {eff['repeat']}: {', '.join(f'{100 * e:.1f}' for e in eff['runs'])} %; "
+            f"{eff['n']} points: single-process sum {eff['serial_sum_s']:.2f} s, sweep wall "
+            f"{eff['parallel_wall_s']:.2f} s; target >= 90 %); at most "
+            f"{100 * eff['balance_bound']:.1f} % with these point times and chunks (the pool's "
+            f"schedule, no overhead); reported apart: pool start and first points "
+            f"{1e3 * eff['start_s']:.0f} ms, the parent's checks of the points "
+            f"{1e3 * eff['checks_s']:.0f} ms (both inside the sweep wall); 1-min load "
+            f"{eff['load_before']:.1f} before, {eff['load_after']:.1f} after, {os.cpu_count()} "
+            f"cores ({machine()}); CPU: single-process {eff['serial_cpu_s']:.2f} s, sweep "
+            f"{eff['parallel_cpu_s']:.2f} s (pool, pickling, dataset included): "
+            f"{100 * eff['cpu_efficiency']:.1f} %"
         )
 
 
@@ -190,42 +211,87 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
     return 1e3 * t_sim / sample.size, 1e3 * t_sum / sample.size, worst
 
 
-def efficiency(model, param, values, n_points, workers, settings) -> dict:
+def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> dict:
     """The sweep's parallel efficiency on ``workers`` local processes (module docstring)."""
+    import statistics
+
     import vibroimpact as vi
     from vibroimpact.sweep import DEFAULT_OPTIONS
     from vibroimpact.sweep.point import compute_point
+    from vibroimpact.sweep.run import _point_models
 
     chosen = values[:: max(1, values.size // n_points)]
+    models = [model.replace(**{param: float(v)}) for v in chosen]
+    kw = dict(settings=settings, progress=False)
+    # warm-up, not timed: the first parallel sweep of this process (threadpoolctl's import and
+    # scan in the parent, the pool's machinery)
+    vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
     load_before = load_average()
-    serial = serial_cpu = 0.0
-    for i, v in enumerate(chosen):
-        m = model.replace(**{param: float(v)})
-        a, c = time.perf_counter(), time.process_time()
-        compute_point(i, m, settings, DEFAULT_OPTIONS)
-        serial += time.perf_counter() - a
-        serial_cpu += time.process_time() - c
-    load_between = load_average()
-    c = cpu_all()
+    runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
+    for _ in range(max(1, repeat)):  # serial pass and parallel sweep interleaved
+        times = []
+        serial_cpu = 0.0
+        for i, m in enumerate(models):
+            a, c = time.perf_counter(), time.process_time()
+            compute_point(i, m, settings, DEFAULT_OPTIONS)
+            times.append(time.perf_counter() - a)
+            serial_cpu += time.process_time() - c
+        c = cpu_all()
+        a = time.perf_counter()
+        vi.sweep(model, param, chosen, workers=workers, **kw)
+        wall = time.perf_counter() - a
+        parallel_cpus.append(cpu_all() - c)
+        serial_sums.append(sum(times))
+        serial_cpus.append(serial_cpu)
+        walls.append(wall)
+        runs.append(sum(times) / (workers * wall))
+        point_times.append(times)
+    k = runs.index(statistics.median_low(runs))
+    # reported apart: a sweep of one point per worker (pool start, the first point of each
+    # worker) less its longest point, and the parent's checks of every point before any runs
     a = time.perf_counter()
-    vi.sweep(model, param, chosen, workers=workers, settings=settings, progress=False)
-    wall = time.perf_counter() - a
-    parallel_cpu = cpu_all() - c
+    vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
+    start = time.perf_counter() - a - max(point_times[k][:workers])
+    a = time.perf_counter()
+    _point_models(model, [(param, chosen)], settings.x0, settings.period)
+    checks = time.perf_counter() - a
     return dict(
         n=int(chosen.size),
         workers=workers,
-        serial_sum_s=serial,
-        parallel_wall_s=wall,
-        efficiency=serial / (workers * wall),
-        serial_cpu_s=serial_cpu,
-        parallel_cpu_s=parallel_cpu,
-        cpu_efficiency=serial_cpu / parallel_cpu,
+        repeat=len(runs),
+        runs=runs,
+        serial_sum_s=serial_sums[k],
+        parallel_wall_s=walls[k],
+        efficiency=runs[k],
+        balance_bound=balance_bound(point_times[k], workers),
+        start_s=start,
+        checks_s=checks,
+        serial_cpu_s=serial_cpus[k],
+        parallel_cpu_s=parallel_cpus[k],
+        cpu_efficiency=serial_cpus[k] / parallel_cpus[k],
         target=0.90,
         load_before=load_before,
-        load_between=load_between,
+        load_between=load_before,
         load_after=load_average(),
         cores=os.cpu_count(),
     )
+
+
+def balance_bound(times: list[float], workers: int) -> float:
+    """Sum of ``times`` over ``workers`` x the makespan of the pool's schedule of them.
+
+    The local backend's chunks (``backends._chunks``), in order, each to the first worker that
+    is free: the efficiency the point times and the chunking allow without any overhead.
+    """
+    import heapq
+
+    from vibroimpact.sweep.backends import _chunks
+
+    free = [0.0] * workers
+    for chunk in _chunks(list(range(len(times))), workers):
+        t = heapq.heappop(free)
+        heapq.heappush(free, t + sum(times[i] for i in chunk))
+    return sum(times) / (workers * max(free))
 
 
 if __name__ == "__main__":
