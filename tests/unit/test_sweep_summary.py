@@ -171,3 +171,46 @@ def test_the_runs_cover_what_the_summary_distinguishes():
         kinds |= {"history"} if traj.history is not None else set()
     want = {"settled", "not settled", "approach", "grazing", "near-grazing", "rest", "history"}
     assert want <= kinds
+
+
+def test_settling_root_is_scipy_brentq_on_many_brackets():
+    """sweep._kernels.settling_root (scipy's brentq iteration in numba) against
+    scipy.optimize.brentq itself on |x(t) - x(t - T)| - mu over 400 brackets of a 1-DOF run
+    whose transient crosses mu many times (brackets one to three settling samples wide, all
+    over the run, mu between the signal's extremes): the same root to the bit, and a sign
+    error exactly where brentq raises one."""
+    from scipy.optimize import brentq
+
+    from vibroimpact.sweep import _kernels as k
+
+    model = vi.preset("paper-1dof")
+    traj = vi.simulate(model, 60 * model.system().period, options=DEFAULT_OPTIONS)
+    T = traj.T
+    rng = np.random.default_rng(15)
+    t_lo = traj.t0[np.searchsorted(traj.t0, traj.t_start + T + 1.0)]
+    roots = errors = 0
+    for _ in range(400):
+        a = rng.uniform(t_lo, traj.t_end - 1.0)
+        b = a + rng.uniform(1.0, 3.0) * float(np.median(traj.h)) / 8
+        x = traj.state(np.array([a, b, a - T, b - T]))[:, 0]
+        d = np.abs(x[:2] - x[2:])
+        mu = float(rng.uniform(min(d), max(d))) if rng.random() < 0.8 else float(max(d)) * 2
+
+        def g(tt, mu=mu):
+            ok, v = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, 0, tt)
+            ok2, w = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, 0, tt - T)
+            assert ok and ok2
+            return float(abs(v - w) - mu)
+
+        status, got = k.settling_root(
+            traj.t0, traj.h, traj.y0, traj.F, 0, T, mu, a, b, 1e-12, 4 * np.finfo(float).eps, 100
+        )
+        try:
+            want = brentq(g, a, b, xtol=1e-12)
+        except ValueError:
+            assert status == 1
+            errors += 1
+        else:
+            assert status == 0 and got == want
+            roots += 1
+    assert roots > 100 and errors > 20  # both outcomes covered
