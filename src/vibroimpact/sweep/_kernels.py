@@ -201,21 +201,43 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     ``x(t)`` by the nested form at the fixed ``theta_j``, ``x(t - T)`` as ``Trajectory.state``
     gives it. Where ``t - T`` is before the steps, ``x(t - T)`` is ``x_hist`` if the history is
     ``constant``; otherwise the sample is left to the caller. Returns ``(last, left)``: the
-    index of the last sample at or above ``mu`` among the others (-1: none), and the indices
-    of the samples left to the caller.
+    index of the last sample at or above ``mu`` among the others (-1: none), and the indices,
+    ascending, of the samples left to the caller after it (those before it cannot be the last).
     """
     n = t0.shape[0]
     s = theta.shape[0]
     left = np.empty(0 if constant else n * s + 1, dtype=np.int64)
     n_left = 0
-    last = -1
-    p = 0
+    # from the last sample back to the first: the first one at or above mu found is the last
+    # (a run that has not settled is decided at its end; the samples left to the caller before
+    # it cannot change it, they are earlier). The last sample, at t_end: x(t_end - T) as
+    # dense_value
+    tt = t_end - T
+    kd, _ = locate(t0, tt, _bisect(t0, tt))
+    if kd >= 0 or constant:
+        xd = x_hist
+        if kd >= 0:
+            td = _theta(t0, h, kd, tt)
+            y = 0.0
+            times_th = True
+            for i in range(F.shape[1] - 1, -1, -1):
+                y = y + F[kd, i, col]
+                y = y * td if times_th else y * (1.0 - td)
+                times_th = not times_th
+            xd = y + y0[kd, col]
+        if abs(x_end - xd) >= mu:
+            return n * s, left[:0]
+    else:
+        left[n_left] = n * s
+        n_left += 1
+    p = n
     xs = np.empty(s)
     ts = np.empty(s)
     # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and locate written
-    # out, and the steps and samples as loops: with calls the loop is 1.8x slower; a step's
-    # samples of x(t) first, apart from the delayed lookups: 10 % faster
-    for k in range(n):
+    # out (walking back: the number of steps starting at or before t - T + eps), and the steps
+    # and samples as loops: with calls the loop is 1.8x slower; a step's samples of x(t) first,
+    # apart from the delayed lookups: 10 % faster
+    for k in range(n - 1, -1, -1):
         f0, f1, f2, f3 = F[k, 0, col], F[k, 1, col], F[k, 2, col], F[k, 3, col]
         f4, f5, f6 = F[k, 4, col], F[k, 5, col], F[k, 6, col]
         yk, tk, hk = y0[k, col], t0[k], h[k]
@@ -231,11 +253,11 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
             y = (y + f0) * th
             xs[jj] = y + yk
             ts[jj] = (tk + hk * th) - T
-        for jj in range(s):
+        for jj in range(s - 1, -1, -1):
             tt = ts[jj]
             q = tt + 4e-15 * max(1.0, abs(tt))
-            if p > 0 and t0[p - 1] > q:
-                p = _bisect(t0, q)
+            while p > 0 and t0[p - 1] > q:
+                p -= 1
             while p < n and t0[p] <= q:
                 p += 1
             kd = p - 1
@@ -265,27 +287,8 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
                 n_left += 1
                 continue
             if e >= mu:
-                last = k * s + jj
-    # the last sample, at t_end: x(t_end - T) as dense_value
-    tt = t_end - T
-    kd, _ = locate(t0, tt, _bisect(t0, tt))
-    if kd >= 0 or constant:
-        xd = x_hist
-        if kd >= 0:
-            td = _theta(t0, h, kd, tt)
-            y = 0.0
-            times_th = True
-            for i in range(F.shape[1] - 1, -1, -1):
-                y = y + F[kd, i, col]
-                y = y * td if times_th else y * (1.0 - td)
-                times_th = not times_th
-            xd = y + y0[kd, col]
-        if abs(x_end - xd) >= mu:
-            last = n * s
-    else:
-        left[n_left] = n * s
-        n_left += 1
-    return last, left[:n_left]
+                return k * s + jj, left[:n_left][::-1].copy()
+    return -1, left[:n_left][::-1].copy()
 
 
 @njit(cache=True, error_model="numpy")
