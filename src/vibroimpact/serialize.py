@@ -124,7 +124,13 @@ def provenance(
         "model_parameters": dumps(model_parameters(model)),
     }
     if _is_general(model):
-        record["model_definition"] = dumps(model.definition())  # type: ignore[union-attr]
+        funcs = getattr(model, "functions", None)
+        if funcs is not None:  # compiled Python functions: recorded by reference, not stored
+            from .models.functions import function_record
+
+            record["model_functions"] = dumps(function_record(funcs))
+        else:
+            record["model_definition"] = dumps(model.definition())  # type: ignore[union-attr]
         record["model_source"] = str(getattr(model, "source", ""))
     return record
 
@@ -164,6 +170,15 @@ def rebuild_model(attrs: dict[str, Any]) -> Model | None:
         source = str(attrs.get("model_source", ""))
         # a GeneralModel has no system(), so it is not a Model for the type checker
         return GeneralModel.from_dict(definition, source=source)  # type: ignore[return-value]
+    if attrs.get("model_functions"):
+        rhs = json.loads(str(attrs["model_functions"])).get("rhs", "?")
+        warnings.warn(
+            f"the model was built from Python functions (rhs {rhs}, method='numba'), which a "
+            "file does not store; the result is loaded without its model: build it again "
+            "with GeneralModel.from_functions to run it",
+            stacklevel=3,
+        )
+        return None
     params = json.loads(str(attrs.get("model_parameters", "{}")))
     cls = None
     if module.split(".")[0] == "vibroimpact":

@@ -88,12 +88,6 @@ def test_a_process_pool_gives_the_serial_points_of_a_numba_model():
     _same_points(list(run_processes(tasks, 2, lambda: "")), serial)
 
 
-@pytest.mark.xfail(
-    raises=FunctionModelError,
-    strict=True,
-    reason="vi.sweep records the model's definition (sweep/settings.py settings_record, "
-    "serialize.provenance), which a numba model has not: a change of sweep/ (see the report)",
-)
 def test_a_sweep_of_a_numba_model_runs_on_two_processes_as_serially():
     """vi.sweep of a numba model: two worker processes give the serial dataset."""
     import xarray as xr
@@ -126,3 +120,39 @@ def test_a_fresh_process_rebuilds_the_model_and_runs_it_bitwise():
     for a, b in zip(there[:4], here[:4], strict=True):
         assert a.tobytes() == b.tobytes()
     assert there[4] == here[4]
+
+
+def test_a_numba_models_sweep_file_names_its_functions_and_loads_without_the_model(tmp_path):
+    """The sweep's file records the right-hand side by reference (no text form exists).
+
+    Written to ``out`` and asked for again, the sweep is read back (the record compares equal,
+    so nothing is recomputed: the dataset is identical). Loading the file gives the dataset
+    with its points and the record; the recorded reference is the test module's function, the
+    one pickling uses. A record that held nothing of the model would
+    let another model's file be read back as this one's: the recorded reference guards it.
+    """
+    import xarray as xr
+
+    m = soft_stop()
+    out = tmp_path / "numba.nc"
+    first = vi.sweep(m, "F", [0.3, 0.6], workers=1, settings=SETTINGS, progress=False, out=out)
+    again = vi.sweep(m, "F", [0.3, 0.6], workers=1, settings=SETTINGS, progress=False, out=out)
+    xr.testing.assert_identical(first, again)
+    assert f"{soft_stop_if.__module__}:" in first.attrs["model_functions"]
+    loaded = vi.load(out)
+    assert loaded.attrs["model_functions"] == first.attrs["model_functions"]
+    np.testing.assert_array_equal(np.asarray(loaded["F"]), [0.3, 0.6])
+
+
+def test_a_file_of_a_numba_model_is_loaded_without_its_model_and_says_why():
+    """serialize.rebuild_model of a numba model's record: None with a warning naming the rhs.
+
+    The functions are code no file holds (a file never names code to import): the record
+    keeps the reference for the reader, and rebuilding says what to do instead of failing.
+    """
+    from vibroimpact.serialize import provenance, rebuild_model
+
+    attrs = provenance("vibroimpact.example", 1, soft_stop())
+    assert "model_definition" not in attrs
+    with pytest.warns(UserWarning, match=r"built from Python functions \(rhs numba_models:"):
+        assert rebuild_model(attrs) is None

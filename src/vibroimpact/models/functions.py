@@ -1077,6 +1077,29 @@ def _traced_arguments(
     )
 
 
+def function_record(funcs: CompiledFunctions) -> dict[str, Any]:
+    """What a file records of a model of compiled functions (no file can store the code).
+
+    The right-hand sides by reference (``module:qualname``, the form pickling uses) and the
+    rest of :meth:`GeneralModel.from_functions`' arguments as their traced text, with the
+    parameter values: two models with the same record build the same runs, which is what a
+    sweep's resumable store compares.
+    """
+    from ..serialize import to_json
+
+    def ref(fn: Callable) -> str:
+        return f"{getattr(fn, '__module__', '?')}:{getattr(fn, '__qualname__', repr(fn))}"
+
+    rest = {k: v for k, v in funcs.arguments.items() if k != "mode_rhs"}
+    return to_json(
+        {
+            "rhs": ref(funcs.rhs),
+            "mode_rhs": {mode: ref(fn) for mode, fn in funcs.mode_rhs.items()},
+            "arguments": rest,
+        }
+    )
+
+
 def importable(fn: Any) -> bool:
     """Whether ``fn`` is found again by its module and qualified name (pickle by reference).
 

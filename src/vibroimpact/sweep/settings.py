@@ -304,7 +304,13 @@ def settings_record(
         del fields["period"]
     definition = getattr(model, "definition", None)
     if callable(definition):  # a general model: its equations define the results too
-        fields["model_definition"] = definition()
+        funcs = getattr(model, "functions", None)
+        if funcs is not None:  # compiled Python functions: by reference (no text form)
+            from ..models.functions import function_record
+
+            fields["model_functions"] = function_record(funcs)
+        else:
+            fields["model_definition"] = definition()
     return to_json(
         {
             "model_class": type(model).__name__,
