@@ -1207,6 +1207,8 @@ def run_sweep_benchmark(res_dir: Path, quick: bool) -> list[dict]:
                 "-0.002",
                 "--n",
                 "20" if quick else "200",
+                "--repeat",
+                "1",
             ],
         ),
     ]
@@ -1256,6 +1258,49 @@ def sweep_section(rows: list[dict], quick: bool) -> list[str]:
             f"{row['cpu_s']:.1f} | {row['simulate_ms_per_point']:.1f} / "
             f"{row['summary_ms_per_point']:.1f} | {cls} | {eng} | {met} |"
         )
+    A("")
+    A(
+        "Per-point summaries against the point's simulation (CPU, a serial pass over a sample "
+        "of the points; target <= 10 %) and the parallel efficiency on 2 local workers (the sum "
+        "of the points' single-process times over workers x the sweep's wall time, everything "
+        "a user waits for; the median of interleaved pairs; target >= 90 %). Beside it: the "
+        "bound the pool's chunks allow for these point times (the imbalance at the end), the "
+        "pool's start and the parent's checks of every point (inside the wall time), the CPU "
+        "ratio (serial pass over the parallel sweep's CPU, which the wall-clock efficiency "
+        "cannot exceed) and the load:"
+    )
+    A("")
+    A(
+        "| sweep | summary / simulate | worst point | efficiency (runs) | schedule bound | "
+        "pool start [s] | checks [s] | CPU ratio | load before / after |"
+    )
+    A("|---|---|---|---|---|---|---|---|---|")
+    for row in rows:
+        what = f"{row.get('param', 'omega_ratio')} {row['lo']:g} .. {row['hi']:g}"
+        share = row.get("summary_share")
+        share_s = "-" if share is None else f"{100 * share:.1f} %"
+        if share is not None:
+            share_s += (
+                " (met)" if share <= row.get("summary_share_target", 0.10) else " (**not met**)"
+            )
+        worst = row.get("summary_share_worst")
+        worst_s = "-" if worst is None else f"{100 * worst:.1f} %"
+        eff = row.get("efficiency") or {}
+        if eff:
+            runs = ", ".join(f"{100 * r:.0f}" for r in eff.get("runs", []))
+            ok = eff["efficiency"] >= eff.get("target", 0.90)
+            eff_s = f"{100 * eff['efficiency']:.1f} % ({runs}) {'(met)' if ok else '(**not met**)'}"
+            nan = float("nan")
+            g = {k: eff.get(k, nan) for k in ("balance_bound", "start_s", "checks_s")}
+            g.update({k: eff.get(k, nan) for k in ("cpu_efficiency", "load_before", "load_after")})
+            rest = (
+                f"{100 * g['balance_bound']:.1f} % | {g['start_s']:.3f} | {g['checks_s']:.3f} | "
+                f"{100 * g['cpu_efficiency']:.1f} % | "
+                f"{g['load_before']:.1f} / {g['load_after']:.1f}"
+            )
+        else:
+            eff_s, rest = "not measured", "- | - | - | - | -"
+        A(f"| {what} | {share_s} | {worst_s} | {eff_s} | {rest} |")
     A("")
     return L
 
