@@ -26,8 +26,9 @@ def on_terminal() -> bool:
 def kernels_cached(general: bool = False) -> bool | None:
     """Whether the compiled engine's kernels are cached (None: that cannot be told).
 
-    The engine's own answer (:func:`vibroimpact.engine.compiled.kernels_cached`, which respects
-    ``NUMBA_CACHE_DIR`` and the user cache directory); any failure only means no notice.
+    The engine's own answer (:func:`vibroimpact.engine.compiled.kernels_cached`: the marker
+    :mod:`vibroimpact.engine.numba_cache` writes after a compile, in ``NUMBA_CACHE_DIR`` or the
+    user cache directory); any failure only means no notice.
 
     Parameters
     ----------
@@ -56,7 +57,7 @@ def compile_notice(engine: str = "auto", general: bool = False) -> Iterator[None
     show = engine != "python" and on_terminal() and kernels_cached(general) is False
     if show:
         sys.stderr.write(
-            f"{PROG}: compiling the engine (first run only, under a minute on 2 cores; cached "
+            f"{PROG}: compiling the engine (first run only, about 30 s on 2 cores; cached "
             "for later runs) ...\n"
         )
         sys.stderr.flush()

@@ -37,8 +37,6 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit
-from numba.core.caching import FunctionCache as _FunctionCache
-from numba.core.dispatcher import Dispatcher as _Dispatcher
 
 from .chatter import accumulation_limit
 from .codes import (
@@ -75,14 +73,7 @@ from .codes import (
     ST_SUCCESS,
     ST_UNDERFLOW,
 )
-from .compiled import numba_cache_directory
-
-try:  # numba >= 0.61 names these classes without the underscore
-    from numba.core.caching import CompileResultCacheImpl as _ResultCacheImpl
-    from numba.core.caching import UserProvidedCacheLocator as _ProvidedLocator
-except ImportError:  # pragma: no cover - older numba
-    from numba.core.caching import _CacheImpl as _ResultCacheImpl
-    from numba.core.caching import _UserProvidedCacheLocator as _ProvidedLocator
+from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_cached: API
 
 #: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
 #: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
@@ -2580,71 +2571,6 @@ def _fs_state(MD, ns, delayed, sup, npre):
     pc[_PC_HOLD] = sup[4]
     pc[_PC_NPRE] = npre
     return mode, pc
-
-
-# --- numba's on-disk cache in the user's cache directory -----------------------------------------
-
-
-class _UserCacheLocator(_ProvidedLocator):
-    """numba's cache locator for :func:`.compiled.numba_cache_directory` (as NUMBA_CACHE_DIR)."""
-
-    def __init__(self, py_func, py_file):
-        super().__init__(py_func, py_file)
-        subpath = self.get_suitable_cache_subpath(py_file)
-        self._cache_path = str(numba_cache_directory() / subpath)
-
-    @classmethod
-    def from_function(cls, py_func, py_file):
-        """The locator, or None if the directory cannot be created or written."""
-        if not Path(py_file).exists():
-            return None
-        self = cls(py_func, py_file)
-        try:
-            self.ensure_cache_path()
-        except OSError:
-            return None
-        return self
-
-
-class _UserCacheImpl(_ResultCacheImpl):
-    # NUMBA_CACHE_DIR first, then the user's cache directory, then numba's own choices
-    _locator_classes = [
-        _ProvidedLocator,
-        _UserCacheLocator,
-        *(c for c in _ResultCacheImpl._locator_classes if c is not _ProvidedLocator),
-    ]
-
-
-class _UserFunctionCache(_FunctionCache):
-    _impl_class = _UserCacheImpl
-
-
-def use_user_cache(namespace: dict) -> None:
-    """Route the cache of every cached numba function in ``namespace`` to the user's cache.
-
-    Call at the end of a kernel module, before anything is compiled or loaded (the general-model
-    kernels can use it too). The directory is :func:`.compiled.numba_cache_directory`.
-    """
-    for obj in list(namespace.values()):
-        if isinstance(obj, _Dispatcher) and isinstance(obj._cache, _FunctionCache):
-            obj._cache = _UserFunctionCache(obj.py_func)
-
-
-def kernels_cached(kernel=None) -> bool:
-    """Whether ``kernel`` (default :func:`run`) has a cache entry this process can load.
-
-    For this numba and CPU; another module's cached kernel (the general engine's ``run``) can
-    be asked the same way.
-    """
-    try:
-        from numba.core.registry import cpu_target
-
-        magic = cpu_target.target_context.codegen().magic_tuple()
-        entry = run if kernel is None else kernel
-        index = entry._cache._cache_file._load_index()  # numba's index: {key: data file}
-    except Exception:  # pragma: no cover - another numba's cache layout
-        return False
-    return any(key[1] == magic for key in index)
 
 
 use_user_cache(globals())

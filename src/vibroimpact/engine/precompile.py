@@ -47,6 +47,11 @@ PLAN_FILE = Path(__file__).with_name("_compile_plan.py")
 STALL = 120.0
 #: How often a waiting worker looks at the cache (seconds).
 POLL = 0.05
+#: The fraction of ``run``'s own recorded compile time spent before it needs its helpers
+#: (numba's type inference of ``run``, which asks for them one by one; its lowering and LLVM
+#: come after all of them). The child may still compile helpers during it, so the schedule
+#: gives the child that much more.
+OVERLAP = 0.15
 
 _installed: set[int] = set()
 
@@ -80,7 +85,9 @@ def plan() -> dict | None:
     return data
 
 
-def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> list[list[str]]:
+def schedule(
+    functions: list[dict], n_workers: int = 2, start: float = 0.0, head: float = 0.0
+) -> list[list[str]]:
     """Split the plan's compile tasks between ``n_workers`` processes (worker 0 is the caller).
 
     A list schedule on the recorded costs (HEFT): the tasks by decreasing length of the chain
@@ -98,6 +105,9 @@ def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> l
         The processes.
     start : float
         When the other workers can start (seconds: a new process imports numba first).
+    head : float
+        Work of worker 0 beside its tasks that the others can overlap (seconds: the part of
+        ``run``'s compile before it needs its helpers, :data:`OVERLAP`).
     """
     cost = {f["key"]: max(float(f["seconds"]), 0.0) for f in functions[:-1]}
     index = {k: i for i, k in enumerate(cost)}
@@ -111,7 +121,7 @@ def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> l
     rank: dict[str, float] = {}
     for k in reversed(list(cost)):
         rank[k] = cost[k] + max((rank[c] for c in callers[k]), default=0.0)
-    free_at = [0.0] + [float(start)] * (n_workers - 1)
+    free_at = [float(head)] + [float(start)] * (n_workers - 1)
     done_at: dict[str, float] = {}
     order: list[list[str]] = [[] for _ in range(n_workers)]
     for k in sorted(cost, key=lambda x: (-rank[x], index[x])):
@@ -150,8 +160,11 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with _opt_level(opt_levels()[1]):
-                return original(sig)
+            try:
+                with _opt_level(opt_levels()[1]):
+                    return original(sig)
+            finally:
+                _release(kernels)
         return original(sig)
 
     disp.compile = compile
@@ -298,7 +311,8 @@ def _compile_helpers(kernels: Any, n_workers: int) -> None:
     if tasks is None:
         return
     by_key = {t["key"]: t for t in tasks}
-    order = schedule(tasks, min(n_workers, 2), float(data.get("child_start", 0.0)))
+    head = OVERLAP * max(float(tasks[-1]["seconds"]), 0.0)
+    order = schedule(tasks, min(n_workers, 2), float(data.get("child_start", 0.0)), head)
     mine = order[0]
     theirs = order[1] if len(order) > 1 else []
     child = _start_child(kernels, theirs, mine) if theirs and n_workers > 1 else None
@@ -306,15 +320,60 @@ def _compile_helpers(kernels: Any, n_workers: int) -> None:
         with _opt_level(opt_levels()[0]):
             _work(by_key, [t["key"] for t in tasks[:-1]], lambda: False)
         return
+    alive = lambda: child.poll() is None  # noqa: E731
     try:
         with _opt_level(opt_levels()[0]):
-            _work(by_key, mine, lambda: child.poll() is None)
-        for key in theirs:  # then run's compile loads them from the cache
-            _wait(by_key[key], _magic(), lambda: child.poll() is None)
-    finally:
-        if child.poll() is None:
-            child.kill()
-        child.wait()
+            _work(by_key, mine, alive)
+    except BaseException:
+        _stop(child)
+        raise
+    # run's compile starts now: its type inference asks for each helper in turn (numba
+    # compiles a callee when it types a call to it), so a helper the child still compiles is
+    # waited for only when run reaches it, and run's own typing overlaps the child's work
+    _await_child(kernels, [by_key[k] for k in theirs], alive, child)
+
+
+def _stop(child) -> None:
+    if child.poll() is None:
+        child.kill()
+    child.wait()
+
+
+def _await_child(kernels: Any, theirs: list[dict], alive, child) -> None:
+    """Make each dispatcher in ``theirs`` wait for the child's cache entry before it compiles.
+
+    Until ``run`` is compiled (:func:`install` calls :func:`_release`): numba then loads the
+    entry from the cache instead of compiling it again. The child is stopped then too.
+    """
+    magic = _magic()
+    wrapped: list[tuple[Any, Any]] = []
+    for disp in {id(t["disp"]): t["disp"] for t in theirs}.values():
+        mine = [t for t in theirs if t["disp"] is disp]
+        original = disp.compile
+
+        def compile(sig, _mine=mine, _original=original):
+            for t in _mine:
+                if tuple(t["sig"]) == tuple(sig):
+                    _wait(t, magic, alive)
+            return _original(sig)
+
+        disp.compile = compile
+        wrapped.append((disp, original))
+    _pending[id(kernels)] = (wrapped, child)
+
+
+#: The helpers waiting for the child (their original ``compile``) and the child, per kernels
+#: module, while ``run`` compiles.
+_pending: dict[int, tuple[list, Any]] = {}
+
+
+def _release(kernels: Any) -> None:
+    """Undo :func:`_await_child`: the helpers' own ``compile`` again, the child stopped."""
+    wrapped, child = _pending.pop(id(kernels), ([], None))
+    for disp, original in wrapped:
+        disp.compile = original
+    if child is not None:
+        _stop(child)
 
 
 def _start_child(kernels: Any, theirs: list[str], mine: list[str]):

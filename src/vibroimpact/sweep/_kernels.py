@@ -380,7 +380,7 @@ def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
 
 def _user_cache() -> None:
     """Put numba's cache of these kernels in the user's cache directory, as the engine's."""
-    from ..engine._kernels import use_user_cache
+    from ..engine.numba_cache import use_user_cache
 
     use_user_cache(globals())
 
