@@ -1,6 +1,8 @@
 """The first run's compile: a cold start with and without the split compile.
 
-Usage: ``PYTHONPATH=src python benchmarks/bench_compile.py [REPS] [METHOD ...]``.
+Usage: ``PYTHONPATH=src python benchmarks/bench_compile.py [REPS] [METHOD ...]``, or
+``PYTHONPATH=src python benchmarks/bench_compile.py --profile [1dof|2dof|general]`` for the
+per-function table (:func:`profile`).
 
 Each repetition starts, for each method in turn (interleaved, so that both see the same
 load), a fresh process with an empty ``NUMBA_CACHE_DIR`` that runs
@@ -8,13 +10,16 @@ load), a fresh process with an empty ``NUMBA_CACHE_DIR`` that runs
 to the end of that call (the imports included). Methods: ``serial`` (one process, numba's own
 order: ``VIBROIMPACT_COMPILE_WORKERS=1``) and ``split`` (:mod:`vibroimpact.engine.precompile`,
 two processes); ``KEY=VALUE`` after a method's name (``serial:NUMBA_OPT=2``) adds an
-environment variable. Printed: the machine, the load before and after, each run's wall and CPU
+environment variable; ``BENCH_COMPILE_CASE=2dof`` (``paper-2dof``, q = -0.05, 200 s) or
+``general`` (examples/paper_1dof.toml as a general model, 150 s) runs another first call.
+Printed: the machine, the load before and after, each run's wall and CPU
 seconds (the process and its children), and the medians with the ratio to the first method.
 On a loaded machine the absolute times are a multiple of the idle ones: compare the ratios.
 """
 
 from __future__ import annotations
 
+import json
 import os
 import platform
 import statistics
@@ -23,8 +28,13 @@ import sys
 import tempfile
 
 CODE = (
-    "import time, resource as r; t0 = time.perf_counter(); import vibroimpact as vi; "
-    "tr = vi.simulate(vi.preset('paper-1dof', q=-0.01), 150.0); "
+    "import os, time, resource as r; t0 = time.perf_counter(); import vibroimpact as vi; "
+    "case = os.environ.get('BENCH_COMPILE_CASE', '1dof'); "
+    "from vibroimpact.models.general import load_general_model as load; "
+    "m, te = {'1dof': (lambda: vi.preset('paper-1dof', q=-0.01), 150.0), "
+    "'2dof': (lambda: vi.preset('paper-2dof', q=-0.05), 200.0), "
+    "'general': (lambda: load('examples/paper_1dof.toml'), 150.0)}[case]; "
+    "tr = vi.simulate(m(), te); "
     "s, c = r.getrusage(r.RUSAGE_SELF), r.getrusage(r.RUSAGE_CHILDREN); "
     "print(time.perf_counter() - t0, tr.info.get('engine'), len(tr.impacts), "
     "s.ru_utime + s.ru_stime, c.ru_utime + c.ru_stime)"
@@ -72,15 +82,105 @@ def cold_start(method: str, keep: str | None = None) -> tuple[float, float, floa
     with tempfile.TemporaryDirectory() as tmp:
         env = environment(method)
         env["NUMBA_CACHE_DIR"] = keep or tmp
+        env["VIBROIMPACT_CACHE_DIR"] = os.path.join(keep or tmp, "vi")  # the model code too
+        root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
         out = subprocess.run(
-            [sys.executable, "-c", CODE], env=env, capture_output=True, text=True, check=True
-        )
+            [sys.executable, "-c", CODE],
+            env=env, capture_output=True, text=True, check=True, cwd=root,
+        )  # fmt: skip
     seconds, engine, _, own, child = out.stdout.split()
     return float(seconds), float(own), float(child), engine
 
 
+#: The per-function compile profile, run in a fresh process with an empty cache and one
+#: worker: numba's compile events give each dispatcher's compile time without its callees'
+#: (own), and timers around numba's code library methods split it into LLVM's function passes,
+#: module passes, machine code and the cache write; the rest is numba's front end (bytecode,
+#: type inference, inlining, IR lowering in Python).
+PROFILE = r"""
+import json, sys, time
+from collections import defaultdict
+t00 = time.perf_counter()
+from numba.core import caching, codegen, event as ev
+stack, rows = [], {}
+def wrap(cls, meth, label):
+    orig = getattr(cls, meth)
+    def timed(self, *a, **k):
+        t = time.perf_counter()
+        try:
+            return orig(self, *a, **k)
+        finally:
+            if stack:
+                stack[-1][3][label] += time.perf_counter() - t
+    setattr(cls, meth, timed)
+wrap(codegen.CPUCodeLibrary, "_optimize_functions", "fpm")
+wrap(codegen.CPUCodeLibrary, "_optimize_final_module", "mpm")
+wrap(codegen.JITCodeLibrary, "_finalize_specific", "obj")
+wrap(caching.Cache, "save_overload", "save")
+class Timer(ev.Listener):
+    def on_start(self, e):
+        stack.append([e.data["dispatcher"], time.perf_counter(), 0.0, defaultdict(float)])
+    def on_end(self, e):
+        d, st, inner, ph = stack.pop()
+        took = time.perf_counter() - st
+        key = d.py_func.__module__.split(".")[-1] + "." + d.py_func.__name__
+        n = 0
+        while key + (f"#{n}" if n else "") in rows:
+            n += 1
+        rows[key + (f"#{n}" if n else "")] = dict(own=took - inner, **ph)
+        if stack:
+            stack[-1][2] += took
+import vibroimpact as vi
+imported = time.perf_counter() - t00
+with ev.install_listener("numba:compile", Timer()):
+    t0 = time.perf_counter()
+    if sys.argv[1] == "general":
+        from vibroimpact.models.general import load_general_model
+        vi.simulate(load_general_model(sys.argv[2]), 1.0, engine="compiled")
+    elif sys.argv[1] == "2dof":
+        vi.simulate(vi.preset("paper-2dof", q=-0.05), 200.0, engine="compiled")
+    else:
+        vi.simulate(vi.preset("paper-1dof", q=-0.01), 150.0, engine="compiled")
+print(json.dumps(dict(imported=imported, call=time.perf_counter() - t0, rows=rows)))
+"""
+
+
+def profile(case: str = "1dof", top: int = 24) -> None:
+    """Print the per-function compile table of ``case`` from an empty cache (one process)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    args = [os.path.join(root, "examples", "paper_1dof.toml")] if case == "general" else []
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, VIBROIMPACT_COMPILE_WORKERS="1", NUMBA_CACHE_DIR=tmp)
+        env["VIBROIMPACT_CACHE_DIR"] = os.path.join(tmp, "vi")
+        out = subprocess.run(
+            [sys.executable, "-c", PROFILE, case, *args],
+            env=env, capture_output=True, text=True, check=True,
+        )  # fmt: skip
+    data = json.loads(out.stdout.strip().splitlines()[-1])
+    print("machine:", machine(), " load after: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
+    print(f"case {case}: import {data['imported']:.1f} s, first call {data['call']:.1f} s")
+    cols = ("fpm", "mpm", "obj", "save")
+    print("| function | own s | numba front end | LLVM function passes | LLVM module passes "
+          "| machine code | cache write |")  # fmt: skip
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    items = sorted(data["rows"].items(), key=lambda kv: -kv[1]["own"])
+
+    def line(name: str, r: dict) -> str:
+        front = r["own"] - sum(r.get(c, 0.0) for c in cols)
+        rest = " | ".join(f"{r.get(c, 0.0):.2f}" for c in cols)
+        return f"| {name} | {r['own']:.2f} | {front:.2f} | {rest} |"
+
+    for name, r in items[:top]:
+        print(line(name, r))
+    for label, part in ((f"{len(items[top:])} others", items[top:]), ("**total**", items)):
+        print(line(label, {c: sum(r.get(c, 0.0) for _, r in part) for c in ("own", *cols)}))
+
+
 def main(argv: list[str]) -> None:
     """Run the interleaved cold starts and print the table."""
+    if argv[1:2] == ["--profile"]:
+        profile(argv[2] if len(argv) > 2 else "1dof")
+        return
     reps = int(argv[1]) if len(argv) > 1 else 3
     methods = argv[2:] or ["serial", "split"]
     print("machine:", machine())

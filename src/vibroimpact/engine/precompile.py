@@ -1,14 +1,18 @@
 """The first compile of the kernels on two cores: a child process compiles part of them.
 
-numba compiles :func:`._kernels.run` and its ~40 cached helpers one after another in one
-process, most of it LLVM. From an empty cache this module splits that work: when numba is
-about to compile ``run`` (a cache miss), a child process (the same interpreter, the same
-``sys.path`` and environment, so the same numba cache directory) compiles part of the helpers
-into numba's on-disk cache while this process compiles the others; each waits for a helper the
-other compiles to appear in the cache and loads it from there (numba's ``Dispatcher.compile``
-looks in the cache before it compiles), then this process compiles ``run`` itself. The machine
-code is numba's own, compiled for the same signatures, and a later process loads the cached
-kernels as before: what is cached and under which key does not change.
+numba compiles :func:`._kernels.run` and its ~50 cached helpers one after another in one
+process: about half of it numba's own front end (type inference, inlining, lowering to LLVM IR
+in Python), the rest LLVM (each helper's library links its callees' code and optimises and
+emits it again; ``run``'s holds all of it). From an empty cache this module splits that work:
+when numba is about to compile ``run`` (a cache miss), a child process (the same interpreter,
+the same ``sys.path`` and environment, so the same numba cache directory) compiles part of the
+helpers into numba's on-disk cache while this process compiles the others; a worker that needs
+a helper the other compiles waits for it to appear in the cache and loads it from there
+(numba's ``Dispatcher.compile`` looks in the cache before it compiles). Then this process
+compiles ``run`` itself, without waiting for the child to finish: numba's type inference of
+``run`` asks for each helper in turn, and a helper still being compiled by the child is waited
+for only then. The machine code is numba's own, compiled for the same signatures, and a later
+process loads the cached kernels as before: what is cached and under which key does not change.
 
 Which helper goes where is planned from ``_compile_plan.py`` (the helpers' signatures, who
 calls whom, and what each cost to compile), recorded by ``python -m
@@ -18,12 +22,11 @@ fails, is killed or stalls only costs time: this process then compiles what is m
 The child's output goes nowhere (the library prints nothing). ``VIBROIMPACT_COMPILE_WORKERS=1``
 switches the split off (one process, numba's own order).
 
-Measured (``benchmarks/bench_compile.py``, 2 cores shared with other jobs, load 4-9): the
-process that runs compiles with about 0.6 of a one-process compile's CPU time (19.8-21.3 s
-against 32.2-36.5 s), its child with 12.4-14.6 s beside it; ``run``'s own compile (about a fifth
-of the total: its module holds the code of every helper, optimised again) stays on the caller.
-numba's LLVM level for the helpers or for ``run`` (``VIBROIMPACT_COMPILE_OPT``) changed the CPU
-time by at most 10 % and the kernels' speed not measurably, so :data:`OPT_LEVELS` is numba's.
+Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
+starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a sixth of
+the total and cannot be split, so on two cores the first run takes at least ``run``'s compile
+plus half of the helpers'. numba's LLVM level for the helpers (``VIBROIMPACT_COMPILE_OPT``) or
+no loop vectoriser changed the CPU time by 2-5 %, so :data:`OPT_LEVELS` is numba's.
 """
 
 from __future__ import annotations
