@@ -143,8 +143,11 @@ def install(kernels: Any) -> None:
 
     Cheap and idempotent: wraps the ``compile`` method of the ``run`` dispatcher (numba calls
     it on a call with no matching compiled version, before it looks in its cache); nothing is
-    compiled or started until then, and only when ``run`` is not in the cache.
+    compiled or started until then, and only when ``run`` has no compile marker
+    (:func:`.numba_cache.kernels_cached`: it was not compiled into this cache before).
     """
+    from .numba_cache import kernels_cached
+
     disp = getattr(kernels, "run", None)
     if disp is None or id(disp) in _installed or not hasattr(disp, "compile"):
         return
@@ -156,7 +159,7 @@ def install(kernels: Any) -> None:
         if not state["tried"]:
             state["tried"] = True
             try:
-                if not kernels.kernels_cached():
+                if not kernels_cached(disp):  # no marker: numba will compile run
                     state["cold"] = True
                     _compile_helpers(kernels, workers())
             except Exception:  # the split only saves time: numba compiles what is missing
