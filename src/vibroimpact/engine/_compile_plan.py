@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.371,
+ "child_start": 1.279,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.471
+   "seconds": 0.51
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.727
+   "seconds": 0.774
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.267
+   "seconds": 0.197
   },
   {
    "key": "_window_push",
@@ -35,28 +35,28 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.355
+   "seconds": 0.283
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.157
+   "seconds": 0.158
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.578
+   "seconds": 0.419
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.267
+   "seconds": 0.218
   },
   {
    "key": "_contact",
@@ -65,7 +65,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.394
+   "seconds": 0.219
   },
   {
    "key": "lam_at",
@@ -75,7 +75,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 6.021
+   "seconds": 4.002
   },
   {
    "key": "_set_mask",
@@ -84,7 +84,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.126
+   "seconds": 0.076
   },
   {
    "key": "_row_add",
@@ -93,7 +93,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.262
+   "seconds": 0.265
   },
   {
    "key": "_flush",
@@ -102,7 +102,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.295
+   "seconds": 0.26
   },
   {
    "key": "_event",
@@ -112,7 +112,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.305
+   "seconds": 0.323
   },
   {
    "key": "_stick_slip",
@@ -125,14 +125,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.664
+   "seconds": 1.371
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.516
+   "seconds": 1.238
   },
   {
    "key": "_set_loop",
@@ -142,7 +142,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.828
+   "seconds": 0.653
   },
   {
    "key": "_leave",
@@ -151,21 +151,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.179
+   "seconds": 0.099
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.549
+   "seconds": 0.358
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.79
+   "seconds": 0.637
   },
   {
    "key": "_settle",
@@ -181,7 +181,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 2.785
+   "seconds": 1.835
   },
   {
    "key": "rhs",
@@ -191,7 +191,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 3.028
+   "seconds": 3.668
   },
   {
    "key": "initial_step",
@@ -200,7 +200,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 1.534
+   "seconds": 0.912
   },
   {
    "key": "rk_step_dense",
@@ -210,21 +210,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 4.491
+   "seconds": 3.238
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.113
+   "seconds": 0.071
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.73
+   "seconds": 0.437
   },
   {
    "key": "_critical_points",
@@ -233,14 +233,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.834
+   "seconds": 0.435
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.91
+   "seconds": 0.558
   },
   {
    "key": "_first_impact_w",
@@ -250,7 +250,7 @@ PLAN = {
     "_critical_points",
     "brentq_poly"
    ],
-   "seconds": 0.885
+   "seconds": 0.635
   },
   {
    "key": "_event_g",
@@ -260,7 +260,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.247
+   "seconds": 1.356
   },
   {
    "key": "brentq_event",
@@ -269,7 +269,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.203
+   "seconds": 1.565
   },
   {
    "key": "_scan",
@@ -279,7 +279,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 1.376
+   "seconds": 1.431
   },
   {
    "key": "_release_g",
@@ -288,7 +288,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.694
+   "seconds": 0.815
   },
   {
    "key": "brentq_release",
@@ -297,7 +297,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.114
+   "seconds": 1.314
   },
   {
    "key": "_first_release",
@@ -307,7 +307,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.937
+   "seconds": 1.068
   },
   {
    "key": "rk_step",
@@ -316,7 +316,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.802
+   "seconds": 0.913
   },
   {
    "key": "brentq_gap",
@@ -325,7 +325,7 @@ PLAN = {
    "callees": [
     "rk_step"
    ],
-   "seconds": 1.801
+   "seconds": 1.856
   },
   {
    "key": "refine_impact",
@@ -335,7 +335,7 @@ PLAN = {
     "brentq_gap",
     "rk_step"
    ],
-   "seconds": 1.342
+   "seconds": 1.854
   },
   {
    "key": "dense",
@@ -344,14 +344,14 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.773
+   "seconds": 1.013
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.283
+   "seconds": 0.379
   },
   {
    "key": "_append",
@@ -360,7 +360,7 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 0.874
+   "seconds": 1.104
   },
   {
    "key": "step_to_event#0",
@@ -373,7 +373,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 1.678
+   "seconds": 2.31
   },
   {
    "key": "_update_supervisor",
@@ -383,21 +383,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.982
+   "seconds": 1.427
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.126
+   "seconds": 0.182
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.302
+   "seconds": 0.375
   },
   {
    "key": "_slip_jumped",
@@ -407,14 +407,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.413
+   "seconds": 0.36
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.089
+   "seconds": 0.087
   },
   {
    "key": "_accumulation_point",
@@ -423,7 +423,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.166
+   "seconds": 0.162
   },
   {
    "key": "_impact",
@@ -437,7 +437,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.534
+   "seconds": 1.437
   },
   {
    "key": "_add_impact_jump",
@@ -446,7 +446,7 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.326
+   "seconds": 0.285
   },
   {
    "key": "at_event",
@@ -465,14 +465,14 @@ PLAN = {
     "_stick_slip",
     "rhs"
    ],
-   "seconds": 2.2
+   "seconds": 2.549
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.237
+   "seconds": 0.241
   },
   {
    "key": "at_stop",
@@ -486,7 +486,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 2.706
+   "seconds": 3.182
   },
   {
    "key": "finish",
@@ -495,7 +495,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 1.144
+   "seconds": 1.288
   },
   {
    "key": "step_to_event#1",
@@ -508,7 +508,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 2.352
+   "seconds": 3.026
   },
   {
    "key": "run",
@@ -538,7 +538,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event#1"
    ],
-   "seconds": 12.246
+   "seconds": 17.555
   }
  ]
 }
