@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.279,
+ "child_start": 1.429,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.51
+   "seconds": 0.607
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.774
+   "seconds": 0.684
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.197
+   "seconds": 0.185
   },
   {
    "key": "_window_push",
@@ -35,28 +35,28 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.283
+   "seconds": 0.335
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.158
+   "seconds": 0.146
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.419
+   "seconds": 0.56
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.218
+   "seconds": 0.116
   },
   {
    "key": "_contact",
@@ -65,7 +65,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.219
+   "seconds": 0.175
   },
   {
    "key": "lam_at",
@@ -75,7 +75,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 4.002
+   "seconds": 2.602
   },
   {
    "key": "_set_mask",
@@ -84,7 +84,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.076
+   "seconds": 0.078
   },
   {
    "key": "_row_add",
@@ -93,7 +93,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.265
+   "seconds": 0.183
   },
   {
    "key": "_flush",
@@ -102,7 +102,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.26
+   "seconds": 0.217
   },
   {
    "key": "_event",
@@ -112,7 +112,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.323
+   "seconds": 0.256
   },
   {
    "key": "_stick_slip",
@@ -125,14 +125,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.371
+   "seconds": 1.614
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.238
+   "seconds": 1.108
   },
   {
    "key": "_set_loop",
@@ -142,7 +142,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.653
+   "seconds": 0.692
   },
   {
    "key": "_leave",
@@ -151,21 +151,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.099
+   "seconds": 0.073
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.358
+   "seconds": 0.529
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.637
+   "seconds": 0.481
   },
   {
    "key": "_settle",
@@ -181,7 +181,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.835
+   "seconds": 1.669
   },
   {
    "key": "rhs",
@@ -191,7 +191,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 3.668
+   "seconds": 4.195
   },
   {
    "key": "initial_step",
@@ -200,7 +200,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.912
+   "seconds": 0.848
   },
   {
    "key": "rk_step_dense",
@@ -210,21 +210,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 3.238
+   "seconds": 3.329
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.071
+   "seconds": 0.064
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.437
+   "seconds": 0.526
   },
   {
    "key": "_critical_points",
@@ -233,14 +233,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.435
+   "seconds": 0.361
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.558
+   "seconds": 0.837
   },
   {
    "key": "_first_impact_w",
@@ -250,7 +250,7 @@ PLAN = {
     "_critical_points",
     "brentq_poly"
    ],
-   "seconds": 0.635
+   "seconds": 1.196
   },
   {
    "key": "_event_g",
@@ -260,7 +260,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.356
+   "seconds": 1.43
   },
   {
    "key": "brentq_event",
@@ -269,7 +269,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.565
+   "seconds": 1.7
   },
   {
    "key": "_scan",
@@ -279,7 +279,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 1.431
+   "seconds": 1.149
   },
   {
    "key": "_release_g",
@@ -288,7 +288,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.815
+   "seconds": 0.711
   },
   {
    "key": "brentq_release",
@@ -297,7 +297,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.314
+   "seconds": 1.519
   },
   {
    "key": "_first_release",
@@ -307,7 +307,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 1.068
+   "seconds": 0.807
   },
   {
    "key": "rk_step",
@@ -316,7 +316,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.913
+   "seconds": 0.735
   },
   {
    "key": "brentq_gap",
@@ -325,7 +325,7 @@ PLAN = {
    "callees": [
     "rk_step"
    ],
-   "seconds": 1.856
+   "seconds": 0.965
   },
   {
    "key": "refine_impact",
@@ -335,7 +335,7 @@ PLAN = {
     "brentq_gap",
     "rk_step"
    ],
-   "seconds": 1.854
+   "seconds": 1.43
   },
   {
    "key": "dense",
@@ -344,14 +344,14 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 1.013
+   "seconds": 0.64
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.379
+   "seconds": 0.268
   },
   {
    "key": "_append",
@@ -360,7 +360,7 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 1.104
+   "seconds": 0.746
   },
   {
    "key": "step_to_event#0",
@@ -373,7 +373,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 2.31
+   "seconds": 2.408
   },
   {
    "key": "_update_supervisor",
@@ -383,21 +383,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 1.427
+   "seconds": 1.059
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.182
+   "seconds": 0.214
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.375
+   "seconds": 0.346
   },
   {
    "key": "_slip_jumped",
@@ -407,14 +407,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.36
+   "seconds": 0.8
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.087
+   "seconds": 0.128
   },
   {
    "key": "_accumulation_point",
@@ -423,7 +423,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.162
+   "seconds": 0.239
   },
   {
    "key": "_impact",
@@ -437,7 +437,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.437
+   "seconds": 1.742
   },
   {
    "key": "_add_impact_jump",
@@ -446,7 +446,7 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.285
+   "seconds": 0.437
   },
   {
    "key": "at_event",
@@ -463,16 +463,17 @@ PLAN = {
     "_set_loop",
     "_settle",
     "_stick_slip",
+    "_window_push",
     "rhs"
    ],
-   "seconds": 2.549
+   "seconds": 3.033
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.241
+   "seconds": 0.151
   },
   {
    "key": "at_stop",
@@ -486,7 +487,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 3.182
+   "seconds": 1.778
   },
   {
    "key": "finish",
@@ -495,7 +496,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 1.288
+   "seconds": 0.415
   },
   {
    "key": "step_to_event#1",
@@ -508,7 +509,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 3.026
+   "seconds": 1.41
   },
   {
    "key": "run",
@@ -538,7 +539,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event#1"
    ],
-   "seconds": 17.555
+   "seconds": 8.476
   }
  ]
 }
