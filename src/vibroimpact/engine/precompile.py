@@ -1,14 +1,18 @@
 """The first compile of the kernels on two cores: a child process compiles part of them.
 
-numba compiles :func:`._kernels.run` and its ~40 cached helpers one after another in one
-process, most of it LLVM. From an empty cache this module splits that work: when numba is
-about to compile ``run`` (a cache miss), a child process (the same interpreter, the same
-``sys.path`` and environment, so the same numba cache directory) compiles part of the helpers
-into numba's on-disk cache while this process compiles the others; each waits for a helper the
-other compiles to appear in the cache and loads it from there (numba's ``Dispatcher.compile``
-looks in the cache before it compiles), then this process compiles ``run`` itself. The machine
-code is numba's own, compiled for the same signatures, and a later process loads the cached
-kernels as before: what is cached and under which key does not change.
+numba compiles :func:`._kernels.run` and its ~50 cached helpers one after another in one
+process: about half of it numba's own front end (type inference, inlining, lowering to LLVM IR
+in Python), the rest LLVM (each helper's library links its callees' code and optimises and
+emits it again; ``run``'s holds all of it). From an empty cache this module splits that work:
+when numba is about to compile ``run`` (a cache miss), a child process (the same interpreter,
+the same ``sys.path`` and environment, so the same numba cache directory) compiles part of the
+helpers into numba's on-disk cache while this process compiles the others; a worker that needs
+a helper the other compiles waits for it to appear in the cache and loads it from there
+(numba's ``Dispatcher.compile`` looks in the cache before it compiles). Then this process
+compiles ``run`` itself, without waiting for the child to finish: numba's type inference of
+``run`` asks for each helper in turn, and a helper still being compiled by the child is waited
+for only then. The machine code is numba's own, compiled for the same signatures, and a later
+process loads the cached kernels as before: what is cached and under which key does not change.
 
 Which helper goes where is planned from ``_compile_plan.py`` (the helpers' signatures, who
 calls whom, and what each cost to compile), recorded by ``python -m
@@ -18,12 +22,11 @@ fails, is killed or stalls only costs time: this process then compiles what is m
 The child's output goes nowhere (the library prints nothing). ``VIBROIMPACT_COMPILE_WORKERS=1``
 switches the split off (one process, numba's own order).
 
-Measured (``benchmarks/bench_compile.py``, 2 cores shared with other jobs, load 4-9): the
-process that runs compiles with about 0.6 of a one-process compile's CPU time (19.8-21.3 s
-against 32.2-36.5 s), its child with 12.4-14.6 s beside it; ``run``'s own compile (about a fifth
-of the total: its module holds the code of every helper, optimised again) stays on the caller.
-numba's LLVM level for the helpers or for ``run`` (``VIBROIMPACT_COMPILE_OPT``) changed the CPU
-time by at most 10 % and the kernels' speed not measurably, so :data:`OPT_LEVELS` is numba's.
+Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
+starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a sixth of
+the total and cannot be split, so on two cores the first run takes at least ``run``'s compile
+plus half of the helpers'. numba's LLVM level for the helpers (``VIBROIMPACT_COMPILE_OPT``) or
+no loop vectoriser changed the CPU time by 2-5 %, so :data:`OPT_LEVELS` is numba's.
 """
 
 from __future__ import annotations
@@ -47,6 +50,11 @@ PLAN_FILE = Path(__file__).with_name("_compile_plan.py")
 STALL = 120.0
 #: How often a waiting worker looks at the cache (seconds).
 POLL = 0.05
+#: The fraction of ``run``'s own recorded compile time spent before it needs its helpers
+#: (numba's type inference of ``run``, which asks for them one by one; its lowering and LLVM
+#: come after all of them). The child may still compile helpers during it, so the schedule
+#: gives the child that much more.
+OVERLAP = 0.15
 
 _installed: set[int] = set()
 
@@ -80,7 +88,9 @@ def plan() -> dict | None:
     return data
 
 
-def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> list[list[str]]:
+def schedule(
+    functions: list[dict], n_workers: int = 2, start: float = 0.0, head: float = 0.0
+) -> list[list[str]]:
     """Split the plan's compile tasks between ``n_workers`` processes (worker 0 is the caller).
 
     A list schedule on the recorded costs (HEFT): the tasks by decreasing length of the chain
@@ -98,6 +108,9 @@ def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> l
         The processes.
     start : float
         When the other workers can start (seconds: a new process imports numba first).
+    head : float
+        Work of worker 0 beside its tasks that the others can overlap (seconds: the part of
+        ``run``'s compile before it needs its helpers, :data:`OVERLAP`).
     """
     cost = {f["key"]: max(float(f["seconds"]), 0.0) for f in functions[:-1]}
     index = {k: i for i, k in enumerate(cost)}
@@ -111,7 +124,7 @@ def schedule(functions: list[dict], n_workers: int = 2, start: float = 0.0) -> l
     rank: dict[str, float] = {}
     for k in reversed(list(cost)):
         rank[k] = cost[k] + max((rank[c] for c in callers[k]), default=0.0)
-    free_at = [0.0] + [float(start)] * (n_workers - 1)
+    free_at = [float(head)] + [float(start)] * (n_workers - 1)
     done_at: dict[str, float] = {}
     order: list[list[str]] = [[] for _ in range(n_workers)]
     for k in sorted(cost, key=lambda x: (-rank[x], index[x])):
@@ -130,8 +143,11 @@ def install(kernels: Any) -> None:
 
     Cheap and idempotent: wraps the ``compile`` method of the ``run`` dispatcher (numba calls
     it on a call with no matching compiled version, before it looks in its cache); nothing is
-    compiled or started until then, and only when ``run`` is not in the cache.
+    compiled or started until then, and only when ``run`` has no compile marker
+    (:func:`.numba_cache.kernels_cached`: it was not compiled into this cache before).
     """
+    from .numba_cache import kernels_cached
+
     disp = getattr(kernels, "run", None)
     if disp is None or id(disp) in _installed or not hasattr(disp, "compile"):
         return
@@ -143,15 +159,18 @@ def install(kernels: Any) -> None:
         if not state["tried"]:
             state["tried"] = True
             try:
-                if not kernels.kernels_cached():
+                if not kernels_cached(disp):  # no marker: numba will compile run
                     state["cold"] = True
                     _compile_helpers(kernels, workers())
             except Exception:  # the split only saves time: numba compiles what is missing
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with _opt_level(opt_levels()[1]):
-                return original(sig)
+            try:
+                with _opt_level(opt_levels()[1]):
+                    return original(sig)
+            finally:
+                _release(kernels)
         return original(sig)
 
     disp.compile = compile
@@ -298,7 +317,8 @@ def _compile_helpers(kernels: Any, n_workers: int) -> None:
     if tasks is None:
         return
     by_key = {t["key"]: t for t in tasks}
-    order = schedule(tasks, min(n_workers, 2), float(data.get("child_start", 0.0)))
+    head = OVERLAP * max(float(tasks[-1]["seconds"]), 0.0)
+    order = schedule(tasks, min(n_workers, 2), float(data.get("child_start", 0.0)), head)
     mine = order[0]
     theirs = order[1] if len(order) > 1 else []
     child = _start_child(kernels, theirs, mine) if theirs and n_workers > 1 else None
@@ -306,15 +326,60 @@ def _compile_helpers(kernels: Any, n_workers: int) -> None:
         with _opt_level(opt_levels()[0]):
             _work(by_key, [t["key"] for t in tasks[:-1]], lambda: False)
         return
+    alive = lambda: child.poll() is None  # noqa: E731
     try:
         with _opt_level(opt_levels()[0]):
-            _work(by_key, mine, lambda: child.poll() is None)
-        for key in theirs:  # then run's compile loads them from the cache
-            _wait(by_key[key], _magic(), lambda: child.poll() is None)
-    finally:
-        if child.poll() is None:
-            child.kill()
-        child.wait()
+            _work(by_key, mine, alive)
+    except BaseException:
+        _stop(child)
+        raise
+    # run's compile starts now: its type inference asks for each helper in turn (numba
+    # compiles a callee when it types a call to it), so a helper the child still compiles is
+    # waited for only when run reaches it, and run's own typing overlaps the child's work
+    _await_child(kernels, [by_key[k] for k in theirs], alive, child)
+
+
+def _stop(child) -> None:
+    if child.poll() is None:
+        child.kill()
+    child.wait()
+
+
+def _await_child(kernels: Any, theirs: list[dict], alive, child) -> None:
+    """Make each dispatcher in ``theirs`` wait for the child's cache entry before it compiles.
+
+    Until ``run`` is compiled (:func:`install` calls :func:`_release`): numba then loads the
+    entry from the cache instead of compiling it again. The child is stopped then too.
+    """
+    magic = _magic()
+    wrapped: list[tuple[Any, Any]] = []
+    for disp in {id(t["disp"]): t["disp"] for t in theirs}.values():
+        mine = [t for t in theirs if t["disp"] is disp]
+        original = disp.compile
+
+        def compile(sig, _mine=mine, _original=original):
+            for t in _mine:
+                if tuple(t["sig"]) == tuple(sig):
+                    _wait(t, magic, alive)
+            return _original(sig)
+
+        disp.compile = compile
+        wrapped.append((disp, original))
+    _pending[id(kernels)] = (wrapped, child)
+
+
+#: The helpers waiting for the child (their original ``compile``) and the child, per kernels
+#: module, while ``run`` compiles.
+_pending: dict[int, tuple[list, Any]] = {}
+
+
+def _release(kernels: Any) -> None:
+    """Undo :func:`_await_child`: the helpers' own ``compile`` again, the child stopped."""
+    wrapped, child = _pending.pop(id(kernels), ([], None))
+    for disp, original in wrapped:
+        disp.compile = original
+    if child is not None:
+        _stop(child)
 
 
 def _start_child(kernels: Any, theirs: list[str], mine: list[str]):
