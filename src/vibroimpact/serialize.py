@@ -95,7 +95,11 @@ def model_parameters(model: Model | LinearSystem | None) -> dict[str, Any]:
 
 
 def provenance(
-    format: str, format_version: int, model: Model | LinearSystem | None = None
+    format: str,
+    format_version: int,
+    model: Model | LinearSystem | None = None,
+    *,
+    by_reference: bool = False,
 ) -> dict[str, Any]:
     """Return the attributes that every file written by the package carries.
 
@@ -108,6 +112,12 @@ def provenance(
         The version of that format's layout.
     model : object, optional
         The model the result belongs to (its class, module and parameters are recorded).
+    by_reference : bool, optional
+        For a general model of compiled Python functions (``from_functions(...,
+        method="numba")``), which has no text form: record its functions by reference
+        (``model_functions``, :func:`~vibroimpact.models.functions.function_record`) instead
+        of raising. For results that are read without their model (a sweep's dataset); a
+        result that is rebuilt with its model (a run, an orbit) cannot be stored and raises.
 
     Examples
     --------
@@ -125,7 +135,7 @@ def provenance(
     }
     if _is_general(model):
         funcs = getattr(model, "functions", None)
-        if funcs is not None:  # compiled Python functions: recorded by reference, not stored
+        if funcs is not None and by_reference:  # compiled functions: named, not stored
             from .models.functions import function_record
 
             record["model_functions"] = dumps(function_record(funcs))

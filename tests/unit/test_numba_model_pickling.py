@@ -145,14 +145,18 @@ def test_a_numba_models_sweep_file_names_its_functions_and_loads_without_the_mod
 
 
 def test_a_file_of_a_numba_model_is_loaded_without_its_model_and_says_why():
-    """serialize.rebuild_model of a numba model's record: None with a warning naming the rhs.
+    """A numba model's record: refused for a run's file, by reference for a sweep's.
+
+    serialize.rebuild_model of the record by reference: None with a warning naming the rhs.
 
     The functions are code no file holds (a file never names code to import): the record
     keeps the reference for the reader, and rebuilding says what to do instead of failing.
     """
     from vibroimpact.serialize import provenance, rebuild_model
 
-    attrs = provenance("vibroimpact.example", 1, soft_stop())
+    with pytest.raises(vi.ParameterError, match="no file can store"):
+        provenance("vibroimpact.example", 1, soft_stop())  # a run's file needs its model
+    attrs = provenance("vibroimpact.example", 1, soft_stop(), by_reference=True)
     assert "model_definition" not in attrs
     with pytest.warns(UserWarning, match=r"built from Python functions \(rhs numba_models:"):
         assert rebuild_model(attrs) is None

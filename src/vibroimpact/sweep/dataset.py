@@ -172,7 +172,7 @@ def _attributes(
     period = {} if s.period is None else {"period": dumps(s.period)}  # a general model's
     return {
         **period,
-        **provenance(FORMAT_NAME, FORMAT_VERSION, model),
+        **provenance(FORMAT_NAME, FORMAT_VERSION, model, by_reference=True),
         "parameters": dumps([name for name, _ in axes]),
         "transient_periods": s.transient_periods,
         "periods_kept": s.window,
