@@ -284,33 +284,52 @@ print(json.dumps({"import": t1 - t0, "first_call": t3 - t2, "second_call": t4 - 
 """
 
 
-def numba_compile_times():
+def numba_compile_times(cold_repeats: int = 3):
     """First-call cost of the compiled engine in a fresh process: with an empty numba cache
-    (a real compile) and with the normal on-disk cache (loading the cached kernels)."""
-    out = {}
-    for label, cache in (("cold", tempfile.mkdtemp(prefix="vi-numba-")), ("warm", None)):
+    (a real compile, the split compile a user gets: ``engine.precompile``, ``cold_repeats``
+    fresh caches, the median run kept with every run's figure) and with the normal on-disk
+    cache (loading the cached kernels). The 1-minute load average is taken before each."""
+
+    def probe(cache):
         env = dict(os.environ)
         if cache is not None:
             env["NUMBA_CACHE_DIR"] = cache
+            env["VIBROIMPACT_CACHE_DIR"] = cache  # the generated code's cache empty too
+        load = os.getloadavg()[0]
         p = subprocess.run(
             [sys.executable, "-c", _COMPILE_PROBE],
             capture_output=True,
             text=True,
             env=env,
-            timeout=600,
+            timeout=900,
         )
-        if cache is not None:
-            shutil.rmtree(cache, ignore_errors=True)
         if p.returncode != 0:
-            out[label] = {"error": p.stderr[-500:]}
-            continue
+            return {"error": p.stderr[-500:]}
         d = json.loads(p.stdout.strip().splitlines()[-1])
         d["compile_or_load"] = d["first_call"] - d["second_call"]
-        out[label] = d
+        d["load_before"] = load
+        return d
+
+    out = {}
+    colds = []
+    for _ in range(cold_repeats):
+        cache = tempfile.mkdtemp(prefix="vi-numba-")
+        try:
+            colds.append(probe(cache))
+        finally:
+            shutil.rmtree(cache, ignore_errors=True)
+    ok = sorted((d for d in colds if "error" not in d), key=lambda d: d["compile_or_load"])
+    if ok:
+        out["cold"] = dict(
+            ok[len(ok) // 2], runs=[d["compile_or_load"] for d in colds if "error" not in d]
+        )
+        out["cold"]["loads"] = [d["load_before"] for d in colds if "error" not in d]
+    else:
+        out["cold"] = colds[0]
+    out["warm"] = probe(None)
     return out
 
 
-# --------------------------------------------------------------------------------------------
 def run_case(key, spec, quick=False, log=print):
     model = vi.preset(spec["preset"], q=spec["q"])
     t_end = spec["t_end"]
@@ -799,8 +818,12 @@ def write_doc(path, cases, machine, compile_info, command, total_seconds, png_na
         A(
             f"- vibroimpact compiled engine, fresh process, **empty numba cache**: first call "
             f"{cold['first_call']:.2f} s, of which **{cold['compile_or_load']:.1f} s compiling** "
-            f"(first call minus a second identical call); `import vibroimpact` "
-            f"{cold['import']:.2f} s."
+            f"(first call minus a second identical call; the median of "
+            f"{len(cold.get('runs', [1]))} fresh caches: "
+            + ", ".join(f"{x:.1f}" for x in cold.get("runs", []))
+            + " s, load before each "
+            + ", ".join(f"{x:.1f}" for x in cold.get("loads", []))
+            + f"); `import vibroimpact` {cold['import']:.2f} s. Target (issue 15): <= 20 s."
         )
     else:
         A(f"- cold numba compile: failed ({cold.get('error', '?')})")
