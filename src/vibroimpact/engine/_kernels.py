@@ -2022,144 +2022,169 @@ def run(
     if start_flag != R_NONE:
         status = ST_NEEDS_PYTHON
         reason = start_flag
+    # The step loop in passes. Every reference to an array numba holds in a variable that the
+    # loop may reassign costs an atomic increment and decrement wherever paths join (SSA's phi
+    # copies: ~100 a step with hist, heap, imp and ev), so the inner loop never reassigns them
+    # on a path that goes round it again: it stores a step only while the history has a free
+    # row and flushes the pending 'chatter' event only while ev has one (its condition), and
+    # an event or an action at a stop, whose helpers may return new arrays, ends the pass.
+    # The arrays grow here, between passes, as _append and _row_add would grow them.
+    nhist = hist[4]
     while status == ST_SUCCESS and t < t_end:
-        if n_steps >= max_steps:
-            status = ST_MAX_STEPS
-            break
-        if cnt[1] >= max_steps:
-            status = ST_MAX_REJECTED
-            break
-        if n_rejected_row >= max_rejected_row:
-            status = ST_REJECTED
-            break
-        t_min = 1e-14 * max(1.0, abs(t))
-        t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
-        if pc[_PC_OFF] == pc[_PC_OFF]:  # the supervisor's switch off is due (None: NaN)
-            t_stop = min(t_stop, pc[_PC_OFF])
-        h = min(h, h_rest if mode[0] > 0 else h_max)
-        h_proposed = h
-        hit_stop = False
-        if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)) and t_stop - t < h_rejected:
-            h = t_stop - t
-            hit_stop = True
-        at_a_stop = False
-        tiny = hit_stop and h < t_min
-        if h < t_min and not hit_stop:
-            status = ST_UNDERFLOW
-            break
-        if hit_stop and h <= 0.0:
-            at_a_stop = True
-            h = h_proposed
-            at_break = True
-        else:
-            # rk_step, then dense if the step is accepted (one call: each call binds ~26 arrays)
-            err = rk_step_dense(
-                t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(2)
-            )
-            if not err <= 1.0:
-                h_rejected = h
-                h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
-                cnt[1] += 1
-                n_rejected_row += 1
-                continue
-            n_rejected_row = 0
-            h_rejected = np.inf
-            if not _finite(y_new, F):
-                status = ST_DIVERGED
+        if nhist[0] == hist[0].shape[0]:
+            g_t0, g_hs, g_Y0, g_FF = _grow_hist(hist[0], hist[1], hist[2], hist[3])
+            hist = (g_t0, g_hs, g_Y0, g_FF, nhist, hist[5])
+        if evn[0] == ev.shape[0]:
+            ev = _grow2(ev)
+        hist_cap = hist[0].shape[0]
+        ev_cap = ev.shape[0]
+        while status == ST_SUCCESS and t < t_end and nhist[0] < hist_cap and evn[0] < ev_cap:
+            if n_steps >= max_steps:
+                status = ST_MAX_STEPS
                 break
-            # _Integrator.find_event: first_impact, then the releases in a contact mode (in
-            # the loop's body: a helper taking the step's arrays costs ~6 %, Kernel structure)
-            theta, j, flag = _first_impact_w(
-                y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded, fiw
-            )
-            e_kind, e_th, e_idx = _impact_event(theta, j, flag, grounded)
-            if flag == R_NONE and nf > 0:
-                e_kind, e_th, e_idx, flag = _scan(
-                    np.int64(0), t, h, y, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, grounded,
-                    e_kind, e_th, e_idx,
-                )  # fmt: skip
-            if flag == R_NONE and mode[0] > 0:
-                e_kind, e_th, e_idx, flag = _first_release(
-                    t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd
+            if cnt[1] >= max_steps:
+                status = ST_MAX_REJECTED
+                break
+            if n_rejected_row >= max_rejected_row:
+                status = ST_REJECTED
+                break
+            t_min = 1e-14 * max(1.0, abs(t))
+            t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
+            if pc[_PC_OFF] == pc[_PC_OFF]:  # the supervisor's switch off is due (None: NaN)
+                t_stop = min(t_stop, pc[_PC_OFF])
+            h = min(h, h_rest if mode[0] > 0 else h_max)
+            h_proposed = h
+            hit_stop = False
+            if t + h >= t_stop - 4e-15 * max(1.0, abs(t_stop)) and t_stop - t < h_rejected:
+                h = t_stop - t
+                hit_stop = True
+            at_a_stop = False
+            tiny = hit_stop and h < t_min
+            if h < t_min and not hit_stop:
+                status = ST_UNDERFLOW
+                break
+            if hit_stop and h <= 0.0:
+                at_a_stop = True
+                h = h_proposed
+                at_break = True
+            else:
+                # rk_step, then dense if the step is accepted (one call: each call binds ~26 arrays)
+                err = rk_step_dense(
+                    t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(2)
                 )
-            if flag == R_NONE and sup[0] != 0.0 and pc[_PC_LOOP] == 0.0:
-                e_kind, e_th, e_idx, flag = _scan(
-                    np.int64(1), t, h, y, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, grounded,
-                    e_kind, e_th, e_idx,
-                )  # fmt: skip
-            if flag == R_NONE and e_kind != EVN_NONE:
-                hh, hist, stepped, flag = step_to_event(
-                    t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
-                    hist, cnt,
-                )  # fmt: skip
-                at_break = False
-                if flag == R_NONE and stepped:
-                    flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
-                if flag == R_NONE:
-                    if stepped:
-                        n_steps += 1
-                    t_prev = t
-                    t = t + hh
-                    rec = (imp, impn, ev, evn, pc, grounded)
-                    rec, heap, flag = at_event(
-                        t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max,
-                        masks, mdl, hist, cnt,
-                    )  # fmt: skip
-                    imp, ev = rec[0], rec[2]
-            if flag == R_DIVERGED:
-                status = ST_DIVERGED
-                break
-            if flag != R_NONE:
-                status = ST_NEEDS_PYTHON
-                reason = flag
-                break
-            if e_kind != EVN_NONE:
-                n_stalled = n_stalled + 1 if t == t_prev else 0
-                if n_stalled > max_stalled:
-                    status = ST_STALLED
-                    last = e_kind
+                if not err <= 1.0:
+                    h_rejected = h
+                    h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1
+                    cnt[1] += 1
+                    n_rejected_row += 1
+                    continue
+                n_rejected_row = 0
+                h_rejected = np.inf
+                if not _finite(y_new, F):
+                    status = ST_DIVERGED
                     break
-                f = _step_factor(err, safety, max_factor, err_exp)
-                h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
-                continue
-            if not _store(hist, t, h, y, F):
-                hist = _append(hist, t, h, y, F)
-            if sup[0] != 0.0:
-                flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
+                # _Integrator.find_event: first_impact, then the releases in a contact mode (in
+                # the loop's body: a helper taking the step's arrays costs ~6 %, Kernel structure)
+                theta, j, flag = _first_impact_w(
+                    y, F, stop_dof, stop_pos, stop_side, P, shortcut, mode[1], grounded, fiw
+                )
+                e_kind, e_th, e_idx = _impact_event(theta, j, flag, grounded)
+                if flag == R_NONE and nf > 0:
+                    e_kind, e_th, e_idx, flag = _scan(
+                        np.int64(0), t, h, y, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, grounded,
+                        e_kind, e_th, e_idx,
+                    )  # fmt: skip
+                if flag == R_NONE and mode[0] > 0:
+                    e_kind, e_th, e_idx, flag = _first_release(
+                        t, h, y, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl,
+                        hist, yd,
+                    )  # fmt: skip
+                if flag == R_NONE and sup[0] != 0.0 and pc[_PC_LOOP] == 0.0:
+                    e_kind, e_th, e_idx, flag = _scan(
+                        np.int64(1), t, h, y, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, grounded,
+                        e_kind, e_th, e_idx,
+                    )  # fmt: skip
+                if flag == R_NONE and e_kind != EVN_NONE:
+                    hh, hist, stepped, flag = step_to_event(
+                        t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
+                        hist, cnt,
+                    )  # fmt: skip
+                    at_break = False
+                    if flag == R_NONE and stepped:
+                        flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
+                    if flag == R_NONE:
+                        if stepped:
+                            n_steps += 1
+                        t_prev = t
+                        t = t + hh
+                        rec = (imp, impn, ev, evn, pc, grounded)
+                        rec, heap, flag = at_event(
+                            t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max,
+                            masks, mdl, hist, cnt,
+                        )  # fmt: skip
+                        imp, ev = rec[0], rec[2]
+                    if flag == R_DIVERGED:
+                        status = ST_DIVERGED
+                        break
+                    if flag != R_NONE:
+                        status = ST_NEEDS_PYTHON
+                        reason = flag
+                        break
+                    n_stalled = n_stalled + 1 if t == t_prev else 0
+                    if n_stalled > max_stalled:
+                        status = ST_STALLED
+                        last = e_kind
+                        break
+                    f = _step_factor(err, safety, max_factor, err_exp)
+                    h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
+                    break  # to the outer loop: hist, heap, imp and ev may be new arrays
+                if flag == R_DIVERGED:
+                    status = ST_DIVERGED
+                    break
                 if flag != R_NONE:
                     status = ST_NEEDS_PYTHON
                     reason = flag
                     break
-            n_steps += 1
-            t = t_stop if hit_stop else t + h
-            for c in range(dim):
-                y[c] = y_new[c]
-                f0[c] = K[_NS, c]
-            n_stalled = 0
-            at_break = hit_stop
-            if pc[0] != 0.0 and t >= pc[1]:
-                ev = _flush(ev, evn, pc, t)
-            for jj in range(grounded.shape[0]):  # _lift only if a mass lies on a stop (as passed)
-                if grounded[jj]:
-                    _lift(y, grounded, stop_dof, stop_pos, stop_side)
-                    break
-            if nf > 0:
-                _lift_unstuck(y, grounded, mdl)
-            f = _step_factor(err, safety, max_factor, err_exp)
-            h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
-            at_a_stop = hit_stop
-        if at_a_stop:
-            if kicks_due(t, kick_t, kick_i) or _off_due(t, pc):
-                rec = (imp, impn, ev, evn, pc, grounded)
-                kick_i, rec, heap, st = at_stop(
-                    t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
-                )
-                imp, ev = rec[0], rec[2]
-                if st != ST_SUCCESS:
-                    status = st
-                    reason = R_NONFINITE if st == ST_NEEDS_PYTHON else R_NONE
-                    break
-            rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
+                _store(hist, t, h, y, F)  # never full here: the inner loop's condition
+                if sup[0] != 0.0:
+                    flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
+                    if flag != R_NONE:
+                        status = ST_NEEDS_PYTHON
+                        reason = flag
+                        break
+                n_steps += 1
+                t = t_stop if hit_stop else t + h
+                for c in range(dim):
+                    y[c] = y_new[c]
+                    f0[c] = K[_NS, c]
+                n_stalled = 0
+                at_break = hit_stop
+                if pc[0] != 0.0 and t >= pc[1]:
+                    _flush(ev, evn, pc, t)  # a row is free (the inner loop's condition)
+                # _lift only if a mass lies on a stop (as passed)
+                for jj in range(grounded.shape[0]):
+                    if grounded[jj]:
+                        _lift(y, grounded, stop_dof, stop_pos, stop_side)
+                        break
+                if nf > 0:
+                    _lift_unstuck(y, grounded, mdl)
+                f = _step_factor(err, safety, max_factor, err_exp)
+                h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
+                at_a_stop = hit_stop
+            if at_a_stop:
+                if kicks_due(t, kick_t, kick_i) or _off_due(t, pc):
+                    rec = (imp, impn, ev, evn, pc, grounded)
+                    kick_i, rec, heap, st = at_stop(
+                        t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl, hist
+                    )
+                    imp, ev = rec[0], rec[2]
+                    if st != ST_SUCCESS:
+                        status = st
+                        reason = R_NONFINITE if st == ST_NEEDS_PYTHON else R_NONE
+                        break
+                    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+                    break  # to the outer loop: heap, imp and ev may be new arrays
+                rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
     rec = (imp, impn, ev, evn, pc, grounded)
     return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)
 
