@@ -2030,6 +2030,7 @@ def run(
     # an event or an action at a stop, whose helpers may return new arrays, ends the pass.
     # The arrays grow here, between passes, as _append and _row_add would grow them.
     nhist = hist[4]
+    n_passes = 0
     while status == ST_SUCCESS and t < t_end:
         if nhist[0] == hist[0].shape[0]:
             g_t0, g_hs, g_Y0, g_FF = _grow_hist(hist[0], hist[1], hist[2], hist[3])
@@ -2038,7 +2039,13 @@ def run(
             ev = _grow2(ev)
         hist_cap = hist[0].shape[0]
         ev_cap = ev.shape[0]
-        while status == ST_SUCCESS and t < t_end and nhist[0] < hist_cap and evn[0] < ev_cap:
+        while True:
+            # the pass's end in a block of its own (not the loop's condition): numba copies the
+            # arrays the outer loop reads into their versions after the loop where the exit
+            # branches off, which for a loop condition is every iteration
+            if not (status == ST_SUCCESS and t < t_end and nhist[0] < hist_cap and evn[0] < ev_cap):
+                n_passes += 1
+                break
             if n_steps >= max_steps:
                 status = ST_MAX_STEPS
                 break
