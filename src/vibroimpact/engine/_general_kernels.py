@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "c906d7040074c1baa8f3a16c7f0a0153bb09cac8d4e67b002bea42b592450cf7"
+DEPENDENCY_HASH = "0c04cf93df5403f60f02ef2257c45098b54856ed52833bcf30f84b22fe8f4168"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -492,7 +492,7 @@ def _contact(out, slot, CT, CI, cw):
         out[CI[slot, 1 + cm + r]] = 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rhs(out, t, y, side, mdl, hist, yd, cnt):
     """:func:`_rhs` with the model and the history as tuples (for the calls outside a step)."""
     MD, omega, T, delayed, CT, CI, cw, mode = mdl
@@ -712,7 +712,7 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     return err
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
 
@@ -723,7 +723,7 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
 
@@ -836,7 +836,7 @@ def _gap(q, t, y, f0, d, sd, pos, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, 
     return sd * (pos - y_new[d])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def brentq_gap(
     xa, xb, xtol, rtol, t, y, f0, d, sd, pos, K, ys, y_new, tab, atol_rtol, mdl, hist, yd, cnt
 ):
@@ -1104,7 +1104,7 @@ def _first_impact_w(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, gro
     return best_th, best_j, R_NONE
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def refine_impact(
     t, y, f0, h_guess, d, sd, pos, h_full, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt, nt
 ):
