@@ -58,6 +58,29 @@ CASES = {
     ),
     # plastic impacts: the mass rests on the stop after every impact, released every period
     "plastic": (lambda: vi.preset("paper-1dof", s=-0.001, R=0.0), 1500.0, 200.0, {"x0": -0.002}),
+    # adaptive breakpoints: each impact's windows (depth and widths from its jump) carried
+    # across the restart, the restarting impact's own scheduled at the start
+    "1dof-adaptive": (
+        lambda: vi.preset("paper-1dof", q=-0.01),
+        600.0,
+        100.0,
+        {"options": vi.SolverOptions(adaptive_breakpoints=True)},
+    ),
+    "2dof-adaptive": (
+        lambda: vi.preset("paper-2dof"),
+        3000.0,
+        400.0,
+        {"options": vi.SolverOptions(adaptive_breakpoints=True)},
+    ),
+    # chatter sequences cut at their accumulation point, rest and release (the jump of an
+    # impact the mass rests after is v_minus; its windows are served before every boundary
+    # used here, so this case does not see that distinction)
+    "chatter-adaptive": (
+        lambda: vi.preset("paper-1dof", s=-0.001),
+        400.0,
+        150.0,
+        {"x0": -0.002, "options": vi.SolverOptions(adaptive_breakpoints=True)},
+    ),
 }
 
 
@@ -145,7 +168,7 @@ def test_the_overlap_check_sees_a_restart_without_its_pending_breakpoints(monkey
 
     init = longrun.SegmentHistory.__init__
 
-    def forgetful(self, t0, h, y0, F, jumps, y_hist):
+    def forgetful(self, t0, h, y0, F, jumps, y_hist, *scheduled):
         init(self, t0, h, y0, F, (), y_hist)
 
     monkeypatch.setattr(longrun.SegmentHistory, "__init__", forgetful)
@@ -154,6 +177,49 @@ def test_the_overlap_check_sees_a_restart_without_its_pending_breakpoints(monkey
     full = vi.simulate(model, t_end=600.0)
     assert kept.info["restart_mismatches"]
     assert not _same_impacts(full, kept)
+
+
+@pytest.mark.parametrize("forget", ["start", "widths"])
+def test_the_overlap_check_sees_a_restart_without_its_adaptive_windows(monkeypatch, forget):
+    """With adaptive breakpoints, a restart that schedules exact breakpoints is flagged.
+
+    ``start``: the restarting impact's breakpoints at full depth and zero width (what the
+    start of a run schedules), ``widths``: the pending windows of the earlier impacts at zero
+    width (their centres). Either changes the steps after the boundary on the 1-DOF paper run
+    (measured: 3 of 7 restarts), so the overlap check lists boundaries and the impacts differ:
+    the windows carried by SegmentHistory are what makes the adaptive cases above exact.
+    """
+    from vibroimpact.engine import longrun
+
+    init = longrun.SegmentHistory.__init__
+
+    def exact(self, t0, h, y0, F, jumps, y_hist, windows=(), start_jump=np.inf):
+        if forget == "start":
+            start_jump = np.inf
+        else:
+            windows = [(0.5 * (e + s), 0.5 * (e + s)) for e, s in windows]
+        init(self, t0, h, y0, F, jumps, y_hist, windows, start_jump)
+
+    monkeypatch.setattr(longrun.SegmentHistory, "__init__", exact)
+    model = vi.preset("paper-1dof", q=-0.01)
+    opts = vi.SolverOptions(adaptive_breakpoints=True)
+    kept = vi.simulate(model, t_end=600.0, keep=KeepEvents(segment=100.0), options=opts)
+    full = vi.simulate(model, t_end=600.0, options=opts)
+    assert kept.info["restart_mismatches"]
+    assert not _same_impacts(full, kept)
+
+
+def test_python_engine_segmented_adaptive_equals_the_compiled_continuous_run():
+    """The Python twin's restart schedules the same adaptive windows as the kernel's."""
+    model = vi.preset("paper-1dof", q=-0.01)
+    opts = vi.SolverOptions(adaptive_breakpoints=True)
+    full = vi.simulate(model, t_end=200.0, engine="compiled", options=opts)
+    kept = vi.simulate(
+        model, t_end=200.0, engine="python", keep=KeepEvents(segment=90.0), options=opts
+    )
+    assert kept.info["engine"] == "python" and kept.info["segments"] >= 2
+    assert kept.info["restart_mismatches"] == []
+    assert _same_impacts(full, kept)
 
 
 def test_settling_off_and_no_mu():
@@ -315,8 +381,7 @@ def test_bad_keep_options_are_parameter_errors(kw, name):
 
 
 def test_cases_that_cannot_be_segmented_are_refused():
-    """keep='events' with friction, a supervised loop, adaptive breakpoints, a general model,
-    a bad keep value."""
+    """keep='events' with friction, a supervised loop, a general model, a bad keep value."""
     model = vi.preset("paper-1dof", q=-0.01)
     with pytest.raises(ParameterError, match="'keep'.*supervised loop.*keep='all'"):
         vi.simulate(model, t_end=100.0, keep="events", loop="supervised")
@@ -326,11 +391,6 @@ def test_cases_that_cannot_be_segmented_are_refused():
         vi.simulate(model, t_end=100.0, keep="dense")
     with pytest.raises(ParameterError, match="'segment' = 50.0.*>= 89.7"):
         vi.simulate(model, t_end=100.0, keep=KeepEvents(segment=50.0))
-    # the windows of adaptive breakpoints are not carried across a restart
-    with pytest.raises(ParameterError, match="'keep'.*adaptive_breakpoints=True"):
-        vi.simulate(
-            model, t_end=100.0, keep="events", options=vi.SolverOptions(adaptive_breakpoints=True)
-        )
     from vibroimpact.models.general import load_general_model
 
     general = load_general_model("examples/soft_stop.toml")

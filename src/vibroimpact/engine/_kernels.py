@@ -1915,8 +1915,11 @@ def run(
     ``run``, line for line.
 
     ``pre_*``: steps of a tabulated initial history before t_start (an orbit: history.
-    OrbitHistory), stored ahead of the run's own steps, and the breakpoints its jumps cause
-    (empty arrays: the constant history ``y_hist``). The returned steps are the run's own.
+    OrbitHistory), stored ahead of the run's own steps (empty arrays: the constant history
+    ``y_hist``); ``pre_breaks = [dy0, end_1, start_1, end_2, start_2, ..]``: the start's jump
+    (inf: its breakpoints j = 1 .. depth, exactly; a long run's restart at an impact: that
+    impact's jump) and the windows still pending from the history (integrator.start_windows).
+    The returned steps are the run's own.
     ``sup = (supervised, loop on at the start, on_threshold, off_threshold, hold)``; the
     friction elements are columns of MD (see the section "friction elements and the supervised
     loop").
@@ -1989,10 +1992,18 @@ def run(
     h_max = min(max_step, T if delayed else np.inf)  # not t_end: a run is a prefix of a longer one
     h_max = min(h_max, (2.0 * math.pi / omega) / 4.0)  # _Integrator.h_max
     h_rest = min(h_max, (2.0 * math.pi / omega) / 32.0)  # _Integrator.h_rest
-    for i in range(pre_breaks.shape[0]):  # the initial history's jumps + j T
-        heap = _window_push(heap, nbh[0], pre_breaks[i], pre_breaks[i])
+    # integrator.start_windows: the start's jump dy0, then the pending windows (end, start)
+    for i in range(1, pre_breaks.shape[0] - 1, 2):
+        heap = _window_push(heap, nbh[0], pre_breaks[i], pre_breaks[i + 1])
         nbh[0] += 1
-    heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    dy0 = pre_breaks[0]
+    if dy0 == np.inf:
+        heap = _add_jump(heap, nbh, t, T, depth, delayed)
+    else:  # a long run's restart at an impact: that impact's windows
+        d0 = np.int64(0)
+        while d0 < ctrl[15].shape[1] and dy0 > ctrl[15][0, d0]:
+            d0 += 1
+        heap = _add_impact_jump(heap, nbh, t, T, d0, delayed, dy0, ctrl[15], h_max)
     start_flag = R_NONE  # _Integrator.start: elements at zero relative velocity stick, settle
     for e in range(nf):
         if start_flag == R_NONE and _wdot(MD, e, y, dim // 2) == 0.0:

@@ -53,7 +53,7 @@ from . import codes
 from . import tableau as tb
 from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
 from .dynamics import MAX_MODES, Dynamics, Mode, contact_tables, pack_model
-from .history import POWER_MATRIX, initial_breakpoints
+from .history import POWER_MATRIX
 from .integrator import (
     BRACKET_TRIES,
     MAX_REJECTED_IN_A_ROW,
@@ -61,6 +61,7 @@ from .integrator import (
     diverged_message,
     integrate,
     largest_step,
+    start_windows,
 )
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
@@ -261,11 +262,14 @@ def _kernel_arguments(
         )
     else:
         raise NeedsPythonEngine("an initial history that is not tabulated")
-    # the breakpoints the initial history's jumps cause, as in _Integrator.start
-    breaks = initial_breakpoints(
+    # the start's jump and the windows pending from the initial history, as in _Integrator.start
+    dy0, windows = start_windows(
         initial, t_start, float(system.delay), opt.breakpoint_depth, delayed
     )
-    pre_breaks = np.array(breaks, dtype=float) if breaks else _EMPTY
+    if windows or dy0 != np.inf:
+        pre_breaks = np.array([dy0] + [x for w in windows for x in w], dtype=float)
+    else:
+        pre_breaks = _START_EXACT
     sup = supervisor
     loop0 = loop_mode == "on" or (sup is not None and sup.start_on)
     if sup is None:
@@ -290,6 +294,8 @@ def _kernel_arguments(
 # the writability it had when built per call (another numba type would compile the kernels a
 # second time: tests/unit/test_kernel_cache.py).
 _EMPTY = np.empty(0)
+#: ``pre_breaks`` of a start without pending windows (the start's breakpoints exact)
+_START_EXACT = np.array([np.inf])
 _NO_KICKS = (_EMPTY, np.empty(0, dtype=np.int64), _EMPTY, _EMPTY)
 #: the supervisor argument without a supervisor, by whether the loop is on at the start
 _NO_SUPERVISOR = {

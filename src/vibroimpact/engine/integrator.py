@@ -195,6 +195,47 @@ def jump_depth(dy: float, tau: np.ndarray) -> int:
     return d
 
 
+def jump_windows(
+    t: float, dy: float, T: float, depth: int, tables: np.ndarray, h_max: float
+) -> list[tuple[float, float]]:
+    """The windows (end, start) of the breakpoints t + j T that a jump dy at t schedules.
+
+    As ``_Integrator.add_jump`` pushes them: an impact's jump dy (finite) schedules j = 1 ..
+    :func:`jump_depth`, each with :func:`window_width`; ``dy = inf`` is a jump of no bounded
+    size (the start, a kick): j = 1 .. ``depth``, each exactly (end = start = t + j T).
+    """
+    exact = dy == math.inf
+    d = depth if exact else jump_depth(dy, tables[0])
+    out = []
+    for j in range(1, d + 1):
+        b = t + j * T
+        w = 0.0 if exact else window_width(j, dy, tables, h_max)
+        out.append((b + w, b - w))
+    return out
+
+
+def start_windows(
+    initial: Any, t_start: float, T: float, depth: int, delayed: bool
+) -> tuple[float, list[tuple[float, float]]]:
+    """The breakpoint windows a run schedules at its start, for both twins.
+
+    Returns ``(dy0, windows)``: the jump of the start (``inf``: j = 1 .. depth exactly, as for
+    every start; a segment of a long run that restarts at an impact gives that impact's jump,
+    so it schedules the impact's windows as the continuous run did) and the windows (end,
+    start) still pending from the initial history: a :class:`~.longrun.SegmentHistory`'s
+    ``windows`` (the continuous run's, widths included), otherwise the exact breakpoints of
+    its ``jumps`` (:func:`~.history.initial_breakpoints`). Only windows that start after
+    t_start (``next_stop``'s round-off) are kept: the others are served already.
+    """
+    if not delayed:
+        return math.inf, []
+    if hasattr(initial, "windows"):
+        eps = 4e-15 * max(1.0, abs(t_start))
+        kept = [(float(e), float(s)) for e, s in initial.windows if s > t_start + eps]
+        return float(initial.start_jump), kept
+    return math.inf, [(b, b) for b in initial_breakpoints(initial, t_start, T, depth, delayed)]
+
+
 def next_step(h: float, factor: float, hit_stop: bool, tiny: bool, h_proposed: float) -> float:
     """The length of the step after an accepted step of length h (both twins).
 
@@ -823,8 +864,9 @@ class _Integrator:
         t = self.t_start
         y = np.concatenate([x0, v0]).astype(float)
         self.hist = History(2 * n, t, y_hist, initial=initial)
-        for tb_ in initial_breakpoints(initial, t, self.T, opt.breakpoint_depth, self.delayed):
-            heapq.heappush(self.breakpoints, (tb_, tb_))
+        dy0, windows = start_windows(initial, t, self.T, opt.breakpoint_depth, self.delayed)
+        for window in windows:
+            heapq.heappush(self.breakpoints, window)
         self.mode = Mode(frozenset(), frozenset(), tuple(1 for _ in self.sys.friction))
         self.kick_i = 0
         self.below_since = None
@@ -843,7 +885,10 @@ class _Integrator:
         # the paper's systems (pulling force ~ |f| w^2 w^2 / 8 over a window w: excursion
         # ~ |f| w^2 w^4 / 240 / m); longer steps would skip whole release windows.
         self.h_rest = min(self.h_max, period / 32.0)
-        self.add_jump(t)
+        if dy0 == math.inf:
+            self.add_jump(t)
+        else:  # a long run's restart at an impact: that impact's windows
+            self.add_jump(t, jump_depth(dy0, self.bp_tables[0]), dy0)
         # friction elements start slipping in the direction of the relative velocity, or, at
         # zero relative velocity, stuck if the friction can hold
         for e in range(len(self.sys.friction)):

@@ -59,7 +59,9 @@ import numpy as np
 from ..errors import ParameterError, SimulationError, check_real
 from ..trajectory import DecimatedTrajectory, Event, ImpactTable, Status, Trajectory
 from .codes import EventKind
+from .dynamics import Dynamics, pack_model
 from .history import dense_eval
+from .integrator import breakpoint_tables, jump_windows, largest_step
 from .options import SolverOptions
 
 __all__ = [
@@ -153,17 +155,23 @@ class SegmentHistory:
     """The dense record of the last delay before a segment's start, as its initial history.
 
     The engine's own steps ``(t0, h, y0, F)`` (both kernels prepend them to their history, the
-    Python twin reads them through :meth:`evaluate`, as :class:`~.history.OrbitHistory`) and
-    the ``jumps`` whose breakpoints are still pending at the start. Before the first step, the
-    constant history ``y_hist`` (never looked up: the steps cover a delay and more).
+    Python twin reads them through :meth:`evaluate`, as :class:`~.history.OrbitHistory`), the
+    ``jumps`` before the start whose breakpoints may still be pending, and what the engine
+    schedules at the start (:func:`.integrator.start_windows`): ``windows``, the pending
+    breakpoint windows (end, start) of those jumps as the continuous run scheduled them
+    (widths included), and ``start_jump``, the jump of the impact the segment starts at (inf:
+    not at an impact, the start's breakpoints exact). Before the first step, the constant
+    history ``y_hist`` (never looked up: the steps cover a delay and more).
     """
 
-    def __init__(self, t0, h, y0, F, jumps, y_hist):
+    def __init__(self, t0, h, y0, F, jumps, y_hist, windows=(), start_jump=math.inf):
         self.t0 = np.array(t0, dtype=float)
         self.h = np.array(h, dtype=float)
         self.y0 = np.array(y0, dtype=float)
         self.F = np.array(F, dtype=float)
         self.jumps = tuple(float(j) for j in jumps)
+        self.windows = tuple((float(e), float(s)) for e, s in windows)
+        self.start_jump = float(start_jump)
         self.y_hist = np.array(y_hist, dtype=float)
         self._t0 = self.t0.tolist()
 
@@ -210,10 +218,12 @@ def _settings(system: Any, options: SolverOptions, keep: KeepEvents, loop_mode: 
             "(each segment overlaps the next by breakpoint_depth + 2 of them)",
         )
     # the engine's longest step (_Integrator.h_max): the last trial step that can reach the end
-    h_max = min(options.max_step or math.inf, T if delayed else math.inf, P / 4.0)
+    h_max = largest_step(system, options, delayed)
+    # the breakpoint windows of the jumps, as the engine schedules them (both twins)
+    tables = breakpoint_tables(pack_model(Dynamics(system)), h_max, options)
     return dict(
         P=P, T=T, span=span, delayed=delayed, W=W, sample_dt=sample_dt, segment=segment,
-        h_max=h_max, depth=options.breakpoint_depth,
+        h_max=h_max, depth=options.breakpoint_depth, tables=tables,
     )  # fmt: skip
 
 
@@ -270,14 +280,6 @@ def integrate_kept(
     DecimatedTrajectory
     """
     check_segmentable(system, loop_mode, supervisor)
-    if getattr(options, "adaptive_breakpoints", False):
-        raise ParameterError(
-            "keep",
-            "events",
-            "cannot run with SolverOptions(adaptive_breakpoints=True): a segment restarts "
-            "with the pending breakpoints at full depth, not the run's windows, so it would "
-            "not continue the run exactly; use the default breakpoints or keep='all'",
-        )
     cfg = _settings(system, options, keep, loop_mode)
     mu = keep.mu if keep.mu is not None else mu
     n = system.n_dof
@@ -417,7 +419,8 @@ def _boundary(local, seg, a, e, cfg, options, acc) -> tuple[int, float] | None:
         third = np.concatenate([ti[3:], np.full(min(3, ti.size), e)])
         ok &= ~_near(chatter_t, ti, third)
     marks = np.sort(np.concatenate([ti, ev_t]))
-    stops = _stops(acc.jumps + ti.tolist() + ev_t[kinds == EventKind.KICK].tolist(), cfg)
+    kicks = [(t, math.inf) for t in ev_t[kinds == EventKind.KICK].tolist()]
+    stops = _stops(acc.jumps + _impact_jumps(seg, np.ones(len(imp), bool)) + kicks, cfg)
     for k in np.nonzero(ok)[0][::-1]:
         i = int(np.searchsorted(local.t0, ti[k]))
         if i + 3 >= local.t0.size or local.t0[i] != ti[k]:
@@ -428,17 +431,40 @@ def _boundary(local, seg, a, e, cfg, options, acc) -> tuple[int, float] | None:
     return None
 
 
-def _stops(jumps: list[float], cfg: dict) -> np.ndarray:
-    """The scheduled stops the jumps t_j (and kicks) make: t_j + j T, j = 1 .. depth, sorted.
+def _stops(jumps: list[tuple[float, float]], cfg: dict) -> np.ndarray:
+    """The scheduled stops the jumps (t_j, dy_j) (and kicks) make, sorted.
 
-    Computed as the engine computes them (t_j + j T in floating point), so a step the engine
-    clipped to one ends exactly at an element; the kicks themselves are stops too.
+    The ends of their breakpoint windows (:func:`.integrator.jump_windows`: t_j + j T, or
+    t_j + j T + w for an impact's adaptive window), computed as the engine computes them, so a
+    step the engine clipped to one ends exactly at an element; the kicks themselves are stops
+    too.
     """
-    pts = [float(t) for t in jumps]
+    pts = [float(t) for t, _ in jumps]
     if cfg["delayed"]:
-        T = cfg["T"]
-        pts += [t + j * T for t in jumps for j in range(1, cfg["depth"] + 1)]
+        T, depth, tables, h_max = cfg["T"], cfg["depth"], cfg["tables"], cfg["h_max"]
+        for t, dy in jumps:
+            pts += [e for e, _ in jump_windows(t, dy, T, depth, tables, h_max)]
     return np.unique(np.array(pts, dtype=float))
+
+
+def _impact_jumps(seg: Trajectory, sel: np.ndarray) -> list[tuple[float, float]]:
+    """The impacts ``sel`` of a segment as jumps (t, dy), dy the engine's jump of the state.
+
+    The jump :func:`.integrator.jump_size` measures at an impact is its velocity's,
+    |v_plus - v_minus| (the position is set to the stop's, a change at round-off), or
+    v_minus where the mass rests on the stop after it (the end of a chatter sequence at its
+    accumulation point, whose row holds the v_plus of Newton's law): the velocity of the step
+    that starts there is zero.
+    """
+    imp = seg.impacts
+    n = seg.system.n_dof
+    out = []
+    for k in np.nonzero(sel)[0]:
+        t, vm, vp = float(imp.t[k]), float(imp.v_minus[k]), float(imp.v_plus[k])
+        i = int(np.searchsorted(seg.t0, t))
+        rests = i < seg.t0.size and seg.t0[i] == t and seg.y0[i][n + int(imp.dof[k])] == 0.0
+        out.append((t, vm if rests else abs(vp - vm)))
+    return out
 
 
 def _first_step(local: Trajectory, i: int, marks: np.ndarray, stops: np.ndarray) -> float | None:
@@ -481,7 +507,8 @@ def _plain_boundary(local, a, e, cfg, acc) -> tuple[int, float] | None:
         X = cfg["span"]
         if ev_t.size and _near(ev_t, np.array([b - X]), np.array([b + X]))[0]:
             continue
-        fs = _first_step(local, i, marks, _stops(acc.jumps + local.impacts.t.tolist(), cfg))
+        jumps = acc.jumps + _impact_jumps(local, np.ones(len(local.impacts), bool))
+        fs = _first_step(local, i, marks, _stops(jumps, cfg))
         if fs is not None:
             acc.inexact.append(float(b))
             return i, fs
@@ -495,7 +522,10 @@ class _Kept:
         self.W = W
         self.imp: list[np.ndarray] = []
         self.events: list[Event] = []
-        self.jumps: list[float] = list(getattr(initial, "jumps", ())) + [t_start]
+        # (t, dy): the jumps whose breakpoints may be pending (dy = inf: scheduled exactly)
+        self.jumps: list[tuple[float, float]] = [
+            (float(t), math.inf) for t in getattr(initial, "jumps", ())
+        ] + [(float(t_start), math.inf)]
         self.recent_events: list[float] = []
         self.recent_bad: list[float] = []
         self.n_steps = 0
@@ -545,9 +575,9 @@ class _Kept:
         self.recent_bad += [float(t) for t in imp.t[sel][bad]]
         self.recent_events = [t for t in self.recent_events if t >= horizon]
         self.recent_events += [float(ev.t) for ev in evs]
-        kicks = [float(ev.t) for ev in evs if ev.kind == EventKind.KICK]
-        self.jumps = [t for t in self.jumps if t >= horizon]
-        self.jumps += sorted([float(t) for t in imp.t[sel]] + kicks)
+        kicks = [(float(ev.t), math.inf) for ev in evs if ev.kind == EventKind.KICK]
+        self.jumps = [jump for jump in self.jumps if jump[0] >= horizon]
+        self.jumps += sorted(_impact_jumps(seg, sel) + kicks)
 
     def next_start(
         self, local: Trajectory, i: int, first_step: float, cfg: dict, y_hist: np.ndarray
@@ -558,10 +588,18 @@ class _Kept:
         ends = local.t0 + local.h
         # the steps back to one before the one holding b - T (lookups reach b - T - 4e-15 |t|)
         w0 = max(0, int(np.searchsorted(ends, b - T - 1e-12 * max(1.0, abs(b)))) - 1)
-        jumps = [t for t in self.jumps if t < b]
+        jumps = [jump for jump in self.jumps if jump[0] < b]
+        # the impact at b, if the segment starts at one (else an inexact restart: exact start)
+        start_jump = next((dy for t, dy in self.jumps if t == b), math.inf)
+        windows = []
+        if cfg["delayed"]:
+            T, depth, tables, h_max = cfg["T"], cfg["depth"], cfg["tables"], cfg["h_max"]
+            for t, dy in jumps:
+                windows += jump_windows(t, dy, T, depth, tables, h_max)
         hist = SegmentHistory(
-            local.t0[w0:i], local.h[w0:i], local.y0[w0:i], local.F[w0:i], jumps, y_hist
-        )
+            local.t0[w0:i], local.h[w0:i], local.y0[w0:i], local.F[w0:i],
+            [t for t, _ in jumps], y_hist, windows, start_jump,
+        )  # fmt: skip
         # a trial step cut at the segment's end (and an event step refined from it) is not the
         # continuous run's: compare the steps that start more than the longest step before it
         e = float(local.t_end)
