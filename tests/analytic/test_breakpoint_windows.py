@@ -28,6 +28,7 @@ from vibroimpact.engine.reference import reference_simulate
 
 RTOL, ATOL = tol.REFERENCE_RTOL, tol.REFERENCE_ATOL
 ADAPTIVE = vi.SolverOptions(adaptive_breakpoints=True)
+EXACT = vi.SolverOptions(adaptive_breakpoints=False)
 
 
 def _short_steps_to_impacts_off_breakpoints(tr, delay, depth) -> int:
@@ -60,7 +61,7 @@ def test_adaptive_breakpoints_cut_the_steps_shorter_than_a_nanosecond():
     """1-DOF paper run (q = -0.01, 150 s): 193 of 2026 steps were shorter than 1e-9 s with the
     full depth; with adaptive_breakpoints far fewer (56 of 1733 measured), and fewer steps."""
     model = vi.preset("paper-1dof", q=-0.01)
-    full = vi.simulate(model, 150.0)
+    full = vi.simulate(model, 150.0, options=EXACT)
     adaptive = vi.simulate(model, 150.0, options=ADAPTIVE)
     assert adaptive.status.ok
     assert np.sum(np.asarray(adaptive.h) < 1e-9) < 0.5 * np.sum(np.asarray(full.h) < 1e-9)
@@ -146,7 +147,7 @@ def test_the_tables_follow_the_error_bound():
             else:
                 err = h * _WEIGHT_BOUND * dy * g**j * math.exp(a * h) * w ** (j - 1)
                 assert err / math.factorial(j - 1) <= tol_ * (1 + 1e-9)
-    off = breakpoint_tables(MD, h, vi.SolverOptions())
+    off = breakpoint_tables(MD, h, EXACT)
     assert np.all(off[0] == -np.inf) and np.all(off[1] == 0.0)
 
 
@@ -185,7 +186,7 @@ def test_no_ramp_of_short_steps_after_a_clipped_step(engine):
     out: the start from rest takes a short first step by the initial-step estimate.
     """
     model = vi.preset("paper-1dof", q=-0.01)
-    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11)
+    opts = vi.SolverOptions(rtol=1e-8, atol=1e-11, adaptive_breakpoints=False)
     tr = vi.simulate(model, 150.0, options=opts, engine=engine)
     assert tr.status.ok and len(tr.impacts) > 60
     assert _short_steps_off_the_stops(tr, model.system().delay, opts.breakpoint_depth) == 0
@@ -233,6 +234,47 @@ def test_the_general_engine_refuses_adaptive_breakpoints():
     for engine in ("compiled", "python"):
         with pytest.raises(ParameterError, match="adaptive_breakpoints.*general-model engine"):
             vi.simulate(model, 10.0, options=ADAPTIVE, engine=engine)
+
+
+def test_the_default_is_adaptive_where_the_engine_can_bound_the_windows(tmp_path):
+    """``SolverOptions().adaptive_breakpoints`` is None: the built-in engines run as with True
+    (the same steps, to the bit, in both twins), the general-model engine as with False (the
+    same steps as the explicit False, no error), and None survives a file's options attribute.
+    A None read as False in the built-in engines, or as True in the general one (an error),
+    fails here; the accuracy of the default is the reference tests' (test_engine_vs_reference.py
+    runs the default options)."""
+    from pathlib import Path
+
+    from vibroimpact.io import load_trajectory
+    from vibroimpact.models.general import load_general_model
+
+    assert vi.SolverOptions().adaptive_breakpoints is None
+    model = vi.preset("paper-1dof", q=-0.01)
+    for engine in ("compiled", "python"):
+        default = vi.simulate(model, 40.0, engine=engine)
+        on = vi.simulate(model, 40.0, engine=engine, options=ADAPTIVE)
+        off = vi.simulate(model, 40.0, engine=engine, options=EXACT)
+        assert np.array_equal(default.h, on.h) and not np.array_equal(default.h, off.h)
+    general = load_general_model(
+        Path(__file__).resolve().parents[2] / "examples" / "paper_1dof.toml"
+    )
+    default = vi.simulate(general, 10.0)
+    off = vi.simulate(general, 10.0, options=EXACT)
+    assert np.array_equal(default.h, off.h)
+    for value in (None, True, False):
+        tr = vi.simulate(model, 5.0, options=vi.SolverOptions(adaptive_breakpoints=value))
+        back = load_trajectory(vi.save(tr, tmp_path / f"run_{value}.nc"))
+        assert back.options.adaptive_breakpoints is value
+
+
+@pytest.mark.parametrize("value", ["yes", 1, 0.0])
+def test_adaptive_breakpoints_must_be_true_false_or_none(value):
+    """Anything but True, False, None (or a numpy bool) is a ParameterError naming the option."""
+    from vibroimpact.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="adaptive_breakpoints.*True, False or None"):
+        vi.SolverOptions(adaptive_breakpoints=value)
+    assert vi.SolverOptions(adaptive_breakpoints=np.bool_(True)).adaptive_breakpoints is True
 
 
 def test_stick_and_reversal_schedule_breakpoints_so_friction_runs_reject_few_steps():

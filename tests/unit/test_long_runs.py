@@ -58,28 +58,26 @@ CASES = {
     ),
     # plastic impacts: the mass rests on the stop after every impact, released every period
     "plastic": (lambda: vi.preset("paper-1dof", s=-0.001, R=0.0), 1500.0, 200.0, {"x0": -0.002}),
-    # adaptive breakpoints: each impact's windows (depth and widths from its jump) carried
-    # across the restart, the restarting impact's own scheduled at the start
-    "1dof-adaptive": (
+    # The cases above run the default options, adaptive breakpoints: each impact's windows
+    # (depth and widths from its jump) carried across the restart, the restarting impact's own
+    # scheduled at its start. These run every breakpoint at full depth, exactly.
+    "1dof-exact": (
         lambda: vi.preset("paper-1dof", q=-0.01),
         600.0,
         100.0,
-        {"options": vi.SolverOptions(adaptive_breakpoints=True)},
+        {"options": vi.SolverOptions(adaptive_breakpoints=False)},
     ),
-    "2dof-adaptive": (
+    "2dof-exact": (
         lambda: vi.preset("paper-2dof"),
         3000.0,
         400.0,
-        {"options": vi.SolverOptions(adaptive_breakpoints=True)},
+        {"options": vi.SolverOptions(adaptive_breakpoints=False)},
     ),
-    # chatter sequences cut at their accumulation point, rest and release (the jump of an
-    # impact the mass rests after is v_minus; its windows are served before every boundary
-    # used here, so this case does not see that distinction)
-    "chatter-adaptive": (
+    "chatter-exact": (
         lambda: vi.preset("paper-1dof", s=-0.001),
         400.0,
         150.0,
-        {"x0": -0.002, "options": vi.SolverOptions(adaptive_breakpoints=True)},
+        {"x0": -0.002, "options": vi.SolverOptions(adaptive_breakpoints=False)},
     ),
 }
 
@@ -209,10 +207,10 @@ def test_the_overlap_check_sees_a_restart_without_its_adaptive_windows(monkeypat
     assert not _same_impacts(full, kept)
 
 
-def test_python_engine_segmented_adaptive_equals_the_compiled_continuous_run():
-    """The Python twin's restart schedules the same adaptive windows as the kernel's."""
+def test_python_engine_segmented_exact_equals_the_compiled_continuous_run():
+    """With every breakpoint exact (adaptive_breakpoints=False), as with the default below."""
     model = vi.preset("paper-1dof", q=-0.01)
-    opts = vi.SolverOptions(adaptive_breakpoints=True)
+    opts = vi.SolverOptions(adaptive_breakpoints=False)
     full = vi.simulate(model, t_end=200.0, engine="compiled", options=opts)
     kept = vi.simulate(
         model, t_end=200.0, engine="python", keep=KeepEvents(segment=90.0), options=opts

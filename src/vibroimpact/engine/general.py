@@ -443,14 +443,15 @@ def _options(options: Any, rtol: Any, atol: Any) -> SolverOptions:
     opts = options if options is not None else SolverOptions()
     if not isinstance(opts, SolverOptions):
         raise ParameterError("options", opts, "must be a SolverOptions")
-    if opts.adaptive_breakpoints:
+    if opts.adaptive_breakpoints is True:
         # the windows are bounded by the built-in models' coupling norms (breakpoint_tables);
         # a general model's right-hand side has no such bound, so every breakpoint is exact
+        # (None, the default, means exactly that here)
         raise ParameterError(
             "options.adaptive_breakpoints",
             True,
             "is not supported by the general-model engine (it schedules every breakpoint "
-            "t_j + m tau exactly): use SolverOptions(adaptive_breakpoints=False)",
+            "t_j + m tau exactly): use SolverOptions(adaptive_breakpoints=None or False)",
         )
     changes = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
     return dataclasses.replace(opts, **changes) if changes else opts

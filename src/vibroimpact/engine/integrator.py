@@ -127,7 +127,8 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
     atol / 100 (j - 1)! / (h Lambda g^j E) (:func:`window_width`). j = 1 (a jump of y' there)
     gets no width: a stage on the wrong side of it is an error of order h dy g whatever delta.
 
-    With ``options.adaptive_breakpoints`` off: tau = -inf and P = 0 (every j, exactly).
+    With ``options.adaptive_breakpoints`` False: tau = -inf and P = 0 (every j, exactly); None
+    (the default) is on here: the built-in models' coupling norms bound the windows.
 
     Parameters
     ----------
@@ -145,7 +146,7 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
     """
     depth = options.breakpoint_depth
     out = np.zeros((2, depth))
-    if not options.adaptive_breakpoints:
+    if options.adaptive_breakpoints is False:
         out[0] = -math.inf
         return out
     n = MD.shape[0]

@@ -58,17 +58,18 @@ class SolverOptions:
         Impacts with an incoming velocity below this [m/s] are reported as grazing by
         :func:`vibroimpact.analysis.find_grazing` (and ``Trajectory.grazing()``). Bookkeeping
         only: it does not change the integration.
-    adaptive_breakpoints : bool
+    adaptive_breakpoints : bool or None
         Schedule the breakpoints t_i + j T of an impact at t_i only while the jump they mark can
         matter: the jump in the j-th derivative there is bounded by |dy| (g h)^j e^(a h) / j!
         (dy the impact's jump of the state, g and a the row-sum norms of the delayed and the
         instantaneous coupling, h the largest step), and j is scheduled only while that bound
-        exceeds atol / 100 (at most ``breakpoint_depth``). False (the default): j = 1 ..
-        ``breakpoint_depth`` for every jump. The built-in models' engines (both twins) honour
-        it; the start, kicks and the loop switching keep the full depth. The general-model
-        engine and long runs (``keep='events'``) refuse it (ParameterError): a general model's
-        right-hand side has no coupling norms to bound the windows by, and a segment's restart
-        schedules its start's breakpoints at full depth, not the restarting impact's windows.
+        exceeds atol / 100 (at most ``breakpoint_depth``); a step boundary may miss j >= 2 by a
+        width that keeps the non-smooth part below atol / 100. The start, kicks and the loop
+        switching keep the full depth, exactly. False: j = 1 .. ``breakpoint_depth`` exactly
+        for every jump. None (the default): wherever the engine can bound the windows, i.e.
+        on in the built-in models' engines (both twins, long runs included) and off in the
+        general-model engine, whose right-hand side has no coupling norms to bound them by
+        (it refuses an explicit True with a ParameterError).
     """
 
     rtol: float = 1e-10
@@ -81,7 +82,7 @@ class SolverOptions:
     chatter_velocity: float = 1e-9
     accumulation: bool = True
     grazing_velocity: float = 1e-6
-    adaptive_breakpoints: bool = False
+    adaptive_breakpoints: bool | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "rtol", check_real("rtol", self.rtol, ge=1e-14, lt=1.0))
@@ -115,11 +116,14 @@ class SolverOptions:
         )
         if isinstance(self.adaptive_breakpoints, np.bool_):
             object.__setattr__(self, "adaptive_breakpoints", bool(self.adaptive_breakpoints))
-        if not isinstance(self.adaptive_breakpoints, bool):
+        if self.adaptive_breakpoints is not None and not isinstance(
+            self.adaptive_breakpoints, bool
+        ):
             raise ParameterError(
                 "adaptive_breakpoints",
                 self.adaptive_breakpoints,
-                f"must be True or False (got type {type(self.adaptive_breakpoints).__name__})",
+                "must be True, False or None (where the engine can bound the windows; got "
+                f"type {type(self.adaptive_breakpoints).__name__})",
             )
 
 
