@@ -11,13 +11,15 @@ O(impacts + events + (t_end - t_start) / sample_dt + one segment), whatever t_en
 engine's own state there:
 
 * at an impact time b of the previous segment, in free flight: the engine recomputes the
-  right-hand side there from the right and schedules the breakpoints b + j T itself, as a
-  continuous run does at an impact;
+  right-hand side there from the right and schedules the impact's breakpoint windows around
+  b + j T itself (from its jump, the history's ``start_jump``), as a continuous run does at an
+  impact;
 * its past is the previous segment's dense record over the last delay before b, passed as a
   tabulated initial history (:class:`SegmentHistory`, the form of the orbit-history start):
   the same steps, looked up with the same arithmetic;
-* the breakpoints still pending at b (the jumps of the last ``breakpoint_depth`` delays plus
-  j T) are the history's ``jumps``;
+* the breakpoint windows still pending at b (those of the jumps of the last
+  ``breakpoint_depth`` delays, as the continuous run scheduled them: with adaptive
+  breakpoints each impact's depth and widths from its jump) are the history's ``windows``;
 * its first step is the accepted length of the step that started at b (``first_step``): the
   length the continuous run went on with, whether or not it was reached after rejections; if
   that step was clipped to a breakpoint, the length of the first step after it that ends at no
