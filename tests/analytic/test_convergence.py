@@ -33,11 +33,15 @@ def errors(tr, ref):
 def test_fixed_step_error_falls_at_eighth_order(case):
     """Fixed step error falls at eighth order."""
     # tolerances so loose that the controller never shortens a step: every step is max_step
-    # (except where an event cuts it), so the error is C h^8 and halving h divides it by 256
+    # (except where an event cuts it), so the error is C h^8 and halving h divides it by 256.
+    # Every breakpoint exact: adaptive ones skip the j whose jump can matter less than
+    # atol / 100 (1e-4 here, far above this error), which then falls slower (ratio 27)
     model, ref = case
     errs = []
     for n_per_delay in (6, 12):
-        opts = vi.SolverOptions(rtol=1e-2, atol=1e-2, max_step=model.T / n_per_delay)
+        opts = vi.SolverOptions(
+            rtol=1e-2, atol=1e-2, max_step=model.T / n_per_delay, adaptive_breakpoints=False
+        )
         errs.append(errors(vi.simulate(model, 20.0, options=opts), ref))
     ratio_t = errs[0][0] / errs[1][0]
     ratio_v = errs[0][1] / errs[1][1]

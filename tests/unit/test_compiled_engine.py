@@ -358,8 +358,10 @@ def test_contact_runs_do_not_depend_on_the_impact_search_shortcut():
 
 
 def test_max_steps_in_a_contact_run():
+    # max_steps ~80 % of the run's steps (612 with the default adaptive breakpoints, 873 with
+    # every breakpoint exact: 700 was set for those), after its chatter and release events
     system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
-    opts = vi.SolverOptions(max_steps=700)
+    opts = vi.SolverOptions(max_steps=500)
     ref, fast = _both(system, 20.0, x0=[-0.001], options=opts)
     assert fast.status is vi.Status.MAX_STEPS and {"chatter", "release"} <= _kinds(ref)
     _assert_same_run(ref, fast)

@@ -127,8 +127,9 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
     atol / 100 (j - 1)! / (h Lambda g^j E) (:func:`window_width`). j = 1 (a jump of y' there)
     gets no width: a stage on the wrong side of it is an error of order h dy g whatever delta.
 
-    With ``options.adaptive_breakpoints`` False: tau = -inf and P = 0 (every j, exactly); None
-    (the default) is on here: the built-in models' coupling norms bound the windows.
+    With ``options.adaptive_breakpoints`` False, or where E or g^j overflow: tau = -inf and
+    P = 0 (every j, exactly); None (the default) is on here: the built-in models' coupling
+    norms bound the windows.
 
     Parameters
     ----------
@@ -152,14 +153,20 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
     n = MD.shape[0]
     g = max(float(np.sum(np.abs(MD[i, 2 * n : 4 * n]))) for i in range(n))
     a = max(1.0, max(float(np.sum(np.abs(MD[i, : 2 * n]))) for i in range(n)))
-    e = math.exp(a * h_max)
     tol = 0.01 * options.atol
-    bound = e
-    for j in range(1, depth + 1):
-        bound = bound * (g * h_max) / j  # (g h)^j E / j!
-        out[0, j - 1] = tol / bound if bound > 0.0 else math.inf
-        slope = h_max * _WEIGHT_BOUND * g**j * e / math.factorial(j - 1)
-        out[1, j - 1] = tol / slope if slope > 0.0 and j >= 2 else 0.0
+    try:
+        e = math.exp(a * h_max)
+        bound = e
+        for j in range(1, depth + 1):
+            bound = bound * (g * h_max) / j  # (g h)^j E / j!
+            out[0, j - 1] = tol / bound if bound > 0.0 else math.inf
+            slope = h_max * _WEIGHT_BOUND * g**j * e / math.factorial(j - 1)
+            out[1, j - 1] = tol / slope if slope > 0.0 and j >= 2 else 0.0
+    except OverflowError:
+        # E or g^j beyond the floats (h_max a quarter of a long period without a delay loop,
+        # or a stiff system): nothing bounds the windows, so every j is scheduled exactly
+        out[0] = -math.inf
+        out[1] = 0.0
     return out
 
 
