@@ -27,7 +27,9 @@ def test_a_long_chattering_run_grows_every_record_and_agrees_to_the_bit(loop, pe
     # s = -0.001: every period the mass chatters down onto the stop (some 20 impacts), rests and
     # is released, so the run's steps, impacts and events all outgrow their first arrays
     system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
-    options = dataclasses.replace(vi.SolverOptions(), rtol=1e-10)
+    # every breakpoint exact: the step count this run was sized for (2008 steps with the
+    # adaptive default, below the 8 * 256 the growth check needs)
+    options = dataclasses.replace(vi.SolverOptions(), rtol=1e-10, adaptive_breakpoints=False)
     args = dict(
         x0=np.array([-0.001]),
         v0=np.zeros(1),
