@@ -94,12 +94,12 @@ def plain_problem(model):
 
 # --------------------------------------------------------------------------------------------
 # one run of each tool: returns dict(impacts, x_end, ok, note, extra)
-def run_ours(model, t_end, rtol, engine, depth=None, adaptive=False):
+def run_ours(model, t_end, rtol, engine, depth=None, adaptive=None):
     kw = dict(rtol=rtol, atol=rtol * ATOL_FACTOR)
     if depth is not None:
         kw["breakpoint_depth"] = depth
-    if adaptive:
-        kw["adaptive_breakpoints"] = True
+    if adaptive is not None:  # None: the default (adaptive where the engine bounds the windows)
+        kw["adaptive_breakpoints"] = adaptive
     tr = vi.simulate(model, t_end, engine=engine, options=SolverOptions(**kw))
     ok = tr.status.ok
     return dict(
@@ -340,10 +340,13 @@ def run_case(key, spec, quick=False, log=print):
     vi.simulate(model, 1.0, engine="compiled")
 
     # --- the tight reference ---------------------------------------------------------------
-    ref_note = "our compiled engine, default options"
+    ref_note = "our compiled engine, every breakpoint exact (adaptive_breakpoints=False)"
     r_atol = REF_ATOL
     tr = vi.simulate(
-        model, t_end, engine="compiled", options=SolverOptions(rtol=REF_RTOL, atol=REF_ATOL)
+        model,
+        t_end,
+        engine="compiled",
+        options=SolverOptions(rtol=REF_RTOL, atol=REF_ATOL, adaptive_breakpoints=False),
     )
     if not tr.status.ok:
         ref_note = (
@@ -395,7 +398,10 @@ def run_case(key, spec, quick=False, log=print):
         t_end,
         engine="compiled",
         options=SolverOptions(
-            rtol=REF_RTOL / 10, atol=r_atol / 10, breakpoint_depth=tr.options.breakpoint_depth
+            rtol=REF_RTOL / 10,
+            atol=r_atol / 10,
+            breakpoint_depth=tr.options.breakpoint_depth,
+            adaptive_breakpoints=False,
         ),
     )
     if tr2.status.ok:
@@ -438,11 +444,11 @@ def run_case(key, spec, quick=False, log=print):
     )
     tools.append(
         (
-            "ours_compiled_adaptive",
-            "vibroimpact compiled (adaptive_breakpoints=True)",
+            "ours_compiled_exact",
+            "vibroimpact compiled (adaptive_breakpoints=False: every breakpoint exact)",
             "ours",
             rtols_main,
-            lambda rt: run_ours(model, t_end, rt, "compiled", adaptive=True),
+            lambda rt: run_ours(model, t_end, rt, "compiled", adaptive=False),
         )
     )
     tools.append(
@@ -638,7 +644,7 @@ def ratios(case):
     """Speed-up of our compiled engine at impact-time error 1e-9 against each competitor."""
     res = case["results"]
     out = {}
-    for ours in ("ours_compiled", "ours_compiled_adaptive", "ours_compiled_bp0"):
+    for ours in ("ours_compiled", "ours_compiled_exact", "ours_compiled_bp0"):
         if ours not in res:
             continue
         t_ours = res[ours]["at_target"]["interpolated"]
@@ -674,7 +680,7 @@ def plot(cases, path):
 
     styles = {
         "ours_compiled": dict(color="C0", marker="o", ls="-"),
-        "ours_compiled_adaptive": dict(color="C4", marker="o", ls="-."),
+        "ours_compiled_exact": dict(color="C4", marker="o", ls="-."),
         "ours_compiled_bp0": dict(color="C0", marker="s", ls="--"),
         "ours_python": dict(color="C9", marker="o", ls="-"),
         "scipy_dop853": dict(color="C3", marker="^", ls="-"),
