@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.429,
+ "child_start": 0.927,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.607
+   "seconds": 0.4
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.684
+   "seconds": 0.47
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.185
+   "seconds": 0.147
   },
   {
    "key": "_window_push",
@@ -35,28 +35,37 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.335
+   "seconds": 0.197
+  },
+  {
+   "key": "_add_impact_jump",
+   "name": "_add_impact_jump",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_window_push"
+   ],
+   "seconds": 0.216
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.146
+   "seconds": 0.092
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.56
+   "seconds": 0.285
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.116
+   "seconds": 0.111
   },
   {
    "key": "_contact",
@@ -65,7 +74,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.175
+   "seconds": 0.157
   },
   {
    "key": "lam_at",
@@ -75,7 +84,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.602
+   "seconds": 2.321
   },
   {
    "key": "_set_mask",
@@ -84,7 +93,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.078
+   "seconds": 0.072
   },
   {
    "key": "_row_add",
@@ -93,7 +102,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.183
+   "seconds": 0.142
   },
   {
    "key": "_flush",
@@ -102,7 +111,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.217
+   "seconds": 0.166
   },
   {
    "key": "_event",
@@ -112,7 +121,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.256
+   "seconds": 0.18
   },
   {
    "key": "_stick_slip",
@@ -125,14 +134,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.614
+   "seconds": 0.868
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.108
+   "seconds": 0.767
   },
   {
    "key": "_set_loop",
@@ -142,7 +151,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.692
+   "seconds": 0.356
   },
   {
    "key": "_leave",
@@ -151,21 +160,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.073
+   "seconds": 0.071
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.529
+   "seconds": 0.212
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.481
+   "seconds": 0.417
   },
   {
    "key": "_settle",
@@ -181,7 +190,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.669
+   "seconds": 1.019
   },
   {
    "key": "rhs",
@@ -191,7 +200,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 4.195
+   "seconds": 2.199
   },
   {
    "key": "initial_step",
@@ -200,7 +209,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.848
+   "seconds": 0.788
+  },
+  {
+   "key": "_grow_hist",
+   "name": "_grow_hist",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.253
   },
   {
    "key": "rk_step_dense",
@@ -210,21 +226,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 3.329
+   "seconds": 1.882
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.064
+   "seconds": 0.066
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.526
+   "seconds": 0.371
   },
   {
    "key": "_critical_points",
@@ -233,14 +249,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.361
+   "seconds": 0.265
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.837
+   "seconds": 0.526
   },
   {
    "key": "_first_impact_w",
@@ -250,7 +266,7 @@ PLAN = {
     "_critical_points",
     "brentq_poly"
    ],
-   "seconds": 1.196
+   "seconds": 0.822
   },
   {
    "key": "_event_g",
@@ -260,7 +276,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.43
+   "seconds": 0.865
   },
   {
    "key": "brentq_event",
@@ -269,7 +285,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.7
+   "seconds": 1.09
   },
   {
    "key": "_scan",
@@ -279,7 +295,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 1.149
+   "seconds": 0.715
   },
   {
    "key": "_release_g",
@@ -288,7 +304,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.711
+   "seconds": 0.506
   },
   {
    "key": "brentq_release",
@@ -297,7 +313,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.519
+   "seconds": 0.946
   },
   {
    "key": "_first_release",
@@ -307,7 +323,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.807
+   "seconds": 0.597
   },
   {
    "key": "rk_step",
@@ -316,7 +332,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.735
+   "seconds": 0.557
   },
   {
    "key": "brentq_gap",
@@ -325,7 +341,7 @@ PLAN = {
    "callees": [
     "rk_step"
    ],
-   "seconds": 0.965
+   "seconds": 1.045
   },
   {
    "key": "refine_impact",
@@ -335,7 +351,7 @@ PLAN = {
     "brentq_gap",
     "rk_step"
    ],
-   "seconds": 1.43
+   "seconds": 0.982
   },
   {
    "key": "dense",
@@ -344,14 +360,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.64
-  },
-  {
-   "key": "_grow_hist",
-   "name": "_grow_hist",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
-   "callees": [],
-   "seconds": 0.268
+   "seconds": 0.602
   },
   {
    "key": "_append",
@@ -360,7 +369,7 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 0.746
+   "seconds": 0.455
   },
   {
    "key": "step_to_event#0",
@@ -373,7 +382,7 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 2.408
+   "seconds": 1.489
   },
   {
    "key": "_update_supervisor",
@@ -383,21 +392,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 1.059
+   "seconds": 0.708
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.214
+   "seconds": 0.116
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.346
+   "seconds": 0.231
   },
   {
    "key": "_slip_jumped",
@@ -407,14 +416,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.8
+   "seconds": 0.325
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.128
+   "seconds": 0.076
   },
   {
    "key": "_accumulation_point",
@@ -423,7 +432,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.239
+   "seconds": 0.142
   },
   {
    "key": "_impact",
@@ -437,16 +446,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.742
-  },
-  {
-   "key": "_add_impact_jump",
-   "name": "_add_impact_jump",
-   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
-   "callees": [
-    "_window_push"
-   ],
-   "seconds": 0.437
+   "seconds": 1.303
   },
   {
    "key": "at_event",
@@ -466,14 +466,14 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 3.033
+   "seconds": 1.857
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.151
+   "seconds": 0.133
   },
   {
    "key": "at_stop",
@@ -487,7 +487,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.778
+   "seconds": 1.571
   },
   {
    "key": "finish",
@@ -496,7 +496,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.415
+   "seconds": 0.403
   },
   {
    "key": "step_to_event#1",
@@ -509,19 +509,21 @@ PLAN = {
     "refine_impact",
     "rk_step"
    ],
-   "seconds": 1.41
+   "seconds": 1.452
   },
   {
    "key": "run",
    "name": "run",
    "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
-    "_append",
+    "_add_impact_jump",
     "_finite",
     "_first_impact_w",
     "_first_release",
     "_flush",
     "_fs_state",
+    "_grow2",
+    "_grow_hist",
     "_lift",
     "_lift_unstuck",
     "_scan",
@@ -539,7 +541,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event#1"
    ],
-   "seconds": 8.476
+   "seconds": 6.644
   }
  ]
 }
