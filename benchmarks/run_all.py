@@ -326,6 +326,7 @@ def numba_compile_times(cold_repeats: int = 3):
         out["cold"]["loads"] = [d["load_before"] for d in colds if "error" not in d]
     else:
         out["cold"] = colds[0]
+    probe(None)  # primes the user cache (it may hold an earlier version's kernels)
     out["warm"] = probe(None)
     return out
 
@@ -708,11 +709,10 @@ def plot(cases, path):
         ax.set_ylabel("wall time (median) [s]")
         ax.set_title(case["title"], fontsize=10)
         ax.grid(True, which="major", alpha=0.3)
-        ax.legend(
-            fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, frameon=False
-        )
+        # one column under each panel: two columns of these labels overran the panels
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.12), frameon=False)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
 
 
