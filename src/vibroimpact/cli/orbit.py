@@ -50,7 +50,10 @@ def configure(p: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         help="start the shooting here: an impact at time T [s] in [0, P) with velocity V "
-        "[m/s] just before it (1-DOF), or the whole state before it; repeat once per impact",
+        "[m/s] just before it (1-DOF), or the whole state before it; repeat once per impact. "
+        "A general model (--config with type = 'general'): T:Y1,..,Yn[:EVENT[:MODE]], the "
+        "whole state just before each event of the period (a model without events: its "
+        "state at t = 0, Y1,..,Yn)",
     )
     general_arguments(p)
     p.add_argument(
