@@ -364,8 +364,15 @@ def run_processes(
         if clean:
             ex.shutdown(wait=True)
         else:
-            mine = [p for p in multiprocessing.active_children() if p.pid not in before]
-            _terminate_pool(ex, [*seen, *mine])
+            # again until none of the pool's children is left: a broken pool's management
+            # thread can still hold a worker neither table listed at the first look (seen
+            # once in a clean-clone CI run: a worker alive after WorkerLostError)
+            for _ in range(3):
+                mine = [p for p in multiprocessing.active_children() if p.pid not in before]
+                _terminate_pool(ex, [*seen, *mine])
+                seen = []
+                if not [p for p in multiprocessing.active_children() if p.pid not in before]:
+                    break
 
 
 def _salvage(futures: Iterable[Future]) -> Iterator[dict[str, Any]]:
