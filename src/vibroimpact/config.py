@@ -77,6 +77,7 @@ RUN_KEYS: tuple[str, ...] = (
     "engine",
     "keep",
     "sample_dt",
+    "breakpoints",
 )
 
 #: The valid keys of the ``[output]`` table.
@@ -88,6 +89,7 @@ KICK_KEYS: tuple[str, ...] = ("t", "dof", "dv", "dx")
 _LOOPS = ("on", "off", "supervised")
 _ENGINES = ("auto", "compiled", "python")
 _KEEPS = ("all", "events")
+_BREAKPOINTS = ("auto", "adaptive", "exact")
 
 
 @dataclass(frozen=True)
@@ -102,7 +104,7 @@ class RunConfig:
         The ``[run]`` table, checked: ``t_end`` (float), ``loop`` (str), ``x0``/``v0`` (tuple of
         float), ``state`` (dict of float, general models), ``kicks`` (tuple of
         :class:`~vibroimpact.Kick`), ``rtol``/``atol`` (float), ``engine`` (str), ``keep`` (str),
-        ``sample_dt`` (float); only the keys
+        ``sample_dt`` (float), ``breakpoints`` (str); only the keys
         the file gives.
     output : dict
         The ``[output]`` table, checked: ``out``/``plot`` (str), ``json``/``force`` (bool).
@@ -256,6 +258,14 @@ def _run_table(run: Any, source: str, general: bool) -> dict[str, Any]:
             if value not in _LOOPS:
                 raise ParameterError(
                     "run.loop", value, f"in {source}: must be one of: " + ", ".join(_LOOPS)
+                )
+            out[key] = value
+        elif key == "breakpoints":
+            if value not in _BREAKPOINTS:
+                raise ParameterError(
+                    "run.breakpoints",
+                    value,
+                    f"in {source}: must be one of: " + ", ".join(_BREAKPOINTS),
                 )
             out[key] = value
         elif key == "keep":

@@ -2,7 +2,8 @@
 
 ``vibroimpact simulate (--preset NAME | --config FILE.toml) [--set NAME=VALUE ...]
 [--x0 X,...] [--v0 V,...] [--state NAME=VALUE ...] [--t-end T] [--loop on|off|supervised]
-[--kick T:DOF:DV[:DX] ...] [--rtol R] [--atol A] [--engine auto|compiled|python]
+[--kick T:DOF:DV[:DX] ...] [--rtol R] [--atol A] [--breakpoints auto|adaptive|exact]
+[--engine auto|compiled|python]
 [--out FILE.nc|FILE.csv] [--force] [--plot FILE.png] [--json]``
 
 A config file may hold all of these (``[run]`` and ``[output]`` tables, see ``docs/cli.md``);
@@ -122,6 +123,14 @@ def configure(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rtol", type=float, metavar="R", default=None, help="relative tolerance")
     p.add_argument("--atol", type=float, metavar="A", default=None, help="absolute tolerance")
     p.add_argument(
+        "--breakpoints",
+        choices=("auto", "adaptive", "exact"),
+        default=None,
+        help="the delay's breakpoints t_i + j T after an impact: adaptive (each depth j only "
+        "while its jump can matter at the tolerance), exact (every j up to the depth), or auto "
+        "(default: adaptive in the built-in models' engines, exact for general models)",
+    )
+    p.add_argument(
         "--engine",
         choices=("auto", "compiled", "python"),
         default=None,
@@ -154,6 +163,20 @@ def _states(model: Any, values: Any) -> dict[str, float] | None:
     """``values`` (a state vector) as ``{state name: value}`` for a general model, else a list."""
     row = [float(v) for v in values]
     return dict(zip(model.states, row, strict=True)) if is_general(model) else None
+
+
+def _breakpoints(opts: Any, general: bool) -> str | None:
+    """How the run placed its breakpoints: 'adaptive' or 'exact' (None without options).
+
+    ``adaptive_breakpoints=None`` is adaptive in the built-in models' engines and exact in the
+    general engine (:class:`~vibroimpact.engine.options.SolverOptions`).
+    """
+    flag = getattr(opts, "adaptive_breakpoints", "missing")
+    if flag == "missing":
+        return None
+    if flag is None:
+        flag = not general
+    return "adaptive" if flag else "exact"
 
 
 def _event_row(ev: Any, traj: Any) -> dict[str, Any]:
@@ -294,6 +317,7 @@ def simulate_summary(
         "tolerances": {
             "rtol": getattr(opts, "rtol", None),
             "atol": getattr(opts, "atol", None),
+            "breakpoints": _breakpoints(opts, general),
         },
         "settling_time": _settling(traj, settling),
         "loop_intervals": [[float(a), float(b)] for a, b in traj.loop_intervals],
@@ -452,6 +476,7 @@ def _resolve(args: argparse.Namespace) -> dict[str, Any]:
         "kicks": tuple(parse_kick(k) for k in args.kick) if args.kick else run.get("kicks", ()),
         "rtol": _setting(args, run, "rtol", None),
         "atol": _setting(args, run, "atol", None),
+        "breakpoints": _setting(args, run, "breakpoints", "auto"),
         "engine": _setting(args, run, "engine", "auto"),
         "out": args.out if args.out is not None else output.get("out"),
         "plot": args.plot if args.plot is not None else output.get("plot"),
@@ -469,6 +494,10 @@ def _simulate(r: dict[str, Any]) -> Any:
 
     model = r["model"]
     kw: dict[str, Any] = dict(rtol=r["rtol"], atol=r["atol"], engine=r["engine"])
+    if r["breakpoints"] != "auto":
+        from ..engine.options import SolverOptions
+
+        kw["options"] = SolverOptions(adaptive_breakpoints=r["breakpoints"] == "adaptive")
     if r["keep"] == "events":
         from ..engine.longrun import KeepEvents
 
