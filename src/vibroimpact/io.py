@@ -1032,9 +1032,8 @@ def save_kept_run(run: Any, path: str | os.PathLike) -> Path:
     :func:`vibroimpact.engine.longrun.save_kept` writes what the run kept; a run started on a
     periodic orbit (``simulate(..., history=orbit, keep="events")``, a tabulated history) also
     gets that orbit, stored as a Trajectory's file stores it (:func:`_history_variables`), and
-    whether the kept tail starts on it (a run shorter than its last delay). The file is
-    written once, atomically: the kept run goes to the final file's temporary, which then
-    takes the history and replaces ``path``. :func:`load_kept_run` reads it back.
+    whether the kept tail starts on it (a run shorter than its last delay): one dataset, written
+    once and atomically (:func:`write_netcdf`). :func:`load_kept_run` reads it back.
 
     Parameters
     ----------
@@ -1053,25 +1052,16 @@ def save_kept_run(run: Any, path: str | os.PathLike) -> Path:
     """
     import dataclasses
 
-    from .engine.longrun import save_kept
+    from .engine.longrun import kept_dataset, save_kept
 
     path = Path(path)
     if getattr(run, "history", None) is None:
         return save_kept(run, path)
     variables, attrs = _history_variables(run)  # refuses a history it cannot store
     on_initial = run.tail.history is run.history
-    bare = dataclasses.replace(
-        run,
-        history=None,
-        tail=dataclasses.replace(run.tail, history=None) if on_initial else run.tail,
-    )
-    with atomic_path(path) as tmp:
-        save_kept(bare, tmp)
-        ds = open_result(tmp, "kept run")
-        ds = ds.assign(variables)
-        ds.attrs.update({**attrs, "tail_history": "initial" if on_initial else "none"})
-        write_netcdf(ds, tmp)
-    return path
+    ds = kept_dataset(dataclasses.replace(run, history=None)).assign(variables)
+    ds.attrs.update({**attrs, "tail_history": "initial" if on_initial else "none"})
+    return write_netcdf(ds, path)
 
 
 def load_kept_run(path: str | os.PathLike) -> Any:
@@ -1089,10 +1079,11 @@ def load_kept_run(path: str | os.PathLike) -> Any:
     """
     import dataclasses
 
-    from .engine.longrun import load_kept
+    from .engine.longrun import kept_from_dataset
 
-    run = load_kept(path)
+    path = Path(path)
     ds = open_result(path, "kept run")
+    run = kept_from_dataset(ds, path)
     if ds.attrs.get("history", "constant") == "constant":
         return run
     history = _history_from(ds, float(run.t_start), float(run.system.delay))

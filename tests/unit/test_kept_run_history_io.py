@@ -58,3 +58,20 @@ def test_a_kept_run_without_a_history_still_loads_without_one(tmp_path):
     run = vi.simulate(model, 30.0, keep="events")
     back = vi.load(vi.save(run, tmp_path / "kept.nc"))
     assert back.history is None and _same_impacts(back, run)
+
+
+def test_a_kept_run_from_an_orbit_is_written_once_and_read_once(started_on_orbit, tmp_path):
+    """One dataset written once (the history's variables joined before the write, not a file
+    written, reopened and rewritten) and one file opened on load; the loaded run is the saved
+    one (the round trip above). Fails on a save that writes the kept part first."""
+    from unittest import mock
+
+    from vibroimpact import io
+
+    _, _, run = started_on_orbit
+    with mock.patch.object(io, "write_netcdf", wraps=io.write_netcdf) as w:
+        path = vi.save(run, tmp_path / "kept.nc")
+    assert w.call_count == 1
+    with mock.patch.object(io, "open_result", wraps=io.open_result) as o:
+        back = vi.load(path)
+    assert o.call_count == 1 and _same_impacts(back, run)

@@ -815,7 +815,9 @@ def save_kept(run: DecimatedTrajectory, path: str | os.PathLike) -> Path:
 
     The impacts, the events, the trace (``sample_t``, ``sample_y``), the dense record of the
     last delay (``tail_*``), the status, the settling time, the system and the provenance
-    attributes; :func:`load_kept` reads it back.
+    attributes (:func:`kept_dataset`); :func:`load_kept` reads it back. A run started on a
+    periodic orbit's history is written with that history by
+    :func:`vibroimpact.io.save_kept_run`.
 
     Parameters
     ----------
@@ -827,6 +829,31 @@ def save_kept(run: DecimatedTrajectory, path: str | os.PathLike) -> Path:
     -------
     Path
     """
+    from .. import io
+
+    if isinstance(run, DecimatedTrajectory) and run.history is not None:
+        raise ParameterError(
+            "run",
+            "history",
+            "started on a tabulated history: written with it by vibroimpact.io.save_kept_run",
+        )
+    return io.write_netcdf(kept_dataset(run), path)
+
+
+def kept_dataset(run: DecimatedTrajectory) -> Any:
+    """The dataset :func:`save_kept` writes: what the run kept, without its initial history.
+
+    A run started on a tabulated history (``run.history``) gives the same variables; the
+    history's own variables are :func:`vibroimpact.io.save_kept_run`'s to add.
+
+    Parameters
+    ----------
+    run : DecimatedTrajectory
+
+    Returns
+    -------
+    xarray.Dataset
+    """
     import xarray as xr
 
     from .. import io
@@ -834,11 +861,9 @@ def save_kept(run: DecimatedTrajectory, path: str | os.PathLike) -> Path:
 
     if not isinstance(run, DecimatedTrajectory):
         raise ParameterError("run", type(run).__name__, "must be a DecimatedTrajectory")
-    if run.history is not None:
-        raise ParameterError(
-            "run", "history", "started on a tabulated history: not saved by this format yet"
-        )
     tail = run.tail
+    if tail.history is not None:  # the tail's own steps are what the file keeps of it
+        tail = dataclasses.replace(tail, history=None)
     n2 = run.sample_y.shape[1]
     # the tail as a dense trajectory gives the system's variables and attributes
     full = io.trajectory_dataset(tail)
@@ -887,7 +912,7 @@ def save_kept(run: DecimatedTrajectory, path: str | os.PathLike) -> Path:
         }
     )
     ds.attrs = attrs
-    return io.write_netcdf(ds, path)
+    return ds
 
 
 def load_kept(path: str | os.PathLike) -> DecimatedTrajectory:
@@ -902,15 +927,33 @@ def load_kept(path: str | os.PathLike) -> DecimatedTrajectory:
     DecimatedTrajectory
         Equal to the run saved (the same arrays, to the bit).
     """
+    from .. import io
+
+    path = Path(path)
+    return kept_from_dataset(io.open_result(path, "kept run"), path)
+
+
+def kept_from_dataset(ds: Any, path: str | os.PathLike) -> DecimatedTrajectory:
+    """The kept run a dataset of :func:`kept_dataset` holds (``path``: for messages).
+
+    Its ``history`` is None: :func:`vibroimpact.io.load_kept_run` restores an orbit history.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+    path : str or path-like
+
+    Returns
+    -------
+    DecimatedTrajectory
+    """
     import json
 
     from .. import io
     from ..analysis.settling import SettlingTime
     from ..serialize import rebuild_model
 
-    path = Path(path)
-    ds = io.open_result(path, "kept run")
-    io.check_format(ds, path, KEPT_FORMAT, KEPT_VERSION, "kept run")
+    io.check_format(ds, Path(path), KEPT_FORMAT, KEPT_VERSION, "kept run")
     a = ds.attrs
 
     def arr(name: str, dtype: Any = float) -> np.ndarray:
