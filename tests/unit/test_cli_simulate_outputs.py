@@ -107,7 +107,8 @@ def test_simulate_json_grazing_engine_steps_tolerances_start(chatter_run, capsys
         "rejected": tr.info["n_rejected"],
         "function_evaluations": tr.info["n_fev"],
     }
-    assert got["tolerances"] == {"rtol": 1e-10, "atol": 1e-12}  # SolverOptions' documented defaults
+    # SolverOptions' documented defaults; a built-in model's breakpoints are adaptive by default
+    assert got["tolerances"] == {"rtol": 1e-10, "atol": 1e-12, "breakpoints": "adaptive"}
     assert got["start"] == {"t": 0.0, "x0": [0.0], "v0": [0.0]}
     assert got["loop"] == "on" and got["kicks"] == [] and got["terminal"] is None
 
