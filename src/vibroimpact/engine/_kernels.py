@@ -1538,7 +1538,7 @@ def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
             p = tables[1, jj - 1]
             if jj > 1 and p != 0.0:
                 x = p / dy
-                w = x if jj == 2 else math.sqrt(min(x, 1.0))
+                w = x if jj == 2 else min(x, 1.0) ** (1.0 / (jj - 1))
                 w = min(w, 0.5 * h_max)
             heap = _window_push(heap, nbh[0], b + w, b - w)
             nbh[0] += 1
