@@ -151,6 +151,58 @@ def test_the_tables_follow_the_error_bound():
     assert np.all(off[0] == -np.inf) and np.all(off[1] == 0.0)
 
 
+def test_the_windows_are_as_wide_as_the_bound_allows():
+    """The width w of j >= 2 is the largest the bound of test_the_tables_follow_the_error_bound
+    allows (to rounding): 1 + 1e-9 times it exceeds atol / 100, unless w is capped at
+    h_max / 2 or the bound's root is beyond 1 s. The 2-DOF paper system, where every j up to
+    the depth is scheduled (its coupling is stronger: the thresholds are ~1e-14 .. 1e-7).
+    On the old code, which took the square root for every j >= 3 (a lower bound of the
+    (j - 1)-th root), it fails at j = 4: its width was ~80 times below the bound's."""
+    import math
+
+    from vibroimpact.engine.dynamics import Dynamics, pack_model
+    from vibroimpact.engine.integrator import _WEIGHT_BOUND
+
+    system = vi.preset("paper-2dof", q=-0.05).system()
+    MD = pack_model(Dynamics(system))
+    h = largest_step(system, ADAPTIVE, True)
+    tables = breakpoint_tables(MD, h, ADAPTIVE)
+    n = system.n_dof
+    g = max(np.abs(MD[i, 2 * n : 4 * n]).sum() for i in range(n))
+    a = max(1.0, max(np.abs(MD[i, : 2 * n]).sum() for i in range(n)))
+    tol_ = 0.01 * ADAPTIVE.atol
+    checked = 0
+    for dy in (1e-4, 1e-2, 1.0):
+        for j in range(2, ADAPTIVE.breakpoint_depth + 1):
+            w = window_width(j, dy, tables, h)
+            if w >= 0.5 * h or w >= 1.0:
+                continue
+            wider = w * (1.0 + 1e-9)
+            err = h * _WEIGHT_BOUND * dy * g**j * math.exp(a * h) * wider ** (j - 1)
+            assert err / math.factorial(j - 1) > tol_, (j, dy, w)
+            checked += 1
+    assert checked >= 15
+
+
+def test_the_2dof_run_stops_at_few_breakpoints_next_to_its_impacts():
+    """2-DOF paper run (q = -0.05, 200 s, default options): steps shorter than 1e-3 s (the
+    median step is ~0.2 s) that end at no impact, after the first impact, at most 3 per
+    impact. Reason: the breakpoints t_k + j T of the earlier impacts fall 1e-7 .. 1e-4 s from
+    each impact (the orbit's drift from period to period); j = 1 has no window, j = 2 and
+    j = 3 have windows narrower than that drift (below 1e-14 s and ~5e-8 s at the default
+    atol), so each may cost a short step of its own; the windows of j >= 4, as wide as the
+    bound allows (1e-5 s and wider), are served by those stops. Measured 49 for 25 impacts
+    (2.0 an impact); the old code, whose windows of j >= 4 were a square root of the bound's
+    ratio (up to ~100 times narrower), 87 (3.5 an impact), with 961 steps instead of 911."""
+    model = vi.preset("paper-2dof", q=-0.05)
+    tr = vi.simulate(model, 200.0)
+    assert tr.status.ok
+    h, t0, ti = np.asarray(tr.h), np.asarray(tr.t0), np.asarray(tr.impacts.t)
+    assert ti.size >= 20
+    short = (h < 1e-3) & (t0 >= ti[0]) & ~np.isin(t0 + h, ti)
+    assert int(short.sum()) <= 3 * ti.size
+
+
 def _stops(tr, delay: float, depth: int) -> np.ndarray:
     """The times a run must stop at: its impacts, the breakpoints t_i + j T of the start and
     of the impacts (computed as the engine does), and t_end."""
