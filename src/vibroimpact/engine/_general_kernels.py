@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "35b23422fa1e792fae2922290f081601cdd201c0d468d5eb80f8afccaa6b1e94"
+DEPENDENCY_HASH = "f160cbf413d1dcb42d8afb7237d00f91424ced7887707819624e13993fb52dba"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
