@@ -106,7 +106,8 @@ def test_adaptive_breakpoints_agree_with_the_reference(name, overrides, t_end):
 def test_both_twins_make_the_same_breakpoint_decisions(name, overrides, t_end, kicks, x0):
     """The compiled engine and the Python engine with adaptive_breakpoints: the same steps,
     impacts and interpolants, to the bit (the windows are built from the same tables with
-    correctly rounded operations only)."""
+    correctly rounded operations and the libm ``pow`` both twins also take the step factor
+    with)."""
     model = vi.preset(name, **overrides)
     kw = dict(options=ADAPTIVE, kicks=kicks, x0=x0)
     fast = vi.simulate(model, t_end, engine="compiled", **kw)
