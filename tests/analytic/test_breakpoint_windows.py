@@ -158,7 +158,7 @@ def test_the_windows_are_as_wide_as_the_bound_allows():
     h_max / 2 or the bound's root is beyond 1 s. The 2-DOF paper system, where every j up to
     the depth is scheduled (its coupling is stronger: the thresholds are ~1e-14 .. 1e-7).
     On the old code, which took the square root for every j >= 3 (a lower bound of the
-    (j - 1)-th root), it fails at j = 4: its width was ~80 times below the bound's."""
+    (j - 1)-th root), it fails at j = 4: its widths were 70 to 300 times below the bound's."""
     import math
 
     from vibroimpact.engine.dynamics import Dynamics, pack_model

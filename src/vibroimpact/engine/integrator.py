@@ -177,9 +177,9 @@ def window_width(j: int, dy: float, tables: np.ndarray, h_max: float) -> float:
     j = 2, for j >= 3 the (j - 1)-th root of min(P / dy, 1) (``x ** (1 / (j - 1))``, the
     power the step factor ``err ** ERR_EXP`` also takes in both twins: the same libm ``pow``,
     the same bits), at most h_max / 2; 0 for j = 1 or P = 0. Not the square root for every
-    j >= 3, also a lower bound where x < 1: it makes the windows of j >= 4 up to ~100 times
-    narrower than the bound allows, and on the 2-DOF paper run the breakpoints of the last
-    impacts, 1e-7 .. 1e-4 s after the next impact, then each take a step of their own.
+    j >= 3, also a lower bound where x < 1: it makes the windows of j >= 4 tens to hundreds
+    of times narrower than the bound allows, and on the 2-DOF paper run the breakpoints of
+    the last impacts, 1e-7 .. 1e-4 s after the next impact, then each take a step of their own.
     """
     p = tables[1, j - 1]
     if j == 1 or p == 0.0:
