@@ -159,6 +159,190 @@ def candidate_rows(g, dbern):
 
 
 @njit(cache=True, error_model="numpy")
+def gap_rows(t0, h, y0, F, d, t_from):
+    """The steps with ``t0 + h >= t_from`` (and ``t0 <= inf``) and their stacked coefficients.
+
+    As :mod:`vibroimpact.analysis.grazing`'s ``np.nonzero((t0 + h >= t_from) & (t0 <= inf))``
+    and ``np.concatenate([y0[rows, d][:, None], F[rows, :, d]], axis=1)`` (C order, (N, 8)).
+    """
+    n = t0.shape[0]
+    rows = np.empty(n, dtype=np.int64)
+    m = 0
+    for k in range(n):
+        if t0[k] + h[k] >= t_from and t0[k] <= np.inf:
+            rows[m] = k
+            m += 1
+    stacked = np.empty((m, F.shape[1] + 1))
+    for r in range(m):
+        stacked[r, 0] = y0[rows[r], d]
+        for i in range(F.shape[1]):
+            stacked[r, i + 1] = F[rows[r], i, d]
+    return rows[:m], stacked
+
+
+@njit(cache=True, error_model="numpy")
+def gap_from_power(stacked, coef, side, position):
+    """The gap ``g`` and its derivative's coefficients ``dg`` from ``stacked @ POWER_MATRIX.T``.
+
+    analysis.grazing's ``g = -side * coef``, ``g[:, 0] = side * (position - y0)`` (``y0``:
+    ``stacked[:, 0]``) and numpy's polyder ``g[:, 1:] * arange(1, 8)``, element by element.
+    """
+    n, w = coef.shape
+    g = np.empty((n, w))
+    dg = np.empty((n, w - 1))
+    for r in range(n):
+        g[r, 0] = side * (position - stacked[r, 0])
+        for i in range(1, w):
+            g[r, i] = -side * coef[r, i]
+            dg[r, i - 1] = g[r, i] * float(i)
+    return g, dg
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _nan_max(a, b):
+    """The maximum of two floats as numpy.maximum (NaN if either is; ``b`` if they are equal)."""
+    if a > b or np.isnan(a):
+        return a
+    return b
+
+
+@njit(cache=True, error_model="numpy")
+def gap_candidates(g, bern, dbern):
+    """analysis.grazing's candidate steps: their row indices and lower bounds of the gap.
+
+    The rows kept by :func:`candidate_rows`; for each, ``max(g0 - sum|g_1..g_7|, min(bern) -
+    1e-14 max|bern|)`` as numpy's expressions (NaN propagated; the sum left to right from 0,
+    as numpy's for fewer than 8 terms).
+    """
+    keep = candidate_rows(g, dbern)
+    n = 0
+    for r in range(keep.shape[0]):
+        if keep[r]:
+            n += 1
+    idx = np.empty(n, dtype=np.int64)
+    lower = np.empty(n)
+    m = 0
+    for r in range(keep.shape[0]):
+        if not keep[r]:
+            continue
+        s = 0.0
+        for i in range(1, g.shape[1]):
+            s += abs(g[r, i])
+        size = abs(bern[r, 0])
+        small = bern[r, 0]
+        for i in range(1, bern.shape[1]):
+            size = _nan_max(abs(bern[r, i]), size)
+            small = -_nan_max(-bern[r, i], -small)
+        idx[m] = r
+        lower[m] = _nan_max(g[r, 0] - s, small - 1e-14 * size)
+        m += 1
+    return idx, lower
+
+
+@njit(cache=True, error_model="numpy")
+def gap_derivatives(g, bern5):
+    """The gap's derivatives and whether each step's gap is concave.
+
+    numpy's polyder of each row, twice (``dc = g[:, 1:] * arange(1, 8)``, ``ddc`` likewise),
+    and ``concave``: the Bernstein coefficients ``bern5 @ ddc`` of the second derivative all
+    below ``-1e-12 sum|ddc|`` (a proof that the gap has no minimum on the step; its margin
+    dwarfs the rounding of these sums, so their order does not matter).
+    """
+    n, w = g.shape
+    dc = np.empty((n, w - 1))
+    ddc = np.empty((n, w - 2))
+    concave = np.zeros(n, dtype=np.bool_)
+    for r in range(n):
+        for i in range(1, w):
+            dc[r, i - 1] = g[r, i] * float(i)
+        for i in range(1, w - 1):
+            ddc[r, i - 1] = dc[r, i] * float(i)
+        s = 0.0
+        for i in range(w - 2):
+            s += abs(ddc[r, i])
+        top = -np.inf
+        for k in range(w - 2):
+            b = 0.0
+            for i in range(w - 2):
+                b += bern5[k, i] * ddc[r, i]
+            if b > top or np.isnan(b):
+                top = b
+        concave[r] = top < -1e-12 * s
+    return dc, ddc, concave
+
+
+@njit(cache=True, error_model="numpy")
+def gap_minima(crit, g, ddc, t0, h, released):
+    """analysis.grazing's tests of each critical point: the interior minima, gap >= 0.
+
+    ``crit``: the roots of each row's derivative (NaN padded). A root counts if it is real
+    (``|imag| < 1e-10``) in ``[-1e-12, 1)``, clipped to [0, 1] (numpy's clip), not within 1e-3
+    after a release (a step starting at a time in the sorted ``released``), with a gap
+    ``polyval(th, g) >= 0`` (or NaN) and a curvature ``polyval(th, ddc) > 0`` (or NaN), in
+    numpy's row-major order. Returns (row, t, gap).
+    """
+    n, m = crit.shape
+    rows = np.empty(n * m, dtype=np.int64)
+    ts = np.empty(n * m)
+    gms = np.empty(n * m)
+    k = 0
+    for r in range(n):
+        after = False
+        for x in released:
+            if x == t0[r]:
+                after = True
+        for c in range(m):
+            z = crit[r, c]
+            if not (abs(z.imag) < 1e-10 and z.real >= -1e-12 and z.real < 1.0):
+                continue
+            th = z.real if z.real >= 0.0 else 0.0
+            th = th if th <= 1.0 else 1.0
+            if after and th < 1e-3:
+                continue
+            gm = g[r, g.shape[1] - 1] + th * 0
+            for i in range(2, g.shape[1] + 1):
+                gm = g[r, g.shape[1] - i] + gm * th
+            cv = ddc[r, ddc.shape[1] - 1] + th * 0
+            for i in range(2, ddc.shape[1] + 1):
+                cv = ddc[r, ddc.shape[1] - i] + cv * th
+            if gm < 0.0 or cv <= 0.0:
+                continue
+            rows[k] = r
+            ts[k] = t0[r] + th * h[r]
+            gms[k] = gm
+            k += 1
+    return rows[:k], ts[:k], gms[:k]
+
+
+@njit(cache=True, error_model="numpy")
+def closest_search(order, lower, row, t, gm, t_from, tol, best):
+    """analysis.grazing's verdicts from the candidate steps' minima (row, t, gap).
+
+    ``near``: a minimum at ``t >= t_from`` within ``tol`` on a step whose lower bound is within
+    ``tol`` (find_grazing's near-grazing flight); the closest approach: the steps in ``order``
+    (their lower bounds ascending), each step's smallest minimum at ``t >= t_from`` (numpy's
+    minimum.at), until a lower bound exceeds the best so far (Python's min). Returns
+    (best, near).
+    """
+    per_step = np.full(lower.shape[0], np.inf)
+    near = False
+    for i in range(row.shape[0]):
+        if not t_from <= t[i]:
+            continue
+        r = row[i]
+        if gm[i] <= tol and lower[r] <= tol:
+            near = True
+        if not (per_step[r] < gm[i] or np.isnan(per_step[r])):
+            per_step[r] = gm[i]
+    for k in order:
+        if best < np.inf and lower[k] > best:
+            break
+        if per_step[k] < best:
+            best = per_step[k]
+    return best, near
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 

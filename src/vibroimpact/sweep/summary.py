@@ -260,6 +260,14 @@ def _candidates(traj: Any, st: Any, t_from: float) -> tuple[np.ndarray, np.ndarr
     ascending power coefficients in theta and a lower bound of the gap on each.
     """
     d = st.dof
+    k = _kernels()
+    if k is not None:  # the same products (numpy's, on the same arrays), the rest in numba
+        rows, stacked = k.gap_rows(traj.t0, traj.h, traj.y0, traj.F, d, float(t_from))
+        g, dg = k.gap_from_power(
+            stacked, stacked @ POWER_MATRIX.T, float(st.side), float(st.position)
+        )
+        keep, lower = k.gap_candidates(g, g @ _BERNSTEIN_7.T, dg @ _BERNSTEIN_6.T)
+        return rows[keep], g[keep], lower
     rows = np.nonzero((traj.t0 + traj.h >= t_from) & (traj.t0 <= np.inf))[0]
     y0 = traj.y0[rows, d]
     stacked = np.concatenate([y0[:, None], traj.F[rows, :, d]], axis=1)
@@ -268,13 +276,9 @@ def _candidates(traj: Any, st: Any, t_from: float) -> tuple[np.ndarray, np.ndarr
     bern = g @ _BERNSTEIN_7.T
     dg = g[:, 1:] * np.arange(1, g.shape[1])
     dbern = dg @ _BERNSTEIN_6.T
-    k = _kernels()
-    if k is None:
-        margin = 1e-9 * np.max(np.abs(dbern), axis=1, keepdims=True)
-        monotone = np.all(dbern > margin, axis=1) | np.all(dbern < -margin, axis=1)
-        keep = np.any(g[:, 1:] != 0.0, axis=1) & ~monotone
-    else:
-        keep = k.candidate_rows(g, dbern)
+    margin = 1e-9 * np.max(np.abs(dbern), axis=1, keepdims=True)
+    monotone = np.all(dbern > margin, axis=1) | np.all(dbern < -margin, axis=1)
+    keep = np.any(g[:, 1:] != 0.0, axis=1) & ~monotone
     # the lower bound of the kept steps only: row by row (a maximum, a minimum and a sum of
     # seven terms in one order), the same numbers as over all the steps
     g, bern = g[keep], bern[keep]
@@ -328,19 +332,27 @@ def _minima(
     not within 1e-3 of a release from the stop, a gap >= 0 and a positive curvature), on all
     of them at once.
     """
-    dc = g[:, 1:] * np.arange(1, g.shape[1])  # numpy.polynomial's polyder, row by row
-    ddc = dc[:, 1:] * np.arange(1, dc.shape[1])
     # a step whose gap is concave on [0, 1] has no minimum: its second derivative's Bernstein
     # coefficients lie below -1e-12 of the sum of its |coefficients|, far beyond the rounding
     # of those coefficients and of Horner's value at any root in [0, 1] (< 1e-14 of that sum),
     # so the curvature test rejects every critical point there: no roots needed
-    concave = np.max(ddc @ _BERNSTEIN_5.T, axis=1) < -1e-12 * np.sum(np.abs(ddc), axis=1)
+    k = _kernels()
+    if k is not None:
+        dc, ddc, concave = k.gap_derivatives(g, _BERNSTEIN_5)
+    else:
+        dc = g[:, 1:] * np.arange(1, g.shape[1])  # numpy.polynomial's polyder, row by row
+        ddc = dc[:, 1:] * np.arange(1, dc.shape[1])
+        concave = np.max(ddc @ _BERNSTEIN_5.T, axis=1) < -1e-12 * np.sum(np.abs(ddc), axis=1)
     crit = np.full((g.shape[0], dc.shape[1] - 1), np.nan, dtype=complex)
-    crit[~concave] = _roots(dc[~concave])
+    if not concave.all():
+        crit[~concave] = _roots(dc[~concave])
+    t0, h = traj.t0[steps], traj.h[steps]
+    if k is not None:
+        return k.gap_minima(crit, g, ddc, t0, h, np.array(sorted(released), dtype=float))
     real = (np.abs(crit.imag) < 1e-10) & (crit.real >= -1e-12) & (crit.real < 1.0)
     row, col = np.nonzero(real)
     th = np.clip(crit.real[row, col], 0.0, 1.0)
-    t0, h = traj.t0[steps[row]], traj.h[steps[row]]
+    t0, h = t0[row], h[row]
     if released:
         after = np.isin(t0, np.array(sorted(released)))
         keep = ~(after & (th < 1e-3))
@@ -375,20 +387,28 @@ def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
     if traj.n_steps == 0:
         return math.nan, grazing
     best = math.inf
+    releases = [(float(e.t), e.detail) for e in traj.events if e.kind == "release"]
+    kern = _kernels()
     # a general run's stops are evaluated from its definition at every access: once here
     for j, st in enumerate(traj.stops):
         steps, g, lower = _candidates(traj, st, t_from)
+        if steps.size == 0:
+            continue
         detail = f"stop {j}"
-        released = {float(e.t) for e in traj.events if e.kind == "release" and e.detail == detail}
-        row, t, gm = _minima(traj, g, steps, released)
-        inside = t_from <= t
+        row, t, gm = _minima(traj, g, steps, {t for t, d in releases if d == detail})
         tol = atol + rtol * abs(st.position)
+        order = np.argsort(lower, kind="stable")
+        if kern is not None:
+            best, near = kern.closest_search(order, lower, row, t, gm, float(t_from), tol, best)
+            grazing = grazing or near
+            continue
+        inside = t_from <= t
         # find_grazing's near-grazing flights: a minimum within tol on a step whose bound allows
         grazing = grazing or bool(np.any(inside & (gm <= tol) & (lower[row] <= tol)))
         # closest_approach's search: steps by their lower bound, until one exceeds the best
         per_step = np.full(steps.size, math.inf)
         np.minimum.at(per_step, row[inside], gm[inside])
-        for k in np.argsort(lower, kind="stable"):
+        for k in order:
             if best < math.inf and lower[k] > best:
                 break
             best = min(best, per_step[k])
