@@ -375,6 +375,24 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     return xmax, xmin, vmax, True
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _delayed(y0, F, col, kd, td):
+    """``x`` on step ``kd`` at ``td`` clipped to [0, 1] (:func:`dense_value`'s nested form)."""
+    if td < 0.0:
+        td = 0.0
+    elif td > 1.0:
+        td = 1.0
+    ud = 1.0 - td
+    y = (0.0 + F[kd, 6, col]) * td
+    y = (y + F[kd, 5, col]) * ud
+    y = (y + F[kd, 4, col]) * td
+    y = (y + F[kd, 3, col]) * ud
+    y = (y + F[kd, 2, col]) * td
+    y = (y + F[kd, 1, col]) * ud
+    y = (y + F[kd, 0, col]) * td
+    return y + y0[kd, col]
+
+
 @njit(cache=True, error_model="numpy")
 def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constant):
     """The last sample of ``|x(t) - x(t - T)| >= mu`` of :func:`vibroimpact.settling_time`.
@@ -401,14 +419,7 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     if kd >= 0 or constant:
         xd = x_hist
         if kd >= 0:
-            td = _theta(t0, h, kd, tt)
-            y = 0.0
-            times_th = True
-            for i in range(F.shape[1] - 1, -1, -1):
-                y = y + F[kd, i, col]
-                y = y * td if times_th else y * (1.0 - td)
-                times_th = not times_th
-            xd = y + y0[kd, col]
+            xd = _nested(y0, F, kd, col, _theta(t0, h, kd, tt))
         if abs(x_end - xd) >= mu:
             return n * s, left[:0]
     else:
@@ -417,10 +428,15 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     p = n
     xs = np.empty(s)
     ts = np.empty(s)
-    # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and locate written
-    # out (walking back: the number of steps starting at or before t - T + eps), and the steps
-    # and samples as loops: with calls the loop is 1.8x slower; a step's samples of x(t) first,
-    # apart from the delayed lookups: 10 % faster
+    qs = np.empty(s)
+    e = np.empty(s)
+    # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and the steps and
+    # samples as loops: with calls the loop is 1.8x slower. x(t - T) of a step's samples: the
+    # number of steps starting at or before t - T + eps (locate's) grows with t, so when the
+    # first and the last sample find the steps lo and hi = lo or lo + 1 and the delayed times
+    # are not within eps before a step's start (locate's exception), the samples before hi's
+    # start are on lo and the others on hi: both evaluated on all of them (vector loops), the
+    # right one kept. Else (an impact-short step, the history) sample by sample
     for k in range(n - 1, -1, -1):
         f0, f1, f2, f3 = F[k, 0, col], F[k, 1, col], F[k, 2, col], F[k, 3, col]
         f4, f5, f6 = F[k, 4, col], F[k, 5, col], F[k, 6, col]
@@ -436,41 +452,86 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
             y = (y + f1) * u
             y = (y + f0) * th
             xs[jj] = y + yk
-            ts[jj] = (tk + hk * th) - T
+            tt = (tk + hk * th) - T
+            ts[jj] = tt
+            qs[jj] = tt + 4e-15 * max(1.0, abs(tt))
+        q = qs[s - 1]
+        while p > 0 and t0[p - 1] > q:
+            p -= 1
+        while p < n and t0[p] <= q:
+            p += 1
+        hi = p - 1
+        q = qs[0]
+        while p > 0 and t0[p - 1] > q:
+            p -= 1
+        while p < n and t0[p] <= q:
+            p += 1
+        lo = p - 1
+        fast = lo >= 0 and hi - lo <= 1 and not t0[lo] > ts[0]
+        if fast and hi > lo:
+            for jj in range(s):
+                if t0[hi] <= qs[jj] and t0[hi] > ts[jj]:
+                    fast = False
+        if fast:
+            a0, a1, a2, a3 = F[lo, 0, col], F[lo, 1, col], F[lo, 2, col], F[lo, 3, col]
+            a4, a5, a6, ay = F[lo, 4, col], F[lo, 5, col], F[lo, 6, col], y0[lo, col]
+            at, ah = t0[lo], h[lo]
+            for jj in range(s):
+                td = (ts[jj] - at) / ah
+                td = 0.0 if td < 0.0 else td
+                td = 1.0 if td > 1.0 else td
+                ud = 1.0 - td
+                y = (0.0 + a6) * td
+                y = (y + a5) * ud
+                y = (y + a4) * td
+                y = (y + a3) * ud
+                y = (y + a2) * td
+                y = (y + a1) * ud
+                y = (y + a0) * td
+                e[jj] = abs(xs[jj] - (y + ay))
+            if hi > lo:  # the same on hi, kept for the samples at or after its start
+                b0, b1, b2, b3 = F[hi, 0, col], F[hi, 1, col], F[hi, 2, col], F[hi, 3, col]
+                b4, b5, b6, by = F[hi, 4, col], F[hi, 5, col], F[hi, 6, col], y0[hi, col]
+                bt, bh = t0[hi], h[hi]
+                for jj in range(s):
+                    td = (ts[jj] - bt) / bh
+                    td = 0.0 if td < 0.0 else td
+                    td = 1.0 if td > 1.0 else td
+                    ud = 1.0 - td
+                    y = (0.0 + b6) * td
+                    y = (y + b5) * ud
+                    y = (y + b4) * td
+                    y = (y + b3) * ud
+                    y = (y + b2) * td
+                    y = (y + b1) * ud
+                    y = (y + b0) * td
+                    eb = abs(xs[jj] - (y + by))
+                    e[jj] = eb if bt <= qs[jj] else e[jj]
+            for jj in range(s - 1, -1, -1):
+                if e[jj] >= mu:
+                    return k * s + jj, left[:n_left][::-1].copy()
+            continue
         for jj in range(s - 1, -1, -1):
             tt = ts[jj]
-            q = tt + 4e-15 * max(1.0, abs(tt))
+            q = qs[jj]
             while p > 0 and t0[p - 1] > q:
                 p -= 1
             while p < n and t0[p] <= q:
                 p += 1
             kd = p - 1
-            if kd >= 0 and t0[kd] > tt:
+            if kd >= 0 and t0[kd] > tt:  # a step starts within eps after tt: unless one at tt
                 j = _bisect(t0, tt) - 1
                 if j >= 0 and t0[j] == tt:
                     kd = j
             if kd >= 0:
-                td = (tt - t0[kd]) / h[kd]
-                if td < 0.0:
-                    td = 0.0
-                elif td > 1.0:
-                    td = 1.0
-                ud = 1.0 - td
-                y = (0.0 + F[kd, 6, col]) * td
-                y = (y + F[kd, 5, col]) * ud
-                y = (y + F[kd, 4, col]) * td
-                y = (y + F[kd, 3, col]) * ud
-                y = (y + F[kd, 2, col]) * td
-                y = (y + F[kd, 1, col]) * ud
-                y = (y + F[kd, 0, col]) * td
-                e = abs(xs[jj] - (y + y0[kd, col]))
+                ee = abs(xs[jj] - _delayed(y0, F, col, kd, (tt - t0[kd]) / h[kd]))
             elif constant:
-                e = abs(xs[jj] - x_hist)
+                ee = abs(xs[jj] - x_hist)
             else:
                 left[n_left] = k * s + jj
                 n_left += 1
                 continue
-            if e >= mu:
+            if ee >= mu:
                 return k * s + jj, left[:n_left][::-1].copy()
     return -1, left[:n_left][::-1].copy()
 
