@@ -214,3 +214,67 @@ def test_settling_root_is_scipy_brentq_on_many_brackets():
             assert status == 0 and got == want
             roots += 1
     assert roots > 100 and errors > 20  # both outcomes covered
+
+
+def test_settling_root_keeps_scipy_brentq_guards():
+    """settling_root against scipy.optimize.brentq where brentq stops early: with maxiter
+    1..6 on 60 brackets of a 1-DOF run, status 3 exactly where brentq raises RuntimeError (not
+    converged), else the same root to the bit; a bracket without a sign change is status 1
+    where brentq raises ValueError; an endpoint root (the signal minus its own value there)
+    is returned as brentq returns it."""
+    from scipy.optimize import brentq
+
+    from vibroimpact.sweep import _kernels as k
+
+    model = vi.preset("paper-1dof")
+    traj = vi.simulate(model, 60 * model.system().period, options=DEFAULT_OPTIONS)
+    T = traj.T
+    rng = np.random.default_rng(7)
+    t_lo = traj.t0[np.searchsorted(traj.t0, traj.t_start + T + 1.0)]
+    eps4 = 4 * np.finfo(float).eps
+
+    def signal(tt):
+        ok, v = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, 0, tt)
+        ok2, w = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, 0, tt - T)
+        assert ok and ok2
+        return abs(v - w)
+
+    def root(mu, a, b, maxiter):
+        return k.settling_root(
+            traj.t0, traj.h, traj.y0, traj.F, 0, T, mu, a, b, 1e-12, eps4, maxiter
+        )
+
+    outcomes = set()
+    for _ in range(60):
+        a = rng.uniform(t_lo, traj.t_end - 1.0)
+        b = a + rng.uniform(1.0, 3.0) * float(np.median(traj.h)) / 8
+        mu = float(rng.uniform(min(signal(a), signal(b)), max(signal(a), signal(b))))
+        for maxiter in range(1, 7):
+            status, got = root(mu, a, b, maxiter)
+            try:
+                want = brentq(lambda tt, mu=mu: signal(tt) - mu, a, b, xtol=1e-12, maxiter=maxiter)
+            except RuntimeError:
+                assert status == 3
+                outcomes.add("not converged")
+            else:
+                assert status == 0 and got == want
+                outcomes.add("converged")
+        mu_out = 2 * max(signal(a), signal(b))
+        with pytest.raises(ValueError):
+            brentq(lambda tt, mu=mu_out: signal(tt) - mu, a, b, xtol=1e-12)
+        assert root(mu_out, a, b, 100)[0] == 1
+        assert (
+            root(signal(a), a, b, 100)
+            == (0, a)
+            == (0, brentq(lambda tt, a=a: signal(tt) - signal(a), a, b))
+        )
+    assert outcomes == {"converged", "not converged"}
+
+
+def test_settling_root_inlines_the_engine_brent_iteration_it_hashes():
+    """The engine's brent_iteration (inlined into settling_root, cached by numba with this
+    module's file only) has the source sweep._kernels.BRENT_SOURCE_HASH records: a change
+    there must touch sweep/_kernels.py, so numba recompiles settling_root."""
+    from vibroimpact.sweep import _kernels as k
+
+    assert k.brent_source_hash() == k.BRENT_SOURCE_HASH

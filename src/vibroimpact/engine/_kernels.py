@@ -797,6 +797,10 @@ def _brent_iteration(xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol)
     return False, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur
 
 
+#: The public name of one brentq iteration (the sweep's settling root runs it too).
+brent_iteration = _brent_iteration
+
+
 @njit(cache=True, error_model="numpy", _nrt=False)
 def brentq_poly(c, xa, xb, xtol, rtol, off):
     """Scipy.optimize.brentq (its C source, zeros/brentq.c) on polyval(., c) - off.

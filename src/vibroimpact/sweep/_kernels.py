@@ -25,6 +25,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..engine._kernels import brent_iteration
+
+#: SHA-256 of the source of the engine's brent_iteration and of what it calls, inlined into
+#: settling_root: numba's cache of this module knows only this file, so a change there must
+#: change this line (``tests/unit/test_sweep_summary.py`` checks it; :func:`brent_source_hash`)
+BRENT_SOURCE_HASH = "aaf18d6ee8d25d822a9cd316b53510eac842af7a72060b5e71960f785a1b9421"
+
 
 @njit(cache=True, error_model="numpy")
 def _bisect(t0, q):
@@ -548,19 +555,15 @@ def _gap_to_mu(t0, h, y0, F, col, T, mu, tt):
 def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
     """``scipy.optimize.brentq`` of ``|x(t) - x(t - T)| - mu`` on ``[xa, xb]``, in numba.
 
-    The same iteration as scipy's brentq (its C routine, operation for operation: the same
-    bracket updates, the same interpolation, extrapolation and bisection steps and the same
-    tolerance ``(xtol + rtol |x|) / 2``), so the same root to the last bit; the function as
-    :func:`settling_time`'s ``g``. Returns ``(status, x)``: status 0 converged (x the root),
-    1 the same sign, nonzero, at both ends (scipy: ValueError), 2 a NaN value (scipy: ValueError),
-    3 not converged in ``maxiter`` iterations (scipy: RuntimeError), 4 a time before the
-    steps (the caller evaluates those with ``Trajectory.state``).
+    scipy's brentq iteration (its C routine, operation for operation) is the engine's
+    :func:`~vibroimpact.engine._kernels.brent_iteration`, with scipy's guards around it, so the
+    same root to the last bit; the function as :func:`settling_time`'s ``g``. Returns
+    ``(status, x)``: status 0 converged (x the root), 1 the same sign, nonzero, at both ends
+    (scipy: ValueError), 2 a NaN value (scipy: ValueError), 3 not converged in ``maxiter``
+    iterations (scipy: RuntimeError), 4 a time before the steps (the caller evaluates those
+    with ``Trajectory.state``).
     """
     xpre, xcur = xa, xb
-    xblk = 0.0
-    fblk = 0.0
-    spre = 0.0
-    scur = 0.0
     ok, fpre = _gap_to_mu(t0, h, y0, F, col, T, mu, xpre)
     if not ok:
         return 4, np.nan
@@ -577,50 +580,30 @@ def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
         return 0, xpre
     if fcur == 0:
         return 0, xcur
+    xblk = fblk = spre = scur = 0.0
     for _ in range(maxiter):
-        if fpre != 0 and fcur != 0 and (np.signbit(fpre) != np.signbit(fcur)):
-            xblk = xpre
-            fblk = fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur = brent_iteration(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
             return 0, xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:  # interpolate
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:  # extrapolate
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         ok, fcur = _gap_to_mu(t0, h, y0, F, col, T, mu, xcur)
         if not ok:
             return 4, np.nan
         if np.isnan(fcur):
             return 2, np.nan
     return 3, xcur
+
+
+def brent_source_hash() -> str:
+    """SHA-256 (hex) of the source of the engine's brent_iteration and of its ``_signbit``."""
+    import hashlib
+    import inspect
+
+    from ..engine import _kernels as engine
+
+    text = "".join(inspect.getsource(f.py_func) for f in (engine._brent_iteration, engine._signbit))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _user_cache() -> None:
