@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "35b23422fa1e792fae2922290f081601cdd201c0d468d5eb80f8afccaa6b1e94"
+DEPENDENCY_HASH = "0b32ff3715b671ab83046ca8aa5cfad379b47567e1eb3f1cc36eea4c1a38a38d"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
