@@ -98,7 +98,7 @@ def main() -> None:
     cpu_s = cpu_all() - c0
     load = load_average()
 
-    per_sim, per_sum, worst = split_cpu(model, args.param, values, args.sample, settings, x0)
+    per_sim, per_sum, worst, parts = split_cpu(model, args.param, values, args.sample, settings, x0)
     eff = None
     if args.efficiency_n > 0:
         eff = efficiency(
@@ -126,6 +126,7 @@ def main() -> None:
             summary_ms_per_point=per_sum,
             summary_share=per_sum / per_sim,
             summary_share_worst=worst,
+            summary_parts_ms_per_point=parts,
             summary_share_target=0.10,
             efficiency=eff,
             machine=machine(),
@@ -149,6 +150,11 @@ def main() -> None:
         f"{os.cpu_count()} | {load:.1f} | {wall:.1f} | {cpu_s:.1f} | {cpu_s / args.workers:.1f} "
         f"| 20 | {per_sim:.1f} / {per_sum:.1f} ({100 * per_sum / per_sim:.1f} %, worst point "
         f"{100 * worst:.1f} %) | {cls} | {eng} | {machine()} |"
+    )
+    print(
+        "\nsummary per point, its parts timed apart [ms]: "
+        + ", ".join(f"{k} {t:.3f}" for k, t in parts.items())
+        + f" (sum {sum(parts.values()):.3f}; the summary {per_sum:.3f}, simulate {per_sim:.3f})"
     )
     if eff is not None:
         print(
@@ -184,18 +190,26 @@ def load_average() -> float:
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
 
-def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, float, float]:
+def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, float, float, dict]:
     """CPU ms per point of the simulation and of the sweep's summary of it, on a sample.
 
-    Returns (simulate ms, summary ms, the largest summary / simulate ratio of a point).
+    Returns (simulate ms, summary ms, the largest summary / simulate ratio of a point, the
+    summary's parts in ms per point). The parts are timed apart after the summary, on the same
+    run (its arrays in the cache as the summary leaves them): the settling time, the closest
+    approach and grazing verdict, the amplitude and peak speed (with the window's sample
+    times), and the classification with the stick fraction.
     """
+    import math
+
     from vibroimpact.simulation import simulate
     from vibroimpact.sweep import DEFAULT_OPTIONS
-    from vibroimpact.sweep.point import summarise
+    from vibroimpact.sweep import point as pt
+    from vibroimpact.sweep import summary as sm
 
     sample = values[:: max(1, values.size // n_sample)]
     t_sim = t_sum = 0.0
     worst = 0.0
+    parts = dict.fromkeys(("settling", "closeness", "amplitude", "classification"), 0.0)
     for v in sample:
         m = model.replace(**{param: float(v)})
         a = time.process_time()  # as compute_point: the system, the run, then its summary
@@ -203,12 +217,39 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
         t_end = (settings.transient_periods + settings.window) * system.period
         traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
         b = time.process_time()
-        summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
+        pt.summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
         c = time.process_time()
         t_sim += b - a
         t_sum += c - b
         worst = max(worst, (c - b) / max(b - a, 1e-9))
-    return 1e3 * t_sim / sample.size, 1e3 * t_sum / sample.size, worst
+        t_window = settings.transient_periods * system.period
+        mu = float(m.mu if settings.mu is None else settings.mu)
+        sel = np.nonzero(traj.impacts.t >= t_window)[0]
+        dofs = sorted({st.dof for st in system.stops})
+        vm = traj.impacts.v_minus[sel]
+
+        def amplitude(traj=traj, t_window=t_window, dofs=dofs, vm=vm, system=system):
+            if dofs and traj.n_steps and traj.t_end > t_window:
+                ts = traj.sample(64, t_from=t_window)
+                vcols = [system.n_dof + d for d in dofs]
+                sm.amplitude_and_speed(traj, ts[ts <= traj.t_end], dofs, vcols, t_window, vm)
+
+        def classification(traj=traj, sel=sel, t_window=t_window, system=system):
+            stick = pt.stick_fraction(traj, t_window)
+            pt._classify(traj, sel, settings, system.period, t_window, stick)
+
+        for name, part in (
+            ("settling", lambda traj=traj, mu=mu: pt.settling_times(traj, mu)),
+            ("closeness", lambda traj=traj, t_window=t_window: sm.closeness(traj, t_window)),
+            ("amplitude", amplitude),
+            ("classification", classification),
+        ):
+            d = time.process_time()
+            part()
+            parts[name] += time.process_time() - d
+    n = sample.size
+    parts = {k: (1e3 * t / n if n else math.nan) for k, t in parts.items()}
+    return 1e3 * t_sim / n, 1e3 * t_sum / n, worst, parts
 
 
 def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> dict:

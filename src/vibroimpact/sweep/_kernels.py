@@ -112,7 +112,7 @@ def dense_values(t0, h, y0, F, cols, tt):
     for m in range(tt.shape[0]):
         # locate(t0, tt[m], p), written out: numba calls a function, and the loop is 3x slower
         q = tt[m] + 4e-15 * max(1.0, abs(tt[m]))
-        if p > 0 and t0[p - 1] > q:
+        if m == 0 or (p > 0 and t0[p - 1] > q):  # the first time, or one before the last
             p = _bisect(t0, q)
         while p < n and t0[p] <= q:
             p += 1
