@@ -86,13 +86,15 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     cols, names = _columns(traj)
     theta = _THETA
     t_end = float(traj.t_end)
-    end = states(traj, np.array([t_end]), cols)[0]
     constant = traj.history is None  # then Trajectory.state gives y_hist before the steps
     hist = np.asarray(traj.y_hist, dtype=float)
     out: list[float | None] = []
-    for i, col in enumerate(cols):
+    for col in cols:
+        ok, end = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, col, t_end)  # states'
+        if not ok:
+            end = states(traj, np.array([t_end]), [col])[0, 0]
         last, left = k.settling_scan(
-            traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end[i], t_end, hist[col],
+            traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end, t_end, hist[col],
             constant,
         )  # fmt: skip
         if left.size:  # t - T in a history that is not constant: Trajectory.state knows it
@@ -111,6 +113,14 @@ def _sample_times(traj: Any, theta: np.ndarray, m: np.ndarray) -> np.ndarray:
     inside = k < traj.n_steps
     kk = np.minimum(k, traj.n_steps - 1)
     return np.where(inside, traj.t0[kk] + traj.h[kk] * theta[j], traj.t_end)
+
+
+def _sample_time(traj: Any, theta: np.ndarray, m: int) -> Any:
+    """:func:`_sample_times` of one sample, in scalars (the same float64 operations)."""
+    k, j = divmod(m, theta.size)
+    if k < traj.n_steps:
+        return traj.t0[k] + traj.h[k] * theta[j]
+    return np.float64(traj.t_end)
 
 
 def _step_samples(traj: Any, theta: np.ndarray, m: np.ndarray, col: int) -> np.ndarray:
@@ -136,7 +146,7 @@ def _last_crossing(
     if last < 0:
         return float(traj.t_start)
     n_samples = traj.n_steps * theta.size + 1
-    t = _sample_times(traj, theta, np.array([last, min(last + 1, n_samples - 1)]))
+    t = [_sample_time(traj, theta, m) for m in (last, min(last + 1, n_samples - 1))]
     if last == n_samples - 1 or t[0] > traj.t_end - T:
         return None
 
