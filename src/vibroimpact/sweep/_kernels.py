@@ -25,6 +25,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..engine._kernels import brent_iteration
+
+#: SHA-256 of the source of the engine's brent_iteration and of what it calls, inlined into
+#: settling_root: numba's cache of this module knows only this file, so a change there must
+#: change this line (``tests/unit/test_sweep_summary.py`` checks it; :func:`brent_source_hash`)
+BRENT_SOURCE_HASH = "aaf18d6ee8d25d822a9cd316b53510eac842af7a72060b5e71960f785a1b9421"
+
 
 @njit(cache=True, error_model="numpy")
 def _bisect(t0, q):
@@ -105,7 +112,7 @@ def dense_values(t0, h, y0, F, cols, tt):
     for m in range(tt.shape[0]):
         # locate(t0, tt[m], p), written out: numba calls a function, and the loop is 3x slower
         q = tt[m] + 4e-15 * max(1.0, abs(tt[m]))
-        if p > 0 and t0[p - 1] > q:
+        if m == 0 or (p > 0 and t0[p - 1] > q):  # the first time, or one before the last
             p = _bisect(t0, q)
         while p < n and t0[p] <= q:
             p += 1
@@ -159,6 +166,190 @@ def candidate_rows(g, dbern):
 
 
 @njit(cache=True, error_model="numpy")
+def gap_rows(t0, h, y0, F, d, t_from):
+    """The steps with ``t0 + h >= t_from`` (and ``t0 <= inf``) and their stacked coefficients.
+
+    As :mod:`vibroimpact.analysis.grazing`'s ``np.nonzero((t0 + h >= t_from) & (t0 <= inf))``
+    and ``np.concatenate([y0[rows, d][:, None], F[rows, :, d]], axis=1)`` (C order, (N, 8)).
+    """
+    n = t0.shape[0]
+    rows = np.empty(n, dtype=np.int64)
+    m = 0
+    for k in range(n):
+        if t0[k] + h[k] >= t_from and t0[k] <= np.inf:
+            rows[m] = k
+            m += 1
+    stacked = np.empty((m, F.shape[1] + 1))
+    for r in range(m):
+        stacked[r, 0] = y0[rows[r], d]
+        for i in range(F.shape[1]):
+            stacked[r, i + 1] = F[rows[r], i, d]
+    return rows[:m], stacked
+
+
+@njit(cache=True, error_model="numpy")
+def gap_from_power(stacked, coef, side, position):
+    """The gap ``g`` and its derivative's coefficients ``dg`` from ``stacked @ POWER_MATRIX.T``.
+
+    analysis.grazing's ``g = -side * coef``, ``g[:, 0] = side * (position - y0)`` (``y0``:
+    ``stacked[:, 0]``) and numpy's polyder ``g[:, 1:] * arange(1, 8)``, element by element.
+    """
+    n, w = coef.shape
+    g = np.empty((n, w))
+    dg = np.empty((n, w - 1))
+    for r in range(n):
+        g[r, 0] = side * (position - stacked[r, 0])
+        for i in range(1, w):
+            g[r, i] = -side * coef[r, i]
+            dg[r, i - 1] = g[r, i] * float(i)
+    return g, dg
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _nan_max(a, b):
+    """The maximum of two floats as numpy.maximum (NaN if either is; ``b`` if they are equal)."""
+    if a > b or np.isnan(a):
+        return a
+    return b
+
+
+@njit(cache=True, error_model="numpy")
+def gap_candidates(g, bern, dbern):
+    """analysis.grazing's candidate steps: their row indices and lower bounds of the gap.
+
+    The rows kept by :func:`candidate_rows`; for each, ``max(g0 - sum|g_1..g_7|, min(bern) -
+    1e-14 max|bern|)`` as numpy's expressions (NaN propagated; the sum left to right from 0,
+    as numpy's for fewer than 8 terms).
+    """
+    keep = candidate_rows(g, dbern)
+    n = 0
+    for r in range(keep.shape[0]):
+        if keep[r]:
+            n += 1
+    idx = np.empty(n, dtype=np.int64)
+    lower = np.empty(n)
+    m = 0
+    for r in range(keep.shape[0]):
+        if not keep[r]:
+            continue
+        s = 0.0
+        for i in range(1, g.shape[1]):
+            s += abs(g[r, i])
+        size = abs(bern[r, 0])
+        small = bern[r, 0]
+        for i in range(1, bern.shape[1]):
+            size = _nan_max(abs(bern[r, i]), size)
+            small = -_nan_max(-bern[r, i], -small)
+        idx[m] = r
+        lower[m] = _nan_max(g[r, 0] - s, small - 1e-14 * size)
+        m += 1
+    return idx, lower
+
+
+@njit(cache=True, error_model="numpy")
+def gap_derivatives(g, bern5):
+    """The gap's derivatives and whether each step's gap is concave.
+
+    numpy's polyder of each row, twice (``dc = g[:, 1:] * arange(1, 8)``, ``ddc`` likewise),
+    and ``concave``: the Bernstein coefficients ``bern5 @ ddc`` of the second derivative all
+    below ``-1e-12 sum|ddc|`` (a proof that the gap has no minimum on the step; its margin
+    dwarfs the rounding of these sums, so their order does not matter).
+    """
+    n, w = g.shape
+    dc = np.empty((n, w - 1))
+    ddc = np.empty((n, w - 2))
+    concave = np.zeros(n, dtype=np.bool_)
+    for r in range(n):
+        for i in range(1, w):
+            dc[r, i - 1] = g[r, i] * float(i)
+        for i in range(1, w - 1):
+            ddc[r, i - 1] = dc[r, i] * float(i)
+        s = 0.0
+        for i in range(w - 2):
+            s += abs(ddc[r, i])
+        top = -np.inf
+        for k in range(w - 2):
+            b = 0.0
+            for i in range(w - 2):
+                b += bern5[k, i] * ddc[r, i]
+            if b > top or np.isnan(b):
+                top = b
+        concave[r] = top < -1e-12 * s
+    return dc, ddc, concave
+
+
+@njit(cache=True, error_model="numpy")
+def gap_minima(crit, g, ddc, t0, h, released):
+    """analysis.grazing's tests of each critical point: the interior minima, gap >= 0.
+
+    ``crit``: the roots of each row's derivative (NaN padded). A root counts if it is real
+    (``|imag| < 1e-10``) in ``[-1e-12, 1)``, clipped to [0, 1] (numpy's clip), not within 1e-3
+    after a release (a step starting at a time in the sorted ``released``), with a gap
+    ``polyval(th, g) >= 0`` (or NaN) and a curvature ``polyval(th, ddc) > 0`` (or NaN), in
+    numpy's row-major order. Returns (row, t, gap).
+    """
+    n, m = crit.shape
+    rows = np.empty(n * m, dtype=np.int64)
+    ts = np.empty(n * m)
+    gms = np.empty(n * m)
+    k = 0
+    for r in range(n):
+        after = False
+        for x in released:
+            if x == t0[r]:
+                after = True
+        for c in range(m):
+            z = crit[r, c]
+            if not (abs(z.imag) < 1e-10 and z.real >= -1e-12 and z.real < 1.0):
+                continue
+            th = z.real if z.real >= 0.0 else 0.0
+            th = th if th <= 1.0 else 1.0
+            if after and th < 1e-3:
+                continue
+            gm = g[r, g.shape[1] - 1] + th * 0
+            for i in range(2, g.shape[1] + 1):
+                gm = g[r, g.shape[1] - i] + gm * th
+            cv = ddc[r, ddc.shape[1] - 1] + th * 0
+            for i in range(2, ddc.shape[1] + 1):
+                cv = ddc[r, ddc.shape[1] - i] + cv * th
+            if gm < 0.0 or cv <= 0.0:
+                continue
+            rows[k] = r
+            ts[k] = t0[r] + th * h[r]
+            gms[k] = gm
+            k += 1
+    return rows[:k], ts[:k], gms[:k]
+
+
+@njit(cache=True, error_model="numpy")
+def closest_search(order, lower, row, t, gm, t_from, tol, best):
+    """analysis.grazing's verdicts from the candidate steps' minima (row, t, gap).
+
+    ``near``: a minimum at ``t >= t_from`` within ``tol`` on a step whose lower bound is within
+    ``tol`` (find_grazing's near-grazing flight); the closest approach: the steps in ``order``
+    (their lower bounds ascending), each step's smallest minimum at ``t >= t_from`` (numpy's
+    minimum.at), until a lower bound exceeds the best so far (Python's min). Returns
+    (best, near).
+    """
+    per_step = np.full(lower.shape[0], np.inf)
+    near = False
+    for i in range(row.shape[0]):
+        if not t_from <= t[i]:
+            continue
+        r = row[i]
+        if gm[i] <= tol and lower[r] <= tol:
+            near = True
+        if not (per_step[r] < gm[i] or np.isnan(per_step[r])):
+            per_step[r] = gm[i]
+    for k in order:
+        if best < np.inf and lower[k] > best:
+            break
+        if per_step[k] < best:
+            best = per_step[k]
+    return best, near
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 
@@ -191,6 +382,24 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     return xmax, xmin, vmax, True
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _delayed(y0, F, col, kd, td):
+    """``x`` on step ``kd`` at ``td`` clipped to [0, 1] (:func:`dense_value`'s nested form)."""
+    if td < 0.0:
+        td = 0.0
+    elif td > 1.0:
+        td = 1.0
+    ud = 1.0 - td
+    y = (0.0 + F[kd, 6, col]) * td
+    y = (y + F[kd, 5, col]) * ud
+    y = (y + F[kd, 4, col]) * td
+    y = (y + F[kd, 3, col]) * ud
+    y = (y + F[kd, 2, col]) * td
+    y = (y + F[kd, 1, col]) * ud
+    y = (y + F[kd, 0, col]) * td
+    return y + y0[kd, col]
+
+
 @njit(cache=True, error_model="numpy")
 def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constant):
     """The last sample of ``|x(t) - x(t - T)| >= mu`` of :func:`vibroimpact.settling_time`.
@@ -217,14 +426,7 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     if kd >= 0 or constant:
         xd = x_hist
         if kd >= 0:
-            td = _theta(t0, h, kd, tt)
-            y = 0.0
-            times_th = True
-            for i in range(F.shape[1] - 1, -1, -1):
-                y = y + F[kd, i, col]
-                y = y * td if times_th else y * (1.0 - td)
-                times_th = not times_th
-            xd = y + y0[kd, col]
+            xd = _nested(y0, F, kd, col, _theta(t0, h, kd, tt))
         if abs(x_end - xd) >= mu:
             return n * s, left[:0]
     else:
@@ -233,10 +435,15 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     p = n
     xs = np.empty(s)
     ts = np.empty(s)
-    # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and locate written
-    # out (walking back: the number of steps starting at or before t - T + eps), and the steps
-    # and samples as loops: with calls the loop is 1.8x slower; a step's samples of x(t) first,
-    # apart from the delayed lookups: 10 % faster
+    qs = np.empty(s)
+    e = np.empty(s)
+    # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and the steps and
+    # samples as loops: with calls the loop is 1.8x slower. x(t - T) of a step's samples: the
+    # number of steps starting at or before t - T + eps (locate's) grows with t, so when the
+    # first and the last sample find the steps lo and hi = lo or lo + 1 and the delayed times
+    # are not within eps before a step's start (locate's exception), the samples before hi's
+    # start are on lo and the others on hi: both evaluated on all of them (vector loops), the
+    # right one kept. Else (an impact-short step, the history) sample by sample
     for k in range(n - 1, -1, -1):
         f0, f1, f2, f3 = F[k, 0, col], F[k, 1, col], F[k, 2, col], F[k, 3, col]
         f4, f5, f6 = F[k, 4, col], F[k, 5, col], F[k, 6, col]
@@ -252,41 +459,86 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
             y = (y + f1) * u
             y = (y + f0) * th
             xs[jj] = y + yk
-            ts[jj] = (tk + hk * th) - T
+            tt = (tk + hk * th) - T
+            ts[jj] = tt
+            qs[jj] = tt + 4e-15 * max(1.0, abs(tt))
+        q = qs[s - 1]
+        while p > 0 and t0[p - 1] > q:
+            p -= 1
+        while p < n and t0[p] <= q:
+            p += 1
+        hi = p - 1
+        q = qs[0]
+        while p > 0 and t0[p - 1] > q:
+            p -= 1
+        while p < n and t0[p] <= q:
+            p += 1
+        lo = p - 1
+        fast = lo >= 0 and hi - lo <= 1 and not t0[lo] > ts[0]
+        if fast and hi > lo:
+            for jj in range(s):
+                if t0[hi] <= qs[jj] and t0[hi] > ts[jj]:
+                    fast = False
+        if fast:
+            a0, a1, a2, a3 = F[lo, 0, col], F[lo, 1, col], F[lo, 2, col], F[lo, 3, col]
+            a4, a5, a6, ay = F[lo, 4, col], F[lo, 5, col], F[lo, 6, col], y0[lo, col]
+            at, ah = t0[lo], h[lo]
+            for jj in range(s):
+                td = (ts[jj] - at) / ah
+                td = 0.0 if td < 0.0 else td
+                td = 1.0 if td > 1.0 else td
+                ud = 1.0 - td
+                y = (0.0 + a6) * td
+                y = (y + a5) * ud
+                y = (y + a4) * td
+                y = (y + a3) * ud
+                y = (y + a2) * td
+                y = (y + a1) * ud
+                y = (y + a0) * td
+                e[jj] = abs(xs[jj] - (y + ay))
+            if hi > lo:  # the same on hi, kept for the samples at or after its start
+                b0, b1, b2, b3 = F[hi, 0, col], F[hi, 1, col], F[hi, 2, col], F[hi, 3, col]
+                b4, b5, b6, by = F[hi, 4, col], F[hi, 5, col], F[hi, 6, col], y0[hi, col]
+                bt, bh = t0[hi], h[hi]
+                for jj in range(s):
+                    td = (ts[jj] - bt) / bh
+                    td = 0.0 if td < 0.0 else td
+                    td = 1.0 if td > 1.0 else td
+                    ud = 1.0 - td
+                    y = (0.0 + b6) * td
+                    y = (y + b5) * ud
+                    y = (y + b4) * td
+                    y = (y + b3) * ud
+                    y = (y + b2) * td
+                    y = (y + b1) * ud
+                    y = (y + b0) * td
+                    eb = abs(xs[jj] - (y + by))
+                    e[jj] = eb if bt <= qs[jj] else e[jj]
+            for jj in range(s - 1, -1, -1):
+                if e[jj] >= mu:
+                    return k * s + jj, left[:n_left][::-1].copy()
+            continue
         for jj in range(s - 1, -1, -1):
             tt = ts[jj]
-            q = tt + 4e-15 * max(1.0, abs(tt))
+            q = qs[jj]
             while p > 0 and t0[p - 1] > q:
                 p -= 1
             while p < n and t0[p] <= q:
                 p += 1
             kd = p - 1
-            if kd >= 0 and t0[kd] > tt:
+            if kd >= 0 and t0[kd] > tt:  # a step starts within eps after tt: unless one at tt
                 j = _bisect(t0, tt) - 1
                 if j >= 0 and t0[j] == tt:
                     kd = j
             if kd >= 0:
-                td = (tt - t0[kd]) / h[kd]
-                if td < 0.0:
-                    td = 0.0
-                elif td > 1.0:
-                    td = 1.0
-                ud = 1.0 - td
-                y = (0.0 + F[kd, 6, col]) * td
-                y = (y + F[kd, 5, col]) * ud
-                y = (y + F[kd, 4, col]) * td
-                y = (y + F[kd, 3, col]) * ud
-                y = (y + F[kd, 2, col]) * td
-                y = (y + F[kd, 1, col]) * ud
-                y = (y + F[kd, 0, col]) * td
-                e = abs(xs[jj] - (y + y0[kd, col]))
+                ee = abs(xs[jj] - _delayed(y0, F, col, kd, (tt - t0[kd]) / h[kd]))
             elif constant:
-                e = abs(xs[jj] - x_hist)
+                ee = abs(xs[jj] - x_hist)
             else:
                 left[n_left] = k * s + jj
                 n_left += 1
                 continue
-            if e >= mu:
+            if ee >= mu:
                 return k * s + jj, left[:n_left][::-1].copy()
     return -1, left[:n_left][::-1].copy()
 
@@ -303,19 +555,15 @@ def _gap_to_mu(t0, h, y0, F, col, T, mu, tt):
 def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
     """``scipy.optimize.brentq`` of ``|x(t) - x(t - T)| - mu`` on ``[xa, xb]``, in numba.
 
-    The same iteration as scipy's brentq (its C routine, operation for operation: the same
-    bracket updates, the same interpolation, extrapolation and bisection steps and the same
-    tolerance ``(xtol + rtol |x|) / 2``), so the same root to the last bit; the function as
-    :func:`settling_time`'s ``g``. Returns ``(status, x)``: status 0 converged (x the root),
-    1 the same sign, nonzero, at both ends (scipy: ValueError), 2 a NaN value (scipy: ValueError),
-    3 not converged in ``maxiter`` iterations (scipy: RuntimeError), 4 a time before the
-    steps (the caller evaluates those with ``Trajectory.state``).
+    scipy's brentq iteration (its C routine, operation for operation) is the engine's
+    :func:`~vibroimpact.engine._kernels.brent_iteration`, with scipy's guards around it, so the
+    same root to the last bit; the function as :func:`settling_time`'s ``g``. Returns
+    ``(status, x)``: status 0 converged (x the root), 1 the same sign, nonzero, at both ends
+    (scipy: ValueError), 2 a NaN value (scipy: ValueError), 3 not converged in ``maxiter``
+    iterations (scipy: RuntimeError), 4 a time before the steps (the caller evaluates those
+    with ``Trajectory.state``).
     """
     xpre, xcur = xa, xb
-    xblk = 0.0
-    fblk = 0.0
-    spre = 0.0
-    scur = 0.0
     ok, fpre = _gap_to_mu(t0, h, y0, F, col, T, mu, xpre)
     if not ok:
         return 4, np.nan
@@ -332,50 +580,30 @@ def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
         return 0, xpre
     if fcur == 0:
         return 0, xcur
+    xblk = fblk = spre = scur = 0.0
     for _ in range(maxiter):
-        if fpre != 0 and fcur != 0 and (np.signbit(fpre) != np.signbit(fcur)):
-            xblk = xpre
-            fblk = fpre
-            spre = scur = xcur - xpre
-        if abs(fblk) < abs(fcur):
-            xpre = xcur
-            xcur = xblk
-            xblk = xpre
-            fpre = fcur
-            fcur = fblk
-            fblk = fpre
-        delta = (xtol + rtol * abs(xcur)) / 2
-        sbis = (xblk - xcur) / 2
-        if fcur == 0 or abs(sbis) < delta:
+        done, xpre, xcur, xblk, fpre, fcur, fblk, spre, scur = brent_iteration(
+            xpre, xcur, xblk, fpre, fcur, fblk, spre, scur, xtol, rtol
+        )
+        if done:
             return 0, xcur
-        if abs(spre) > delta and abs(fcur) < abs(fpre):
-            if xpre == xblk:  # interpolate
-                stry = -fcur * (xcur - xpre) / (fcur - fpre)
-            else:  # extrapolate
-                dpre = (fpre - fcur) / (xpre - xcur)
-                dblk = (fblk - fcur) / (xblk - xcur)
-                stry = -fcur * (fblk * dblk - fpre * dpre) / (dblk * dpre * (fblk - fpre))
-            if 2 * abs(stry) < min(abs(spre), 3 * abs(sbis) - delta):
-                spre = scur
-                scur = stry
-            else:
-                spre = sbis
-                scur = sbis
-        else:
-            spre = sbis
-            scur = sbis
-        xpre = xcur
-        fpre = fcur
-        if abs(scur) > delta:
-            xcur += scur
-        else:
-            xcur += delta if sbis > 0 else -delta
         ok, fcur = _gap_to_mu(t0, h, y0, F, col, T, mu, xcur)
         if not ok:
             return 4, np.nan
         if np.isnan(fcur):
             return 2, np.nan
     return 3, xcur
+
+
+def brent_source_hash() -> str:
+    """SHA-256 (hex) of the source of the engine's brent_iteration and of its ``_signbit``."""
+    import hashlib
+    import inspect
+
+    from ..engine import _kernels as engine
+
+    text = "".join(inspect.getsource(f.py_func) for f in (engine._brent_iteration, engine._signbit))
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 def _user_cache() -> None:
