@@ -13,6 +13,10 @@ order; the caller stores and assembles them by index. Interruptions end with one
   Workers ignore SIGINT (Ctrl-C reaches the whole process group; the parent handles it) and on
   Linux are killed when the parent dies, even by SIGKILL.
 
+A forked pool inherits the kernels its parent has loaded: a parent that has not computed a
+point of the model's kind computes the first one itself before it forks, so that the workers
+of this and every later pool do not each load the kernels again.
+
 Worker processes limit the BLAS and OpenMP thread pools to one thread (threadpoolctl): the
 parallelism is over points. Local workers forked by the pool inherit the limit from the parent,
 which holds it while it forks them; spawned ones, and Dask workers in other processes (under a
@@ -249,6 +253,48 @@ def interruptible() -> Iterator[None]:
 
 
 # --- backends -------------------------------------------------------------------------------
+#: The built-in model types whose points this process has computed: the compiled kernels they
+#: run (the engine's, the summaries') are loaded here, and a pool forked from here inherits them.
+_LOADED: set[type] = set()
+
+
+def _builtin(model: Any) -> type | None:
+    """The type of ``model`` if it is a built-in model (its points share compiled kernels)."""
+    from ..models import OneDOF, TwoDOF
+
+    return type(model) if type(model) in (OneDOF, TwoDOF) else None
+
+
+def _compute_here(task: Task) -> dict[str, Any]:
+    """Compute ``task`` in this process and remember that its kernels are loaded here."""
+    out = point.compute_point(*task)
+    kind = _builtin(task[1])
+    if kind is not None:
+        _LOADED.add(kind)
+    return out
+
+
+def _first_here(tasks: list[Task], ctx: Any) -> bool:
+    """Whether the parent computes the first task itself before it forks the pool.
+
+    With the 'fork' start method the workers inherit what the parent has loaded. A parent that
+    has not computed a point of a built-in model of this type loads its kernels once, for
+    every pool it forks, instead of each worker of each sweep loading them from numba's cache
+    (~0.7 s of CPU per worker, as long as a hundred points). A general model's point compiles
+    (or loads) the model's own code: always computed here first. A task without a model (a
+    test's stand-in) is not.
+    """
+    from .general import GeneralPoint
+
+    if not tasks or ctx.get_start_method() != "fork":
+        return False
+    model = tasks[0][1]
+    if isinstance(model, GeneralPoint):
+        return True
+    kind = _builtin(model)
+    return kind is not None and kind not in _LOADED
+
+
 def run_inprocess(tasks: Iterable[Task]) -> Iterator[dict[str, Any]]:
     """Compute the points one by one in this process.
 
@@ -262,8 +308,8 @@ def run_inprocess(tasks: Iterable[Task]) -> Iterator[dict[str, Any]]:
     dict
         Each point's result, in task order.
     """
-    for index, model, settings, options in tasks:
-        yield point.compute_point(index, model, settings, options)
+    for task in tasks:
+        yield _compute_here(task)
 
 
 def _take(it: Iterator, n: int) -> list:
@@ -319,7 +365,8 @@ def run_processes(
     Yields
     ------
     dict
-        Each point's result, as its chunk (:func:`_chunks`) finishes.
+        Each point's result, as its chunk (:func:`_chunks`) finishes; first the first task's,
+        when this process computes it before it forks the workers (:func:`_first_here`).
 
     Raises
     ------
@@ -332,7 +379,9 @@ def run_processes(
     # Linux before Python 3.14, so unguarded scripts work; 'spawn' and 'forkserver' need the
     # caller's script to run the sweep under `if __name__ == "__main__":`
     ctx = multiprocessing.get_context()
-    pending = _chunks(list(tasks), workers)
+    tasks = list(tasks)
+    here = tasks[:1] if _first_here(tasks, ctx) else []
+    pending = _chunks(tasks[len(here) :], workers)
     ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
     running: set[Future] = set()
     clean = False
@@ -342,9 +391,11 @@ def run_processes(
     before = {p.pid for p in multiprocessing.active_children()}
     try:
         with _forked_pinned(ctx):  # with 'fork' the first submit starts every worker
+            first = [_compute_here(task) for task in here]
             for chunk in _take(pending, 4 * workers):
                 running.add(ex.submit(remote_points, chunk))
         seen = _pool_processes(ex)
+        yield from first
         while running:
             finished, running = wait(running, return_when=FIRST_COMPLETED)
             lost = [f for f in finished if isinstance(f.exception(), BrokenProcessPool)]
