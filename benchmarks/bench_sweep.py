@@ -39,6 +39,13 @@ sensitive to the load: the CPU time of the serial pass over the CPU time of the 
 (this process and its joined workers), the part of the sweep's CPU spent on the points
 themselves; the wall-clock efficiency on idle cores cannot exceed it.
 
+The hardware's ceiling, in each of the ``--repeat`` rounds after the pair: every other point of
+the same sample computed by one process alone, then by ``workers`` independent processes at
+once (forked from this one, no pool, no pickling, no sweep machinery, the same points in each).
+Two processes computing at once can each run slower than one alone (on a VM's vCPUs that share a
+host core, its caches or its memory bandwidth); the ratio of the walls is the most any sweep can
+reach here, and the efficiency is printed against it as well (median of the rounds).
+
 Prints a markdown table header and one row, then the efficiency line.
 """
 
@@ -171,6 +178,17 @@ def main() -> None:
             f"{eff['parallel_cpu_s']:.2f} s (pool, pickling, dataset included): "
             f"{100 * eff['cpu_efficiency']:.1f} %"
         )
+        hw = eff["ceiling"]
+        if hw is not None:
+            print(
+                f"\nhardware ceiling: {eff['workers']} processes computing {hw['points']} points "
+                f"each at once (forked, no sweep machinery) take {100 * hw['wall']:.1f} % of the "
+                f"speed of one alone (wall; median of {len(hw['runs'])}: "
+                f"{', '.join(f'{100 * r:.1f}' for r in hw['runs'])} %; CPU per point "
+                f"{100 * hw['cpu']:.1f} %: {', '.join(f'{100 * r:.1f}' for r in hw['cpu_runs'])}"
+                f" %); the parallel efficiency against this ceiling: "
+                f"{100 * eff['against_ceiling']:.1f} %"
+            )
 
 
 def machine() -> str:
@@ -269,7 +287,8 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
     vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
     load_before = load_average()
     runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
-    for _ in range(max(1, repeat)):  # serial pass and parallel sweep interleaved
+    ceilings = []
+    for _ in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
         times = []
         serial_cpu = 0.0
         for i, m in enumerate(models):
@@ -287,6 +306,9 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
         walls.append(wall)
         runs.append(sum(times) / (workers * wall))
         point_times.append(times)
+        pair = ceiling(models[::2], settings, workers)
+        if pair is not None:
+            ceilings.append(pair)
     k = runs.index(statistics.median_low(runs))
     # reported apart: a sweep of one point per worker (pool start, the first point of each
     # worker) less its longest point, and the parent's checks of every point before any runs
@@ -296,10 +318,25 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
     a = time.perf_counter()
     _point_models(model, [(param, chosen)], settings.x0, settings.period)
     checks = time.perf_counter() - a
+    hw = None
+    if ceilings:
+        walls_ratio = [c["alone_wall_s"] / c["together_wall_s"] for c in ceilings]
+        cpus_ratio = [c["alone_cpu_s"] / c["together_cpu_s"] for c in ceilings]
+        j = walls_ratio.index(statistics.median_low(walls_ratio))
+        hw = dict(
+            points=len(models[::2]),
+            runs=walls_ratio,
+            wall=walls_ratio[j],
+            cpu=cpus_ratio[j],
+            cpu_runs=cpus_ratio,
+            **ceilings[j],
+        )
     return dict(
         n=int(chosen.size),
         workers=workers,
         repeat=len(runs),
+        ceiling=hw,
+        against_ceiling=None if hw is None else runs[k] / hw["wall"],
         runs=runs,
         serial_sum_s=serial_sums[k],
         parallel_wall_s=walls[k],
@@ -315,6 +352,57 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
         load_between=load_before,
         load_after=load_average(),
         cores=os.cpu_count(),
+    )
+
+
+def ceiling(models, settings, workers: int) -> dict | None:
+    """One pair of the hardware's ceiling: the points by one process alone, then by ``workers``.
+
+    Each process is forked from this one (the kernels loaded, as a pool's workers are) and
+    computes every point of ``models`` with ``compute_point``, one after the other: no pool, no
+    pickling, no sweep machinery, the same work in each. First one such process alone, then
+    ``workers`` of them at once. Returns the wall and CPU seconds of the one alone and the mean
+    wall and CPU seconds of those at once (None where os.fork is missing). On idle cores the
+    wall ratio is the most that ``workers`` processes computing at once can give: the ceiling
+    of the parallel efficiency on this machine.
+    """
+    import json
+
+    if not hasattr(os, "fork"):
+        return None
+    from vibroimpact.sweep import DEFAULT_OPTIONS
+    from vibroimpact.sweep.point import compute_point
+
+    def together(n: int) -> list[tuple[float, float]]:
+        read, write = os.pipe()
+        pids = []
+        for _ in range(n):
+            pid = os.fork()
+            if pid == 0:  # the child: the points, then its times through the pipe
+                try:
+                    os.close(read)
+                    a, c = time.perf_counter(), time.process_time()
+                    for i, m in enumerate(models):
+                        compute_point(i, m, settings, DEFAULT_OPTIONS)
+                    line = json.dumps([time.perf_counter() - a, time.process_time() - c])
+                    os.write(write, (line + "\n").encode())
+                finally:
+                    os._exit(0)
+            pids.append(pid)
+        os.close(write)
+        with os.fdopen(read) as fh:
+            lines = fh.read().split()
+        for pid in pids:
+            os.waitpid(pid, 0)
+        return [tuple(json.loads(x)) for x in lines]
+
+    alone = together(1)[0]
+    both = together(workers)
+    return dict(
+        alone_wall_s=alone[0],
+        alone_cpu_s=alone[1],
+        together_wall_s=sum(w for w, _ in both) / len(both),
+        together_cpu_s=sum(c for _, c in both) / len(both),
     )
 
 
