@@ -49,6 +49,7 @@ __all__ = [
     "remote_points",
     "dask_client",
     "interruptible",
+    "join_workers",
     "quiet_dask_client",
 ]
 
@@ -413,7 +414,7 @@ def run_processes(
         clean = True
     finally:
         if clean:
-            ex.shutdown(wait=True)
+            _exit_later(ex, seen)
         else:
             # again until none of the pool's children is left: a broken pool's management
             # thread can still hold a worker neither table listed at the first look (seen
@@ -424,6 +425,34 @@ def run_processes(
                 seen = []
                 if not [p for p in multiprocessing.active_children() if p.pid not in before]:
                     break
+
+
+#: The management threads and worker processes of pools that finished cleanly and are still
+#: exiting (:func:`_exit_later`); :func:`join_workers` waits for them.
+_EXITING: list[Any] = []
+
+
+def _exit_later(ex: ProcessPoolExecutor, seen: list[Any]) -> None:
+    """Let a pool whose points are all done exit while the caller goes on (no wait here).
+
+    The workers leave after their last result (a worker's exit takes ~10-20 ms: the unmapping
+    of its copy of the parent's memory) and the pool's management thread joins them; the
+    caller assembles the dataset meanwhile and then waits for them with :func:`join_workers`.
+    """
+    thread = getattr(ex, "_executor_manager_thread", None)  # shutdown() forgets it
+    ex.shutdown(wait=False)
+    _EXITING.append((thread, [*seen, *_pool_processes(ex)]))
+
+
+def join_workers() -> None:
+    """Wait until the worker processes of the pools that finished cleanly have exited."""
+    while _EXITING:
+        thread, processes = _EXITING.pop()
+        if thread is not None:
+            thread.join()
+        for proc in processes:
+            with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+                proc.join()
 
 
 def _salvage(futures: Iterable[Future]) -> Iterator[dict[str, Any]]:

@@ -224,10 +224,13 @@ def _run(
         if own_client:
             with quiet():
                 client.close()
-    ds = assemble(model, axes, settings, options, results)  # type: ignore[arg-type]
-    if store is not None:
-        write_netcdf(ds, store.out)
-        store.remove()
+    try:  # the pool's workers exit meanwhile (backends.join_workers)
+        ds = assemble(model, axes, settings, options, results)  # type: ignore[arg-type]
+        if store is not None:
+            write_netcdf(ds, store.out)
+            store.remove()
+    finally:
+        backends.join_workers()
     return ds
 
 
