@@ -391,7 +391,7 @@ def ceiling(models, settings, workers: int) -> dict | None:
             pids.append(pid)
         os.close(write)
         with os.fdopen(read) as fh:
-            lines = fh.read().split()
+            lines = fh.read().splitlines()
         for pid in pids:
             os.waitpid(pid, 0)
         return [tuple(json.loads(x)) for x in lines]
