@@ -435,13 +435,17 @@ _EXITING: list[Any] = []
 def _exit_later(ex: ProcessPoolExecutor, seen: list[Any]) -> None:
     """Let a pool whose points are all done exit while the caller goes on (no wait here).
 
-    The workers leave after their last result (a worker's exit takes ~10-20 ms: the unmapping
+    The workers leave after their last result (a worker's exit took 10-50 ms here: the unmapping
     of its copy of the parent's memory) and the pool's management thread joins them; the
     caller assembles the dataset meanwhile and then waits for them with :func:`join_workers`.
     """
     thread = getattr(ex, "_executor_manager_thread", None)  # shutdown() forgets it
+    processes = [*seen, *_pool_processes(ex)]
     ex.shutdown(wait=False)
-    _EXITING.append((thread, [*seen, *_pool_processes(ex)]))
+    # pools run by a caller that never waits for them (run_processes called directly) are
+    # forgotten once they are gone
+    _EXITING[:] = [(t, ps) for t, ps in _EXITING if t is not None and t.is_alive()]
+    _EXITING.append((thread, processes))
 
 
 def join_workers() -> None:
