@@ -987,7 +987,155 @@ def first_impact(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, ground
     )
 
 
-_FI_WORK = 31  # first_impact's scratch: c (8), dc (7), pts (8), gv (8)
+_FI_WORK = 71  # first_impact's scratch: c (8), dc (7), pts (8), gv (8), _search_route's (40)
+
+_ROUTE_EIG = 0  # the critical points must come from the eigenvalues
+_ROUTE_CLEAR = 1  # g > 0 on [0, 1]: no crossing, whatever the eigenvalues
+_ROUTE_MONOTONE = 2  # |g'| > 0 on [0, 1] with a wide margin: no critical point inside
+
+
+def _bernstein_weights(n):
+    """W[i, k] = C(i, k) / C(n, k) (k <= i), correctly rounded: Bernstein b = W @ power c."""
+    w = np.zeros((n + 1, n + 1))
+    for i in range(n + 1):
+        for k in range(i + 1):
+            w[i, k] = math.comb(i, k) / math.comb(n, k)
+    return w
+
+
+_BERN7 = _bernstein_weights(7)
+_BERN6 = _bernstein_weights(6)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _eig_nonfinite(p):
+    """Whether :func:`_eig_companion` (p) returns R_NONFINITE: its test, the same divisions."""
+    nz0 = -1
+    nz1 = -1
+    for k in range(p.shape[0]):
+        if p[k] != 0.0:
+            if nz0 < 0:
+                nz0 = k
+            nz1 = k
+    for k in range(nz0 + 1, nz1 + 1):
+        if not math.isfinite(-p[k] / p[nz0]):
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _above(b, m):
+    """Whether every b[k] > m (False on a NaN)."""
+    for k in range(b.shape[0]):
+        if not b[k] > m:
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _halves(b, left, right):
+    """de Casteljau at 1/2: the Bernstein coefficients of both halves (b is left unchanged)."""
+    n = b.shape[0] - 1
+    for k in range(n + 1):
+        right[k] = b[k]
+    left[0] = b[0]
+    for r in range(1, n + 1):
+        for k in range(n - r + 1):
+            right[k] = 0.5 * (right[k] + right[k + 1])
+        left[r] = right[0]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _positive_half(b, s, m):
+    """:func:`_positive` one level down (b: one half's coefficients; s: 16 floats)."""
+    if _above(b, m):
+        return True
+    if not (b[0] > m and b[b.shape[0] - 1] > m):
+        return False
+    _halves(b, s[0:8], s[8:16])
+    return _above(s[0:8], m) and _above(s[8:16], m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _positive(b, s, m):
+    """Whether the Bernstein coefficients b (degree 7) show g > m on [0, 1].
+
+    On [0, 1], then on its halves, then on the quarters of the halves that need it (s: 32 floats
+    of scratch).
+    """
+    if _above(b, m):
+        return True
+    if not (b[0] > m and b[7] > m):  # g(0), g(1): no subdivision makes them larger
+        return False
+    _halves(b, s[0:8], s[8:16])
+    return _positive_half(s[0:8], s[16:32], m) and _positive_half(s[8:16], s[16:32], m)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _search_route(c, dc, s):
+    """Which way :func:`_first_impact_w` finds the crossing of g (``c``): a ``_ROUTE_*`` code.
+
+    ``c``: g's ascending power coefficients; ``dc``: g' descending, as :func:`_critical_points`
+    takes it; ``s``: 40 floats of scratch. _ROUTE_CLEAR and _ROUTE_MONOTONE decide the outcome
+    the eigenvalue route (_ROUTE_EIG: np.roots of ``dc``, the Python twin's) gives, to the bit:
+
+    * _ROUTE_CLEAR: every Bernstein coefficient of g on [0, 1] (or on each of its halves or
+      quarters, by de Casteljau) exceeds m = 1e-13 S + 1e-300, S = sum |c_k|. g on an
+      interval is a convex combination of its Bernstein coefficients there, so the exact g of
+      the float coefficients c exceeds m minus their rounding (the weights C(i,k)/C(7,k) <= 1
+      rounded once, sums of 8 terms: gamma_9 S; each de Casteljau level a halving, u max|b| <=
+      u S: in all < 3e-15 S) on all of [0, 1]. polyval's Horner value at any theta in [0, 1]
+      is within gamma_14 sum |c_k| theta^k < 2e-15 S of the exact g (Higham, Accuracy and
+      Stability, Thm 5.3), so it is > 0 >= thr at every point the eigenvalue route could take,
+      whatever the eigenvalues: no crossing (the margin m is 20 times the two errors; the
+      1e-300 covers underflow).
+    * _ROUTE_MONOTONE: every Bernstein coefficient of g' on [0, 1] exceeds 1e-6 D + 1e-300 (or
+      all are below its negative), D = sum |dc_k|, so |g'| >= (1e-6 - gamma_8) D on [0, 1].
+      The eigenvalue route keeps a root r = x + iy of g' with 0 < x < 1 and |y| < 1e-10; an
+      exact root there would give |g'(x)| = |g'(x) - g'(r)| <= 1e-10 max|g''| < 6.1e-10 D,
+      1600 times less than the bound; every root lies at least ~1.7e-7 from [0, 1] (more for
+      a cluster: m roots at distance d make |g'| ~ D d^m there, so d >= 1e-6^(1/m)). The
+      computed eigenvalues are those of the balanced companion matrix plus a perturbation of
+      order the unit roundoff (backward-stable QR), which moves such roots by far less than
+      that distance: the eigenvalue route finds no critical point in (0, 1) and its points
+      are [0, 1], the ones taken here. This is the one step that rests on the eigenvalue
+      solver's accuracy rather than on rounding bounds alone, with the same 1e-6 margin as the
+      triangle bound |c_1| - sum r |c_r| > 1e-6 sum r |c_r| (a special case: it implies this
+      one).
+
+    Where the eigenvalue route would fail with R_NONFINITE (an overflowing ratio of
+    coefficients of g') this returns _ROUTE_EIG, so the failure is the same; the QR iteration
+    not converging (R_EIG) cannot be foreseen without running it, and on a degree-6 companion
+    matrix of finite entries it is not known to occur.
+    """
+    if _eig_nonfinite(dc):
+        return _ROUTE_EIG
+    b = s[0:8]
+    tot = 0.0
+    for k in range(8):
+        tot += abs(c[k])
+    for i in range(8):
+        acc = 0.0
+        for k in range(i + 1):
+            acc += _BERN7[i, k] * c[k]
+        b[i] = acc
+    if _positive(b, s[8:40], 1e-13 * tot + 1e-300):
+        return _ROUTE_CLEAR
+    tot = 0.0
+    for k in range(7):
+        tot += abs(dc[k])
+    m = 1e-6 * tot + 1e-300
+    up = True
+    down = True
+    for i in range(7):
+        acc = 0.0
+        for k in range(i + 1):
+            acc += _BERN6[i, k] * dc[6 - k]
+        up = up and acc > m
+        down = down and acc < -m
+    if up or down:
+        return _ROUTE_MONOTONE
+    return _ROUTE_EIG
 
 
 @njit(cache=True, error_model="numpy", _nrt=True)
@@ -1028,8 +1176,9 @@ def _first_impact_w(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, gro
     depth ground_tol = 1e-14 max(1, |s|).
 
     ``shortcut`` skips the eigenvalues where their outcome is known without them (same result,
-    less work): g > 0 on all of [0, 1] with a margin far above rounding (no crossing), or
-    |g'| > 0 on all of [0, 1] by the triangle inequality (g monotone: no critical point inside).
+    less work, :func:`_search_route`): g > 0 on all of [0, 1] with a margin far above rounding
+    (no crossing), or |g'| > 0 on all of [0, 1] with a wide margin (g monotone: no critical
+    point inside), both shown by Bernstein coefficients.
 
     The power coefficients (history.power_coefficients: P times the rows y0, F) are formed for
     the stop's DOF only, the same operations as the twin's for that column. Compiled without
@@ -1063,25 +1212,12 @@ def _first_impact_w(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, gro
         npts = 0
         pts[npts] = 0.0
         npts += 1
-        monotone = False
-        if shortcut:
-            # a bound on the rounding of c[1:] (P has entries up to 3, Z is summed 8-fold)
-            mag = 0.0 + abs(y0[d])
-            for q in range(_NP):
-                mag += abs(F[q, d])
-            s1 = 0.0
-            for r in range(1, 8):
-                s1 += abs(c[r])
-            if c[0] - s1 > 1e-12 * (abs(c[0]) + s1 + mag):
-                continue  # g(theta) >= c0 - sum |c_k| > 0 on [0, 1]
-            d0 = abs(c[1])
-            sd1 = 0.0
-            for r in range(2, 8):
-                sd1 += r * abs(c[r])
-            monotone = d0 - sd1 > 1e-6 * (d0 + sd1) + 1e-300
-        if not monotone:
-            for k in range(7):  # polyder(c)[::-1]: descending coefficients of g'
-                dc[6 - k] = (k + 1) * c[k + 1]
+        for k in range(7):  # polyder(c)[::-1]: descending coefficients of g'
+            dc[6 - k] = (k + 1) * c[k + 1]
+        route = _search_route(c, dc, w[31:71]) if shortcut else _ROUTE_EIG
+        if route == _ROUTE_CLEAR:
+            continue
+        if route == _ROUTE_EIG:
             npts, flag = _critical_points(dc, pts, npts)
             if flag != R_NONE:
                 return -1.0, -1, flag
