@@ -1034,7 +1034,7 @@ def _above(b, m):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _halves(b, left, right):
-    """de Casteljau at 1/2: the Bernstein coefficients of both halves (b is left unchanged)."""
+    """Split by de Casteljau at 1/2: both halves' Bernstein coefficients (b is left unchanged)."""
     n = b.shape[0] - 1
     for k in range(n + 1):
         right[k] = b[k]
@@ -1079,16 +1079,17 @@ def _search_route(c, dc, s):
     takes it; ``s``: 40 floats of scratch. _ROUTE_CLEAR and _ROUTE_MONOTONE decide the outcome
     the eigenvalue route (_ROUTE_EIG: np.roots of ``dc``, the Python twin's) gives, to the bit:
 
-    * _ROUTE_CLEAR: every Bernstein coefficient of g on [0, 1] (or on each of its halves or
-      quarters, by de Casteljau) exceeds m = 1e-13 S + 1e-300, S = sum |c_k|. g on an
-      interval is a convex combination of its Bernstein coefficients there, so the exact g of
-      the float coefficients c exceeds m minus their rounding (the weights C(i,k)/C(7,k) <= 1
-      rounded once, sums of 8 terms: gamma_9 S; each de Casteljau level a halving, u max|b| <=
-      u S: in all < 3e-15 S) on all of [0, 1]. polyval's Horner value at any theta in [0, 1]
-      is within gamma_14 sum |c_k| theta^k < 2e-15 S of the exact g (Higham, Accuracy and
-      Stability, Thm 5.3), so it is > 0 >= thr at every point the eigenvalue route could take,
-      whatever the eigenvalues: no crossing (the margin m is 20 times the two errors; the
-      1e-300 covers underflow).
+    * _ROUTE_CLEAR: c0 - sum_{k>0} |c_k| exceeds m = 1e-13 S + 1e-300, S = sum |c_k| (the
+      triangle inequality, most steps), or else every Bernstein coefficient of g on [0, 1] (or
+      on each of its halves or quarters, by de Casteljau) exceeds m. g on an interval is a
+      convex combination of its Bernstein coefficients there (each >= c0 - sum_{k>0} |c_k|), so
+      the exact g of the float coefficients c exceeds m minus their rounding (the weights
+      C(i,k)/C(7,k) <= 1 rounded once, sums of 8 terms: gamma_9 S; each of the 14 de Casteljau
+      levels a halving, u max|b| <= u S: in all < 3e-15 S) on all of [0, 1]. polyval's Horner
+      value at any theta in [0, 1] is within gamma_14 sum |c_k| theta^k < 2e-15 S of the exact
+      g (Higham, Accuracy and Stability, Thm 5.3), so it is > 0 >= thr at every point the
+      eigenvalue route could take, whatever the eigenvalues: no crossing (the margin m is 20
+      times the two errors; the 1e-300 covers underflow).
     * _ROUTE_MONOTONE: every Bernstein coefficient of g' on [0, 1] exceeds 1e-6 D + 1e-300 (or
       all are below its negative), D = sum |dc_k|, so |g'| >= (1e-6 - gamma_8) D on [0, 1].
       The eigenvalue route keeps a root r = x + iy of g' with 0 < x < 1 and |y| < 1e-10; an
@@ -1110,16 +1111,19 @@ def _search_route(c, dc, s):
     """
     if _eig_nonfinite(dc):
         return _ROUTE_EIG
+    s1 = 0.0
+    for k in range(1, 8):
+        s1 += abs(c[k])
+    m = 1e-13 * (abs(c[0]) + s1) + 1e-300
+    if c[0] - s1 > m:  # g >= c0 - sum |c_k| > m: the Bernstein test would pass (the usual case)
+        return _ROUTE_CLEAR
     b = s[0:8]
-    tot = 0.0
-    for k in range(8):
-        tot += abs(c[k])
     for i in range(8):
         acc = 0.0
         for k in range(i + 1):
             acc += _BERN7[i, k] * c[k]
         b[i] = acc
-    if _positive(b, s[8:40], 1e-13 * tot + 1e-300):
+    if _positive(b, s[8:40], m):
         return _ROUTE_CLEAR
     tot = 0.0
     for k in range(7):
