@@ -234,3 +234,18 @@ def test_the_paper_runs_are_the_eigenvalue_routes_runs(name, q, t_end, rtol):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     for field in ("t", "dof", "stop", "v_minus", "v_plus"):
         np.testing.assert_array_equal(getattr(a.impacts, field), getattr(b.impacts, field))
+
+
+def test_the_overflow_test_is_the_eigenvalue_routes():
+    """_eig_nonfinite(p) is True exactly where _eig_companion(p) fails with R_NONFINITE.
+
+    Coefficient vectors around the shortcut's threshold (ratios 1e300 and past DBL_MAX),
+    with infinities, NaN, zeros at either end and subnormals; the oracle is the eigenvalue
+    route's own test (the flag it returns).
+    """
+    rng = np.random.default_rng(5)
+    values = [0.0, 1.0, -2.5, 1e-320, 5e-324, 1e-8, 1e8, 1e290, 1e300, 1.7e308, np.inf, np.nan]
+    for _ in range(3000):
+        p = rng.choice(values, size=7) * rng.choice([1.0, -1.0, 1.0 + 1e-15], size=7)
+        expected = K._eig_companion(p)[2] == K.R_NONFINITE
+        assert bool(K._eig_nonfinite(p)) == expected, p

@@ -1009,14 +1009,23 @@ _BERN6 = _bernstein_weights(6)
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _eig_nonfinite(p):
-    """Whether :func:`_eig_companion` (p) returns R_NONFINITE: its test, the same divisions."""
+    """Whether :func:`_eig_companion` (p) returns R_NONFINITE: its test, the same divisions.
+
+    The divisions are skipped where sum |p_k| <= 1.7e308 and <= 1e300 |p_nz0| (a NaN or an
+    infinity fails this): every ratio is then at most 1e300 (1 + 8u), finite (where the product
+    overflows, |p_nz0| > 1.7e8 and the ratios are below 1e300 too).
+    """
     nz0 = -1
     nz1 = -1
+    tot = 0.0
     for k in range(p.shape[0]):
+        tot += abs(p[k])
         if p[k] != 0.0:
             if nz0 < 0:
                 nz0 = k
             nz1 = k
+    if nz0 < 0 or (tot <= 1.7e308 and tot <= abs(p[nz0]) * 1e300):
+        return False
     for k in range(nz0 + 1, nz1 + 1):
         if not math.isfinite(-p[k] / p[nz0]):
             return True
@@ -1109,11 +1118,12 @@ def _search_route(c, dc, s):
     not converging (R_EIG) cannot be foreseen without running it, and on a degree-6 companion
     matrix of finite entries it is not known to occur.
     """
-    if _eig_nonfinite(dc):
-        return _ROUTE_EIG
     s1 = 0.0
     for k in range(1, 8):
         s1 += abs(c[k])
+    # sum |dc_k| < 8 s1: with dc[0] != 0 leading, no ratio of dc overflows (the usual case)
+    if not (8.0 * s1 <= 1.7e308 and 8.0 * s1 <= abs(dc[0]) * 1e300) and _eig_nonfinite(dc):
+        return _ROUTE_EIG
     m = 1e-13 * (abs(c[0]) + s1) + 1e-300
     if c[0] - s1 > m:  # g >= c0 - sum |c_k| > m: the Bernstein test would pass (the usual case)
         return _ROUTE_CLEAR
