@@ -5,11 +5,11 @@ The kernels (:mod:`vibroimpact.engine._kernels`) run the Python engine's algorit
 operations in the same order (:mod:`.arith`), so a run is identical to the bit: same steps,
 counters, impacts and events (``tests/unit/test_compiled_engine.py``,
 ``tests/property/test_compiled_fuzz.py``). One shortcut skips work without changing a bit: the
-impact search skips the eigenvalues on steps where the triangle inequality already shows the gap
-polynomial positive or monotone. The first call compiles the kernels (about 35 s on a 2-core
-machine); numba caches them in the user's cache directory (:func:`numba_cache_directory`), and
-later processes load them in about 0.4 s. :func:`kernels_cached` tells whether the next run
-compiles.
+impact search skips the eigenvalues on steps where bounds on the gap polynomial's Bernstein
+coefficients already show it positive or monotone (``_kernels._search_route``). The first
+call compiles the kernels (about 35 s on a 2-core machine); numba caches them in the user's
+cache directory (:func:`numba_cache_directory`), and later processes load them in about 0.4 s.
+:func:`kernels_cached` tells whether the next run compiles.
 
 What is compiled: :class:`LinearSystem` with any number of DOFs and stops, up to
 ``MAX_FRICTION`` (4) friction elements, ``loop_mode`` 'on', 'off' or 'supervised' with or
@@ -179,8 +179,9 @@ def integrate_compiled(
     ``model``: what the Trajectory records as its model (``traj.model``; None by default).
     Raises :class:`NeedsPythonEngine` for what only the Python engine handles (module
     docstring). ``_shortcut=False`` makes the impact search call np.roots on every step, as the
-    Python engine does, instead of only where the outcome is not known without it (tests check
-    that both give the same run).
+    Python engine does, instead of only where the outcome is not known without it (the paper
+    runs need it on no step; ``tests/unit/test_impact_search.py`` checks that both give the
+    same run and the same crossings).
 
     The first call compiles the kernels (cached on disk by numba: later processes load them).
     """
