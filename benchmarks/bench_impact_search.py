@@ -2,7 +2,7 @@
 
 Usage::
 
-    PYTHONPATH=src python benchmarks/bench_impact_search.py count [CASE ...]
+    PYTHONPATH=src python benchmarks/bench_impact_search.py count [CASE ...]   (also general-CASE)
     PYTHONPATH=src python benchmarks/bench_impact_search.py time CASE RTOL [ROUNDS] [CALLS]
 
 ``count`` runs the Python twin (the same steps as the compiled kernel, to the bit) on CASE
@@ -11,7 +11,9 @@ q=-0.05)``, 200 s) at rtol 1e-6 .. 1e-12 (atol = 1e-3 rtol), records the gap pol
 every stop at every call of the impact search, and prints per tolerance: the steps, the
 searches (calls times free stops), and how many of them take the eigenvalue route under the
 triangle bound the kernel used before (``old``, reimplemented below) and under the kernel's
-``_search_route`` (``new``), with the new route's split into clear / monotone.
+``_search_route`` (``new``), with the new route's split into clear / monotone. ``general-1dof`` and
+``general-2dof`` run the same cases written as general models (``examples/paper_*.toml``) in the
+general engine's Python twin, whose impact search is the same kernel function.
 
 ``time`` times the compiled kernel on CASE at RTOL (``time.process_time``, the least disturbed
 of ROUNDS rounds of CALLS calls) and prints ``CASE RTOL ms_per_call steps``. Compare two
@@ -79,6 +81,47 @@ def searches(case: str, rtol: float) -> tuple[int, list]:
     return traj.n_steps, seen
 
 
+def general_searches(case: str, rtol: float) -> tuple[int, list]:
+    """:func:`searches` for the case written as a general model (examples/paper_*.toml).
+
+    The general kernels' Python twin calls the built-in kernel's impact search
+    (``_kernels.first_impact``); its gap coefficients are formed here as that search forms them.
+    """
+    from pathlib import Path
+
+    from vibroimpact.engine import general as G
+    from vibroimpact.models.general import load_general_model
+
+    name, _, t_end = CASES[case]
+    path = Path(__file__).resolve().parent.parent / "examples" / f"{name.replace('-', '_')}.toml"
+    model = load_general_model(path)
+    twin = G.python_kernels()
+    original = twin._first_impact
+    seen = []
+
+    def record(y0, F, dof, pos, side, P, shortcut, mask, grounded):
+        for j in range(dof.shape[0]):
+            if j < 62 and (mask >> j) & 1:
+                continue
+            d, sd = dof[j], side[j]
+            c = np.empty(8)
+            for r in range(1, 8):
+                acc = P[r, 0] * y0[d]
+                for i in range(1, 8):
+                    acc = acc + P[r, i] * F[i - 1, d]
+                c[r] = -sd * acc
+            c[0] = sd * (pos[j] - y0[d])
+            seen.append((c, y0.copy(), F.copy(), d))
+        return original(y0, F, dof, pos, side, P, shortcut, mask, grounded)
+
+    twin._first_impact = record
+    try:
+        traj = vi.simulate(model, t_end, options=_options(rtol), engine="python")
+    finally:
+        twin._first_impact = original
+    return traj.n_steps, seen
+
+
 def count(cases: list[str]) -> None:
     """Print the eigenvalue routes per tolerance for each case."""
     s = np.empty(40)
@@ -86,7 +129,8 @@ def count(cases: list[str]) -> None:
     print("case rtol steps searches eig_old eig_new clear_new monotone_new")
     for case in cases:
         for rtol in RTOLS:
-            steps, seen = searches(case, rtol)
+            general = case.startswith("general-")
+            steps, seen = (general_searches if general else searches)(case[8 * general :], rtol)
             old = np.zeros(3, int)
             new = np.zeros(3, int)
             for c, y0, F, d in seen:

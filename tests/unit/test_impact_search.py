@@ -114,7 +114,7 @@ def _polynomials(seed, n):
             else:
                 c[0] = -c[1:].sum()
         elif kind == 5:  # the graded coefficients of a step: a cosine near the stop
-            r = 10.0 ** rng.uniform(-3, 0.5)
+            r = 10.0 ** rng.uniform(-6, 0.5)
             a = rng.uniform(0.5, 2)
             c = _taylor(
                 (r, rng.uniform(0, 2 * np.pi), a + rng.normal() * 10.0 ** rng.uniform(-12, -1)), a

@@ -1099,19 +1099,19 @@ def _search_route(c, dc, s):
       g (Higham, Accuracy and Stability, Thm 5.3), so it is > 0 >= thr at every point the
       eigenvalue route could take, whatever the eigenvalues: no crossing (the margin m is 20
       times the two errors; the 1e-300 covers underflow).
-    * _ROUTE_MONOTONE: every Bernstein coefficient of g' on [0, 1] exceeds 1e-6 D + 1e-300 (or
-      all are below its negative), D = sum |dc_k|, so |g'| >= (1e-6 - gamma_8) D on [0, 1].
-      The eigenvalue route keeps a root r = x + iy of g' with 0 < x < 1 and |y| < 1e-10; an
-      exact root there would give |g'(x)| = |g'(x) - g'(r)| <= 1e-10 max|g''| < 6.1e-10 D,
-      1600 times less than the bound; every root lies at least ~1.7e-7 from [0, 1] (more for
-      a cluster: m roots at distance d make |g'| ~ D d^m there, so d >= 1e-6^(1/m)). The
-      computed eigenvalues are those of the balanced companion matrix plus a perturbation of
-      order the unit roundoff (backward-stable QR), which moves such roots by far less than
-      that distance: the eigenvalue route finds no critical point in (0, 1) and its points
-      are [0, 1], the ones taken here. This is the one step that rests on the eigenvalue
-      solver's accuracy rather than on rounding bounds alone, with the same 1e-6 margin as the
-      triangle bound |c_1| - sum r |c_r| > 1e-6 sum r |c_r| (a special case: it implies this
-      one).
+    * _ROUTE_MONOTONE: |g'(0)| - the sum of the other |dc_k| exceeds 1e-6 D + 1e-300, D = sum |dc_k|
+      (the triangle inequality), or else every Bernstein coefficient of g' on [0, 1] exceeds 1e-6 D
+      + 1e-300 (or all are below its negative); so |g'| >= (1e-6 - gamma_8) D on [0, 1] (each
+      Bernstein coefficient >= the triangle bound). The eigenvalue route keeps a root r = x + iy of
+      g' with 0 < x < 1 and |y| < 1e-10; an exact root there would give |g'(x)| = |g'(x) - g'(r)| <=
+      1e-10 max|g''| < 6.1e-10 D, 1600 times less than the bound; every root lies at least ~1.7e-7
+      from [0, 1] (more for a cluster: m roots at distance d make |g'| ~ D d^m there, so d >=
+      1e-6^(1/m)). The computed eigenvalues are those of the balanced companion matrix plus a
+      perturbation of order the unit roundoff (backward-stable QR), which moves such roots by far
+      less than that distance: the eigenvalue route finds no critical point in (0, 1) and its points
+      are [0, 1], the ones taken here. This is the one step that rests on the eigenvalue solver's
+      accuracy rather than on rounding bounds alone; its margin 1e-6 D is ten orders of magnitude
+      above the unit roundoff.
 
     Where the eigenvalue route would fail with R_NONFINITE (an overflowing ratio of
     coefficients of g') this returns _ROUTE_EIG, so the failure is the same; the QR iteration
@@ -1127,6 +1127,12 @@ def _search_route(c, dc, s):
     m = 1e-13 * (abs(c[0]) + s1) + 1e-300
     if c[0] - s1 > m:  # g >= c0 - sum |c_k| > m: the Bernstein test would pass (the usual case)
         return _ROUTE_CLEAR
+    tot = 0.0
+    for k in range(6):
+        tot += abs(dc[k])
+    mm = 1e-6 * (abs(dc[6]) + tot) + 1e-300
+    if abs(dc[6]) - tot > mm:  # |g'| >= |g'(0)| - sum |dc_k|, as cheap (an impact step)
+        return _ROUTE_MONOTONE
     b = s[0:8]
     for i in range(8):
         acc = 0.0
@@ -1135,18 +1141,14 @@ def _search_route(c, dc, s):
         b[i] = acc
     if _positive(b, s[8:40], m):
         return _ROUTE_CLEAR
-    tot = 0.0
-    for k in range(7):
-        tot += abs(dc[k])
-    m = 1e-6 * tot + 1e-300
     up = True
     down = True
     for i in range(7):
         acc = 0.0
         for k in range(i + 1):
             acc += _BERN6[i, k] * dc[6 - k]
-        up = up and acc > m
-        down = down and acc < -m
+        up = up and acc > mm
+        down = down and acc < -mm
     if up or down:
         return _ROUTE_MONOTONE
     return _ROUTE_EIG
