@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "f2e70a549030fbc41d0d02742118f005f6f2c6f4655711bd91bd6e737bb2576d"
+DEPENDENCY_HASH = "1a8362488dbbdc174e105281dec78434cf0125a5be14460ddec896eb2a6dc488"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
