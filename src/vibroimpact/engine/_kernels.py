@@ -435,13 +435,14 @@ def _constrain(a, off, n, slot, CT, CI, cw):
         a[off + CI[slot, 1 + cm + r]] = 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
     """_Integrator.f without friction, free flight.
 
-    out = (x', x''). In a contact mode the caller applies :func:`_contact` after it (kept out of
-    this inlined function: every array passed into it costs a reference-count round trip per
-    call, even when unused).
+    out = (x', x''). In a contact mode the caller applies :func:`_contact` after it.
+    Compiled once as its own function (not inlined into :func:`rhs` and :func:`lam_at`: with
+    the history lookup inside, each inlined copy cost ~1.5 s of the first compile) and without
+    reference counting (``_nrt=False``: it allocates nothing, its callers hold the arrays).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples). For the calls outside a
@@ -712,7 +713,7 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     return err
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", inline="always")
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
 
@@ -723,7 +724,7 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     )
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", inline="always")
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
 
@@ -2033,7 +2034,9 @@ def run(
     t_prev = t
     n_rejected_row = np.int64(0)
     h_rejected = np.inf
-    at_break = False  # t is a scheduled time the run has stopped at (next_stop)
+    # t is a scheduled time the run has stopped at (next_stop); bool(0), not False: numba
+    # would type its first use as the literal False and compile step_to_event twice
+    at_break = bool(0)
     if start_flag != R_NONE:
         status = ST_NEEDS_PYTHON
         reason = start_flag
