@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "f2e70a549030fbc41d0d02742118f005f6f2c6f4655711bd91bd6e737bb2576d"
+DEPENDENCY_HASH = "e37795a658ef38c9707e78782ace642b6fef41a28071abab1f0ca136fb8a6cce"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -78,6 +78,7 @@ if PYTHON_TWIN:
         return f
 
     _inline = _jit
+    _entry = _jit
 
     def _prim(d):
         return d.py_func
@@ -97,8 +98,11 @@ if PYTHON_TWIN:
 else:
     from numba import njit
 
-    _jit = njit(cache=True, error_model="numpy")
+    # the helpers are called from compiled code only: no CPython or cfunc wrapper for them (each
+    # would be compiled and emitted into its library for nothing); ``run`` has its own
+    _jit = njit(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
     _inline = njit(cache=True, error_model="numpy", inline="always")
+    _entry = njit(cache=True, error_model="numpy")
 
     from numba import types
     from numba.extending import intrinsic
@@ -365,21 +369,24 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, um, hist, cnt, 
     return err
 
 
-@_jit
+@_inline
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, um, hist, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
 
-    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch).
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch). Inlined
+    (as ``_kernels.rk_step``): a function of its own would hold another copy of rk_step_dense's
+    code, optimised and emitted again in the first compile.
     """
     return rk_step_dense(t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, um, hist, cnt,
                          np.int64(0))  # fmt: skip
 
 
-@_jit
+@_inline
 def dense(t, y, y_new, K, h, F, ys, tab, um, hist, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
 
-    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read).
+    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read). Inlined, as
+    :func:`rk_step`.
     """
     rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, um, hist, cnt, np.int64(1))
 
@@ -991,7 +998,7 @@ def at_event(t, y, kind, idx, evt, imp, P, um, hist, rec, uev, nuev, heap, nbh, 
 
 
 # --- the run -------------------------------------------------------------------------------------
-@_jit
+@_entry
 def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, tab, ctrl, th,
         pre_t0, pre_h, pre_Y0, pre_FF, pre_breaks):  # fmt: skip
     """_Integrator.run for a general model: free flight, user events, declared stops.

@@ -36,7 +36,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from numba import njit as _njit
 
 from .chatter import accumulation_limit
 from .codes import (
@@ -74,6 +74,20 @@ from .codes import (
     ST_UNDERFLOW,
 )
 from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_cached: API
+
+
+def njit(**options):
+    """The ``numba.njit`` of these kernels: without the wrappers that call a function from Python.
+
+    A helper is called only from compiled code: its CPython wrapper (unboxing every argument,
+    tuples of arrays included) and its cfunc wrapper would be compiled, optimised and emitted
+    into its library for nothing (the first compile). ``run`` and the helpers that
+    benchmarks/step_budget.py calls from Python ask for them (``no_cpython_wrapper=False``).
+    """
+    options.setdefault("no_cpython_wrapper", True)
+    options.setdefault("no_cfunc_wrapper", True)
+    return _njit(**options)
+
 
 #: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
 #: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
@@ -260,7 +274,7 @@ def _append(hist, t, h, y, F):
     return (t0, hs, Y0, FF, nhist, y_hist)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
 def _store(hist, t, h, y, F):
     """History.append into the arrays as they are: False (nothing stored) if they are full.
 
@@ -493,7 +507,7 @@ def _contact(out, slot, CT, CI, cw):
         out[CI[slot, 1 + cm + r]] = 0.0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
 def rhs(out, t, y, side, mdl, hist, yd, cnt):
     """:func:`_rhs` with the model and the history as tuples (for the calls outside a step)."""
     MD, omega, T, delayed, CT, CI, cw, mode = mdl
@@ -557,7 +571,7 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         _contact(a, slot, CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
 def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part):
     """_Integrator.rk_step (``part`` 0), _Integrator.dense (1), or both (2); the error norm.
 
@@ -717,7 +731,10 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
 
-    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch).
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch). Inlined
+    into its callers, which then call :func:`rk_step_dense` itself: a function of its own would
+    hold one more copy of rk_step_dense's code in its library, optimised and emitted again in
+    the first compile (~1 s each for this and :func:`dense`).
     """
     return rk_step_dense(
         t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(0)
@@ -728,7 +745,8 @@ def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
 
-    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read).
+    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read). Inlined, as
+    :func:`rk_step`.
     """
     rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, mdl, hist, yd, cnt, np.int64(1))
 
@@ -1018,7 +1036,7 @@ def _critical_points(dc, pts, npts):
     return npts, R_NONE
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
 def _first_impact_w(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, grounded, w):
     """:func:`first_impact` on the scratch array ``w`` (``_FI_WORK`` floats).
 
@@ -1467,7 +1485,7 @@ def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, ab
 
 
 # --- the main loop ------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
 def _finite(y, F):
     """integrator._finite: y (dim,) and F (7, dim) all finite (no reference counts: once a step)."""
     for c in range(y.shape[0]):
@@ -1872,7 +1890,7 @@ def finish(status, reason, t, y, hist, npre, rec, cnt, n_stalled, last):
     )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", no_cpython_wrapper=False)
 def run(
     t_start,
     t_end,

@@ -445,26 +445,41 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
 # --- recording the plan ---------------------------------------------------------------------------
 
 
+def _children_cpu() -> float | None:
+    """The CPU seconds of this process's finished children (None where not available)."""
+    try:
+        import resource
+    except ImportError:
+        return None
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def record(out: Path = PLAN_FILE) -> dict:
     """Compile the kernels from an empty cache in this process and write the plan to ``out``.
 
     Call in a fresh process (nothing compiled yet): ``python -m vibroimpact.engine.precompile
     --record``, which points ``NUMBA_CACHE_DIR`` at an empty temporary directory first. The
     plan holds, in the order numba finished them, each cached kernel function's signature (of
-    the paper's 1-DOF run), the functions it links (its callees) and the seconds its own
+    the paper's 1-DOF run), the functions it links (its callees) and the CPU seconds its own
     compile took (its callees' compiles subtracted), and how long a new process takes to import
-    the kernels (``child_start``).
+    the kernels (``child_start``, its CPU seconds where the platform reports them). CPU
+    seconds, not wall: on a loaded machine they still give the costs' ratios, which are all
+    the schedule uses.
     """
     import numba
     from numba.core import event as ev
 
     t0 = time.perf_counter()
+    c0 = _children_cpu()
     subprocess.run(
         [sys.executable, "-c", "import vibroimpact.engine._kernels"],
         check=True,
         env=dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p)),
     )
     child_start = time.perf_counter() - t0
+    if c0 is not None:
+        child_start = _children_cpu() - c0
     import vibroimpact as vi
 
     from . import _kernels as kernels
@@ -478,14 +493,14 @@ def record(out: Path = PLAN_FILE) -> dict:
         def on_start(self, event):
             if id(event.data["dispatcher"]) in ours:
                 stack.append(
-                    [event.data["dispatcher"], tuple(event.data["args"]), time.perf_counter(), 0.0]
+                    [event.data["dispatcher"], tuple(event.data["args"]), time.process_time(), 0.0]
                 )
 
         def on_end(self, event):
             if id(event.data["dispatcher"]) not in ours:
                 return
             disp, args, start, inner = stack.pop()
-            took = time.perf_counter() - start
+            took = time.process_time() - start
             own[(ours[id(disp)], args)] = took - inner
             if stack:
                 stack[-1][3] += took
