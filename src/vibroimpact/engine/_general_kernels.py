@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "e37795a658ef38c9707e78782ace642b6fef41a28071abab1f0ca136fb8a6cce"
+DEPENDENCY_HASH = "b8209a1e6f685abb9db2fdf606dbc1e950cb622279a8340d5c7c313e9e3fc1b1"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -75,18 +75,34 @@ from .codes import (
 )
 from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_cached: API
 
+#: The dispatchers called from Python: ``run``, the helpers benchmarks/step_budget.py calls,
+#: and those the general engine's Python twin calls (it runs the ``py_func`` of the primitives
+#: it takes from here, whose bodies call these; tests/unit/test_kernel_wrappers.py checks the
+#: list). Each keeps numba's CPython wrapper; inlined helpers keep theirs too (they are compiled
+#: on their own only when called from Python).
+CALLED_FROM_PYTHON = frozenset(
+    "run rk_step_dense rhs _first_impact_w _store _finite _flush _row_add _grow1 _grow2 "
+    "_grow_hist".split()
+)
+
 
 def njit(**options):
-    """The ``numba.njit`` of these kernels: without the wrappers that call a function from Python.
+    """``numba.njit``, without the wrappers that call a function from Python where none does.
 
-    A helper is called only from compiled code: its CPython wrapper (unboxing every argument,
-    tuples of arrays included) and its cfunc wrapper would be compiled, optimised and emitted
-    into its library for nothing (the first compile). ``run`` and the helpers that
-    benchmarks/step_budget.py calls from Python ask for them (``no_cpython_wrapper=False``).
+    A helper called only from compiled code gets no CPython wrapper (unboxing every argument,
+    tuples of arrays included) and no cfunc wrapper: each would be compiled, optimised and
+    emitted into its library for nothing in the first compile (together ~8 % of its CPU time).
+    The functions in :data:`CALLED_FROM_PYTHON` and the inlined ones keep numba's defaults.
     """
-    options.setdefault("no_cpython_wrapper", True)
-    options.setdefault("no_cfunc_wrapper", True)
-    return _njit(**options)
+
+    def decorate(func):
+        opts = dict(options)
+        if "inline" not in opts and func.__name__ not in CALLED_FROM_PYTHON:
+            opts.setdefault("no_cpython_wrapper", True)
+            opts.setdefault("no_cfunc_wrapper", True)
+        return _njit(**opts)(func)
+
+    return decorate
 
 
 #: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
@@ -274,7 +290,7 @@ def _append(hist, t, h, y, F):
     return (t0, hs, Y0, FF, nhist, y_hist)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _store(hist, t, h, y, F):
     """History.append into the arrays as they are: False (nothing stored) if they are full.
 
@@ -507,7 +523,7 @@ def _contact(out, slot, CT, CI, cw):
         out[CI[slot, 1 + cm + r]] = 0.0
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rhs(out, t, y, side, mdl, hist, yd, cnt):
     """:func:`_rhs` with the model and the history as tuples (for the calls outside a step)."""
     MD, omega, T, delayed, CT, CI, cw, mode = mdl
@@ -571,7 +587,7 @@ def lam_at(a, t, y, slot, mdl, hist, yd):
         _contact(a, slot, CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part):
     """_Integrator.rk_step (``part`` 0), _Integrator.dense (1), or both (2); the error norm.
 
@@ -1036,7 +1052,7 @@ def _critical_points(dc, pts, npts):
     return npts, R_NONE
 
 
-@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _first_impact_w(y0, F, stop_dof, stop_pos, stop_side, P, shortcut, mask, grounded, w):
     """:func:`first_impact` on the scratch array ``w`` (``_FI_WORK`` floats).
 
@@ -1485,7 +1501,7 @@ def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, ab
 
 
 # --- the main loop ------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy", _nrt=False, no_cpython_wrapper=False)
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _finite(y, F):
     """integrator._finite: y (dim,) and F (7, dim) all finite (no reference counts: once a step)."""
     for c in range(y.shape[0]):
@@ -1890,7 +1906,7 @@ def finish(status, reason, t, y, hist, npre, rec, cnt, n_stalled, last):
     )
 
 
-@njit(cache=True, error_model="numpy", no_cpython_wrapper=False)
+@njit(cache=True, error_model="numpy")
 def run(
     t_start,
     t_end,
