@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 0.956,
+ "child_start": 0.983,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.435
+   "seconds": 0.443
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.415
+   "seconds": 0.405
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.14
+   "seconds": 0.19
   },
   {
    "key": "_window_push",
@@ -35,7 +35,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.198
+   "seconds": 0.211
   },
   {
    "key": "_add_impact_jump",
@@ -44,35 +44,35 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.249
+   "seconds": 0.258
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.088
+   "seconds": 0.087
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.312
+   "seconds": 0.328
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.439
+   "seconds": 1.408
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.109
+   "seconds": 0.105
   },
   {
    "key": "_contact",
@@ -81,7 +81,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.154
+   "seconds": 0.148
   },
   {
    "key": "lam_at",
@@ -92,7 +92,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.638
+   "seconds": 0.584
   },
   {
    "key": "_set_mask",
@@ -101,7 +101,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.057
+   "seconds": 0.055
   },
   {
    "key": "_row_add",
@@ -110,7 +110,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.137
+   "seconds": 0.181
   },
   {
    "key": "_flush",
@@ -119,7 +119,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.163
+   "seconds": 0.237
   },
   {
    "key": "_event",
@@ -129,7 +129,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.164
+   "seconds": 0.154
   },
   {
    "key": "_stick_slip",
@@ -142,14 +142,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.995
+   "seconds": 0.978
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.946
+   "seconds": 1.004
   },
   {
    "key": "_set_loop",
@@ -159,7 +159,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.364
+   "seconds": 0.386
   },
   {
    "key": "_leave",
@@ -168,21 +168,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.056
+   "seconds": 0.054
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.204
+   "seconds": 0.202
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.332
+   "seconds": 0.328
   },
   {
    "key": "_settle",
@@ -198,7 +198,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.045
+   "seconds": 1.317
   },
   {
    "key": "rhs",
@@ -209,7 +209,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.567
+   "seconds": 0.418
   },
   {
    "key": "initial_step",
@@ -218,14 +218,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.651
+   "seconds": 0.678
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.225
+   "seconds": 0.339
   },
   {
    "key": "rk_step_dense",
@@ -235,21 +235,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.423
+   "seconds": 2.942
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.071
+   "seconds": 0.091
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.39
+   "seconds": 0.432
   },
   {
    "key": "_critical_points",
@@ -258,14 +258,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.267
+   "seconds": 0.284
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.801
+   "seconds": 0.851
   },
   {
    "key": "_first_impact_w",
@@ -275,7 +275,7 @@ PLAN = {
     "_critical_points",
     "brentq_poly"
    ],
-   "seconds": 0.711
+   "seconds": 0.781
   },
   {
    "key": "_event_g",
@@ -285,7 +285,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.841
+   "seconds": 0.886
   },
   {
    "key": "brentq_event",
@@ -294,7 +294,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.147
+   "seconds": 1.306
   },
   {
    "key": "_scan",
@@ -304,7 +304,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.681
+   "seconds": 0.755
   },
   {
    "key": "_release_g",
@@ -313,7 +313,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.475
+   "seconds": 0.504
   },
   {
    "key": "brentq_release",
@@ -322,7 +322,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.05
+   "seconds": 1.185
   },
   {
    "key": "_first_release",
@@ -332,7 +332,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.574
+   "seconds": 0.626
   },
   {
    "key": "brentq_gap",
@@ -341,7 +341,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 1.103
+   "seconds": 1.163
   },
   {
    "key": "refine_impact",
@@ -351,7 +351,7 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 1.021
+   "seconds": 1.028
   },
   {
    "key": "_append",
@@ -360,7 +360,7 @@ PLAN = {
    "callees": [
     "_grow_hist"
    ],
-   "seconds": 0.422
+   "seconds": 0.408
   },
   {
    "key": "step_to_event",
@@ -372,7 +372,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 1.227
+   "seconds": 1.186
   },
   {
    "key": "_update_supervisor",
@@ -382,21 +382,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 1.035
+   "seconds": 0.96
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.099
+   "seconds": 0.091
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.237
+   "seconds": 0.223
   },
   {
    "key": "_slip_jumped",
@@ -406,14 +406,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.322
+   "seconds": 0.305
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.068
+   "seconds": 0.07
   },
   {
    "key": "_accumulation_point",
@@ -422,7 +422,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.156
+   "seconds": 0.134
   },
   {
    "key": "_impact",
@@ -436,7 +436,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.412
+   "seconds": 1.339
   },
   {
    "key": "at_event",
@@ -456,14 +456,14 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.68
+   "seconds": 1.597
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.166
+   "seconds": 0.176
   },
   {
    "key": "at_stop",
@@ -477,7 +477,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.644
+   "seconds": 1.642
   },
   {
    "key": "finish",
@@ -486,7 +486,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.329
+   "seconds": 0.339
   },
   {
    "key": "run",
@@ -518,7 +518,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event"
    ],
-   "seconds": 8.453
+   "seconds": 8.577
   }
  ]
 }
