@@ -3,7 +3,7 @@
 The helpers of ``engine/_kernels.py`` are compiled without the wrapper that calls them from
 Python (it costs first-compile time and nothing calls them from Python). A helper that *is*
 called from Python without it crashes the process, so this checks, from the sources, that
-every function Python reaches keeps it: ``run``, the helpers benchmarks/step_budget.py calls,
+every function Python reaches keeps it: ``run``, the helpers the benchmarks and tests call,
 and every kernel function the general engine's Python twin calls (it runs the ``py_func`` of
 the primitives it takes from ``_kernels``; their bodies call other kernel functions, compiled,
 from Python; what those call in turn is called from compiled code). Fails on a change that
@@ -51,8 +51,9 @@ def _reached_from_python() -> set[str]:
     general = (ENGINE / "_general_kernels.py").read_text()
     twin_roots = set(re.findall(r"_prim\(_k\.(\w+)\)", general))
     assert twin_roots, "the general kernels take no primitive from _kernels any more?"
-    budget = (ROOT / "benchmarks" / "step_budget.py").read_text()
-    direct = set(re.findall(r"\bK\.(\w+)\(", budget)) | {"run"}
+    direct = {"run"}
+    for path in [*(ROOT / "benchmarks").glob("*.py"), *(ROOT / "tests").rglob("*.py")]:
+        direct |= set(re.findall(r"\b(?:K|_kernels)\.(\w+)\(", path.read_text()))
     reached = {f for f in direct if f in calls}
     for root in twin_roots:  # the twin runs the root's py_func: its callees are called from Python
         reached |= {c for c in calls.get(root, ()) if c in calls}
