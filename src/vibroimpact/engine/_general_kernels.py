@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "b8209a1e6f685abb9db2fdf606dbc1e950cb622279a8340d5c7c313e9e3fc1b1"
+DEPENDENCY_HASH = "1ec001a4d68a6e86180fad4dcc6e5669fc7f0ebd34c6e045e8956fe5f1e39d5e"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -75,7 +75,7 @@ from .codes import (
 )
 from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_cached: API
 
-#: The dispatchers called from Python: ``run``, the helpers benchmarks/step_budget.py calls,
+#: The dispatchers called from Python: ``run``, the helpers the benchmarks and tests call,
 #: and those the general engine's Python twin calls (it runs the ``py_func`` of the primitives
 #: it takes from here, whose bodies call these; tests/unit/test_kernel_wrappers.py checks the
 #: list). Each keeps numba's CPython wrapper; inlined helpers keep theirs too (they are compiled
@@ -91,7 +91,7 @@ def njit(**options):
 
     A helper called only from compiled code gets no CPython wrapper (unboxing every argument,
     tuples of arrays included) and no cfunc wrapper: each would be compiled, optimised and
-    emitted into its library for nothing in the first compile (together ~8 % of its CPU time).
+    emitted into its library for nothing (~8 % of the first compile's CPU time, measured).
     The functions in :data:`CALLED_FROM_PYTHON` and the inlined ones keep numba's defaults.
     """
 
