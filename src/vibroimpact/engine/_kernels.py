@@ -36,7 +36,7 @@ import math
 from pathlib import Path
 
 import numpy as np
-from numba import njit
+from numba import njit as _njit
 
 from .chatter import accumulation_limit
 from .codes import (
@@ -74,6 +74,36 @@ from .codes import (
     ST_UNDERFLOW,
 )
 from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_cached: API
+
+#: The dispatchers called from Python: ``run``, the helpers the benchmarks and tests call,
+#: and those the general engine's Python twin calls (it runs the ``py_func`` of the primitives
+#: it takes from here, whose bodies call these; tests/unit/test_kernel_wrappers.py checks the
+#: list). Each keeps numba's CPython wrapper; inlined helpers keep theirs too (they are compiled
+#: on their own only when called from Python).
+CALLED_FROM_PYTHON = frozenset(
+    "run rk_step_dense rhs _first_impact_w _store _finite _flush _row_add _grow1 _grow2 "
+    "_grow_hist".split()
+)
+
+
+def njit(**options):
+    """``numba.njit``, without the wrappers that call a function from Python where none does.
+
+    A helper called only from compiled code gets no CPython wrapper (unboxing every argument,
+    tuples of arrays included) and no cfunc wrapper: each would be compiled, optimised and
+    emitted into its library for nothing (~8 % of the first compile's CPU time, measured).
+    The functions in :data:`CALLED_FROM_PYTHON` and the inlined ones keep numba's defaults.
+    """
+
+    def decorate(func):
+        opts = dict(options)
+        if "inline" not in opts and func.__name__ not in CALLED_FROM_PYTHON:
+            opts.setdefault("no_cpython_wrapper", True)
+            opts.setdefault("no_cfunc_wrapper", True)
+        return _njit(**opts)(func)
+
+    return decorate
+
 
 #: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
 #: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
@@ -435,13 +465,14 @@ def _constrain(a, off, n, slot, CT, CI, cw):
         a[off + CI[slot, 1 + cm + r]] = 0.0
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, yd, cnt):
     """_Integrator.f without friction, free flight.
 
-    out = (x', x''). In a contact mode the caller applies :func:`_contact` after it (kept out of
-    this inlined function: every array passed into it costs a reference-count round trip per
-    call, even when unused).
+    out = (x', x''). In a contact mode the caller applies :func:`_contact` after it.
+    Compiled once as its own function (not inlined into :func:`rhs` and :func:`lam_at`: with
+    the history lookup inside, each inlined copy cost ~1.5 s of the first compile) and without
+    reference counting (``_nrt=False``: it allocates nothing, its callers hold the arrays).
 
     ``MD = [MC | MK | MGx | MGv | fc | fs]`` (n, 4 n + 2), the model in one array (see
     :func:`_hist_eval` for why the arrays are not passed as tuples). For the calls outside a
@@ -712,22 +743,26 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     return err
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", inline="always")
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
 
-    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch).
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch). Inlined
+    into its callers, which then call :func:`rk_step_dense` itself: a function of its own would
+    hold one more copy of rk_step_dense's code in its library, optimised and emitted again in
+    the first compile (~1 s each for this and :func:`dense`).
     """
     return rk_step_dense(
         t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(0)
     )
 
 
-@njit(cache=True, error_model="numpy", _nrt=False)
+@njit(cache=True, error_model="numpy", inline="always")
 def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     """_Integrator.dense: the extra stages into K[13:], the interpolant into F (7, dim).
 
-    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read).
+    :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read). Inlined, as
+    :func:`rk_step`.
     """
     rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, mdl, hist, yd, cnt, np.int64(1))
 
@@ -2185,7 +2220,9 @@ def run(
     t_prev = t
     n_rejected_row = np.int64(0)
     h_rejected = np.inf
-    at_break = False  # t is a scheduled time the run has stopped at (next_stop)
+    # t is a scheduled time the run has stopped at (next_stop); bool(0), not False: numba
+    # would type its first use as the literal False and compile step_to_event twice
+    at_break = bool(0)
     if start_flag != R_NONE:
         status = ST_NEEDS_PYTHON
         reason = start_flag
