@@ -82,7 +82,7 @@ from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_
 #: on their own only when called from Python).
 CALLED_FROM_PYTHON = frozenset(
     "run rk_step_dense rhs _first_impact_w _store _finite _flush _row_add _grow1 _grow2 "
-    "_grow_hist".split()
+    "_grow_hist first_impact _critical_points _eig_companion".split()
 )
 
 
