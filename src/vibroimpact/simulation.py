@@ -22,7 +22,7 @@ if TYPE_CHECKING:
     from .models import LinearSystem, Model
     from .models.general import GeneralModel
 
-__all__ = ["simulate"]
+__all__ = ["simulate", "system_of"]
 
 
 #: the latest time a run may reach, in periods of the excitation: at |t| = 1e8 periods the
@@ -118,7 +118,7 @@ def simulate(
         raise ParameterError(
             "model", model, "must be a model (OneDOF, TwoDOF, ...) or a LinearSystem"
         )
-    system = _system_of(model)
+    system = system_of(model)
     n = system.n_dof
     t_max = MAX_PERIODS * system.period
     # check_real's result without its message built for a float in range (the common case)
@@ -247,7 +247,7 @@ def _exact_key(obj: Any) -> tuple | None:
     return cls, marshal.dumps(values, 2)
 
 
-def _system_of(model: Any) -> Any:
+def system_of(model: Any) -> Any:
     """``model.system()``, built once per model value for the built-in models.
 
     Two models with the same fields (the same object, a copy, the same preset built twice)

@@ -1,7 +1,7 @@
 """What ``vi.simulate`` keeps between calls never serves a run another run's tables.
 
 ``simulate`` keeps the built-in models' systems by their exact field values
-(``simulation._system_of``), the compiled kernel's tables per LinearSystem and its control
+(``simulation.system_of``), the compiled kernel's tables per LinearSystem and its control
 tuple per options object (``engine.compiled._system_tables``, ``_control``), and shares a few
 constant arrays between calls. Each test compares a run served from those caches with the same
 run of the Python engine (the compiled engine's twin, bitwise the same run:
@@ -180,7 +180,7 @@ def test_the_kernel_leaves_the_tables_it_is_handed_as_they_were_built():
     rubbed = vi.simulate(two, 40.0, engine="compiled")
     assert {"stick", "slip"} <= {e.kind for e in rubbed.events}
     for model in (one, below, two):
-        kept = compiled._system_tables(simulation._system_of(model))
+        kept = compiled._system_tables(simulation.system_of(model))
         fresh_system = model.system()  # a new object: its tables are built anew
         built = compiled._system_tables(fresh_system)
         compiled._control(fresh_system, built, kept.ctrl[0], kept.ctrl[1])

@@ -225,14 +225,14 @@ def compute_point(
         Plain Python values only (they go through pickling and JSON unchanged): the point's
         impacts, counts, settling times, period, classification, status and grazing measures.
     """
-    from ..simulation import _system_of, simulate
+    from ..simulation import simulate, system_of
     from .general import GeneralPoint, compute_general_point, is_general
 
     if isinstance(model, GeneralPoint):
         return compute_general_point(index, model.model, s, options, period=model.period)
     if is_general(model):  # issue 12: summarised by the general model's own rules
         return compute_general_point(index, model, s, options)
-    system = _system_of(model)  # built once: simulate below finds it in the same cache
+    system = system_of(model)  # built once: simulate below finds it in the same cache
     n_dof = system.n_dof
     t_end = (s.transient_periods + s.window) * system.period
     result: dict[str, Any] = {
