@@ -140,6 +140,7 @@ except Exception:  # pragma: no cover - other numba versions: complex np.roots b
 _NS = 12  # stages of the step
 _NX = 16  # with the dense-output stages
 _NP = 7  # dense-output coefficient vectors
+_R_FULL = 9  # step_to_event found the history full (never in run: it calls it with a free row)
 
 
 # --- history ----------------------------------------------------------------------------------
@@ -1810,9 +1811,14 @@ def step_to_event(
     stored in the history; y becomes its end state. An impact less than t_min after the
     scheduled time the run stopped at (``at_break``) is at that time: no step.
 
-    Returns (hh, hist, stepped, flag): the step's length (0: the event is at t), whether a step
-    was stored, and R_NONE, R_DIVERGED (a non-finite step, not stored) or why the Python engine
-    is needed.
+    Returns (hh, stepped, flag): the step's length (0: the event is at t), whether a step
+    was stored, and R_NONE, R_DIVERGED (a non-finite step, not stored), _R_FULL (the history
+    had no free row: nothing stored, y unchanged) or why the Python engine is needed.
+
+    The history must have a free row (``run``'s step loop calls it only then): the step is
+    stored by :func:`_store` into the arrays as they are, so this function allocates nothing
+    and returns no array (the history tuple in and out cost a reference-count round trip per
+    array and event).
     """
     stop_dof, stop_pos, stop_side, _ = stops
     K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
@@ -1841,9 +1847,9 @@ def step_to_event(
             ctrl[14],
         )
         if flag != R_NONE:
-            return hh, hist, False, flag
+            return hh, False, flag
         if at_break and hh < 1e-14 * max(1.0, abs(t)):  # integrator._t_min
-            return 0.0, hist, False, R_NONE
+            return 0.0, False, R_NONE
     else:
         hh = e_th * h
         if hh > 0:
@@ -1851,12 +1857,13 @@ def step_to_event(
     if t + hh > t:  # as the Python engine: a step lost in the rounding of t is none
         dense(t, y, y_new, K, hh, F, ys, tab, mdl, hist, yd, cnt)
         if not _finite(y_new, F):
-            return hh, hist, False, R_DIVERGED
-        hist = _append(hist, t, hh, y, F)
+            return hh, False, R_DIVERGED
+        if not _store(hist, t, hh, y, F):
+            return hh, False, _R_FULL
         for c in range(y.shape[0]):
             y[c] = y_new[c]
-        return hh, hist, True, R_NONE
-    return hh, hist, False, R_NONE
+        return hh, True, R_NONE
+    return hh, False, R_NONE
 
 
 @njit(cache=True, error_model="numpy")
@@ -1881,7 +1888,8 @@ def at_event(
     if pc[0] != 0.0 and t >= pc[1]:
         ev = _flush(ev, evn, pc, t)
     _lift(y, grounded, stop_dof, stop_pos, stop_side)
-    _lift_unstuck(y, grounded, mdl)
+    if mode.shape[0] > _M_SLIP:  # friction elements (as run calls it)
+        _lift_unstuck(y, grounded, mdl)
     if e_kind == EVN_RELEASE:
         _leave(mode, masks, e_idx)
         ev = _event(ev, evn, pc, t, np.int64(EV_RELEASE), e_idx)
@@ -1940,11 +1948,15 @@ def at_event(
         while d < tables.shape[1] and dy > tables[0, d]:
             d += 1
         heap = _add_impact_jump(heap, nbh, t, T, d, delayed, dy, tables, h_max)
-    n_settle = 4 + 2 * grounded.shape[0]  # settle's passes: 4 + 2 (stops + friction elements)
-    ev, heap, flag = _settle(
-        t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap,
-        nbh, depth,
-    )  # fmt: skip
+    # _settle's first pass looks at the supervisor with the loop off, a contact mode and the
+    # friction elements: without them it returns at once, and the call binds ~20 arrays (an
+    # atomic increment and decrement each), most events (a free-flight impact) for nothing
+    if (pc[_PC_SUP] != 0.0 and pc[_PC_LOOP] == 0.0) or mode[0] > 0 or mode.shape[0] > _M_SLIP:
+        n_settle = 4 + 2 * grounded.shape[0]  # settle's passes: 4 + 2 (stops + friction elements)
+        ev, heap, flag = _settle(
+            t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap,
+            nbh, depth,
+        )  # fmt: skip
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
     return (imp, impn, ev, evn, pc, grounded), heap, flag
 
@@ -1997,11 +2009,16 @@ def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl,
     for jj in range(ns):
         if stop_side[jj] * (stop_pos[jj] - y[stop_dof[jj]]) < -1e-12:
             return kick_i, (imp, impn, ev, evn, pc, grounded), heap, ST_KICK_VIOLATION
-    n_settle = 4 + 2 * grounded.shape[0]  # settle's passes: 4 + 2 (stops + friction elements)
-    ev, heap, flag = _settle(
-        t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap,
-        nbh, depth,
-    )  # fmt: skip
+    flag = R_NONE
+    # _settle's first pass looks at the supervisor with the loop off, a contact mode and the
+    # friction elements: without them it returns at once, and the call binds ~20 arrays (an
+    # atomic increment and decrement each), most events (a free-flight impact) for nothing
+    if (pc[_PC_SUP] != 0.0 and pc[_PC_LOOP] == 0.0) or mode[0] > 0 or mode.shape[0] > _M_SLIP:
+        n_settle = 4 + 2 * grounded.shape[0]  # settle's passes: 4 + 2 (stops + friction elements)
+        ev, heap, flag = _settle(
+            t, y, n_settle, mdl, hist, yd, abuf, stop_side, masks, CI, grounded, ev, evn, pc, heap,
+            nbh, depth,
+        )  # fmt: skip
     st = ST_SUCCESS if flag == R_NONE else ST_NEEDS_PYTHON  # (a NaN force: R_NONFINITE)
     return kick_i, (imp, impn, ev, evn, pc, grounded), heap, st
 
@@ -2316,7 +2333,7 @@ def run(
                         e_kind, e_th, e_idx,
                     )  # fmt: skip
                 if flag == R_NONE and e_kind != EVN_NONE:
-                    hh, hist, stepped, flag = step_to_event(
+                    hh, stepped, flag = step_to_event(
                         t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
                         hist, cnt,
                     )  # fmt: skip
