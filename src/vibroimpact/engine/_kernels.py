@@ -2260,6 +2260,8 @@ def run(
             ev = _grow2(ev)
         hist_cap = hist[0].shape[0]
         ev_cap = ev.shape[0]
+        # the history's arrays for the pass, for the plain step's store written out (as _store)
+        s_t0, s_hs, s_Y0, s_FF = hist[0], hist[1], hist[2], hist[3]
         while True:
             # the pass's end in a block of its own (not the loop's condition): numba copies the
             # arrays the outer loop reads into their versions after the loop where the exit
@@ -2373,7 +2375,16 @@ def run(
                     status = ST_NEEDS_PYTHON
                     reason = flag
                     break
-                _store(hist, t, h, y, F)  # never full here: the inner loop's condition
+                # _store written out (never full here: the inner loop's condition): a call
+                # passes each array's ~8 words, some 60 for the history tuple, y and F
+                i_h = nhist[0]
+                s_t0[i_h] = t
+                s_hs[i_h] = h
+                for c in range(dim):
+                    s_Y0[i_h, c] = y[c]
+                    for r in range(_NP):
+                        s_FF[i_h, r, c] = F[r, c]
+                nhist[0] = i_h + 1
                 if sup[0] != 0.0:
                     flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)
                     if flag != R_NONE:
