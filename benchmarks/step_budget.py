@@ -13,8 +13,8 @@ interpolants, with the run's full history for the delayed lookups):
   entry off, which is what the stages read),
 * **event search**: ``first_impact`` on every step's interpolant (its core ``_first_impact_w``
   on a scratch array, as ``run`` calls it),
-* **storing the step** (``_store``) and the **finiteness check** (``_finite``) of every step,
-  parts of the bookkeeping,
+* **storing the step** (the stores of ``_store``, written out in the step loop as ``run``
+  does) and the **finiteness check** (``_finite``) of every step, parts of the bookkeeping,
 * **kernel**: the whole ``run`` (least disturbed of several rounds); **bookkeeping** is the
   kernel's time per step less the stages and the event search (the step loop, next_stop and
   the breakpoint heap, storing the step, the events and their records),
@@ -64,11 +64,20 @@ def _events_loop(Y0, FF, stop_dof, stop_pos, stop_side, P, shortcut, grounded, w
 
 @njit(cache=True, error_model="numpy")
 def _store_loop(t0, hs, Y0, FF, hist):
-    """The run's steps stored again into the history (``_store``, as the step loop does)."""
-    hist[4][0] = 0
+    """The run's steps stored again into the history, written out as the step loop does."""
+    s_t0, s_hs, s_Y0, s_FF, nhist = hist[0], hist[1], hist[2], hist[3], hist[4]
+    nhist[0] = 0
+    dim = Y0.shape[1]
     for i in range(t0.shape[0]):
-        K._store(hist, t0[i], hs[i], Y0[i], FF[i])
-    return hist[4][0]
+        i_h = nhist[0]
+        s_t0[i_h] = t0[i]
+        s_hs[i_h] = hs[i]
+        for c in range(dim):
+            s_Y0[i_h, c] = Y0[i, c]
+            for r in range(K._NP):
+                s_FF[i_h, r, c] = FF[i, r, c]
+        nhist[0] = i_h + 1
+    return nhist[0]
 
 
 @njit(cache=True, error_model="numpy")
