@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "9cf70b2783597c24130319c1a080d797e211dac666b8f97858005e1a44ddf6d3"
+DEPENDENCY_HASH = "d67e3e16a22c16df83999f09394f746634f5af249ece214d8d7648d6652b87c9"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
