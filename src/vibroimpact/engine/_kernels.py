@@ -1801,7 +1801,7 @@ def _impact_event(theta, j, flag, grounded):
     return (EVN_TOUCHDOWN if grounded[j] else EVN_IMPACT), theta, np.int64(j)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def step_to_event(
     t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl, hist, cnt
 ):
