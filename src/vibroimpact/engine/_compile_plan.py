@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 0.983,
+ "child_start": 0.944,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.443
+   "seconds": 0.346
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.405
+   "seconds": 0.33
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.19
+   "seconds": 0.155
   },
   {
    "key": "_window_push",
@@ -35,7 +35,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.211
+   "seconds": 0.221
   },
   {
    "key": "_add_impact_jump",
@@ -44,35 +44,35 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.258
+   "seconds": 0.221
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.087
+   "seconds": 0.075
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.328
+   "seconds": 0.266
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.408
+   "seconds": 1.271
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.105
+   "seconds": 0.084
   },
   {
    "key": "_contact",
@@ -81,7 +81,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.148
+   "seconds": 0.128
   },
   {
    "key": "lam_at",
@@ -92,7 +92,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.584
+   "seconds": 0.352
   },
   {
    "key": "_set_mask",
@@ -101,7 +101,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.055
+   "seconds": 0.045
   },
   {
    "key": "_row_add",
@@ -110,7 +110,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.181
+   "seconds": 0.156
   },
   {
    "key": "_flush",
@@ -119,7 +119,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.237
+   "seconds": 0.189
   },
   {
    "key": "_event",
@@ -129,7 +129,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.154
+   "seconds": 0.145
   },
   {
    "key": "_stick_slip",
@@ -142,14 +142,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.978
+   "seconds": 0.845
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.004
+   "seconds": 0.81
   },
   {
    "key": "_set_loop",
@@ -159,7 +159,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.386
+   "seconds": 0.32
   },
   {
    "key": "_leave",
@@ -168,21 +168,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.054
+   "seconds": 0.045
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.202
+   "seconds": 0.181
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.328
+   "seconds": 0.301
   },
   {
    "key": "_settle",
@@ -198,7 +198,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.317
+   "seconds": 1.113
   },
   {
    "key": "rhs",
@@ -209,7 +209,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.418
+   "seconds": 0.388
   },
   {
    "key": "initial_step",
@@ -218,14 +218,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.678
+   "seconds": 0.616
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.339
+   "seconds": 0.318
   },
   {
    "key": "rk_step_dense",
@@ -235,21 +235,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.942
+   "seconds": 2.462
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.091
+   "seconds": 0.081
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.432
+   "seconds": 0.495
   },
   {
    "key": "_critical_points",
@@ -258,14 +258,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.284
+   "seconds": 0.339
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.851
+   "seconds": 0.901
   },
   {
    "key": "_first_impact_w",
@@ -275,7 +275,7 @@ PLAN = {
     "_critical_points",
     "brentq_poly"
    ],
-   "seconds": 0.781
+   "seconds": 4.82
   },
   {
    "key": "_event_g",
@@ -285,7 +285,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.886
+   "seconds": 0.922
   },
   {
    "key": "brentq_event",
@@ -294,7 +294,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.306
+   "seconds": 1.04
   },
   {
    "key": "_scan",
@@ -304,7 +304,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.755
+   "seconds": 0.902
   },
   {
    "key": "_release_g",
@@ -313,7 +313,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.504
+   "seconds": 0.474
   },
   {
    "key": "brentq_release",
@@ -322,7 +322,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.185
+   "seconds": 0.936
   },
   {
    "key": "_first_release",
@@ -332,7 +332,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.626
+   "seconds": 0.532
   },
   {
    "key": "brentq_gap",
@@ -341,7 +341,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 1.163
+   "seconds": 0.797
   },
   {
    "key": "refine_impact",
@@ -351,28 +351,26 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 1.028
+   "seconds": 0.911
   },
   {
-   "key": "_append",
-   "name": "_append",
+   "key": "_store",
+   "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
-   "callees": [
-    "_grow_hist"
-   ],
-   "seconds": 0.408
+   "callees": [],
+   "seconds": 0.193
   },
   {
    "key": "step_to_event",
    "name": "step_to_event",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, float64, int64, bool, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [
-    "_append",
     "_finite",
+    "_store",
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 1.186
+   "seconds": 1.0
   },
   {
    "key": "_update_supervisor",
@@ -382,21 +380,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.96
+   "seconds": 0.854
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.091
+   "seconds": 0.089
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.223
+   "seconds": 0.199
   },
   {
    "key": "_slip_jumped",
@@ -406,14 +404,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.305
+   "seconds": 0.285
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.07
+   "seconds": 0.058
   },
   {
    "key": "_accumulation_point",
@@ -422,7 +420,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.134
+   "seconds": 0.113
   },
   {
    "key": "_impact",
@@ -436,7 +434,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.339
+   "seconds": 1.196
   },
   {
    "key": "at_event",
@@ -456,14 +454,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.597
-  },
-  {
-   "key": "_store",
-   "name": "_store",
-   "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
-   "callees": [],
-   "seconds": 0.176
+   "seconds": 1.577
   },
   {
    "key": "at_stop",
@@ -477,7 +468,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.642
+   "seconds": 1.508
   },
   {
    "key": "finish",
@@ -486,7 +477,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.339
+   "seconds": 0.314
   },
   {
    "key": "run",
@@ -507,7 +498,6 @@ PLAN = {
     "_settle",
     "_start_history",
     "_stick_slip",
-    "_store",
     "_update_supervisor",
     "_window_push",
     "at_event",
@@ -518,7 +508,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event"
    ],
-   "seconds": 8.577
+   "seconds": 7.743
   }
  ]
 }
