@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "a2eed0be56fdc586ce539dcc813bfe1b0df3f4bd69987cedc3d111f8e9293d99"
+DEPENDENCY_HASH = "ba1e49cb57dab6ff215959d3f2cbe0b4b34ad03577a89f26f7fa76aec8d7b54f"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -82,7 +82,7 @@ from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_
 #: on their own only when called from Python).
 CALLED_FROM_PYTHON = frozenset(
     "run rk_step_dense rhs _first_impact_w _store _finite _flush _row_add _grow1 _grow2 "
-    "_grow_hist first_impact _critical_points _eig_companion".split()
+    "_grow_hist first_impact _critical_points _eig_companion _search_route".split()
 )
 
 
@@ -1090,7 +1090,7 @@ def _halves(b, left, right):
         left[r] = right[0]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _positive_half(b, s, m):
     """:func:`_positive` one level down (b: one half's coefficients; s: 16 floats)."""
     if _above(b, m):
@@ -1101,7 +1101,7 @@ def _positive_half(b, s, m):
     return _above(s[0:8], m) and _above(s[8:16], m)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _positive(b, s, m):
     """Whether the Bernstein coefficients b (degree 7) show g > m on [0, 1].
 
@@ -1116,7 +1116,7 @@ def _positive(b, s, m):
     return _positive_half(s[0:8], s[16:32], m) and _positive_half(s[8:16], s[16:32], m)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _search_route(c, dc, s):
     """Which way :func:`_first_impact_w` finds the crossing of g (``c``): a ``_ROUTE_*`` code.
 
