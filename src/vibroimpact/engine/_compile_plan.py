@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 0.944,
+ "child_start": 1.097,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.346
+   "seconds": 0.388
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.33
+   "seconds": 0.372
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.155
+   "seconds": 0.168
   },
   {
    "key": "_window_push",
@@ -35,7 +35,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.221
+   "seconds": 0.182
   },
   {
    "key": "_add_impact_jump",
@@ -44,35 +44,35 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.221
+   "seconds": 0.233
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.075
+   "seconds": 0.08
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.266
+   "seconds": 0.284
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.271
+   "seconds": 1.395
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.084
+   "seconds": 0.089
   },
   {
    "key": "_contact",
@@ -81,7 +81,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.128
+   "seconds": 0.139
   },
   {
    "key": "lam_at",
@@ -92,7 +92,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.352
+   "seconds": 0.386
   },
   {
    "key": "_set_mask",
@@ -101,7 +101,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.045
+   "seconds": 0.048
   },
   {
    "key": "_row_add",
@@ -110,7 +110,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.156
+   "seconds": 0.163
   },
   {
    "key": "_flush",
@@ -119,7 +119,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.189
+   "seconds": 0.191
   },
   {
    "key": "_event",
@@ -129,7 +129,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.145
+   "seconds": 0.175
   },
   {
    "key": "_stick_slip",
@@ -142,14 +142,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.845
+   "seconds": 0.885
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.81
+   "seconds": 0.851
   },
   {
    "key": "_set_loop",
@@ -159,7 +159,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.32
+   "seconds": 0.33
   },
   {
    "key": "_leave",
@@ -168,21 +168,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.045
+   "seconds": 0.047
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.181
+   "seconds": 0.186
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.301
+   "seconds": 0.297
   },
   {
    "key": "_settle",
@@ -198,7 +198,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.113
+   "seconds": 1.25
   },
   {
    "key": "rhs",
@@ -209,7 +209,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.388
+   "seconds": 0.379
   },
   {
    "key": "initial_step",
@@ -218,14 +218,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.616
+   "seconds": 0.608
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.318
+   "seconds": 0.329
   },
   {
    "key": "rk_step_dense",
@@ -235,21 +235,46 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.462
+   "seconds": 2.522
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.081
+   "seconds": 0.077
+  },
+  {
+   "key": "_positive_half",
+   "name": "_positive_half",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
+   "callees": [],
+   "seconds": 0.233
+  },
+  {
+   "key": "_positive",
+   "name": "_positive",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_positive_half"
+   ],
+   "seconds": 0.447
+  },
+  {
+   "key": "_search_route",
+   "name": "_search_route",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_positive"
+   ],
+   "seconds": 0.585
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.495
+   "seconds": 0.413
   },
   {
    "key": "_critical_points",
@@ -258,14 +283,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.339
+   "seconds": 0.295
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.901
+   "seconds": 0.715
   },
   {
    "key": "_first_impact_w",
@@ -273,9 +298,10 @@ PLAN = {
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', True, aligned=True), bool, int64, Array(bool, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [
     "_critical_points",
+    "_search_route",
     "brentq_poly"
    ],
-   "seconds": 4.82
+   "seconds": 0.728
   },
   {
    "key": "_event_g",
@@ -285,7 +311,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.922
+   "seconds": 0.814
   },
   {
    "key": "brentq_event",
@@ -294,7 +320,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.04
+   "seconds": 1.079
   },
   {
    "key": "_scan",
@@ -304,7 +330,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.902
+   "seconds": 0.651
   },
   {
    "key": "_release_g",
@@ -313,7 +339,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.474
+   "seconds": 0.421
   },
   {
    "key": "brentq_release",
@@ -322,7 +348,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.936
+   "seconds": 0.997
   },
   {
    "key": "_first_release",
@@ -332,7 +358,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.532
+   "seconds": 0.549
   },
   {
    "key": "brentq_gap",
@@ -341,7 +367,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.797
+   "seconds": 0.826
   },
   {
    "key": "refine_impact",
@@ -351,14 +377,14 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 0.911
+   "seconds": 1.114
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.193
+   "seconds": 0.194
   },
   {
    "key": "step_to_event",
@@ -370,7 +396,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 1.0
+   "seconds": 0.836
   },
   {
    "key": "_update_supervisor",
@@ -380,21 +406,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.854
+   "seconds": 0.674
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.089
+   "seconds": 0.091
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.199
+   "seconds": 0.205
   },
   {
    "key": "_slip_jumped",
@@ -404,14 +430,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.285
+   "seconds": 0.48
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.058
+   "seconds": 0.064
   },
   {
    "key": "_accumulation_point",
@@ -420,7 +446,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.113
+   "seconds": 0.12
   },
   {
    "key": "_impact",
@@ -434,7 +460,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.196
+   "seconds": 1.1
   },
   {
    "key": "at_event",
@@ -454,7 +480,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.577
+   "seconds": 1.833
   },
   {
    "key": "at_stop",
@@ -468,7 +494,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.508
+   "seconds": 1.318
   },
   {
    "key": "finish",
@@ -477,7 +503,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.314
+   "seconds": 0.31
   },
   {
    "key": "run",
@@ -508,7 +534,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event"
    ],
-   "seconds": 7.743
+   "seconds": 7.639
   }
  ]
 }
