@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from same_run import assert_same_run  # tests/unit/same_run.py
 
 import vibroimpact as vi
 from vibroimpact.engine.compiled import (
@@ -56,22 +57,6 @@ def _both(system, t_end, **kw):
     return ref, fast
 
 
-def _assert_same_run(ref, fast):
-    """Same steps, impacts, events and counters, to the bit (see the module docstring)."""
-    assert fast.status is ref.status
-    assert fast.message == ref.message
-    assert fast.n_steps == ref.n_steps
-    assert fast.info["n_rejected"] == ref.info["n_rejected"]
-    assert fast.info["n_fev"] == ref.info["n_fev"]
-    for name in ("t", "dof", "stop", "v_minus", "v_plus"):
-        np.testing.assert_array_equal(getattr(fast.impacts, name), getattr(ref.impacts, name))
-    assert fast.events == ref.events
-    np.testing.assert_array_equal(fast.loop_intervals, ref.loop_intervals)
-    assert fast.t_end == ref.t_end
-    for name in ("t0", "h", "y0", "F"):
-        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
-
-
 PAPER_CASES = [
     ("paper-1dof", {"q": -0.01}, 60.0),
     ("paper-1dof", {}, 60.0),  # no loop: no history lookups, no breakpoints
@@ -86,7 +71,7 @@ def test_paper_cases_run_the_same_steps(name, overrides, t_end):
     system = vi.preset(name, **overrides).system()
     ref, fast = _both(system, t_end)
     assert len(ref.impacts) > 5  # the comparison covers impacts and breakpoints
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     assert fast.info["engine"] == "compiled"
 
 
@@ -96,7 +81,7 @@ def test_kicks_are_applied_and_recorded_like_the_python_engine():
     ref, fast = _both(system, 70.0, kicks=kicks)
     assert [e.kind for e in fast.events] == ["kick", "kick"]
     assert [e.t for e in fast.events] == [20.0, 45.3]
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     # the kick is a jump of the state at the step boundary
     assert fast.v(20.0, side="right")[0] - fast.v(20.0, side="left")[0] == pytest.approx(0.01)
 
@@ -105,14 +90,14 @@ def test_kicks_on_both_masses_of_the_2dof_model():
     system = vi.preset("paper-2dof", q=-0.05).system()
     kicks = (vi.Kick(t=30.0, dof=1, dv=0.05), vi.Kick(t=31.0, dof=0, dv=-0.05))
     ref, fast = _both(system, 80.0, kicks=kicks)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_loop_off_has_no_loop_interval_and_agrees():
     system = vi.preset("paper-1dof", q=-0.01).system()
     ref, fast = _both(system, 60.0, loop="off")
     assert fast.loop_intervals.shape == (0, 2)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     on = integrate_compiled(system, 60.0, **_arguments(system))
     assert on.loop_intervals.tolist() == [[0.0, 60.0]]
     # the loop acts in the transient (on a T-periodic orbit its force vanishes)
@@ -129,7 +114,7 @@ def test_two_sided_gap():
     system = dataclasses.replace(base, stops=stops)
     ref, fast = _both(system, 60.0)
     assert set(fast.impacts.stop.tolist()) == {0, 1}
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     t = np.linspace(0.0, 60.0, 20001)
     x = fast.x(t)[:, 0]
     assert x.max() <= 0.0005 + 1e-12 and x.min() >= -0.0004 - 1e-12
@@ -142,7 +127,7 @@ def test_2dof_with_a_second_stop_on_the_other_mass():
     )
     ref, fast = _both(system, 80.0)
     assert set(fast.impacts.stop.tolist()) == {0, 1}
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_three_dof_chain_with_stops_on_either_side():
@@ -166,7 +151,7 @@ def test_three_dof_chain_with_stops_on_either_side():
     )
     ref, fast = _both(system, 60.0, kicks=(vi.Kick(t=20.0, dof=2, dv=0.1),))
     assert set(fast.impacts.stop.tolist()) == {0, 1}
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_solver_options_start_time_and_history_are_honoured():
@@ -184,14 +169,14 @@ def test_solver_options_start_time_and_history_are_honoured():
         history=[0.0001, -0.002],
     )
     assert fast.h.max() <= 0.05 and fast.h[0] == 1e-3 and fast.t0[0] == 5.0
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_max_steps_status():
     system = vi.preset("paper-1dof", q=-0.01).system()
     ref, fast = _both(system, 80.0, options=vi.SolverOptions(max_steps=100))
     assert fast.status is vi.Status.MAX_STEPS and fast.n_steps == 100
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_the_impact_search_shortcut_changes_nothing():
@@ -250,7 +235,7 @@ def test_stop_below_equilibrium_rests_and_releases_every_period(loop, periods):
     assert fast.info["engine"] == "compiled"
     kinds = [e.kind for e in ref.events]
     assert kinds[0] == "contact" and kinds.count("chatter") == kinds.count("release") == periods
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_chatter_velocity_cut_without_the_jump():
@@ -259,14 +244,14 @@ def test_chatter_velocity_cut_without_the_jump():
     opts = vi.SolverOptions(accumulation=False, chatter_velocity=1e-3)
     ref, fast = _both(system, 20 * system.period, x0=[-0.001], options=opts)
     assert "chatter" in _kinds(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_every_impact_slower_than_chatter_velocity_ends_a_sequence():
     system = vi.preset("paper-1dof", q=-0.01).system()
     ref, fast = _both(system, 20.0, options=vi.SolverOptions(chatter_velocity=1.0))
     assert {"chatter", "release"} <= _kinds(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 @pytest.mark.parametrize("accumulation", [True, False])
@@ -277,7 +262,7 @@ def test_mass_pressed_by_a_constant_force_chatters_then_rests(accumulation):
     opts = vi.SolverOptions(accumulation=accumulation)
     ref, fast = _both(system, 3.0, x0=[-0.05], v0=[-0.3], options=opts)
     assert [e.kind for e in ref.events] == ["chatter"] and len(ref.impacts) > 50
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     t = np.linspace(ref.events[0].t, 3.0, 20)[1:]
     np.testing.assert_array_equal(fast.x(t)[:, 0], 0.0)
 
@@ -286,13 +271,13 @@ def test_plastic_impact_rests_until_the_force_reverses_like_the_python_engine():
     ref, fast = _both(_mass_under(1.0, omega=1.0, R=0.0), 20.0, x0=[-0.2])
     assert [e.kind for e in ref.events][:2] == ["contact", "release"]
     assert fast.impacts.v_plus[0] == 0.0
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     # and in the paper's model, R = 0 at a stop inside the response
     base = vi.preset("paper-1dof", q=-0.01).system()
     system = dataclasses.replace(base, stops=(vi.Stop(dof=0, position=0.0005, side=1, R=0.0),))
     ref, fast = _both(system, 20.0)
     assert {"contact", "release"} <= _kinds(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     auto = integrate_auto(system, 20.0, **_arguments(system))
     assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
 
@@ -301,18 +286,18 @@ def test_kicks_on_a_resting_mass():
     # a kick away from the stop releases the resting mass (plastic: it comes back to rest)
     ref, fast = _both(_mass_under(1.0, R=0.0), 4.0, x0=[-0.02], kicks=(vi.Kick(t=2.0, dv=-0.3),))
     assert [e.kind for e in ref.events] == ["contact", "kick", "release", "contact"]
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     # kicks into the stop and a displacement away from it on a chattering mass (R = 0.5)
     kicks = (vi.Kick(t=2.0, dv=0.3), vi.Kick(t=3.0, dx=-0.01))
     ref, fast = _both(_mass_under(1.0, R=0.5), 4.0, x0=[-0.02], kicks=kicks)
     assert [e.kind for e in ref.events].count("release") == 2
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     # kicks in the paper's model while it rests on the stop below the equilibrium
     system = vi.preset("paper-1dof", s=-0.001, q=-0.01).system()
     kicks = (vi.Kick(t=0.5, dv=-0.002), vi.Kick(t=10.3, dv=0.001), vi.Kick(t=20.0, dx=-0.0001))
     ref, fast = _both(system, 12 * system.period, x0=[-0.001], kicks=kicks)
     assert [e.kind for e in ref.events][:3] == ["contact", "kick", "release"]
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 @pytest.mark.parametrize("q", [0.0, -0.05])
@@ -324,7 +309,7 @@ def test_2dof_mass_2_rests_on_the_stop_while_mass_1_moves(q):
     assert not system.friction
     ref, fast = _both(system, 60.0, x0=[-0.2, -0.2])
     assert [e.kind for e in ref.events].count("release") >= 3 and "chatter" in _kinds(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     # mass 1 moves while mass 2 rests
     a, b = next((a, b) for a, b, label in fast.regimes() if label == "contact" and b - a > 1.0)
     t = np.linspace(a, b, 9)[1:-1]
@@ -340,13 +325,13 @@ def test_2dof_with_both_masses_on_stops():
     )
     ref, fast = _both(both, 60.0, x0=[-0.05, -0.05])
     assert [e.kind for e in ref.events][:2] == ["contact", "contact"]
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     below = dataclasses.replace(
         base, stops=base.stops + (vi.Stop(dof=0, position=-0.1, side=-1, R=0.0),)
     )
     ref, fast = _both(below, 60.0, x0=[-0.05, -0.05])
     assert set(ref.impacts.stop.tolist()) == {0, 1} and {"contact", "chatter"} <= _kinds(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_contact_runs_do_not_depend_on_the_impact_search_shortcut():
@@ -354,7 +339,7 @@ def test_contact_runs_do_not_depend_on_the_impact_search_shortcut():
     args = _arguments(system, x0=[-0.2, -0.2])
     a = integrate_compiled(system, 40.0, **args)
     b = integrate_compiled(system, 40.0, _shortcut=False, **args)
-    _assert_same_run(a, b)
+    assert_same_run(a, b)
 
 
 def test_max_steps_in_a_contact_run():
@@ -364,7 +349,7 @@ def test_max_steps_in_a_contact_run():
     opts = vi.SolverOptions(max_steps=500)
     ref, fast = _both(system, 20.0, x0=[-0.001], options=opts)
     assert fast.status is vi.Status.MAX_STEPS and {"chatter", "release"} <= _kinds(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_simulate_uses_the_compiled_engine_for_contact_runs():
@@ -394,7 +379,7 @@ def test_three_masses_resting_at_once_stay_compiled():
     system = _pressed_chain(4)
     ref, fast = _both(system, 1.0, x0=[-0.1, -0.2, -0.3, -0.8])
     assert [e.kind for e in ref.events] == ["contact"] * 3
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 # --- fallbacks ----------------------------------------------------------------------------------
@@ -465,7 +450,7 @@ def test_runs_started_on_an_orbit_are_compiled_and_identical(preset, params, t_e
     fast = vi.simulate(model, t_end, history=orbit, kicks=kicks, engine="compiled")
     assert fast.info["engine"] == "compiled"
     assert len(ref.impacts) > 5
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     # both keep the orbit as the history before the start, and give the same state there
     assert fast.history is not None and ref.history is not None
     before = np.linspace(-orbit.period, -1e-3, 7)

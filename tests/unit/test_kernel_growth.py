@@ -14,6 +14,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from same_run import assert_same_run  # tests/unit/same_run.py
 
 import vibroimpact as vi
 from vibroimpact.engine.compiled import integrate_compiled
@@ -45,14 +46,4 @@ def test_a_long_chattering_run_grows_every_record_and_agrees_to_the_bit(loop, pe
     assert fast.info["engine"] == "compiled"
     # each record grows at least three times (doubling from 256 steps, 64 impacts, 16 events)
     assert ref.n_steps > 8 * 256 and len(ref.impacts) > 8 * 64 and len(ref.events) > 4 * 16
-    assert fast.status is ref.status
-    assert fast.n_steps == ref.n_steps
-    assert fast.info["n_rejected"] == ref.info["n_rejected"]
-    assert fast.info["n_fev"] == ref.info["n_fev"]
-    for name in ("t", "dof", "stop", "v_minus", "v_plus"):
-        np.testing.assert_array_equal(getattr(fast.impacts, name), getattr(ref.impacts, name))
-    assert fast.events == ref.events
-    np.testing.assert_array_equal(fast.loop_intervals, ref.loop_intervals)
-    assert fast.t_end == ref.t_end
-    for name in ("t0", "h", "y0", "F"):
-        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
+    assert_same_run(ref, fast)
