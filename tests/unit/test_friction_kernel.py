@@ -20,7 +20,8 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from test_compiled_engine import _arguments, _assert_same_run, _both
+from same_run import assert_same_run
+from test_compiled_engine import _arguments, _both
 
 import vibroimpact as vi
 from vibroimpact.cli import main as cli_main
@@ -53,7 +54,7 @@ def test_friction_runs_are_compiled_and_identical(params, t_end, kw):
     assert kinds["slip"] > 0  # the case moves the friction element
     if params["f"] >= 0.1:
         assert kinds["stick"] > 0  # sticking onset and release both happen
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_stuck_masses_slip_at_a_kick_and_at_impacts_identically():
@@ -62,7 +63,7 @@ def test_stuck_masses_slip_at_a_kick_and_at_impacts_identically():
     kicks = (vi.Kick(t=2.0, dof=0, dv=0.05), vi.Kick(t=30.0, dof=1, dv=-0.02, dx=-0.01))
     ref, fast = _both(system, 60.0, kicks=kicks)
     assert [e.kind.value for e in ref.events if e.t == 2.0][:2] == ["kick", "slip"]
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_two_friction_elements_against_the_ground_are_identical():
@@ -73,7 +74,7 @@ def test_two_friction_elements_against_the_ground_are_identical():
     system = dataclasses.replace(base, friction=fr)
     ref, fast = _both(system, 40.0, v0=[0.2, -0.1])
     assert {"slip"} <= set(_kinds(ref))
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 # --- a stick beside another constraint ----------------------------------------------------------
@@ -92,7 +93,7 @@ def test_a_stick_beside_another_constraint_runs_compiled_and_bitwise():
     ref = integrate(system, 100.0, **args)
     kinds = _kinds(ref)
     assert kinds["contact"] > 0 and kinds["stick"] > 0
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     assert vi.simulate(model, 100.0).info["engine"] == "compiled"
 
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_compiled_engine import _arguments, _assert_same_run
+from same_run import assert_same_run
+from test_compiled_engine import _arguments
 
 import vibroimpact as vi
 from vibroimpact.engine.compiled import integrate_auto, integrate_compiled
@@ -43,7 +44,7 @@ def test_the_papers_supervisor_scenario_is_compiled_and_identical():
     assert fast.info["engine"] == "compiled"
     assert _switches(ref) == ["loop_on", "loop_off", "loop_on", "loop_off"]
     assert 100.0 < ref.loop_intervals[1, 0] < 100.1 and ref.loop_intervals[1, 1] < 200.0
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 @pytest.mark.parametrize(
@@ -83,7 +84,7 @@ def test_supervised_runs_are_compiled_and_identical(preset, params, t_end, sup, 
     assert _switches(ref)  # the supervisor acts (the 2-DOF runs stay on after the kick)
     if preset == "paper-1dof":
         assert "loop_off" in _switches(ref)
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
 
 
 def test_a_supervisor_with_the_loop_on_and_the_auto_engine():
@@ -94,7 +95,7 @@ def test_a_supervisor_with_the_loop_on_and_the_auto_engine():
     auto = integrate_auto(system, 100.0, supervisor=PAPER_SUPERVISOR, **args)
     assert auto.info["engine"] == "compiled" and "fallback" not in auto.info
     assert _switches(ref)[:1] == ["loop_off"]
-    _assert_same_run(ref, auto)
+    assert_same_run(ref, auto)
 
 
 def test_a_supervised_run_started_on_an_orbit_is_identical():
@@ -108,5 +109,5 @@ def test_a_supervised_run_started_on_an_orbit_is_identical():
     ref = vi.simulate(model, 80.0, engine="python", **kw)
     fast = vi.simulate(model, 80.0, engine="compiled", **kw)
     assert _switches(ref)[:1] == ["loop_on"] and ref.loop_intervals[0, 0] >= 20.0
-    _assert_same_run(ref, fast)
+    assert_same_run(ref, fast)
     np.testing.assert_array_equal(fast.loop_intervals, ref.loop_intervals)
