@@ -32,6 +32,7 @@ from hypothesis import strategies as st
 
 import tolerances as tol
 import vibroimpact as vi
+from same_run import assert_same_run
 from vibroimpact.engine.codes import REASONS, NeedsPythonEngine
 from vibroimpact.engine.compiled import integrate_compiled
 from vibroimpact.engine.integrator import integrate
@@ -48,20 +49,6 @@ def _linear_start(system, dof: int):
     t0 = ((math.pi - np.angle(Z[dof])) % (2.0 * math.pi)) / w
     e = np.exp(1j * w * t0)
     return float(abs(Z[dof])), float(t0), (Z * e).real, (1j * w * Z * e).real
-
-
-def _assert_same_run(fast, ref) -> None:
-    """The compiled run ``fast`` is the Python run ``ref`` to the bit."""
-    assert fast.status is ref.status and fast.message == ref.message
-    assert fast.n_steps == ref.n_steps
-    assert fast.info["n_fev"] == ref.info["n_fev"]
-    assert fast.info["n_rejected"] == ref.info["n_rejected"]
-    assert fast.events == ref.events
-    for name in ("t", "dof", "stop", "v_minus", "v_plus"):
-        np.testing.assert_array_equal(getattr(fast.impacts, name), getattr(ref.impacts, name))
-    for name in ("t0", "h", "y0", "F"):
-        np.testing.assert_array_equal(getattr(fast, name), getattr(ref, name))
-    assert fast.t_end == ref.t_end
 
 
 def _check(model, dof: int, u: float, tally: Tally) -> None:
@@ -91,7 +78,7 @@ def _check(model, dof: int, u: float, tally: Tally) -> None:
         return
     ref = integrate(system, t_end, **args)
     event("compiled run" + (" with contact" if "contact" in {r[2] for r in ref.regimes()} else ""))
-    _assert_same_run(fast, ref)
+    assert_same_run(ref, fast)
     tally.run(fast)
     t = np.linspace(t0, fast.t_end, 6001)
     gap = stop.side * (stop.position - fast.x(t)[:, stop.dof])

@@ -32,9 +32,10 @@ import numpy as np
 from engine_invariants import Tally, check_run
 from hypothesis import event, given, settings
 from hypothesis import strategies as st
-from test_compiled_fuzz import _assert_same_run, _linear_start
+from test_compiled_fuzz import _linear_start
 
 import vibroimpact as vi
+from same_run import assert_same_run
 from vibroimpact.engine.codes import REASONS, NeedsPythonEngine
 from vibroimpact.engine.compiled import integrate_compiled
 from vibroimpact.engine.integrator import integrate
@@ -82,7 +83,7 @@ def _check(
         return
     ref = integrate(system, t_end, supervisor=supervisor, **args)
     event("compiled: " + ", ".join(sorted({r[2] for r in ref.regimes()})))
-    _assert_same_run(fast, ref)
+    assert_same_run(ref, fast)
     np.testing.assert_array_equal(fast.loop_intervals, ref.loop_intervals)
     tally.run(fast)
     seen.update({e.kind.value for e in ref.events})

@@ -1,6 +1,6 @@
 """The bit-identity check of two runs of the built-in engines (compiled against the Python twin).
 
-Shared by tests/unit/test_compiled_engine.py and tests/unit/test_kernel_growth.py: the same
+Shared by the identity tests (tests/unit, tests/property/test_compiled_fuzz.py): the same
 steps, impacts, events and counters, to the bit.
 """
 
