@@ -13,9 +13,9 @@ import dataclasses
 
 import numpy as np
 import pytest
-from same_run import assert_same_run  # tests/unit/same_run.py
 
 import vibroimpact as vi
+from same_run import assert_same_run  # tests/unit/same_run.py
 from vibroimpact.engine.compiled import (
     NeedsPythonEngine,
     integrate_auto,

@@ -20,10 +20,10 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from same_run import assert_same_run
 from test_compiled_engine import _arguments, _both
 
 import vibroimpact as vi
+from same_run import assert_same_run
 from vibroimpact.cli import main as cli_main
 from vibroimpact.engine.compiled import MAX_FRICTION, integrate_auto, integrate_compiled
 from vibroimpact.engine.integrator import integrate

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from same_run import assert_same_run
 from test_compiled_engine import _arguments
 
 import vibroimpact as vi
+from same_run import assert_same_run
 from vibroimpact.engine.compiled import integrate_auto, integrate_compiled
 from vibroimpact.engine.integrator import integrate
 
