@@ -120,22 +120,40 @@ def test_both_twins_make_the_same_breakpoint_decisions(name, overrides, t_end, k
     assert fast.events == ref.events
 
 
-def test_the_tables_follow_the_error_bound():
-    """The thresholds against the bound they implement, for the 1-DOF paper system: j is
-    scheduled for a jump dy iff dy (g h)^j e^(a h) / j! > atol / 100, and a width w of j >= 2
-    keeps h Lambda dy g^j e^(a h) w^(j - 1) / (j - 1)! <= atol / 100. Off: every j, no width."""
+def _window_bound(h, dy, g, a, j, w):
+    """The error bound of a step boundary w from a breakpoint j (integrator.breakpoint_tables):
+    h Lambda dy g^j e^(a w) (1 + a w / j) w^(j - 1) / (j - 1)!."""
     import math
 
-    from vibroimpact.engine.dynamics import Dynamics, pack_model
     from vibroimpact.engine.integrator import _WEIGHT_BOUND
 
-    system = vi.preset("paper-1dof", q=-0.01).system()
+    growth = math.exp(a * w) * (1.0 + a * w / j)
+    return h * _WEIGHT_BOUND * dy * g**j * growth * w ** (j - 1) / math.factorial(j - 1)
+
+
+def _norms(system):
+    from vibroimpact.engine.dynamics import Dynamics, pack_model
+
     MD = pack_model(Dynamics(system))
-    h = largest_step(system, ADAPTIVE, True)
-    tables = breakpoint_tables(MD, h, ADAPTIVE)
     n = system.n_dof
     g = max(np.abs(MD[i, 2 * n : 4 * n]).sum() for i in range(n))
     a = max(1.0, max(np.abs(MD[i, : 2 * n]).sum() for i in range(n)))
+    return MD, g, a
+
+
+def test_the_tables_follow_the_error_bound():
+    """The thresholds against the bound they implement, for the 1-DOF paper system: j is
+    scheduled for a jump dy iff dy (g h)^j e^(a h) / j! > atol / 100, and a width w of j >= 2
+    keeps h Lambda dy g^j e^(a w) (1 + a w / j) w^(j - 1) / (j - 1)! <= atol / 100 (the
+    non-smooth part of y' lives on the w between the boundary and the breakpoint only, so
+    e^(a w), not e^(a h)).
+    Off: every j, no width."""
+    import math
+
+    system = vi.preset("paper-1dof", q=-0.01).system()
+    MD, g, a = _norms(system)
+    h = largest_step(system, ADAPTIVE, True)
+    tables = breakpoint_tables(MD, h, ADAPTIVE)
     tol_ = 0.01 * ADAPTIVE.atol
     for dy in (1e-4, 1e-2, 1.0):
         for j in range(1, ADAPTIVE.breakpoint_depth + 1):
@@ -146,43 +164,76 @@ def test_the_tables_follow_the_error_bound():
             if j == 1:
                 assert w == 0.0
             else:
-                err = h * _WEIGHT_BOUND * dy * g**j * math.exp(a * h) * w ** (j - 1)
-                assert err / math.factorial(j - 1) <= tol_ * (1 + 1e-9)
+                assert _window_bound(h, dy, g, a, j, w) <= tol_ * (1 + 1e-9)
     off = breakpoint_tables(MD, h, EXACT)
     assert np.all(off[0] == -np.inf) and np.all(off[1] == 0.0)
 
 
 def test_the_windows_are_as_wide_as_the_bound_allows():
-    """The width w of j >= 2 is the largest the bound of test_the_tables_follow_the_error_bound
-    allows (to rounding): 1 + 1e-9 times it exceeds atol / 100, unless w is capped at
-    h_max / 2 or the bound's root is beyond 1 s. The 2-DOF paper system, where every j up to
-    the depth is scheduled (its coupling is stronger: the thresholds are ~1e-14 .. 1e-7).
-    On the old code, which took the square root for every j >= 3 (a lower bound of the
-    (j - 1)-th root), it fails at j = 4: its widths were 70 to 300 times below the bound's."""
-    import math
-
-    from vibroimpact.engine.dynamics import Dynamics, pack_model
-    from vibroimpact.engine.integrator import _WEIGHT_BOUND
-
+    """The width w of j >= 2 is within a factor e^(3 a w) of the largest the bound of
+    test_the_tables_follow_the_error_bound allows: the bound at w e^(3 a w) (1 + 1e-9) exceeds
+    atol / 100 (window_width takes w0 e^(-a w0) / (1 + a w0) of the largest w0 with
+    w0^(j - 1) <= P / dy),
+    unless w is capped at h_max / 2, the bound's root is beyond 1 s, or a w > 0.1. The 2-DOF
+    paper system, where every j up to the depth is scheduled (its coupling is stronger: the
+    thresholds are ~1e-14 .. 1e-7). On the code whose bound took e^(a h_max) (~90 .. 2e3) and
+    the rows of D one by one (Lambda 1363 instead of 20.9) it fails at j = 2: its widths were
+    ~6e3 (2-DOF: ~1e5) times below this bound's; on the code that took the square root for
+    every j >= 3 it fails at j = 4 too."""
     system = vi.preset("paper-2dof", q=-0.05).system()
-    MD = pack_model(Dynamics(system))
+    MD, g, a = _norms(system)
     h = largest_step(system, ADAPTIVE, True)
     tables = breakpoint_tables(MD, h, ADAPTIVE)
-    n = system.n_dof
-    g = max(np.abs(MD[i, 2 * n : 4 * n]).sum() for i in range(n))
-    a = max(1.0, max(np.abs(MD[i, : 2 * n]).sum() for i in range(n)))
     tol_ = 0.01 * ADAPTIVE.atol
     checked = 0
     for dy in (1e-4, 1e-2, 1.0):
         for j in range(2, ADAPTIVE.breakpoint_depth + 1):
             w = window_width(j, dy, tables, h)
-            if w >= 0.5 * h or w >= 1.0:
+            if w >= 0.5 * h or w >= 1.0 or a * w > 0.1:
                 continue
-            wider = w * (1.0 + 1e-9)
-            err = h * _WEIGHT_BOUND * dy * g**j * math.exp(a * h) * wider ** (j - 1)
-            assert err / math.factorial(j - 1) > tol_, (j, dy, w)
+            wider = w * np.exp(3.0 * a * w) * (1.0 + 1e-9)
+            assert _window_bound(h, dy, g, a, j, wider) > tol_, (j, dy, w)
             checked += 1
-    assert checked >= 15
+    assert checked >= 12
+
+
+def test_the_weight_bound_bounds_the_interpolant():
+    """_WEIGHT_BOUND (Lambda) against the interpolant as the engine builds and evaluates it:
+    a perturbation e of the stages' K (|e| <= 1, random signs and sizes) moves the dense
+    output of a step of length h by at most h Lambda |e| at any theta (the windows rest on
+    it). F is built as _Integrator.dense builds it and evaluated by history.dense_eval. The
+    bound is tight: the largest change seen is above 0.9 h Lambda for the worst sign pattern
+    at the worst theta (a bound 65 times too large, the rows of D one by one, fails that)."""
+    from vibroimpact.engine import tableau as tb
+    from vibroimpact.engine.history import dense_eval
+    from vibroimpact.engine.integrator import _WEIGHT_BOUND
+
+    h = 0.37
+    rng = np.random.default_rng(5)
+    th = np.linspace(0.0, 1.0, 2001)
+    b = np.zeros(tb.N_STAGES_EXTENDED)
+    b[: tb.N_STAGES] = tb.B
+
+    def interpolant(K):
+        dy = h * (b @ K)
+        F = np.empty((tb.DENSE_POWER, K.shape[1]))
+        F[0] = dy
+        F[1] = h * K[0] - dy
+        F[2] = 2.0 * dy - h * (K[tb.N_STAGES] + K[0])
+        F[3:] = h * (tb.D @ K)
+        return np.array([dense_eval(x, np.zeros(K.shape[1]), F) for x in th])
+
+    worst = 0.0
+    for trial in range(40):
+        e = rng.uniform(-1.0, 1.0, (tb.N_STAGES_EXTENDED, 1))
+        if trial == 0:  # the sign pattern of the interpolant's weights at theta ~ 0.78
+            k = np.eye(tb.N_STAGES_EXTENDED)
+            ref = np.array([interpolant(k[:, [s]])[1559, 0] for s in range(k.shape[0])])
+            e = np.sign(ref)[:, None]
+        change = np.max(np.abs(interpolant(e)))
+        assert change <= h * _WEIGHT_BOUND * np.max(np.abs(e)) * (1 + 1e-12)
+        worst = max(worst, change)
+    assert worst > 0.9 * h * _WEIGHT_BOUND
 
 
 def test_the_2dof_run_stops_at_few_breakpoints_next_to_its_impacts():
@@ -357,3 +408,40 @@ def test_stick_and_reversal_schedule_breakpoints_so_friction_runs_reject_few_ste
     assert py.n_steps == tr.n_steps and py.info["n_rejected"] == tr.info["n_rejected"]
     np.testing.assert_array_equal(py.h, tr.h)
     np.testing.assert_array_equal(py.impacts.t, tr.impacts.t)
+
+
+def test_a_breakpoint_dropped_as_reached_is_on_the_history_boundary_for_the_lookup():
+    """A breakpoint b = t_k + T that next_stop drops as reached at t (its start within
+    integrator.reached_tolerance(t, T) ahead of t, both twins) must be one the first stage's
+    lookup at t - T (side +1) finds on the history's boundary t_k, i.e. takes the right limit
+    of the jump at t_k: otherwise the step after t reads the delayed state from before the
+    jump, an O(h g dy) error its error estimate sees (on the 1-DOF paper run at rtol 1e-9 with
+    the windows of breakpoint_tables: 19 rejected steps after an impact 4.4e-13 s before such
+    a breakpoint, and impact-time errors of 2e-10 s instead of 1e-11 s). Checked on the
+    History the Python twin reads (the kernels' _segment is its twin) for t_k, T over
+    1e-3 .. 1e5 with T <= 4 max(1, t_k) (a larger T loses t_k in the rounding of t_k + T - T
+    itself, at no distance: a limit of the lookup's tolerance, not of next_stop's) and every
+    distance from 0 to the tolerance; the tolerance taken from |t| (4e-15 max(1, |t|)) fails
+    here."""
+    from vibroimpact.engine.history import History
+    from vibroimpact.engine.integrator import reached_tolerance
+
+    rng = np.random.default_rng(11)
+    checked = 0
+    for _ in range(3000):
+        t_k = 10.0 ** rng.uniform(-3.0, 5.0)
+        T = 10.0 ** rng.uniform(-3.0, 5.0)
+        if T > 4.0 * max(1.0, t_k):
+            continue
+        b = t_k + T
+        eps = reached_tolerance(b, T)
+        t = b - rng.uniform(0.0, 1.0) * eps
+        if not b <= t + reached_tolerance(t, T):
+            continue  # next_stop keeps it: the run steps to b
+        hist = History(1, t_k - 1.0, np.zeros(1))
+        F = np.zeros((7, 1))
+        hist.append(t_k - 1.0, t_k - (t_k - 1.0), np.zeros(1), F)  # before the jump: 0
+        hist.append(t_k, 1.0, np.ones(1), F)  # after it: 1
+        assert hist.evaluate(t - T, side=1)[0] == 1.0, (t_k, T, b - t)
+        checked += 1
+    assert checked > 1000

@@ -1732,18 +1732,21 @@ def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
                 x = p / dy
                 w = x if jj == 2 else min(x, 1.0) ** (1.0 / (jj - 1))
                 w = min(w, 0.5 * h_max)
+                a = tables[2, jj - 1]
+                w = w * math.exp(-a * w) / (1.0 + a * w)
             heap = _window_push(heap, nbh[0], b + w, b - w)
             nbh[0] += 1
     return heap
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def next_stop(t, t_end, heap, nbh, kick_t, kick_i):
+def next_stop(t, t_end, heap, nbh, kick_t, kick_i, T):
     """_Integrator.next_stop: drop the windows reached, the next of t_end, window end, kick.
 
-    ``heap``: the breakpoints' windows (:func:`_window_push`).
+    ``heap``: the breakpoints' windows (:func:`_window_push`); reached: within
+    integrator.reached_tolerance(t, T) ahead of t.
     """
-    eps = 4e-15 * max(1.0, abs(t))
+    eps = 2e-15 * max(1.0, min(abs(t), abs(t - T)))
     while nbh[0] > 0 and heap[0, 1] <= t + eps:
         _window_pop(heap, nbh[0])
         nbh[0] -= 1
@@ -2279,7 +2282,7 @@ def run(
                 status = ST_REJECTED
                 break
             t_min = 1e-14 * max(1.0, abs(t))
-            t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i)
+            t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i, T)
             if pc[_PC_OFF] == pc[_PC_OFF]:  # the supervisor's switch off is due (None: NaN)
                 t_stop = min(t_stop, pc[_PC_OFF])
             h = min(h, h_rest if mode[0] > 0 else h_max)

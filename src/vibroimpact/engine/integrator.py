@@ -104,28 +104,65 @@ def largest_step(system: Any, options: SolverOptions, delayed: bool) -> float:
     return min(h_max, period / 4.0)
 
 
-#: a bound on the stage weights' sums of |coefficient| (B, E5, E3 and the rows of D): how much of
-#: a stage's error reaches the step's end state, its error estimate and its interpolant
+def _interpolant_weight_bound(n: int = 4096) -> float:
+    """Max over theta in [0, 1] of sum_s |w_s(theta)|, the interpolant's weights of the stages.
+
+    The dense output is y0 + h sum_s w_s(theta) K_s (``F`` as ``_Integrator.dense`` builds it,
+    evaluated as ``history.dense_eval`` nests it), so a stage's error reaches the interpolant
+    through at most this sum. Taken on n + 1 points of [0, 1] and raised by half a grid
+    spacing times a bound on the derivative's sum (the same sums of the derivative weights on
+    the grid, times 2): the sampled maximum of a piecewise polynomial is a lower bound, the
+    margin makes it an upper one for these degree-7 weights (their derivatives vary by far
+    less than a factor 2 over a spacing of 1 / 4096).
+    """
+    stages = tb.N_STAGES_EXTENDED
+    eye = np.eye(stages)
+    b = np.zeros(stages)
+    b[: tb.N_STAGES] = tb.B
+    rows = [b, eye[0] - b, 2.0 * b - (eye[tb.N_STAGES] + eye[0])]
+    rows += [tb.D[r] for r in range(tb.D.shape[0])]
+    th = np.linspace(0.0, 1.0, n + 1)[:, None]
+    w = np.zeros((n + 1, stages))
+    dw = np.zeros((n + 1, stages))
+    for i in range(len(rows) - 1, -1, -1):  # acc = (acc + F_i) * (theta or 1 - theta)
+        acc = w + rows[i]
+        if (len(rows) - 1 - i) % 2 == 0:
+            w, dw = acc * th, dw * th + acc
+        else:
+            w, dw = acc * (1.0 - th), dw * (1.0 - th) - acc
+    slope = float(np.abs(dw).sum(1).max())
+    return float(np.abs(w).sum(1).max()) + 2.0 * slope * 0.5 / n
+
+
+#: a bound on the stage weights' sums of |coefficient| (B, E5, E3 and the interpolant's weights
+#: at any theta): how much of a stage's error reaches the step's end state, its error estimate
+#: and its interpolant (:func:`_interpolant_weight_bound`: ~20.9, the largest of the four; the
+#: rows of D one by one sum to up to 1363, but the interpolant nests them with factors theta
+#: and 1 - theta, and their large coefficients cancel)
 _WEIGHT_BOUND = float(
-    max(np.abs(tb.B).sum(), np.abs(tb.E5).sum(), np.abs(tb.E3).sum(), np.abs(tb.D).sum(1).max())
+    max(np.abs(tb.B).sum(), np.abs(tb.E5).sum(), np.abs(tb.E3).sum(), _interpolant_weight_bound())
 )
 
 
 def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> np.ndarray:
     """Which breakpoints t_i + j T an impact's jump dy schedules, and how far a step may miss them.
 
-    A jump dy of the state at t_i makes y^(j) jump at t_i + j T by G^j dy (G the delayed
-    coupling), the higher derivatives there by at most that times a^m (a the instantaneous
-    coupling); g and a are their row-sum norms (a >= 1 for x' = v), dy the max norm, h the
-    largest step ``h_max``, and E = e^(a h). Row 0, the thresholds ``tau[j - 1]``: j is
-    scheduled while dy > tau, i.e. while the error of a step of length h straddling the jump,
-    at most dy (g h)^j E / j!, exceeds atol / 100 (a skipped one adds at most 1 % of the
-    smallest error the step control allows, once per breakpoint). Row 1, ``P[j - 1]``: a step
-    boundary delta from a scheduled one (j >= 2) leaves y' a non-smooth part of at most
-    dy g^j E delta^(j - 1) / (j - 1)! inside the step, an error of at most h Lambda times that
-    (Lambda: :data:`_WEIGHT_BOUND`), below atol / 100 for delta^(j - 1) <= P / dy with P =
-    atol / 100 (j - 1)! / (h Lambda g^j E) (:func:`window_width`). j = 1 (a jump of y' there)
-    gets no width: a stage on the wrong side of it is an error of order h dy g whatever delta.
+    A jump dy of the state at t_i makes y^(j) jump at t_i + j T by G^j dy, the higher derivatives
+    there by at most that times a^m (a the instantaneous coupling); g and a are their row-sum
+    norms (a >= 1 for x' = v), dy the max norm, h the largest step ``h_max``, and E = e^(a h).
+    Row 0, the thresholds ``tau[j - 1]``: j is scheduled while dy > tau, i.e. while the error of
+    a step of length h straddling the jump, at most dy (g h)^j E / j!, exceeds atol / 100 (a
+    skipped one adds at most 1 % of the smallest error the step control allows, once per
+    breakpoint). Row 1, ``P[j - 1]``: a step boundary delta from a scheduled one (j >= 2)
+    leaves y' a non-smooth part only on the delta between them (measured from the smooth
+    continuation of the solution on the step's side of the breakpoint). y^(j + m) jumps there
+    by at most C(j + m, m) dy g^j a^m (the paths through j delays and m instantaneous
+    couplings; the same count makes the threshold's sum exactly e^(a h)), so that part is at
+    most dy g^j e^(a delta) (1 + a delta / j) delta^(j - 1) / (j - 1)!, an error of at most
+    h Lambda times that in the step (Lambda: :data:`_WEIGHT_BOUND`), below atol / 100 for
+    delta^(j - 1) e^(a delta) (1 + a delta / j) <= P / dy, P = atol / 100 (j - 1)! /
+    (h Lambda g^j) (:func:`window_width`). Row 2: a. j = 1 (a jump of y' there) gets no
+    width: a stage on the wrong side of it is an error of order h dy g whatever delta.
 
     With ``options.adaptive_breakpoints`` False, or where E or g^j overflow: tau = -inf and
     P = 0 (every j, exactly); None (the default) is on here: the built-in models' coupling
@@ -143,10 +180,10 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
     Returns
     -------
     ndarray
-        (2, breakpoint_depth): tau (nondecreasing) and P; the same array for both twins.
+        (3, breakpoint_depth): tau (nondecreasing), P and a; the same array for both twins.
     """
     depth = options.breakpoint_depth
-    out = np.zeros((2, depth))
+    out = np.zeros((3, depth))
     if options.adaptive_breakpoints is False:
         out[0] = -math.inf
         return out
@@ -160,8 +197,9 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
         for j in range(1, depth + 1):
             bound = bound * (g * h_max) / j  # (g h)^j E / j!
             out[0, j - 1] = tol / bound if bound > 0.0 else math.inf
-            slope = h_max * _WEIGHT_BOUND * g**j * e / math.factorial(j - 1)
+            slope = h_max * _WEIGHT_BOUND * g**j / math.factorial(j - 1)
             out[1, j - 1] = tol / slope if slope > 0.0 and j >= 2 else 0.0
+            out[2, j - 1] = a
     except OverflowError:
         # E or g^j beyond the floats (h_max a quarter of a long period without a delay loop,
         # or a stiff system): nothing bounds the windows, so every j is scheduled exactly
@@ -173,20 +211,26 @@ def breakpoint_tables(MD: np.ndarray, h_max: float, options: SolverOptions) -> n
 def window_width(j: int, dy: float, tables: np.ndarray, h_max: float) -> float:
     """How far from t_i + j T a step boundary may be for an impact's jump dy (both twins).
 
-    The largest delta with delta^(j - 1) <= P / dy (:func:`breakpoint_tables`): P / dy for
-    j = 2, for j >= 3 the (j - 1)-th root of min(P / dy, 1) (``x ** (1 / (j - 1))``, the
-    power the step factor ``err ** ERR_EXP`` also takes in both twins: the same libm ``pow``,
-    the same bits), at most h_max / 2; 0 for j = 1 or P = 0. Not the square root for every
-    j >= 3, also a lower bound where x < 1: it makes the windows of j >= 4 tens to hundreds
-    of times narrower than the bound allows, and on the 2-DOF paper run the breakpoints of
-    the last impacts, 1e-7 .. 1e-4 s after the next impact, then each take a step of their own.
+    A delta with delta^(j - 1) e^(a delta) (1 + a delta / j) <= P / dy
+    (:func:`breakpoint_tables`): first w0, the largest delta with delta^(j - 1) <= P / dy
+    (P / dy for j = 2, for j >= 3 the (j - 1)-th root of min(P / dy, 1): ``x ** (1 / (j - 1))``,
+    the power the step factor ``err ** ERR_EXP`` also takes in both twins: the same libm
+    ``pow``, the same bits), at most h_max / 2; then w = w0 e^(-a w0) / (1 + a w0), which keeps
+    the bound (for w <= w0 the two factors at w are at most their values at w0) and is w0 to
+    a relative 2 a w0 (the windows are 1e-11 .. 1e-4 s, a ~ 10); 0 for j = 1 or P = 0. Not
+    the square root for every j >= 3, also a lower bound where x < 1: it makes the windows of
+    j >= 4 tens to hundreds of times narrower than the bound allows, and on the 2-DOF paper
+    run the breakpoints of the last impacts, 1e-7 .. 1e-4 s after the next impact, then each
+    take a step of their own.
     """
     p = tables[1, j - 1]
     if j == 1 or p == 0.0:
         return 0.0
     x = p / dy
     w = x if j == 2 else min(x, 1.0) ** (1.0 / (j - 1))
-    return min(w, 0.5 * h_max)
+    w = min(w, 0.5 * h_max)
+    a = tables[2, j - 1]
+    return w * math.exp(-a * w) / (1.0 + a * w)
 
 
 def jump_size(y_before: np.ndarray, y_after: np.ndarray) -> float:
@@ -237,15 +281,32 @@ def start_windows(
     start) still pending from the initial history: a :class:`~.longrun.SegmentHistory`'s
     ``windows`` (the continuous run's, widths included), otherwise the exact breakpoints of
     its ``jumps`` (:func:`~.history.initial_breakpoints`). Only windows that start after
-    t_start (``next_stop``'s round-off) are kept: the others are served already.
+    t_start (``next_stop``'s round-off, :func:`reached_tolerance`) are kept: the others are
+    served already.
     """
     if not delayed:
         return math.inf, []
     if hasattr(initial, "windows"):
-        eps = 4e-15 * max(1.0, abs(t_start))
+        eps = reached_tolerance(t_start, T)
         kept = [(float(e), float(s)) for e, s in initial.windows if s > t_start + eps]
         return float(initial.start_jump), kept
     return math.inf, [(b, b) for b in initial_breakpoints(initial, t_start, T, depth, delayed)]
+
+
+def reached_tolerance(t: float, T: float) -> float:
+    """How close ahead of t a breakpoint window's start counts as reached (both twins).
+
+    2e-15 max(1, min(|t|, |t - T|)): a breakpoint b = t_k + T dropped as reached at t must be
+    one the first stage's lookup at t - T finds on the history's boundary t_k, and that lookup
+    counts a time as on a boundary within 4e-15 max(1, |t - T|) (``history.History.evaluate``,
+    ``_kernels._segment``): half of it leaves room for the rounding of t_k + T and of t - T.
+    With the tolerance taken from |t| (4e-15 |t|, up to 31 ulps beyond the lookup's at
+    t = 110 s on the 1-DOF paper run) a breakpoint 4.4e-13 s after an impact was dropped, the
+    first stage after the impact read the delayed state from before the jump at t_k, and the
+    step was rejected 19 times down to 8.6e-6 s, accepted with an error of ~1e-10 s in the
+    impact times that followed.
+    """
+    return 2e-15 * max(1.0, min(abs(t), abs(t - T)))
 
 
 def next_step(h: float, factor: float, hit_stop: bool, tiny: bool, h_proposed: float) -> float:
@@ -392,7 +453,7 @@ class _Integrator:
             heapq.heappush(self.breakpoints, (b + w, b - w))
 
     def next_stop(self, t: float, t_end: float) -> float:
-        eps = 4e-15 * max(1.0, abs(t))
+        eps = reached_tolerance(t, self.T)
         while self.breakpoints and self.breakpoints[0][1] <= t + eps:
             heapq.heappop(self.breakpoints)
         nxt = t_end
