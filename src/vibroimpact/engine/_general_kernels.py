@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "a1c9167165d19cc5150fcd3319b07a078b4a5b54231a52c0a8946a3f9385d236"
+DEPENDENCY_HASH = "937aff7ecc716981b7ecab89dc02976b3912ac06fc3ba9b46dc65dcab5d401bc"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -635,6 +635,8 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
             K[0, c] = f0[c]
         lo = 1
         hi = _NS + 1
+    cw_ = 1.0
+    sw_ = 0.0
     while True:
         for s in range(lo, hi):
             for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
@@ -677,9 +679,10 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                 for i in range(n):
                     yd[i] = ys[i] - yd[i]
                     yd[n + i] = ys[n + i] - yd[n + i]
-            wt = omega * ts
-            cw_ = math.cos(wt)
-            sw_ = math.sin(wt)
+            if s == lo or C[s] != C[s - 1]:  # DOP853's C[11] = C[12] = 1: one sincos for both
+                wt = omega * ts
+                cw_ = math.cos(wt)
+                sw_ = math.sin(wt)
             for i in range(n):
                 a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
                 mcv = MD[i, 0] * ys[n]
