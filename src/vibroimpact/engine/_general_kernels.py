@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "937aff7ecc716981b7ecab89dc02976b3912ac06fc3ba9b46dc65dcab5d401bc"
+DEPENDENCY_HASH = "67a9a9b1030d0b3f2142ff2727622dd4992090c65d0671a9af725ed534dbb392"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -73,7 +73,9 @@ from .codes import (
     ST_SUCCESS,
     ST_UNDERFLOW,
 )
+from .dynamics import forcing_phase, stage_forcing
 from .numba_cache import kernels_cached, use_user_cache  # noqa: F401 - kernels_cached: API
+from .tableau import PHASE_RANGE
 
 #: The dispatchers called from Python: ``run``, the helpers the benchmarks and tests call,
 #: and those the general engine's Python twin calls (it runs the ``py_func`` of the primitives
@@ -105,14 +107,15 @@ def njit(**options):
     return decorate
 
 
-#: The other sources compiled into these kernels: chatter.accumulation_limit (from its source) and
-#: the integer codes of codes.py (numba freezes globals at compile time). numba keys its on-disk
+#: The other sources compiled into these kernels: chatter.accumulation_limit and the forcing's
+#: phase of dynamics.py (from their sources), the integer codes of codes.py and the constants of
+#: tableau.py (numba freezes globals at compile time). numba keys its on-disk
 #: cache on this file alone, so a change there would leave stale machine code in the cache.
 #: DEPENDENCY_HASH is the SHA-256 of those files (:func:`dependency_hash`), checked by
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
-DEPENDENCIES = ("chatter.py", "codes.py")
-DEPENDENCY_HASH = "d6fda3f518904cf1a346d5e2b1f06d505da64290ba2bc2c6c6840d6a55d83281"
+DEPENDENCIES = ("chatter.py", "codes.py", "dynamics.py", "tableau.py")
+DEPENDENCY_HASH = "ca41fa6192e00959efac762b3ce7307d4c3314d606580c317d75087787965cea"
 
 
 def dependency_hash() -> str:
@@ -125,6 +128,10 @@ def dependency_hash() -> str:
 
 # the chatter criterion, compiled from the Python engine's own source
 _accum = njit(cache=True, error_model="numpy")(accumulation_limit)
+# the forcing's phase of a step and its stages, from the Python twin's source (scalars only:
+# inlined, they bind no array)
+_forcing_phase = njit(cache=True, error_model="numpy", inline="always")(forcing_phase)
+_stage_forcing = njit(cache=True, error_model="numpy", inline="always")(stage_forcing)
 
 try:  # numba's own LAPACK binding (private API): dgeev, which numpy's eigvals also calls
     from numba.core import types as _nbtypes
@@ -606,6 +613,12 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     is its stage 12 (DOP853's A[12, :12] = B, C[12] = 1, SIDE[12] = -1: its input is y_new).
     Only a contact mode calls out (:func:`_contact`).
 
+    The forcing's cos and sin: a step with |omega h| <= ``tableau.PHASE_RANGE`` (every step of
+    ``run``: h <= a quarter period) takes them by angle addition from one sincos at its
+    midpoint (:func:`.dynamics.forcing_phase`, :func:`.dynamics.stage_forcing`, compiled from
+    the Python twin's source, as ``_Integrator.phase`` and ``stage_forcing``); a longer step
+    calls libm at each stage, once for the two stages at t + h.
+
     Compiled without reference counting (``_nrt=False``): it allocates nothing and its caller
     holds every array, so the ~25 arrays of its arguments and tuples cost no atomic increment
     and decrement per call (a third of the kernel's time with them). Its callees say
@@ -637,8 +650,23 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
         hi = _NS + 1
     cw_ = 1.0
     sw_ = 0.0
+    # the forcing by angle addition from one sincos at the step's midpoint (_Integrator.phase)
+    phased = abs(omega * h) <= PHASE_RANGE
+    ca = 1.0
+    sa = 0.0
+    r = 0.0
+    if phased:
+        ca, sa, r = _forcing_phase(omega, t, h)
     while True:
         for s in range(lo, hi):
+            # the forcing first: its chain does not wait on the stage's sums and lookup, and
+            # the CPU overlaps them (measured faster than all stages' forcing in a loop before)
+            if phased:
+                cw_, sw_ = _stage_forcing(ca, sa, r, omega, h, C[s] - 0.5)
+            elif s == lo or C[s] != C[s - 1]:  # DOP853's C[11] = C[12] = 1: one sincos for both
+                wt = omega * (t + C[s] * h)
+                cw_ = math.cos(wt)
+                sw_ = math.sin(wt)
             for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
                 acc = A[s, 0] * K[0, c]
                 for i in range(1, s):
@@ -679,10 +707,6 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                 for i in range(n):
                     yd[i] = ys[i] - yd[i]
                     yd[n + i] = ys[n + i] - yd[n + i]
-            if s == lo or C[s] != C[s - 1]:  # DOP853's C[11] = C[12] = 1: one sincos for both
-                wt = omega * ts
-                cw_ = math.cos(wt)
-                sw_ = math.sin(wt)
             for i in range(n):
                 a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
                 mcv = MD[i, 0] * ys[n]

@@ -16,10 +16,20 @@ from typing import Any
 
 import numpy as np
 
+from . import tableau as tb
 from .arith import matvec
 from .codes import MAX_CONTACTS
 
-__all__ = ["Mode", "Dynamics", "Constraints", "pack_model", "contact_tables", "MAX_MODES"]
+__all__ = [
+    "Mode",
+    "Dynamics",
+    "Constraints",
+    "pack_model",
+    "contact_tables",
+    "MAX_MODES",
+    "forcing_phase",
+    "stage_forcing",
+]
 
 #: the most contact modes the compiled engine tabulates (a system with more than 29 stops gets
 #: fewer stops at once than MAX_CONTACTS)
@@ -27,6 +37,92 @@ MAX_MODES = 4096
 
 #: (G, M^-1 G^T, (G M^-1 G^T)^-1, the DOFs held at their stops) of a constrained mode
 Constraints = tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]
+
+# the small angle's Taylor coefficients as plain floats (numba freezes them into the kernels)
+_C2, _C4, _C6, _C8, _C10, _C12, _C14, _C16 = tb.COS_TAYLOR
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = tb.SIN_TAYLOR
+
+
+def forcing_phase(omega: float, t: float, h: float) -> tuple[float, float, float]:
+    """The forcing's phase at the midpoint of the step from t with length h.
+
+    Parameters
+    ----------
+    omega : float
+        The forcing frequency [rad/s].
+    t, h : float
+        The step's start and length [s].
+
+    Returns
+    -------
+    ca, sa : float
+        cos and sin of omega t_m (libm), t_m = fl(t + h / 2).
+    r : float
+        t + h / 2 - t_m: exact where |t| >= h / 2 (Fast2Sum), within ulp(h) else.
+
+    Notes
+    -----
+    Compiled into the kernels from this source (``_kernels.rk_step_dense``), so both twins
+    compute the same bits.
+    """
+    tm = t + 0.5 * h
+    wt = omega * tm
+    return math.cos(wt), math.sin(wt), (t - tm) + 0.5 * h
+
+
+def stage_forcing(
+    ca: float, sa: float, r: float, omega: float, h: float, cm: float
+) -> tuple[float, float]:
+    """The forcing's cos and sin at the stage t + (cm + 1/2) h, by angle addition.
+
+    cos(a + b) = ca cb - sa sb, sin(a + b) = sa cb + ca sb, a = omega t_m
+    (:func:`forcing_phase`), b = omega (cm h + r), cb and sb by Horner's scheme from the Taylor
+    polynomials of :data:`.tableau.COS_TAYLOR` and :data:`.tableau.SIN_TAYLOR`; for
+    |b| <= 0.8 (|omega h| <= :data:`.tableau.PHASE_RANGE`, cm = c - 1/2 in [-1/2, 1/2]).
+
+    Parameters
+    ----------
+    ca, sa, r : float
+        The step's phase (:func:`forcing_phase`).
+    omega, h : float
+        The forcing frequency and the step's length.
+    cm : float
+        The stage's node less one half, ``C[s] - 0.5``.
+
+    Returns
+    -------
+    cw, sw : float
+        cos and sin of omega (t + C[s] h).
+
+    Notes
+    -----
+    Error bound (u = 2^-53, the unit roundoff; |b| <= 0.8): the Taylor remainders are below
+    0.03 u (cos) and 0.001 u (sin), the terms alternate and decrease. Horner's rounding,
+    counting u per operation and the coefficients' own rounding: |cb - cos b| <= 1.31 u
+    (z = b^2, z P and P = -1/2 + z (..): 2.56 u relative on |z P| <= 0.31, plus u / 2 for
+    1 + z P) and |sb - sin b| <= 0.88 u (4.6 u relative on |b z P| <= 0.083, plus u / 2). The
+    angle addition adds at most 3 u / 2 per value, libm's ca, sa (below 1 ulp) and the rounding
+    of b (about 4 u |b|) about 2 u more: about 6 u absolute in all beside the rounding of the
+    phase omega t_m itself, ulp(omega t_m) / 2. libm on the stage's own rounded argument
+    fl(omega fl(t + C h)) errs by ulp(omega t_s) / 2 + |omega| ulp(t_s) / 2 + u / 2: the
+    same leading term and a second one of its size (about u |omega t|); the angle addition is
+    no less accurate once |omega t| exceeds about 10 rad, and within a few u (of the forcing
+    amplitude) before. No fused multiply-add: numba compiles without fast-math, and Python's
+    floats round each operation, so the two twins get the same bits.
+    """
+    b = omega * (cm * h + r)
+    z = b * b
+    cb = 1.0 + z * (
+        _C2 + z * (_C4 + z * (_C6 + z * (_C8 + z * (_C10 + z * (_C12 + z * (_C14 + z * _C16))))))
+    )
+    sb = b + b * (
+        z
+        * (
+            _S3
+            + z * (_S5 + z * (_S7 + z * (_S9 + z * (_S11 + z * (_S13 + z * (_S15 + z * _S17))))))
+        )
+    )
+    return ca * cb - sa * sb, sa * cb + ca * sb
 
 
 @dataclass(frozen=True)
@@ -122,6 +218,7 @@ class Dynamics:
         vd: np.ndarray | None,
         loop: bool,
         mode: Mode,
+        forcing: tuple[float, float] | None = None,
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Acceleration and constraint forces at one instant.
 
@@ -137,6 +234,9 @@ class Dynamics:
             Whether the delay loop acts.
         mode : Mode
             The contacts and sticking elements.
+        forcing : tuple of float, optional
+            cos and sin of the forcing's phase omega t, from :func:`stage_forcing` (a step's
+            stage); None: libm's on omega t.
 
         Returns
         -------
@@ -145,8 +245,12 @@ class Dynamics:
         lam : ndarray or None
             The constraint forces (contacts first, then stuck elements); None if free.
         """
-        wt = self.omega * t
-        a = self.fc * math.cos(wt) + self.fs * math.sin(wt)
+        if forcing is None:
+            wt = self.omega * t
+            cw, sw = math.cos(wt), math.sin(wt)
+        else:
+            cw, sw = forcing
+        a = self.fc * cw + self.fs * sw
         a = a - matvec(self.MC, v) - matvec(self.MK, x)
         if loop:
             a = a + matvec(self.MGx, x - xd) + matvec(self.MGv, v - vd)

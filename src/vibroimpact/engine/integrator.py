@@ -51,7 +51,7 @@ from . import tableau as tb
 from .arith import lincomb, lincomb_rows, matvec, sumsq
 from .chatter import accumulation_limit
 from .codes import EventKind
-from .dynamics import Dynamics, Mode, pack_model
+from .dynamics import Dynamics, Mode, forcing_phase, pack_model, stage_forcing
 from .history import History, dense_eval, initial_breakpoints, power_coefficients
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
@@ -381,13 +381,14 @@ class _Integrator:
             return None
         return self.hist.evaluate(t - self.T, side)
 
-    def f(self, t: float, y: np.ndarray, side: int = 1) -> np.ndarray:
+    def f(self, t: float, y: np.ndarray, side: int = 1, forcing=None) -> np.ndarray:
+        """The right-hand side; ``forcing``: a stage's cos and sin of omega t, or None (libm)."""
         n = self.n
         yd = self.delayed_state(t, side)
         if yd is None:
-            a, _ = self.dyn.accel(t, y[:n], y[n:], None, None, False, self.mode)
+            a, _ = self.dyn.accel(t, y[:n], y[n:], None, None, False, self.mode, forcing)
         else:
-            a, _ = self.dyn.accel(t, y[:n], y[n:], yd[:n], yd[n:], True, self.mode)
+            a, _ = self.dyn.accel(t, y[:n], y[n:], yd[:n], yd[n:], True, self.mode, forcing)
         self.n_fev += 1
         out = np.empty(2 * n)
         out[:n] = y[n:]
@@ -405,18 +406,35 @@ class _Integrator:
         return self.dyn.accel(t, y[:n], y[n:], yd[:n], yd[n:], True, mode)
 
     # --- one RK step ------------------------------------------------------------------------
+    def phase(self, t: float, h: float) -> tuple[float, float, float] | None:
+        """The forcing's phase of the step from t with length h (:func:`.dynamics.forcing_phase`).
+
+        None where |omega h| exceeds :data:`.tableau.PHASE_RANGE`: the stages call libm.
+        """
+        omega = self.dyn.omega
+        if not abs(omega * h) <= tb.PHASE_RANGE:
+            return None
+        return forcing_phase(omega, t, h)
+
+    def stage_forcing(self, phase, h: float, s: int) -> tuple[float, float] | None:
+        """The forcing's cos and sin at stage s (:func:`.dynamics.stage_forcing`), or None."""
+        if phase is None:
+            return None
+        return stage_forcing(phase[0], phase[1], phase[2], self.dyn.omega, h, _C[s] - 0.5)
+
     def stages(self, t: float, y: np.ndarray, h: float, K: np.ndarray, lo: int, hi: int):
         """The stages lo .. hi - 1 of the step from (t, y) with length h, into K."""
+        phase = self.phase(t, h)
         for s in range(lo, hi):
             ys = y + h * lincomb(_A[s, :s], K[:s])
-            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s])
+            K[s] = self.f(t + _C[s] * h, ys, _SIDE[s], self.stage_forcing(phase, h, s))
 
     def rk_step(self, t: float, y: np.ndarray, f0: np.ndarray, h: float):
         K = np.empty((_NX, y.size))
         K[0] = f0
         self.stages(t, y, h, K, 1, _NS)
         y_new = y + h * lincomb(_B, K[:_NS])
-        K[_NS] = self.f(t + h, y_new, -1)
+        K[_NS] = self.f(t + h, y_new, -1, self.stage_forcing(self.phase(t, h), h, _NS))
         scale = self.opt.atol + self.opt.rtol * np.maximum(np.abs(y), np.abs(y_new))
         err5 = lincomb(_E5, K[: _NS + 1]) / scale
         err3 = lincomb(_E3, K[: _NS + 1]) / scale

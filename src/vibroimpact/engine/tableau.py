@@ -8,6 +8,8 @@ module (the kernels receive the arrays as arguments).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _d
 
@@ -28,6 +30,9 @@ __all__ = [
     "MIN_FACTOR",
     "MAX_FACTOR",
     "ERR_EXP",
+    "PHASE_RANGE",
+    "COS_TAYLOR",
+    "SIN_TAYLOR",
 ]
 
 N_STAGES: int = _d.N_STAGES  # 12 stages for the step
@@ -58,3 +63,17 @@ SAFETY = 0.9
 MIN_FACTOR = 0.2
 MAX_FACTOR = 10.0
 ERR_EXP = -1.0 / (ERROR_ORDER + 1)
+
+#: the forcing's phase by angle addition (:func:`.dynamics.stage_forcing`): a step with
+#: |omega h| <= PHASE_RANGE takes cos and sin of its stages' angles from one sincos at its
+#: midpoint and the small angles b = omega (c - 1/2) h (|b| <= PHASE_RANGE / 2 = 0.8) from the
+#: Taylor polynomials below; a longer step calls libm at each stage. The built-in engines' steps
+#: are at most a quarter of the forcing period (|omega h| <= pi / 2), so only a direct call
+#: with a longer step takes the other path.
+PHASE_RANGE = 1.6
+#: (-1)^k / (2k)!, k = 1 .. 8 (the double nearest each): cos b to b^16. On |b| <= 0.8 the first
+#: term left out, b^18 / 18!, is below 2.9e-18 (0.03 of 2^-53)
+COS_TAYLOR = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 9))
+#: (-1)^k / (2k + 1)!, k = 1 .. 8: sin b to b^17; the first term left out, b^19 / 19!, is below
+#: 1.3e-19 on |b| <= 0.8 (b^17 / 17! itself is up to 6.3e-17, 0.57 of 2^-53: it is needed)
+SIN_TAYLOR = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
