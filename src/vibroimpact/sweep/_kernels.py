@@ -349,6 +349,185 @@ def closest_search(order, lower, row, t, gm, t_from, tol, best):
     return best, near
 
 
+#: The unit roundoff of float64: every rounding error bound below is a multiple of it.
+_U = 2.0**-53
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_floor(g, r, bern7):
+    """A lower bound, in exact arithmetic, of the gap polynomial ``g[r]`` on [0, 1].
+
+    ``g[r]``: ascending powers of theta (degree 7). Returns ``(floor, s, value, th,
+    interior)``: the larger of two rigorous bounds (every computed quantity widened by its
+    rounding bound, u the unit roundoff), ``s = sum|g[r]|``, the gap ``value`` at a point
+    ``th`` near the smallest value (Newton's iteration; it need not be exact) and whether
+    ``th`` is an interior minimum (0 < th < 1, positive curvature). -inf where a coefficient is
+    not finite.
+
+    * Taylor: ``c_j``, the coefficients of ``p(th + x)`` (the Taylor shift by repeated
+      synthetic division), are each within ``gamma_15 m_j`` of the exact ones, ``m_j`` the same
+      shift of ``|g|`` (every term passes through at most 15 roundings; ``17 u m_j`` here). On
+      each side of ``th`` (``0 <= x <= 1 - th``, ``-th <= x <= 0``) the terms of degree >= 3
+      are at least ``-sum_j n_j r^(j-2) x^2`` (``n_j`` the negative part of ``c_j`` times the
+      sign of ``x^j``, ``r`` the side's length), so p is at least the quadratic
+      ``c_0 + c_1 x + a x^2``: at least ``c_0 - c_1^2 / (4 a)`` if ``a > 0``, else its value
+      at the side's end. Near a minimum ``c_1`` is at rounding level, and the bound is
+      ``p(th)`` less a few units of rounding of ``sum|g|``.
+    * Bernstein: the smallest Bernstein coefficient (``bern7`` times the row: each within
+      ``(u + gamma_8) s`` of the exact one, ``12 u s`` here), which holds far from a minimum.
+    """
+    n = g.shape[1] - 1
+    s = 0.0
+    for i in range(n + 1):
+        if not np.isfinite(g[r, i]):
+            return -np.inf, np.inf, np.nan, np.nan, False
+        s += abs(g[r, i])
+    small = np.inf
+    for k in range(n + 1):
+        b = 0.0
+        for i in range(n + 1):
+            b += bern7[k, i] * g[r, i]
+        small = min(small, b)
+    bern = small - 12.0 * _U * s - 4.0 * _U * abs(small)
+    # a point near the smallest value: the best of nine samples, then Newton on p'
+    th = 0.0
+    low = np.inf
+    for k in range(9):
+        x = k / 8.0
+        v = g[r, n]
+        for i in range(n - 1, -1, -1):
+            v = g[r, i] + v * x
+        if v < low:
+            low = v
+            th = x
+    d2 = 0.0
+    for _ in range(12):
+        d1 = n * g[r, n]
+        d2 = n * (n - 1) * g[r, n]
+        for i in range(n - 1, 0, -1):
+            d1 = i * g[r, i] + d1 * th
+        for i in range(n - 1, 1, -1):
+            d2 = i * (i - 1) * g[r, i] + d2 * th
+        if not d2 > 0.0:
+            break
+        nt = th - d1 / d2
+        nt = 0.0 if nt < 0.0 else (1.0 if nt > 1.0 else nt)
+        if nt == th:
+            break
+        th = nt
+    interior = 0.0 < th < 1.0 and d2 > 0.0
+    # the Taylor shift of g (c) and of |g| (m) to th
+    c = np.empty(n + 1)
+    m = np.empty(n + 1)
+    for i in range(n + 1):
+        c[i] = g[r, i]
+        m[i] = abs(g[r, i])
+    for p in range(n):
+        for i in range(n - 1, p - 1, -1):
+            c[i] = c[i] + th * c[i + 1]
+            m[i] = m[i] + th * m[i + 1]
+    c0 = c[0] - 17.0 * _U * m[0]
+    c1 = abs(c[1]) + 17.0 * _U * m[1]
+    c2 = c[2] - 17.0 * _U * m[2]
+    taylor = np.inf
+    for side in (1.0, -1.0):
+        reach = 1.0 - th if side > 0.0 else th
+        a = c2
+        mag = abs(c2)
+        rp = 1.0
+        sign = 1.0
+        for j in range(3, n + 1):
+            rp = rp * reach
+            sign = sign * side
+            neg = max(0.0, 17.0 * _U * m[j] - sign * c[j]) * rp
+            a -= neg
+            mag += neg
+        a -= 16.0 * _U * mag
+        if a > 0.0:
+            drop = c1 * c1 / (4.0 * a) * (1.0 + 16.0 * _U)
+        else:
+            drop = (c1 * reach - a * reach * reach) * (1.0 + 16.0 * _U)
+        taylor = min(taylor, c0 - drop - 4.0 * _U * (abs(c0) + drop))
+    return max(taylor, bern), s, c[0], th, interior
+
+
+@njit(cache=True, error_model="numpy")
+def gap_plan(g, concave, t0, h, t_from, tol, bern7):
+    """Which candidate steps need their roots first, and a lower bound of each step's minima.
+
+    ``bound[r]``: a lower bound of every value analysis.grazing can compute for a minimum of
+    row ``r`` (Horner's value at a root in [0, 1]): :func:`_gap_floor` less Horner's rounding,
+    for the rows that are not ``concave`` (+inf for the others: they have no minimum).
+    ``need``: the rows whose minima must be computed before any other: those whose bound is
+    within ``tol`` (find_grazing's near-grazing flights) or not finite, and the row whose
+    approximate minimum at ``t >= t_from`` is the smallest (a good first value of the closest
+    approach, against which the other rows' bounds are tested).
+    """
+    n = g.shape[0]
+    bound = np.full(n, np.inf)
+    need = np.zeros(n, dtype=np.bool_)
+    first = -1
+    first_value = np.inf
+    for r in range(n):
+        if concave[r]:
+            continue
+        floor, s, value, th, interior = _gap_floor(g, r, bern7)
+        # a minimum's value is Horner's at a root in [0, 1]: at least the floor less its
+        # rounding, gamma_14 sum|g| (Higham's bound; 16 u s here)
+        eh = 16.0 * _U * s
+        lo = floor - eh - 4.0 * _U * (abs(floor) + eh)
+        bound[r] = lo
+        if not lo > tol:
+            need[r] = True
+        if interior and t0[r] + th * h[r] >= t_from and value < first_value:
+            first_value = value
+            first = r
+    if first >= 0:
+        need[first] = True
+    return need, bound
+
+
+@njit(cache=True, error_model="numpy")
+def gap_verdict(crit, g, ddc, t0, h, released, done, bound, lower, t_from, tol, best):
+    """The closest approach and the near-grazing verdict from the rows whose roots are known.
+
+    ``crit`` holds the roots of the rows ``done`` (NaN in the others). With the minima of those
+    rows (:func:`gap_minima`), ``b``: the smallest at ``t >= t_from`` (or ``best``, the other
+    stops' closest approach, if smaller). Every other row's minima are at least its ``bound``;
+    those with a bound below ``b`` are returned in ``more`` (their roots are needed: call again
+    with them done). When ``more`` is empty, the closest approach is ``b``, the same value as
+    :func:`closest_search` on every row's minima: analysis.grazing's search by ascending lower
+    bounds finds the smallest minimum of all whenever the step holding it has a lower bound
+    not above it, which ``valid`` checks (False: the caller searches all the rows). Returns
+    ``(best, near, more, valid)``.
+    """
+    row, ts, gm = gap_minima(crit, g, ddc, t0, h, released)
+    n = g.shape[0]
+    per_step = np.full(n, np.inf)
+    near = False
+    for i in range(row.shape[0]):
+        if not t_from <= ts[i]:
+            continue
+        r = row[i]
+        if gm[i] <= tol and lower[r] <= tol:
+            near = True
+        if not (per_step[r] < gm[i] or np.isnan(per_step[r])):
+            per_step[r] = gm[i]
+    b = best
+    for r in range(n):
+        if per_step[r] < b:
+            b = per_step[r]
+    more = np.zeros(n, dtype=np.bool_)
+    for r in range(n):
+        if not done[r] and not bound[r] >= b:
+            more[r] = True
+    valid = not b < best
+    for r in range(n):
+        if per_step[r] == b and lower[r] <= b:
+            valid = True
+    return b, near, more, valid
+
+
 @njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.

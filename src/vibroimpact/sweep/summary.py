@@ -372,6 +372,47 @@ def _minima(
     return row[ok], (t0 + th * h)[ok], gm[ok]
 
 
+def _closest_bounded(
+    traj: Any,
+    k: Any,
+    g: np.ndarray,
+    steps: np.ndarray,
+    lower: np.ndarray,
+    released: set[float],
+    t_from: float,
+    tol: float,
+    best: float,
+) -> tuple[float, bool] | None:
+    """:func:`_kernels.closest_search` of one stop's minima, the roots of few steps computed.
+
+    The steps whose gap is not concave get a rigorous lower bound of every minimum
+    analysis.grazing can compute on them (:func:`._kernels.gap_plan`); the roots (LAPACK, as
+    :func:`_minima`) are computed first for the step with the smallest approximate minimum and
+    for those within ``tol`` of the stop, then for every step whose bound is below the
+    smallest minimum found (:func:`._kernels.gap_verdict`). The others cannot hold a smaller
+    one, so the closest approach and the near-grazing verdict are those of all the steps.
+    None where the search by lower bounds may not find the smallest (``valid``): the caller
+    computes every step then.
+    """
+    dc, ddc, concave = k.gap_derivatives(g, _BERNSTEIN_5)
+    t0, h = traj.t0[steps], traj.h[steps]
+    rel = np.array(sorted(released), dtype=float)
+    done, bound = k.gap_plan(g, concave, t0, h, float(t_from), tol, _BERNSTEIN_7)
+    crit = np.full((g.shape[0], dc.shape[1] - 1), np.nan, dtype=complex)
+    todo = done
+    while True:  # twice at most: the second round's rows are all those below the best
+        if todo.any():
+            crit[todo] = _roots(dc[todo])
+        b, near, more, valid = k.gap_verdict(
+            crit, g, ddc, t0, h, rel, done, bound, lower, float(t_from), tol, best
+        )
+        if not more.any():
+            break
+        done = done | more
+        todo = more
+    return (b, near) if valid else None
+
+
 def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
     """The closest approach's gap and whether the window grazes, from ``t_from`` on.
 
@@ -405,8 +446,15 @@ def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
         if steps.size == 0:
             continue
         detail = f"stop {j}"
-        row, t, gm = _minima(traj, g, steps, {t for t, d in releases if d == detail})
+        released = {t for t, d in releases if d == detail}
         tol = atol + rtol * abs(st.position)
+        if kern is not None:
+            found = _closest_bounded(traj, kern, g, steps, lower, released, t_from, tol, best)
+            if found is not None:
+                best, near = found
+                grazing = grazing or near
+                continue
+        row, t, gm = _minima(traj, g, steps, released)
         order = np.argsort(lower, kind="stable")
         if kern is not None:
             best, near = kern.closest_search(order, lower, row, t, gm, float(t_from), tol, best)
