@@ -774,6 +774,106 @@ def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
     return 3, xcur
 
 
+@njit(cache=True, error_model="numpy")
+def period_of(t, v, stop, period, n_max, tol):
+    """:func:`vibroimpact.sweep.point.classify_impacts` ``(t, v, stop, period, n_max, tol)``.
+
+    The same comparisons of the same float64 values (``omega = 2 pi / period``, the phase
+    differences ``omega (t_{i+m} - t_i) - 2 pi n``, the v_minus tolerance ``tol max|v|``), in
+    the same order of n; ``stop`` as int64.
+    """
+    n_imp = t.shape[0]
+    if n_imp < 2:
+        return -1
+    omega = 2.0 * np.pi / period
+    big = 0.0
+    for i in range(n_imp):
+        a = abs(v[i])
+        if a > big or np.isnan(a):  # numpy's max propagates NaN
+            big = a
+    tiny = 2.2250738585072014e-308  # np.finfo(float).tiny
+    v_tol = tol * (big if big > tiny or np.isnan(big) else tiny)
+    for n in range(1, n_max + 1):
+        target = t[n_imp - 1] - n * period
+        j = np.searchsorted(t, target)
+        c = -1
+        for cand in (j - 1, j):
+            if 0 <= cand < n_imp - 1 and (c < 0 or abs(t[cand] - target) < abs(t[c] - target)):
+                c = cand
+        if c < 0:
+            continue
+        if omega * abs(t[c] - target) > tol:
+            continue
+        m = n_imp - 1 - c
+        if n_imp < 2 * m:
+            continue
+        ok = True
+        two_pi_n = 2.0 * np.pi * n
+        for i in range(n_imp - m):
+            if not (
+                abs(omega * (t[i + m] - t[i]) - two_pi_n) <= tol
+                and abs(v[i + m] - v[i]) <= v_tol
+                and stop[i + m] == stop[i]
+            ):
+                ok = False
+                break
+        if ok:
+            return n
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _sample_time(t0, h, theta, t_end, m):
+    """settling_time's sample ``m``: ``t0_k + h_k theta_j``, ``t_end`` after the steps.
+
+    ``k, j = divmod(m, len(theta))``, as :mod:`vibroimpact.sweep.summary`'s ``_sample_time``.
+    """
+    k, j = divmod(m, theta.shape[0])
+    if k < t0.shape[0]:
+        return t0[k] + h[k] * theta[j]
+    return t_end
+
+
+@njit(cache=True, error_model="numpy")
+def settling_columns(t0, h, y0, F, cols, theta, T, mu, t_end, hist, constant, xtol, rtol, it):
+    """:func:`vibroimpact.settling_time` of each state ``cols``: its scan and its root at once.
+
+    As :mod:`vibroimpact.sweep.summary`'s ``settling_time`` with :func:`settling_scan`,
+    :func:`dense_value` and :func:`settling_root`. Returns ``(code, value)`` per column:
+    code 0, the settling time ``value``; 1, not settled (None); 2, settled from the run's
+    start; 3, left to the caller (a time before the steps, a history that is not constant,
+    a root search that brentq itself must decide).
+    """
+    nc = cols.shape[0]
+    code = np.full(nc, 3, dtype=np.int64)
+    value = np.full(nc, np.nan)
+    n_samples = t0.shape[0] * theta.shape[0] + 1
+    for c in range(nc):
+        col = cols[c]
+        ok, end = dense_value(t0, h, y0, F, col, t_end)
+        if not ok:
+            continue
+        last, left = settling_scan(t0, h, y0, F, col, theta, T, mu, end, t_end, hist[col], constant)
+        if left.shape[0] > 0:
+            continue
+        if last < 0:
+            code[c] = 2
+            continue
+        ta = _sample_time(t0, h, theta, t_end, last)
+        tb = _sample_time(t0, h, theta, t_end, min(last + 1, n_samples - 1))
+        if last == n_samples - 1 or ta > t_end - T:
+            code[c] = 1
+            continue
+        status, root = settling_root(t0, h, y0, F, col, T, mu, ta, tb, xtol, rtol, it)
+        if status == 0:
+            code[c] = 0
+            value[c] = root
+        elif status == 1 or status == 2:
+            code[c] = 0
+            value[c] = tb
+    return code, value
+
+
 def brent_source_hash() -> str:
     """SHA-256 (hex) of the source of the engine's brent_iteration and of its ``_signbit``."""
     import hashlib

@@ -122,6 +122,22 @@ def classify_impacts(
     return -1
 
 
+def _period_n(
+    t: np.ndarray, v_minus: np.ndarray, stop: np.ndarray, period: float, n_max: int, tol: float
+) -> int:
+    """:func:`classify_impacts`, by its numba twin ``sweep._kernels.period_of`` if available."""
+    try:
+        from ._kernels import period_of
+    except ImportError:  # numba missing or broken
+        return classify_impacts(t, v_minus, stop, period, n_max, tol)
+    return int(
+        period_of(
+            np.asarray(t, dtype=float), np.asarray(v_minus, dtype=float),
+            np.asarray(stop, dtype=np.int64), float(period), int(n_max), float(tol),
+        )
+    )  # fmt: skip
+
+
 def stick_fraction(traj: Any, t_from: float) -> float:
     """Fraction of ``[t_from, t_end]`` during which at least one friction element sticks.
 
@@ -340,7 +356,7 @@ def _classify(
         if resting:
             return "contact", 0
         return ("stick-slip" if sticks else "no impact"), 0
-    n = classify_impacts(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
+    n = _period_n(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
     if chatter or sel.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
         return "chatter", int(n)
     if sticks:

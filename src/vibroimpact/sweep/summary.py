@@ -84,27 +84,45 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     mu = check_real("mu", mu, gt=0.0)
     T = traj.T if period is None else check_real("period", period, gt=0.0)
     cols, names = _columns(traj)
-    theta = _THETA
     t_end = float(traj.t_end)
     constant = traj.history is None  # then Trajectory.state gives y_hist before the steps
     hist = np.asarray(traj.y_hist, dtype=float)
+    # every column's scan and root in one call; the columns it leaves (code 3) as below
+    codes, values = k.settling_columns(
+        traj.t0, traj.h, traj.y0, traj.F, np.asarray(cols, dtype=np.int64), _THETA, float(T),
+        mu, t_end, hist, constant, 1e-12, _BRENTQ_RTOL, 100,
+    )  # fmt: skip
     out: list[float | None] = []
-    for col in cols:
-        ok, end = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, col, t_end)  # states'
-        if not ok:
-            end = states(traj, np.array([t_end]), [col])[0, 0]
-        last, left = k.settling_scan(
-            traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end, t_end, hist[col],
-            constant,
-        )  # fmt: skip
-        if left.size:  # t - T in a history that is not constant: Trajectory.state knows it
-            t = _sample_times(traj, theta, left)
-            x = _step_samples(traj, theta, left, col)
-            e = np.abs(x - traj.state(t - T)[:, col])
-            if np.any(e >= mu):
-                last = max(last, int(left[np.nonzero(e >= mu)[0][-1]]))
-        out.append(_last_crossing(traj, k, col, theta, last, mu, T))
+    for code, value, col in zip(codes.tolist(), values.tolist(), cols, strict=True):
+        if code == 0:
+            out.append(value)
+        elif code == 1:
+            out.append(None)
+        elif code == 2:
+            out.append(float(traj.t_start))
+        else:
+            out.append(_settling_column(traj, k, col, float(T), mu, t_end, hist, constant))
     return SettlingTime(mu=mu, per_dof=tuple(out), names=names)
+
+
+def _settling_column(
+    traj: Any, k: Any, col: int, T: float, mu: float, t_end: float, hist: Any, constant: bool
+) -> float | None:
+    """settling_time of the state ``col``, step by step (what settling_columns leaves)."""
+    theta = _THETA
+    ok, end = k.dense_value(traj.t0, traj.h, traj.y0, traj.F, col, t_end)  # states'
+    if not ok:
+        end = states(traj, np.array([t_end]), [col])[0, 0]
+    last, left = k.settling_scan(
+        traj.t0, traj.h, traj.y0, traj.F, col, theta, T, mu, end, t_end, hist[col], constant
+    )
+    if left.size:  # t - T in a history that is not constant: Trajectory.state knows it
+        t = _sample_times(traj, theta, left)
+        x = _step_samples(traj, theta, left, col)
+        e = np.abs(x - traj.state(t - T)[:, col])
+        if np.any(e >= mu):
+            last = max(last, int(left[np.nonzero(e >= mu)[0][-1]]))
+    return _last_crossing(traj, k, col, theta, last, mu, T)
 
 
 def _sample_times(traj: Any, theta: np.ndarray, m: np.ndarray) -> np.ndarray:
