@@ -207,14 +207,30 @@ def test_the_floor_is_below_the_exact_minimum():
     assert close >= 2
 
 
+class _Kernels:
+    """sweep._kernels with some functions replaced (the test's faults and probes)."""
+
+    def __init__(self, **replaced):
+        self.replaced = replaced
+
+    def __getattr__(self, name):
+        return self.replaced.get(name, getattr(k, name))
+
+
 def _full(traj, t_from):
-    """closeness with the roots of every candidate step (the search without the bounds)."""
-    saved = summary._closest_bounded
-    summary._closest_bounded = lambda *a, **kw: None
+    """closeness with the roots of every candidate step (the search without the bounds): the
+    bounded verdict declined, so that closeness computes every step's minima."""
+
+    def declined(*args):
+        b, near, more, _ = k.gap_verdict(*args)
+        return b, near, np.zeros_like(more), False
+
+    saved = summary._kernels
+    summary._kernels = lambda: _Kernels(gap_verdict=declined)
     try:
         return summary.closeness(traj, t_from)
     finally:
-        summary._closest_bounded = saved
+        summary._kernels = saved
 
 
 def _same(a, b):
@@ -250,26 +266,22 @@ def test_a_wrong_first_guess_still_gives_the_search_over_every_step(monkeypatch)
     a minimum: the second round must then compute every step whose bound is below the
     minimum found, and the result is still the full search's, to the bit."""
     rng = np.random.default_rng(5)
-    plan = k.gap_plan
 
-    class Wrong:
-        def __getattr__(self, name):
-            return getattr(k, name)
-
-        @staticmethod
-        def gap_plan(g, concave, t0, h, t_from, tol, bern7):
-            need, bound = plan(g, concave, t0, h, t_from, tol, bern7)
-            rows = np.nonzero(~concave & np.isfinite(bound))[0]
-            if rows.size:
-                need = bound <= tol
-                need[rng.choice(rows)] = True
-            return need, bound
+    def wrong(*args):
+        out = list(k.gap_prepare(*args))
+        need, bound, tol = out[7], out[8], args[7]
+        rows = np.nonzero(np.isfinite(bound))[0]  # the steps that are not concave
+        if rows.size:
+            need = bound <= tol  # gap_plan's first step dropped, a random one instead
+            need[rng.choice(rows)] = True
+            out[7] = need
+        return tuple(out)
 
     checked = 0
     for w in (0.6, 0.9, 1.1, 1.3):
         traj, t_window = _run("paper-1dof", 120, omega_ratio=w)
         want = _full(traj, t_window)
-        monkeypatch.setattr(summary, "_kernels", lambda: Wrong())
+        monkeypatch.setattr(summary, "_kernels", lambda: _Kernels(gap_prepare=wrong))
         got = summary.closeness(traj, t_window)
         monkeypatch.undo()
         assert _same(got, want)
@@ -329,12 +341,12 @@ def test_a_near_grazing_flight_counts_whatever_the_other_stops_gave():
     )  # fmt: skip
     traj = vi.simulate(sysm, 1.5, v0=[math.sqrt(1.0 - 2e-10)], options=DEFAULT_OPTIONS)
     st = traj.stops[0]
-    steps, g, lower = summary._candidates(traj, st, 0.0)
+    steps, g, lower = summary._candidates(traj, st, 0.0)  # the search over every step
     tol = DEFAULT_OPTIONS.atol + DEFAULT_OPTIONS.rtol * abs(st.position)
     row, t, gm = summary._minima(traj, g, steps, set())
     order = np.argsort(lower, kind="stable")
     assert gm.size and 0 < gm.min() <= tol
     for before in (math.inf, 1e-20, 3e-10, 1.0):
         want = k.closest_search(order, lower, row, t, gm, 0.0, tol, before)
-        got = summary._closest_bounded(traj, k, g, steps, lower, set(), 0.0, tol, before)
+        got = summary._closest_compiled(traj, k, st, 0.0, set(), tol, before)
         assert got == want and want[1]

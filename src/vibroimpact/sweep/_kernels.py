@@ -529,6 +529,35 @@ def gap_verdict(crit, g, ddc, t0, h, released, done, bound, lower, t_from, tol, 
 
 
 @njit(cache=True, error_model="numpy")
+def gap_prepare(rows, g, bern, dbern, t0, h, t_from, tol, bern5, bern7):
+    """:func:`gap_candidates`, :func:`gap_derivatives` and :func:`gap_plan` of one stop at once.
+
+    ``rows``, ``g``: :func:`gap_rows`' steps and their gap coefficients (``bern``, ``dbern``:
+    the gap's and its derivative's Bernstein coefficients, numpy's products). Returns the
+    candidate steps, their gap coefficients, lower bounds, derivatives (``dc``, ``ddc``), the
+    steps' starts and lengths, and gap_plan's ``need`` and ``bound``, with ``crit``: NaN
+    roots to fill (one row per candidate, ``dc``'s width less one).
+    """
+    keep, lower = gap_candidates(g, bern, dbern)
+    n = keep.shape[0]
+    gk = np.empty((n, g.shape[1]))
+    steps = np.empty(n, dtype=np.int64)
+    t0k = np.empty(n)
+    hk = np.empty(n)
+    for i in range(n):
+        r = keep[i]
+        steps[i] = rows[r]
+        t0k[i] = t0[rows[r]]
+        hk[i] = h[rows[r]]
+        for c in range(g.shape[1]):
+            gk[i, c] = g[r, c]
+    dc, ddc, concave = gap_derivatives(gk, bern5)
+    need, bound = gap_plan(gk, concave, t0k, hk, t_from, tol, bern7)
+    crit = np.full((n, dc.shape[1] - 1), np.nan + 0j)
+    return steps, gk, lower, dc, ddc, t0k, hk, need, bound, crit
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 

@@ -390,45 +390,47 @@ def _minima(
     return row[ok], (t0 + th * h)[ok], gm[ok]
 
 
-def _closest_bounded(
-    traj: Any,
-    k: Any,
-    g: np.ndarray,
-    steps: np.ndarray,
-    lower: np.ndarray,
-    released: set[float],
-    t_from: float,
-    tol: float,
-    best: float,
-) -> tuple[float, bool] | None:
-    """:func:`_kernels.closest_search` of one stop's minima, the roots of few steps computed.
+def _closest_compiled(
+    traj: Any, k: Any, st: Any, t_from: float, released: set[float], tol: float, best: float
+) -> tuple[float, bool]:
+    """The closest approach (with ``best``, the other stops') and the near-grazing verdict.
 
-    The steps whose gap is not concave get a rigorous lower bound of every minimum
-    analysis.grazing can compute on them (:func:`._kernels.gap_plan`); the roots (LAPACK, as
-    :func:`_minima`) are computed first for the step with the smallest approximate minimum and
-    for those within ``tol`` of the stop, then for every step whose bound is below the
-    smallest minimum found (:func:`._kernels.gap_verdict`). The others cannot hold a smaller
-    one, so the closest approach and the near-grazing verdict are those of all the steps.
-    None where the search by lower bounds may not find the smallest (``valid``): the caller
-    computes every step then.
+    :func:`_candidates`, :func:`_minima` and :func:`._kernels.closest_search` for the stop
+    ``st``, the roots of few steps computed: the steps whose gap is not concave get a rigorous
+    lower bound of every minimum analysis.grazing can compute on them
+    (:func:`._kernels.gap_plan`); the roots (LAPACK, as :func:`_minima`) are computed first
+    for the step with the smallest approximate minimum and for those within ``tol`` of the
+    stop, then for every step whose bound is below the smallest minimum found
+    (:func:`._kernels.gap_verdict`). The others cannot hold a smaller one, so the closest
+    approach and the verdict are those of all the steps, unless the search by lower bounds
+    would not find the smallest (``valid``): then every step's roots are computed.
     """
-    dc, ddc, concave = k.gap_derivatives(g, _BERNSTEIN_5)
-    t0, h = traj.t0[steps], traj.h[steps]
+    t_from = float(t_from)
+    rows, stacked = k.gap_rows(traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from)
+    g, dg = k.gap_from_power(stacked, stacked @ POWER_MATRIX.T, float(st.side), float(st.position))
+    steps, g, lower, dc, ddc, t0, h, done, bound, crit = k.gap_prepare(
+        rows, g, g @ _BERNSTEIN_7.T, dg @ _BERNSTEIN_6.T, traj.t0, traj.h, t_from, tol,
+        _BERNSTEIN_5, _BERNSTEIN_7,
+    )  # fmt: skip
+    if steps.size == 0:
+        return best, False
     rel = np.array(sorted(released), dtype=float)
-    done, bound = k.gap_plan(g, concave, t0, h, float(t_from), tol, _BERNSTEIN_7)
-    crit = np.full((g.shape[0], dc.shape[1] - 1), np.nan, dtype=complex)
     todo = done
     while True:  # twice at most: the second round's rows are all those below the best
         if todo.any():
             crit[todo] = _roots(dc[todo])
         b, near, more, valid = k.gap_verdict(
-            crit, g, ddc, t0, h, rel, done, bound, lower, float(t_from), tol, best
+            crit, g, ddc, t0, h, rel, done, bound, lower, t_from, tol, best
         )
         if not more.any():
             break
         done = done | more
         todo = more
-    return (b, near) if valid else None
+    if valid:
+        return b, near
+    row, t, gm = _minima(traj, g, steps, released)
+    order = np.argsort(lower, kind="stable")
+    return k.closest_search(order, lower, row, t, gm, t_from, tol, best)
 
 
 def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
@@ -460,24 +462,18 @@ def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
     kern = _kernels()
     # a general run's stops are evaluated from its definition at every access: once here
     for j, st in enumerate(traj.stops):
-        steps, g, lower = _candidates(traj, st, t_from)
-        if steps.size == 0:
-            continue
         detail = f"stop {j}"
         released = {t for t, d in releases if d == detail}
         tol = atol + rtol * abs(st.position)
         if kern is not None:
-            found = _closest_bounded(traj, kern, g, steps, lower, released, t_from, tol, best)
-            if found is not None:
-                best, near = found
-                grazing = grazing or near
-                continue
-        row, t, gm = _minima(traj, g, steps, released)
-        order = np.argsort(lower, kind="stable")
-        if kern is not None:
-            best, near = kern.closest_search(order, lower, row, t, gm, float(t_from), tol, best)
+            best, near = _closest_compiled(traj, kern, st, t_from, released, tol, best)
             grazing = grazing or near
             continue
+        steps, g, lower = _candidates(traj, st, t_from)
+        if steps.size == 0:
+            continue
+        row, t, gm = _minima(traj, g, steps, released)
+        order = np.argsort(lower, kind="stable")
         inside = t_from <= t
         # find_grazing's near-grazing flights: a minimum within tol on a step whose bound allows
         grazing = grazing or bool(np.any(inside & (gm <= tol) & (lower[row] <= tol)))
