@@ -590,6 +590,24 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     return xmax, xmin, vmax, True
 
 
+@njit(cache=True, error_model="numpy")
+def extremes_grid(t0, h, y0, F, xcols, vcols, t_from, dt, t_end):
+    """:func:`extremes` at the grid of ``Trajectory.sample`` from ``t_from``, up to ``t_end``.
+
+    The grid ``t_from + dt * arange(n)``, ``n = floor((t_end - t_from) / dt) + 1`` (the same
+    float64 operations), its times after ``t_end`` dropped, as the sweep samples its window.
+    """
+    n = int(np.floor((t_end - t_from) / dt)) + 1
+    tt = np.empty(n)
+    m = 0
+    for i in range(n):
+        t = t_from + dt * float(i)
+        if t <= t_end:
+            tt[m] = t
+            m += 1
+    return extremes(t0, h, y0, F, xcols, vcols, tt[:m], t_from)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _delayed(y0, F, col, kd, td):
     """``x`` on step ``kd`` at ``td`` clipped to [0, 1] (:func:`dense_value`'s nested form)."""

@@ -198,7 +198,7 @@ def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
     By :mod:`vibroimpact.sweep.summary`: ``closest_approach``'s gap, ``find_grazing``'s verdict
     and the extremes of ``Trajectory.state``'s samples, the same numbers faster.
     """
-    from .summary import amplitude_and_speed, closeness
+    from .summary import amplitude_and_speed, closeness, window_extremes
 
     imp = traj.impacts
     vm = imp.v_minus[imp.t >= t_window]
@@ -206,10 +206,15 @@ def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
     dofs = sorted({st.dof for st in system.stops})
     amplitude = peak_speed = math.nan
     if dofs and traj.n_steps and traj.t_end > t_window:
-        ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
-        amplitude, peak_speed = amplitude_and_speed(
-            traj, ts[ts <= traj.t_end], dofs, [system.n_dof + d for d in dofs], t_window, vm
-        )
+        vcols = [system.n_dof + d for d in dofs]
+        found = window_extremes(traj, _SAMPLES_PER_PERIOD, dofs, vcols, t_window)
+        if found is not None:
+            amplitude, peak_speed = found[0], max(found[1], float(np.max(vm, initial=0.0)))
+        else:
+            ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
+            amplitude, peak_speed = amplitude_and_speed(
+                traj, ts[ts <= traj.t_end], dofs, vcols, t_window, vm
+            )
     return {
         "min_v_minus": float(np.min(vm)) if vm.size else math.nan,
         "min_gap": min_gap,

@@ -33,7 +33,7 @@ from scipy.optimize import brentq
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
 
-__all__ = ["settling_time", "states", "amplitude_and_speed", "closeness"]
+__all__ = ["settling_time", "states", "amplitude_and_speed", "window_extremes", "closeness"]
 
 _DEFAULT_GRAZING_VELOCITY = 1e-6
 #: scipy.optimize.brentq's default rtol (4 machine epsilons).
@@ -261,6 +261,30 @@ def amplitude_and_speed(
     x = y[:, : len(xcols)]
     amplitude = float(np.max(np.max(x, axis=0) - np.min(x, axis=0)))
     return amplitude, float(max(np.max(np.abs(y[:, len(xcols) :])), vm_max))
+
+
+def window_extremes(
+    traj: Any, n_per_period: int, xcols: list[int], vcols: list[int], t_from: float
+) -> tuple[float, float] | None:
+    """:func:`amplitude_and_speed` on ``traj.sample(n_per_period, t_from)`` up to the run's end.
+
+    The grid made in the kernel (:func:`._kernels.extremes_grid`, with ``Trajectory.sample``'s
+    operations and period), without the impacts' v_minus: returns (amplitude, the largest |v|
+    of the samples and steps), or None where the kernels cannot decide (no numba, a sample
+    before the steps, a NaN): then the caller samples the run.
+    """
+    k = _kernels()
+    if k is None or not traj.n_steps:
+        return None
+    period = traj.T if traj.system is None else traj.system.period  # Trajectory.sample's
+    xmax, xmin, vmax, ok = k.extremes_grid(
+        traj.t0, traj.h, traj.y0, traj.F, np.asarray(xcols, dtype=np.int64),
+        np.asarray(vcols, dtype=np.int64), float(t_from), float(period / n_per_period),
+        float(traj.t_end),
+    )  # fmt: skip
+    if not ok:
+        return None
+    return float(np.max(xmax - xmin)), float(vmax)
 
 
 # --- the closest approach and grazing (analysis.grazing's search, its roots stacked) ----------
