@@ -248,9 +248,10 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
 
         def amplitude(traj=traj, t_window=t_window, dofs=dofs, vm=vm, system=system):
             if dofs and traj.n_steps and traj.t_end > t_window:
-                ts = traj.sample(64, t_from=t_window)
                 vcols = [system.n_dof + d for d in dofs]
-                sm.amplitude_and_speed(traj, ts[ts <= traj.t_end], dofs, vcols, t_window, vm)
+                if sm.window_extremes(traj, 64, dofs, vcols, t_window) is None:
+                    ts = traj.sample(64, t_from=t_window)
+                    sm.amplitude_and_speed(traj, ts[ts <= traj.t_end], dofs, vcols, t_window, vm)
 
         def classification(traj=traj, sel=sel, t_window=t_window, system=system):
             stick = pt.stick_fraction(traj, t_window)

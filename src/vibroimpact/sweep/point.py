@@ -126,12 +126,13 @@ def _period_n(
     t: np.ndarray, v_minus: np.ndarray, stop: np.ndarray, period: float, n_max: int, tol: float
 ) -> int:
     """:func:`classify_impacts`, by its numba twin ``sweep._kernels.period_of`` if available."""
-    try:
-        from ._kernels import period_of
-    except ImportError:  # numba missing or broken
+    from .summary import _kernels
+
+    k = _kernels()
+    if k is None:  # numba missing or broken
         return classify_impacts(t, v_minus, stop, period, n_max, tol)
     return int(
-        period_of(
+        k.period_of(
             np.asarray(t, dtype=float), np.asarray(v_minus, dtype=float),
             np.asarray(stop, dtype=np.int64), float(period), int(n_max), float(tol),
         )

@@ -42,13 +42,18 @@ _BRENTQ_RTOL = 4 * float(np.finfo(float).eps)
 _THETA = np.linspace(0.0, 1.0, 9)[:-1]
 
 
+_LOADED: list[Any] = []  # the kernels module (or None), once imported
+
+
 def _kernels() -> Any:
     """The numba kernels, or None where numba is not available."""
-    try:
-        from . import _kernels as k
-    except ImportError:  # numba missing or broken: the analysis functions instead
-        return None
-    return k
+    if not _LOADED:
+        try:
+            from . import _kernels as k
+        except ImportError:  # numba missing or broken: the analysis functions instead
+            k = None
+        _LOADED.append(k)
+    return _LOADED[0]
 
 
 def _columns(traj: Any) -> tuple[list[int], tuple[str, ...]]:
@@ -76,10 +81,11 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     SettlingTime
     """
     from ..analysis.settling import SettlingTime
-    from ..analysis.settling import settling_time as reference
 
     k = _kernels()
     if k is None or traj.n_steps == 0 or traj.F.shape[1] != 7 or not traj.t0[0] >= traj.t_start:
+        from ..analysis.settling import settling_time as reference
+
         return reference(traj, mu, period=period)
     mu = check_real("mu", mu, gt=0.0)
     T = traj.T if period is None else check_real("period", period, gt=0.0)
