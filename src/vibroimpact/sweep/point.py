@@ -122,23 +122,6 @@ def classify_impacts(
     return -1
 
 
-def _period_n(
-    t: np.ndarray, v_minus: np.ndarray, stop: np.ndarray, period: float, n_max: int, tol: float
-) -> int:
-    """:func:`classify_impacts`, by its numba twin ``sweep._kernels.period_of`` if available."""
-    from .summary import _kernels
-
-    k = _kernels()
-    if k is None:  # numba missing or broken
-        return classify_impacts(t, v_minus, stop, period, n_max, tol)
-    return int(
-        k.period_of(
-            np.asarray(t, dtype=float), np.asarray(v_minus, dtype=float),
-            np.asarray(stop, dtype=np.int64), float(period), int(n_max), float(tol),
-        )
-    )  # fmt: skip
-
-
 def stick_fraction(traj: Any, t_from: float) -> float:
     """Fraction of ``[t_from, t_end]`` during which at least one friction element sticks.
 
@@ -362,7 +345,9 @@ def _classify(
         if resting:
             return "contact", 0
         return ("stick-slip" if sticks else "no impact"), 0
-    n = _period_n(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
+    from .summary import period_n
+
+    n = period_n(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
     if chatter or sel.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
         return "chatter", int(n)
     if sticks:

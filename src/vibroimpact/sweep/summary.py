@@ -33,7 +33,14 @@ from scipy.optimize import brentq
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
 
-__all__ = ["settling_time", "states", "amplitude_and_speed", "window_extremes", "closeness"]
+__all__ = [
+    "settling_time",
+    "states",
+    "amplitude_and_speed",
+    "window_extremes",
+    "period_n",
+    "closeness",
+]
 
 _DEFAULT_GRAZING_VELOCITY = 1e-6
 #: scipy.optimize.brentq's default rtol (4 machine epsilons).
@@ -291,6 +298,43 @@ def window_extremes(
     if not ok:
         return None
     return float(np.max(xmax - xmin)), float(vmax)
+
+
+def period_n(
+    t: np.ndarray, v_minus: np.ndarray, stop: np.ndarray, period: float, n_max: int, tol: float
+) -> int:
+    """:func:`vibroimpact.sweep.classify_impacts` ``(t, v_minus, stop, period, n_max, tol)``.
+
+    By its numba twin :func:`._kernels.period_of` (the same comparisons of the same float64
+    values) where numba is available.
+
+    Parameters
+    ----------
+    t, v_minus, stop : ndarray
+        The impacts' times (ascending), incoming velocities and stops.
+    period : float
+        The excitation period.
+    n_max : int
+        The largest period (in excitation periods) looked for.
+    tol : float
+        The phase tolerance [rad] and v_minus tolerance (relative to the largest |v_minus|).
+
+    Returns
+    -------
+    int
+        The smallest n <= n_max after which the sequence repeats, or -1.
+    """
+    k = _kernels()
+    if k is None:  # numba missing or broken
+        from .point import classify_impacts
+
+        return classify_impacts(t, v_minus, stop, period, n_max, tol)
+    return int(
+        k.period_of(
+            np.asarray(t, dtype=float), np.asarray(v_minus, dtype=float),
+            np.asarray(stop, dtype=np.int64), float(period), int(n_max), float(tol),
+        )
+    )  # fmt: skip
 
 
 # --- the closest approach and grazing (analysis.grazing's search, its roots stacked) ----------
