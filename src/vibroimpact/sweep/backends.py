@@ -32,8 +32,6 @@ import os
 import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from ..errors import ParameterError, VibroimpactError
@@ -323,36 +321,124 @@ def _take(it: Iterator, n: int) -> list:
     return out
 
 
-def _pool_processes(ex: ProcessPoolExecutor) -> list[Any]:
-    """The executor's worker processes (its private table: Python < 3.14 has no public one)."""
-    return list((getattr(ex, "_processes", None) or {}).values())
+#: Chunks a local worker holds at once (:func:`run_processes`): the one it computes and the
+#: next, already in its pipe, so that it never waits for the parent between chunks.
+AHEAD = 2
 
 
-def _terminate_pool(ex: ProcessPoolExecutor, seen: Iterable[Any] = ()) -> None:
-    """Stop a pool at once: cancel what waits, terminate the workers, then join them.
+class _RemoteTraceback(Exception):
+    """The traceback of an exception raised in a worker process (its text)."""
 
-    ``seen``: worker processes recorded while the pool ran; a broken pool's management thread
-    may already have emptied the executor's own table while a worker is still alive.
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+def _worker_main(conn: Any, shared: list[Task] | None) -> None:
+    """A local worker: compute the chunks read from ``conn``, send back their results.
+
+    A chunk is a list of task indices into ``shared`` (the task list inherited by fork) or,
+    without it, of tasks. ``None`` ends the worker after the chunks before it. A point that
+    raises ends the worker after it has sent ``("error", index, exception, traceback)``.
     """
-    # Python < 3.14 has no public way to stop the workers (3.14 adds terminate_workers), and
-    # shutdown() would wait for the running points
-    processes = list({id(p): p for p in [*seen, *_pool_processes(ex)]}.values())
-    ex.shutdown(wait=False, cancel_futures=True)
-    for proc in processes:
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            proc.terminate()
-    for proc in processes:
-        with contextlib.suppress(OSError, ValueError, AttributeError):
-            proc.join(5.0)
-            if proc.is_alive():
-                proc.kill()
-                proc.join()
+    import pickle
+    import traceback
+
+    _init_worker()
+    while True:
+        try:
+            chunk = conn.recv()
+        except EOFError:  # the parent is gone or closed the pipe
+            return
+        if chunk is None:
+            return
+        out = []
+        for item in chunk:
+            task = shared[item] if shared is not None else item
+            try:
+                out.append(remote_point(*task))
+            except Exception as exc:
+                text = traceback.format_exc()
+                try:
+                    pickle.dumps(exc)
+                except Exception:
+                    exc = None
+                conn.send(("error", task[0], exc, text))
+                return
+        conn.send(("ok", out))
+
+
+class _Worker:
+    """The parent's end of a local worker: its process, its pipe, the chunks it holds."""
+
+    def __init__(self, ctx: Any, shared: list[Task] | None) -> None:
+        self.conn, child = ctx.Pipe(duplex=True)
+        self.proc = ctx.Process(target=_worker_main, args=(child, shared), name="vibroimpact-sweep")
+        self.proc.start()
+        child.close()
+        self.held = 0  # chunks sent and not answered
+        self.stopped = False
+
+    def send(self, chunk: list | None) -> None:
+        """Send a chunk (or the end) to the worker."""
+        self.conn.send(chunk)
+        if chunk is None:
+            self.stopped = True
+        else:
+            self.held += 1
+
+
+def _feed(worker: _Worker, pending: Iterator[list], tasks: list[Task] | None) -> None:
+    """Top up ``worker`` to :data:`AHEAD` chunks; once no chunk is left, tell it to end.
+
+    ``pending`` yields chunks of positions in the task list; a worker that inherited the list
+    (``tasks`` None) is sent the positions, another the tasks themselves.
+    """
+    while not worker.stopped and worker.held < AHEAD:
+        chunk = _take(pending, 1)
+        if not chunk:
+            worker.send(None)
+            return
+        worker.send(chunk[0] if tasks is None else [tasks[p] for p in chunk[0]])
+
+
+def _results(worker: _Worker) -> tuple[list[dict[str, Any]], BaseException | None]:
+    """The results waiting in ``worker``'s pipe (read without blocking), and a point's error.
+
+    Reads until the pipe is empty (or closed: the worker is gone); each chunk's answer counts
+    one chunk less held. A chunk that ended in a point's error gives the exception to raise.
+    """
+    out: list[dict[str, Any]] = []
+    error = None
+    with contextlib.suppress(EOFError, OSError):
+        while worker.held and worker.conn.poll():
+            msg = worker.conn.recv()
+            worker.held -= 1
+            if msg[0] == "error":
+                error = _point_error(msg)
+                break
+            out += msg[1]
+    return out, error
+
+
+def _point_error(msg: tuple) -> BaseException:
+    """The exception a worker reported for one point, with the worker's traceback."""
+    _, index, exc, text = msg
+    if exc is None:
+        exc = VibroimpactError(f"point {index} of the sweep raised in a worker process:\n{text}")
+    exc.__cause__ = _RemoteTraceback(f'\n"""\n{text}"""')
+    exc.sweep_point = index  # type: ignore[attr-defined]
+    return exc
 
 
 def run_processes(
     tasks: list[Task], workers: int, resume: Callable[[], str]
 ) -> Iterator[dict[str, Any]]:
     """Compute the points in ``workers`` local processes (multiprocessing's default method).
+
+    Each worker reads chunks of points (:func:`_chunks`) from its own pipe and writes their
+    results back; the parent waits on the pipes and the processes' sentinels (no threads), and
+    keeps :data:`AHEAD` chunks in each worker's pipe. Forked workers inherit the task list and
+    are sent the points' indices only.
 
     Parameters
     ----------
@@ -366,8 +452,8 @@ def run_processes(
     Yields
     ------
     dict
-        Each point's result, as its chunk (:func:`_chunks`) finishes; first the first task's,
-        when this process computes it before it forks the workers (:func:`_first_here`).
+        Each point's result, as its chunk finishes; first the first task's, when this process
+        computes it before it forks the workers (:func:`_first_here`).
 
     Raises
     ------
@@ -375,95 +461,90 @@ def run_processes(
         A worker process died; the points finished before it were yielded.
     """
     import multiprocessing
+    from multiprocessing.connection import wait
 
     # the default start method (or the one set by multiprocessing.set_start_method): 'fork' on
     # Linux before Python 3.14, so unguarded scripts work; 'spawn' and 'forkserver' need the
     # caller's script to run the sweep under `if __name__ == "__main__":`
     ctx = multiprocessing.get_context()
     tasks = list(tasks)
+    forked = ctx.get_start_method() == "fork"
     here = tasks[:1] if _first_here(tasks, ctx) else []
-    pending = _chunks(tasks[len(here) :], workers)
-    ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker)
-    running: set[Future] = set()
+    pool: list[_Worker] = []
     clean = False
-    seen: list[Any] = []
-    # children alive before the pool: any other one alive when the pool is stopped is its own
-    # (a broken pool's table can miss a worker its management thread is still tearing down)
-    before = {p.pid for p in multiprocessing.active_children()}
     try:
-        with _forked_pinned(ctx):  # with 'fork' the first submit starts every worker
+        with _forked_pinned(ctx):
             first = [_compute_here(task) for task in here]
-            for chunk in _take(pending, 4 * workers):
-                running.add(ex.submit(remote_points, chunk))
-        seen = _pool_processes(ex)
+            shared = tasks if forked else None
+            for _ in range(workers):
+                pool.append(_Worker(ctx, shared))
         yield from first
-        while running:
-            finished, running = wait(running, return_when=FIRST_COMPLETED)
-            lost = [f for f in finished if isinstance(f.exception(), BrokenProcessPool)]
-            if lost:
-                yield from _salvage(finished | running)
-                raise WorkerLostError(
-                    "a worker process of the sweep died abruptly (killed by a signal, e.g. "
-                    f"SIGKILL from the out-of-memory killer); {resume()}"
-                )
-            for chunk in _take(pending, len(finished)):
-                running.add(ex.submit(remote_points, chunk))
-            seen += [p for p in _pool_processes(ex) if p not in seen]
-            for fut in finished:
-                yield from fut.result()
+        pending = _chunks(list(range(len(here), len(tasks))), workers)
+        unshared = None if forked else tasks
+        for worker in pool:
+            _feed(worker, pending, unshared)
+        while True:
+            busy = {w.conn: w for w in pool if w.held}
+            if not busy:
+                break
+            sentinels = {w.proc.sentinel: w for w in busy.values()}
+            for ready in wait([*busy, *sentinels]):
+                worker = busy.get(ready) or sentinels[ready]
+                results, error = _results(worker)
+                if error is not None:
+                    yield from results
+                    raise error
+                try:
+                    if worker.held and not worker.proc.is_alive():
+                        raise BrokenPipeError
+                    _feed(worker, pending, unshared)
+                except OSError:  # the worker is gone: keep what the others finished
+                    yield from results
+                    for other in pool:
+                        yield from _results(other)[0]
+                    raise WorkerLostError(
+                        "a worker process of the sweep died abruptly (killed by a signal, "
+                        f"e.g. SIGKILL from the out-of-memory killer); {resume()}"
+                    ) from None
+                yield from results
         clean = True
     finally:
         if clean:
-            _exit_later(ex, seen)
+            _EXITING.append([w.proc for w in pool])
         else:
-            # again until none of the pool's children is left: a broken pool's management
-            # thread can still hold a worker neither table listed at the first look (seen
-            # once in a clean-clone CI run: a worker alive after WorkerLostError)
-            for _ in range(3):
-                mine = [p for p in multiprocessing.active_children() if p.pid not in before]
-                _terminate_pool(ex, [*seen, *mine])
-                seen = []
-                if not [p for p in multiprocessing.active_children() if p.pid not in before]:
-                    break
+            _stop(pool)
 
 
-#: The management threads and worker processes of pools that finished cleanly and are still
-#: exiting (:func:`_exit_later`); :func:`join_workers` waits for them.
-_EXITING: list[Any] = []
+def _stop(pool: list[_Worker]) -> None:
+    """Terminate the workers at once (SIGTERM, then SIGKILL after 5 s) and join them."""
+    for worker in pool:
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            worker.proc.terminate()
+    for worker in pool:
+        with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+            worker.proc.join(5.0)
+            if worker.proc.is_alive():
+                worker.proc.kill()
+                worker.proc.join()
+        with contextlib.suppress(OSError):
+            worker.conn.close()
 
 
-def _exit_later(ex: ProcessPoolExecutor, seen: list[Any]) -> None:
-    """Let a pool whose points are all done exit while the caller goes on (no wait here).
-
-    The workers leave after their last result (a worker's exit took 10-50 ms here: the unmapping
-    of its copy of the parent's memory) and the pool's management thread joins them; the
-    caller assembles the dataset meanwhile and then waits for them with :func:`join_workers`.
-    """
-    thread = getattr(ex, "_executor_manager_thread", None)  # shutdown() forgets it
-    processes = [*seen, *_pool_processes(ex)]
-    ex.shutdown(wait=False)
-    # pools run by a caller that never waits for them (run_processes called directly) are
-    # forgotten once they are gone
-    _EXITING[:] = [(t, ps) for t, ps in _EXITING if t is not None and t.is_alive()]
-    _EXITING.append((thread, processes))
+#: The worker processes of pools that finished cleanly and are still exiting (after their
+#: last result); :func:`join_workers` waits for them.
+_EXITING: list[list[Any]] = []
 
 
 def join_workers() -> None:
-    """Wait until the worker processes of the pools that finished cleanly have exited."""
+    """Wait until the worker processes of the pools that finished cleanly have exited.
+
+    The workers leave after their last result (a worker's exit took 10-50 ms here: the
+    unmapping of its copy of the parent's memory); the caller assembles the dataset meanwhile.
+    """
     while _EXITING:
-        thread, processes = _EXITING.pop()
-        if thread is not None:
-            thread.join()
-        for proc in processes:
+        for proc in _EXITING.pop():
             with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
                 proc.join()
-
-
-def _salvage(futures: Iterable[Future]) -> Iterator[dict[str, Any]]:
-    """The results of the futures (chunks) that completed before the pool broke."""
-    for fut in futures:
-        if fut.done() and not fut.cancelled() and fut.exception() is None:
-            yield from fut.result()
 
 
 def dask_client(scheduler: Any) -> tuple[Any, bool]:
