@@ -116,18 +116,37 @@ def _forked_pinned(ctx: Any) -> Iterator[None]:
     if ctx.get_start_method() != "fork":
         yield
         return
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:
+    controller = _controller()
+    if controller is None:
         yield
         return
-    controller = ThreadpoolController()
     with controller.limit(limits=1):
         _FORKING_PINNED = all(lib["num_threads"] == 1 for lib in controller.info())
         try:
             yield
         finally:
             _FORKING_PINNED = False
+
+
+#: (len(sys.modules), ThreadpoolController) of this process's last scan (:func:`_controller`).
+_CONTROLLER: list[tuple[int, Any]] = []
+
+
+def _controller() -> Any:
+    """The threadpoolctl controller of this process's thread pools (None without it).
+
+    Its scan of the loaded libraries (~5-15 ms here) is made again only when modules were
+    imported since the last one (a new BLAS or OpenMP library comes with an extension module).
+    """
+    import sys
+
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        return None
+    if not _CONTROLLER or _CONTROLLER[0][0] != len(sys.modules):
+        _CONTROLLER[:] = [(len(sys.modules), ThreadpoolController())]
+    return _CONTROLLER[0][1]
 
 
 def _init_worker() -> None:
@@ -308,7 +327,12 @@ def run_inprocess(tasks: Iterable[Task]) -> Iterator[dict[str, Any]]:
         Each point's result, in task order.
     """
     for task in tasks:
-        yield _compute_here(task)
+        try:
+            out = _compute_here(task)
+        except Exception as exc:
+            exc.sweep_point = task[0]  # type: ignore[attr-defined]
+            raise
+        yield out
 
 
 def _take(it: Iterator, n: int) -> list:
@@ -333,12 +357,11 @@ class _RemoteTraceback(Exception):
         return self.args[0]
 
 
-def _worker_main(conn: Any, shared: list[Task] | None) -> None:
-    """A local worker: compute the chunks read from ``conn``, send back their results.
+def _worker_main(conn: Any) -> None:
+    """A local worker: compute the chunks of tasks read from ``conn``, send back their results.
 
-    A chunk is a list of task indices into ``shared`` (the task list inherited by fork) or,
-    without it, of tasks. ``None`` ends the worker after the chunks before it. A point that
-    raises ends the worker after it has sent ``("error", index, exception, traceback)``.
+    ``None`` ends the worker after the chunks before it. A point that raises ends the worker
+    after it has sent ``("error", index, exception or None, traceback text)``.
     """
     import pickle
     import traceback
@@ -352,8 +375,7 @@ def _worker_main(conn: Any, shared: list[Task] | None) -> None:
         if chunk is None:
             return
         out = []
-        for item in chunk:
-            task = shared[item] if shared is not None else item
+        for task in chunk:
             try:
                 out.append(remote_point(*task))
             except Exception as exc:
@@ -370,9 +392,9 @@ def _worker_main(conn: Any, shared: list[Task] | None) -> None:
 class _Worker:
     """The parent's end of a local worker: its process, its pipe, the chunks it holds."""
 
-    def __init__(self, ctx: Any, shared: list[Task] | None) -> None:
+    def __init__(self, ctx: Any) -> None:
         self.conn, child = ctx.Pipe(duplex=True)
-        self.proc = ctx.Process(target=_worker_main, args=(child, shared), name="vibroimpact-sweep")
+        self.proc = ctx.Process(target=_worker_main, args=(child,), name="vibroimpact-sweep")
         self.proc.start()
         child.close()
         self.held = 0  # chunks sent and not answered
@@ -387,18 +409,43 @@ class _Worker:
             self.held += 1
 
 
-def _feed(worker: _Worker, pending: Iterator[list], tasks: list[Task] | None) -> None:
+class _Source:
+    """The tasks of a pooled sweep, taken from their iterator as the chunks need them.
+
+    The iterator may check each point as it yields it (:func:`vibroimpact.sweep.run`): the
+    workers compute the first chunks while the parent checks the later points.
+    """
+
+    def __init__(self, tasks: Iterable[Task], count: int) -> None:
+        self.it = iter(tasks)
+        self.count = count
+        self.got: list[Task] = []
+
+    def upto(self, n: int) -> list[Task]:
+        """The first ``n`` tasks (taken from the iterator as far as needed)."""
+        while len(self.got) < n:
+            self.got.append(next(self.it))
+        return self.got
+
+    def finish(self) -> None:
+        """Take every task, and run the iterator to its end (the checks after its last task)."""
+        self.upto(self.count)
+        for _ in self.it:
+            raise ValueError(f"more tasks than the {self.count} announced")
+
+
+def _feed(worker: _Worker, pending: Iterator[list[int]], source: _Source) -> None:
     """Top up ``worker`` to :data:`AHEAD` chunks; once no chunk is left, tell it to end.
 
-    ``pending`` yields chunks of positions in the task list; a worker that inherited the list
-    (``tasks`` None) is sent the positions, another the tasks themselves.
+    ``pending`` yields chunks of positions in the task list (:func:`_chunks`).
     """
     while not worker.stopped and worker.held < AHEAD:
         chunk = _take(pending, 1)
         if not chunk:
             worker.send(None)
             return
-        worker.send(chunk[0] if tasks is None else [tasks[p] for p in chunk[0]])
+        got = source.upto(chunk[0][-1] + 1)
+        worker.send([got[p] for p in chunk[0]])
 
 
 def _results(worker: _Worker) -> tuple[list[dict[str, Any]], BaseException | None]:
@@ -431,23 +478,27 @@ def _point_error(msg: tuple) -> BaseException:
 
 
 def run_processes(
-    tasks: list[Task], workers: int, resume: Callable[[], str]
+    tasks: Iterable[Task], workers: int, resume: Callable[[], str], count: int | None = None
 ) -> Iterator[dict[str, Any]]:
     """Compute the points in ``workers`` local processes (multiprocessing's default method).
 
-    Each worker reads chunks of points (:func:`_chunks`) from its own pipe and writes their
+    Each worker reads chunks of tasks (:func:`_chunks`) from its own pipe and writes their
     results back; the parent waits on the pipes and the processes' sentinels (no threads), and
-    keeps :data:`AHEAD` chunks in each worker's pipe. Forked workers inherit the task list and
-    are sent the points' indices only.
+    keeps :data:`AHEAD` chunks in each worker's pipe, so that a worker does not wait for the
+    parent between chunks. The workers start before the parent has taken every task: with
+    ``count`` given, ``tasks`` is iterated as the chunks need it, to its end before any result
+    is yielded (the caller's checks of the later points run while the workers compute).
 
     Parameters
     ----------
-    tasks : list of (index, model, settings, options)
+    tasks : iterable of (index, model, settings, options)
         The points to compute.
     workers : int
         Number of worker processes.
     resume : callable
         Returns how to resume the sweep, appended to the message of a :class:`WorkerLostError`.
+    count : int, optional
+        The number of tasks ``tasks`` yields (default: ``tasks`` is read into a list first).
 
     Yields
     ------
@@ -461,58 +512,67 @@ def run_processes(
         A worker process died; the points finished before it were yielded.
     """
     import multiprocessing
-    from multiprocessing.connection import wait
 
     # the default start method (or the one set by multiprocessing.set_start_method): 'fork' on
     # Linux before Python 3.14, so unguarded scripts work; 'spawn' and 'forkserver' need the
     # caller's script to run the sweep under `if __name__ == "__main__":`
     ctx = multiprocessing.get_context()
-    tasks = list(tasks)
-    forked = ctx.get_start_method() == "fork"
-    here = tasks[:1] if _first_here(tasks, ctx) else []
+    if count is None:
+        tasks = list(tasks)
+        count = len(tasks)
+    source = _Source(tasks, count)
     pool: list[_Worker] = []
     clean = False
     try:
+        here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
         with _forked_pinned(ctx):
             first = [_compute_here(task) for task in here]
-            shared = tasks if forked else None
             for _ in range(workers):
-                pool.append(_Worker(ctx, shared))
-        yield from first
-        pending = _chunks(list(range(len(here), len(tasks))), workers)
-        unshared = None if forked else tasks
+                pool.append(_Worker(ctx))
+        pending = _chunks(list(range(len(here), count)), workers)
         for worker in pool:
-            _feed(worker, pending, unshared)
-        while True:
-            busy = {w.conn: w for w in pool if w.held}
-            if not busy:
-                break
-            sentinels = {w.proc.sentinel: w for w in busy.values()}
-            for ready in wait([*busy, *sentinels]):
-                worker = busy.get(ready) or sentinels[ready]
-                results, error = _results(worker)
-                if error is not None:
-                    yield from results
-                    raise error
-                try:
-                    if worker.held and not worker.proc.is_alive():
-                        raise BrokenPipeError
-                    _feed(worker, pending, unshared)
-                except OSError:  # the worker is gone: keep what the others finished
-                    yield from results
-                    for other in pool:
-                        yield from _results(other)[0]
-                    raise WorkerLostError(
-                        "a worker process of the sweep died abruptly (killed by a signal, "
-                        f"e.g. SIGKILL from the out-of-memory killer); {resume()}"
-                    ) from None
-                yield from results
+            _feed(worker, pending, source)
+        source.finish()
+        yield from first
+        yield from _gather(pool, pending, source, resume)
         clean = True
     finally:
         if clean:
             _EXITING.append([w.proc for w in pool])
         else:
             _stop(pool)
+
+
+def _gather(
+    pool: list[_Worker], pending: Iterator[list[int]], source: _Source, resume: Callable[[], str]
+) -> Iterator[dict[str, Any]]:
+    """The results of the pool's workers as they come, each worker fed as it answers."""
+    from multiprocessing.connection import wait
+
+    while True:
+        busy = {w.conn: w for w in pool if w.held}
+        if not busy:
+            return
+        sentinels = {w.proc.sentinel: w for w in busy.values()}
+        for ready in wait([*busy, *sentinels]):
+            worker = busy.get(ready) or sentinels[ready]
+            results, error = _results(worker)
+            if error is not None:
+                yield from results
+                raise error
+            try:
+                if worker.held and not worker.proc.is_alive():
+                    raise BrokenPipeError
+                _feed(worker, pending, source)
+            except OSError:  # the worker is gone: keep what the others finished
+                yield from results
+                for other in pool:
+                    yield from _results(other)[0]
+                raise WorkerLostError(
+                    "a worker process of the sweep died abruptly (killed by a signal, "
+                    f"e.g. SIGKILL from the out-of-memory killer); {resume()}"
+                ) from None
+            yield from results
 
 
 def _stop(pool: list[_Worker]) -> None:

@@ -108,9 +108,18 @@ def _point_models(
     For a general model each point's definition and ``period`` are checked, and the point is
     returned as a :class:`~.general.GeneralPoint` (the model with its period).
     """
+    return list(_iter_point_models(model, axes, x0, period))
+
+
+def _iter_point_models(
+    model: Any,
+    axes: list[tuple[str, np.ndarray]],
+    x0: tuple[float, ...] | None,
+    period: float | str | None = None,
+) -> Iterator[Any]:
+    """The models of :func:`_point_models`, one by one, each checked as it is yielded."""
     grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
     flat = [g.ravel() for g in grids]
-    models = []
     start = "at rest" if x0 is None else f"x0 = {list(x0)}"
     general = is_general(model)
     if general:
@@ -127,7 +136,7 @@ def _point_models(
             except ParameterError as exc:
                 name, value = next(iter(overrides.items()))
                 raise ParameterError(name, value, f"gives an invalid period: {exc}") from None
-            models.append(pm)
+            yield pm
             continue
         pm = model.replace(**overrides)
         system = pm.system()
@@ -138,8 +147,7 @@ def _point_models(
             raise ParameterError(
                 name, value, f"the start {start} is not admissible: {exc.valid}"
             ) from exc
-        models.append(pm)
-    return models
+        yield pm
 
 
 def _check_execution(workers: Any, scheduler: Any, progress: Any) -> int | None:
@@ -162,17 +170,30 @@ def _resume_hint(store: PartialStore | None, done: int) -> str:
     )
 
 
+def _pool_size(workers: int | None, count: int) -> int:
+    """The local processes that compute ``count`` points (1: this process)."""
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
+    return max(1, min(n_workers, count))
+
+
 def _runner(
-    tasks: list[backends.Task], workers: int | None, client: Any, resume: Callable[[], str]
+    tasks: Iterator[backends.Task],
+    count: int,
+    n_workers: int,
+    client: Any,
+    resume: Callable[[], str],
 ) -> Iterator[dict[str, Any]]:
-    """The backend that computes ``tasks``."""
+    """The backend that computes ``tasks`` (``count`` of them) on ``n_workers`` processes.
+
+    A local pool takes the tasks as its workers need them, the points' checks with them
+    (:func:`~.backends.run_processes`); the other backends get them all first.
+    """
+    if n_workers > 1:
+        return backends.run_processes(tasks, n_workers, resume, count=count)
+    tasks = list(tasks)
     if client is not None:
         return backends.run_dask(tasks, client, resume)
-    n_workers = (os.cpu_count() or 1) if workers is None else workers
-    n_workers = min(n_workers, len(tasks))
-    if n_workers <= 1:
-        return backends.run_inprocess(tasks)
-    return backends.run_processes(tasks, n_workers, resume)
+    return backends.run_inprocess(tasks)
 
 
 def _run(
@@ -185,7 +206,13 @@ def _run(
     out: Any,
     progress: Any,
 ) -> Any:
-    """Check the arguments, run the missing points, assemble (and write) the dataset."""
+    """Check the arguments, run the missing points, assemble (and write) the dataset.
+
+    Every point is checked (:func:`_iter_point_models`) before any result is stored or
+    reported and before the partial store is created; a local pool's workers compute the
+    first checked points while the parent checks the others (a point that fails its check
+    stops them: the sweep raises its :class:`~vibroimpact.ParameterError`, nothing written).
+    """
     settings = check_settings(settings)
     options = check_options(options)
     check_model(model)
@@ -195,31 +222,54 @@ def _run(
     check_start(model, settings)
     workers = _check_execution(workers, scheduler, progress)
     out_path = check_out(out)
-    models = _point_models(model, axes, settings.x0, settings.period)
-    grids = np.meshgrid(*[v for _, v in axes], indexing="ij")
-    point_values = [[g.ravel()[p].item() for g in grids] for p in range(len(models))]
+    grids = [g.ravel().tolist() for g in np.meshgrid(*[v for _, v in axes], indexing="ij")]
+    point_values = [list(values) for values in zip(*grids, strict=True)]
+    n = len(point_values)
     record = settings_record(model, axes, settings, options, _CONSTANTS)
     store = None if out_path is None else PartialStore(out_path, record, point_values)
+    results: list[dict | None] = [None] * n
+    if store is not None:  # read only: the store is created once every point is checked
+        for index, res in store.load().items():
+            results[index] = res
+    todo = {p for p in range(n) if results[p] is None}
+    done = [n - len(todo)]
+    started: list[_Progress] = []
+
+    def describe(p: int) -> str:
+        named = zip(axes, point_values[p], strict=True)
+        return ", ".join(f"{name} = {v!r}" for (name, _), v in named)
+
+    def start() -> None:  # every point is checked: the store and the progress start
+        if store is not None:
+            store.create()
+        started.append(_Progress(progress, n, done[0]))
+
+    def checked(then_start: bool) -> Iterator[backends.Task]:
+        for p, pm in enumerate(_iter_point_models(model, axes, settings.x0, settings.period)):
+            if p in todo:
+                yield (p, pm, settings, options)
+        if then_start:
+            start()
+
+    n_workers = 0 if scheduler is not None else _pool_size(workers, len(todo))
+    pooled = n_workers > 1
+    tasks = checked(True) if pooled else iter(list(checked(False)))
     client, own_client = (None, False)
     quiet: Callable[[], contextlib.AbstractContextManager] = contextlib.nullcontext
     if scheduler is not None:
         client, own_client = backends.dask_client(scheduler)
         quiet = backends.quiet_dask_client
-    results: list[dict | None] = [None] * len(models)
     try:
-        if store is not None:
-            for index, res in store.open().items():
-                results[index] = res
-        tasks = [
-            (p, models[p], settings, options) for p in range(len(models)) if results[p] is None
-        ]
-        done = [len(models) - len(tasks)]
-        bar = _Progress(progress, len(models), done[0])
         try:
             with backends.interruptible(), quiet():
-                _collect(_runner, tasks, workers, client, store, results, bar, done)
+                if not pooled:
+                    start()
+                resume = lambda: _resume_hint(store, done[0])  # noqa: E731
+                run = _runner(tasks, len(todo), n_workers, client, resume)
+                _collect(run, store, results, started, done, describe)
         finally:
-            bar.close()
+            if started:
+                started[0].close()
     finally:
         if own_client:
             with quiet():
@@ -235,25 +285,32 @@ def _run(
 
 
 def _collect(
-    runner: Callable[..., Iterator[dict[str, Any]]],
-    tasks: list[backends.Task],
-    workers: int | None,
-    client: Any,
+    it: Iterator[dict[str, Any]],
     store: PartialStore | None,
     results: list[dict | None],
-    bar: _Progress,
+    started: list[_Progress],
     done: list[int],
+    describe: Callable[[int], str],
 ) -> None:
-    """Run ``tasks`` and put each result in ``results`` (and the store) as it arrives."""
-    it = runner(tasks, workers, client, lambda: _resume_hint(store, done[0]))
-    with contextlib.closing(it):
-        for res in it:
-            index = res["index"]
-            results[index] = res
-            if store is not None:
-                store.put(index, res)
-            done[0] += 1
-            bar.update()
+    """Put each result of ``it`` in ``results`` (and the store) as it arrives.
+
+    ``started`` holds the progress bar once every point is checked (before the first result).
+    An exception a point raised gets a note naming the point and its parameter values.
+    """
+    try:
+        with contextlib.closing(it):
+            for res in it:
+                index = res["index"]
+                results[index] = res
+                if store is not None:
+                    store.put(index, res)
+                done[0] += 1
+                started[0].update()
+    except Exception as exc:
+        index = getattr(exc, "sweep_point", None)
+        if isinstance(index, int):
+            exc.add_note(f"raised by point {index} of the sweep ({describe(index)})")
+        raise
 
 
 def sweep(

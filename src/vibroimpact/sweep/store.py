@@ -93,6 +93,32 @@ class PartialStore:
     # --- opening --------------------------------------------------------------------------
     def open(self) -> dict[int, dict[str, Any]]:
         """Create or reopen the store; return the trusted results already in it, by index."""
+        done = self.load()
+        self.create()
+        return done
+
+    def load(self) -> dict[int, dict[str, Any]]:
+        """The trusted results already in the store, by index, without writing anything.
+
+        Raises :class:`~vibroimpact.ParameterError` for a manifest of other settings, kind or
+        format version (the points are read only after its check).
+        """
+        store = self.directory
+        if not store.exists():
+            return {}
+        if not store.is_dir():
+            raise ParameterError("out", str(self.out), f"{store} exists and is not a directory")
+        stored = self._read_manifest(store / _MANIFEST)
+        if stored is not None:
+            self._check_manifest(stored)
+        return self._load_points()
+
+    def create(self) -> None:
+        """Create the store (or reuse it), with its manifest; remove stale temporary files.
+
+        A missing or unreadable manifest is written from the current settings, with a
+        :class:`SweepStoreWarning` if points are stored beside it.
+        """
         store = self.directory
         if store.exists() and not store.is_dir():
             raise ParameterError("out", str(self.out), f"{store} exists and is not a directory")
@@ -111,7 +137,6 @@ class PartialStore:
             self._write(manifest, self._manifest())
         else:
             self._check_manifest(stored)
-        return self._load_points()
 
     def _manifest(self) -> dict[str, Any]:
         return {
