@@ -150,8 +150,13 @@ def _controller() -> Any:
 
 
 def _init_worker() -> None:
-    """Initialise a local pool worker: one BLAS thread, SIGINT ignored, die with the parent."""
+    """Initialise a local pool worker: one BLAS thread, SIGINT ignored, die with the parent.
+
+    SIGTERM gets its default action back (a worker forked during :func:`interruptible`
+    inherits the parent's handler): terminated, the worker ends at once.
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with_parent()
     _pin_threads()
 
