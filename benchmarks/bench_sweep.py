@@ -32,12 +32,14 @@ workers). Printed beside it: the bound the point times and the backend's chunks 
 pool's schedule of the measured single-process times, no overhead: the imbalance at the end),
 and, reported apart though inside the sweep's wall, the pool's start with each worker's first
 point (a sweep of one point per worker less its longest point) and the parent's checks of every
-point (``run._point_models``). On a shared machine other processes take cores from the parallel
+point (``run._point_models``; in a pooled sweep they run while the workers compute the first
+checked points). On a shared machine other processes take cores from the parallel
 sweep more than from the serial pass, so the figure is pessimistic: the 1-minute load average
 is printed beside it. Rerun idle for the figure that counts. Printed as well, and less
 sensitive to the load: the CPU time of the serial pass over the CPU time of the parallel sweep
 (this process and its joined workers), the part of the sweep's CPU spent on the points
-themselves; the wall-clock efficiency on idle cores cannot exceed it.
+themselves, with the parent's share of the sweep's CPU apart; the wall-clock efficiency on idle
+cores cannot exceed it.
 
 The hardware's ceiling, in each of the ``--repeat`` rounds after the pair: every other point of
 the same sample computed by one process alone, then by ``workers`` independent processes at
@@ -172,11 +174,12 @@ def main() -> None:
             f"{100 * eff['balance_bound']:.1f} % with these point times and chunks (the pool's "
             f"schedule, no overhead); reported apart: pool start and first points "
             f"{1e3 * eff['start_s']:.0f} ms, the parent's checks of the points "
-            f"{1e3 * eff['checks_s']:.0f} ms (both inside the sweep wall); 1-min load "
+            f"{1e3 * eff['checks_s']:.0f} ms (both inside the sweep wall, the checks while the "
+            f"workers compute the first points); 1-min load "
             f"{eff['load_before']:.1f} before, {eff['load_after']:.1f} after, {os.cpu_count()} "
             f"cores ({machine()}); CPU: single-process {eff['serial_cpu_s']:.2f} s, sweep "
-            f"{eff['parallel_cpu_s']:.2f} s (pool, pickling, dataset included): "
-            f"{100 * eff['cpu_efficiency']:.1f} %"
+            f"{eff['parallel_cpu_s']:.2f} s (pool, pickling, dataset included; the parent's "
+            f"share {1e3 * eff['parent_cpu_s']:.0f} ms): {100 * eff['cpu_efficiency']:.1f} %"
         )
         hw = eff["ceiling"]
         if hw is not None:
@@ -287,7 +290,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
     vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
     load_before = load_average()
     runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
-    ceilings = []
+    ceilings, parent_cpus = [], []
     for _ in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
         times = []
         serial_cpu = 0.0
@@ -296,11 +299,12 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
             compute_point(i, m, settings, DEFAULT_OPTIONS)
             times.append(time.perf_counter() - a)
             serial_cpu += time.process_time() - c
-        c = cpu_all()
+        c, own = cpu_all(), time.process_time()
         a = time.perf_counter()
         vi.sweep(model, param, chosen, workers=workers, **kw)
         wall = time.perf_counter() - a
         parallel_cpus.append(cpu_all() - c)
+        parent_cpus.append(time.process_time() - own)
         serial_sums.append(sum(times))
         serial_cpus.append(serial_cpu)
         walls.append(wall)
@@ -346,6 +350,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
         checks_s=checks,
         serial_cpu_s=serial_cpus[k],
         parallel_cpu_s=parallel_cpus[k],
+        parent_cpu_s=parent_cpus[k],
         cpu_efficiency=serial_cpus[k] / parallel_cpus[k],
         target=0.90,
         load_before=load_before,
