@@ -13,6 +13,10 @@ order; the caller stores and assembles them by index. Interruptions end with one
   Workers ignore SIGINT (Ctrl-C reaches the whole process group; the parent handles it) and on
   Linux are killed when the parent dies, even by SIGKILL.
 
+The local pool runs no thread: each worker process reads chunks of points from a pipe of its
+own and writes their results back, and the parent waits on the pipes and on the processes'
+sentinels (:func:`run_processes`).
+
 A forked pool inherits the kernels its parent has loaded: a parent that has not computed a
 point of the model's kind computes the first one itself before it forks, so that the workers
 of this and every later pool do not each load the kernels again.

@@ -1,10 +1,12 @@
 """The entry points :func:`sweep` and :func:`sweep2d`: check everything, then run the points.
 
-All arguments are checked before any point runs (the settings and options on construction,
-the model, the swept values, the start state against the model and every point's model here).
-Then the points already in the partial store are loaded, the others computed by a backend
-(:mod:`vibroimpact.sweep.backends`) and stored as they finish, and the dataset assembled
-(:mod:`vibroimpact.sweep.dataset`).
+All arguments are checked before any result is stored or reported (the settings and options
+on construction, the model, the swept values, the start state against the model and every
+point's model here). The points already in the partial store are read; the others are computed
+by a backend (:mod:`vibroimpact.sweep.backends`) and stored as they finish, and the dataset is
+assembled (:mod:`vibroimpact.sweep.dataset`). The in-process and Dask backends get every
+point checked before the first runs; a local pool's workers compute the first checked points
+while the parent checks the later ones (a bad one stops them, nothing written or reported).
 """
 
 from __future__ import annotations
