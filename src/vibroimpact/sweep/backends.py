@@ -534,13 +534,12 @@ def run_processes(
     clean = False
     try:
         here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
+        pending = _chunks(list(range(len(here), count)), workers)
         with _forked_pinned(ctx):
             first = [_compute_here(task) for task in here]
-            for _ in range(workers):
+            for _ in range(workers):  # each computes while the next is forked
                 pool.append(_Worker(ctx))
-        pending = _chunks(list(range(len(here), count)), workers)
-        for worker in pool:
-            _feed(worker, pending, source)
+                _feed(pool[-1], pending, source)
         source.finish()
         yield from first
         yield from _gather(pool, pending, source, resume)
