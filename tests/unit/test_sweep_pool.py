@@ -44,24 +44,25 @@ def pool_children(before):
 
 def test_a_pooled_sweep_equals_the_serial_one_and_starts_no_thread(model, tmp_path):
     """Two workers give the serial dataset bit for bit (also written and read back), and the
-    parent runs no thread besides its own while the points run (the progress callback looks).
+    parent starts no thread while the points run (the progress callback looks).
 
     Fails on the pool of concurrent.futures: its management and queue feeder threads.
     """
     threads = []
 
-    def look(done, total):
-        threads.append(threading.active_count())
+    def look(done, total):  # the threads started since the sweep began
+        threads.append({t.ident for t in threading.enumerate()} - before)
 
     serial = vi.sweep(model, "omega_ratio", VALUES, workers=1, **FAST)
     out = tmp_path / "s.nc"
+    before = {t.ident for t in threading.enumerate()}  # other tests may leave threads
     pooled = vi.sweep(
         model, "omega_ratio", VALUES, workers=2, out=out, settings=SETTINGS, progress=look
     )
     xr.testing.assert_identical(pooled, serial)
     xr.testing.assert_identical(load_sweep(out), serial)
     assert len(threads) == VALUES.size + 1  # once at the start, then once per point
-    assert set(threads) == {threading.active_count()} == {1}
+    assert all(not new for new in threads)
 
 
 def test_a_bad_point_found_while_the_workers_run_writes_nothing(model, tmp_path):
