@@ -94,35 +94,39 @@ def cold_start(method: str, keep: str | None = None) -> tuple[float, float, floa
 
 #: The per-function compile profile, run in a fresh process with an empty cache and one
 #: worker: numba's compile events give each dispatcher's compile time without its callees'
-#: (own), and timers around numba's code library methods split it into LLVM's function passes,
-#: module passes, machine code and the cache write; the rest is numba's front end (bytecode,
-#: type inference, inlining, IR lowering in Python).
+#: (own), and timers around numba's lowering and code library methods split it into numba's
+#: lowering to LLVM IR (in Python), LLVM's function passes, module passes, machine code and
+#: the cache write; the rest is numba's front end (bytecode, type inference, inlining). The
+#: times are the process's CPU seconds (``time.process_time``), which a loaded machine
+#: inflates far less than wall times.
 PROFILE = r"""
 import json, sys, time
 from collections import defaultdict
 t00 = time.perf_counter()
-from numba.core import caching, codegen, event as ev
+clock = time.process_time
+from numba.core import caching, codegen, event as ev, lowering
 stack, rows = [], {}
 def wrap(cls, meth, label):
     orig = getattr(cls, meth)
     def timed(self, *a, **k):
-        t = time.perf_counter()
+        t = clock()
         try:
             return orig(self, *a, **k)
         finally:
             if stack:
-                stack[-1][3][label] += time.perf_counter() - t
+                stack[-1][3][label] += clock() - t
     setattr(cls, meth, timed)
+wrap(lowering.Lower, "lower", "lower")
 wrap(codegen.CPUCodeLibrary, "_optimize_functions", "fpm")
 wrap(codegen.CPUCodeLibrary, "_optimize_final_module", "mpm")
 wrap(codegen.JITCodeLibrary, "_finalize_specific", "obj")
 wrap(caching.Cache, "save_overload", "save")
 class Timer(ev.Listener):
     def on_start(self, e):
-        stack.append([e.data["dispatcher"], time.perf_counter(), 0.0, defaultdict(float)])
+        stack.append([e.data["dispatcher"], clock(), 0.0, defaultdict(float)])
     def on_end(self, e):
         d, st, inner, ph = stack.pop()
-        took = time.perf_counter() - st
+        took = clock() - st
         key = d.py_func.__module__.split(".")[-1] + "." + d.py_func.__name__
         n = 0
         while key + (f"#{n}" if n else "") in rows:
@@ -133,7 +137,7 @@ class Timer(ev.Listener):
 import vibroimpact as vi
 imported = time.perf_counter() - t00
 with ev.install_listener("numba:compile", Timer()):
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), clock()
     if sys.argv[1] == "general":
         from vibroimpact.models.general import load_general_model
         vi.simulate(load_general_model(sys.argv[2]), 1.0, engine="compiled")
@@ -141,7 +145,8 @@ with ev.install_listener("numba:compile", Timer()):
         vi.simulate(vi.preset("paper-2dof", q=-0.05), 200.0, engine="compiled")
     else:
         vi.simulate(vi.preset("paper-1dof", q=-0.01), 150.0, engine="compiled")
-print(json.dumps(dict(imported=imported, call=time.perf_counter() - t0, rows=rows)))
+call, cpu = time.perf_counter() - t0, clock() - c0
+print(json.dumps(dict(imported=imported, call=call, cpu=cpu, rows=rows)))
 """
 
 
@@ -158,11 +163,14 @@ def profile(case: str = "1dof", top: int = 24) -> None:
         )  # fmt: skip
     data = json.loads(out.stdout.strip().splitlines()[-1])
     print("machine:", machine(), " load after: {:.2f} {:.2f} {:.2f}".format(*os.getloadavg()))
-    print(f"case {case}: import {data['imported']:.1f} s, first call {data['call']:.1f} s")
-    cols = ("fpm", "mpm", "obj", "save")
-    print("| function | own s | numba front end | LLVM function passes | LLVM module passes "
-          "| machine code | cache write |")  # fmt: skip
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print(
+        f"case {case}: import {data['imported']:.1f} s, first call {data['call']:.1f} s wall,"
+        f" {data['cpu']:.1f} s CPU (the table's seconds: CPU)"
+    )
+    cols = ("lower", "fpm", "mpm", "obj", "save")
+    print("| function | own s | numba front end | numba lowering | LLVM function passes "
+          "| LLVM module passes | machine code | cache write |")  # fmt: skip
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
     items = sorted(data["rows"].items(), key=lambda kv: -kv[1]["own"])
 
     def line(name: str, r: dict) -> str:

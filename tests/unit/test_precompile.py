@@ -238,3 +238,18 @@ def test_the_level_is_numbas_again_after_the_block():
     with pytest.raises(RuntimeError), pc._opt_level(0):
         raise RuntimeError
     assert int(config.OPT) == before
+
+
+def test_no_full_collection_inside_the_block_and_the_thresholds_back_after_it():
+    """Inside the block the collector's thresholds are GC_THRESHOLDS (the oldest generation
+    never reached); after it, an exception included, the thresholds it had before."""
+    import gc
+
+    before = gc.get_threshold()
+    with pc._gc_relaxed():
+        assert gc.get_threshold() == pc.GC_THRESHOLDS
+        assert pc.GC_THRESHOLDS[2] >= 1000  # a full collection needs that many gen-1 ones
+    assert gc.get_threshold() == before
+    with pytest.raises(RuntimeError), pc._gc_relaxed():
+        raise RuntimeError
+    assert gc.get_threshold() == before

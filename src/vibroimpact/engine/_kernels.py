@@ -94,14 +94,18 @@ def njit(**options):
     A helper called only from compiled code gets no CPython wrapper (unboxing every argument,
     tuples of arrays included) and no cfunc wrapper: each would be compiled, optimised and
     emitted into its library for nothing (~8 % of the first compile's CPU time, measured).
-    The functions in :data:`CALLED_FROM_PYTHON` and the inlined ones keep numba's defaults.
+    The functions in :data:`CALLED_FROM_PYTHON` keep the CPython wrapper, and the inlined ones
+    numba's defaults; no function here is passed as a first-class function (what the cfunc
+    wrapper is for), so none but the inlined ones gets that wrapper (``run``'s was 600 of the
+    30,000 LLVM instructions of its optimised module).
     """
 
     def decorate(func):
         opts = dict(options)
-        if "inline" not in opts and func.__name__ not in CALLED_FROM_PYTHON:
-            opts.setdefault("no_cpython_wrapper", True)
+        if "inline" not in opts:
             opts.setdefault("no_cfunc_wrapper", True)
+            if func.__name__ not in CALLED_FROM_PYTHON:
+                opts.setdefault("no_cpython_wrapper", True)
         return _njit(**opts)(func)
 
     return decorate

@@ -159,21 +159,49 @@ def install(kernels: Any) -> None:
         if not state["tried"]:
             state["tried"] = True
             try:
-                if not kernels_cached(disp):  # no marker: numba will compile run
-                    state["cold"] = True
-                    _compile_helpers(kernels, workers())
-            except Exception:  # the split only saves time: numba compiles what is missing
+                state["cold"] = not kernels_cached(disp)  # no marker: numba will compile run
+            except Exception:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            try:
-                with _opt_level(opt_levels()[1]):
-                    return original(sig)
-            finally:
-                _release(kernels)
+            with _gc_relaxed():
+                try:
+                    _compile_helpers(kernels, workers())
+                except Exception:  # the split only saves time: numba compiles what is missing
+                    pass
+                try:
+                    with _opt_level(opt_levels()[1]):
+                        return original(sig)
+                finally:
+                    _release(kernels)
         return original(sig)
 
     disp.compile = compile
+
+
+#: Python's garbage collector thresholds during a first compile (``gc.set_threshold``): the
+#: two young generations as Python's defaults, the oldest never collected. numba's front end
+#: and lowering allocate millions of objects that live until a function's compile ends, and
+#: with the default thresholds the collector scanned the growing old generation again and
+#: again: 22 full collections, 3.9 of the 4.6 s the collector took in a serial first compile
+#: of 40.5 s CPU (measured with ``gc.callbacks``; 0.7 s with these thresholds). The cost is
+#: memory: the cycles that outlive the young generations wait for the next full collection
+#: after the compile, ~590 MB at the peak instead of ~440 MB. The previous thresholds are
+#: restored after the compile.
+GC_THRESHOLDS = (700, 10, 1_000_000)
+
+
+@contextlib.contextmanager
+def _gc_relaxed():
+    """Python's collector at :data:`GC_THRESHOLDS` inside the block, as before after it."""
+    import gc
+
+    saved = gc.get_threshold()
+    gc.set_threshold(*GC_THRESHOLDS)
+    try:
+        yield
+    finally:
+        gc.set_threshold(*saved)
 
 
 def _dispatchers(kernels: Any) -> dict:
@@ -438,7 +466,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     if tasks is None:
         sys.exit(4)
     parent = int(args["parent"])
-    with _opt_level(opt_levels()[0]):
+    with _gc_relaxed(), _opt_level(opt_levels()[0]):
         _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
 
 
