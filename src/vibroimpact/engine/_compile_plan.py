@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.097,
+ "child_start": 1.328,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.388
+   "seconds": 0.444
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.372
+   "seconds": 0.432
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.168
+   "seconds": 0.179
   },
   {
    "key": "_window_push",
@@ -35,7 +35,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.182
+   "seconds": 0.202
   },
   {
    "key": "_add_impact_jump",
@@ -44,35 +44,35 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.233
+   "seconds": 0.245
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.08
+   "seconds": 0.085
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.284
+   "seconds": 0.314
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.395
+   "seconds": 1.102
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.089
+   "seconds": 0.096
   },
   {
    "key": "_contact",
@@ -81,7 +81,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.139
+   "seconds": 0.138
   },
   {
    "key": "lam_at",
@@ -92,7 +92,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.386
+   "seconds": 0.4
   },
   {
    "key": "_set_mask",
@@ -101,7 +101,7 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.048
+   "seconds": 0.054
   },
   {
    "key": "_row_add",
@@ -110,7 +110,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.163
+   "seconds": 0.168
   },
   {
    "key": "_flush",
@@ -129,7 +129,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.175
+   "seconds": 0.156
   },
   {
    "key": "_stick_slip",
@@ -142,14 +142,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.885
+   "seconds": 0.913
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.851
+   "seconds": 0.773
   },
   {
    "key": "_set_loop",
@@ -159,7 +159,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.33
+   "seconds": 0.348
   },
   {
    "key": "_leave",
@@ -168,21 +168,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.047
+   "seconds": 0.053
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.186
+   "seconds": 0.194
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.297
+   "seconds": 0.315
   },
   {
    "key": "_settle",
@@ -198,7 +198,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.25
+   "seconds": 1.15
   },
   {
    "key": "rhs",
@@ -209,7 +209,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.379
+   "seconds": 0.411
   },
   {
    "key": "initial_step",
@@ -218,14 +218,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.608
+   "seconds": 0.829
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.329
+   "seconds": 0.473
   },
   {
    "key": "rk_step_dense",
@@ -235,21 +235,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.522
+   "seconds": 2.62
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.077
+   "seconds": 0.08
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.233
+   "seconds": 0.251
   },
   {
    "key": "_positive",
@@ -258,7 +258,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.447
+   "seconds": 0.265
   },
   {
    "key": "_search_route",
@@ -267,14 +267,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.585
+   "seconds": 0.618
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.413
+   "seconds": 0.455
   },
   {
    "key": "_critical_points",
@@ -283,14 +283,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.295
+   "seconds": 0.338
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.715
+   "seconds": 0.671
   },
   {
    "key": "_first_impact_w",
@@ -301,7 +301,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.728
+   "seconds": 0.88
   },
   {
    "key": "_event_g",
@@ -311,7 +311,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.814
+   "seconds": 1.24
   },
   {
    "key": "brentq_event",
@@ -320,7 +320,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.079
+   "seconds": 1.411
   },
   {
    "key": "_scan",
@@ -330,7 +330,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.651
+   "seconds": 1.075
   },
   {
    "key": "_release_g",
@@ -339,7 +339,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.421
+   "seconds": 0.63
   },
   {
    "key": "brentq_release",
@@ -348,7 +348,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.997
+   "seconds": 1.215
   },
   {
    "key": "_first_release",
@@ -358,7 +358,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.549
+   "seconds": 0.948
   },
   {
    "key": "brentq_gap",
@@ -367,7 +367,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.826
+   "seconds": 1.144
   },
   {
    "key": "refine_impact",
@@ -377,14 +377,14 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 1.114
+   "seconds": 1.151
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.194
+   "seconds": 0.207
   },
   {
    "key": "step_to_event",
@@ -396,7 +396,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.836
+   "seconds": 0.965
   },
   {
    "key": "_update_supervisor",
@@ -406,21 +406,21 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.674
+   "seconds": 0.775
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.091
+   "seconds": 0.106
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.205
+   "seconds": 0.232
   },
   {
    "key": "_slip_jumped",
@@ -430,14 +430,14 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.48
+   "seconds": 0.331
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.064
+   "seconds": 0.072
   },
   {
    "key": "_accumulation_point",
@@ -446,7 +446,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.12
+   "seconds": 0.16
   },
   {
    "key": "_impact",
@@ -460,7 +460,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.1
+   "seconds": 1.337
   },
   {
    "key": "at_event",
@@ -480,7 +480,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.833
+   "seconds": 1.909
   },
   {
    "key": "at_stop",
@@ -494,7 +494,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.318
+   "seconds": 1.598
   },
   {
    "key": "finish",
@@ -503,7 +503,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.31
+   "seconds": 0.365
   },
   {
    "key": "run",
@@ -534,7 +534,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event"
    ],
-   "seconds": 7.639
+   "seconds": 8.042
   }
  ]
 }
