@@ -22,8 +22,12 @@ fails, is killed or stalls only costs time: this process then compiles what is m
 The child's output goes nowhere (the library prints nothing). ``VIBROIMPACT_COMPILE_WORKERS=1``
 switches the split off (one process, numba's own order).
 
+Both processes compile with Python's garbage collector making no full collection
+(:data:`GC_THRESHOLDS`): numba's compile allocates millions of long-lived objects, and the
+collector's repeated scans of them were a tenth of the compile's CPU time.
+
 Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
-starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a sixth of
+starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a fifth of
 the total and cannot be split, so on two cores the first run takes at least ``run``'s compile
 plus half of the helpers'. numba's LLVM level for the helpers (``VIBROIMPACT_COMPILE_OPT``) or
 no loop vectoriser changed the CPU time by 2-5 %, so :data:`OPT_LEVELS` is numba's.
