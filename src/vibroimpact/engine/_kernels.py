@@ -675,35 +675,44 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
             ts = t + C[s] * h
             cnt[0] += 1
             if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
-                x = ts - T
-                side = SIDE[s]
-                nh = nhist[0]
-                eps = 4e-15 * max(1.0, abs(x))
-                if side == 0:
-                    eps = 0.0
-                if nh == 0:
-                    k = -1
-                elif side >= 0:
-                    k = _segment(t0, nh, x + eps, side + 1, nhist[1])
-                else:
-                    k = _segment(t0, nh, x - eps, side, nhist[1])
-                if k < 0:
+                if s > lo and C[s] == C[s - 1] and SIDE[s] == SIDE[s - 1]:
+                    # the same time and side as the stage before (DOP853's stages 11 and 12:
+                    # t + h from the left): its lookup, kept in this stage's row of K
                     for c in range(dim):
-                        yd[c] = y_hist[c]
+                        yd[c] = K[s, c]
                 else:
-                    nhist[1] = k
-                    th = (x - t0[k]) / hs[k]
-                    if th > 1.0:
-                        th = 1.0
-                    for c in range(dim):
-                        acc = 0.0
-                        for i in range(_NP - 1, -1, -1):
-                            acc = acc + FF[k, i, c]
-                            if (_NP - 1 - i) % 2 == 0:
-                                acc = acc * th
-                            else:
-                                acc = acc * (1.0 - th)
-                        yd[c] = acc + Y0[k, c]
+                    x = ts - T
+                    side = SIDE[s]
+                    nh = nhist[0]
+                    eps = 4e-15 * max(1.0, abs(x))
+                    if side == 0:
+                        eps = 0.0
+                    if nh == 0:
+                        k = -1
+                    elif side >= 0:
+                        k = _segment(t0, nh, x + eps, side + 1, nhist[1])
+                    else:
+                        k = _segment(t0, nh, x - eps, side, nhist[1])
+                    if k < 0:
+                        for c in range(dim):
+                            yd[c] = y_hist[c]
+                    else:
+                        nhist[1] = k
+                        th = (x - t0[k]) / hs[k]
+                        if th > 1.0:
+                            th = 1.0
+                        for c in range(dim):
+                            acc = 0.0
+                            for i in range(_NP - 1, -1, -1):
+                                acc = acc + FF[k, i, c]
+                                if (_NP - 1 - i) % 2 == 0:
+                                    acc = acc * th
+                                else:
+                                    acc = acc * (1.0 - th)
+                            yd[c] = acc + Y0[k, c]
+                if s + 1 < hi and C[s + 1] == C[s] and SIDE[s + 1] == SIDE[s]:
+                    for c in range(dim):  # row s + 1 is written only at its stage's end
+                        K[s + 1, c] = yd[c]
                 for i in range(n):
                     yd[i] = ys[i] - yd[i]
                     yd[n + i] = ys[n + i] - yd[n + i]
