@@ -1,8 +1,9 @@
 """The compiled kernel alone: ``_kernels.run`` with the arguments ``simulate`` passes it.
 
-Usage: ``PYTHONPATH=src python benchmarks/bench_kernel.py CASE [ROUNDS] [CALLS]`` with CASE
-``1dof`` (``preset("paper-1dof", q=-0.01)``, 150 s) or ``2dof`` (``preset("paper-2dof",
-q=-0.05)``, 200 s). The arguments are captured from one ``vi.simulate`` call; then ROUNDS
+Usage: ``PYTHONPATH=src python benchmarks/bench_kernel.py CASE [ROUNDS] [CALLS] [RTOL]`` with
+CASE ``1dof`` (``preset("paper-1dof", q=-0.01)``, 150 s) or ``2dof`` (``preset("paper-2dof",
+q=-0.05)``, 200 s); RTOL (default: the default options) sets rtol and atol = 1e-3 rtol, as
+``run_all.py`` does. The arguments are captured from one ``vi.simulate`` call; then ROUNDS
 rounds of CALLS calls each are timed with ``time.process_time``, and the least disturbed round
 is printed: ``CASE ms_per_call steps``. Compare versions by running each in its own copy of the
 sources with its own ``NUMBA_CACHE_DIR``, the processes interleaved
@@ -22,8 +23,8 @@ from vibroimpact.engine import _kernels as K
 CASES = {"1dof": ("paper-1dof", -0.01, 150.0), "2dof": ("paper-2dof", -0.05, 200.0)}
 
 
-def captured_arguments(case: str) -> tuple:
-    """The arguments of the kernel call made by ``vi.simulate`` for ``case``."""
+def captured_arguments(case: str, rtol: float | None = None) -> tuple:
+    """The arguments of the kernel call made by ``vi.simulate`` for ``case`` (and ``rtol``)."""
     name, q, t_end = CASES[case]
     seen = []
     original = K.run
@@ -34,7 +35,8 @@ def captured_arguments(case: str) -> tuple:
 
     K.run = capture
     try:
-        vi.simulate(vi.preset(name, q=q), t_end)
+        tol = {} if rtol is None else dict(rtol=rtol, atol=1e-3 * rtol)
+        vi.simulate(vi.preset(name, q=q), t_end, **tol)
     finally:
         K.run = original
     return seen[0]
@@ -45,7 +47,7 @@ def main(argv: list[str]) -> None:
     case = argv[1]
     rounds = int(argv[2]) if len(argv) > 2 else 15
     calls = int(argv[3]) if len(argv) > 3 else 10
-    args = captured_arguments(case)
+    args = captured_arguments(case, float(argv[4]) if len(argv) > 4 else None)
     out = K.run(*args)
     best = np.inf
     for _ in range(rounds):

@@ -83,7 +83,7 @@ from .tableau import PHASE_RANGE
 #: list). Each keeps numba's CPython wrapper; inlined helpers keep theirs too (they are compiled
 #: on their own only when called from Python).
 CALLED_FROM_PYTHON = frozenset(
-    "run rk_step_dense rhs _first_impact_w _store _finite _flush _row_add _grow1 _grow2 "
+    "run rk_step_dense rhs _first_impact_w _store _finite _flush _row_add _row_put _grow1 _grow2 "
     "_grow_hist first_impact _critical_points _eig_companion _search_route".split()
 )
 
@@ -560,7 +560,7 @@ def rhs(out, t, y, side, mdl, hist, yd, cnt):
         _contact(out, mode[0], CT, CI, cw)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=True)
 def lam_at(a, t, y, slot, mdl, hist, yd):
     """_Integrator.lam(t, y, mode) (the right-side lookup).
 
@@ -1406,16 +1406,22 @@ def _grow2(a):
 @njit(cache=True, error_model="numpy")
 def _row_add(a, na, x0, x1, x2, x3):
     """Append the row (x0, x1, x2[, x3]) to a[:na[0]] (growing it); returns the array."""
-    i = na[0]
-    if i == a.shape[0]:
+    if na[0] == a.shape[0]:
         a = _grow2(a)
+    _row_put(a, na, x0, x1, x2, x3)
+    return a
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _row_put(a, na, x0, x1, x2, x3):
+    """:func:`_row_add` into an array with a free row: nothing allocated, nothing returned."""
+    i = na[0]
     a[i, 0] = x0
     a[i, 1] = x1
     a[i, 2] = x2
     if a.shape[1] > 3:
         a[i, 3] = x3
     na[0] = i + 1
-    return a
 
 
 @njit(cache=True, error_model="numpy")
@@ -1435,6 +1441,20 @@ def _event(ev, evn, pc, t, kind, idx):
     """_Integrator.event: the pending 'chatter' event first, then (t, kind, index)."""
     ev = _flush(ev, evn, pc, t)
     return _row_add(ev, evn, t, float(kind), float(idx), 0.0)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _event_put(ev, evn, pc, t, kind, idx, flush_only):
+    """:func:`_event` (:func:`_flush` with ``flush_only``) into an ev with two free rows.
+
+    Nothing allocated, nothing returned: callable from the functions compiled without
+    reference counting (a returned array would be a reference they never release).
+    """
+    if pc[0] != 0.0:
+        pc[0] = 0.0
+        _row_put(ev, evn, min(t, pc[1]), float(EV_CHATTER), pc[2], 0.0)
+    if not flush_only:
+        _row_put(ev, evn, t, float(kind), float(idx), 0.0)
 
 
 @njit(cache=True, error_model="numpy")
@@ -1562,13 +1582,35 @@ def _impact(
     rtol,
     atol,
 ):
-    """_Integrator.impact without friction (y changed in place, the breakpoints left to the caller).
+    """_Integrator.impact (y changed in place, the breakpoints left to the caller).
 
-    Newton's law, or the rest on the stop at the end of a chatter sequence, at a plastic impact
-    or a touchdown, if the trial constraint force presses the mass there.
+    :func:`_impact_law`, the stuck friction elements that now slip (:func:`_slip_jumped`), then
+    :func:`_impact_rest`, on the records grown first as they need.
 
     Returns (imp, ev, flag): flag R_CONTACTS if the trial mode is not tabulated.
     """
+    if impn[0] == imp.shape[0]:
+        imp = _grow2(imp)
+    stops = (stop_dof, stop_pos, stop_side, stop_R)
+    vm = _impact_law(t, y, j, touchdown, stops, imp, impn, chatter_v)
+    if CI[mdl[7][0], CI.shape[1] - 2] != 0:
+        ev = _slip_jumped(t, y, mdl, masks, ev, evn, pc)
+    if evn[0] + 2 > ev.shape[0]:
+        ev = _grow2(ev)
+    flag = _impact_rest(
+        t, y, j, touchdown, vm, yr, abuf, mdl, hist, yd, stops, masks, CI, grounded, imp, impn,
+        ev, evn, pc, chatter_v, accumulation, rtol, atol,
+    )  # fmt: skip
+    return imp, ev, flag
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _impact_law(t, y, j, touchdown, stops, imp, impn, chatter_v):
+    """_Integrator.impact's first part: Newton's law, or held at the stop; the impact's record.
+
+    ``imp`` must have a free row. Returns the approach velocity v_minus.
+    """
+    stop_dof, stop_pos, stop_side, stop_R = stops
     n = y.shape[0] // 2
     d = stop_dof[j]
     sd = stop_side[j]
@@ -1580,13 +1622,30 @@ def _impact(
         # not an impact: held at the stop; only a real approach is recorded
         vp = 0.0
         if vm > 0.0:
-            imp = _row_add(imp, impn, t, float(j), vm, -0.0)
+            _row_put(imp, impn, t, float(j), vm, -0.0)
     else:
         vp = -Rj * vm
-        imp = _row_add(imp, impn, t, float(j), vm, vp)
+        _row_put(imp, impn, t, float(j), vm, vp)
     y[n + d] = sd * vp
-    if CI[mdl[7][0], CI.shape[1] - 2] != 0:
-        ev = _slip_jumped(t, y, mdl, masks, ev, evn, pc)
+    return vm
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _impact_rest(
+    t, y, j, touchdown, vm, yr, abuf, mdl, hist, yd, stops, masks, CI, grounded, imp, impn, ev,
+    evn, pc, chatter_v, accumulation, rtol, atol,
+):  # fmt: skip
+    """_Integrator.impact's second part: the rest on the stop, if the trial force presses there.
+
+    At the end of a chatter sequence, at a plastic impact or at a touchdown. ``ev`` must have
+    two free rows. Returns R_NONE, or R_CONTACTS if the trial mode is not tabulated.
+    """
+    stop_dof, stop_pos, stop_side, stop_R = stops
+    n = y.shape[0] // 2
+    d = stop_dof[j]
+    sd = stop_side[j]
+    Rj = stop_R[j]
+    slow = vm <= chatter_v
     t_inf = math.nan
     if accumulation and not (slow or touchdown) and Rj > 0.0:
         t_inf = _accumulation_point(t, j, imp, impn[0], ev, evn[0], pc, stop_pos[j], Rj, rtol, atol)
@@ -1599,7 +1658,7 @@ def _impact(
         if j < 62:
             tslot = _slot_of(masks, mode[1] | (np.int64(1) << j))
         if tslot < 0:
-            return imp, ev, R_CONTACTS
+            return R_CONTACTS
         for c in range(2 * n):
             yr[c] = y[c]
         yr[n + d] = 0.0
@@ -1622,7 +1681,8 @@ def _impact(
                 pc[3] = t
             else:
                 chatter = slow and vm > 0.0 and Rj > 0.0 and not touchdown
-                ev = _event(ev, evn, pc, t, EV_CHATTER if chatter else EV_CONTACT, j)
+                kind = np.int64(EV_CHATTER if chatter else EV_CONTACT)
+                _event_put(ev, evn, pc, t, kind, np.int64(j), False)
         elif accumulates:
             grounded[j] = False  # not pressed there: the impact stands
         else:
@@ -1631,10 +1691,10 @@ def _impact(
             grounded[j] = True
     else:
         grounded[j] = False
-    return imp, ev, R_NONE
+    return R_NONE
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _lift(y, grounded, stop_dof, stop_pos, stop_side):
     """_Integrator.lift.
 
@@ -1976,17 +2036,8 @@ def at_event(
         )
         if flag != R_NONE:
             return (imp, impn, ev, evn, pc, grounded), heap, flag
-        # integrator.jump_size and jump_depth: the breakpoints the jump can matter at
-        dy = 0.0
-        for c in range(y.shape[0]):
-            v = abs(y[c] - ybuf[c])
-            if v > dy:
-                dy = v
-        tables = ctrl[15]
-        d = np.int64(0)
-        while d < tables.shape[1] and dy > tables[0, d]:
-            d += 1
-        heap = _add_impact_jump(heap, nbh, t, T, d, delayed, dy, tables, h_max)
+        d, dy = _jump_depth(y, ybuf, ctrl[15])
+        heap = _add_impact_jump(heap, nbh, t, T, d, delayed, dy, ctrl[15], h_max)
     # _settle's first pass looks at the supervisor with the loop off, a contact mode and the
     # friction elements: without them it returns at once, and the call binds ~20 arrays (an
     # atomic increment and decrement each), most events (a free-flight impact) for nothing
@@ -1998,6 +2049,54 @@ def at_event(
         )  # fmt: skip
     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
     return (imp, impn, ev, evn, pc, grounded), heap, flag
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _jump_depth(y, y_before, tables):
+    """integrator.jump_size and jump_depth: (the breakpoints the jump can matter at, its size)."""
+    dy = 0.0
+    for c in range(y.shape[0]):
+        v = abs(y[c] - y_before[c])
+        if v > dy:
+            dy = v
+    d = np.int64(0)
+    while d < tables.shape[1] and dy > tables[0, d]:
+        d += 1
+    return d, dy
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def at_impact(t, y, e_kind, e_idx, stops, imp, impn, ev, evn, pc, grounded, bufs, ctrl, masks,
+              mdl, hist):  # fmt: skip
+    """:func:`at_event` for an impact or touchdown without friction elements, up to the jump.
+
+    The pending 'chatter' event if due, lift, :func:`_impact`. ``imp`` must have a free row and
+    ``ev`` two (``run`` grows them first). The caller then schedules the jump's breakpoints,
+    settles if a contact mode or the supervisor asks for it, and sets f0, as :func:`at_event`.
+    Compiled without reference counting (it allocates nothing and returns no array): each
+    array its arguments and tuples hold costs an atomic increment and decrement per event in a
+    function that counts them (~100 per impact in :func:`at_event` and :func:`_impact`).
+
+    Returns (flag, d, dy): R_NONE or R_CONTACTS (the trial mode is not tabulated), and
+    :func:`_jump_depth`'s (d, dy).
+    """
+    stop_dof, stop_pos, stop_side, _ = stops
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    if pc[0] != 0.0 and t >= pc[1]:
+        _event_put(ev, evn, pc, t, np.int64(0), np.int64(0), True)
+    _lift(y, grounded, stop_dof, stop_pos, stop_side)
+    for c in range(y.shape[0]):  # the state before the impact, for its jump
+        ybuf[c] = y[c]
+    touchdown = e_kind == EVN_TOUCHDOWN
+    vm = _impact_law(t, y, e_idx, touchdown, stops, imp, impn, ctrl[6])
+    flag = _impact_rest(
+        t, y, e_idx, touchdown, vm, yr, abuf, mdl, hist, yd, stops, masks, mdl[5], grounded, imp,
+        impn, ev, evn, pc, ctrl[6], ctrl[12], ctrl[0], ctrl[1],
+    )  # fmt: skip
+    if flag != R_NONE:
+        return flag, np.int64(0), 0.0
+    d, dy = _jump_depth(y, ybuf, ctrl[15])
+    return R_NONE, d, dy
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -2386,12 +2485,35 @@ def run(
                             n_steps += 1
                         t_prev = t
                         t = t + hh
-                        rec = (imp, impn, ev, evn, pc, grounded)
-                        rec, heap, flag = at_event(
-                            t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl, h_max,
-                            masks, mdl, hist, cnt,
-                        )  # fmt: skip
-                        imp, ev = rec[0], rec[2]
+                        if nf == 0 and (e_kind == EVN_IMPACT or e_kind == EVN_TOUCHDOWN):
+                            # at_event's impact without its reference counts (at_impact): the
+                            # records grown first, the jump and settle here
+                            if impn[0] == imp.shape[0]:
+                                imp = _grow2(imp)
+                            if evn[0] + 2 > ev.shape[0]:
+                                ev = _grow2(ev)
+                            flag, d_j, dy_j = at_impact(
+                                t, y, e_kind, e_idx, stops, imp, impn, ev, evn, pc, grounded,
+                                bufs, ctrl, masks, mdl, hist,
+                            )  # fmt: skip
+                            if flag == R_NONE:
+                                heap = _add_impact_jump(
+                                    heap, nbh, t, T, d_j, delayed, dy_j, ctrl[15], h_max
+                                )
+                                if (pc[_PC_SUP] != 0.0 and pc[_PC_LOOP] == 0.0) or mode[0] > 0:
+                                    ev, heap, flag = _settle(
+                                        t, y, 4 + 2 * grounded.shape[0], mdl, hist, yd, abuf,
+                                        stop_side, masks, CI, grounded, ev, evn, pc, heap, nbh,
+                                        depth,
+                                    )  # fmt: skip
+                                rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
+                        else:
+                            rec = (imp, impn, ev, evn, pc, grounded)
+                            rec, heap, flag = at_event(
+                                t, y, f0, e_kind, e_idx, stops, rec, heap, nbh, bufs, ctrl,
+                                h_max, masks, mdl, hist, cnt,
+                            )  # fmt: skip
+                            imp, ev = rec[0], rec[2]
                     if flag == R_DIVERGED:
                         status = ST_DIVERGED
                         break
