@@ -271,13 +271,16 @@ def _grow_hist(t0, hs, Y0, FF):
     Y0n = np.empty((cap, dim))
     FFn = np.empty((cap, _NP, dim))
     m = t0.shape[0]
-    for i in range(m):  # loops, not slice assignment: much less to compile
+    # loops, not slice assignment: much less to compile; FF's as one run of contiguous words
+    for i in range(m):
         t0n[i] = t0[i]
         hsn[i] = hs[i]
         for c in range(dim):
             Y0n[i, c] = Y0[i, c]
-            for r in range(_NP):
-                FFn[i, r, c] = FF[i, r, c]
+    src = FF.reshape(m * _NP * dim)
+    dst = FFn.reshape(cap * _NP * dim)
+    for q in range(m * _NP * dim):
+        dst[q] = src[q]
     return t0n, hsn, Y0n, FFn
 
 
