@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "67a9a9b1030d0b3f2142ff2727622dd4992090c65d0671a9af725ed534dbb392"
+DEPENDENCY_HASH = "6fc1d26939c97702e0ff2b126537f6c869926fdc958bfbfcc65e9db846c3d4d8"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
