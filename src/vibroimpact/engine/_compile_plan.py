@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.328,
+ "child_start": 1.047,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.444
+   "seconds": 0.367
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.432
+   "seconds": 0.358
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.179
+   "seconds": 0.146
   },
   {
    "key": "_window_push",
@@ -35,7 +35,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.202
+   "seconds": 0.178
   },
   {
    "key": "_add_impact_jump",
@@ -44,35 +44,35 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.245
+   "seconds": 0.234
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.085
+   "seconds": 0.076
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.314
+   "seconds": 0.271
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.102
+   "seconds": 0.99
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.096
+   "seconds": 0.092
   },
   {
    "key": "_contact",
@@ -81,7 +81,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.138
+   "seconds": 0.132
   },
   {
    "key": "lam_at",
@@ -92,7 +92,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.4
+   "seconds": 0.37
   },
   {
    "key": "_set_mask",
@@ -101,16 +101,24 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.054
+   "seconds": 0.048
+  },
+  {
+   "key": "_row_put",
+   "name": "_row_put",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
+   "callees": [],
+   "seconds": 0.059
   },
   {
    "key": "_row_add",
    "name": "_row_add",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [
-    "_grow2"
+    "_grow2",
+    "_row_put"
    ],
-   "seconds": 0.168
+   "seconds": 0.135
   },
   {
    "key": "_flush",
@@ -119,7 +127,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.191
+   "seconds": 0.175
   },
   {
    "key": "_event",
@@ -129,7 +137,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.156
+   "seconds": 0.14
   },
   {
    "key": "_stick_slip",
@@ -142,14 +150,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.913
+   "seconds": 0.827
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.773
+   "seconds": 0.67
   },
   {
    "key": "_set_loop",
@@ -159,7 +167,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.348
+   "seconds": 0.309
   },
   {
    "key": "_leave",
@@ -168,21 +176,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.053
+   "seconds": 0.046
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.194
+   "seconds": 0.176
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.315
+   "seconds": 0.281
   },
   {
    "key": "_settle",
@@ -198,7 +206,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.15
+   "seconds": 0.95
   },
   {
    "key": "rhs",
@@ -209,7 +217,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.411
+   "seconds": 0.355
   },
   {
    "key": "initial_step",
@@ -218,14 +226,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.829
+   "seconds": 0.585
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.473
+   "seconds": 0.381
   },
   {
    "key": "rk_step_dense",
@@ -235,21 +243,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.62
+   "seconds": 2.276
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.08
+   "seconds": 0.064
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.251
+   "seconds": 0.224
   },
   {
    "key": "_positive",
@@ -258,7 +266,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.265
+   "seconds": 0.238
   },
   {
    "key": "_search_route",
@@ -267,14 +275,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.618
+   "seconds": 0.566
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.455
+   "seconds": 0.399
   },
   {
    "key": "_critical_points",
@@ -283,14 +291,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.338
+   "seconds": 0.287
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.671
+   "seconds": 0.549
   },
   {
    "key": "_first_impact_w",
@@ -301,7 +309,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.88
+   "seconds": 0.687
   },
   {
    "key": "_event_g",
@@ -311,7 +319,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.24
+   "seconds": 0.789
   },
   {
    "key": "brentq_event",
@@ -320,7 +328,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.411
+   "seconds": 0.906
   },
   {
    "key": "_scan",
@@ -330,7 +338,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 1.075
+   "seconds": 0.639
   },
   {
    "key": "_release_g",
@@ -339,7 +347,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.63
+   "seconds": 0.426
   },
   {
    "key": "brentq_release",
@@ -348,7 +356,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.215
+   "seconds": 0.794
   },
   {
    "key": "_first_release",
@@ -358,7 +366,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.948
+   "seconds": 0.525
   },
   {
    "key": "brentq_gap",
@@ -367,7 +375,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 1.144
+   "seconds": 0.844
   },
   {
    "key": "refine_impact",
@@ -377,14 +385,14 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 1.151
+   "seconds": 0.972
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.207
+   "seconds": 0.181
   },
   {
    "key": "step_to_event",
@@ -396,7 +404,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.965
+   "seconds": 0.885
   },
   {
    "key": "_update_supervisor",
@@ -406,21 +414,96 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.775
+   "seconds": 0.661
+  },
+  {
+   "key": "_event_put#0",
+   "name": "_event_put",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, int64, Literal[bool](True))",
+   "callees": [
+    "_row_put"
+   ],
+   "seconds": 0.061
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.106
+   "seconds": 0.082
+  },
+  {
+   "key": "_impact_law",
+   "name": "_impact_law",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, bool, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_row_put"
+   ],
+   "seconds": 0.097
+  },
+  {
+   "key": "_accum",
+   "name": "_accum",
+   "signature": "(float64, float64, float64, float64, float64, float64, float64)",
+   "callees": [],
+   "seconds": 0.062
+  },
+  {
+   "key": "_accumulation_point",
+   "name": "_accumulation_point",
+   "signature": "(float64, int64, Array(float64, 2, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), int64, Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
+   "callees": [
+    "_accum"
+   ],
+   "seconds": 0.11
+  },
+  {
+   "key": "_event_put#1",
+   "name": "_event_put",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, int64, int64, Literal[bool](False))",
+   "callees": [
+    "_row_put"
+   ],
+   "seconds": 0.046
+  },
+  {
+   "key": "_impact_rest",
+   "name": "_impact_rest",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, bool, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, bool, float64, float64)",
+   "callees": [
+    "_accumulation_point",
+    "_event_put#1",
+    "_slot_of",
+    "lam_at"
+   ],
+   "seconds": 0.665
+  },
+  {
+   "key": "_jump_depth",
+   "name": "_jump_depth",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.092
+  },
+  {
+   "key": "at_impact",
+   "name": "at_impact",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, int64, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))))",
+   "callees": [
+    "_event_put#0",
+    "_impact_law",
+    "_impact_rest",
+    "_jump_depth",
+    "_lift"
+   ],
+   "seconds": 0.505
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.232
+   "seconds": 0.196
   },
   {
    "key": "_slip_jumped",
@@ -430,37 +513,19 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.331
-  },
-  {
-   "key": "_accum",
-   "name": "_accum",
-   "signature": "(float64, float64, float64, float64, float64, float64, float64)",
-   "callees": [],
-   "seconds": 0.072
-  },
-  {
-   "key": "_accumulation_point",
-   "name": "_accumulation_point",
-   "signature": "(float64, int64, Array(float64, 2, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), int64, Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
-   "callees": [
-    "_accum"
-   ],
-   "seconds": 0.16
+   "seconds": 0.28
   },
   {
    "key": "_impact",
    "name": "_impact",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, bool, float64, float64)",
    "callees": [
-    "_accumulation_point",
-    "_event",
-    "_row_add",
-    "_slip_jumped",
-    "_slot_of",
-    "lam_at"
+    "_grow2",
+    "_impact_law",
+    "_impact_rest",
+    "_slip_jumped"
    ],
-   "seconds": 1.337
+   "seconds": 0.653
   },
   {
    "key": "at_event",
@@ -471,6 +536,7 @@ PLAN = {
     "_event",
     "_flush",
     "_impact",
+    "_jump_depth",
     "_leave",
     "_lift",
     "_lift_unstuck",
@@ -480,7 +546,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.909
+   "seconds": 1.511
   },
   {
    "key": "at_stop",
@@ -494,7 +560,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.598
+   "seconds": 1.27
   },
   {
    "key": "finish",
@@ -503,7 +569,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.365
+   "seconds": 0.286
   },
   {
    "key": "run",
@@ -527,6 +593,7 @@ PLAN = {
     "_update_supervisor",
     "_window_push",
     "at_event",
+    "at_impact",
     "at_stop",
     "finish",
     "initial_step",
@@ -534,7 +601,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event"
    ],
-   "seconds": 8.042
+   "seconds": 7.358
   }
  ]
 }
