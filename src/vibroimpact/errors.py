@@ -59,6 +59,27 @@ def check_real(
     >>> check_real("m", 2, gt=0)
     2.0
     """
+    if type(value) is float:  # the common case, without the ABC check of numbers.Real
+        v = value
+    elif isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(
+            name, value, _real_range(gt, ge, lt, le) + f" (got type {type(value).__name__})"
+        )
+    else:
+        v = float(value)
+    if not (
+        math.isfinite(v)
+        and (gt is None or v > gt)
+        and (ge is None or v >= ge)
+        and (lt is None or v < lt)
+        and (le is None or v <= le)
+    ):
+        raise ParameterError(name, value, _real_range(gt, ge, lt, le))
+    return v
+
+
+def _real_range(gt, ge, lt, le) -> str:
+    """The valid range :func:`check_real` names in its error (made only when it raises)."""
     parts = []
     if gt is not None:
         parts.append(f"> {gt:g}")
@@ -68,20 +89,7 @@ def check_real(
         parts.append(f"< {lt:g}")
     if le is not None:
         parts.append(f"<= {le:g}")
-    valid = "must be a finite real number" + (" " + " and ".join(parts) if parts else "")
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ParameterError(name, value, valid + f" (got type {type(value).__name__})")
-    v = float(value)
-    if not math.isfinite(v):
-        raise ParameterError(name, value, valid)
-    if (
-        (gt is not None and not v > gt)
-        or (ge is not None and not v >= ge)
-        or (lt is not None and not v < lt)
-        or (le is not None and not v <= le)
-    ):
-        raise ParameterError(name, value, valid)
-    return v
+    return "must be a finite real number" + (" " + " and ".join(parts) if parts else "")
 
 
 def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
