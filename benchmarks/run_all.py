@@ -61,6 +61,8 @@ ATOL_FACTOR = 1e-3  # atol = 1e-3 rtol for every tool (displacements are ~1e-3 .
 REF_RTOL, REF_ATOL = 1e-13, 1e-16
 CROSS_RTOL, CROSS_ATOL = 1e-12, 1e-15
 
+WARM_RUNS = 60
+
 CASES = {
     "1dof": dict(
         preset="paper-1dof",
@@ -337,8 +339,12 @@ def run_case(key, spec, quick=False, log=print):
     prob = plain_problem(model)
     n_dof = model.system().n_dof
 
-    # warm the compiled engine (numba loads its cache on the first call)
-    vi.simulate(model, 1.0, engine="compiled")
+    # warm the compiled engine: numba loads its cache on the first call, and in a development
+    # run a process's first ~50 full runs of a case took up to 30 % longer than the later ones
+    # (2-DOF rtol 1e-8: 0.88-0.99 ms against 0.75 ms; the memory allocator's state, not the
+    # collector, which was checked); 60 full runs before any tool is timed
+    for _ in range(WARM_RUNS):
+        vi.simulate(model, t_end, engine="compiled", rtol=1e-8, atol=1e-8 * ATOL_FACTOR)
 
     # --- the tight reference ---------------------------------------------------------------
     ref_note = "our compiled engine, every breakpoint exact (adaptive_breakpoints=False)"
@@ -788,8 +794,8 @@ def write_doc(path, cases, machine, compile_info, command, total_seconds, png_na
     )
     A(
         "- **Wall time**: median of 15 runs (5 if a run takes more than 0.1 s, 3 above 1 s, "
-        "1 above 20 s), in one process, after a warm-up of the compiled engine. Compilation "
-        "is measured apart (below) and is not in the times."
+        "1 above 20 s), in one process, after a warm-up of the compiled engine (60 full runs "
+        "of the case). Compilation is measured apart (below) and is not in the times."
     )
     A(
         "- **Accuracy** against a tight reference: the largest |t_i - t_i,ref| over *all* impacts "
