@@ -322,16 +322,14 @@ def gap_minima(crit, g, ddc, t0, h, released):
 
 
 @njit(cache=True, error_model="numpy")
-def closest_search(order, lower, row, t, gm, t_from, tol, best):
-    """analysis.grazing's verdicts from the candidate steps' minima (row, t, gap).
+def _step_minima(row, t, gm, lower, t_from, tol, n):
+    """Each of the ``n`` steps' smallest minimum at ``t >= t_from`` and the near-grazing flag.
 
-    ``near``: a minimum at ``t >= t_from`` within ``tol`` on a step whose lower bound is within
-    ``tol`` (find_grazing's near-grazing flight); the closest approach: the steps in ``order``
-    (their lower bounds ascending), each step's smallest minimum at ``t >= t_from`` (numpy's
-    minimum.at), until a lower bound exceeds the best so far (Python's min). Returns
-    (best, near).
+    The minima ``(row, t, gm)`` (step, time, gap); ``per_step[r]``: step r's smallest (numpy's
+    minimum.at: a NaN stays), inf where it has none; ``near``: a minimum within ``tol`` on a
+    step whose lower bound is within ``tol``. Returns ``(per_step, near)``.
     """
-    per_step = np.full(lower.shape[0], np.inf)
+    per_step = np.full(n, np.inf)
     near = False
     for i in range(row.shape[0]):
         if not t_from <= t[i]:
@@ -341,6 +339,20 @@ def closest_search(order, lower, row, t, gm, t_from, tol, best):
             near = True
         if not (per_step[r] < gm[i] or np.isnan(per_step[r])):
             per_step[r] = gm[i]
+    return per_step, near
+
+
+@njit(cache=True, error_model="numpy")
+def closest_search(order, lower, row, t, gm, t_from, tol, best):
+    """analysis.grazing's verdicts from the candidate steps' minima (row, t, gap).
+
+    ``near``: a minimum at ``t >= t_from`` within ``tol`` on a step whose lower bound is within
+    ``tol`` (find_grazing's near-grazing flight); the closest approach: the steps in ``order``
+    (their lower bounds ascending), each step's smallest minimum at ``t >= t_from`` (numpy's
+    minimum.at), until a lower bound exceeds the best so far (Python's min). Returns
+    (best, near).
+    """
+    per_step, near = _step_minima(row, t, gm, lower, t_from, tol, lower.shape[0])
     for k in order:
         if best < np.inf and lower[k] > best:
             break
@@ -503,16 +515,7 @@ def gap_verdict(crit, g, ddc, t0, h, released, done, bound, lower, t_from, tol, 
     """
     row, ts, gm = gap_minima(crit, g, ddc, t0, h, released)
     n = g.shape[0]
-    per_step = np.full(n, np.inf)
-    near = False
-    for i in range(row.shape[0]):
-        if not t_from <= ts[i]:
-            continue
-        r = row[i]
-        if gm[i] <= tol and lower[r] <= tol:
-            near = True
-        if not (per_step[r] < gm[i] or np.isnan(per_step[r])):
-            per_step[r] = gm[i]
+    per_step, near = _step_minima(row, ts, gm, lower, t_from, tol, n)
     b = best
     for r in range(n):
         if per_step[r] < b:
