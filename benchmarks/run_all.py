@@ -181,6 +181,75 @@ def timed(fn, repeats_fast=5, repeats_slow=3, slow=1.0, very_slow=20.0, repeats_
     return res, times
 
 
+#: rounds of the interleaved timing; a cell's timed runs are spread over them
+ROUNDS = 5
+#: timed runs per round of a cell whose run takes < 0.1 s (after one untimed run in the round)
+TINY_BURST = 3
+
+
+def timed_interleaved(cells, rounds=ROUNDS, seed=20261217, log=print):
+    """Wall times of every (tool, rtol) cell, interleaved over rounds.
+
+    ``cells``: ``(name, rtol, fn)`` with ``fn(rtol)`` one run. A first pass runs every cell once
+    (its result is the cell's result; a cell that raises is measured no further, the exception
+    is its result) and sorts it by that time: a run under 0.1 s gets, in each of ``rounds``
+    rounds, one untimed run (the caches and the allocator as the cell itself leaves them, not as
+    the tool before it did) then ``TINY_BURST`` timed runs; a run under 1 s one timed run a
+    round; a run under 20 s one timed run in the first two rounds beside the first pass's; a
+    slower one only the first pass's time. Each round visits the cells in a new shuffled order
+    (fixed seed), so a slow stretch of the machine spreads over every tool's cells instead of
+    landing on one tool's series, as it did when each tool's series was timed in one block.
+
+    Returns ``{(name, rtol): (result or exception, [seconds, ...])}``.
+    """
+    import random
+
+    out, plan = {}, {}
+    for name, rt, fn in cells:
+        t0 = time.perf_counter()
+        try:
+            res = fn(rt)
+        except Exception as exc:  # noqa: BLE001
+            out[name, rt] = (exc, [])
+            continue
+        first = time.perf_counter() - t0
+        if first < 0.1:
+            plan[name, rt] = ("tiny", [])
+        elif first < 1.0:
+            plan[name, rt] = ("round", [])
+        elif first < 20.0:
+            plan[name, rt] = ("slow", [first])
+        else:
+            plan[name, rt] = ("once", [first])
+        out[name, rt] = (res, plan[name, rt][1])
+    fns = {(name, rt): fn for name, rt, fn in cells}
+    rng = random.Random(seed)
+    for k in range(rounds):
+        order = [c for c, (kind, _) in plan.items() if kind != "once"]
+        if k >= 2:
+            order = [c for c in order if plan[c][0] != "slow"]
+        rng.shuffle(order)
+        t_round = time.perf_counter()
+        for c in order:
+            kind, times = plan[c]
+            fn, rt = fns[c], c[1]
+            if kind == "tiny":
+                fn(rt)
+                for _ in range(TINY_BURST):
+                    t0 = time.perf_counter()
+                    fn(rt)
+                    times.append(time.perf_counter() - t0)
+            else:
+                t0 = time.perf_counter()
+                fn(rt)
+                times.append(time.perf_counter() - t0)
+        log(
+            f"timing round {k + 1}/{rounds}: {len(order)} cells, "
+            f"{time.perf_counter() - t_round:.0f} s"
+        )
+    return out
+
+
 def errors(res, ref):
     """Max impact-time error over all impacts and max |x(t_end) error| against ``ref``."""
     ti = res["impacts"]
@@ -534,13 +603,14 @@ def run_case(key, spec, quick=False, log=print):
         tiny.append(time.perf_counter() - t0)
     overhead = float(np.median(tiny))
 
+    cells = [(name, rt, fn) for name, _, _, rtols, fn in tools for rt in rtols]
+    measured = timed_interleaved(cells, log=lambda m: log(f"[{key}] {m}"))
     results = {}
-    for name, label, family, rtols, fn in tools:
+    for name, label, family, rtols, _fn in tools:
         rows = []
         for rt in rtols:
-            try:
-                res, times = timed(lambda fn=fn, rt=rt: fn(rt))
-            except Exception as exc:  # noqa: BLE001
+            res, times = measured[name, rt]
+            if isinstance(res, Exception):
                 rows.append(
                     dict(
                         rtol=rt,
@@ -551,11 +621,11 @@ def run_case(key, spec, quick=False, log=print):
                         n_impacts=None,
                         err_impact=None,
                         err_x=None,
-                        note=f"raised {type(exc).__name__}: {str(exc)[:200]}",
+                        note=f"raised {type(res).__name__}: {str(res)[:200]}",
                         extra={},
                     )
                 )
-                log(f"[{key}] {name:20s} rtol={rt:.0e}  FAILED: {exc}")
+                log(f"[{key}] {name:20s} rtol={rt:.0e}  FAILED: {res}")
                 continue
             e_imp, e_x = errors(res, ref)
             note = res["note"]
@@ -795,7 +865,11 @@ def write_doc(path, cases, machine, compile_info, command, total_seconds, png_na
     A(
         "- **Wall time**: median of 15 runs (5 if a run takes more than 0.1 s, 3 above 1 s, "
         "1 above 20 s), in one process, after a warm-up of the compiled engine (60 full runs "
-        "of the case). Compilation is measured apart (below) and is not in the times."
+        "of the case). The runs of all tools and tolerances of a case are interleaved: five "
+        "rounds, each visiting every (tool, rtol) cell once in a new shuffled order (a run "
+        "under 0.1 s: one untimed run, then three timed ones), so a slow stretch of a shared "
+        "machine spreads over all the series instead of moving one of them. Compilation is "
+        "measured apart (below) and is not in the times."
     )
     A(
         "- **Accuracy** against a tight reference: the largest |t_i - t_i,ref| over *all* impacts "
