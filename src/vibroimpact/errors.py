@@ -98,6 +98,8 @@ def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
     >>> check_int("k", 2, ge=1)
     2
     """
+    if type(value) is int and (ge is None or value >= ge):
+        return value  # the common case, without the ABC check and the message
     valid = "must be an integer" + (f" >= {ge}" if ge is not None else "")
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         if isinstance(value, float) and value.is_integer():

@@ -1,14 +1,14 @@
 """What ``vi.simulate`` keeps between calls never serves a run another run's tables.
 
 ``simulate`` keeps the built-in models' systems by their exact field values
-(``simulation.system_of``), the compiled kernel's tables per LinearSystem and its control
-tuple per options object (``engine.compiled._system_tables``, ``_control``), and shares a few
-constant arrays between calls. Each test compares a run served from those caches with the same
-run of the Python engine (the compiled engine's twin, bitwise the same run:
-``tests/unit/test_compiled_engine.py``) on a fresh ``model.system()`` object, which reads
-none of those caches, to the bit, and checks that the case it guards does change the run, so
-a stale entry (a key that ignores a field, an options object not told apart, a table the
-kernel wrote into) makes it fail.
+(``simulation.system_of``), the compiled kernel's tables per LinearSystem and its control tuple
+per options object and by its values (``engine.compiled._system_tables``, ``_control``), and
+shares a few constant arrays between calls. Each test compares a run served from those caches
+with the same run of the Python engine (the compiled engine's twin, bitwise the same run:
+``tests/unit/test_compiled_engine.py``) on a fresh ``model.system()`` object, which reads none
+of those caches, to the bit, and checks that the case it guards does change the run, so a stale
+entry (a key that ignores a field, an options object not told apart, a table the kernel wrote
+into) makes it fail.
 """
 
 from __future__ import annotations
@@ -119,6 +119,40 @@ def test_another_options_object_is_not_served_the_last_ones_tables():
     first, *others = runs.values()
     assert all(not _same(first, r) for r in others)
     assert _same(vi.simulate(model, T_END, options=o1), first)  # back to the first: its run
+
+
+def test_options_equal_in_value_share_a_control_tuple_and_others_do_not():
+    """The control tuple is also kept by the options' values (a new SolverOptions per run, or
+    ``rtol=``, would rebuild it every time): a new object with the same values gets the kept
+    tuple; each field the tuple reads, changed alone (by one ulp for a float, to -0.0 where
+    ``==`` would not tell it from 0.0), gets its own, and runs as the Python engine does."""
+    model = vi.preset("paper-1dof", q=-0.01)
+    system = simulation.system_of(model)
+    tables = compiled._system_tables(system)
+    base = SolverOptions(rtol=1e-8, atol=1e-11, chatter_velocity=0.0)
+    kept = compiled._control(system, tables, base, True)
+    again = compiled._control(system, tables, SolverOptions(**dataclasses.asdict(base)), True)
+    assert again is kept
+    changes = [
+        dict(rtol=np.nextafter(1e-8, 1.0)),
+        dict(atol=np.nextafter(1e-11, 1.0)),
+        dict(max_step=0.5),
+        dict(first_step=1e-4),
+        dict(max_steps=1000),
+        dict(breakpoint_depth=3),
+        dict(chatter_velocity=-0.0),
+        dict(accumulation=False),
+        dict(adaptive_breakpoints=False),
+    ]
+    for change in changes:
+        other = dataclasses.replace(base, **change)
+        got = compiled._control(system, tables, other, True)
+        assert got is not kept, change
+        assert compiled._control(system, tables, base, True) is kept
+    assert compiled._control(system, tables, base, False) is not kept  # the loop off
+    for change in (dict(rtol=np.nextafter(1e-8, 1.0)), dict(adaptive_breakpoints=False)):
+        opts = dataclasses.replace(base, **change)
+        assert _same(vi.simulate(model, T_END, options=opts), _fresh(model, T_END, options=opts))
 
 
 def test_the_loop_switched_off_is_not_served_the_loops_tables():

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import marshal
 import math
 import os
 import weakref
@@ -336,7 +337,8 @@ class _Tables:
 
     ``mdl[delayed]``: the model tuple (MD, omega, T, delayed); ``stops``: the stops' dof,
     position, side and R; ``modes``: :func:`_mode_tables` (masks, CT, CI); ``ctrl``: the
-    options object, ``delayed`` and the control tuple of the last run (:func:`_control`).
+    options object, ``delayed`` and the control tuple of the last run; ``ctrls``: the recent
+    control tuples by their options' values (:func:`_control`).
     """
 
     dyn: Dynamics
@@ -345,6 +347,7 @@ class _Tables:
     stops: tuple[np.ndarray, ...]
     modes: tuple[np.ndarray, np.ndarray, np.ndarray]
     ctrl: tuple | None = None
+    ctrls: dict[bytes, tuple] = dataclasses.field(default_factory=dict)
 
 
 #: id(system) -> (a weak reference to the system, its _Tables), for every LinearSystem alive
@@ -392,13 +395,56 @@ def _system_tables(system: Any) -> _Tables:
 
 
 def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) -> tuple:
-    """The kernel's ``ctrl`` tuple, kept with the system's tables for the last options object.
+    """The kernel's ``ctrl`` tuple, kept with the system's tables.
 
-    Keyed on the options object itself (frozen: its values cannot change) and ``delayed``.
+    The last one is kept on the options object itself (frozen: its values cannot change) and
+    ``delayed``; the most recent :data:`_CTRLS_KEPT` by the values they are made of (a run
+    given ``rtol=`` or a new SolverOptions builds a new options object each time, and
+    ``breakpoint_tables`` took ~30 us of a call's ~70 us outside the kernel), compared bit for
+    bit (:func:`_ctrl_key`).
     """
     last = tables.ctrl
     if last is not None and last[0] is opt and last[1] is delayed:
         return last[2]
+    key = _ctrl_key(opt, delayed)
+    ctrl = tables.ctrls.get(key)
+    if ctrl is None:
+        ctrl = _build_control(system, tables, opt, delayed)
+        if len(tables.ctrls) >= _CTRLS_KEPT:
+            tables.ctrls.pop(next(iter(tables.ctrls)))  # the oldest
+        tables.ctrls[key] = ctrl
+    tables.ctrl = (opt, delayed, ctrl)
+    return ctrl
+
+
+#: control tuples kept per system's tables, by their options' values (:func:`_control`)
+_CTRLS_KEPT = 16
+
+
+def _ctrl_key(opt: SolverOptions, delayed: bool) -> bytes:
+    """The values :func:`_build_control` reads, as bytes equal exactly when they are the same.
+
+    The values as the control tuple converts them (float, int, bool, or None), serialised by
+    :mod:`marshal`, which writes each with its type and a float as its 8 bytes (0.0 and -0.0
+    differ, where ``==`` would take them for one value).
+    """
+    values = (
+        float(opt.rtol),
+        float(opt.atol),
+        None if opt.max_step is None else float(opt.max_step),
+        None if opt.first_step is None else float(opt.first_step),
+        int(opt.max_steps),
+        int(opt.breakpoint_depth),
+        float(opt.chatter_velocity),
+        bool(opt.accumulation),
+        None if opt.adaptive_breakpoints is None else bool(opt.adaptive_breakpoints),
+        bool(delayed),
+    )
+    return marshal.dumps(values, 2)
+
+
+def _build_control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) -> tuple:
+    """The control tuple of :func:`_control`, built from the options' values."""
     MD = tables.mdl[delayed][0]
     ctrl = (
         float(opt.rtol),
@@ -418,7 +464,6 @@ def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) ->
         int(BRACKET_TRIES),
         breakpoint_tables(MD, largest_step(system, opt, delayed), opt),
     )
-    tables.ctrl = (opt, delayed, ctrl)
     return ctrl
 
 
