@@ -445,3 +445,43 @@ def test_a_breakpoint_dropped_as_reached_is_on_the_history_boundary_for_the_look
         assert hist.evaluate(t - T, side=1)[0] == 1.0, (t_k, T, b - t)
         checked += 1
     assert checked > 1000
+
+
+def test_the_general_kernels_drop_only_breakpoints_the_lookups_find_on_the_boundary():
+    """The general kernel's next_stop_points (both of its twins run this source) drops a
+    breakpoint b = t_k + tau_d as reached at t only where every delay's first-stage lookup at
+    t - tau_d (side +1, tolerance 4e-15 max(1, |t - tau_d|), as ``History.evaluate`` and the
+    kernels' ``_segment``) takes the right limit of the jump at t_k: the delay b came from
+    is not known there, so the tolerance is the built-in engine's (integrator.
+    reached_tolerance) taken over the smallest |t - tau_d|. Checked for two delays tau_1,
+    tau_2 over 1e-3 .. 1e5 (tau <= 4 max(1, t_k), as the built-in test: a larger delay loses
+    t_k in the rounding of t_k + tau - tau itself) and distances from 0 to 4e-15 max(1, |b|):
+    with the tolerance taken from |t| alone (4e-15 max(1, |t|)) a breakpoint 1e-13 s ahead of
+    t ~ 100 with tau ~ 99.9 is dropped and the lookup reads the state from before the jump."""
+    from vibroimpact.engine import _kernels as k
+    from vibroimpact.engine.history import History
+
+    next_stop = k.next_stop_points.py_func
+    rng = np.random.default_rng(12)
+    no_kicks = np.zeros(0)
+    checked = 0
+    for _ in range(3000):
+        t_k = 10.0 ** rng.uniform(-3.0, 5.0)
+        tau = 10.0 ** rng.uniform(-3.0, 5.0, size=2)
+        d = int(rng.integers(2))
+        if tau[d] > 4.0 * max(1.0, t_k):
+            continue
+        b = t_k + tau[d]
+        t = b - rng.uniform(0.0, 1.0) * 4e-15 * max(1.0, abs(b))
+        heap = np.array([b, np.inf])
+        nbh = np.ones(1, np.int64)
+        next_stop(t, np.inf, heap, nbh, no_kicks, np.int64(0), tau)
+        if nbh[0] == 1:
+            continue  # kept: the run steps to b
+        hist = History(1, t_k - 1.0, np.zeros(1))
+        F = np.zeros((7, 1))
+        hist.append(t_k - 1.0, t_k - (t_k - 1.0), np.zeros(1), F)  # before the jump: 0
+        hist.append(t_k, 1.0, np.ones(1), F)  # after it: 1
+        assert hist.evaluate(t - tau[d], side=1)[0] == 1.0, (t_k, tau, d, b - t)
+        checked += 1
+    assert checked > 500

@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "99af0d5eac4c0ed5caa4776fc957a8c881f01e273fda6fac3448599e957b7f14"
+DEPENDENCY_HASH = "26527c092e38e7a96b6fcfb29e79456c5b1d5a596a4758218b92df86d5e806f7"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -1091,7 +1091,7 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             status = ST_REJECTED
             break
         t_min = 1e-14 * max(1.0, abs(t))
-        t_stop = _next_stop(t, t_end, heap, nbh, no_kicks, np.int64(0))
+        t_stop = _next_stop(t, t_end, heap, nbh, no_kicks, np.int64(0), tau)
         h = min(h, h_rest if st[_NREST] > 0 else h_max)
         h_proposed = h
         hit_stop = False

@@ -1862,9 +1862,17 @@ def next_stop(t, t_end, heap, nbh, kick_t, kick_i, T):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def next_stop_points(t, t_end, heap, nbh, kick_t, kick_i):
-    """next_stop on a heap of breakpoints (no windows: :func:`_heap_push`), the general kernel's."""
-    eps = 4e-15 * max(1.0, abs(t))
+def next_stop_points(t, t_end, heap, nbh, kick_t, kick_i, tau):
+    """next_stop on a heap of breakpoints (no windows: :func:`_heap_push`), the general kernel's.
+
+    ``tau``: the delays. A breakpoint is reached within integrator.reached_tolerance taken over
+    the smallest |t - tau_d|: the heap does not say which delay a breakpoint came from, and
+    each delay's first-stage lookup at t - tau_d must find the jump's boundary from the right.
+    """
+    r = abs(t)
+    for d in range(tau.shape[0]):
+        r = min(r, abs(t - tau[d]))
+    eps = 2e-15 * max(1.0, r)
     while nbh[0] > 0 and heap[0] <= t + eps:
         _heap_pop(heap, nbh[0])
         nbh[0] -= 1

@@ -597,7 +597,10 @@ def simulate_general(
         window = hist.t0 + hist.h >= t_start - span * (1 + 1e-9) - 1e-12
         pre = tuple(np.array(a[window], dtype=float) for a in (hist.t0, hist.h, hist.y0, hist.F))
         y_hist = np.asarray(hist.y_hist, dtype=float)
-        eps = 4e-15 * max(1.0, abs(t_start))
+        # next_stop_points' tolerance at t_start (over the smallest |t_start - tau_d|): a
+        # breakpoint dropped here is one every first-stage lookup finds on its boundary
+        r = min([abs(t_start), *(abs(t_start - float(d)) for d in tau)])
+        eps = 2e-15 * max(1.0, r)
         pre_breaks = np.array(
             [
                 tj + j * d
