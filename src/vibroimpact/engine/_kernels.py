@@ -1904,6 +1904,54 @@ def next_step(h, factor, hit_stop, tiny, h_proposed, max_factor):
     return max(h * factor, h)
 
 
+#: a step clipped to a scheduled stop at most this fraction of the proposed length is first
+#: tried with the sliver step (integrator.SLIVER_FRACTION, the same value)
+_SLIVER_FRACTION = 1e-3
+#: the sliver step is kept if its error estimate is at most this (integrator.SLIVER_ERROR)
+_SLIVER_ERROR = 1e-2
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def sliver_step(t, y, f0, h, K, ys, y_new, F, rtol, atol, mdl, hist, yd, cnt):
+    """_Integrator.sliver_step: a Bogacki-Shampine 3(2) step with its cubic Hermite interpolant.
+
+    Stages into K[0] (f0), K[1], K[2] and K[_NS] (the end, from the left), the end state into
+    y_new, the interpolant into F (rows 3 .. 6 zero); returns the error estimate of the
+    embedded second-order solution (the RMS norm of DOP853's scale).
+    """
+    dim = y.shape[0]
+    for c in range(dim):
+        K[0, c] = f0[c]
+        ys[c] = y[c] + h * (0.5 * K[0, c])
+    rhs(K[1], t + 0.5 * h, ys, np.int64(0), mdl, hist, yd, cnt)
+    for c in range(dim):
+        ys[c] = y[c] + h * (0.75 * K[1, c])
+    rhs(K[2], t + 0.75 * h, ys, np.int64(0), mdl, hist, yd, cnt)
+    for c in range(dim):
+        y_new[c] = y[c] + h * (
+            (2.0 / 9.0) * K[0, c] + (1.0 / 3.0) * K[1, c] + (4.0 / 9.0) * K[2, c]
+        )
+    rhs(K[_NS], t + h, y_new, np.int64(-1), mdl, hist, yd, cnt)
+    e = 0.0
+    for c in range(dim):
+        d = h * (
+            (-5.0 / 72.0) * K[0, c]
+            + (1.0 / 12.0) * K[1, c]
+            + (1.0 / 9.0) * K[2, c]
+            + (-1.0 / 8.0) * K[_NS, c]
+        )
+        d = d / (atol + rtol * max(abs(y[c]), abs(y_new[c])))
+        e = d * d if c == 0 else e + d * d
+    for c in range(dim):
+        dy = y_new[c] - y[c]
+        F[0, c] = dy
+        F[1, c] = h * K[0, c] - dy
+        F[2, c] = 2.0 * dy - h * (K[_NS, c] + K[0, c])
+        for r in range(3, _NP):
+            F[r, c] = 0.0
+    return math.sqrt(e / dim)
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _impact_event(theta, j, flag, grounded):
     """The event of first_impact's crossing (theta, j): (EVN_TOUCHDOWN or EVN_IMPACT, theta, j).
@@ -2451,10 +2499,17 @@ def run(
                 h = h_proposed
                 at_break = True
             else:
-                # rk_step, then dense if the step is accepted (one call: each call binds ~26 arrays)
-                err = rk_step_dense(
-                    t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(2)
-                )
+                err = 2.0
+                if hit_stop and h <= _SLIVER_FRACTION * h_proposed:  # integrator: sliver_step
+                    err = sliver_step(t, y, f0, h, K, ys, y_new, F, rtol, atol, mdl, hist, yd, cnt)
+                if err <= _SLIVER_ERROR:
+                    err = 0.0  # the next step: the proposal (next_step at the maximum factor)
+                else:
+                    # rk_step, then dense if accepted (one call: each call binds ~26 arrays)
+                    err = rk_step_dense(
+                        t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt,
+                        np.int64(2),
+                    )  # fmt: skip
                 if not err <= 1.0:
                     h_rejected = h
                     h *= max(min_factor, safety * err**err_exp) if math.isfinite(err) else 0.1

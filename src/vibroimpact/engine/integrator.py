@@ -75,6 +75,14 @@ _ERR_EXP = tb.ERR_EXP
 MAX_REJECTED_IN_A_ROW = 1000
 #: halvings of the impact guess tried for a bracket start clear of the stop (refine_impact)
 BRACKET_TRIES = 16
+#: a step clipped to a scheduled stop at most this fraction of the proposed length (the
+#: slivers between an impact and a breakpoint t_i + j T next to it) is first tried as a
+#: :meth:`_Integrator.sliver_step` (``_kernels._SLIVER_FRACTION``, the same value)
+SLIVER_FRACTION = 1e-3
+#: the sliver step is kept if its error estimate is at most this (``_kernels._SLIVER_ERROR``):
+#: it estimates the error of the embedded second-order solution, and the step keeps the
+#: third-order one, so its error stays far below the 1 that the DOP853 steps are allowed
+SLIVER_ERROR = 1e-2
 
 
 def _t_min(t: float) -> float:
@@ -455,6 +463,34 @@ class _Integrator:
         F[2] = 2.0 * dy - h * (K[_NS] + K[0])
         F[3:] = h * lincomb_rows(_D, K)
         return F
+
+    def sliver_step(self, t: float, y: np.ndarray, f0: np.ndarray, h: float):
+        """A short step clipped to a stop: Bogacki-Shampine 3(2), 3 right-hand sides (both twins).
+
+        Returns ``(y_new, K, F, err)``: the third-order end state, the stages (K[0] f0, K[1],
+        K[2], K[N_STAGES] the end's right-hand side from the left), the cubic Hermite
+        interpolant in :func:`~.history.dense_eval`'s form (the first three rows of
+        :meth:`dense`'s, the others zero) and the RMS error estimate of the embedded
+        second-order solution on DOP853's scale. On the paper runs the steps between an impact
+        and the breakpoint of an impact one delay before (1e-9 .. 1e-5 s) cost 3 right-hand
+        sides instead of DOP853's 15, with estimates of ~1e-10 and below.
+        """
+        K = np.zeros((_NX, y.size))
+        K[0] = f0
+        K[1] = self.f(t + 0.5 * h, y + h * (0.5 * K[0]), 0)
+        K[2] = self.f(t + 0.75 * h, y + h * (0.75 * K[1]), 0)
+        y_new = y + h * ((2.0 / 9.0) * K[0] + (1.0 / 3.0) * K[1] + (4.0 / 9.0) * K[2])
+        K[_NS] = self.f(t + h, y_new, -1)
+        d = h * (
+            (-5.0 / 72.0) * K[0] + (1.0 / 12.0) * K[1] + (1.0 / 9.0) * K[2] + (-1.0 / 8.0) * K[_NS]
+        )
+        d = d / (self.opt.atol + self.opt.rtol * np.maximum(np.abs(y), np.abs(y_new)))
+        F = np.zeros((tb.DENSE_POWER, y.size))
+        dy = y_new - y
+        F[0] = dy
+        F[1] = h * K[0] - dy
+        F[2] = 2.0 * dy - h * (K[_NS] + K[0])
+        return y_new, K, F, math.sqrt(sumsq(d) / y.size)
 
     # --- scheduling -------------------------------------------------------------------------
     def add_jump(self, t: float, depth: int | None = None, dy: float | None = None) -> None:
@@ -1105,17 +1141,25 @@ class _Integrator:
                 status = Status.STEP_UNDERFLOW
                 message = f"step size underflow at t = {t:.17g}"
                 break
-            y_new, K, err = self.rk_step(t, y, f0, h)
-            if not err <= 1.0:
-                factor = max(_MIN_FACTOR, _SAFETY * err**_ERR_EXP) if math.isfinite(err) else 0.1
-                h_rejected = h
-                h *= factor
-                self.n_rejected += 1
-                n_rejected_row += 1
-                continue
+            err = 2.0
+            if hit_stop and h <= SLIVER_FRACTION * h_proposed:
+                y_new, K, F, err = self.sliver_step(t, y, f0, h)
+            if err <= SLIVER_ERROR:
+                err = 0.0  # the next step: the proposal (next_step at the maximum factor)
+            else:
+                y_new, K, err = self.rk_step(t, y, f0, h)
+                if not err <= 1.0:
+                    factor = (
+                        max(_MIN_FACTOR, _SAFETY * err**_ERR_EXP) if math.isfinite(err) else 0.1
+                    )
+                    h_rejected = h
+                    h *= factor
+                    self.n_rejected += 1
+                    n_rejected_row += 1
+                    continue
+                F = self.dense(t, y, y_new, K, h)
             n_rejected_row = 0
             h_rejected = math.inf
-            F = self.dense(t, y, y_new, K, h)
             if not _finite(y_new, F):
                 status, message = Status.DIVERGED, diverged_message(t)
                 break
