@@ -1952,6 +1952,57 @@ def sliver_step(t, y, f0, h, K, ys, y_new, F, rtol, atol, mdl, hist, yd, cnt):
     return math.sqrt(e / dim)
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def sliver_to_impact(t, y, f0, h, e_th, e_idx, at_break, stops, bufs, rtol, atol, mdl, hist, cnt):
+    """_Integrator.sliver_to_impact: step_to_event's impact on sliver steps, if they serve.
+
+    Newton on the length of a :func:`sliver_step` (refine_impact's iteration); returns (hh,
+    stepped, flag, done) as step_to_event with ``done`` False (nothing stored, y unchanged)
+    where a sliver's estimate exceeds _SLIVER_ERROR or the iteration does not converge:
+    step_to_event's DOP853 steps then do it.
+    """
+    stop_dof, stop_pos, stop_side, _ = stops
+    K, ys, yd, y_new, F, yr, ybuf, abuf, gs, snap = bufs
+    d = stop_dof[e_idx]
+    sd = stop_side[e_idx]
+    pos = stop_pos[e_idx]
+    n = y.shape[0] // 2
+    hh = e_th * h
+    tol = 4e-16 * max(1.0, abs(pos))
+    ok = False
+    for _ in range(8):
+        if not sliver_step(t, y, f0, hh, K, ys, y_new, F, rtol, atol, mdl, hist, yd, cnt) <= (
+            _SLIVER_ERROR
+        ):
+            break
+        g = sd * (pos - y_new[d])
+        u = sd * y_new[n + d]
+        if abs(g) <= tol:
+            ok = True
+            break
+        if u <= 0.0:
+            break
+        step = g / u
+        hh = min(max(hh + step, 0.0), h)
+        if abs(step) <= 1e-16 * max(1.0, t):
+            err = sliver_step(t, y, f0, hh, K, ys, y_new, F, rtol, atol, mdl, hist, yd, cnt)
+            ok = err <= _SLIVER_ERROR
+            break
+    if not ok:
+        return 0.0, False, R_NONE, False
+    if at_break and hh < 1e-14 * max(1.0, abs(t)):  # integrator._t_min
+        return 0.0, False, R_NONE, True
+    if t + hh > t:
+        if not _finite(y_new, F):
+            return hh, False, R_DIVERGED, True
+        if not _store(hist, t, hh, y, F):
+            return hh, False, _R_FULL, True
+        for c in range(y.shape[0]):
+            y[c] = y_new[c]
+        return hh, True, R_NONE, True
+    return hh, False, R_NONE, True
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _impact_event(theta, j, flag, grounded):
     """The event of first_impact's crossing (theta, j): (EVN_TOUCHDOWN or EVN_IMPACT, theta, j).
@@ -2543,10 +2594,17 @@ def run(
                         e_kind, e_th, e_idx,
                     )  # fmt: skip
                 if flag == R_NONE and e_kind != EVN_NONE:
-                    hh, stepped, flag = step_to_event(
-                        t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl, mdl,
-                        hist, cnt,
-                    )  # fmt: skip
+                    done = False
+                    if e_kind == EVN_IMPACT and e_th * h <= _SLIVER_FRACTION * h_proposed:
+                        hh, stepped, flag, done = sliver_to_impact(
+                            t, y, f0, h, e_th, e_idx, at_break, stops, bufs, rtol, atol, mdl,
+                            hist, cnt,
+                        )  # fmt: skip
+                    if not done:
+                        hh, stepped, flag = step_to_event(
+                            t, y, f0, h, e_kind, e_th, e_idx, at_break, stops, bufs, tab, ctrl,
+                            mdl, hist, cnt,
+                        )  # fmt: skip
                     at_break = False
                     if flag == R_NONE and stepped:
                         flag = _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, grounded)

@@ -1070,6 +1070,51 @@ class _Integrator:
         self.update_supervisor(t, hh, y, F)
         return hh, y_new
 
+    def sliver_to_impact(
+        self, t: float, y: np.ndarray, f0: np.ndarray, h: float, theta: float, idx: int,
+        at_break: bool,
+    ):  # fmt: skip
+        """:meth:`step_to_event` for an impact on sliver steps (both twins), if they serve.
+
+        Newton on the length of a :meth:`sliver_step` (:meth:`refine_impact`'s iteration) from
+        the interpolant's root ``theta`` h; (hh, y_new) as step_to_event, or None (nothing
+        stored) where a sliver's estimate exceeds :data:`SLIVER_ERROR` or the iteration does
+        not converge: step_to_event's DOP853 steps then do it.
+        """
+        st = self.sys.stops[idx]
+        n, d, sd = self.n, st.dof, st.side
+        hh = theta * h
+        tol = 4e-16 * max(1.0, abs(st.position))
+        done = None
+        for _ in range(8):
+            y_new, _, F, err = self.sliver_step(t, y, f0, hh)
+            if not err <= SLIVER_ERROR:
+                break
+            g, u = sd * (st.position - y_new[d]), sd * y_new[n + d]
+            if abs(g) <= tol:
+                done = y_new, F
+                break
+            if u <= 0.0:
+                break
+            step = g / u
+            hh = min(max(hh + step, 0.0), h)
+            if abs(step) <= 1e-16 * max(1.0, t):
+                y_new, _, F, err = self.sliver_step(t, y, f0, hh)
+                done = (y_new, F) if err <= SLIVER_ERROR else None
+                break
+        if done is None:
+            return None
+        if at_break and hh < _t_min(t):
+            return 0.0, y
+        if not t + hh > t:
+            return hh, y
+        y_new, F = done
+        if not _finite(y_new, F):
+            return hh, None
+        self.hist.append(t, hh, y, F)
+        self.update_supervisor(t, hh, y, F)
+        return hh, y_new
+
     def passed(self, t: float, y: np.ndarray) -> None:
         """Bookkeeping once the run has reached t: the pending 'chatter' event if due, lift."""
         if self.pending_chatter is not None and t >= self.pending_chatter[0]:
@@ -1167,7 +1212,12 @@ class _Integrator:
             factor = _MAX_FACTOR if err == 0 else min(_MAX_FACTOR, _SAFETY * err**_ERR_EXP)
             if ev is not None:
                 theta, name, idx = ev
-                hh, y_ev = self.step_to_event(t, y, f0, h, theta, name, idx, at_break)
+                res = None
+                if name == "impact" and theta * h <= SLIVER_FRACTION * h_proposed:
+                    res = self.sliver_to_impact(t, y, f0, h, theta, idx, at_break)
+                if res is None:
+                    res = self.step_to_event(t, y, f0, h, theta, name, idx, at_break)
+                hh, y_ev = res
                 at_break = False
                 if y_ev is None:
                     status, message = Status.DIVERGED, diverged_message(t)
