@@ -1846,6 +1846,9 @@ def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
 def next_stop(t, t_end, heap, nbh, kick_t, kick_i, T):
     """_Integrator.next_stop: drop the windows reached, the next of t_end, window end, kick.
 
+    ``run`` has these lines written out in its step loop (the same operations): inlined, the
+    call bound three arrays a step.
+
     ``heap``: the breakpoints' windows (:func:`_window_push`); reached: within
     integrator.reached_tolerance(t, T) ahead of t.
     """
@@ -2531,7 +2534,17 @@ def run(
                 status = ST_REJECTED
                 break
             t_min = 1e-14 * max(1.0, abs(t))
-            t_stop = next_stop(t, t_end, heap, nbh, kick_t, kick_i, T)
+            # next_stop written out on the loop's own arrays: an inlined call binds heap, nbh
+            # and kick_t to variables of its own, an incref and a decref of each every step
+            eps = 2e-15 * max(1.0, min(abs(t), abs(t - T)))  # integrator.reached_tolerance
+            while nbh[0] > 0 and heap[0, 1] <= t + eps:
+                _window_pop(heap, nbh[0])
+                nbh[0] -= 1
+            t_stop = t_end
+            if nbh[0] > 0:
+                t_stop = min(t_stop, heap[0, 0])
+            if kick_i < kick_t.shape[0]:
+                t_stop = min(t_stop, kick_t[kick_i])
             if pc[_PC_OFF] == pc[_PC_OFF]:  # the supervisor's switch off is due (None: NaN)
                 t_stop = min(t_stop, pc[_PC_OFF])
             h = min(h, h_rest if mode[0] > 0 else h_max)
