@@ -387,6 +387,17 @@ def _window_push(wh, n, end, start):
     """Push the window (end, start) of a breakpoint onto the heap wh[:n] (rows; grows it)."""
     if n == wh.shape[0]:
         wh = _grow2(wh)
+    _window_put(wh, n, end, start)
+    return wh
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _window_put(wh, n, end, start):
+    """:func:`_window_push` into a heap with a free row: allocates nothing, no reference counts.
+
+    (The inlined ``_window_less`` binds the heap at every comparison of the sift: with
+    reference counting an incref and a decref each.)
+    """
     i = n
     wh[i, 0] = end
     wh[i, 1] = start
@@ -399,7 +410,6 @@ def _window_push(wh, n, end, start):
             wh[p, c] = wh[i, c]
             wh[i, c] = tmp
         i = p
-    return wh
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -1826,6 +1836,15 @@ def _add_jump(heap, nbh, t, T, depth, delayed):
 @njit(cache=True, error_model="numpy")
 def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
     """_Integrator.add_jump for an impact's jump dy: the windows of integrator.window_width."""
+    while nbh[0] + depth > heap.shape[0]:
+        heap = _grow2(heap)
+    _impact_windows(heap, nbh, t, T, depth, delayed, dy, tables, h_max)
+    return heap
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _impact_windows(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
+    """:func:`_add_impact_jump` into a heap with ``depth`` free rows (no reference counts)."""
     if delayed:
         for jj in range(1, depth + 1):
             b = t + jj * T
@@ -1837,9 +1856,8 @@ def _add_impact_jump(heap, nbh, t, T, depth, delayed, dy, tables, h_max):
                 w = min(w, 0.5 * h_max)
                 a = tables[2, jj - 1]
                 w = w * math.exp(-a * w) / (1.0 + a * w)
-            heap = _window_push(heap, nbh[0], b + w, b - w)
+            _window_put(heap, nbh[0], b + w, b - w)
             nbh[0] += 1
-    return heap
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -2638,7 +2656,11 @@ def run(
                                 bufs, ctrl, masks, mdl, hist,
                             )  # fmt: skip
                             if flag == R_NONE:
-                                heap = _add_impact_jump(
+                                # _add_impact_jump: the heap grown first, the windows pushed
+                                # by a function without reference counts
+                                while nbh[0] + d_j > heap.shape[0]:
+                                    heap = _grow2(heap)
+                                _impact_windows(
                                     heap, nbh, t, T, d_j, delayed, dy_j, ctrl[15], h_max
                                 )
                                 if (pc[_PC_SUP] != 0.0 and pc[_PC_LOOP] == 0.0) or mode[0] > 0:
