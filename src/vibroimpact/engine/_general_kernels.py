@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "26527c092e38e7a96b6fcfb29e79456c5b1d5a596a4758218b92df86d5e806f7"
+DEPENDENCY_HASH = "3ff6b5cbbdad0aa9595645ef0e7e3dc2fa51484e08a0639fef2da9f57be54810"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
