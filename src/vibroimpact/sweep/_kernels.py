@@ -629,6 +629,43 @@ def _delayed(y0, F, col, kd, td):
     return y + y0[kd, col]
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _below(y0, F, t0, h, col, k, d, T, limit):
+    """Whether every ``|x(t) - x(t - T)|`` :func:`settling_scan` computes on steps k and d < mu.
+
+    For the samples ``t = t0_k + h_k theta`` (theta in [0, 1]) whose delayed time it evaluates
+    on step ``d`` (:func:`_delayed` at ``td``, the computed ``((t - T) - t0_d) / h_d`` clipped),
+    a bound in exact arithmetic of what it computes, ``N_k(theta)`` and ``N_d(td)`` (``N``: a
+    step's nested form ``y0 + sum_i F_i b_i``, ``b_i = theta^a (1 - theta)^c``, ``a + c = i +
+    1``, so ``0 <= b_i <= 1`` and ``|b_i'| <= i + 1`` on [0, 1]):
+    ``|N_k(theta) - N_d(theta)| <= |y0_k - y0_d| + sum|F_k,i - F_d,i|``;
+    ``|N_d(theta) - N_d(td)| <= sum (i + 1) |F_d,i| |td - theta|`` with ``|td - theta| <=
+    (|t0_k - T - t0_d| + |h_k - h_d|) / h_d`` plus the rounding of ``td`` (the clip only brings
+    it closer to theta: below ``8 u`` of the times over h_d, u the unit roundoff); and each
+    computed nested form within ``gamma_22 (|y0| + sum|F_i|)`` of the exact one (22 roundings
+    of terms bounded by |y0| and |F_i|: |theta|, |1 - theta| <= 1; ``64 u`` here). True when
+    that bound is below ``limit`` (mu / 2: the factor 2 covers the rounding of the bound's own
+    sums, ~20 u relative, and of the final ``|a - b|``); False for a NaN or an infinity.
+    """
+    hd = h[d]
+    if not hd > 0.0:
+        return False
+    tk, hk, td0 = t0[k], h[k], t0[d]
+    diff = abs(y0[k, col] - y0[d, col])
+    size = abs(y0[k, col]) + abs(y0[d, col])
+    slope = 0.0
+    for i in range(7):
+        a = F[k, i, col]
+        b = F[d, i, col]
+        diff += abs(a - b)
+        size += abs(a) + abs(b)
+        slope += (i + 1.0) * abs(b)
+    times = abs(tk) + hk + abs(T) + abs(td0) + hd
+    shift = (abs((tk - T) - td0) + abs(hk - hd) + 8.0 * _U * times) / hd * (1.0 + 8.0 * _U)
+    bound = diff + slope * (shift + 8.0 * _U) + 64.0 * _U * size
+    return bound < limit
+
+
 @njit(cache=True, error_model="numpy")
 def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constant):
     """The last sample of ``|x(t) - x(t - T)| >= mu`` of :func:`vibroimpact.settling_time`.
@@ -666,6 +703,12 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
     ts = np.empty(s)
     qs = np.empty(s)
     e = np.empty(s)
+    # _below's rounding bounds hold for samples inside their step; with theta ascending the
+    # samples' delayed times ascend (each a sum and a product rounded, monotone in theta)
+    bounded = s >= 2
+    for jj in range(s):
+        if not (0.0 <= theta[jj] <= 1.0) or (jj > 0 and not theta[jj] > theta[jj - 1]):
+            bounded = False
     # the nested form (dense_eval's order: th, 1 - th, th, ... from F6 in) and the steps and
     # samples as loops: with calls the loop is 1.8x slower. x(t - T) of a step's samples: the
     # number of steps starting at or before t - T + eps (locate's) grows with t, so when the
@@ -677,6 +720,69 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
         f0, f1, f2, f3 = F[k, 0, col], F[k, 1, col], F[k, 2, col], F[k, 3, col]
         f4, f5, f6 = F[k, 4, col], F[k, 5, col], F[k, 6, col]
         yk, tk, hk = y0[k, col], t0[k], h[k]
+        # the last and the first sample's delayed times find hi and lo; the others' only
+        # matter when they differ
+        tt = (tk + hk * theta[s - 1]) - T
+        q = tt + 4e-15 * max(1.0, abs(tt))
+        while p > 0 and t0[p - 1] > q:
+            p -= 1
+        while p < n and t0[p] <= q:
+            p += 1
+        hi = p - 1
+        tt = (tk + hk * theta[0]) - T
+        q = tt + 4e-15 * max(1.0, abs(tt))
+        while p > 0 and t0[p - 1] > q:
+            p -= 1
+        while p < n and t0[p] <= q:
+            p += 1
+        lo = p - 1
+        fast = lo >= 0 and hi - lo <= 1 and not t0[lo] > tt
+        if fast and bounded and _below(y0, F, t0, h, col, k, hi, T, 0.5 * mu):
+            if hi == lo:
+                continue  # every sample is on hi and below mu
+            # the first sample is on lo (t0_hi > its q); if the second's delayed time is at
+            # or after t0_hi, so are those after it (h_k >= 0: ascending): on hi, below mu
+            tt = (tk + hk * theta[1]) - T
+            if hk >= 0.0 and tt >= t0[hi]:
+                th = theta[0]
+                u = 1.0 - th
+                y = (0.0 + f6) * th
+                y = (y + f5) * u
+                y = (y + f4) * th
+                y = (y + f3) * u
+                y = (y + f2) * th
+                y = (y + f1) * u
+                y = (y + f0) * th
+                tt = (tk + hk * th) - T
+                if abs((y + yk) - _delayed(y0, F, col, lo, (tt - t0[lo]) / h[lo])) >= mu:
+                    return k * s, left[:n_left][::-1].copy()
+                continue
+        for jj in range(s):
+            tt = (tk + hk * theta[jj]) - T
+            ts[jj] = tt
+            qs[jj] = tt + 4e-15 * max(1.0, abs(tt))
+        if fast and hi > lo:
+            for jj in range(s):
+                if t0[hi] <= qs[jj] and t0[hi] > ts[jj]:
+                    fast = False
+        if fast and hi > lo and bounded and _below(y0, F, t0, h, col, k, hi, T, 0.5 * mu):
+            # every sample on hi is below mu: only those on lo (before hi's start) are
+            # evaluated, as below (the same operations), the last first
+            for jj in range(s - 1, -1, -1):
+                if t0[hi] <= qs[jj]:
+                    continue
+                th = theta[jj]
+                u = 1.0 - th
+                y = (0.0 + f6) * th
+                y = (y + f5) * u
+                y = (y + f4) * th
+                y = (y + f3) * u
+                y = (y + f2) * th
+                y = (y + f1) * u
+                y = (y + f0) * th
+                if abs((y + yk) - _delayed(y0, F, col, lo, (ts[jj] - t0[lo]) / h[lo])) >= mu:
+                    return k * s + jj, left[:n_left][::-1].copy()
+            continue
         for jj in range(s):
             th = theta[jj]
             u = 1.0 - th
@@ -688,26 +794,6 @@ def settling_scan(t0, h, y0, F, col, theta, T, mu, x_end, t_end, x_hist, constan
             y = (y + f1) * u
             y = (y + f0) * th
             xs[jj] = y + yk
-            tt = (tk + hk * th) - T
-            ts[jj] = tt
-            qs[jj] = tt + 4e-15 * max(1.0, abs(tt))
-        q = qs[s - 1]
-        while p > 0 and t0[p - 1] > q:
-            p -= 1
-        while p < n and t0[p] <= q:
-            p += 1
-        hi = p - 1
-        q = qs[0]
-        while p > 0 and t0[p - 1] > q:
-            p -= 1
-        while p < n and t0[p] <= q:
-            p += 1
-        lo = p - 1
-        fast = lo >= 0 and hi - lo <= 1 and not t0[lo] > ts[0]
-        if fast and hi > lo:
-            for jj in range(s):
-                if t0[hi] <= qs[jj] and t0[hi] > ts[jj]:
-                    fast = False
         if fast:
             a0, a1, a2, a3 = F[lo, 0, col], F[lo, 1, col], F[lo, 2, col], F[lo, 3, col]
             a4, a5, a6, ay = F[lo, 4, col], F[lo, 5, col], F[lo, 6, col], y0[lo, col]
