@@ -568,21 +568,72 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     ``y0`` with ``t0 >= t_from``. Returns ``(xmax, xmin, vmax, ok)``: the largest and smallest
     value of each ``xcols`` state, the largest ``|v|`` over the ``vcols`` states, and False if a
     time is before the steps or a value is NaN (then the caller computes them).
+
+    A sample is not evaluated when its step's enclosure (:func:`_enclosed`) lies strictly
+    inside the extremes of the steps' starts, which count as well: it can be neither the
+    largest nor the smallest value (nor a NaN), so the extremes are the same.
     """
     nx = xcols.shape[0]
+    nc = nx + vcols.shape[0]
     cols = np.concatenate((xcols, vcols))
     xmax = np.full(nx, -np.inf)
     xmin = np.full(nx, np.inf)
     vmax = -np.inf
-    out, before = dense_values(t0, h, y0, F, cols, tt)
-    n_t = tt.shape[0]
-    for m in range(n_t + t0.shape[0]):
-        if m < n_t and before[m]:
-            return xmax, xmin, vmax, False
-        if m >= n_t and not t0[m - n_t] >= t_from:
+    # the extremes of the steps' starts (NaN: none, and no sample is skipped)
+    top = np.full(nx, -np.inf)
+    bottom = np.full(nx, np.inf)
+    speed = -np.inf
+    clean = True
+    for r in range(t0.shape[0]):
+        if not t0[r] >= t_from:
             continue
-        for c in range(cols.shape[0]):
-            v = out[m, c] if m < n_t else y0[m - n_t, cols[c]]
+        for c in range(nc):
+            v = y0[r, cols[c]]
+            if np.isnan(v):
+                clean = False
+            elif c < nx:
+                top[c] = max(top[c], v)
+                bottom[c] = min(bottom[c], v)
+            else:
+                speed = max(speed, abs(v))
+    n = t0.shape[0]
+    p = 0
+    inside = False
+    last = -1
+    for m in range(tt.shape[0]):
+        # dense_values' step of tt[m] (locate's), written out
+        q = tt[m] + 4e-15 * max(1.0, abs(tt[m]))
+        if m == 0 or (p > 0 and t0[p - 1] > q):
+            p = _bisect(t0, q)
+        while p < n and t0[p] <= q:
+            p += 1
+        k = p - 1
+        if k >= 0 and t0[k] > tt[m]:
+            j = _bisect(t0, tt[m]) - 1
+            if j >= 0 and t0[j] == tt[m]:
+                k = j
+        if k < 0:
+            return xmax, xmin, vmax, False
+        if k != last:
+            last = k
+            inside = clean and _enclosed(y0, F, h, k, cols, nx, top, bottom, speed)
+        if inside:
+            continue
+        th = _theta(t0, h, k, tt[m])
+        for c in range(nc):
+            v = _nested(y0, F, k, cols[c], th)
+            if np.isnan(v):
+                return xmax, xmin, vmax, False
+            if c < nx:
+                xmax[c] = max(xmax[c], v)
+                xmin[c] = min(xmin[c], v)
+            else:
+                vmax = max(vmax, abs(v))
+    for r in range(t0.shape[0]):
+        if not t0[r] >= t_from:
+            continue
+        for c in range(nc):
+            v = y0[r, cols[c]]
             if np.isnan(v):
                 return xmax, xmin, vmax, False
             if c < nx:
@@ -591,6 +642,35 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
             else:
                 vmax = max(vmax, abs(v))
     return xmax, xmin, vmax, True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _enclosed(y0, F, h, k, cols, nx, top, bottom, speed):
+    """Whether every value of step ``k``'s nested forms lies strictly inside the extremes.
+
+    With ``th`` in [0, 1] (a step of positive length clips it there) the nested form is
+    ``y0 + sum_i F_i b_i`` with ``b_i = th^a (1 - th)^c`` in [0, 1], so it lies within
+    ``sum|F_i|`` of ``y0``, and its computed value within ``gamma_22 (|y0| + sum|F_i|)`` of
+    that (22 roundings of terms bounded by |y0| and |F_i|; ``64 u`` here, which covers the
+    rounding of these sums too): inside ``(bottom, top)`` for the ``nx`` first ``cols``,
+    below ``speed`` in magnitude for the others. False for a NaN. (The tighter enclosure by
+    each ``b_i``'s largest value skips ~15 % more steps but made the loop slower.)
+    """
+    if not h[k] > 0.0:
+        return False
+    for c in range(cols.shape[0]):
+        col = cols[c]
+        size = 0.0
+        for i in range(F.shape[1]):
+            size += abs(F[k, i, col])
+        mid = y0[k, col]
+        reach = size + 64.0 * _U * (abs(mid) + size)
+        if c < nx:
+            if not (mid + reach < top[c] and mid - reach > bottom[c]):
+                return False
+        elif not abs(mid) + reach < speed:
+            return False
+    return True
 
 
 @njit(cache=True, error_model="numpy")

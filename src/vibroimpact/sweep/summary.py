@@ -488,6 +488,10 @@ def _closest_compiled(
     )  # fmt: skip
     if steps.size == 0:
         return best, False
+    if not done.any() and bool(np.all(bound >= best)):
+        # no step needs its roots and none can hold a minimum below best: gap_verdict would
+        # find no minimum and ask for no more roots (the same (best, False))
+        return best, False
     rel = np.array(sorted(released), dtype=float)
     todo = done
     while True:  # twice at most: the second round's rows are all those below the best
