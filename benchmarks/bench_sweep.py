@@ -215,7 +215,8 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
     """CPU ms per point of the simulation and of the sweep's summary of it, on a sample.
 
     Returns (simulate ms, summary ms, the largest summary / simulate ratio of a point, the
-    summary's parts in ms per point). The parts are timed apart after the summary, on the same
+    summary's parts in ms per point), timed on a second pass over the sample (the first, untimed,
+    loads every kernel the points reach). The parts are timed apart after the summary, on the same
     run (its arrays in the cache as the summary leaves them): the settling time, the closest
     approach and grazing verdict, the amplitude and peak speed (with the window's sample
     times), and the classification with the stick fraction.
@@ -228,6 +229,14 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
     from vibroimpact.sweep import summary as sm
 
     sample = values[:: max(1, values.size // n_sample)]
+    # an untimed pass first: a kernel's first call in a process loads it from numba's cache
+    # (~1-4 ms), which would land on whichever point first takes its path
+    for v in sample:
+        m = model.replace(**{param: float(v)})
+        system = m.system()
+        t_end = (settings.transient_periods + settings.window) * system.period
+        traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
+        pt.summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
     t_sim = t_sum = 0.0
     worst = 0.0
     parts = dict.fromkeys(("settling", "closeness", "amplitude", "classification"), 0.0)

@@ -279,6 +279,47 @@ def gap_derivatives(g, bern5):
 
 
 @njit(cache=True, error_model="numpy")
+def root_spans(dc):
+    """Each row's highest and lowest nonzero coefficient (NaN counts as nonzero; -1: none).
+
+    As :mod:`vibroimpact.sweep.summary`'s ``_roots``: ``hi`` is ``width - 1 -
+    argmax(dc[r, ::-1] != 0)`` where a coefficient is nonzero, ``lo`` ``argmax(dc[r] != 0)``.
+    """
+    n, w = dc.shape
+    hi = np.full(n, -1, dtype=np.int64)
+    lo = np.zeros(n, dtype=np.int64)
+    for r in range(n):
+        for i in range(w):
+            if dc[r, i] != 0.0:
+                lo[r] = i
+                break
+        for i in range(w - 1, -1, -1):
+            if dc[r, i] != 0.0:
+                hi[r] = i
+                break
+    return hi, lo
+
+
+@njit(cache=True, error_model="numpy")
+def companions(dc, rows, low, top):
+    """The companion matrices ``numpy.roots`` builds for the rows ``rows`` of ``dc``.
+
+    The polynomial ``p = dc[r, low : top + 1][::-1]`` (descending): ones below the diagonal,
+    the first row ``-p[1:] / p[0]`` (numpy's negation, then its division), zeros elsewhere.
+    """
+    n = top - low
+    A = np.zeros((rows.shape[0], n, n))
+    for m in range(rows.shape[0]):
+        r = rows[m]
+        lead = dc[r, top]
+        for j in range(n):
+            A[m, 0, j] = -dc[r, top - 1 - j] / lead
+        for i in range(1, n):
+            A[m, i, i - 1] = 1.0
+    return A
+
+
+@njit(cache=True, error_model="numpy")
 def gap_minima(crit, g, ddc, t0, h, released):
     """analysis.grazing's tests of each critical point: the interior minima, gap >= 0.
 

@@ -401,17 +401,28 @@ def _roots(dc: np.ndarray) -> np.ndarray:
     """
     n_rows, width = dc.shape
     out = np.full((n_rows, width - 1), np.nan, dtype=complex)
-    nonzero = dc != 0.0
-    hi = np.where(nonzero.any(axis=1), width - 1 - np.argmax(nonzero[:, ::-1], axis=1), -1)
-    lo = np.argmax(nonzero, axis=1)
-    for top, low in {(int(a), int(b)) for a, b in zip(hi, lo, strict=True) if a >= 0}:
-        rows = np.nonzero((hi == top) & (lo == low))[0]
-        p = dc[rows][:, low : top + 1][:, ::-1]  # descending, no leading or trailing zeros
-        n = p.shape[1]
+    k = _kernels()
+    if k is not None:  # the same spans and matrices, without numpy's per-call overhead
+        hi, lo = k.root_spans(dc)
+    else:
+        nonzero = dc != 0.0
+        hi = np.where(nonzero.any(axis=1), width - 1 - np.argmax(nonzero[:, ::-1], axis=1), -1)
+        lo = np.argmax(nonzero, axis=1)
+    spans = {(a, b) for a, b in zip(hi.tolist(), lo.tolist(), strict=True) if a >= 0}
+    for top, low in spans:
+        if len(spans) == 1 and hi.min() >= 0:
+            rows = np.arange(n_rows)
+        else:
+            rows = np.nonzero((hi == top) & (lo == low))[0]
+        n = top - low + 1
         if n > 1:
-            A = np.zeros((rows.size, n - 1, n - 1))
-            A[:, np.arange(1, n - 1), np.arange(n - 2)] = 1.0
-            A[:, 0, :] = -p[:, 1:] / p[:, :1]
+            if k is not None:
+                A = k.companions(dc, rows, low, top)
+            else:
+                p = dc[rows][:, low : top + 1][:, ::-1]  # descending, no leading/trailing zeros
+                A = np.zeros((rows.size, n - 1, n - 1))
+                A[:, np.arange(1, n - 1), np.arange(n - 2)] = 1.0
+                A[:, 0, :] = -p[:, 1:] / p[:, :1]
             out[rows, : n - 1] = np.linalg.eigvals(A)
         out[rows, n - 1 : top] = 0.0
     return out
