@@ -22,9 +22,10 @@ point of the model's kind computes the first one itself before it forks, so that
 of this and every later pool do not each load the kernels again.
 
 Worker processes limit the BLAS and OpenMP thread pools to one thread (threadpoolctl): the
-parallelism is over points. Local workers forked by the pool inherit the limit from the parent,
-which holds it while it forks them; spawned ones, and Dask workers in other processes (under a
-nanny or not), set it at their first point.
+parallelism is over points. Local workers forked by the pool set it on the pools of the
+parent's scan, which they inherit, without starting an OpenBLAS thread pool (the parent's own
+pools are left alone); spawned ones, and Dask workers in other processes (under a nanny or
+not), scan and set it at their first point.
 """
 
 from __future__ import annotations
@@ -72,9 +73,9 @@ class SchedulerLostError(SweepInterruptedError):
 
 # --- worker processes ---------------------------------------------------------------------
 _PINNED_PID: int | None = None
-#: Set in the parent while it forks a pool's workers with its own pools limited to one thread
-#: (:func:`_forked_pinned`): a worker forked then inherits the limit and this flag.
-_FORKING_PINNED = False
+#: Set in the parent while it forks a pool's workers (:func:`_forking_pool`), after a scan of
+#: its thread pools (:func:`_controller`): a worker forked then inherits the scan and this flag.
+_FORKING_POOL = False
 
 
 def _pin_threads(origin: int | None = None) -> None:
@@ -83,9 +84,9 @@ def _pin_threads(origin: int | None = None) -> None:
     Only in a worker process: a local pool worker (a child process), or a Dask worker in
     another process than the one that submitted the point (``origin``, its pid), under a nanny
     or not. A Dask worker thread inside the user's own process leaves that process's pools
-    alone. A pool worker forked while the parent held the limit (:func:`_forked_pinned`)
-    inherited it: nothing to do (threadpoolctl's library scan and the limit cost a new worker
-    ~35 ms of CPU, most of it in its first BLAS call after the change).
+    alone. A pool worker forked by :func:`_forking_pool` sets the limit on the pools of the
+    parent's scan, which it inherited (:func:`_pin_forked`), without a scan of its own and
+    without starting the threads of an OpenBLAS pool; otherwise threadpoolctl scans and sets.
     """
     import multiprocessing
 
@@ -97,7 +98,7 @@ def _pin_threads(origin: int | None = None) -> None:
             return
     elif origin == os.getpid():
         return
-    if _FORKING_PINNED and origin is None:
+    if _FORKING_POOL and origin is None and _pin_forked():
         _PINNED_PID = os.getpid()
         return
     from threadpoolctl import threadpool_limits
@@ -106,30 +107,65 @@ def _pin_threads(origin: int | None = None) -> None:
     _PINNED_PID = os.getpid()
 
 
-@contextlib.contextmanager
-def _forked_pinned(ctx: Any) -> Iterator[None]:
-    """While the body forks workers, hold this process's BLAS / OpenMP pools at one thread.
+def _pin_forked() -> bool:
+    """Set the pools of the parent's scan to one thread in this forked worker; True if done.
 
-    The workers inherit the limit (the pools' thread counts are the libraries' globals) and a
-    flag saying so; the parent's own limits are restored afterwards. With the 'spawn' or
-    'forkserver' start methods nothing is inherited, and where the limit does not take here
-    (threadpoolctl lets only one thread of a process set OpenBLAS's pool): each worker pins
-    itself.
+    A fork ends an OpenBLAS (pthreads) pool in the parent (OpenBLAS's fork handler), and the
+    child starts without it; ``openblas_set_num_threads`` would start it again in the child
+    (its threads then spin ~0.1 s, 10-20 ms of CPU each, beside the points). So for such a
+    library the count the call sets (``blas_cpu_number``) is set directly, as the call sets it,
+    and the pool stays unstarted: with one thread OpenBLAS never starts it. Other libraries get
+    their own call. False (the caller asks threadpoolctl) where a library does not then report
+    one thread.
     """
-    global _FORKING_PINNED
-    if ctx.get_start_method() != "fork":
+    if not _CONTROLLER:
+        return False
+    libs = _CONTROLLER[0][1].lib_controllers
+    try:
+        for lib in libs:
+            if not _openblas_unstarted_to_one(lib):
+                lib.set_num_threads(1)
+        return all(lib.get_num_threads() == 1 for lib in libs)
+    except Exception:  # a library threadpoolctl knows and this shortcut does not
+        return False
+
+
+def _openblas_unstarted_to_one(lib: Any) -> bool:
+    """Set an OpenBLAS whose thread pool is not running to one thread; False if not one."""
+    import ctypes
+
+    if lib.internal_api != "openblas" or getattr(lib, "threading_layer", "") != "pthreads":
+        return False
+    try:
+        avail = ctypes.c_int.in_dll(lib.dynlib, "blas_server_avail")
+        count = ctypes.c_int.in_dll(lib.dynlib, "blas_cpu_number")
+    except (AttributeError, ValueError, OSError):
+        return False
+    if avail.value != 0:  # a running pool: openblas_set_num_threads is the way
+        return False
+    count.value = 1
+    return True
+
+
+@contextlib.contextmanager
+def _forking_pool(ctx: Any) -> Iterator[None]:
+    """While the body forks workers, they inherit a scan of this process's thread pools.
+
+    The parent's own pools are left as they are: setting a limit here and restoring it after
+    the forks would start the parent's OpenBLAS pools again at once (a fork ends them), and
+    their threads would spin beside the workers. Each worker sets its pools to one thread
+    (:func:`_pin_forked`). With the 'spawn' or 'forkserver' start methods nothing is inherited:
+    each worker scans and pins itself.
+    """
+    global _FORKING_POOL
+    if ctx.get_start_method() != "fork" or _controller() is None:
         yield
         return
-    controller = _controller()
-    if controller is None:
+    _FORKING_POOL = True
+    try:
         yield
-        return
-    with controller.limit(limits=1):
-        _FORKING_PINNED = all(lib["num_threads"] == 1 for lib in controller.info())
-        try:
-            yield
-        finally:
-            _FORKING_PINNED = False
+    finally:
+        _FORKING_POOL = False
 
 
 #: (len(sys.modules), ThreadpoolController) of this process's last scan (:func:`_controller`).
@@ -535,7 +571,7 @@ def run_processes(
     try:
         here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
         pending = _chunks(list(range(len(here), count)), workers)
-        with _forked_pinned(ctx):
+        with _forking_pool(ctx):
             first = [_compute_here(task) for task in here]
             for _ in range(workers):  # each computes while the next is forked
                 pool.append(_Worker(ctx))
