@@ -111,7 +111,14 @@ def main() -> None:
     eff = None
     if args.efficiency_n > 0:
         eff = efficiency(
-            model, args.param, values, args.efficiency_n, args.workers, settings, args.repeat
+            model,
+            args.param,
+            values,
+            args.efficiency_n,
+            args.workers,
+            settings,
+            args.repeat,
+            preset=args.preset,
         )
 
     counts = collections.Counter(str(c) for c in ds.classification.values)
@@ -191,6 +198,20 @@ def main() -> None:
                 f"{100 * hw['cpu']:.1f} %: {', '.join(f'{100 * r:.1f}' for r in hw['cpu_runs'])}"
                 f" %); the parallel efficiency against this ceiling: "
                 f"{100 * eff['against_ceiling']:.1f} %"
+            )
+        mb = eff["machine"]
+        if mb is not None:
+            print(
+                f"\nmachine bound: {mb['processes']} concurrent serial processes (independent, "
+                f"not forked; {mb['points']} points each, median of {len(mb['cpu_runs'])} "
+                f"interleaved rounds) spend {100 * mb['cpu']:.1f} % of the CPU per point of one "
+                f"alone ({', '.join(f'{100 * r:.1f}' for r in mb['cpu_runs'])} %; wall "
+                f"{100 * mb['wall']:.1f} %: {', '.join(f'{100 * r:.1f}' for r in mb['wall_runs'])}"
+                f" %); minor page faults per point alone / at once "
+                f"{', '.join(f'{a:.1f} / {b:.1f}' for a, b in mb['faults_per_point'])}; 1-min "
+                f"load {mb['load']:.1f}: the CPU ratio a sweep on {mb['processes']} processes "
+                f"can reach on this machine at this load (the sweep's: "
+                f"{100 * eff['cpu_efficiency']:.1f} %)"
             )
 
 
@@ -283,8 +304,12 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
     return 1e3 * t_sim / n, 1e3 * t_sum / n, worst, parts
 
 
-def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> dict:
-    """The sweep's parallel efficiency on ``workers`` local processes (module docstring)."""
+def efficiency(model, param, values, n_points, workers, settings, repeat=3, preset=None) -> dict:
+    """The sweep's parallel efficiency on ``workers`` local processes (module docstring).
+
+    With ``preset`` (the model's preset name) the machine's bound is measured as well
+    (:func:`machine_bound`, every other point, after the pairs).
+    """
     import statistics
 
     import vibroimpact as vi
@@ -332,6 +357,9 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
     a = time.perf_counter()
     _point_models(model, [(param, chosen)], settings.x0, settings.period)
     checks = time.perf_counter() - a
+    bound = None
+    if preset is not None and workers > 1:
+        bound = machine_bound(preset, param, chosen[::2], settings, workers, repeat)
     hw = None
     if ceilings:
         walls_ratio = [c["alone_wall_s"] / c["together_wall_s"] for c in ceilings]
@@ -350,6 +378,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3) -> d
         workers=workers,
         repeat=len(runs),
         ceiling=hw,
+        machine=bound,
         against_ceiling=None if hw is None else runs[k] / hw["wall"],
         runs=runs,
         serial_sum_s=serial_sums[k],
@@ -418,6 +447,111 @@ def ceiling(models, settings, workers: int) -> dict | None:
         alone_cpu_s=alone[1],
         together_wall_s=sum(w for w, _ in both) / len(both),
         together_cpu_s=sum(c for _, c in both) / len(both),
+    )
+
+
+_MACHINE_CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+import vibroimpact as vi
+from vibroimpact.sweep import DEFAULT_OPTIONS, SweepSettings
+from vibroimpact.sweep.point import compute_point
+
+spec = json.loads(sys.argv[1])
+model = vi.preset(spec["preset"])
+settings = SweepSettings(**spec["settings"])
+models = [model.replace(**{spec["param"]: v}) for v in spec["values"]]
+for i, m in enumerate(models[::10]):  # warm: the kernels loaded, not timed
+    compute_point(i, m, settings, DEFAULT_OPTIONS)
+print("ready", flush=True)
+for line in sys.stdin:
+    if line.strip() != "go":
+        break
+    r0 = resource.getrusage(resource.RUSAGE_SELF)
+    a, c = time.perf_counter(), time.process_time()
+    for i, m in enumerate(models):
+        compute_point(i, m, settings, DEFAULT_OPTIONS)
+    wall, cpu = time.perf_counter() - a, time.process_time() - c
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - r0.ru_minflt
+    print(json.dumps([wall, cpu, faults]), flush=True)
+"""
+
+
+def machine_bound(preset, param, values, settings, workers, repeat) -> dict | None:
+    """The machine's bound: ``workers`` independent serial processes at once against one alone.
+
+    ``workers`` Python processes are started (subprocess: not forked from this one, so no
+    page shared with a parent, no pool, no pickling, no sweep machinery), each loads the
+    kernels on a tenth of the points (not timed) and then, when told, computes every point of
+    ``values`` with ``compute_point``, one after the other. In each of ``repeat`` rounds one of
+    them computes alone and all of them compute at once, the order alternating. Returns the
+    median CPU per point alone over at once (the share of a point's CPU that two computing at
+    once cost each other: shared host cores, caches, memory bandwidth; a sweep on ``workers``
+    processes cannot do better on CPU), the same for the wall, each round's ratios and the
+    minor page faults per point (None without ``subprocess`` support or where a child fails).
+    """
+    import json
+    import statistics
+    import subprocess
+    import sys
+
+    keep = ("transient_periods", "periods_kept", "keep", "x0")
+    spec = dict(
+        preset=preset,
+        param=param,
+        values=[float(v) for v in values],
+        settings={k: getattr(settings, k) for k in keep},
+    )
+    spec["settings"]["x0"] = None if settings.x0 is None else list(settings.x0)
+    try:
+        procs = [
+            subprocess.Popen(
+                [sys.executable, "-c", _MACHINE_CHILD, json.dumps(spec)],
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                text=True,
+            )
+            for _ in range(workers)
+        ]
+    except OSError:
+        return None
+    try:
+        if any(p.stdout.readline().strip() != "ready" for p in procs):
+            return None
+
+        def run(ps):
+            for p in ps:
+                p.stdin.write("go\n")
+                p.stdin.flush()
+            return [json.loads(p.stdout.readline()) for p in ps]
+
+        cpu_runs, wall_runs, faults = [], [], []
+        for r in range(max(1, repeat)):
+            got = {}
+            for kind in ("alone", "together") if r % 2 == 0 else ("together", "alone"):
+                got[kind] = run([procs[r % workers]] if kind == "alone" else procs)
+            alone, together = got["alone"][0], got["together"]
+            cpu_runs.append(alone[1] / statistics.mean(x[1] for x in together))
+            wall_runs.append(alone[0] / statistics.mean(x[0] for x in together))
+            faults.append((alone[2], statistics.mean(x[2] for x in together)))
+    except (OSError, ValueError):
+        return None
+    finally:
+        for p in procs:
+            with __import__("contextlib").suppress(OSError):
+                p.stdin.write("stop\n")
+                p.stdin.flush()
+            p.wait()
+    n = len(spec["values"])
+    return dict(
+        points=n,
+        processes=workers,
+        cpu=statistics.median(cpu_runs),
+        wall=statistics.median(wall_runs),
+        cpu_runs=cpu_runs,
+        wall_runs=wall_runs,
+        faults_per_point=[(a / n, b / n) for a, b in faults],
+        load=load_average(),
     )
 
 
