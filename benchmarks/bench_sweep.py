@@ -48,6 +48,13 @@ Two processes computing at once can each run slower than one alone (on a VM's vC
 host core, its caches or its memory bandwidth); the ratio of the walls is the most any sweep can
 reach here, and the efficiency is printed against it as well (median of the rounds).
 
+The machine's bound, after the rounds (:func:`machine_bound`): two (``--workers``) independent
+processes started by ``subprocess`` (not forked: no page shared with a parent), each loading the
+kernels first, compute every other point of the sample, one alone and both at once, in
+``--repeat`` interleaved rounds. Two busy vCPUs of a VM can each spend more CPU on the same
+point than one; the CPU per point alone over at once is the CPU ratio a sweep on two processes
+can reach on this machine at that load (printed with the load and the page faults per point).
+
 Prints a markdown table header and one row, then the efficiency line.
 """
 
