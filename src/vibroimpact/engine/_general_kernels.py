@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "3ff6b5cbbdad0aa9595645ef0e7e3dc2fa51484e08a0639fef2da9f57be54810"
+DEPENDENCY_HASH = "d54dc33e351afedcc409ab12e40f656681d0a835fca637079e3d0148d247d7ca"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -1091,7 +1091,7 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             status = ST_REJECTED
             break
         t_min = 1e-14 * max(1.0, abs(t))
-        t_stop = _next_stop(t, t_end, heap, nbh, no_kicks, np.int64(0), tau)
+        t_stop = _next_stop(t, t_end, heap, nbh, no_kicks, np.int64(0))
         h = min(h, h_rest if st[_NREST] > 0 else h_max)
         h_proposed = h
         hit_stop = False

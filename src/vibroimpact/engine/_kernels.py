@@ -119,7 +119,7 @@ def njit(**options):
 #: tests/unit/test_engine_structure.py; updating it after such a change edits this file, and
 #: numba recompiles every kernel.
 DEPENDENCIES = ("chatter.py", "codes.py", "dynamics.py", "tableau.py")
-DEPENDENCY_HASH = "ca41fa6192e00959efac762b3ce7307d4c3314d606580c317d75087787965cea"
+DEPENDENCY_HASH = "f009f3768fc88862f8b4aad95d5b41c10a2a801ced915615b4dcd1d3db7f98d6"
 
 
 def dependency_hash() -> str:
@@ -523,12 +523,14 @@ def _rhs(out, t, y, side, MD, omega, T, delayed, t0, hs, Y0, FF, nhist, y_hist, 
             mcv = mcv + MD[i, k] * y[n + k]
             mkx = mkx + MD[i, n + k] * y[k]
         a = a - mcv - mkx
-        if delayed:
-            gx = MD[i, 2 * n] * yd[0]
-            gv = MD[i, 3 * n] * yd[n]
-            for k in range(1, n):
-                gx = gx + MD[i, 2 * n + k] * yd[k]
-                gv = gv + MD[i, 3 * n + k] * yd[n + k]
+        if delayed:  # dynamics.delayed_matvec: the terms of the nonzero coefficients only
+            gx = -0.0
+            gv = -0.0
+            for k in range(n):
+                if MD[i, 2 * n + k] != 0.0:
+                    gx = gx + MD[i, 2 * n + k] * yd[k]
+                if MD[i, 3 * n + k] != 0.0:
+                    gv = gv + MD[i, 3 * n + k] * yd[n + k]
             a = a + gx + gv
         out[n + i] = a
     for i in range(n):
@@ -656,6 +658,16 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     t0, hs, Y0, FF, nhist, y_hist = hist
     dim = y.shape[0]
     n = MD.shape[0]
+    # bit c: component c of the delayed state has a nonzero coefficient (MGx, MGv); the lookups
+    # evaluate only those (dynamics.delayed_matvec reads no other)
+    need = 0
+    if delayed:
+        for k in range(n):
+            for i in range(n):
+                if MD[i, 2 * n + k] != 0.0:
+                    need |= 1 << k
+                if MD[i, 3 * n + k] != 0.0:
+                    need |= 1 << (n + k)
     err = 0.0
     if part == 1:
         lo = _NS + 1
@@ -684,9 +696,12 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                 wt = omega * (t + C[s] * h)
                 cw_ = math.cos(wt)
                 sw_ = math.sin(wt)
-            for c in range(dim):  # _lincomb(ys, A, s, K, s, dim), then y + h ys
+            i1 = 1  # tableau.terms(A[s, :s]): the leading zeros after A[s, 0] are skipped
+            while i1 < s and A[s, i1] == 0.0:
+                i1 += 1
+            for c in range(dim):  # _lincomb(ys, A, s, K, s, dim) on those terms, y + h ys
                 acc = A[s, 0] * K[0, c]
-                for i in range(1, s):
+                for i in range(i1, s):
                     acc = acc + A[s, i] * K[i, c]
                 ys[c] = y[c] + h * acc
             ts = t + C[s] * h
@@ -696,7 +711,8 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                     # the same time and side as the stage before (DOP853's stages 11 and 12:
                     # t + h from the left): its lookup, kept in this stage's row of K
                     for c in range(dim):
-                        yd[c] = K[s, c]
+                        if (need >> c) & 1:
+                            yd[c] = K[s, c]
                 else:
                     x = ts - T
                     side = SIDE[s]
@@ -719,6 +735,8 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                         if th > 1.0:
                             th = 1.0
                         for c in range(dim):
+                            if not (need >> c) & 1:
+                                continue
                             acc = 0.0
                             for i in range(_NP - 1, -1, -1):
                                 acc = acc + FF[k, i, c]
@@ -729,10 +747,11 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                             yd[c] = acc + Y0[k, c]
                 if s + 1 < hi and C[s + 1] == C[s] and SIDE[s + 1] == SIDE[s]:
                     for c in range(dim):  # row s + 1 is written only at its stage's end
-                        K[s + 1, c] = yd[c]
-                for i in range(n):
-                    yd[i] = ys[i] - yd[i]
-                    yd[n + i] = ys[n + i] - yd[n + i]
+                        if (need >> c) & 1:
+                            K[s + 1, c] = yd[c]
+                for c in range(dim):
+                    if (need >> c) & 1:
+                        yd[c] = ys[c] - yd[c]
             for i in range(n):
                 a = MD[i, 4 * n] * cw_ + MD[i, 4 * n + 1] * sw_
                 mcv = MD[i, 0] * ys[n]
@@ -741,12 +760,14 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
                     mcv = mcv + MD[i, k2] * ys[n + k2]
                     mkx = mkx + MD[i, n + k2] * ys[k2]
                 a = a - mcv - mkx
-                if delayed:
-                    gx = MD[i, 2 * n] * yd[0]
-                    gv = MD[i, 3 * n] * yd[n]
-                    for k2 in range(1, n):
-                        gx = gx + MD[i, 2 * n + k2] * yd[k2]
-                        gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
+                if delayed:  # dynamics.delayed_matvec: the nonzero coefficients' terms
+                    gx = -0.0
+                    gv = -0.0
+                    for k2 in range(n):
+                        if MD[i, 2 * n + k2] != 0.0:
+                            gx = gx + MD[i, 2 * n + k2] * yd[k2]
+                        if MD[i, 3 * n + k2] != 0.0:
+                            gv = gv + MD[i, 3 * n + k2] * yd[n + k2]
                     a = a + gx + gv
                 K[s, n + i] = a
             for i in range(n):
@@ -762,10 +783,16 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
             y_new[c] = ys[c]
         e5 = 0.0
         e3 = 0.0
+        i1 = 1  # tableau.error_terms: E5's and E3's zeros after the first and at the end skipped
+        while i1 < _NS + 1 and E5[i1] == 0.0 and E3[i1] == 0.0:
+            i1 += 1
+        i2 = _NS + 1
+        while i2 > i1 and E5[i2 - 1] == 0.0 and E3[i2 - 1] == 0.0:
+            i2 -= 1
         for c in range(dim):
             a5 = E5[0] * K[0, c]
             a3 = E3[0] * K[0, c]
-            for i in range(1, _NS + 1):
+            for i in range(i1, i2):
                 a5 = a5 + E5[i] * K[i, c]
                 a3 = a3 + E3[i] * K[i, c]
             sc = atol + rtol * max(abs(y[c]), abs(y_new[c]))
@@ -790,10 +817,15 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
         F[0, c] = dy
         F[1, c] = h * K[0, c] - dy
         F[2, c] = 2.0 * dy - h * (K[_NS, c] + K[0, c])
+    i1 = 1  # tableau.dense_terms: the columns of D zero in every row after the first skipped
+    while i1 < _NX and D[0, i1] == 0.0 and D[1, i1] == 0.0 and D[2, i1] == 0.0 and D[3, i1] == 0.0:
+        i1 += 1
     for r in range(4):
-        _lincomb(ys, D, r, K, _NX, dim)
-        for c in range(dim):
-            F[3 + r, c] = h * ys[c]
+        for c in range(dim):  # _lincomb(ys, D, r, K, _NX, dim) on those terms
+            acc = D[r, 0] * K[0, c]
+            for i in range(i1, _NX):
+                acc = acc + D[r, i] * K[i, c]
+            F[3 + r, c] = h * acc
     return err
 
 

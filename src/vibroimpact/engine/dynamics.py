@@ -29,6 +29,7 @@ __all__ = [
     "MAX_MODES",
     "forcing_phase",
     "stage_forcing",
+    "delayed_matvec",
 ]
 
 #: the most contact modes the compiled engine tabulates (a system with more than 29 stops gets
@@ -123,6 +124,34 @@ def stage_forcing(
         )
     )
     return ca * cb - sa * sb, sa * cb + ca * sb
+
+
+def delayed_matvec(M: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """M d for the delayed coupling (MGx or MGv), each row summed over its nonzero entries.
+
+    Row i is -0.0 + M[i, k] d[k] + ... over the k with M[i, k] != 0, left to right (-0.0 is
+    the identity of the addition: the sum of those products, the first one exact). The terms
+    of the zero coefficients are left out, so the components of the delayed state that no
+    nonzero coefficient multiplies are never read: the kernels' stages do not look them up
+    (``_kernels.rk_step_dense``; DOF 2's velocity only in the paper's 2-DOF model). Beside
+    :func:`.arith.matvec` this differs only where a row's sum is a zero (its sign) and
+    where a left-out term would be non-finite.
+
+    Parameters
+    ----------
+    M : ndarray, shape (n, n)
+        The coefficients.
+    d : ndarray, shape (n,)
+        The differences x - x(t - T) (or of the velocities).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    with np.errstate(invalid="ignore", over="ignore"):
+        terms = np.where(M != 0.0, M * d[None, :], -0.0)
+    return np.add.accumulate(np.concatenate([np.full((M.shape[0], 1), -0.0), terms], axis=1),
+                             axis=1)[:, -1]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -253,7 +282,7 @@ class Dynamics:
         a = self.fc * cw + self.fs * sw
         a = a - matvec(self.MC, v) - matvec(self.MK, x)
         if loop:
-            a = a + matvec(self.MGx, x - xd) + matvec(self.MGv, v - vd)
+            a = a + delayed_matvec(self.MGx, x - xd) + delayed_matvec(self.MGv, v - vd)
         for e in range(len(self.fric)):
             if e not in mode.stuck:
                 a = a - (self.f[e] * mode.slip[e]) * self.MW[e]

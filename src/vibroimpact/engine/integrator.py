@@ -434,18 +434,20 @@ class _Integrator:
         """The stages lo .. hi - 1 of the step from (t, y) with length h, into K."""
         phase = self.phase(t, h)
         for s in range(lo, hi):
-            ys = y + h * lincomb(_A[s, :s], K[:s])
+            terms = tb.STAGE_TERMS[s]  # the zero coefficients after the first left out
+            ys = y + h * lincomb(_A[s, terms], K[terms])
             K[s] = self.f(t + _C[s] * h, ys, _SIDE[s], self.stage_forcing(phase, h, s))
 
     def rk_step(self, t: float, y: np.ndarray, f0: np.ndarray, h: float):
         K = np.empty((_NX, y.size))
         K[0] = f0
         self.stages(t, y, h, K, 1, _NS)
-        y_new = y + h * lincomb(_B, K[:_NS])
+        y_new = y + h * lincomb(_B[tb.B_TERMS], K[tb.B_TERMS])
         K[_NS] = self.f(t + h, y_new, -1, self.stage_forcing(self.phase(t, h), h, _NS))
         scale = self.opt.atol + self.opt.rtol * np.maximum(np.abs(y), np.abs(y_new))
-        err5 = lincomb(_E5, K[: _NS + 1]) / scale
-        err3 = lincomb(_E3, K[: _NS + 1]) / scale
+        et = tb.ERROR_TERMS
+        err5 = lincomb(_E5[et], K[et]) / scale
+        err3 = lincomb(_E3[et], K[et]) / scale
         e5 = sumsq(err5)
         e3 = sumsq(err3)
         if e5 == 0.0 and e3 == 0.0:
@@ -461,7 +463,7 @@ class _Integrator:
         F[0] = dy
         F[1] = h * K[0] - dy
         F[2] = 2.0 * dy - h * (K[_NS] + K[0])
-        F[3:] = h * lincomb_rows(_D, K)
+        F[3:] = h * lincomb_rows(_D[:, tb.DENSE_TERMS], K[tb.DENSE_TERMS])
         return F
 
     def sliver_step(self, t: float, y: np.ndarray, f0: np.ndarray, h: float):

@@ -33,6 +33,10 @@ __all__ = [
     "PHASE_RANGE",
     "COS_TAYLOR",
     "SIN_TAYLOR",
+    "STAGE_TERMS",
+    "B_TERMS",
+    "ERROR_TERMS",
+    "DENSE_TERMS",
 ]
 
 N_STAGES: int = _d.N_STAGES  # 12 stages for the step
@@ -77,3 +81,38 @@ COS_TAYLOR = tuple((-1) ** k / math.factorial(2 * k) for k in range(1, 9))
 #: (-1)^k / (2k + 1)!, k = 1 .. 8: sin b to b^17; the first term left out, b^19 / 19!, is below
 #: 1.3e-19 on |b| <= 0.8 (b^17 / 17! itself is up to 6.3e-17, 0.57 of 2^-53: it is needed)
 SIN_TAYLOR = tuple((-1) ** k / math.factorial(2 * k + 1) for k in range(1, 9))
+
+
+def _span(rows: np.ndarray, trailing: bool = True) -> np.ndarray:
+    """The terms a sum with the coefficient rows ``rows`` (p, m) takes: 0, then lo .. hi - 1.
+
+    lo is the first column after 0 that is nonzero in some row, hi the end of the last such
+    column (m if not ``trailing``): the zero coefficients between column 0 and lo and after
+    hi - 1 are left out. With a nonzero first coefficient a sum without the terms 0 * K[i]
+    has the same value, to the sign of a zero result (the sum of the terms kept: it does not
+    depend on the K[i] left out); a zero inside the span stays a term. The kernels find the
+    same span by scanning the coefficients (``_kernels.rk_step_dense``).
+    """
+    m = rows.shape[1]
+    lo = 1
+    while lo < m and not rows[:, lo].any():
+        lo += 1
+    hi = m
+    while trailing and hi > lo and not rows[:, hi - 1].any():
+        hi -= 1
+    return np.concatenate([[0], np.arange(lo, hi)]).astype(np.intp)
+
+
+#: the terms of stage s's sum A[s, :s] K[:s], s >= 1: the leading zeros after A[s, 0] left out
+#: (DOP853's k2 .. k5 in the later stages: 87 terms instead of 120 over the 15 sums)
+STAGE_TERMS = (np.zeros(0, np.intp),) + tuple(
+    _span(A[s : s + 1, :s], trailing=False) for s in range(1, A.shape[0])
+)
+#: the terms of y_new = y + h B K[:12] (B is A[12, :12]: the kernels take y_new from stage 12)
+B_TERMS = _span(B[None, :], trailing=False)
+#: the terms of the error estimates E5 K[:13] and E3 K[:13] (one span for both)
+ERROR_TERMS = _span(np.vstack([E5, E3]))
+#: the terms of the dense-output rows D K[:16] (one span for the four rows; no trailing skip)
+DENSE_TERMS = _span(D, trailing=False)
+for _a in (*STAGE_TERMS, B_TERMS, ERROR_TERMS, DENSE_TERMS):
+    _a.setflags(write=False)
