@@ -1091,7 +1091,7 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
             status = ST_REJECTED
             break
         t_min = 1e-14 * max(1.0, abs(t))
-        t_stop = _next_stop(t, t_end, heap, nbh, no_kicks, np.int64(0))
+        t_stop = _next_stop(t, t_end, heap, nbh, no_kicks, np.int64(0), tau)
         h = min(h, h_rest if st[_NREST] > 0 else h_max)
         h_proposed = h
         hit_stop = False
