@@ -161,16 +161,57 @@ import vibroimpact as vi
 from vibroimpact.engine import _kernels as K, precompile as pc
 tr = vi.simulate(vi.preset("paper-1dof", q=-0.01), 60.0, engine="compiled")
 hits = {n: sum(d._cache_hits.values()) for n, d in pc._dispatchers(K).items()}
-cached = {}
+cached, kinds = {}, {}
 for n, d in pc._dispatchers(K).items():
-    cached[n] = sorted(str(key[0]) for key in d._cache._cache_file._load_index())
+    index = d._cache._cache_file._load_index()
+    cached[n] = sorted(str(key[0]) for key in index)
+    kinds[n] = sorted({d._cache._cache_file.load(key)[0][1] for key in index})
 np.savez(sys.argv[1], t0=tr.t0, h=tr.h, y0=tr.y0, F=tr.F, imp=tr.impacts.t)
-print(json.dumps({"hits": hits, "cached": cached, "engine": tr.info["engine"]}))
+print(json.dumps({"hits": hits, "cached": cached, "kinds": kinds, "engine": tr.info["engine"]}))
+"""
+
+#: A later process with the cold start's cache: a new function calling a helper, and the
+#: kernel's run loaded from the cache. (``kern``, not ``K``: test_kernel_wrappers.py takes
+#: ``K.name(`` for a call from Python, and this helper is called from compiled code.)
+LATER = """
+import json, sys
+import numba
+import numpy as np
+import vibroimpact as vi
+from vibroimpact.engine import _kernels as kern
+
+@numba.njit
+def probe(masks, mask):
+    return kern._slot_of(masks, mask)
+
+tr = vi.simulate(vi.preset("paper-1dof", q=-0.01), 60.0, engine="compiled")
+masks = np.array([1, 4, 6], dtype=np.int64)
+hits = {"run": sum(kern.run._cache_hits.values())}
+print(json.dumps({"probe": [probe(masks, 4), probe(masks, 5)], "hits": hits, "h": tr.h.tolist()}))
 """
 
 
+@pytest.fixture(scope="module")
+def cold_start(tmp_path_factory):
+    """A split cold start in a fresh process: its cache directory, report and run."""
+    tmp = tmp_path_factory.mktemp("cold")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(NUMBA_CACHE_DIR=str(tmp / "cache"), VIBROIMPACT_COMPILE_WORKERS="2")
+    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
+    out = tmp / "cold.npz"
+    res = subprocess.run(
+        [sys.executable, "-c", COLD, str(out)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=1200,
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    return env, json.loads(res.stdout.strip().splitlines()[-1]), np.load(out)
+
+
 @pytest.mark.slow
-def test_a_split_cold_start_gives_the_warm_run_to_the_bit(tmp_path):
+def test_a_split_cold_start_gives_the_warm_run_to_the_bit(cold_start):
     """A cold start with the split: the run of warm kernels and of the Python engine, bitwise.
 
     In a fresh process with an empty NUMBA_CACHE_DIR and two workers: the parent must have
@@ -182,19 +223,7 @@ def test_a_split_cold_start_gives_the_warm_run_to_the_bit(tmp_path):
     """
     import vibroimpact as vi
 
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env.update(NUMBA_CACHE_DIR=str(tmp_path / "cache"), VIBROIMPACT_COMPILE_WORKERS="2")
-    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p)
-    out = tmp_path / "cold.npz"
-    res = subprocess.run(
-        [sys.executable, "-c", COLD, str(out)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=1200,
-    )
-    assert res.returncode == 0, res.stderr[-3000:]
-    info = json.loads(res.stdout.strip().splitlines()[-1])
+    _, info, cold = cold_start
     assert info["engine"] == "compiled"
     assert sum(info["hits"].values()) >= 1, info["hits"]
     expected = {}
@@ -202,13 +231,46 @@ def test_a_split_cold_start_gives_the_warm_run_to_the_bit(tmp_path):
         expected.setdefault(f["name"], []).append(f["signature"])
     got = {n: s for n, s in info["cached"].items() if s}
     assert got == {n: sorted(s) for n, s in expected.items()}
-    cold = np.load(out)
     preset = vi.preset("paper-1dof", q=-0.01)
     for engine in ("compiled", "python"):
         tr = vi.simulate(preset, 60.0, engine=engine)
         for name, a in (("t0", tr.t0), ("h", tr.h), ("y0", tr.y0), ("F", tr.F)):
             np.testing.assert_array_equal(cold[name], a, err_msg=f"{engine} {name}")
         np.testing.assert_array_equal(cold["imp"], tr.impacts.t, err_msg=engine)
+
+
+@pytest.mark.slow
+def test_helpers_only_compiled_code_calls_are_cached_without_machine_code(cold_start):
+    """The cold start caches the helpers without a CPython wrapper as LLVM IR only.
+
+    numba's "bitcode" cache entries for them, its "object" entries (machine code) for ``run``
+    and the functions called from Python. A later process loads ``run`` from that cache and
+    gives the cold start's run to the bit, and compiles a new function calling a helper (numba
+    emits machine code for a helper loaded as IR then): the binary search of ``_slot_of``
+    finds mode 4 at index 1 of (1, 4, 6) and mode 5 nowhere (-1).
+    """
+    env, info, cold = cold_start
+    k = _kernels()
+    names = pc._helper_names(k)
+    lean = {n for n, d in pc._dispatchers(k).items() if d.py_func.__qualname__ in names}
+    kinds = {n: k for n, k in info["kinds"].items() if k}
+    assert {n for n, k in kinds.items() if k == ["bitcode"]} == lean & set(kinds)
+    assert {n for n, k in kinds.items() if k == ["object"]} == set(kinds) - lean
+    assert "run" in kinds and "_rhs" in lean & set(kinds)
+    res = subprocess.run(
+        [sys.executable, "-c", LATER], env=env, capture_output=True, text=True, timeout=600
+    )
+    assert res.returncode == 0, res.stderr[-3000:]
+    later = json.loads(res.stdout.strip().splitlines()[-1])
+    assert later["probe"] == [1, -1]
+    assert later["hits"]["run"] == 1, later["hits"]
+    np.testing.assert_array_equal(np.array(later["h"]), cold["h"])
+
+
+def _kernels():
+    from vibroimpact.engine import _kernels
+
+    return _kernels
 
 
 def test_the_compile_levels_read_from_the_environment(monkeypatch):

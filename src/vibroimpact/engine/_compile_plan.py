@@ -5,28 +5,28 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.047,
+ "child_start": 1.151,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.367
+   "seconds": 0.427
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.358
+   "seconds": 0.405
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.146
+   "seconds": 0.207
   },
   {
    "key": "_window_push",
@@ -35,7 +35,7 @@ PLAN = {
    "callees": [
     "_grow2"
    ],
-   "seconds": 0.178
+   "seconds": 0.195
   },
   {
    "key": "_add_impact_jump",
@@ -44,35 +44,35 @@ PLAN = {
    "callees": [
     "_window_push"
    ],
-   "seconds": 0.234
+   "seconds": 0.246
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.076
+   "seconds": 0.096
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.271
+   "seconds": 0.334
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.99
+   "seconds": 1.252
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.092
+   "seconds": 0.102
   },
   {
    "key": "_contact",
@@ -81,7 +81,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.132
+   "seconds": 0.113
   },
   {
    "key": "lam_at",
@@ -92,7 +92,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.37
+   "seconds": 0.339
   },
   {
    "key": "_set_mask",
@@ -101,14 +101,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.048
+   "seconds": 0.053
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.059
+   "seconds": 0.092
   },
   {
    "key": "_row_add",
@@ -118,7 +118,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.135
+   "seconds": 0.17
   },
   {
    "key": "_flush",
@@ -127,7 +127,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.175
+   "seconds": 0.221
   },
   {
    "key": "_event",
@@ -137,7 +137,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.14
+   "seconds": 0.129
   },
   {
    "key": "_stick_slip",
@@ -150,14 +150,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.827
+   "seconds": 0.848
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.67
+   "seconds": 0.954
   },
   {
    "key": "_set_loop",
@@ -167,7 +167,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.309
+   "seconds": 0.403
   },
   {
    "key": "_leave",
@@ -176,21 +176,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.046
+   "seconds": 0.06
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.176
+   "seconds": 0.229
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.281
+   "seconds": 0.359
   },
   {
    "key": "_settle",
@@ -206,7 +206,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.95
+   "seconds": 1.043
   },
   {
    "key": "rhs",
@@ -217,7 +217,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.355
+   "seconds": 0.587
   },
   {
    "key": "initial_step",
@@ -226,14 +226,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.585
+   "seconds": 0.702
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.381
+   "seconds": 0.618
   },
   {
    "key": "rk_step_dense",
@@ -243,21 +243,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.276
+   "seconds": 3.733
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.064
+   "seconds": 0.104
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.224
+   "seconds": 0.284
   },
   {
    "key": "_positive",
@@ -266,7 +266,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.238
+   "seconds": 0.294
   },
   {
    "key": "_search_route",
@@ -275,14 +275,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.566
+   "seconds": 0.972
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.399
+   "seconds": 0.644
   },
   {
    "key": "_critical_points",
@@ -291,14 +291,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.287
+   "seconds": 0.48
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.549
+   "seconds": 0.825
   },
   {
    "key": "_first_impact_w",
@@ -309,7 +309,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.687
+   "seconds": 1.149
   },
   {
    "key": "_event_g",
@@ -319,7 +319,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.789
+   "seconds": 0.921
   },
   {
    "key": "brentq_event",
@@ -328,7 +328,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.906
+   "seconds": 0.946
   },
   {
    "key": "_scan",
@@ -338,7 +338,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.639
+   "seconds": 0.546
   },
   {
    "key": "_release_g",
@@ -347,7 +347,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.426
+   "seconds": 0.378
   },
   {
    "key": "brentq_release",
@@ -356,7 +356,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.794
+   "seconds": 0.987
   },
   {
    "key": "_first_release",
@@ -366,7 +366,7 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.525
+   "seconds": 0.489
   },
   {
    "key": "brentq_gap",
@@ -375,7 +375,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.844
+   "seconds": 1.006
   },
   {
    "key": "refine_impact",
@@ -385,14 +385,14 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 0.972
+   "seconds": 1.151
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.181
+   "seconds": 0.289
   },
   {
    "key": "step_to_event",
@@ -404,7 +404,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.885
+   "seconds": 0.726
   },
   {
    "key": "_update_supervisor",
@@ -414,7 +414,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.661
+   "seconds": 0.589
   },
   {
    "key": "_event_put#0",
@@ -423,14 +423,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.061
+   "seconds": 0.084
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.082
+   "seconds": 0.107
   },
   {
    "key": "_impact_law",
@@ -439,14 +439,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.097
+   "seconds": 0.14
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.062
+   "seconds": 0.082
   },
   {
    "key": "_accumulation_point",
@@ -455,7 +455,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.11
+   "seconds": 0.155
   },
   {
    "key": "_event_put#1",
@@ -464,7 +464,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.046
+   "seconds": 0.064
   },
   {
    "key": "_impact_rest",
@@ -476,14 +476,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.665
+   "seconds": 0.837
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.092
+   "seconds": 0.136
   },
   {
    "key": "at_impact",
@@ -496,14 +496,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.505
+   "seconds": 0.479
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.196
+   "seconds": 0.335
   },
   {
    "key": "_slip_jumped",
@@ -513,7 +513,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.28
+   "seconds": 0.425
   },
   {
    "key": "_impact",
@@ -525,7 +525,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.653
+   "seconds": 0.823
   },
   {
    "key": "at_event",
@@ -546,7 +546,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.511
+   "seconds": 1.736
   },
   {
    "key": "at_stop",
@@ -560,7 +560,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.27
+   "seconds": 1.598
   },
   {
    "key": "finish",
@@ -569,7 +569,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.286
+   "seconds": 0.438
   },
   {
    "key": "run",
@@ -601,7 +601,7 @@ PLAN = {
     "rk_step_dense",
     "step_to_event"
    ],
-   "seconds": 7.358
+   "seconds": 11.215
   }
  ]
 }

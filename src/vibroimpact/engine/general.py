@@ -20,6 +20,7 @@ the step: give it when a release or an event may hide inside a long step.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
 import importlib.util
@@ -108,6 +109,20 @@ def compiled_kernels() -> Any:
     from . import _general_kernels
 
     return _general_kernels
+
+
+def _first_compile(k: Any) -> Any:
+    """The context of a call of ``k.run``: :func:`.precompile.first_compile` before its first.
+
+    The general kernel's first compile (from an empty cache) with Python's collector relaxed
+    and no machine code for the helpers only compiled code calls (docs/engine.md, "The first
+    compile"); a no-op once ``run`` has a compiled or loaded version in this process.
+    """
+    if k.run.overloads:
+        return contextlib.nullcontext()
+    from . import _kernels, precompile
+
+    return precompile.first_compile(k, _kernels)
 
 
 @functools.cache
@@ -625,7 +640,7 @@ def simulate_general(
         try:
             k = compiled_kernels()
             callbacks = (code.rhs, code.surfaces, code.jump)
-            with signals_deferred(), warnings.catch_warnings():
+            with signals_deferred(), warnings.catch_warnings(), _first_compile(k):
                 # numba calls first-class function types experimental; the kernels' tests
                 # pin what they do
                 warnings.filterwarnings("ignore", message="First-class function type")

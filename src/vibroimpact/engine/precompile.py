@@ -168,7 +168,7 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with _gc_relaxed():
+            with _gc_relaxed(), _no_helper_machine_code(kernels):
                 try:
                     _compile_helpers(kernels, workers())
                 except Exception:  # the split only saves time: numba compiles what is missing
@@ -206,6 +206,95 @@ def _gc_relaxed():
         yield
     finally:
         gc.set_threshold(*saved)
+
+
+def _helper_names(*modules: Any) -> frozenset:
+    """The qualified names (numba's library names) of the functions only compiled code calls.
+
+    The dispatchers of ``modules`` without a CPython wrapper, less any name that one of them
+    with a wrapper also has (a library is known by its name only, and a function called from
+    Python needs its machine code).
+    """
+    disps = [d for m in modules for d in _dispatchers(m).values()]
+    wrapped = {
+        d.py_func.__qualname__ for d in disps if not d.targetoptions.get("no_cpython_wrapper")
+    }
+    return (
+        frozenset(
+            d.py_func.__qualname__ for d in disps if d.targetoptions.get("no_cpython_wrapper")
+        )
+        - wrapped
+    )
+
+
+@contextlib.contextmanager
+def first_compile(*modules: Any):
+    """The first compile of kernels in ``modules``: no full collections, no helper machine code.
+
+    :func:`_gc_relaxed` and :func:`_no_helper_machine_code` together (the general engine's
+    first compile uses it: ``general.simulate_general``).
+    """
+    with _gc_relaxed(), _no_helper_machine_code(*modules):
+        yield
+
+
+@contextlib.contextmanager
+def _no_helper_machine_code(*modules: Any):
+    """Inside the block, the libraries of helpers only compiled code calls emit no machine code.
+
+    numba finalizes each function's library (links its callees' optimised LLVM IR, optimises
+    the module and adds it to its execution engine, which emits machine code for it) and caches
+    the machine code with the optimised IR. A helper without a CPython wrapper is never run on
+    its own: its callers link its optimised IR and emit their own machine code of it (``run``'s
+    module holds every helper's), so its own machine code is never executed. Here such a
+    library is optimised as before but not added to the engine, and it is cached as its
+    optimised IR (numba's "bitcode" cache format) instead of machine code: the IR that callers
+    link, the code of ``run`` and of the functions called from Python, is the same. A process
+    that later loads such a cache entry outside this block (the general kernel's compile links
+    some helpers) has numba emit its machine code then, as for any bitcode entry.
+
+    The environment pointer of a function whose library is not in the engine has no address
+    (numba's ``set_env`` would write to address 0): it is left unset, as it is for the copies of
+    the helpers linked into ``run``'s module (none of these helpers uses its environment).
+    """
+    from numba.core import codegen
+
+    names = _helper_names(*modules)
+    lib, cg = codegen.JITCodeLibrary, codegen.JITCPUCodegen
+    saved = (lib._finalize_final_module, lib.serialize_using_object_code, cg.set_env)
+
+    def _finalize_final_module(self):
+        if self.name not in names:
+            return saved[0](self)
+        self._finalize_dynamic_globals()
+        self._verify_declare_only_symbols()
+        self._finalized = True
+
+    def serialize_using_object_code(self):
+        if self.name not in names:
+            return saved[1](self)
+        return self.serialize_using_bitcode()
+
+    def set_env(self, env_name, env):
+        if self._engine.get_global_value_address(env_name):
+            saved[2](self, env_name, env)
+
+    patches = (
+        (lib, "_finalize_final_module", _finalize_final_module),
+        (lib, "serialize_using_object_code", serialize_using_object_code),
+        (cg, "set_env", set_env),
+    )
+    own = [(cls, name, cls.__dict__.get(name)) for cls, name, _ in patches]
+    for cls, name, f in patches:
+        setattr(cls, name, f)
+    try:
+        yield
+    finally:
+        for cls, name, f in own:  # the class's own attribute again, or the inherited one
+            if f is None:
+                delattr(cls, name)
+            else:
+                setattr(cls, name, f)
 
 
 def _dispatchers(kernels: Any) -> dict:
@@ -470,7 +559,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     if tasks is None:
         sys.exit(4)
     parent = int(args["parent"])
-    with _gc_relaxed(), _opt_level(opt_levels()[0]):
+    with _gc_relaxed(), _no_helper_machine_code(kernels), _opt_level(opt_levels()[0]):
         _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
 
 
