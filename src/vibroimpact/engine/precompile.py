@@ -24,7 +24,10 @@ switches the split off (one process, numba's own order).
 
 Both processes compile with Python's garbage collector making no full collection
 (:data:`GC_THRESHOLDS`): numba's compile allocates millions of long-lived objects, and the
-collector's repeated scans of them were a tenth of the compile's CPU time.
+collector's repeated scans of them were a tenth of the compile's CPU time. And in both the
+helpers only compiled code calls get no machine code of their own (:func:`_no_helper_machine_code`:
+their optimised IR is cached, and ``run`` emits the code of all of them), a tenth of the
+process's CPU and a seventh of the child's.
 
 Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
 starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a fifth of
