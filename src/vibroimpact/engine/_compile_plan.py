@@ -5,74 +5,92 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.151,
+ "child_start": 0.997,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.427
+   "seconds": 0.477
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.405
+   "seconds": 0.412
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.207
+   "seconds": 0.198
+  },
+  {
+   "key": "_window_put",
+   "name": "_window_put",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
+   "callees": [],
+   "seconds": 0.183
   },
   {
    "key": "_window_push",
    "name": "_window_push",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [
-    "_grow2"
+    "_grow2",
+    "_window_put"
    ],
-   "seconds": 0.195
+   "seconds": 0.1
+  },
+  {
+   "key": "_impact_windows",
+   "name": "_impact_windows",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_window_put"
+   ],
+   "seconds": 0.226
   },
   {
    "key": "_add_impact_jump",
    "name": "_add_impact_jump",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
    "callees": [
-    "_window_push"
+    "_grow2",
+    "_impact_windows"
    ],
-   "seconds": 0.246
+   "seconds": 0.129
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.096
+   "seconds": 0.078
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.334
+   "seconds": 0.307
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.252
+   "seconds": 1.289
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.102
+   "seconds": 0.09
   },
   {
    "key": "_contact",
@@ -81,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.113
+   "seconds": 0.11
   },
   {
    "key": "lam_at",
@@ -92,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.339
+   "seconds": 0.354
   },
   {
    "key": "_set_mask",
@@ -101,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.053
+   "seconds": 0.059
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.092
+   "seconds": 0.088
   },
   {
    "key": "_row_add",
@@ -118,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.17
+   "seconds": 0.184
   },
   {
    "key": "_flush",
@@ -127,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.221
+   "seconds": 0.246
   },
   {
    "key": "_event",
@@ -137,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.129
+   "seconds": 0.14
   },
   {
    "key": "_stick_slip",
@@ -150,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.848
+   "seconds": 0.73
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.954
+   "seconds": 0.795
   },
   {
    "key": "_set_loop",
@@ -167,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.403
+   "seconds": 0.359
   },
   {
    "key": "_leave",
@@ -176,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.06
+   "seconds": 0.054
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.229
+   "seconds": 0.265
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.359
+   "seconds": 0.489
   },
   {
    "key": "_settle",
@@ -206,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.043
+   "seconds": 0.89
   },
   {
    "key": "rhs",
@@ -217,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.587
+   "seconds": 0.424
   },
   {
    "key": "initial_step",
@@ -226,14 +244,23 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.702
+   "seconds": 0.65
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.618
+   "seconds": 0.584
+  },
+  {
+   "key": "sliver_step",
+   "name": "sliver_step",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "rhs"
+   ],
+   "seconds": 0.636
   },
   {
    "key": "rk_step_dense",
@@ -243,21 +270,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 3.733
+   "seconds": 4.017
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.104
+   "seconds": 0.102
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.284
+   "seconds": 0.304
   },
   {
    "key": "_positive",
@@ -266,7 +293,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.294
+   "seconds": 0.299
   },
   {
    "key": "_search_route",
@@ -275,14 +302,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.972
+   "seconds": 0.737
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.644
+   "seconds": 0.583
   },
   {
    "key": "_critical_points",
@@ -291,14 +318,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.48
+   "seconds": 0.41
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.825
+   "seconds": 0.786
   },
   {
    "key": "_first_impact_w",
@@ -309,7 +336,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 1.149
+   "seconds": 0.89
   },
   {
    "key": "_event_g",
@@ -319,7 +346,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.921
+   "seconds": 0.757
   },
   {
    "key": "brentq_event",
@@ -328,7 +355,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.946
+   "seconds": 0.868
   },
   {
    "key": "_scan",
@@ -338,7 +365,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.546
+   "seconds": 0.551
   },
   {
    "key": "_release_g",
@@ -347,7 +374,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.378
+   "seconds": 0.46
   },
   {
    "key": "brentq_release",
@@ -356,7 +383,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.987
+   "seconds": 0.942
   },
   {
    "key": "_first_release",
@@ -366,7 +393,25 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.489
+   "seconds": 0.563
+  },
+  {
+   "key": "_store",
+   "name": "_store",
+   "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.282
+  },
+  {
+   "key": "sliver_to_impact",
+   "name": "sliver_to_impact",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, float64, int64, bool, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_finite",
+    "_store",
+    "sliver_step"
+   ],
+   "seconds": 0.526
   },
   {
    "key": "brentq_gap",
@@ -375,7 +420,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 1.006
+   "seconds": 0.667
   },
   {
    "key": "refine_impact",
@@ -385,14 +430,7 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 1.151
-  },
-  {
-   "key": "_store",
-   "name": "_store",
-   "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
-   "callees": [],
-   "seconds": 0.289
+   "seconds": 0.803
   },
   {
    "key": "step_to_event",
@@ -404,7 +442,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.726
+   "seconds": 0.653
   },
   {
    "key": "_update_supervisor",
@@ -414,7 +452,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.589
+   "seconds": 0.596
   },
   {
    "key": "_event_put#0",
@@ -423,14 +461,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.084
+   "seconds": 0.097
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.107
+   "seconds": 0.118
   },
   {
    "key": "_impact_law",
@@ -439,14 +477,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.14
+   "seconds": 0.109
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.082
+   "seconds": 0.093
   },
   {
    "key": "_accumulation_point",
@@ -455,7 +493,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.155
+   "seconds": 0.16
   },
   {
    "key": "_event_put#1",
@@ -464,7 +502,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.064
+   "seconds": 0.071
   },
   {
    "key": "_impact_rest",
@@ -476,14 +514,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.837
+   "seconds": 0.669
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.136
+   "seconds": 0.091
   },
   {
    "key": "at_impact",
@@ -496,14 +534,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.479
+   "seconds": 0.358
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.335
+   "seconds": 0.186
   },
   {
    "key": "_slip_jumped",
@@ -513,7 +551,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.425
+   "seconds": 0.222
   },
   {
    "key": "_impact",
@@ -525,7 +563,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.823
+   "seconds": 0.455
   },
   {
    "key": "at_event",
@@ -546,7 +584,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.736
+   "seconds": 1.047
   },
   {
    "key": "at_stop",
@@ -560,7 +598,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.598
+   "seconds": 0.951
   },
   {
    "key": "finish",
@@ -569,7 +607,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.438
+   "seconds": 0.274
   },
   {
    "key": "run",
@@ -584,6 +622,7 @@ PLAN = {
     "_fs_state",
     "_grow2",
     "_grow_hist",
+    "_impact_windows",
     "_lift",
     "_lift_unstuck",
     "_scan",
@@ -599,9 +638,11 @@ PLAN = {
     "initial_step",
     "rhs",
     "rk_step_dense",
+    "sliver_step",
+    "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 11.215
+   "seconds": 8.188
   }
  ]
 }
