@@ -5,7 +5,7 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.047,
+ "child_start": 0.96,
  "functions": [
   {
    "key": "_fs_state",
@@ -19,12 +19,19 @@ PLAN = {
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.358
+   "seconds": 0.304
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
+   "callees": [],
+   "seconds": 0.151
+  },
+  {
+   "key": "_window_put",
+   "name": "_window_put",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [],
    "seconds": 0.146
   },
@@ -33,46 +40,57 @@ PLAN = {
    "name": "_window_push",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [
-    "_grow2"
+    "_grow2",
+    "_window_put"
    ],
-   "seconds": 0.178
+   "seconds": 0.075
+  },
+  {
+   "key": "_impact_windows",
+   "name": "_impact_windows",
+   "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
+   "callees": [
+    "_window_put"
+   ],
+   "seconds": 0.167
   },
   {
    "key": "_add_impact_jump",
    "name": "_add_impact_jump",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, int64, bool, float64, Array(float64, 2, 'C', False, aligned=True), float64)",
    "callees": [
-    "_window_push"
+    "_grow2",
+    "_impact_windows"
    ],
-   "seconds": 0.234
+   "seconds": 0.094
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.076
+   "seconds": 0.07
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.271
+   "seconds": 0.254
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.99
+   "seconds": 0.995
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.092
+   "seconds": 0.08
   },
   {
    "key": "_contact",
@@ -81,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.132
+   "seconds": 0.084
   },
   {
    "key": "lam_at",
@@ -92,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.37
+   "seconds": 0.261
   },
   {
    "key": "_set_mask",
@@ -101,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.048
+   "seconds": 0.043
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.059
+   "seconds": 0.062
   },
   {
    "key": "_row_add",
@@ -118,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.135
+   "seconds": 0.133
   },
   {
    "key": "_flush",
@@ -127,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.175
+   "seconds": 0.177
   },
   {
    "key": "_event",
@@ -137,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.14
+   "seconds": 0.099
   },
   {
    "key": "_stick_slip",
@@ -150,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.827
+   "seconds": 0.585
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.67
+   "seconds": 0.676
   },
   {
    "key": "_set_loop",
@@ -167,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.309
+   "seconds": 0.266
   },
   {
    "key": "_leave",
@@ -176,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.046
+   "seconds": 0.042
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.176
+   "seconds": 0.17
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.281
+   "seconds": 0.258
   },
   {
    "key": "_settle",
@@ -206,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.95
+   "seconds": 0.62
   },
   {
    "key": "rhs",
@@ -217,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.355
+   "seconds": 0.353
   },
   {
    "key": "initial_step",
@@ -226,14 +244,23 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.585
+   "seconds": 0.496
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.381
+   "seconds": 0.391
+  },
+  {
+   "key": "sliver_step",
+   "name": "sliver_step",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "rhs"
+   ],
+   "seconds": 0.396
   },
   {
    "key": "rk_step_dense",
@@ -243,21 +270,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.276
+   "seconds": 3.259
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.064
+   "seconds": 0.071
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.224
+   "seconds": 0.22
   },
   {
    "key": "_positive",
@@ -266,7 +293,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.238
+   "seconds": 0.212
   },
   {
    "key": "_search_route",
@@ -275,14 +302,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.566
+   "seconds": 0.6
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.399
+   "seconds": 0.405
   },
   {
    "key": "_critical_points",
@@ -291,14 +318,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.287
+   "seconds": 0.304
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.549
+   "seconds": 0.539
   },
   {
    "key": "_first_impact_w",
@@ -309,7 +336,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.687
+   "seconds": 0.721
   },
   {
    "key": "_event_g",
@@ -319,7 +346,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.789
+   "seconds": 0.647
   },
   {
    "key": "brentq_event",
@@ -328,7 +355,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.906
+   "seconds": 0.735
   },
   {
    "key": "_scan",
@@ -338,7 +365,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.639
+   "seconds": 0.435
   },
   {
    "key": "_release_g",
@@ -347,7 +374,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.426
+   "seconds": 0.31
   },
   {
    "key": "brentq_release",
@@ -356,7 +383,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.794
+   "seconds": 0.701
   },
   {
    "key": "_first_release",
@@ -366,7 +393,25 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.525
+   "seconds": 0.371
+  },
+  {
+   "key": "_store",
+   "name": "_store",
+   "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.197
+  },
+  {
+   "key": "sliver_to_impact",
+   "name": "sliver_to_impact",
+   "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64, float64, int64, bool, Tuple((Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), float64, float64, Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), Array(int64, 1, 'C', False, aligned=True))",
+   "callees": [
+    "_finite",
+    "_store",
+    "sliver_step"
+   ],
+   "seconds": 0.444
   },
   {
    "key": "brentq_gap",
@@ -375,7 +420,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.844
+   "seconds": 0.711
   },
   {
    "key": "refine_impact",
@@ -385,14 +430,7 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 0.972
-  },
-  {
-   "key": "_store",
-   "name": "_store",
-   "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
-   "callees": [],
-   "seconds": 0.181
+   "seconds": 0.808
   },
   {
    "key": "step_to_event",
@@ -404,7 +442,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.885
+   "seconds": 0.656
   },
   {
    "key": "_update_supervisor",
@@ -414,7 +452,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.661
+   "seconds": 0.455
   },
   {
    "key": "_event_put#0",
@@ -423,14 +461,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.061
+   "seconds": 0.063
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.082
+   "seconds": 0.08
   },
   {
    "key": "_impact_law",
@@ -439,14 +477,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.097
+   "seconds": 0.104
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.062
+   "seconds": 0.057
   },
   {
    "key": "_accumulation_point",
@@ -455,7 +493,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.11
+   "seconds": 0.107
   },
   {
    "key": "_event_put#1",
@@ -464,7 +502,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.046
+   "seconds": 0.042
   },
   {
    "key": "_impact_rest",
@@ -476,14 +514,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.665
+   "seconds": 0.59
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.092
+   "seconds": 0.087
   },
   {
    "key": "at_impact",
@@ -496,14 +534,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.505
+   "seconds": 0.328
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.196
+   "seconds": 0.179
   },
   {
    "key": "_slip_jumped",
@@ -513,7 +551,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.28
+   "seconds": 0.22
   },
   {
    "key": "_impact",
@@ -525,7 +563,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.653
+   "seconds": 0.44
   },
   {
    "key": "at_event",
@@ -546,7 +584,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.511
+   "seconds": 0.981
   },
   {
    "key": "at_stop",
@@ -560,7 +598,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.27
+   "seconds": 0.866
   },
   {
    "key": "finish",
@@ -569,7 +607,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.286
+   "seconds": 0.234
   },
   {
    "key": "run",
@@ -584,6 +622,7 @@ PLAN = {
     "_fs_state",
     "_grow2",
     "_grow_hist",
+    "_impact_windows",
     "_lift",
     "_lift_unstuck",
     "_scan",
@@ -599,9 +638,11 @@ PLAN = {
     "initial_step",
     "rhs",
     "rk_step_dense",
+    "sliver_step",
+    "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 7.358
+   "seconds": 7.448
   }
  ]
 }
