@@ -181,10 +181,8 @@ def timed(fn, repeats_fast=5, repeats_slow=3, slow=1.0, very_slow=20.0, repeats_
     return res, times
 
 
-#: rounds of the interleaved timing; a cell's timed runs are spread over them
-ROUNDS = 5
-#: timed runs per round of a cell whose run takes < 0.1 s (after one untimed run in the round)
-TINY_BURST = 3
+#: rounds of the interleaved timing: every cell whose run takes under 1 s is timed once a round
+ROUNDS = 9
 
 
 def timed_interleaved(cells, rounds=ROUNDS, seed=20261217, log=print):
@@ -192,15 +190,18 @@ def timed_interleaved(cells, rounds=ROUNDS, seed=20261217, log=print):
 
     ``cells``: ``(name, rtol, fn)`` with ``fn(rtol)`` one run. A first pass runs every cell once
     (its result is the cell's result; a cell that raises is measured no further, the exception
-    is its result) and sorts it by that time: a run under 0.1 s gets, in each of ``rounds``
-    rounds, one untimed run (the caches and the allocator as the cell itself leaves them, not as
-    the tool before it did) then ``TINY_BURST`` timed runs; a run under 1 s one timed run a
-    round; a run under 20 s one timed run in the first two rounds beside the first pass's; a
-    slower one only the first pass's time. Each round visits the cells in a new shuffled order
-    (fixed seed), so a slow stretch of the machine spreads over every tool's cells instead of
-    landing on one tool's series, as it did when each tool's series was timed in one block.
+    is its result) and sorts it by that time: a run under 1 s is timed once in each of
+    ``rounds`` rounds (under 0.1 s after one untimed run in the same round, so that the caches
+    and the allocator are as the cell itself leaves them, not as the tool before it did); a run
+    under 20 s once in the first two rounds beside the first pass's time; a slower one only by
+    the first pass. Each round visits the cells in a new shuffled order (fixed seed), so a slow
+    stretch of the machine spreads over every tool's cells instead of landing on one tool's
+    series, as it did when each tool's series was timed in one block; and the times of one
+    round, taken within seconds of each other, can be compared round by round
+    (:func:`paired_ratio`).
 
-    Returns ``{(name, rtol): (result or exception, [seconds, ...])}``.
+    Returns ``{(name, rtol): (result or exception, [seconds, ...], per_round)}``; ``per_round``:
+    the k-th time is round k's.
     """
     import random
 
@@ -210,7 +211,7 @@ def timed_interleaved(cells, rounds=ROUNDS, seed=20261217, log=print):
         try:
             res = fn(rt)
         except Exception as exc:  # noqa: BLE001
-            out[name, rt] = (exc, [])
+            out[name, rt] = (exc, [], False)
             continue
         first = time.perf_counter() - t0
         if first < 0.1:
@@ -221,7 +222,8 @@ def timed_interleaved(cells, rounds=ROUNDS, seed=20261217, log=print):
             plan[name, rt] = ("slow", [first])
         else:
             plan[name, rt] = ("once", [first])
-        out[name, rt] = (res, plan[name, rt][1])
+        kind = plan[name, rt][0]
+        out[name, rt] = (res, plan[name, rt][1], kind in ("tiny", "round"))
     fns = {(name, rt): fn for name, rt, fn in cells}
     rng = random.Random(seed)
     for k in range(rounds):
@@ -235,19 +237,49 @@ def timed_interleaved(cells, rounds=ROUNDS, seed=20261217, log=print):
             fn, rt = fns[c], c[1]
             if kind == "tiny":
                 fn(rt)
-                for _ in range(TINY_BURST):
-                    t0 = time.perf_counter()
-                    fn(rt)
-                    times.append(time.perf_counter() - t0)
-            else:
-                t0 = time.perf_counter()
-                fn(rt)
-                times.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            fn(rt)
+            times.append(time.perf_counter() - t0)
         log(
             f"timing round {k + 1}/{rounds}: {len(order)} cells, "
             f"{time.perf_counter() - t_round:.0f} s"
         )
     return out
+
+
+def paired_ratio(res, ours, other):
+    """The speed-up at the target error computed round by round, or None.
+
+    For each round k of :func:`timed_interleaved`, both series' times at the target error
+    (:func:`time_at_target` on that round's times of every setting) and their quotient; the
+    median, min and max over the rounds. Defined where every setting of both series was timed
+    once a round. A slow stretch of the machine longer than a round slows both series of that
+    round alike, so the quotient per round is steadier than the quotient of the medians.
+    """
+    series = []
+    for name in (ours, other):
+        rows = [r for r in res[name]["rows"] if r["ok"] and r["err_impact"] is not None]
+        if not rows or not all(r.get("per_round") for r in rows):
+            return None
+        series.append(rows)
+    n = min(len(r["times"]) for rows in series for r in rows)
+    quotients = []
+    for k in range(n):
+        t = [
+            time_at_target([(r["rtol"], r["times"][k], r["err_impact"]) for r in rows])[0]
+            for rows in series
+        ]
+        if t[0] is None or t[1] is None:
+            return None
+        quotients.append(t[1] / t[0])
+    if not quotients:
+        return None
+    return dict(
+        median=float(np.median(quotients)),
+        min=min(quotients),
+        max=max(quotients),
+        rounds=len(quotients),
+    )
 
 
 def errors(res, ref):
@@ -609,7 +641,7 @@ def run_case(key, spec, quick=False, log=print):
     for name, label, family, rtols, _fn in tools:
         rows = []
         for rt in rtols:
-            res, times = measured[name, rt]
+            res, times, per_round = measured[name, rt]
             if isinstance(res, Exception):
                 rows.append(
                     dict(
@@ -640,6 +672,7 @@ def run_case(key, spec, quick=False, log=print):
                     ok=bool(res["ok"]),
                     time=float(np.median(times)),
                     times=[float(x) for x in times],
+                    per_round=per_round,
                     n_impacts=int(res["impacts"].size),
                     err_impact=e_imp if math.isfinite(e_imp) else None,
                     err_x=e_x if res["ok"] else None,
@@ -745,7 +778,12 @@ def ratios(case):
                 val, kind = t_other / t_ours, "interpolated times"
             c_o, c_c = res[ours]["at_target"]["cheapest"], res[other]["at_target"]["cheapest"]
             cheap = (c_c / c_o) if (c_o and c_c) else None
-            out[f"{ours}/{other}"] = dict(ratio=val, kind=kind, ratio_cheapest=cheap)
+            out[f"{ours}/{other}"] = dict(
+                ratio=val,
+                kind=kind,
+                ratio_cheapest=cheap,
+                paired=paired_ratio(res, ours, other),
+            )
     return out
 
 
@@ -863,13 +901,15 @@ def write_doc(path, cases, machine, compile_info, command, total_seconds, png_na
         "(JiTCDDE up to 1e-11: its runs at 1e-12 take tens of seconds each, development run)."
     )
     A(
-        "- **Wall time**: median of 15 runs (5 if a run takes more than 0.1 s, 3 above 1 s, "
-        "1 above 20 s), in one process, after a warm-up of the compiled engine (60 full runs "
-        "of the case). The runs of all tools and tolerances of a case are interleaved: five "
-        "rounds, each visiting every (tool, rtol) cell once in a new shuffled order (a run "
-        "under 0.1 s: one untimed run, then three timed ones), so a slow stretch of a shared "
-        "machine spreads over all the series instead of moving one of them. Compilation is "
-        "measured apart (below) and is not in the times."
+        "- **Wall time**: median of 9 runs (3 if a run takes more than 1 s, 1 above 20 s), in "
+        "one process, after a warm-up of the compiled engine (60 full runs of the case). The "
+        "runs of all tools and tolerances of a case are interleaved: nine rounds, each timing "
+        "every (tool, rtol) cell once in a new shuffled order (a run under 0.1 s after one "
+        "untimed run of its own), so a slow stretch of a shared machine spreads over all the "
+        "series instead of moving one of them. The target ratios are also given round by "
+        "round (each round's interpolated times, the median quotient over the rounds), which "
+        "a slow stretch longer than a round moves less. Compilation is measured apart "
+        "(below) and is not in the times."
     )
     A(
         "- **Accuracy** against a tight reference: the largest |t_i - t_i,ref| over *all* impacts "
@@ -1077,7 +1117,14 @@ def verdict_lines(cases):
                 continue
             met = "met" if v["ratio"] >= target else "**not met**"
             bound = " (lower bound)" if "lower bound" in v["kind"] else ""
-            cells.append(f"{v['ratio']:.3g}x{bound}: {met}")
+            pr = v.get("paired")
+            paired = (
+                f" (round by round: median {pr['median']:.3g}x, {pr['min']:.3g}-{pr['max']:.3g}x "
+                f"over {pr['rounds']} rounds)"
+                if pr
+                else ""
+            )
+            cells.append(f"{v['ratio']:.3g}x{bound}: {met}{paired}")
         A(f"| {case['case']} | {case['results'][ours]['label']} | " + " | ".join(cells) + " |")
     A("")
     A(
