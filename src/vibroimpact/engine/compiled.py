@@ -422,25 +422,32 @@ _CTRLS_KEPT = 16
 
 
 def _ctrl_key(opt: SolverOptions, delayed: bool) -> bytes:
-    """The values :func:`_build_control` reads, as bytes equal exactly when they are the same.
+    """The options' values and ``delayed``, as bytes equal exactly when they are the same.
 
-    The values as the control tuple converts them (float, int, bool, or None), serialised by
+    Every field of the options, not only those :func:`_build_control` reads (one list fewer to
+    keep in step: a field read later is in the key already; a field it does not read only
+    splits the cache), each as a plain Python value (:func:`_plain_value`), serialised by
     :mod:`marshal`, which writes each with its type and a float as its 8 bytes (0.0 and -0.0
     differ, where ``==`` would take them for one value).
     """
-    values = (
-        float(opt.rtol),
-        float(opt.atol),
-        None if opt.max_step is None else float(opt.max_step),
-        None if opt.first_step is None else float(opt.first_step),
-        int(opt.max_steps),
-        int(opt.breakpoint_depth),
-        float(opt.chatter_velocity),
-        bool(opt.accumulation),
-        None if opt.adaptive_breakpoints is None else bool(opt.adaptive_breakpoints),
-        bool(delayed),
-    )
-    return marshal.dumps(values, 2)
+    values = [_plain_value(getattr(opt, name)) for name in _OPTION_FIELDS]
+    values.append(bool(delayed))
+    return marshal.dumps(tuple(values), 2)
+
+
+#: the fields of SolverOptions, in order (:func:`_ctrl_key`)
+_OPTION_FIELDS = tuple(f.name for f in dataclasses.fields(SolverOptions))
+
+
+def _plain_value(v: Any) -> Any:
+    """``v`` as a value marshal writes: None, bool, int, float or str (numpy scalars converted)."""
+    if v is None or type(v) in (bool, int, float, str):
+        return v
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    return float(v)
 
 
 def _build_control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) -> tuple:
