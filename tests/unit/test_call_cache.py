@@ -300,3 +300,38 @@ def test_general_models_share_code_by_structure_and_never_anothers_equations():
         fresh = vi.simulate(m, 20.0, engine="compiled")
         assert _same_general(run, fresh)
     assert not _same_general(cached[0], cached[2])
+
+
+def _store_rows(traj) -> float:
+    """Rows of the kernel's history store behind ``traj.F`` (its buffer's bytes per row)."""
+    base = traj.F.base
+    held = memoryview(base).nbytes if base is not None else traj.F.nbytes
+    return held / (traj.F.nbytes / traj.F.shape[0])
+
+
+@pytest.mark.parametrize("factor", [None, 1.0, 0.1, 10.0])
+def test_a_run_whose_store_is_sized_from_the_last_run_is_the_same_run(factor):
+    """The store sized from the system's last run: the same run, and no store twice too large.
+
+    ``_expected_steps`` sizes the kernel's history store from the steps per unit of time of the
+    system's last run with the same control values; the kernel returns the store without a
+    copy when it is at least three quarters full, else a trimmed copy. ``factor`` scales the
+    kept rate (None: no rate kept): a right one (1), one far too small (0.1: the store doubles
+    many times during the run) and one far too large (10: the store is copied out trimmed).
+    Each must give the Python engine's run on a fresh system to the bit, and the arrays handed
+    out must hold at most 4/3 of the rows they show (a store returned whole when a tenth full
+    would hold ten times the record's memory for the Trajectory's life).
+    """
+    model = vi.preset("paper-2dof", q=-0.05)
+    opts = SolverOptions(rtol=1e-8, atol=1e-11)
+    vi.simulate(model, 20.0, options=opts)  # a rate kept for these control values
+    tables = compiled._system_tables(simulation.system_of(model))
+    assert tables.rates.get(tables.rate_key, 0.0) > 0.0
+    if factor is None:
+        tables.rates.clear()
+    else:
+        tables.rates[tables.rate_key] *= factor
+    run = vi.simulate(model, 200.0, options=opts)
+    assert _same(run, _fresh(model, 200.0, opts))
+    assert run.n_steps > 256  # past the store's smallest size: the estimate decided its size
+    assert _store_rows(run) <= 4.0 / 3.0 * run.n_steps + 1.0

@@ -157,4 +157,4 @@ def test_the_kernel_sees_one_signature_with_or_without_an_orbit_history():
         system, 10.0, y[:n], y[n:], y, 0.0, opt, "on", (vi.Kick(t=1.0, dv=0.01),), initial
     )
     assert [numba.typeof(a) for a in plain] == [numba.typeof(a) for a in on_orbit]
-    assert np.asarray(on_orbit[-2]).shape[0] > 0  # the orbit's past did reach the arguments
+    assert np.asarray(on_orbit[-3]).shape[0] > 0  # the orbit's past did reach the arguments

@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "d54dc33e351afedcc409ab12e40f656681d0a835fca637079e3d0148d247d7ca"
+DEPENDENCY_HASH = "4e277e38bd8bf348260b2319041c789a8ba1c66505e2a2d0bdbfa1a1990c4231"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))
@@ -1024,7 +1024,7 @@ def run(t_start, t_end, y_start, y_hist, mode0, callbacks, P, delays, evt, imp, 
     n_ev = evt[0].shape[0]
     n_imp = imp[0].shape[0]
     dim = y_start.shape[0]
-    hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim)
+    hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim, 0)
     st = np.zeros(2, np.int64)
     st[_MODE] = mode0
     p = P[mode0].copy()

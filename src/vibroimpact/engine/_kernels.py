@@ -2329,14 +2329,15 @@ def at_stop(t, y, kick_i, kicks, stops, rec, heap, nbh, bufs, depth, masks, mdl,
 
 
 @njit(cache=True, error_model="numpy")
-def _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim):
+def _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim, cap_steps):
     """The history store (t0, hs, Y0, FF, nhist, y_hist).
 
     The tabulated initial history (an orbit, history.OrbitHistory) is stored ahead of the run's
-    own steps.
+    own steps. Room for ``cap_steps`` of the run's own steps (the caller's estimate; 0: none),
+    at least 256: a store that is outgrown doubles (:func:`_grow_hist`), copying what it holds.
     """
     npre = pre_t0.shape[0]
-    cap = max(256, 2 * npre + 2)
+    cap = max(256, 2 * npre + 2, npre + cap_steps)
     t0 = np.empty(cap)
     hs = np.empty(cap)
     Y0 = np.empty((cap, dim))
@@ -2361,6 +2362,13 @@ def finish(status, reason, t, y, hist, npre, rec, cnt, n_stalled, last):
         ev = _flush(ev, evn, pc, t)
     t0, hs, Y0, FF, nhist, y_hist = hist
     nh = nhist[0]
+    if npre == 0 and 4 * nh >= 3 * t0.shape[0]:
+        # the store is at least three quarters full (sized from the caller's estimate): its
+        # rows as they are, without a copy
+        return (
+            status, reason, t, y, nh, t0[:nh], hs[:nh], Y0[:nh], FF[:nh],
+            imp[: impn[0]].copy(), ev[: evn[0]].copy(), cnt[1], cnt[0], n_stalled, last,
+        )  # fmt: skip
     return (
         status,
         reason,
@@ -2408,6 +2416,7 @@ def run(
     pre_FF,
     pre_breaks,
     sup,
+    cap_steps,
 ):
     """_Integrator.run: free flight, contact modes, friction elements, the supervised loop.
 
@@ -2432,7 +2441,8 @@ def run(
     ``y_hist``); ``pre_breaks = [dy0, end_1, start_1, end_2, start_2, ..]``: the start's jump
     (inf: its breakpoints j = 1 .. depth, exactly; a long run's restart at an impact: that
     impact's jump) and the windows still pending from the history (integrator.start_windows).
-    The returned steps are the run's own.
+    The returned steps are the run's own. ``cap_steps``: how many steps the caller expects
+    (the history store is allocated for them: 0 when it has no estimate).
     ``sup = (supervised, loop on at the start, on_threshold, off_threshold, hold)``; the
     friction elements are columns of MD (see the section "friction elements and the supervised
     loop").
@@ -2475,7 +2485,7 @@ def run(
     stops = (stop_dof, stop_pos, stop_side, stop_R)
     kicks = (kick_t, kick_dof, kick_dx, kick_dv)
     max_stalled = 64 + 8 * (stop_dof.shape[0] + nf)
-    hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim)
+    hist = _start_history(pre_t0, pre_h, pre_Y0, pre_FF, y_hist, dim, cap_steps)
     # event records: impacts (t, stop, v_minus, v_plus), events (t, kind EV_*, dof or stop),
     # the stops a mass lies free on and the elements slipping from zero (helpers that may grow
     # imp and ev get them as the tuple rec and return it)

@@ -209,8 +209,9 @@ def integrate_compiled(
             out = k.run(*args[:15], bool(_shortcut), *args[15:])
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
+    _note_steps(system, args, out)
     return _trajectory(
-        out, system, float(t_start), args[3], options, loop_mode, initial, args[-1], model
+        out, system, float(t_start), args[3], options, loop_mode, initial, args[-2], model
     )
 
 
@@ -231,7 +232,8 @@ def _kernel_arguments(
 
     What depends on the system only is built once per system (:func:`_system_tables`), the
     control tuple once per options object (:func:`_control`); the kernels only read these
-    arrays (``tests/unit/test_call_cache.py`` checks that they are unchanged after runs).
+    arrays (``tests/unit/test_call_cache.py`` checks that they are unchanged after runs). The
+    last, ``cap_steps``, is :func:`_expected_steps`.
     """
     tables = _system_tables(system)
     delayed = tables.has_loop and loop_mode != "off"
@@ -288,8 +290,47 @@ def _kernel_arguments(
         + tables.modes
         + (th,)
         + pre
-        + (pre_breaks, sup_arr)
+        + (pre_breaks, sup_arr, _expected_steps(tables, t_end - t_start, ctrl[4]))
     )
+
+
+def _expected_steps(tables: _Tables, span: float, max_steps: int) -> int:
+    """How many steps the run that is being set up is likely to take (0: no estimate).
+
+    The kernel allocates its history store for them (``_kernels._start_history``) and returns
+    the store without a copy when it is at least three quarters full. A store that is outgrown
+    doubles, copying all it holds each time: the 2-DOF paper run at rtol 1e-8 (537 steps) was
+    stored into 256, then 512, then 1024 rows and copied out again, some 0.35 MB moved in a run
+    of ~0.7 ms. The estimate is the steps per unit of time of the last run of the same system
+    with the same control values but ``first_step`` and ``max_steps`` (a case run again, a
+    long run's next segment, shooting's next iterate), times ``span``, plus 5 % and 16 steps,
+    at most ``max_steps`` and :data:`_EXPECTED_STEPS_MAX`; a run that takes more grows its
+    store as before. Another system (a sweep's next point) has no estimate: one from another
+    system's run could be far off (a chattering point takes ten times the steps of its
+    neighbour), and a store sized from it would hold memory the run does not use.
+    """
+    rate = tables.rates.get(tables.rate_key)
+    if rate is None or not span > 0.0:
+        return 0
+    return int(min(rate * span * 1.05 + 16.0, max_steps, _EXPECTED_STEPS_MAX))
+
+
+#: the largest store allocated from an estimate (beyond it, doubling costs a small share)
+_EXPECTED_STEPS_MAX = 1 << 20
+
+
+def _note_steps(system: Any, args: tuple, out: tuple) -> None:
+    """Keep a successful run's steps per unit of time for :func:`_expected_steps`."""
+    span = float(out[2]) - args[0]
+    if out[0] != codes.ST_SUCCESS or not span > 0.0:
+        return
+    entry = _TABLES.get(id(system))  # the tables of a system that keeps them (a LinearSystem)
+    if entry is None or entry[0]() is not system:
+        return
+    tables = entry[1]
+    if tables.rate_key not in tables.rates and len(tables.rates) >= _CTRLS_KEPT:
+        tables.rates.pop(next(iter(tables.rates)))  # the oldest
+    tables.rates[tables.rate_key] = int(out[4]) / span
 
 
 # Arrays the kernels only read, shared by every call and never handed to a caller; each keeps
@@ -338,7 +379,9 @@ class _Tables:
     ``mdl[delayed]``: the model tuple (MD, omega, T, delayed); ``stops``: the stops' dof,
     position, side and R; ``modes``: :func:`_mode_tables` (masks, CT, CI); ``ctrl``: the
     options object, ``delayed`` and the control tuple of the last run; ``ctrls``: the recent
-    control tuples by their options' values (:func:`_control`).
+    control tuples by their options' values (:func:`_control`); ``rates``: the steps per unit
+    of time of the recent runs, by their control values, the last one's ``rate_key``
+    (:func:`_expected_steps`).
     """
 
     dyn: Dynamics
@@ -348,6 +391,8 @@ class _Tables:
     modes: tuple[np.ndarray, np.ndarray, np.ndarray]
     ctrl: tuple | None = None
     ctrls: dict[bytes, tuple] = dataclasses.field(default_factory=dict)
+    rate_key: bytes = b""
+    rates: dict[bytes, float] = dataclasses.field(default_factory=dict)
 
 
 #: id(system) -> (a weak reference to the system, its _Tables), for every LinearSystem alive
@@ -414,6 +459,10 @@ def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) ->
             tables.ctrls.pop(next(iter(tables.ctrls)))  # the oldest
         tables.ctrls[key] = ctrl
     tables.ctrl = (opt, delayed, ctrl)
+    # the step rate's key: the control values but first_step and max_steps (a long run's
+    # segments set both anew; they do not change the steps' sizes) and the tables built from
+    # the others
+    tables.rate_key = marshal.dumps(ctrl[:3] + ctrl[5:15], 2)
     return ctrl
 
 
