@@ -565,18 +565,38 @@ def machine_bound(preset, param, values, settings, workers, repeat) -> dict | No
 def balance_bound(times: list[float], workers: int) -> float:
     """Sum of ``times`` over ``workers`` x the makespan of the pool's schedule of them.
 
-    The local backend's chunks (``backends._chunks``), in order, each to the first worker that
-    is free: the efficiency the point times and the chunking allow without any overhead.
+    The local backend's chunks (``backends._Chunks``, sized by the times of the chunks finished
+    before), in order: each worker first gets one chunk, then each is kept at ``backends.AHEAD``
+    chunks, topped up when it finishes one: the efficiency the point times and the chunking
+    allow without any overhead.
     """
-    import heapq
+    from vibroimpact.sweep.backends import AHEAD, _Chunks
 
-    from vibroimpact.sweep.backends import _chunks
+    chunks = _Chunks(list(range(len(times))), workers)
+    clock = [0.0] * workers
+    held: list[list[list[int]]] = [[] for _ in range(workers)]
 
-    free = [0.0] * workers
-    for chunk in _chunks(list(range(len(times))), workers):
-        t = heapq.heappop(free)
-        heapq.heappush(free, t + sum(times[i] for i in chunk))
-    return sum(times) / (workers * max(free))
+    def top_up(j: int, ahead: int) -> None:
+        while len(held[j]) < ahead:
+            chunk = next(chunks, None)
+            if chunk is None:
+                return
+            held[j].append(chunk)
+
+    for ahead in (1, AHEAD):
+        for j in range(workers):
+            top_up(j, ahead)
+    while any(held):
+        j = min(
+            (j for j in range(workers) if held[j]),
+            key=lambda j: clock[j] + sum(times[i] for i in held[j][0]),
+        )
+        chunk = held[j].pop(0)
+        spent = sum(times[i] for i in chunk)
+        clock[j] += spent
+        chunks.observe(len(chunk), spent)
+        top_up(j, AHEAD)
+    return sum(times) / (workers * max(clock))
 
 
 if __name__ == "__main__":

@@ -192,6 +192,8 @@ def _controller() -> Any:
 def _init_worker() -> None:
     """Initialise a local pool worker: one BLAS thread, SIGINT ignored, die with the parent.
 
+    Its malloc keeps freed memory (:func:`_keep_freed_memory`).
+
     SIGTERM gets its default action back (a worker forked during :func:`interruptible`
     inherits the parent's handler): terminated, the worker ends at once.
     """
@@ -199,6 +201,38 @@ def _init_worker() -> None:
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     _die_with_parent()
     _pin_threads()
+    _keep_freed_memory()
+
+
+#: glibc's ``mallopt`` parameters (malloc.h) and the values a pool worker sets
+#: (:func:`_keep_freed_memory`): allocations up to 32 MiB (glibc's largest mmap threshold)
+#: from the heap, and up to 128 MiB of free memory kept at its top.
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_WORKER_MALLOPT = ((_M_MMAP_THRESHOLD, 32 << 20), (_M_TRIM_THRESHOLD, 128 << 20))
+
+
+def _keep_freed_memory() -> None:
+    """In a pool worker (glibc only): keep freed memory for the next point's arrays.
+
+    By default glibc serves an allocation above its (adaptive) mmap threshold with a fresh
+    mapping and returns it to the kernel when it is freed, and trims the heap's free top; the
+    next point's arrays then fault their pages in again (~6,000 minor faults, ~12 ms of system
+    time per 200 points of the paper's 1-DOF sweep here). A worker exists for one sweep and
+    its points reuse the same sizes, so it keeps the memory instead. The user's process is left
+    alone. The arithmetic is not touched: the same results to the bit.
+    """
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        return
+    with contextlib.suppress(OSError, AttributeError):
+        import ctypes
+
+        libc = ctypes.CDLL(None)
+        if not hasattr(libc, "gnu_get_libc_version"):  # mallopt's meaning is glibc's
+            return
+        for param, value in _WORKER_MALLOPT:
+            libc.mallopt(param, value)
 
 
 def _die_with_parent() -> None:
@@ -261,22 +295,73 @@ def remote_points(chunk: list[Task]) -> list[dict[str, Any]]:
     return [remote_point(*task) for task in chunk]
 
 
-#: The most points a local worker gets in one task (:func:`_chunks`).
-MAX_CHUNK = 8
+#: The most points a local worker gets in one chunk (:class:`_Chunks`).
+MAX_CHUNK = 32
+#: The most points of a chunk sent before the pool knows how long a point takes.
+FIRST_CHUNK = 8
+#: Once it knows, the longest a chunk may take (CPU seconds of its worker, which the load of
+#: the machine does not stretch): a slow point's chunk stays short, so that the progress and
+#: the partial store follow the sweep.
+CHUNK_SECONDS = 0.25
 
 
-def _chunks(tasks: list[Task], workers: int) -> Iterator[list[Task]]:
-    """The tasks in chunks of a quarter of what remains per worker, at most MAX_CHUNK, >= 1.
+def chunk_size(remaining: int, workers: int, per_point: float | None = None) -> int:
+    """The points of the next chunk: a third of what remains per worker, at least 1.
 
-    A task costs the parent ~0.3 ms (pickling, the pool's queues, unpickling the result), on
-    the cores the workers use; a chunk pays it once. The chunks shrink to single points towards
-    the end, so that no worker is left with a long chunk while the others are idle.
+    At most :data:`FIRST_CHUNK` while ``per_point`` (seconds, the mean of the chunks finished)
+    is unknown, then at most :data:`MAX_CHUNK` and :data:`CHUNK_SECONDS` of points. Each chunk
+    costs the parent a wake-up, a message each way and its bookkeeping (~0.3-0.6 ms of CPU
+    here, on the cores the workers use); the chunks shrink to single points towards the end, so
+    that no worker is left with a long chunk while the others are idle.
+
+    Parameters
+    ----------
+    remaining : int
+        The points not yet sent.
+    workers : int
+        The pool's processes.
+    per_point : float, optional
+        The seconds a point takes, as measured so far.
+
+    Returns
+    -------
+    int
+        The chunk's size (``remaining`` at most, 1 at least).
     """
-    i = 0
-    while i < len(tasks):
-        n = max(1, min(MAX_CHUNK, (len(tasks) - i) // (4 * workers)))
-        yield tasks[i : i + n]
-        i += n
+    cap = FIRST_CHUNK
+    if per_point is not None:
+        cap = min(MAX_CHUNK, max(1, int(CHUNK_SECONDS / max(per_point, 1e-9))))
+    return max(1, min(cap, remaining, -(-remaining // (3 * workers))))
+
+
+class _Chunks:
+    """The tasks in chunks of :func:`chunk_size`, in order, sized by the time points take.
+
+    ``observe`` gives it each finished chunk's points and seconds (its worker's CPU time).
+    """
+
+    def __init__(self, tasks: list, workers: int) -> None:
+        self.tasks, self.workers = tasks, workers
+        self.sent = 0
+        self.points = 0
+        self.seconds = 0.0
+
+    def __iter__(self) -> _Chunks:
+        return self
+
+    def __next__(self) -> list:
+        left = len(self.tasks) - self.sent
+        if left <= 0:
+            raise StopIteration
+        per_point = self.seconds / self.points if self.points else None
+        n = chunk_size(left, self.workers, per_point)
+        self.sent += n
+        return self.tasks[self.sent - n : self.sent]
+
+    def observe(self, points: int, seconds: float) -> None:
+        """Count a finished chunk of ``points`` points that took ``seconds``."""
+        self.points += points
+        self.seconds += seconds
 
 
 # --- interruption ---------------------------------------------------------------------------
@@ -406,9 +491,11 @@ def _worker_main(conn: Any) -> None:
     """A local worker: compute the chunks of tasks read from ``conn``, send back their results.
 
     ``None`` ends the worker after the chunks before it. A point that raises ends the worker
-    after it has sent ``("error", index, exception or None, traceback text)``.
+    after it has sent ``("error", index, exception or None, traceback text)``; a chunk done
+    sends ``("ok", results, seconds)``, the CPU seconds its points took (the chunks' sizing).
     """
     import pickle
+    import time
     import traceback
 
     _init_worker()
@@ -419,6 +506,7 @@ def _worker_main(conn: Any) -> None:
             return
         if chunk is None:
             return
+        began = time.process_time()
         out = []
         for task in chunk:
             try:
@@ -431,7 +519,7 @@ def _worker_main(conn: Any) -> None:
                     exc = None
                 conn.send(("error", task[0], exc, text))
                 return
-        conn.send(("ok", out))
+        conn.send(("ok", out, time.process_time() - began))
 
 
 class _Worker:
@@ -479,12 +567,12 @@ class _Source:
             raise ValueError(f"more tasks than the {self.count} announced")
 
 
-def _feed(worker: _Worker, pending: Iterator[list[int]], source: _Source) -> None:
-    """Top up ``worker`` to :data:`AHEAD` chunks; once no chunk is left, tell it to end.
+def _feed(worker: _Worker, pending: _Chunks, source: _Source, ahead: int = AHEAD) -> None:
+    """Top up ``worker`` to ``ahead`` chunks; once no chunk is left, tell it to end.
 
-    ``pending`` yields chunks of positions in the task list (:func:`_chunks`).
+    ``pending`` yields chunks of positions in the task list (:class:`_Chunks`).
     """
-    while not worker.stopped and worker.held < AHEAD:
+    while not worker.stopped and worker.held < ahead:
         chunk = _take(pending, 1)
         if not chunk:
             worker.send(None)
@@ -493,11 +581,14 @@ def _feed(worker: _Worker, pending: Iterator[list[int]], source: _Source) -> Non
         worker.send([got[p] for p in chunk[0]])
 
 
-def _results(worker: _Worker) -> tuple[list[dict[str, Any]], BaseException | None]:
+def _results(
+    worker: _Worker, pending: _Chunks | None = None
+) -> tuple[list[dict[str, Any]], BaseException | None]:
     """The results waiting in ``worker``'s pipe (read without blocking), and a point's error.
 
     Reads until the pipe is empty (or closed: the worker is gone); each chunk's answer counts
-    one chunk less held. A chunk that ended in a point's error gives the exception to raise.
+    one chunk less held, and its points and seconds go to ``pending`` (the later chunks'
+    sizes). A chunk that ended in a point's error gives the exception to raise.
     """
     out: list[dict[str, Any]] = []
     error = None
@@ -509,6 +600,8 @@ def _results(worker: _Worker) -> tuple[list[dict[str, Any]], BaseException | Non
                 error = _point_error(msg)
                 break
             out += msg[1]
+            if pending is not None:
+                pending.observe(len(msg[1]), msg[2])
     return out, error
 
 
@@ -527,7 +620,7 @@ def run_processes(
 ) -> Iterator[dict[str, Any]]:
     """Compute the points in ``workers`` local processes (multiprocessing's default method).
 
-    Each worker reads chunks of tasks (:func:`_chunks`) from its own pipe and writes their
+    Each worker reads chunks of tasks (:class:`_Chunks`) from its own pipe and writes their
     results back; the parent waits on the pipes and the processes' sentinels (no threads), and
     keeps :data:`AHEAD` chunks in each worker's pipe, so that a worker does not wait for the
     parent between chunks. The workers start before the parent has taken every task: with
@@ -570,12 +663,14 @@ def run_processes(
     clean = False
     try:
         here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
-        pending = _chunks(list(range(len(here), count)), workers)
+        pending = _Chunks(list(range(len(here), count)), workers)
         with _forking_pool(ctx):
             first = [_compute_here(task) for task in here]
             for _ in range(workers):  # each computes while the next is forked
                 pool.append(_Worker(ctx))
-                _feed(pool[-1], pending, source)
+                _feed(pool[-1], pending, source, ahead=1)
+        for worker in pool:  # the second chunk of each once all compute
+            _feed(worker, pending, source)
         source.finish()
         yield from first
         yield from _gather(pool, pending, source, resume)
@@ -588,7 +683,7 @@ def run_processes(
 
 
 def _gather(
-    pool: list[_Worker], pending: Iterator[list[int]], source: _Source, resume: Callable[[], str]
+    pool: list[_Worker], pending: _Chunks, source: _Source, resume: Callable[[], str]
 ) -> Iterator[dict[str, Any]]:
     """The results of the pool's workers as they come, each worker fed as it answers."""
     from multiprocessing.connection import wait
@@ -600,7 +695,7 @@ def _gather(
         sentinels = {w.proc.sentinel: w for w in busy.values()}
         for ready in wait([*busy, *sentinels]):
             worker = busy.get(ready) or sentinels[ready]
-            results, error = _results(worker)
+            results, error = _results(worker, pending)
             if error is not None:
                 yield from results
                 raise error
