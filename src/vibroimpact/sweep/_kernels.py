@@ -772,18 +772,28 @@ def _below(y0, F, t0, h, col, k, d, T, limit):
     if not hd > 0.0:
         return False
     tk, hk, td0 = t0[k], h[k], t0[d]
-    diff = abs(y0[k, col] - y0[d, col])
-    size = abs(y0[k, col]) + abs(y0[d, col])
-    slope = 0.0
-    for i in range(7):
-        a = F[k, i, col]
-        b = F[d, i, col]
-        diff += abs(a - b)
-        size += abs(a) + abs(b)
-        slope += (i + 1.0) * abs(b)
+    yd = y0[d, col]
+    # two partial sums of each (independent chains: the loop is latency-bound); any order of
+    # these sums of nonnegative terms rounds by at most 8 u relative, inside the factor 2
+    diff = abs(y0[k, col] - yd) + abs(F[k, 0, col] - F[d, 0, col])
+    diff2 = abs(F[k, 1, col] - F[d, 1, col])
+    slope = abs(F[d, 0, col])
+    slope2 = 2.0 * abs(F[d, 1, col])
+    for i in range(2, 7, 2):
+        diff += abs(F[k, i, col] - F[d, i, col])
+        slope += (i + 1.0) * abs(F[d, i, col])
+    for i in range(3, 7, 2):
+        diff2 += abs(F[k, i, col] - F[d, i, col])
+        slope2 += (i + 1.0) * abs(F[d, i, col])
+    diff += diff2
+    slope += slope2
+    # |y0_k| + |y0_d| + sum(|F_k,i| + |F_d,i|) <= 2 |y0_d| + 2 sum|F_d,i| + diff (the
+    # triangle inequality, sum|F_d,i| <= slope): the rounding terms' size without its sums
+    # (65 u instead of 64 u covers the rounding of this bound of it)
+    size = 2.0 * (abs(yd) + slope) + diff
     times = abs(tk) + hk + abs(T) + abs(td0) + hd
     shift = (abs((tk - T) - td0) + abs(hk - hd) + 8.0 * _U * times) / hd * (1.0 + 8.0 * _U)
-    bound = diff + slope * (shift + 8.0 * _U) + 64.0 * _U * size
+    bound = diff + slope * (shift + 8.0 * _U) + 65.0 * _U * size
     return bound < limit
 
 
