@@ -573,14 +573,16 @@ def gap_verdict(crit, g, ddc, t0, h, released, done, bound, lower, t_from, tol, 
 
 
 @njit(cache=True, error_model="numpy")
-def gap_prepare(rows, g, bern, dbern, t0, h, t_from, tol, bern5, bern7):
+def gap_prepare(rows, g, bern, dbern, t0, h, t_from, tol, bern5, bern7, best):
     """:func:`gap_candidates`, :func:`gap_derivatives` and :func:`gap_plan` of one stop at once.
 
     ``rows``, ``g``: :func:`gap_rows`' steps and their gap coefficients (``bern``, ``dbern``:
     the gap's and its derivative's Bernstein coefficients, numpy's products). Returns the
     candidate steps, their gap coefficients, lower bounds, derivatives (``dc``, ``ddc``), the
     steps' starts and lengths, and gap_plan's ``need`` and ``bound``, with ``crit``: NaN
-    roots to fill (one row per candidate, ``dc``'s width less one).
+    roots to fill (one row per candidate, ``dc``'s width less one), and ``idle``: no candidate,
+    or none that needs its roots and every ``bound`` at or above ``best`` (the other stops'
+    closest approach): then :func:`gap_verdict` would find nothing below ``best``.
     """
     keep, lower = gap_candidates(g, bern, dbern)
     n = keep.shape[0]
@@ -598,7 +600,11 @@ def gap_prepare(rows, g, bern, dbern, t0, h, t_from, tol, bern5, bern7):
     dc, ddc, concave = gap_derivatives(gk, bern5)
     need, bound = gap_plan(gk, concave, t0k, hk, t_from, tol, bern7)
     crit = np.full((n, dc.shape[1] - 1), np.nan + 0j)
-    return steps, gk, lower, dc, ddc, t0k, hk, need, bound, crit
+    idle = True
+    for i in range(n):
+        if need[i] or not bound[i] >= best:
+            idle = False
+    return steps, gk, lower, dc, ddc, t0k, hk, need, bound, crit, idle
 
 
 @njit(cache=True, error_model="numpy")

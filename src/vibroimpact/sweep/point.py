@@ -13,6 +13,7 @@ import numpy as np
 
 from ..engine.options import SolverOptions
 from ..errors import VibroimpactError
+from . import summary as _summary
 from .settings import SweepSettings
 
 __all__ = [
@@ -169,34 +170,35 @@ def stick_fraction(traj: Any, t_from: float) -> float:
 def settling_times(traj: Any, mu: float) -> list[float]:
     """Return :func:`vibroimpact.settling_time` per DOF of ``traj``, None (not settled) as NaN.
 
-    Computed by :func:`vibroimpact.sweep.summary.settling_time` (the same numbers, faster).
+    Computed by :func:`vibroimpact.sweep.summary.settling_values` (the same numbers, faster).
     """
-    from .summary import settling_time
-
-    return [np.nan if v is None else float(v) for v in settling_time(traj, mu).per_dof]
+    return [np.nan if v is None else float(v) for v in _summary.settling_values(traj, mu)]
 
 
-def _closeness(traj: Any, system: Any, t_window: float) -> dict[str, Any]:
+def _closeness(
+    traj: Any, system: Any, t_window: float, vm: np.ndarray | None = None
+) -> dict[str, Any]:
     """Return min_v_minus, min_gap, amplitude, peak_speed and grazing of ``t >= t_window``.
 
     By :mod:`vibroimpact.sweep.summary`: ``closest_approach``'s gap, ``find_grazing``'s verdict
-    and the extremes of ``Trajectory.state``'s samples, the same numbers faster.
+    and the extremes of ``Trajectory.state``'s samples, the same numbers faster. ``vm``: the
+    window's v_minus (``traj.impacts.v_minus[traj.impacts.t >= t_window]``), if the caller
+    has it.
     """
-    from .summary import amplitude_and_speed, closeness, window_extremes
-
-    imp = traj.impacts
-    vm = imp.v_minus[imp.t >= t_window]
-    min_gap, grazing = closeness(traj, t_window)
+    if vm is None:
+        imp = traj.impacts
+        vm = imp.v_minus[imp.t >= t_window]
+    min_gap, grazing = _summary.closeness(traj, t_window, vm)
     dofs = sorted({st.dof for st in system.stops})
     amplitude = peak_speed = math.nan
     if dofs and traj.n_steps and traj.t_end > t_window:
         vcols = [system.n_dof + d for d in dofs]
-        found = window_extremes(traj, _SAMPLES_PER_PERIOD, dofs, vcols, t_window)
+        found = _summary.window_extremes(traj, _SAMPLES_PER_PERIOD, dofs, vcols, t_window)
         if found is not None:
             amplitude, peak_speed = found[0], max(found[1], float(np.max(vm, initial=0.0)))
         else:
             ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
-            amplitude, peak_speed = amplitude_and_speed(
+            amplitude, peak_speed = _summary.amplitude_and_speed(
                 traj, ts[ts <= traj.t_end], dofs, vcols, t_window, vm
             )
     return {
@@ -315,18 +317,28 @@ def summarise(
     result["impact_stop"] = imp.stop[last].astype(np.int64).tolist()
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
-    result.update(_closeness(traj, system, t_window))
+    vm = imp.v_minus[sel]  # the window's, for the closeness and the classification
+    result.update(_closeness(traj, system, t_window, vm))
     result["stick_fraction"] = stick = stick_fraction(traj, t_window)
-    result["classification"], result["period_n"] = _classify(traj, sel, s, period, t_window, stick)
+    result["classification"], result["period_n"] = _classify(
+        traj, sel, s, period, t_window, stick, vm
+    )
     return result
 
 
 def _classify(
-    traj: Any, sel: np.ndarray, s: SweepSettings, period: float, t_window: float, stick: float
+    traj: Any,
+    sel: np.ndarray,
+    s: SweepSettings,
+    period: float,
+    t_window: float,
+    stick: float,
+    vm: np.ndarray | None = None,
 ) -> tuple[str, int]:
     """Return (classification, period_n) of a run's kept window (order: CLASS_DESCRIPTIONS).
 
-    ``stick``: the window's :func:`stick_fraction`.
+    ``stick``: the window's :func:`stick_fraction`; ``vm``: ``traj.impacts.v_minus[sel]``, if
+    the caller has it.
     """
     chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
     sticks = stick > 0.0
@@ -345,9 +357,8 @@ def _classify(
         if resting:
             return "contact", 0
         return ("stick-slip" if sticks else "no impact"), 0
-    from .summary import period_n
-
-    n = period_n(imp.t[sel], imp.v_minus[sel], imp.stop[sel], period, s.window // 2, s.tol)
+    vm = imp.v_minus[sel] if vm is None else vm
+    n = _summary.period_n(imp.t[sel], vm, imp.stop[sel], period, s.window // 2, s.tol)
     if chatter or sel.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
         return "chatter", int(n)
     if sticks:

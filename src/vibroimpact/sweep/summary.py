@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
+from ..analysis.settling import SettlingTime
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
 
@@ -87,8 +88,6 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     -------
     SettlingTime
     """
-    from ..analysis.settling import SettlingTime
-
     k = _kernels()
     if k is None or traj.n_steps == 0 or traj.F.shape[1] != 7 or not traj.t0[0] >= traj.t_start:
         from ..analysis.settling import settling_time as reference
@@ -97,6 +96,24 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
     mu = check_real("mu", mu, gt=0.0)
     T = traj.T if period is None else check_real("period", period, gt=0.0)
     cols, names = _columns(traj)
+    return SettlingTime(mu=mu, per_dof=tuple(_settling_values(traj, k, mu, T, cols)), names=names)
+
+
+def settling_values(traj: Any, mu: float) -> list[float | None]:
+    """``settling_time(traj, mu).per_dof`` as a list, without the result's names.
+
+    The sweep's per-point path: the same checks and the same numbers as :func:`settling_time`.
+    """
+    k = _kernels()
+    if k is None or traj.n_steps == 0 or traj.F.shape[1] != 7 or not traj.t0[0] >= traj.t_start:
+        return list(settling_time(traj, mu).per_dof)
+    mu = check_real("mu", mu, gt=0.0)
+    cols = list(range(traj.n_dof)) if traj.system is not None else _columns(traj)[0]
+    return _settling_values(traj, k, mu, traj.T, cols)
+
+
+def _settling_values(traj: Any, k: Any, mu: float, T: float, cols: list[int]) -> list[float | None]:
+    """The settling time of each state ``cols`` (None: not settled), mu and T checked."""
     t_end = float(traj.t_end)
     constant = traj.history is None  # then Trajectory.state gives y_hist before the steps
     hist = np.asarray(traj.y_hist, dtype=float)
@@ -115,7 +132,7 @@ def settling_time(traj: Any, mu: float, period: float | None = None) -> Any:
             out.append(float(traj.t_start))
         else:
             out.append(_settling_column(traj, k, col, float(T), mu, t_end, hist, constant))
-    return SettlingTime(mu=mu, per_dof=tuple(out), names=names)
+    return out
 
 
 def _settling_column(
@@ -493,15 +510,13 @@ def _closest_compiled(
     t_from = float(t_from)
     rows, stacked = k.gap_rows(traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from)
     g, dg = k.gap_from_power(stacked, stacked @ POWER_MATRIX.T, float(st.side), float(st.position))
-    steps, g, lower, dc, ddc, t0, h, done, bound, crit = k.gap_prepare(
+    steps, g, lower, dc, ddc, t0, h, done, bound, crit, idle = k.gap_prepare(
         rows, g, g @ _BERNSTEIN_7.T, dg @ _BERNSTEIN_6.T, traj.t0, traj.h, t_from, tol,
-        _BERNSTEIN_5, _BERNSTEIN_7,
+        _BERNSTEIN_5, _BERNSTEIN_7, best,
     )  # fmt: skip
-    if steps.size == 0:
-        return best, False
-    if not done.any() and bool(np.all(bound >= best)):
-        # no step needs its roots and none can hold a minimum below best: gap_verdict would
-        # find no minimum and ask for no more roots (the same (best, False))
+    if idle:
+        # no candidate step, or none needs its roots and none can hold a minimum below best:
+        # gap_verdict would find no minimum and ask for no more roots (the same (best, False))
         return best, False
     rel = np.array(sorted(released), dtype=float)
     todo = done
@@ -522,7 +537,7 @@ def _closest_compiled(
     return k.closest_search(order, lower, row, t, gm, t_from, tol, best)
 
 
-def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
+def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bool]:
     """The closest approach's gap and whether the window grazes, from ``t_from`` on.
 
     Parameters
@@ -531,6 +546,8 @@ def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
         A finished run.
     t_from : float
         Start of the window.
+    v_window : ndarray, optional
+        ``traj.impacts.v_minus[traj.impacts.t >= t_from]``, if the caller has it.
 
     Returns
     -------
@@ -542,8 +559,11 @@ def closeness(traj: Any, t_from: float) -> tuple[float, bool]:
     velocity = float(getattr(opts, "grazing_velocity", _DEFAULT_GRAZING_VELOCITY))
     atol = float(getattr(opts, "atol", 1e-12))
     rtol = float(getattr(opts, "rtol", 1e-10))
-    imp = traj.impacts
-    grazing = bool(np.any((imp.v_minus > 0.0) & (imp.v_minus < velocity) & (imp.t >= t_from)))
+    if v_window is None:
+        imp = traj.impacts
+        v_window = imp.v_minus[imp.t >= t_from]
+    # the impacts of the window (the same elements whichever way selected) grazing at low speed
+    grazing = bool(np.any((v_window > 0.0) & (v_window < velocity)))
     if traj.n_steps == 0:
         return math.nan, grazing
     best = math.inf
