@@ -620,6 +620,8 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     inside the extremes of the steps' starts, which count as well: it can be neither the
     largest nor the smallest value (nor a NaN), so the extremes are the same.
     """
+    # the steps with t0 >= t_from: those from the first (t0 ascending, as locate assumes)
+    first = np.searchsorted(t0, t_from)
     nx = xcols.shape[0]
     nc = nx + vcols.shape[0]
     cols = np.concatenate((xcols, vcols))
@@ -631,9 +633,7 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     bottom = np.full(nx, np.inf)
     speed = -np.inf
     clean = True
-    for r in range(t0.shape[0]):
-        if not t0[r] >= t_from:
-            continue
+    for r in range(first, t0.shape[0]):
         for c in range(nc):
             v = y0[r, cols[c]]
             if np.isnan(v):
@@ -676,9 +676,7 @@ def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
                 xmin[c] = min(xmin[c], v)
             else:
                 vmax = max(vmax, abs(v))
-    for r in range(t0.shape[0]):
-        if not t0[r] >= t_from:
-            continue
+    for r in range(first, t0.shape[0]):
         for c in range(nc):
             v = y0[r, cols[c]]
             if np.isnan(v):
