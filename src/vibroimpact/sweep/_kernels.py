@@ -608,6 +608,75 @@ def gap_prepare(rows, g, bern, dbern, t0, h, t_from, tol, bern5, bern7, best):
 
 
 @njit(cache=True, error_model="numpy")
+def gap_idle(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
+    """Whether no step from ``t_from`` on can hold a minimum of the gap, without numpy's products.
+
+    True only if every step :func:`gap_rows` selects is, in the numbers :func:`gap_prepare`
+    would get from numpy's products, either monotone (not a candidate of
+    :func:`candidate_rows`) or concave (:func:`gap_derivatives`): then gap_prepare has no step
+    that needs roots and every bound is +inf, and the closest approach stays the other
+    stops'. False where that is not proved (the caller takes numpy's way).
+
+    With the stacked row ``s`` (``y0``, then the 7 coefficients), the derivative's Bernstein
+    coefficients are ``-side (D @ s)`` and the second derivative's ``-side (C @ s)`` in exact
+    arithmetic (``D``, ``C``: the products of numpy's float ``POWER_MATRIX``, Bernstein
+    matrices and derivative factors, each entry rounded once). Numpy's way rounds them by at
+    most ~17 u (the 8-term product, the derivative's factors, the 7- or 6-term Bernstein
+    product: ``gamma_8 + 2 u + gamma_7``) times ``sum_i |B| (i + 1) |P| |s|``, this one by ~8 u
+    (one rounded matrix, a 7-term sum): both within ``32 u dmax_k sigma`` (``cmax_k`` for
+    ``C``), ``sigma = sum_{i >= 1} |s_i|`` (the column of ``y0`` has zero weight), and the
+    sum of |second derivative| is at most ``smax sigma (1 + 18 u)``. A step is monotone when
+    every coefficient clears numpy's margin ``1e-9 max|dbern|`` by those errors, concave when
+    the largest second-derivative coefficient lies below ``-1e-12`` times that sum by them
+    (1 % more on each side covers the rounding of the tests themselves). ``side``: +-1.
+    """
+    if not (side == 1.0 or side == -1.0) or F.shape[1] + 1 != D.shape[1]:
+        return False
+    w = D.shape[1]
+    s = np.empty(w)
+    db = np.empty(D.shape[0])
+    slack = 1.01 * 32.0 * _U
+    for r in range(t0.shape[0]):
+        if not (t0[r] + h[r] >= t_from and t0[r] <= np.inf):
+            continue
+        sigma = 0.0
+        for i in range(1, w):
+            s[i] = F[r, i - 1, d]
+            sigma += abs(s[i])
+        if not np.isfinite(sigma):
+            return False
+        big = 0.0
+        emax = 0.0
+        for k in range(D.shape[0]):
+            v = 0.0
+            for i in range(1, w):
+                v += D[k, i] * s[i]
+            db[k] = -side * v
+            big = max(big, abs(db[k]))
+            emax = max(emax, slack * dmax[k] * sigma)
+        margin = 1.01 * 1e-9 * (big + emax)
+        up = True
+        down = True
+        for k in range(D.shape[0]):
+            e = 1.01 * slack * dmax[k] * sigma
+            if not db[k] - e > margin:
+                up = False
+            if not db[k] + e < -margin:
+                down = False
+        if up or down:
+            continue
+        top = -np.inf
+        for k in range(C.shape[0]):
+            v = 0.0
+            for i in range(1, w):
+                v += C[k, i] * s[i]
+            top = max(top, -side * v + 1.01 * slack * cmax[k] * sigma)
+        if not top < -1.01 * 1e-12 * (1.01 * smax * sigma):
+            return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 

@@ -371,6 +371,49 @@ _BERNSTEIN_6 = _bernstein(6)
 _BERNSTEIN_5 = _bernstein(5)
 
 
+def _idle_matrices() -> tuple[np.ndarray, ...]:
+    """:func:`._kernels.gap_idle`'s matrices: ``D``, ``dmax``, ``C``, ``cmax``, ``smax``.
+
+    From numpy's float ``POWER_MATRIX`` ``P`` and Bernstein matrices, in exact rational
+    arithmetic, each entry rounded once: ``D[k, i] = sum_m B6[k, m] (m + 1) P[m + 1, i]`` (the
+    derivative's Bernstein coefficients from the stacked row), ``C[k, i] = sum_m B5[k, m]
+    (m + 1) (m + 2) P[m + 2, i]`` (the second derivative's); the largest over i >= 1 of the
+    same sums of absolute values per k, and of ``sum_m (m + 1) (m + 2) |P[m + 2, i]|``, rounded
+    up. Their column 0 (the row's ``y0``) is zero.
+    """
+    from fractions import Fraction
+
+    P = [[Fraction(float(x)) for x in row] for row in POWER_MATRIX]
+    w = len(P)
+
+    def build(B, order):
+        rows, top = [], []
+        for k in range(len(B)):
+            exact, size = [], []
+            for i in range(w):
+                terms = [
+                    Fraction(float(B[k][m]))
+                    * math.prod(range(m + 1, m + 1 + order))
+                    * P[m + order][i]
+                    for m in range(len(B[k]))
+                ]
+                exact.append(sum(terms, Fraction(0)))
+                size.append(sum((abs(t) for t in terms), Fraction(0)))
+            rows.append([float(x) for x in exact])
+            top.append(max(size[1:]))
+            assert exact[0] == 0 and size[0] == 0
+        return np.array(rows), np.array([math.nextafter(float(x), math.inf) for x in top])
+
+    D, dmax = build(_BERNSTEIN_6, 1)
+    C, cmax = build(_BERNSTEIN_5, 2)
+    second = [sum((m + 1) * (m + 2) * abs(P[m + 2][i]) for m in range(w - 2)) for i in range(1, w)]
+    smax = math.nextafter(float(max(second)), math.inf)
+    return D, dmax, C, cmax, smax
+
+
+_IDLE_D, _IDLE_DMAX, _IDLE_C, _IDLE_CMAX, _IDLE_SMAX = _idle_matrices()
+
+
 def _candidates(traj: Any, st: Any, t_from: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The steps from ``t_from`` on that may hold a minimum of the gap to the stop ``st``.
 
@@ -508,6 +551,11 @@ def _closest_compiled(
     would not find the smallest (``valid``): then every step's roots are computed.
     """
     t_from = float(t_from)
+    if k.gap_idle(
+        traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from, float(st.side), _IDLE_D, _IDLE_DMAX,
+        _IDLE_C, _IDLE_CMAX, _IDLE_SMAX,
+    ):  # fmt: skip
+        return best, False  # every step monotone or concave: gap_prepare would say idle
     rows, stacked = k.gap_rows(traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from)
     g, dg = k.gap_from_power(stacked, stacked @ POWER_MATRIX.T, float(st.side), float(st.position))
     steps, g, lower, dc, ddc, t0, h, done, bound, crit, idle = k.gap_prepare(
