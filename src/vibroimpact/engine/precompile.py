@@ -131,12 +131,16 @@ def schedule(
     rank: dict[str, float] = {}
     for k in reversed(list(cost)):
         rank[k] = cost[k] + max((rank[c] for c in callers[k]), default=0.0)
-    free_at = [float(head)] + [float(start)] * (n_workers - 1)
+    # worker 0 is free at once, the others once started; worker 0's head comes after its
+    # tasks, so it counts only where a task would end (a worker 0 that idled at the start,
+    # waiting for a callee a worker still importing numba compiles, is what it must avoid)
+    free_at = [0.0] + [float(start)] * (n_workers - 1)
+    bias = [float(head)] + [0.0] * (n_workers - 1)
     done_at: dict[str, float] = {}
     order: list[list[str]] = [[] for _ in range(n_workers)]
     for k in sorted(cost, key=lambda x: (-rank[x], index[x])):
         ready = max((done_at[c] for c in callees[k]), default=0.0)
-        w = min(range(n_workers), key=lambda i: (max(free_at[i], ready), i))
+        w = min(range(n_workers), key=lambda i: (max(free_at[i], ready) + bias[i], i))
         done_at[k] = free_at[w] = max(free_at[w], ready) + cost[k]
         order[w].append(k)
     return order
@@ -363,17 +367,39 @@ def _work(tasks: dict, mine: list[str], alive) -> None:
     """Compile ``mine`` in order; for a callee in another worker's list, wait for the cache.
 
     ``alive()``: whether the other worker still runs (a dead or stalled one is not waited for:
-    the callee is then compiled here).
+    the callee is then compiled here). A task whose callees the other worker has not cached
+    yet is passed over for the next one in ``mine`` that is ready (its own callees compiled
+    here, the others in the cache): the plan's costs are CPU seconds, and a peer slowed by
+    the load or by its start is waited for only when no task of this worker is ready.
     """
     magic = _magic()
     own = set(mine)
-    for key in mine:
+    done: set[str] = set()
+    seen: set[str] = set()  # the other worker's tasks found in the cache
+
+    def ready(key: str) -> bool:
         for c in tasks[key]["callees"]:
-            if c in own or c not in tasks:
+            if c not in tasks:
                 continue
-            _wait(tasks[c], magic, alive)
+            if c in own:
+                if c not in done:
+                    return False
+            elif c not in seen:
+                if not _cached(tasks[c], magic):
+                    return False
+                seen.add(c)
+        return True
+
+    pending = list(mine)
+    while pending:
+        key = next((k for k in pending if ready(k)), pending[0])
+        for c in tasks[key]["callees"]:  # the first pending task's own callees are done
+            if c not in own and c in tasks and c not in seen:
+                _wait(tasks[c], magic, alive)
+        pending.remove(key)
         t = tasks[key]
         t["disp"].compile(t["sig"])
+        done.add(key)
 
 
 def _wait(task: dict, magic: tuple, alive) -> None:
