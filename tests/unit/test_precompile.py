@@ -76,6 +76,83 @@ def test_a_chain_stays_on_one_worker_and_independent_tasks_spread():
     assert sorted(map(len, order)) == [1, 1]
 
 
+def _worker0_idles(functions: list[dict], order: list[list[str]], start: float) -> list[str]:
+    """The tasks of worker 0 that wait, before the child has started, for one of its callees.
+
+    Worker 0 runs its list from time 0, the child (worker 1) its own from ``start``, each task
+    after its callees; a task of worker 0 is listed when it became free for it before
+    ``start`` and a callee on the child ends later. (Later in the lists the recorded costs
+    decide, as in any list schedule.)
+    """
+    cost = {f["key"]: f["seconds"] for f in functions}
+    callees = {f["key"]: f["callees"] for f in functions}
+    done: dict[str, float] = {}
+    free = [0.0, start]
+    pos = [0, 0]
+    idles = []
+    while pos[0] < len(order[0]) or pos[1] < len(order[1]):
+        for w in (0, 1):
+            if pos[w] == len(order[w]):
+                continue
+            k = order[w][pos[w]]
+            if all(c in done for c in callees[k] if c in cost and c != "run"):
+                ready = max([done[c] for c in callees[k] if c in done], default=0.0)
+                if w == 0 and free[0] < start < ready and any(c in order[1] for c in callees[k]):
+                    idles.append(k)
+                free[w] = done[k] = max(free[w], ready) + cost[k]
+                pos[w] += 1
+    return idles
+
+
+def test_the_caller_does_not_idle_waiting_for_the_child_to_start():
+    """Worker 0 starts at once, the child only after importing numba (``child_start``).
+
+    ``run``'s head (the part of its compile before it needs its helpers,
+    :data:`precompile.OVERLAP`) comes after worker 0's tasks, not before them: a schedule that
+    put it first gave the first link of a chain to the child and the next to worker 0, which
+    then idled while the child started and compiled the link. Checked on a chain of two
+    (the child starting after half a task, a head of one task) and on the recorded plan.
+    """
+    chain = _tasks({"c1": ([], 1.0), "c2": (["c1"], 1.0), "run": (["c2"], 1.0)})
+    order = pc.schedule(chain, 2, 0.5, 1.0)
+    _check_schedule(chain, order)
+    assert _worker0_idles(chain, order, 0.5) == []
+    data = pc.plan()
+    funcs = data["functions"]
+    head = pc.OVERLAP * funcs[-1]["seconds"]
+    order = pc.schedule(funcs, 2, data["child_start"], head)
+    assert _worker0_idles(funcs, order, data["child_start"]) == []
+
+
+def test_a_worker_compiles_a_ready_task_before_one_waiting_for_its_peer():
+    """Of two tasks, the first needing a callee the peer has not cached: the second first.
+
+    The peer is gone (``alive`` false), so the wait ends at once and the first task is then
+    compiled here too: the order of the compiles tells whether the worker waited first.
+    """
+    log: list = []
+    d = _FakeDispatcher(log)
+
+    class _NoCache:
+        class _cache_file:
+            @staticmethod
+            def _load_index():
+                return {}
+
+    d._cache = _NoCache()
+    tasks = {
+        "theirs": {"disp": d, "sig": ("x",), "callees": []},
+        "waits": {"disp": d, "sig": ("w",), "callees": ["theirs"]},
+        "ready": {"disp": d, "sig": ("r",), "callees": []},
+    }
+    pc._magic = lambda: ()  # noqa: SLF001 - no numba target needed for the fakes
+    try:
+        pc._work(tasks, ["waits", "ready"], lambda: False)
+    finally:
+        del pc._magic
+    assert log == [("r",), ("w",)]
+
+
 class _FakeDispatcher:
     """Enough of numba's Dispatcher for :func:`precompile._work`: overloads and compile."""
 
