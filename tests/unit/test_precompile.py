@@ -263,8 +263,11 @@ def probe(masks, mask):
 
 tr = vi.simulate(vi.preset("paper-1dof", q=-0.01), 60.0, engine="compiled")
 masks = np.array([1, 4, 6], dtype=np.int64)
-hits = {"run": sum(kern.run._cache_hits.values())}
-print(json.dumps({"probe": [probe(masks, 4), probe(masks, 5)], "hits": hits, "h": tr.h.tolist()}))
+found = [probe(masks, 4), probe(masks, 5)]
+# counted after probe's compile, which asks for _slot_of (a count taken before it reads 0)
+hits = {n: sum(d._cache_hits.values()) for n, d in (("run", kern.run), ("_slot_of", kern._slot_of))}
+misses = sum(kern._slot_of._cache_misses.values())
+print(json.dumps({"probe": found, "hits": hits, "misses": misses, "h": tr.h.tolist()}))
 """
 
 
@@ -323,8 +326,9 @@ def test_helpers_only_compiled_code_calls_are_cached_without_machine_code(cold_s
     numba's "bitcode" cache entries for them, its "object" entries (machine code) for ``run``
     and the functions called from Python. A later process loads ``run`` from that cache and
     gives the cold start's run to the bit, and compiles a new function calling a helper (numba
-    emits machine code for a helper loaded as IR then): the binary search of ``_slot_of``
-    finds mode 4 at index 1 of (1, 4, 6) and mode 5 nowhere (-1).
+    emits machine code for a helper loaded as IR then): ``_slot_of`` is loaded from the cache
+    (one hit, no miss), and its binary search finds mode 4 at index 1 of (1, 4, 6) and mode 5
+    nowhere (-1).
     """
     env, info, cold = cold_start
     k = _kernels()
@@ -341,6 +345,7 @@ def test_helpers_only_compiled_code_calls_are_cached_without_machine_code(cold_s
     later = json.loads(res.stdout.strip().splitlines()[-1])
     assert later["probe"] == [1, -1]
     assert later["hits"]["run"] == 1, later["hits"]
+    assert later["hits"]["_slot_of"] == 1 and later["misses"] == 0, later
     np.testing.assert_array_equal(np.array(later["h"]), cold["h"])
 
 
@@ -392,3 +397,59 @@ def test_no_full_collection_inside_the_block_and_the_thresholds_back_after_it():
     with pytest.raises(RuntimeError), pc._gc_relaxed():
         raise RuntimeError
     assert gc.get_threshold() == before
+
+
+def test_quick_flags_compare_and_hash_as_numbas_own_methods():
+    """Inside ``_quick_flags`` numba's compiler flags give numba's own values, == and hash.
+
+    Flags with nothing set, options set to other values, an option set explicitly to its
+    default (equal to the unset one by numba's rule), copies, and a subclass with an option
+    of its own (a Flags copied from one holding it set does not list it): every pair compared
+    and every object hashed and listed with numba's methods first, then inside the block,
+    where they must agree in full; after the block the class has its own methods again.
+    """
+    from numba.core import targetconfig
+    from numba.core.compiler import Flags
+
+    class MoreFlags(Flags):
+        more = targetconfig.Option(type=bool, default=False, doc="one more option")
+
+    def flags(**set_):
+        f = Flags()
+        for k, v in set_.items():
+            setattr(f, k, v)
+        return f
+
+    more = MoreFlags()
+    more.more = True
+    objs = [
+        more,
+        flags(),
+        flags(nrt=True),
+        flags(nrt=True, no_cpython_wrapper=True),
+        flags(nrt=False),  # the default, set explicitly
+        flags(error_model="numpy", nrt=True),
+        Flags(flags(nrt=True)),
+        MoreFlags(),
+        MoreFlags(flags(nrt=True)),
+        Flags(more),
+    ]
+    own = (
+        [[a == b for b in objs] for a in objs],
+        [hash(a) for a in objs],
+        [a.values() for a in objs],
+        [list(a.values()) for a in objs],
+    )
+    methods = dict(vars(targetconfig.TargetConfig))
+    with pc._quick_flags():
+        quick = (
+            [[a == b for b in objs] for a in objs],
+            [hash(a) for a in objs],
+            [a.values() for a in objs],
+            [list(a.values()) for a in objs],
+        )
+        assert targetconfig.TargetConfig.__eq__ is not methods["__eq__"]
+    assert quick == own
+    assert own[0][1][4] and not own[0][1][2]  # the cases above do differ
+    for name in ("values", "__eq__", "__hash__"):
+        assert vars(targetconfig.TargetConfig)[name] is methods[name]

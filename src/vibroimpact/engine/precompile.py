@@ -175,7 +175,7 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with _gc_relaxed(), _no_helper_machine_code(kernels):
+            with _gc_relaxed(), _quick_flags(), _no_helper_machine_code(kernels):
                 try:
                     _compile_helpers(kernels, workers())
                 except Exception:  # the split only saves time: numba compiles what is missing
@@ -215,6 +215,60 @@ def _gc_relaxed():
         gc.set_threshold(*saved)
 
 
+@contextlib.contextmanager
+def _quick_flags():
+    """Inside the block, numba's compiler flags compare and hash without rebuilding dicts.
+
+    numba keys the implementations of its ``@overload`` functions on the compiler flags in
+    force (``templates._OverloadFunctionTemplate._get_impl``, for every typed call of a numpy
+    or math function), and a ``TargetConfig`` compares by building the dict of all its options
+    twice, each read through a property, and hashes the same way: ~100,000 comparisons and
+    50,000 hashes in a first compile, ~2 s of its CPU time (timed per call). Here the same
+    values: the dict of the class's defaults updated with the options set, equal at once when
+    both sides are of one class with the same options set, and the hash of the sorted option
+    names, which is what ``hash(tuple(sorted(self.values())))`` hashes (a dict iterates its
+    keys). The class's own methods again after the block.
+    """
+    from numba.core import targetconfig
+
+    cls = targetconfig.TargetConfig
+    defaults: dict[type, dict] = {}
+    hashes: dict[type, int] = {}
+
+    def values(self):
+        kind = type(self)
+        d = defaults.get(kind)
+        if d is None:
+            d = defaults[kind] = {k: o.default for k, o in kind.options.items()}
+        d = dict(d)
+        for k, v in self._values.items():
+            if k in d:
+                d[k] = v
+        return d
+
+    def __eq__(self, other):
+        if not isinstance(other, cls):
+            return NotImplemented
+        if type(self) is type(other) and self._values == other._values:
+            return True
+        return values(self) == values(other)
+
+    def __hash__(self):
+        kind = type(self)
+        h = hashes.get(kind)
+        if h is None:
+            h = hashes[kind] = hash(tuple(sorted(kind.options)))
+        return h
+
+    own = {n: cls.__dict__[n] for n in ("values", "__eq__", "__hash__")}
+    cls.values, cls.__eq__, cls.__hash__ = values, __eq__, __hash__
+    try:
+        yield
+    finally:
+        for n, f in own.items():
+            setattr(cls, n, f)
+
+
 def _helper_names(*modules: Any) -> frozenset:
     """The qualified names (numba's library names) of the functions only compiled code calls.
 
@@ -238,10 +292,10 @@ def _helper_names(*modules: Any) -> frozenset:
 def first_compile(*modules: Any):
     """The first compile of kernels in ``modules``: no full collections, no helper machine code.
 
-    :func:`_gc_relaxed` and :func:`_no_helper_machine_code` together (the general engine's
-    first compile uses it: ``general.simulate_general``).
+    :func:`_gc_relaxed`, :func:`_quick_flags` and :func:`_no_helper_machine_code` together
+    (the general engine's first compile uses it: ``general.simulate_general``).
     """
-    with _gc_relaxed(), _no_helper_machine_code(*modules):
+    with _gc_relaxed(), _quick_flags(), _no_helper_machine_code(*modules):
         yield
 
 
@@ -588,7 +642,12 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     if tasks is None:
         sys.exit(4)
     parent = int(args["parent"])
-    with _gc_relaxed(), _no_helper_machine_code(kernels), _opt_level(opt_levels()[0]):
+    with (
+        _gc_relaxed(),
+        _quick_flags(),
+        _no_helper_machine_code(kernels),
+        _opt_level(opt_levels()[0]),
+    ):
         _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
 
 
