@@ -204,6 +204,32 @@ def test_a_worker_does_not_wait_for_a_dead_peer():
     assert waited < 30.0
 
 
+def test_a_task_that_fails_to_compile_does_not_stop_the_others():
+    """A stale plan's task (its recorded signature no longer the function's): the rest compile.
+
+    The fake dispatcher raises numba's error for a signature of the wrong length; the worker
+    must go on with its next tasks, not give up its list (the split then falls back to one
+    process compiling everything while the child compiles the same).
+    """
+    log: list = []
+
+    class _Stale(_FakeDispatcher):
+        def compile(self, sig):
+            if sig == ("stale",):
+                raise TypeError("Signature mismatch: 6 argument types given, but function takes 7")
+            super().compile(sig)
+
+    d = _Stale(log)
+    tasks = {k: {"disp": d, "sig": (k,), "callees": []} for k in ("a", "stale", "b")}
+    tasks["b"]["callees"] = ["stale"]
+    pc._magic = lambda: ()  # noqa: SLF001 - no numba target needed for the fakes
+    try:
+        pc._work(tasks, ["a", "stale", "b"], lambda: False)
+    finally:
+        del pc._magic
+    assert log == [("a",), ("b",)]
+
+
 def test_a_signature_reads_back_as_the_same_numba_types():
     """str() of a signature with arrays, tuples and scalars, read back: equal types."""
     from numba.core import types

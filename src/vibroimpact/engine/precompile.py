@@ -426,7 +426,10 @@ def _work(tasks: dict, mine: list[str], alive) -> None:
     the callee is then compiled here). A task whose callees the other worker has not cached
     yet is passed over for the next one in ``mine`` that is ready (its own callees compiled
     here, the others in the cache): the plan's costs are CPU seconds, and a peer slowed by
-    the load or by its start is waited for only when no task of this worker is ready.
+    the load or by its start is waited for only when no task of this worker is ready. A task
+    whose compile fails (a plan recorded before a helper's signature changed) is passed over:
+    the other tasks are still compiled here, and numba compiles the helper for the signature
+    its callers need when they need it.
     """
     magic = _magic()
     own = set(mine)
@@ -454,7 +457,10 @@ def _work(tasks: dict, mine: list[str], alive) -> None:
                 _wait(tasks[c], magic, alive)
         pending.remove(key)
         t = tasks[key]
-        t["disp"].compile(t["sig"])
+        try:
+            t["disp"].compile(t["sig"])
+        except Exception:  # a stale plan's signature: numba compiles the real one on demand
+            pass
         done.add(key)
 
 
