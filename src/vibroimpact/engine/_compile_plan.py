@@ -5,35 +5,35 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 0.96,
+ "child_start": 1.15,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.367
+   "seconds": 0.625
   },
   {
    "key": "_start_history",
    "name": "_start_history",
-   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
+   "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64)",
    "callees": [],
-   "seconds": 0.304
+   "seconds": 0.592
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.151
+   "seconds": 0.295
   },
   {
    "key": "_window_put",
    "name": "_window_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [],
-   "seconds": 0.146
+   "seconds": 0.235
   },
   {
    "key": "_window_push",
@@ -43,7 +43,7 @@ PLAN = {
     "_grow2",
     "_window_put"
    ],
-   "seconds": 0.075
+   "seconds": 0.151
   },
   {
    "key": "_impact_windows",
@@ -52,7 +52,7 @@ PLAN = {
    "callees": [
     "_window_put"
    ],
-   "seconds": 0.167
+   "seconds": 0.317
   },
   {
    "key": "_add_impact_jump",
@@ -62,35 +62,35 @@ PLAN = {
     "_grow2",
     "_impact_windows"
    ],
-   "seconds": 0.094
+   "seconds": 0.191
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.07
+   "seconds": 0.138
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.254
+   "seconds": 0.481
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.995
+   "seconds": 1.468
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.08
+   "seconds": 0.103
   },
   {
    "key": "_contact",
@@ -99,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.084
+   "seconds": 0.113
   },
   {
    "key": "lam_at",
@@ -110,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.261
+   "seconds": 0.364
   },
   {
    "key": "_set_mask",
@@ -119,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.043
+   "seconds": 0.048
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.062
+   "seconds": 0.075
   },
   {
    "key": "_row_add",
@@ -136,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.133
+   "seconds": 0.18
   },
   {
    "key": "_flush",
@@ -145,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.177
+   "seconds": 0.223
   },
   {
    "key": "_event",
@@ -155,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.099
+   "seconds": 0.123
   },
   {
    "key": "_stick_slip",
@@ -168,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.585
+   "seconds": 1.027
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.676
+   "seconds": 1.288
   },
   {
    "key": "_set_loop",
@@ -185,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.266
+   "seconds": 0.455
   },
   {
    "key": "_leave",
@@ -194,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.042
+   "seconds": 0.073
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.17
+   "seconds": 0.312
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.258
+   "seconds": 0.458
   },
   {
    "key": "_settle",
@@ -224,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.62
+   "seconds": 1.072
   },
   {
    "key": "rhs",
@@ -235,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.353
+   "seconds": 0.598
   },
   {
    "key": "initial_step",
@@ -244,14 +244,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.496
+   "seconds": 0.898
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.391
+   "seconds": 0.687
   },
   {
    "key": "sliver_step",
@@ -260,7 +260,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.396
+   "seconds": 0.745
   },
   {
    "key": "rk_step_dense",
@@ -270,21 +270,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 3.259
+   "seconds": 4.1
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.071
+   "seconds": 0.11
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.22
+   "seconds": 0.324
   },
   {
    "key": "_positive",
@@ -293,7 +293,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.212
+   "seconds": 0.314
   },
   {
    "key": "_search_route",
@@ -302,14 +302,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.6
+   "seconds": 0.823
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.405
+   "seconds": 0.489
   },
   {
    "key": "_critical_points",
@@ -318,14 +318,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.304
+   "seconds": 0.337
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.539
+   "seconds": 0.628
   },
   {
    "key": "_first_impact_w",
@@ -336,7 +336,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.721
+   "seconds": 0.879
   },
   {
    "key": "_event_g",
@@ -346,7 +346,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.647
+   "seconds": 1.006
   },
   {
    "key": "brentq_event",
@@ -355,7 +355,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.735
+   "seconds": 1.055
   },
   {
    "key": "_scan",
@@ -365,7 +365,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.435
+   "seconds": 0.708
   },
   {
    "key": "_release_g",
@@ -374,7 +374,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.31
+   "seconds": 0.464
   },
   {
    "key": "brentq_release",
@@ -383,7 +383,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.701
+   "seconds": 1.081
   },
   {
    "key": "_first_release",
@@ -393,14 +393,14 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.371
+   "seconds": 0.556
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.197
+   "seconds": 0.229
   },
   {
    "key": "sliver_to_impact",
@@ -411,7 +411,7 @@ PLAN = {
     "_store",
     "sliver_step"
    ],
-   "seconds": 0.444
+   "seconds": 0.591
   },
   {
    "key": "brentq_gap",
@@ -420,7 +420,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.711
+   "seconds": 1.235
   },
   {
    "key": "refine_impact",
@@ -430,7 +430,7 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 0.808
+   "seconds": 1.277
   },
   {
    "key": "step_to_event",
@@ -442,7 +442,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.656
+   "seconds": 0.755
   },
   {
    "key": "_update_supervisor",
@@ -452,7 +452,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.455
+   "seconds": 0.671
   },
   {
    "key": "_event_put#0",
@@ -461,14 +461,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.063
+   "seconds": 0.106
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.08
+   "seconds": 0.14
   },
   {
    "key": "_impact_law",
@@ -477,14 +477,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.104
+   "seconds": 0.173
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.057
+   "seconds": 0.102
   },
   {
    "key": "_accumulation_point",
@@ -493,7 +493,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.107
+   "seconds": 0.182
   },
   {
    "key": "_event_put#1",
@@ -502,7 +502,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.042
+   "seconds": 0.069
   },
   {
    "key": "_impact_rest",
@@ -514,14 +514,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.59
+   "seconds": 0.917
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.087
+   "seconds": 0.149
   },
   {
    "key": "at_impact",
@@ -534,14 +534,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.328
+   "seconds": 0.581
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.179
+   "seconds": 0.311
   },
   {
    "key": "_slip_jumped",
@@ -551,7 +551,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.22
+   "seconds": 0.368
   },
   {
    "key": "_impact",
@@ -563,7 +563,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.44
+   "seconds": 0.551
   },
   {
    "key": "at_event",
@@ -584,7 +584,7 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 0.981
+   "seconds": 1.523
   },
   {
    "key": "at_stop",
@@ -598,7 +598,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 0.866
+   "seconds": 1.568
   },
   {
    "key": "finish",
@@ -607,12 +607,12 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.234
+   "seconds": 0.619
   },
   {
    "key": "run",
    "name": "run",
-   "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
+   "signature": "(float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool)), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True), Array(int64, 1, 'C', True, aligned=True), Array(float64, 2, 'C', True, aligned=True))), Tuple((float64, float64, float64, float64, int64, int64, float64, float64, float64, float64, float64, int64, bool, int64, int64, Array(float64, 2, 'C', False, aligned=True))), bool, Array(int64, 1, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [
     "_add_impact_jump",
     "_finite",
@@ -642,7 +642,7 @@ PLAN = {
     "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 7.448
+   "seconds": 10.312
   }
  ]
 }
