@@ -485,3 +485,40 @@ def test_the_general_kernels_drop_only_breakpoints_the_lookups_find_on_the_bound
         assert hist.evaluate(t - tau[d], side=1)[0] == 1.0, (t_k, tau, d, b - t)
         checked += 1
     assert checked > 500
+
+
+def test_a_start_drops_only_breakpoints_the_first_lookup_finds_on_the_boundary():
+    """history.initial_breakpoints (both twins' start from an initial history with jumps) leaves
+    out a breakpoint b = t_k + T only where the first stage's lookup at t_start - T (side +1,
+    tolerance 4e-15 max(1, |t_start - T|), ``History.evaluate`` and ``_kernels._segment``) takes
+    the right limit of the jump at t_k, as next_stop's reached tolerance does during the run:
+    otherwise the first step reads the delayed state from before the jump. Checked for t_k, T
+    over 1e-3 .. 1e5 (T <= 4 max(1, t_k), as the test above: a larger T loses t_k in the
+    rounding of t_k + T - T itself) and starts from 0 to 4e-15 max(1, |b|) before b; the
+    tolerance taken from |t_start| alone (4e-15 max(1, |t_start|)) drops a breakpoint
+    1e-12 s ahead of t_start ~ 1e3 with T ~ t_start, which the lookup at t_start - T ~ 1 misses.
+    """
+    from types import SimpleNamespace
+
+    from vibroimpact.engine.history import History, initial_breakpoints
+
+    rng = np.random.default_rng(13)
+    checked = 0
+    for _ in range(3000):
+        t_k = 10.0 ** rng.uniform(-3.0, 5.0)
+        T = 10.0 ** rng.uniform(-3.0, 5.0)
+        if T > 4.0 * max(1.0, t_k):
+            continue
+        b = t_k + T
+        t_start = b - rng.uniform(0.0, 1.0) * 4e-15 * max(1.0, abs(b))
+        kept = initial_breakpoints(SimpleNamespace(jumps=(t_k,)), t_start, T, 1, True)
+        if kept:
+            assert kept == [b]
+            continue  # the run steps to b
+        hist = History(1, t_k - 1.0, np.zeros(1))
+        F = np.zeros((7, 1))
+        hist.append(t_k - 1.0, t_k - (t_k - 1.0), np.zeros(1), F)  # before the jump: 0
+        hist.append(t_k, 1.0, np.ones(1), F)  # after it: 1
+        assert hist.evaluate(t_start - T, side=1)[0] == 1.0, (t_k, T, b - t_start)
+        checked += 1
+    assert checked > 500

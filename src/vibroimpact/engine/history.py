@@ -61,17 +61,35 @@ class OrbitHistory:
         return dense_eval(th, self.y0[k], self.F[k])
 
 
+def reached_tolerance(t: float, T: float) -> float:
+    """How close ahead of t a breakpoint window's start counts as reached (both twins).
+
+    2e-15 max(1, min(|t|, |t - T|)): a breakpoint b = t_k + T dropped as reached at t must be
+    one the first stage's lookup at t - T finds on the history's boundary t_k, and that lookup
+    counts a time as on a boundary within 4e-15 max(1, |t - T|) (``history.History.evaluate``,
+    ``_kernels._segment``): half of it leaves room for the rounding of t_k + T and of t - T.
+    With the tolerance taken from |t| (4e-15 |t|, up to 31 ulps beyond the lookup's at
+    t = 110 s on the 1-DOF paper run) a breakpoint 4.4e-13 s after an impact was dropped, the
+    first stage after the impact read the delayed state from before the jump at t_k, and the
+    step was rejected 19 times down to 8.6e-6 s, accepted with an error of ~1e-10 s in the
+    impact times that followed.
+    """
+    return 2e-15 * max(1.0, min(abs(t), abs(t - T)))
+
+
 def initial_breakpoints(
     initial: Any, t_start: float, T: float, depth: int, delayed: bool
 ) -> list[float]:
     """The breakpoints tj + j T that the jumps tj of an initial history cause.
 
     j = 1 .. depth, after t_start; empty without a delay loop or without jumps. Both engines use
-    this list.
+    this list. A breakpoint within :func:`reached_tolerance` ahead of t_start is left out, as
+    ``next_stop`` would drop it there: the first stage's lookup at t_start - T finds its jump
+    on the history's boundary; one further ahead is kept, so the run steps to it.
     """
     if not delayed:
         return []
-    eps = 4e-15 * max(1.0, abs(t_start))
+    eps = reached_tolerance(t_start, T)
     return [
         tj + j * T
         for tj in getattr(initial, "jumps", ())

@@ -52,7 +52,13 @@ from .arith import lincomb, lincomb_rows, matvec, sumsq
 from .chatter import accumulation_limit
 from .codes import EventKind
 from .dynamics import Dynamics, Mode, forcing_phase, pack_model, stage_forcing
-from .history import History, dense_eval, initial_breakpoints, power_coefficients
+from .history import (
+    History,
+    dense_eval,
+    initial_breakpoints,
+    power_coefficients,
+    reached_tolerance,
+)
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
 __all__ = ["integrate"]
@@ -299,22 +305,6 @@ def start_windows(
         kept = [(float(e), float(s)) for e, s in initial.windows if s > t_start + eps]
         return float(initial.start_jump), kept
     return math.inf, [(b, b) for b in initial_breakpoints(initial, t_start, T, depth, delayed)]
-
-
-def reached_tolerance(t: float, T: float) -> float:
-    """How close ahead of t a breakpoint window's start counts as reached (both twins).
-
-    2e-15 max(1, min(|t|, |t - T|)): a breakpoint b = t_k + T dropped as reached at t must be
-    one the first stage's lookup at t - T finds on the history's boundary t_k, and that lookup
-    counts a time as on a boundary within 4e-15 max(1, |t - T|) (``history.History.evaluate``,
-    ``_kernels._segment``): half of it leaves room for the rounding of t_k + T and of t - T.
-    With the tolerance taken from |t| (4e-15 |t|, up to 31 ulps beyond the lookup's at
-    t = 110 s on the 1-DOF paper run) a breakpoint 4.4e-13 s after an impact was dropped, the
-    first stage after the impact read the delayed state from before the jump at t_k, and the
-    step was rejected 19 times down to 8.6e-6 s, accepted with an error of ~1e-10 s in the
-    impact times that followed.
-    """
-    return 2e-15 * max(1.0, min(abs(t), abs(t - T)))
 
 
 def next_step(h: float, factor: float, hit_stop: bool, tiny: bool, h_proposed: float) -> float:
