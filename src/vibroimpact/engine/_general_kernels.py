@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "4e277e38bd8bf348260b2319041c789a8ba1c66505e2a2d0bdbfa1a1990c4231"
+DEPENDENCY_HASH = "db128ac574455679ed389c649f5183f592b42b8e3a8bb35eae7a3e804c251094"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -1937,6 +1937,29 @@ def next_stop_points(t, t_end, heap, nbh, kick_t, kick_i, tau):
     return t_stop
 
 
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _fsal_serves(t, T, delayed, t0, nhist, npre, grounded):
+    """_Integrator.fsal_serves after a step to the stop t (free flight, no friction, no supervisor).
+
+    True where no mass lies on a stop and, with the delay loop, the left and the right lookup
+    at t - T (``_hist_eval``'s tolerance) find the same step of the history (the run's own or
+    the ``npre`` steps of a tabulated initial history ahead of them), or both the constant
+    history before the start (``npre`` 0).
+    """
+    for j in range(grounded.shape[0]):
+        if grounded[j]:
+            return False
+    if not delayed:
+        return True
+    nh = nhist[0]
+    if nh == 0:
+        return False
+    u = t - T
+    eps = 4e-15 * max(1.0, abs(u))
+    k = _segment(t0, nh, u - eps, -1, nhist[1])
+    return (k >= 0 or npre == 0) and _segment(t0, nh, u + eps, 1, nhist[1]) == k
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _step_factor(err, safety, max_factor, err_exp):
     """The growth factor of the next step after an accepted one (_Integrator.run)."""
@@ -2614,6 +2637,7 @@ def run(
                 h = t_stop - t
                 hit_stop = True
             at_a_stop = False
+            fsal = False  # the last stage serves as the next first at the stop (_fsal_serves)
             tiny = hit_stop and h < t_min
             if h < t_min and not hit_stop:
                 status = ST_UNDERFLOW
@@ -2776,6 +2800,8 @@ def run(
                 f = _step_factor(err, safety, max_factor, err_exp)
                 h = next_step(h, f, hit_stop, tiny, h_proposed, max_factor)
                 at_a_stop = hit_stop
+                if hit_stop and nf == 0 and mode[0] == 0 and sup[0] == 0.0:
+                    fsal = _fsal_serves(t, T, delayed, s_t0, nhist, pre_t0.shape[0], grounded)
             if at_a_stop:
                 if kicks_due(t, kick_t, kick_i) or _off_due(t, pc):
                     rec = (imp, impn, ev, evn, pc, grounded)
@@ -2789,7 +2815,8 @@ def run(
                         break
                     rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)
                     break  # to the outer loop: heap, imp and ev may be new arrays
-                rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
+                if not fsal:
+                    rhs(f0, t, y, np.int64(1), mdl, hist, yd, cnt)  # the first stage from the right
     rec = (imp, impn, ev, evn, pc, grounded)
     return finish(status, reason, t, y, hist, pre_t0.shape[0], rec, cnt, n_stalled, last)
 

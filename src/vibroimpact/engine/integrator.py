@@ -38,6 +38,7 @@ friction and the supervisor included (see :mod:`.compiled` for what still falls 
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 from typing import Any
@@ -1237,7 +1238,7 @@ class _Integrator:
             at_break = hit_stop
             self.passed(t, y)
             f0 = K[_NS]
-            if hit_stop:
+            if hit_stop and not self.fsal_serves(t):
                 # the last stage saw the delayed state from the left of the breakpoint; the next
                 # step needs it from the right, so the first-same-as-last stage is recomputed
                 y, f0 = self.at_stop(t, y)
@@ -1283,6 +1284,44 @@ class _Integrator:
         for e in tuple(self.unstuck):
             if abs(self.dyn.W[e] @ y[self.n :]) > self.slip_tol:
                 self.unstuck.discard(e)
+
+    def fsal_serves(self, t: float) -> bool:
+        """Whether the last stage of the step that ended at the stop t serves as the next first.
+
+        The last stage looked the delayed state up from the left at t - T, the next step's
+        first stage takes it from the right: the two are the same segment of the history (the
+        same polynomial at the same point) unless a step boundary of the run's own history lies
+        within the lookup's tolerance of t - T (the right limit of an impact's jump, or of a
+        step boundary, where the two polynomials differ by their errors). So where none does
+        and nothing else acts at t (no kick, no switch of the loop, no friction element, no
+        mass lying on a stop, free flight), :meth:`at_stop` would only recompute the stage it
+        has: a stop that only a breakpoint window's end or a breakpoint j >= 2 the run passed
+        one delay earlier without a boundary put there. Before the start the steps are those of
+        a tabulated initial history (an orbit's, a long run's segment: the kernel holds them
+        ahead of its own), so a restarted segment keeps the stages the continuous run kept.
+        ``_kernels.run`` decides the same.
+        """
+        if self.sys.friction or self.grounded or self.supervisor is not None:
+            return False
+        if self.mode.contact or self.mode.stuck:
+            return False
+        if self.kick_i < len(self.kicks) and self.kicks[self.kick_i].t <= t * (1 + 1e-15):
+            return False
+        if not self.delayed:
+            return True
+        u = t - self.T
+        k = self.hist.segment(u, -1)
+        if k != self.hist.segment(u, 1):
+            return False
+        initial = self.hist.initial
+        if k >= 0 or initial is None:  # a step of the run, or the constant history
+            return True
+        t0 = getattr(initial, "t0", None)  # a tabulated history: the same test on its steps
+        if t0 is None:
+            return False
+        eps = 4e-15 * max(1.0, abs(u))
+        k = bisect.bisect_left(t0, u - eps) - 1
+        return k >= 0 and bisect.bisect_right(t0, u + eps) - 1 == k
 
     def at_stop(self, t: float, y: np.ndarray):
         """Actions due at a scheduled time: kicks, the loop switching off, breakpoints."""
