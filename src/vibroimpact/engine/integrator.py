@@ -38,6 +38,7 @@ friction and the supervisor included (see :mod:`.compiled` for what still falls 
 
 from __future__ import annotations
 
+import bisect
 import heapq
 import math
 from typing import Any
@@ -52,7 +53,13 @@ from .arith import lincomb, lincomb_rows, matvec, sumsq
 from .chatter import accumulation_limit
 from .codes import EventKind
 from .dynamics import Dynamics, Mode, forcing_phase, pack_model, stage_forcing
-from .history import History, dense_eval, initial_breakpoints, power_coefficients
+from .history import (
+    History,
+    dense_eval,
+    initial_breakpoints,
+    power_coefficients,
+    reached_tolerance,
+)
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
 
 __all__ = ["integrate"]
@@ -299,22 +306,6 @@ def start_windows(
         kept = [(float(e), float(s)) for e, s in initial.windows if s > t_start + eps]
         return float(initial.start_jump), kept
     return math.inf, [(b, b) for b in initial_breakpoints(initial, t_start, T, depth, delayed)]
-
-
-def reached_tolerance(t: float, T: float) -> float:
-    """How close ahead of t a breakpoint window's start counts as reached (both twins).
-
-    2e-15 max(1, min(|t|, |t - T|)): a breakpoint b = t_k + T dropped as reached at t must be
-    one the first stage's lookup at t - T finds on the history's boundary t_k, and that lookup
-    counts a time as on a boundary within 4e-15 max(1, |t - T|) (``history.History.evaluate``,
-    ``_kernels._segment``): half of it leaves room for the rounding of t_k + T and of t - T.
-    With the tolerance taken from |t| (4e-15 |t|, up to 31 ulps beyond the lookup's at
-    t = 110 s on the 1-DOF paper run) a breakpoint 4.4e-13 s after an impact was dropped, the
-    first stage after the impact read the delayed state from before the jump at t_k, and the
-    step was rejected 19 times down to 8.6e-6 s, accepted with an error of ~1e-10 s in the
-    impact times that followed.
-    """
-    return 2e-15 * max(1.0, min(abs(t), abs(t - T)))
 
 
 def next_step(h: float, factor: float, hit_stop: bool, tiny: bool, h_proposed: float) -> float:
@@ -1247,7 +1238,7 @@ class _Integrator:
             at_break = hit_stop
             self.passed(t, y)
             f0 = K[_NS]
-            if hit_stop:
+            if hit_stop and not self.fsal_serves(t):
                 # the last stage saw the delayed state from the left of the breakpoint; the next
                 # step needs it from the right, so the first-same-as-last stage is recomputed
                 y, f0 = self.at_stop(t, y)
@@ -1293,6 +1284,44 @@ class _Integrator:
         for e in tuple(self.unstuck):
             if abs(self.dyn.W[e] @ y[self.n :]) > self.slip_tol:
                 self.unstuck.discard(e)
+
+    def fsal_serves(self, t: float) -> bool:
+        """Whether the last stage of the step that ended at the stop t serves as the next first.
+
+        The last stage looked the delayed state up from the left at t - T, the next step's
+        first stage takes it from the right: the two are the same segment of the history (the
+        same polynomial at the same point) unless a step boundary of the run's own history lies
+        within the lookup's tolerance of t - T (the right limit of an impact's jump, or of a
+        step boundary, where the two polynomials differ by their errors). So where none does
+        and nothing else acts at t (no kick, no switch of the loop, no friction element, no
+        mass lying on a stop, free flight), :meth:`at_stop` would only recompute the stage it
+        has: a stop that only a breakpoint window's end or a breakpoint j >= 2 the run passed
+        one delay earlier without a boundary put there. Before the start the steps are those of
+        a tabulated initial history (an orbit's, a long run's segment: the kernel holds them
+        ahead of its own), so a restarted segment keeps the stages the continuous run kept.
+        ``_kernels.run`` decides the same.
+        """
+        if self.sys.friction or self.grounded or self.supervisor is not None:
+            return False
+        if self.mode.contact or self.mode.stuck:
+            return False
+        if self.kick_i < len(self.kicks) and self.kicks[self.kick_i].t <= t * (1 + 1e-15):
+            return False
+        if not self.delayed:
+            return True
+        u = t - self.T
+        k = self.hist.segment(u, -1)
+        if k != self.hist.segment(u, 1):
+            return False
+        initial = self.hist.initial
+        if k >= 0 or initial is None:  # a step of the run, or the constant history
+            return True
+        t0 = getattr(initial, "t0", None)  # a tabulated history: the same test on its steps
+        if t0 is None:
+            return False
+        eps = 4e-15 * max(1.0, abs(u))
+        k = bisect.bisect_left(t0, u - eps) - 1
+        return k >= 0 and bisect.bisect_right(t0, u + eps) - 1 == k
 
     def at_stop(self, t: float, y: np.ndarray):
         """Actions due at a scheduled time: kicks, the loop switching off, breakpoints."""
