@@ -4,13 +4,17 @@
 each in one compiled loop over the run's own accepted steps (their start states, lengths and
 interpolants, with the run's full history for the delayed lookups):
 
-* **stages**: ``rk_step_dense`` (rk_step, then dense) of every step, the 16 right-hand sides
-  with their history lookups (scaled to the run's evaluations per step: the event steps' Newton
-  iterations on the step length and the rejected steps are evaluations too),
+* **stages**: ``rk_step_dense`` (rk_step, then dense if the step is accepted, as ``run``) of
+  every step, timed per right-hand side it evaluated (counted) and scaled to the run's
+  evaluations per step (the event steps' Newton iterations on the step length and the rejected
+  steps are evaluations too),
 * **lookups**: the delayed-state lookups, part of the stages: the stages less the same stages
   with the loop off in the model tuple (no lookup, no delayed terms: a variant of the kernel's
   own code, as the lookups are written out in its stages; the mode array's "delayed terms act"
-  entry off, which is what the stages read),
+  entry off, which is what the stages read), each per right-hand side it evaluated. The
+  variant's error estimates are not the run's (the states are the loop's): it rejects two
+  thirds of the replayed 2-DOF steps and skips their dense stages (13.0 right-hand sides a step
+  instead of 15; 1-DOF 14.3), so a difference per step would count those as lookups,
 * **event search**: ``first_impact`` on every step's interpolant (its core ``_first_impact_w``
   on a scratch array, as ``run`` calls it),
 * **storing the step** (the stores of ``_store``, written out in the step loop as ``run``
@@ -164,10 +168,15 @@ def budget(case: str, rounds: int = 7) -> dict:
 
     for f in (stages, lookups, events, store, finite, kernel, whole):  # compile or load, warm
         f()
+    n_rhs = []  # the right-hand sides each stage loop evaluates
+    for f in (stages, lookups):
+        cnt[0] = 0
+        f()
+        n_rhs.append(int(cnt[0]))
     per = 1e6 / n_steps
     fev_per_step = n_fev / n_steps
-    st = _best(stages, rounds) * per * fev_per_step / K._NX
-    lk = st - _best(lookups, rounds) * per * fev_per_step / K._NX
+    st = _best(stages, rounds) * 1e6 / n_rhs[0] * fev_per_step
+    lk = st - _best(lookups, rounds) * 1e6 / n_rhs[1] * fev_per_step
     ev = _best(events, rounds) * per
     sto = _best(store, rounds) * per
     fin = _best(finite, rounds) * per
