@@ -5,35 +5,35 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.15,
+ "child_start": 1.121,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.625
+   "seconds": 0.394
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64)",
    "callees": [],
-   "seconds": 0.592
+   "seconds": 0.315
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.295
+   "seconds": 0.153
   },
   {
    "key": "_window_put",
    "name": "_window_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [],
-   "seconds": 0.235
+   "seconds": 0.131
   },
   {
    "key": "_window_push",
@@ -43,7 +43,7 @@ PLAN = {
     "_grow2",
     "_window_put"
    ],
-   "seconds": 0.151
+   "seconds": 0.081
   },
   {
    "key": "_impact_windows",
@@ -52,7 +52,7 @@ PLAN = {
    "callees": [
     "_window_put"
    ],
-   "seconds": 0.317
+   "seconds": 0.199
   },
   {
    "key": "_add_impact_jump",
@@ -62,35 +62,35 @@ PLAN = {
     "_grow2",
     "_impact_windows"
    ],
-   "seconds": 0.191
+   "seconds": 0.109
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.138
+   "seconds": 0.076
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.481
+   "seconds": 0.354
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.468
+   "seconds": 0.95
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.103
+   "seconds": 0.076
   },
   {
    "key": "_contact",
@@ -99,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.113
+   "seconds": 0.089
   },
   {
    "key": "lam_at",
@@ -110,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.364
+   "seconds": 0.288
   },
   {
    "key": "_set_mask",
@@ -119,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.048
+   "seconds": 0.041
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.075
+   "seconds": 0.058
   },
   {
    "key": "_row_add",
@@ -136,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.18
+   "seconds": 0.145
   },
   {
    "key": "_flush",
@@ -145,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.223
+   "seconds": 0.186
   },
   {
    "key": "_event",
@@ -155,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.123
+   "seconds": 0.114
   },
   {
    "key": "_stick_slip",
@@ -168,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 1.027
+   "seconds": 0.629
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.288
+   "seconds": 0.713
   },
   {
    "key": "_set_loop",
@@ -185,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.455
+   "seconds": 0.285
   },
   {
    "key": "_leave",
@@ -194,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.073
+   "seconds": 0.041
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.312
+   "seconds": 0.183
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.458
+   "seconds": 0.275
   },
   {
    "key": "_settle",
@@ -224,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.072
+   "seconds": 0.667
   },
   {
    "key": "rhs",
@@ -235,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.598
+   "seconds": 0.361
   },
   {
    "key": "initial_step",
@@ -244,14 +244,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.898
+   "seconds": 0.491
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.687
+   "seconds": 0.371
   },
   {
    "key": "sliver_step",
@@ -260,7 +260,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.745
+   "seconds": 0.364
   },
   {
    "key": "rk_step_dense",
@@ -270,21 +270,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 4.1
+   "seconds": 2.987
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.11
+   "seconds": 0.063
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.324
+   "seconds": 0.196
   },
   {
    "key": "_positive",
@@ -293,7 +293,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.314
+   "seconds": 0.199
   },
   {
    "key": "_search_route",
@@ -302,14 +302,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.823
+   "seconds": 0.563
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.489
+   "seconds": 0.397
   },
   {
    "key": "_critical_points",
@@ -318,14 +318,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.337
+   "seconds": 0.273
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.628
+   "seconds": 0.533
   },
   {
    "key": "_first_impact_w",
@@ -336,7 +336,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.879
+   "seconds": 0.658
   },
   {
    "key": "_event_g",
@@ -346,7 +346,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 1.006
+   "seconds": 0.645
   },
   {
    "key": "brentq_event",
@@ -355,7 +355,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 1.055
+   "seconds": 0.735
   },
   {
    "key": "_scan",
@@ -365,7 +365,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.708
+   "seconds": 0.411
   },
   {
    "key": "_release_g",
@@ -374,7 +374,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.464
+   "seconds": 0.301
   },
   {
    "key": "brentq_release",
@@ -383,7 +383,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 1.081
+   "seconds": 0.667
   },
   {
    "key": "_first_release",
@@ -393,14 +393,14 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.556
+   "seconds": 0.34
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.229
+   "seconds": 0.167
   },
   {
    "key": "sliver_to_impact",
@@ -411,7 +411,7 @@ PLAN = {
     "_store",
     "sliver_step"
    ],
-   "seconds": 0.591
+   "seconds": 0.406
   },
   {
    "key": "brentq_gap",
@@ -420,7 +420,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 1.235
+   "seconds": 0.683
   },
   {
    "key": "refine_impact",
@@ -430,7 +430,7 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 1.277
+   "seconds": 0.803
   },
   {
    "key": "step_to_event",
@@ -442,7 +442,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.755
+   "seconds": 0.612
   },
   {
    "key": "_update_supervisor",
@@ -452,7 +452,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.671
+   "seconds": 0.455
   },
   {
    "key": "_event_put#0",
@@ -461,14 +461,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.106
+   "seconds": 0.06
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.14
+   "seconds": 0.074
   },
   {
    "key": "_impact_law",
@@ -477,14 +477,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.173
+   "seconds": 0.095
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.102
+   "seconds": 0.061
   },
   {
    "key": "_accumulation_point",
@@ -493,7 +493,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.182
+   "seconds": 0.102
   },
   {
    "key": "_event_put#1",
@@ -502,7 +502,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.069
+   "seconds": 0.039
   },
   {
    "key": "_impact_rest",
@@ -514,14 +514,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.917
+   "seconds": 0.527
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.149
+   "seconds": 0.081
   },
   {
    "key": "at_impact",
@@ -534,14 +534,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.581
+   "seconds": 0.321
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.311
+   "seconds": 0.178
   },
   {
    "key": "_slip_jumped",
@@ -551,7 +551,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.368
+   "seconds": 0.208
   },
   {
    "key": "_impact",
@@ -563,7 +563,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.551
+   "seconds": 0.422
   },
   {
    "key": "at_event",
@@ -584,7 +584,14 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 1.523
+   "seconds": 0.959
+  },
+  {
+   "key": "_fsal_serves",
+   "name": "_fsal_serves",
+   "signature": "(float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64, Array(bool, 1, 'C', False, aligned=True))",
+   "callees": [],
+   "seconds": 0.462
   },
   {
    "key": "at_stop",
@@ -598,7 +605,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 1.568
+   "seconds": 0.845
   },
   {
    "key": "finish",
@@ -607,7 +614,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.619
+   "seconds": 0.325
   },
   {
    "key": "run",
@@ -620,6 +627,7 @@ PLAN = {
     "_first_release",
     "_flush",
     "_fs_state",
+    "_fsal_serves",
     "_grow2",
     "_grow_hist",
     "_impact_windows",
@@ -642,7 +650,7 @@ PLAN = {
     "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 10.312
+   "seconds": 7.859
   }
  ]
 }
