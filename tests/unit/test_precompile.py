@@ -132,13 +132,6 @@ def test_a_worker_compiles_a_ready_task_before_one_waiting_for_its_peer():
     """
     log: list = []
     d = _FakeDispatcher(log)
-
-    class _NoCache:
-        class _cache_file:
-            @staticmethod
-            def _load_index():
-                return {}
-
     d._cache = _NoCache()
     tasks = {
         "theirs": {"disp": d, "sig": ("x",), "callees": []},
@@ -151,6 +144,15 @@ def test_a_worker_compiles_a_ready_task_before_one_waiting_for_its_peer():
     finally:
         del pc._magic
     assert log == [("r",), ("w",)]
+
+
+class _NoCache:
+    """A fake dispatcher's on-disk cache with nothing in it (its index is empty)."""
+
+    class _cache_file:
+        @staticmethod
+        def _load_index():
+            return {}
 
 
 class _FakeDispatcher:
@@ -174,13 +176,6 @@ def test_a_worker_does_not_wait_for_a_dead_peer():
     """
     log: list = []
     d = _FakeDispatcher(log)
-
-    class _NoCache:
-        class _cache_file:
-            @staticmethod
-            def _load_index():
-                return {}
-
     d._cache = _NoCache()
     tasks = {
         "theirs": {"disp": d, "sig": ("x",), "callees": []},
