@@ -70,8 +70,8 @@ import time
 import numpy as np
 
 
-def main() -> None:
-    """Run the benchmark from the command line and print its markdown row."""
+def _parser() -> argparse.ArgumentParser:
+    """The command line's arguments."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--param", default="omega_ratio", help="the swept parameter")
     parser.add_argument("--x0", type=float, default=None, help="start displacement (default rest)")
@@ -94,7 +94,12 @@ def main() -> None:
     )
     parser.add_argument("--preset", default="paper-1dof", help="the model (vi.preset name)")
     parser.add_argument("--json", default=None, help="also write the row as JSON to this file")
-    args = parser.parse_args()
+    return parser
+
+
+def main() -> None:
+    """Run the benchmark from the command line and print its markdown row."""
+    args = _parser().parse_args()
 
     import vibroimpact as vi
     from vibroimpact.sweep import SweepSettings
