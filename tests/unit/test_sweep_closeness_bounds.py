@@ -297,6 +297,8 @@ def test_few_roots_on_a_settled_period_1_window(monkeypatch):
     rows = []
     roots = summary._roots
     monkeypatch.setattr(summary, "_roots", lambda dc: rows.append(dc.shape[0]) or roots(dc))
+    eig = summary._eigvals  # the rows whose matrices _fill_roots stacks itself
+    monkeypatch.setattr(summary, "_eigvals", lambda A: rows.append(A.shape[0]) or eig(A))
     fast = summary.closeness(traj, t_window)
     n_fast = sum(rows)
     rows.clear()

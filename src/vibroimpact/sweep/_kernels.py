@@ -677,6 +677,81 @@ def gap_idle(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
 
 
 @njit(cache=True, error_model="numpy")
+def gap_start(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
+    """:func:`gap_idle`, and where it is False :func:`gap_rows`, in one call.
+
+    Returns ``(idle, rows, stacked)``: gap_idle's verdict and, where it is False, gap_rows'
+    steps and stacked coefficients (both empty where it is True).
+    """
+    if gap_idle(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
+        return True, np.empty(0, dtype=np.int64), np.empty((0, F.shape[1] + 1))
+    rows, stacked = gap_rows(t0, h, y0, F, d, t_from)
+    return False, rows, stacked
+
+
+@njit(cache=True, error_model="numpy")
+def companion_stack(dc, todo):
+    """The companion matrices of ``numpy.roots`` for the rows ``todo`` of ``dc``, if one span.
+
+    ``todo``: a boolean mask of ``dc``'s rows. Returns ``(A, rows, low, top, code)``: ``rows``
+    the indices of ``todo`` (ascending, the rows ``dc[todo]`` selects), and ``code`` 0 where
+    there is none, 1 where every one has the same highest and lowest nonzero coefficient
+    (:func:`root_spans`: ``top``, ``low``), at least two of them, and ``A`` (:func:`companions`
+    of those rows) is finite: then ``numpy.linalg.eigvals(A)`` gives the rows' roots as
+    ``_roots`` stacks them. ``code`` 2 (``A`` empty) otherwise: the caller takes ``_roots``'s
+    way, which also raises numpy's error on a matrix that is not finite.
+    """
+    n = 0
+    for r in range(todo.shape[0]):
+        if todo[r]:
+            n += 1
+    rows = np.empty(n, dtype=np.int64)
+    m = 0
+    for r in range(todo.shape[0]):
+        if todo[r]:
+            rows[m] = r
+            m += 1
+    empty = np.zeros((0, 0, 0))
+    if n == 0:
+        return empty, rows, 0, -1, 0
+    sub = np.empty((n, dc.shape[1]))
+    for m in range(n):
+        for c in range(dc.shape[1]):
+            sub[m, c] = dc[rows[m], c]
+    hi, lo = root_spans(sub)
+    top = hi[0]
+    low = lo[0]
+    for m in range(n):
+        if hi[m] != top or lo[m] != low:
+            return empty, rows, 0, -1, 2
+    if top < 0 or top - low < 1:
+        return empty, rows, 0, -1, 2
+    A = companions(sub, np.arange(n), low, top)
+    for m in range(n):
+        for j in range(top - low):
+            if not np.isfinite(A[m, 0, j]):
+                return empty, rows, 0, -1, 2
+    return A, rows, low, top, 1
+
+
+@njit(cache=True, error_model="numpy")
+def put_roots(crit, w, rows, low, top):
+    """Write the roots of :func:`companion_stack`'s rows into ``crit`` as ``_roots`` does.
+
+    ``w``: ``numpy.linalg.eigvals`` of its matrices (code 1). Row ``rows[m]`` of ``crit`` gets
+    its ``top - low`` eigenvalues, then ``low`` zero roots (the vanishing low coefficients);
+    the columns after them are left as they are (NaN).
+    """
+    n = top - low
+    for m in range(rows.shape[0]):
+        r = rows[m]
+        for c in range(n):
+            crit[r, c] = w[m, c]
+        for c in range(n, top):
+            crit[r, c] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 

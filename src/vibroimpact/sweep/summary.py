@@ -30,6 +30,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
+try:  # the routine behind numpy.linalg.eigvals, without its checks (see _eigvals)
+    from numpy.linalg import _umath_linalg
+except ImportError:  # pragma: no cover - a numpy that moved it: numpy.linalg.eigvals instead
+    _umath_linalg = None
+
 from ..analysis.settling import SettlingTime
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
@@ -488,6 +493,45 @@ def _roots(dc: np.ndarray) -> np.ndarray:
     return out
 
 
+_NO_ROOTS = np.empty((0, 0), dtype=complex)
+
+
+def _nonconvergence(err: Any, flag: Any) -> None:
+    """numpy.linalg.eigvals' error handler: LAPACK's iteration did not converge."""
+    raise np.linalg.LinAlgError("Eigenvalues did not converge")
+
+
+def _eigvals(A: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.eigvals(A)`` of a stack of finite real square matrices, as complex.
+
+    The call numpy's function makes after its checks of the input (a finite float64 stack
+    here: :func:`._kernels.companion_stack` checks it), in the same error state, without
+    them; numpy would return the real parts where every imaginary part is zero (LAPACK's
+    +0.0), which the complex roots' array holds the same.
+    """
+    if _umath_linalg is None:
+        return np.asarray(np.linalg.eigvals(A), dtype=complex)
+    with np.errstate(
+        call=_nonconvergence, invalid="call", over="ignore", divide="ignore", under="ignore"
+    ):
+        return _umath_linalg.eigvals(A, signature="d->D")
+
+
+def _fill_roots(k: Any, crit: np.ndarray, dc: np.ndarray, todo: np.ndarray) -> None:
+    """``crit[todo] = _roots(dc[todo])``, the same numbers with less of numpy's machinery.
+
+    Where the rows share one span of nonzero coefficients (:func:`._kernels.companion_stack`:
+    nearly always), their companion matrices go to one :func:`_eigvals` call and
+    :func:`._kernels.put_roots` writes the roots where ``_roots`` puts them (the rows of
+    ``crit`` start as NaN); else ``_roots`` itself.
+    """
+    A, rows, low, top, code = k.companion_stack(dc, todo)
+    if code == 1:
+        k.put_roots(crit, _eigvals(A), rows, low, top)
+    elif code == 2:
+        crit[rows] = _roots(dc[rows])  # rows ascending: the rows the boolean mask selects
+
+
 def _polyval(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     """``numpy.polynomial.polynomial.polyval(x[i], c[i])`` for every i (Horner, the same order)."""
     c0 = c[:, -1] + x * 0
@@ -551,12 +595,12 @@ def _closest_compiled(
     would not find the smallest (``valid``): then every step's roots are computed.
     """
     t_from = float(t_from)
-    if k.gap_idle(
+    idle, rows, stacked = k.gap_start(
         traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from, float(st.side), _IDLE_D, _IDLE_DMAX,
         _IDLE_C, _IDLE_CMAX, _IDLE_SMAX,
-    ):  # fmt: skip
+    )  # fmt: skip
+    if idle:
         return best, False  # every step monotone or concave: gap_prepare would say idle
-    rows, stacked = k.gap_rows(traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from)
     g, dg = k.gap_from_power(stacked, stacked @ POWER_MATRIX.T, float(st.side), float(st.position))
     steps, g, lower, dc, ddc, t0, h, done, bound, crit, idle = k.gap_prepare(
         rows, g, g @ _BERNSTEIN_7.T, dg @ _BERNSTEIN_6.T, traj.t0, traj.h, t_from, tol,
@@ -569,8 +613,7 @@ def _closest_compiled(
     rel = np.array(sorted(released), dtype=float)
     todo = done
     while True:  # twice at most: the second round's rows are all those below the best
-        if todo.any():
-            crit[todo] = _roots(dc[todo])
+        _fill_roots(k, crit, dc, todo)
         b, near, more, valid = k.gap_verdict(
             crit, g, ddc, t0, h, rel, done, bound, lower, t_from, tol, best
         )
