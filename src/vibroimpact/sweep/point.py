@@ -311,10 +311,12 @@ def summarise(
     sel = np.nonzero(imp.t >= t_window)[0]
     last = sel[-s.keep :]
     # tolist: the same Python floats and ints as float() and int() of each element, at once
-    result["v_minus"] = imp.v_minus[last].astype(float).tolist()
-    result["phase"] = np.mod(system.omega * imp.t[last], 2.0 * math.pi).astype(float).tolist()
-    result["impact_dof"] = imp.dof[last].astype(np.int64).tolist()
-    result["impact_stop"] = imp.stop[last].astype(np.int64).tolist()
+    result["v_minus"] = imp.v_minus[last].astype(float, copy=False).tolist()
+    result["phase"] = (
+        np.mod(system.omega * imp.t[last], 2.0 * math.pi).astype(float, copy=False).tolist()
+    )
+    result["impact_dof"] = imp.dof[last].astype(np.int64, copy=False).tolist()
+    result["impact_stop"] = imp.stop[last].astype(np.int64, copy=False).tolist()
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
     vm = imp.v_minus[sel]  # the window's, for the closeness and the classification
