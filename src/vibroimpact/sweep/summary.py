@@ -501,6 +501,12 @@ def _nonconvergence(err: Any, flag: Any) -> None:
     raise np.linalg.LinAlgError("Eigenvalues did not converge")
 
 
+@np.errstate(call=_nonconvergence, invalid="call", over="ignore", divide="ignore", under="ignore")
+def _lapack_eigvals(A: np.ndarray) -> np.ndarray:
+    """numpy.linalg.eigvals' LAPACK call, in its error state (the decorator sets it per call)."""
+    return _umath_linalg.eigvals(A, signature="d->D")
+
+
 def _eigvals(A: np.ndarray) -> np.ndarray:
     """``numpy.linalg.eigvals(A)`` of a stack of finite real square matrices, as complex.
 
@@ -511,10 +517,7 @@ def _eigvals(A: np.ndarray) -> np.ndarray:
     """
     if _umath_linalg is None:
         return np.asarray(np.linalg.eigvals(A), dtype=complex)
-    with np.errstate(
-        call=_nonconvergence, invalid="call", over="ignore", divide="ignore", under="ignore"
-    ):
-        return _umath_linalg.eigvals(A, signature="d->D")
+    return _lapack_eigvals(A)
 
 
 def _fill_roots(k: Any, crit: np.ndarray, dc: np.ndarray, todo: np.ndarray) -> None:
