@@ -677,19 +677,6 @@ def gap_idle(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
 
 
 @njit(cache=True, error_model="numpy")
-def gap_start(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
-    """:func:`gap_idle`, and where it is False :func:`gap_rows`, in one call.
-
-    Returns ``(idle, rows, stacked)``: gap_idle's verdict and, where it is False, gap_rows'
-    steps and stacked coefficients (both empty where it is True).
-    """
-    if gap_idle(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
-        return True, np.empty(0, dtype=np.int64), np.empty((0, F.shape[1] + 1))
-    rows, stacked = gap_rows(t0, h, y0, F, d, t_from)
-    return False, rows, stacked
-
-
-@njit(cache=True, error_model="numpy")
 def companion_stack(dc, todo):
     """The companion matrices of ``numpy.roots`` for the rows ``todo`` of ``dc``, if one span.
 

@@ -493,9 +493,6 @@ def _roots(dc: np.ndarray) -> np.ndarray:
     return out
 
 
-_NO_ROOTS = np.empty((0, 0), dtype=complex)
-
-
 def _nonconvergence(err: Any, flag: Any) -> None:
     """numpy.linalg.eigvals' error handler: LAPACK's iteration did not converge."""
     raise np.linalg.LinAlgError("Eigenvalues did not converge")
@@ -598,12 +595,12 @@ def _closest_compiled(
     would not find the smallest (``valid``): then every step's roots are computed.
     """
     t_from = float(t_from)
-    idle, rows, stacked = k.gap_start(
+    if k.gap_idle(
         traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from, float(st.side), _IDLE_D, _IDLE_DMAX,
         _IDLE_C, _IDLE_CMAX, _IDLE_SMAX,
-    )  # fmt: skip
-    if idle:
+    ):  # fmt: skip
         return best, False  # every step monotone or concave: gap_prepare would say idle
+    rows, stacked = k.gap_rows(traj.t0, traj.h, traj.y0, traj.F, st.dof, t_from)
     g, dg = k.gap_from_power(stacked, stacked @ POWER_MATRIX.T, float(st.side), float(st.position))
     steps, g, lower, dc, ddc, t0, h, done, bound, crit, idle = k.gap_prepare(
         rows, g, g @ _BERNSTEIN_7.T, dg @ _BERNSTEIN_6.T, traj.t0, traj.h, t_from, tol,
