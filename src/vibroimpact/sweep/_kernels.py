@@ -1177,6 +1177,49 @@ def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
 
 
 @njit(cache=True, error_model="numpy")
+def window_impacts(t, v, dof, stop, t_window, velocity):
+    """The kept window's impacts, as :func:`vibroimpact.sweep.point.summarise` selects them.
+
+    ``sel``: numpy's ``nonzero(t >= t_window)`` (ascending); the window's ``t``, ``v``, ``dof``
+    and ``stop`` (``x[sel]``; the integers as int64); ``near``: numpy's ``any((v > 0) & (v <
+    velocity))`` over the window (NaN: False); ``low`` and ``high``: the window's smallest
+    v and the largest of 0 and its values, and ``exact``: whether they are numpy's
+    ``min(v)`` and ``max(v, initial=0.0)`` (no NaN and no zero in the window: the extremes are
+    then single values; else the caller asks numpy). Returns ``(sel, t, v, dof, stop, near,
+    low, high, exact)``.
+    """
+    n = t.shape[0]
+    sel = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if t[i] >= t_window:
+            sel[m] = i
+            m += 1
+    ts = np.empty(m)
+    vs = np.empty(m)
+    ds = np.empty(m, dtype=np.int64)
+    ss = np.empty(m, dtype=np.int64)
+    near = False
+    exact = True
+    low = np.inf
+    high = 0.0
+    for j in range(m):
+        i = sel[j]
+        x = v[i]
+        ts[j] = t[i]
+        vs[j] = x
+        ds[j] = dof[i]
+        ss[j] = stop[i]
+        if x > 0.0 and x < velocity:
+            near = True
+        if np.isnan(x) or x == 0.0:
+            exact = False
+        low = min(low, x)
+        high = max(high, x)
+    return sel[:m], ts, vs, ds, ss, near, low, high, exact
+
+
+@njit(cache=True, error_model="numpy")
 def period_of(t, v, stop, period, n_max, tol):
     """:func:`vibroimpact.sweep.point.classify_impacts` ``(t, v, stop, period, n_max, tol)``.
 

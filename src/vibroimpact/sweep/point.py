@@ -176,33 +176,44 @@ def settling_times(traj: Any, mu: float) -> list[float]:
 
 
 def _closeness(
-    traj: Any, system: Any, t_window: float, vm: np.ndarray | None = None
+    traj: Any,
+    system: Any,
+    t_window: float,
+    vm: np.ndarray | None = None,
+    near: bool | None = None,
+    extremes: tuple[float, float] | None = None,
 ) -> dict[str, Any]:
     """Return min_v_minus, min_gap, amplitude, peak_speed and grazing of ``t >= t_window``.
 
     By :mod:`vibroimpact.sweep.summary`: ``closest_approach``'s gap, ``find_grazing``'s verdict
     and the extremes of ``Trajectory.state``'s samples, the same numbers faster. ``vm``: the
     window's v_minus (``traj.impacts.v_minus[traj.impacts.t >= t_window]``), if the caller
-    has it.
+    has it; ``near`` and ``extremes``: :func:`_window`'s, if the caller has them.
     """
     if vm is None:
         imp = traj.impacts
         vm = imp.v_minus[imp.t >= t_window]
-    min_gap, grazing = _summary.closeness(traj, t_window, vm)
+    min_gap, grazing = _summary.closeness(traj, t_window, vm, near)
+    if extremes is None:
+        v_low = float(np.min(vm)) if vm.size else math.nan
+        v_high = float(np.max(vm, initial=0.0))
+    else:
+        v_low = extremes[0] if vm.size else math.nan
+        v_high = extremes[1]
     dofs = sorted({st.dof for st in system.stops})
     amplitude = peak_speed = math.nan
     if dofs and traj.n_steps and traj.t_end > t_window:
         vcols = [system.n_dof + d for d in dofs]
         found = _summary.window_extremes(traj, _SAMPLES_PER_PERIOD, dofs, vcols, t_window)
         if found is not None:
-            amplitude, peak_speed = found[0], max(found[1], float(np.max(vm, initial=0.0)))
+            amplitude, peak_speed = found[0], max(found[1], v_high)
         else:
             ts = traj.sample(_SAMPLES_PER_PERIOD, t_from=t_window)
             amplitude, peak_speed = _summary.amplitude_and_speed(
                 traj, ts[ts <= traj.t_end], dofs, vcols, t_window, vm
             )
     return {
-        "min_v_minus": float(np.min(vm)) if vm.size else math.nan,
+        "min_v_minus": v_low,
         "min_gap": min_gap,
         "amplitude": amplitude,
         "peak_speed": peak_speed,
@@ -307,25 +318,53 @@ def summarise(
     result["status"] = traj.status.value
     result["message"] = str(traj.message)
     result["engine"] = str(traj.info.get("engine", ""))
-    imp = traj.impacts
-    sel = np.nonzero(imp.t >= t_window)[0]
-    last = sel[-s.keep :]
-    # tolist: the same Python floats and ints as float() and int() of each element, at once
-    result["v_minus"] = imp.v_minus[last].astype(float, copy=False).tolist()
+    # the window's impacts: sel = nonzero(t >= t_window), their t, v_minus (vm), dof, stop
+    sel, t_sel, vm, dof_sel, stop_sel, near, extremes = _window(traj, t_window)
+    # the last keep of them (x[sel][-keep:] is x[sel[-keep:]]); tolist: the same Python
+    # floats and ints as float() and int() of each element, at once
+    result["v_minus"] = vm[-s.keep :].astype(float, copy=False).tolist()
     result["phase"] = (
-        np.mod(system.omega * imp.t[last], 2.0 * math.pi).astype(float, copy=False).tolist()
+        np.mod(system.omega * t_sel[-s.keep :], 2.0 * math.pi).astype(float, copy=False).tolist()
     )
-    result["impact_dof"] = imp.dof[last].astype(np.int64, copy=False).tolist()
-    result["impact_stop"] = imp.stop[last].astype(np.int64, copy=False).tolist()
+    result["impact_dof"] = dof_sel[-s.keep :].tolist()
+    result["impact_stop"] = stop_sel[-s.keep :].tolist()
     result["n_impacts"] = int(sel.size)
     result["settling_time"] = settling_times(traj, float(model.mu if s.mu is None else s.mu))
-    vm = imp.v_minus[sel]  # the window's, for the closeness and the classification
-    result.update(_closeness(traj, system, t_window, vm))
+    result.update(_closeness(traj, system, t_window, vm, near, extremes))
     result["stick_fraction"] = stick = stick_fraction(traj, t_window)
     result["classification"], result["period_n"] = _classify(
-        traj, sel, s, period, t_window, stick, vm
+        traj, sel, s, period, t_window, stick, vm, t_sel, stop_sel
     )
     return result
+
+
+def _window(traj: Any, t_window: float) -> tuple[Any, ...]:
+    """The run's impacts at ``t >= t_window``: ``(sel, t, v_minus, dof, stop, near, extremes)``.
+
+    ``sel``: ``np.nonzero(imp.t >= t_window)[0]``; then ``imp.X[sel]`` (dof and stop as
+    int64); ``near``: whether one grazes at low speed (:func:`~.summary.closeness`' test; None:
+    the closeness computes it); ``extremes``: ``(np.min(v), np.max(v, initial=0.0))`` of the
+    window, or None (the caller asks numpy). By one kernel (:func:`._kernels.window_impacts`)
+    where the times and velocities are float64, as the engines give them.
+    """
+    imp = traj.impacts
+    k = _summary._kernels()
+    if k is not None and imp.t.dtype == np.float64 and imp.v_minus.dtype == np.float64:
+        velocity = _summary.grazing_velocity(traj)
+        sel, t_sel, vm, dof_sel, stop_sel, near, low, high, exact = k.window_impacts(
+            imp.t, imp.v_minus, imp.dof, imp.stop, float(t_window), velocity
+        )
+        return sel, t_sel, vm, dof_sel, stop_sel, near, ((low, high) if exact else None)
+    sel = np.nonzero(imp.t >= t_window)[0]
+    return (
+        sel,
+        imp.t[sel],
+        imp.v_minus[sel],
+        imp.dof[sel].astype(np.int64, copy=False),
+        imp.stop[sel].astype(np.int64, copy=False),
+        None,
+        None,
+    )
 
 
 def _classify(
@@ -336,11 +375,13 @@ def _classify(
     t_window: float,
     stick: float,
     vm: np.ndarray | None = None,
+    t_sel: np.ndarray | None = None,
+    stop_sel: np.ndarray | None = None,
 ) -> tuple[str, int]:
     """Return (classification, period_n) of a run's kept window (order: CLASS_DESCRIPTIONS).
 
-    ``stick``: the window's :func:`stick_fraction`; ``vm``: ``traj.impacts.v_minus[sel]``, if
-    the caller has it.
+    ``stick``: the window's :func:`stick_fraction`; ``vm``, ``t_sel``, ``stop_sel``:
+    ``traj.impacts.v_minus[sel]``, ``.t[sel]`` and ``.stop[sel]``, if the caller has them.
     """
     chatter = any(e.kind in _CHATTER_EVENTS for e in traj.events if e.t >= t_window)
     sticks = stick > 0.0
@@ -360,7 +401,9 @@ def _classify(
             return "contact", 0
         return ("stick-slip" if sticks else "no impact"), 0
     vm = imp.v_minus[sel] if vm is None else vm
-    n = _summary.period_n(imp.t[sel], vm, imp.stop[sel], period, s.window // 2, s.tol)
+    t_sel = imp.t[sel] if t_sel is None else t_sel
+    stop_sel = imp.stop[sel] if stop_sel is None else stop_sel
+    n = _summary.period_n(t_sel, vm, stop_sel, period, s.window // 2, s.tol)
     if chatter or sel.size >= CHATTER_IMPACTS_PER_PERIOD * s.window:
         return "chatter", int(n)
     if sticks:

@@ -628,7 +628,14 @@ def _closest_compiled(
     return k.closest_search(order, lower, row, t, gm, t_from, tol, best)
 
 
-def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bool]:
+def grazing_velocity(traj: Any) -> float:
+    """The speed below which an impact grazes: the run's options' ``grazing_velocity``."""
+    return float(getattr(traj.options, "grazing_velocity", _DEFAULT_GRAZING_VELOCITY))
+
+
+def closeness(
+    traj: Any, t_from: float, v_window: Any = None, slow: bool | None = None
+) -> tuple[float, bool]:
     """The closest approach's gap and whether the window grazes, from ``t_from`` on.
 
     Parameters
@@ -639,6 +646,9 @@ def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bo
         Start of the window.
     v_window : ndarray, optional
         ``traj.impacts.v_minus[traj.impacts.t >= t_from]``, if the caller has it.
+    slow : bool, optional
+        Whether one of them grazes at low speed (``0 < v < grazing_velocity(traj)``), if the
+        caller has it.
 
     Returns
     -------
@@ -647,14 +657,15 @@ def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bo
         ``bool(find_grazing(traj, t_from=t_from))``.
     """
     opts = traj.options
-    velocity = float(getattr(opts, "grazing_velocity", _DEFAULT_GRAZING_VELOCITY))
     atol = float(getattr(opts, "atol", 1e-12))
     rtol = float(getattr(opts, "rtol", 1e-10))
-    if v_window is None:
-        imp = traj.impacts
-        v_window = imp.v_minus[imp.t >= t_from]
-    # the impacts of the window (the same elements whichever way selected) grazing at low speed
-    grazing = bool(np.any((v_window > 0.0) & (v_window < velocity)))
+    if slow is None:
+        if v_window is None:
+            imp = traj.impacts
+            v_window = imp.v_minus[imp.t >= t_from]
+        # the impacts of the window (the same elements whichever way selected) grazing slowly
+        slow = bool(np.any((v_window > 0.0) & (v_window < grazing_velocity(traj))))
+    grazing = bool(slow)
     if traj.n_steps == 0:
         return math.nan, grazing
     best = math.inf
