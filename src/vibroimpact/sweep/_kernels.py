@@ -677,6 +677,68 @@ def gap_idle(t0, h, y0, F, d, t_from, side, D, dmax, C, cmax, smax):
 
 
 @njit(cache=True, error_model="numpy")
+def companion_stack(dc, todo):
+    """The companion matrices of ``numpy.roots`` for the rows ``todo`` of ``dc``, if one span.
+
+    ``todo``: a boolean mask of ``dc``'s rows. Returns ``(A, rows, low, top, code)``: ``rows``
+    the indices of ``todo`` (ascending, the rows ``dc[todo]`` selects), and ``code`` 0 where
+    there is none, 1 where every one has the same highest and lowest nonzero coefficient
+    (:func:`root_spans`: ``top``, ``low``), at least two of them, and ``A`` (:func:`companions`
+    of those rows) is finite: then ``numpy.linalg.eigvals(A)`` gives the rows' roots as
+    ``_roots`` stacks them. ``code`` 2 (``A`` empty) otherwise: the caller takes ``_roots``'s
+    way, which also raises numpy's error on a matrix that is not finite.
+    """
+    n = 0
+    for r in range(todo.shape[0]):
+        if todo[r]:
+            n += 1
+    rows = np.empty(n, dtype=np.int64)
+    m = 0
+    for r in range(todo.shape[0]):
+        if todo[r]:
+            rows[m] = r
+            m += 1
+    empty = np.zeros((0, 0, 0))
+    if n == 0:
+        return empty, rows, 0, -1, 0
+    sub = np.empty((n, dc.shape[1]))
+    for m in range(n):
+        for c in range(dc.shape[1]):
+            sub[m, c] = dc[rows[m], c]
+    hi, lo = root_spans(sub)
+    top = hi[0]
+    low = lo[0]
+    for m in range(n):
+        if hi[m] != top or lo[m] != low:
+            return empty, rows, 0, -1, 2
+    if top < 0 or top - low < 1:
+        return empty, rows, 0, -1, 2
+    A = companions(sub, np.arange(n), low, top)
+    for m in range(n):
+        for j in range(top - low):
+            if not np.isfinite(A[m, 0, j]):
+                return empty, rows, 0, -1, 2
+    return A, rows, low, top, 1
+
+
+@njit(cache=True, error_model="numpy")
+def put_roots(crit, w, rows, low, top):
+    """Write the roots of :func:`companion_stack`'s rows into ``crit`` as ``_roots`` does.
+
+    ``w``: ``numpy.linalg.eigvals`` of its matrices (code 1). Row ``rows[m]`` of ``crit`` gets
+    its ``top - low`` eigenvalues, then ``low`` zero roots (the vanishing low coefficients);
+    the columns after them are left as they are (NaN).
+    """
+    n = top - low
+    for m in range(rows.shape[0]):
+        r = rows[m]
+        for c in range(n):
+            crit[r, c] = w[m, c]
+        for c in range(n, top):
+            crit[r, c] = 0.0
+
+
+@njit(cache=True, error_model="numpy")
 def extremes(t0, h, y0, F, xcols, vcols, tt, t_from):
     """Extremes of states at the times ``tt`` and at the steps' starts from ``t_from`` on.
 
@@ -1112,6 +1174,49 @@ def settling_root(t0, h, y0, F, col, T, mu, xa, xb, xtol, rtol, maxiter):
         if np.isnan(fcur):
             return 2, np.nan
     return 3, xcur
+
+
+@njit(cache=True, error_model="numpy")
+def window_impacts(t, v, dof, stop, t_window, velocity):
+    """The kept window's impacts, as :func:`vibroimpact.sweep.point.summarise` selects them.
+
+    ``sel``: numpy's ``nonzero(t >= t_window)`` (ascending); the window's ``t``, ``v``, ``dof``
+    and ``stop`` (``x[sel]``; the integers as int64); ``near``: numpy's ``any((v > 0) & (v <
+    velocity))`` over the window (NaN: False); ``low`` and ``high``: the window's smallest
+    v and the largest of 0 and its values, and ``exact``: whether they are numpy's
+    ``min(v)`` and ``max(v, initial=0.0)`` (no NaN and no zero in the window: the extremes are
+    then single values; else the caller asks numpy). Returns ``(sel, t, v, dof, stop, near,
+    low, high, exact)``.
+    """
+    n = t.shape[0]
+    sel = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if t[i] >= t_window:
+            sel[m] = i
+            m += 1
+    ts = np.empty(m)
+    vs = np.empty(m)
+    ds = np.empty(m, dtype=np.int64)
+    ss = np.empty(m, dtype=np.int64)
+    near = False
+    exact = True
+    low = np.inf
+    high = 0.0
+    for j in range(m):
+        i = sel[j]
+        x = v[i]
+        ts[j] = t[i]
+        vs[j] = x
+        ds[j] = dof[i]
+        ss[j] = stop[i]
+        if x > 0.0 and x < velocity:
+            near = True
+        if np.isnan(x) or x == 0.0:
+            exact = False
+        low = min(low, x)
+        high = max(high, x)
+    return sel[:m], ts, vs, ds, ss, near, low, high, exact
 
 
 @njit(cache=True, error_model="numpy")

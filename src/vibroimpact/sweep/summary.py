@@ -30,6 +30,11 @@ from typing import Any
 import numpy as np
 from scipy.optimize import brentq
 
+try:  # the routine behind numpy.linalg.eigvals, without its checks (see _eigvals)
+    from numpy.linalg import _umath_linalg
+except ImportError:  # pragma: no cover - a numpy that moved it: numpy.linalg.eigvals instead
+    _umath_linalg = None
+
 from ..analysis.settling import SettlingTime
 from ..engine.history import POWER_MATRIX
 from ..errors import check_real
@@ -488,6 +493,45 @@ def _roots(dc: np.ndarray) -> np.ndarray:
     return out
 
 
+def _nonconvergence(err: Any, flag: Any) -> None:
+    """numpy.linalg.eigvals' error handler: LAPACK's iteration did not converge."""
+    raise np.linalg.LinAlgError("Eigenvalues did not converge")
+
+
+@np.errstate(call=_nonconvergence, invalid="call", over="ignore", divide="ignore", under="ignore")
+def _lapack_eigvals(A: np.ndarray) -> np.ndarray:
+    """numpy.linalg.eigvals' LAPACK call, in its error state (the decorator sets it per call)."""
+    return _umath_linalg.eigvals(A, signature="d->D")
+
+
+def _eigvals(A: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.eigvals(A)`` of a stack of finite real square matrices, as complex.
+
+    The call numpy's function makes after its checks of the input (a finite float64 stack
+    here: :func:`._kernels.companion_stack` checks it), in the same error state, without
+    them; numpy would return the real parts where every imaginary part is zero (LAPACK's
+    +0.0), which the complex roots' array holds the same.
+    """
+    if _umath_linalg is None:
+        return np.asarray(np.linalg.eigvals(A), dtype=complex)
+    return _lapack_eigvals(A)
+
+
+def _fill_roots(k: Any, crit: np.ndarray, dc: np.ndarray, todo: np.ndarray) -> None:
+    """``crit[todo] = _roots(dc[todo])``, the same numbers with less of numpy's machinery.
+
+    Where the rows share one span of nonzero coefficients (:func:`._kernels.companion_stack`:
+    nearly always), their companion matrices go to one :func:`_eigvals` call and
+    :func:`._kernels.put_roots` writes the roots where ``_roots`` puts them (the rows of
+    ``crit`` start as NaN); else ``_roots`` itself.
+    """
+    A, rows, low, top, code = k.companion_stack(dc, todo)
+    if code == 1:
+        k.put_roots(crit, _eigvals(A), rows, low, top)
+    elif code == 2:
+        crit[rows] = _roots(dc[rows])  # rows ascending: the rows the boolean mask selects
+
+
 def _polyval(x: np.ndarray, c: np.ndarray) -> np.ndarray:
     """``numpy.polynomial.polynomial.polyval(x[i], c[i])`` for every i (Horner, the same order)."""
     c0 = c[:, -1] + x * 0
@@ -569,8 +613,7 @@ def _closest_compiled(
     rel = np.array(sorted(released), dtype=float)
     todo = done
     while True:  # twice at most: the second round's rows are all those below the best
-        if todo.any():
-            crit[todo] = _roots(dc[todo])
+        _fill_roots(k, crit, dc, todo)
         b, near, more, valid = k.gap_verdict(
             crit, g, ddc, t0, h, rel, done, bound, lower, t_from, tol, best
         )
@@ -585,7 +628,14 @@ def _closest_compiled(
     return k.closest_search(order, lower, row, t, gm, t_from, tol, best)
 
 
-def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bool]:
+def grazing_velocity(traj: Any) -> float:
+    """The speed below which an impact grazes: the run's options' ``grazing_velocity``."""
+    return float(getattr(traj.options, "grazing_velocity", _DEFAULT_GRAZING_VELOCITY))
+
+
+def closeness(
+    traj: Any, t_from: float, v_window: Any = None, slow: bool | None = None
+) -> tuple[float, bool]:
     """The closest approach's gap and whether the window grazes, from ``t_from`` on.
 
     Parameters
@@ -596,6 +646,9 @@ def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bo
         Start of the window.
     v_window : ndarray, optional
         ``traj.impacts.v_minus[traj.impacts.t >= t_from]``, if the caller has it.
+    slow : bool, optional
+        Whether one of them grazes at low speed (``0 < v < grazing_velocity(traj)``), if the
+        caller has it.
 
     Returns
     -------
@@ -604,14 +657,15 @@ def closeness(traj: Any, t_from: float, v_window: Any = None) -> tuple[float, bo
         ``bool(find_grazing(traj, t_from=t_from))``.
     """
     opts = traj.options
-    velocity = float(getattr(opts, "grazing_velocity", _DEFAULT_GRAZING_VELOCITY))
     atol = float(getattr(opts, "atol", 1e-12))
     rtol = float(getattr(opts, "rtol", 1e-10))
-    if v_window is None:
-        imp = traj.impacts
-        v_window = imp.v_minus[imp.t >= t_from]
-    # the impacts of the window (the same elements whichever way selected) grazing at low speed
-    grazing = bool(np.any((v_window > 0.0) & (v_window < velocity)))
+    if slow is None:
+        if v_window is None:
+            imp = traj.impacts
+            v_window = imp.v_minus[imp.t >= t_from]
+        # the impacts of the window (the same elements whichever way selected) grazing slowly
+        slow = bool(np.any((v_window > 0.0) & (v_window < grazing_velocity(traj))))
+    grazing = bool(slow)
     if traj.n_steps == 0:
         return math.nan, grazing
     best = math.inf
