@@ -14,6 +14,7 @@ of degrees of freedom (``x``, ``v``, ``n_dof``) raises a ValueError that says so
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -22,12 +23,16 @@ from numpy.typing import ArrayLike
 
 from .engine.codes import EventKind
 from .engine.history import dense_eval
+from .engine.tableau import DENSE_POWER as _DENSE_POWER
 from .events import Event
 
 if TYPE_CHECKING:
     from collections.abc import Callable
 
     from .models import LinearSystem, Model, Stop
+
+#: the scalar types :meth:`Trajectory.state` and :meth:`Trajectory.x` evaluate without arrays
+_FLOATS = (float, np.float64)
 
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory", "DecimatedTrajectory"]
 
@@ -253,9 +258,56 @@ class Trajectory:
         """
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
+        if type(t) in _FLOATS:
+            one = self._dense_at(float(t), side, self.y0.shape[1])
+            if one is not None:
+                return one
         scalar = np.ndim(t) == 0
         out = self.dense_columns(np.atleast_1d(np.asarray(t, dtype=float)), side, slice(None))
         return out[0] if scalar else out
+
+    def _dense_at(self, t: float, side: str, width: int) -> np.ndarray | None:
+        """:meth:`dense_columns` of one time ``t`` for the first ``width`` columns, or None.
+
+        The same operations on Python floats (IEEE doubles, as numpy's element-wise ones): the
+        same bits, without the dozens of numpy calls on arrays of one element (some 60 us of
+        a call that evaluates one state). None where :meth:`dense_columns` must decide (a
+        time after the end or not finite, a run without steps, a time before the first step
+        with a non-constant initial history).
+        """
+        t0 = self.t0
+        te = self.t_end
+        if not (t0.size and -math.inf < t <= te + 1e-12 * max(1.0, abs(te))):
+            return None
+        eps = 4e-15 * max(1.0, abs(t))
+        if side == "right":
+            k = int(t0.searchsorted(t + eps, "right")) - 1
+            j = int(t0.searchsorted(t, "right")) - 1
+            if j >= 0 and t0[j] == t:
+                k = j
+        else:
+            k = int(t0.searchsorted(t - eps, "left")) - 1
+            j = int(t0.searchsorted(t, "left"))
+            if j >= 1 and t0[min(j, t0.size - 1)] == t:
+                k = j - 1
+        if k < 0:
+            if self.history is not None:
+                return None
+            return np.array(self.y_hist[:width], dtype=float)
+        q = (t - float(t0[k])) / float(self.h[k])
+        th = 0.0 if q < 0.0 else (1.0 if q > 1.0 else q)  # np.clip's value, -0.0 and NaN kept
+        th1 = 1.0 - th
+        F = self.F[k].tolist()
+        y0 = self.y0[k].tolist()
+        out = []
+        for c in range(width):
+            # history.dense_eval's nested form, from the inside out
+            y = 0.0
+            for i in range(_DENSE_POWER - 1, -1, -1):
+                y = y + F[i][c]
+                y = y * th if (_DENSE_POWER - 1 - i) % 2 == 0 else y * th1
+            out.append(y + y0[c])
+        return np.array(out)
 
     def dense_columns(self, tt: np.ndarray, side: str, cols: slice) -> np.ndarray:
         """:meth:`state` at the times ``tt`` (1-D) for the state components ``cols`` only."""
@@ -301,6 +353,10 @@ class Trajectory:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         if self.system is None:
             raise self._built_in_only("x()")
+        if type(t) in _FLOATS:
+            one = self._dense_at(float(t), side, self.y0.shape[1] // 2)
+            if one is not None:
+                return one
         out = self.dense_columns(
             np.atleast_1d(np.asarray(t, dtype=float)), side, slice(0, self.n_dof)
         )
