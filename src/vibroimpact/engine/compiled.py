@@ -39,6 +39,7 @@ import dataclasses
 import functools
 import marshal
 import math
+import operator
 import os
 import weakref
 from pathlib import Path
@@ -390,7 +391,7 @@ class _Tables:
     stops: tuple[np.ndarray, ...]
     modes: tuple[np.ndarray, np.ndarray, np.ndarray]
     ctrl: tuple | None = None
-    ctrls: dict[bytes, tuple] = dataclasses.field(default_factory=dict)
+    ctrls: dict[bytes, tuple[tuple, bytes]] = dataclasses.field(default_factory=dict)
     rate_key: bytes = b""
     rates: dict[bytes, float] = dataclasses.field(default_factory=dict)
 
@@ -452,17 +453,18 @@ def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) ->
     if last is not None and last[0] is opt and last[1] is delayed:
         return last[2]
     key = _ctrl_key(opt, delayed)
-    ctrl = tables.ctrls.get(key)
-    if ctrl is None:
+    entry = tables.ctrls.get(key)
+    if entry is None:
         ctrl = _build_control(system, tables, opt, delayed)
+        # the step rate's key: the control values but first_step and max_steps (a long run's
+        # segments set both anew; they do not change the steps' sizes) and the tables built
+        # from the others
+        entry = (ctrl, marshal.dumps(ctrl[:3] + ctrl[5:15], 2))
         if len(tables.ctrls) >= _CTRLS_KEPT:
             tables.ctrls.pop(next(iter(tables.ctrls)))  # the oldest
-        tables.ctrls[key] = ctrl
+        tables.ctrls[key] = entry
+    ctrl, tables.rate_key = entry
     tables.ctrl = (opt, delayed, ctrl)
-    # the step rate's key: the control values but first_step and max_steps (a long run's
-    # segments set both anew; they do not change the steps' sizes) and the tables built from
-    # the others
-    tables.rate_key = marshal.dumps(ctrl[:3] + ctrl[5:15], 2)
     return ctrl
 
 
@@ -479,13 +481,18 @@ def _ctrl_key(opt: SolverOptions, delayed: bool) -> bytes:
     :mod:`marshal`, which writes each with its type and a float as its 8 bytes (0.0 and -0.0
     differ, where ``==`` would take them for one value).
     """
-    values = [_plain_value(getattr(opt, name)) for name in _OPTION_FIELDS]
-    values.append(bool(delayed))
-    return marshal.dumps(tuple(values), 2)
+    values = _OPTION_VALUES(opt)
+    if not _PLAIN_TYPES.issuperset(map(type, values)):  # numpy scalars: convert them
+        values = tuple(_plain_value(v) for v in values)
+    return marshal.dumps(values + (bool(delayed),), 2)
 
 
 #: the fields of SolverOptions, in order (:func:`_ctrl_key`)
 _OPTION_FIELDS = tuple(f.name for f in dataclasses.fields(SolverOptions))
+#: the values of those fields of an options object, as a tuple
+_OPTION_VALUES = operator.attrgetter(*_OPTION_FIELDS)
+#: the types :func:`_plain_value` returns as they are
+_PLAIN_TYPES = frozenset((type(None), bool, int, float, str))
 
 
 def _plain_value(v: Any) -> Any:
@@ -676,17 +683,13 @@ def _impact_table(imp: np.ndarray, stop_dof: np.ndarray) -> ImpactTable:
     the Python engine records: the same values and dtypes (float, and int for dof and stop),
     read-only.
     """
-    stop = imp[:, 1].astype(int)
-    cols = (
-        imp[:, 0].copy(),
-        stop_dof[stop].astype(int, copy=False),
-        stop,
-        imp[:, 2].copy(),
-        imp[:, 3].copy(),
-    )
-    for a in cols:
-        a.setflags(write=False)
-    return ImpactTable(*cols)
+    rows = imp.T.copy()  # one copy: each column a contiguous row, read-only through its views
+    rows.setflags(write=False)
+    stop = rows[1].astype(int)
+    dof = stop_dof[stop].astype(int, copy=False)
+    stop.setflags(write=False)
+    dof.setflags(write=False)
+    return ImpactTable(rows[0], dof, stop, rows[2], rows[3])
 
 
 def _detail(code: int, idx: int) -> str:
