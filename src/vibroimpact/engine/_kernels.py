@@ -414,7 +414,12 @@ def _window_put(wh, n, end, start):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _window_pop(wh, n):
-    """Remove the first window of wh[:n] (the caller decrements n)."""
+    """Remove the first window of wh[:n] (the caller decrements n).
+
+    The sift's comparisons are :func:`_window_less`'s, written out: inlined, it binds the heap
+    at every comparison, an incref and a decref each in ``run``'s step loop (some 1,700 of the
+    ~2,100 pairs of a 2-DOF paper run).
+    """
     last = n - 1
     wh[0, 0] = wh[last, 0]
     wh[0, 1] = wh[last, 1]
@@ -425,9 +430,11 @@ def _window_pop(wh, n):
             break
         m = lft
         r = lft + 1
-        if r < last and _window_less(wh, r, lft):
+        if r < last and (
+            wh[r, 0] < wh[lft, 0] or (wh[r, 0] == wh[lft, 0] and wh[r, 1] < wh[lft, 1])
+        ):
             m = r
-        if not _window_less(wh, m, i):
+        if not (wh[m, 0] < wh[i, 0] or (wh[m, 0] == wh[i, 0] and wh[m, 1] < wh[i, 1])):
             break
         for c in range(2):
             tmp = wh[m, c]
