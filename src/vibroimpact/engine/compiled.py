@@ -268,8 +268,11 @@ def _kernel_arguments(
     else:
         raise NeedsPythonEngine("an initial history that is not tabulated")
     # the start's jump and the windows pending from the initial history, as in _Integrator.start
-    dy0, windows = start_windows(
-        initial, t_start, float(system.delay), opt.breakpoint_depth, delayed
+    # (the constant history has neither: start_windows gives (inf, []))
+    dy0, windows = (
+        (np.inf, ())
+        if initial is None
+        else start_windows(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed)
     )
     if windows or dy0 != np.inf:
         pre_breaks = np.array([dy0] + [x for w in windows for x in w], dtype=float)
