@@ -31,9 +31,6 @@ if TYPE_CHECKING:
 
     from .models import LinearSystem, Model, Stop
 
-#: the scalar types :meth:`Trajectory.state` and :meth:`Trajectory.x` evaluate without arrays
-_FLOATS = (float, np.float64)
-
 __all__ = ["Status", "ImpactTable", "Event", "Trajectory", "DecimatedTrajectory"]
 
 
@@ -258,7 +255,7 @@ class Trajectory:
         """
         if side not in ("left", "right"):
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
-        if type(t) in _FLOATS:
+        if isinstance(t, float):  # numpy's float64 too: evaluated without arrays
             one = self._dense_at(float(t), side, self.y0.shape[1])
             if one is not None:
                 return one
@@ -353,7 +350,7 @@ class Trajectory:
             raise ValueError(f"side must be 'left' or 'right', got {side!r}")
         if self.system is None:
             raise self._built_in_only("x()")
-        if type(t) in _FLOATS:
+        if isinstance(t, float):  # numpy's float64 too: evaluated without arrays
             one = self._dense_at(float(t), side, self.y0.shape[1] // 2)
             if one is not None:
                 return one
