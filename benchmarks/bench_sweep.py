@@ -15,11 +15,11 @@ the summaries (settling time, period detection) and assembling the dataset. The 
 this process and of its (joined) worker processes is reported as well: on a shared, loaded
 machine the wall time says little, while CPU / workers is what the sweep needs on idle cores.
 
-A second, serial pass over a sample of the points (``--sample``) splits the CPU time per point
-into the simulation (``simulate``) and the whole summary the sweep computes from it
-(``vibroimpact.sweep.point.summarise``: settling time, closest approach and grazing, amplitude,
-peak speed, stick fraction, period detection, classification); the summary's share of the
-simulation is the target of issue 15 (<= 10 %).
+Serial passes over a sample of the points (``--sample``; three, each point's median) split the
+CPU time per point into the simulation (``simulate``) and the whole summary the sweep computes
+from it (``vibroimpact.sweep.point.summarise``: settling time, closest approach and grazing,
+amplitude, peak speed, stick fraction, period detection, classification); the summary's share
+of the simulation is the target of issue 15 (<= 10 %).
 
 The parallel efficiency (``--efficiency-n`` points (200), every (n / efficiency-n)-th value): the
 sum of the points' single-process times (``compute_point`` one after the other in this
@@ -244,15 +244,20 @@ def load_average() -> float:
     return os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
 
 
-def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, float, float, dict]:
+def split_cpu(
+    model, param, values, n_sample, settings, x0, rounds: int = 3
+) -> tuple[float, float, float, dict]:
     """CPU ms per point of the simulation and of the sweep's summary of it, on a sample.
 
     Returns (simulate ms, summary ms, the largest summary / simulate ratio of a point, the
-    summary's parts in ms per point), timed on a second pass over the sample (the first, untimed,
-    loads every kernel the points reach). The parts are timed apart after the summary, on the same
-    run (its arrays in the cache as the summary leaves them): the settling time, the closest
-    approach and grazing verdict, the amplitude and peak speed (with the window's sample
-    times), and the classification with the stick fraction.
+    summary's parts in ms per point), timed on ``rounds`` passes over the sample after a first,
+    untimed one (it loads every kernel the points reach). Each point's simulation and summary
+    are its medians over the passes: the shares are sums of these, and the worst point is the
+    largest ratio of a point's two medians (one pass's largest ratio of single ~0.4 ms timings
+    measures the machine's noise as much as the point). The parts are timed apart after the
+    summary in the last pass, on the same run (its arrays in the cache as the summary leaves
+    them): the settling time, the closest approach and grazing verdict, the amplitude and peak
+    speed (with the window's sample times), and the classification with the stick fraction.
     """
     import math
 
@@ -270,21 +275,15 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
         t_end = (settings.transient_periods + settings.window) * system.period
         traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
         pt.summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
-    t_sim = t_sum = 0.0
-    worst = 0.0
+    sims = np.zeros((rounds, sample.size))
+    sums = np.zeros((rounds, sample.size))
+    for r in range(rounds - 1):
+        for i, v in enumerate(sample):
+            sims[r, i], sums[r, i] = _timed_point(model.replace(**{param: float(v)}), settings, x0)
     parts = dict.fromkeys(("settling", "closeness", "amplitude", "classification"), 0.0)
-    for v in sample:
+    for i, v in enumerate(sample):
         m = model.replace(**{param: float(v)})
-        a = time.process_time()  # as compute_point: the system, the run, then its summary
-        system = m.system()
-        t_end = (settings.transient_periods + settings.window) * system.period
-        traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
-        b = time.process_time()
-        pt.summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
-        c = time.process_time()
-        t_sim += b - a
-        t_sum += c - b
-        worst = max(worst, (c - b) / max(b - a, 1e-9))
+        sims[-1, i], sums[-1, i], traj, system = _timed_point(m, settings, x0, keep=True)
         t_window = settings.transient_periods * system.period
         mu = float(m.mu if settings.mu is None else settings.mu)
         sel = np.nonzero(traj.impacts.t >= t_window)[0]
@@ -313,7 +312,28 @@ def split_cpu(model, param, values, n_sample, settings, x0) -> tuple[float, floa
             parts[name] += time.process_time() - d
     n = sample.size
     parts = {k: (1e3 * t / n if n else math.nan) for k, t in parts.items()}
-    return 1e3 * t_sim / n, 1e3 * t_sum / n, worst, parts
+    sim, summ = np.median(sims, axis=0), np.median(sums, axis=0)
+    worst = float(np.max(summ / np.maximum(sim, 1e-9))) if n else math.nan
+    return 1e3 * float(sim.sum()) / n, 1e3 * float(summ.sum()) / n, worst, parts
+
+
+def _timed_point(m, settings, x0, keep: bool = False) -> tuple:
+    """A point's CPU seconds of its simulation and of its summary (and its run, if ``keep``).
+
+    As ``compute_point``: the system, the run, then its summary.
+    """
+    from vibroimpact.simulation import simulate
+    from vibroimpact.sweep import DEFAULT_OPTIONS
+    from vibroimpact.sweep import point as pt
+
+    a = time.process_time()
+    system = m.system()
+    t_end = (settings.transient_periods + settings.window) * system.period
+    traj = simulate(m, t_end, options=DEFAULT_OPTIONS, x0=x0)
+    b = time.process_time()
+    pt.summarise({"index": 0, "settling_time": []}, traj, m, settings, system)
+    c = time.process_time()
+    return (b - a, c - b, traj, system) if keep else (b - a, c - b)
 
 
 def efficiency(model, param, values, n_points, workers, settings, repeat=3, preset=None) -> dict:

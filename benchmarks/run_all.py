@@ -1416,8 +1416,9 @@ def sweep_section(rows: list[dict], quick: bool) -> list[str]:
         )
     A("")
     A(
-        "Per-point summaries against the point's simulation (CPU, a serial pass over a sample "
-        "of the points; target <= 10 %) and the parallel efficiency on 2 local workers (the sum "
+        "Per-point summaries against the point's simulation (CPU, three serial passes over a "
+        "sample of the points, each point's median; the worst point is the largest ratio of a "
+        "point's medians; target <= 10 %) and the parallel efficiency on 2 local workers (the sum "
         "of the points' single-process times over workers x the sweep's wall time, everything "
         "a user waits for; the median of interleaved pairs; target >= 90 %). Beside it: the "
         "bound the pool's chunks allow for these point times (the imbalance at the end), the "
