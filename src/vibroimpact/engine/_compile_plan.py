@@ -5,35 +5,35 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.121,
+ "child_start": 1.025,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.394
+   "seconds": 0.33
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64)",
    "callees": [],
-   "seconds": 0.315
+   "seconds": 0.269
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.153
+   "seconds": 0.142
   },
   {
    "key": "_window_put",
    "name": "_window_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [],
-   "seconds": 0.131
+   "seconds": 0.123
   },
   {
    "key": "_window_push",
@@ -43,7 +43,7 @@ PLAN = {
     "_grow2",
     "_window_put"
    ],
-   "seconds": 0.081
+   "seconds": 0.032
   },
   {
    "key": "_impact_windows",
@@ -52,7 +52,7 @@ PLAN = {
    "callees": [
     "_window_put"
    ],
-   "seconds": 0.199
+   "seconds": 0.142
   },
   {
    "key": "_add_impact_jump",
@@ -62,35 +62,35 @@ PLAN = {
     "_grow2",
     "_impact_windows"
    ],
-   "seconds": 0.109
+   "seconds": 0.049
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.076
+   "seconds": 0.064
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.354
+   "seconds": 0.228
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.95
+   "seconds": 0.901
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.076
+   "seconds": 0.073
   },
   {
    "key": "_contact",
@@ -99,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.089
+   "seconds": 0.043
   },
   {
    "key": "lam_at",
@@ -110,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.288
+   "seconds": 0.149
   },
   {
    "key": "_set_mask",
@@ -119,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.041
+   "seconds": 0.031
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.058
+   "seconds": 0.055
   },
   {
    "key": "_row_add",
@@ -136,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.145
+   "seconds": 0.13
   },
   {
    "key": "_flush",
@@ -145,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.186
+   "seconds": 0.167
   },
   {
    "key": "_event",
@@ -155,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.114
+   "seconds": 0.035
   },
   {
    "key": "_stick_slip",
@@ -168,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.629
+   "seconds": 0.365
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.713
+   "seconds": 0.647
   },
   {
    "key": "_set_loop",
@@ -185,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.285
+   "seconds": 0.172
   },
   {
    "key": "_leave",
@@ -194,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.041
+   "seconds": 0.03
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.183
+   "seconds": 0.164
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.275
+   "seconds": 0.25
   },
   {
    "key": "_settle",
@@ -224,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.667
+   "seconds": 0.312
   },
   {
    "key": "rhs",
@@ -235,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.361
+   "seconds": 0.349
   },
   {
    "key": "initial_step",
@@ -244,14 +244,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.491
+   "seconds": 0.348
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.371
+   "seconds": 0.357
   },
   {
    "key": "sliver_step",
@@ -260,7 +260,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.364
+   "seconds": 0.24
   },
   {
    "key": "rk_step_dense",
@@ -270,21 +270,21 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.987
+   "seconds": 2.776
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.063
+   "seconds": 0.06
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.196
+   "seconds": 0.184
   },
   {
    "key": "_positive",
@@ -293,7 +293,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.199
+   "seconds": 0.166
   },
   {
    "key": "_search_route",
@@ -302,14 +302,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.563
+   "seconds": 0.539
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.397
+   "seconds": 0.375
   },
   {
    "key": "_critical_points",
@@ -318,14 +318,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.273
+   "seconds": 0.275
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.533
+   "seconds": 0.521
   },
   {
    "key": "_first_impact_w",
@@ -336,7 +336,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.658
+   "seconds": 0.638
   },
   {
    "key": "_event_g",
@@ -346,7 +346,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.645
+   "seconds": 0.471
   },
   {
    "key": "brentq_event",
@@ -355,7 +355,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.735
+   "seconds": 0.553
   },
   {
    "key": "_scan",
@@ -365,7 +365,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.411
+   "seconds": 0.229
   },
   {
    "key": "_release_g",
@@ -374,7 +374,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.301
+   "seconds": 0.187
   },
   {
    "key": "brentq_release",
@@ -383,7 +383,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.667
+   "seconds": 0.541
   },
   {
    "key": "_first_release",
@@ -393,14 +393,14 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.34
+   "seconds": 0.206
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.167
+   "seconds": 0.164
   },
   {
    "key": "sliver_to_impact",
@@ -411,7 +411,7 @@ PLAN = {
     "_store",
     "sliver_step"
    ],
-   "seconds": 0.406
+   "seconds": 0.192
   },
   {
    "key": "brentq_gap",
@@ -420,7 +420,7 @@ PLAN = {
    "callees": [
     "rk_step_dense"
    ],
-   "seconds": 0.683
+   "seconds": 0.342
   },
   {
    "key": "refine_impact",
@@ -430,7 +430,7 @@ PLAN = {
     "brentq_gap",
     "rk_step_dense"
    ],
-   "seconds": 0.803
+   "seconds": 0.416
   },
   {
    "key": "step_to_event",
@@ -442,7 +442,7 @@ PLAN = {
     "refine_impact",
     "rk_step_dense"
    ],
-   "seconds": 0.612
+   "seconds": 0.2
   },
   {
    "key": "_update_supervisor",
@@ -452,7 +452,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.455
+   "seconds": 0.257
   },
   {
    "key": "_event_put#0",
@@ -461,14 +461,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.06
+   "seconds": 0.056
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.074
+   "seconds": 0.069
   },
   {
    "key": "_impact_law",
@@ -477,14 +477,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.095
+   "seconds": 0.092
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.061
+   "seconds": 0.059
   },
   {
    "key": "_accumulation_point",
@@ -493,7 +493,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.102
+   "seconds": 0.098
   },
   {
    "key": "_event_put#1",
@@ -514,7 +514,7 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.527
+   "seconds": 0.393
   },
   {
    "key": "_jump_depth",
@@ -534,14 +534,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.321
+   "seconds": 0.142
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.178
+   "seconds": 0.176
   },
   {
    "key": "_slip_jumped",
@@ -551,7 +551,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.208
+   "seconds": 0.145
   },
   {
    "key": "_impact",
@@ -563,7 +563,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.422
+   "seconds": 0.204
   },
   {
    "key": "at_event",
@@ -584,14 +584,14 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 0.959
+   "seconds": 0.522
   },
   {
    "key": "_fsal_serves",
    "name": "_fsal_serves",
    "signature": "(float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64, Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.462
+   "seconds": 0.472
   },
   {
    "key": "at_stop",
@@ -605,7 +605,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 0.845
+   "seconds": 0.52
   },
   {
    "key": "finish",
@@ -614,7 +614,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.325
+   "seconds": 0.279
   },
   {
    "key": "run",
@@ -650,7 +650,7 @@ PLAN = {
     "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 7.859
+   "seconds": 8.502
   }
  ]
 }

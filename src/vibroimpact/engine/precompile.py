@@ -310,11 +310,20 @@ def _no_helper_machine_code(*modules: Any):
     the machine code with the optimised IR. A helper without a CPython wrapper is never run on
     its own: its callers link its optimised IR and emit their own machine code of it (``run``'s
     module holds every helper's), so its own machine code is never executed. Here such a
-    library is optimised as before but not added to the engine, and it is cached as its
-    optimised IR (numba's "bitcode" cache format) instead of machine code: the IR that callers
-    link, the code of ``run`` and of the functions called from Python, is the same. A process
-    that later loads such a cache entry outside this block (the general kernel's compile links
-    some helpers) has numba emit its machine code then, as for any bitcode entry.
+    library is not added to the engine, and it is cached as its optimised IR (numba's
+    "bitcode" cache format) instead of machine code. A process that later loads such a cache
+    entry outside this block (the general kernel's compile links some helpers) has numba emit
+    its machine code then, as for any bitcode entry.
+
+    And such a library's module passes optimise its own function alone: its callees' IR is
+    linked in after them, not before. numba links a library's callees first and optimises the
+    whole, so every intermediate library optimised again the code of all the helpers below it
+    (``run``'s module links them all and optimises the whole once more, inlining across every
+    level): a third of the helpers' compile time. The module a caller links is still the
+    helper with all its callees (numba's cache entry too), each function optimised, and
+    ``run``'s module passes see every function as before: its machine code differs in places
+    (the functions' sizes within 0.2 % in all, the same numbers; docs/engine.md, "The first
+    compile").
 
     The environment pointer of a function whose library is not in the engine has no address
     (numba's ``set_env`` would write to address 0): it is left unset, as it is for the copies of
@@ -324,7 +333,27 @@ def _no_helper_machine_code(*modules: Any):
 
     names = _helper_names(*modules)
     lib, cg = codegen.JITCodeLibrary, codegen.JITCPUCodegen
-    saved = (lib._finalize_final_module, lib.serialize_using_object_code, cg.set_env)
+    saved = (
+        lib._finalize_final_module,
+        lib.serialize_using_object_code,
+        cg.set_env,
+        codegen.CPUCodeLibrary.finalize,
+    )
+
+    def finalize(self):
+        if self.name not in names:
+            return saved[3](self)
+        self._codegen._check_llvm_bugs()
+        self._raise_if_finalized()
+        self._optimize_final_module()
+        seen = set()
+        for library in self._linking_libraries:
+            if library not in seen:
+                seen.add(library)
+                self._reload_init.update(library._reload_init)
+                self._final_module.link_in(library._get_module_for_linking(), preserve=True)
+        self._final_module.verify()
+        self._finalize_final_module()
 
     def _finalize_final_module(self):
         if self.name not in names:
@@ -343,6 +372,7 @@ def _no_helper_machine_code(*modules: Any):
             saved[2](self, env_name, env)
 
     patches = (
+        (lib, "finalize", finalize),
         (lib, "_finalize_final_module", _finalize_final_module),
         (lib, "serialize_using_object_code", serialize_using_object_code),
         (cg, "set_env", set_env),
