@@ -474,3 +474,61 @@ def test_quick_flags_compare_and_hash_as_numbas_own_methods():
     assert own[0][1][4] and not own[0][1][2]  # the cases above do differ
     for name in ("values", "__eq__", "__hash__"):
         assert vars(targetconfig.TargetConfig)[name] is methods[name]
+
+
+TOY = """
+import numba
+
+@numba.njit(no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def toy_leaf(x):
+    return 3.0 * x + 1.0
+
+@numba.njit(no_cpython_wrapper=True, no_cfunc_wrapper=True)
+def toy_mid(x):
+    return toy_leaf(x) * toy_leaf(x + 1.0)
+
+@numba.njit(no_cfunc_wrapper=True)
+def toy_top(x):
+    return toy_mid(x) - toy_leaf(x)
+"""
+
+
+def test_a_helpers_module_passes_see_its_own_function_and_callers_link_all(tmp_path, monkeypatch):
+    """Inside the block a helper's module is optimised alone; its callers still link all of it.
+
+    Three functions, ``toy_top`` (called from Python) -> ``toy_mid`` -> ``toy_leaf`` (helpers):
+    when each library's module passes run, ``toy_mid``'s module defines ``toy_mid`` only (numba
+    alone links ``toy_leaf`` in before them), ``toy_top``'s defines all three; after its
+    finalize, ``toy_mid``'s module holds ``toy_leaf`` too (what a caller links and the cache
+    keeps), and ``toy_top(2.0)`` is (7 * 10) - 7 = 63 exactly (small integers in binary).
+    Fails on a block that links the callees before the module passes (numba's order).
+    """
+    from numba.core import codegen
+
+    (tmp_path / "toy_precompile_mod.py").write_text(TOY)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import toy_precompile_mod as toy
+
+    def defined(module) -> set[str]:
+        names = {"toy_leaf", "toy_mid", "toy_top"}
+        found = set()
+        for fn in module.functions:
+            if not fn.is_declaration:
+                found |= {n for n in names if n in fn.name and "cpython" not in fn.name}
+        return found
+
+    seen: dict[str, set[str]] = {}
+    original = codegen.CPUCodeLibrary._optimize_final_module
+
+    def spy(self):
+        seen[self.name] = defined(self._final_module)
+        return original(self)
+
+    monkeypatch.setattr(codegen.CPUCodeLibrary, "_optimize_final_module", spy)
+    with pc._no_helper_machine_code(toy):
+        assert toy.toy_top(2.0) == 63.0
+    assert seen["toy_mid"] == {"toy_mid"}
+    assert seen["toy_leaf"] == {"toy_leaf"}
+    assert seen["toy_top"] == {"toy_top", "toy_mid", "toy_leaf"}
+    mid = next(iter(toy.toy_mid.overloads.values())).library
+    assert defined(mid._get_module_for_linking()) == {"toy_mid", "toy_leaf"}
