@@ -27,12 +27,14 @@ Both processes compile with Python's garbage collector making no full collection
 collector's repeated scans of them were a tenth of the compile's CPU time. And in both the
 helpers only compiled code calls get no machine code of their own (:func:`_no_helper_machine_code`:
 their optimised IR is cached, and ``run`` emits the code of all of them), a tenth of the
-process's CPU and a seventh of the child's. numba's compiler flags compare and hash without
+process's CPU and a seventh of the child's; and their module passes optimise their own function
+alone, the callees' IR linked after them (``run``'s module optimises the whole, as before),
+another ~2 s of each process's CPU. numba's compiler flags compare and hash without
 rebuilding their dicts (:func:`_quick_flags`; they are compared on every typed call of a numpy
 or math function: ~8 % of a first compile's CPU before).
 
 Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
-starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a fifth of
+starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a third of
 the total and cannot be split, so on two cores the first run takes at least ``run``'s compile
 plus half of the helpers'. numba's LLVM level for the helpers (``VIBROIMPACT_COMPILE_OPT``) or
 no loop vectoriser changed the CPU time by 2-5 %, so :data:`OPT_LEVELS` is numba's.
