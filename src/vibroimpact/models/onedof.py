@@ -141,6 +141,44 @@ class OneDOF(ModelBase):
             "s": self.s,
         }
 
+    def _admits(self, x0: tuple[float, ...] | None) -> bool:
+        """Whether ``self.system().check_state(x0)`` passes (x0 None: at rest), unbuilt.
+
+        True only when building the system cannot raise and the start is on the admissible
+        side of the stop (:meth:`LinearSystem.check_state`'s arithmetic): the arrays' entries
+        finite, m > 0 (the mass matrix positive definite), omega and the delay finite and > 0.
+        False when unsure: the caller then builds the system, which raises its own error. A
+        sweep checks every point this way (~1 us instead of ~30 us).
+        """
+        if type(self) is not OneDOF:  # a subclass may build another system
+            return False
+        if x0 is None:
+            x = 0.0
+        elif len(x0) == 1 and type(x0[0]) is float:
+            x = x0[0]
+        else:
+            return False
+        try:
+            delay = self.T
+        except (ArithmeticError, TypeError, ValueError):
+            return False
+        entries = (
+            self.m,
+            self.c1,
+            self.k1 + self.k2,
+            self.k2 * self.y0,
+            self.k2 * self.p,
+            self.k2 * self.q,
+            self.s,
+            self.omega,
+            delay,
+        )
+        if not (self.m > 0.0 and all(map(math.isfinite, entries))):
+            return False
+        if not (self.omega > 0.0 and delay > 0.0 and 0.0 <= self.R <= 1.0):
+            return False
+        return not self.s - x < -0.0  # the stop's gap, side +1, as check_state computes it
+
     def system(self) -> LinearSystem:
         """The model as a general :class:`LinearSystem` in force units (the engine's input)."""
         return LinearSystem(

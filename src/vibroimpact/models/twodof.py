@@ -102,6 +102,54 @@ class TwoDOF(ModelBase):
             "s": self.s,
         }
 
+    def _admits(self, x0: tuple[float, ...] | None) -> bool:
+        """Whether ``self.system().check_state(x0)`` passes (x0 None: at rest), unbuilt.
+
+        True only when building the system cannot raise and the start is on the admissible
+        side of the stop (:meth:`LinearSystem.check_state`'s arithmetic): the arrays' entries
+        finite, the masses > 0 with the larger in the range where the mass matrix's definiteness
+        is decided on its diagonal (``system._UNSCALED``), omega and the delay finite and > 0.
+        False when unsure: the caller then builds the system, which raises its own error. A
+        sweep checks every point this way (~1 us instead of ~30 us).
+        """
+        from .system import _UNSCALED
+
+        if type(self) is not TwoDOF:  # a subclass may build another system
+            return False
+        if x0 is None:
+            x = 0.0
+        elif len(x0) == 2 and type(x0[0]) is float and type(x0[1]) is float:
+            x = x0[1]
+        else:
+            return False
+        try:
+            delay = self.T
+        except (ArithmeticError, TypeError, ValueError):
+            return False
+        entries = (
+            self.c1,
+            self.c2,
+            self.k1 + self.k2,
+            self.k2,
+            self.P0,
+            self.p1,
+            self.p,
+            self.q1,
+            self.q,
+            self.f,
+            self.s,
+            self.omega,
+            delay,
+        )
+        if not all(map(math.isfinite, entries)):
+            return False
+        big = max(self.m1, self.m2)
+        if not (self.m1 > 0.0 and self.m2 > 0.0 and _UNSCALED[0] <= big <= _UNSCALED[1]):
+            return False
+        if not (self.omega > 0.0 and delay > 0.0 and self.f >= 0.0 and 0.0 <= self.R <= 1.0):
+            return False
+        return not self.s - x < -0.0  # the stop's gap, side +1, as check_state computes it
+
     def system(self) -> LinearSystem:
         """The model as a general :class:`LinearSystem` in force units."""
         friction = (Friction(a=0, b=1, f=self.f),) if self.f > 0 else ()

@@ -34,6 +34,7 @@ import asyncio
 import contextlib
 import logging
 import os
+import pickle
 import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
@@ -487,6 +488,23 @@ class _RemoteTraceback(Exception):
         return self.args[0]
 
 
+def _send(conn: Any, obj: Any) -> None:
+    """Send ``obj`` through a pool's pipe, pickled by :mod:`pickle` itself.
+
+    Not ``conn.send``: multiprocessing's pickler copies the whole ``copyreg`` dispatch table
+    (~500 entries here) for every message, and that copy writes the reference counts of
+    every reducer in it: after a fork, ~340 copy-on-write faults (~1 ms) in the parent and in
+    each worker, every sweep. Its extra reducers are for connections and sockets, which no
+    task or result holds (bound methods and partials pickle by themselves).
+    """
+    conn.send_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _recv(conn: Any) -> Any:
+    """Read an object :func:`_send` sent (EOFError: the other end is closed)."""
+    return pickle.loads(conn.recv_bytes())
+
+
 def _worker_main(conn: Any) -> None:
     """A local worker: compute the chunks of tasks read from ``conn``, send back their results.
 
@@ -494,14 +512,13 @@ def _worker_main(conn: Any) -> None:
     after it has sent ``("error", index, exception or None, traceback text)``; a chunk done
     sends ``("ok", results, seconds)``, the CPU seconds its points took (the chunks' sizing).
     """
-    import pickle
     import time
     import traceback
 
     _init_worker()
     while True:
         try:
-            chunk = conn.recv()
+            chunk = _recv(conn)
         except EOFError:  # the parent is gone or closed the pipe
             return
         if chunk is None:
@@ -510,16 +527,16 @@ def _worker_main(conn: Any) -> None:
         out = []
         for task in chunk:
             try:
-                out.append(remote_point(*task))
+                out.append(point.compute_point(*task))  # pinned once, by _init_worker
             except Exception as exc:
                 text = traceback.format_exc()
                 try:
                     pickle.dumps(exc)
                 except Exception:
                     exc = None
-                conn.send(("error", task[0], exc, text))
+                _send(conn, ("error", task[0], exc, text))
                 return
-        conn.send(("ok", out, time.process_time() - began))
+        _send(conn, ("ok", out, time.process_time() - began))
 
 
 class _Worker:
@@ -535,7 +552,7 @@ class _Worker:
 
     def send(self, chunk: list | None) -> None:
         """Send a chunk (or the end) to the worker."""
-        self.conn.send(chunk)
+        _send(self.conn, chunk)
         if chunk is None:
             self.stopped = True
         else:
@@ -594,7 +611,7 @@ def _results(
     error = None
     with contextlib.suppress(EOFError, OSError):
         while worker.held and worker.conn.poll():
-            msg = worker.conn.recv()
+            msg = _recv(worker.conn)
             worker.held -= 1
             if msg[0] == "error":
                 error = _point_error(msg)

@@ -124,6 +124,8 @@ def _iter_point_models(
     flat = [g.ravel() for g in grids]
     start = "at rest" if x0 is None else f"x0 = {list(x0)}"
     general = is_general(model)
+    # a built-in model decides most points without its LinearSystem (the same verdict)
+    admits = getattr(type(model), "_admits", None)
     if general:
         from ..models.expressions import ModelDefinitionError
     for p in range(flat[0].size):
@@ -141,6 +143,9 @@ def _iter_point_models(
             yield pm
             continue
         pm = model.replace(**overrides)
+        if admits is not None and admits(pm, x0):  # decided without building the system
+            yield pm
+            continue
         system = pm.system()
         try:
             system.check_state(np.zeros(system.n_dof) if x0 is None else np.array(x0))
