@@ -25,12 +25,20 @@ def bounded(kw: dict[str, float]) -> dict[str, float]:
     return out
 
 
+#: Each model class's field names (:meth:`ModelBase.parameter_names`; a dataclass's fields are
+#: fixed once the class is made): a sweep's checks replace one field per point.
+_NAMES: dict[type, tuple[str, ...]] = {}
+
+
 class ModelBase:
     """Mixin for frozen parameter dataclasses: overrides by name, listing of parameters."""
 
     @classmethod
     def parameter_names(cls) -> tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
+        names = _NAMES.get(cls)
+        if names is None:
+            names = _NAMES[cls] = tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
+        return names
 
     def parameters(self) -> dict[str, Any]:
         """The physical parameters as a plain dict (for output files and JSON)."""

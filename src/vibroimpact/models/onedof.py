@@ -15,6 +15,24 @@ from .system import LinearSystem, Stop
 __all__ = ["OneDOF"]
 
 
+#: The ranges ``__post_init__`` checks, in its order (``bounded``: the magnitude limit on the
+#: open sides), made once.
+_RANGES: tuple[tuple[str, dict[str, float]], ...] = tuple(
+    (name, bounded(kw))
+    for name, kw in (
+        ("m", {"gt": 0.0}),
+        ("c1", {"ge": 0.0}),
+        ("k1", {"ge": 0.0}),
+        ("k2", {"gt": 0.0}),
+        ("y0", {}),
+        ("R", {"ge": 0.0, "le": 1.0}),
+        ("s", {}),
+        ("p", {}),
+        ("q", {}),
+    )
+)
+
+
 @dataclass(frozen=True)
 class OneDOF(ModelBase):
     """Eq. (1): x'' + c x' + alpha^2 x = P0 cos(omega t) + S[x - x(t-T)] + Q[x' - x'(t-T)], x < s.
@@ -50,18 +68,8 @@ class OneDOF(ModelBase):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0, le=LIMIT))
-        for name, kw in (
-            ("m", {"gt": 0.0}),
-            ("c1", {"ge": 0.0}),
-            ("k1", {"ge": 0.0}),
-            ("k2", {"gt": 0.0}),
-            ("y0", {}),
-            ("R", {"ge": 0.0, "le": 1.0}),
-            ("s", {}),
-            ("p", {}),
-            ("q", {}),
-        ):
-            object.__setattr__(self, name, check_real(name, getattr(self, name), **bounded(kw)))
+        for name, kw in _RANGES:
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
         if self.omega_ratio is None:
             if self.omega is None:

@@ -14,6 +14,30 @@ from .system import Friction, LinearSystem, Stop
 __all__ = ["TwoDOF"]
 
 
+#: The ranges ``__post_init__`` checks, in its order (``bounded``: the magnitude limit on the
+#: open sides), made once.
+_RANGES: tuple[tuple[str, dict[str, float]], ...] = tuple(
+    (name, bounded(kw))
+    for name, kw in (
+        ("m1", {"gt": 0.0}),
+        ("m2", {"gt": 0.0}),
+        ("c1", {"ge": 0.0}),
+        ("c2", {"ge": 0.0}),
+        ("f", {"ge": 0.0}),
+        ("k1", {"ge": 0.0}),
+        ("k2", {"gt": 0.0}),
+        ("P0", {}),
+        ("omega", {"gt": 0.0}),
+        ("R", {"ge": 0.0, "le": 1.0}),
+        ("s", {}),
+        ("p", {}),
+        ("q", {}),
+        ("p1", {}),
+        ("q1", {}),
+    )
+)
+
+
 @dataclass(frozen=True)
 class TwoDOF(ModelBase):
     """Eqs. (18)-(19): mass 1 on the ground spring k1, mass 2 on k2 between the masses.
@@ -56,24 +80,8 @@ class TwoDOF(ModelBase):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0, le=LIMIT))
-        for name, kw in (
-            ("m1", {"gt": 0.0}),
-            ("m2", {"gt": 0.0}),
-            ("c1", {"ge": 0.0}),
-            ("c2", {"ge": 0.0}),
-            ("f", {"ge": 0.0}),
-            ("k1", {"ge": 0.0}),
-            ("k2", {"gt": 0.0}),
-            ("P0", {}),
-            ("omega", {"gt": 0.0}),
-            ("R", {"ge": 0.0, "le": 1.0}),
-            ("s", {}),
-            ("p", {}),
-            ("q", {}),
-            ("p1", {}),
-            ("q1", {}),
-        ):
-            object.__setattr__(self, name, check_real(name, getattr(self, name), **bounded(kw)))
+        for name, kw in _RANGES:
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
 
     @property
