@@ -25,8 +25,9 @@ The parallel efficiency (``--efficiency-n`` points (200), every (n / efficiency-
 sum of the points' single-process times (``compute_point`` one after the other in this
 process, wall clock) over ``workers`` x the wall time of the same sweep on ``workers`` local
 processes (everything a user waits for: pool start, the parent's checks of every point, runs,
-dataset). A warm-up parallel sweep (not timed) comes first; then ``--repeat`` (3) pairs of the
-serial pass and the parallel sweep, interleaved, and the median pair is printed. On idle cores
+dataset). A warm-up parallel sweep (not timed) comes first; then ``--repeat`` (5) pairs of the
+serial pass and the parallel sweep, interleaved (the serial pass first in every other pair),
+and the median pair is printed. On idle cores
 it is the fraction of the cores the sweep keeps busy (issue 15's target: >= 90 % on 2
 workers). Printed beside it: the bound the point times and the backend's chunks allow (the
 pool's schedule of the measured single-process times, no overhead: the imbalance at the end),
@@ -38,8 +39,8 @@ sweep more than from the serial pass, so the figure is pessimistic: the 1-minute
 is printed beside it. Rerun idle for the figure that counts. Printed as well, and less
 sensitive to the load: the CPU time of the serial pass over the CPU time of the parallel sweep
 (this process and its joined workers), the part of the sweep's CPU spent on the points
-themselves, with the parent's share of the sweep's CPU apart; the wall-clock efficiency on idle
-cores cannot exceed it.
+themselves, with the parent's share of the sweep's CPU apart, in the median pair and in each
+pair with their median; the wall-clock efficiency on idle cores cannot exceed it.
 
 The hardware's ceiling, in each of the ``--repeat`` rounds after the pair: every other point of
 the same sample computed by one process alone, then by ``workers`` independent processes at
@@ -89,7 +90,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--repeat",
         type=int,
-        default=3,
+        default=5,
         help="serial pass + parallel sweep pairs of the efficiency (interleaved; median)",
     )
     parser.add_argument("--preset", default="paper-1dof", help="the model (vi.preset name)")
@@ -198,7 +199,9 @@ def main() -> None:
             f"{eff['load_before']:.1f} before, {eff['load_after']:.1f} after, {os.cpu_count()} "
             f"cores ({machine()}); CPU: single-process {eff['serial_cpu_s']:.2f} s, sweep "
             f"{eff['parallel_cpu_s']:.2f} s (pool, pickling, dataset included; the parent's "
-            f"share {1e3 * eff['parent_cpu_s']:.0f} ms): {100 * eff['cpu_efficiency']:.1f} %"
+            f"share {1e3 * eff['parent_cpu_s']:.0f} ms): {100 * eff['cpu_efficiency']:.1f} %; "
+            f"the CPU ratio by round {', '.join(f'{100 * r:.1f}' for r in eff['cpu_runs'])} % "
+            f"(median {100 * eff['cpu_efficiency_median']:.1f} %)"
         )
         hw = eff["ceiling"]
         if hw is not None:
@@ -358,20 +361,25 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     load_before = load_average()
     runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
     ceilings, parent_cpus = [], []
-    for _ in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
+    for r in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
         times = []
         serial_cpu = 0.0
-        for i, m in enumerate(models):
-            a, c = time.perf_counter(), time.process_time()
-            compute_point(i, m, settings, DEFAULT_OPTIONS)
-            times.append(time.perf_counter() - a)
-            serial_cpu += time.process_time() - c
-        c, own = cpu_all(), time.process_time()
-        a = time.perf_counter()
-        vi.sweep(model, param, chosen, workers=workers, **kw)
-        wall = time.perf_counter() - a
-        parallel_cpus.append(cpu_all() - c)
-        parent_cpus.append(time.process_time() - own)
+        # the order alternates (serial first in even rounds): a drift of the machine's speed
+        # during a round then favours each side in half the rounds
+        for part in ("serial", "sweep") if r % 2 == 0 else ("sweep", "serial"):
+            if part == "sweep":
+                c, own = cpu_all(), time.process_time()
+                a = time.perf_counter()
+                vi.sweep(model, param, chosen, workers=workers, **kw)
+                wall = time.perf_counter() - a
+                parallel_cpus.append(cpu_all() - c)
+                parent_cpus.append(time.process_time() - own)
+                continue
+            for i, m in enumerate(models):
+                a, c = time.perf_counter(), time.process_time()
+                compute_point(i, m, settings, DEFAULT_OPTIONS)
+                times.append(time.perf_counter() - a)
+                serial_cpu += time.process_time() - c
         serial_sums.append(sum(times))
         serial_cpus.append(serial_cpu)
         walls.append(wall)
@@ -381,6 +389,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         if pair is not None:
             ceilings.append(pair)
     k = runs.index(statistics.median_low(runs))
+    cpu_runs = [a / b for a, b in zip(serial_cpus, parallel_cpus, strict=True)]
     # reported apart: a sweep of one point per worker (pool start, the first point of each
     # worker) less its longest point, and the parent's checks of every point before any runs
     a = time.perf_counter()
@@ -423,6 +432,8 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         parallel_cpu_s=parallel_cpus[k],
         parent_cpu_s=parent_cpus[k],
         cpu_efficiency=serial_cpus[k] / parallel_cpus[k],
+        cpu_runs=cpu_runs,
+        cpu_efficiency_median=statistics.median(cpu_runs),
         target=0.90,
         load_before=load_before,
         load_between=load_before,
