@@ -19,7 +19,9 @@ sentinels (:func:`run_processes`).
 
 A forked pool inherits the kernels its parent has loaded: a parent that has not computed a
 point of the model's kind computes the first one itself before it forks, so that the workers
-of this and every later pool do not each load the kernels again.
+of this and every later pool do not each load the kernels again. The kernels that only later
+points reach, which each worker then loads from numba's cache, are named back to the parent,
+which loads them before its next pool forks.
 
 Worker processes limit the BLAS and OpenMP thread pools to one thread (threadpoolctl): the
 parallelism is over points. Local workers forked by the pool set it on the pools of the
@@ -488,6 +490,93 @@ class _RemoteTraceback(Exception):
         return self.args[0]
 
 
+#: Compiled kernels (``(module, name)`` of a numba dispatcher -> signatures) that the workers of
+#: this process's pools loaded and this process has not: loaded here before the next pool forks
+#: (:func:`_load_kernels`), so that its workers inherit them instead of each loading them again.
+_WANTED: dict[tuple[str, str], set] = {}
+
+
+class _KernelLoads:
+    """The package's numba dispatchers in this process and the signatures they had at the start.
+
+    A forked worker inherits the parent's compiled kernels; a point that reaches a kernel (or
+    a signature) the parent never ran loads it from numba's cache, ~5-20 ms each (the
+    summaries' gap kernels: ~45 ms a worker for the paper's 1-DOF sweep), in every worker of
+    every sweep. :meth:`new` names what was loaded since the last call, for the parent.
+    """
+
+    def __init__(self) -> None:
+        self.modules = -1
+        self.seen: dict[tuple[str, str], set] = {}
+        self.dispatchers: dict[tuple[str, str], Any] = {}
+        self.count = 0
+        self._scan()
+
+    def _scan(self) -> None:
+        """Find the dispatchers of the package's modules imported so far (once per import)."""
+        import sys
+
+        if len(sys.modules) == self.modules:
+            return
+        self.modules = len(sys.modules)
+        try:
+            from numba.core.dispatcher import Dispatcher
+        except ImportError:
+            return
+        for name, module in list(sys.modules.items()):
+            if module is None or not name.startswith("vibroimpact."):
+                continue
+            for attr, obj in list(vars(module).items()):
+                key = (name, attr)
+                if key in self.dispatchers or not isinstance(obj, Dispatcher):
+                    continue
+                if getattr(obj.py_func, "__module__", None) != name:  # imported: its own key
+                    continue
+                self.dispatchers[key] = obj
+                self.seen[key] = set(obj.signatures)
+                self.count += len(self.seen[key])
+
+    def new(self) -> dict[tuple[str, str], list]:
+        """The signatures loaded since the last call (or the start), by dispatcher."""
+        self._scan()
+        count = sum(len(d.overloads) for d in self.dispatchers.values())
+        if count == self.count:
+            return {}
+        self.count = count
+        out = {}
+        for key, disp in self.dispatchers.items():
+            sigs = set(disp.signatures) - self.seen[key]
+            if sigs:
+                self.seen[key] |= sigs
+                out[key] = list(sigs)
+        return out
+
+
+def _want(loaded: dict[tuple[str, str], list]) -> None:
+    """Note the kernels a worker reports it loaded (:func:`_load_kernels` loads them here)."""
+    for key, sigs in loaded.items():
+        _WANTED.setdefault(key, set()).update(sigs)
+
+
+def _load_kernels() -> None:
+    """Load here the kernels the workers of earlier pools loaded, before the next pool forks.
+
+    numba's ``compile`` of a signature it has cached loads it from the cache. A kernel that
+    fails to load is left to the workers (they load or compile it as before): this only saves
+    them the time.
+    """
+    import sys
+
+    while _WANTED:
+        (module, attr), sigs = _WANTED.popitem()
+        disp = getattr(sys.modules.get(module), attr, None)
+        if disp is None:
+            continue
+        for sig in sigs - set(getattr(disp, "signatures", ())):
+            with contextlib.suppress(Exception):
+                disp.compile(sig)
+
+
 def _send(conn: Any, obj: Any) -> None:
     """Send ``obj`` through a pool's pipe, pickled by :mod:`pickle` itself.
 
@@ -510,12 +599,14 @@ def _worker_main(conn: Any) -> None:
 
     ``None`` ends the worker after the chunks before it. A point that raises ends the worker
     after it has sent ``("error", index, exception or None, traceback text)``; a chunk done
-    sends ``("ok", results, seconds)``, the CPU seconds its points took (the chunks' sizing).
+    sends ``("ok", results, seconds, loaded)``: the CPU seconds its points took (the chunks'
+    sizing) and the compiled kernels they loaded that the parent had not (:class:`_KernelLoads`).
     """
     import time
     import traceback
 
     _init_worker()
+    loads = _KernelLoads()
     while True:
         try:
             chunk = _recv(conn)
@@ -536,7 +627,7 @@ def _worker_main(conn: Any) -> None:
                     exc = None
                 _send(conn, ("error", task[0], exc, text))
                 return
-        _send(conn, ("ok", out, time.process_time() - began))
+        _send(conn, ("ok", out, time.process_time() - began, loads.new()))
 
 
 class _Worker:
@@ -617,6 +708,8 @@ def _results(
                 error = _point_error(msg)
                 break
             out += msg[1]
+            if msg[3]:
+                _want(msg[3])
             if pending is not None:
                 pending.observe(len(msg[1]), msg[2])
     return out, error
@@ -681,6 +774,8 @@ def run_processes(
     try:
         here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
         pending = _Chunks(list(range(len(here), count)), workers)
+        if ctx.get_start_method() == "fork":
+            _load_kernels()  # what earlier pools' workers loaded: inherited from here on
         with _forking_pool(ctx):
             first = [_compute_here(task) for task in here]
             for _ in range(workers):  # each computes while the next is forked
