@@ -497,12 +497,14 @@ _WANTED: dict[tuple[str, str], set] = {}
 
 
 class _KernelLoads:
-    """The package's numba dispatchers in this process and the signatures they had at the start.
+    """The package's numba dispatchers and the signatures each had when the pool forked.
 
     A forked worker inherits the parent's compiled kernels; a point that reaches a kernel (or
     a signature) the parent never ran loads it from numba's cache, ~5-20 ms each (the
     summaries' gap kernels: ~45 ms a worker for the paper's 1-DOF sweep), in every worker of
-    every sweep. :meth:`new` names what was loaded since the last call, for the parent.
+    every sweep. The parent keeps one of these (:func:`_kernel_snapshot`, brought up to date
+    before each pool forks: a scan of the modules only when modules were imported since, ~3 ms);
+    a worker inherits it, and :meth:`new` names what the worker loaded since.
     """
 
     def __init__(self) -> None:
@@ -510,11 +512,16 @@ class _KernelLoads:
         self.seen: dict[tuple[str, str], set] = {}
         self.dispatchers: dict[tuple[str, str], Any] = {}
         self.count = 0
-        self._scan()
+        self.settle()
 
-    def _scan(self) -> None:
-        """Find the dispatchers of the package's modules imported so far (once per import)."""
+    def _scan(self, loaded_here: bool) -> None:
+        """Add the dispatchers of the package's modules imported since the last scan.
+
+        Their current signatures count as seen when ``loaded_here`` (the parent's state),
+        as new otherwise (a module a worker imported after the fork).
+        """
         import sys
+        import types
 
         if len(sys.modules) == self.modules:
             return
@@ -524,7 +531,7 @@ class _KernelLoads:
         except ImportError:
             return
         for name, module in list(sys.modules.items()):
-            if module is None or not name.startswith("vibroimpact."):
+            if not (name.startswith("vibroimpact.") and isinstance(module, types.ModuleType)):
                 continue
             for attr, obj in list(vars(module).items()):
                 key = (name, attr)
@@ -533,13 +540,23 @@ class _KernelLoads:
                 if getattr(obj.py_func, "__module__", None) != name:  # imported: its own key
                     continue
                 self.dispatchers[key] = obj
-                self.seen[key] = set(obj.signatures)
-                self.count += len(self.seen[key])
+                self.seen[key] = set(obj.signatures) if loaded_here else set()
+
+    def _loaded(self) -> int:
+        return sum(len(d.overloads) for d in self.dispatchers.values())
+
+    def settle(self) -> None:
+        """Count everything loaded in this process now as seen (in the parent, at a fork)."""
+        self._scan(loaded_here=True)
+        count = self._loaded()
+        if count != self.count:
+            self.seen = {key: set(d.signatures) for key, d in self.dispatchers.items()}
+            self.count = count
 
     def new(self) -> dict[tuple[str, str], list]:
-        """The signatures loaded since the last call (or the start), by dispatcher."""
-        self._scan()
-        count = sum(len(d.overloads) for d in self.dispatchers.values())
+        """The signatures loaded since the last call (or the fork), by dispatcher."""
+        self._scan(loaded_here=False)
+        count = self._loaded()
         if count == self.count:
             return {}
         self.count = count
@@ -550,6 +567,18 @@ class _KernelLoads:
                 self.seen[key] |= sigs
                 out[key] = list(sigs)
         return out
+
+
+#: The parent's :class:`_KernelLoads` (one, kept across pools), inherited by forked workers.
+_KERNELS: list[_KernelLoads] = []
+
+
+def _kernel_snapshot() -> None:
+    """Bring this process's :class:`_KernelLoads` up to date, just before a pool forks."""
+    if _KERNELS:
+        _KERNELS[0].settle()
+    else:
+        _KERNELS.append(_KernelLoads())
 
 
 def _want(loaded: dict[tuple[str, str], list]) -> None:
@@ -606,7 +635,9 @@ def _worker_main(conn: Any) -> None:
     import traceback
 
     _init_worker()
-    loads = _KernelLoads()
+    # the parent's snapshot, taken just before the fork; a spawned worker has none: it reports
+    # nothing (its parent would not pass on what it loads)
+    loads = _KERNELS[0] if _KERNELS else None
     while True:
         try:
             chunk = _recv(conn)
@@ -627,7 +658,8 @@ def _worker_main(conn: Any) -> None:
                     exc = None
                 _send(conn, ("error", task[0], exc, text))
                 return
-        _send(conn, ("ok", out, time.process_time() - began, loads.new()))
+        loaded = loads.new() if loads is not None else {}
+        _send(conn, ("ok", out, time.process_time() - began, loaded))
 
 
 class _Worker:
@@ -774,10 +806,13 @@ def run_processes(
     try:
         here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
         pending = _Chunks(list(range(len(here), count)), workers)
-        if ctx.get_start_method() == "fork":
+        forked = ctx.get_start_method() == "fork"
+        if forked:
             _load_kernels()  # what earlier pools' workers loaded: inherited from here on
         with _forking_pool(ctx):
             first = [_compute_here(task) for task in here]
+            if forked:
+                _kernel_snapshot()  # what the workers inherit, to tell what they load
             for _ in range(workers):  # each computes while the next is forked
                 pool.append(_Worker(ctx))
                 _feed(pool[-1], pending, source, ahead=1)
