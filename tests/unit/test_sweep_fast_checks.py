@@ -71,7 +71,7 @@ def _cases():
 
 def test_the_fast_verdict_is_the_full_checks():
     """``_admits`` says True exactly where the full check passes, except where it may not
-    decide: masses whose definiteness LAPACK decides (outside ``system._UNSCALED``), where it
+    decide: masses whose definiteness LAPACK decides (``system.diagonal_decides`` false), where it
     must say False (unsure). The cases must include both verdicts, so neither a check that
     always passes nor one that always falls back can pass this test."""
     verdicts = []

@@ -41,6 +41,15 @@ def _frozen_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
 _UNSCALED = (1e-140, 1e140)
 
 
+def diagonal_decides(largest: float) -> bool:
+    """Whether a diagonal mass matrix's definiteness is decided on its diagonal.
+
+    True for a largest ``|M_ii|`` = ``largest`` in :data:`_UNSCALED`, as :class:`LinearSystem`
+    decides it (:func:`_positive_definite`).
+    """
+    return _UNSCALED[0] <= largest <= _UNSCALED[1]
+
+
 def _positive_definite(M: np.ndarray) -> bool:
     """``np.linalg.eigvalsh(M).min() > 0`` (M symmetric and finite), the same decision.
 
@@ -49,8 +58,7 @@ def _positive_definite(M: np.ndarray) -> bool:
     """
     d = np.diagonal(M)
     if M.shape[0] == 1 or (
-        np.count_nonzero(M) == np.count_nonzero(d)
-        and _UNSCALED[0] <= np.abs(d).max() <= _UNSCALED[1]
+        np.count_nonzero(M) == np.count_nonzero(d) and diagonal_decides(np.abs(d).max())
     ):
         return bool(d.min() > 0)
     return bool(np.linalg.eigvalsh(M).min() > 0)

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import check_int, check_real
 from ._base import LIMIT, ModelBase, bounded
-from .system import Friction, LinearSystem, Stop
+from .system import Friction, LinearSystem, Stop, diagonal_decides
 
 __all__ = ["TwoDOF"]
 
@@ -115,13 +115,12 @@ class TwoDOF(ModelBase):
 
         True only when building the system cannot raise and the start is on the admissible
         side of the stop (:meth:`LinearSystem.check_state`'s arithmetic): the arrays' entries
-        finite, the masses > 0 with the larger in the range where the mass matrix's definiteness
-        is decided on its diagonal (``system._UNSCALED``), omega and the delay finite and > 0.
+        finite, the masses > 0 with the larger in the range where the mass matrix's
+        definiteness is decided on its diagonal (``system.diagonal_decides``), omega and the
+        delay finite and > 0.
         False when unsure: the caller then builds the system, which raises its own error. A
         sweep checks every point this way (~1 us instead of ~30 us).
         """
-        from .system import _UNSCALED
-
         if type(self) is not TwoDOF:  # a subclass may build another system
             return False
         if x0 is None:
@@ -152,7 +151,7 @@ class TwoDOF(ModelBase):
         if not all(map(math.isfinite, entries)):
             return False
         big = max(self.m1, self.m2)
-        if not (self.m1 > 0.0 and self.m2 > 0.0 and _UNSCALED[0] <= big <= _UNSCALED[1]):
+        if not (self.m1 > 0.0 and self.m2 > 0.0 and diagonal_decides(big)):
             return False
         if not (self.omega > 0.0 and delay > 0.0 and self.f >= 0.0 and 0.0 <= self.R <= 1.0):
             return False
