@@ -9,9 +9,33 @@ import numpy as np
 
 from ..errors import check_int, check_real
 from ._base import LIMIT, ModelBase, bounded
-from .system import Friction, LinearSystem, Stop
+from .system import Friction, LinearSystem, Stop, diagonal_decides
 
 __all__ = ["TwoDOF"]
+
+
+#: The ranges ``__post_init__`` checks, in its order (``bounded``: the magnitude limit on the
+#: open sides), made once.
+_RANGES: tuple[tuple[str, dict[str, float]], ...] = tuple(
+    (name, bounded(kw))
+    for name, kw in (
+        ("m1", {"gt": 0.0}),
+        ("m2", {"gt": 0.0}),
+        ("c1", {"ge": 0.0}),
+        ("c2", {"ge": 0.0}),
+        ("f", {"ge": 0.0}),
+        ("k1", {"ge": 0.0}),
+        ("k2", {"gt": 0.0}),
+        ("P0", {}),
+        ("omega", {"gt": 0.0}),
+        ("R", {"ge": 0.0, "le": 1.0}),
+        ("s", {}),
+        ("p", {}),
+        ("q", {}),
+        ("p1", {}),
+        ("q1", {}),
+    )
+)
 
 
 @dataclass(frozen=True)
@@ -56,24 +80,8 @@ class TwoDOF(ModelBase):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mu", check_real("mu", self.mu, gt=0.0, le=LIMIT))
-        for name, kw in (
-            ("m1", {"gt": 0.0}),
-            ("m2", {"gt": 0.0}),
-            ("c1", {"ge": 0.0}),
-            ("c2", {"ge": 0.0}),
-            ("f", {"ge": 0.0}),
-            ("k1", {"ge": 0.0}),
-            ("k2", {"gt": 0.0}),
-            ("P0", {}),
-            ("omega", {"gt": 0.0}),
-            ("R", {"ge": 0.0, "le": 1.0}),
-            ("s", {}),
-            ("p", {}),
-            ("q", {}),
-            ("p1", {}),
-            ("q1", {}),
-        ):
-            object.__setattr__(self, name, check_real(name, getattr(self, name), **bounded(kw)))
+        for name, kw in _RANGES:
+            object.__setattr__(self, name, check_real(name, getattr(self, name), **kw))
         object.__setattr__(self, "k", check_int("k", self.k, ge=1))
 
     @property
@@ -101,6 +109,53 @@ class TwoDOF(ModelBase):
             "R": self.R,
             "s": self.s,
         }
+
+    def _admits(self, x0: tuple[float, ...] | None) -> bool:
+        """Whether ``self.system().check_state(x0)`` passes (x0 None: at rest), unbuilt.
+
+        True only when building the system cannot raise and the start is on the admissible
+        side of the stop (:meth:`LinearSystem.check_state`'s arithmetic): the arrays' entries
+        finite, the masses > 0 with the larger in the range where the mass matrix's
+        definiteness is decided on its diagonal (``system.diagonal_decides``), omega and the
+        delay finite and > 0.
+        False when unsure: the caller then builds the system, which raises its own error. A
+        sweep checks every point this way (~1 us instead of ~30 us).
+        """
+        if type(self) is not TwoDOF:  # a subclass may build another system
+            return False
+        if x0 is None:
+            x = 0.0
+        elif len(x0) == 2 and type(x0[0]) is float and type(x0[1]) is float:
+            x = x0[1]
+        else:
+            return False
+        try:
+            delay = self.T
+        except (ArithmeticError, TypeError, ValueError):
+            return False
+        entries = (
+            self.c1,
+            self.c2,
+            self.k1 + self.k2,
+            self.k2,
+            self.P0,
+            self.p1,
+            self.p,
+            self.q1,
+            self.q,
+            self.f,
+            self.s,
+            self.omega,
+            delay,
+        )
+        if not all(map(math.isfinite, entries)):
+            return False
+        big = max(self.m1, self.m2)
+        if not (self.m1 > 0.0 and self.m2 > 0.0 and diagonal_decides(big)):
+            return False
+        if not (self.omega > 0.0 and delay > 0.0 and self.f >= 0.0 and 0.0 <= self.R <= 1.0):
+            return False
+        return not self.s - x < -0.0  # the stop's gap, side +1, as check_state computes it
 
     def system(self) -> LinearSystem:
         """The model as a general :class:`LinearSystem` in force units."""

@@ -19,7 +19,9 @@ sentinels (:func:`run_processes`).
 
 A forked pool inherits the kernels its parent has loaded: a parent that has not computed a
 point of the model's kind computes the first one itself before it forks, so that the workers
-of this and every later pool do not each load the kernels again.
+of this and every later pool do not each load the kernels again. The kernels that only later
+points reach, which each worker then loads from numba's cache, are named back to the parent,
+which loads them before its next pool forks.
 
 Worker processes limit the BLAS and OpenMP thread pools to one thread (threadpoolctl): the
 parallelism is over points. Local workers forked by the pool set it on the pools of the
@@ -34,6 +36,7 @@ import asyncio
 import contextlib
 import logging
 import os
+import pickle
 import signal
 import threading
 from collections.abc import Callable, Iterable, Iterator
@@ -487,21 +490,157 @@ class _RemoteTraceback(Exception):
         return self.args[0]
 
 
+#: Compiled kernels (``(module, name)`` of a numba dispatcher -> signatures) that the workers of
+#: this process's pools loaded and this process has not: loaded here before the next pool forks
+#: (:func:`_load_kernels`), so that its workers inherit them instead of each loading them again.
+_WANTED: dict[tuple[str, str], set] = {}
+
+
+class _KernelLoads:
+    """The package's numba dispatchers and the signatures each had when the pool forked.
+
+    A forked worker inherits the parent's compiled kernels; a point that reaches a kernel (or
+    a signature) the parent never ran loads it from numba's cache, ~5-20 ms each (the
+    summaries' gap kernels: ~45 ms a worker for the paper's 1-DOF sweep), in every worker of
+    every sweep. The parent keeps one of these (:func:`_kernel_snapshot`, brought up to date
+    before each pool forks: a scan of the modules only when modules were imported since, ~3 ms);
+    a worker inherits it, and :meth:`new` names what the worker loaded since.
+    """
+
+    def __init__(self) -> None:
+        self.modules = -1
+        self.seen: dict[tuple[str, str], set] = {}
+        self.dispatchers: dict[tuple[str, str], Any] = {}
+        self.count = 0
+        self.settle()
+
+    def _scan(self, loaded_here: bool) -> None:
+        """Add the dispatchers of the package's modules imported since the last scan.
+
+        Their current signatures count as seen when ``loaded_here`` (the parent's state),
+        as new otherwise (a module a worker imported after the fork).
+        """
+        import sys
+        import types
+
+        if len(sys.modules) == self.modules:
+            return
+        self.modules = len(sys.modules)
+        try:
+            from numba.core.dispatcher import Dispatcher
+        except ImportError:
+            return
+        for name, module in list(sys.modules.items()):
+            if not (name.startswith("vibroimpact.") and isinstance(module, types.ModuleType)):
+                continue
+            for attr, obj in list(vars(module).items()):
+                key = (name, attr)
+                if key in self.dispatchers or not isinstance(obj, Dispatcher):
+                    continue
+                if getattr(obj.py_func, "__module__", None) != name:  # imported: its own key
+                    continue
+                self.dispatchers[key] = obj
+                self.seen[key] = set(obj.signatures) if loaded_here else set()
+
+    def _loaded(self) -> int:
+        return sum(len(d.overloads) for d in self.dispatchers.values())
+
+    def settle(self) -> None:
+        """Count everything loaded in this process now as seen (in the parent, at a fork)."""
+        self._scan(loaded_here=True)
+        count = self._loaded()
+        if count != self.count:
+            self.seen = {key: set(d.signatures) for key, d in self.dispatchers.items()}
+            self.count = count
+
+    def new(self) -> dict[tuple[str, str], list]:
+        """The signatures loaded since the last call (or the fork), by dispatcher."""
+        self._scan(loaded_here=False)
+        count = self._loaded()
+        if count == self.count:
+            return {}
+        self.count = count
+        out = {}
+        for key, disp in self.dispatchers.items():
+            sigs = set(disp.signatures) - self.seen[key]
+            if sigs:
+                self.seen[key] |= sigs
+                out[key] = list(sigs)
+        return out
+
+
+#: The parent's :class:`_KernelLoads` (one, kept across pools), inherited by forked workers.
+_KERNELS: list[_KernelLoads] = []
+
+
+def _kernel_snapshot() -> None:
+    """Bring this process's :class:`_KernelLoads` up to date, just before a pool forks."""
+    if _KERNELS:
+        _KERNELS[0].settle()
+    else:
+        _KERNELS.append(_KernelLoads())
+
+
+def _want(loaded: dict[tuple[str, str], list]) -> None:
+    """Note the kernels a worker reports it loaded (:func:`_load_kernels` loads them here)."""
+    for key, sigs in loaded.items():
+        _WANTED.setdefault(key, set()).update(sigs)
+
+
+def _load_kernels() -> None:
+    """Load here the kernels the workers of earlier pools loaded, before the next pool forks.
+
+    numba's ``compile`` of a signature it has cached loads it from the cache. A kernel that
+    fails to load is left to the workers (they load or compile it as before): this only saves
+    them the time.
+    """
+    import sys
+
+    while _WANTED:
+        (module, attr), sigs = _WANTED.popitem()
+        disp = getattr(sys.modules.get(module), attr, None)
+        if disp is None:
+            continue
+        for sig in sigs - set(getattr(disp, "signatures", ())):
+            with contextlib.suppress(Exception):
+                disp.compile(sig)
+
+
+def _send(conn: Any, obj: Any) -> None:
+    """Send ``obj`` through a pool's pipe, pickled by :mod:`pickle` itself.
+
+    Not ``conn.send``: multiprocessing's pickler copies the whole ``copyreg`` dispatch table
+    (~500 entries here) for every message, and that copy writes the reference counts of
+    every reducer in it: after a fork, ~340 copy-on-write faults (~1 ms) in the parent and in
+    each worker, every sweep. Its extra reducers are for connections and sockets, which no
+    task or result holds (bound methods and partials pickle by themselves).
+    """
+    conn.send_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _recv(conn: Any) -> Any:
+    """Read an object :func:`_send` sent (EOFError: the other end is closed)."""
+    return pickle.loads(conn.recv_bytes())
+
+
 def _worker_main(conn: Any) -> None:
     """A local worker: compute the chunks of tasks read from ``conn``, send back their results.
 
     ``None`` ends the worker after the chunks before it. A point that raises ends the worker
     after it has sent ``("error", index, exception or None, traceback text)``; a chunk done
-    sends ``("ok", results, seconds)``, the CPU seconds its points took (the chunks' sizing).
+    sends ``("ok", results, seconds, loaded)``: the CPU seconds its points took (the chunks'
+    sizing) and the compiled kernels they loaded that the parent had not (:class:`_KernelLoads`).
     """
-    import pickle
     import time
     import traceback
 
     _init_worker()
+    # the parent's snapshot, taken just before the fork; a spawned worker has none: it reports
+    # nothing (its parent would not pass on what it loads)
+    loads = _KERNELS[0] if _KERNELS else None
     while True:
         try:
-            chunk = conn.recv()
+            chunk = _recv(conn)
         except EOFError:  # the parent is gone or closed the pipe
             return
         if chunk is None:
@@ -510,16 +649,17 @@ def _worker_main(conn: Any) -> None:
         out = []
         for task in chunk:
             try:
-                out.append(remote_point(*task))
+                out.append(point.compute_point(*task))  # pinned once, by _init_worker
             except Exception as exc:
                 text = traceback.format_exc()
                 try:
                     pickle.dumps(exc)
                 except Exception:
                     exc = None
-                conn.send(("error", task[0], exc, text))
+                _send(conn, ("error", task[0], exc, text))
                 return
-        conn.send(("ok", out, time.process_time() - began))
+        loaded = loads.new() if loads is not None else {}
+        _send(conn, ("ok", out, time.process_time() - began, loaded))
 
 
 class _Worker:
@@ -535,7 +675,7 @@ class _Worker:
 
     def send(self, chunk: list | None) -> None:
         """Send a chunk (or the end) to the worker."""
-        self.conn.send(chunk)
+        _send(self.conn, chunk)
         if chunk is None:
             self.stopped = True
         else:
@@ -594,12 +734,14 @@ def _results(
     error = None
     with contextlib.suppress(EOFError, OSError):
         while worker.held and worker.conn.poll():
-            msg = worker.conn.recv()
+            msg = _recv(worker.conn)
             worker.held -= 1
             if msg[0] == "error":
                 error = _point_error(msg)
                 break
             out += msg[1]
+            if msg[3]:
+                _want(msg[3])
             if pending is not None:
                 pending.observe(len(msg[1]), msg[2])
     return out, error
@@ -664,8 +806,13 @@ def run_processes(
     try:
         here = source.upto(1)[:1] if count and _first_here(source.upto(1), ctx) else []
         pending = _Chunks(list(range(len(here), count)), workers)
+        forked = ctx.get_start_method() == "fork"
+        if forked:
+            _load_kernels()  # what earlier pools' workers loaded: inherited from here on
         with _forking_pool(ctx):
             first = [_compute_here(task) for task in here]
+            if forked:
+                _kernel_snapshot()  # what the workers inherit, to tell what they load
             for _ in range(workers):  # each computes while the next is forked
                 pool.append(_Worker(ctx))
                 _feed(pool[-1], pending, source, ahead=1)
