@@ -505,6 +505,8 @@ def test_a_helpers_module_passes_see_its_own_function_and_callers_link_all(tmp_p
     """
     from numba.core import codegen
 
+    if not pc._finalize_known():
+        pytest.skip("another numba's CPUCodeLibrary.finalize: the block leaves it numba's")
     (tmp_path / "toy_precompile_mod.py").write_text(TOY)
     monkeypatch.syspath_prepend(str(tmp_path))
     import toy_precompile_mod as toy
@@ -532,3 +534,40 @@ def test_a_helpers_module_passes_see_its_own_function_and_callers_link_all(tmp_p
     assert seen["toy_top"] == {"toy_top", "toy_mid", "toy_leaf"}
     mid = next(iter(toy.toy_mid.overloads.values())).library
     assert defined(mid._get_module_for_linking()) == {"toy_mid", "toy_leaf"}
+
+
+def test_another_numbas_finalize_is_left_as_numba_has_it(monkeypatch):
+    """Under a numba whose ``CPUCodeLibrary.finalize`` is not the one the block reproduces
+    (its source's hash differs), the block replaces no ``finalize``, and puts back what it did.
+
+    The block's own ``finalize`` copies numba 0.68's steps with the linking moved after the
+    module passes; under another numba's method it could skip or repeat a step (a first compile
+    that fails), so it must stand aside: the compile is then numba's own. Fails with the guard
+    removed (the block's ``finalize`` is then on JITCodeLibrary inside it).
+    """
+    from numba.core import codegen
+
+    monkeypatch.setattr(pc, "FINALIZE_SOURCE_SHA256", "0" * 64)
+    assert not pc._finalize_known()
+    before = dict(vars(codegen.JITCodeLibrary))
+    with pc._no_helper_machine_code():
+        assert "finalize" not in vars(codegen.JITCodeLibrary)
+        assert codegen.JITCodeLibrary.finalize is codegen.CPUCodeLibrary.finalize
+        # the block's other replacements still apply
+        assert "serialize_using_object_code" in vars(codegen.JITCodeLibrary)
+    assert dict(vars(codegen.JITCodeLibrary)) == before
+
+
+def test_the_installed_numbas_finalize_is_known_or_said():
+    """The hash names the installed numba's ``finalize`` (numba 0.68, the version the block was
+    measured with), or a newer numba's differs and the block stands aside (previous test).
+
+    A check that the constant is the hash of some real source: with numba 0.68 installed, a
+    constant mistyped by one character fails here.
+    """
+    import numba
+
+    if numba.__version__.startswith("0.68."):
+        assert pc._finalize_known()
+    else:
+        pytest.skip(f"numba {numba.__version__}: the block's finalize stands aside if it differs")

@@ -303,6 +303,28 @@ def first_compile(*modules: Any):
         yield
 
 
+#: The SHA-256 of numba's ``CPUCodeLibrary.finalize`` source (dedented) that the helpers'
+#: ``finalize`` in :func:`_no_helper_machine_code` reproduces with the linking moved after the
+#: module passes (numba 0.68). Under another numba whose method differs, numba's own
+#: ``finalize`` is left in place: the first compile then takes longer, and compiles the same.
+FINALIZE_SOURCE_SHA256 = "751235266d09e80743e8e5bdcb4354da02b05e024b3c4143a3d9b1f5839694e5"
+
+
+def _finalize_known() -> bool:
+    """Whether numba's ``CPUCodeLibrary.finalize`` is the one hashed in the constant above."""
+    import hashlib
+    import inspect
+    import textwrap
+
+    from numba.core import codegen
+
+    try:
+        source = textwrap.dedent(inspect.getsource(codegen.CPUCodeLibrary.finalize))
+    except (OSError, TypeError):  # no source to compare (a frozen or stripped installation)
+        return False
+    return hashlib.sha256(source.encode()).hexdigest() == FINALIZE_SOURCE_SHA256
+
+
 @contextlib.contextmanager
 def _no_helper_machine_code(*modules: Any):
     """Inside the block, the libraries of helpers only compiled code calls emit no machine code.
@@ -374,7 +396,7 @@ def _no_helper_machine_code(*modules: Any):
             saved[2](self, env_name, env)
 
     patches = (
-        (lib, "finalize", finalize),
+        *(((lib, "finalize", finalize),) if _finalize_known() else ()),
         (lib, "_finalize_final_module", _finalize_final_module),
         (lib, "serialize_using_object_code", serialize_using_object_code),
         (cg, "set_env", set_env),
