@@ -40,6 +40,25 @@ class ModelBase:
             names = _NAMES[cls] = tuple(f.name for f in dataclasses.fields(cls))  # type: ignore[arg-type]
         return names
 
+    def _start_and_delay(
+        self, x0: tuple[float, ...] | None, n_dof: int, dof: int
+    ) -> tuple[float, float] | None:
+        """``(x0[dof], self.T)`` for a model's ``_admits`` (x0 None: at rest), or None if unsure.
+
+        None when x0 is not ``n_dof`` plain Python floats or the delay cannot be computed: the
+        caller then builds the system, which raises its own error.
+        """
+        if x0 is None:
+            x = 0.0
+        elif len(x0) == n_dof and all(type(v) is float for v in x0):
+            x = x0[dof]
+        else:
+            return None
+        try:
+            return x, self.T  # type: ignore[attr-defined]
+        except (ArithmeticError, TypeError, ValueError):
+            return None
+
     def parameters(self) -> dict[str, Any]:
         """The physical parameters as a plain dict (for output files and JSON)."""
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}  # type: ignore[arg-type]

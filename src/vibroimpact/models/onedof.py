@@ -160,16 +160,10 @@ class OneDOF(ModelBase):
         """
         if type(self) is not OneDOF:  # a subclass may build another system
             return False
-        if x0 is None:
-            x = 0.0
-        elif len(x0) == 1 and type(x0[0]) is float:
-            x = x0[0]
-        else:
+        start = self._start_and_delay(x0, 1, 0)
+        if start is None:
             return False
-        try:
-            delay = self.T
-        except (ArithmeticError, TypeError, ValueError):
-            return False
+        x, delay = start
         entries = (
             self.m,
             self.c1,

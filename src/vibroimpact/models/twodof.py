@@ -123,16 +123,10 @@ class TwoDOF(ModelBase):
         """
         if type(self) is not TwoDOF:  # a subclass may build another system
             return False
-        if x0 is None:
-            x = 0.0
-        elif len(x0) == 2 and type(x0[0]) is float and type(x0[1]) is float:
-            x = x0[1]
-        else:
+        start = self._start_and_delay(x0, 2, 1)
+        if start is None:
             return False
-        try:
-            delay = self.T
-        except (ArithmeticError, TypeError, ValueError):
-            return False
+        x, delay = start
         entries = (
             self.c1,
             self.c2,
