@@ -3,14 +3,15 @@
 Used around atomic file writes and reads (the NetCDF library must not be interrupted inside
 a close) and around compiled kernel calls (numba compiles a kernel on its first call in a
 process; an exception raised by a Python signal handler inside the compiler can leave it in
-a state that crashes the process on exit). Python cannot deliver a signal while a compiled
-kernel runs anyway, so holding it back there changes nothing else.
+a state that crashes the process on exit; and a handler run while numba boxes the kernel's
+result, in the few Python calls it makes there, turns a Ctrl-C into a SystemError). Python
+cannot deliver a signal while a compiled kernel runs anyway, so holding it back there changes
+nothing else.
 """
 
 from __future__ import annotations
 
 import signal
-import threading
 from types import TracebackType
 from typing import Any
 
@@ -19,31 +20,38 @@ try:  # the C module behind signal: the same calls without wrapping each handler
 except ImportError:  # pragma: no cover - CPython always has it
     _raw = signal  # type: ignore[assignment]
 
-__all__ = ["signals_deferred"]
+__all__ = ["signals_deferred", "handlers_deferred"]
 
 _HELD = (signal.SIGINT, signal.SIGTERM)
+_IGNORE = signal.SIG_IGN
+_DEFAULT = signal.SIG_DFL
 
 
 class _Deferred:
     """The context manager :func:`signals_deferred` returns (one per ``with``)."""
 
-    __slots__ = ("pending", "previous")
+    __slots__ = ("pending", "previous", "default")
 
-    def __init__(self) -> None:
+    def __init__(self, default: bool = True) -> None:
         self.pending: list[int] = []
-        self.previous: dict[int, Any] = {}
+        self.previous: list[tuple[int, Any]] = []
+        self.default = default  # hold the signals whose action is the default one too
 
     def _hold(self, signum: int, frame: Any) -> None:
         if signum not in self.pending:
             self.pending.append(signum)
 
     def __enter__(self) -> None:
-        if threading.current_thread() is not threading.main_thread():
-            return
+        hold = self._hold
         for sig in _HELD:
             handler = _raw.getsignal(sig)
-            if handler not in (signal.SIG_IGN, None):
-                self.previous[sig] = _raw.signal(sig, self._hold)
+            if handler is None or handler == _IGNORE or (handler == _DEFAULT and not self.default):
+                continue
+            try:
+                _raw.signal(sig, hold)
+            except ValueError:  # not the main thread: Python delivers no signals here
+                return
+            self.previous.append((sig, handler))
 
     def __exit__(
         self,
@@ -51,7 +59,7 @@ class _Deferred:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        for sig, handler in self.previous.items():
+        for sig, handler in self.previous:
             _raw.signal(sig, handler)
         for signum in self.pending:
             signal.raise_signal(signum)
@@ -70,3 +78,21 @@ def signals_deferred() -> _Deferred:
     ...     pass
     """
     return _Deferred()
+
+
+def handlers_deferred() -> _Deferred:
+    """:func:`signals_deferred` for the signals that have a Python handler only.
+
+    A signal whose action is the default one (SIGTERM's, unless a handler was installed: the
+    process ends at once) runs no Python code, so it cannot land inside the body; it is left
+    alone, and ends the process as it would anywhere else. What the compiled kernels' calls
+    need (no Python handler inside numba's compiler or its boxing of the result), with one
+    handler swapped instead of two in a process that installed none for SIGTERM (each swap is
+    a system call, about 1 us).
+
+    Examples
+    --------
+    >>> with handlers_deferred():
+    ...     pass
+    """
+    return _Deferred(default=False)

@@ -161,6 +161,25 @@ def simulate(
         t_end=t_end,
         mu=float(getattr(model, "mu", 1e-6)) if isinstance(loop, str) else 1e-6,
     )
+    traj: Trajectory | DecimatedTrajectory
+    # a bare LinearSystem is its own system(): the Trajectory then records no model
+    recorded: Any = model if model is not system else None
+    if kept is None and engine != "python":
+        run = _compiled_runs()
+        if engine == "compiled":
+            try:
+                return run[0](
+                    system, t_end, x, v, y_hist, t_start, opts, loop_mode, kicks, supervisor,
+                    initial, recorded,
+                )  # fmt: skip
+            except NeedsPythonEngine as exc:
+                raise ParameterError(
+                    "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
+                ) from exc
+        return run[1](
+            system, t_end, x, v, y_hist, t_start, opts, loop_mode, kicks, supervisor, initial,
+            recorded,
+        )  # fmt: skip
     kw: dict[str, Any] = dict(
         x0=x,
         v0=v,
@@ -171,29 +190,29 @@ def simulate(
         supervisor=supervisor,
         kicks=kicks,
     )
-    traj: Trajectory | DecimatedTrajectory
-    # a bare LinearSystem is its own system(): the Trajectory then records no model
-    recorded: Any = model if model is not system else None
     if kept is not None:
         traj = _simulate_kept(model, system, t_end, initial, kept, engine, kw)
         traj = dataclasses.replace(traj, model=recorded)
-    elif engine == "python":
+    else:
         traj = integrate(system, t_end, initial=initial, **kw)
         traj = dataclasses.replace(traj, info=dict(traj.info, engine="python"), model=recorded)
-    elif engine == "compiled":
-        from .engine.compiled import integrate_compiled
-
-        try:
-            traj = integrate_compiled(system, t_end, initial=initial, model=recorded, **kw)
-        except NeedsPythonEngine as exc:
-            raise ParameterError(
-                "engine", engine, f"the compiled engine cannot run this case: {exc.reason}"
-            ) from exc
-    else:
-        from .engine.compiled import integrate_auto
-
-        traj = integrate_auto(system, t_end, initial=initial, model=recorded, **kw)
     return traj
+
+
+def _compiled_runs() -> tuple[Any, Any]:
+    """The compiled engine's entry points for checked arguments.
+
+    ``engine.compiled.run_checked`` and ``run_checked_auto``, imported on the first call.
+    """
+    global _RUNS
+    if _RUNS is None:
+        from .engine import compiled
+
+        _RUNS = (compiled.run_checked, compiled.run_checked_auto)
+    return _RUNS
+
+
+_RUNS: tuple[Any, Any] | None = None
 
 
 def _general_model_class() -> type:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -26,12 +26,37 @@ from .engine.history import dense_eval
 from .engine.tableau import DENSE_POWER as _DENSE_POWER
 from .events import Event
 
+# Trajectory._dense_at writes the interpolant out for the DOP853 dense output's 7 coefficients
+assert _DENSE_POWER == 7
+
 if TYPE_CHECKING:
     from collections.abc import Callable
 
     from .models import LinearSystem, Model, Stop
 
-__all__ = ["Status", "ImpactTable", "Event", "Trajectory", "DecimatedTrajectory"]
+__all__ = ["Status", "ImpactTable", "Event", "Trajectory", "DecimatedTrajectory", "new_frozen"]
+
+
+def new_frozen(cls: type, values: dict[str, Any]) -> Any:
+    """``cls(**values)`` for a frozen dataclass without ``__post_init__`` (Trajectory, ImpactTable).
+
+    Without the generated ``__init__``'s ``object.__setattr__`` per field (some 4 us of a
+    Trajectory's 18): the instance's ``__dict__`` is ``values``, as the ``__init__`` would set
+    it when ``values`` names every field in order. Anything else (a field missing, one more,
+    another order) is handed to ``cls(**values)``, which fills the defaults or raises.
+    """
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = list(f.name for f in fields(cls))
+    if list(values) != names:
+        return cls(**values)
+    obj: Any = object.__new__(cls)
+    obj.__dict__.update(values)
+    return obj
+
+
+#: the field names of each class :func:`new_frozen` built, in order
+_FIELD_NAMES: dict[type, list[str]] = {}
 
 
 class Status(enum.Enum):
@@ -278,10 +303,16 @@ class Trajectory:
             return None
         eps = 4e-15 * max(1.0, abs(t))
         if side == "right":
-            k = int(t0.searchsorted(t + eps, "right")) - 1
-            j = int(t0.searchsorted(t, "right")) - 1
-            if j >= 0 and t0[j] == t:
-                k = j
+            last = t0.size - 1
+            # in the last step (the state at the end): the step both searches below find
+            k = last if t >= t0[last] else int(t0.searchsorted(t + eps, "right")) - 1
+            # a step starting exactly at t wins over later ones within eps (dense_columns): the
+            # step found starts after t only then (else it is the last starting at or before t,
+            # the one the exact search finds too)
+            if k >= 0 and t0[k] > t:
+                j = int(t0.searchsorted(t, "right")) - 1
+                if j >= 0 and t0[j] == t:
+                    k = j
         else:
             k = int(t0.searchsorted(t - eps, "left")) - 1
             j = int(t0.searchsorted(t, "left"))
@@ -294,15 +325,17 @@ class Trajectory:
         q = (t - float(t0[k])) / float(self.h[k])
         th = 0.0 if q < 0.0 else (1.0 if q > 1.0 else q)  # np.clip's value, -0.0 and NaN kept
         th1 = 1.0 - th
-        F = self.F[k].tolist()
+        dim = self.y0.shape[1]
+        coef = self.F[k].ravel().tolist()  # row i: the i-th coefficient of every column
         y0 = self.y0[k].tolist()
+        # history.dense_eval's nested form, from the inside out, written out for its seven
+        # coefficients (the loop over them, operation for operation: 0.0 + the last included)
         out = []
         for c in range(width):
-            # history.dense_eval's nested form, from the inside out
-            y = 0.0
-            for i in range(_DENSE_POWER - 1, -1, -1):
-                y = y + F[i][c]
-                y = y * th if (_DENSE_POWER - 1 - i) % 2 == 0 else y * th1
+            a0, a1, a2, a3, a4, a5, a6 = coef[c::dim]
+            y = (
+                ((((((0.0 + a6) * th + a5) * th1 + a4) * th + a3) * th1 + a2) * th + a1) * th1 + a0
+            ) * th
             out.append(y + y0[c])
         return np.array(out)
 

@@ -49,8 +49,8 @@ import numpy as np
 
 from ..errors import SimulationError
 from ..models import LinearSystem
-from ..signals import signals_deferred
-from ..trajectory import Event, ImpactTable, Status, Trajectory
+from ..signals import handlers_deferred, signals_deferred
+from ..trajectory import Event, ImpactTable, Status, Trajectory, new_frozen
 from . import codes
 from . import tableau as tb
 from .codes import REASONS, RECORDED_EVENTS, STEP_EVENTS, NeedsPythonEngine
@@ -123,7 +123,8 @@ def kernels_cached(general: bool = False) -> bool:
     return bool(k.kernels_cached(g.run))
 
 
-#: the kernels' module once imported, and the ``run`` that precompile.install last saw
+#: the kernels' module once imported, the ``run`` that precompile.install last saw and the
+#: last ``run`` a call returned from (:func:`run_checked`)
 _LOADED: dict[str, Any] = {}
 
 
@@ -188,11 +189,7 @@ def integrate_compiled(
     The first call compiles the kernels (cached on disk by numba: later processes load them).
     """
     check_run_arguments(loop_mode, kicks=kicks, n_dof=system.n_dof)
-    why = compiled_unsupported_reason(system, loop_mode, supervisor)
-    if why is not None:
-        raise NeedsPythonEngine(why)
-    k = _kernels()
-    args = _kernel_arguments(
+    return run_checked(
         system,
         t_end,
         x0,
@@ -201,18 +198,57 @@ def integrate_compiled(
         float(t_start),
         options,
         loop_mode,
-        kicks,
-        initial,
+        tuple(kicks),
         supervisor,
+        initial,
+        model,
+        bool(_shortcut),
     )
+
+
+def run_checked(
+    system: Any,
+    t_end: float,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    y_hist: np.ndarray,
+    t_start: float,
+    options: SolverOptions,
+    loop_mode: str,
+    kicks: tuple[Kick, ...],
+    supervisor: Supervisor | None,
+    initial: Any,
+    model: Any,
+    shortcut: bool = True,
+) -> Trajectory:
+    """:func:`integrate_compiled` on arguments already checked.
+
+    ``kicks`` a tuple of Kick, ``loop_mode`` valid, ``t_start`` a float: what ``simulate``
+    calls after its own checks.
+    """
+    why = compiled_unsupported_reason(system, loop_mode, supervisor)
+    if why is not None:
+        raise NeedsPythonEngine(why)
+    k = _kernels()
+    tables = _system_tables(system)
+    args = _arguments(
+        system, tables, t_end, x0, v0, y_hist, t_start, options, loop_mode, kicks, initial,
+        supervisor, shortcut,
+    )  # fmt: skip
+    run = k.run
+    # see vibroimpact.signals: no Python handler inside numba's compiler or its boxing of the
+    # result; until a call of this dispatcher has returned (it may compile, in worker
+    # processes the first time: precompile) SIGTERM's default action is held back too
+    deferred = handlers_deferred if _LOADED.get("returned") is run else signals_deferred
     try:
-        with signals_deferred():  # see vibroimpact.signals: never inside numba's compiler
-            out = k.run(*args[:15], bool(_shortcut), *args[15:])
+        with deferred():
+            out = run(*args)
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
         raise NeedsPythonEngine(f"the kernel failed ({exc})") from exc
-    _note_steps(system, args, out)
+    _LOADED["returned"] = run
+    _note_steps(tables, t_start, out)
     return _trajectory(
-        out, system, float(t_start), args[3], options, loop_mode, initial, args[-2], model
+        out, system, t_start, args[3], options, loop_mode, initial, args[-2], model, tables
     )
 
 
@@ -236,9 +272,30 @@ def _kernel_arguments(
     arrays (``tests/unit/test_call_cache.py`` checks that they are unchanged after runs). The
     last, ``cap_steps``, is :func:`_expected_steps`.
     """
-    tables = _system_tables(system)
+    args = _arguments(
+        system, _system_tables(system), t_end, x0, v0, y_hist, t_start, opt, loop_mode,
+        tuple(kicks), initial, supervisor, True,
+    )  # fmt: skip
+    return args[:15] + args[16:]
+
+
+def _arguments(
+    system: Any,
+    tables: _Tables,
+    t_end: float,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    y_hist: np.ndarray,
+    t_start: float,
+    opt: SolverOptions,
+    loop_mode: str,
+    kicks: tuple[Kick, ...],
+    initial: Any,
+    supervisor: Supervisor | None,
+    shortcut: bool,
+) -> tuple:
+    """The arguments of ``_kernels.run``, ``shortcut`` the 16th (:func:`_kernel_arguments`)."""
     delayed = tables.has_loop and loop_mode != "off"
-    mdl = tables.mdl[delayed]
     if kicks:
         ks = sorted(kicks, key=lambda kk: kk.t)
         kick_arrays: tuple = (
@@ -255,29 +312,27 @@ def _kernel_arguments(
         th = _TH[opt.event_samples] = np.linspace(0.0, 1.0, opt.event_samples + 1)
     y_start = np.concatenate((x0, v0)).astype(float, copy=False)
     hist0 = np.array(y_hist, dtype=float)
-    dim = 2 * system.n_dof
     if initial is None:
-        pre = _no_history(dim)
-    elif all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
-        # fresh writable C arrays: a read-only one (the tabulated orbit's) is another numba type,
-        # and would compile the kernels a second time
+        pre = _no_history(2 * system.n_dof)
+        pre_breaks = _START_EXACT  # the constant history: no jump, no pending windows
+    else:
+        if not all(hasattr(initial, a) for a in ("t0", "h", "y0", "F")):
+            raise NeedsPythonEngine("an initial history that is not tabulated")
+        # fresh writable C arrays: a read-only one (the tabulated orbit's) is another numba
+        # type, and would compile the kernels a second time
         pre = tuple(
             np.array(a, dtype=float, order="C")
             for a in (initial.t0, initial.h, initial.y0, initial.F)
         )
-    else:
-        raise NeedsPythonEngine("an initial history that is not tabulated")
-    # the start's jump and the windows pending from the initial history, as in _Integrator.start
-    # (the constant history has neither: start_windows gives (inf, []))
-    dy0, windows = (
-        (np.inf, ())
-        if initial is None
-        else start_windows(initial, t_start, float(system.delay), opt.breakpoint_depth, delayed)
-    )
-    if windows or dy0 != np.inf:
-        pre_breaks = np.array([dy0] + [x for w in windows for x in w], dtype=float)
-    else:
-        pre_breaks = _START_EXACT
+        # the start's jump and the windows pending from the initial history, as in
+        # _Integrator.start
+        dy0, windows = start_windows(
+            initial, t_start, float(system.delay), opt.breakpoint_depth, delayed
+        )
+        if windows or dy0 != np.inf:
+            pre_breaks = np.array([dy0] + [x for w in windows for x in w], dtype=float)
+        else:
+            pre_breaks = _START_EXACT
     sup = supervisor
     loop0 = loop_mode == "on" or (sup is not None and sup.start_on)
     if sup is None:
@@ -287,14 +342,22 @@ def _kernel_arguments(
             [1.0, float(loop0), sup.on_threshold, sup.off_threshold, sup.hold], dtype=float
         )
     return (
-        (t_start, float(t_end), y_start, hist0, mdl)
-        + tables.stops
-        + kick_arrays
-        + (_TAB, ctrl)
-        + tables.modes
-        + (th,)
-        + pre
-        + (pre_breaks, sup_arr, _expected_steps(tables, t_end - t_start, ctrl[4]))
+        t_start,
+        float(t_end),
+        y_start,
+        hist0,
+        tables.mdl[delayed],
+        *tables.stops,
+        *kick_arrays,
+        _TAB,
+        ctrl,
+        shortcut,
+        *tables.modes,
+        th,
+        *pre,
+        pre_breaks,
+        sup_arr,
+        _expected_steps(tables, t_end - t_start, ctrl[4]),
     )
 
 
@@ -323,18 +386,18 @@ def _expected_steps(tables: _Tables, span: float, max_steps: int) -> int:
 _EXPECTED_STEPS_MAX = 1 << 20
 
 
-def _note_steps(system: Any, args: tuple, out: tuple) -> None:
-    """Keep a successful run's steps per unit of time for :func:`_expected_steps`."""
-    span = float(out[2]) - args[0]
-    if out[0] != codes.ST_SUCCESS or not span > 0.0:
+def _note_steps(tables: _Tables, t_start: float, out: tuple) -> None:
+    """Keep a successful run's steps per unit of time for :func:`_expected_steps`.
+
+    Only in the tables kept with their system (a LinearSystem's: ``tables.kept``).
+    """
+    span = float(out[2]) - t_start
+    if not tables.kept or out[0] != codes.ST_SUCCESS or not span > 0.0:
         return
-    entry = _TABLES.get(id(system))  # the tables of a system that keeps them (a LinearSystem)
-    if entry is None or entry[0]() is not system:
-        return
-    tables = entry[1]
-    if tables.rate_key not in tables.rates and len(tables.rates) >= _CTRLS_KEPT:
-        tables.rates.pop(next(iter(tables.rates)))  # the oldest
-    tables.rates[tables.rate_key] = int(out[4]) / span
+    rates = tables.rates
+    if tables.rate_key not in rates and len(rates) >= _CTRLS_KEPT:
+        rates.pop(next(iter(rates)))  # the oldest
+    rates[tables.rate_key] = int(out[4]) / span
 
 
 # Arrays the kernels only read, shared by every call and never handed to a caller; each keeps
@@ -385,7 +448,8 @@ class _Tables:
     options object, ``delayed`` and the control tuple of the last run; ``ctrls``: the recent
     control tuples by their options' values (:func:`_control`); ``rates``: the steps per unit
     of time of the recent runs, by their control values, the last one's ``rate_key``
-    (:func:`_expected_steps`).
+    (:func:`_expected_steps`); ``kept``: whether they are kept with their system (in
+    :data:`_TABLES`: only these keep rates).
     """
 
     dyn: Dynamics
@@ -397,6 +461,7 @@ class _Tables:
     ctrls: dict[bytes, tuple[tuple, bytes]] = dataclasses.field(default_factory=dict)
     rate_key: bytes = b""
     rates: dict[bytes, float] = dataclasses.field(default_factory=dict)
+    kept: bool = False
 
 
 #: id(system) -> (a weak reference to the system, its _Tables), for every LinearSystem alive
@@ -440,6 +505,7 @@ def _system_tables(system: Any) -> _Tables:
     )
     if type(system) is LinearSystem:
         _TABLES[key] = (weakref.ref(system, functools.partial(_forget, key)), tables)
+        tables.kept = True
     return tables
 
 
@@ -605,78 +671,108 @@ def _trajectory(
     initial: Any,
     sup: np.ndarray,
     model: Any = None,
+    tables: _Tables | None = None,
 ) -> Trajectory:
     """The Trajectory of the kernel's result (or the error the Python engine would raise).
 
-    ``sup``: the kernel's supervisor argument (its second entry: the loop is on at the start).
+    ``sup``: the kernel's supervisor argument (its second entry: the loop is on at the start);
+    ``tables``: the system's (:func:`_system_tables`, looked up when not given).
     """
-    n = system.n_dof
     (status, reason, t, y, nh, t0, hs, Y0, FF, imp, ev, n_rejected, n_fev, n_stalled, last) = out
+    if status == codes.ST_SUCCESS:
+        t = float(t)
+        st, message = Status.SUCCESS, "reached t_end"
+    else:
+        t = float(t)
+        st, message = _ended(status, reason, t, y, nh, n_stalled, last, system, opt)
+    if len(ev):
+        events = tuple(
+            Event(float(e[0]), RECORDED_EVENTS[int(e[1])], _detail(int(e[1]), int(e[2])))
+            for e in ev
+        )
+        # _Integrator.loop_intervals: from the start if the loop is on then, and between the
+        # supervisor's switches (each one an event)
+        li_rows = [[t_start, math.nan]] if sup[1] != 0.0 else []
+        for e in events:
+            if e.kind is codes.EventKind.LOOP_ON:
+                li_rows.append([e.t, math.nan])
+            elif e.kind is codes.EventKind.LOOP_OFF:
+                li_rows[-1][1] = e.t
+        if li_rows and math.isnan(li_rows[-1][1]):
+            li_rows[-1][1] = t
+        li = np.array(li_rows, dtype=float).reshape(-1, 2)
+    else:  # the same intervals without events: the whole run if the loop is on at the start
+        events = ()
+        li = np.array([[t_start, t]]) if sup[1] != 0.0 else np.empty((0, 2))
+    for a in (t0, hs, Y0, FF, li):
+        a.setflags(write=False)
+    if tables is None:
+        tables = _system_tables(system)
+    return new_frozen(
+        Trajectory,
+        {
+            "system": system,
+            "model": model,
+            "t_start": t_start,
+            "t_end": t,
+            "t0": t0,
+            "h": hs,
+            "y0": Y0,
+            "F": FF,
+            "y_hist": hist0,
+            "impacts": _impact_table(imp, tables.stops[0]),
+            "loop_intervals": li,
+            "events": events,
+            "status": st,
+            "message": message,
+            "options": opt,
+            "loop_mode": loop_mode,
+            "history": initial,
+            "info": {"n_rejected": int(n_rejected), "n_fev": int(n_fev), "engine": "compiled"},
+        },
+    )
+
+
+def _ended(
+    status: int,
+    reason: int,
+    t: float,
+    y: np.ndarray,
+    nh: int,
+    n_stalled: int,
+    last: int,
+    system: Any,
+    opt: SolverOptions,
+) -> tuple[Status, str]:
+    """The status and message of a run that did not reach t_end, or the error to raise."""
     if status == codes.ST_KICK_VIOLATION:
-        system.check_state(y[:n], tol=1e-12)  # raises the Python engine's ParameterError
+        system.check_state(y[: system.n_dof], tol=1e-12)  # raises the Python engine's error
         raise SimulationError("a kick violated a stop")  # pragma: no cover - check_state raised
     if status == codes.ST_NEEDS_PYTHON:
-        raise NeedsPythonEngine(REASONS.get(int(reason), f"reason {reason}"), float(t), int(nh))
-    t = float(t)
+        raise NeedsPythonEngine(REASONS.get(int(reason), f"reason {reason}"), t, int(nh))
     if status == codes.ST_MAX_STEPS:
-        st, message = (
-            Status.MAX_STEPS,
-            f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps",
+        return Status.MAX_STEPS, f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps"
+    if status == codes.ST_UNDERFLOW:
+        return Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
+    if status == codes.ST_DIVERGED:
+        return Status.DIVERGED, diverged_message(t)
+    if status == codes.ST_REJECTED:
+        return (
+            Status.STEP_UNDERFLOW,
+            f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row",
         )
-    elif status == codes.ST_UNDERFLOW:
-        st, message = Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
-    elif status == codes.ST_DIVERGED:
-        st, message = Status.DIVERGED, diverged_message(t)
-    elif status == codes.ST_REJECTED:
-        st = Status.STEP_UNDERFLOW
-        message = f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row"
-    elif status == codes.ST_MAX_REJECTED:
-        st = Status.MAX_STEPS
-        message = f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} rejected steps"
-    elif status == codes.ST_STALLED:
-        st, message = (
+    if status == codes.ST_MAX_REJECTED:
+        return (
+            Status.MAX_STEPS,
+            f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} rejected steps",
+        )
+    if status == codes.ST_STALLED:
+        return (
             Status.STALLED,
             f"stalled at t = {t:.17g}: {int(n_stalled)} events without time advancing "
             f"(last: {STEP_EVENTS[int(last)]})",
         )
-    else:
-        st, message = Status.SUCCESS, "reached t_end"
-    events = tuple(
-        Event(float(e[0]), RECORDED_EVENTS[int(e[1])], _detail(int(e[1]), int(e[2]))) for e in ev
-    )
-    # _Integrator.loop_intervals: from the start if the loop is on then, and between the
-    # supervisor's switches (each one an event)
-    li_rows = [[t_start, math.nan]] if sup[1] != 0.0 else []
-    for e in events:
-        if e.kind is codes.EventKind.LOOP_ON:
-            li_rows.append([e.t, math.nan])
-        elif e.kind is codes.EventKind.LOOP_OFF:
-            li_rows[-1][1] = e.t
-    if li_rows and math.isnan(li_rows[-1][1]):
-        li_rows[-1][1] = t
-    li = np.array(li_rows, dtype=float).reshape(-1, 2)
-    for a in (t0, hs, Y0, FF, li):
-        a.setflags(write=False)
-    return Trajectory(
-        system=system,
-        model=model,
-        t_start=t_start,
-        t_end=t,
-        t0=t0,
-        h=hs,
-        y0=Y0,
-        F=FF,
-        y_hist=hist0,
-        history=initial,
-        impacts=_impact_table(imp, _system_tables(system).stops[0]),
-        loop_intervals=li,
-        events=events,
-        status=st,
-        message=message,
-        options=opt,
-        loop_mode=loop_mode,
-        info={"n_rejected": int(n_rejected), "n_fev": int(n_fev), "engine": "compiled"},
-    )
+    return Status.SUCCESS, "reached t_end"
 
 
 def _impact_table(imp: np.ndarray, stop_dof: np.ndarray) -> ImpactTable:
@@ -692,7 +788,10 @@ def _impact_table(imp: np.ndarray, stop_dof: np.ndarray) -> ImpactTable:
     dof = stop_dof[stop].astype(int, copy=False)
     stop.setflags(write=False)
     dof.setflags(write=False)
-    return ImpactTable(rows[0], dof, stop, rows[2], rows[3])
+    return new_frozen(
+        ImpactTable,
+        {"t": rows[0], "dof": dof, "stop": stop, "v_minus": rows[2], "v_plus": rows[3]},
+    )
 
 
 def _detail(code: int, idx: int) -> str:
@@ -746,5 +845,35 @@ def integrate_auto(
     except NeedsPythonEngine as exc:
         reason = exc.reason
     traj = integrate(system, t_end, supervisor=supervisor, **kw)
+    info = dict(traj.info, engine="python", fallback=reason)
+    return dataclasses.replace(traj, info=info, model=model)
+
+
+def run_checked_auto(
+    system: Any,
+    t_end: float,
+    x0: np.ndarray,
+    v0: np.ndarray,
+    y_hist: np.ndarray,
+    t_start: float,
+    options: SolverOptions,
+    loop_mode: str,
+    kicks: tuple[Kick, ...],
+    supervisor: Supervisor | None,
+    initial: Any,
+    model: Any,
+) -> Trajectory:
+    """:func:`integrate_auto` on arguments already checked (as :func:`run_checked`)."""
+    try:
+        return run_checked(
+            system, t_end, x0, v0, y_hist, t_start, options, loop_mode, kicks, supervisor,
+            initial, model,
+        )  # fmt: skip
+    except NeedsPythonEngine as exc:
+        reason = exc.reason
+    traj = integrate(
+        system, t_end, x0=x0, v0=v0, y_hist=y_hist, t_start=t_start, options=options,
+        loop_mode=loop_mode, kicks=kicks, initial=initial, supervisor=supervisor,
+    )  # fmt: skip
     info = dict(traj.info, engine="python", fallback=reason)
     return dataclasses.replace(traj, info=info, model=model)

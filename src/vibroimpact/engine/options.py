@@ -8,11 +8,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from ..errors import ParameterError, check_int, check_real
+
+_INF = float("inf")
 
 __all__ = ["SolverOptions", "Supervisor", "Kick", "LoopMode", "ENGINES", "check_run_arguments"]
 
@@ -85,46 +87,57 @@ class SolverOptions:
     adaptive_breakpoints: bool | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "rtol", check_real("rtol", self.rtol, ge=1e-14, lt=1.0))
-        object.__setattr__(self, "atol", check_real("atol", self.atol, gt=0.0))
-        if self.max_step is not None:
-            object.__setattr__(self, "max_step", check_real("max_step", self.max_step, gt=0.0))
-        if self.first_step is not None:
-            object.__setattr__(
-                self, "first_step", check_real("first_step", self.first_step, gt=0.0)
-            )
-        object.__setattr__(self, "max_steps", check_int("max_steps", self.max_steps, ge=1))
-        object.__setattr__(
-            self, "breakpoint_depth", check_int("breakpoint_depth", self.breakpoint_depth, ge=0)
-        )
-        object.__setattr__(
-            self, "event_samples", check_int("event_samples", self.event_samples, ge=2)
-        )
-        object.__setattr__(
-            self, "chatter_velocity", check_real("chatter_velocity", self.chatter_velocity, ge=0.0)
-        )
-        if isinstance(self.accumulation, np.bool_):
-            object.__setattr__(self, "accumulation", bool(self.accumulation))
-        if not isinstance(self.accumulation, bool):
-            raise ParameterError(
-                "accumulation",
-                self.accumulation,
-                f"must be True or False (got type {type(self.accumulation).__name__})",
-            )
-        object.__setattr__(
-            self, "grazing_velocity", check_real("grazing_velocity", self.grazing_velocity, ge=0.0)
-        )
-        if isinstance(self.adaptive_breakpoints, np.bool_):
-            object.__setattr__(self, "adaptive_breakpoints", bool(self.adaptive_breakpoints))
-        if self.adaptive_breakpoints is not None and not isinstance(
-            self.adaptive_breakpoints, bool
-        ):
-            raise ParameterError(
-                "adaptive_breakpoints",
-                self.adaptive_breakpoints,
-                "must be True, False or None (where the engine can bound the windows; got "
-                f"type {type(self.adaptive_breakpoints).__name__})",
-            )
+        # each check's fast path: a float or int of the exact type inside its range is what
+        # check_real / check_int would return (the same object), so it is kept as it is; any
+        # other value (another type, NaN, infinite, out of range) goes through the check, which
+        # converts it or raises the error naming the field, its value and the valid range
+        v: Any = self.rtol
+        if not (type(v) is float and 1e-14 <= v < 1.0):
+            object.__setattr__(self, "rtol", check_real("rtol", v, ge=1e-14, lt=1.0))
+        v = self.atol
+        if not (type(v) is float and 0.0 < v < _INF):
+            object.__setattr__(self, "atol", check_real("atol", v, gt=0.0))
+        v = self.max_step
+        if v is not None and not (type(v) is float and 0.0 < v < _INF):
+            object.__setattr__(self, "max_step", check_real("max_step", v, gt=0.0))
+        v = self.first_step
+        if v is not None and not (type(v) is float and 0.0 < v < _INF):
+            object.__setattr__(self, "first_step", check_real("first_step", v, gt=0.0))
+        v = self.max_steps
+        if not (type(v) is int and v >= 1):
+            object.__setattr__(self, "max_steps", check_int("max_steps", v, ge=1))
+        v = self.breakpoint_depth
+        if not (type(v) is int and v >= 0):
+            object.__setattr__(self, "breakpoint_depth", check_int("breakpoint_depth", v, ge=0))
+        v = self.event_samples
+        if not (type(v) is int and v >= 2):
+            object.__setattr__(self, "event_samples", check_int("event_samples", v, ge=2))
+        v = self.chatter_velocity
+        if not (type(v) is float and 0.0 <= v < _INF):
+            object.__setattr__(self, "chatter_velocity", check_real("chatter_velocity", v, ge=0.0))
+        if type(self.accumulation) is not bool:
+            if isinstance(self.accumulation, np.bool_):
+                object.__setattr__(self, "accumulation", bool(self.accumulation))
+            if not isinstance(self.accumulation, bool):
+                raise ParameterError(
+                    "accumulation",
+                    self.accumulation,
+                    f"must be True or False (got type {type(self.accumulation).__name__})",
+                )
+        v = self.grazing_velocity
+        if not (type(v) is float and 0.0 <= v < _INF):
+            object.__setattr__(self, "grazing_velocity", check_real("grazing_velocity", v, ge=0.0))
+        v = self.adaptive_breakpoints
+        if v is not None and type(v) is not bool:
+            if isinstance(v, np.bool_):
+                object.__setattr__(self, "adaptive_breakpoints", bool(v))
+            if not isinstance(self.adaptive_breakpoints, bool):
+                raise ParameterError(
+                    "adaptive_breakpoints",
+                    self.adaptive_breakpoints,
+                    "must be True, False or None (where the engine can bound the windows; got "
+                    f"type {type(self.adaptive_breakpoints).__name__})",
+                )
 
 
 @dataclass(frozen=True)
