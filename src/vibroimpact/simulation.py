@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import marshal
 import operator
+import weakref
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -281,6 +282,15 @@ def system_of(model: Any) -> Any:
         _PURE_MODELS = (OneDOF, TwoDOF)
     if type(model) not in _PURE_MODELS:
         return model.system()
+    last = _LAST_MODEL
+    if last is not None and last[0]() is model:
+        # the model of the last call again: its system if every field still holds the very
+        # object it held then (an immutable int, float, bool, str or None: the same value, bit
+        # for bit); a field set anew since (object.__setattr__ on the frozen model) is looked
+        # up by its value below
+        values = _FIELDS[type(model)](model)
+        if all(map(operator.is_, values, last[1])):
+            return last[2]
     key = _exact_key(model)
     if key is None:
         return model.system()
@@ -290,7 +300,22 @@ def system_of(model: Any) -> Any:
         if len(_SYSTEMS) >= _SYSTEMS_KEPT:
             _SYSTEMS.pop(next(iter(_SYSTEMS)), None)  # the oldest
         _SYSTEMS[key] = system
+    _remember(model, system)
     return system
+
+
+def _remember(model: Any, system: Any) -> None:
+    """Keep ``model`` (weakly), the objects its fields hold and its system for the next call."""
+    global _LAST_MODEL
+    try:
+        ref = weakref.ref(model)
+    except TypeError:  # pragma: no cover - the built-in models are dataclasses with a __dict__
+        return
+    _LAST_MODEL = (ref, _FIELDS[type(model)](model), system)
+
+
+#: the model of the last :func:`system_of` call (weakly), its fields' objects and its system
+_LAST_MODEL: tuple[weakref.ref, tuple, Any] | None = None
 
 
 def _simulate_kept(

@@ -322,7 +322,7 @@ class Trajectory:
             if self.history is not None:
                 return None
             return np.array(self.y_hist[:width], dtype=float)
-        q = (t - float(t0[k])) / float(self.h[k])
+        q = (t - t0.item(k)) / self.h.item(k)
         th = 0.0 if q < 0.0 else (1.0 if q > 1.0 else q)  # np.clip's value, -0.0 and NaN kept
         th1 = 1.0 - th
         dim = self.y0.shape[1]

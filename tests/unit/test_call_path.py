@@ -195,3 +195,23 @@ def test_the_first_call_of_a_dispatcher_holds_sigterm_back(monkeypatch):
         compiled._kernels()
     assert during[0] != signal.SIG_DFL and during[1] == signal.SIG_DFL
     assert first.t0.tobytes() == second.t0.tobytes()
+
+
+def test_the_last_models_system_is_not_served_after_a_field_changed_in_place():
+    """``system_of`` serves the model of the last call its system again while every field
+    holds the objects it held then; one set anew on the same object (object.__setattr__ on the
+    frozen model: the same object, another value) gets the system of its new values, and the
+    run of a model built with them (a stale system would give the first run)."""
+    from vibroimpact import simulation
+
+    model = vi.preset("paper-1dof", q=-0.01)
+    first = vi.simulate(model, 20.0)
+    assert simulation.system_of(model) is simulation.system_of(model)
+    object.__setattr__(model, "q", -0.02)
+    changed = vi.simulate(model, 20.0)
+    want = vi.simulate(vi.preset("paper-1dof", q=-0.02), 20.0)
+    assert changed.t0.tobytes() == want.t0.tobytes()
+    assert changed.t0.tobytes() != first.t0.tobytes()
+    assert simulation.system_of(model).delay == want.system.delay
+    object.__setattr__(model, "q", -0.01)  # the first value again, a new float object
+    assert vi.simulate(model, 20.0).t0.tobytes() == first.t0.tobytes()

@@ -550,10 +550,10 @@ def _ctrl_key(opt: SolverOptions, delayed: bool) -> bytes:
     :mod:`marshal`, which writes each with its type and a float as its 8 bytes (0.0 and -0.0
     differ, where ``==`` would take them for one value).
     """
-    values = _OPTION_VALUES(opt)
-    if not _PLAIN_TYPES.issuperset(map(type, values)):  # numpy scalars: convert them
-        values = tuple(_plain_value(v) for v in values)
-    return marshal.dumps(values + (bool(delayed),), 2)
+    values = _OPTION_VALUES(opt) + (bool(delayed),)
+    if _PLAIN_TYPES.issuperset(map(type, values)):
+        return marshal.dumps(values, 2)
+    return marshal.dumps(tuple(_plain_value(v) for v in values), 2)  # numpy scalars converted
 
 
 #: the fields of SolverOptions, in order (:func:`_ctrl_key`)
@@ -784,13 +784,13 @@ def _impact_table(imp: np.ndarray, stop_dof: np.ndarray) -> ImpactTable:
     """
     rows = imp.T.copy()  # one copy: each column a contiguous row, read-only through its views
     rows.setflags(write=False)
-    stop = rows[1].astype(int)
-    dof = stop_dof[stop].astype(int, copy=False)
+    t, stop_f, v_minus, v_plus = rows
+    stop = stop_f.astype(int)
+    dof = stop_dof.take(stop).astype(int, copy=False)
     stop.setflags(write=False)
     dof.setflags(write=False)
     return new_frozen(
-        ImpactTable,
-        {"t": rows[0], "dof": dof, "stop": stop, "v_minus": rows[2], "v_plus": rows[3]},
+        ImpactTable, {"t": t, "dof": dof, "stop": stop, "v_minus": v_minus, "v_plus": v_plus}
     )
 
 
