@@ -17,10 +17,18 @@ Two kinds of call are timed:
   system and tables are built afresh), ``q`` (built-in) or ``u`` (general) scaled by
   1 + 1e-12 k, so the runs are the same up to rounding.
 
+``--after-lsoda``: run_all's regime instead of a tight loop. Before every timed call one
+solve_ivp LSODA run of the case (``run_all.run_scipy`` on ``run_all.plain_problem``, rtol
+1e-9, as run_all interleaves them), so each call starts with the caches, TLBs and branch
+predictors another program's work left: the wrapper costs some three times its tight-loop
+time there (``alone`` ~250-300 us against ~90 us on the 2-DOF run, 2 cores, load 4-5).
+Each round then times one call of each kind (``--calls`` is ignored); the general case has
+no LSODA twin there and is skipped.
+
 Usage: ``PYTHONPATH=src python benchmarks/bench_call.py [--rounds N] [--calls N]
-[--cases 1dof,2dof,general] [--profile]``. ``--profile`` adds cProfile's top entries (by own
-time) of 200 calls of each case's short run. Prints the load average: on a shared machine
-compare versions interleaved in one session, not across sessions.
+[--cases 1dof,2dof,general] [--after-lsoda] [--profile]``. ``--profile`` adds cProfile's top
+entries (by own time) of 200 calls of each case's short run. Prints the load average: on a
+shared machine compare versions interleaved in one session, not across sessions.
 """
 
 from __future__ import annotations
@@ -100,11 +108,33 @@ def stubbed(case: str, result, fn, calls: int) -> float:
         mod.run = original
 
 
+#: a function run before every timed call (``--after-lsoda``: a LSODA run), or None
+_BEFORE: list = [None]
+
+
 def _per_call(fn, calls: int) -> float:
+    before = _BEFORE[0]
+    if before is not None:  # one call after the other program's work, timed alone
+        total = 0.0
+        for _ in range(calls):
+            before()
+            t = time.perf_counter()
+            fn()
+            total += time.perf_counter() - t
+        return total / calls
     t = time.process_time()
     for _ in range(calls):
         fn()
     return (time.process_time() - t) / calls
+
+
+def _lsoda(model, t_end: float):
+    """One solve_ivp LSODA run of ``model`` as run_all times it (its Python-heavy work)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from run_all import plain_problem, run_scipy
+
+    prob = plain_problem(model)
+    return lambda: run_scipy(prob, t_end, 1e-9, "LSODA")
 
 
 def measure(case: str, t_end: float, rounds: int, calls: int) -> dict:
@@ -122,12 +152,15 @@ def measure(case: str, t_end: float, rounds: int, calls: int) -> dict:
 
     for f in (same, kernel, new):  # load, warm
         f()
+    if _BEFORE[0] is not None:
+        calls = 1
+        _BEFORE[0] = _lsoda(model, CASES[case][1])
     ts, tk, tn, tw = [], [], [], []
     for _ in range(rounds):  # interleaved, so a slow spell of the machine hits all four
         ts.append(_per_call(same, calls))
         tk.append(_per_call(kernel, calls))
         tn.append(_per_call(new, calls))
-        tw.append(stubbed(case, result, same, 10 * calls))
+        tw.append(stubbed(case, result, same, calls if _BEFORE[0] is not None else 10 * calls))
     sim, ker, sim_new, alone = (1e3 * statistics.median(x) for x in (ts, tk, tn, tw))
     return dict(
         case=case,
@@ -163,13 +196,18 @@ def main(argv: list[str]) -> None:
     ap.add_argument("--cases", default="1dof,2dof,general")
     ap.add_argument("--lengths", default="0.5,5,full")
     ap.add_argument("--profile", action="store_true")
+    ap.add_argument("--after-lsoda", action="store_true", help="run_all's regime (docstring)")
     a = ap.parse_args(argv)
+    if a.after_lsoda:
+        _BEFORE[0] = True  # the case's LSODA run is set up by measure()
     print(f"load average {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} (start)")
     print(
         f"{'case':8s} {'t_end':>6s} {'simulate':>9s} {'kernel':>9s} {'wrapper':>9s} "
         f"{'sim(new)':>9s} {'wrap(new)':>9s} {'alone':>9s}   [ms, medians of {a.rounds} rounds]"
     )
     for case in a.cases.split(","):
+        if a.after_lsoda and case == "general":
+            continue
         full = CASES[case][1]
         for length in a.lengths.split(","):
             t_end = full if length == "full" else float(length)
