@@ -215,3 +215,25 @@ def test_the_last_models_system_is_not_served_after_a_field_changed_in_place():
     assert simulation.system_of(model).delay == want.system.delay
     object.__setattr__(model, "q", -0.01)  # the first value again, a new float object
     assert vi.simulate(model, 20.0).t0.tobytes() == first.t0.tobytes()
+
+
+def test_a_new_options_object_gets_the_last_tuple_only_for_the_same_values_and_types():
+    """``_control`` serves a new options object with the last one's values the last tuple;
+    the same values of other types (a field set to 1000.0 where the last had 1000: equal as
+    numbers) or a float zero of the other sign get the tuple of their own key."""
+    from vibroimpact import simulation
+    from vibroimpact.engine import compiled
+
+    model = vi.preset("paper-1dof", q=-0.01)
+    system = simulation.system_of(model)
+    tables = compiled._system_tables(system)
+    base = SolverOptions(rtol=1e-8, atol=1e-11, max_steps=1000)
+    kept = compiled._control(system, tables, base, True)
+    assert compiled._control(system, tables, dataclasses.replace(base), True) is kept
+    other = dataclasses.replace(base)
+    object.__setattr__(other, "max_steps", 1000.0)
+    assert compiled._control(system, tables, other, True) is not kept
+    zero = SolverOptions(rtol=1e-8, atol=1e-11, chatter_velocity=0.0)
+    z = compiled._control(system, tables, zero, True)
+    minus = dataclasses.replace(zero, chatter_velocity=-0.0)
+    assert compiled._control(system, tables, minus, True) is not z

@@ -445,7 +445,8 @@ class _Tables:
 
     ``mdl[delayed]``: the model tuple (MD, omega, T, delayed); ``stops``: the stops' dof,
     position, side and R; ``modes``: :func:`_mode_tables` (masks, CT, CI); ``ctrl``: the
-    options object, ``delayed`` and the control tuple of the last run; ``ctrls``: the recent
+    options object, ``delayed``, the control tuple of the last run, its options' values and
+    their types (:func:`_control`); ``ctrls``: the recent
     control tuples by their options' values (:func:`_control`); ``rates``: the steps per unit
     of time of the recent runs, by their control values, the last one's ``rate_key``
     (:func:`_expected_steps`); ``kept``: whether they are kept with their system (in
@@ -516,11 +517,22 @@ def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) ->
     ``delayed``; the most recent :data:`_CTRLS_KEPT` by the values they are made of (a run
     given ``rtol=`` or a new SolverOptions builds a new options object each time, and
     ``breakpoint_tables`` took ~30 us of a call's ~70 us outside the kernel), compared bit for
-    bit (:func:`_ctrl_key`).
+    bit (:func:`_ctrl_key`). ``tables.ctrl`` holds the last options object, ``delayed``, its
+    tuple, and its values and their types (None for the values where equality would not tell
+    them apart bit for bit).
     """
     last = tables.ctrl
-    if last is not None and last[0] is opt and last[1] is delayed:
-        return last[2]
+    values = None
+    if last is not None and last[1] is delayed:
+        if last[0] is opt:
+            return last[2]
+        # another options object with the last one's values (a run given a new SolverOptions
+        # each time): equal as a tuple, with the same types, and no zero among the last ones'
+        # floats (0.0 == -0.0 is the one case of equal floats of other bits; NaN is unequal)
+        values = _OPTION_VALUES(opt)
+        if last[3] is not None and values == last[3] and tuple(map(type, values)) == last[4]:
+            tables.ctrl = (opt, delayed, last[2], last[3], last[4])
+            return last[2]
     key = _ctrl_key(opt, delayed)
     entry = tables.ctrls.get(key)
     if entry is None:
@@ -533,7 +545,13 @@ def _control(system: Any, tables: _Tables, opt: SolverOptions, delayed: bool) ->
             tables.ctrls.pop(next(iter(tables.ctrls)))  # the oldest
         tables.ctrls[key] = entry
     ctrl, tables.rate_key = entry
-    tables.ctrl = (opt, delayed, ctrl)
+    if values is None:
+        values = _OPTION_VALUES(opt)
+    types = tuple(map(type, values))
+    exact = _PLAIN_TYPES.issuperset(types) and not any(
+        type(v) is float and v == 0.0 for v in values
+    )
+    tables.ctrl = (opt, delayed, ctrl, values if exact else None, types)
     return ctrl
 
 
