@@ -179,7 +179,7 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with _gc_relaxed(), _quick_flags(), _no_helper_machine_code(kernels):
+            with _gc_relaxed(), _quick_flags(), _one_copy_memo(), _no_helper_machine_code(kernels):
                 try:
                     _compile_helpers(kernels, workers())
                 except Exception:  # the split only saves time: numba compiles what is missing
@@ -296,11 +296,94 @@ def _helper_names(*modules: Any) -> frozenset:
 def first_compile(*modules: Any):
     """The first compile of kernels in ``modules``: no full collections, no helper machine code.
 
-    :func:`_gc_relaxed`, :func:`_quick_flags` and :func:`_no_helper_machine_code` together
-    (the general engine's first compile uses it: ``general.simulate_general``).
+    :func:`_gc_relaxed`, :func:`_quick_flags`, :func:`_one_copy_memo` and
+    :func:`_no_helper_machine_code` together (the general engine's first compile uses it:
+    ``general.simulate_general``).
     """
-    with _gc_relaxed(), _quick_flags(), _no_helper_machine_code(*modules):
+    with _gc_relaxed(), _quick_flags(), _one_copy_memo(), _no_helper_machine_code(*modules):
         yield
+
+
+#: The SHA-256 of numba's ``InlineWorker.inline_ir`` source (dedented) that
+#: :func:`_one_copy_memo` rewrites (numba 0.68). Under another numba whose method differs,
+#: numba's own is left in place (the compile then takes longer, and compiles the same).
+INLINE_IR_SOURCE_SHA256 = "a16b53c6f9e858e6acbd54f71eaad377dbe552fab09acc9124f558d07f86567a"
+
+#: What :func:`_one_copy_memo` changes in ``inline_ir``'s source: its ``copy_ir`` deep-copies
+#: the callee's blocks with one memo (the dedented source's lines, as numba 0.68 has them).
+_COPY_IR = (
+    """        kernel_copy.blocks = {}
+        for block_label, block in the_ir.blocks.items():
+            new_block = copy.deepcopy(the_ir.blocks[block_label])
+""",
+    """        kernel_copy.blocks = {}
+        memo = {}
+        for block_label, block in the_ir.blocks.items():
+            new_block = copy.deepcopy(the_ir.blocks[block_label], memo)
+""",
+)
+_inline_ir: list = []  # numba's inline_ir rewritten (None: not this numba's), once per process
+
+
+def _inline_ir_one_memo():
+    """The ``InlineWorker.inline_ir`` of numba with one deep-copy memo a callee (None: unknown).
+
+    Built from numba's own source when it is the one hashed in
+    :data:`INLINE_IR_SOURCE_SHA256`, with :data:`_COPY_IR`'s lines changed, in the globals of
+    numba's module (``copy``, ``ir_utils``, ...: the same names as numba's own function).
+    """
+    if _inline_ir:
+        return _inline_ir[0]
+    import hashlib
+    import inspect
+    import textwrap
+
+    from numba.core import inline_closurecall as icc
+
+    new = None
+    try:
+        source = textwrap.dedent(inspect.getsource(icc.InlineWorker.inline_ir))
+    except (OSError, TypeError):  # no source to compare (a frozen or stripped installation)
+        source = ""
+    if (
+        hashlib.sha256(source.encode()).hexdigest() == INLINE_IR_SOURCE_SHA256
+        and source.count(_COPY_IR[0]) == 1
+    ):
+        names: dict = {}
+        code = compile(source.replace(*_COPY_IR), icc.__file__, "exec")
+        exec(code, vars(icc), names)  # noqa: S102 - numba's own source, hashed, one line changed
+        new = names["inline_ir"]
+    _inline_ir.append(new)
+    return new
+
+
+@contextlib.contextmanager
+def _one_copy_memo():
+    """Inside the block, numba copies an inlined function's IR with one memo, not one a block.
+
+    numba inlines an ``inline="always"`` function by deep-copying its IR twice
+    (``InlineWorker.inline_ir``'s ``copy_ir``), each block with a memo of its own: every block's
+    copy copies the function's whole scope again (its map of all the variables, each with its
+    scope and location), so a copy costs the blocks times the variables. With one memo for all
+    the blocks the scope and each variable are copied once, and the blocks of the copy share
+    them as the original's blocks do (numba's inlining then reads the callee's scope from the
+    first block, which is now every block's). 101 inlined calls in a first compile: their
+    ``inline_ir`` 1.86 -> 0.85 s CPU; ``run``'s machine code and its module's IR the same, to
+    the byte (docs/engine.md, "The first compile"). numba's own method again after the block.
+    """
+    from numba.core import inline_closurecall as icc
+
+    new = _inline_ir_one_memo()
+    if new is None:
+        yield
+        return
+    cls = icc.InlineWorker
+    own = cls.__dict__["inline_ir"]
+    cls.inline_ir = new
+    try:
+        yield
+    finally:
+        cls.inline_ir = own
 
 
 #: The SHA-256 of numba's ``CPUCodeLibrary.finalize`` source (dedented) that the helpers'
@@ -707,6 +790,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     with (
         _gc_relaxed(),
         _quick_flags(),
+        _one_copy_memo(),
         _no_helper_machine_code(kernels),
         _opt_level(opt_levels()[0]),
     ):
