@@ -1000,7 +1000,7 @@ def brentq_gap(
     return xcur, R_NOCONV
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _release_g(theta, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
     """The release event function of event_functions.
 
@@ -1013,7 +1013,7 @@ def _release_g(theta, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
     return -sd * cw[cm + pos]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def brentq_release(xa, xb, xtol, rtol, t, h, y0, F, sd, pos, ybuf, abuf, mdl, hist, yd):
     """brentq_poly's algorithm on :func:`_release_g`; returns (root, flag 0 ok / R_*).
 
@@ -1513,7 +1513,7 @@ def _event_put(ev, evn, pc, t, kind, idx, flush_only):
         _row_put(ev, evn, t, float(kind), float(idx), 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _slot_of(masks, mask):
     """Index of the contact mode ``mask`` (a bit per stop) in the sorted ``masks``, -1: none."""
     lo = 0
@@ -1529,7 +1529,7 @@ def _slot_of(masks, mask):
     return -1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _leave(mode, masks, j):
     """mode.contact - {j} (a subset of a tabulated mode is tabulated)."""
     mask = mode[1] & ~(np.int64(1) << j)
@@ -1591,7 +1591,7 @@ def _settle(
     return ev, heap, R_NONE
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _accumulation_point(t, j, imp, nimp, ev, nev, pc, pos, R, rtol, atol):
     """_Integrator.accumulation_point on the impact rows (t, stop, v_minus, v_plus)."""
     if nimp < 3:
@@ -1763,7 +1763,7 @@ def _lift(y, grounded, stop_dof, stop_pos, stop_side):
                 grounded[j] = False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _first_release(t, h, y0, F, e_kind, e_th, e_idx, th, gs, stop_side, ybuf, abuf, mdl, hist, yd):
     """The release part of _Integrator.find_event.
 
@@ -2894,7 +2894,7 @@ def _stuck_lam(CI, slot, e, cw, cm):
     return cw[cm + r]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _first_slipping(mdl):
     """The first stuck element whose force (lam_at's, in cw) exceeds f, else -1 (settle)."""
     MD, CI, cw, mode = mdl[0], mdl[5], mdl[6], mdl[7]
@@ -2993,7 +2993,7 @@ def _set_loop(t, on, pc, mode, ev, evn, heap, nbh, T, depth, delayed):
     return ev, _add_jump(heap, nbh, t, T, max(depth - 1, 0), delayed)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _sup_error(tq, y, hist, T, many, pc, out):
     """_Integrator._sup_error at one time tq: max_i |x_i(tq) - x_i(tq - T)| (np.max: NaN wins).
 
@@ -3026,7 +3026,7 @@ def _sup_error(tq, y, hist, T, many, pc, out):
     return m
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _event_g(kind, e, theta, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, grounded):
     """The event functions of _Integrator.event_functions and update_supervisor at theta.
 
@@ -3051,7 +3051,7 @@ def _event_g(kind, e, theta, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, grounde
     return err - pc[_PC_OFFTHR]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def brentq_event(kind, e, xa, xb, xtol, rtol, t, h, y0, F, ybuf, abuf, mdl, hist, yd, pc, gr):
     """brentq_poly's algorithm on :func:`_event_g`; returns (root, flag 0 ok / R_*)."""
     xpre = xa
@@ -3084,7 +3084,7 @@ def brentq_event(kind, e, xa, xb, xtol, rtol, t, h, y0, F, ybuf, abuf, mdl, hist
     return xcur, R_NOCONV
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _scan(loop_on, t, h, y0, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, gr, e_kind, e_th, e_idx):
     """A part of _Integrator.find_event; returns (kind, theta, index, flag).
 
@@ -3125,7 +3125,7 @@ def _scan(loop_on, t, h, y0, F, th, gs, ybuf, abuf, mdl, hist, yd, pc, gr, e_kin
     return e_kind, e_th, e_idx, R_NONE
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _update_supervisor(th, ybuf, abuf, mdl, hist, yd, pc, gr):
     """_Integrator.update_supervisor on the step just stored (the history's last); a flag."""
     if pc[_PC_SUP] == 0.0 or pc[_PC_LOOP] == 0.0:
@@ -3181,7 +3181,7 @@ def _off_due(t, pc):
     return pc[_PC_OFF] == pc[_PC_OFF] and t >= pc[_PC_OFF] * (1 - 1e-15)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _lift_unstuck(y, grounded, mdl):
     """_Integrator.lift for the friction elements: slipping from zero no more once |w . v| > tol."""
     mode = mdl[7]
@@ -3192,7 +3192,7 @@ def _lift_unstuck(y, grounded, mdl):
             grounded[mode[_M_FBIT] + e] = False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _settle_friction(y, mdl, grounded):
     """The slip directions of _Integrator.settle; returns (changed, flag)."""
     MD, CI, mode = mdl[0], mdl[5], mdl[7]
