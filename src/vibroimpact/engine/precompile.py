@@ -31,7 +31,9 @@ process's CPU and a seventh of the child's; and their module passes optimise the
 alone, the callees' IR linked after them (``run``'s module optimises the whole, as before),
 another ~2 s of each process's CPU. numba's compiler flags compare and hash without
 rebuilding their dicts (:func:`_quick_flags`; they are compared on every typed call of a numpy
-or math function: ~8 % of a first compile's CPU before).
+or math function: ~8 % of a first compile's CPU before), and numba copies the IR of an
+``inline="always"`` function it inlines with one memo, not one per block
+(:func:`_one_copy_memo`: each block's copy copied the function's whole scope again).
 
 Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
 starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a third of
