@@ -23,7 +23,7 @@ from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS, grazing_transitions
 from .point import CHATTER_IMPACTS_PER_PERIOD
 from .settings import FORMAT_NAME, FORMAT_VERSION, SweepSettings
 
-__all__ = ["assemble", "write_netcdf", "load_sweep", "READABLE_FORMATS"]
+__all__ = ["assemble", "Assembly", "write_netcdf", "load_sweep", "READABLE_FORMATS"]
 
 #: The (format, format_version) pairs :func:`load_sweep` reads: this version's, and the
 #: previous layout (format 'vibroimpact-sweep' 3), which holds the same variables.
@@ -61,6 +61,27 @@ _PER_POINT: tuple[tuple[str, Any, dict[str, str]], ...] = (
     }),
 )  # fmt: skip
 
+# the per-impact variables (the last ``keep`` impacts of each window, padded): attributes
+_IMPACT_ATTRS: dict[str, dict[str, str]] = {
+    "v_minus": {"units": "m/s", "long_name": "velocity towards the stop just before the impact"},
+    "phase": {"units": "rad", "long_name": "impact phase omega t mod 2 pi"},
+    "impact_dof": {"long_name": "DOF of the impact (-1: padding)"},
+    "impact_stop": {"long_name": "stop index of the impact (-1: padding)"},
+}
+
+# the counts, settling times and period per point: attributes
+_COUNT_ATTRS: dict[str, dict[str, str]] = {
+    "n_impacts": {"long_name": "impacts in the kept window"},
+    "n_impacts_per_period": {"long_name": "impacts per excitation period in the kept window"},
+    "settling_time": {
+        "units": "s",
+        "long_name": "settling time |x(t) - x(t-T)| < mu (NaN: not settled)",
+    },
+    "period_n": {
+        "long_name": "excitation periods per repeat of the impacts (0: none, -1: no repeat)"
+    },
+}
+
 _STRINGS: tuple[tuple[str, dict[str, str]], ...] = (
     (
         "classification",
@@ -82,87 +103,136 @@ def _strings(items: Iterable[str], shape: tuple[int, ...]) -> np.ndarray:
     return a.reshape(shape)
 
 
-def _impact_variables(
-    dims: tuple[str, ...], shape: tuple[int, ...], keep: int, results: list[dict]
-) -> dict[str, tuple]:
-    """The per-impact variables (the last ``keep`` impacts of each window, padded)."""
-    n_pts = len(results)
-    vm = np.full((n_pts, keep), np.nan)
-    ph = np.full((n_pts, keep), np.nan)
-    idof = np.full((n_pts, keep), -1, dtype=np.int64)
-    istop = np.full((n_pts, keep), -1, dtype=np.int64)
-    for p, r in enumerate(results):
-        m = len(r["v_minus"])
-        vm[p, :m] = r["v_minus"]
-        ph[p, :m] = r["phase"]
-        idof[p, :m] = r["impact_dof"]
-        istop[p, :m] = r["impact_stop"]
-    grid = dims + ("impact",)
-    full = shape + (keep,)
-    return {
-        "v_minus": (
-            grid,
-            vm.reshape(full),
-            {"units": "m/s", "long_name": "velocity towards the stop just before the impact"},
-        ),
-        "phase": (
-            grid,
-            ph.reshape(full),
-            {"units": "rad", "long_name": "impact phase omega t mod 2 pi"},
-        ),
-        "impact_dof": (
-            grid,
-            idof.reshape(full),
-            {"long_name": "DOF of the impact (-1: padding)"},
-        ),
-        "impact_stop": (
-            grid,
-            istop.reshape(full),
-            {"long_name": "stop index of the impact (-1: padding)"},
-        ),
-    }
+class Assembly:
+    """A sweep's dataset made while its results arrive: :func:`assemble`'s dataset.
 
+    ``put`` takes each point's result, in any order. At the first one the dataset's arrays
+    are allocated and the dataset itself is made around them (variables, coordinates,
+    attributes); each result's impacts and settling times are written into the arrays as it
+    comes. :meth:`dataset` then writes the per-point values in (converted as a whole, in
+    index order) and adds the grazing transitions. A local pool's parent makes all but the
+    last part while its workers compute, so that less is left after the last result. Where
+    the dataset does not hold the arrays themselves (another xarray could copy them), it is
+    made at the end from the filled arrays instead: the same dataset.
+    """
 
-def _point_variables(
-    dims: tuple[str, ...],
-    shape: tuple[int, ...],
-    s: SweepSettings,
-    n_names: int,
-    results: list[dict],
-) -> dict[str, tuple]:
-    """The per-point variables: counts, settling times, period, classification, closeness."""
+    def __init__(
+        self,
+        model: Any,
+        axes: list[tuple[str, np.ndarray]],
+        s: SweepSettings,
+        options: SolverOptions,
+        count: int,
+    ) -> None:
+        self.model, self.axes, self.s, self.options = model, axes, s, options
+        self.shape = tuple(len(v) for _, v in axes)
+        self.dims = tuple(name for name, _ in axes)
+        self.results: list[dict | None] = [None] * count
+        self.arrays: dict[str, np.ndarray] | None = None
+        self.ds: Any = None
 
-    def per_point(key: str, dtype: Any) -> np.ndarray:
-        # a point stored by an older version lacks the newer fields: NaN there
-        return np.array([r.get(key, np.nan) for r in results], dtype=dtype).reshape(shape)
+    def _make(self) -> None:
+        """Allocate the arrays and make the dataset around them."""
+        import xarray as xr
 
-    st = np.full((len(results), n_names), np.nan)
-    for p, r in enumerate(results):
-        st[p, :] = r["settling_time"]
-    n_imp = per_point("n_impacts", np.int64)
-    variables: dict[str, tuple] = {
-        "n_impacts": (dims, n_imp, {"long_name": "impacts in the kept window"}),
-        "n_impacts_per_period": (
+        model, s, n_pts = self.model, self.s, len(self.results)
+        names = tuple(model.states if is_general(model) else model.system().names)
+        keep, dims, shape = s.keep, self.dims, self.shape
+        a = {
+            "v_minus": np.full((n_pts, keep), np.nan),
+            "phase": np.full((n_pts, keep), np.nan),
+            "impact_dof": np.full((n_pts, keep), -1, dtype=np.int64),
+            "impact_stop": np.full((n_pts, keep), -1, dtype=np.int64),
+            "n_impacts": np.zeros(shape, dtype=np.int64),
+            "n_impacts_per_period": np.zeros(shape),
+            "settling_time": np.full((n_pts, len(names)), np.nan),
+            "period_n": np.zeros(shape, dtype=np.int64),
+        }
+        for key, _ in _STRINGS:
+            a[key] = _strings([""] * n_pts, shape)
+        for key, dtype, _ in _PER_POINT:
+            a[key] = np.zeros(shape, dtype=dtype)
+        self.arrays = a
+        grid, full = dims + ("impact",), shape + (keep,)
+        variables: dict[str, tuple] = {
+            key: (grid, a[key].reshape(full), attrs) for key, attrs in _IMPACT_ATTRS.items()
+        }
+        variables["n_impacts"] = (dims, a["n_impacts"], _COUNT_ATTRS["n_impacts"])
+        variables["n_impacts_per_period"] = (
             dims,
-            n_imp / float(s.window),
-            {"long_name": "impacts per excitation period in the kept window"},
-        ),
-        "settling_time": (
+            a["n_impacts_per_period"],
+            _COUNT_ATTRS["n_impacts_per_period"],
+        )
+        variables["settling_time"] = (
             dims + ("dof",),
-            st.reshape(shape + (n_names,)),
-            {"units": "s", "long_name": "settling time |x(t) - x(t-T)| < mu (NaN: not settled)"},
-        ),
-        "period_n": (
-            dims,
-            per_point("period_n", np.int64),
-            {"long_name": "excitation periods per repeat of the impacts (0: none, -1: no repeat)"},
-        ),
-    }
-    for key, attrs in _STRINGS:
-        variables[key] = (dims, _strings((r[key] for r in results), shape), attrs)
-    for key, dtype, attrs in _PER_POINT:
-        variables[key] = (dims, per_point(key, dtype), attrs)
-    return variables
+            a["settling_time"].reshape(shape + (len(names),)),
+            _COUNT_ATTRS["settling_time"],
+        )
+        variables["period_n"] = (dims, a["period_n"], _COUNT_ATTRS["period_n"])
+        for key, attrs in _STRINGS:
+            variables[key] = (dims, a[key], attrs)
+        for key, _, attrs in _PER_POINT:
+            variables[key] = (dims, a[key], attrs)
+        coords = {name: (name, values) for name, values in self.axes}
+        coords["impact"] = ("impact", np.arange(keep, dtype=np.int64))
+        coords["dof"] = ("dof", _strings(names, (len(names),)))
+        attrs = _attributes(model, self.axes, s, self.options)
+        ds = xr.Dataset(variables, coords=coords, attrs=attrs)
+        self.ds = ds if all(_holds(ds.variables[k].data, a[k]) for k in a) else None
+        self._variables, self._coords, self._attrs = variables, coords, attrs
+
+    def put(self, index: int, result: dict) -> None:
+        """Take the result of point ``index`` (C order of the grid)."""
+        if self.arrays is None:
+            self._make()
+        a = self.arrays
+        self.results[index] = result
+        m = len(result["v_minus"])
+        a["v_minus"][index, :m] = result["v_minus"]
+        a["phase"][index, :m] = result["phase"]
+        a["impact_dof"][index, :m] = result["impact_dof"]
+        a["impact_stop"][index, :m] = result["impact_stop"]
+        a["settling_time"][index, :] = result["settling_time"]
+
+    def dataset(self) -> Any:
+        """The dataset of every point's result, with the grazing transitions."""
+        import xarray as xr
+
+        if self.arrays is None:
+            self._make()
+        a, results, shape = self.arrays, self.results, self.shape
+        if any(r is None for r in results):
+            missing = next(p for p, r in enumerate(results) if r is None)
+            raise ValueError(f"the sweep's point {missing} has no result")
+
+        def per_point(key: str, dtype: Any) -> np.ndarray:
+            # a point stored by an older version lacks the newer fields: NaN there
+            return np.array([r.get(key, np.nan) for r in results], dtype=dtype).reshape(shape)
+
+        n_imp = per_point("n_impacts", np.int64)
+        a["n_impacts"][...] = n_imp
+        a["n_impacts_per_period"][...] = n_imp / float(self.s.window)
+        a["period_n"][...] = per_point("period_n", np.int64)
+        for key, _ in _STRINGS:
+            a[key][...] = _strings((r[key] for r in results), shape)
+        for key, dtype, _ in _PER_POINT:
+            a[key][...] = per_point(key, dtype)
+        ds = self.ds
+        if ds is None:
+            ds = xr.Dataset(self._variables, coords=self._coords, attrs=self._attrs)
+        return ds.merge(grazing_transitions(ds), combine_attrs="override")
+
+
+def _holds(data: Any, array: np.ndarray) -> bool:
+    """Whether ``data`` (a dataset variable's) is ``array``'s memory, element for element."""
+    return (
+        isinstance(data, np.ndarray)
+        and data.dtype == array.dtype
+        and data.size == array.size
+        and data.flags.c_contiguous
+        and array.flags.c_contiguous
+        and data.ctypes.data == array.ctypes.data
+    )
 
 
 def _attributes(
@@ -220,24 +290,10 @@ def assemble(
         The variables described in :func:`vibroimpact.sweep.sweep`, with the grazing
         transitions.
     """
-    import xarray as xr
-
-    shape = tuple(len(v) for _, v in axes)
-    dims = tuple(name for name, _ in axes)
-    names = tuple(model.states if is_general(model) else model.system().names)
-    variables = {
-        **_impact_variables(dims, shape, s.keep, results),
-        **_point_variables(dims, shape, s, len(names), results),
-    }
-    order = ["v_minus", "phase", "impact_dof", "impact_stop"]
-    order += [k for k in variables if k not in order]
-    coords = {name: (name, values) for name, values in axes}
-    coords["impact"] = ("impact", np.arange(s.keep, dtype=np.int64))
-    coords["dof"] = ("dof", _strings(names, (len(names),)))
-    ds = xr.Dataset(
-        {k: variables[k] for k in order}, coords=coords, attrs=_attributes(model, axes, s, options)
-    )
-    return ds.merge(grazing_transitions(ds), combine_attrs="override")
+    built = Assembly(model, axes, s, options, len(results))
+    for index, result in enumerate(results):
+        built.put(index, result)
+    return built.dataset()
 
 
 def write_netcdf(ds: Any, out: Path) -> None:

@@ -3,10 +3,12 @@
 All arguments are checked before any result is stored or reported (the settings and options
 on construction, the model, the swept values, the start state against the model and every
 point's model here). The points already in the partial store are read; the others are computed
-by a backend (:mod:`vibroimpact.sweep.backends`) and stored as they finish, and the dataset is
-assembled (:mod:`vibroimpact.sweep.dataset`). The in-process and Dask backends get every
-point checked before the first runs; a local pool's workers compute the first checked points
-while the parent checks the later ones (a bad one stops them, nothing written or reported).
+by a backend (:mod:`vibroimpact.sweep.backends`), stored and put in the dataset as they finish
+(:class:`~vibroimpact.sweep.dataset.Assembly`: a pool's parent makes most of the dataset while
+its workers compute), and the dataset is completed after the last. The in-process and Dask
+backends get every point checked before the first runs; a local pool's workers compute the
+first checked points while the parent checks the later ones (a bad one stops them, nothing
+written or reported).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from . import backends
 
 if TYPE_CHECKING:
     from ..models import Model
-from .dataset import assemble, write_netcdf
+from .dataset import Assembly, write_netcdf
 from .general import GeneralPoint, is_general, point_period
 from .grazing import GRAZING_MEASURE, GRAZING_SPACINGS
 from .point import CHATTER_IMPACTS_PER_PERIOD
@@ -235,9 +237,12 @@ def _run(
     record = settings_record(model, axes, settings, options, _CONSTANTS)
     store = None if out_path is None else PartialStore(out_path, record, point_values)
     results: list[dict | None] = [None] * n
+    # the dataset, made as the results come (a pool's parent: while its workers compute)
+    built = Assembly(model, axes, settings, options, n)
     if store is not None:  # read only: the store is created once every point is checked
         for index, res in store.load().items():
             results[index] = res
+            built.put(index, res)
     todo = {p for p in range(n) if results[p] is None}
     done = [n - len(todo)]
     started: list[_Progress] = []
@@ -273,7 +278,7 @@ def _run(
                     start()
                 resume = lambda: _resume_hint(store, done[0])  # noqa: E731
                 run = _runner(tasks, len(todo), n_workers, client, resume)
-                _collect(run, store, results, started, done, describe)
+                _collect(run, store, results, built, started, done, describe)
         finally:
             if started:
                 started[0].close()
@@ -282,7 +287,7 @@ def _run(
             with quiet():
                 client.close()
     try:  # the pool's workers exit meanwhile (backends.join_workers)
-        ds = assemble(model, axes, settings, options, results)  # type: ignore[arg-type]
+        ds = built.dataset()
         if store is not None:
             write_netcdf(ds, store.out)
             store.remove()
@@ -295,11 +300,12 @@ def _collect(
     it: Iterator[dict[str, Any]],
     store: PartialStore | None,
     results: list[dict | None],
+    built: Assembly,
     started: list[_Progress],
     done: list[int],
     describe: Callable[[int], str],
 ) -> None:
-    """Put each result of ``it`` in ``results`` (and the store) as it arrives.
+    """Put each result of ``it`` in ``results``, the store and the dataset as it arrives.
 
     ``started`` holds the progress bar once every point is checked (before the first result).
     An exception a point raised gets a note naming the point and its parameter values.
@@ -311,6 +317,7 @@ def _collect(
                 results[index] = res
                 if store is not None:
                     store.put(index, res)
+                built.put(index, res)
                 done[0] += 1
                 started[0].update()
     except Exception as exc:
