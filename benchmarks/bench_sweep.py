@@ -11,9 +11,14 @@ motion, from a start below every stop.)
 
 The numba kernels are compiled (or loaded from numba's disk cache) before the clock starts;
 the timed call includes everything a user waits for: starting the worker processes, the runs,
-the summaries (settling time, period detection) and assembling the dataset. The CPU time of
-this process and of its (joined) worker processes is reported as well: on a shared, loaded
-machine the wall time says little, while CPU / workers is what the sweep needs on idle cores.
+the summaries (settling time, period detection) and assembling the dataset; each timed call
+is one ``vi.sweep`` call as a user makes it (nothing kept across calls), from its start to its
+return. The sweep returns without waiting for its workers' exits (the kernel's teardown of each
+worker's memory, after its last result): the wall clock stops at the return, and the workers
+are joined right after, before the CPU is read and the next measurement starts. The CPU time
+of this process and of its (joined) worker processes is reported as well, their exits
+included: on a shared, loaded machine the wall time says little, while CPU / workers is what
+the sweep needs on idle cores.
 
 Serial passes over a sample of the points (``--sample``; three, each point's median) split the
 CPU time per point into the simulation (``simulate``) and the whole summary the sweep computes
@@ -21,26 +26,27 @@ from it (``vibroimpact.sweep.point.summarise``: settling time, closest approach 
 amplitude, peak speed, stick fraction, period detection, classification); the summary's share
 of the simulation is the target of issue 15 (<= 10 %).
 
-The parallel efficiency (``--efficiency-n`` points (200), every (n / efficiency-n)-th value): the
-sum of the points' single-process times (``compute_point`` one after the other in this
+The parallel efficiency (``--efficiency-n`` points (200), every (n / efficiency-n)-th value):
+the sum of the points' single-process times (``compute_point`` one after the other in this
 process, wall clock) over ``workers`` x the wall time of the same sweep on ``workers`` local
 processes (everything a user waits for: pool start, the parent's checks of every point, runs,
 dataset). A warm-up parallel sweep (not timed) comes first; then ``--repeat`` (5) pairs of the
-serial pass and the parallel sweep, interleaved (the serial pass first in every other pair),
-and the median pair is printed. On idle cores
-it is the fraction of the cores the sweep keeps busy (issue 15's target: >= 90 % on 2
-workers). Printed beside it: the bound the point times and the backend's chunks allow (the
-pool's schedule of the measured single-process times, no overhead: the imbalance at the end),
-and, reported apart though inside the sweep's wall, the pool's start with each worker's first
-point (a sweep of one point per worker less its longest point) and the parent's checks of every
-point (``run._point_models``; in a pooled sweep they run while the workers compute the first
-checked points). On a shared machine other processes take cores from the parallel
-sweep more than from the serial pass, so the figure is pessimistic: the 1-minute load average
-is printed beside it. Rerun idle for the figure that counts. Printed as well, and less
-sensitive to the load: the CPU time of the serial pass over the CPU time of the parallel sweep
-(this process and its joined workers), the part of the sweep's CPU spent on the points
-themselves, with the parent's share of the sweep's CPU apart, in the median pair and in each
-pair with their median; the wall-clock efficiency on idle cores cannot exceed it.
+serial pass and the parallel sweep, interleaved (the serial pass first in every other pair), and
+the median pair is printed. On idle cores it is the fraction of the cores the sweep keeps busy
+(issue 15's target: >= 90 % on 2 workers). Printed beside it: the bound the point times and the
+backend's chunks allow (the pool's schedule of the measured single-process times, no overhead:
+the imbalance at the end), and, reported apart though inside the sweep's wall, the pool's start
+with each worker's first point (a sweep of one point per worker less its longest point), the
+parent's checks of every point (``run._point_models``; in a pooled sweep they run while the
+workers compute the first checked points) and what follows the last result
+(:func:`after_last_result`: the dataset's completion and the workers' join, which run alone on
+idle cores). On a shared machine other processes take cores from the parallel sweep more than
+from the serial pass, so the figure is pessimistic: the 1-minute load average is printed beside
+it. Rerun idle for the figure that counts. Printed as well, and less sensitive to the load: the
+CPU time of the serial pass over the CPU time of the parallel sweep (this process and its joined
+workers), the part of the sweep's CPU spent on the points themselves, with the parent's share of
+the sweep's CPU apart, in the median pair and in each pair with their median; the wall-clock
+efficiency on idle cores cannot exceed it.
 
 The hardware's ceiling, in each of the ``--repeat`` rounds after the pair: every other point of
 the same sample computed by one process alone, then by ``workers`` independent processes at
@@ -117,6 +123,7 @@ def main() -> None:
     c0, t0 = cpu_all(), time.perf_counter()
     ds = vi.sweep(model, args.param, values, workers=args.workers, **kw)
     wall = time.perf_counter() - t0
+    join_workers()  # the workers still exiting: their CPU in cpu_s, not in the wall
     cpu_s = cpu_all() - c0
     load = load_average()
 
@@ -195,7 +202,9 @@ def main() -> None:
             f"schedule, no overhead); reported apart: pool start and first points "
             f"{1e3 * eff['start_s']:.0f} ms, the parent's checks of the points "
             f"{1e3 * eff['checks_s']:.0f} ms (both inside the sweep wall, the checks while the "
-            f"workers compute the first points); 1-min load "
+            f"workers compute the first points), after the last result "
+            f"{1e3 * eff['tail_s']:.1f} ms (the parent's CPU {1e3 * eff['tail_cpu_s']:.1f} ms: "
+            f"the dataset completed); 1-min load "
             f"{eff['load_before']:.1f} before, {eff['load_after']:.1f} after, {os.cpu_count()} "
             f"cores ({machine()}); CPU: single-process {eff['serial_cpu_s']:.2f} s, sweep "
             f"{eff['parallel_cpu_s']:.2f} s (pool, pickling, dataset included; the parent's "
@@ -233,6 +242,19 @@ def main() -> None:
 def machine() -> str:
     """The processor and Python of this run."""
     return f"{platform.processor() or platform.machine()}, Python {platform.python_version()}"
+
+
+def join_workers() -> None:
+    """Wait for the exits of the workers of the pools that have returned.
+
+    A sweep returns without waiting for its workers' exits (``backends.reap_workers``): the
+    user does not wait for them, and the wall clock stops at the return. They are joined
+    before the CPU is read, so that their CPU (``RUSAGE_CHILDREN`` counts a process once it is
+    joined) is in the sweep's, and before the next measurement starts.
+    """
+    from vibroimpact.sweep import backends
+
+    backends.join_workers()
 
 
 def cpu_all() -> float:
@@ -372,6 +394,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
                 a = time.perf_counter()
                 vi.sweep(model, param, chosen, workers=workers, **kw)
                 wall = time.perf_counter() - a
+                join_workers()  # the workers' exits: in the CPU, not in the wall (see above)
                 parallel_cpus.append(cpu_all() - c)
                 parent_cpus.append(time.process_time() - own)
                 continue
@@ -395,9 +418,11 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     a = time.perf_counter()
     vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
     start = time.perf_counter() - a - max(point_times[k][:workers])
+    join_workers()
     a = time.perf_counter()
     _point_models(model, [(param, chosen)], settings.x0, settings.period)
     checks = time.perf_counter() - a
+    tail = after_last_result(model, param, chosen, workers, settings)
     bound = None
     if preset is not None and workers > 1:
         bound = machine_bound(preset, param, chosen[::2], settings, workers, repeat)
@@ -428,6 +453,8 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         balance_bound=balance_bound(point_times[k], workers),
         start_s=start,
         checks_s=checks,
+        tail_s=tail[0],
+        tail_cpu_s=tail[1],
         serial_cpu_s=serial_cpus[k],
         parallel_cpu_s=parallel_cpus[k],
         parent_cpu_s=parent_cpus[k],
@@ -440,6 +467,34 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         load_after=load_average(),
         cores=os.cpu_count(),
     )
+
+
+def after_last_result(model, param, values, workers, settings, rounds: int = 3) -> tuple:
+    """What a pooled sweep does after its last point's result: (wall, the parent's CPU) seconds.
+
+    From the progress callback's last call (the last result stored and counted) to the return
+    of ``vi.sweep`` (the dataset completed; the workers' exits not waited for), the medians of
+    ``rounds``
+    sweeps of ``values`` on ``workers`` processes. On idle cores this part runs alone: it
+    counts fully in the sweep's wall.
+    """
+    import statistics
+
+    import vibroimpact as vi
+
+    walls, cpus = [], []
+    for _ in range(rounds):
+        last = [0.0, 0.0]
+
+        def seen(done, total, last=last):
+            if done == total:
+                last[:] = [time.perf_counter(), time.thread_time()]
+
+        vi.sweep(model, param, values, workers=workers, settings=settings, progress=seen)
+        walls.append(time.perf_counter() - last[0])
+        cpus.append(time.thread_time() - last[1])
+        join_workers()
+    return statistics.median(walls), statistics.median(cpus)
 
 
 def ceiling(models, settings, workers: int) -> dict | None:

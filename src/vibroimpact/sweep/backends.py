@@ -15,7 +15,9 @@ order; the caller stores and assembles them by index. Interruptions end with one
 
 The local pool runs no thread: each worker process reads chunks of points from a pipe of its
 own and writes their results back, and the parent waits on the pipes and on the processes'
-sentinels (:func:`run_processes`).
+sentinels (:func:`run_processes`). After a clean finish each worker leaves once it has sent its
+last result, and the sweep returns without waiting for the end of its exit
+(:func:`reap_workers`).
 
 A forked pool inherits the kernels its parent has loaded: a parent that has not computed a
 point of the model's kind computes the first one itself before it forks, so that the workers
@@ -56,6 +58,7 @@ __all__ = [
     "dask_client",
     "interruptible",
     "join_workers",
+    "reap_workers",
     "quiet_dask_client",
 ]
 
@@ -797,6 +800,7 @@ def run_processes(
     # Linux before Python 3.14, so unguarded scripts work; 'spawn' and 'forkserver' need the
     # caller's script to run the sweep under `if __name__ == "__main__":`
     ctx = multiprocessing.get_context()
+    join_workers()  # an earlier pool's workers that were still exiting when it returned
     if count is None:
         tasks = list(tasks)
         count = len(tasks)
@@ -876,21 +880,40 @@ def _stop(pool: list[_Worker]) -> None:
             worker.conn.close()
 
 
-#: The worker processes of pools that finished cleanly and are still exiting (after their
-#: last result); :func:`join_workers` waits for them.
+#: The worker processes of pools that finished cleanly and may still be exiting (after their
+#: last result); :func:`reap_workers` collects those gone, :func:`join_workers` waits for all.
 _EXITING: list[list[Any]] = []
 
 
 def join_workers() -> None:
     """Wait until the worker processes of the pools that finished cleanly have exited.
 
-    The workers leave after their last result (a worker's exit took 10-50 ms here: the
-    unmapping of its copy of the parent's memory); the caller assembles the dataset meanwhile.
+    A pool's start calls it for the pools before (their workers are long gone by then).
     """
     while _EXITING:
         for proc in _EXITING.pop():
             with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
                 proc.join()
+
+
+def reap_workers() -> None:
+    """Collect the exit of every worker of a finished pool that is gone; leave the others.
+
+    A worker leaves after its last result, and its exit is the kernel's teardown of its copy
+    of the parent's memory (5-8 ms of the worker's CPU here: as long as what the parent does
+    after the last result, the dataset's completion). The sweep calls this before it returns
+    instead of waiting for that teardown: a worker still exiting is collected by the next
+    pool's start (:func:`join_workers`), by :func:`multiprocessing.active_children`, or at the
+    interpreter's exit (multiprocessing joins its children). It has sent everything it
+    computed and holds no resource of the sweep.
+    """
+    left = []
+    for procs in _EXITING:
+        for proc in procs:
+            with contextlib.suppress(OSError, ValueError, AttributeError, AssertionError):
+                if proc.is_alive():  # is_alive collects a process that has exited
+                    left.append(proc)
+    _EXITING[:] = [left] if left else []
 
 
 def dask_client(scheduler: Any) -> tuple[Any, bool]:

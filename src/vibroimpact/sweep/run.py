@@ -286,13 +286,13 @@ def _run(
         if own_client:
             with quiet():
                 client.close()
-    try:  # the pool's workers exit meanwhile (backends.join_workers)
+    try:  # the pool's workers exit meanwhile (collected when gone: backends.reap_workers)
         ds = built.dataset()
         if store is not None:
             write_netcdf(ds, store.out)
             store.remove()
     finally:
-        backends.join_workers()
+        backends.reap_workers()
     return ds
 
 
