@@ -58,7 +58,7 @@ from .codes import (
 #: is their SHA-256 (:func:`dependency_hash`), checked by tests/unit/test_general_structure.py;
 #: updating it edits this file, so numba recompiles these kernels.
 DEPENDENCIES = ("_kernels.py", "chatter.py", "codes.py")
-DEPENDENCY_HASH = "6e99a7bad9b3b38e6664a7305aea789244bf54d03881fc6ae15ddaabd3c52a7f"
+DEPENDENCY_HASH = "f7c6e4ab18ca6e88894ead17a3aa4aef2425a9b777acb6fd3b082d1521c9bb51"
 
 #: set to True in the module's namespace before it executes: the Python twin
 PYTHON_TWIN = bool(globals().get("PYTHON_TWIN", False))

@@ -650,6 +650,58 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     and decrement per call (a third of the kernel's time with them). Its callees say
     ``_nrt`` explicitly: a dispatcher without it inherits the flag of the caller it is first
     compiled for.
+
+    The stages' code is :func:`_rk_stages`, inlined here twice, for one DOF and for two (the
+    built-in models OneDOF and TwoDOF) with the dimensions as constants, so LLVM unrolls the
+    loops over the state's components and the coupling's rows (the kernel alone 0.64 times
+    the loops' time on the 2-DOF paper run, 0.77 on the 1-DOF one: bench_kernel.py, A/B; the
+    first compile some 15-20 s more CPU); other sizes call
+    :func:`_rk_any`, the same code with the sizes as they are. The operations and their order
+    are the same in all three.
+    """
+    n = mdl[0].shape[0]
+    dim = y.shape[0]
+    if n == 2 and dim == 4:
+        return _rk_stages(
+            t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part, 2, 4, True
+        )
+    if n == 1 and dim == 2:
+        return _rk_stages(
+            t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part, 1, 2, True
+        )
+    return _rk_any(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _rk_any(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part):
+    """:func:`rk_step_dense` for any number of DOFs (:func:`_rk_stages` with the sizes as they are).
+
+    A function of its own: what calls a step's stages only at events (:func:`rk_step`,
+    :func:`dense`: the impact's refinement, the step to an event) calls this, so each of those
+    dispatchers' libraries holds one copy of the stages, not three (each copy is optimised
+    again in every library it is linked into, a few seconds of the first compile).
+    """
+    return _rk_stages(
+        t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part,
+        mdl[0].shape[0], y.shape[0], False,
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _rk_stages(
+    t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, cnt, part, n, dim, fixed
+):
+    """The body of :func:`rk_step_dense` for ``n`` DOFs, ``dim`` = 2 n state components.
+
+    ``fixed``: the sizes are constants (True) or as they are (False: only the loops are
+    compiled).
+
+    Inlined into it with ``n`` and ``dim`` constants (1 and 2, 2 and 4) and into
+    :func:`_rk_any` with the sizes as they are. For 2 and 4 components the combinations of the
+    slopes (the stages' inputs, the interpolant's rows) keep one accumulator per component,
+    side by side in one loop over the slopes (each the same sum in the same order as the loop
+    of the general case): LLVM then overlaps the components' chains of additions, where the
+    loop over the components ran them one after the other.
     """
     A = tab[0]
     C = tab[2]
@@ -663,8 +715,6 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     delayed = mdl[7][2] != 0  # the delayed terms act now (the supervisor may switch them)
     slot = mdl[7][0]
     t0, hs, Y0, FF, nhist, y_hist = hist
-    dim = y.shape[0]
-    n = MD.shape[0]
     # bit c: component c of the delayed state has a nonzero coefficient (MGx, MGv); the lookups
     # evaluate only those (dynamics.delayed_matvec reads no other)
     need = 0
@@ -706,11 +756,39 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
             i1 = 1  # tableau.terms(A[s, :s]): the leading zeros after A[s, 0] are skipped
             while i1 < s and A[s, i1] == 0.0:
                 i1 += 1
-            for c in range(dim):  # _lincomb(ys, A, s, K, s, dim) on those terms, y + h ys
-                acc = A[s, 0] * K[0, c]
+            # _lincomb(ys, A, s, K, s, dim) on those terms, then y + h ys
+            if fixed and dim == 4:  # the components' sums side by side, in the loop's order
+                a_ = A[s, 0]
+                q0 = a_ * K[0, 0]
+                q1 = a_ * K[0, 1]
+                q2 = a_ * K[0, 2]
+                q3 = a_ * K[0, 3]
                 for i in range(i1, s):
-                    acc = acc + A[s, i] * K[i, c]
-                ys[c] = y[c] + h * acc
+                    a_ = A[s, i]
+                    q0 = q0 + a_ * K[i, 0]
+                    q1 = q1 + a_ * K[i, 1]
+                    q2 = q2 + a_ * K[i, 2]
+                    q3 = q3 + a_ * K[i, 3]
+                ys[0] = y[0] + h * q0
+                ys[1] = y[1] + h * q1
+                ys[2] = y[2] + h * q2
+                ys[3] = y[3] + h * q3
+            elif fixed and dim == 2:
+                a_ = A[s, 0]
+                q0 = a_ * K[0, 0]
+                q1 = a_ * K[0, 1]
+                for i in range(i1, s):
+                    a_ = A[s, i]
+                    q0 = q0 + a_ * K[i, 0]
+                    q1 = q1 + a_ * K[i, 1]
+                ys[0] = y[0] + h * q0
+                ys[1] = y[1] + h * q1
+            else:
+                for c in range(dim):
+                    acc = A[s, 0] * K[0, c]
+                    for i in range(i1, s):
+                        acc = acc + A[s, i] * K[i, c]
+                    ys[c] = y[c] + h * acc
             ts = t + C[s] * h
             cnt[0] += 1
             if delayed:  # _hist_eval(yd, ts - T, SIDE[s], ...), then the differences y - yd
@@ -780,7 +858,7 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
             for i in range(n):
                 K[s, i] = ys[n + i]
             if mdl[7].shape[0] > 4:
-                _friction(K[s], n, MD, mdl[5], slot, mdl[7])
+                _friction(K[s], np.int64(n), MD, mdl[5], slot, mdl[7])  # one signature
             if slot > 0:
                 _contact(K[s], slot, mdl[4], mdl[5], mdl[6])
         if hi == _NX:
@@ -827,12 +905,38 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
     i1 = 1  # tableau.dense_terms: the columns of D zero in every row after the first skipped
     while i1 < _NX and D[0, i1] == 0.0 and D[1, i1] == 0.0 and D[2, i1] == 0.0 and D[3, i1] == 0.0:
         i1 += 1
-    for r in range(4):
-        for c in range(dim):  # _lincomb(ys, D, r, K, _NX, dim) on those terms
-            acc = D[r, 0] * K[0, c]
+    for r in range(4):  # _lincomb(ys, D, r, K, _NX, dim) on those terms, as the stages'
+        d_ = D[r, 0]
+        if fixed and dim == 4:
+            q0 = d_ * K[0, 0]
+            q1 = d_ * K[0, 1]
+            q2 = d_ * K[0, 2]
+            q3 = d_ * K[0, 3]
             for i in range(i1, _NX):
-                acc = acc + D[r, i] * K[i, c]
-            F[3 + r, c] = h * acc
+                d_ = D[r, i]
+                q0 = q0 + d_ * K[i, 0]
+                q1 = q1 + d_ * K[i, 1]
+                q2 = q2 + d_ * K[i, 2]
+                q3 = q3 + d_ * K[i, 3]
+            F[3 + r, 0] = h * q0
+            F[3 + r, 1] = h * q1
+            F[3 + r, 2] = h * q2
+            F[3 + r, 3] = h * q3
+        elif fixed and dim == 2:
+            q0 = d_ * K[0, 0]
+            q1 = d_ * K[0, 1]
+            for i in range(i1, _NX):
+                d_ = D[r, i]
+                q0 = q0 + d_ * K[i, 0]
+                q1 = q1 + d_ * K[i, 1]
+            F[3 + r, 0] = h * q0
+            F[3 + r, 1] = h * q1
+        else:
+            for c in range(dim):
+                acc = d_ * K[0, c]
+                for i in range(i1, _NX):
+                    acc = acc + D[r, i] * K[i, c]
+                F[3 + r, c] = h * acc
     return err
 
 
@@ -840,14 +944,13 @@ def rk_step_dense(t, y, f0, h, K, ys, y_new, F, tab, rtol, atol, mdl, hist, yd, 
 def rk_step(t, y, f0, h, K, ys, y_new, tab, rtol, atol, mdl, hist, yd, cnt):
     """_Integrator.rk_step: fills K[:13] and y_new, returns the error norm.
 
-    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch). Inlined
-    into its callers, which then call :func:`rk_step_dense` itself: a function of its own would
-    hold one more copy of rk_step_dense's code in its library, optimised and emitted again in
-    the first compile (~1 s each for this and :func:`dense`).
+    :func:`rk_step_dense` part 0 (K stands in for the interpolant it does not touch), through
+    :func:`_rk_any` (the event helpers' steps: one copy of the stages in their libraries, not
+    three). Inlined into its callers, which then call :func:`_rk_any` itself: a function of its
+    own would hold one more copy of the stages' code in its library, optimised and emitted
+    again in the first compile (~1 s each for this and :func:`dense`).
     """
-    return rk_step_dense(
-        t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(0)
-    )
+    return _rk_any(t, y, f0, h, K, ys, y_new, K, tab, rtol, atol, mdl, hist, yd, cnt, np.int64(0))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -857,7 +960,7 @@ def dense(t, y, y_new, K, h, F, ys, tab, mdl, hist, yd, cnt):
     :func:`rk_step_dense` part 1 (y stands in for f0, which it does not read). Inlined, as
     :func:`rk_step`.
     """
-    rk_step_dense(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, mdl, hist, yd, cnt, np.int64(1))
+    _rk_any(t, y, y, h, K, ys, y_new, F, tab, 0.0, 0.0, mdl, hist, yd, cnt, np.int64(1))
 
 
 # --- root finding -------------------------------------------------------------------------------
