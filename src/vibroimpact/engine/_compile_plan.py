@@ -5,35 +5,35 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.204,
+ "child_start": 1.437,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.463
+   "seconds": 0.478
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64)",
    "callees": [],
-   "seconds": 0.42
+   "seconds": 0.407
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.222
+   "seconds": 0.225
   },
   {
    "key": "_window_put",
    "name": "_window_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [],
-   "seconds": 0.191
+   "seconds": 0.19
   },
   {
    "key": "_window_push",
@@ -43,7 +43,7 @@ PLAN = {
     "_grow2",
     "_window_put"
    ],
-   "seconds": 0.049
+   "seconds": 0.047
   },
   {
    "key": "_impact_windows",
@@ -52,7 +52,7 @@ PLAN = {
    "callees": [
     "_window_put"
    ],
-   "seconds": 0.235
+   "seconds": 0.209
   },
   {
    "key": "_add_impact_jump",
@@ -62,35 +62,35 @@ PLAN = {
     "_grow2",
     "_impact_windows"
    ],
-   "seconds": 0.075
+   "seconds": 0.068
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.109
+   "seconds": 0.087
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.376
+   "seconds": 0.348
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.287
+   "seconds": 1.063
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.099
+   "seconds": 0.102
   },
   {
    "key": "_contact",
@@ -99,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.057
+   "seconds": 0.06
   },
   {
    "key": "lam_at",
@@ -110,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.216
+   "seconds": 0.204
   },
   {
    "key": "_set_mask",
@@ -119,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.049
+   "seconds": 0.045
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.08
+   "seconds": 0.074
   },
   {
    "key": "_row_add",
@@ -136,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.207
+   "seconds": 0.208
   },
   {
    "key": "_flush",
@@ -145,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.328
+   "seconds": 0.321
   },
   {
    "key": "_event",
@@ -155,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.05
+   "seconds": 0.046
   },
   {
    "key": "_stick_slip",
@@ -168,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.558
+   "seconds": 0.52
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 1.087
+   "seconds": 0.735
   },
   {
    "key": "_set_loop",
@@ -185,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.288
+   "seconds": 0.299
   },
   {
    "key": "_leave",
@@ -194,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.047
+   "seconds": 0.038
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.275
+   "seconds": 0.189
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.485
+   "seconds": 0.31
   },
   {
    "key": "_settle",
@@ -224,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.468
+   "seconds": 0.434
   },
   {
    "key": "rhs",
@@ -235,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.606
+   "seconds": 0.554
   },
   {
    "key": "initial_step",
@@ -244,14 +244,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.533
+   "seconds": 0.514
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.618
+   "seconds": 0.495
   },
   {
    "key": "sliver_step",
@@ -260,7 +260,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.38
+   "seconds": 0.342
   },
   {
    "key": "_rk_any",
@@ -270,7 +270,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 8.713
+   "seconds": 5.08
   },
   {
    "key": "rk_step_dense",
@@ -281,21 +281,21 @@ PLAN = {
     "_friction",
     "_rk_any"
    ],
-   "seconds": 16.296
+   "seconds": 10.299
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.092
+   "seconds": 0.083
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.29
+   "seconds": 0.255
   },
   {
    "key": "_positive",
@@ -304,7 +304,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.25
+   "seconds": 0.231
   },
   {
    "key": "_search_route",
@@ -313,14 +313,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.883
+   "seconds": 0.791
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.553
+   "seconds": 0.61
   },
   {
    "key": "_critical_points",
@@ -329,14 +329,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.467
+   "seconds": 0.486
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.825
+   "seconds": 0.77
   },
   {
    "key": "_first_impact_w",
@@ -347,7 +347,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 1.011
+   "seconds": 1.024
   },
   {
    "key": "_event_g",
@@ -357,7 +357,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.743
+   "seconds": 0.63
   },
   {
    "key": "brentq_event",
@@ -366,7 +366,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.879
+   "seconds": 0.64
   },
   {
    "key": "_scan",
@@ -376,7 +376,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.325
+   "seconds": 0.314
   },
   {
    "key": "_release_g",
@@ -385,7 +385,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.29
+   "seconds": 0.227
   },
   {
    "key": "brentq_release",
@@ -394,7 +394,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.861
+   "seconds": 0.627
   },
   {
    "key": "_first_release",
@@ -404,14 +404,14 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.301
+   "seconds": 0.269
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.254
+   "seconds": 0.27
   },
   {
    "key": "sliver_to_impact",
@@ -422,7 +422,7 @@ PLAN = {
     "_store",
     "sliver_step"
    ],
-   "seconds": 0.278
+   "seconds": 0.277
   },
   {
    "key": "brentq_gap",
@@ -431,7 +431,7 @@ PLAN = {
    "callees": [
     "_rk_any"
    ],
-   "seconds": 0.529
+   "seconds": 0.493
   },
   {
    "key": "refine_impact",
@@ -441,7 +441,7 @@ PLAN = {
     "_rk_any",
     "brentq_gap"
    ],
-   "seconds": 0.673
+   "seconds": 0.631
   },
   {
    "key": "step_to_event",
@@ -453,7 +453,7 @@ PLAN = {
     "_store",
     "refine_impact"
    ],
-   "seconds": 0.288
+   "seconds": 0.29
   },
   {
    "key": "_update_supervisor",
@@ -463,7 +463,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.368
+   "seconds": 0.324
   },
   {
    "key": "_event_put#0",
@@ -472,14 +472,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.08
+   "seconds": 0.082
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.1
+   "seconds": 0.103
   },
   {
    "key": "_impact_law",
@@ -488,14 +488,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.133
+   "seconds": 0.131
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.085
+   "seconds": 0.086
   },
   {
    "key": "_accumulation_point",
@@ -504,7 +504,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.139
+   "seconds": 0.14
   },
   {
    "key": "_event_put#1",
@@ -513,7 +513,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.058
+   "seconds": 0.051
   },
   {
    "key": "_impact_rest",
@@ -525,14 +525,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.631
+   "seconds": 0.606
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.143
+   "seconds": 0.132
   },
   {
    "key": "at_impact",
@@ -545,14 +545,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.205
+   "seconds": 0.216
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.269
+   "seconds": 0.253
   },
   {
    "key": "_slip_jumped",
@@ -562,7 +562,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.195
+   "seconds": 0.222
   },
   {
    "key": "_impact",
@@ -574,7 +574,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.305
+   "seconds": 0.327
   },
   {
    "key": "at_event",
@@ -595,14 +595,14 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 0.699
+   "seconds": 0.763
   },
   {
    "key": "_fsal_serves",
    "name": "_fsal_serves",
    "signature": "(float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64, Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.717
+   "seconds": 0.652
   },
   {
    "key": "at_stop",
@@ -616,7 +616,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 0.671
+   "seconds": 0.773
   },
   {
    "key": "finish",
@@ -625,7 +625,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.366
+   "seconds": 0.399
   },
   {
    "key": "run",
@@ -661,7 +661,7 @@ PLAN = {
     "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 11.983
+   "seconds": 12.029
   }
  ]
 }
