@@ -57,7 +57,7 @@ def compile_notice(engine: str = "auto", general: bool = False) -> Iterator[None
     show = engine != "python" and on_terminal() and kernels_cached(general) is False
     if show:
         sys.stderr.write(
-            f"{PROG}: compiling the engine (first run only, about 20-30 s on 2 cores; cached "
+            f"{PROG}: compiling the engine (first run only, about 20-40 s on 2 cores; cached "
             "for later runs) ...\n"
         )
         sys.stderr.flush()
