@@ -60,9 +60,9 @@ from .integrator import (
     BRACKET_TRIES,
     MAX_REJECTED_IN_A_ROW,
     breakpoint_tables,
-    diverged_message,
     integrate,
     largest_step,
+    limit_status,
     start_windows,
 )
 from .options import Kick, SolverOptions, Supervisor, check_run_arguments
@@ -768,22 +768,9 @@ def _ended(
         raise SimulationError("a kick violated a stop")  # pragma: no cover - check_state raised
     if status == codes.ST_NEEDS_PYTHON:
         raise NeedsPythonEngine(REASONS.get(int(reason), f"reason {reason}"), t, int(nh))
-    if status == codes.ST_MAX_STEPS:
-        return Status.MAX_STEPS, f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} steps"
-    if status == codes.ST_UNDERFLOW:
-        return Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
-    if status == codes.ST_DIVERGED:
-        return Status.DIVERGED, diverged_message(t)
-    if status == codes.ST_REJECTED:
-        return (
-            Status.STEP_UNDERFLOW,
-            f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row",
-        )
-    if status == codes.ST_MAX_REJECTED:
-        return (
-            Status.MAX_STEPS,
-            f"stopped at t = {t:.6g} after max_steps = {opt.max_steps} rejected steps",
-        )
+    limited = limit_status(status, t, opt.max_steps)
+    if limited is not None:
+        return limited
     if status == codes.ST_STALLED:
         return (
             Status.STALLED,

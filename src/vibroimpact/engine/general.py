@@ -42,7 +42,7 @@ from ..trajectory import ImpactTable, Status, Trajectory
 from . import codes
 from . import tableau as tb
 from .history import POWER_MATRIX, dense_eval
-from .integrator import BRACKET_TRIES, MAX_REJECTED_IN_A_ROW, diverged_message
+from .integrator import BRACKET_TRIES, MAX_REJECTED_IN_A_ROW, limit_status
 from .options import SolverOptions
 
 __all__ = ["simulate_general", "GeneralHistory", "python_kernels", "compiled_kernels"]
@@ -672,22 +672,9 @@ def _status(status: int, reason: int, t: float, opts: SolverOptions) -> tuple[St
             f"the general engine failed at t = {t:.17g}: "
             + codes.REASONS.get(int(reason), f"reason {reason}")
         )
-    if status == codes.ST_MAX_STEPS:
-        return Status.MAX_STEPS, f"stopped at t = {t:.6g} after max_steps = {opts.max_steps} steps"
-    if status == codes.ST_UNDERFLOW:
-        return Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
-    if status == codes.ST_DIVERGED:
-        return Status.DIVERGED, diverged_message(t)
-    if status == codes.ST_REJECTED:
-        return (
-            Status.STEP_UNDERFLOW,
-            f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row",
-        )
-    if status == codes.ST_MAX_REJECTED:
-        return (
-            Status.MAX_STEPS,
-            f"stopped at t = {t:.6g} after max_steps = {opts.max_steps} rejected steps",
-        )
+    limited = limit_status(status, t, opts.max_steps)
+    if limited is not None:
+        return limited
     if status == codes.ST_STALLED:
         return Status.STALLED, f"stalled at t = {t:.17g}: events without time advancing"
     return Status.SUCCESS, "reached t_end"

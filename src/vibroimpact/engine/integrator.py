@@ -48,6 +48,7 @@ from scipy.optimize import brentq
 
 from ..errors import SimulationError
 from ..trajectory import Event, ImpactTable, Status, Trajectory
+from . import codes
 from . import tableau as tb
 from .arith import lincomb, lincomb_rows, matvec, sumsq
 from .chatter import accumulation_limit
@@ -1399,6 +1400,32 @@ class _Integrator:
             loop_mode=self.loop_mode,
             info={"n_rejected": self.n_rejected, "n_fev": self.n_fev},
         )
+
+
+def limit_status(code: int, t: float, max_steps: int) -> tuple[Status, str] | None:
+    """The status and message of a compiled kernel's end code shared by both kernels.
+
+    ``code`` one of :mod:`.codes`' ``ST_*``: the step limits, step underflow, divergence and
+    rejection (the built-in and the general kernel end these the same way); None for any other
+    code, which each caller maps itself.
+    """
+    if code == codes.ST_MAX_STEPS:
+        return Status.MAX_STEPS, f"stopped at t = {t:.6g} after max_steps = {max_steps} steps"
+    if code == codes.ST_UNDERFLOW:
+        return Status.STEP_UNDERFLOW, f"step size underflow at t = {t:.17g}"
+    if code == codes.ST_DIVERGED:
+        return Status.DIVERGED, diverged_message(t)
+    if code == codes.ST_REJECTED:
+        return (
+            Status.STEP_UNDERFLOW,
+            f"no acceptable step at t = {t:.17g}: {MAX_REJECTED_IN_A_ROW} rejected in a row",
+        )
+    if code == codes.ST_MAX_REJECTED:
+        return (
+            Status.MAX_STEPS,
+            f"stopped at t = {t:.6g} after max_steps = {max_steps} rejected steps",
+        )
+    return None
 
 
 def integrate(
