@@ -8,6 +8,7 @@ The subprocess tests wait until the command line has installed its SIGTERM handl
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import signal
 import subprocess
@@ -20,6 +21,9 @@ import pytest
 
 import vibroimpact as vi
 from vibroimpact import files, io
+from vibroimpact.cli.common import Command
+
+cli_main = importlib.import_module("vibroimpact.cli.main")  # the package exports main()
 
 linux_only = pytest.mark.skipif(
     not Path("/proc/self/status").exists(), reason="reads signal masks from /proc"
@@ -176,6 +180,65 @@ def test_sigterm_during_sweep_leaves_no_worker(tmp_path, started):
     assert err.splitlines() == ["vibroimpact: terminated (SIGTERM)"], err
     assert not (tmp_path / "sweep.nc").exists()
     assert not [p for p in tmp_path.rglob("*") if ".tmp" in p.name]
+
+
+class _SignalsInItsDel:
+    """Sends ``signum`` to this process from its ``__del__`` and waits there for the handler.
+
+    The handler then raises inside ``__del__``, where Python cannot propagate an exception
+    (it prints "Exception ignored in ..."): what happened in CI when a SIGTERM landed in an
+    import's module-lock weakref callback, and the run went on, wrote its file and exited 0.
+    """
+
+    def __init__(self, signum: int) -> None:
+        self.signum = signum
+
+    def __del__(self) -> None:
+        os.kill(os.getpid(), self.signum)
+        for _ in range(100):
+            time.sleep(0.001)
+
+
+def _wait_for_signal(seconds: float = 5.0) -> None:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        time.sleep(0.005)
+
+
+@pytest.mark.parametrize(
+    ("signum", "raised"),
+    [(signal.SIGTERM, cli_main.Terminated), (signal.SIGINT, KeyboardInterrupt)],
+    ids=["sigterm", "sigint"],
+)
+def test_a_signal_lost_in_a_callback_is_raised_again(signum, raised, capfd):
+    """A handler's exception swallowed in a ``__del__`` is raised again in the main code, within
+    the 5 s the test waits (it is re-sent after ~5 ms), and Python prints nothing about it."""
+    with pytest.raises(raised), cli_main._sigterm_raises():
+        obj = _SignalsInItsDel(signum)
+        del obj
+        _wait_for_signal()
+    err = capfd.readouterr().err
+    assert "Exception ignored" not in err, err
+
+
+def test_a_lost_sigterm_ends_the_command_line_before_it_writes(tmp_path, monkeypatch, capsys):
+    """The whole path through :func:`main`: a SIGTERM lost in a ``__del__`` during a command,
+    which then runs on for up to 5 s and writes a file: exit 143, one line, no file."""
+    out = tmp_path / "out.txt"
+
+    def run(args):
+        obj = _SignalsInItsDel(signal.SIGTERM)
+        del obj
+        _wait_for_signal()
+        with files.atomic_path(out) as tmp:
+            tmp.write_text("written")
+        return 0
+
+    cmd = Command("lose-a-signal", "test", lambda p: None, run)
+    monkeypatch.setattr(cli_main, "COMMANDS", (cmd,))
+    assert cli_main.main(["lose-a-signal"]) == cli_main.EXIT_SIGTERM
+    assert capsys.readouterr().err.splitlines() == ["vibroimpact: terminated (SIGTERM)"]
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_interrupt_during_a_write_waits_for_it(tmp_path, capfd, monkeypatch):

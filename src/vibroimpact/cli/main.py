@@ -79,6 +79,14 @@ def _sigterm_raises() -> Iterator[None]:
 
     A later SIGTERM is ignored while the first one is being cleaned up. Processes forked
     meanwhile inherit the handler; there it restores the default action (they die as before).
+
+    A signal handler's exception can land where Python cannot propagate it: in a weakref
+    callback (an import's module lock has one), a ``__del__`` or a garbage-collector callback,
+    where Python prints "Exception ignored in ..." and goes on as if no signal came (the run
+    then finished and wrote its output, exit 0). While the body runs, such a lost
+    :class:`KeyboardInterrupt` (a :class:`Terminated` or Ctrl-C's) is not printed: its signal
+    is sent again a few milliseconds later, from a short-lived thread, so that it lands
+    outside the callback (see :func:`_redeliver_lost`).
     """
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -95,11 +103,52 @@ def _sigterm_raises() -> Iterator[None]:
             state["raised"] = True
             raise Terminated(signum)
 
+    def lost(signum: int) -> None:
+        if signum == signal.SIGTERM:
+            state["raised"] = False  # the first one never arrived: let the next one raise
+
     previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        with _redeliver_lost(pid, lost):
+            yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+#: Delay before a lost signal is sent again (s): long enough to be out of the callback.
+REDELIVER_AFTER = 0.005
+
+
+@contextlib.contextmanager
+def _redeliver_lost(pid: int, lost: Any) -> Iterator[None]:
+    """While the body runs, a :class:`KeyboardInterrupt` Python could not raise is raised again.
+
+    Python reports an exception it cannot propagate (one raised in a weakref callback, a
+    ``__del__``, ...) to :data:`sys.unraisablehook`. For a :class:`Terminated` or a
+    :class:`KeyboardInterrupt` (what the SIGTERM and SIGINT handlers raise) this hook calls
+    ``lost(signum)`` and sends the signal to this process again after
+    :data:`REDELIVER_AFTER` seconds, from a daemon thread: the handler then runs in the main
+    thread at its next bytecode, almost surely outside the callback (and, if not, is lost and
+    sent again). Any other unraisable exception goes to the hook that was in place.
+    """
+    previous = sys.unraisablehook
+
+    def hook(unraisable: Any) -> None:
+        exc = unraisable.exc_value
+        if not isinstance(exc, KeyboardInterrupt) or os.getpid() != pid:
+            previous(unraisable)
+            return
+        signum = exc.args[0] if isinstance(exc, Terminated) and exc.args else signal.SIGINT
+        lost(signum)
+        timer = threading.Timer(REDELIVER_AFTER, os.kill, (pid, signum))
+        timer.daemon = True
+        timer.start()
+
+    sys.unraisablehook = hook
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        sys.unraisablehook = previous
 
 
 def _os_error_message(exc: OSError) -> str:
