@@ -181,7 +181,13 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with _gc_relaxed(), _quick_flags(), _one_copy_memo(), _no_helper_machine_code(kernels):
+            with (
+                _gc_relaxed(),
+                _quick_flags(),
+                _one_copy_memo(),
+                _quick_ssa(),
+                _no_helper_machine_code(kernels),
+            ):
                 try:
                     _compile_helpers(kernels, workers())
                 except Exception:  # the split only saves time: numba compiles what is missing
@@ -302,7 +308,13 @@ def first_compile(*modules: Any):
     :func:`_no_helper_machine_code` together (the general engine's first compile uses it:
     ``general.simulate_general``).
     """
-    with _gc_relaxed(), _quick_flags(), _one_copy_memo(), _no_helper_machine_code(*modules):
+    with (
+        _gc_relaxed(),
+        _quick_flags(),
+        _one_copy_memo(),
+        _quick_ssa(),
+        _no_helper_machine_code(*modules),
+    ):
         yield
 
 
@@ -386,6 +398,123 @@ def _one_copy_memo():
         yield
     finally:
         cls.inline_ir = own
+
+
+#: The SHA-256 of the sources (dedented, concatenated) of numba's SSA reconstruction that
+#: :func:`_quick_ssa` relies on: ``ssa._run_ssa``, ``_run_block_rewrite``, ``_fresh_vars``,
+#: ``_fix_ssa_vars``, ``_FreshVarHandler``, ``_FixSSAVars``, ``_CacheListVars`` (numba 0.68).
+#: Under another numba whose code differs, numba's own is left in place.
+SSA_SOURCE_SHA256 = "dfc9441bd736bf13bf71a103b644d8b1158b577635e1941d8a105682b09ea9bf"
+_ssa_known: list = []  # whether numba's SSA code is the hashed one, once per process
+
+
+def _ssa_source_known() -> bool:
+    if _ssa_known:
+        return _ssa_known[0]
+    import hashlib
+    import inspect
+    import textwrap
+
+    from numba.core import ssa
+
+    try:
+        source = "".join(
+            textwrap.dedent(inspect.getsource(o))
+            for o in (
+                ssa._run_ssa,
+                ssa._run_block_rewrite,
+                ssa._fresh_vars,
+                ssa._fix_ssa_vars,
+                ssa._FreshVarHandler,
+                ssa._FixSSAVars,
+                ssa._CacheListVars,
+            )
+        )
+    except (OSError, TypeError, AttributeError):  # no source, or another numba's module
+        source = ""
+    _ssa_known.append(hashlib.sha256(source.encode()).hexdigest() == SSA_SOURCE_SHA256)
+    return _ssa_known[0]
+
+
+def _mentioned(block: Any) -> set:
+    """The names of the variables ``block``'s statements assign or use (as numba's SSA reads them).
+
+    An assignment's target, the variables of its value, every variable of another statement.
+    """
+    from numba.core import ir
+
+    names = set()
+    for stmt in block.body:
+        if isinstance(stmt, ir.Assign):
+            names.add(stmt.target.name)
+            value = stmt.value
+            if isinstance(value, ir.Var):
+                names.add(value.name)
+            elif isinstance(value, ir.Inst):
+                names.update(v.name for v in value.list_vars())
+        else:
+            names.update(v.name for v in stmt.list_vars())
+    return names
+
+
+@contextlib.contextmanager
+def _quick_ssa():
+    """Inside the block, numba's SSA reconstruction rewrites only the blocks that name a variable.
+
+    numba makes a function's IR single-assignment one variable at a time (``ssa._run_ssa``):
+    for each variable assigned more than once it rewrites every block twice, once to give each
+    assignment a fresh name (``_fresh_vars``) and once to point each use at its reaching
+    definition, with phi nodes where needed (``_fix_ssa_vars``): the variables times all the
+    statements (1.4 million handler calls in a first compile). Both handlers return a statement
+    that neither assigns nor uses the variable unchanged and record nothing for it, and where a
+    phi goes is decided from the definitions and the control flow alone, so here a block that
+    does not name the variable is copied as it is (a new block with the same statements, as
+    numba's rewrite builds it) and only the others go through numba's own rewrite, in numba's
+    order. Which blocks name a variable is taken once per function, before the first variable:
+    the rewrite of one variable renames only that variable's assignments and uses and adds phi
+    nodes of it alone, so another variable's blocks stay the same. The IR is the same, to the
+    statement and the variable name (every library's optimised LLVM module of a first compile
+    compared, tests/unit/test_precompile_ssa.py); numba's own functions again after the block.
+    """
+    if not _ssa_source_known():
+        yield
+        return
+    from numba.core import ir, ssa
+
+    own_run, own_rewrite = ssa.__dict__["_run_ssa"], ssa.__dict__["_run_block_rewrite"]
+    mentions: list = []  # per _run_ssa call in progress: the names each block's statements use
+
+    def _run_block_rewrite(blocks, states, handler):
+        names = mentions[-1] if mentions else None
+        varname = states.get("varname")
+        if names is None or varname is None:
+            return own_rewrite(blocks, states, handler)
+        newblocks = {}
+        todo = {}
+        for label, blk in blocks.items():
+            if varname in names.get(label, ()):
+                todo[label] = blk
+                newblocks[label] = None  # its place in the order
+            else:
+                copy = ir.Block(scope=blk.scope, loc=blk.loc)
+                copy.body = list(blk.body)
+                newblocks[label] = copy
+        if todo:
+            newblocks.update(own_rewrite(todo, states, handler))
+        return newblocks
+
+    def _run_ssa(blocks):
+        mentions.append({label: _mentioned(b) for label, b in blocks.items()} if blocks else None)
+        try:
+            return own_run(blocks)
+        finally:
+            mentions.pop()
+
+    ssa._run_ssa, ssa._run_block_rewrite = _run_ssa, _run_block_rewrite
+    try:
+        yield
+    finally:
+        ssa._run_ssa, ssa._run_block_rewrite = own_run, own_rewrite
 
 
 #: The SHA-256 of numba's ``CPUCodeLibrary.finalize`` source (dedented) that the helpers'
@@ -793,6 +922,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
         _gc_relaxed(),
         _quick_flags(),
         _one_copy_memo(),
+        _quick_ssa(),
         _no_helper_machine_code(kernels),
         _opt_level(opt_levels()[0]),
     ):
