@@ -147,3 +147,79 @@ def test_a_compiled_function_under_the_block_computes_the_same():
     outside.compile("(float64, int64)")
     for x, n in [(0.3, 7), (2.5, 2), (12.0, 5), (-1.0, 9), (4.0, 0)]:
         assert inside(x, n) == outside(x, n) == toy_many_defs(x, n)
+
+
+# --- the IR's post-processing: lifetimes left to be asked for (precompile._lazy_lifetimes) -------
+
+
+def test_the_installed_numbas_postprocessing_is_known_or_said():
+    """With numba 0.68 installed, a mistyped constant fails here; another numba's stands aside."""
+    import numba
+
+    pc._postproc_known.clear()
+    if numba.__version__.startswith("0.68."):
+        assert pc._postproc_source_known()
+    else:
+        pytest.skip(f"numba {numba.__version__}: the block stands aside if its code differs")
+
+
+def test_another_numbas_postprocessing_is_left_as_numba_has_it(monkeypatch):
+    """Fails with the guard removed (the block's ``run`` is then on the class)."""
+    from numba.core import postproc
+
+    monkeypatch.setattr(pc, "POSTPROC_SOURCE_SHA256", "0" * 64)
+    monkeypatch.setattr(pc, "_postproc_known", [])
+    own = postproc.PostProcessor.__dict__["run"]
+    with pc._lazy_lifetimes():
+        assert postproc.PostProcessor.__dict__["run"] is own
+    assert postproc.PostProcessor.__dict__["run"] is own
+
+
+def test_the_post_processed_ir_is_numbas_and_no_lifetime_is_read():
+    """numba's front end inside the block gives the IR it gives outside (its dump), and
+    compiling the toy there computes no lifetime (:data:`.precompile.lazy_lifetimes_read`),
+    with numba's results; numba's ``run`` again after the block.
+
+    Fails if the block's ``run`` leaves out the control flow's canonical form where it
+    matters, and if a pass of this compile read the lifetimes after all (the count).
+    """
+    import numba
+    from numba.core import compiler, postproc
+
+    if not pc._postproc_source_known():
+        pytest.skip("another numba's post-processing: the block stands aside")
+    own = postproc.PostProcessor.__dict__["run"]
+    expected = _dump(compiler.run_frontend(toy_many_defs))
+    read = pc.lazy_lifetimes_read[0]
+    inside = numba.njit(toy_many_defs)
+    with pc._lazy_lifetimes():
+        assert postproc.PostProcessor.__dict__["run"] is not own
+        got = _dump(compiler.run_frontend(toy_many_defs))
+        inside.compile("(float64, int64)")
+    assert postproc.PostProcessor.__dict__["run"] is own
+    assert got == expected
+    assert pc.lazy_lifetimes_read[0] == read
+    for x, n in [(0.3, 7), (2.5, 2), (12.0, 5), (-1.0, 9)]:
+        assert inside(x, n) == toy_many_defs(x, n)
+
+
+def test_dels_and_generators_are_post_processed_by_numba():
+    """A post-processing that emits ``del`` statements, or of a generator, is numba's own:
+    the same dump and the block's entry variables filled. Fails without the block's guard
+    (``emit_dels`` ignored: no ``del`` in the IR, no entry variables)."""
+    from numba.core import compiler
+
+    if not pc._postproc_source_known():
+        pytest.skip("another numba's post-processing: the block stands aside")
+
+    def gen(n):
+        for i in range(n):
+            yield i * 2
+
+    for func, dels in ((toy_many_defs, True), (gen, False)):
+        expected = compiler.run_frontend(func, emit_dels=dels)
+        with pc._lazy_lifetimes():
+            got = compiler.run_frontend(func, emit_dels=dels)
+        assert _dump(got) == _dump(expected)
+        assert len(got.block_entry_vars) == len(expected.block_entry_vars) > 0
+        assert ("del " in _dump(got)) == dels

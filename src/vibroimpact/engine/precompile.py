@@ -186,6 +186,7 @@ def install(kernels: Any) -> None:
                 _quick_flags(),
                 _one_copy_memo(),
                 _quick_ssa(),
+                _lazy_lifetimes(),
                 _no_helper_machine_code(kernels),
             ):
                 try:
@@ -304,8 +305,9 @@ def _helper_names(*modules: Any) -> frozenset:
 def first_compile(*modules: Any):
     """The first compile of kernels in ``modules``: no full collections, no helper machine code.
 
-    :func:`_gc_relaxed`, :func:`_quick_flags`, :func:`_one_copy_memo` and
-    :func:`_no_helper_machine_code` together (the general engine's first compile uses it:
+    :func:`_gc_relaxed`, :func:`_quick_flags`, :func:`_one_copy_memo`, :func:`_quick_ssa`,
+    :func:`_lazy_lifetimes` and :func:`_no_helper_machine_code` together (the general engine's
+    first compile uses it:
     ``general.simulate_general``).
     """
     with (
@@ -313,6 +315,7 @@ def first_compile(*modules: Any):
         _quick_flags(),
         _one_copy_memo(),
         _quick_ssa(),
+        _lazy_lifetimes(),
         _no_helper_machine_code(*modules),
     ):
         yield
@@ -515,6 +518,82 @@ def _quick_ssa():
         yield
     finally:
         ssa._run_ssa, ssa._run_block_rewrite = own_run, own_rewrite
+
+
+#: The SHA-256 of numba's ``PostProcessor.run`` and ``VariableLifetime`` sources (dedented,
+#: concatenated) that :func:`_lazy_lifetimes` relies on (numba 0.68). Under another numba whose
+#: code differs, numba's own is left in place.
+POSTPROC_SOURCE_SHA256 = "99233de876aa1f6ac40fdad6c9467f29e67c9b9f50425479ea6b142bd553ec51"
+_postproc_known: list = []
+
+
+def _postproc_source_known() -> bool:
+    if _postproc_known:
+        return _postproc_known[0]
+    import hashlib
+    import inspect
+    import textwrap
+
+    from numba.core import postproc
+
+    try:
+        source = textwrap.dedent(inspect.getsource(postproc.PostProcessor.run)) + textwrap.dedent(
+            inspect.getsource(postproc.VariableLifetime)
+        )
+    except (OSError, TypeError, AttributeError):
+        source = ""
+    _postproc_known.append(hashlib.sha256(source.encode()).hexdigest() == POSTPROC_SOURCE_SHA256)
+    return _postproc_known[0]
+
+
+#: How many times a :func:`_lazy_lifetimes` lifetime was computed after all (its readers: numba's
+#: ``literal_unroll``, loop and with lifting; the kernels use none of them), for the tests.
+lazy_lifetimes_read = [0]
+
+
+@contextlib.contextmanager
+def _lazy_lifetimes():
+    """Inside the block, numba's IR post-processing leaves the variables' lifetimes to be asked for.
+
+    numba post-processes a function's IR after most of its passes (``PostProcessor.run``, 1,505
+    times in a first compile): it canonicalises the control flow, then computes the uses and
+    definitions, the live and dead variables of every block and from them the variables live
+    on entry to each block (``func_ir.block_entry_vars``), ~6.5 s CPU of a ~55 s serial first
+    compile (timed per call, load ~4). Only numba's object-mode lowering and generators read the
+    entry variables, and the lifetimes (``func_ir.variable_lifetime``, computed on demand by its
+    own properties: numba itself sets it so after some passes) only ``literal_unroll``, loop
+    and with lifting and ``del`` insertion. Here a function that is not a generator, post-processed
+    without ``del`` statements, gets the canonical control flow and a lifetime computed when
+    first read (:data:`lazy_lifetimes_read` counts those), and no entry variables; anything
+    else is post-processed by numba's own method. The IR is the same (every library's optimised
+    LLVM module of a first compile compared, tests/unit/test_precompile_ssa.py).
+    """
+    if not _postproc_source_known():
+        yield
+        return
+    from numba.core import postproc, transforms
+
+    cls = postproc.PostProcessor
+    own = cls.__dict__["run"]
+
+    class _Lifetime(postproc.VariableLifetime):
+        def __getattribute__(self, name):
+            if name in ("cfg", "usedefs", "livemap", "deadmaps") and name not in vars(self):
+                lazy_lifetimes_read[0] += 1
+            return super().__getattribute__(name)
+
+    def run(self, emit_dels: bool = False, extend_lifetimes: bool = False):
+        if emit_dels or self.func_ir.is_generator:
+            return own(self, emit_dels, extend_lifetimes)
+        self.func_ir.blocks = transforms.canonicalize_cfg(self.func_ir.blocks)
+        self.func_ir.variable_lifetime = _Lifetime(self.func_ir.blocks)
+        self.func_ir.generator_info = None
+
+    cls.run = run
+    try:
+        yield
+    finally:
+        cls.run = own
 
 
 #: The SHA-256 of numba's ``CPUCodeLibrary.finalize`` source (dedented) that the helpers'
@@ -923,6 +1002,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
         _quick_flags(),
         _one_copy_memo(),
         _quick_ssa(),
+        _lazy_lifetimes(),
         _no_helper_machine_code(kernels),
         _opt_level(opt_levels()[0]),
     ):
