@@ -565,8 +565,13 @@ def _lazy_lifetimes():
     and with lifting and ``del`` insertion. Here a function that is not a generator, post-processed
     without ``del`` statements, gets the canonical control flow and a lifetime computed when
     first read (:data:`lazy_lifetimes_read` counts those), and no entry variables; anything
-    else is post-processed by numba's own method. The IR is the same (every library's optimised
-    LLVM module of a first compile compared, tests/unit/test_precompile_ssa.py).
+    else is post-processed by numba's own method. The built-in kernels' IR is the same (every
+    library's optimised LLVM module of a first compile compared); in the general engine's
+    ``impact`` two independent copies into phi variables (``$phi1098.3 = evn`` and
+    ``$phi1098.4 = pc``) come in the other order: numba orders them by its IR objects'
+    addresses (the old blocks numba kept alive through ``block_entry_vars`` moved them; keeping
+    them alive here too gave a third order), which changes no value
+    (tests/unit/test_precompile_ssa.py).
     """
     if not _postproc_source_known():
         yield
