@@ -69,6 +69,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import os
 import platform
 import resource
@@ -211,6 +212,22 @@ def main() -> None:
             f"share {1e3 * eff['parent_cpu_s']:.0f} ms): {100 * eff['cpu_efficiency']:.1f} %; "
             f"the CPU ratio by round {', '.join(f'{100 * r:.1f}' for r in eff['cpu_runs'])} % "
             f"(median {100 * eff['cpu_efficiency_median']:.1f} %)"
+        )
+        q = eff["chunk_ratio_quartiles"]
+        print(
+            f"\nthe points' own CPU: single-process {eff['serial_cpu_s']:.3f} s, inside the "
+            f"workers {eff['worker_point_cpu_s']:.3f} s (the same points, each chunk's CPU as its "
+            f"worker measured it): {100 * eff['kernel_ratio']:.1f} % (by round "
+            f"{', '.join(f'{100 * r:.1f}' for r in eff['kernel_runs'])} %, median "
+            f"{100 * eff['kernel_ratio_median']:.1f} %; per chunk, quartiles "
+            f"{', '.join(f'{100 * x:.1f}' for x in q)} %): the machine's part, the points running "
+            f"slower with {eff['workers']} computing; outside the points: the workers' "
+            f"{1e3 * eff['workers_outside_cpu_s']:.0f} ms (after the fork, pipes, exit; by round "
+            f"{', '.join(f'{1e3 * x:.0f}' for x in eff['workers_outside_runs'])}), the parent's "
+            f"{1e3 * eff['parent_cpu_s']:.0f} ms (forks, checks, pickling, dataset; by round "
+            f"{', '.join(f'{1e3 * x:.0f}' for x in eff['parent_cpu_runs'])}): the software's "
+            f"part, a CPU ratio of {100 * eff['software_bound']:.1f} % if the points took their "
+            f"single-process CPU"
         )
         hw = eff["ceiling"]
         if hw is not None:
@@ -382,9 +399,9 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
     load_before = load_average()
     runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
-    ceilings, parent_cpus = [], []
+    ceilings, parent_cpus, worker_point_cpus, chunk_ratios = [], [], [], []
     for r in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
-        times = []
+        times, cpus, chunks = [], [], []
         serial_cpu = 0.0
         # the order alternates (serial first in even rounds): a drift of the machine's speed
         # during a round then favours each side in half the rounds
@@ -392,7 +409,8 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
             if part == "sweep":
                 c, own = cpu_all(), time.process_time()
                 a = time.perf_counter()
-                vi.sweep(model, param, chosen, workers=workers, **kw)
+                with worker_chunks(chunks):
+                    vi.sweep(model, param, chosen, workers=workers, **kw)
                 wall = time.perf_counter() - a
                 join_workers()  # the workers' exits: in the CPU, not in the wall (see above)
                 parallel_cpus.append(cpu_all() - c)
@@ -402,7 +420,12 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
                 a, c = time.perf_counter(), time.process_time()
                 compute_point(i, m, settings, DEFAULT_OPTIONS)
                 times.append(time.perf_counter() - a)
-                serial_cpu += time.process_time() - c
+                cpus.append(time.process_time() - c)
+                serial_cpu += cpus[-1]
+        # the points' CPU inside the workers (each chunk's, as its worker measured it) against
+        # the same points' CPU in the serial pass
+        worker_point_cpus.append(sum(sec for _, sec in chunks))
+        chunk_ratios += [sum(cpus[i] for i in idx) / sec for idx, sec in chunks if sec > 0]
         serial_sums.append(sum(times))
         serial_cpus.append(serial_cpu)
         walls.append(wall)
@@ -413,6 +436,12 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
             ceilings.append(pair)
     k = runs.index(statistics.median_low(runs))
     cpu_runs = [a / b for a, b in zip(serial_cpus, parallel_cpus, strict=True)]
+    kernel_runs = [a / b for a, b in zip(serial_cpus, worker_point_cpus, strict=True)]
+    # the sweep's CPU outside its points: the workers' (start after the fork, pipes, exit) and
+    # the parent's (forks, checks, pickling, dataset)
+    outside = [
+        p - w - o for p, w, o in zip(parallel_cpus, worker_point_cpus, parent_cpus, strict=True)
+    ]
     # reported apart: a sweep of one point per worker (pool start, the first point of each
     # worker) less its longest point, and the parent's checks of every point before any runs
     a = time.perf_counter()
@@ -461,12 +490,50 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         cpu_efficiency=serial_cpus[k] / parallel_cpus[k],
         cpu_runs=cpu_runs,
         cpu_efficiency_median=statistics.median(cpu_runs),
+        worker_point_cpu_s=worker_point_cpus[k],
+        kernel_ratio=kernel_runs[k],
+        kernel_runs=kernel_runs,
+        kernel_ratio_median=statistics.median(kernel_runs),
+        chunk_ratio_quartiles=(
+            [float(q) for q in np.percentile(chunk_ratios, [25, 50, 75])] if chunk_ratios else []
+        ),
+        workers_outside_cpu_s=outside[k],
+        workers_outside_runs=outside,
+        parent_cpu_runs=parent_cpus,
+        software_bound=serial_cpus[k] / (serial_cpus[k] + outside[k] + parent_cpus[k]),
         target=0.90,
         load_before=load_before,
         load_between=load_before,
         load_after=load_average(),
         cores=os.cpu_count(),
     )
+
+
+@contextlib.contextmanager
+def worker_chunks(into: list):
+    """While the body runs a pooled sweep, note each chunk's points and its worker's CPU.
+
+    A worker sends each chunk's results with the CPU seconds its points took
+    (``backends._worker_main``: ``time.process_time`` around the chunk's ``compute_point``
+    calls, in the worker); the parent's reads of these messages are wrapped here, in this
+    process only (a worker forked meanwhile inherits the wrapper and passes its reads
+    through): ``into`` gets ``(indices, seconds)`` per chunk. Nothing sent changes.
+    """
+    from vibroimpact.sweep import backends
+
+    parent, recv = os.getpid(), backends._recv
+
+    def noted(conn):
+        msg = recv(conn)
+        if os.getpid() == parent and isinstance(msg, tuple) and msg and msg[0] == "ok":
+            into.append(([res["index"] for res in msg[1]], msg[2]))
+        return msg
+
+    backends._recv = noted
+    try:
+        yield
+    finally:
+        backends._recv = recv
 
 
 def after_last_result(model, param, values, workers, settings, rounds: int = 3) -> tuple:
