@@ -213,6 +213,19 @@ def main() -> None:
             f"the CPU ratio by round {', '.join(f'{100 * r:.1f}' for r in eff['cpu_runs'])} % "
             f"(median {100 * eff['cpu_efficiency_median']:.1f} %)"
         )
+        fs, fw, qr = eff["foreign_serial"], eff["foreign_sweep"], eff["quiet"]
+        print(
+            "\nother processes' CPU during each round's serial pass / sweep [cores]: "
+            + ", ".join(f"{a:.2f} / {b:.2f}" for a, b in zip(fs, fw, strict=True))
+            + (
+                f"; the {len(qr['rounds'])} quiet rounds (< {QUIET_CORES} cores both): "
+                f"efficiency {100 * qr['efficiency']:.1f} %, CPU ratio "
+                f"{100 * qr['cpu_ratio']:.1f} %, the points' own CPU "
+                f"{100 * qr['kernel_ratio']:.1f} %"
+                if qr["rounds"]
+                else "; no round was quiet"
+            )
+        )
         q = eff["chunk_ratio_quartiles"]
         print(
             f"\nthe points' own CPU: single-process {eff['serial_cpu_s']:.3f} s, inside the "
@@ -400,12 +413,14 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     load_before = load_average()
     runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
     ceilings, parent_cpus, worker_point_cpus, chunk_ratios = [], [], [], []
+    foreign = {"serial": [], "sweep": []}  # other processes' CPU during each pass [cores]
     for r in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
         times, cpus, chunks = [], [], []
         serial_cpu = 0.0
         # the order alternates (serial first in even rounds): a drift of the machine's speed
         # during a round then favours each side in half the rounds
         for part in ("serial", "sweep") if r % 2 == 0 else ("sweep", "serial"):
+            others = Others()
             if part == "sweep":
                 c, own = cpu_all(), time.process_time()
                 a = time.perf_counter()
@@ -415,6 +430,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
                 join_workers()  # the workers' exits: in the CPU, not in the wall (see above)
                 parallel_cpus.append(cpu_all() - c)
                 parent_cpus.append(time.process_time() - own)
+                foreign["sweep"].append(others.cores())
                 continue
             for i, m in enumerate(models):
                 a, c = time.perf_counter(), time.process_time()
@@ -422,6 +438,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
                 times.append(time.perf_counter() - a)
                 cpus.append(time.process_time() - c)
                 serial_cpu += cpus[-1]
+            foreign["serial"].append(others.cores())
         # the points' CPU inside the workers (each chunk's, as its worker measured it) against
         # the same points' CPU in the serial pass
         worker_point_cpus.append(sum(sec for _, sec in chunks))
@@ -506,6 +523,9 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         load_between=load_before,
         load_after=load_average(),
         cores=os.cpu_count(),
+        foreign_serial=foreign["serial"],
+        foreign_sweep=foreign["sweep"],
+        quiet=quiet_rounds(runs, cpu_runs, kernel_runs, foreign),
     )
 
 
@@ -534,6 +554,63 @@ def worker_chunks(into: list):
         yield
     finally:
         backends._recv = recv
+
+
+class Others:
+    """The CPU that other processes take from the machine, from now to :meth:`cores`.
+
+    Linux only (``/proc/stat``): the machine's busy time less this process's and its joined
+    children's CPU (the pool's workers, once joined), over the wall time, in cores (0: the
+    machine was ours; 1: another process kept one core busy). NaN elsewhere.
+    """
+
+    def __init__(self) -> None:
+        self.busy, self.ours, self.t = _busy(), cpu_all(), time.perf_counter()
+
+    def cores(self) -> float:
+        """Other processes' CPU seconds per second since this was made."""
+        busy, ours, t = _busy(), cpu_all(), time.perf_counter()
+        return (busy - self.busy - (ours - self.ours)) / max(t - self.t, 1e-9)
+
+
+def _busy() -> float:
+    """The machine's busy CPU seconds since boot (all cores; NaN without /proc/stat)."""
+    try:
+        with open("/proc/stat", encoding="ascii") as fh:
+            fields = [int(x) for x in fh.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return float("nan")
+    return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
+
+
+#: A round counts as quiet when other processes took less than this many cores during both
+#: its serial pass and its sweep (:func:`quiet_rounds`).
+QUIET_CORES = 0.1
+
+
+def quiet_rounds(runs, cpu_runs, kernel_runs, foreign) -> dict:
+    """The medians of the rounds in which other processes took < :data:`QUIET_CORES` cores.
+
+    On a shared machine the median of all rounds mixes rounds in which another process ran
+    beside the sweep (it takes cores from the parallel sweep more than from the serial pass)
+    with rounds on a quiet machine: these are the rounds of the second kind (an empty list
+    where none was quiet).
+    """
+    import statistics
+
+    keep = [
+        i
+        for i, (a, b) in enumerate(zip(foreign["serial"], foreign["sweep"], strict=True))
+        if max(a, b) < QUIET_CORES
+    ]
+    if not keep:
+        return dict(rounds=[])
+    return dict(
+        rounds=keep,
+        efficiency=statistics.median(runs[i] for i in keep),
+        cpu_ratio=statistics.median(cpu_runs[i] for i in keep),
+        kernel_ratio=statistics.median(kernel_runs[i] for i in keep),
+    )
 
 
 def after_last_result(model, param, values, workers, settings, rounds: int = 3) -> tuple:
