@@ -62,6 +62,18 @@ kernels first, compute every other point of the sample, one alone and both at on
 point than one; the CPU per point alone over at once is the CPU ratio a sweep on two processes
 can reach on this machine at that load (printed with the load and the page faults per point).
 
+The machine in short blocks, after the bound (:func:`machine_blocks`): ``--workers`` forked
+processes kept for the whole measurement compute the same 10 points, one alone and all at once,
+in 40 interleaved pairs of blocks ~0.1 s apart: the CPU per point alone over at once, where the
+host's drift over seconds (tens of percent on this VM) mostly cancels.
+
+Beside the efficiency: the points' own CPU inside the workers (each chunk's CPU, as its worker
+sends it with the results) against the same points' CPU in the serial pass (the machine's part:
+the points running slower when the cores all compute), the sweep's CPU outside the points (the
+workers' and the parent's: the software's part), and the others' CPU during each pass (cores,
+from ``/proc/stat``: the load average says little about a 1-s pass), with the medians of the
+quiet rounds.
+
 Prints a markdown table header and one row, then the efficiency line.
 """
 
@@ -252,6 +264,24 @@ def main() -> None:
                 f"{100 * hw['cpu']:.1f} %: {', '.join(f'{100 * r:.1f}' for r in hw['cpu_runs'])}"
                 f" %); the parallel efficiency against this ceiling: "
                 f"{100 * eff['against_ceiling']:.1f} %"
+            )
+        bl = eff["blocks"]
+        if bl is not None:
+            quiet = (
+                f"; the {bl['quiet_pairs']} quiet pairs (< {QUIET_CORES} cores): "
+                f"{100 * bl['quiet_cpu']:.1f} %"
+                if bl["quiet_pairs"]
+                else "; no pair was quiet"
+            )
+            print(
+                f"\nthe machine in short blocks: {eff['workers']} forked processes (kept, warm) "
+                f"computing the same {bl['points']} points at once spend "
+                f"{100 * bl['cpu']:.1f} % of the CPU per point of one alone (median of "
+                f"{bl['pairs']} interleaved pairs of blocks, quartiles "
+                f"{', '.join(f'{100 * q:.1f}' for q in bl['cpu_quartiles'])} %; wall "
+                f"{100 * bl['wall']:.1f} %; others' CPU {bl['foreign']:.2f} cores, median{quiet})"
+                f": the points' own CPU a sweep can keep on this machine (the sweep's: "
+                f"{100 * eff['kernel_ratio_median']:.1f} %)"
             )
         mb = eff["machine"]
         if mb is not None:
@@ -472,6 +502,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     bound = None
     if preset is not None and workers > 1:
         bound = machine_bound(preset, param, chosen[::2], settings, workers, repeat)
+    blocks = machine_blocks(models, settings, workers) if workers > 1 else None
     hw = None
     if ceilings:
         walls_ratio = [c["alone_wall_s"] / c["together_wall_s"] for c in ceilings]
@@ -491,6 +522,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         repeat=len(runs),
         ceiling=hw,
         machine=bound,
+        blocks=blocks,
         against_ceiling=None if hw is None else runs[k] / hw["wall"],
         runs=runs,
         serial_sum_s=serial_sums[k],
@@ -567,10 +599,14 @@ class Others:
     def __init__(self) -> None:
         self.busy, self.ours, self.t = _busy(), cpu_all(), time.perf_counter()
 
-    def cores(self) -> float:
-        """Other processes' CPU seconds per second since this was made."""
+    def cores(self, unjoined: float = 0.0) -> float:
+        """Other processes' CPU seconds per second since this was made.
+
+        ``unjoined``: the CPU seconds of this process's children not yet joined (they are
+        ours, but not yet in ``RUSAGE_CHILDREN``).
+        """
         busy, ours, t = _busy(), cpu_all(), time.perf_counter()
-        return (busy - self.busy - (ours - self.ours)) / max(t - self.t, 1e-9)
+        return (busy - self.busy - (ours - self.ours) - unjoined) / max(t - self.t, 1e-9)
 
 
 def _busy() -> float:
@@ -689,6 +725,103 @@ def ceiling(models, settings, workers: int) -> dict | None:
         alone_cpu_s=alone[1],
         together_wall_s=sum(w for w, _ in both) / len(both),
         together_cpu_s=sum(c for _, c in both) / len(both),
+    )
+
+
+#: Points per block of :func:`machine_blocks`, and the pairs of blocks it times.
+BLOCK_POINTS, BLOCK_PAIRS = 10, 40
+
+
+def machine_blocks(models, settings, workers: int, points=BLOCK_POINTS, pairs=BLOCK_PAIRS):
+    """The machine's part in short blocks: the same points, one process alone against all at once.
+
+    ``workers`` processes are forked from this one (the kernels loaded, as a pool's workers)
+    and kept for the whole measurement; each computes every block once first (its copy-on-write
+    faults, its memory), untimed. Then ``pairs`` pairs of blocks of ``points`` consecutive
+    points (~65 ms each on this machine): the block by one of them alone (the one alternating)
+    and by all of them at once, the order alternating too. Each block's CPU per point alone
+    over at once is a ratio of the same work ~0.1 s apart, so the host's drift (the speed of a
+    VM's vCPUs moves by tens of percent over seconds) mostly cancels, where the ceiling's and
+    the bound's passes of 100 points are seconds apart. Returns the median and quartiles of the
+    ratios (CPU and wall), the others' CPU during the blocks (:class:`Others`) and the median
+    of the quiet pairs (< :data:`QUIET_CORES` both); None where os.fork is missing.
+    """
+    import json
+    import statistics
+
+    if not hasattr(os, "fork") or len(models) < points:
+        return None
+    from vibroimpact.sweep import DEFAULT_OPTIONS
+    from vibroimpact.sweep.point import compute_point
+
+    kids = []
+    try:
+        for _ in range(workers):
+            to_kid, from_parent = os.pipe()
+            to_parent, from_kid = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: a block for each start it reads, its CPU and wall back
+                try:
+                    os.close(from_parent)
+                    os.close(to_parent)
+                    for _, order, answer in kids:  # the earlier children's ends: not ours
+                        order.close()
+                        answer.close()
+                    with os.fdopen(to_kid) as orders:
+                        for line in orders:
+                            start = int(line)
+                            a, c = time.perf_counter(), time.process_time()
+                            for i, m in enumerate(models[start : start + points]):
+                                compute_point(start + i, m, settings, DEFAULT_OPTIONS)
+                            out = json.dumps([time.process_time() - c, time.perf_counter() - a])
+                            os.write(from_kid, (out + "\n").encode())
+                finally:
+                    os._exit(0)
+            os.close(to_kid)
+            os.close(from_kid)
+            kids.append((pid, os.fdopen(from_parent, "w"), os.fdopen(to_parent)))
+
+        def block(which, start):
+            others = Others()
+            for _, order, _ in which:
+                order.write(f"{start}\n")
+                order.flush()
+            got = [json.loads(answer.readline()) for _, _, answer in which]
+            return got, others.cores(unjoined=sum(cpu for cpu, _ in got))
+
+        starts = list(range(0, len(models) - points + 1, points))
+        for start in starts:  # untimed: every block once in every process
+            block(kids, start)
+        cpu, wall, foreign = [], [], []
+        for r in range(pairs):
+            start = starts[r % len(starts)]
+            got = {}
+            for kind in ("alone", "together") if r % 2 == 0 else ("together", "alone"):
+                got[kind] = block([kids[r % workers]] if kind == "alone" else kids, start)
+            (alone,), f_alone = got["alone"]
+            together, f_together = got["together"]
+            cpu.append(alone[0] / statistics.mean(x[0] for x in together))
+            wall.append(alone[1] / statistics.mean(x[1] for x in together))
+            foreign.append(max(f_alone, f_together))
+    except (OSError, ValueError):
+        return None
+    finally:
+        for _, order, _ in kids:  # every child reads its end of file, then exits
+            with contextlib.suppress(OSError):
+                order.close()
+        for pid, _, answer in kids:
+            answer.close()
+            os.waitpid(pid, 0)
+    quiet = [c for c, f in zip(cpu, foreign, strict=True) if f < QUIET_CORES]
+    return dict(
+        points=points,
+        pairs=pairs,
+        cpu=statistics.median(cpu),
+        cpu_quartiles=[float(q) for q in np.percentile(cpu, [25, 75])],
+        wall=statistics.median(wall),
+        foreign=statistics.median(foreign),
+        quiet_pairs=len(quiet),
+        quiet_cpu=statistics.median(quiet) if quiet else None,
     )
 
 

@@ -6,7 +6,9 @@ wrapping the parent's reads (``worker_chunks``). These tests hold it to that for
 point of the sweep is noted once, each chunk's seconds are its worker's CPU (positive, and
 together within the workers' CPU), and the sweep's results are those of a sweep without the
 wrapper. A change of the message format (the seconds moved, the results renamed) fails here
-instead of printing a wrong split.
+instead of printing a wrong split. And its short blocks of the machine's part end: every
+forked process is told to stop and joined (a process that inherits another's pipe would keep
+it from seeing its end, and the benchmark would hang).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import importlib.util
 import multiprocessing
 import resource
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -77,3 +80,23 @@ def test_quiet_rounds_keep_the_rounds_without_other_processes(bench):
     assert quiet["kernel_ratio"] == pytest.approx(0.94)
     busy = {"serial": [0.5] * 4, "sweep": [0.5] * 4}
     assert bench.quiet_rounds(runs, cpu, kernel, busy) == {"rounds": []}
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGALRM"), reason="the hang is caught by SIGALRM")
+def test_the_short_blocks_end_and_give_ratios(bench):
+    model = vi.preset("paper-1dof")
+    models = [model.replace(omega_ratio=float(v)) for v in VALUES]
+
+    def hung(signum, frame):
+        raise TimeoutError("machine_blocks did not return: a child kept waiting for orders")
+
+    previous = signal.signal(signal.SIGALRM, hung)
+    signal.alarm(120)
+    try:
+        got = bench.machine_blocks(models, SETTINGS, 2, points=5, pairs=2)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert got["points"] == 5 and got["pairs"] == 2
+    assert 0 < got["cpu"] < 10 and 0 < got["wall"] < 10
+    assert len(got["cpu_quartiles"]) == 2
