@@ -280,8 +280,9 @@ def main() -> None:
                 f"{bl['pairs']} interleaved pairs of blocks, quartiles "
                 f"{', '.join(f'{100 * q:.1f}' for q in bl['cpu_quartiles'])} %; wall "
                 f"{100 * bl['wall']:.1f} %; others' CPU {bl['foreign']:.2f} cores, median{quiet})"
-                f": the points' own CPU a sweep can keep on this machine (the sweep's: "
-                f"{100 * eff['kernel_ratio_median']:.1f} %)"
+                f": what two computing at once cost each other within ~0.1 s (caches, memory, "
+                f"a shared core); the passes of ~1 s (the ceiling, the bound, the sweep's points "
+                f"{100 * eff['kernel_ratio_median']:.1f} %) see the host's slower changes too"
             )
         mb = eff["machine"]
         if mb is not None:
@@ -742,7 +743,10 @@ def machine_blocks(models, settings, workers: int, points=BLOCK_POINTS, pairs=BL
     and by all of them at once, the order alternating too. Each block's CPU per point alone
     over at once is a ratio of the same work ~0.1 s apart, so the host's drift (the speed of a
     VM's vCPUs moves by tens of percent over seconds) mostly cancels, where the ceiling's and
-    the bound's passes of 100 points are seconds apart. Returns the median and quartiles of the
+    the bound's passes of 100 points are seconds apart. It sees what acts within a block
+    (shared caches, memory bandwidth, a shared physical core), not what the host changes more
+    slowly when both vCPUs stay busy (at idle here: ~98 % in blocks against ~84-92 % in the
+    passes). Returns the median and quartiles of the
     ratios (CPU and wall), the others' CPU during the blocks (:class:`Others`) and the median
     of the quiet pairs (< :data:`QUIET_CORES` both); None where os.fork is missing.
     """
