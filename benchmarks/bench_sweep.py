@@ -62,6 +62,18 @@ kernels first, compute every other point of the sample, one alone and both at on
 point than one; the CPU per point alone over at once is the CPU ratio a sweep on two processes
 can reach on this machine at that load (printed with the load and the page faults per point).
 
+The machine in short blocks, after the bound (:func:`machine_blocks`): ``--workers`` forked
+processes kept for the whole measurement compute the same 10 points, one alone and all at once,
+in 40 interleaved pairs of blocks ~0.1 s apart: the CPU per point alone over at once, where the
+host's drift over seconds (tens of percent on this VM) mostly cancels.
+
+Beside the efficiency: the points' own CPU inside the workers (each chunk's CPU, as its worker
+sends it with the results) against the same points' CPU in the serial pass (the machine's part:
+the points running slower when the cores all compute), the sweep's CPU outside the points (the
+workers' and the parent's: the software's part), and the others' CPU during each pass (cores,
+from ``/proc/stat``: the load average says little about a 1-s pass), with the medians of the
+quiet rounds.
+
 Prints a markdown table header and one row, then the efficiency line.
 """
 
@@ -69,6 +81,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import contextlib
 import os
 import platform
 import resource
@@ -212,6 +225,35 @@ def main() -> None:
             f"the CPU ratio by round {', '.join(f'{100 * r:.1f}' for r in eff['cpu_runs'])} % "
             f"(median {100 * eff['cpu_efficiency_median']:.1f} %)"
         )
+        fs, fw, qr = eff["foreign_serial"], eff["foreign_sweep"], eff["quiet"]
+        print(
+            "\nother processes' CPU during each round's serial pass / sweep [cores]: "
+            + ", ".join(f"{a:.2f} / {b:.2f}" for a, b in zip(fs, fw, strict=True))
+            + (
+                f"; the {len(qr['rounds'])} quiet rounds (< {QUIET_CORES} cores both): "
+                f"efficiency {100 * qr['efficiency']:.1f} %, CPU ratio "
+                f"{100 * qr['cpu_ratio']:.1f} %, the points' own CPU "
+                f"{100 * qr['kernel_ratio']:.1f} %"
+                if qr["rounds"]
+                else "; no round was quiet"
+            )
+        )
+        q = eff["chunk_ratio_quartiles"]
+        print(
+            f"\nthe points' own CPU: single-process {eff['serial_cpu_s']:.3f} s, inside the "
+            f"workers {eff['worker_point_cpu_s']:.3f} s (the same points, each chunk's CPU as its "
+            f"worker measured it): {100 * eff['kernel_ratio']:.1f} % (by round "
+            f"{', '.join(f'{100 * r:.1f}' for r in eff['kernel_runs'])} %, median "
+            f"{100 * eff['kernel_ratio_median']:.1f} %; per chunk, quartiles "
+            f"{', '.join(f'{100 * x:.1f}' for x in q)} %): the machine's part, the points running "
+            f"slower with {eff['workers']} computing; outside the points: the workers' "
+            f"{1e3 * eff['workers_outside_cpu_s']:.0f} ms (after the fork, pipes, exit; by round "
+            f"{', '.join(f'{1e3 * x:.0f}' for x in eff['workers_outside_runs'])}), the parent's "
+            f"{1e3 * eff['parent_cpu_s']:.0f} ms (forks, checks, pickling, dataset; by round "
+            f"{', '.join(f'{1e3 * x:.0f}' for x in eff['parent_cpu_runs'])}): the software's "
+            f"part, a CPU ratio of {100 * eff['software_bound']:.1f} % if the points took their "
+            f"single-process CPU"
+        )
         hw = eff["ceiling"]
         if hw is not None:
             print(
@@ -222,6 +264,25 @@ def main() -> None:
                 f"{100 * hw['cpu']:.1f} %: {', '.join(f'{100 * r:.1f}' for r in hw['cpu_runs'])}"
                 f" %); the parallel efficiency against this ceiling: "
                 f"{100 * eff['against_ceiling']:.1f} %"
+            )
+        bl = eff["blocks"]
+        if bl is not None:
+            quiet = (
+                f"; the {bl['quiet_pairs']} quiet pairs (< {QUIET_CORES} cores): "
+                f"{100 * bl['quiet_cpu']:.1f} %"
+                if bl["quiet_pairs"]
+                else "; no pair was quiet"
+            )
+            print(
+                f"\nthe machine in short blocks: {eff['workers']} forked processes (kept, warm) "
+                f"computing the same {bl['points']} points at once spend "
+                f"{100 * bl['cpu']:.1f} % of the CPU per point of one alone (median of "
+                f"{bl['pairs']} interleaved pairs of blocks, quartiles "
+                f"{', '.join(f'{100 * q:.1f}' for q in bl['cpu_quartiles'])} %; wall "
+                f"{100 * bl['wall']:.1f} %; others' CPU {bl['foreign']:.2f} cores, median{quiet})"
+                f": what two computing at once cost each other within ~0.1 s (caches, memory, "
+                f"a shared core); the passes of ~1 s (the ceiling, the bound, the sweep's points "
+                f"{100 * eff['kernel_ratio_median']:.1f} %) see the host's slower changes too"
             )
         mb = eff["machine"]
         if mb is not None:
@@ -382,27 +443,37 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     vi.sweep(model, param, chosen[:workers], workers=workers, **kw)
     load_before = load_average()
     runs, serial_sums, walls, serial_cpus, parallel_cpus, point_times = [], [], [], [], [], []
-    ceilings, parent_cpus = [], []
+    ceilings, parent_cpus, worker_point_cpus, chunk_ratios = [], [], [], []
+    foreign = {"serial": [], "sweep": []}  # other processes' CPU during each pass [cores]
     for r in range(max(1, repeat)):  # serial pass, parallel sweep and ceiling interleaved
-        times = []
+        times, cpus, chunks = [], [], []
         serial_cpu = 0.0
         # the order alternates (serial first in even rounds): a drift of the machine's speed
         # during a round then favours each side in half the rounds
         for part in ("serial", "sweep") if r % 2 == 0 else ("sweep", "serial"):
+            others = Others()
             if part == "sweep":
                 c, own = cpu_all(), time.process_time()
                 a = time.perf_counter()
-                vi.sweep(model, param, chosen, workers=workers, **kw)
+                with worker_chunks(chunks):
+                    vi.sweep(model, param, chosen, workers=workers, **kw)
                 wall = time.perf_counter() - a
                 join_workers()  # the workers' exits: in the CPU, not in the wall (see above)
                 parallel_cpus.append(cpu_all() - c)
                 parent_cpus.append(time.process_time() - own)
+                foreign["sweep"].append(others.cores())
                 continue
             for i, m in enumerate(models):
                 a, c = time.perf_counter(), time.process_time()
                 compute_point(i, m, settings, DEFAULT_OPTIONS)
                 times.append(time.perf_counter() - a)
-                serial_cpu += time.process_time() - c
+                cpus.append(time.process_time() - c)
+                serial_cpu += cpus[-1]
+            foreign["serial"].append(others.cores())
+        # the points' CPU inside the workers (each chunk's, as its worker measured it) against
+        # the same points' CPU in the serial pass
+        worker_point_cpus.append(sum(sec for _, sec in chunks))
+        chunk_ratios += [sum(cpus[i] for i in idx) / sec for idx, sec in chunks if sec > 0]
         serial_sums.append(sum(times))
         serial_cpus.append(serial_cpu)
         walls.append(wall)
@@ -413,6 +484,12 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
             ceilings.append(pair)
     k = runs.index(statistics.median_low(runs))
     cpu_runs = [a / b for a, b in zip(serial_cpus, parallel_cpus, strict=True)]
+    kernel_runs = [a / b for a, b in zip(serial_cpus, worker_point_cpus, strict=True)]
+    # the sweep's CPU outside its points: the workers' (start after the fork, pipes, exit) and
+    # the parent's (forks, checks, pickling, dataset)
+    outside = [
+        p - w - o for p, w, o in zip(parallel_cpus, worker_point_cpus, parent_cpus, strict=True)
+    ]
     # reported apart: a sweep of one point per worker (pool start, the first point of each
     # worker) less its longest point, and the parent's checks of every point before any runs
     a = time.perf_counter()
@@ -426,6 +503,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
     bound = None
     if preset is not None and workers > 1:
         bound = machine_bound(preset, param, chosen[::2], settings, workers, repeat)
+    blocks = machine_blocks(models, settings, workers) if workers > 1 else None
     hw = None
     if ceilings:
         walls_ratio = [c["alone_wall_s"] / c["together_wall_s"] for c in ceilings]
@@ -445,6 +523,7 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         repeat=len(runs),
         ceiling=hw,
         machine=bound,
+        blocks=blocks,
         against_ceiling=None if hw is None else runs[k] / hw["wall"],
         runs=runs,
         serial_sum_s=serial_sums[k],
@@ -461,11 +540,113 @@ def efficiency(model, param, values, n_points, workers, settings, repeat=3, pres
         cpu_efficiency=serial_cpus[k] / parallel_cpus[k],
         cpu_runs=cpu_runs,
         cpu_efficiency_median=statistics.median(cpu_runs),
+        worker_point_cpu_s=worker_point_cpus[k],
+        kernel_ratio=kernel_runs[k],
+        kernel_runs=kernel_runs,
+        kernel_ratio_median=statistics.median(kernel_runs),
+        chunk_ratio_quartiles=(
+            [float(q) for q in np.percentile(chunk_ratios, [25, 50, 75])] if chunk_ratios else []
+        ),
+        workers_outside_cpu_s=outside[k],
+        workers_outside_runs=outside,
+        parent_cpu_runs=parent_cpus,
+        software_bound=serial_cpus[k] / (serial_cpus[k] + outside[k] + parent_cpus[k]),
         target=0.90,
         load_before=load_before,
         load_between=load_before,
         load_after=load_average(),
         cores=os.cpu_count(),
+        foreign_serial=foreign["serial"],
+        foreign_sweep=foreign["sweep"],
+        quiet=quiet_rounds(runs, cpu_runs, kernel_runs, foreign),
+    )
+
+
+@contextlib.contextmanager
+def worker_chunks(into: list):
+    """While the body runs a pooled sweep, note each chunk's points and its worker's CPU.
+
+    A worker sends each chunk's results with the CPU seconds its points took
+    (``backends._worker_main``: ``time.process_time`` around the chunk's ``compute_point``
+    calls, in the worker); the parent's reads of these messages are wrapped here, in this
+    process only (a worker forked meanwhile inherits the wrapper and passes its reads
+    through): ``into`` gets ``(indices, seconds)`` per chunk. Nothing sent changes.
+    """
+    from vibroimpact.sweep import backends
+
+    parent, recv = os.getpid(), backends._recv
+
+    def noted(conn):
+        msg = recv(conn)
+        if os.getpid() == parent and isinstance(msg, tuple) and msg and msg[0] == "ok":
+            into.append(([res["index"] for res in msg[1]], msg[2]))
+        return msg
+
+    backends._recv = noted
+    try:
+        yield
+    finally:
+        backends._recv = recv
+
+
+class Others:
+    """The CPU that other processes take from the machine, from now to :meth:`cores`.
+
+    Linux only (``/proc/stat``): the machine's busy time less this process's and its joined
+    children's CPU (the pool's workers, once joined), over the wall time, in cores (0: the
+    machine was ours; 1: another process kept one core busy). NaN elsewhere.
+    """
+
+    def __init__(self) -> None:
+        self.busy, self.ours, self.t = _busy(), cpu_all(), time.perf_counter()
+
+    def cores(self, unjoined: float = 0.0) -> float:
+        """Other processes' CPU seconds per second since this was made.
+
+        ``unjoined``: the CPU seconds of this process's children not yet joined (they are
+        ours, but not yet in ``RUSAGE_CHILDREN``).
+        """
+        busy, ours, t = _busy(), cpu_all(), time.perf_counter()
+        return (busy - self.busy - (ours - self.ours) - unjoined) / max(t - self.t, 1e-9)
+
+
+def _busy() -> float:
+    """The machine's busy CPU seconds since boot (all cores; NaN without /proc/stat)."""
+    try:
+        with open("/proc/stat", encoding="ascii") as fh:
+            fields = [int(x) for x in fh.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return float("nan")
+    return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
+
+
+#: A round counts as quiet when other processes took less than this many cores during both
+#: its serial pass and its sweep (:func:`quiet_rounds`).
+QUIET_CORES = 0.1
+
+
+def quiet_rounds(runs, cpu_runs, kernel_runs, foreign) -> dict:
+    """The medians of the rounds in which other processes took < :data:`QUIET_CORES` cores.
+
+    On a shared machine the median of all rounds mixes rounds in which another process ran
+    beside the sweep (it takes cores from the parallel sweep more than from the serial pass)
+    with rounds on a quiet machine: these are the rounds of the second kind (an empty list
+    where none was quiet).
+    """
+    import statistics
+
+    keep = [
+        i
+        for i, (a, b) in enumerate(zip(foreign["serial"], foreign["sweep"], strict=True))
+        if max(a, b) < QUIET_CORES
+    ]
+    if not keep:
+        return dict(rounds=[])
+    return dict(
+        rounds=keep,
+        efficiency=statistics.median(runs[i] for i in keep),
+        cpu_ratio=statistics.median(cpu_runs[i] for i in keep),
+        kernel_ratio=statistics.median(kernel_runs[i] for i in keep),
     )
 
 
@@ -545,6 +726,106 @@ def ceiling(models, settings, workers: int) -> dict | None:
         alone_cpu_s=alone[1],
         together_wall_s=sum(w for w, _ in both) / len(both),
         together_cpu_s=sum(c for _, c in both) / len(both),
+    )
+
+
+#: Points per block of :func:`machine_blocks`, and the pairs of blocks it times.
+BLOCK_POINTS, BLOCK_PAIRS = 10, 40
+
+
+def machine_blocks(models, settings, workers: int, points=BLOCK_POINTS, pairs=BLOCK_PAIRS):
+    """The machine's part in short blocks: the same points, one process alone against all at once.
+
+    ``workers`` processes are forked from this one (the kernels loaded, as a pool's workers)
+    and kept for the whole measurement; each computes every block once first (its copy-on-write
+    faults, its memory), untimed. Then ``pairs`` pairs of blocks of ``points`` consecutive
+    points (~65 ms each on this machine): the block by one of them alone (the one alternating)
+    and by all of them at once, the order alternating too. Each block's CPU per point alone
+    over at once is a ratio of the same work ~0.1 s apart, so the host's drift (the speed of a
+    VM's vCPUs moves by tens of percent over seconds) mostly cancels, where the ceiling's and
+    the bound's passes of 100 points are seconds apart. It sees what acts within a block
+    (shared caches, memory bandwidth, a shared physical core), not what the host changes more
+    slowly when both vCPUs stay busy (at idle here: ~98 % in blocks against ~84-92 % in the
+    passes). Returns the median and quartiles of the
+    ratios (CPU and wall), the others' CPU during the blocks (:class:`Others`) and the median
+    of the quiet pairs (< :data:`QUIET_CORES` both); None where os.fork is missing.
+    """
+    import json
+    import statistics
+
+    if not hasattr(os, "fork") or len(models) < points:
+        return None
+    from vibroimpact.sweep import DEFAULT_OPTIONS
+    from vibroimpact.sweep.point import compute_point
+
+    kids = []
+    try:
+        for _ in range(workers):
+            to_kid, from_parent = os.pipe()
+            to_parent, from_kid = os.pipe()
+            pid = os.fork()
+            if pid == 0:  # the child: a block for each start it reads, its CPU and wall back
+                try:
+                    os.close(from_parent)
+                    os.close(to_parent)
+                    for _, order, answer in kids:  # the earlier children's ends: not ours
+                        order.close()
+                        answer.close()
+                    with os.fdopen(to_kid) as orders:
+                        for line in orders:
+                            start = int(line)
+                            a, c = time.perf_counter(), time.process_time()
+                            for i, m in enumerate(models[start : start + points]):
+                                compute_point(start + i, m, settings, DEFAULT_OPTIONS)
+                            out = json.dumps([time.process_time() - c, time.perf_counter() - a])
+                            os.write(from_kid, (out + "\n").encode())
+                finally:
+                    os._exit(0)
+            os.close(to_kid)
+            os.close(from_kid)
+            kids.append((pid, os.fdopen(from_parent, "w"), os.fdopen(to_parent)))
+
+        def block(which, start):
+            others = Others()
+            for _, order, _ in which:
+                order.write(f"{start}\n")
+                order.flush()
+            got = [json.loads(answer.readline()) for _, _, answer in which]
+            return got, others.cores(unjoined=sum(cpu for cpu, _ in got))
+
+        starts = list(range(0, len(models) - points + 1, points))
+        for start in starts:  # untimed: every block once in every process
+            block(kids, start)
+        cpu, wall, foreign = [], [], []
+        for r in range(pairs):
+            start = starts[r % len(starts)]
+            got = {}
+            for kind in ("alone", "together") if r % 2 == 0 else ("together", "alone"):
+                got[kind] = block([kids[r % workers]] if kind == "alone" else kids, start)
+            (alone,), f_alone = got["alone"]
+            together, f_together = got["together"]
+            cpu.append(alone[0] / statistics.mean(x[0] for x in together))
+            wall.append(alone[1] / statistics.mean(x[1] for x in together))
+            foreign.append(max(f_alone, f_together))
+    except (OSError, ValueError):
+        return None
+    finally:
+        for _, order, _ in kids:  # every child reads its end of file, then exits
+            with contextlib.suppress(OSError):
+                order.close()
+        for pid, _, answer in kids:
+            answer.close()
+            os.waitpid(pid, 0)
+    quiet = [c for c, f in zip(cpu, foreign, strict=True) if f < QUIET_CORES]
+    return dict(
+        points=points,
+        pairs=pairs,
+        cpu=statistics.median(cpu),
+        cpu_quartiles=[float(q) for q in np.percentile(cpu, [25, 75])],
+        wall=statistics.median(wall),
+        foreign=statistics.median(foreign),
+        quiet_pairs=len(quiet),
+        quiet_cpu=statistics.median(quiet) if quiet else None,
     )
 
 
