@@ -1349,7 +1349,7 @@ def run_sweep_benchmark(res_dir: Path, quick: bool) -> list[dict]:
     omega/alpha, and a sweep across the stop position through chatter and contact."""
     rows = []
     specs = [
-        ("sweep.json", ["--n", "40" if quick else "1000"]),
+        ("sweep.json", ["--n", "40" if quick else "1000", "--repeat", "3" if quick else "9"]),
         (
             "sweep_chatter.json",
             [
@@ -1424,14 +1424,19 @@ def sweep_section(rows: list[dict], quick: bool) -> list[str]:
         "bound the pool's chunks allow for these point times (the imbalance at the end), the "
         "pool's start and the parent's checks of every point (inside the wall time), the CPU "
         "ratio (serial pass over the parallel sweep's CPU, which the wall-clock efficiency "
-        "cannot exceed) and the load:"
+        "cannot exceed), split into the points' own CPU (the serial pass's CPU over the same "
+        "points' CPU inside the workers, as each worker measured its chunks: below 100 % when "
+        "two computing at once slow each other, the machine's part) and the software's part (the "
+        "CPU ratio if the points took their serial CPU in the workers: forks, pipes, pickling, "
+        "the parent's checks and dataset, the workers' exits), and the load:"
     )
     A("")
     A(
         "| sweep | summary / simulate | worst point | efficiency (runs) | schedule bound | "
-        "pool start [s] | checks [s] | CPU ratio | load before / after |"
+        "pool start [s] | checks [s] | CPU ratio | points' own CPU | software's part | "
+        "load before / after |"
     )
-    A("|---|---|---|---|---|---|---|---|---|")
+    A("|---|---|---|---|---|---|---|---|---|---|---|")
     for row in rows:
         what = f"{row.get('param', 'omega_ratio')} {row['lo']:g} .. {row['hi']:g}"
         share = row.get("summary_share")
@@ -1450,13 +1455,15 @@ def sweep_section(rows: list[dict], quick: bool) -> list[str]:
             nan = float("nan")
             g = {k: eff.get(k, nan) for k in ("balance_bound", "start_s", "checks_s")}
             g.update({k: eff.get(k, nan) for k in ("cpu_efficiency", "load_before", "load_after")})
+            g.update({k: eff.get(k, nan) for k in ("kernel_ratio", "software_bound")})
             rest = (
                 f"{100 * g['balance_bound']:.1f} % | {g['start_s']:.3f} | {g['checks_s']:.3f} | "
-                f"{100 * g['cpu_efficiency']:.1f} % | "
+                f"{100 * g['cpu_efficiency']:.1f} % | {100 * g['kernel_ratio']:.1f} % | "
+                f"{100 * g['software_bound']:.1f} % | "
                 f"{g['load_before']:.1f} / {g['load_after']:.1f}"
             )
         else:
-            eff_s, rest = "not measured", "- | - | - | - | -"
+            eff_s, rest = "not measured", "- | - | - | - | - | - | -"
         A(f"| {what} | {share_s} | {worst_s} | {eff_s} | {rest} |")
     A("")
     return L
