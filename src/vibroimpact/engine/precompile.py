@@ -181,14 +181,7 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with (
-                _gc_relaxed(),
-                _quick_flags(),
-                _one_copy_memo(),
-                _quick_ssa(),
-                _lazy_lifetimes(),
-                _no_helper_machine_code(kernels),
-            ):
+            with first_compile(kernels):
                 try:
                     _compile_helpers(kernels, workers())
                 except Exception:  # the split only saves time: numba compiles what is missing
@@ -306,9 +299,9 @@ def first_compile(*modules: Any):
     """The first compile of kernels in ``modules``: no full collections, no helper machine code.
 
     :func:`_gc_relaxed`, :func:`_quick_flags`, :func:`_one_copy_memo`, :func:`_quick_ssa`,
-    :func:`_lazy_lifetimes` and :func:`_no_helper_machine_code` together (the general engine's
-    first compile uses it:
-    ``general.simulate_general``).
+    :func:`_lazy_lifetimes` and :func:`_no_helper_machine_code` together: the first compile
+    of this process (:func:`install`), of the child (``_child``) and of the general engine
+    (``general.simulate_general``).
     """
     with (
         _gc_relaxed(),
@@ -1002,15 +995,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     if tasks is None:
         sys.exit(4)
     parent = int(args["parent"])
-    with (
-        _gc_relaxed(),
-        _quick_flags(),
-        _one_copy_memo(),
-        _quick_ssa(),
-        _lazy_lifetimes(),
-        _no_helper_machine_code(kernels),
-        _opt_level(opt_levels()[0]),
-    ):
+    with first_compile(kernels), _opt_level(opt_levels()[0]):
         _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
 
 
