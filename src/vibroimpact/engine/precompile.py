@@ -299,9 +299,9 @@ def first_compile(*modules: Any):
     """The first compile of kernels in ``modules``: no full collections, no helper machine code.
 
     :func:`_gc_relaxed`, :func:`_quick_flags`, :func:`_one_copy_memo`, :func:`_quick_ssa`,
-    :func:`_lazy_lifetimes` and :func:`_no_helper_machine_code` together: the first compile
-    of this process (:func:`install`), of the child (``_child``) and of the general engine
-    (``general.simulate_general``).
+    :func:`_lazy_lifetimes`, :func:`_memo_call_types` and :func:`_no_helper_machine_code`
+    together: the first compile of this process (:func:`install`), of the child (``_child``)
+    and of the general engine (``general.simulate_general``).
     """
     with (
         _gc_relaxed(),
@@ -309,6 +309,7 @@ def first_compile(*modules: Any):
         _one_copy_memo(),
         _quick_ssa(),
         _lazy_lifetimes(),
+        _memo_call_types(),
         _no_helper_machine_code(*modules),
     ):
         yield
@@ -592,6 +593,99 @@ def _lazy_lifetimes():
         yield
     finally:
         cls.run = own
+
+
+#: The SHA-256 of numba's ``BaseFunction.get_call_type`` source (dedented) whose result and
+#: side effect :func:`_memo_call_types` keeps (numba 0.68). Under another numba whose method
+#: differs, numba's own is left alone.
+CALL_TYPE_SOURCE_SHA256 = "572b9cbe7d2f416667d963bd2fd7fa1474a4c2ce34f8be8bb436b3c6b43a2980"
+_call_type_known: list = []
+
+#: A first compile's typed calls of numba's function types, for the tests: (answered from the
+#: memo, resolved by numba's templates).
+call_types_seen = [0, 0]
+
+
+def _call_type_source_known() -> bool:
+    if _call_type_known:
+        return _call_type_known[0]
+    import hashlib
+    import inspect
+    import textwrap
+
+    from numba.core.types import functions
+
+    try:
+        source = textwrap.dedent(inspect.getsource(functions.BaseFunction.get_call_type))
+    except (OSError, TypeError, AttributeError):
+        source = ""
+    digest = hashlib.sha256(source.encode()).hexdigest()
+    _call_type_known.append(digest == CALL_TYPE_SOURCE_SHA256)
+    return _call_type_known[0]
+
+
+@contextlib.contextmanager
+def _memo_call_types():
+    """Inside the block, a call numba has typed once is typed again from a memo.
+
+    numba types every call of one of its function types (an operator on scalars, ``abs``,
+    ``max``, a math or numpy function: ``BaseFunction.get_call_type``) by trying the function's
+    templates in turn until one accepts the arguments (numba's ``operator.add`` has dozens),
+    and does it again at each call site: ~18,800 typed calls in the built-in kernels' first
+    compile, of which ~500 distinct, ~5 s of a ~40 s serial first compile's CPU. Here the
+    answer is kept, keyed on everything numba's answer depends on: the function type, the
+    typing context, the local target, the argument types (literal values included) and the
+    keyword arguments, and the compiler flags in force (numba compiles an ``@overload``'s
+    implementation for the flags of the function being compiled: ``_nrt``, ``error_model``,
+    ...). numba's side effect is kept too: the implementation key it records for those
+    argument types (``_impl_keys``, read by the lowering of this very call), which a call
+    typed under other flags in between may have replaced, is set again to the one this call
+    had. A call numba fails to type is not kept (it fails again, with numba's message).
+    numba's own method again after the block; the optimised LLVM module of every library
+    of the first compile is the same, to the byte (docs/engine.md, "The first compile").
+    """
+    if not _call_type_source_known():
+        yield
+        return
+    from numba.core import targetconfig
+    from numba.core.target_extension import get_local_target
+    from numba.core.types import functions
+
+    cls = functions.BaseFunction
+    own = cls.__dict__["get_call_type"]
+    memo: dict = {}
+    top = targetconfig.ConfigStack.top_or_none
+
+    def get_call_type(self, context, args, kws):
+        try:
+            key = (
+                self,
+                context,
+                get_local_target(context),
+                tuple(args),
+                tuple(sorted(kws.items())),
+                top(),
+            )
+            hit = memo.get(key)
+        except TypeError:  # an unhashable argument: numba's own way
+            return own(self, context, args, kws)
+        if hit is not None:
+            sig, impl = hit
+            self._impl_keys[sig.args] = impl
+            call_types_seen[0] += 1
+            return sig
+        sig = own(self, context, args, kws)
+        call_types_seen[1] += 1
+        if sig is None:
+            return sig
+        memo[key] = (sig, self._impl_keys[sig.args])
+        return sig
+
+    cls.get_call_type = get_call_type
+    try:
+        yield
+    finally:
+        cls.get_call_type = own
 
 
 #: The SHA-256 of numba's ``CPUCodeLibrary.finalize`` source (dedented) that the helpers'
