@@ -54,16 +54,24 @@ def test_another_numbas_inline_ir_is_left_as_numba_has_it(monkeypatch):
     assert icc.InlineWorker.__dict__["inline_ir"] is own
 
 
-def test_an_inlined_functions_copy_shares_one_scope_and_computes_the_same(tmp_path, monkeypatch):
-    """Inside the block, the copy of an inlined function's IR has one scope for all its blocks.
+def test_an_inlined_functions_ir_is_copied_once_with_one_memo_and_computes_the_same(
+    tmp_path, monkeypatch
+):
+    """Inside the block, an inlined function's IR is copied once, all its blocks with one memo.
 
     ``toy_branchy`` (inline="always", an if/else and a loop: several blocks) inlined twice into
-    ``toy_caller``: the unmutated copy ``inline_ir`` returns has all its blocks on one scope
-    object (numba's own copy gives each block a copy of its own), ``toy_caller(1.5)`` is
+    ``toy_caller``: each inlining deep-copies the callee's blocks with one memo (so the copy's
+    blocks share one scope, as the original's do; numba's own copy gives each block a memo and
+    a scope of its own), and only once (numba copies it a second time for the first item of
+    what ``inline_ir`` returns, which its callers discard: None here); ``toy_caller(1.5)`` is
     (3 + 3) + (1.5 + 3) = 10.5 exactly, and numba's own method is back after the block. Fails
-    on numba's per-block copy (a scope per block).
+    on numba's per-block copy (a memo per block) and with the second copy made.
     """
+    import copy
+    import types as pytypes
+
     from numba.core import inline_closurecall as icc
+    from numba.core import ir
 
     if pc._inline_ir_one_memo() is None:
         pytest.skip("another numba's inline_ir: the block leaves it numba's")
@@ -72,19 +80,31 @@ def test_an_inlined_functions_copy_shares_one_scope_and_computes_the_same(tmp_pa
     import toy_inline_mod as toy
 
     own = icc.InlineWorker.__dict__["inline_ir"]
-    scopes: list[int] = []
+    memos: list[list[int]] = []  # per inlined call: the memo of each block's copy
+    firsts: list = []
+
+    def deepcopy(x, memo=None):
+        if isinstance(x, ir.Block):  # no memo: a memo of its own (a distinct mark)
+            memos[-1].append(id(memo) if memo is not None else -1 - len(memos[-1]))
+        return copy.deepcopy(x, memo)
+
+    # the rewritten inline_ir reads ``copy`` from numba's module globals
+    monkeypatch.setattr(icc, "copy", pytypes.SimpleNamespace(deepcopy=deepcopy))
     with pc._one_copy_memo():
         rewritten = icc.InlineWorker.inline_ir
         assert rewritten is not own
 
         def spy(self, *args, **kwargs):
+            memos.append([])
             out = rewritten(self, *args, **kwargs)
-            blocks = out[0].blocks.values()
-            assert len(blocks) > 1
-            scopes.append(len({id(b.scope) for b in blocks}))
+            firsts.append(out[0])
             return out
 
         icc.InlineWorker.inline_ir = spy
         assert toy.toy_caller(1.5) == 10.5
     assert icc.InlineWorker.__dict__["inline_ir"] is own
-    assert scopes == [1, 1]
+    assert firsts == [None, None]
+    assert len(memos) == 2
+    for ids in memos:  # one copy of the callee's blocks (more than one block), one memo
+        assert len(ids) > 1
+        assert len(set(ids)) == 1

@@ -333,6 +333,14 @@ _COPY_IR = (
             new_block = copy.deepcopy(the_ir.blocks[block_label], memo)
 """,
 )
+#: And its second copy, "an unmutated copy of the callee_ir to return", is not made: the first
+#: item of what ``inline_ir`` returns, which both of numba 0.68's callers (the untyped
+#: ``InlineInlinables`` and the typed ``InlineOverloads`` passes) discard (``_, _, _, new_blocks
+#: = ...``); it is None here. Half of the copying of an inlined function's IR.
+_ORIGINAL_COPY = (
+    "    callee_ir_original = copy_ir(callee_ir)\n",
+    "    callee_ir_original = None  # numba's callers discard it\n",
+)
 _inline_ir: list = []  # numba's inline_ir rewritten (None: not this numba's), once per process
 
 
@@ -340,8 +348,9 @@ def _inline_ir_one_memo():
     """The ``InlineWorker.inline_ir`` of numba with one deep-copy memo a callee (None: unknown).
 
     Built from numba's own source when it is the one hashed in
-    :data:`INLINE_IR_SOURCE_SHA256`, with :data:`_COPY_IR`'s lines changed, in the globals of
-    numba's module (``copy``, ``ir_utils``, ...: the same names as numba's own function).
+    :data:`INLINE_IR_SOURCE_SHA256`, with :data:`_COPY_IR`'s and :data:`_ORIGINAL_COPY`'s lines
+    changed, in the globals of numba's module (``copy``, ``ir_utils``, ...: the same names as
+    numba's own function).
     """
     if _inline_ir:
         return _inline_ir[0]
@@ -359,9 +368,11 @@ def _inline_ir_one_memo():
     if (
         hashlib.sha256(source.encode()).hexdigest() == INLINE_IR_SOURCE_SHA256
         and source.count(_COPY_IR[0]) == 1
+        and source.count(_ORIGINAL_COPY[0]) == 1
     ):
         names: dict = {}
-        code = compile(source.replace(*_COPY_IR), icc.__file__, "exec")
+        source = source.replace(*_COPY_IR).replace(*_ORIGINAL_COPY)
+        code = compile(source, icc.__file__, "exec")
         exec(code, vars(icc), names)  # noqa: S102 - numba's own source, hashed, one line changed
         new = names["inline_ir"]
     _inline_ir.append(new)
