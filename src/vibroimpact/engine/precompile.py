@@ -31,9 +31,11 @@ process's CPU and a seventh of the child's; and their module passes optimise the
 alone, the callees' IR linked after them (``run``'s module optimises the whole, as before),
 another ~2 s of each process's CPU. numba's compiler flags compare and hash without
 rebuilding their dicts (:func:`_quick_flags`; they are compared on every typed call of a numpy
-or math function: ~8 % of a first compile's CPU before), and numba copies the IR of an
-``inline="always"`` function it inlines with one memo, not one per block
-(:func:`_one_copy_memo`: each block's copy copied the function's whole scope again).
+or math function: ~8 % of a first compile's CPU before), numba copies the IR of an
+``inline="always"`` function it inlines once, with one memo, not twice with one per block
+(:func:`_one_copy_memo`: each block's copy copied the function's whole scope again), and a
+call numba has typed once is typed again from a memo (:func:`_memo_call_types`: ~18,800
+typed calls, ~500 distinct, a seventh of a serial first compile's CPU).
 
 Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
 starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a third of
@@ -391,7 +393,9 @@ def _one_copy_memo():
     them as the original's blocks do (numba's inlining then reads the callee's scope from the
     first block, which is now every block's). 101 inlined calls in a first compile: their
     ``inline_ir`` 1.86 -> 0.85 s CPU; ``run``'s machine code and its module's IR the same, to
-    the byte (docs/engine.md, "The first compile"). numba's own method again after the block.
+    the byte (docs/engine.md, "The first compile"). And the second copy numba makes for its
+    callers, who discard it, is not made (:data:`_ORIGINAL_COPY`). numba's own method again
+    after the block.
     """
     from numba.core import inline_closurecall as icc
 
