@@ -346,6 +346,28 @@ _ORIGINAL_COPY = (
 _inline_ir: list = []  # numba's inline_ir rewritten (None: not this numba's), once per process
 
 
+def _source(objects) -> str:
+    """The dedented sources of numba's ``objects()``, concatenated.
+
+    "" if one cannot be read: a frozen or stripped installation, or another numba without one
+    of them (its hash then matches no constant).
+    """
+    import inspect
+    import textwrap
+
+    try:
+        return "".join(textwrap.dedent(inspect.getsource(o)) for o in objects())
+    except (OSError, TypeError, AttributeError):
+        return ""
+
+
+def _hashed(objects, sha256: str) -> bool:
+    """Whether the sources of numba's ``objects()`` (:func:`_source`) have this SHA-256."""
+    import hashlib
+
+    return hashlib.sha256(_source(objects).encode()).hexdigest() == sha256
+
+
 def _inline_ir_one_memo():
     """The ``InlineWorker.inline_ir`` of numba with one deep-copy memo a callee (None: unknown).
 
@@ -357,16 +379,11 @@ def _inline_ir_one_memo():
     if _inline_ir:
         return _inline_ir[0]
     import hashlib
-    import inspect
-    import textwrap
 
     from numba.core import inline_closurecall as icc
 
     new = None
-    try:
-        source = textwrap.dedent(inspect.getsource(icc.InlineWorker.inline_ir))
-    except (OSError, TypeError):  # no source to compare (a frozen or stripped installation)
-        source = ""
+    source = _source(lambda: (icc.InlineWorker.inline_ir,))
     if (
         hashlib.sha256(source.encode()).hexdigest() == INLINE_IR_SOURCE_SHA256
         and source.count(_COPY_IR[0]) == 1
@@ -423,28 +440,18 @@ _ssa_known: list = []  # whether numba's SSA code is the hashed one, once per pr
 def _ssa_source_known() -> bool:
     if _ssa_known:
         return _ssa_known[0]
-    import hashlib
-    import inspect
-    import textwrap
-
     from numba.core import ssa
 
-    try:
-        source = "".join(
-            textwrap.dedent(inspect.getsource(o))
-            for o in (
-                ssa._run_ssa,
-                ssa._run_block_rewrite,
-                ssa._fresh_vars,
-                ssa._fix_ssa_vars,
-                ssa._FreshVarHandler,
-                ssa._FixSSAVars,
-                ssa._CacheListVars,
-            )
-        )
-    except (OSError, TypeError, AttributeError):  # no source, or another numba's module
-        source = ""
-    _ssa_known.append(hashlib.sha256(source.encode()).hexdigest() == SSA_SOURCE_SHA256)
+    objects = lambda: (  # noqa: E731
+        ssa._run_ssa,
+        ssa._run_block_rewrite,
+        ssa._fresh_vars,
+        ssa._fix_ssa_vars,
+        ssa._FreshVarHandler,
+        ssa._FixSSAVars,
+        ssa._CacheListVars,
+    )
+    _ssa_known.append(_hashed(objects, SSA_SOURCE_SHA256))
     return _ssa_known[0]
 
 
@@ -539,19 +546,10 @@ _postproc_known: list = []
 def _postproc_source_known() -> bool:
     if _postproc_known:
         return _postproc_known[0]
-    import hashlib
-    import inspect
-    import textwrap
-
     from numba.core import postproc
 
-    try:
-        source = textwrap.dedent(inspect.getsource(postproc.PostProcessor.run)) + textwrap.dedent(
-            inspect.getsource(postproc.VariableLifetime)
-        )
-    except (OSError, TypeError, AttributeError):
-        source = ""
-    _postproc_known.append(hashlib.sha256(source.encode()).hexdigest() == POSTPROC_SOURCE_SHA256)
+    objects = lambda: (postproc.PostProcessor.run, postproc.VariableLifetime)  # noqa: E731
+    _postproc_known.append(_hashed(objects, POSTPROC_SOURCE_SHA256))
     return _postproc_known[0]
 
 
@@ -624,18 +622,10 @@ call_types_seen = [0, 0]
 def _call_type_source_known() -> bool:
     if _call_type_known:
         return _call_type_known[0]
-    import hashlib
-    import inspect
-    import textwrap
-
     from numba.core.types import functions
 
-    try:
-        source = textwrap.dedent(inspect.getsource(functions.BaseFunction.get_call_type))
-    except (OSError, TypeError, AttributeError):
-        source = ""
-    digest = hashlib.sha256(source.encode()).hexdigest()
-    _call_type_known.append(digest == CALL_TYPE_SOURCE_SHA256)
+    objects = lambda: (functions.BaseFunction.get_call_type,)  # noqa: E731
+    _call_type_known.append(_hashed(objects, CALL_TYPE_SOURCE_SHA256))
     return _call_type_known[0]
 
 
@@ -712,17 +702,9 @@ FINALIZE_SOURCE_SHA256 = "751235266d09e80743e8e5bdcb4354da02b05e024b3c4143a3d9b1
 
 def _finalize_known() -> bool:
     """Whether numba's ``CPUCodeLibrary.finalize`` is the one hashed in the constant above."""
-    import hashlib
-    import inspect
-    import textwrap
-
     from numba.core import codegen
 
-    try:
-        source = textwrap.dedent(inspect.getsource(codegen.CPUCodeLibrary.finalize))
-    except (OSError, TypeError):  # no source to compare (a frozen or stripped installation)
-        return False
-    return hashlib.sha256(source.encode()).hexdigest() == FINALIZE_SOURCE_SHA256
+    return _hashed(lambda: (codegen.CPUCodeLibrary.finalize,), FINALIZE_SOURCE_SHA256)
 
 
 @contextlib.contextmanager
