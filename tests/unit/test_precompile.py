@@ -571,3 +571,62 @@ def test_the_installed_numbas_finalize_is_known_or_said():
         assert pc._finalize_known()
     else:
         pytest.skip(f"numba {numba.__version__}: the block's finalize stands aside if it differs")
+
+
+#: A loop reading every third double: LLVM's loop strength reduction turns the index times 3
+#: into a pointer advanced by 24 bytes (x86-64); without it the address is computed from the
+#: index in each iteration. LLVM IR as llvmlite's LLVM reads it (opaque pointers).
+_STRIDED_LOOP = r"""
+define void @f(ptr %a, ptr %b, i64 %n) {
+entry:
+  br label %loop
+loop:
+  %i = phi i64 [0, %entry], [%i1, %loop]
+  %j = mul i64 %i, 3
+  %pa = getelementptr double, ptr %a, i64 %j
+  %x = load double, ptr %pa
+  %pb = getelementptr double, ptr %b, i64 %i
+  store double %x, ptr %pb
+  %i1 = add i64 %i, 1
+  %c = icmp slt i64 %i1, %n
+  br i1 %c, label %loop, label %exit
+exit:
+  ret void
+}
+"""
+
+
+def _loop_assembly() -> str:
+    import llvmlite.binding as ll
+
+    ll.initialize_native_target()
+    ll.initialize_native_asmprinter()
+    tm = ll.Target.from_default_triple().create_target_machine(opt=3)
+    return tm.emit_assembly(ll.parse_assembly(_STRIDED_LOOP))
+
+
+def test_no_loop_strength_reduction_inside_the_block_and_llvms_default_after(monkeypatch):
+    """The code generator's LSR is off inside the block (also nested), LLVM's default after.
+
+    The same loop's machine code is compared: different inside
+    :func:`precompile._no_loop_strength_reduction` (fails if the option is not set), the same
+    as before once the outermost block ends (fails if an inner block's end set LSR back on
+    while the outer still runs: the inner comparison, or if the option stayed set: the last),
+    and the same as outside with ``VIBROIMPACT_COMPILE_LSR=1``. The general engine's first
+    compile (:func:`precompile.first_compile` alone) keeps LSR.
+    """
+    monkeypatch.delenv("VIBROIMPACT_COMPILE_LSR", raising=False)
+    default = _loop_assembly()
+    with pc._no_loop_strength_reduction():
+        inside = _loop_assembly()
+        with pc._no_loop_strength_reduction():
+            pass
+        after_inner = _loop_assembly()
+    assert inside != default
+    assert after_inner == inside
+    assert _loop_assembly() == default
+    with pc.first_compile():
+        assert _loop_assembly() == default
+    monkeypatch.setenv("VIBROIMPACT_COMPILE_LSR", "1")
+    with pc._no_loop_strength_reduction():
+        assert _loop_assembly() == default

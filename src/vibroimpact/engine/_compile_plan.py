@@ -5,35 +5,35 @@
 PLAN = {
  "numba": "0.68.1",
  "recorded_with": "python -m vibroimpact.engine.precompile --record",
- "child_start": 1.333,
+ "child_start": 1.965,
  "functions": [
   {
    "key": "_fs_state",
    "name": "_fs_state",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, bool, Array(float64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.409
+   "seconds": 0.573
   },
   {
    "key": "_start_history",
    "name": "_start_history",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), int64, int64)",
    "callees": [],
-   "seconds": 0.36
+   "seconds": 0.428
   },
   {
    "key": "_grow2",
    "name": "_grow2",
    "signature": "(Array(float64, 2, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.19
+   "seconds": 0.217
   },
   {
    "key": "_window_put",
    "name": "_window_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), int64, float64, float64)",
    "callees": [],
-   "seconds": 0.123
+   "seconds": 0.148
   },
   {
    "key": "_window_push",
@@ -43,7 +43,7 @@ PLAN = {
     "_grow2",
     "_window_put"
    ],
-   "seconds": 0.037
+   "seconds": 0.046
   },
   {
    "key": "_impact_windows",
@@ -52,7 +52,7 @@ PLAN = {
    "callees": [
     "_window_put"
    ],
-   "seconds": 0.145
+   "seconds": 0.175
   },
   {
    "key": "_add_impact_jump",
@@ -62,35 +62,35 @@ PLAN = {
     "_grow2",
     "_impact_windows"
    ],
-   "seconds": 0.054
+   "seconds": 0.065
   },
   {
    "key": "_slot_of",
    "name": "_slot_of",
    "signature": "(Array(int64, 1, 'C', False, aligned=True), int64)",
    "callees": [],
-   "seconds": 0.053
+   "seconds": 0.062
   },
   {
    "key": "_constrain",
    "name": "_constrain",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, int64, int64, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.231
+   "seconds": 0.264
   },
   {
    "key": "_rhs",
    "name": "_rhs",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.706
+   "seconds": 0.788
   },
   {
    "key": "_friction",
    "name": "_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), int64, Array(float64, 2, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), int64, Array(int64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.075
+   "seconds": 0.087
   },
   {
    "key": "_contact",
@@ -99,7 +99,7 @@ PLAN = {
    "callees": [
     "_constrain"
    ],
-   "seconds": 0.045
+   "seconds": 0.055
   },
   {
    "key": "lam_at",
@@ -110,7 +110,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.187
+   "seconds": 0.213
   },
   {
    "key": "_set_mask",
@@ -119,14 +119,14 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.036
+   "seconds": 0.041
   },
   {
    "key": "_row_put",
    "name": "_row_put",
    "signature": "(Array(float64, 2, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.065
+   "seconds": 0.08
   },
   {
    "key": "_row_add",
@@ -136,7 +136,7 @@ PLAN = {
     "_grow2",
     "_row_put"
    ],
-   "seconds": 0.193
+   "seconds": 0.132
   },
   {
    "key": "_flush",
@@ -145,7 +145,7 @@ PLAN = {
    "callees": [
     "_row_add"
    ],
-   "seconds": 0.312
+   "seconds": 0.148
   },
   {
    "key": "_event",
@@ -155,7 +155,7 @@ PLAN = {
     "_flush",
     "_row_add"
    ],
-   "seconds": 0.043
+   "seconds": 0.051
   },
   {
    "key": "_stick_slip",
@@ -168,14 +168,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.41
+   "seconds": 0.462
   },
   {
    "key": "_sup_error",
    "name": "_sup_error",
    "signature": "(float64, Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, int64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.447
+   "seconds": 0.484
   },
   {
    "key": "_set_loop",
@@ -185,7 +185,7 @@ PLAN = {
     "_event",
     "_window_push"
    ],
-   "seconds": 0.214
+   "seconds": 0.243
   },
   {
    "key": "_leave",
@@ -194,21 +194,21 @@ PLAN = {
    "callees": [
     "_slot_of"
    ],
-   "seconds": 0.027
+   "seconds": 0.034
   },
   {
    "key": "_first_slipping",
    "name": "_first_slipping",
    "signature": "(Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))),)",
    "callees": [],
-   "seconds": 0.126
+   "seconds": 0.144
   },
   {
    "key": "_settle_friction",
    "name": "_settle_friction",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))), Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.192
+   "seconds": 0.285
   },
   {
    "key": "_settle",
@@ -224,7 +224,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.376
+   "seconds": 0.415
   },
   {
    "key": "rhs",
@@ -235,7 +235,7 @@ PLAN = {
     "_friction",
     "_rhs"
    ],
-   "seconds": 0.516
+   "seconds": 0.517
   },
   {
    "key": "initial_step",
@@ -244,14 +244,14 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.411
+   "seconds": 0.481
   },
   {
    "key": "_grow_hist",
    "name": "_grow_hist",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.444
+   "seconds": 0.726
   },
   {
    "key": "sliver_step",
@@ -260,7 +260,7 @@ PLAN = {
    "callees": [
     "rhs"
    ],
-   "seconds": 0.259
+   "seconds": 0.289
   },
   {
    "key": "_rk_any",
@@ -270,7 +270,7 @@ PLAN = {
     "_contact",
     "_friction"
    ],
-   "seconds": 2.78
+   "seconds": 2.898
   },
   {
    "key": "rk_step_dense",
@@ -281,21 +281,21 @@ PLAN = {
     "_friction",
     "_rk_any"
    ],
-   "seconds": 6.354
+   "seconds": 6.033
   },
   {
    "key": "_finite",
    "name": "_finite",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.069
+   "seconds": 0.073
   },
   {
    "key": "_positive_half",
    "name": "_positive_half",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), float64)",
    "callees": [],
-   "seconds": 0.199
+   "seconds": 0.222
   },
   {
    "key": "_positive",
@@ -304,7 +304,7 @@ PLAN = {
    "callees": [
     "_positive_half"
    ],
-   "seconds": 0.178
+   "seconds": 0.198
   },
   {
    "key": "_search_route",
@@ -313,14 +313,14 @@ PLAN = {
    "callees": [
     "_positive"
    ],
-   "seconds": 0.501
+   "seconds": 0.515
   },
   {
    "key": "_eig_companion",
    "name": "_eig_companion",
    "signature": "(Array(float64, 1, 'C', False, aligned=True),)",
    "callees": [],
-   "seconds": 0.467
+   "seconds": 0.568
   },
   {
    "key": "_critical_points",
@@ -329,14 +329,14 @@ PLAN = {
    "callees": [
     "_eig_companion"
    ],
-   "seconds": 0.334
+   "seconds": 0.364
   },
   {
    "key": "brentq_poly",
    "name": "brentq_poly",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.452
+   "seconds": 0.525
   },
   {
    "key": "_first_impact_w",
@@ -347,7 +347,7 @@ PLAN = {
     "_search_route",
     "brentq_poly"
    ],
-   "seconds": 0.789
+   "seconds": 0.828
   },
   {
    "key": "_event_g",
@@ -357,7 +357,7 @@ PLAN = {
     "_sup_error",
     "lam_at"
    ],
-   "seconds": 0.379
+   "seconds": 0.381
   },
   {
    "key": "brentq_event",
@@ -366,7 +366,7 @@ PLAN = {
    "callees": [
     "_event_g"
    ],
-   "seconds": 0.412
+   "seconds": 0.42
   },
   {
    "key": "_scan",
@@ -376,7 +376,7 @@ PLAN = {
     "_event_g",
     "brentq_event"
    ],
-   "seconds": 0.217
+   "seconds": 0.242
   },
   {
    "key": "_release_g",
@@ -385,7 +385,7 @@ PLAN = {
    "callees": [
     "lam_at"
    ],
-   "seconds": 0.15
+   "seconds": 0.155
   },
   {
    "key": "brentq_release",
@@ -394,7 +394,7 @@ PLAN = {
    "callees": [
     "_release_g"
    ],
-   "seconds": 0.407
+   "seconds": 0.411
   },
   {
    "key": "_first_release",
@@ -404,14 +404,14 @@ PLAN = {
     "_release_g",
     "brentq_release"
    ],
-   "seconds": 0.191
+   "seconds": 0.205
   },
   {
    "key": "_store",
    "name": "_store",
    "signature": "(Tuple((Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True), Array(float64, 3, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))), float64, float64, Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.211
+   "seconds": 0.226
   },
   {
    "key": "sliver_to_impact",
@@ -422,7 +422,7 @@ PLAN = {
     "_store",
     "sliver_step"
    ],
-   "seconds": 0.197
+   "seconds": 0.21
   },
   {
    "key": "brentq_gap",
@@ -431,7 +431,7 @@ PLAN = {
    "callees": [
     "_rk_any"
    ],
-   "seconds": 0.326
+   "seconds": 0.355
   },
   {
    "key": "refine_impact",
@@ -441,7 +441,7 @@ PLAN = {
     "_rk_any",
     "brentq_gap"
    ],
-   "seconds": 0.466
+   "seconds": 0.494
   },
   {
    "key": "step_to_event",
@@ -453,7 +453,7 @@ PLAN = {
     "_store",
     "refine_impact"
    ],
-   "seconds": 0.223
+   "seconds": 0.239
   },
   {
    "key": "_update_supervisor",
@@ -463,7 +463,7 @@ PLAN = {
     "_sup_error",
     "brentq_event"
    ],
-   "seconds": 0.217
+   "seconds": 0.238
   },
   {
    "key": "_event_put#0",
@@ -472,14 +472,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.053
+   "seconds": 0.06
   },
   {
    "key": "_lift",
    "name": "_lift",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.058
+   "seconds": 0.061
   },
   {
    "key": "_impact_law",
@@ -488,14 +488,14 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.072
+   "seconds": 0.077
   },
   {
    "key": "_accum",
    "name": "_accum",
    "signature": "(float64, float64, float64, float64, float64, float64, float64)",
    "callees": [],
-   "seconds": 0.047
+   "seconds": 0.048
   },
   {
    "key": "_accumulation_point",
@@ -504,7 +504,7 @@ PLAN = {
    "callees": [
     "_accum"
    ],
-   "seconds": 0.082
+   "seconds": 0.088
   },
   {
    "key": "_event_put#1",
@@ -513,7 +513,7 @@ PLAN = {
    "callees": [
     "_row_put"
    ],
-   "seconds": 0.036
+   "seconds": 0.039
   },
   {
    "key": "_impact_rest",
@@ -525,14 +525,14 @@ PLAN = {
     "_slot_of",
     "lam_at"
    ],
-   "seconds": 0.348
+   "seconds": 0.369
   },
   {
    "key": "_jump_depth",
    "name": "_jump_depth",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(float64, 2, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.071
+   "seconds": 0.07
   },
   {
    "key": "at_impact",
@@ -545,14 +545,14 @@ PLAN = {
     "_jump_depth",
     "_lift"
    ],
-   "seconds": 0.172
+   "seconds": 0.168
   },
   {
    "key": "_lift_unstuck",
    "name": "_lift_unstuck",
    "signature": "(Array(float64, 1, 'C', False, aligned=True), Array(bool, 1, 'C', False, aligned=True), Tuple((Array(float64, 2, 'C', False, aligned=True), float64, float64, bool, Array(float64, 3, 'C', False, aligned=True), Array(int64, 2, 'C', False, aligned=True), Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True))))",
    "callees": [],
-   "seconds": 0.161
+   "seconds": 0.156
   },
   {
    "key": "_slip_jumped",
@@ -562,7 +562,7 @@ PLAN = {
     "_event",
     "_set_mask"
    ],
-   "seconds": 0.153
+   "seconds": 0.151
   },
   {
    "key": "_impact",
@@ -574,7 +574,7 @@ PLAN = {
     "_impact_rest",
     "_slip_jumped"
    ],
-   "seconds": 0.243
+   "seconds": 0.25
   },
   {
    "key": "at_event",
@@ -595,14 +595,14 @@ PLAN = {
     "_window_push",
     "rhs"
    ],
-   "seconds": 0.613
+   "seconds": 0.61
   },
   {
    "key": "_fsal_serves",
    "name": "_fsal_serves",
    "signature": "(float64, float64, bool, Array(float64, 1, 'C', False, aligned=True), Array(int64, 1, 'C', False, aligned=True), int64, Array(bool, 1, 'C', False, aligned=True))",
    "callees": [],
-   "seconds": 0.518
+   "seconds": 0.382
   },
   {
    "key": "at_stop",
@@ -616,7 +616,7 @@ PLAN = {
     "_slip_jumped",
     "_window_push"
    ],
-   "seconds": 0.559
+   "seconds": 0.566
   },
   {
    "key": "finish",
@@ -625,7 +625,7 @@ PLAN = {
    "callees": [
     "_flush"
    ],
-   "seconds": 0.313
+   "seconds": 0.306
   },
   {
    "key": "run",
@@ -661,7 +661,7 @@ PLAN = {
     "sliver_to_impact",
     "step_to_event"
    ],
-   "seconds": 9.665
+   "seconds": 9.085
   }
  ]
 }

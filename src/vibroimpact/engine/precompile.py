@@ -183,7 +183,7 @@ def install(kernels: Any) -> None:
                 pass
         if state.get("cold"):
             state["cold"] = False
-            with first_compile(kernels):
+            with first_compile(kernels), _no_loop_strength_reduction():
                 try:
                     _compile_helpers(kernels, workers())
                 except Exception:  # the split only saves time: numba compiles what is missing
@@ -208,6 +208,60 @@ def install(kernels: Any) -> None:
 #: after the compile, ~590 MB at the peak instead of ~440 MB. The previous thresholds are
 #: restored after the compile.
 GC_THRESHOLDS = (700, 10, 1_000_000)
+
+
+def loop_strength_reduction() -> bool:
+    """Whether a first compile keeps LLVM's loop strength reduction (default: it does not).
+
+    ``VIBROIMPACT_COMPILE_LSR=1`` keeps it (numba's code generation as it is, for the
+    benchmark's A/B on another machine); unset or ``0``: off (:func:`_no_loop_strength_reduction`).
+    """
+    return os.environ.get("VIBROIMPACT_COMPILE_LSR", "").strip() not in ("", "0")
+
+
+_lsr_off = [0]  # the depth of nested blocks of _no_loop_strength_reduction
+
+
+@contextlib.contextmanager
+def _no_loop_strength_reduction():
+    """LLVM's code generator without its loop strength reduction inside the block.
+
+    The block of the built-in kernels' first compile (:func:`install`, ``_child``), not of the
+    general engine's: its kernel was not shown faster without LSR (the paper's 1-DOF model
+    written as a general model 1.02 times as long, the 2-DOF one 1.00, seven interleaved
+    pairs), and its compile is not a target.
+
+    LLVM's LSR pass (in the code generator, after the IR passes: it rewrites the address
+    arithmetic of loops around fewer induction variables) took 0.53 of the 3.0 s that LLVM
+    spent emitting ``run``'s machine code (``-time-passes`` on its optimised module), the
+    longest pass after instruction selection, and on the kernels' loops (the stages' fixed
+    loops, the history's lookups) its rewrite made slower code on the machine measured: with
+    ``-disable-lsr`` the kernel alone took 0.94-1.00 times as long on the paper's 1-DOF run and
+    0.95-1.07 on the 2-DOF one (``benchmarks/bench_kernel.py``, caches compiled each way,
+    interleaved), and the first compile from an empty cache 0.93 times as long (docs/engine.md,
+    "Session 15"). It changes address arithmetic only: the floating-point operations and their
+    order are the same, and the kernels' results the same to the bit (the cold-start tests).
+
+    ``-disable-lsr`` is an LLVM command-line option: global to the process, so it is set for
+    the block only and set back (``-disable-lsr=false``, LLVM's default; a process that set it
+    itself gets the default back) when the outermost of nested blocks ends; numba's compiles
+    of other code meanwhile, in other threads, would be compiled without LSR too.
+    ``VIBROIMPACT_COMPILE_LSR=1`` keeps LSR (:func:`loop_strength_reduction`).
+    """
+    if loop_strength_reduction():
+        yield
+        return
+    import llvmlite.binding as ll
+
+    if _lsr_off[0] == 0:
+        ll.set_option("", "-disable-lsr")
+    _lsr_off[0] += 1
+    try:
+        yield
+    finally:
+        _lsr_off[0] -= 1
+        if _lsr_off[0] == 0:
+            ll.set_option("", "-disable-lsr=false")
 
 
 @contextlib.contextmanager
@@ -303,7 +357,8 @@ def first_compile(*modules: Any):
     :func:`_gc_relaxed`, :func:`_quick_flags`, :func:`_one_copy_memo`, :func:`_quick_ssa`,
     :func:`_lazy_lifetimes`, :func:`_memo_call_types` and :func:`_no_helper_machine_code`
     together: the first compile of this process (:func:`install`), of the child (``_child``)
-    and of the general engine (``general.simulate_general``).
+    and of the general engine (``general.simulate_general``). The built-in kernels' (the first
+    two) also without LLVM's loop strength reduction (:func:`_no_loop_strength_reduction`).
     """
     with (
         _gc_relaxed(),
@@ -1086,7 +1141,7 @@ def _child(args: dict) -> None:  # pragma: no cover - runs in the child process
     if tasks is None:
         sys.exit(4)
     parent = int(args["parent"])
-    with first_compile(kernels), _opt_level(opt_levels()[0]):
+    with first_compile(kernels), _no_loop_strength_reduction(), _opt_level(opt_levels()[0]):
         _work({t["key"]: t for t in tasks}, list(args["mine"]), lambda: os.getppid() == parent)
 
 
