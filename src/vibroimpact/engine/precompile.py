@@ -35,7 +35,10 @@ or math function: ~8 % of a first compile's CPU before), numba copies the IR of 
 ``inline="always"`` function it inlines once, with one memo, not twice with one per block
 (:func:`_one_copy_memo`: each block's copy copied the function's whole scope again), and a
 call numba has typed once is typed again from a memo (:func:`_memo_call_types`: ~18,800
-typed calls, ~500 distinct, a seventh of a serial first compile's CPU).
+typed calls, ~500 distinct, a seventh of a serial first compile's CPU). And the built-in
+kernels' machine code is emitted without LLVM's loop strength reduction
+(:func:`_no_loop_strength_reduction`: a quarter less of ``run``'s code generation, and a
+kernel ~4 % faster on the machine measured).
 
 Measured (``benchmarks/bench_compile.py``; the per-function table, ``--profile``, and the cold
 starts are in docs/engine.md, "The first compile"): ``run``'s own compile is about a third of
