@@ -613,8 +613,11 @@ def test_no_loop_strength_reduction_inside_the_block_and_llvms_default_after(mon
     as before once the outermost block ends (fails if an inner block's end set LSR back on
     while the outer still runs: the inner comparison, or if the option stayed set: the last),
     and the same as outside with ``VIBROIMPACT_COMPILE_LSR=1``. The general engine's first
-    compile (:func:`precompile.first_compile` alone) keeps LSR.
+    compile (:func:`precompile.first_compile` alone) keeps LSR, and so does an LLVM outside
+    :data:`precompile.LSR_OPTION_LLVM`.
     """
+    import llvmlite.binding as ll
+
     monkeypatch.delenv("VIBROIMPACT_COMPILE_LSR", raising=False)
     default = _loop_assembly()
     with pc._no_loop_strength_reduction():
@@ -622,6 +625,9 @@ def test_no_loop_strength_reduction_inside_the_block_and_llvms_default_after(mon
         with pc._no_loop_strength_reduction():
             pass
         after_inner = _loop_assembly()
+    if ll.llvm_version_info[0] not in pc.LSR_OPTION_LLVM:  # an LLVM not known to have it
+        assert inside == default
+        return
     assert inside != default
     assert after_inner == inside
     assert _loop_assembly() == default

@@ -224,6 +224,12 @@ def loop_strength_reduction() -> bool:
 
 _lsr_off = [0]  # the depth of nested blocks of _no_loop_strength_reduction
 
+#: The LLVM major versions whose ``-disable-lsr`` option :func:`_no_loop_strength_reduction`
+#: sets (LLVM's code generator has had it since long before 14, the LLVM of numba 0.60, and
+#: 22 is the one measured). LLVM exits the process on an option it does not know, so under
+#: another LLVM the code generator is left as it is (the first compile takes ~1 s longer).
+LSR_OPTION_LLVM = range(14, 23)
+
 
 @contextlib.contextmanager
 def _no_loop_strength_reduction():
@@ -249,12 +255,14 @@ def _no_loop_strength_reduction():
     the block only and set back (``-disable-lsr=false``, LLVM's default; a process that set it
     itself gets the default back) when the outermost of nested blocks ends; numba's compiles
     of other code meanwhile, in other threads, would be compiled without LSR too.
-    ``VIBROIMPACT_COMPILE_LSR=1`` keeps LSR (:func:`loop_strength_reduction`).
+    ``VIBROIMPACT_COMPILE_LSR=1`` keeps LSR (:func:`loop_strength_reduction`), and so does an
+    LLVM outside :data:`LSR_OPTION_LLVM`.
     """
-    if loop_strength_reduction():
+    import llvmlite.binding as ll
+
+    if loop_strength_reduction() or ll.llvm_version_info[0] not in LSR_OPTION_LLVM:
         yield
         return
-    import llvmlite.binding as ll
 
     if _lsr_off[0] == 0:
         ll.set_option("", "-disable-lsr")
