@@ -226,8 +226,10 @@ _lsr_off = [0]  # the depth of nested blocks of _no_loop_strength_reduction
 
 #: The LLVM major versions whose ``-disable-lsr`` option :func:`_no_loop_strength_reduction`
 #: sets (LLVM's code generator has had it since long before 14, the LLVM of numba 0.60, and
-#: 22 is the one measured). LLVM exits the process on an option it does not know, so under
-#: another LLVM the code generator is left as it is (the first compile takes ~1 s longer).
+#: 22 is the one measured). llvmlite hands the option to LLVM's parser without an error
+#: stream, and LLVM's parser then ends the process on an option it does not know unless the
+#: build swallows unknown options (llvmlite 0.50's does: nothing printed, nothing changed); so
+#: under another LLVM the code generator is left as it is (the first compile ~1 s longer).
 LSR_OPTION_LLVM = range(14, 23)
 
 
