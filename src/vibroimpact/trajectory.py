@@ -23,11 +23,7 @@ from numpy.typing import ArrayLike
 
 from .engine.codes import EventKind
 from .engine.history import dense_eval
-from .engine.tableau import DENSE_POWER as _DENSE_POWER
 from .events import Event
-
-# Trajectory._dense_at writes the interpolant out for the DOP853 dense output's 7 coefficients
-assert _DENSE_POWER == 7
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -329,7 +325,10 @@ class Trajectory:
         coef = self.F[k].ravel().tolist()  # row i: the i-th coefficient of every column
         y0 = self.y0[k].tolist()
         # history.dense_eval's nested form, from the inside out, written out for its seven
-        # coefficients (the loop over them, operation for operation: 0.0 + the last included)
+        # coefficients (the loop over them, operation for operation: 0.0 + the last included;
+        # tableau.DENSE_POWER is 7 for DOP853's dense output, and the unpacking below raises
+        # for another count: tests/unit/test_trajectory_scalar.py compares this with the array
+        # path to the bit)
         out = []
         for c in range(width):
             a0, a1, a2, a3, a4, a5, a6 = coef[c::dim]
