@@ -54,7 +54,6 @@ __all__ = [
     "run_inprocess",
     "run_processes",
     "run_dask",
-    "remote_points",
     "dask_client",
     "interruptible",
     "join_workers",
@@ -283,22 +282,6 @@ def remote_point(
     """
     _pin_threads(origin)
     return point.compute_point(index, model, settings, options)
-
-
-def remote_points(chunk: list[Task]) -> list[dict[str, Any]]:
-    """:func:`remote_point` for each task of ``chunk``: one round trip to the worker for all.
-
-    Parameters
-    ----------
-    chunk : list of (index, model, settings, options)
-        The points.
-
-    Returns
-    -------
-    list of dict
-        Their results, in order.
-    """
-    return [remote_point(*task) for task in chunk]
 
 
 #: The most points a local worker gets in one chunk (:class:`_Chunks`).
