@@ -247,11 +247,12 @@ def _no_loop_strength_reduction():
     spent emitting ``run``'s machine code (``-time-passes`` on its optimised module), the
     longest pass after instruction selection, and on the kernels' loops (the stages' fixed
     loops, the history's lookups) its rewrite made slower code on the machine measured: with
-    ``-disable-lsr`` the kernel alone took 0.94-1.00 times as long on the paper's 1-DOF run and
-    0.95-1.07 on the 2-DOF one (``benchmarks/bench_kernel.py``, caches compiled each way,
-    interleaved), and the first compile from an empty cache 0.93 times as long (docs/engine.md,
-    "Session 15"). It changes address arithmetic only: the floating-point operations and their
-    order are the same, and the kernels' results the same to the bit (the cold-start tests).
+    ``-disable-lsr`` the kernel alone took 0.96 times as long on both paper runs (the medians of
+    8 interleaved pairs of ``benchmarks/bench_kernel.py CASE 9 10 1e-9``, each side's cache from
+    its own first compile), and the first compile from an empty cache ~0.95 times as long
+    (alternated probes; docs/engine.md, "Session 15"). It changes address arithmetic only: the
+    floating-point operations and their order are the same, and the kernels' results the same
+    to the bit (the cold-start tests).
 
     ``-disable-lsr`` is an LLVM command-line option: global to the process, so it is set for
     the block only and set back (``-disable-lsr=false``, LLVM's default; a process that set it
